@@ -1,0 +1,40 @@
+# The two Quick-start commands (make demo, make test) and the daily ones. Each installs missing
+# Debian packages first (docker/install-deps.sh), then configures and builds the CMake preset.
+PRESET ?= release
+BUILD_DIR := build/$(PRESET)
+JOBS ?= $(shell nproc)
+export JOBS
+
+.PHONY: all deps build test demo run bench format lint clean
+
+all: build
+
+deps:
+	@docker/install-deps.sh
+
+build: deps
+	@docker/build.sh $(PRESET)
+
+test: build
+	ctest --preset $(PRESET)
+
+demo: build
+	@docker/demo.sh $(BUILD_DIR)
+
+run: build
+	$(BUILD_DIR)/bin/rivetd
+
+bench: build
+	@tests/bench/run.sh $(BUILD_DIR)
+
+SOURCES = $(shell git ls-files '*.h' '*.cc')
+
+format:
+	clang-format -i $(SOURCES)
+
+lint: build
+	clang-format --dry-run --Werror $(SOURCES)
+	clang-tidy -p $(BUILD_DIR) --quiet $(filter %.cc,$(SOURCES))
+
+clean:
+	rm -rf build

@@ -1,0 +1,47 @@
+#pragma once
+// RivetClient: the one place that owns the channel and the stubs of a rivetd server, so that
+// rivetctl and other C++ programs call the service the same way (address, TLS, deadline).
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "rivet/v1/system.grpc.pb.h"
+
+namespace rivet::client {
+
+struct ClientOptions {
+  // host:port of the server.
+  std::string address = "127.0.0.1:50051";
+  // TLS: CA bundle (PEM) to verify the server with; empty = plaintext unless `tls` is set.
+  std::string tls_ca_path;
+  // Mutual TLS: this client's certificate chain and key (PEM).
+  std::string tls_cert_path;
+  std::string tls_key_path;
+  // Use TLS with the system's CA store when no CA bundle is given.
+  bool tls = false;
+  // Deadline of each call, in seconds.
+  double timeout_s = 30.0;
+  std::string Check() const;
+};
+
+class RivetClient {
+ public:
+  explicit RivetClient(const ClientOptions& options);
+
+  // SERVING / NOT_SERVING / ..., or a non-OK status when the server cannot be reached.
+  grpc::Status Health(grpc::health::v1::HealthCheckResponse* response);
+  grpc::Status GetServerInfo(rivet::v1::ServerInfo* response);
+
+ private:
+  void SetDeadline(grpc::ClientContext& context) const;
+
+  ClientOptions options_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<grpc::health::v1::Health::Stub> health_;
+  std::unique_ptr<rivet::v1::SystemService::Stub> system_;
+};
+
+}  // namespace rivet::client

@@ -1,0 +1,37 @@
+// rivetctl: the command-line client of rivetd, and the offline tools of the measurement core.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+
+#include "clients/cli/exit_codes.h"
+#include "clients/cli/server_commands.h"
+#include "core/util/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rivetctl: client of rivetd and offline tools of the rivet-inspection head"};
+  app.footer(
+      "Exit codes: 0 done; 1 negative answer (not serving, FAIL); 2 bad flags or input; "
+      "3 server unreachable or timed out; 4 server refused or failed the call.");
+  app.require_subcommand(1);
+  rivet::client::ClientOptions connection;
+  rivet::client::AddConnectionOptions(app, connection);
+  int exit_code = rivet::client::kExitOk;
+  rivet::client::AddServerCommands(app, connection, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    const int code = app.exit(error);
+    return code == 0 ? 0 : rivet::client::kExitBadInput;
+  } catch (const rivet::core::InvalidInputError& error) {
+    std::fprintf(stderr, "rivetctl: %s\n", error.what());
+    return rivet::client::kExitBadInput;
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "rivetctl: %s\n", error.what());
+    return rivet::client::kExitBadInput;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "rivetctl: %s\n", error.what());
+    return rivet::client::kExitServerError;
+  }
+  return exit_code;
+}

@@ -1,0 +1,18 @@
+# The measurement core: pure C++ on OpenCV and Eigen. It never sees gRPC or SQLite.
+# (libcrypto for SHA-256 and nlohmann-json for records are its only other, leaf, dependencies.)
+rivet_add_library(rivet_core_util
+  SRCS util/sha256.cc
+  DEPS OpenSSL::Crypto)
+
+rivet_add_library(rivet_core_image
+  SRCS image/frame.cc
+  DEPS rivet_core_util rivet_opencv)
+
+# Everything the measurement core offers, as one target for the server and the clients.
+add_library(rivet_core INTERFACE)
+target_link_libraries(rivet_core INTERFACE rivet_core_image rivet_core_util)
+
+add_subdirectory(sim)
+
+rivet_add_test(core_util_test SRCS util/sha256_test.cc DEPS rivet_core_util)
+rivet_add_test(core_image_test SRCS image/frame_test.cc DEPS rivet_core_image)

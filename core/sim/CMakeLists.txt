@@ -1,0 +1,1 @@
+# The simulator of the measuring head (issue 3).

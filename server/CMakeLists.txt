@@ -1,0 +1,11 @@
+# The service: a thin translation between the API (rivet_proto) and the core and storage.
+configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/server/version.h @ONLY)
+
+rivet_add_library(rivet_server
+  SRCS config.cc logging.cc server.cc system_service.cc
+  DEPS rivet_proto rivet_core rivet_storage gRPC::grpc++_reflection CLI11::CLI11 spdlog::spdlog)
+target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
+
+rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
+
+rivet_add_test(server_test SRCS server_test.cc DEPS rivet_server)

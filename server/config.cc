@@ -1,0 +1,72 @@
+#include "server/config.h"
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+
+namespace rivet::server {
+namespace {
+
+bool ReadableFile(const std::string& path) {
+  std::error_code error;
+  return std::filesystem::is_regular_file(path, error);
+}
+
+}  // namespace
+
+std::string ServerConfig::Check() const {
+  if (listen_address.empty() || listen_address.find(':') == std::string::npos) {
+    return "--listen '" + listen_address + "' must be host:port, e.g. 127.0.0.1:50051";
+  }
+  if (database_path.empty()) {
+    return "--database must name a SQLite file, e.g. var/rivet.db";
+  }
+  if (threads < 0 || threads > 256) {
+    return "--threads " + std::to_string(threads) + " must be between 0 (one per core) and 256";
+  }
+  if (max_message_mib < 1 || max_message_mib > 1024) {
+    return "--max-message-mib " + std::to_string(max_message_mib) + " must be between 1 and 1024";
+  }
+  if (tls_cert_path.empty() != tls_key_path.empty()) {
+    return "--tls-cert and --tls-key must be given together";
+  }
+  for (const std::string* path : {&tls_cert_path, &tls_key_path, &tls_client_ca_path}) {
+    if (!path->empty() && !ReadableFile(*path)) {
+      return "TLS file '" + *path + "' does not exist or is not a regular file";
+    }
+  }
+  if (!tls_client_ca_path.empty() && tls_cert_path.empty()) {
+    return "--tls-client-ca (mutual TLS) needs --tls-cert and --tls-key";
+  }
+  if (log_format != "text" && log_format != "json") {
+    return "--log-format '" + log_format + "' must be text or json";
+  }
+  return {};
+}
+
+void AddConfigOptions(CLI::App& app, ServerConfig& config) {
+  app.add_option("--listen", config.listen_address, "host:port to listen on")
+      ->envname("RIVETD_LISTEN")
+      ->capture_default_str();
+  app.add_option("--database", config.database_path, "SQLite database file")
+      ->envname("RIVETD_DATABASE")
+      ->capture_default_str();
+  app.add_option("--threads", config.threads, "RPC threads, 0 = one per core")
+      ->envname("RIVETD_THREADS")
+      ->capture_default_str();
+  app.add_option("--max-message-mib", config.max_message_mib, "largest message in MiB")
+      ->envname("RIVETD_MAX_MESSAGE_MIB")
+      ->capture_default_str();
+  app.add_option("--tls-cert", config.tls_cert_path, "server certificate chain (PEM)")->envname("RIVETD_TLS_CERT");
+  app.add_option("--tls-key", config.tls_key_path, "server private key (PEM)")->envname("RIVETD_TLS_KEY");
+  app.add_option("--tls-client-ca", config.tls_client_ca_path, "CA bundle for client certificates (mutual TLS)")
+      ->envname("RIVETD_TLS_CLIENT_CA");
+  app.add_option("--log-level", config.log_level, "trace, debug, info, warn or error")
+      ->envname("RIVETD_LOG_LEVEL")
+      ->capture_default_str();
+  app.add_option("--log-format", config.log_format, "text or json")
+      ->envname("RIVETD_LOG_FORMAT")
+      ->capture_default_str();
+}
+
+}  // namespace rivet::server

@@ -1,0 +1,38 @@
+#pragma once
+// rivetd's configuration: every setting has a flag and an environment variable (flags win),
+// and a default that is safe on a factory network (loopback only, a database under ./var/).
+#include <cstdint>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace rivet::server {
+
+struct ServerConfig {
+  // host:port to listen on. Default loopback: exposing the service is a deliberate choice.
+  std::string listen_address = "127.0.0.1:50051";
+  // SQLite database file; its folder is created when missing.
+  std::string database_path = "var/rivet.db";
+  // Threads serving RPCs (gRPC sync server); 0 = one per hardware core.
+  int threads = 0;
+  // Largest request or response message, in MiB (a raw Bayer frame PNG is up to ~25 MiB).
+  int max_message_mib = 64;
+  // TLS: server certificate chain and private key (PEM). Both empty = plaintext.
+  std::string tls_cert_path;
+  std::string tls_key_path;
+  // Mutual TLS: CA bundle (PEM) that client certificates must chain to; requires TLS.
+  std::string tls_client_ca_path;
+  // Log level (trace, debug, info, warn, error) and format ("text" or "json" lines).
+  std::string log_level = "info";
+  std::string log_format = "text";
+
+  // Empty when usable, otherwise a message naming the setting and what to fix.
+  std::string Check() const;
+};
+
+// Declares the flags (with their RIVETD_* environment variables) on `app`, bound to `config`.
+void AddConfigOptions(CLI::App& app, ServerConfig& config);
+
+}  // namespace rivet::server

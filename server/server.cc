@@ -1,0 +1,101 @@
+#include "server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/resource_quota.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "server/system_service.h"
+#include "storage/schema.h"
+
+namespace rivet::server {
+namespace {
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw std::runtime_error("cannot read '" + path + "'");
+  }
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::shared_ptr<grpc::ServerCredentials> MakeCredentials(const ServerConfig& config) {
+  if (config.tls_cert_path.empty()) {
+    return grpc::InsecureServerCredentials();
+  }
+  grpc::SslServerCredentialsOptions options(
+      config.tls_client_ca_path.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                        : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  options.pem_key_cert_pairs.push_back({ReadTextFile(config.tls_key_path), ReadTextFile(config.tls_cert_path)});
+  if (!config.tls_client_ca_path.empty()) {
+    options.pem_root_certs = ReadTextFile(config.tls_client_ca_path);
+  }
+  return grpc::SslServerCredentials(options);
+}
+
+void PrepareDatabase(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) {
+    std::filesystem::create_directories(parent);
+  }
+  storage::Connection connection(path);
+  const int version = storage::OpenAndMigrate(connection);
+  spdlog::info("database path={} schema_version={}", path, version);
+}
+
+}  // namespace
+
+RivetServer::RivetServer(const ServerConfig& config) {
+  if (const std::string problem = config.Check(); !problem.empty()) {
+    throw std::runtime_error(problem);
+  }
+  PrepareDatabase(config.database_path);
+  system_service_ = std::make_unique<SystemService>(config.database_path);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  // gRPC sets SO_REUSEPORT by default, which lets a second rivetd bind the same port and take
+  // half of the calls; an address in use must be an error instead.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  builder.AddListeningPort(config.listen_address, MakeCredentials(config), &port_);
+  builder.SetMaxReceiveMessageSize(config.max_message_mib * 1024 * 1024);
+  builder.SetMaxSendMessageSize(config.max_message_mib * 1024 * 1024);
+  if (config.threads > 0) {
+    grpc::ResourceQuota quota("rivetd");
+    quota.SetMaxThreads(config.threads);
+    builder.SetResourceQuota(quota);
+  }
+  builder.RegisterService(system_service_.get());
+  server_ = builder.BuildAndStart();
+  if (!server_ || port_ == 0) {
+    throw std::runtime_error("cannot listen on '" + config.listen_address +
+                             "' (address in use or not local); choose another --listen");
+  }
+  server_->GetHealthCheckService()->SetServingStatus(true);
+  spdlog::info("listening address={} port={} tls={} mtls={}", config.listen_address, port_,
+               !config.tls_cert_path.empty(), !config.tls_client_ca_path.empty());
+}
+
+RivetServer::~RivetServer() { Shutdown(0); }
+
+std::shared_ptr<grpc::Channel> RivetServer::InProcessChannel() { return server_->InProcessChannel({}); }
+
+void RivetServer::Wait() { server_->Wait(); }
+
+void RivetServer::Shutdown(int grace_ms) {
+  if (!server_) {
+    return;
+  }
+  server_->GetHealthCheckService()->SetServingStatus(false);
+  server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(grace_ms));
+}
+
+}  // namespace rivet::server

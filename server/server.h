@@ -1,0 +1,37 @@
+#pragma once
+// The rivetd process minus its main: builds the gRPC server from a ServerConfig with every
+// service, the standard health service and server reflection, and owns the storage it serves.
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "server/config.h"
+
+namespace rivet::server {
+
+class SystemService;
+
+class RivetServer {
+ public:
+  // Opens (and migrates) the database, binds the listen address and starts serving.
+  // Throws std::runtime_error with a message when the configuration cannot be used.
+  explicit RivetServer(const ServerConfig& config);
+  ~RivetServer();
+
+  // The port actually bound (useful with a listen address of host:0).
+  int port() const { return port_; }
+  // A channel to this server through the process, bypassing the network (for tests).
+  std::shared_ptr<grpc::Channel> InProcessChannel();
+  void Wait();
+  // Marks the server NOT_SERVING, then stops taking calls, letting calls in flight finish
+  // for up to `grace_ms`.
+  void Shutdown(int grace_ms = 5000);
+
+ private:
+  std::unique_ptr<SystemService> system_service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+}  // namespace rivet::server

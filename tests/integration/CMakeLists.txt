@@ -1,0 +1,9 @@
+# Integration tests: real binaries, real sockets on loopback, real SQLite files.
+add_library(rivet_integration_support STATIC server_process.cc)
+target_link_libraries(rivet_integration_support PUBLIC rivet_build_options rivet_client rivet_test_main)
+
+rivet_add_test(integration_rivetd_test
+  SRCS rivetd_process_test.cc
+  DEPS rivet_integration_support
+  LABELS integration)
+add_dependencies(integration_rivetd_test rivetd rivetctl)

@@ -1,0 +1,113 @@
+#include "tests/integration/server_process.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdlib>
+#include <stdexcept>
+#include <thread>
+
+#include "clients/cli/client.h"
+
+namespace rivet::testing {
+namespace {
+
+std::vector<char*> ArgvPointers(std::vector<std::string>& args) {
+  std::vector<char*> pointers;
+  for (std::string& arg : args) {
+    pointers.push_back(arg.data());
+  }
+  pointers.push_back(nullptr);
+  return pointers;
+}
+
+bool WaitServing(const std::string& address, std::chrono::seconds limit) {
+  client::ClientOptions options;
+  options.address = address;
+  options.timeout_s = 1.0;
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    // A fresh channel each try: a channel that saw "connection refused" backs off for seconds.
+    client::RivetClient client(options);
+    grpc::health::v1::HealthCheckResponse response;
+    if (client.Health(&response).ok() && response.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+}  // namespace
+
+ServerProcess::ServerProcess(std::vector<std::string> extra_args) {
+  if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0') {
+    address_ = external;
+    if (!WaitServing(address_, std::chrono::seconds(30))) {
+      throw std::runtime_error("RIVET_TEST_ADDRESS=" + address_ + " is not serving");
+    }
+    return;
+  }
+  address_ = "127.0.0.1:" + std::to_string(FreeLoopbackPort());
+  std::vector<std::string> args = {(BinaryDir() / "rivetd").string(), "--listen", address_, "--database",
+                                   (dir_.path() / "rivet.db").string(), "--log-level", "warn"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    std::vector<char*> argv = ArgvPointers(args);
+    ::execv(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  if (pid_ < 0 || !WaitServing(address_, std::chrono::seconds(30))) {
+    Stop();
+    throw std::runtime_error("rivetd at " + args[0] + " did not start serving on " + address_);
+  }
+}
+
+ServerProcess::~ServerProcess() { Stop(); }
+
+int ServerProcess::Stop() {
+  if (pid_ <= 0) {
+    return -1;
+  }
+  ::kill(pid_, SIGTERM);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+CommandResult RunCommand(const std::vector<std::string>& argv_in) {
+  std::vector<std::string> args = argv_in;
+  int pipe_fds[2];
+  if (::pipe(pipe_fds) != 0) {
+    throw std::runtime_error("pipe() failed");
+  }
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(pipe_fds[1], STDOUT_FILENO);
+    ::dup2(pipe_fds[1], STDERR_FILENO);
+    ::close(pipe_fds[0]);
+    ::close(pipe_fds[1]);
+    std::vector<char*> argv = ArgvPointers(args);
+    ::execv(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  ::close(pipe_fds[1]);
+  CommandResult result;
+  std::array<char, 4096> buffer{};
+  ssize_t count = 0;
+  while ((count = ::read(pipe_fds[0], buffer.data(), buffer.size())) > 0) {
+    result.output.append(buffer.data(), static_cast<std::size_t>(count));
+  }
+  ::close(pipe_fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return result;
+}
+
+}  // namespace rivet::testing

@@ -1,0 +1,38 @@
+#pragma once
+// The server an integration test talks to: by default the built rivetd binary, started on a
+// free loopback port with a temporary database and stopped with SIGTERM at the end; or, when
+// RIVET_TEST_ADDRESS is set (the compose `integration` service), an already running server.
+#include <string>
+#include <vector>
+
+#include "tests/test_util.h"
+
+namespace rivet::testing {
+
+class ServerProcess {
+ public:
+  explicit ServerProcess(std::vector<std::string> extra_args = {});
+  ~ServerProcess();
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  const std::string& address() const { return address_; }
+  bool external() const { return pid_ <= 0; }
+  // Sends SIGTERM and returns the exit status (-1 for an external server).
+  int Stop();
+
+ private:
+  TempDir dir_;
+  std::string address_;
+  int pid_ = -1;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs a program with arguments (no shell), capturing its output.
+CommandResult RunCommand(const std::vector<std::string>& argv);
+
+}  // namespace rivet::testing
