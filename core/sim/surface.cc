@@ -1,0 +1,213 @@
+#include "core/sim/surface.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rivet::sim {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+std::uint64_t SplitMix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+double Smooth(double t) { return t * t * (3.0 - 2.0 * t); }
+
+}  // namespace
+
+double HashUnit(std::int64_t i, std::int64_t j, std::uint64_t seed, std::uint64_t salt) {
+  const std::uint64_t h = SplitMix(SplitMix(SplitMix(static_cast<std::uint64_t>(i) ^ (seed * 0x632BE59BD9B4E019ull)) ^
+                                            static_cast<std::uint64_t>(j)) ^
+                                   salt);
+  return static_cast<double>(h >> 11) * 0x1.0p-53;
+}
+
+double ValueNoise2(double x, double y, std::uint64_t seed, std::uint64_t salt) {
+  const double fx = std::floor(x), fy = std::floor(y);
+  const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy);
+  const double tx = Smooth(x - fx), ty = Smooth(y - fy);
+  const double v00 = HashUnit(ix, iy, seed, salt), v10 = HashUnit(ix + 1, iy, seed, salt);
+  const double v01 = HashUnit(ix, iy + 1, seed, salt), v11 = HashUnit(ix + 1, iy + 1, seed, salt);
+  const double v = (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty;
+  return 2.0 * v - 1.0;
+}
+
+double ValueNoise1(double x, std::uint64_t seed, std::uint64_t salt) {
+  const double fx = std::floor(x);
+  const auto ix = static_cast<std::int64_t>(fx);
+  const double t = Smooth(x - fx);
+  return 2.0 * (HashUnit(ix, 0, seed, salt) * (1 - t) + HashUnit(ix + 1, 0, seed, salt) * t) - 1.0;
+}
+
+SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
+  const DeviceTruth& device = scene.device;
+  const double p = device.pixel_pitch_um;
+  centre_x_ = 0.5 * device.width_px * p;
+  centre_y_ = 0.5 * device.height_px * p;
+  const double tilt = std::tan(scene.skin.tilt_deg * kDegToRad);
+  skin_slope_x_ = tilt * std::cos(scene.skin.tilt_azimuth_deg * kDegToRad);
+  skin_slope_y_ = tilt * std::sin(scene.skin.tilt_azimuth_deg * kDegToRad);
+  cylinder_ = scene.skin.shape == SkinSurface::Shape::kCylinder;
+  radius_um_ = scene.skin.cylinder_radius_mm * 1000.0;
+  axis_cos_ = std::cos(scene.skin.cylinder_axis_deg * kDegToRad);
+  axis_sin_ = std::sin(scene.skin.cylinder_axis_deg * kDegToRad);
+  const double half_diagonal = 0.5 * std::hypot(device.width_px * p, device.height_px * p);
+  max_skin_slope_ = tilt + (cylinder_ ? half_diagonal / std::sqrt(radius_um_ * radius_um_ - half_diagonal * half_diagonal) : 0.0);
+
+  const RivetHead& rivet = scene.rivet;
+  has_head_ = rivet.present;
+  if (has_head_) {
+    head_x_ = centre_x_ + rivet.centre_u_mm * 1000.0;
+    head_y_ = centre_y_ + rivet.centre_v_mm * 1000.0;
+    head_radius_ = 0.5 * rivet.diameter_mm * 1000.0;
+    ring_outer_ = head_radius_ + rivet.ring_width_um;
+    double skin_z = 0, skin_gx = 0, skin_gy = 0;
+    SkinAt(head_x_, head_y_, skin_z, skin_gx, skin_gy);
+    const double head_tilt = std::tan(rivet.tilt_deg * kDegToRad);
+    head_z0_ = skin_z + rivet.height_um;
+    head_gx_ = skin_gx + head_tilt * std::cos(rivet.tilt_azimuth_deg * kDegToRad);
+    head_gy_ = skin_gy + head_tilt * std::sin(rivet.tilt_azimuth_deg * kDegToRad);
+    dome_um_ = rivet.dome_um;
+    mark_radius_ = 0.5 * rivet.impact_mark_diameter_mm * 1000.0;
+    roughness_um_ = rivet.impact_roughness_um;
+    const double rim_rise = head_tilt * head_radius_ + std::max(0.0, dome_um_);
+    caster_top_um_ = std::max(0.0, rivet.height_um + rim_rise + 3.0 * roughness_um_ + 20.0);
+  }
+  const PillarTarget& target = scene.pillars;
+  if (target.present) {
+    pillar_radius_ = 0.5 * target.diameter_um;
+    pillar_height_ = target.height_um;
+    target_x_ = centre_x_ + target.offset_u_um;
+    target_y_ = centre_y_ + target.offset_v_um;
+    target_cos_ = std::cos(target.rotation_deg * kDegToRad);
+    target_sin_ = std::sin(target.rotation_deg * kDegToRad);
+    for (int row = 0; row < target.rows; ++row) {
+      for (int col = 0; col < target.cols; ++col) {
+        const double tu = (col - 0.5 * (target.cols - 1)) * target.pitch_um;
+        const double tv = (row - 0.5 * (target.rows - 1)) * target.pitch_um;
+        pillar_centres_.emplace_back(target_x_ + target_cos_ * tu - target_sin_ * tv,
+                                     target_y_ + target_sin_ * tu + target_cos_ * tv);
+      }
+    }
+    caster_top_um_ = std::max(caster_top_um_, pillar_height_);
+  }
+}
+
+void SurfaceModel::SkinAt(double x, double y, double& z, double& dzdx, double& dzdy) const {
+  const double dx = x - centre_x_, dy = y - centre_y_;
+  z = scene_.skin.standoff_um + skin_slope_x_ * dx + skin_slope_y_ * dy;
+  dzdx = skin_slope_x_;
+  dzdy = skin_slope_y_;
+  if (cylinder_) {
+    // Distance across the axis; the surface falls away from the camera as sqrt(R^2 - d^2) - R.
+    const double d = -axis_sin_ * dx + axis_cos_ * dy;
+    const double root = std::sqrt(radius_um_ * radius_um_ - d * d);
+    z += root - radius_um_;
+    const double dz_dd = -d / root;
+    dzdx += dz_dd * -axis_sin_;
+    dzdy += dz_dd * axis_cos_;
+  }
+}
+
+double SurfaceModel::SkinZ(double x, double y) const {
+  double z = 0, gx = 0, gy = 0;
+  SkinAt(x, y, z, gx, gy);
+  return z;
+}
+
+double SurfaceModel::Roughness(double x, double y) const {
+  // Two octaves of value noise at 60 and 25 um: a hammered, not a polished, surface.
+  constexpr double kCoarse = 1.0 / 60.0, kFine = 1.0 / 25.0;
+  return roughness_um_ * (0.8 * ValueNoise2(x * kCoarse, y * kCoarse, scene_.seed, 11) +
+                          0.45 * ValueNoise2(x * kFine, y * kFine, scene_.seed, 12));
+}
+
+SurfacePoint SurfaceModel::At(double x, double y) const {
+  SurfacePoint point;
+  SkinAt(x, y, point.z_um, point.dz_dx, point.dz_dy);
+  if (has_head_) {
+    const double dx = x - head_x_, dy = y - head_y_;
+    const double rho2 = dx * dx + dy * dy;
+    if (rho2 < ring_outer_ * ring_outer_) {
+      if (rho2 < head_radius_ * head_radius_) {
+        const double skin_z = point.z_um;
+        double z = head_z0_ + head_gx_ * dx + head_gy_ * dy + dome_um_ * (1.0 - rho2 / (head_radius_ * head_radius_));
+        if (rho2 < mark_radius_ * mark_radius_ && roughness_um_ > 0.0) {
+          z += Roughness(x, y);
+        }
+        const double dome_slope = -2.0 * dome_um_ / (head_radius_ * head_radius_);
+        point.z_um = z;
+        point.height_rel_um = z - skin_z;
+        point.dz_dx = head_gx_ + dome_slope * dx;
+        point.dz_dy = head_gy_ + dome_slope * dy;
+        point.region = Region::kHead;
+      } else {
+        point.z_um -= scene_.rivet.ring_depth_um;
+        point.height_rel_um = -scene_.rivet.ring_depth_um;
+        point.region = Region::kRing;
+      }
+      return point;
+    }
+  }
+  if (!pillar_centres_.empty()) {
+    // Nearest lattice node in target coordinates.
+    const double pitch = scene_.pillars.pitch_um;
+    const double dx = x - target_x_, dy = y - target_y_;
+    const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
+    const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+    const double col = std::round(tu), row = std::round(tv);
+    if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
+      const double du = (tu - col) * pitch, dv = (tv - row) * pitch;
+      if (du * du + dv * dv < pillar_radius_ * pillar_radius_) {
+        point.z_um += pillar_height_;
+        point.height_rel_um = pillar_height_;
+        point.region = Region::kPillar;
+      }
+    }
+  }
+  return point;
+}
+
+bool SurfaceModel::MayBeShadowed(double x, double y, double dx, double dy, double length) const {
+  const auto segment_near = [&](double cx, double cy, double reach) {
+    const double t = std::clamp((cx - x) * dx + (cy - y) * dy, 0.0, length);
+    const double ex = x + t * dx - cx, ey = y + t * dy - cy;
+    return ex * ex + ey * ey <= reach * reach;
+  };
+  if (has_head_ && segment_near(head_x_, head_y_, ring_outer_ + 1.0)) {
+    return true;
+  }
+  for (const auto& [cx, cy] : pillar_centres_) {
+    if (segment_near(cx, cy, pillar_radius_ + 1.0)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool SurfaceModel::NearEdge(double x, double y, double margin) const {
+  if (has_head_) {
+    const double rho = std::hypot(x - head_x_, y - head_y_);
+    if (std::abs(rho - head_radius_) < margin || std::abs(rho - ring_outer_) < margin) {
+      return true;
+    }
+  }
+  if (!pillar_centres_.empty()) {
+    const double pitch = scene_.pillars.pitch_um;
+    const double dx = x - target_x_, dy = y - target_y_;
+    const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
+    const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+    const double col = std::round(tu), row = std::round(tv);
+    if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
+      const double rho = std::hypot((tu - col) * pitch, (tv - row) * pitch);
+      return std::abs(rho - pillar_radius_) < margin;
+    }
+  }
+  return false;
+}
+
+}  // namespace rivet::sim

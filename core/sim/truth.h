@@ -1,0 +1,43 @@
+#pragma once
+// Ground truth of a simulated scene: what a perfect measurement would report.
+//   - the height of every point relative to the skin continued under the head (zero on skin);
+//   - a region mask (skin / ring / head / pillar) at colour-pixel resolution;
+//   - the per-rivet truth of the paper's Table 1: area-mean head height, maximum absolute
+//     height, percentage of head area beyond the tolerance, and the expected verdict.
+// Image positions are continuous colour-pixel coordinates: x = u p, y = v p, so the centre of
+// pixel (u, v) is at (u + 0.5, v + 0.5).
+#include <opencv2/core.hpp>
+
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+
+#include "core/sim/scene.h"
+#include "core/sim/surface.h"
+
+namespace rivet::sim {
+
+struct RivetTruth {
+  bool has_rivet = false;
+  double mean_height_um = 0.0;
+  double max_abs_height_um = 0.0;
+  double out_of_tolerance_pct = 0.0;
+  double tolerance_um = 100.0;
+  std::string expected_verdict = "PASS";  // FAIL when any head area is beyond the tolerance
+  double head_centre_u_px = 0.0;
+  double head_centre_v_px = 0.0;
+  double head_diameter_px = 0.0;
+};
+
+// Integrates over the head disc on a square grid of `step_um`.
+RivetTruth ComputeRivetTruth(const Scene& scene, double step_um = 5.0);
+
+// Height relative to the skin at continuous colour-pixel coordinates (u, v).
+double TrueHeightUm(const SurfaceModel& surface, double pixel_pitch_um, double u_px, double v_px);
+Region TrueRegion(const SurfaceModel& surface, double pixel_pitch_um, double u_px, double v_px);
+
+// Region of each colour pixel's centre, values of Region (0 skin, 1 ring, 2 head, 3 pillar).
+cv::Mat1b RegionMask(const Scene& scene);
+
+nlohmann::json TruthToJson(const Scene& scene, const RivetTruth& truth);
+
+}  // namespace rivet::sim

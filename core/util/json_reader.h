@@ -1,0 +1,74 @@
+#pragma once
+// Strict reading of JSON objects into structs with defaults: a missing key keeps the default,
+// a key of the wrong type or an unknown key is an InvalidInputError naming its full path
+// ("scene.rivet.height_um"), so that a typo in a file can never fall back to a default silently.
+#include <nlohmann/json.hpp>
+
+#include <set>
+#include <string>
+
+#include "core/util/error.h"
+
+namespace rivet::core {
+
+class JsonObjectReader {
+ public:
+  JsonObjectReader(const nlohmann::json& json, std::string path) : json_(json), path_(std::move(path)) {
+    if (!json_.is_object()) {
+      throw InvalidInputError(path_ + " must be a JSON object");
+    }
+  }
+
+  bool Has(const char* key) const { return json_.contains(key); }
+
+  template <typename T>
+  void Read(const char* key, T& value) {
+    seen_.insert(key);
+    const auto it = json_.find(key);
+    if (it == json_.end()) {
+      return;
+    }
+    try {
+      if constexpr (std::is_same_v<T, bool>) {
+        if (!it->is_boolean()) throw InvalidInputError("");
+      } else if constexpr (std::is_arithmetic_v<T>) {
+        if (!it->is_number()) throw InvalidInputError("");
+        if constexpr (std::is_integral_v<T>) {
+          if (!it->is_number_integer() && !it->is_number_unsigned()) throw InvalidInputError("");
+        }
+      } else if constexpr (std::is_same_v<T, std::string>) {
+        if (!it->is_string()) throw InvalidInputError("");
+      }
+      value = it->template get<T>();
+    } catch (const std::exception&) {
+      throw InvalidInputError(path_ + "." + key + " has the wrong type (" + it->type_name() + ", value " +
+                              it->dump() + ")");
+    }
+  }
+
+  // A nested object; an empty object when the key is missing.
+  JsonObjectReader Child(const char* key) {
+    seen_.insert(key);
+    const auto it = json_.find(key);
+    static const nlohmann::json kEmpty = nlohmann::json::object();
+    return JsonObjectReader(it == json_.end() ? kEmpty : *it, path_ + "." + key);
+  }
+
+  // Throws for keys that were never asked for.
+  void Finish() const {
+    for (const auto& [key, value] : json_.items()) {
+      if (!seen_.contains(key)) {
+        throw InvalidInputError(path_ + " has an unknown key '" + key + "'");
+      }
+    }
+  }
+
+  const std::string& path() const { return path_; }
+
+ private:
+  const nlohmann::json& json_;
+  std::string path_;
+  std::set<std::string> seen_;
+};
+
+}  // namespace rivet::core
