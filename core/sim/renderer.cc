@@ -66,7 +66,7 @@ struct Projector {
   }
 
   double LineCoverage(double coordinate, double footprint) const {
-    const double index = std::clamp(std::round(coordinate / period + half_count), 0.0, count - 1.0);
+    const double index = std::clamp(std::floor(coordinate / period + half_count + 0.5), 0.0, count - 1.0);
     return BoxCoverage(coordinate - (index - half_count) * period, footprint, half_width);
   }
 
@@ -81,7 +81,8 @@ struct Projector {
     const double db_dx = e2[0], db_dy = e2[1];
     const double dar_dx = cos_beta * da_dx + sin_beta * db_dx, dar_dy = cos_beta * da_dy + sin_beta * db_dy;
     const double dbr_dx = -sin_beta * da_dx + cos_beta * db_dx, dbr_dy = -sin_beta * da_dy + cos_beta * db_dy;
-    const double fa = footprint * std::hypot(dar_dx, dar_dy), fb = footprint * std::hypot(dbr_dx, dbr_dy);
+    const double fa = footprint * std::sqrt(dar_dx * dar_dx + dar_dy * dar_dy);
+    const double fb = footprint * std::sqrt(dbr_dx * dbr_dx + dbr_dy * dbr_dy);
     const double family_a = LineCoverage(ar, fa) * BoxCoverage(br, fb, half_extent);
     const double family_b = LineCoverage(br, fb) * BoxCoverage(ar, fa, half_extent);
     return family_a + family_b - family_a * family_b;
@@ -125,6 +126,9 @@ class FrameRenderer {
     boundary_sin_ = std::sin(look.boundary_angle_deg * kDegToRad);
     brush_cos_ = std::cos(look.brushed_angle_deg * kDegToRad);
     brush_sin_ = std::sin(look.brushed_angle_deg * kDegToRad);
+    const double width = scene.device.width_px * pitch_, height = scene.device.height_px * pitch_;
+    paint_texture_ = NoiseTexture(width, height, 50.0, scene.seed, 36);
+    mark_texture_ = NoiseTexture(width, height, 30.0, scene.seed, 21);
   }
 
   RenderedFrame Render() {
@@ -221,14 +225,11 @@ class FrameRenderer {
     if (!surface_.pillar_centres_um().empty()) {
       const auto& centres = surface_.pillar_centres_um();
       // The ray is shorter than the pillar pitch: only the pillars nearest its two ends matter.
-      for (const double along : {0.0, reach}) {
-        const double px = x + along * dx, py = y + along * dy;
-        const auto nearest = std::min_element(centres.begin(), centres.end(), [&](const auto& a, const auto& b) {
-          return std::hypot(a.first - px, a.second - py) < std::hypot(b.first - px, b.second - py);
-        });
-        if (n <= 4) {
-          CircleCrossings(x, y, dx, dy, nearest->first, nearest->second, surface_.pillar_radius_um(), crossings, n);
-        }
+      const int first = surface_.NearestPillar(x, y), last = surface_.NearestPillar(x + reach * dx, y + reach * dy);
+      for (const int index : {first, last}) {
+        if (index == last && last == first && n > 0) break;
+        const auto& [cx, cy] = centres[static_cast<std::size_t>(index)];
+        CircleCrossings(x, y, dx, dy, cx, cy, surface_.pillar_radius_um(), crossings, n);
       }
     }
     constexpr double kStep = 1e-3;  // just past the discontinuity, um
@@ -261,8 +262,9 @@ class FrameRenderer {
                                                : look.raw_albedo;
     if (region == Region::kHead && surface_.has_head()) {
       const double mark_r = 0.5 * scene_.rivet.impact_mark_diameter_mm * 1000.0;
-      if (std::hypot(x - surface_.head_x_um(), y - surface_.head_y_um()) < mark_r) {
-        albedo *= 1.0 + 0.25 * ValueNoise2(x / 30.0, y / 30.0, scene_.seed, 21);  // hammered, uneven
+      const double hx = x - surface_.head_x_um(), hy = y - surface_.head_y_um();
+      if (hx * hx + hy * hy < mark_r * mark_r) {
+        albedo *= 1.0 + 0.25 * mark_texture_(x, y);  // hammered, uneven
       }
     }
     if (finish == Finish::kRaw) {
@@ -274,7 +276,7 @@ class FrameRenderer {
       const double across = (-brush_sin_ * x + brush_cos_ * y) / 4.0;  // streaks ~4 um apart
       albedo *= 1.0 + look.brushed_contrast * ValueNoise1(across, scene_.seed, 35);
     } else {
-      albedo *= 1.0 + 0.02 * ValueNoise2(x / 50.0, y / 50.0, scene_.seed, 36);
+      albedo *= 1.0 + 0.02 * paint_texture_(x, y);
     }
     return std::max(0.0, albedo);
   }
@@ -286,7 +288,9 @@ class FrameRenderer {
                : 1.0;
   }
 
+  // Sensor dust as a transmission map; empty when the scene has no dust.
   cv::Mat1f DustTransmission(int rows, int cols) const {
+    if (scene_.appearance.dust_count == 0) return {};
     cv::Mat1f transmission(rows, cols, 1.0f);
     const Appearance& look = scene_.appearance;
     std::mt19937_64 rng(scene_.seed * 7919 + 5);
@@ -314,25 +318,26 @@ class FrameRenderer {
     const int rows = red.rows, cols = red.cols;
     const SensorModel& sensor = scene_.sensor;
     const cv::Mat1f dust = DustTransmission(rows, cols);
-    cv::Mat1f noise(rows, cols);
-    cv::RNG rng(scene_.seed * 104729 + 17);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
     cv::Mat raw(rows, cols, CV_16UC1);
     const DeviceTruth& device = scene_.device;
     const double gain_e = sensor.full_well_e / kRawMax;  // electrons per count
     cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
+      cv::Mat1f noise(1, cols);
       for (int i = range.start; i < range.end; ++i) {
+        // One generator per row: the draws do not depend on how rows are split across threads.
+        cv::RNG rng(scene_.seed * 104729 + 17 + static_cast<std::uint64_t>(i) * 7919);
+        rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
         const float* r = red.ptr<float>(i);
         const float* b = blue.ptr<float>(i);
-        const float* t = dust.ptr<float>(i);
-        const float* z = noise.ptr<float>(i);
+        const float* t = dust.empty() ? nullptr : dust.ptr<float>(i);
+        const float* z = noise.ptr<float>(0);
         auto* out = raw.ptr<std::uint16_t>(i);
         for (int j = 0; j < cols; ++j) {
           const int channel = (i % 2 == 0) ? (j % 2 == 0 ? 0 : 1) : (j % 2 == 0 ? 1 : 2);  // RGGB
           const double signal =
               (sensor.exposure * (device.red_led_rgb[channel] * r[j] + device.blue_led_rgb[channel] * b[j]) +
                sensor.ambient) *
-              t[j] * kRawMax;
+              (t != nullptr ? t[j] : 1.0f) * kRawMax;
           const double shot_var = sensor.full_well_e > 0.0 ? std::max(signal, 0.0) / gain_e : 0.0;
           const double sigma = std::sqrt(shot_var + sensor.read_noise_dn * sensor.read_noise_dn);
           const double counts = std::round(signal + sigma * z[j]);
@@ -348,7 +353,8 @@ class FrameRenderer {
     const bool sixteen = scene_.sensor.colour_bits == 16;
     const double scale = (sixteen ? 65535.0 : 255.0) / kRawMax;
     cv::Mat colour(rows, cols, sixteen ? CV_16UC3 : CV_8UC3);
-    for (int v = 0; v < rows; ++v) {
+    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
+    for (int v = range.start; v < range.end; ++v) {
       const auto* top = raw.ptr<std::uint16_t>(2 * v);
       const auto* bottom = raw.ptr<std::uint16_t>(2 * v + 1);
       for (int u = 0; u < cols; ++u) {
@@ -363,6 +369,7 @@ class FrameRenderer {
         }
       }
     }
+    });
     return colour;
   }
 
@@ -371,6 +378,7 @@ class FrameRenderer {
   SurfaceModel surface_;
   double pitch_, raw_pitch_, centre_x_, centre_y_;
   Projector red_, blue_;
+  NoiseTexture paint_texture_, mark_texture_;
   double boundary_cos_ = 1.0, boundary_sin_ = 0.0, brush_cos_ = 1.0, brush_sin_ = 0.0;
 };
 

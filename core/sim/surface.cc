@@ -43,6 +43,28 @@ double ValueNoise1(double x, std::uint64_t seed, std::uint64_t salt) {
   return 2.0 * (HashUnit(ix, 0, seed, salt) * (1 - t) + HashUnit(ix + 1, 0, seed, salt) * t) - 1.0;
 }
 
+NoiseTexture::NoiseTexture(double width_um, double height_um, double cell_um, std::uint64_t seed,
+                           std::uint64_t salt)
+    : cols_(static_cast<int>(std::ceil(width_um / cell_um)) + 2),
+      rows_(static_cast<int>(std::ceil(height_um / cell_um)) + 2),
+      inv_cell_(1.0 / cell_um) {
+  values_.resize(static_cast<std::size_t>(cols_) * rows_);
+  for (int r = 0; r < rows_; ++r) {
+    for (int c = 0; c < cols_; ++c) {
+      values_[static_cast<std::size_t>(r) * cols_ + c] = static_cast<float>(2.0 * HashUnit(c, r, seed, salt) - 1.0);
+    }
+  }
+}
+
+double NoiseTexture::operator()(double x_um, double y_um) const {
+  const double gx = std::clamp(x_um * inv_cell_, 0.0, cols_ - 1.001), gy = std::clamp(y_um * inv_cell_, 0.0, rows_ - 1.001);
+  const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
+  const double tx = Smooth(gx - ix), ty = Smooth(gy - iy);
+  const float* top = &values_[static_cast<std::size_t>(iy) * cols_ + ix];
+  const float* bottom = top + cols_;
+  return (top[0] * (1 - tx) + top[1] * tx) * (1 - ty) + (bottom[0] * (1 - tx) + bottom[1] * tx) * ty;
+}
+
 SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
   const DeviceTruth& device = scene.device;
   const double p = device.pixel_pitch_um;
@@ -74,6 +96,11 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
     dome_um_ = rivet.dome_um;
     mark_radius_ = 0.5 * rivet.impact_mark_diameter_mm * 1000.0;
     roughness_um_ = rivet.impact_roughness_um;
+    if (roughness_um_ > 0.0 && mark_radius_ > 0.0) {
+      const double width = device.width_px * p, height = device.height_px * p;
+      rough_coarse_ = NoiseTexture(width, height, 60.0, scene.seed, 11);
+      rough_fine_ = NoiseTexture(width, height, 25.0, scene.seed, 12);
+    }
     const double rim_rise = head_tilt * head_radius_ + std::max(0.0, dome_um_);
     caster_top_um_ = std::max(0.0, rivet.height_um + rim_rise + 3.0 * roughness_um_ + 20.0);
   }
@@ -121,9 +148,7 @@ double SurfaceModel::SkinZ(double x, double y) const {
 
 double SurfaceModel::Roughness(double x, double y) const {
   // Two octaves of value noise at 60 and 25 um: a hammered, not a polished, surface.
-  constexpr double kCoarse = 1.0 / 60.0, kFine = 1.0 / 25.0;
-  return roughness_um_ * (0.8 * ValueNoise2(x * kCoarse, y * kCoarse, scene_.seed, 11) +
-                          0.45 * ValueNoise2(x * kFine, y * kFine, scene_.seed, 12));
+  return roughness_um_ * (0.8 * rough_coarse_(x, y) + 0.45 * rough_fine_(x, y));
 }
 
 SurfacePoint SurfaceModel::At(double x, double y) const {
@@ -159,7 +184,7 @@ SurfacePoint SurfaceModel::At(double x, double y) const {
     const double dx = x - target_x_, dy = y - target_y_;
     const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
     const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
-    const double col = std::round(tu), row = std::round(tv);
+    const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
     if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
       const double du = (tu - col) * pitch, dv = (tv - row) * pitch;
       if (du * du + dv * dv < pillar_radius_ * pillar_radius_) {
@@ -181,17 +206,32 @@ bool SurfaceModel::MayBeShadowed(double x, double y, double dx, double dy, doubl
   if (has_head_ && segment_near(head_x_, head_y_, ring_outer_ + 1.0)) {
     return true;
   }
-  for (const auto& [cx, cy] : pillar_centres_) {
-    if (segment_near(cx, cy, pillar_radius_ + 1.0)) {
-      return true;
+  if (!pillar_centres_.empty()) {
+    // The ray is shorter than the pillar pitch: only the pillars nearest its two ends matter.
+    for (const double along : {0.0, length}) {
+      const auto& [cx, cy] = pillar_centres_[static_cast<std::size_t>(NearestPillar(x + along * dx, y + along * dy))];
+      if (segment_near(cx, cy, pillar_radius_ + 1.0)) {
+        return true;
+      }
     }
   }
   return false;
 }
 
+int SurfaceModel::NearestPillar(double x, double y) const {
+  if (pillar_centres_.empty()) return -1;
+  const double pitch = scene_.pillars.pitch_um;
+  const double dx = x - target_x_, dy = y - target_y_;
+  const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
+  const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+  const int col = std::clamp(static_cast<int>(std::floor(tu + 0.5)), 0, scene_.pillars.cols - 1);
+  const int row = std::clamp(static_cast<int>(std::floor(tv + 0.5)), 0, scene_.pillars.rows - 1);
+  return row * scene_.pillars.cols + col;
+}
+
 bool SurfaceModel::NearEdge(double x, double y, double margin) const {
   if (has_head_) {
-    const double rho = std::hypot(x - head_x_, y - head_y_);
+    const double rho = std::sqrt((x - head_x_) * (x - head_x_) + (y - head_y_) * (y - head_y_));
     if (std::abs(rho - head_radius_) < margin || std::abs(rho - ring_outer_) < margin) {
       return true;
     }
@@ -201,9 +241,9 @@ bool SurfaceModel::NearEdge(double x, double y, double margin) const {
     const double dx = x - target_x_, dy = y - target_y_;
     const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
     const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
-    const double col = std::round(tu), row = std::round(tv);
+    const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
     if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
-      const double rho = std::hypot((tu - col) * pitch, (tv - row) * pitch);
+      const double rho = pitch * std::sqrt((tu - col) * (tu - col) + (tv - row) * (tv - row));
       return std::abs(rho - pillar_radius_) < margin;
     }
   }

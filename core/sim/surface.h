@@ -14,6 +14,20 @@
 
 namespace rivet::sim {
 
+// Smooth value noise in [-1, 1] precomputed on a lattice of `cell_um` over a rectangle, for
+// textures evaluated at every photosite (far cheaper than hashing four corners each time).
+class NoiseTexture {
+ public:
+  NoiseTexture() = default;
+  NoiseTexture(double width_um, double height_um, double cell_um, std::uint64_t seed, std::uint64_t salt);
+  double operator()(double x_um, double y_um) const;
+
+ private:
+  std::vector<float> values_;
+  int cols_ = 0, rows_ = 0;
+  double inv_cell_ = 1.0;
+};
+
 enum class Region : std::uint8_t { kSkin = 0, kRing = 1, kHead = 2, kPillar = 3 };
 
 struct SurfacePoint {
@@ -51,9 +65,12 @@ class SurfaceModel {
   // Pillar centres in object micrometres (calibration target), row-major.
   const std::vector<std::pair<double, double>>& pillar_centres_um() const { return pillar_centres_; }
   double pillar_radius_um() const { return pillar_radius_; }
+  // Index into pillar_centres_um() of the pillar nearest (x, y); -1 without pillars.
+  int NearestPillar(double x_um, double y_um) const;
 
  private:
   double Roughness(double x_um, double y_um) const;
+  NoiseTexture rough_coarse_, rough_fine_;
   void SkinAt(double x_um, double y_um, double& z, double& dzdx, double& dzdy) const;
 
   Scene scene_;

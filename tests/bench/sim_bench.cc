@@ -9,13 +9,16 @@
 
 namespace {
 
+const int kDefaultThreads = cv::getNumThreads();
+
 void BM_RenderColourFrame(benchmark::State& state, const std::string& preset, int threads) {
-  cv::setNumThreads(threads);
+  cv::setNumThreads(threads > 0 ? threads : kDefaultThreads);
+  state.counters["threads"] = cv::getNumThreads();
   const rivet::sim::Scene scene = rivet::sim::PresetScene(preset);
   for (auto _ : state) {
     benchmark::DoNotOptimize(rivet::sim::Render(scene).colour.data);
   }
-  cv::setNumThreads(-1);
+  cv::setNumThreads(kDefaultThreads);
 }
 
 BENCHMARK_CAPTURE(BM_RenderColourFrame, nominal_all_cores, std::string("nominal"), -1)->Unit(benchmark::kMillisecond);
