@@ -4,5 +4,5 @@ rivet_add_library(rivet_client
   DEPS rivet_proto)
 
 rivet_add_executable(rivetctl
-  SRCS main.cc server_commands.cc
-  DEPS rivet_client rivet_core CLI11::CLI11)
+  SRCS main.cc server_commands.cc simulate_command.cc
+  DEPS rivet_client rivet_core rivet_sim rivet_core_image CLI11::CLI11)

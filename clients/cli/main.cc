@@ -6,6 +6,7 @@
 
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
+#include "clients/cli/simulate_command.h"
 #include "core/util/error.h"
 
 int main(int argc, char** argv) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   rivet::client::AddConnectionOptions(app, connection);
   int exit_code = rivet::client::kExitOk;
   rivet::client::AddServerCommands(app, connection, exit_code);
+  rivet::client::AddSimulateCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

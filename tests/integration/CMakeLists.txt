@@ -7,3 +7,9 @@ rivet_add_test(integration_rivetd_test
   DEPS rivet_integration_support
   LABELS integration)
 add_dependencies(integration_rivetd_test rivetd rivetctl)
+
+rivet_add_test(integration_simulate_test
+  SRCS simulate_command_test.cc
+  DEPS rivet_integration_support nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(integration_simulate_test rivetctl)
