@@ -6,7 +6,7 @@ rivet_add_library(rivet_core_util
 
 rivet_add_library(rivet_core_image
   SRCS image/frame.cc
-  DEPS rivet_core_util rivet_opencv)
+  DEPS rivet_core_util rivet_opencv nlohmann_json::nlohmann_json)
 
 # Everything the measurement core offers, as one target for the server and the clients.
 add_library(rivet_core INTERFACE)
@@ -16,3 +16,8 @@ add_subdirectory(sim)
 
 rivet_add_test(core_util_test SRCS util/sha256_test.cc DEPS rivet_core_util)
 rivet_add_test(core_image_test SRCS image/frame_test.cc DEPS rivet_core_image)
+
+rivet_add_library(rivet_core_calibration
+  SRCS calibration/calibration.cc calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc
+  DEPS rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(rivet_core INTERFACE rivet_core_calibration)

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "clients/cli/calibrate_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   int exit_code = rivet::client::kExitOk;
   rivet::client::AddServerCommands(app, connection, exit_code);
   rivet::client::AddSimulateCommand(app, exit_code);
+  rivet::client::AddCalibrateCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -54,7 +54,7 @@ json ProjectorToJson(const ProjectorTruth& p) {
 
 void ReadRgb(JsonObjectReader& reader, const char* key, double (&rgb)[3]) {
   if (!reader.Has(key)) {
-    reader.Child(key);  // marks it seen
+    reader.Skip(key);
     return;
   }
   std::vector<double> values;

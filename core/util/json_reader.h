@@ -54,6 +54,9 @@ class JsonObjectReader {
     return JsonObjectReader(it == json_.end() ? kEmpty : *it, path_ + "." + key);
   }
 
+  // Marks a key as known without reading it (the caller reads it another way).
+  void Skip(const char* key) { seen_.insert(key); }
+
   // Throws for keys that were never asked for.
   void Finish() const {
     for (const auto& [key, value] : json_.items()) {

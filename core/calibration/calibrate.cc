@@ -1,0 +1,260 @@
+#include "core/calibration/calibrate.h"
+
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+
+#include "core/calibration/lattice.h"
+#include "core/calibration/pillars.h"
+#include "core/util/error.h"
+#include "core/util/sha256.h"
+
+namespace rivet::core {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegToRad = kPi / 180.0;
+
+ColourFrame DecodeNamed(std::span<const std::uint8_t> png, const FrameFormat& format, const std::string& name) {
+  try {
+    return DecodeFrame(png, format);
+  } catch (const InvalidInputError& error) {
+    throw InvalidInputError(name + ": " + error.what());
+  }
+}
+
+std::string NowRfc3339() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+Estimate MeanAndSpread(double full, const std::vector<double>& parts) {
+  // Conservative standard uncertainty: the spread of the quadrant estimates over sqrt(n).
+  double mean = 0.0;
+  for (const double x : parts) mean += x / static_cast<double>(parts.size());
+  double sum_sq = 0.0;
+  for (const double x : parts) sum_sq += (x - mean) * (x - mean);
+  const double n = static_cast<double>(parts.size());
+  return {full, std::sqrt(sum_sq / (n - 1.0) / n)};
+}
+
+cv::Size LatticeCell(const LineFamilies& families) {
+  // A box of one period along u for family a and along v for family b nulls both patterns.
+  return {std::max(3, static_cast<int>(std::lround(1.0 / std::abs(families.k_a.x())))),
+          std::max(3, static_cast<int>(std::lround(1.0 / std::abs(families.k_b.y()))))};
+}
+
+// The cross pattern: where the binarised flat frame is reliably bright around crossings.
+CrossPattern EstimateCrossPattern(const cv::Mat1f& channel, double threshold, const LineFamilies& families) {
+  Eigen::Vector2d lattice_a, lattice_b, origin;
+  LatticeFromFamilies(families, lattice_a, lattice_b, origin);
+  CrossPattern pattern;
+  pattern.half_width_px = std::max(2, static_cast<int>(0.4 * std::min(std::abs(lattice_a.x()) + std::abs(lattice_b.x()),
+                                                                       std::max(std::abs(lattice_a.x()), std::abs(lattice_b.x())))));
+  pattern.half_height_px = std::max(2, static_cast<int>(0.4 * std::max(std::abs(lattice_a.y()), std::abs(lattice_b.y()))));
+  const int width = 2 * pattern.half_width_px + 1, height = 2 * pattern.half_height_px + 1;
+  cv::Mat1d sum = cv::Mat1d::zeros(height, width);
+  int patches = 0;
+  const cv::Rect inner(families.window.x + width, families.window.y + height, families.window.width - 2 * width,
+                       families.window.height - 2 * height);
+  const int reach = static_cast<int>(std::max(families.window.width, families.window.height) /
+                                     std::min(lattice_a.norm(), lattice_b.norm())) + 2;
+  for (int i = -reach; i <= reach; ++i) {
+    for (int j = -reach; j <= reach; ++j) {
+      const Eigen::Vector2d x = origin + i * lattice_a + j * lattice_b;
+      const int u = static_cast<int>(std::floor(x.x())), v = static_cast<int>(std::floor(x.y()));
+      if (!inner.contains(cv::Point(u, v))) continue;
+      for (int dv = -pattern.half_height_px; dv <= pattern.half_height_px; ++dv)
+        for (int du = -pattern.half_width_px; du <= pattern.half_width_px; ++du)
+          sum(dv + pattern.half_height_px, du + pattern.half_width_px) += channel(v + dv, u + du) > threshold ? 1.0 : 0.0;
+      ++patches;
+    }
+  }
+  for (int r = 0; r < height; ++r) {
+    std::string row;
+    for (int c = 0; c < width; ++c) row.push_back(patches > 0 && sum(r, c) / patches >= 0.9 ? '1' : '0');
+    pattern.rows.push_back(row);
+  }
+  return pattern;
+}
+
+struct FlatGrid {
+  LineFamilies families;
+  GridAngles angles;
+  std::vector<GridAngles> quadrant_angles;
+  std::vector<double> quadrant_period_a, quadrant_period_b;
+};
+
+FlatGrid AnalyseFlatGrid(const cv::Mat1f& channel, double phi_hint_deg, const std::string& what) {
+  FlatGrid grid;
+  const cv::Rect window = GridWindow(channel, 30.0, what);
+  grid.families = EstimateLineFamilies(channel, window, phi_hint_deg, what);
+  grid.angles = AnglesFromFamilies(grid.families, phi_hint_deg);
+  const int half_w = window.width / 2, half_h = window.height / 2;
+  for (int q = 0; q < 4; ++q) {
+    const cv::Rect quadrant(window.x + (q % 2) * half_w, window.y + (q / 2) * half_h, half_w, half_h);
+    const LineFamilies part = RefineLineFamilies(channel, quadrant, grid.families);
+    grid.quadrant_angles.push_back(AnglesFromFamilies(part, phi_hint_deg));
+    Eigen::Vector2d a, b, o;
+    LatticeFromFamilies(part, a, b, o);
+    grid.quadrant_period_a.push_back(a.norm());
+    grid.quadrant_period_b.push_back(b.norm());
+  }
+  return grid;
+}
+
+ProjectorCalibration DescribeProjector(const std::string& name, int channel_index, const FlatGrid& grid,
+                                       const cv::Mat1f& corrected, const cv::Mat1f& raw_channel,
+                                       double pixel_pitch_um) {
+  ProjectorCalibration p;
+  p.name = name;
+  p.channel = channel_index;
+  std::vector<double> theta, phi, beta;
+  for (const GridAngles& angles : grid.quadrant_angles) {
+    theta.push_back(angles.theta_deg);
+    phi.push_back(angles.phi_deg);
+    beta.push_back(angles.beta_deg);
+  }
+  p.theta_deg = MeanAndSpread(grid.angles.theta_deg, theta);
+  p.phi_deg = MeanAndSpread(grid.angles.phi_deg, phi);
+  p.beta_deg = MeanAndSpread(grid.angles.beta_deg, beta);
+  Eigen::Vector2d a, b, origin;
+  LatticeFromFamilies(grid.families, a, b, origin);
+  p.lattice_a_px = {a.x(), a.y()};
+  p.lattice_b_px = {b.x(), b.y()};
+  p.origin_px = {origin.x(), origin.y()};
+  p.period_a_px = MeanAndSpread(a.norm(), grid.quadrant_period_a);
+  p.period_b_px = MeanAndSpread(b.norm(), grid.quadrant_period_b);
+  const double period_um = pixel_pitch_um / grid.angles.pitch_over_period;
+  p.period_um = {period_um, -1.0};
+  LineWidthsPx(corrected, grid.families, p.line_width_a_px, p.line_width_b_px);
+  p.line_width_a_um = {p.line_width_a_px * grid.families.k_a.norm() * period_um, -1.0};
+  p.line_width_b_um = {p.line_width_b_px * grid.families.k_b.norm() * period_um, -1.0};
+  p.threshold = PaperThreshold(raw_channel);
+  p.cross_pattern = EstimateCrossPattern(raw_channel, p.threshold, grid.families);
+  return p;
+}
+
+// Signed amplitude ratio of `channel` to `reference` at both of a grid's fundamentals.
+double LeakRatio(const cv::Mat1f& channel, const cv::Mat1f& reference, const LineFamilies& families) {
+  double numerator = 0.0, denominator = 0.0;
+  for (const Eigen::Vector2d& k : {families.k_a, families.k_b}) {
+    const std::complex<double> x = WindowedDft(channel, families.window, k);
+    const std::complex<double> r = WindowedDft(reference, families.window, k);
+    numerator += (x * std::conj(r)).real();
+    denominator += std::norm(r);
+  }
+  return numerator / denominator;
+}
+
+// Slope of `channel` against `reference` over the pixels of `mask` (least squares with offset).
+Estimate Slope(const cv::Mat1f& channel, const cv::Mat1f& reference, const cv::Mat1b& mask) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  for (int v = 0; v < mask.rows; ++v) {
+    for (int u = 0; u < mask.cols; ++u) {
+      if (!mask(v, u)) continue;
+      const double x = reference(v, u), y = channel(v, u);
+      n += 1;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      sxy += x * y;
+      syy += y * y;
+    }
+  }
+  const double var_x = sxx - sx * sx / n;
+  if (n < 100 || var_x <= 0) return {};
+  const double slope = (sxy - sx * sy / n) / var_x;
+  const double residual = std::max(0.0, (syy - sy * sy / n) - slope * (sxy - sx * sy / n));
+  return {slope, std::sqrt(residual / (n - 2) / var_x)};
+}
+
+}  // namespace
+
+std::string CalibrationOptions::Check() const {
+  if (device_id.empty()) return "device id must not be empty";
+  if (!(nominal_pixel_pitch_um > 0.0)) return "nominal pixel pitch must be > 0";
+  if (!(nominal_theta_deg > 10.0 && nominal_theta_deg < 80.0)) return "nominal theta must be within (10, 80) deg";
+  return frame_format.Check();
+}
+
+Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const std::uint8_t> flat_png,
+                      const TargetSpec& target, const CalibrationOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("calibration options: " + problem);
+  if (const std::string problem = target.Check(); !problem.empty()) throw InvalidInputError("target spec: " + problem);
+  const ColourFrame flat = DecodeNamed(flat_png, options.frame_format, "flat frame");
+  const ColourFrame pillars = DecodeNamed(pillars_png, options.frame_format, "pillar frame");
+
+  // Flat frame: blue first (its fundamental is clean of red), then red corrected for blue's leak.
+  const FlatGrid blue_grid = AnalyseFlatGrid(flat.blue, options.nominal_blue_phi_deg, "blue channel of the flat frame");
+  const double red_from_blue = LeakRatio(flat.red, flat.blue, blue_grid.families);
+  const double green_from_blue = LeakRatio(flat.green, flat.blue, blue_grid.families);
+  const cv::Mat1f flat_red = flat.red - red_from_blue * flat.blue;
+  const FlatGrid red_grid = AnalyseFlatGrid(flat_red, options.nominal_red_phi_deg, "red channel of the flat frame");
+
+  // Pillar frame: pixel pitch from the shadow lattices, then the shadow angles.
+  const cv::Mat1f pillars_red = pillars.red - red_from_blue * pillars.blue;
+  const double pitch_guess_px = target.pillar_pitch_um / options.nominal_pixel_pitch_um;
+  const double shadow_area_guess = (target.pillar_diameter_um / options.nominal_pixel_pitch_um) *
+                                   (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
+                                    options.nominal_pixel_pitch_um);
+  PillarChannelResult red_pillars = AnalysePillarChannel(pillars_red, flat_red, LatticeCell(red_grid.families), pitch_guess_px,
+                                                         shadow_area_guess, "red channel");
+  PillarChannelResult blue_pillars = AnalysePillarChannel(pillars.blue, flat.blue, LatticeCell(blue_grid.families), pitch_guess_px,
+                                                          shadow_area_guess, "blue channel");
+  const int expected = target.rows * target.cols;
+  // The red grid is narrower than the target: its outer pillars cast their shadows in blue only.
+  const int seen = PillarsSeenInEither(red_pillars, blue_pillars);
+  if (seen != expected) {
+    throw InvalidInputError("pillars not found: the target spec has " + std::to_string(target.rows) + " x " +
+                            std::to_string(target.cols) + " = " + std::to_string(expected) +
+                            " pillars, but the pillar frame shows " + std::to_string(seen) + " (" +
+                            std::to_string(red_pillars.lattice_points) + " shadows in red, " +
+                            std::to_string(blue_pillars.lattice_points) +
+                            " in blue); check the target spec and that the whole target is in the grids");
+  }
+  // Inverse-variance weighted pitch over both channels.
+  double weight_sum = 0.0, pitch_sum = 0.0;
+  for (const PillarChannelResult* result : {&red_pillars, &blue_pillars}) {
+    const double p = target.pillar_pitch_um / result->pitch_px;
+    const double u = std::max(1e-9, p * result->pitch_px_uncertainty / result->pitch_px);
+    weight_sum += 1.0 / (u * u);
+    pitch_sum += p / (u * u);
+  }
+  Calibration calibration;
+  calibration.pixel_pitch_um = {pitch_sum / weight_sum, std::sqrt(1.0 / weight_sum)};
+  const double pixel_pitch = calibration.pixel_pitch_um.value;
+  ShadowAngles(red_pillars, target, pixel_pitch, options.nominal_red_phi_deg);
+  ShadowAngles(blue_pillars, target, pixel_pitch, options.nominal_blue_phi_deg);
+
+  calibration.device_id = options.device_id;
+  calibration.created_at = NowRfc3339();
+  calibration.software_version = options.software_version;
+  calibration.width_px = flat.width_px();
+  calibration.height_px = flat.height_px();
+  calibration.red = DescribeProjector("red", 0, red_grid, flat_red, flat.red, pixel_pitch);
+  calibration.blue = DescribeProjector("blue", 2, blue_grid, flat.blue, flat.blue, pixel_pitch);
+  for (auto [projector, pillar] : {std::pair{&calibration.red, &red_pillars}, std::pair{&calibration.blue, &blue_pillars}}) {
+    projector->shadow_theta_deg = pillar->theta_deg;
+    projector->shadow_phi_deg = pillar->phi_deg;
+    projector->shadows_found = pillar->lattice_points;
+  }
+  // Crosstalk. Blue LED: from the flat frame. Red LED: in the blue shadows of the pillar frame.
+  calibration.blue_led_rgb = {Estimate{red_from_blue, -1.0}, Estimate{green_from_blue, -1.0}, Estimate{1.0, 0.0}};
+  cv::Mat1b blue_shadow = blue_pillars.weight > 0.9f;
+  calibration.red_led_rgb = {Estimate{1.0, 0.0}, Slope(pillars.green, pillars.red, blue_shadow),
+                             Slope(pillars.blue, pillars.red, blue_shadow)};
+  calibration.target = target;
+  calibration.pillars_sha256 = Sha256Hex(pillars_png);
+  calibration.flat_sha256 = Sha256Hex(flat_png);
+  return calibration;
+}
+
+}  // namespace rivet::core

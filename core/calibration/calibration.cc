@@ -1,0 +1,236 @@
+#include "core/calibration/calibration.h"
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/util/error.h"
+#include "core/util/json_reader.h"
+
+namespace rivet::core {
+namespace {
+
+using nlohmann::json;
+
+json EstimateToJson(const Estimate& estimate) {
+  json j = {{"value", estimate.value}};
+  if (estimate.uncertainty >= 0.0) j["uncertainty"] = estimate.uncertainty;
+  return j;
+}
+
+Estimate ReadEstimate(JsonObjectReader reader) {
+  Estimate estimate;
+  if (!reader.Has("value")) throw InvalidInputError(reader.path() + ".value is missing");
+  reader.Read("value", estimate.value);
+  reader.Read("uncertainty", estimate.uncertainty);
+  reader.Finish();
+  return estimate;
+}
+
+template <typename T>
+void Require(JsonObjectReader& reader, const char* key, T& value) {
+  if (!reader.Has(key)) throw InvalidInputError(reader.path() + "." + key + " is missing");
+  reader.Read(key, value);
+}
+
+json ProjectorToJson(const ProjectorCalibration& p) {
+  return {{"name", p.name},
+          {"channel", p.channel},
+          {"thetaDeg", EstimateToJson(p.theta_deg)},
+          {"phiDeg", EstimateToJson(p.phi_deg)},
+          {"betaDeg", EstimateToJson(p.beta_deg)},
+          {"latticeAPx", p.lattice_a_px},
+          {"latticeBPx", p.lattice_b_px},
+          {"periodAPx", EstimateToJson(p.period_a_px)},
+          {"periodBPx", EstimateToJson(p.period_b_px)},
+          {"originPx", p.origin_px},
+          {"periodUm", EstimateToJson(p.period_um)},
+          {"lineWidthAUm", EstimateToJson(p.line_width_a_um)},
+          {"lineWidthBUm", EstimateToJson(p.line_width_b_um)},
+          {"lineWidthAPx", p.line_width_a_px},
+          {"lineWidthBPx", p.line_width_b_px},
+          {"threshold", p.threshold},
+          {"crossPattern",
+           {{"halfWidthPx", p.cross_pattern.half_width_px},
+            {"halfHeightPx", p.cross_pattern.half_height_px},
+            {"rows", p.cross_pattern.rows}}},
+          {"shadowThetaDeg", EstimateToJson(p.shadow_theta_deg)},
+          {"shadowPhiDeg", EstimateToJson(p.shadow_phi_deg)},
+          {"shadowsFound", p.shadows_found}};
+}
+
+ProjectorCalibration ReadProjector(JsonObjectReader reader) {
+  ProjectorCalibration p;
+  Require(reader, "name", p.name);
+  Require(reader, "channel", p.channel);
+  p.theta_deg = ReadEstimate(reader.Child("thetaDeg"));
+  p.phi_deg = ReadEstimate(reader.Child("phiDeg"));
+  p.beta_deg = ReadEstimate(reader.Child("betaDeg"));
+  Require(reader, "latticeAPx", p.lattice_a_px);
+  Require(reader, "latticeBPx", p.lattice_b_px);
+  p.period_a_px = ReadEstimate(reader.Child("periodAPx"));
+  p.period_b_px = ReadEstimate(reader.Child("periodBPx"));
+  Require(reader, "originPx", p.origin_px);
+  p.period_um = ReadEstimate(reader.Child("periodUm"));
+  p.line_width_a_um = ReadEstimate(reader.Child("lineWidthAUm"));
+  p.line_width_b_um = ReadEstimate(reader.Child("lineWidthBUm"));
+  Require(reader, "lineWidthAPx", p.line_width_a_px);
+  Require(reader, "lineWidthBPx", p.line_width_b_px);
+  Require(reader, "threshold", p.threshold);
+  JsonObjectReader pattern = reader.Child("crossPattern");
+  Require(pattern, "halfWidthPx", p.cross_pattern.half_width_px);
+  Require(pattern, "halfHeightPx", p.cross_pattern.half_height_px);
+  Require(pattern, "rows", p.cross_pattern.rows);
+  pattern.Finish();
+  const auto& cp = p.cross_pattern;
+  if (cp.half_width_px < 1 || cp.half_height_px < 1 ||
+      cp.rows.size() != static_cast<std::size_t>(2 * cp.half_height_px + 1)) {
+    throw InvalidInputError(reader.path() + ".crossPattern must have 2 halfHeightPx + 1 rows");
+  }
+  for (const std::string& row : cp.rows) {
+    if (row.size() != static_cast<std::size_t>(2 * cp.half_width_px + 1) ||
+        row.find_first_not_of("01") != std::string::npos) {
+      throw InvalidInputError(reader.path() + ".crossPattern rows must be 2 halfWidthPx + 1 characters of 0 or 1");
+    }
+  }
+  p.shadow_theta_deg = ReadEstimate(reader.Child("shadowThetaDeg"));
+  p.shadow_phi_deg = ReadEstimate(reader.Child("shadowPhiDeg"));
+  reader.Read("shadowsFound", p.shadows_found);
+  reader.Finish();
+  if (p.channel < 0 || p.channel > 2) throw InvalidInputError(reader.path() + ".channel must be 0, 1 or 2");
+  return p;
+}
+
+json RgbToJson(const std::array<Estimate, 3>& rgb) {
+  return json::array({EstimateToJson(rgb[0]), EstimateToJson(rgb[1]), EstimateToJson(rgb[2])});
+}
+
+std::array<Estimate, 3> ReadRgb(const json& j, const std::string& path) {
+  if (!j.is_array() || j.size() != 3) throw InvalidInputError(path + " must be an array of 3 estimates (R, G, B)");
+  std::array<Estimate, 3> rgb;
+  for (std::size_t c = 0; c < 3; ++c) rgb[c] = ReadEstimate(JsonObjectReader(j[c], path + "[" + std::to_string(c) + "]"));
+  return rgb;
+}
+
+}  // namespace
+
+std::string TargetSpec::Check() const {
+  if (!(pillar_pitch_um > 0.0)) return "pillarPitchUm must be > 0";
+  if (!(pillar_height_um > 0.0)) return "pillarHeightUm must be > 0";
+  if (!(pillar_diameter_um > 0.0 && pillar_diameter_um < pillar_pitch_um)) {
+    return "pillarDiameterUm must be > 0 and smaller than pillarPitchUm";
+  }
+  if (rows < 2 || cols < 2 || rows > 50 || cols > 50) return "rows and cols must be between 2 and 50";
+  return {};
+}
+
+TargetSpec TargetSpecFromJson(const json& j) {
+  TargetSpec spec;
+  JsonObjectReader reader(j, "target");
+  Require(reader, "pillarPitchUm", spec.pillar_pitch_um);
+  Require(reader, "pillarHeightUm", spec.pillar_height_um);
+  Require(reader, "pillarDiameterUm", spec.pillar_diameter_um);
+  Require(reader, "rows", spec.rows);
+  Require(reader, "cols", spec.cols);
+  reader.Finish();
+  if (const std::string problem = spec.Check(); !problem.empty()) throw InvalidInputError("target spec: " + problem);
+  return spec;
+}
+
+json TargetSpecToJson(const TargetSpec& spec) {
+  return {{"pillarPitchUm", spec.pillar_pitch_um},
+          {"pillarHeightUm", spec.pillar_height_um},
+          {"pillarDiameterUm", spec.pillar_diameter_um},
+          {"rows", spec.rows},
+          {"cols", spec.cols}};
+}
+
+namespace {
+json ParseFile(const std::string& path, const char* what) {
+  std::ifstream in(path);
+  if (!in) throw InvalidInputError(std::string("cannot open ") + what + " file '" + path + "'");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& error) {
+    throw InvalidInputError(std::string(what) + " file '" + path + "' is not valid JSON: " + error.what());
+  }
+}
+}  // namespace
+
+TargetSpec LoadTargetSpec(const std::string& path) {
+  try {
+    return TargetSpecFromJson(ParseFile(path, "target spec"));
+  } catch (const InvalidInputError& error) {
+    throw InvalidInputError(std::string(error.what()) + " (in '" + path + "')");
+  }
+}
+
+int CrossPattern::ones() const {
+  int count = 0;
+  for (const std::string& row : rows) count += static_cast<int>(std::count(row.begin(), row.end(), '1'));
+  return count;
+}
+
+json CalibrationToJson(const Calibration& c) {
+  return {{"schemaVersion", c.schema_version},
+          {"deviceId", c.device_id},
+          {"createdAt", c.created_at},
+          {"softwareVersion", c.software_version},
+          {"widthPx", c.width_px},
+          {"heightPx", c.height_px},
+          {"pixelPitchUm", EstimateToJson(c.pixel_pitch_um)},
+          {"red", ProjectorToJson(c.red)},
+          {"blue", ProjectorToJson(c.blue)},
+          {"redLedRgb", RgbToJson(c.red_led_rgb)},
+          {"blueLedRgb", RgbToJson(c.blue_led_rgb)},
+          {"target", TargetSpecToJson(c.target)},
+          {"sourceImages", {{"pillarsSha256", c.pillars_sha256}, {"flatSha256", c.flat_sha256}}}};
+}
+
+Calibration CalibrationFromJson(const json& j) {
+  Calibration c;
+  JsonObjectReader reader(j, "calibration");
+  Require(reader, "schemaVersion", c.schema_version);
+  if (c.schema_version != kCalibrationSchemaVersion) {
+    throw InvalidInputError("calibration schemaVersion " + std::to_string(c.schema_version) +
+                            " is not supported (this software reads version " +
+                            std::to_string(kCalibrationSchemaVersion) + ")");
+  }
+  Require(reader, "deviceId", c.device_id);
+  Require(reader, "createdAt", c.created_at);
+  reader.Read("softwareVersion", c.software_version);
+  Require(reader, "widthPx", c.width_px);
+  Require(reader, "heightPx", c.height_px);
+  c.pixel_pitch_um = ReadEstimate(reader.Child("pixelPitchUm"));
+  c.red = ReadProjector(reader.Child("red"));
+  c.blue = ReadProjector(reader.Child("blue"));
+  reader.Skip("redLedRgb");
+  reader.Skip("blueLedRgb");
+  if (!j.contains("redLedRgb") || !j.contains("blueLedRgb")) {
+    throw InvalidInputError("calibration.redLedRgb and calibration.blueLedRgb are required");
+  }
+  c.red_led_rgb = ReadRgb(j["redLedRgb"], "calibration.redLedRgb");
+  c.blue_led_rgb = ReadRgb(j["blueLedRgb"], "calibration.blueLedRgb");
+  if (!j.contains("target")) throw InvalidInputError("calibration.target is missing");
+  reader.Skip("target");
+  c.target = TargetSpecFromJson(j["target"]);
+  JsonObjectReader sources = reader.Child("sourceImages");
+  Require(sources, "pillarsSha256", c.pillars_sha256);
+  Require(sources, "flatSha256", c.flat_sha256);
+  sources.Finish();
+  reader.Finish();
+  if (!(c.pixel_pitch_um.value > 0.0) || c.width_px < 64 || c.height_px < 64) {
+    throw InvalidInputError("calibration pixelPitchUm must be > 0 and widthPx, heightPx at least 64");
+  }
+  return c;
+}
+
+Calibration LoadCalibration(const std::string& path) {
+  try {
+    return CalibrationFromJson(ParseFile(path, "calibration"));
+  } catch (const InvalidInputError& error) {
+    throw InvalidInputError(std::string(error.what()) + " (in '" + path + "')");
+  }
+}
+
+}  // namespace rivet::core
