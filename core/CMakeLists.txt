@@ -21,3 +21,4 @@ rivet_add_library(rivet_core_calibration
   SRCS calibration/calibration.cc calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc
   DEPS rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_link_libraries(rivet_core INTERFACE rivet_core_calibration)
+rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS rivet_core_calibration rivet_sim)

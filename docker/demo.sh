@@ -8,7 +8,7 @@ out=${DEMO_OUT:-out/demo}
 port=${DEMO_PORT:-50561}
 address="127.0.0.1:$port"
 rm -rf "$out"
-mkdir -p "$out"
+mkdir -p "$out/frames"
 
 step() { printf '\n== %s\n' "$*"; }
 
@@ -22,6 +22,19 @@ for _ in $(seq 1 100); do
 done
 "$bin/rivetctl" --address "$address" health
 "$bin/rivetctl" --address "$address" info
+
+step "simulating the calibration frames of a measuring head (pillar target and flat plate)"
+"$bin/rivetctl" simulate --calibration-set preset:default -o "$out/calibration-set"
+
+step "calibrating the head offline from those frames"
+"$bin/rivetctl" calibrate --pillars "$out/calibration-set/pillars.png" --flat "$out/calibration-set/flat.png" \
+  --target "$out/calibration-set/target.json" --device-id SIM-0001 -o "$out/calibration.json"
+
+step "simulating rivet frames with their ground truth"
+for preset in nominal proud_150 sunk_60 tilted_head; do
+  "$bin/rivetctl" simulate --scene "preset:$preset" -o "$out/frames/$preset.png" --truth "$out/frames/$preset.truth.json"
+done
+echo "(measuring these frames and storing the results comes with the measurement pipeline and the service)"
 
 step "stopping rivetd"
 kill -TERM "$server_pid"

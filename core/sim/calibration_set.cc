@@ -22,6 +22,7 @@ CalibrationSetSpec CalibrationSetFromJson(const nlohmann::json& json) {
   nlohmann::json scene_json = nlohmann::json::object();
   for (const auto& [key, value] : json.items()) {
     if (key == "target") {
+      if (!value.is_object()) throw core::InvalidInputError("calibration set: target must be a JSON object");
       scene_json["pillars"] = value;
     } else if (key == "name" || key == "seed" || key == "device" || key == "appearance" || key == "sensor") {
       scene_json[key] = value;

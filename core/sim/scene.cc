@@ -127,7 +127,6 @@ std::string Scene::Check() const {
            Range("pillars.rows", pillars.rows, 1, 50),
            Range("pillars.cols", pillars.cols, 1, 50),
            Range("pillars.pitch_um", pillars.pitch_um, 100.0, 20000.0),
-           Range("pillars.height_um", pillars.height_um, 1.0, 2000.0),
            Range("pillars.diameter_um", pillars.diameter_um, 10.0, 0.9 * pillars.pitch_um),
            Range("appearance.glitter_density", appearance.glitter_density, 0.0, 0.5),
            Range("appearance.dust_count", appearance.dust_count, 0, 500),
@@ -137,6 +136,24 @@ std::string Scene::Check() const {
            Range("sensor.full_well_e", sensor.full_well_e, 0.0, 1e7),
            Range("sensor.read_noise_dn", sensor.read_noise_dn, 0.0, 100.0),
            Range("tolerance_um", tolerance_um, 1.0, 1000.0),
+           Range("appearance.paint_albedo", appearance.paint_albedo, 0.0, 2.0),
+           Range("appearance.raw_albedo", appearance.raw_albedo, 0.0, 2.0),
+           Range("appearance.head_albedo", appearance.head_albedo, 0.0, 2.0),
+           Range("appearance.ring_albedo", appearance.ring_albedo, 0.0, 2.0),
+           Range("appearance.raw_speckle_sigma", appearance.raw_speckle_sigma, 0.0, 2.0),
+           Range("appearance.glitter_gain", appearance.glitter_gain, 1.0, 100.0),
+           Range("appearance.brushed_contrast", appearance.brushed_contrast, 0.0, 1.0),
+           Range("appearance.dust_radius_px", appearance.dust_radius_px, 0.5, 100.0),
+           Range("sensor.ambient", sensor.ambient, 0.0, 1.0),
+           // The head and the target stay in the frame (half of 20.2 x 14.8 mm, nominal).
+           Range("rivet.centre_u_mm", rivet.centre_u_mm, -0.5e-3 * device.width_px * device.pixel_pitch_um,
+                 0.5e-3 * device.width_px * device.pixel_pitch_um),
+           Range("rivet.centre_v_mm", rivet.centre_v_mm, -0.5e-3 * device.height_px * device.pixel_pitch_um,
+                 0.5e-3 * device.height_px * device.pixel_pitch_um),
+           Range("pillars.offset_u_um", pillars.offset_u_um, -2000.0, 2000.0),
+           Range("pillars.offset_v_um", pillars.offset_v_um, -2000.0, 2000.0),
+           // Shadow rays are searched for the nearest pillars only: they must be shorter than the pitch.
+           Range("pillars.height_um", pillars.height_um, 1.0, 0.3 * pillars.pitch_um),
        }) {
     if (!problem.empty()) return problem;
   }

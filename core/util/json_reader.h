@@ -4,6 +4,8 @@
 // ("scene.rivet.height_um"), so that a typo in a file can never fall back to a default silently.
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <limits>
 #include <set>
 #include <string>
 
@@ -35,14 +37,27 @@ class JsonObjectReader {
         if (!it->is_number()) throw InvalidInputError("");
         if constexpr (std::is_integral_v<T>) {
           if (!it->is_number_integer() && !it->is_number_unsigned()) throw InvalidInputError("");
+          // An integer that does not fit T must not wrap around silently.
+          if (it->is_number_unsigned()) {
+            if (it->template get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<T>::max()))
+              throw InvalidInputError("");
+          } else {
+            const auto v = it->template get<std::int64_t>();
+            if constexpr (std::is_unsigned_v<T>) {
+              if (v < 0) throw InvalidInputError("");
+            } else if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+                       v > static_cast<std::int64_t>(std::numeric_limits<T>::max())) {
+              throw InvalidInputError("");
+            }
+          }
         }
       } else if constexpr (std::is_same_v<T, std::string>) {
         if (!it->is_string()) throw InvalidInputError("");
       }
       value = it->template get<T>();
     } catch (const std::exception&) {
-      throw InvalidInputError(path_ + "." + key + " has the wrong type (" + it->type_name() + ", value " +
-                              it->dump() + ")");
+      throw InvalidInputError(path_ + "." + key + " has the wrong type or is out of range (" + it->type_name() +
+                              ", value " + it->dump() + ")");
     }
   }
 
