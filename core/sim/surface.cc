@@ -181,9 +181,8 @@ SurfacePoint SurfaceModel::At(double x, double y) const {
   if (!pillar_centres_.empty()) {
     // Nearest lattice node in target coordinates.
     const double pitch = scene_.pillars.pitch_um;
-    const double dx = x - target_x_, dy = y - target_y_;
-    const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
-    const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+    double tu = 0.0, tv = 0.0;
+    TargetCoordinates(x, y, tu, tv);
     const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
     if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
       const double du = (tu - col) * pitch, dv = (tv - row) * pitch;
@@ -218,12 +217,17 @@ bool SurfaceModel::MayBeShadowed(double x, double y, double dx, double dy, doubl
   return false;
 }
 
-int SurfaceModel::NearestPillar(double x, double y) const {
-  if (pillar_centres_.empty()) return -1;
+void SurfaceModel::TargetCoordinates(double x, double y, double& tu, double& tv) const {
   const double pitch = scene_.pillars.pitch_um;
   const double dx = x - target_x_, dy = y - target_y_;
-  const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
-  const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+  tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
+  tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+}
+
+int SurfaceModel::NearestPillar(double x, double y) const {
+  if (pillar_centres_.empty()) return -1;
+  double tu = 0.0, tv = 0.0;
+  TargetCoordinates(x, y, tu, tv);
   const int col = std::clamp(static_cast<int>(std::floor(tu + 0.5)), 0, scene_.pillars.cols - 1);
   const int row = std::clamp(static_cast<int>(std::floor(tv + 0.5)), 0, scene_.pillars.rows - 1);
   return row * scene_.pillars.cols + col;
@@ -238,9 +242,8 @@ bool SurfaceModel::NearEdge(double x, double y, double margin) const {
   }
   if (!pillar_centres_.empty()) {
     const double pitch = scene_.pillars.pitch_um;
-    const double dx = x - target_x_, dy = y - target_y_;
-    const double tu = (target_cos_ * dx + target_sin_ * dy) / pitch + 0.5 * (scene_.pillars.cols - 1);
-    const double tv = (-target_sin_ * dx + target_cos_ * dy) / pitch + 0.5 * (scene_.pillars.rows - 1);
+    double tu = 0.0, tv = 0.0;
+    TargetCoordinates(x, y, tu, tv);
     const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
     if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
       const double rho = pitch * std::sqrt((tu - col) * (tu - col) + (tv - row) * (tv - row));

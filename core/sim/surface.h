@@ -70,6 +70,8 @@ class SurfaceModel {
 
  private:
   double Roughness(double x_um, double y_um) const;
+  // Object point in pillar-lattice units: (col, row) of the nearest pillar is the rounding.
+  void TargetCoordinates(double x_um, double y_um, double& tu, double& tv) const;
   NoiseTexture rough_coarse_, rough_fine_;
   void SkinAt(double x_um, double y_um, double& z, double& dzdx, double& dzdy) const;
 
