@@ -205,10 +205,13 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   const double shadow_area_guess = (target.pillar_diameter_um / options.nominal_pixel_pitch_um) *
                                    (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
                                     options.nominal_pixel_pitch_um);
-  PillarChannelResult red_pillars = AnalysePillarChannel(pillars_red, flat_red, LatticeCell(red_grid.families), pitch_guess_px,
-                                                         shadow_area_guess, "red channel");
-  PillarChannelResult blue_pillars = AnalysePillarChannel(pillars.blue, flat.blue, LatticeCell(blue_grid.families), pitch_guess_px,
-                                                          shadow_area_guess, "blue channel");
+  const double radius_guess_px = 0.5 * target.pillar_diameter_um / options.nominal_pixel_pitch_um;
+  PillarChannelResult red_pillars =
+      AnalysePillarChannel(pillars_red, flat_red, red_grid.families, LatticeCell(red_grid.families), pitch_guess_px,
+                           radius_guess_px, shadow_area_guess, options.nominal_red_phi_deg, "red channel");
+  PillarChannelResult blue_pillars =
+      AnalysePillarChannel(pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families), pitch_guess_px,
+                           radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
   const int expected = target.rows * target.cols;
   // The red grid is narrower than the target: its outer pillars cast their shadows in blue only.
   const int seen = PillarsSeenInEither(red_pillars, blue_pillars);

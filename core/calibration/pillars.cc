@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 
+#include "core/calibration/lattice.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
@@ -34,11 +35,88 @@ cv::Mat1f CellMean(const cv::Mat1f& channel, const cv::Size& cell_px, double& li
   return mean;
 }
 
+
+// The pillar under a shadow, from the shadow's ends along the lines that run along the
+// azimuth (family b): on those rows the grid is bright everywhere but in the shadow, so each
+// row's dark run has two sharp ends, unaffected by where the other lines fall. The end next to
+// the pillar lies on the pillar's rim, u = c_u - s sqrt(r^2 - (v - c_v)^2) (s = +1 when the
+// shadow runs towards -u), the far end on the same rim moved by the shadow vector d = -L az.
+// Fits (c_u, c_v, d_u, d_v) by Gauss-Newton; false when too few rows cross the shadow.
+bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, const cv::Rect& hole, double sign,
+                       double radius_px, Eigen::Vector4d& fit) {
+  struct End {
+    double v, near, far;
+  };
+  std::vector<End> ends;
+  const auto wrap = [](double t) { return t - std::floor(t + 0.5); };
+  const double centre_u = hole.x + 0.5 * hole.width;
+  const int margin = static_cast<int>(radius_px);
+  for (int v = hole.y - margin / 2; v < hole.y + hole.height + margin / 2; ++v) {
+    if (v < 0 || v >= channel.rows) continue;
+    // Only the core of a family-b line (within 8 % of a period of its centre: inside the line
+    // for both grids' widths, a quarter and a half of the period).
+    const double psi = wrap(families.k_b.dot(Eigen::Vector2d(centre_u, v + 0.5)) - families.phase_b);
+    if (std::abs(psi) > 0.08) continue;
+    const int u0 = std::max(0, hole.x - margin), u1 = std::min(channel.cols - 1, hole.x + hole.width + margin);
+    const float* row = channel.ptr<float>(v);
+    std::vector<float> values(row + u0, row + u1 + 1);
+    std::sort(values.begin(), values.end());
+    const double bright = values[static_cast<std::size_t>(0.9 * static_cast<double>(values.size() - 1))];
+    int darkest = hole.x;
+    for (int u = hole.x; u < hole.x + hole.width; ++u)
+      if (row[u] < row[darkest]) darkest = u;
+    const double dark = row[darkest];
+    if (bright - dark < 0.3 * bright) continue;  // this row does not cross the shadow
+    const double half = 0.5 * (bright + dark);
+    const auto crossing = [&](int direction) {
+      int u = darkest;
+      while (u + direction >= u0 && u + direction <= u1 && row[u + direction] < half) u += direction;
+      if (u + direction < u0 || u + direction > u1) return std::nan("");
+      const double inside = row[u], outside = row[u + direction];
+      return u + 0.5 + direction * (half - inside) / std::max(outside - inside, 1e-9);
+    };
+    const double left = crossing(-1), right = crossing(+1);
+    if (std::isnan(left) || std::isnan(right)) continue;
+    ends.push_back({v + 0.5, sign > 0 ? right : left, sign > 0 ? left : right});
+  }
+  if (ends.size() < 4) return false;
+  double mean_near = 0.0, mean_run = 0.0;
+  for (const End& e : ends) {
+    mean_near += e.near / static_cast<double>(ends.size());
+    mean_run += std::abs(e.far - e.near) / static_cast<double>(ends.size());
+  }
+  fit = Eigen::Vector4d(mean_near + sign * 0.8 * radius_px, hole.y + 0.5 * hole.height, -sign * mean_run, 0.0);
+  const auto rim = [&](double dy, double& h, double& dh) {
+    h = std::sqrt(std::max(radius_px * radius_px - dy * dy, 1.0));
+    dh = dy / h;  // d h / d (centre v)
+  };
+  for (int iteration = 0; iteration < 15; ++iteration) {
+    Eigen::MatrixXd jacobian(2 * ends.size(), 4);
+    Eigen::VectorXd residual(2 * ends.size());
+    for (std::size_t k = 0; k < ends.size(); ++k) {
+      double h = 0.0, dh = 0.0, h_far = 0.0, dh_far = 0.0;
+      rim(ends[k].v - fit(1), h, dh);
+      rim(ends[k].v - fit(1) - fit(3), h_far, dh_far);
+      residual(2 * k) = ends[k].near - (fit(0) - sign * h);
+      residual(2 * k + 1) = ends[k].far - (fit(0) + fit(2) - sign * h_far);
+      jacobian.row(2 * k) << 1.0, -sign * dh, 0.0, 0.0;
+      jacobian.row(2 * k + 1) << 1.0, -sign * dh_far, 1.0, -sign * dh_far;
+    }
+    const Eigen::Vector4d step = jacobian.colPivHouseholderQr().solve(residual);
+    fit += step;
+    fit(1) = std::clamp(fit(1), hole.y - radius_px, hole.y + hole.height + radius_px);
+    fit(3) = std::clamp(fit(3), -radius_px, radius_px);
+    if (step.norm() < 1e-4) break;
+  }
+  return true;
+}
+
 }  // namespace
 
 PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                         const cv::Size& cell_px, double pitch_guess_px,
-                                         double shadow_area_guess_px2, const std::string& what) {
+                                         const LineFamilies& families, const cv::Size& cell_px, double pitch_guess_px,
+                                         double radius_px, double shadow_area_guess_px2, double phi_hint_deg,
+                                         const std::string& what) {
   PillarChannelResult result;
   // Where the grid falls on the plate, from the flat frame (no pillars, so a mean is fine).
   double flat_lit_level = 0.0;
@@ -50,7 +128,6 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
   // The window must bridge the dark gap between family-b lines (at most 3/4 of a period here)
   // yet stay shorter than the shadow's width (the pillar diameter), or the shadow erodes away.
   const int window = static_cast<int>(std::ceil(0.8 * cell_px.height)) | 1;
-  result.erosion_px = window / 2;
   cv::Mat1f smoothed, lit;
   cv::GaussianBlur(channel, smoothed, cv::Size(0, 0), 1.0);
   cv::dilate(smoothed, lit, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, window)));
@@ -91,7 +168,6 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
     const double local_lit = ring.empty() ? lit_level : Median(ring);
     if (!(local_lit > 0.0)) continue;
     Eigen::Vector2d first = Eigen::Vector2d::Zero();
-    Eigen::Matrix2d second = Eigen::Matrix2d::Zero();
     for (int v = 0; v < box.height; ++v) {
       for (int u = 0; u < box.width; ++u) {
         const double w = std::clamp(1.0 - lit(box.y + v, box.x + u) / local_lit, 0.0, 1.0);
@@ -99,12 +175,22 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
         const Eigen::Vector2d x(box.x + u + 0.5, box.y + v + 0.5);
         shadow.weight_sum += w;
         first += w * x;
-        second += w * x * x.transpose();
       }
     }
     if (shadow.weight_sum < 0.1 * eroded_area_guess) continue;
     shadow.centroid_px = first / shadow.weight_sum;
-    shadow.covariance_px2 = second / shadow.weight_sum - shadow.centroid_px * shadow.centroid_px.transpose();
+    // The pillar itself, from the shadow's ends on the family-b rows; a shadow whose rows
+    // cannot be fitted is seen but not measured.
+    const cv::Rect hole(stats.at<int>(label, cv::CC_STAT_LEFT), stats.at<int>(label, cv::CC_STAT_TOP),
+                        stats.at<int>(label, cv::CC_STAT_WIDTH), stats.at<int>(label, cv::CC_STAT_HEIGHT));
+    Eigen::Vector4d pillar;
+    const double sign = std::cos(phi_hint_deg / kRadToDeg) >= 0.0 ? 1.0 : -1.0;
+    if (!FitPillarFromRows(channel, families, hole, sign, radius_px, pillar)) {
+      result.shadows.push_back(shadow);
+      continue;
+    }
+    shadow.centroid_px = pillar.head<2>();
+    shadow.vector_px = pillar.tail<2>();
     shadow.measurable = true;
     result.shadows.push_back(shadow);
   }
@@ -171,41 +257,44 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
       shadow.measurable = false;
     }
   }
-  // Similarity fit over the measurable shadows: c = o + i P + j R90 P, unknowns (o, P). A
-  // shadow disturbed by dust or a glint is dropped when its residual is far beyond the others'
-  // (3.5 robust sigmas), and the fit repeated.
+  // Similarity fit over the measurable shadows, c = o + i P + j R90 P, on the centroids'
+  // coordinate along the azimuth only: across it, how far the max window erodes the shadow
+  // depends on where the lines fall beside it (up to a line gap), along it it does not. The
+  // unknowns are o . azimuth and P; a shadow far off the others (3.5 robust sigmas) is dropped
+  // and the fit repeated.
+  const Eigen::Vector2d along(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
   std::vector<bool> used(result.shadows.size());
   for (std::size_t s = 0; s < result.shadows.size(); ++s) used[s] = result.shadows[s].measurable;
-  Eigen::Vector4d solution = Eigen::Vector4d::Zero();
-  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
+  Eigen::Vector3d solution = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   for (int round = 0; round < 3; ++round) {
     const int n = static_cast<int>(std::count(used.begin(), used.end(), true));
     if (n < 4) break;
-    Eigen::MatrixXd design(2 * n, 4);
-    Eigen::VectorXd observed(2 * n);
+    Eigen::MatrixXd design(n, 3);
+    Eigen::VectorXd observed(n);
     int k = 0;
     for (std::size_t s = 0; s < result.shadows.size(); ++s) {
       if (!used[s]) continue;
       const double i = indices[s].x(), j = indices[s].y();
-      design.row(2 * k) << 1.0, 0.0, i, -j;
-      design.row(2 * k + 1) << 0.0, 1.0, j, i;
-      observed.segment<2>(2 * k) = result.shadows[s].centroid_px;
+      // (i P + j R90 P) . along = P_x (i a_x + j a_y) + P_y (i a_y - j a_x)
+      design.row(k) << 1.0, i * along.x() + j * along.y(), i * along.y() - j * along.x();
+      observed(k) = result.shadows[s].centroid_px.dot(along);
       ++k;
     }
     solution = design.colPivHouseholderQr().solve(observed);
     const Eigen::VectorXd residual = observed - design * solution;
-    const double sigma2 = residual.squaredNorm() / std::max(1, 2 * n - 4);
+    const double sigma2 = residual.squaredNorm() / std::max(1, n - 3);
     covariance = (design.transpose() * design).inverse() * sigma2;
-    std::vector<double> norms;
-    for (int q = 0; q < n; ++q) norms.push_back(residual.segment<2>(2 * q).norm());
-    std::vector<double> sorted = norms;
+    std::vector<double> magnitudes(residual.data(), residual.data() + n);
+    for (double& m : magnitudes) m = std::abs(m);
+    std::vector<double> sorted = magnitudes;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-    const double limit = std::max(0.3, 3.5 * 1.4826 * sorted[sorted.size() / 2]);
+    const double limit = std::max(0.2, 3.5 * 1.4826 * sorted[sorted.size() / 2]);
     bool dropped = false;
     k = 0;
     for (std::size_t s = 0; s < result.shadows.size(); ++s) {
       if (!used[s]) continue;
-      if (norms[static_cast<std::size_t>(k)] > limit) {
+      if (magnitudes[static_cast<std::size_t>(k)] > limit) {
         used[s] = false;
         dropped = true;
       }
@@ -213,13 +302,28 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
     }
     if (!dropped) break;
   }
-  const Eigen::Vector2d pitch(solution(2), solution(3));
+  // The origin across the azimuth is not fitted: take it from the mean of the centroids.
+  Eigen::Vector2d origin_across = Eigen::Vector2d::Zero();
+  {
+    const Eigen::Vector2d pitch(solution(1), solution(2));
+    const Eigen::Vector2d pitch_across(-pitch.y(), pitch.x());
+    int n = 0;
+    for (std::size_t s = 0; s < result.shadows.size(); ++s) {
+      if (!used[s]) continue;
+      origin_across += result.shadows[s].centroid_px - indices[s].x() * pitch - indices[s].y() * pitch_across;
+      ++n;
+    }
+    origin_across /= std::max(1, n);
+  }
+  const Eigen::Vector2d across(-along.y(), along.x());
+  const Eigen::Vector2d fitted_origin = solution(0) * along + origin_across.dot(across) * across;
+  const Eigen::Vector2d pitch(solution(1), solution(2));
   result.indices = indices;
-  result.origin_px = solution.head<2>();
+  result.origin_px = fitted_origin;
   result.pitch_vector_px = pitch;
   result.pitch_px = pitch.norm();
   const Eigen::Vector2d direction = pitch / result.pitch_px;
-  result.pitch_px_uncertainty = std::sqrt(direction.transpose() * covariance.block<2, 2>(2, 2) * direction);
+  result.pitch_px_uncertainty = std::sqrt(direction.transpose() * covariance.block<2, 2>(1, 1) * direction);
   result.rotation_deg = std::atan2(pitch.y(), pitch.x()) * kRadToDeg;
   return result;
 }
@@ -237,40 +341,13 @@ int PillarsSeenInEither(const PillarChannelResult& red, const PillarChannelResul
 }
 
 void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um, double phi_hint_deg) {
-  const double radius_px = 0.5 * target.pillar_diameter_um / pixel_pitch_um;
-  const double e = std::min<double>(result.erosion_px, radius_px);
-  const double length_correction = radius_px - std::sqrt(radius_px * radius_px - e * e);
-  const Eigen::Vector2d hint(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
   std::vector<double> phis, thetas;
   for (const PillarShadow& shadow : result.shadows) {
     if (!shadow.measurable) continue;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(shadow.covariance_px2);
-    // The shadow is symmetric about its azimuth axis: the principal axis nearest the hint.
-    Eigen::Vector2d azimuth = std::abs(solver.eigenvectors().col(0).dot(hint)) > std::abs(solver.eigenvectors().col(1).dot(hint))
-                                  ? solver.eigenvectors().col(0)
-                                  : solver.eigenvectors().col(1);
-    if (azimuth.dot(hint) < 0.0) azimuth = -azimuth;
-    // Half-level length along the axis through the centroid, from bilinear samples of w.
-    const auto w_at = [&](double s) {
-      const Eigen::Vector2d x = shadow.centroid_px + s * azimuth - Eigen::Vector2d(0.5, 0.5);
-      const int u = static_cast<int>(std::floor(x.x())), v = static_cast<int>(std::floor(x.y()));
-      if (u < 0 || v < 0 || u + 1 >= result.weight.cols || v + 1 >= result.weight.rows) return 0.0;
-      const double fu = x.x() - u, fv = x.y() - v;
-      return (1 - fv) * ((1 - fu) * result.weight(v, u) + fu * result.weight(v, u + 1)) +
-             fv * ((1 - fu) * result.weight(v + 1, u) + fu * result.weight(v + 1, u + 1));
-    };
-    const auto half_crossing = [&](double direction) {
-      double s = 0.0;
-      while (w_at(s + 0.25 * direction) >= 0.5 && std::abs(s) < 10.0 * radius_px) s += 0.25 * direction;
-      const double inside = w_at(s), outside = w_at(s + 0.25 * direction);
-      return s + 0.25 * direction * (inside - 0.5) / std::max(inside - outside, 1e-9);
-    };
-    if (w_at(0.0) < 0.5) continue;
-    const double length = half_crossing(1.0) - half_crossing(-1.0) + length_correction;
-    // Relative to the hint, so that shadows either side of +-180 deg average correctly.
-    const double offset = std::atan2(hint.x() * azimuth.y() - hint.y() * azimuth.x(), hint.dot(azimuth));
-    phis.push_back(phi_hint_deg + offset * kRadToDeg);
-    thetas.push_back(std::atan(length * pixel_pitch_um / target.pillar_height_um) * kRadToDeg);
+    // The shadow runs along -azimuth: the azimuth is the direction of -d, |d| = H tan(theta) / p.
+    const double azimuth = std::atan2(-shadow.vector_px.y(), -shadow.vector_px.x()) * kRadToDeg;
+    phis.push_back(phi_hint_deg + std::remainder(azimuth - phi_hint_deg, 360.0));
+    thetas.push_back(std::atan(shadow.vector_px.norm() * pixel_pitch_um / target.pillar_height_um) * kRadToDeg);
   }
   const auto mean_and_error = [](const std::vector<double>& v) {
     Estimate estimate;

@@ -4,18 +4,18 @@
 // The visible shadow is the disc swept over L minus the disc itself (the lit pillar top).
 //
 // A linear filter cannot tell shadow from grid here: on a pillar top the grid is shifted by L,
-// and any window straddling the top's rim sees one line too many or too few. A maximum over a
-// short window across the lines that run along the azimuth (family b) does not care about that
-// shift: wherever light falls, some line pixel is inside the window. So, per channel:
-//   - lit(x) = max of the channel over a window of one family-b period across those lines,
-//     and the shadow weight w = 1 - lit / (local lit level): the shadow eroded by e = half the
-//     window across the azimuth, its extent along the azimuth untouched;
-//   - the lattice of the shadows' weighted centroids (a similarity: one pitch vector) gives the
-//     pixel pitch p = pitch / |pitch vector|, since every shadow of a channel has the same shape
-//     and offset from its pillar;
-//   - along the shadow's axis (the principal axis nearest the nominal azimuth) its half-level
-//     length l = L - (r - sqrt(r^2 - e^2)) gives theta = atan(L p / H), and the axis phi: the
-//     paper's baseline, reported beside the flat-frame estimate.
+// and any window straddling the top's rim sees one line too many or too few. So, per channel:
+//   - finding the shadows: lit(x) = max of the channel over 0.8 of a family-b period across
+//     the lines that run along the azimuth (family b), which is bright wherever light falls,
+//     whatever the shift; shadows are the unlit holes in the grid's support (from the flat frame);
+//   - measuring them: on the rows of the family-b lines the grid is bright everywhere but in
+//     the shadow, so each row's dark run has two sharp ends, which do not depend on where the
+//     other lines fall. The near ends lie on the pillar's rim, the far ends on that rim moved by
+//     the shadow vector d = -L azimuth; a fit of both arcs gives the pillar centre and d;
+//   - the lattice of the pillar centres (a similarity: one pitch vector, fitted along the
+//     azimuth, robust to outliers) gives the pixel pitch p = pitch / |pitch vector|;
+//   - d gives phi and theta = atan(|d| p / H): the paper's baseline, reported beside the
+//     flat-frame estimate (few rows cross each blue shadow, so blue's is the weaker).
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
@@ -23,13 +23,15 @@
 #include <vector>
 
 #include "core/calibration/calibration.h"
+#include "core/calibration/lattice.h"
 
 namespace rivet::core {
 
 struct PillarShadow {
   Eigen::Vector2d centroid_px = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d covariance_px2 = Eigen::Matrix2d::Zero();
   double weight_sum = 0.0;                                   // ~ shadow area in px^2
+  // The shadow vector d = -L azimuth (px), from the fit of the shadow's ends.
+  Eigen::Vector2d vector_px = Eigen::Vector2d::Zero();
   bool measurable = false;  // wholly inside the grid: used for the lattice and the angles
 };
 
@@ -45,18 +47,18 @@ struct PillarChannelResult {
   Estimate phi_deg;
   Estimate theta_deg;
   cv::Mat1f weight;  // the shadow weight map (for crosstalk estimation and inspection)
-  int erosion_px = 0;  // e: half the max window across the azimuth
 };
 
 // Finds the shadows in one single-projector (crosstalk-corrected) channel and fits the pillar
 // lattice. `cell_px` is the lattice cell (from the flat frame): its height sets the max window
 // and its size the box that finds the grid's support on the flat frame;
 // `pitch_guess_px` the pillar pitch at the nominal pixel pitch; `phi_hint_deg` resolves the
-// shadow axis' half-turn ambiguity.
+// shadow axis' half-turn ambiguity and is the direction along which centroids are fitted.
 // `flat_channel` (the same channel of the flat frame) tells where the grid falls on the plate.
 PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                         const cv::Size& cell_px, double pitch_guess_px,
-                                         double shadow_area_guess_px2, const std::string& what);
+                                         const LineFamilies& families, const cv::Size& cell_px, double pitch_guess_px,
+                                         double radius_px, double shadow_area_guess_px2, double phi_hint_deg,
+                                         const std::string& what);
 
 // Pillars seen in either channel: the blue lattice indices are carried into the red ones'
 // frame (the two shadow lattices differ by less than half a pitch plus whole pitches).

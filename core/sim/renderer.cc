@@ -195,15 +195,44 @@ class FrameRenderer {
 
   double Irradiance(const Projector& projector, double x, double y, const SurfacePoint& point,
                     double footprint) const {
-    if (Shadowed(projector, x, y, point)) {
+    const double lit = LitFraction(projector, x, y, point, footprint);
+    if (lit <= 0.0) {
       return 0.0;
     }
-    return projector.power * projector.Pattern(x, y, point, footprint) * projector.Shading(point);
+    return lit * projector.power * projector.Pattern(x, y, point, footprint) * projector.Shading(point);
+  }
+
+  // The lit fraction of a footprint: a shadow's edge crosses photosites anywhere, so where the
+  // centre and the four corners disagree the footprint is sampled 4 x 4 (sub-pixel shadow edges,
+  // as for the grid lines).
+  double LitFraction(const Projector& projector, double x, double y, const SurfacePoint& point,
+                     double footprint) const {
+    const bool centre = !Shadowed(projector, x, y, point);
+    if (!may_be_shadowed_) return centre ? 1.0 : 0.0;
+    const double h = 0.5 * footprint;
+    bool differs = false;
+    for (const auto& [dx, dy] : {std::pair{-h, -h}, std::pair{h, -h}, std::pair{-h, h}, std::pair{h, h}}) {
+      if (!Shadowed(projector, x + dx, y + dy, surface_.At(x + dx, y + dy)) != centre) {
+        differs = true;
+        break;
+      }
+    }
+    if (!differs) return centre ? 1.0 : 0.0;
+    constexpr int kSub = 4;
+    int lit = 0;
+    for (int sy = 0; sy < kSub; ++sy) {
+      for (int sx = 0; sx < kSub; ++sx) {
+        const double px = x - h + (sx + 0.5) * footprint / kSub, py = y - h + (sy + 0.5) * footprint / kSub;
+        lit += Shadowed(projector, px, py, surface_.At(px, py)) ? 0 : 1;
+      }
+    }
+    return lit / static_cast<double>(kSub * kSub);
   }
 
   bool Shadowed(const Projector& projector, double x, double y, const SurfacePoint& point) const {
     const double top = surface_.caster_top_um();
     if (top <= 0.0 && point.height_rel_um >= 0.0) {
+      may_be_shadowed_ = false;
       return false;
     }
     const double slope = surface_.max_skin_slope();
@@ -211,8 +240,10 @@ class FrameRenderer {
                          std::max(0.2, 1.0 - slope * projector.tan_theta);
     const double dx = projector.az_x, dy = projector.az_y;
     if (!surface_.MayBeShadowed(x, y, dx, dy, reach)) {
+      may_be_shadowed_ = false;
       return false;
     }
+    may_be_shadowed_ = true;
     // The ray's clearance f(r) = z(r) - r cot(theta) falls on every smooth piece, so only the
     // start of each piece beyond a discontinuity can rise above the point itself.
     double crossings[8];
@@ -379,8 +410,13 @@ class FrameRenderer {
   double pitch_, raw_pitch_, centre_x_, centre_y_;
   Projector red_, blue_;
   NoiseTexture paint_texture_, mark_texture_;
+  // Whether the last Shadowed() call's ray could reach a caster (per thread: set and read in
+  // the same LitFraction call).
+  static thread_local bool may_be_shadowed_;
   double boundary_cos_ = 1.0, boundary_sin_ = 0.0, brush_cos_ = 1.0, brush_sin_ = 0.0;
 };
+
+thread_local bool FrameRenderer::may_be_shadowed_ = false;
 
 }  // namespace
 
