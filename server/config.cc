@@ -57,9 +57,11 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
   app.add_option("--max-message-mib", config.max_message_mib, "largest message in MiB")
       ->envname("RIVETD_MAX_MESSAGE_MIB")
       ->capture_default_str();
-  app.add_option("--tls-cert", config.tls_cert_path, "server certificate chain (PEM)")->envname("RIVETD_TLS_CERT");
+  app.add_option("--tls-cert", config.tls_cert_path, "server certificate chain (PEM)")
+      ->envname("RIVETD_TLS_CERT");
   app.add_option("--tls-key", config.tls_key_path, "server private key (PEM)")->envname("RIVETD_TLS_KEY");
-  app.add_option("--tls-client-ca", config.tls_client_ca_path, "CA bundle for client certificates (mutual TLS)")
+  app.add_option("--tls-client-ca", config.tls_client_ca_path,
+                 "CA bundle for client certificates (mutual TLS)")
       ->envname("RIVETD_TLS_CLIENT_CA");
   app.add_option("--log-level", config.log_level, "trace, debug, info, warn or error")
       ->envname("RIVETD_LOG_LEVEL")

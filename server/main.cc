@@ -1,7 +1,7 @@
 // rivetd: the rivet-inspection measurement service. Configuration from flags or RIVETD_*
 // environment variables (rivetd --help); stops cleanly on SIGINT or SIGTERM.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <csignal>
 #include <exception>

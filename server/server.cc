@@ -30,10 +30,11 @@ std::shared_ptr<grpc::ServerCredentials> MakeCredentials(const ServerConfig& con
   if (config.tls_cert_path.empty()) {
     return grpc::InsecureServerCredentials();
   }
-  grpc::SslServerCredentialsOptions options(
-      config.tls_client_ca_path.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
-                                        : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
-  options.pem_key_cert_pairs.push_back({ReadTextFile(config.tls_key_path), ReadTextFile(config.tls_cert_path)});
+  grpc::SslServerCredentialsOptions options(config.tls_client_ca_path.empty()
+                                                ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                                : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  options.pem_key_cert_pairs.push_back(
+      {ReadTextFile(config.tls_key_path), ReadTextFile(config.tls_cert_path)});
   if (!config.tls_client_ca_path.empty()) {
     options.pem_root_certs = ReadTextFile(config.tls_client_ca_path);
   }

@@ -31,7 +31,8 @@ grpc::Status SystemService::GetServerInfo(grpc::ServerContext* /*context*/,
   response->set_software_version(kSoftwareVersion);
   response->set_api_version("rivet.v1");
   response->set_started_at(Rfc3339Utc(started_at_));
-  response->set_uptime_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - started_steady_).count());
+  response->set_uptime_s(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_steady_).count());
   response->set_database_path(database_path_);
   response->set_process_id(::getpid());
   return grpc::Status::OK;

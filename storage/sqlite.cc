@@ -77,10 +77,12 @@ Statement::~Statement() { sqlite3_finalize(stmt_); }
 void Statement::Bind(int index, std::int64_t value) {
   RIVET_SQLITE_CHECK(db_, sqlite3_bind_int64(stmt_, index, value));
 }
-void Statement::Bind(int index, double value) { RIVET_SQLITE_CHECK(db_, sqlite3_bind_double(stmt_, index, value)); }
+void Statement::Bind(int index, double value) {
+  RIVET_SQLITE_CHECK(db_, sqlite3_bind_double(stmt_, index, value));
+}
 void Statement::Bind(int index, std::string_view value) {
-  RIVET_SQLITE_CHECK(db_, sqlite3_bind_text(stmt_, index, value.data(), static_cast<int>(value.size()),
-                                            SQLITE_TRANSIENT));
+  RIVET_SQLITE_CHECK(
+      db_, sqlite3_bind_text(stmt_, index, value.data(), static_cast<int>(value.size()), SQLITE_TRANSIENT));
 }
 void Statement::BindBlob(int index, std::span<const std::uint8_t> value) {
   RIVET_SQLITE_CHECK(db_, sqlite3_bind_blob64(stmt_, index, value.data(), value.size(), SQLITE_TRANSIENT));

@@ -24,8 +24,8 @@ TempDir::TempDir() {
   static std::atomic<int> counter{0};
   const auto base = std::filesystem::temp_directory_path();
   for (int attempt = 0; attempt < 100; ++attempt) {
-    const auto candidate = base / ("rivet-test-" + std::to_string(::getpid()) + "-" +
-                                   std::to_string(counter.fetch_add(1)));
+    const auto candidate =
+        base / ("rivet-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1)));
     if (std::filesystem::create_directory(candidate)) {
       path_ = candidate;
       return;

@@ -38,11 +38,12 @@ void RunCalibrate(const CalibrateFlags& flags, int& exit_code) {
   if (!out.flush()) {
     throw core::InvalidInputError("error while writing calibration file '" + flags.output + "'");
   }
-  std::printf("wrote %s (device %s: p %.5f um; red theta %.3f phi %.3f beta %.3f deg; blue theta %.3f phi %.3f "
-              "beta %.3f deg)\n",
-              flags.output.c_str(), calibration.device_id.c_str(), calibration.pixel_pitch_um.value,
-              calibration.red.theta_deg.value, calibration.red.phi_deg.value, calibration.red.beta_deg.value,
-              calibration.blue.theta_deg.value, calibration.blue.phi_deg.value, calibration.blue.beta_deg.value);
+  std::printf(
+      "wrote %s (device %s: p %.5f um; red theta %.3f phi %.3f beta %.3f deg; blue theta %.3f phi %.3f "
+      "beta %.3f deg)\n",
+      flags.output.c_str(), calibration.device_id.c_str(), calibration.pixel_pitch_um.value,
+      calibration.red.theta_deg.value, calibration.red.phi_deg.value, calibration.red.beta_deg.value,
+      calibration.blue.theta_deg.value, calibration.blue.phi_deg.value, calibration.blue.beta_deg.value);
   exit_code = kExitOk;
 }
 
@@ -52,10 +53,12 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<CalibrateFlags>();
   CLI::App* command = app.add_subcommand(
       "calibrate", "calibrate the device offline from a pillar-target frame and a flat-plate frame");
-  command->add_option("--pillars", flags->pillars, "pillar-target frame (PNG, both projectors on)")->required();
+  command->add_option("--pillars", flags->pillars, "pillar-target frame (PNG, both projectors on)")
+      ->required();
   command->add_option("--flat", flags->flat, "flat-plate frame (PNG, both projectors on)")->required();
-  command->add_option("--target", flags->target,
-                      "target spec JSON: pillarPitchUm, pillarHeightUm, pillarDiameterUm, rows, cols")
+  command
+      ->add_option("--target", flags->target,
+                   "target spec JSON: pillarPitchUm, pillarHeightUm, pillarDiameterUm, rows, cols")
       ->required();
   command->add_option("--device-id", flags->device_id, "serial of the measuring head")->capture_default_str();
   command->add_option("-o,--output", flags->output, "calibration record to write (JSON)")->required();

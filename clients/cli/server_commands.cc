@@ -10,10 +10,12 @@ void AddConnectionOptions(CLI::App& app, ClientOptions& options) {
   app.add_option("--address", options.address, "rivetd address host:port")
       ->envname("RIVET_ADDRESS")
       ->capture_default_str();
-  app.add_option("--tls-ca", options.tls_ca_path, "CA bundle (PEM) to verify the server")->envname("RIVET_TLS_CA");
+  app.add_option("--tls-ca", options.tls_ca_path, "CA bundle (PEM) to verify the server")
+      ->envname("RIVET_TLS_CA");
   app.add_option("--tls-cert", options.tls_cert_path, "client certificate (PEM) for mutual TLS")
       ->envname("RIVET_TLS_CERT");
-  app.add_option("--tls-key", options.tls_key_path, "client key (PEM) for mutual TLS")->envname("RIVET_TLS_KEY");
+  app.add_option("--tls-key", options.tls_key_path, "client key (PEM) for mutual TLS")
+      ->envname("RIVET_TLS_KEY");
   app.add_flag("--tls", options.tls, "use TLS with the system CA store")->envname("RIVET_TLS");
   app.add_option("--timeout", options.timeout_s, "deadline of each call in seconds")
       ->envname("RIVET_TIMEOUT")
@@ -56,11 +58,11 @@ void AddServerCommands(CLI::App& app, const ClientOptions& options, int& exit_co
       exit_code = ReportStatus(status, "info");
       return;
     }
-    std::printf("software_version %s\napi_version      %s\nstarted_at       %s\nuptime_s         %.1f\n"
-                "database_path    %s\nprocess_id       %lld\n",
-                response.software_version().c_str(), response.api_version().c_str(),
-                response.started_at().c_str(), response.uptime_s(), response.database_path().c_str(),
-                static_cast<long long>(response.process_id()));
+    std::printf(
+        "software_version %s\napi_version      %s\nstarted_at       %s\nuptime_s         %.1f\n"
+        "database_path    %s\nprocess_id       %lld\n",
+        response.software_version().c_str(), response.api_version().c_str(), response.started_at().c_str(),
+        response.uptime_s(), response.database_path().c_str(), static_cast<long long>(response.process_id()));
     exit_code = kExitOk;
   });
 }

@@ -18,7 +18,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
 
-ColourFrame DecodeNamed(std::span<const std::uint8_t> png, const FrameFormat& format, const std::string& name) {
+ColourFrame DecodeNamed(std::span<const std::uint8_t> png, const FrameFormat& format,
+                        const std::string& name) {
   try {
     return DecodeFrame(png, format);
   } catch (const InvalidInputError& error) {
@@ -56,16 +57,19 @@ CrossPattern EstimateCrossPattern(const cv::Mat1f& channel, double threshold, co
   Eigen::Vector2d lattice_a, lattice_b, origin;
   LatticeFromFamilies(families, lattice_a, lattice_b, origin);
   CrossPattern pattern;
-  pattern.half_width_px = std::max(2, static_cast<int>(0.4 * std::min(std::abs(lattice_a.x()) + std::abs(lattice_b.x()),
-                                                                       std::max(std::abs(lattice_a.x()), std::abs(lattice_b.x())))));
-  pattern.half_height_px = std::max(2, static_cast<int>(0.4 * std::max(std::abs(lattice_a.y()), std::abs(lattice_b.y()))));
+  pattern.half_width_px = std::max(
+      2, static_cast<int>(0.4 * std::min(std::abs(lattice_a.x()) + std::abs(lattice_b.x()),
+                                         std::max(std::abs(lattice_a.x()), std::abs(lattice_b.x())))));
+  pattern.half_height_px =
+      std::max(2, static_cast<int>(0.4 * std::max(std::abs(lattice_a.y()), std::abs(lattice_b.y()))));
   const int width = 2 * pattern.half_width_px + 1, height = 2 * pattern.half_height_px + 1;
   cv::Mat1d sum = cv::Mat1d::zeros(height, width);
   int patches = 0;
-  const cv::Rect inner(families.window.x + width, families.window.y + height, families.window.width - 2 * width,
-                       families.window.height - 2 * height);
+  const cv::Rect inner(families.window.x + width, families.window.y + height,
+                       families.window.width - 2 * width, families.window.height - 2 * height);
   const int reach = static_cast<int>(std::max(families.window.width, families.window.height) /
-                                     std::min(lattice_a.norm(), lattice_b.norm())) + 2;
+                                     std::min(lattice_a.norm(), lattice_b.norm())) +
+                    2;
   for (int i = -reach; i <= reach; ++i) {
     for (int j = -reach; j <= reach; ++j) {
       const Eigen::Vector2d x = origin + i * lattice_a + j * lattice_b;
@@ -73,7 +77,8 @@ CrossPattern EstimateCrossPattern(const cv::Mat1f& channel, double threshold, co
       if (!inner.contains(cv::Point(u, v))) continue;
       for (int dv = -pattern.half_height_px; dv <= pattern.half_height_px; ++dv)
         for (int du = -pattern.half_width_px; du <= pattern.half_width_px; ++du)
-          sum(dv + pattern.half_height_px, du + pattern.half_width_px) += channel(v + dv, u + du) > threshold ? 1.0 : 0.0;
+          sum(dv + pattern.half_height_px, du + pattern.half_width_px) +=
+              channel(v + dv, u + du) > threshold ? 1.0 : 0.0;
       ++patches;
     }
   }
@@ -181,37 +186,43 @@ Estimate Slope(const cv::Mat1f& channel, const cv::Mat1f& reference, const cv::M
 std::string CalibrationOptions::Check() const {
   if (device_id.empty()) return "device id must not be empty";
   if (!(nominal_pixel_pitch_um > 0.0)) return "nominal pixel pitch must be > 0";
-  if (!(nominal_theta_deg > 10.0 && nominal_theta_deg < 80.0)) return "nominal theta must be within (10, 80) deg";
+  if (!(nominal_theta_deg > 10.0 && nominal_theta_deg < 80.0))
+    return "nominal theta must be within (10, 80) deg";
   return frame_format.Check();
 }
 
 Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const std::uint8_t> flat_png,
                       const TargetSpec& target, const CalibrationOptions& options) {
-  if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("calibration options: " + problem);
-  if (const std::string problem = target.Check(); !problem.empty()) throw InvalidInputError("target spec: " + problem);
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("calibration options: " + problem);
+  if (const std::string problem = target.Check(); !problem.empty())
+    throw InvalidInputError("target spec: " + problem);
   const ColourFrame flat = DecodeNamed(flat_png, options.frame_format, "flat frame");
   const ColourFrame pillars = DecodeNamed(pillars_png, options.frame_format, "pillar frame");
 
   // Flat frame: blue first (its fundamental is clean of red), then red corrected for blue's leak.
-  const FlatGrid blue_grid = AnalyseFlatGrid(flat.blue, options.nominal_blue_phi_deg, "blue channel of the flat frame");
+  const FlatGrid blue_grid =
+      AnalyseFlatGrid(flat.blue, options.nominal_blue_phi_deg, "blue channel of the flat frame");
   const double red_from_blue = LeakRatio(flat.red, flat.blue, blue_grid.families);
   const double green_from_blue = LeakRatio(flat.green, flat.blue, blue_grid.families);
   const cv::Mat1f flat_red = flat.red - red_from_blue * flat.blue;
-  const FlatGrid red_grid = AnalyseFlatGrid(flat_red, options.nominal_red_phi_deg, "red channel of the flat frame");
+  const FlatGrid red_grid =
+      AnalyseFlatGrid(flat_red, options.nominal_red_phi_deg, "red channel of the flat frame");
 
   // Pillar frame: pixel pitch from the shadow lattices, then the shadow angles.
   const cv::Mat1f pillars_red = pillars.red - red_from_blue * pillars.blue;
   const double pitch_guess_px = target.pillar_pitch_um / options.nominal_pixel_pitch_um;
-  const double shadow_area_guess = (target.pillar_diameter_um / options.nominal_pixel_pitch_um) *
-                                   (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
-                                    options.nominal_pixel_pitch_um);
+  const double shadow_area_guess =
+      (target.pillar_diameter_um / options.nominal_pixel_pitch_um) *
+      (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
+       options.nominal_pixel_pitch_um);
   const double radius_guess_px = 0.5 * target.pillar_diameter_um / options.nominal_pixel_pitch_um;
-  PillarChannelResult red_pillars =
-      AnalysePillarChannel(pillars_red, flat_red, red_grid.families, LatticeCell(red_grid.families), pitch_guess_px,
-                           radius_guess_px, shadow_area_guess, options.nominal_red_phi_deg, "red channel");
-  PillarChannelResult blue_pillars =
-      AnalysePillarChannel(pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families), pitch_guess_px,
-                           radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
+  PillarChannelResult red_pillars = AnalysePillarChannel(
+      pillars_red, flat_red, red_grid.families, LatticeCell(red_grid.families), pitch_guess_px,
+      radius_guess_px, shadow_area_guess, options.nominal_red_phi_deg, "red channel");
+  PillarChannelResult blue_pillars = AnalysePillarChannel(
+      pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families), pitch_guess_px,
+      radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
   const int expected = target.rows * target.cols;
   // The red grid is narrower than the target: its outer pillars cast their shadows in blue only.
   const int seen = PillarsSeenInEither(red_pillars, blue_pillars);
@@ -244,13 +255,15 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   calibration.height_px = flat.height_px();
   calibration.red = DescribeProjector("red", 0, red_grid, flat_red, flat.red, pixel_pitch);
   calibration.blue = DescribeProjector("blue", 2, blue_grid, flat.blue, flat.blue, pixel_pitch);
-  for (auto [projector, pillar] : {std::pair{&calibration.red, &red_pillars}, std::pair{&calibration.blue, &blue_pillars}}) {
+  for (auto [projector, pillar] :
+       {std::pair{&calibration.red, &red_pillars}, std::pair{&calibration.blue, &blue_pillars}}) {
     projector->shadow_theta_deg = pillar->theta_deg;
     projector->shadow_phi_deg = pillar->phi_deg;
     projector->shadows_found = pillar->lattice_points;
   }
   // Crosstalk. Blue LED: from the flat frame. Red LED: in the blue shadows of the pillar frame.
-  calibration.blue_led_rgb = {Estimate{red_from_blue, -1.0}, Estimate{green_from_blue, -1.0}, Estimate{1.0, 0.0}};
+  calibration.blue_led_rgb = {Estimate{red_from_blue, -1.0}, Estimate{green_from_blue, -1.0},
+                              Estimate{1.0, 0.0}};
   cv::Mat1b blue_shadow = blue_pillars.weight > 0.9f;
   calibration.red_led_rgb = {Estimate{1.0, 0.0}, Slope(pillars.green, pillars.red, blue_shadow),
                              Slope(pillars.blue, pillars.red, blue_shadow)};

@@ -90,7 +90,8 @@ ProjectorCalibration ReadProjector(JsonObjectReader reader) {
   for (const std::string& row : cp.rows) {
     if (row.size() != static_cast<std::size_t>(2 * cp.half_width_px + 1) ||
         row.find_first_not_of("01") != std::string::npos) {
-      throw InvalidInputError(reader.path() + ".crossPattern rows must be 2 halfWidthPx + 1 characters of 0 or 1");
+      throw InvalidInputError(reader.path() +
+                              ".crossPattern rows must be 2 halfWidthPx + 1 characters of 0 or 1");
     }
   }
   p.shadow_theta_deg = ReadEstimate(reader.Child("shadowThetaDeg"));
@@ -106,9 +107,11 @@ json RgbToJson(const std::array<Estimate, 3>& rgb) {
 }
 
 std::array<Estimate, 3> ReadRgb(const json& j, const std::string& path) {
-  if (!j.is_array() || j.size() != 3) throw InvalidInputError(path + " must be an array of 3 estimates (R, G, B)");
+  if (!j.is_array() || j.size() != 3)
+    throw InvalidInputError(path + " must be an array of 3 estimates (R, G, B)");
   std::array<Estimate, 3> rgb;
-  for (std::size_t c = 0; c < 3; ++c) rgb[c] = ReadEstimate(JsonObjectReader(j[c], path + "[" + std::to_string(c) + "]"));
+  for (std::size_t c = 0; c < 3; ++c)
+    rgb[c] = ReadEstimate(JsonObjectReader(j[c], path + "[" + std::to_string(c) + "]"));
   return rgb;
 }
 
@@ -133,7 +136,8 @@ TargetSpec TargetSpecFromJson(const json& j) {
   Require(reader, "rows", spec.rows);
   Require(reader, "cols", spec.cols);
   reader.Finish();
-  if (const std::string problem = spec.Check(); !problem.empty()) throw InvalidInputError("target spec: " + problem);
+  if (const std::string problem = spec.Check(); !problem.empty())
+    throw InvalidInputError("target spec: " + problem);
   return spec;
 }
 

@@ -40,19 +40,22 @@ struct Estimate {
 
 // The binary cross pattern P of the paper's detector, centred on a crossing.
 struct CrossPattern {
-  int half_width_px = 0;   // P spans [-half_width, half_width] in u
-  int half_height_px = 0;  // and [-half_height, half_height] in v
+  int half_width_px = 0;          // P spans [-half_width, half_width] in u
+  int half_height_px = 0;         // and [-half_height, half_height] in v
   std::vector<std::string> rows;  // '1' where P is set, top row first
   int ones() const;
-  bool at(int du, int dv) const { return rows[static_cast<std::size_t>(dv + half_height_px)][static_cast<std::size_t>(du + half_width_px)] == '1'; }
+  bool at(int du, int dv) const {
+    return rows[static_cast<std::size_t>(dv + half_height_px)]
+               [static_cast<std::size_t>(du + half_width_px)] == '1';
+  }
 };
 
 struct ProjectorCalibration {
-  std::string name;     // "red" or "blue"
-  int channel = 0;      // colour channel carrying this projector: 0 R, 1 G, 2 B
-  Estimate theta_deg;   // zenith angle
-  Estimate phi_deg;     // azimuth, from +u towards +v
-  Estimate beta_deg;    // reticle rotation
+  std::string name;    // "red" or "blue"
+  int channel = 0;     // colour channel carrying this projector: 0 R, 1 G, 2 B
+  Estimate theta_deg;  // zenith angle
+  Estimate phi_deg;    // azimuth, from +u towards +v
+  Estimate beta_deg;   // reticle rotation
   // Flat-plate lattice: displacement between neighbouring crossings along the first (lines
   // across the azimuth) and the second line family's index, in colour pixels.
   std::array<double, 2> lattice_a_px = {0.0, 0.0};

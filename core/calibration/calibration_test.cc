@@ -91,48 +91,69 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
   EXPECT_EQ(CalibrationToJson(CalibrationFromJson(json)), json);
   nlohmann::json missing = json;
   missing["red"].erase("thetaDeg");
-  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(missing); }).find("calibration.red.thetaDeg"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(missing); }).find("calibration.red.thetaDeg"),
+            std::string::npos);
   nlohmann::json future = json;
   future["schemaVersion"] = 99;
   EXPECT_NE(ErrorOf([&] { CalibrationFromJson(future); }).find("schemaVersion 99 is not supported"),
             std::string::npos);
   nlohmann::json extra = json;
   extra["blue"]["thetaDegrees"] = 1;
-  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(extra); }).find("unknown key 'thetaDegrees'"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(extra); }).find("unknown key 'thetaDegrees'"),
+            std::string::npos);
 }
 
 TEST_F(CalibrationTest, BadFramesAreRefusedWithWhichAndWhy) {
   const std::vector<std::uint8_t> small = Png(cv::Mat(100, 100, CV_8UC3, cv::Scalar(9, 9, 9)));
-  EXPECT_NE(ErrorOf([&] { Calibrate(*pillars_, small, TargetSpec{}, {}); }).find("flat frame: frame is 100 x 100 px"),
+  EXPECT_NE(ErrorOf([&] {
+              Calibrate(*pillars_, small, TargetSpec{}, {});
+            }).find("flat frame: frame is 100 x 100 px"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { Calibrate(small, *flat_, TargetSpec{}, {}); }).find("pillar frame"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Calibrate(small, *flat_, TargetSpec{}, {}); }).find("pillar frame"),
+            std::string::npos);
   const std::vector<std::uint8_t> lens_cap = Png(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(2, 2, 2)));
-  EXPECT_NE(ErrorOf([&] { Calibrate(*pillars_, lens_cap, TargetSpec{}, {}); }).find("no grid in the blue channel of the flat frame"),
+  EXPECT_NE(ErrorOf([&] {
+              Calibrate(*pillars_, lens_cap, TargetSpec{}, {});
+            }).find("no grid in the blue channel of the flat frame"),
             std::string::npos);
   // A flat frame where the pillar frame should be: no shadows.
-  EXPECT_NE(ErrorOf([&] { Calibrate(*flat_, *flat_, TargetSpec{}, {}); }).find("pillars not found"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Calibrate(*flat_, *flat_, TargetSpec{}, {}); }).find("pillars not found"),
+            std::string::npos);
   // A spec promising more pillars than the frame shows.
   TargetSpec bigger;
   bigger.rows = 5;
-  EXPECT_NE(ErrorOf([&] { Calibrate(*pillars_, *flat_, bigger, {}); }).find("the target spec has 5 x 6 = 30 pillars"),
+  EXPECT_NE(ErrorOf([&] {
+              Calibrate(*pillars_, *flat_, bigger, {});
+            }).find("the target spec has 5 x 6 = 30 pillars"),
             std::string::npos);
 }
 
 TEST(TargetSpec, ParsesTheDocumentedKeysStrictly) {
-  const TargetSpec spec = TargetSpecFromJson(
-      {{"pillarPitchUm", 2500}, {"pillarHeightUm", 250}, {"pillarDiameterUm", 350}, {"rows", 3}, {"cols", 5}});
+  const TargetSpec spec = TargetSpecFromJson({{"pillarPitchUm", 2500},
+                                              {"pillarHeightUm", 250},
+                                              {"pillarDiameterUm", 350},
+                                              {"rows", 3},
+                                              {"cols", 5}});
   EXPECT_EQ(spec.pillar_pitch_um, 2500);
   EXPECT_EQ(spec.cols, 5);
-  EXPECT_NE(ErrorOf([] { TargetSpecFromJson({{"pillarPitchUm", 3000}}); }).find("target.pillarHeightUm is missing"),
+  EXPECT_NE(ErrorOf([] {
+              TargetSpecFromJson({{"pillarPitchUm", 3000}});
+            }).find("target.pillarHeightUm is missing"),
             std::string::npos);
   EXPECT_NE(ErrorOf([] {
-              TargetSpecFromJson({{"pillarPitchUm", 3000}, {"pillarHeightUm", 300}, {"pillarDiameterUm", 400},
-                                  {"rows", "four"}, {"cols", 6}});
+              TargetSpecFromJson({{"pillarPitchUm", 3000},
+                                  {"pillarHeightUm", 300},
+                                  {"pillarDiameterUm", 400},
+                                  {"rows", "four"},
+                                  {"cols", 6}});
             }).find("target.rows has the wrong type"),
             std::string::npos);
   EXPECT_NE(ErrorOf([] {
-              TargetSpecFromJson({{"pillarPitchUm", 3000}, {"pillarHeightUm", -1}, {"pillarDiameterUm", 400},
-                                  {"rows", 4}, {"cols", 6}});
+              TargetSpecFromJson({{"pillarPitchUm", 3000},
+                                  {"pillarHeightUm", -1},
+                                  {"pillarDiameterUm", 400},
+                                  {"rows", 4},
+                                  {"cols", 6}});
             }).find("pillarHeightUm must be > 0"),
             std::string::npos);
 }

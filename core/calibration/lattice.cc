@@ -94,8 +94,9 @@ struct Peak {
 
 // The two strongest, non-parallel peaks of the windowed spectrum, with the noise floor.
 void CoarsePeaks(const cv::Mat1f& channel, const cv::Rect& window, Peak& first, Peak& second, double& floor) {
-  const cv::Rect crop(window.x + std::max(0, (window.width - 1024) / 2), window.y + std::max(0, (window.height - 1024) / 2),
-                      std::min(window.width, 1024), std::min(window.height, 1024));
+  const cv::Rect crop(window.x + std::max(0, (window.width - 1024) / 2),
+                      window.y + std::max(0, (window.height - 1024) / 2), std::min(window.width, 1024),
+                      std::min(window.height, 1024));
   cv::Mat1f patch = channel(crop).clone();
   patch -= cv::mean(patch)[0];
   cv::Mat1f hann;
@@ -124,7 +125,8 @@ void CoarsePeaks(const cv::Mat1f& channel, const cv::Rect& window, Peak& first, 
   if (candidates.empty()) {
     throw InvalidInputError("grid window is too small for a spectrum");
   }
-  std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<long>(magnitudes.size() / 2), magnitudes.end());
+  std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<long>(magnitudes.size() / 2),
+                   magnitudes.end());
   floor = magnitudes[magnitudes.size() / 2] + 1e-12;
   first = *std::max_element(candidates.begin(), candidates.end(),
                             [](const Peak& a, const Peak& b) { return a.magnitude < b.magnitude; });
@@ -175,7 +177,9 @@ cv::Rect GridWindow(const cv::Mat1f& channel, double margin_px, const std::strin
   cv::Rect box(stats.at<int>(best, cv::CC_STAT_LEFT), stats.at<int>(best, cv::CC_STAT_TOP),
                stats.at<int>(best, cv::CC_STAT_WIDTH), stats.at<int>(best, cv::CC_STAT_HEIGHT));
   const cv::Mat1b inside = labels == best;
-  const auto shrink = [](cv::Rect r, int by) { return cv::Rect(r.x + by, r.y + by, r.width - 2 * by, r.height - 2 * by); };
+  const auto shrink = [](cv::Rect r, int by) {
+    return cv::Rect(r.x + by, r.y + by, r.width - 2 * by, r.height - 2 * by);
+  };
   box = shrink(box, static_cast<int>(margin_px));
   // A rotated grid's bounding box holds dark corners: shrink until the window is inside.
   while (box.width > 128 && box.height > 128 &&
@@ -205,14 +209,15 @@ LineFamilies EstimateLineFamilies(const cv::Mat1f& channel, const cv::Rect& wind
   double floor = 0.0;
   CoarsePeaks(channel, window, first, second, floor);
   if (first.magnitude < 20.0 * floor || second.magnitude < 8.0 * floor) {
-    throw InvalidInputError("no grid in the " + what + ": no two line families in its spectrum (peak / floor " +
-                            std::to_string(first.magnitude / floor) + ", " + std::to_string(second.magnitude / floor) +
-                            ")");
+    throw InvalidInputError(
+        "no grid in the " + what + ": no two line families in its spectrum (peak / floor " +
+        std::to_string(first.magnitude / floor) + ", " + std::to_string(second.magnitude / floor) + ")");
   }
   const Eigen::Vector2d azimuth(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
   const Eigen::Vector2d across(-azimuth.y(), azimuth.x());
   LineFamilies start;
-  const bool first_is_a = std::abs(first.k.normalized().dot(azimuth)) > std::abs(second.k.normalized().dot(azimuth));
+  const bool first_is_a =
+      std::abs(first.k.normalized().dot(azimuth)) > std::abs(second.k.normalized().dot(azimuth));
   start.k_a = first_is_a ? first.k : second.k;
   start.k_b = first_is_a ? second.k : first.k;
   start.snr_a = (first_is_a ? first.magnitude : second.magnitude) / floor;
@@ -262,7 +267,8 @@ void LatticeFromFamilies(const LineFamilies& families, Eigen::Vector2d& lattice_
                       Eigen::Vector2d(families.phase_a, families.phase_b));
 }
 
-void LineWidthsPx(const cv::Mat1f& channel, const LineFamilies& families, double& width_a_px, double& width_b_px) {
+void LineWidthsPx(const cv::Mat1f& channel, const LineFamilies& families, double& width_a_px,
+                  double& width_b_px) {
   constexpr int kBins = 120;
   std::vector<double> sum_a(kBins, 0.0), sum_b(kBins, 0.0);
   std::vector<int> count_a(kBins, 0), count_b(kBins, 0);
@@ -288,16 +294,24 @@ void LineWidthsPx(const cv::Mat1f& channel, const LineFamilies& families, double
   }
   const auto width_fraction = [&](const std::vector<double>& sum, const std::vector<int>& count) {
     std::vector<double> profile(kBins);
-    for (int i = 0; i < kBins; ++i) profile[static_cast<std::size_t>(i)] = count[static_cast<std::size_t>(i)] > 0 ? sum[static_cast<std::size_t>(i)] / count[static_cast<std::size_t>(i)] : 0.0;
+    for (int i = 0; i < kBins; ++i)
+      profile[static_cast<std::size_t>(i)] =
+          count[static_cast<std::size_t>(i)] > 0
+              ? sum[static_cast<std::size_t>(i)] / count[static_cast<std::size_t>(i)]
+              : 0.0;
     const double high = *std::max_element(profile.begin(), profile.end());
     const double low = *std::min_element(profile.begin(), profile.end());
     const double half = 0.5 * (high + low);
     // Walk out from the line centre (psi = 0, the middle bin) to the half level on each side.
     const auto edge = [&](int direction) {
       int i = kBins / 2;
-      while (i + direction >= 0 && i + direction < kBins && profile[static_cast<std::size_t>(i + direction)] >= half) i += direction;
+      while (i + direction >= 0 && i + direction < kBins &&
+             profile[static_cast<std::size_t>(i + direction)] >= half)
+        i += direction;
       const double inside = profile[static_cast<std::size_t>(i)];
-      const double outside = (i + direction >= 0 && i + direction < kBins) ? profile[static_cast<std::size_t>(i + direction)] : low;
+      const double outside = (i + direction >= 0 && i + direction < kBins)
+                                 ? profile[static_cast<std::size_t>(i + direction)]
+                                 : low;
       const double t = (inside - half) / std::max(inside - outside, 1e-12);
       return ((i + 0.5 + direction * t) / kBins) - 0.5;
     };

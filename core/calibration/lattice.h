@@ -66,6 +66,7 @@ double PaperThreshold(const cv::Mat1f& channel);
 
 // Width of each family's lines across the lines, in pixels, from the channel folded modulo
 // the lattice (half-maximum of the mean profile), sampled where the other family is dark.
-void LineWidthsPx(const cv::Mat1f& channel, const LineFamilies& families, double& width_a_px, double& width_b_px);
+void LineWidthsPx(const cv::Mat1f& channel, const LineFamilies& families, double& width_a_px,
+                  double& width_b_px);
 
 }  // namespace rivet::core

@@ -23,7 +23,6 @@ double Median(std::vector<float> values) {
   return values[values.size() / 2];
 }
 
-
 // Local mean over one lattice cell, and its lit level (the upper part of its histogram).
 cv::Mat1f CellMean(const cv::Mat1f& channel, const cv::Size& cell_px, double& lit_level) {
   cv::Mat1f mean;
@@ -35,15 +34,14 @@ cv::Mat1f CellMean(const cv::Mat1f& channel, const cv::Size& cell_px, double& li
   return mean;
 }
 
-
 // The pillar under a shadow, from the shadow's ends along the lines that run along the
 // azimuth (family b): on those rows the grid is bright everywhere but in the shadow, so each
 // row's dark run has two sharp ends, unaffected by where the other lines fall. The end next to
 // the pillar lies on the pillar's rim, u = c_u - s sqrt(r^2 - (v - c_v)^2) (s = +1 when the
 // shadow runs towards -u), the far end on the same rim moved by the shadow vector d = -L az.
 // Fits (c_u, c_v, d_u, d_v) by Gauss-Newton; false when too few rows cross the shadow.
-bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, const cv::Rect& hole, double sign,
-                       double radius_px, Eigen::Vector4d& fit) {
+bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, const cv::Rect& hole,
+                       double sign, double radius_px, Eigen::Vector4d& fit) {
   struct End {
     double v, near, far;
   };
@@ -57,7 +55,8 @@ bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, c
     // for both grids' widths, a quarter and a half of the period).
     const double psi = wrap(families.k_b.dot(Eigen::Vector2d(centre_u, v + 0.5)) - families.phase_b);
     if (std::abs(psi) > 0.08) continue;
-    const int u0 = std::max(0, hole.x - margin), u1 = std::min(channel.cols - 1, hole.x + hole.width + margin);
+    const int u0 = std::max(0, hole.x - margin),
+              u1 = std::min(channel.cols - 1, hole.x + hole.width + margin);
     const float* row = channel.ptr<float>(v);
     std::vector<float> values(row + u0, row + u1 + 1);
     std::sort(values.begin(), values.end());
@@ -85,7 +84,8 @@ bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, c
     mean_near += e.near / static_cast<double>(ends.size());
     mean_run += std::abs(e.far - e.near) / static_cast<double>(ends.size());
   }
-  fit = Eigen::Vector4d(mean_near + sign * 0.8 * radius_px, hole.y + 0.5 * hole.height, -sign * mean_run, 0.0);
+  fit =
+      Eigen::Vector4d(mean_near + sign * 0.8 * radius_px, hole.y + 0.5 * hole.height, -sign * mean_run, 0.0);
   const auto rim = [&](double dy, double& h, double& dh) {
     h = std::sqrt(std::max(radius_px * radius_px - dy * dy, 1.0));
     dh = dy / h;  // d h / d (centre v)
@@ -114,8 +114,9 @@ bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, c
 }  // namespace
 
 PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                         const LineFamilies& families, const cv::Size& cell_px, double pitch_guess_px,
-                                         double radius_px, double shadow_area_guess_px2, double phi_hint_deg,
+                                         const LineFamilies& families, const cv::Size& cell_px,
+                                         double pitch_guess_px, double radius_px,
+                                         double shadow_area_guess_px2, double phi_hint_deg,
                                          const std::string& what) {
   PillarChannelResult result;
   // Where the grid falls on the plate, from the flat frame (no pillars, so a mean is fine).
@@ -150,17 +151,21 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
     if (area < 0.1 * eroded_area_guess || area > 5.0 * eroded_area_guess) continue;
     const int pad = 6;  // the lit-map edges are as sharp as the optics: a few pixels suffice
     cv::Rect box(stats.at<int>(label, cv::CC_STAT_LEFT) - pad, stats.at<int>(label, cv::CC_STAT_TOP) - pad,
-                 stats.at<int>(label, cv::CC_STAT_WIDTH) + 2 * pad, stats.at<int>(label, cv::CC_STAT_HEIGHT) + 2 * pad);
+                 stats.at<int>(label, cv::CC_STAT_WIDTH) + 2 * pad,
+                 stats.at<int>(label, cv::CC_STAT_HEIGHT) + 2 * pad);
     PillarShadow shadow;
-    shadow.centroid_px = Eigen::Vector2d(centroids.at<double>(label, 0) + 0.5, centroids.at<double>(label, 1) + 0.5);
+    shadow.centroid_px =
+        Eigen::Vector2d(centroids.at<double>(label, 0) + 0.5, centroids.at<double>(label, 1) + 0.5);
     // A shadow at the grid's end is counted as a pillar seen, not measured.
-    if ((box & cv::Rect(0, 0, channel.cols, channel.rows)) != box || cv::countNonZero(support(box)) < box.area()) {
+    if ((box & cv::Rect(0, 0, channel.cols, channel.rows)) != box ||
+        cv::countNonZero(support(box)) < box.area()) {
       result.shadows.push_back(shadow);
       continue;
     }
     // Local lit level: the window's pixels away from this shadow.
     cv::Mat1b near;
-    cv::dilate(labels(box) == label, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * pad + 1, 2 * pad + 1)));
+    cv::dilate(labels(box) == label, near,
+               cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * pad + 1, 2 * pad + 1)));
     std::vector<float> ring;
     for (int v = 0; v < box.height; ++v)
       for (int u = 0; u < box.width; ++u)
@@ -197,18 +202,20 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
   const auto measurable = std::count_if(result.shadows.begin(), result.shadows.end(),
                                         [](const PillarShadow& s) { return s.measurable; });
   if (measurable < 4) {
-    throw InvalidInputError("pillars not found in the " + what + " of the pillar frame: " +
-                            std::to_string(measurable) +
-                            " measurable pillar shadows (need at least 4); check the target and its placement");
+    throw InvalidInputError(
+        "pillars not found in the " + what + " of the pillar frame: " + std::to_string(measurable) +
+        " measurable pillar shadows (need at least 4); check the target and its placement");
   }
 
   // Lattice indices: relative to the shadow nearest the middle of all, in the rotation of the
   // neighbour vectors.
   Eigen::Vector2d middle = Eigen::Vector2d::Zero();
-  for (const PillarShadow& s : result.shadows) middle += s.centroid_px / static_cast<double>(result.shadows.size());
-  const auto reference = std::min_element(result.shadows.begin(), result.shadows.end(), [&](const auto& a, const auto& b) {
-    return (a.centroid_px - middle).norm() < (b.centroid_px - middle).norm();
-  });
+  for (const PillarShadow& s : result.shadows)
+    middle += s.centroid_px / static_cast<double>(result.shadows.size());
+  const auto reference =
+      std::min_element(result.shadows.begin(), result.shadows.end(), [&](const auto& a, const auto& b) {
+        return (a.centroid_px - middle).norm() < (b.centroid_px - middle).norm();
+      });
   double sin_sum = 0.0, cos_sum = 0.0;
   for (const PillarShadow& a : result.shadows) {
     for (const PillarShadow& b : result.shadows) {
@@ -226,7 +233,8 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
   std::vector<Eigen::Vector2i> indices;
   for (const PillarShadow& s : result.shadows) {
     const Eigen::Vector2d grid = unrotate * (s.centroid_px - reference->centroid_px) / pitch_guess_px;
-    const Eigen::Vector2i index(static_cast<int>(std::round(grid.x())), static_cast<int>(std::round(grid.y())));
+    const Eigen::Vector2i index(static_cast<int>(std::round(grid.x())),
+                                static_cast<int>(std::round(grid.y())));
     indices.push_back(index);
     ++seen[{index.x(), index.y()}];
   }
@@ -340,14 +348,16 @@ int PillarsSeenInEither(const PillarChannelResult& red, const PillarChannelResul
   return static_cast<int>(seen.size());
 }
 
-void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um, double phi_hint_deg) {
+void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um,
+                  double phi_hint_deg) {
   std::vector<double> phis, thetas;
   for (const PillarShadow& shadow : result.shadows) {
     if (!shadow.measurable) continue;
     // The shadow runs along -azimuth: the azimuth is the direction of -d, |d| = H tan(theta) / p.
     const double azimuth = std::atan2(-shadow.vector_px.y(), -shadow.vector_px.x()) * kRadToDeg;
     phis.push_back(phi_hint_deg + std::remainder(azimuth - phi_hint_deg, 360.0));
-    thetas.push_back(std::atan(shadow.vector_px.norm() * pixel_pitch_um / target.pillar_height_um) * kRadToDeg);
+    thetas.push_back(std::atan(shadow.vector_px.norm() * pixel_pitch_um / target.pillar_height_um) *
+                     kRadToDeg);
   }
   const auto mean_and_error = [](const std::vector<double>& v) {
     Estimate estimate;
@@ -357,7 +367,8 @@ void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double 
     estimate.value = sum / static_cast<double>(v.size());
     for (const double x : v) sum_sq += (x - estimate.value) * (x - estimate.value);
     estimate.uncertainty =
-        v.size() > 1 ? std::sqrt(sum_sq / static_cast<double>(v.size() - 1) / static_cast<double>(v.size())) : -1.0;
+        v.size() > 1 ? std::sqrt(sum_sq / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()))
+                     : -1.0;
     return estimate;
   };
   result.phi_deg = mean_and_error(phis);

@@ -29,7 +29,7 @@ namespace rivet::core {
 
 struct PillarShadow {
   Eigen::Vector2d centroid_px = Eigen::Vector2d::Zero();
-  double weight_sum = 0.0;                                   // ~ shadow area in px^2
+  double weight_sum = 0.0;  // ~ shadow area in px^2
   // The shadow vector d = -L azimuth (px), from the fit of the shadow's ends.
   Eigen::Vector2d vector_px = Eigen::Vector2d::Zero();
   bool measurable = false;  // wholly inside the grid: used for the lattice and the angles
@@ -37,11 +37,11 @@ struct PillarShadow {
 
 struct PillarChannelResult {
   std::vector<PillarShadow> shadows;
-  int lattice_points = 0;        // distinct lattice positions found
+  int lattice_points = 0;                // distinct lattice positions found
   std::vector<Eigen::Vector2i> indices;  // lattice index of each shadow, relative to a reference
   Eigen::Vector2d origin_px = Eigen::Vector2d::Zero();        // fitted position of index (0, 0)
   Eigen::Vector2d pitch_vector_px = Eigen::Vector2d::Zero();  // fitted step of the first index
-  double pitch_px = 0.0;         // |pitch vector|
+  double pitch_px = 0.0;                                      // |pitch vector|
   double pitch_px_uncertainty = 0.0;
   double rotation_deg = 0.0;
   Estimate phi_deg;
@@ -56,8 +56,9 @@ struct PillarChannelResult {
 // shadow axis' half-turn ambiguity and is the direction along which centroids are fitted.
 // `flat_channel` (the same channel of the flat frame) tells where the grid falls on the plate.
 PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                         const LineFamilies& families, const cv::Size& cell_px, double pitch_guess_px,
-                                         double radius_px, double shadow_area_guess_px2, double phi_hint_deg,
+                                         const LineFamilies& families, const cv::Size& cell_px,
+                                         double pitch_guess_px, double radius_px,
+                                         double shadow_area_guess_px2, double phi_hint_deg,
                                          const std::string& what);
 
 // Pillars seen in either channel: the blue lattice indices are carried into the red ones'
@@ -65,6 +66,7 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
 int PillarsSeenInEither(const PillarChannelResult& red, const PillarChannelResult& blue);
 
 // Theta and phi from the shadows, once the pixel pitch is known.
-void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um, double phi_hint_deg);
+void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um,
+                  double phi_hint_deg);
 
 }  // namespace rivet::core

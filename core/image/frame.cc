@@ -18,16 +18,15 @@ std::string DescribeImage(const cv::Mat& image) {
   std::ostringstream out;
   const int depth = image.depth();
   const char* depth_name = depth == CV_8U ? "8-bit" : depth == CV_16U ? "16-bit" : "non-integer";
-  out << image.cols << " x " << image.rows << " px, " << image.channels() << " channel(s), "
-      << depth_name;
+  out << image.cols << " x " << image.rows << " px, " << image.channels() << " channel(s), " << depth_name;
   return out.str();
 }
 
 std::string ExpectedFormats(const FrameFormat& format) {
   std::ostringstream out;
   out << "expected a " << format.colour_width_px << " x " << format.colour_height_px
-      << " RGB PNG (8 or 16 bit) or a " << 2 * format.colour_width_px << " x "
-      << 2 * format.colour_height_px << " single-channel 16-bit raw Bayer RGGB PNG";
+      << " RGB PNG (8 or 16 bit) or a " << 2 * format.colour_width_px << " x " << 2 * format.colour_height_px
+      << " single-channel 16-bit raw Bayer RGGB PNG";
   return out.str();
 }
 

@@ -17,15 +17,15 @@ constexpr int kRawMax = 4095;
 
 // One projector's geometry, precomputed from its truth.
 struct Projector {
-  double e1[3], e2[3];   // DEVICE.md section 2
-  double d[3];           // unit vector towards the projector
+  double e1[3], e2[3];  // DEVICE.md section 2
+  double d[3];          // unit vector towards the projector
   double cos_beta, sin_beta;
   double a_centre, b_centre;  // (a, b) of the frame centre at z = 0
   double offset_a, offset_b;
   double period, half_width, half_extent, half_count;
   int count;
   double cos_theta, tan_theta, cot_theta;
-  double az_x, az_y;     // azimuth direction in the image plane
+  double az_x, az_y;  // azimuth direction in the image plane
   double power;
 
   Projector(const ProjectorTruth& truth, double centre_x, double centre_y) {
@@ -236,8 +236,8 @@ class FrameRenderer {
       return false;
     }
     const double slope = surface_.max_skin_slope();
-    const double reach = (std::max(top, 0.0) - std::min(point.height_rel_um, 0.0) + 5.0) * projector.tan_theta /
-                         std::max(0.2, 1.0 - slope * projector.tan_theta);
+    const double reach = (std::max(top, 0.0) - std::min(point.height_rel_um, 0.0) + 5.0) *
+                         projector.tan_theta / std::max(0.2, 1.0 - slope * projector.tan_theta);
     const double dx = projector.az_x, dy = projector.az_y;
     if (!surface_.MayBeShadowed(x, y, dx, dy, reach)) {
       may_be_shadowed_ = false;
@@ -249,14 +249,16 @@ class FrameRenderer {
     double crossings[8];
     int n = 0;
     if (surface_.has_head()) {
-      CircleCrossings(x, y, dx, dy, surface_.head_x_um(), surface_.head_y_um(), surface_.head_radius_um(), crossings, n);
-      CircleCrossings(x, y, dx, dy, surface_.head_x_um(), surface_.head_y_um(), surface_.ring_outer_radius_um(),
+      CircleCrossings(x, y, dx, dy, surface_.head_x_um(), surface_.head_y_um(), surface_.head_radius_um(),
                       crossings, n);
+      CircleCrossings(x, y, dx, dy, surface_.head_x_um(), surface_.head_y_um(),
+                      surface_.ring_outer_radius_um(), crossings, n);
     }
     if (!surface_.pillar_centres_um().empty()) {
       const auto& centres = surface_.pillar_centres_um();
       // The ray is shorter than the pillar pitch: only the pillars nearest its two ends matter.
-      const int first = surface_.NearestPillar(x, y), last = surface_.NearestPillar(x + reach * dx, y + reach * dy);
+      const int first = surface_.NearestPillar(x, y),
+                last = surface_.NearestPillar(x + reach * dx, y + reach * dy);
       for (const int index : {first, last}) {
         if (index == last && last == first && n > 0) break;
         const auto& [cx, cy] = centres[static_cast<std::size_t>(index)];
@@ -288,7 +290,7 @@ class FrameRenderer {
     const Appearance& look = scene_.appearance;
     if (region == Region::kRing) return look.ring_albedo;
     const Finish finish = FinishAt(x, y, region);
-    double albedo = region == Region::kHead ? look.head_albedo
+    double albedo = region == Region::kHead    ? look.head_albedo
                     : finish == Finish::kPaint ? look.paint_albedo
                                                : look.raw_albedo;
     if (region == Region::kHead && surface_.has_head()) {
@@ -331,8 +333,10 @@ class FrameRenderer {
       const double radius = 2.0 * look.dust_radius_px * (0.5 + u01(rng));  // raw pixels
       const double depth = look.dust_attenuation * (0.6 + 0.4 * u01(rng));
       const double sigma = 0.6 * radius;
-      const int x0 = std::max(0, static_cast<int>(cx - 3 * sigma)), x1 = std::min(cols, static_cast<int>(cx + 3 * sigma) + 1);
-      const int y0 = std::max(0, static_cast<int>(cy - 3 * sigma)), y1 = std::min(rows, static_cast<int>(cy + 3 * sigma) + 1);
+      const int x0 = std::max(0, static_cast<int>(cx - 3 * sigma)),
+                x1 = std::min(cols, static_cast<int>(cx + 3 * sigma) + 1);
+      const int y0 = std::max(0, static_cast<int>(cy - 3 * sigma)),
+                y1 = std::min(rows, static_cast<int>(cy + 3 * sigma) + 1);
       for (int y = y0; y < y1; ++y) {
         float* row = transmission.ptr<float>(y);
         for (int x = x0; x < x1; ++x) {
@@ -385,21 +389,21 @@ class FrameRenderer {
     const double scale = (sixteen ? 65535.0 : 255.0) / kRawMax;
     cv::Mat colour(rows, cols, sixteen ? CV_16UC3 : CV_8UC3);
     cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
-    for (int v = range.start; v < range.end; ++v) {
-      const auto* top = raw.ptr<std::uint16_t>(2 * v);
-      const auto* bottom = raw.ptr<std::uint16_t>(2 * v + 1);
-      for (int u = 0; u < cols; ++u) {
-        const double r = top[2 * u], g = 0.5 * (top[2 * u + 1] + bottom[2 * u]), b = bottom[2 * u + 1];
-        const double bgr[3] = {b * scale, g * scale, r * scale};
-        for (int c = 0; c < 3; ++c) {
-          if (sixteen) {
-            colour.ptr<cv::Vec3w>(v)[u][c] = static_cast<std::uint16_t>(std::lround(bgr[c]));
-          } else {
-            colour.ptr<cv::Vec3b>(v)[u][c] = static_cast<std::uint8_t>(std::lround(bgr[c]));
+      for (int v = range.start; v < range.end; ++v) {
+        const auto* top = raw.ptr<std::uint16_t>(2 * v);
+        const auto* bottom = raw.ptr<std::uint16_t>(2 * v + 1);
+        for (int u = 0; u < cols; ++u) {
+          const double r = top[2 * u], g = 0.5 * (top[2 * u + 1] + bottom[2 * u]), b = bottom[2 * u + 1];
+          const double bgr[3] = {b * scale, g * scale, r * scale};
+          for (int c = 0; c < 3; ++c) {
+            if (sixteen) {
+              colour.ptr<cv::Vec3w>(v)[u][c] = static_cast<std::uint16_t>(std::lround(bgr[c]));
+            } else {
+              colour.ptr<cv::Vec3b>(v)[u][c] = static_cast<std::uint8_t>(std::lround(bgr[c]));
+            }
           }
         }
       }
-    }
     });
     return colour;
   }

@@ -47,9 +47,15 @@ void ReadProjector(JsonObjectReader reader, ProjectorTruth& p) {
 }
 
 json ProjectorToJson(const ProjectorTruth& p) {
-  return {{"theta_deg", p.theta_deg},     {"phi_deg", p.phi_deg},         {"beta_deg", p.beta_deg},
-          {"period_um", p.period_um},     {"line_width_um", p.line_width_um}, {"line_count", p.line_count},
-          {"offset_a_um", p.offset_a_um}, {"offset_b_um", p.offset_b_um}, {"power", p.power}};
+  return {{"theta_deg", p.theta_deg},
+          {"phi_deg", p.phi_deg},
+          {"beta_deg", p.beta_deg},
+          {"period_um", p.period_um},
+          {"line_width_um", p.line_width_um},
+          {"line_count", p.line_count},
+          {"offset_a_um", p.offset_a_um},
+          {"offset_b_um", p.offset_b_um},
+          {"power", p.power}};
 }
 
 void ReadRgb(JsonObjectReader& reader, const char* key, double (&rgb)[3]) {
@@ -98,12 +104,14 @@ std::string ProjectorTruth::Check(const std::string& name) const {
 
 std::string DeviceTruth::Check() const {
   for (const std::string& problem :
-       {Range("device.pixel_pitch_um", pixel_pitch_um, 0.5, 100.0), Range("device.width_px", width_px, 64, 8192),
-        Range("device.height_px", height_px, 64, 8192), red.Check("device.red"), blue.Check("device.blue")}) {
+       {Range("device.pixel_pitch_um", pixel_pitch_um, 0.5, 100.0),
+        Range("device.width_px", width_px, 64, 8192), Range("device.height_px", height_px, 64, 8192),
+        red.Check("device.red"), blue.Check("device.blue")}) {
     if (!problem.empty()) return problem;
   }
   for (int c = 0; c < 3; ++c) {
-    if (!(red_led_rgb[c] >= 0.0 && red_led_rgb[c] <= 2.0 && blue_led_rgb[c] >= 0.0 && blue_led_rgb[c] <= 2.0)) {
+    if (!(red_led_rgb[c] >= 0.0 && red_led_rgb[c] <= 2.0 && blue_led_rgb[c] >= 0.0 &&
+          blue_led_rgb[c] <= 2.0)) {
       return "device.red_led_rgb / blue_led_rgb entries must be within [0, 2]";
     }
   }

@@ -57,9 +57,9 @@ struct DeviceTruth {
 struct SkinSurface {
   enum class Shape { kPlane, kCylinder };
   Shape shape = Shape::kPlane;
-  double standoff_um = 0.0;        // skin height z at the frame centre (depth of field +-1 mm)
-  double tilt_deg = 0.0;           // plane tilt against the device
-  double tilt_azimuth_deg = 0.0;   // direction of steepest ascent, from +u towards +v
+  double standoff_um = 0.0;            // skin height z at the frame centre (depth of field +-1 mm)
+  double tilt_deg = 0.0;               // plane tilt against the device
+  double tilt_azimuth_deg = 0.0;       // direction of steepest ascent, from +u towards +v
   double cylinder_radius_mm = 1000.0;  // fuselage radius (convex towards the camera)
   double cylinder_axis_deg = 0.0;      // cylinder axis direction in the image plane
 };
@@ -69,12 +69,12 @@ struct RivetHead {
   double centre_u_mm = 0.0;  // head centre relative to the frame centre, along +u
   double centre_v_mm = 0.0;  // and along +v
   double diameter_mm = 6.0;
-  double height_um = 0.0;        // head height at its centre, relative to the skin surface
-  double tilt_deg = 0.0;         // head plane tilt relative to the skin
+  double height_um = 0.0;  // head height at its centre, relative to the skin surface
+  double tilt_deg = 0.0;   // head plane tilt relative to the skin
   double tilt_azimuth_deg = 0.0;
-  double dome_um = 0.0;          // extra height at the centre, zero at the rim (paraboloid)
-  double ring_width_um = 100.0;  // dark countersink gap around the head
-  double ring_depth_um = 40.0;   // depth of that gap below the skin
+  double dome_um = 0.0;                  // extra height at the centre, zero at the rim (paraboloid)
+  double ring_width_um = 100.0;          // dark countersink gap around the head
+  double ring_depth_um = 40.0;           // depth of that gap below the skin
   double impact_mark_diameter_mm = 1.5;  // rough impact mark at the head centre; 0 = none
   double impact_roughness_um = 1.0;      // RMS height roughness of the mark
 };
@@ -113,17 +113,17 @@ struct Appearance {
   double brushed_angle_deg = 20.0;
   // Dust on the sensor: small dark blobs fixed in the image.
   int dust_count = 0;
-  double dust_radius_px = 6.0;     // mean radius in colour pixels
-  double dust_attenuation = 0.5;   // fraction of light a blob removes at its centre
+  double dust_radius_px = 6.0;    // mean radius in colour pixels
+  double dust_attenuation = 0.5;  // fraction of light a blob removes at its centre
 };
 
 struct SensorModel {
-  double blur_sigma_px = 0.6;     // optical blur, Gaussian sigma in colour pixels
-  double exposure = 0.80;         // bright line on albedo 1 as a fraction of full scale
-  double ambient = 0.01;          // stray light, fraction of full scale
-  double full_well_e = 10500.0;   // shot noise: electrons at full scale
-  double read_noise_dn = 2.0;     // read noise, 12-bit counts
-  int colour_bits = 8;            // colour frame output: 8 or 16 bits per channel
+  double blur_sigma_px = 0.6;    // optical blur, Gaussian sigma in colour pixels
+  double exposure = 0.80;        // bright line on albedo 1 as a fraction of full scale
+  double ambient = 0.01;         // stray light, fraction of full scale
+  double full_well_e = 10500.0;  // shot noise: electrons at full scale
+  double read_noise_dn = 2.0;    // read noise, 12-bit counts
+  int colour_bits = 8;           // colour frame output: 8 or 16 bits per channel
 };
 
 struct Scene {

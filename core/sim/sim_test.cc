@@ -119,8 +119,8 @@ struct ShadowCheck {
   int dark_rows = 0, lit_before_rows = 0, rows = 0;
 };
 
-ShadowCheck CheckShadow(const cv::Mat1f& irradiance, double centre_x_raw, double centre_y_raw, double radius_raw,
-                        double length_raw, double direction, bool inside) {
+ShadowCheck CheckShadow(const cv::Mat1f& irradiance, double centre_x_raw, double centre_y_raw,
+                        double radius_raw, double length_raw, double direction, bool inside) {
   ShadowCheck check;
   for (int i = static_cast<int>(centre_y_raw) - 20; i <= static_cast<int>(centre_y_raw) + 20; ++i) {
     const double dy = i + 0.5 - centre_y_raw;
@@ -131,9 +131,11 @@ ShadowCheck CheckShadow(const cv::Mat1f& irradiance, double centre_x_raw, double
     const double far = rim + direction * length_raw;
     const double lo = std::min(rim, far), hi = std::max(rim, far);
     bool dark = true;
-    for (int j = static_cast<int>(lo) + 2; j <= static_cast<int>(hi) - 2; ++j) dark &= irradiance(i, j) == 0.0f;
+    for (int j = static_cast<int>(lo) + 2; j <= static_cast<int>(hi) - 2; ++j)
+      dark &= irradiance(i, j) == 0.0f;
     float beyond = 0.0f;  // just past the shadow's far end the pattern is back
-    for (int k = 2; k < 60; ++k) beyond = std::max(beyond, irradiance(i, static_cast<int>(far + direction * k)));
+    for (int k = 2; k < 60; ++k)
+      beyond = std::max(beyond, irradiance(i, static_cast<int>(far + direction * k)));
     check.dark_rows += dark ? 1 : 0;
     check.lit_before_rows += beyond > 0.5f ? 1 : 0;
     ++check.rows;
@@ -156,8 +158,10 @@ TEST(Simulator, CastShadowsFallAwayFromEachProjectorWithLengthHTanTheta) {
     const bool sunk = height_um < 0;
     // Proud: red (at +u) shadows the skin beyond the -u rim; blue (at -u) beyond the +u rim.
     // Sunk: the skin edge shadows the head inside the rim nearest each projector.
-    const ShadowCheck red = CheckShadow(frame.irradiance_red, cx, cy, radius, length, sunk ? -1.0 : -1.0, sunk);
-    const ShadowCheck blue = CheckShadow(frame.irradiance_blue, cx, cy, radius, length, sunk ? 1.0 : 1.0, sunk);
+    const ShadowCheck red =
+        CheckShadow(frame.irradiance_red, cx, cy, radius, length, sunk ? -1.0 : -1.0, sunk);
+    const ShadowCheck blue =
+        CheckShadow(frame.irradiance_blue, cx, cy, radius, length, sunk ? 1.0 : 1.0, sunk);
     EXPECT_EQ(red.dark_rows, red.rows) << "height " << height_um;
     EXPECT_EQ(blue.dark_rows, blue.rows) << "height " << height_um;
     EXPECT_GT(red.lit_before_rows, red.rows / 2) << "height " << height_um;
@@ -280,7 +284,8 @@ TEST(SimulatorScene, JsonRoundTripAndStrictReading) {
 }
 
 TEST(SimulatorCalibrationSet, PillarAndFlatScenesShareTheDevice) {
-  CalibrationSetSpec spec = CalibrationSetFromJson({{"device", {{"red", {{"theta_deg", 44.0}}}}}, {"seed", 3}});
+  CalibrationSetSpec spec =
+      CalibrationSetFromJson({{"device", {{"red", {{"theta_deg", 44.0}}}}}, {"seed", 3}});
   EXPECT_EQ(spec.device.red.theta_deg, 44.0);
   const Scene pillars = PillarScene(spec), flat = FlatScene(spec);
   EXPECT_TRUE(pillars.pillars.present);

@@ -20,9 +20,10 @@ double Smooth(double t) { return t * t * (3.0 - 2.0 * t); }
 }  // namespace
 
 double HashUnit(std::int64_t i, std::int64_t j, std::uint64_t seed, std::uint64_t salt) {
-  const std::uint64_t h = SplitMix(SplitMix(SplitMix(static_cast<std::uint64_t>(i) ^ (seed * 0x632BE59BD9B4E019ull)) ^
-                                            static_cast<std::uint64_t>(j)) ^
-                                   salt);
+  const std::uint64_t h =
+      SplitMix(SplitMix(SplitMix(static_cast<std::uint64_t>(i) ^ (seed * 0x632BE59BD9B4E019ull)) ^
+                        static_cast<std::uint64_t>(j)) ^
+               salt);
   return static_cast<double>(h >> 11) * 0x1.0p-53;
 }
 
@@ -51,13 +52,15 @@ NoiseTexture::NoiseTexture(double width_um, double height_um, double cell_um, st
   values_.resize(static_cast<std::size_t>(cols_) * rows_);
   for (int r = 0; r < rows_; ++r) {
     for (int c = 0; c < cols_; ++c) {
-      values_[static_cast<std::size_t>(r) * cols_ + c] = static_cast<float>(2.0 * HashUnit(c, r, seed, salt) - 1.0);
+      values_[static_cast<std::size_t>(r) * cols_ + c] =
+          static_cast<float>(2.0 * HashUnit(c, r, seed, salt) - 1.0);
     }
   }
 }
 
 double NoiseTexture::operator()(double x_um, double y_um) const {
-  const double gx = std::clamp(x_um * inv_cell_, 0.0, cols_ - 1.001), gy = std::clamp(y_um * inv_cell_, 0.0, rows_ - 1.001);
+  const double gx = std::clamp(x_um * inv_cell_, 0.0, cols_ - 1.001),
+               gy = std::clamp(y_um * inv_cell_, 0.0, rows_ - 1.001);
   const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
   const double tx = Smooth(gx - ix), ty = Smooth(gy - iy);
   const float* top = &values_[static_cast<std::size_t>(iy) * cols_ + ix];
@@ -78,7 +81,9 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
   axis_cos_ = std::cos(scene.skin.cylinder_axis_deg * kDegToRad);
   axis_sin_ = std::sin(scene.skin.cylinder_axis_deg * kDegToRad);
   const double half_diagonal = 0.5 * std::hypot(device.width_px * p, device.height_px * p);
-  max_skin_slope_ = tilt + (cylinder_ ? half_diagonal / std::sqrt(radius_um_ * radius_um_ - half_diagonal * half_diagonal) : 0.0);
+  max_skin_slope_ =
+      tilt +
+      (cylinder_ ? half_diagonal / std::sqrt(radius_um_ * radius_um_ - half_diagonal * half_diagonal) : 0.0);
 
   const RivetHead& rivet = scene.rivet;
   has_head_ = rivet.present;
@@ -160,7 +165,8 @@ SurfacePoint SurfaceModel::At(double x, double y) const {
     if (rho2 < ring_outer_ * ring_outer_) {
       if (rho2 < head_radius_ * head_radius_) {
         const double skin_z = point.z_um;
-        double z = head_z0_ + head_gx_ * dx + head_gy_ * dy + dome_um_ * (1.0 - rho2 / (head_radius_ * head_radius_));
+        double z = head_z0_ + head_gx_ * dx + head_gy_ * dy +
+                   dome_um_ * (1.0 - rho2 / (head_radius_ * head_radius_));
         if (rho2 < mark_radius_ * mark_radius_ && roughness_um_ > 0.0) {
           z += Roughness(x, y);
         }
@@ -208,7 +214,8 @@ bool SurfaceModel::MayBeShadowed(double x, double y, double dx, double dy, doubl
   if (!pillar_centres_.empty()) {
     // The ray is shorter than the pillar pitch: only the pillars nearest its two ends matter.
     for (const double along : {0.0, length}) {
-      const auto& [cx, cy] = pillar_centres_[static_cast<std::size_t>(NearestPillar(x + along * dx, y + along * dy))];
+      const auto& [cx, cy] =
+          pillar_centres_[static_cast<std::size_t>(NearestPillar(x + along * dx, y + along * dy))];
       if (segment_near(cx, cy, pillar_radius_ + 1.0)) {
         return true;
       }

@@ -31,9 +31,9 @@ class NoiseTexture {
 enum class Region : std::uint8_t { kSkin = 0, kRing = 1, kHead = 2, kPillar = 3 };
 
 struct SurfacePoint {
-  double z_um = 0.0;             // absolute height towards the camera
-  double height_rel_um = 0.0;    // relative to the skin surface continued under features
-  double dz_dx = 0.0;            // local slope of the smooth part (no roughness)
+  double z_um = 0.0;           // absolute height towards the camera
+  double height_rel_um = 0.0;  // relative to the skin surface continued under features
+  double dz_dx = 0.0;          // local slope of the smooth part (no roughness)
   double dz_dy = 0.0;
   Region region = Region::kSkin;
 };

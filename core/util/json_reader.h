@@ -56,8 +56,8 @@ class JsonObjectReader {
       }
       value = it->template get<T>();
     } catch (const std::exception&) {
-      throw InvalidInputError(path_ + "." + key + " has the wrong type or is out of range (" + it->type_name() +
-                              ", value " + it->dump() + ")");
+      throw InvalidInputError(path_ + "." + key + " has the wrong type or is out of range (" +
+                              it->type_name() + ", value " + it->dump() + ")");
     }
   }
 

@@ -24,8 +24,8 @@ std::string Sha256Hex(std::span<const std::uint8_t> bytes) {
 }
 
 std::string Sha256Hex(std::string_view bytes) {
-  return Sha256Hex(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
-                                                 bytes.size()));
+  return Sha256Hex(
+      std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace rivet::core

@@ -31,10 +31,10 @@ rivet::sim::CalibrationSetSpec DeviceTruth(int index) {
   // Spread over the ranges of the acceptance: theta 43..47, phi +-3 deg of 0 / 180, beta +-5.
   static const double kTheta[8][2] = {{45.0, 45.0}, {43.0, 47.0}, {47.0, 43.0}, {44.2, 45.6},
                                       {46.3, 44.1}, {43.6, 43.5}, {46.9, 46.8}, {45.4, 44.6}};
-  static const double kPhi[8][2] = {{0.0, 180.0}, {2.5, 178.0}, {-3.0, 182.5}, {1.2, 180.9},
+  static const double kPhi[8][2] = {{0.0, 180.0},  {2.5, 178.0}, {-3.0, 182.5}, {1.2, 180.9},
                                     {-1.8, 177.2}, {2.9, 182.9}, {-2.4, 179.1}, {0.6, 178.6}};
-  static const double kBeta[8][2] = {{0.0, 0.0}, {4.0, -3.5}, {-5.0, 2.0}, {1.5, 5.0},
-                                     {-2.5, -4.5}, {3.3, 0.8}, {-0.7, -1.9}, {5.0, -5.0}};
+  static const double kBeta[8][2] = {{0.0, 0.0},   {4.0, -3.5}, {-5.0, 2.0},  {1.5, 5.0},
+                                     {-2.5, -4.5}, {3.3, 0.8},  {-0.7, -1.9}, {5.0, -5.0}};
   static const double kPitch[8] = {9.857, 9.80, 9.91, 9.857, 9.83, 9.88, 9.857, 9.79};
   rivet::sim::CalibrationSetSpec spec;
   const int k = index % 8;
@@ -63,8 +63,10 @@ rivet::sim::CalibrationSetSpec DeviceTruth(int index) {
 }
 
 // Truth of the crossing lattice: K = (p / s) R(beta) diag(cos theta, 1) R(phi)^T, L = K^-1.
-void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, double& period_a, double& period_b) {
-  const double t = projector.theta_deg * kDegToRad, f = projector.phi_deg * kDegToRad, b = projector.beta_deg * kDegToRad;
+void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, double& period_a,
+                 double& period_b) {
+  const double t = projector.theta_deg * kDegToRad, f = projector.phi_deg * kDegToRad,
+               b = projector.beta_deg * kDegToRad;
   Eigen::Matrix2d rotation_beta, rotation_phi_t;
   rotation_beta << std::cos(b), std::sin(b), -std::sin(b), std::cos(b);
   rotation_phi_t << std::cos(f), std::sin(f), -std::sin(f), std::cos(f);
@@ -113,7 +115,8 @@ int main(int argc, char** argv) {
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const std::string& name = spec.name;
     rows.push_back({name, "p_um", spec.device.pixel_pitch_um, c.pixel_pitch_um.value, 0.05, true});
-    for (const auto& [truth, estimate] : {std::pair{&spec.device.red, &c.red}, std::pair{&spec.device.blue, &c.blue}}) {
+    for (const auto& [truth, estimate] :
+         {std::pair{&spec.device.red, &c.red}, std::pair{&spec.device.blue, &c.blue}}) {
       const std::string n = estimate->name;
       double period_a = 0.0, period_b = 0.0;
       TrueLattice(*truth, spec.device.pixel_pitch_um, period_a, period_b);
@@ -122,33 +125,42 @@ int main(int argc, char** argv) {
       rows.push_back({name, n + ".beta_deg", truth->beta_deg, estimate->beta_deg.value, 0.05, false});
       rows.push_back({name, n + ".period_a_px", period_a, estimate->period_a_px.value, 0.02, false});
       rows.push_back({name, n + ".period_b_px", period_b, estimate->period_b_px.value, 0.02, false});
-      rows.push_back({name, n + ".shadow_theta_deg (paper)", truth->theta_deg, estimate->shadow_theta_deg.value, -1, false});
-      rows.push_back({name, n + ".shadow_phi_deg (paper)", truth->phi_deg, estimate->shadow_phi_deg.value, -1, false});
+      rows.push_back({name, n + ".shadow_theta_deg (paper)", truth->theta_deg,
+                      estimate->shadow_theta_deg.value, -1, false});
+      rows.push_back(
+          {name, n + ".shadow_phi_deg (paper)", truth->phi_deg, estimate->shadow_phi_deg.value, -1, false});
     }
     std::fflush(stdout);
   }
   int failures = 0;
-  const char* header = markdown ? "| device | value | truth | estimate | error | limit | ok |\n|---|---|---|---|---|---|---|\n"
-                                : "device     value                          truth        estimate     error        limit    ok\n";
+  const char* header =
+      markdown
+          ? "| device | value | truth | estimate | error | limit | ok |\n|---|---|---|---|---|---|---|\n"
+          : "device     value                          truth        estimate     error        limit    ok\n";
   std::printf("%s", header);
   for (const Row& row : rows) {
-    const double error = row.relative ? 100.0 * (row.estimate - row.truth) / row.truth : row.estimate - row.truth;
+    const double error =
+        row.relative ? 100.0 * (row.estimate - row.truth) / row.truth : row.estimate - row.truth;
     const bool ok = row.limit < 0 || std::abs(error) <= row.limit;
     failures += ok ? 0 : 1;
-    const std::string limit = row.limit < 0 ? "-" : (row.relative ? std::to_string(row.limit).substr(0, 4) + "%" : std::to_string(row.limit).substr(0, 4));
+    const std::string limit = row.limit < 0 ? "-"
+                                            : (row.relative ? std::to_string(row.limit).substr(0, 4) + "%"
+                                                            : std::to_string(row.limit).substr(0, 4));
     const char* verdict = row.limit < 0 ? "(info)" : ok ? "yes" : "NO";
     if (markdown) {
-      std::printf("| %s | %s | %.5f | %.5f | %+.5f%s | %s | %s |\n", row.device.c_str(), row.value.c_str(), row.truth,
-                  row.estimate, error, row.relative ? " %" : "", limit.c_str(), verdict);
+      std::printf("| %s | %s | %.5f | %.5f | %+.5f%s | %s | %s |\n", row.device.c_str(), row.value.c_str(),
+                  row.truth, row.estimate, error, row.relative ? " %" : "", limit.c_str(), verdict);
     } else {
-      std::printf("%-10s %-30s %-12.5f %-12.5f %+-12.5f %-8s %s\n", row.device.c_str(), row.value.c_str(), row.truth,
-                  row.estimate, error, limit.c_str(), verdict);
+      std::printf("%-10s %-30s %-12.5f %-12.5f %+-12.5f %-8s %s\n", row.device.c_str(), row.value.c_str(),
+                  row.truth, row.estimate, error, limit.c_str(), verdict);
     }
   }
   int checked = 0;
   for (const Row& row : rows) checked += row.limit < 0 ? 0 : 1;
-  std::printf("\n%d devices (%d failed to calibrate), %d values checked against limits, %d outside; "
-              "calibration %.2f s per device\n",
-              devices, calibration_failures, checked, failures, seconds / std::max(1, devices - calibration_failures));
+  std::printf(
+      "\n%d devices (%d failed to calibrate), %d values checked against limits, %d outside; "
+      "calibration %.2f s per device\n",
+      devices, calibration_failures, checked, failures,
+      seconds / std::max(1, devices - calibration_failures));
   return failures == 0 && calibration_failures == 0 ? 0 : 1;
 }

@@ -21,8 +21,10 @@ void BM_RenderColourFrame(benchmark::State& state, const std::string& preset, in
   cv::setNumThreads(kDefaultThreads);
 }
 
-BENCHMARK_CAPTURE(BM_RenderColourFrame, nominal_all_cores, std::string("nominal"), -1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_RenderColourFrame, nominal_one_thread, std::string("nominal"), 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RenderColourFrame, nominal_all_cores, std::string("nominal"), -1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RenderColourFrame, nominal_one_thread, std::string("nominal"), 1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RenderColourFrame, raw_glitter_all_cores, std::string("raw_glitter"), -1)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RenderColourFrame, pillar_target_all_cores, std::string("pillar_target"), -1)

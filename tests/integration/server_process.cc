@@ -33,7 +33,8 @@ bool WaitServing(const std::string& address, std::chrono::seconds limit) {
     // A fresh channel each try: a channel that saw "connection refused" backs off for seconds.
     client::RivetClient client(options);
     grpc::health::v1::HealthCheckResponse response;
-    if (client.Health(&response).ok() && response.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
+    if (client.Health(&response).ok() &&
+        response.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
       return true;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -52,7 +53,7 @@ ServerProcess::ServerProcess(std::vector<std::string> extra_args) {
     return;
   }
   address_ = "127.0.0.1:" + std::to_string(FreeLoopbackPort());
-  std::vector<std::string> args = {(BinaryDir() / "rivetd").string(), "--listen", address_, "--database",
+  std::vector<std::string> args = {(BinaryDir() / "rivetd").string(),   "--listen",    address_, "--database",
                                    (dir_.path() / "rivet.db").string(), "--log-level", "warn"};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   pid_ = ::fork();
