@@ -21,4 +21,10 @@ rivet_add_library(rivet_core_calibration
   SRCS calibration/calibration.cc calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc
   DEPS rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_link_libraries(rivet_core INTERFACE rivet_core_calibration)
+
+rivet_add_library(rivet_core_crossings
+  SRCS crossings/crossings.cc
+  DEPS rivet_core_calibration rivet_core_image Eigen3::Eigen)
+target_link_libraries(rivet_core INTERFACE rivet_core_crossings)
 rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS rivet_core_calibration rivet_sim)
+rivet_add_test(core_crossings_test SRCS crossings/crossings_test.cc DEPS rivet_core_crossings rivet_sim)

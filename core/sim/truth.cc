@@ -79,4 +79,38 @@ nlohmann::json TruthToJson(const Scene& scene, const RivetTruth& truth) {
   return j;
 }
 
+std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red) {
+  const SurfaceModel surface(scene);
+  const ProjectorTruth& projector = red ? scene.device.red : scene.device.blue;
+  const double p = scene.device.pixel_pitch_um;
+  const double centre_x = 0.5 * scene.device.width_px * p, centre_y = 0.5 * scene.device.height_px * p;
+  const double theta = projector.theta_deg * M_PI / 180.0, phi = projector.phi_deg * M_PI / 180.0;
+  const double beta = projector.beta_deg * M_PI / 180.0;
+  // a = (X - C) . e1, b = (X - C) . e2 (DEVICE.md section 2); reticle (ar, br) = R(-beta)(a, b) - offset.
+  const double e1x = std::cos(theta) * std::cos(phi), e1y = std::cos(theta) * std::sin(phi), e1z = -std::sin(theta);
+  const double e2x = -std::sin(phi), e2y = std::cos(phi);
+  const double determinant = e1x * e2y - e1y * e2x;
+  const double half = 0.5 * (projector.line_count - 1);
+  std::vector<TrueCrossing> crossings;
+  for (int i = 0; i < projector.line_count; ++i) {
+    for (int j = 0; j < projector.line_count; ++j) {
+      const double ar = (i - half) * projector.period_um + projector.offset_a_um;
+      const double br = (j - half) * projector.period_um + projector.offset_b_um;
+      const double a = std::cos(beta) * ar - std::sin(beta) * br, b = std::sin(beta) * ar + std::cos(beta) * br;
+      double z = 0.0, x = centre_x, y = centre_y;
+      for (int iteration = 0; iteration < 6; ++iteration) {
+        const double ra = a - z * e1z;  // (x - cx) e1x + (y - cy) e1y
+        x = centre_x + (ra * e2y - b * e1y) / determinant;
+        y = centre_y + (e1x * b - e2x * ra) / determinant;
+        z = surface.SkinZ(x, y);
+      }
+      const double u = x / p, v = y / p;
+      if (u < 0 || v < 0 || u >= scene.device.width_px || v >= scene.device.height_px) continue;
+      if (surface.At(x, y).region != Region::kSkin) continue;
+      crossings.push_back({u, v, i, j});
+    }
+  }
+  return crossings;
+}
+
 }  // namespace rivet::sim

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <vector>
 
 #include "core/sim/scene.h"
 #include "core/sim/surface.h"
@@ -39,5 +40,16 @@ Region TrueRegion(const SurfaceModel& surface, double pixel_pitch_um, double u_p
 cv::Mat1b RegionMask(const Scene& scene);
 
 nlohmann::json TruthToJson(const Scene& scene, const RivetTruth& truth);
+
+// The true crossings of one projector's grid (red or blue) on the skin of a scene, where they
+// fall inside the frame and on skin, in continuous colour-pixel coordinates (the skin's height
+// at each crossing solved by fixed-point iteration).
+struct TrueCrossing {
+  double u_px = 0.0;
+  double v_px = 0.0;
+  int index_a = 0;  // line indices of the two families, 0 .. line_count - 1
+  int index_b = 0;
+};
+std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red);
 
 }  // namespace rivet::sim

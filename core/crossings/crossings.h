@@ -1,0 +1,64 @@
+#pragma once
+// Grid crossings (the measuring points) of one projector's channel, DEVICE.md section 5 step 2.
+//
+// Two detectors, side by side:
+//   - the paper's: binarise at the calibrated threshold, correlate the binary image with the
+//     cross pattern P, keep the pixels where at least 90 % of P is matched, and take the
+//     barycentre of each connected component. Its positions are quantised by the binarisation:
+//     a few tenths of a pixel, i.e. a few micrometres of height;
+//   - the refinement of the default method: around each detected crossing, the profile across
+//     each of the two lines, averaged along the line's arms (the crossing's centre, where both
+//     lines overlap, left out), gives the line's centre to a small fraction of a pixel; the
+//     crossing is where the two centre lines meet. A crossing whose profiles are not line-like
+//     (one arm in a shadow, a glint, the rivet's rim) is dropped rather than guessed.
+// Positions are continuous colour-pixel coordinates (pixel (u, v) spans [u, u+1) x [v, v+1)),
+// corrected for the Bayer phase of the channel (the red photosite samples the top-left quarter
+// of each colour pixel, the blue one the bottom-right).
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+#include "core/calibration/calibration.h"
+#include "core/image/frame.h"
+
+namespace rivet::core {
+
+struct Crossing {
+  double u_px = 0.0;
+  double v_px = 0.0;
+  // Paper: fraction of P matched at the best pixel; refined: contrast of the weaker line
+  // relative to the channel's lit level.
+  double strength = 0.0;
+};
+
+struct PaperDetectorOptions {
+  double match_fraction = 0.90;  // of P's set pixels that must be bright
+  int min_component_px = 1;
+  std::string Check() const;
+};
+
+struct RefineOptions {
+  double min_line_contrast = 0.25;  // weaker line's contrast, relative to the lit level
+  double max_shift_px = 3.0;        // a refinement moving further is a different crossing
+  std::string Check() const;
+};
+
+// The two projectors' channels of a frame, each corrected for the other LED's leak with the
+// calibrated crosstalk (red - c_R<-blue blue, blue - c_B<-red red).
+struct ProjectorChannels {
+  cv::Mat1f red;
+  cv::Mat1f blue;
+};
+ProjectorChannels SeparateProjectors(const ColourFrame& frame, const Calibration& calibration);
+
+// Offset (both u and v) of a channel's samples from the colour pixel's centre, in pixels.
+double BayerPhasePx(int channel);
+
+std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                           const PaperDetectorOptions& options = {});
+
+std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                      const std::vector<Crossing>& seeds, const RefineOptions& options = {});
+
+}  // namespace rivet::core
