@@ -48,7 +48,7 @@ float Bilinear(const cv::Mat1f& image, double x, double y) {
 bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre, const Eigen::Vector2d& normal,
                 double half_window, double arm_from, double arm_to, double& offset, double& contrast) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
-  constexpr double kStep = 0.25;
+  constexpr double kStep = 0.5;
   const int samples = static_cast<int>(half_window / kStep);
   std::vector<double> profile(static_cast<std::size_t>(2 * samples + 1), 0.0);
   for (int i = -samples; i <= samples; ++i) {
@@ -168,7 +168,7 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     Eigen::Vector2d x = start;
     bool ok = true;
     double contrast_a = 0.0, contrast_b = 0.0;
-    for (int iteration = 0; iteration < 3 && ok; ++iteration) {
+    for (int iteration = 0; iteration < 2 && ok; ++iteration) {
       double offset_a = 0.0, offset_b = 0.0;
       ok = LineCentre(channel, x, geometry.normal_a, window_a, arm_a_from, arm_a_to, offset_a, contrast_a) &&
            LineCentre(channel, x, geometry.normal_b, window_b, arm_b_from, arm_b_to, offset_b, contrast_b);
