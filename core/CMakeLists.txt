@@ -26,5 +26,15 @@ rivet_add_library(rivet_core_crossings
   SRCS crossings/crossings.cc
   DEPS rivet_core_calibration rivet_core_image Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_crossings)
+
+rivet_add_library(rivet_core_grid
+  SRCS grid/grid.cc grid/skin_reference.cc
+  DEPS rivet_core_crossings Eigen3::Eigen)
+target_link_libraries(rivet_core INTERFACE rivet_core_grid)
+
+rivet_add_library(rivet_core_pipeline
+  SRCS pipeline.cc
+  DEPS rivet_core_grid Eigen3::Eigen)
+target_link_libraries(rivet_core INTERFACE rivet_core_pipeline)
 rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS rivet_core_calibration rivet_sim)
 rivet_add_test(core_crossings_test SRCS crossings/crossings_test.cc DEPS rivet_core_crossings rivet_sim)

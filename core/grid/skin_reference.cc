@@ -1,0 +1,127 @@
+#include "core/grid/skin_reference.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+namespace rivet::core {
+namespace {
+
+Eigen::VectorXd Monomials(int order, double x, double y) {
+  if (order == 1) return (Eigen::VectorXd(3) << 1.0, x, y).finished();
+  return (Eigen::VectorXd(6) << 1.0, x, y, x * x, x * y, y * y).finished();
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+  return values[values.size() / 2];
+}
+
+}  // namespace
+
+double SkinReference::At(double u, double v) const {
+  return Monomials(order, (u - u0) / scale, (v - v0) / scale).dot(coefficients);
+}
+
+double SkinReference::StdAt(double u, double v) const {
+  const Eigen::VectorXd m = Monomials(order, (u - u0) / scale, (v - v0) / scale);
+  return std::sqrt(std::max(0.0, m.dot(covariance * m)));
+}
+
+bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference, std::string& why) {
+  const int n = static_cast<int>(grid.points.size());
+  // Seed: a skin crossing with all four links, nearest the head (or the frame's middle).
+  const Eigen::Vector2d target = grid.head.found ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
+                                                 : Eigen::Vector2d(0.0, 0.0);
+  int seed = -1;
+  double seed_distance = 1e18;
+  for (int i = 0; i < n; ++i) {
+    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    if (p.cls != PointClass::kSkin || p.candidates_px.empty() || p.neighbours.size() < 4) continue;
+    const double d = (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - target).norm();
+    if (d < seed_distance) {
+      seed_distance = d;
+      seed = i;
+    }
+  }
+  if (seed < 0) {
+    why = "too few skin points to fit a reference (no well-linked skin crossing)";
+    return false;
+  }
+  std::vector<bool> visited(static_cast<std::size_t>(n), false);
+  std::queue<int> queue;
+  GridPoint& first = grid.points[static_cast<std::size_t>(seed)];
+  first.displacement_px = *std::min_element(first.candidates_px.begin(), first.candidates_px.end(),
+                                            [](double a, double b) { return std::abs(a) < std::abs(b); });
+  visited[static_cast<std::size_t>(seed)] = true;
+  queue.push(seed);
+  std::vector<int> unwrapped;
+  constexpr double kMaxStepPx = 3.0;  // skin slope x one lattice step, with margin
+  while (!queue.empty()) {
+    const int i = queue.front();
+    queue.pop();
+    unwrapped.push_back(i);
+    const double here = grid.points[static_cast<std::size_t>(i)].displacement_px;
+    for (const int j : grid.points[static_cast<std::size_t>(i)].neighbours) {
+      GridPoint& q = grid.points[static_cast<std::size_t>(j)];
+      if (visited[static_cast<std::size_t>(j)] || q.cls != PointClass::kSkin || q.candidates_px.empty()) continue;
+      const double best = *std::min_element(q.candidates_px.begin(), q.candidates_px.end(),
+                                            [here](double a, double b) { return std::abs(a - here) < std::abs(b - here); });
+      if (std::abs(best - here) > kMaxStepPx) continue;
+      q.displacement_px = best;
+      visited[static_cast<std::size_t>(j)] = true;
+      queue.push(j);
+    }
+  }
+  const int terms = order == 1 ? 3 : 6;
+  if (static_cast<int>(unwrapped.size()) < std::max(min_points, 3 * terms)) {
+    why = "too few skin points to fit a reference (" + std::to_string(unwrapped.size()) + " unwrapped skin crossings)";
+    return false;
+  }
+  reference.order = order;
+  double su = 0.0, sv = 0.0;
+  for (const int i : unwrapped) {
+    su += grid.points[static_cast<std::size_t>(i)].crossing.u_px;
+    sv += grid.points[static_cast<std::size_t>(i)].crossing.v_px;
+  }
+  reference.u0 = su / unwrapped.size();
+  reference.v0 = sv / unwrapped.size();
+  reference.scale = 1000.0;
+  const long m = static_cast<long>(unwrapped.size());
+  Eigen::MatrixXd design(m, terms);
+  Eigen::VectorXd observed(m);
+  for (long k = 0; k < m; ++k) {
+    const GridPoint& p = grid.points[static_cast<std::size_t>(unwrapped[static_cast<std::size_t>(k)])];
+    design.row(k) = Monomials(order, (p.crossing.u_px - reference.u0) / reference.scale,
+                              (p.crossing.v_px - reference.v0) / reference.scale)
+                        .transpose();
+    observed(k) = p.displacement_px;
+  }
+  Eigen::VectorXd weights = Eigen::VectorXd::Ones(m);
+  Eigen::VectorXd solution;
+  double sigma = 0.0;
+  for (int iteration = 0; iteration < 8; ++iteration) {
+    const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
+    solution = (design.transpose() * weighted).ldlt().solve(weighted.transpose() * observed);
+    const Eigen::VectorXd residual = observed - design * solution;
+    std::vector<double> absolute(residual.data(), residual.data() + m);
+    for (double& r : absolute) r = std::abs(r);
+    sigma = std::max(1e-4, 1.4826 * Median(absolute));
+    const double c = 4.685 * sigma;
+    for (long k = 0; k < m; ++k) {
+      const double t = residual(k) / c;
+      weights(k) = std::abs(t) < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+    }
+  }
+  reference.coefficients = solution;
+  const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
+  reference.covariance = (design.transpose() * weighted).ldlt().solve(Eigen::MatrixXd::Identity(terms, terms)) * sigma * sigma;
+  reference.sigma_px = sigma;
+  reference.inliers = static_cast<int>((weights.array() > 0.0).count());
+  return true;
+}
+
+}  // namespace rivet::core

@@ -1,0 +1,101 @@
+#pragma once
+// The measurement of one rivet from one colour frame and a calibration (DEVICE.md section 5),
+// by the paper's method or by the more accurate default:
+//
+//   stage        paper                                     default
+//   channels     R and B, unmixed with the calibrated crosstalk (both)
+//   crossings    binary match with P, barycentres         + sub-pixel line-centre refinement
+//   grid         links by the 10 % Bresenham rule; skin = the largest component; head = the
+//                largest inner component; candidate displacements along the azimuth (both)
+//   reference    plane through the skin crossings          robust quadratic (tilt, fuselage)
+//   heights      nearest node along the azimuth,           red's candidate nearest the blue
+//                per grid                                  head's plane (blue resolves red's wrap)
+//   verification an out-of-tolerance point needs a neighbour that agrees (both); default also
+//                rejects points far from their neighbours' median as false measurements
+//   verdict      simple comparison or ISO 14253-1 with the expanded uncertainty U (k = 2)
+//
+// A rivet is never passed on too little evidence: too few skin or rivet points, no head, or
+// red and blue disagreeing give INCONCLUSIVE with the reason.
+#include <string>
+#include <vector>
+
+#include "core/calibration/calibration.h"
+#include "core/image/frame.h"
+
+namespace rivet::core {
+
+enum class Method { kPaper, kDefault };
+enum class DecisionRule { kIso14253, kSimple };
+enum class Verdict { kPass, kFail, kInconclusive };
+
+const char* MethodName(Method method);
+const char* DecisionRuleName(DecisionRule rule);
+const char* VerdictName(Verdict verdict);
+// Parse "paper" / "default" and "iso14253" / "simple"; throw InvalidInputError otherwise.
+Method ParseMethod(const std::string& text);
+DecisionRule ParseDecisionRule(const std::string& text);
+
+struct MeasureOptions {
+  Method method = Method::kDefault;
+  double tolerance_um = 100.0;
+  DecisionRule decision_rule = DecisionRule::kIso14253;
+  int min_skin_points = 100;   // per grid, to fit a reference
+  int min_rivet_points = 20;   // fused, to say anything about the head
+  double max_grid_disagreement_um = 10.0;  // red and blue head means, beyond their uncertainty
+  std::string Check() const;
+};
+
+struct MeasuredPoint {
+  double u_px = 0.0, v_px = 0.0;  // measured crossing, continuous colour-pixel coordinates
+  double theoretical_u_px = 0.0, theoretical_v_px = 0.0;  // its skin-extended node
+  double height_um = 0.0;  // relative to the skin reference
+  bool on_rivet = false;
+  bool out_of_tolerance = false;
+  bool rejected = false;  // a false measurement, left out of the statistics
+  int projector = 0;      // 0 red, 1 blue
+};
+
+struct HeadStatistics {
+  double mean_height_um = 0.0;
+  double max_abs_height_um = 0.0;
+  double out_of_tolerance_pct = 0.0;
+  int rivet_point_count = 0;
+  int skin_point_count = 0;
+  double head_tilt_deg = 0.0;
+  double head_tilt_direction_deg = 0.0;  // direction of steepest ascent, from +u towards +v
+};
+
+struct ProjectorOutcome {
+  std::string name;
+  bool usable = false;
+  std::string problem;  // why not usable
+  HeadStatistics statistics;
+  double reference_sigma_um = 0.0;  // skin crossings' scatter about the reference
+};
+
+struct StageTimes {
+  double channels_ms = 0.0, crossings_ms = 0.0, grid_ms = 0.0, heights_ms = 0.0, total_ms = 0.0;
+};
+
+struct MeasurementResult {
+  Verdict verdict = Verdict::kInconclusive;
+  std::string reason;
+  Method method = Method::kDefault;
+  DecisionRule decision_rule = DecisionRule::kIso14253;
+  double tolerance_um = 100.0;
+  HeadStatistics statistics;  // fused over both grids
+  double mean_uncertainty_um = 0.0;  // expanded, k = 2
+  double max_uncertainty_um = 0.0;   // expanded, k = 2, of the worst point
+  bool head_found = false;
+  double head_centre_u_px = 0.0, head_centre_v_px = 0.0, head_diameter_px = 0.0;
+  ProjectorOutcome red, blue;
+  double red_blue_difference_um = 0.0;  // red head mean minus blue's
+  std::vector<MeasuredPoint> points;
+  StageTimes times;
+};
+
+// Throws InvalidInputError for invalid options or a calibration that does not fit the frame;
+// a frame without a grid or rivet gives an INCONCLUSIVE result, not an exception.
+MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration, const MeasureOptions& options);
+
+}  // namespace rivet::core
