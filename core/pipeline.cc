@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/crossings/crossings.h"
 #include "core/grid/grid.h"
 #include "core/grid/skin_reference.h"
@@ -87,7 +89,11 @@ void DetectAndLink(const cv::Mat1f& channel, const ProjectorCalibration& calibra
     return;
   }
   start = Clock::now();
-  work.grid = BuildGrid(channel, calibration, crossings, width, height);
+  GridOptions grid_options;
+  // The paper takes the nearest node along phi: its barycentres (~0.5 px) cannot use beta's
+  // across-azimuth test, which the refined crossings (~0.02 px) can.
+  if (options.method == Method::kPaper) grid_options.across_tolerance_px = 1.5;
+  work.grid = BuildGrid(channel, calibration, crossings, width, height, grid_options);
   std::string why;
   const int order = options.method == Method::kDefault ? 2 : 1;
   if (!FitSkinReference(work.grid, order, options.min_skin_points, work.reference, why)) {
@@ -124,6 +130,41 @@ double NearestTo(const std::vector<double>& heights, double target) {
                            [target](double a, double b) { return std::abs(a - target) < std::abs(b - target); });
 }
 
+// Area mean over the head disc of a robust quadratic fitted to the head points: shadows and
+// rejected points leave holes, which a plain mean of the points would feel on a tilted head.
+// The mean of a quadratic over a disc of radius R about (u0, v0) is its value there plus
+// (a_uu + a_vv) R^2 / 4.
+bool DiscMean(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2d& centre, double radius_px,
+              double& mean_um, double* sigma_um = nullptr) {
+  if (points.size() < 12) return false;
+  const long n = static_cast<long>(points.size());
+  Eigen::MatrixXd design(n, 6);
+  Eigen::VectorXd observed(n);
+  for (long k = 0; k < n; ++k) {
+    const double x = (points[k].x() - centre.x()) / radius_px, y = (points[k].y() - centre.y()) / radius_px;
+    design.row(k) << 1.0, x, y, x * x, x * y, y * y;
+    observed(k) = points[k].z();
+  }
+  Eigen::VectorXd weights = Eigen::VectorXd::Ones(n);
+  Eigen::VectorXd solution;
+  for (int iteration = 0; iteration < 6; ++iteration) {
+    const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
+    solution = (design.transpose() * weighted).ldlt().solve(weighted.transpose() * observed);
+    const Eigen::VectorXd residual = observed - design * solution;
+    std::vector<double> absolute(residual.data(), residual.data() + n);
+    for (double& r : absolute) r = std::abs(r);
+    std::nth_element(absolute.begin(), absolute.begin() + n / 2, absolute.end());
+    const double sigma = std::max(1e-3, 1.4826 * absolute[static_cast<std::size_t>(n / 2)]);
+    if (sigma_um != nullptr) *sigma_um = sigma;
+    for (long k = 0; k < n; ++k) {
+      const double t = residual(k) / (4.685 * sigma);
+      weights(k) = std::abs(t) < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+    }
+  }
+  mean_um = solution(0) + 0.25 * (solution(3) + solution(5));  // in units of R: R^2 = 1
+  return true;
+}
+
 HeadStatistics Statistics(const std::vector<Eigen::Vector3d>& rivet, int skin_count, double tolerance_um,
                           double pixel_pitch_um) {
   HeadStatistics s;
@@ -144,6 +185,32 @@ HeadStatistics Statistics(const std::vector<Eigen::Vector3d>& rivet, int skin_co
     s.head_tilt_direction_deg = std::atan2(plane.c, plane.b) / kDegToRad;
   }
   return s;
+}
+
+// Darkness (1 - mean / lit level) of a lit map over a band of the head's cast shadow: for a
+// proud head outside the rim on the side away from the projector, for a sunk head inside the
+// rim on the projector's side (DEVICE.md section 3). Bands of depth [from, to] px from the rim.
+// The lit map is the channel's maximum across the lines that run along the azimuth, bright
+// wherever light falls whatever the grid's phase (as for the calibration's pillar shadows).
+double BandDarkness(const cv::Mat1f& channel, const HeadCircle& head, const Eigen::Vector2d& azimuth, bool proud,
+                    double from_px, double to_px, double lit_level) {
+  const Eigen::Vector2d centre(head.centre_u_px, head.centre_v_px);
+  const Eigen::Vector2d across(-azimuth.y(), azimuth.x());
+  double sum = 0.0;
+  int n = 0;
+  for (double t = from_px; t <= to_px; t += 1.0) {
+    for (double w = -0.35 * head.radius_px; w <= 0.35 * head.radius_px; w += 1.0) {
+      // Along the rim: points at depth t from the circle, on the chosen side.
+      const double r = proud ? head.radius_px + t : head.radius_px - t;
+      const double along = std::sqrt(std::max(0.0, r * r - w * w));
+      const Eigen::Vector2d x = centre + (proud ? -along : along) * azimuth + w * across;
+      const int u = static_cast<int>(std::floor(x.x())), v = static_cast<int>(std::floor(x.y()));
+      if (u < 0 || v < 0 || u >= channel.cols || v >= channel.rows) continue;
+      sum += channel(v, u);
+      ++n;
+    }
+  }
+  return n > 0 ? 1.0 - sum / n / lit_level : 0.0;
 }
 
 }  // namespace
@@ -202,6 +269,48 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   const double p = calibration.pixel_pitch_um.value;
   const auto smallest = [](const GridPoint&, const std::vector<double>& h) { return NearestTo(h, 0.0); };
   if (blue.usable) AssignHeights(blue, p, smallest);
+  // Blue's own wrap (|h| near 268 um at beta = 0: h and h -+ 535.7 um both fit) is decided by
+  // the cast shadow: a proud head darkens the skin outside its rim away from the projector, a
+  // sunk head its own rim on the projector's side (DEVICE.md section 3).
+  if (options.method == Method::kDefault && blue.usable && blue.grid.head.found) {
+    double sum = 0.0;
+    int count = 0;
+    for (std::size_t i = 0; i < blue.grid.points.size(); ++i)
+      if (blue.grid.points[i].cls == PointClass::kRivet && !blue.grid.points[i].candidates_px.empty()) {
+        sum += blue.height_um[i];
+        ++count;
+      }
+    const double mean = count > 0 ? sum / count : 0.0;
+    const double wrap_um = std::abs(blue.grid.azimuth.dot(Eigen::Vector2d(calibration.blue.lattice_a_px[0],
+                                                                          calibration.blue.lattice_a_px[1]))) *
+                           blue.um_per_px;
+    if (count > 0 && std::abs(mean) > 0.35 * wrap_um) {
+      const double alternative = mean - std::copysign(wrap_um, mean);
+      const double depth_px = std::min(std::abs(mean), std::abs(alternative)) / blue.um_per_px;
+      const double across_period = std::hypot(calibration.blue.lattice_b_px[0], calibration.blue.lattice_b_px[1]);
+      cv::Mat1f lit;
+      cv::dilate(channels.blue, lit,
+                 cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, static_cast<int>(0.8 * across_period) | 1)));
+      // The red grid's denser crossings give the better rim.
+      const HeadCircle& head = red.usable && red.grid.head.found ? red.grid.head : blue.grid.head;
+      std::vector<float> reference;  // lit skin just beyond the shadows' reach, all round
+      for (int k = 0; k < 72; ++k) {
+        const double angle = k * 5.0 * kDegToRad, r = head.radius_px + depth_px + 30.0;
+        const int u = static_cast<int>(head.centre_u_px + r * std::cos(angle)), v = static_cast<int>(head.centre_v_px + r * std::sin(angle));
+        if (u >= 0 && v >= 0 && u < lit.cols && v < lit.rows) reference.push_back(lit(v, u));
+      }
+      std::nth_element(reference.begin(), reference.begin() + static_cast<long>(reference.size() / 2), reference.end());
+      const double lit_level = reference.empty() ? calibration.blue.threshold / 0.75 : reference[reference.size() / 2];
+      const double ring_px = 16.0;  // the countersink ring, at most 150 um, lies just outside the rim
+      const double proud = BandDarkness(lit, head, blue.grid.azimuth, true, ring_px,
+                                        std::max(ring_px + 2.0, 0.9 * depth_px), lit_level);
+      const double sunk = BandDarkness(lit, head, blue.grid.azimuth, false, 4.0, std::max(6.0, 0.9 * depth_px), lit_level);
+      const bool shadow_says_proud = proud > sunk;
+      if (shadow_says_proud != (mean > 0.0)) {
+        AssignHeights(blue, p, [&](const GridPoint&, const std::vector<double>& h) { return NearestTo(h, alternative); });
+      }
+    }
+  }
   // Default: blue resolves red's wrap, red gives the precision (DEVICE.md section 3).
   Plane blue_plane;
   if (options.method == Method::kDefault && blue.usable) {
@@ -281,12 +390,25 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     outcome.reference_sigma_um = work->reference.sigma_px * work->um_per_px;
   }
   result.statistics = Statistics(accepted, skin_count, options.tolerance_um, p);
+  // (the head's geometry is needed for the default's area mean: it is set just below)
   const ProjectorWork* head_source = red.usable && red.grid.head.found ? &red : blue.usable && blue.grid.head.found ? &blue : nullptr;
   if (head_source != nullptr) {
     result.head_found = true;
     result.head_centre_u_px = head_source->grid.head.centre_u_px;
     result.head_centre_v_px = head_source->grid.head.centre_v_px;
     result.head_diameter_px = 2.0 * head_source->grid.head.radius_px;
+  }
+  double head_sigma_um = -1.0;  // scatter about the head's fitted surface (default method)
+  if (options.method == Method::kDefault && result.head_found) {
+    // The default reports the area mean over the head (the paper: the mean of its points).
+    const Eigen::Vector2d centre(result.head_centre_u_px, result.head_centre_v_px);
+    const double radius = 0.5 * result.head_diameter_px;
+    double mean = 0.0;
+    if (DiscMean(accepted, centre, radius, mean, &head_sigma_um)) result.statistics.mean_height_um = mean;
+    for (int k = 0; k < 2; ++k) {
+      ProjectorOutcome& outcome = k == 0 ? result.red : result.blue;
+      if (outcome.usable && DiscMean(per_projector[k], centre, radius, mean)) outcome.statistics.mean_height_um = mean;
+    }
   }
   result.red_blue_difference_um = result.red.statistics.mean_height_um - result.blue.statistics.mean_height_um;
 
@@ -298,7 +420,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   if (reference_source != nullptr && result.head_found) {
     reference_u = reference_source->reference.StdAt(result.head_centre_u_px, result.head_centre_v_px) * reference_source->um_per_px;
   }
-  const double point_sigma = head_plane.ok ? head_plane.sigma : 0.0;
+  // The default's head surface is a quadratic (domes, fuselage-curved heads), the paper's a plane.
+  const double point_sigma = head_sigma_um >= 0.0 ? head_sigma_um : head_plane.ok ? head_plane.sigma : 0.0;
   const double n = std::max<double>(1.0, static_cast<double>(accepted.size()));
   result.mean_uncertainty_um = 2.0 * std::sqrt(point_sigma * point_sigma / n + reference_u * reference_u);
   result.max_uncertainty_um = 2.0 * std::sqrt(point_sigma * point_sigma + reference_u * reference_u);
