@@ -26,7 +26,8 @@ struct ProjectorWork {
   int index = 0;  // 0 red, 1 blue
   ProjectorGrid grid;
   SkinReference reference;
-  bool usable = false;
+  bool linked = false;  // crossings found and linked
+  bool usable = false;  // and a skin reference fitted
   std::string problem;
   double um_per_px = 0.0;              // height of one pixel of displacement: p / tan(theta)
   std::vector<double> height_um;       // per grid point (rivet: chosen; skin: residual)
@@ -79,7 +80,6 @@ Plane FitPlane(const std::vector<Eigen::Vector3d>& points, bool robust) {
 void DetectAndLink(const cv::Mat1f& channel, const ProjectorCalibration& calibration, const MeasureOptions& options,
                    int width, int height, ProjectorWork& work, StageTimes& times) {
   work.calibration = &calibration;
-  work.um_per_px = 0.0;
   auto start = Clock::now();
   std::vector<Crossing> crossings = DetectCrossingsPaper(channel, calibration);
   if (options.method == Method::kDefault) crossings = RefineCrossings(channel, calibration, crossings);
@@ -94,15 +94,21 @@ void DetectAndLink(const cv::Mat1f& channel, const ProjectorCalibration& calibra
   // across-azimuth test, which the refined crossings (~0.02 px) can.
   if (options.method == Method::kPaper) grid_options.across_tolerance_px = 1.5;
   work.grid = BuildGrid(channel, calibration, crossings, width, height, grid_options);
+  work.linked = true;
+  times.grid_ms += Ms(start);
+}
+
+void FitReference(const MeasureOptions& options, ProjectorWork& work, StageTimes& times) {
+  if (!work.linked) return;
+  const auto start = Clock::now();
   std::string why;
   const int order = options.method == Method::kDefault ? 2 : 1;
   if (!FitSkinReference(work.grid, order, options.min_skin_points, work.reference, why)) {
-    work.problem = calibration.name + ": " + why;
-    times.grid_ms += Ms(start);
-    return;
+    work.problem = work.calibration->name + ": " + why;
+  } else {
+    work.usable = true;
   }
   times.grid_ms += Ms(start);
-  work.usable = true;
 }
 
 // Heights of every grid point: skin points their residual, rivet points the candidate chosen
@@ -264,6 +270,15 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   blue.index = 1;
   DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red, result.times);
   DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue, result.times);
+  // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides).
+  if (options.method == Method::kDefault) {
+    std::vector<ProjectorGrid*> linked;
+    for (ProjectorWork* work : {&red, &blue})
+      if (work->linked) linked.push_back(&work->grid);
+    if (linked.size() > 1) FuseHeadCircle(linked);
+  }
+  FitReference(options, red, result.times);
+  FitReference(options, blue, result.times);
 
   stage = Clock::now();
   const double p = calibration.pixel_pitch_um.value;

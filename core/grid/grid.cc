@@ -91,6 +91,70 @@ bool FitCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector2d& cent
 
 }  // namespace
 
+void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
+  std::vector<Eigen::Vector2d> head_points;
+  double step = 1e9;
+  for (const ProjectorGrid* grid : grids) {
+    if (grid->head_component < 0) continue;
+    for (const GridPoint& p : grid->points)
+      if (p.component == grid->head_component) head_points.emplace_back(p.crossing.u_px, p.crossing.v_px);
+    step = std::min(step, grid->min_step_px);
+  }
+  HeadCircle head;
+  if (head_points.size() >= 6) {
+    Eigen::Vector2d c0 = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& x : head_points) c0 += x / static_cast<double>(head_points.size());
+    // The rim: a circle through the outermost head crossing of each of 36 sectors.
+    constexpr int kSectors = 36;
+    std::vector<Eigen::Vector2d> outermost(kSectors, c0);
+    for (const Eigen::Vector2d& x : head_points) {
+      const Eigen::Vector2d d = x - c0;
+      const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2 * M_PI) * kSectors) % kSectors;
+      if (d.norm() > (outermost[static_cast<std::size_t>(sector)] - c0).norm()) outermost[static_cast<std::size_t>(sector)] = x;
+    }
+    std::vector<Eigen::Vector2d> rim_points;
+    for (const Eigen::Vector2d& x : outermost)
+      if ((x - c0).norm() > 0.0) rim_points.push_back(x);
+    Eigen::Vector2d centre = c0;
+    double radius = 0.0;
+    // A shadow inside the rim (sunk head) or a rejected stretch pulls sectors inwards: drop the
+    // sectors well inside the circle and refit.
+    bool fitted = FitCircle(rim_points, centre, radius);
+    for (int round = 0; fitted && round < 3; ++round) {
+      std::vector<Eigen::Vector2d> kept;
+      for (const Eigen::Vector2d& x : rim_points)
+        if ((x - centre).norm() - radius > -0.5 * step) kept.push_back(x);
+      if (kept.size() == rim_points.size() || kept.size() < 8) break;
+      rim_points = kept;
+      fitted = FitCircle(rim_points, centre, radius);
+    }
+    if (fitted) {
+      head.found = true;
+      head.centre_u_px = centre.x();
+      head.centre_v_px = centre.y();
+      // The outermost crossings lie up to half a lattice step inside the rim.
+      head.radius_px = radius + 0.25 * step;
+    }
+  }
+  for (ProjectorGrid* grid : grids) {
+    grid->head = head;
+    grid->skin_count = 0;
+    grid->rivet_count = 0;
+    for (GridPoint& p : grid->points) {
+      const Eigen::Vector2d x(p.crossing.u_px, p.crossing.v_px);
+      const double r = head.found ? (x - Eigen::Vector2d(head.centre_u_px, head.centre_v_px)).norm() : 1e9;
+      p.cls = PointClass::kUnknown;
+      if (p.component == grid->skin_component && r > head.radius_px) {
+        p.cls = PointClass::kSkin;
+        ++grid->skin_count;
+      } else if (p.component != grid->skin_component && head.found && r < head.radius_px) {
+        p.cls = PointClass::kRivet;
+        ++grid->rivet_count;
+      }
+    }
+  }
+}
+
 std::string GridOptions::Check() const {
   if (!(link_tolerance_px > 0.0)) return "link tolerance must be > 0 px";
   if (!(max_dark_fraction >= 0.0 && max_dark_fraction < 1.0)) return "maximum dark fraction must be within [0, 1)";
@@ -111,6 +175,7 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   const Eigen::Vector2d across(-grid.azimuth.y(), grid.azimuth.x());
   const Eigen::Vector2d step_a(projector.lattice_a_px[0], projector.lattice_a_px[1]);
   const Eigen::Vector2d step_b(projector.lattice_b_px[0], projector.lattice_b_px[1]);
+  grid.min_step_px = std::min(step_a.norm(), step_b.norm());
   if (n == 0) return grid;
 
   // Links.
@@ -153,42 +218,9 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
     if ((c - frame_centre).norm() > options.centre_search_px) continue;
     if (head < 0 || size > sizes[head]) head = component;
   }
-  if (head >= 0) {
-    // The rim: a circle through the outermost head crossing of each of 24 sectors.
-    std::vector<Eigen::Vector2d> head_points;
-    for (const GridPoint& p : grid.points)
-      if (p.component == head) head_points.emplace_back(p.crossing.u_px, p.crossing.v_px);
-    const Eigen::Vector2d c0 = centroid[head] / sizes[head];
-    std::vector<Eigen::Vector2d> outermost(24, c0);
-    for (const Eigen::Vector2d& x : head_points) {
-      const Eigen::Vector2d d = x - c0;
-      const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2 * M_PI) * 24) % 24;
-      if (d.norm() > (outermost[static_cast<std::size_t>(sector)] - c0).norm()) outermost[static_cast<std::size_t>(sector)] = x;
-    }
-    std::vector<Eigen::Vector2d> rim_points;
-    for (const Eigen::Vector2d& x : outermost)
-      if ((x - c0).norm() > 0.0) rim_points.push_back(x);
-    Eigen::Vector2d centre = c0;
-    double radius = 0.0;
-    if (FitCircle(rim_points, centre, radius)) {
-      grid.head.found = true;
-      grid.head.centre_u_px = centre.x();
-      grid.head.centre_v_px = centre.y();
-      // The outermost crossings lie up to half a lattice step inside the rim.
-      grid.head.radius_px = radius + 0.25 * std::min(step_a.norm(), step_b.norm());
-    }
-  }
-  for (GridPoint& p : grid.points) {
-    const Eigen::Vector2d x(p.crossing.u_px, p.crossing.v_px);
-    const double r = grid.head.found ? (x - Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)).norm() : 1e9;
-    if (p.component == skin && r > grid.head.radius_px) {
-      p.cls = PointClass::kSkin;
-      ++grid.skin_count;
-    } else if (p.component != skin && grid.head.found && r < grid.head.radius_px) {
-      p.cls = PointClass::kRivet;
-      ++grid.rivet_count;
-    }
-  }
+  grid.skin_component = skin;
+  grid.head_component = head;
+  FuseHeadCircle({&grid});
 
   // Candidate displacements along the azimuth: nodes O + i A + j B on the azimuth line.
   Eigen::Matrix2d lattice;

@@ -56,7 +56,15 @@ struct ProjectorGrid {
   Eigen::Vector2d azimuth = Eigen::Vector2d(1.0, 0.0);  // unit, image plane
   int skin_count = 0;
   int rivet_count = 0;
+  int skin_component = -1;
+  int head_component = -1;
+  double min_step_px = 0.0;  // the shorter lattice step
 };
+
+// One head circle for several grids of the same frame: through the outermost head crossing of
+// each sector over all grids (a shadow that hides one grid's crossings near the rim rarely
+// hides the other's), robustly refitted. Sets it on every grid and classifies their points again.
+void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids);
 
 // Links, classifies and lists candidate displacements. `binary_source` is the channel the
 // Bresenham rule reads (thresholded at the calibration's threshold).
