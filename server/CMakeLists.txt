@@ -1,6 +1,11 @@
 # The service: a thin translation between the API (rivet_proto) and the core and storage.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/server/version.h @ONLY)
 
+# core <-> API translation, shared by rivetd and rivetctl.
+rivet_add_library(rivet_conversion
+  SRCS conversion.cc
+  DEPS rivet_proto rivet_core)
+
 rivet_add_library(rivet_server
   SRCS config.cc logging.cc server.cc system_service.cc
   DEPS rivet_proto rivet_core rivet_storage gRPC::grpc++_reflection CLI11::CLI11 spdlog::spdlog)

@@ -6,6 +6,7 @@
 
 #include "clients/cli/calibrate_command.h"
 #include "clients/cli/exit_codes.h"
+#include "clients/cli/measure_command.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
 #include "core/util/error.h"
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   rivet::client::AddServerCommands(app, connection, exit_code);
   rivet::client::AddSimulateCommand(app, exit_code);
   rivet::client::AddCalibrateCommand(app, exit_code);
+  rivet::client::AddMeasureCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -132,8 +132,9 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
       head.found = true;
       head.centre_u_px = centre.x();
       head.centre_v_px = centre.y();
-      // The outermost crossings lie up to half a lattice step inside the rim.
-      head.radius_px = radius + 0.25 * step;
+      // The outermost detected crossings lie inside the rim by the cross pattern's reach (about
+      // 0.4 of a step: its arms must fit on the head) and the gap to the next node.
+      head.radius_px = radius + 0.6 * step;
     }
   }
   for (ProjectorGrid* grid : grids) {

@@ -1,0 +1,88 @@
+#include "server/conversion.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <stdexcept>
+
+namespace rivet::server {
+namespace {
+
+void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector projector, rivet::v1::ProjectorResult* m) {
+  m->set_projector(projector);
+  m->set_usable(outcome.usable);
+  m->set_problem(outcome.problem);
+  m->set_mean_height_um(outcome.statistics.mean_height_um);
+  m->set_max_abs_height_um(outcome.statistics.max_abs_height_um);
+  m->set_out_of_tolerance_pct(outcome.statistics.out_of_tolerance_pct);
+  m->set_rivet_point_count(outcome.statistics.rivet_point_count);
+  m->set_skin_point_count(outcome.statistics.skin_point_count);
+  m->set_head_tilt_deg(outcome.statistics.head_tilt_deg);
+  m->set_reference_sigma_um(outcome.reference_sigma_um);
+}
+
+rivet::v1::MeasurementResult::Verdict VerdictOf(core::Verdict verdict) {
+  switch (verdict) {
+    case core::Verdict::kPass: return rivet::v1::MeasurementResult::PASS;
+    case core::Verdict::kFail: return rivet::v1::MeasurementResult::FAIL;
+    case core::Verdict::kInconclusive: return rivet::v1::MeasurementResult::INCONCLUSIVE;
+  }
+  return rivet::v1::MeasurementResult::VERDICT_UNSPECIFIED;
+}
+
+}  // namespace
+
+void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m) {
+  m->set_verdict(VerdictOf(r.verdict));
+  m->set_reason(r.reason);
+  m->set_method(core::MethodName(r.method));
+  m->set_decision_rule(core::DecisionRuleName(r.decision_rule));
+  m->set_tolerance_um(r.tolerance_um);
+  m->set_mean_height_um(r.statistics.mean_height_um);
+  m->set_max_abs_height_um(r.statistics.max_abs_height_um);
+  m->set_out_of_tolerance_pct(r.statistics.out_of_tolerance_pct);
+  m->set_rivet_point_count(r.statistics.rivet_point_count);
+  m->set_skin_point_count(r.statistics.skin_point_count);
+  m->set_head_tilt_deg(r.statistics.head_tilt_deg);
+  m->set_head_tilt_direction_deg(r.statistics.head_tilt_direction_deg);
+  m->set_mean_uncertainty_um(r.mean_uncertainty_um);
+  m->set_max_uncertainty_um(r.max_uncertainty_um);
+  m->set_head_found(r.head_found);
+  m->set_head_centre_u(r.head_centre_u_px);
+  m->set_head_centre_v(r.head_centre_v_px);
+  m->set_head_diameter_px(r.head_diameter_px);
+  m->set_red_blue_difference_um(r.red_blue_difference_um);
+  ToProto(r.red, rivet::v1::RED, m->add_projectors());
+  ToProto(r.blue, rivet::v1::BLUE, m->add_projectors());
+  m->mutable_points()->Reserve(static_cast<int>(r.points.size()));
+  for (const core::MeasuredPoint& p : r.points) {
+    rivet::v1::MeasuredPoint* point = m->add_points();
+    point->set_u(p.u_px);
+    point->set_v(p.v_px);
+    point->set_theoretical_u(p.theoretical_u_px);
+    point->set_theoretical_v(p.theoretical_v_px);
+    point->set_height_um(p.height_um);
+    point->set_on_rivet(p.on_rivet);
+    point->set_out_of_tolerance(p.out_of_tolerance);
+    point->set_rejected(p.rejected);
+    point->set_projector(p.projector == 0 ? rivet::v1::RED : rivet::v1::BLUE);
+  }
+  rivet::v1::StageTimes* times = m->mutable_times();
+  times->set_channels_ms(r.times.channels_ms);
+  times->set_crossings_ms(r.times.crossings_ms);
+  times->set_grid_ms(r.times.grid_ms);
+  times->set_heights_ms(r.times.heights_ms);
+  times->set_total_ms(r.times.total_ms);
+}
+
+std::string ToJson(const google::protobuf::Message& message, bool pretty) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = pretty;
+  options.always_print_primitive_fields = true;  // a zero height is a measurement, not a gap
+  options.preserve_proto_field_names = false;
+  std::string json;
+  const auto status = google::protobuf::util::MessageToJsonString(message, &json, options);
+  if (!status.ok()) throw std::runtime_error("cannot write JSON: " + status.ToString());
+  return json;
+}
+
+}  // namespace rivet::server

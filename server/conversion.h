@@ -1,0 +1,14 @@
+#pragma once
+// Translation between the measurement core's types and the API's messages: the only place
+// that knows both, shared by rivetd and rivetctl.
+#include "core/pipeline.h"
+#include "rivet/v1/measurement.pb.h"
+
+namespace rivet::server {
+
+void ToProto(const core::MeasurementResult& result, rivet::v1::MeasurementResult* message);
+
+// The protobuf JSON mapping of a message, on one line or indented.
+std::string ToJson(const google::protobuf::Message& message, bool pretty);
+
+}  // namespace rivet::server
