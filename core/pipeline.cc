@@ -438,8 +438,18 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   // The default's head surface is a quadratic (domes, fuselage-curved heads), the paper's a plane.
   const double point_sigma = head_sigma_um >= 0.0 ? head_sigma_um : head_plane.ok ? head_plane.sigma : 0.0;
   const double n = std::max<double>(1.0, static_cast<double>(accepted.size()));
-  result.mean_uncertainty_um = 2.0 * std::sqrt(point_sigma * point_sigma / n + reference_u * reference_u);
-  result.max_uncertainty_um = 2.0 * std::sqrt(point_sigma * point_sigma + reference_u * reference_u);
+  // The calibration's own uncertainty scales heights: h = shift p / tan(theta).
+  const ProjectorCalibration& scale_source = calibration.red;
+  const double theta = scale_source.theta_deg.value * kDegToRad;
+  const double u_theta = std::max(0.0, scale_source.theta_deg.uncertainty) * kDegToRad;
+  const double u_pitch = std::max(0.0, calibration.pixel_pitch_um.uncertainty) / p;
+  const double scale_u = std::hypot(u_pitch, u_theta / (std::sin(theta) * std::cos(theta)));
+  const double mean_scale_u = std::abs(result.statistics.mean_height_um) * scale_u;
+  const double max_scale_u = result.statistics.max_abs_height_um * scale_u;
+  result.mean_uncertainty_um =
+      2.0 * std::sqrt(point_sigma * point_sigma / n + reference_u * reference_u + mean_scale_u * mean_scale_u);
+  result.max_uncertainty_um =
+      2.0 * std::sqrt(point_sigma * point_sigma + reference_u * reference_u + max_scale_u * max_scale_u);
 
   // Verdict.
   const auto inconclusive = [&](const std::string& reason) {

@@ -30,11 +30,22 @@ step "calibrating the head offline from those frames"
 "$bin/rivetctl" calibrate --pillars "$out/calibration-set/pillars.png" --flat "$out/calibration-set/flat.png" \
   --target "$out/calibration-set/target.json" --device-id SIM-0001 -o "$out/calibration.json"
 
-step "simulating rivet frames with their ground truth"
-for preset in nominal proud_150 sunk_60 tilted_head; do
-  "$bin/rivetctl" simulate --scene "preset:$preset" -o "$out/frames/$preset.png" --truth "$out/frames/$preset.truth.json"
+step "simulating a dozen rivets (some good, some out of tolerance) with their ground truth"
+presets="nominal flush proud_150 sunk_60 tilted_head domed fuselage off_centre paint_boundary raw_glitter red_wrap sunk_150"
+for preset in $presets; do
+  "$bin/rivetctl" simulate --scene "preset:$preset" -o "$out/frames/$preset.png" --truth "$out/frames/$preset.truth.json" >/dev/null
 done
-echo "(measuring these frames and storing the results comes with the measurement pipeline and the service)"
+echo "wrote $(echo $presets | wc -w) frames and truths to $out/frames/"
+
+step "measuring each rivet offline (default method), overlays in $out/overlays/"
+mkdir -p "$out/overlays"
+for preset in $presets; do
+  truth=$(python3 -c "import json; t = json.load(open('$out/frames/$preset.truth.json')); print('%.1f um, %s' % (t['meanHeightUm'], t['expectedVerdict']))")
+  echo "-- $preset (truth: mean $truth)"
+  "$bin/rivetctl" measure --calibration "$out/calibration.json" --overlay "$out/overlays/$preset.png" \
+    "$out/frames/$preset.png"
+done
+echo "(storing results and per-part statistics come with the service, issue 5)"
 
 step "stopping rivetd"
 kill -TERM "$server_pid"

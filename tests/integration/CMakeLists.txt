@@ -13,3 +13,9 @@ rivet_add_test(integration_simulate_test
   DEPS rivet_integration_support nlohmann_json::nlohmann_json
   LABELS integration)
 add_dependencies(integration_simulate_test rivetctl)
+
+rivet_add_test(integration_measure_test
+  SRCS measure_command_test.cc
+  DEPS rivet_integration_support nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(integration_measure_test rivetctl)

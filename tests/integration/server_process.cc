@@ -1,5 +1,6 @@
 #include "tests/integration/server_process.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -81,7 +82,7 @@ int ServerProcess::Stop() {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
-CommandResult RunCommand(const std::vector<std::string>& argv_in) {
+CommandResult RunCommand(const std::vector<std::string>& argv_in, bool with_stderr) {
   std::vector<std::string> args = argv_in;
   int pipe_fds[2];
   if (::pipe(pipe_fds) != 0) {
@@ -90,7 +91,12 @@ CommandResult RunCommand(const std::vector<std::string>& argv_in) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::dup2(pipe_fds[1], STDOUT_FILENO);
-    ::dup2(pipe_fds[1], STDERR_FILENO);
+    if (with_stderr) {
+      ::dup2(pipe_fds[1], STDERR_FILENO);
+    } else {
+      const int null = ::open("/dev/null", O_WRONLY);
+      ::dup2(null, STDERR_FILENO);
+    }
     ::close(pipe_fds[0]);
     ::close(pipe_fds[1]);
     std::vector<char*> argv = ArgvPointers(args);

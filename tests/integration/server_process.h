@@ -32,7 +32,8 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs a program with arguments (no shell), capturing its output.
-CommandResult RunCommand(const std::vector<std::string>& argv);
+// Runs a program with arguments (no shell), capturing its output: stdout and stderr together,
+// or stdout alone (stderr discarded) when `with_stderr` is false.
+CommandResult RunCommand(const std::vector<std::string>& argv, bool with_stderr = true);
 
 }  // namespace rivet::testing
