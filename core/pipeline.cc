@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -268,8 +269,20 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   ProjectorWork red, blue;
   red.index = 0;
   blue.index = 1;
-  DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red, result.times);
-  DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue, result.times);
+  if (options.parallel_grids) {
+    // The two grids are independent until they are fused: one thread each.
+    StageTimes red_times, blue_times;
+    auto red_done = std::async(std::launch::async, [&] {
+      DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red, red_times);
+    });
+    DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue, blue_times);
+    red_done.get();
+    result.times.crossings_ms += std::max(red_times.crossings_ms, blue_times.crossings_ms);
+    result.times.grid_ms += std::max(red_times.grid_ms, blue_times.grid_ms);
+  } else {
+    DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red, result.times);
+    DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue, result.times);
+  }
   // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides).
   if (options.method == Method::kDefault) {
     std::vector<ProjectorGrid*> linked;
@@ -288,17 +301,25 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   // the cast shadow: a proud head darkens the skin outside its rim away from the projector, a
   // sunk head its own rim on the projector's side (DEVICE.md section 3).
   if (options.method == Method::kDefault && blue.usable && blue.grid.head.found) {
-    double sum = 0.0;
-    int count = 0;
-    for (std::size_t i = 0; i < blue.grid.points.size(); ++i)
-      if (blue.grid.points[i].cls == PointClass::kRivet && !blue.grid.points[i].candidates_px.empty()) {
-        sum += blue.height_um[i];
-        ++count;
-      }
-    const double mean = count > 0 ? sum / count : 0.0;
     const double wrap_um = std::abs(blue.grid.azimuth.dot(Eigen::Vector2d(calibration.blue.lattice_a_px[0],
                                                                           calibration.blue.lattice_a_px[1]))) *
                            blue.um_per_px;
+    // One head height for all blue points, modulo the wrap: the circular mean of their heights
+    // (per point, the smallest |h| flips sign at random near +-wrap / 2); then each point takes
+    // its candidate nearest to it.
+    double sin_sum = 0.0, cos_sum = 0.0;
+    int count = 0;
+    for (std::size_t i = 0; i < blue.grid.points.size(); ++i)
+      if (blue.grid.points[i].cls == PointClass::kRivet && !blue.grid.points[i].candidates_px.empty()) {
+        const double phase = 2.0 * M_PI * blue.height_um[i] / wrap_um;
+        sin_sum += std::sin(phase);
+        cos_sum += std::cos(phase);
+        ++count;
+      }
+    const double mean = std::atan2(sin_sum, cos_sum) / (2.0 * M_PI) * wrap_um;
+    if (count > 0) {
+      AssignHeights(blue, p, [&](const GridPoint&, const std::vector<double>& h) { return NearestTo(h, mean); });
+    }
     if (count > 0 && std::abs(mean) > 0.35 * wrap_um) {
       const double alternative = mean - std::copysign(wrap_um, mean);
       const double depth_px = std::min(std::abs(mean), std::abs(alternative)) / blue.um_per_px;

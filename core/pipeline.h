@@ -42,6 +42,7 @@ struct MeasureOptions {
   int min_skin_points = 100;   // per grid, to fit a reference
   int min_rivet_points = 20;   // fused, to say anything about the head
   double max_grid_disagreement_um = 10.0;  // red and blue head means, beyond their uncertainty
+  bool parallel_grids = true;  // detect and link the red and blue grids on two threads
   std::string Check() const;
 };
 
