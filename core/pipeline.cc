@@ -82,8 +82,9 @@ void DetectAndLink(const cv::Mat1f& channel, const ProjectorCalibration& calibra
                    int width, int height, ProjectorWork& work, StageTimes& times) {
   work.calibration = &calibration;
   auto start = Clock::now();
-  std::vector<Crossing> crossings = DetectCrossingsPaper(channel, calibration);
-  if (options.method == Method::kDefault) crossings = RefineCrossings(channel, calibration, crossings);
+  std::vector<Crossing> crossings = options.method == Method::kDefault
+                                        ? RefineCrossings(channel, calibration, DetectCrossingSeeds(channel, calibration))
+                                        : DetectCrossingsPaper(channel, calibration);
   times.crossings_ms += Ms(start);
   if (crossings.size() < 50) {
     work.problem = "no grid in the " + calibration.name + " channel (" + std::to_string(crossings.size()) + " crossings)";

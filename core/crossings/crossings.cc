@@ -48,7 +48,7 @@ float Bilinear(const cv::Mat1f& image, double x, double y) {
 bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre, const Eigen::Vector2d& normal,
                 double half_window, double arm_from, double arm_to, double& offset, double& contrast) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
-  constexpr double kStep = 0.5;
+  constexpr double kStep = 1.0;
   const int samples = static_cast<int>(half_window / kStep);
   std::vector<double> profile(static_cast<std::size_t>(2 * samples + 1), 0.0);
   for (int i = -samples; i <= samples; ++i) {
@@ -117,15 +117,75 @@ std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const Proje
   const CrossPattern& pattern = projector.cross_pattern;
   const int ones = pattern.ones();
   if (ones == 0) throw InvalidInputError("calibration's cross pattern of " + projector.name + " is empty");
-  cv::Mat1f binary;
-  cv::threshold(channel, binary, projector.threshold, 1.0, cv::THRESH_BINARY);
-  cv::Mat1f kernel(2 * pattern.half_height_px + 1, 2 * pattern.half_width_px + 1);
-  for (int dv = -pattern.half_height_px; dv <= pattern.half_height_px; ++dv)
-    for (int du = -pattern.half_width_px; du <= pattern.half_width_px; ++du)
-      kernel(dv + pattern.half_height_px, du + pattern.half_width_px) = pattern.at(du, dv) ? 1.0f / ones : 0.0f;
-  cv::Mat1f match;
-  cv::filter2D(binary, match, CV_32F, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
-  const cv::Mat1b matched = match >= static_cast<float>(options.match_fraction - 1e-6);
+  const int hw = pattern.half_width_px, hh = pattern.half_height_px;
+  // P as runs of set pixels per row: the binary correlation is then a sum of row-prefix
+  // differences, exact and independent of P's shape.
+  struct Run {
+    int dv, from, to;  // du in [from, to]
+  };
+  std::vector<Run> runs;
+  for (int dv = -hh; dv <= hh; ++dv) {
+    for (int du = -hw; du <= hw; ++du) {
+      if (!pattern.at(du, dv)) continue;
+      int end = du;
+      while (end + 1 <= hw && pattern.at(end + 1, dv)) ++end;
+      runs.push_back({dv, du, end});
+      du = end;
+    }
+  }
+  const int rows = channel.rows, cols = channel.cols;
+  // Row prefix sums of the binary image (the paper's I_b), and column prefix sums.
+  cv::Mat1i row_sum(rows, cols + 1, 0), col_sum(rows + 1, cols, 0);
+  const float threshold = static_cast<float>(projector.threshold);
+  for (int v = 0; v < rows; ++v) {
+    const float* in = channel.ptr<float>(v);
+    int* rs = row_sum.ptr<int>(v);
+    const int* above = col_sum.ptr<int>(v);
+    int* cs = col_sum.ptr<int>(v + 1);
+    for (int u = 0; u < cols; ++u) {
+      const int bright = in[u] > threshold ? 1 : 0;
+      rs[u + 1] = rs[u] + bright;
+      cs[u] = above[u] + bright;
+    }
+  }
+  // A necessary condition first, on P's centre row and centre column alone (Q within P): a
+  // pixel matching >= f of P misses at most (1 - f) |P| pixels, so at most that many of Q.
+  std::vector<Run> centre_row;
+  for (const Run& run : runs)
+    if (run.dv == 0) centre_row.push_back(run);
+  std::vector<std::pair<int, int>> centre_col;  // dv ranges at du = 0
+  for (int dv = -hh; dv <= hh; ++dv) {
+    if (!pattern.at(0, dv)) continue;
+    int end = dv;
+    while (end + 1 <= hh && pattern.at(0, end + 1)) ++end;
+    centre_col.emplace_back(dv, end);
+    dv = end;
+  }
+  int q_size = 0;
+  for (const Run& run : centre_row) q_size += run.to - run.from + 1;
+  for (const auto& [from, to] : centre_col) q_size += to - from + 1;
+  const double allowed_misses = (1.0 - options.match_fraction) * ones + 1e-9;
+  const int needed = static_cast<int>(std::ceil(options.match_fraction * ones - 1e-9));
+  cv::Mat1f match(rows, cols, 0.0f);
+  cv::Mat1b matched(rows, cols, static_cast<std::uint8_t>(0));
+  for (int v = hh; v < rows - hh; ++v) {
+    const int* rs = row_sum.ptr<int>(v);
+    for (int u = hw; u < cols - hw; ++u) {
+      int q = 0;
+      for (const Run& run : centre_row) q += rs[u + run.to + 1] - rs[u + run.from];
+      for (const auto& [from, to] : centre_col) q += col_sum(v + to + 1, u) - col_sum(v + from, u);
+      if (q_size - q > allowed_misses) continue;
+      int count = 0;
+      for (const Run& run : runs) {
+        const int* r = row_sum.ptr<int>(v + run.dv);
+        count += r[u + run.to + 1] - r[u + run.from];
+      }
+      if (count >= needed) {
+        match(v, u) = static_cast<float>(count) / ones;
+        matched(v, u) = 255;
+      }
+    }
+  }
   cv::Mat labels, stats, centroids;
   const int count = cv::connectedComponentsWithStats(matched, labels, stats, centroids, 8, CV_32S);
   const double phase = BayerPhasePx(projector.channel);
@@ -146,6 +206,56 @@ std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const Proje
   return crossings;
 }
 
+std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                          const PaperDetectorOptions& options) {
+  const LineGeometry geometry(projector);
+  // Family a must run (nearly) vertically, family b horizontally.
+  const double cos15 = std::cos(15.0 * 3.14159265358979323846 / 180.0);
+  if (std::abs(geometry.normal_a.x()) < cos15 || std::abs(geometry.normal_b.y()) < cos15) {
+    return DetectCrossingsPaper(channel, projector, options);
+  }
+  // The cross: a vertical bar inside line a, a horizontal bar inside line b, each reaching 0.4
+  // of the other family's period; bar half-widths a third of the line widths (safe for the
+  // tilt of a few degrees over the bar's length).
+  const int half_a = std::max(1, static_cast<int>(geometry.width_a / 3.0 / 2.0 + 0.5));  // across line a (u)
+  const int half_b = std::max(1, static_cast<int>(geometry.width_b / 3.0 / 2.0 + 0.5));  // across line b (v)
+  const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b));  // along line a
+  const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a));  // along line b
+  cv::Mat1b binary = channel > projector.threshold;
+  cv::Mat1i integral;
+  cv::integral(binary / 255, integral, CV_32S);
+  const auto box = [&](int u0, int v0, int u1, int v1) {  // inclusive pixel bounds
+    return integral(v1 + 1, u1 + 1) - integral(v0, u1 + 1) - integral(v1 + 1, u0) + integral(v0, u0);
+  };
+  const int area_vertical = (2 * half_a + 1) * (2 * reach_v + 1);
+  const int area_horizontal = (2 * reach_u + 1) * (2 * half_b + 1);
+  const int area_both = (2 * half_a + 1) * (2 * half_b + 1);
+  const int total = area_vertical + area_horizontal - area_both;
+  const int needed = static_cast<int>(std::ceil(options.match_fraction * total - 1e-9));
+  const int margin_u = std::max(half_a, reach_u), margin_v = std::max(half_b, reach_v);
+  cv::Mat1b matched = cv::Mat1b::zeros(channel.size());
+  for (int v = margin_v; v < channel.rows - margin_v; ++v) {
+    const std::uint8_t* b = binary.ptr<std::uint8_t>(v);
+    std::uint8_t* out = matched.ptr<std::uint8_t>(v);
+    for (int u = margin_u; u < channel.cols - margin_u; ++u) {
+      if (!b[u]) continue;  // the cross's centre is bright
+      const int count = box(u - half_a, v - reach_v, u + half_a, v + reach_v) +
+                        box(u - reach_u, v - half_b, u + reach_u, v + half_b) -
+                        box(u - half_a, v - half_b, u + half_a, v + half_b);
+      if (count >= needed) out[u] = 255;
+    }
+  }
+  cv::Mat labels, stats, centroids;
+  const int count = cv::connectedComponentsWithStats(matched, labels, stats, centroids, 8, CV_32S);
+  const double phase = BayerPhasePx(projector.channel);
+  std::vector<Crossing> seeds;
+  seeds.reserve(static_cast<std::size_t>(count));
+  for (int label = 1; label < count; ++label) {
+    seeds.push_back({centroids.at<double>(label, 0) + 0.5 - phase, centroids.at<double>(label, 1) + 0.5 - phase, 1.0});
+  }
+  return seeds;
+}
+
 std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                       const std::vector<Crossing>& seeds, const RefineOptions& options) {
   if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("refinement: " + problem);
@@ -154,8 +264,13 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
   const double phase = BayerPhasePx(projector.channel);
   // Along line a, its arms run from just beyond line b's half width to before the next line b.
   const double sine = std::abs(geometry.normal_a.x() * geometry.normal_b.y() - geometry.normal_a.y() * geometry.normal_b.x());
-  const double arm_a_from = (0.5 * geometry.width_b + 1.5) / sine, arm_a_to = (geometry.period_b - 0.5 * geometry.width_b - 1.5) / sine;
-  const double arm_b_from = (0.5 * geometry.width_a + 1.5) / sine, arm_b_to = (geometry.period_a - 0.5 * geometry.width_a - 1.5) / sine;
+  const double arm_a_from = (0.5 * geometry.width_b + 1.5) / sine;
+  double arm_a_to = (geometry.period_b - 0.5 * geometry.width_b - 1.5) / sine;
+  const double arm_b_from = (0.5 * geometry.width_a + 1.5) / sine;
+  double arm_b_to = (geometry.period_a - 0.5 * geometry.width_a - 1.5) / sine;
+  // Arms of at most 10 px: longer ones (the blue grid's) add time, not precision.
+  arm_a_to = std::min(arm_a_to, arm_a_from + 10.0);
+  arm_b_to = std::min(arm_b_to, arm_b_from + 10.0);
   const double window_a = 0.45 * geometry.period_a, window_b = 0.45 * geometry.period_b;
   Eigen::Matrix2d normals;
   normals.row(0) = geometry.normal_a.transpose();

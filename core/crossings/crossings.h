@@ -58,6 +58,14 @@ double BayerPhasePx(int channel);
 std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                            const PaperDetectorOptions& options = {});
 
+// Seeds for the refinement, fast: the same binary match, with an axis-aligned cross of the
+// calibrated line widths in place of P, evaluated in O(1) per pixel on an integral image.
+// Its barycentres are as coarse as the paper's; RefineCrossings makes them precise. Needs
+// lattices within 15 deg of the image axes (DEVICE.md: phi near 0 / 180, |beta| <= 5 deg);
+// otherwise it falls back to the paper's detector.
+std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                          const PaperDetectorOptions& options = {});
+
 std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                       const std::vector<Crossing>& seeds, const RefineOptions& options = {});
 

@@ -74,6 +74,12 @@ TEST(Crossings, PaperAndRefinedLocalisationOnAFlatPlate) {
     const std::vector<Crossing> paper = DetectCrossingsPaper(channel, projector);
     const std::vector<Crossing> refined = RefineCrossings(channel, projector, paper);
     const Localisation paper_error = Compare(paper, truth), refined_error = Compare(refined, truth);
+    // The default method's own seeds (the fast axis-aligned cross) refine as well.
+    const Localisation seeded_error = Compare(RefineCrossings(channel, projector, DetectCrossingSeeds(channel, projector)), truth);
+    EXPECT_GT(seeded_error.matched, 0.85 * truth.size()) << projector.name;
+    EXPECT_LT(seeded_error.rms_px, 0.05) << projector.name;
+    std::printf("%s: fast seeds refined: %d matched, rms %.4f px\n", projector.name.c_str(), seeded_error.matched,
+                seeded_error.rms_px);
     // Nearly every true crossing is found (those at the grid's end have only one or two arms).
     EXPECT_GT(paper_error.matched, 0.85 * truth.size()) << projector.name;
     EXPECT_GT(refined_error.matched, 0.85 * truth.size()) << projector.name;
