@@ -214,16 +214,23 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   if (std::abs(geometry.normal_a.x()) < cos15 || std::abs(geometry.normal_b.y()) < cos15) {
     return DetectCrossingsPaper(channel, projector, options);
   }
+  // At half resolution (each pixel the mean of 2 x 2): seeds only need to be within a pixel or
+  // two, and a quarter of the pixels cost a quarter of the time.
+  constexpr int kScale = 2;
+  cv::Mat1f half;
+  cv::resize(channel, half, cv::Size(channel.cols / kScale, channel.rows / kScale), 0, 0, cv::INTER_AREA);
   // The cross: a vertical bar inside line a, a horizontal bar inside line b, each reaching 0.4
   // of the other family's period; bar half-widths a third of the line widths (safe for the
   // tilt of a few degrees over the bar's length).
-  const int half_a = std::max(1, static_cast<int>(geometry.width_a / 3.0 / 2.0 + 0.5));  // across line a (u)
-  const int half_b = std::max(1, static_cast<int>(geometry.width_b / 3.0 / 2.0 + 0.5));  // across line b (v)
-  const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b));  // along line a
-  const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a));  // along line b
-  cv::Mat1b binary = channel > projector.threshold;
+  const int half_a = std::max(1, static_cast<int>(geometry.width_a / kScale / 6.0 + 0.5));  // across line a (u)
+  const int half_b = std::max(1, static_cast<int>(geometry.width_b / kScale / 6.0 + 0.5));  // across line b (v)
+  const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b / kScale));   // along line a
+  const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));   // along line b
+  cv::Mat1b binary;
+  cv::threshold(half, half, projector.threshold, 1.0, cv::THRESH_BINARY);
+  half.convertTo(binary, CV_8U);
   cv::Mat1i integral;
-  cv::integral(binary / 255, integral, CV_32S);
+  cv::integral(binary, integral, CV_32S);
   const auto box = [&](int u0, int v0, int u1, int v1) {  // inclusive pixel bounds
     return integral(v1 + 1, u1 + 1) - integral(v0, u1 + 1) - integral(v1 + 1, u0) + integral(v0, u0);
   };
@@ -233,11 +240,11 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   const int total = area_vertical + area_horizontal - area_both;
   const int needed = static_cast<int>(std::ceil(options.match_fraction * total - 1e-9));
   const int margin_u = std::max(half_a, reach_u), margin_v = std::max(half_b, reach_v);
-  cv::Mat1b matched = cv::Mat1b::zeros(channel.size());
-  for (int v = margin_v; v < channel.rows - margin_v; ++v) {
+  cv::Mat1b matched = cv::Mat1b::zeros(binary.size());
+  for (int v = margin_v; v < binary.rows - margin_v; ++v) {
     const std::uint8_t* b = binary.ptr<std::uint8_t>(v);
     std::uint8_t* out = matched.ptr<std::uint8_t>(v);
-    for (int u = margin_u; u < channel.cols - margin_u; ++u) {
+    for (int u = margin_u; u < binary.cols - margin_u; ++u) {
       if (!b[u]) continue;  // the cross's centre is bright
       const int count = box(u - half_a, v - reach_v, u + half_a, v + reach_v) +
                         box(u - reach_u, v - half_b, u + reach_u, v + half_b) -
@@ -251,7 +258,9 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   std::vector<Crossing> seeds;
   seeds.reserve(static_cast<std::size_t>(count));
   for (int label = 1; label < count; ++label) {
-    seeds.push_back({centroids.at<double>(label, 0) + 0.5 - phase, centroids.at<double>(label, 1) + 0.5 - phase, 1.0});
+    // Half-resolution pixel i spans full-resolution [2i, 2i + 2).
+    seeds.push_back({kScale * (centroids.at<double>(label, 0) + 0.5) - phase,
+                     kScale * (centroids.at<double>(label, 1) + 0.5) - phase, 1.0});
   }
   return seeds;
 }
