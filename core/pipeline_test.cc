@@ -9,6 +9,9 @@
 #include "core/sim/renderer.h"
 #include "core/sim/truth.h"
 #include "core/util/error.h"
+#include "tests/test_util.h"
+
+#include <random>
 
 namespace rivet::core {
 namespace {
@@ -76,12 +79,41 @@ TEST(Pipeline, PaperMethodWrapsBeyondRedsRangeWhereTheDefaultDoesNot) {
   EXPECT_NEAR(by_paper.red.statistics.mean_height_um, 140.0 - 267.8, 3.0);  // read on the next node
 }
 
+// A property over a height sweep across both grids' ambiguities, on a randomly placed, tilted
+// head on tilted skin: the mean is right within 1.5 um and the verdict follows the truth.
+TEST(Pipeline, HeightSweepOnRandomScenesKeepsMeanAndVerdict) {
+  std::mt19937_64 rng = rivet::testing::MakeRng(4);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (double height = -300.0; height <= 300.0; height += 75.0) {
+    sim::Scene scene = sim::PresetScene("flush");
+    scene.seed = rng();
+    scene.rivet.height_um = height;
+    scene.rivet.tilt_deg = 0.5 + 0.4 * unit(rng);
+    scene.rivet.tilt_azimuth_deg = 180.0 * unit(rng);
+    scene.rivet.centre_u_mm = 1.0 * unit(rng);
+    scene.rivet.centre_v_mm = 0.8 * unit(rng);
+    scene.skin.tilt_deg = 1.5 + 1.0 * unit(rng);
+    scene.skin.tilt_azimuth_deg = 180.0 * unit(rng);
+    scene.skin.standoff_um = 500.0 * unit(rng);
+    const sim::RivetTruth truth = sim::ComputeRivetTruth(scene);
+    MeasureOptions options;
+    options.decision_rule = DecisionRule::kSimple;
+    const MeasurementResult result = Measure(Frame(scene), SimulatedCalibration(), options);
+    EXPECT_NEAR(result.statistics.mean_height_um, truth.mean_height_um, 1.5) << "height " << height;
+    EXPECT_EQ(VerdictName(result.verdict), truth.expected_verdict) << "height " << height << ": " << result.reason;
+  }
+}
+
 TEST(Pipeline, TooLittleEvidenceIsInconclusiveAndBadInputIsRefused) {
   const Calibration& calibration = SimulatedCalibration();
   const ColourFrame lens_cap = DecodeFrame(Png(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(3, 3, 3))));
   const MeasurementResult dark = Measure(lens_cap, calibration, {});
   EXPECT_EQ(dark.verdict, Verdict::kInconclusive);
   EXPECT_NE(dark.reason.find("no grid in the red channel"), std::string::npos) << dark.reason;
+
+  const ColourFrame saturated = DecodeFrame(Png(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(255, 255, 255))));
+  const MeasurementResult blinded = Measure(saturated, calibration, {});
+  EXPECT_EQ(blinded.verdict, Verdict::kInconclusive) << blinded.reason;
 
   const MeasurementResult no_rivet = Measure(Frame(sim::PresetScene("flat_plate")), calibration, {});
   EXPECT_EQ(no_rivet.verdict, Verdict::kInconclusive);
