@@ -13,6 +13,7 @@
 #include "core/grid/grid.h"
 #include "core/grid/skin_reference.h"
 #include "core/util/error.h"
+#include "core/util/robust_fit.h"
 
 namespace rivet::core {
 namespace {
@@ -55,22 +56,9 @@ Plane FitPlane(const std::vector<Eigen::Vector3d>& points, bool robust) {
     design.row(k) << 1.0, points[k].x() - plane.u0, points[k].y() - plane.v0;
     observed(k) = points[k].z();
   }
-  Eigen::VectorXd weights = Eigen::VectorXd::Ones(n);
-  Eigen::Vector3d solution = Eigen::Vector3d::Zero();
-  for (int iteration = 0; iteration < (robust ? 6 : 1); ++iteration) {
-    const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
-    solution = (design.transpose() * weighted).ldlt().solve(weighted.transpose() * observed);
-    const Eigen::VectorXd residual = observed - design * solution;
-    std::vector<double> absolute(residual.data(), residual.data() + n);
-    for (double& r : absolute) r = std::abs(r);
-    std::nth_element(absolute.begin(), absolute.begin() + n / 2, absolute.end());
-    const double sigma = std::max(1e-3, 1.4826 * absolute[static_cast<std::size_t>(n / 2)]);
-    plane.sigma = sigma;
-    for (long k = 0; k < n; ++k) {
-      const double t = residual(k) / (4.685 * sigma);
-      weights(k) = std::abs(t) < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-    }
-  }
+  const RobustFit fit = FitTukey(design, observed, robust ? 6 : 1, 1e-3);
+  const Eigen::VectorXd& solution = fit.solution;
+  plane.sigma = fit.sigma;
   plane.a = solution(0);
   plane.b = solution(1);
   plane.c = solution(2);
@@ -153,22 +141,9 @@ bool DiscMean(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2d&
     design.row(k) << 1.0, x, y, x * x, x * y, y * y;
     observed(k) = points[k].z();
   }
-  Eigen::VectorXd weights = Eigen::VectorXd::Ones(n);
-  Eigen::VectorXd solution;
-  for (int iteration = 0; iteration < 6; ++iteration) {
-    const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
-    solution = (design.transpose() * weighted).ldlt().solve(weighted.transpose() * observed);
-    const Eigen::VectorXd residual = observed - design * solution;
-    std::vector<double> absolute(residual.data(), residual.data() + n);
-    for (double& r : absolute) r = std::abs(r);
-    std::nth_element(absolute.begin(), absolute.begin() + n / 2, absolute.end());
-    const double sigma = std::max(1e-3, 1.4826 * absolute[static_cast<std::size_t>(n / 2)]);
-    if (sigma_um != nullptr) *sigma_um = sigma;
-    for (long k = 0; k < n; ++k) {
-      const double t = residual(k) / (4.685 * sigma);
-      weights(k) = std::abs(t) < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-    }
-  }
+  const RobustFit fit = FitTukey(design, observed, 6, 1e-3);
+  const Eigen::VectorXd& solution = fit.solution;
+  if (sigma_um != nullptr) *sigma_um = fit.sigma;
   mean_um = solution(0) + 0.25 * (solution(3) + solution(5));  // in units of R: R^2 = 1
   return true;
 }

@@ -1,5 +1,7 @@
 #include "core/grid/skin_reference.h"
 
+#include "core/util/robust_fit.h"
+
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -14,11 +16,6 @@ Eigen::VectorXd Monomials(int order, double x, double y) {
   return (Eigen::VectorXd(6) << 1.0, x, y, x * x, x * y, y * y).finished();
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
-  return values[values.size() / 2];
-}
 
 }  // namespace
 
@@ -100,22 +97,10 @@ bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinRefere
                         .transpose();
     observed(k) = p.displacement_px;
   }
-  Eigen::VectorXd weights = Eigen::VectorXd::Ones(m);
-  Eigen::VectorXd solution;
-  double sigma = 0.0;
-  for (int iteration = 0; iteration < 8; ++iteration) {
-    const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
-    solution = (design.transpose() * weighted).ldlt().solve(weighted.transpose() * observed);
-    const Eigen::VectorXd residual = observed - design * solution;
-    std::vector<double> absolute(residual.data(), residual.data() + m);
-    for (double& r : absolute) r = std::abs(r);
-    sigma = std::max(1e-4, 1.4826 * Median(absolute));
-    const double c = 4.685 * sigma;
-    for (long k = 0; k < m; ++k) {
-      const double t = residual(k) / c;
-      weights(k) = std::abs(t) < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-    }
-  }
+  const RobustFit fit = FitTukey(design, observed, 8, 1e-4);
+  const Eigen::VectorXd& solution = fit.solution;
+  const Eigen::VectorXd& weights = fit.weights;
+  const double sigma = fit.sigma;
   reference.coefficients = solution;
   const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
   reference.covariance = (design.transpose() * weighted).ldlt().solve(Eigen::MatrixXd::Identity(terms, terms)) * sigma * sigma;
