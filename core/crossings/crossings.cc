@@ -50,32 +50,21 @@ bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre, const Eig
   const Eigen::Vector2d along(-normal.y(), normal.x());
   constexpr double kStep = 1.0;
   const int samples = static_cast<int>(half_window / kStep);
-  // The two arms' profiles apart first: a line must show on both (not end at the grid's edge,
-  // nor run into a shadow or the rim on one side), or the crossing is dropped.
-  const std::size_t m = static_cast<std::size_t>(2 * samples + 1);
-  std::vector<double> arm_profile[2] = {std::vector<double>(m, 0.0), std::vector<double>(m, 0.0)};
-  int per_arm = 0;
-  for (double t = arm_from; t <= arm_to; t += 1.0) ++per_arm;
+  std::vector<double> profile(static_cast<std::size_t>(2 * samples + 1), 0.0);
   for (int i = -samples; i <= samples; ++i) {
-    for (int side = 0; side < 2; ++side) {
-      double sum = 0.0;
-      for (double t = arm_from; t <= arm_to; t += 1.0) {
-        const Eigen::Vector2d x = centre + i * kStep * normal + (side == 0 ? -t : t) * along;
+    double sum = 0.0;
+    int n = 0;
+    for (double t = arm_from; t <= arm_to; t += 1.0) {
+      for (const double side : {-1.0, 1.0}) {
+        const Eigen::Vector2d x = centre + i * kStep * normal + side * t * along;
         const float value = Bilinear(image, x.x(), x.y());
         if (std::isnan(value)) return false;
         sum += value;
+        ++n;
       }
-      arm_profile[side][static_cast<std::size_t>(i + samples)] = sum / per_arm;
     }
+    profile[static_cast<std::size_t>(i + samples)] = sum / n;
   }
-  double arm_contrast[2];
-  for (int side = 0; side < 2; ++side) {
-    const auto [lo, hi] = std::minmax_element(arm_profile[side].begin(), arm_profile[side].end());
-    arm_contrast[side] = *hi - *lo;
-  }
-  if (std::min(arm_contrast[0], arm_contrast[1]) < 0.5 * std::max(arm_contrast[0], arm_contrast[1])) return false;
-  std::vector<double> profile(m);
-  for (std::size_t k = 0; k < m; ++k) profile[k] = 0.5 * (arm_profile[0][k] + arm_profile[1][k]);
   std::vector<double> sorted = profile;
   std::sort(sorted.begin(), sorted.end());
   const double low = sorted[sorted.size() / 10], high = sorted.back();
