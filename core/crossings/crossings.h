@@ -9,8 +9,8 @@
 //   - the refinement of the default method: around each detected crossing, the profile across
 //     each of the two lines, averaged along the line's arms (the crossing's centre, where both
 //     lines overlap, left out), gives the line's centre to a small fraction of a pixel; the
-//     crossing is where the two centre lines meet. A crossing whose profiles are not line-like
-//     (one arm in a shadow, a glint, the rivet's rim) is dropped rather than guessed.
+//     crossing is where the two centre lines meet. A crossing whose averaged profile has too
+//     little contrast, or whose refinement moves it too far, is dropped rather than guessed.
 // Positions are continuous colour-pixel coordinates (pixel (u, v) spans [u, u+1) x [v, v+1)),
 // corrected for the Bayer phase of the channel (the red photosite samples the top-left quarter
 // of each colour pixel, the blue one the bottom-right).
