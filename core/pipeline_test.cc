@@ -9,6 +9,7 @@
 #include "core/sim/renderer.h"
 #include "core/sim/truth.h"
 #include "core/util/error.h"
+#include "tests/sim_support.h"
 #include "tests/test_util.h"
 
 #include <random>
@@ -16,22 +17,12 @@
 namespace rivet::core {
 namespace {
 
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
-  return bytes;
-}
-
 const Calibration& SimulatedCalibration() {
-  static const Calibration calibration = [] {
-    const sim::CalibrationSetSpec spec;
-    return Calibrate(Png(sim::Render(sim::PillarScene(spec)).colour), Png(sim::Render(sim::FlatScene(spec)).colour),
-                     TargetSpec{}, {});
-  }();
+  static const Calibration calibration = rivet::testing::CalibrateSimulatedDevice({});
   return calibration;
 }
 
-ColourFrame Frame(const sim::Scene& scene) { return DecodeFrame(Png(sim::Render(scene).colour)); }
+ColourFrame Frame(const sim::Scene& scene) { return DecodeFrame(EncodePng(sim::Render(scene).colour)); }
 
 TEST(Pipeline, DefaultMethodMeasuresHeadsAndDecides) {
   struct Case {
@@ -100,18 +91,20 @@ TEST(Pipeline, HeightSweepOnRandomScenesKeepsMeanAndVerdict) {
     options.decision_rule = DecisionRule::kSimple;
     const MeasurementResult result = Measure(Frame(scene), SimulatedCalibration(), options);
     EXPECT_NEAR(result.statistics.mean_height_um, truth.mean_height_um, 1.5) << "height " << height;
-    EXPECT_EQ(VerdictName(result.verdict), truth.expected_verdict) << "height " << height << ": " << result.reason;
+    EXPECT_EQ(VerdictName(result.verdict), truth.expected_verdict)
+        << "height " << height << ": " << result.reason;
   }
 }
 
 TEST(Pipeline, TooLittleEvidenceIsInconclusiveAndBadInputIsRefused) {
   const Calibration& calibration = SimulatedCalibration();
-  const ColourFrame lens_cap = DecodeFrame(Png(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(3, 3, 3))));
+  const ColourFrame lens_cap = DecodeFrame(EncodePng(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(3, 3, 3))));
   const MeasurementResult dark = Measure(lens_cap, calibration, {});
   EXPECT_EQ(dark.verdict, Verdict::kInconclusive);
   EXPECT_NE(dark.reason.find("no grid in the red channel"), std::string::npos) << dark.reason;
 
-  const ColourFrame saturated = DecodeFrame(Png(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(255, 255, 255))));
+  const ColourFrame saturated =
+      DecodeFrame(EncodePng(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(255, 255, 255))));
   const MeasurementResult blinded = Measure(saturated, calibration, {});
   EXPECT_EQ(blinded.verdict, Verdict::kInconclusive) << blinded.reason;
 
@@ -122,7 +115,7 @@ TEST(Pipeline, TooLittleEvidenceIsInconclusiveAndBadInputIsRefused) {
   MeasureOptions bad;
   bad.tolerance_um = -5.0;
   EXPECT_THROW(Measure(lens_cap, calibration, bad), InvalidInputError);
-  const ColourFrame small = DecodeFrame(Png(cv::Mat(96, 128, CV_8UC3, cv::Scalar(3, 3, 3))), {128, 96});
+  const ColourFrame small = DecodeFrame(EncodePng(cv::Mat(96, 128, CV_8UC3, cv::Scalar(3, 3, 3))), {128, 96});
   EXPECT_THROW(Measure(small, calibration, {}), InvalidInputError);
   EXPECT_THROW(ParseMethod("magic"), InvalidInputError);
   EXPECT_EQ(ParseDecisionRule("simple"), DecisionRule::kSimple);

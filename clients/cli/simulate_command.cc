@@ -134,18 +134,9 @@ sim::CalibrationSetSpec CalibrationSetArgument(const std::string& argument) {
 // Everything a calibration can be judged against: the device it should find and the target as
 // actually placed (its offset and rotation are what the calibration does not know beforehand).
 nlohmann::json DeviceTruthDocument(const sim::CalibrationSetSpec& spec) {
-  const sim::PillarTarget& t = spec.target;
-  return {{"device", sim::DeviceTruthToJson(spec.device)},
-          {"target",
-           {{"rows", t.rows},
-            {"cols", t.cols},
-            {"pitch_um", t.pitch_um},
-            {"height_um", t.height_um},
-            {"diameter_um", t.diameter_um},
-            {"offset_u_um", t.offset_u_um},
-            {"offset_v_um", t.offset_v_um},
-            {"rotation_deg", t.rotation_deg}}},
-          {"seed", spec.seed}};
+  nlohmann::json target = sim::PillarTargetToJson(spec.target);
+  target.erase("present");  // a calibration set's target is always there
+  return {{"device", sim::DeviceTruthToJson(spec.device)}, {"target", target}, {"seed", spec.seed}};
 }
 
 void RunScene(const SimulateOptions& options) {

@@ -14,12 +14,6 @@
 namespace rivet::core {
 namespace {
 
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  EXPECT_TRUE(cv::imencode(".png", image, bytes));
-  return bytes;
-}
-
 std::string ErrorOf(const std::function<void()>& call) {
   try {
     call();
@@ -40,8 +34,8 @@ class CalibrationTest : public ::testing::Test {
     spec_->device.blue.theta_deg = 45.8;
     spec_->device.blue.phi_deg = 178.2;
     spec_->device.blue.beta_deg = -3.0;
-    pillars_ = new std::vector<std::uint8_t>(Png(sim::Render(sim::PillarScene(*spec_)).colour));
-    flat_ = new std::vector<std::uint8_t>(Png(sim::Render(sim::FlatScene(*spec_)).colour));
+    pillars_ = new std::vector<std::uint8_t>(EncodePng(sim::Render(sim::PillarScene(*spec_)).colour));
+    flat_ = new std::vector<std::uint8_t>(EncodePng(sim::Render(sim::FlatScene(*spec_)).colour));
   }
   static void TearDownTestSuite() {
     delete spec_;
@@ -104,14 +98,14 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
 }
 
 TEST_F(CalibrationTest, BadFramesAreRefusedWithWhichAndWhy) {
-  const std::vector<std::uint8_t> small = Png(cv::Mat(100, 100, CV_8UC3, cv::Scalar(9, 9, 9)));
+  const std::vector<std::uint8_t> small = EncodePng(cv::Mat(100, 100, CV_8UC3, cv::Scalar(9, 9, 9)));
   EXPECT_NE(ErrorOf([&] {
               Calibrate(*pillars_, small, TargetSpec{}, {});
             }).find("flat frame: frame is 100 x 100 px"),
             std::string::npos);
   EXPECT_NE(ErrorOf([&] { Calibrate(small, *flat_, TargetSpec{}, {}); }).find("pillar frame"),
             std::string::npos);
-  const std::vector<std::uint8_t> lens_cap = Png(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(2, 2, 2)));
+  const std::vector<std::uint8_t> lens_cap = EncodePng(cv::Mat(1500, 2048, CV_8UC3, cv::Scalar(2, 2, 2)));
   EXPECT_NE(ErrorOf([&] {
               Calibrate(*pillars_, lens_cap, TargetSpec{}, {});
             }).find("no grid in the blue channel of the flat frame"),

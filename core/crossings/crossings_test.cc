@@ -10,15 +10,10 @@
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
 #include "core/sim/truth.h"
+#include "tests/sim_support.h"
 
 namespace rivet::core {
 namespace {
-
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
-  return bytes;
-}
 
 struct Localisation {
   int matched = 0;
@@ -60,12 +55,11 @@ TEST(Crossings, PaperAndRefinedLocalisationOnAFlatPlate) {
   sim::CalibrationSetSpec spec;
   spec.device.red.beta_deg = 1.5;
   spec.device.blue.beta_deg = -2.0;
-  const Calibration calibration = Calibrate(Png(sim::Render(sim::PillarScene(spec)).colour),
-                                            Png(sim::Render(sim::FlatScene(spec)).colour), TargetSpec{}, {});
+  const Calibration calibration = rivet::testing::CalibrateSimulatedDevice(spec);
   sim::Scene plate = sim::FlatScene(spec);
   plate.seed = 77;  // another acquisition than the calibration's
   plate.skin.standoff_um = 350.0;
-  const ColourFrame frame = DecodeFrame(Png(sim::Render(plate).colour));
+  const ColourFrame frame = DecodeFrame(EncodePng(sim::Render(plate).colour));
   const ProjectorChannels channels = SeparateProjectors(frame, calibration);
   for (const bool red : {true, false}) {
     const ProjectorCalibration& projector = red ? calibration.red : calibration.blue;
@@ -75,11 +69,12 @@ TEST(Crossings, PaperAndRefinedLocalisationOnAFlatPlate) {
     const std::vector<Crossing> refined = RefineCrossings(channel, projector, paper);
     const Localisation paper_error = Compare(paper, truth), refined_error = Compare(refined, truth);
     // The default method's own seeds (the fast axis-aligned cross) refine as well.
-    const Localisation seeded_error = Compare(RefineCrossings(channel, projector, DetectCrossingSeeds(channel, projector)), truth);
+    const Localisation seeded_error =
+        Compare(RefineCrossings(channel, projector, DetectCrossingSeeds(channel, projector)), truth);
     EXPECT_GT(seeded_error.matched, 0.85 * truth.size()) << projector.name;
     EXPECT_LT(seeded_error.rms_px, 0.05) << projector.name;
-    std::printf("%s: fast seeds refined: %d matched, rms %.4f px\n", projector.name.c_str(), seeded_error.matched,
-                seeded_error.rms_px);
+    std::printf("%s: fast seeds refined: %d matched, rms %.4f px\n", projector.name.c_str(),
+                seeded_error.matched, seeded_error.rms_px);
     // Nearly every true crossing is found (those at the grid's end have only one or two arms).
     EXPECT_GT(paper_error.matched, 0.85 * truth.size()) << projector.name;
     EXPECT_GT(refined_error.matched, 0.85 * truth.size()) << projector.name;
@@ -89,11 +84,12 @@ TEST(Crossings, PaperAndRefinedLocalisationOnAFlatPlate) {
     EXPECT_LT(refined_error.rms_px, 0.05) << projector.name;
     EXPECT_LT(std::abs(refined_error.mean_u), 0.02) << projector.name;
     EXPECT_LT(std::abs(refined_error.mean_v), 0.02) << projector.name;
-    std::printf("%s: %zu true, paper %d matched rms %.3f max %.3f px; refined %d matched rms %.4f max %.3f px, "
-                "bias (%.4f, %.4f)\n",
-                projector.name.c_str(), truth.size(), paper_error.matched, paper_error.rms_px, paper_error.max_px,
-                refined_error.matched, refined_error.rms_px, refined_error.max_px, refined_error.mean_u,
-                refined_error.mean_v);
+    std::printf(
+        "%s: %zu true, paper %d matched rms %.3f max %.3f px; refined %d matched rms %.4f max %.3f px, "
+        "bias (%.4f, %.4f)\n",
+        projector.name.c_str(), truth.size(), paper_error.matched, paper_error.rms_px, paper_error.max_px,
+        refined_error.matched, refined_error.rms_px, refined_error.max_px, refined_error.mean_u,
+        refined_error.mean_v);
   }
 }
 

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/util/error.h"
 
@@ -124,6 +125,14 @@ ColourFrame DecodeFrame(std::span<const std::uint8_t> png_bytes, const FrameForm
                             " bytes could not be decoded)");
   }
   return FrameFromImage(image, format);
+}
+
+std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
+  std::vector<std::uint8_t> bytes;
+  if (image.empty() || !cv::imencode(".png", image, bytes)) {
+    throw std::runtime_error("cannot encode a " + DescribeImage(image) + " image as PNG");
+  }
+  return bytes;
 }
 
 std::vector<std::uint8_t> ReadFileBytes(const std::string& path) {

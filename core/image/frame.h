@@ -53,6 +53,10 @@ ColourFrame FrameFromImage(const cv::Mat& image, const FrameFormat& format = {})
 // B = bottom-right photosite of each 2 x 2 block.
 ColourFrame BinBayerRggb(const cv::Mat& raw16, double full_scale);
 
+// Encodes an image (BGR colour or single-channel raw, 8 or 16 bit) as PNG bytes: the inverse
+// of DecodeFrame, for the simulator's frames and the tools. Throws std::runtime_error on failure.
+std::vector<std::uint8_t> EncodePng(const cv::Mat& image);
+
 // Reads a whole file into memory. Throws InvalidInputError when it cannot be read.
 std::vector<std::uint8_t> ReadFileBytes(const std::string& path);
 

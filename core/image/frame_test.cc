@@ -11,12 +11,6 @@ namespace {
 // A small format keeps the tests fast; the logic does not depend on the size.
 const FrameFormat kSmall{.colour_width_px = 128, .colour_height_px = 96};
 
-std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  EXPECT_TRUE(cv::imencode(".png", image, bytes));
-  return bytes;
-}
-
 TEST(DecodeFrame, Rgb8KeepsChannelsApart) {
   cv::Mat bgr(kSmall.colour_height_px, kSmall.colour_width_px, CV_8UC3, cv::Scalar(10, 128, 255));
   const ColourFrame frame = DecodeFrame(EncodePng(bgr), kSmall);

@@ -293,6 +293,18 @@ Scene SceneFromJson(const json& j) {
   return scene;
 }
 
+json PillarTargetToJson(const PillarTarget& t) {
+  return {{"present", t.present},
+          {"rows", t.rows},
+          {"cols", t.cols},
+          {"pitch_um", t.pitch_um},
+          {"height_um", t.height_um},
+          {"diameter_um", t.diameter_um},
+          {"offset_u_um", t.offset_u_um},
+          {"offset_v_um", t.offset_v_um},
+          {"rotation_deg", t.rotation_deg}};
+}
+
 json SceneToJson(const Scene& scene) {
   const SkinSurface& k = scene.skin;
   const RivetHead& r = scene.rivet;
@@ -324,16 +336,7 @@ json SceneToJson(const Scene& scene) {
         {"ring_depth_um", r.ring_depth_um},
         {"impact_mark_diameter_mm", r.impact_mark_diameter_mm},
         {"impact_roughness_um", r.impact_roughness_um}}},
-      {"pillars",
-       {{"present", t.present},
-        {"rows", t.rows},
-        {"cols", t.cols},
-        {"pitch_um", t.pitch_um},
-        {"height_um", t.height_um},
-        {"diameter_um", t.diameter_um},
-        {"offset_u_um", t.offset_u_um},
-        {"offset_v_um", t.offset_v_um},
-        {"rotation_deg", t.rotation_deg}}},
+      {"pillars", PillarTargetToJson(t)},
       {"appearance",
        {{"skin_finish", FinishName(a.skin_finish)},
         {"head_finish", FinishName(a.head_finish)},

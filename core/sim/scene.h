@@ -147,6 +147,8 @@ nlohmann::json SceneToJson(const Scene& scene);
 Scene LoadScene(const std::string& path);
 DeviceTruth DeviceTruthFromJson(const nlohmann::json& json);
 nlohmann::json DeviceTruthToJson(const DeviceTruth& device);
+// The scene's "pillars" object (every PillarTarget field, "present" included).
+nlohmann::json PillarTargetToJson(const PillarTarget& target);
 
 // Named scenes covering DEVICE.md section 6; PresetScene throws for an unknown name.
 std::vector<std::string> PresetNames();

@@ -185,13 +185,8 @@ SurfacePoint SurfaceModel::At(double x, double y) const {
     }
   }
   if (!pillar_centres_.empty()) {
-    // Nearest lattice node in target coordinates.
-    const double pitch = scene_.pillars.pitch_um;
-    double tu = 0.0, tv = 0.0;
-    TargetCoordinates(x, y, tu, tv);
-    const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
-    if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
-      const double du = (tu - col) * pitch, dv = (tv - row) * pitch;
+    double du = 0.0, dv = 0.0;
+    if (PillarOffset(x, y, du, dv)) {
       if (du * du + dv * dv < pillar_radius_ * pillar_radius_) {
         point.z_um += pillar_height_;
         point.height_rel_um = pillar_height_;
@@ -224,6 +219,16 @@ bool SurfaceModel::MayBeShadowed(double x, double y, double dx, double dy, doubl
   return false;
 }
 
+bool SurfaceModel::PillarOffset(double x, double y, double& du, double& dv) const {
+  double tu = 0.0, tv = 0.0;
+  TargetCoordinates(x, y, tu, tv);
+  const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
+  if (col < 0 || col >= scene_.pillars.cols || row < 0 || row >= scene_.pillars.rows) return false;
+  du = (tu - col) * scene_.pillars.pitch_um;
+  dv = (tv - row) * scene_.pillars.pitch_um;
+  return true;
+}
+
 void SurfaceModel::TargetCoordinates(double x, double y, double& tu, double& tv) const {
   const double pitch = scene_.pillars.pitch_um;
   const double dx = x - target_x_, dy = y - target_y_;
@@ -247,15 +252,9 @@ bool SurfaceModel::NearEdge(double x, double y, double margin) const {
       return true;
     }
   }
-  if (!pillar_centres_.empty()) {
-    const double pitch = scene_.pillars.pitch_um;
-    double tu = 0.0, tv = 0.0;
-    TargetCoordinates(x, y, tu, tv);
-    const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
-    if (col >= 0 && col < scene_.pillars.cols && row >= 0 && row < scene_.pillars.rows) {
-      const double rho = pitch * std::sqrt((tu - col) * (tu - col) + (tv - row) * (tv - row));
-      return std::abs(rho - pillar_radius_) < margin;
-    }
+  double du = 0.0, dv = 0.0;
+  if (!pillar_centres_.empty() && PillarOffset(x, y, du, dv)) {
+    return std::abs(std::sqrt(du * du + dv * dv) - pillar_radius_) < margin;
   }
   return false;
 }

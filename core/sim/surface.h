@@ -72,6 +72,8 @@ class SurfaceModel {
   double Roughness(double x_um, double y_um) const;
   // Object point in pillar-lattice units: (col, row) of the nearest pillar is the rounding.
   void TargetCoordinates(double x_um, double y_um, double& tu, double& tv) const;
+  // Offset (target axes, um) from the nearest pillar of the lattice; false off the lattice.
+  bool PillarOffset(double x_um, double y_um, double& du_um, double& dv_um) const;
   NoiseTexture rough_coarse_, rough_fine_;
   void SkinAt(double x_um, double y_um, double& z, double& dzdx, double& dzdy) const;
 

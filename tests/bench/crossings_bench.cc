@@ -10,26 +10,20 @@
 #include "core/crossings/crossings.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
+#include "tests/sim_support.h"
 
 namespace {
 
 using namespace rivet;
-
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
-  return bytes;
-}
 
 struct Fixture {
   core::Calibration calibration;
   core::ProjectorChannels channels;
   std::vector<core::Crossing> red_seeds;
   Fixture() {
-    const sim::CalibrationSetSpec spec;
-    calibration = core::Calibrate(Png(sim::Render(sim::PillarScene(spec)).colour),
-                                  Png(sim::Render(sim::FlatScene(spec)).colour), core::TargetSpec{}, {});
-    const core::ColourFrame frame = core::DecodeFrame(Png(sim::Render(sim::PresetScene("nominal")).colour));
+    calibration = testing::CalibrateSimulatedDevice({});
+    const core::ColourFrame frame =
+        core::DecodeFrame(core::EncodePng(sim::Render(sim::PresetScene("nominal")).colour));
     channels = core::SeparateProjectors(frame, calibration);
     red_seeds = core::DetectCrossingsPaper(channels.red, calibration.red);
   }
@@ -43,7 +37,8 @@ const Fixture& Data() {
 void BM_PaperDetectorRed(benchmark::State& state) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
-  for (auto _ : state) benchmark::DoNotOptimize(core::DetectCrossingsPaper(f.channels.red, f.calibration.red).size());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(core::DetectCrossingsPaper(f.channels.red, f.calibration.red).size());
   state.counters["crossings"] = static_cast<double>(f.red_seeds.size());
 }
 

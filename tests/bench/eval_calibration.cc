@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/calibration/calibrate.h"
+#include "core/image/frame.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
 
@@ -77,12 +78,6 @@ void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, d
   period_b = lattice.col(1).norm();
 }
 
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
-  return bytes;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -100,8 +95,8 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--first") == 0 && i + 1 < argc) first_device = std::atoi(argv[++i]);
   for (int index = first_device; index < first_device + devices; ++index) {
     const rivet::sim::CalibrationSetSpec spec = DeviceTruth(index);
-    const auto pillars = Png(rivet::sim::Render(rivet::sim::PillarScene(spec)).colour);
-    const auto flat = Png(rivet::sim::Render(rivet::sim::FlatScene(spec)).colour);
+    const auto pillars = rivet::core::EncodePng(rivet::sim::Render(rivet::sim::PillarScene(spec)).colour);
+    const auto flat = rivet::core::EncodePng(rivet::sim::Render(rivet::sim::FlatScene(spec)).colour);
     rivet::core::TargetSpec target;
     const auto start = std::chrono::steady_clock::now();
     rivet::core::Calibration c;

@@ -21,6 +21,7 @@
 #include "core/sim/renderer.h"
 #include "core/sim/surface.h"
 #include "core/sim/truth.h"
+#include "tests/sim_support.h"
 
 namespace {
 
@@ -28,15 +29,9 @@ using namespace rivet;
 
 struct EvalScene {
   sim::Scene scene;
-  bool raw_input = false;     // measure the raw Bayer frame instead of the colour frame
-  bool own_device = false;    // calibrate this scene's device separately (e.g. crosstalk)
+  bool raw_input = false;   // measure the raw Bayer frame instead of the colour frame
+  bool own_device = false;  // calibrate this scene's device separately (e.g. crosstalk)
 };
-
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
-  return bytes;
-}
 
 sim::Scene Base(const std::string& name, double height_um, std::uint64_t seed) {
   sim::Scene scene = sim::PresetScene("flush");
@@ -54,11 +49,12 @@ std::vector<EvalScene> EvaluationSet(bool quick) {
     const char* label;
     double mean_um, max_um;
   };
-  const TableRivet table[] = {{"D5", 23.5, 56.8},  {"D4", 41.6, 67.9},  {"D3", -15.2, 71.6}, {"D2", 26.4, 49.4},
-                              {"D1", 64.1, 76.4},  {"C5", 51.6, 67.9},  {"C4", 35.1, 76.8},  {"C3", 71.6, 159.4},
-                              {"C2", 37.4, 64.8},  {"C1", 49.3, 68.4},  {"B5", -94.7, 169.4}, {"B4", 45.6, 79.8},
-                              {"B3", 69.1, 76.4},  {"B2", -24.6, 81.6}, {"B1", -67.3, 89.6}, {"A5", -52.6, 94.8},
-                              {"A4", -69.4, 126.6}, {"A3", 74.6, 142.7}, {"A2", 41.9, 69.5}, {"A1", 88.6, 152.3}};
+  const TableRivet table[] = {
+      {"D5", 23.5, 56.8},   {"D4", 41.6, 67.9},  {"D3", -15.2, 71.6},  {"D2", 26.4, 49.4},
+      {"D1", 64.1, 76.4},   {"C5", 51.6, 67.9},  {"C4", 35.1, 76.8},   {"C3", 71.6, 159.4},
+      {"C2", 37.4, 64.8},   {"C1", 49.3, 68.4},  {"B5", -94.7, 169.4}, {"B4", 45.6, 79.8},
+      {"B3", 69.1, 76.4},   {"B2", -24.6, 81.6}, {"B1", -67.3, 89.6},  {"A5", -52.6, 94.8},
+      {"A4", -69.4, 126.6}, {"A3", 74.6, 142.7}, {"A2", 41.9, 69.5},   {"A1", 88.6, 152.3}};
   std::uint64_t seed = 100;
   for (const TableRivet& t : table) {
     sim::Scene s = Base(std::string("table1-") + t.label, t.mean_um, ++seed);
@@ -73,8 +69,9 @@ std::vector<EvalScene> EvaluationSet(bool quick) {
     set.push_back({Base("height" + std::to_string(static_cast<int>(h)), h, ++seed)});
   }
   // DEVICE.md section 6: skin, placement, appearance and sensor.
-  for (const char* preset : {"tilted_skin", "fuselage", "off_centre", "paint_boundary", "raw_glitter", "dusty",
-                             "sixteen_bit", "blurred_noisy", "domed", "small_head", "large_head", "flush"}) {
+  for (const char* preset :
+       {"tilted_skin", "fuselage", "off_centre", "paint_boundary", "raw_glitter", "dusty", "sixteen_bit",
+        "blurred_noisy", "domed", "small_head", "large_head", "flush"}) {
     sim::Scene s = sim::PresetScene(preset);
     s.seed = ++seed;
     set.push_back({s});
@@ -99,8 +96,7 @@ core::Calibration CalibrateDevice(const sim::DeviceTruth& device, std::uint64_t 
   sim::CalibrationSetSpec spec;
   spec.device = device;
   spec.seed = seed;
-  return core::Calibrate(Png(sim::Render(sim::PillarScene(spec)).colour), Png(sim::Render(sim::FlatScene(spec)).colour),
-                         core::TargetSpec{}, {});
+  return testing::CalibrateSimulatedDevice(spec);
 }
 
 struct Score {
@@ -164,18 +160,22 @@ int main(int argc, char** argv) {
   const char* methods[2] = {"paper", "default"};
   std::map<std::string, std::vector<Score>> scores;  // per method
   if (markdown) {
-    std::printf("| scene | truth mean | paper: mean err | RMS | max | P / R | verdict | default: mean err | RMS | max | P / R | verdict | expected | points red / blue |\n");
+    std::printf(
+        "| scene | truth mean | paper: mean err | RMS | max | P / R | verdict | default: mean err | RMS | "
+        "max | P / R | verdict | expected | points red / blue |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
     std::printf("%-18s %8s | %-40s | %-40s | %-8s %s\n", "scene", "truth", "paper: err rms max P R verdict",
                 "default: err rms max P R verdict", "expected", "points r/b");
   }
   for (const EvalScene& e : set) {
-    const core::Calibration calibration = e.own_device ? CalibrateDevice(e.scene.device, e.scene.seed) : nominal_calibration;
+    const core::Calibration calibration =
+        e.own_device ? CalibrateDevice(e.scene.device, e.scene.seed) : nominal_calibration;
     sim::RenderOptions render_options;
     render_options.keep_raw = e.raw_input;
     const sim::RenderedFrame rendered = sim::Render(e.scene, render_options);
-    const core::ColourFrame frame = core::DecodeFrame(Png(e.raw_input ? rendered.raw : rendered.colour));
+    const core::ColourFrame frame =
+        core::DecodeFrame(core::EncodePng(e.raw_input ? rendered.raw : rendered.colour));
     const double truth_mean = sim::ComputeRivetTruth(e.scene).mean_height_um;
     Score s[2];
     for (int m = 0; m < 2; ++m) {
@@ -183,37 +183,44 @@ int main(int argc, char** argv) {
       scores[methods[m]].push_back(s[m]);
     }
     if (markdown) {
-      std::printf("| %s | %.1f | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | %s | %d / %d |\n",
-                  e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
-                  s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
-                  s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
-                  s[1].red_points, s[1].blue_points);
+      std::printf(
+          "| %s | %.1f | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | "
+          "%s | %d / %d |\n",
+          e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
+          s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
+          s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
+          s[1].red_points, s[1].blue_points);
     } else {
-      std::printf("%-18s %8.1f | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %-8s %d/%d\n",
-                  e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
-                  s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
-                  s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
-                  s[1].red_points, s[1].blue_points);
+      std::printf(
+          "%-18s %8.1f | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %-8s "
+          "%d/%d\n",
+          e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
+          s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
+          s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
+          s[1].red_points, s[1].blue_points);
     }
     std::fflush(stdout);
   }
 
   // Repeatability: three rivets, five random re-positionings each (stand-off, tilt, lateral
   // offset of the head in the frame, a new noise draw).
-  std::printf("\nRepeatability (5 re-positionings, spread = sample standard deviation of the mean height):\n");
+  std::printf(
+      "\nRepeatability (5 re-positionings, spread = sample standard deviation of the mean height):\n");
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   double worst_spread[2] = {0.0, 0.0};
   for (const double height : {-45.0, 30.0, 80.0}) {
     std::vector<double> means[2];
     for (int k = 0; k < 5; ++k) {
-      sim::Scene s = Base("repeat", height, 500 + static_cast<std::uint64_t>(k) + static_cast<std::uint64_t>(height + 1000) * 10);
+      sim::Scene s =
+          Base("repeat", height,
+               500 + static_cast<std::uint64_t>(k) + static_cast<std::uint64_t>(height + 1000) * 10);
       s.skin.standoff_um = 400.0 * unit(rng);
       s.skin.tilt_deg = 1.5 + 1.0 * unit(rng);
       s.skin.tilt_azimuth_deg = 180.0 * unit(rng);
       s.rivet.centre_u_mm = 0.8 * unit(rng);
       s.rivet.centre_v_mm = 0.8 * unit(rng);
-      const core::ColourFrame frame = core::DecodeFrame(Png(sim::Render(s).colour));
+      const core::ColourFrame frame = core::DecodeFrame(core::EncodePng(sim::Render(s).colour));
       for (int m = 0; m < 2; ++m) {
         core::MeasureOptions options;
         options.method = m == 0 ? core::Method::kPaper : core::Method::kDefault;
@@ -225,13 +232,16 @@ int main(int argc, char** argv) {
       for (const double x : means[m]) mean += x / 5.0;
       for (const double x : means[m]) var += (x - mean) * (x - mean) / 4.0;
       worst_spread[m] = std::max(worst_spread[m], std::sqrt(var));
-      std::printf("  rivet %+6.1f um, %-7s: mean %.2f um, spread %.3f um\n", height, methods[m], mean, std::sqrt(var));
+      std::printf("  rivet %+6.1f um, %-7s: mean %.2f um, spread %.3f um\n", height, methods[m], mean,
+                  std::sqrt(var));
     }
   }
 
-  std::printf("\nSummary over %zu scenes (goals for the default: |mean error| <= 1.5 um on every scene, point RMS <= 4 um, "
-              "precision and recall >= 99 %%, no wrong PASS, spread < 0.5 um):\n",
-              set.size());
+  std::printf(
+      "\nSummary over %zu scenes (goals for the default: |mean error| <= 1.5 um on every scene, point RMS <= "
+      "4 um, "
+      "precision and recall >= 99 %%, no wrong PASS, spread < 0.5 um):\n",
+      set.size());
   for (int m = 0; m < 2; ++m) {
     const std::vector<Score>& v = scores[methods[m]];
     double worst_mean = 0.0, worst_rms = 0.0, sum_rms = 0.0, min_p = 1.0, min_r = 1.0, ms = 0.0;
@@ -247,10 +257,13 @@ int main(int argc, char** argv) {
       inconclusive += s.verdict == "INCONCLUSIVE" ? 1 : 0;
       ms += s.ms / v.size();
     }
-    std::printf("  %-7s worst |mean error| %.2f um, point RMS mean %.2f worst %.2f um, min precision %.4f, min recall %.4f, "
-                "verdicts as expected %d / %zu (%d inconclusive), wrong PASS %d, repeatability spread %.3f um, %.0f ms per frame\n",
-                methods[m], worst_mean, sum_rms, worst_rms, min_p, min_r, agree, v.size(), inconclusive, wrong_pass,
-                worst_spread[m], ms);
+    std::printf(
+        "  %-7s worst |mean error| %.2f um, point RMS mean %.2f worst %.2f um, min precision %.4f, min "
+        "recall %.4f, "
+        "verdicts as expected %d / %zu (%d inconclusive), wrong PASS %d, repeatability spread %.3f um, %.0f "
+        "ms per frame\n",
+        methods[m], worst_mean, sum_rms, worst_rms, min_p, min_r, agree, v.size(), inconclusive, wrong_pass,
+        worst_spread[m], ms);
   }
   return 0;
 }

@@ -8,26 +8,19 @@
 #include "core/pipeline.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
+#include "tests/sim_support.h"
 
 namespace {
 
 using namespace rivet;
-
-std::vector<std::uint8_t> Png(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
-  return bytes;
-}
 
 struct Fixture {
   core::Calibration calibration;
   std::vector<std::uint8_t> png;
   core::ColourFrame frame;
   Fixture() {
-    const sim::CalibrationSetSpec spec;
-    calibration = core::Calibrate(Png(sim::Render(sim::PillarScene(spec)).colour),
-                                  Png(sim::Render(sim::FlatScene(spec)).colour), core::TargetSpec{}, {});
-    png = Png(sim::Render(sim::PresetScene("nominal")).colour);
+    calibration = testing::CalibrateSimulatedDevice({});
+    png = core::EncodePng(sim::Render(sim::PresetScene("nominal")).colour);
     frame = core::DecodeFrame(png);
   }
 };
@@ -46,7 +39,8 @@ void BM_Measure(benchmark::State& state, core::Method method, bool parallel, boo
   core::StageTimes sum;
   for (auto _ : state) {
     const core::MeasurementResult result =
-        decode ? core::Measure(core::DecodeFrame(f.png), f.calibration, options) : core::Measure(f.frame, f.calibration, options);
+        decode ? core::Measure(core::DecodeFrame(f.png), f.calibration, options)
+               : core::Measure(f.frame, f.calibration, options);
     sum.channels_ms += result.times.channels_ms;
     sum.crossings_ms += result.times.crossings_ms;
     sum.grid_ms += result.times.grid_ms;
@@ -59,10 +53,14 @@ void BM_Measure(benchmark::State& state, core::Method method, bool parallel, boo
   state.counters["heights_ms"] = sum.heights_ms / n;
 }
 
-BENCHMARK_CAPTURE(BM_Measure, default_one_thread, core::Method::kDefault, false, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Measure, default_two_grid_threads, core::Method::kDefault, true, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Measure, default_with_decode, core::Method::kDefault, true, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Measure, paper_one_thread, core::Method::kPaper, false, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Measure, default_one_thread, core::Method::kDefault, false, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Measure, default_two_grid_threads, core::Method::kDefault, true, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Measure, default_with_decode, core::Method::kDefault, true, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Measure, paper_one_thread, core::Method::kPaper, false, false)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
