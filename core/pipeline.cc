@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <future>
 #include <cmath>
+#include <future>
 
 #include <opencv2/imgproc.hpp>
 
@@ -21,7 +21,9 @@ namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 using Clock = std::chrono::steady_clock;
 
-double Ms(Clock::time_point since) { return std::chrono::duration<double, std::milli>(Clock::now() - since).count(); }
+double Ms(Clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
+}
 
 struct ProjectorWork {
   const ProjectorCalibration* calibration = nullptr;
@@ -31,8 +33,8 @@ struct ProjectorWork {
   bool linked = false;  // crossings found and linked
   bool usable = false;  // and a skin reference fitted
   std::string problem;
-  double um_per_px = 0.0;              // height of one pixel of displacement: p / tan(theta)
-  std::vector<double> height_um;       // per grid point (rivet: chosen; skin: residual)
+  double um_per_px = 0.0;         // height of one pixel of displacement: p / tan(theta)
+  std::vector<double> height_um;  // per grid point (rivet: chosen; skin: residual)
 };
 
 // Least-squares plane h = a + b (u - u0) + c (v - v0) through (u, v, h).
@@ -66,16 +68,19 @@ Plane FitPlane(const std::vector<Eigen::Vector3d>& points, bool robust) {
   return plane;
 }
 
-void DetectAndLink(const cv::Mat1f& channel, const ProjectorCalibration& calibration, const MeasureOptions& options,
-                   int width, int height, ProjectorWork& work, StageTimes& times) {
+void DetectAndLink(const cv::Mat1f& channel, const ProjectorCalibration& calibration,
+                   const MeasureOptions& options, int width, int height, ProjectorWork& work,
+                   StageTimes& times) {
   work.calibration = &calibration;
   auto start = Clock::now();
-  std::vector<Crossing> crossings = options.method == Method::kDefault
-                                        ? RefineCrossings(channel, calibration, DetectCrossingSeeds(channel, calibration))
-                                        : DetectCrossingsPaper(channel, calibration);
+  std::vector<Crossing> crossings =
+      options.method == Method::kDefault
+          ? RefineCrossings(channel, calibration, DetectCrossingSeeds(channel, calibration))
+          : DetectCrossingsPaper(channel, calibration);
   times.crossings_ms += Ms(start);
   if (crossings.size() < 50) {
-    work.problem = "no grid in the " + calibration.name + " channel (" + std::to_string(crossings.size()) + " crossings)";
+    work.problem = "no grid in the " + calibration.name + " channel (" + std::to_string(crossings.size()) +
+                   " crossings)";
     return;
   }
   start = Clock::now();
@@ -122,8 +127,9 @@ void AssignHeights(ProjectorWork& work, double pixel_pitch_um, Choose choose) {
 }
 
 double NearestTo(const std::vector<double>& heights, double target) {
-  return *std::min_element(heights.begin(), heights.end(),
-                           [target](double a, double b) { return std::abs(a - target) < std::abs(b - target); });
+  return *std::min_element(heights.begin(), heights.end(), [target](double a, double b) {
+    return std::abs(a - target) < std::abs(b - target);
+  });
 }
 
 // Area mean over the head disc of a robust quadratic fitted to the head points: shadows and
@@ -175,8 +181,8 @@ HeadStatistics Statistics(const std::vector<Eigen::Vector3d>& rivet, int skin_co
 // rim on the projector's side (DEVICE.md section 3). Bands of depth [from, to] px from the rim.
 // The lit map is the channel's maximum across the lines that run along the azimuth, bright
 // wherever light falls whatever the grid's phase (as for the calibration's pillar shadows).
-double BandDarkness(const cv::Mat1f& channel, const HeadCircle& head, const Eigen::Vector2d& azimuth, bool proud,
-                    double from_px, double to_px, double lit_level) {
+double BandDarkness(const cv::Mat1f& channel, const HeadCircle& head, const Eigen::Vector2d& azimuth,
+                    bool proud, double from_px, double to_px, double lit_level) {
   const Eigen::Vector2d centre(head.centre_u_px, head.centre_v_px);
   const Eigen::Vector2d across(-azimuth.y(), azimuth.x());
   double sum = 0.0;
@@ -199,7 +205,9 @@ double BandDarkness(const cv::Mat1f& channel, const HeadCircle& head, const Eige
 }  // namespace
 
 const char* MethodName(Method method) { return method == Method::kPaper ? "paper" : "default"; }
-const char* DecisionRuleName(DecisionRule rule) { return rule == DecisionRule::kIso14253 ? "iso14253" : "simple"; }
+const char* DecisionRuleName(DecisionRule rule) {
+  return rule == DecisionRule::kIso14253 ? "iso14253" : "simple";
+}
 const char* VerdictName(Verdict verdict) {
   return verdict == Verdict::kPass ? "PASS" : verdict == Verdict::kFail ? "FAIL" : "INCONCLUSIVE";
 }
@@ -224,11 +232,14 @@ std::string MeasureOptions::Check() const {
   return {};
 }
 
-MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration, const MeasureOptions& options) {
-  if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("measure options: " + problem);
+MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration,
+                          const MeasureOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("measure options: " + problem);
   if (frame.width_px() != calibration.width_px || frame.height_px() != calibration.height_px) {
-    throw InvalidInputError("frame is " + std::to_string(frame.width_px()) + " x " + std::to_string(frame.height_px()) +
-                            " px but the calibration is for " + std::to_string(calibration.width_px) + " x " +
+    throw InvalidInputError("frame is " + std::to_string(frame.width_px()) + " x " +
+                            std::to_string(frame.height_px()) + " px but the calibration is for " +
+                            std::to_string(calibration.width_px) + " x " +
                             std::to_string(calibration.height_px));
   }
   const auto start = Clock::now();
@@ -249,15 +260,19 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     // The two grids are independent until they are fused: one thread each.
     StageTimes red_times, blue_times;
     auto red_done = std::async(std::launch::async, [&] {
-      DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red, red_times);
+      DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red,
+                    red_times);
     });
-    DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue, blue_times);
+    DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue,
+                  blue_times);
     red_done.get();
     result.times.crossings_ms += std::max(red_times.crossings_ms, blue_times.crossings_ms);
     result.times.grid_ms += std::max(red_times.grid_ms, blue_times.grid_ms);
   } else {
-    DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red, result.times);
-    DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue, result.times);
+    DetectAndLink(channels.red, calibration.red, options, frame.width_px(), frame.height_px(), red,
+                  result.times);
+    DetectAndLink(channels.blue, calibration.blue, options, frame.width_px(), frame.height_px(), blue,
+                  result.times);
   }
   // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides).
   if (options.method == Method::kDefault) {
@@ -277,8 +292,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   // the cast shadow: a proud head darkens the skin outside its rim away from the projector, a
   // sunk head its own rim on the projector's side (DEVICE.md section 3).
   if (options.method == Method::kDefault && blue.usable && blue.grid.head.found) {
-    const double wrap_um = std::abs(blue.grid.azimuth.dot(Eigen::Vector2d(calibration.blue.lattice_a_px[0],
-                                                                          calibration.blue.lattice_a_px[1]))) *
+    const double wrap_um = std::abs(blue.grid.azimuth.dot(Eigen::Vector2d(
+                               calibration.blue.lattice_a_px[0], calibration.blue.lattice_a_px[1]))) *
                            blue.um_per_px;
     // One head height for all blue points, modulo the wrap: the circular mean of their heights
     // (per point, the smallest |h| flips sign at random near +-wrap / 2); then each point takes
@@ -294,32 +309,41 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
       }
     const double mean = std::atan2(sin_sum, cos_sum) / (2.0 * M_PI) * wrap_um;
     if (count > 0) {
-      AssignHeights(blue, p, [&](const GridPoint&, const std::vector<double>& h) { return NearestTo(h, mean); });
+      AssignHeights(blue, p,
+                    [&](const GridPoint&, const std::vector<double>& h) { return NearestTo(h, mean); });
     }
     if (count > 0 && std::abs(mean) > 0.35 * wrap_um) {
       const double alternative = mean - std::copysign(wrap_um, mean);
       const double depth_px = std::min(std::abs(mean), std::abs(alternative)) / blue.um_per_px;
-      const double across_period = std::hypot(calibration.blue.lattice_b_px[0], calibration.blue.lattice_b_px[1]);
+      const double across_period =
+          std::hypot(calibration.blue.lattice_b_px[0], calibration.blue.lattice_b_px[1]);
       cv::Mat1f lit;
-      cv::dilate(channels.blue, lit,
-                 cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, static_cast<int>(0.8 * across_period) | 1)));
+      cv::dilate(
+          channels.blue, lit,
+          cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, static_cast<int>(0.8 * across_period) | 1)));
       // The red grid's denser crossings give the better rim.
       const HeadCircle& head = red.usable && red.grid.head.found ? red.grid.head : blue.grid.head;
       std::vector<float> reference;  // lit skin just beyond the shadows' reach, all round
       for (int k = 0; k < 72; ++k) {
         const double angle = k * 5.0 * kDegToRad, r = head.radius_px + depth_px + 30.0;
-        const int u = static_cast<int>(head.centre_u_px + r * std::cos(angle)), v = static_cast<int>(head.centre_v_px + r * std::sin(angle));
+        const int u = static_cast<int>(head.centre_u_px + r * std::cos(angle)),
+                  v = static_cast<int>(head.centre_v_px + r * std::sin(angle));
         if (u >= 0 && v >= 0 && u < lit.cols && v < lit.rows) reference.push_back(lit(v, u));
       }
-      std::nth_element(reference.begin(), reference.begin() + static_cast<long>(reference.size() / 2), reference.end());
-      const double lit_level = reference.empty() ? calibration.blue.threshold / 0.75 : reference[reference.size() / 2];
+      std::nth_element(reference.begin(), reference.begin() + static_cast<long>(reference.size() / 2),
+                       reference.end());
+      const double lit_level =
+          reference.empty() ? calibration.blue.threshold / 0.75 : reference[reference.size() / 2];
       const double ring_px = 16.0;  // the countersink ring, at most 150 um, lies just outside the rim
       const double proud = BandDarkness(lit, head, blue.grid.azimuth, true, ring_px,
                                         std::max(ring_px + 2.0, 0.9 * depth_px), lit_level);
-      const double sunk = BandDarkness(lit, head, blue.grid.azimuth, false, 4.0, std::max(6.0, 0.9 * depth_px), lit_level);
+      const double sunk =
+          BandDarkness(lit, head, blue.grid.azimuth, false, 4.0, std::max(6.0, 0.9 * depth_px), lit_level);
       const bool shadow_says_proud = proud > sunk;
       if (shadow_says_proud != (mean > 0.0)) {
-        AssignHeights(blue, p, [&](const GridPoint&, const std::vector<double>& h) { return NearestTo(h, alternative); });
+        AssignHeights(blue, p, [&](const GridPoint&, const std::vector<double>& h) {
+          return NearestTo(h, alternative);
+        });
       }
     }
   }
@@ -329,7 +353,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     std::vector<Eigen::Vector3d> blue_rivet;
     for (std::size_t i = 0; i < blue.grid.points.size(); ++i)
       if (blue.grid.points[i].cls == PointClass::kRivet && !blue.grid.points[i].candidates_px.empty())
-        blue_rivet.emplace_back(blue.grid.points[i].crossing.u_px, blue.grid.points[i].crossing.v_px, blue.height_um[i]);
+        blue_rivet.emplace_back(blue.grid.points[i].crossing.u_px, blue.grid.points[i].crossing.v_px,
+                                blue.height_um[i]);
     if (blue_rivet.size() >= 6) blue_plane = FitPlane(blue_rivet, true);
   }
   if (red.usable) {
@@ -366,7 +391,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
         // default method also rejects a point far from its neighbours' median.
         std::vector<double> around;
         for (const int j : g.neighbours)
-          if (grid.points[static_cast<std::size_t>(j)].cls == PointClass::kRivet) around.push_back(work->height_um[static_cast<std::size_t>(j)]);
+          if (grid.points[static_cast<std::size_t>(j)].cls == PointClass::kRivet)
+            around.push_back(work->height_um[static_cast<std::size_t>(j)]);
         const bool beyond = std::abs(point.height_um) > options.tolerance_um;
         if (beyond) {
           const bool confirmed = std::any_of(around.begin(), around.end(), [&](double h) {
@@ -398,12 +424,15 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     outcome.usable = work->usable;
     outcome.problem = work->problem;
     if (!work->usable) continue;
-    outcome.statistics = Statistics(per_projector[work->index], work->grid.skin_count, options.tolerance_um, p);
+    outcome.statistics =
+        Statistics(per_projector[work->index], work->grid.skin_count, options.tolerance_um, p);
     outcome.reference_sigma_um = work->reference.sigma_px * work->um_per_px;
   }
   result.statistics = Statistics(accepted, skin_count, options.tolerance_um, p);
   // (the head's geometry is needed for the default's area mean: it is set just below)
-  const ProjectorWork* head_source = red.usable && red.grid.head.found ? &red : blue.usable && blue.grid.head.found ? &blue : nullptr;
+  const ProjectorWork* head_source = red.usable && red.grid.head.found     ? &red
+                                     : blue.usable && blue.grid.head.found ? &blue
+                                                                           : nullptr;
   if (head_source != nullptr) {
     result.head_found = true;
     result.head_centre_u_px = head_source->grid.head.centre_u_px;
@@ -419,10 +448,12 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     if (DiscMean(accepted, centre, radius, mean, &head_sigma_um)) result.statistics.mean_height_um = mean;
     for (int k = 0; k < 2; ++k) {
       ProjectorOutcome& outcome = k == 0 ? result.red : result.blue;
-      if (outcome.usable && DiscMean(per_projector[k], centre, radius, mean)) outcome.statistics.mean_height_um = mean;
+      if (outcome.usable && DiscMean(per_projector[k], centre, radius, mean))
+        outcome.statistics.mean_height_um = mean;
     }
   }
-  result.red_blue_difference_um = result.red.statistics.mean_height_um - result.blue.statistics.mean_height_um;
+  result.red_blue_difference_um =
+      result.red.statistics.mean_height_um - result.blue.statistics.mean_height_um;
 
   // Uncertainty: scatter of the head points about their plane and the reference's uncertainty
   // under the head centre (the more precise grid's), combined; expanded with k = 2.
@@ -430,7 +461,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   const ProjectorWork* reference_source = red.usable ? &red : blue.usable ? &blue : nullptr;
   double reference_u = 0.0;
   if (reference_source != nullptr && result.head_found) {
-    reference_u = reference_source->reference.StdAt(result.head_centre_u_px, result.head_centre_v_px) * reference_source->um_per_px;
+    reference_u = reference_source->reference.StdAt(result.head_centre_u_px, result.head_centre_v_px) *
+                  reference_source->um_per_px;
   }
   // The default's head surface is a quadratic (domes, fuselage-curved heads), the paper's a plane.
   const double point_sigma = head_sigma_um >= 0.0 ? head_sigma_um : head_plane.ok ? head_plane.sigma : 0.0;
@@ -443,8 +475,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   const double scale_u = std::hypot(u_pitch, u_theta / (std::sin(theta) * std::cos(theta)));
   const double mean_scale_u = std::abs(result.statistics.mean_height_um) * scale_u;
   const double max_scale_u = result.statistics.max_abs_height_um * scale_u;
-  result.mean_uncertainty_um =
-      2.0 * std::sqrt(point_sigma * point_sigma / n + reference_u * reference_u + mean_scale_u * mean_scale_u);
+  result.mean_uncertainty_um = 2.0 * std::sqrt(point_sigma * point_sigma / n + reference_u * reference_u +
+                                               mean_scale_u * mean_scale_u);
   result.max_uncertainty_um =
       2.0 * std::sqrt(point_sigma * point_sigma + reference_u * reference_u + max_scale_u * max_scale_u);
 
@@ -462,14 +494,16 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
                  std::to_string(options.min_rivet_points) + ")");
   } else if (red.usable && blue.usable && result.red.statistics.rivet_point_count >= 3 &&
              result.blue.statistics.rivet_point_count >= 3 &&
-             std::abs(result.red_blue_difference_um) > options.max_grid_disagreement_um + result.mean_uncertainty_um) {
+             std::abs(result.red_blue_difference_um) >
+                 options.max_grid_disagreement_um + result.mean_uncertainty_um) {
     inconclusive("grids disagree: red head mean " + std::to_string(result.red.statistics.mean_height_um) +
                  " um, blue " + std::to_string(result.blue.statistics.mean_height_um) + " um");
   } else {
     const double worst = result.statistics.max_abs_height_um;
     if (options.decision_rule == DecisionRule::kSimple) {
       result.verdict = worst > options.tolerance_um ? Verdict::kFail : Verdict::kPass;
-      result.reason = worst > options.tolerance_um ? "a verified point is out of tolerance" : "all points within tolerance";
+      result.reason = worst > options.tolerance_um ? "a verified point is out of tolerance"
+                                                   : "all points within tolerance";
     } else if (worst > options.tolerance_um + result.max_uncertainty_um) {
       result.verdict = Verdict::kFail;
       result.reason = "a verified point is out of tolerance by more than U";
@@ -480,8 +514,10 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
       inconclusive("not decidable: the worst point is within U of the tolerance (ISO 14253-1)");
     }
   }
-  if (!red.usable && blue.usable && result.verdict != Verdict::kInconclusive) result.reason += " (blue grid only: " + red.problem + ")";
-  if (!blue.usable && red.usable && result.verdict != Verdict::kInconclusive) result.reason += " (red grid only: " + blue.problem + ")";
+  if (!red.usable && blue.usable && result.verdict != Verdict::kInconclusive)
+    result.reason += " (blue grid only: " + red.problem + ")";
+  if (!blue.usable && red.usable && result.verdict != Verdict::kInconclusive)
+    result.reason += " (red grid only: " + blue.problem + ")";
   result.times.total_ms = Ms(start);
   return result;
 }

@@ -39,17 +39,17 @@ struct MeasureOptions {
   Method method = Method::kDefault;
   double tolerance_um = 100.0;
   DecisionRule decision_rule = DecisionRule::kIso14253;
-  int min_skin_points = 100;   // per grid, to fit a reference
-  int min_rivet_points = 20;   // fused, to say anything about the head
+  int min_skin_points = 100;               // per grid, to fit a reference
+  int min_rivet_points = 20;               // fused, to say anything about the head
   double max_grid_disagreement_um = 10.0;  // red and blue head means, beyond their uncertainty
-  bool parallel_grids = true;  // detect and link the red and blue grids on two threads
+  bool parallel_grids = true;              // detect and link the red and blue grids on two threads
   std::string Check() const;
 };
 
 struct MeasuredPoint {
   double u_px = 0.0, v_px = 0.0;  // measured crossing, continuous colour-pixel coordinates
   double theoretical_u_px = 0.0, theoretical_v_px = 0.0;  // its skin-extended node
-  double height_um = 0.0;  // relative to the skin reference
+  double height_um = 0.0;                                 // relative to the skin reference
   bool on_rivet = false;
   bool out_of_tolerance = false;
   bool rejected = false;  // a false measurement, left out of the statistics
@@ -84,7 +84,7 @@ struct MeasurementResult {
   Method method = Method::kDefault;
   DecisionRule decision_rule = DecisionRule::kIso14253;
   double tolerance_um = 100.0;
-  HeadStatistics statistics;  // fused over both grids
+  HeadStatistics statistics;         // fused over both grids
   double mean_uncertainty_um = 0.0;  // expanded, k = 2
   double max_uncertainty_um = 0.0;   // expanded, k = 2, of the worst point
   bool head_found = false;
@@ -97,6 +97,7 @@ struct MeasurementResult {
 
 // Throws InvalidInputError for invalid options or a calibration that does not fit the frame;
 // a frame without a grid or rivet gives an INCONCLUSIVE result, not an exception.
-MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration, const MeasureOptions& options);
+MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration,
+                          const MeasureOptions& options);
 
 }  // namespace rivet::core

@@ -7,7 +7,8 @@
 namespace rivet::server {
 namespace {
 
-void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector projector, rivet::v1::ProjectorResult* m) {
+void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector projector,
+             rivet::v1::ProjectorResult* m) {
   m->set_projector(projector);
   m->set_usable(outcome.usable);
   m->set_problem(outcome.problem);

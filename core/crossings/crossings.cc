@@ -13,7 +13,7 @@ namespace {
 
 // The channel's crossing geometry from the calibrated flat-plate lattice.
 struct LineGeometry {
-  Eigen::Vector2d normal_a, normal_b;  // unit normals of the two line families
+  Eigen::Vector2d normal_a, normal_b;     // unit normals of the two line families
   double period_a = 0.0, period_b = 0.0;  // line spacing along each normal, px
   double width_a = 0.0, width_b = 0.0;    // line widths across the lines, px
 
@@ -89,7 +89,8 @@ std::string PaperDetectorOptions::Check() const {
 }
 
 std::string RefineOptions::Check() const {
-  if (!(min_line_contrast >= 0.0 && min_line_contrast < 1.0)) return "minimum line contrast must be within [0, 1)";
+  if (!(min_line_contrast >= 0.0 && min_line_contrast < 1.0))
+    return "minimum line contrast must be within [0, 1)";
   if (!(max_shift_px > 0.0)) return "maximum refinement shift must be > 0";
   return {};
 }
@@ -113,7 +114,8 @@ ProjectorChannels SeparateProjectors(const ColourFrame& frame, const Calibration
 
 std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                            const PaperDetectorOptions& options) {
-  if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("paper detector: " + problem);
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("paper detector: " + problem);
   const CrossPattern& pattern = projector.cross_pattern;
   const int ones = pattern.ones();
   if (ones == 0) throw InvalidInputError("calibration's cross pattern of " + projector.name + " is empty");
@@ -222,10 +224,12 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   // The cross: a vertical bar inside line a, a horizontal bar inside line b, each reaching 0.4
   // of the other family's period; bar half-widths a third of the line widths (safe for the
   // tilt of a few degrees over the bar's length).
-  const int half_a = std::max(1, static_cast<int>(geometry.width_a / kScale / 6.0 + 0.5));  // across line a (u)
-  const int half_b = std::max(1, static_cast<int>(geometry.width_b / kScale / 6.0 + 0.5));  // across line b (v)
-  const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b / kScale));   // along line a
-  const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));   // along line b
+  const int half_a =
+      std::max(1, static_cast<int>(geometry.width_a / kScale / 6.0 + 0.5));  // across line a (u)
+  const int half_b =
+      std::max(1, static_cast<int>(geometry.width_b / kScale / 6.0 + 0.5));             // across line b (v)
+  const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b / kScale));  // along line a
+  const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));  // along line b
   cv::Mat1b binary;
   cv::threshold(half, half, projector.threshold, 1.0, cv::THRESH_BINARY);
   half.convertTo(binary, CV_8U);
@@ -267,12 +271,14 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
 
 std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                       const std::vector<Crossing>& seeds, const RefineOptions& options) {
-  if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("refinement: " + problem);
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("refinement: " + problem);
   const LineGeometry geometry(projector);
   const double lit_level = projector.threshold / 0.75;
   const double phase = BayerPhasePx(projector.channel);
   // Along line a, its arms run from just beyond line b's half width to before the next line b.
-  const double sine = std::abs(geometry.normal_a.x() * geometry.normal_b.y() - geometry.normal_a.y() * geometry.normal_b.x());
+  const double sine =
+      std::abs(geometry.normal_a.x() * geometry.normal_b.y() - geometry.normal_a.y() * geometry.normal_b.x());
   const double arm_a_from = (0.5 * geometry.width_b + 1.5) / sine;
   double arm_a_to = (geometry.period_b - 0.5 * geometry.width_b - 1.5) / sine;
   const double arm_b_from = (0.5 * geometry.width_a + 1.5) / sine;

@@ -20,7 +20,8 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 class SpatialIndex {
  public:
   SpatialIndex(const std::vector<Crossing>& crossings, double cell) : crossings_(crossings), cell_(cell) {
-    for (int i = 0; i < static_cast<int>(crossings.size()); ++i) cells_[Key(crossings[i].u_px, crossings[i].v_px)].push_back(i);
+    for (int i = 0; i < static_cast<int>(crossings.size()); ++i)
+      cells_[Key(crossings[i].u_px, crossings[i].v_px)].push_back(i);
   }
   // Nearest crossing to (u, v) within `radius`, or -1.
   int Nearest(double u, double v, double radius) const {
@@ -32,7 +33,8 @@ class SpatialIndex {
         const auto it = cells_.find(Pack(cu + du, cv + dv));
         if (it == cells_.end()) continue;
         for (const int i : it->second) {
-          const double d2 = (crossings_[i].u_px - u) * (crossings_[i].u_px - u) + (crossings_[i].v_px - v) * (crossings_[i].v_px - v);
+          const double d2 = (crossings_[i].u_px - u) * (crossings_[i].u_px - u) +
+                            (crossings_[i].v_px - v) * (crossings_[i].v_px - v);
           if (d2 < best_d2) {
             best_d2 = d2;
             best = i;
@@ -55,7 +57,8 @@ class SpatialIndex {
 
 // The paper's rule: the straight path between two crossings is bright on at least 90 % of its
 // Bresenham pixels.
-bool PathIsBright(const cv::Mat1b& bright, const Eigen::Vector2d& a, const Eigen::Vector2d& b, double max_dark) {
+bool PathIsBright(const cv::Mat1b& bright, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                  double max_dark) {
   const cv::Point pa(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())));
   const cv::Point pb(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())));
   cv::LineIterator it(bright, pa, pb, 8);
@@ -66,7 +69,8 @@ bool PathIsBright(const cv::Mat1b& bright, const Eigen::Vector2d& a, const Eigen
 
 int Find(std::vector<int>& parent, int i) {
   while (parent[static_cast<std::size_t>(i)] != i) {
-    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    parent[static_cast<std::size_t>(i)] =
+        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
     i = parent[static_cast<std::size_t>(i)];
   }
   return i;
@@ -109,8 +113,10 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
     std::vector<Eigen::Vector2d> outermost(kSectors, c0);
     for (const Eigen::Vector2d& x : head_points) {
       const Eigen::Vector2d d = x - c0;
-      const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2 * M_PI) * kSectors) % kSectors;
-      if (d.norm() > (outermost[static_cast<std::size_t>(sector)] - c0).norm()) outermost[static_cast<std::size_t>(sector)] = x;
+      const int sector =
+          static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2 * M_PI) * kSectors) % kSectors;
+      if (d.norm() > (outermost[static_cast<std::size_t>(sector)] - c0).norm())
+        outermost[static_cast<std::size_t>(sector)] = x;
     }
     std::vector<Eigen::Vector2d> rim_points;
     for (const Eigen::Vector2d& x : outermost)
@@ -158,19 +164,23 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
 
 std::string GridOptions::Check() const {
   if (!(link_tolerance_px > 0.0)) return "link tolerance must be > 0 px";
-  if (!(max_dark_fraction >= 0.0 && max_dark_fraction < 1.0)) return "maximum dark fraction must be within [0, 1)";
+  if (!(max_dark_fraction >= 0.0 && max_dark_fraction < 1.0))
+    return "maximum dark fraction must be within [0, 1)";
   if (!(across_tolerance_px > 0.0)) return "across-azimuth tolerance must be > 0 px";
   if (!(max_displacement_px > 0.0)) return "maximum displacement must be > 0 px";
   return {};
 }
 
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
-                        const std::vector<Crossing>& crossings, int width_px, int height_px, const GridOptions& options) {
-  if (const std::string problem = options.Check(); !problem.empty()) throw InvalidInputError("grid options: " + problem);
+                        const std::vector<Crossing>& crossings, int width_px, int height_px,
+                        const GridOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("grid options: " + problem);
   ProjectorGrid grid;
   const int n = static_cast<int>(crossings.size());
   grid.points.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) grid.points[static_cast<std::size_t>(i)].crossing = crossings[static_cast<std::size_t>(i)];
+  for (int i = 0; i < n; ++i)
+    grid.points[static_cast<std::size_t>(i)].crossing = crossings[static_cast<std::size_t>(i)];
   const double phi = projector.phi_deg.value * kDegToRad;
   grid.azimuth = Eigen::Vector2d(std::cos(phi), std::sin(phi));
   const Eigen::Vector2d across(-grid.azimuth.y(), grid.azimuth.x());
@@ -186,13 +196,17 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   std::vector<int> parent(static_cast<std::size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector2d x(crossings[static_cast<std::size_t>(i)].u_px, crossings[static_cast<std::size_t>(i)].v_px);
+    const Eigen::Vector2d x(crossings[static_cast<std::size_t>(i)].u_px,
+                            crossings[static_cast<std::size_t>(i)].v_px);
     for (const Eigen::Vector2d& step : {step_a, step_b}) {  // +a and +b: each pair once
       const Eigen::Vector2d target = x + step;
       const int j = index.Nearest(target.x(), target.y(), options.link_tolerance_px);
       if (j < 0) continue;
-      const Eigen::Vector2d y(crossings[static_cast<std::size_t>(j)].u_px, crossings[static_cast<std::size_t>(j)].v_px);
-      if (!PathIsBright(bright, x + Eigen::Vector2d(phase, phase), y + Eigen::Vector2d(phase, phase), options.max_dark_fraction)) continue;
+      const Eigen::Vector2d y(crossings[static_cast<std::size_t>(j)].u_px,
+                              crossings[static_cast<std::size_t>(j)].v_px);
+      if (!PathIsBright(bright, x + Eigen::Vector2d(phase, phase), y + Eigen::Vector2d(phase, phase),
+                        options.max_dark_fraction))
+        continue;
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);
       grid.points[static_cast<std::size_t>(j)].neighbours.push_back(i);
       parent[static_cast<std::size_t>(Find(parent, i))] = Find(parent, j);
@@ -205,7 +219,9 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   }
   // Skin: the largest component. Head: the largest other component whose centre is near the
   // frame centre.
-  const int skin = std::max_element(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
+  const int skin = std::max_element(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) {
+                     return a.second < b.second;
+                   })->first;
   std::unordered_map<int, Eigen::Vector2d> centroid;  // sums first
   for (const GridPoint& p : grid.points) {
     const auto [it, inserted] = centroid.try_emplace(p.component, Eigen::Vector2d::Zero());
@@ -235,12 +251,14 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
     const Eigen::Vector2d q = k * (x - origin);
     // Along the azimuth index a changes fastest: enumerate its integers in reach.
     const double reach = options.max_displacement_px * std::abs(g.x());
-    for (long i = static_cast<long>(std::ceil(q.x() - reach)); i <= static_cast<long>(std::floor(q.x() + reach)); ++i) {
+    for (long i = static_cast<long>(std::ceil(q.x() - reach));
+         i <= static_cast<long>(std::floor(q.x() + reach)); ++i) {
       const double s = (q.x() - static_cast<double>(i)) / g.x();
       const double j = std::round(q.y() - s * g.y());
       const Eigen::Vector2d node = origin + lattice * Eigen::Vector2d(static_cast<double>(i), j);
       const Eigen::Vector2d d = x - node;
-      if (std::abs(d.dot(across)) < options.across_tolerance_px) p.candidates_px.push_back(d.dot(grid.azimuth));
+      if (std::abs(d.dot(across)) < options.across_tolerance_px)
+        p.candidates_px.push_back(d.dot(grid.azimuth));
     }
   }
   return grid;

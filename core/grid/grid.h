@@ -26,11 +26,11 @@ namespace rivet::core {
 enum class PointClass { kUnknown = 0, kSkin = 1, kRivet = 2 };
 
 struct GridOptions {
-  double link_tolerance_px = 3.0;     // |offset - lattice step| for a link
-  double max_dark_fraction = 0.10;    // the paper's Bresenham rule
-  double across_tolerance_px = 0.35;  // of a candidate node, across the azimuth
-  double max_displacement_px = 150.0; // stand-off plus rivet height, in pixels along the azimuth
-  double centre_search_px = 400.0;    // the head's centre lies this close to the frame centre
+  double link_tolerance_px = 3.0;      // |offset - lattice step| for a link
+  double max_dark_fraction = 0.10;     // the paper's Bresenham rule
+  double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
+  double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
+  double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
   std::string Check() const;
 };
 

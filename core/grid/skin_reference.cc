@@ -16,7 +16,6 @@ Eigen::VectorXd Monomials(int order, double x, double y) {
   return (Eigen::VectorXd(6) << 1.0, x, y, x * x, x * y, y * y).finished();
 }
 
-
 }  // namespace
 
 double SkinReference::At(double u, double v) const {
@@ -28,11 +27,13 @@ double SkinReference::StdAt(double u, double v) const {
   return std::sqrt(std::max(0.0, m.dot(covariance * m)));
 }
 
-bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference, std::string& why) {
+bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference,
+                      std::string& why) {
   const int n = static_cast<int>(grid.points.size());
   // Seed: a skin crossing with all four links, nearest the head (or the frame's middle).
-  const Eigen::Vector2d target = grid.head.found ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
-                                                 : Eigen::Vector2d(0.0, 0.0);
+  const Eigen::Vector2d target = grid.head.found
+                                     ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
+                                     : Eigen::Vector2d(0.0, 0.0);
   int seed = -1;
   double seed_distance = 1e18;
   for (int i = 0; i < n; ++i) {
@@ -64,9 +65,11 @@ bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinRefere
     const double here = grid.points[static_cast<std::size_t>(i)].displacement_px;
     for (const int j : grid.points[static_cast<std::size_t>(i)].neighbours) {
       GridPoint& q = grid.points[static_cast<std::size_t>(j)];
-      if (visited[static_cast<std::size_t>(j)] || q.cls != PointClass::kSkin || q.candidates_px.empty()) continue;
-      const double best = *std::min_element(q.candidates_px.begin(), q.candidates_px.end(),
-                                            [here](double a, double b) { return std::abs(a - here) < std::abs(b - here); });
+      if (visited[static_cast<std::size_t>(j)] || q.cls != PointClass::kSkin || q.candidates_px.empty())
+        continue;
+      const double best =
+          *std::min_element(q.candidates_px.begin(), q.candidates_px.end(),
+                            [here](double a, double b) { return std::abs(a - here) < std::abs(b - here); });
       if (std::abs(best - here) > kMaxStepPx) continue;
       q.displacement_px = best;
       visited[static_cast<std::size_t>(j)] = true;
@@ -75,7 +78,8 @@ bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinRefere
   }
   const int terms = order == 1 ? 3 : 6;
   if (static_cast<int>(unwrapped.size()) < std::max(min_points, 3 * terms)) {
-    why = "too few skin points to fit a reference (" + std::to_string(unwrapped.size()) + " unwrapped skin crossings)";
+    why = "too few skin points to fit a reference (" + std::to_string(unwrapped.size()) +
+          " unwrapped skin crossings)";
     return false;
   }
   reference.order = order;
@@ -103,7 +107,8 @@ bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinRefere
   const double sigma = fit.sigma;
   reference.coefficients = solution;
   const Eigen::MatrixXd weighted = weights.asDiagonal() * design;
-  reference.covariance = (design.transpose() * weighted).ldlt().solve(Eigen::MatrixXd::Identity(terms, terms)) * sigma * sigma;
+  reference.covariance =
+      (design.transpose() * weighted).ldlt().solve(Eigen::MatrixXd::Identity(terms, terms)) * sigma * sigma;
   reference.sigma_px = sigma;
   reference.inliers = static_cast<int>((weights.array() > 0.0).count());
   return true;

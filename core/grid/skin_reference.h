@@ -32,6 +32,7 @@ struct SkinReference {
 
 // Unwraps the skin points' displacements (stored in GridPoint::displacement_px) and fits the
 // surface. Returns false with `why` when too few skin crossings can be unwrapped.
-bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference, std::string& why);
+bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference,
+                      std::string& why);
 
 }  // namespace rivet::core

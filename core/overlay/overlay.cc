@@ -40,20 +40,25 @@ cv::Mat DrawOverlay(const ColourFrame& frame, const MeasurementResult& result) {
       cv::drawMarker(colour, measured, kRejected, cv::MARKER_CROSS, 6, 1, cv::LINE_AA);
       continue;
     }
-    cv::arrowedLine(colour, at(p.theoretical_u_px, p.theoretical_v_px), measured, kArrow, 1, cv::LINE_AA, 0, 0.2);
+    cv::arrowedLine(colour, at(p.theoretical_u_px, p.theoretical_v_px), measured, kArrow, 1, cv::LINE_AA, 0,
+                    0.2);
     cv::circle(colour, measured, 3, p.out_of_tolerance ? kBeyond : kRivet, cv::FILLED, cv::LINE_AA);
   }
   // Legend.
   const std::vector<std::pair<std::string, cv::Scalar>> lines = {
       {std::string(VerdictName(result.verdict)) + " (" + MethodName(result.method) + ", " +
            DecisionRuleName(result.decision_rule) + ")",
-       result.verdict == Verdict::kPass ? kSkin : result.verdict == Verdict::kFail ? kBeyond : kArrow},
+       result.verdict == Verdict::kPass   ? kSkin
+       : result.verdict == Verdict::kFail ? kBeyond
+                                          : kArrow},
       {result.reason, kText},
-      {Format("mean %.1f um", result.statistics.mean_height_um) + Format(" (U %.1f)", result.mean_uncertainty_um) +
+      {Format("mean %.1f um", result.statistics.mean_height_um) +
+           Format(" (U %.1f)", result.mean_uncertainty_um) +
            Format(", max |h| %.1f um", result.statistics.max_abs_height_um) +
            Format(" (U %.1f)", result.max_uncertainty_um),
        kText},
-      {Format("beyond %.0f um: ", result.tolerance_um) + Format("%.1f %%", result.statistics.out_of_tolerance_pct) +
+      {Format("beyond %.0f um: ", result.tolerance_um) +
+           Format("%.1f %%", result.statistics.out_of_tolerance_pct) +
            Format(", tilt %.2f deg", result.statistics.head_tilt_deg),
        kText},
       {Format("rivet points %.0f", result.statistics.rivet_point_count) +
@@ -61,10 +66,11 @@ cv::Mat DrawOverlay(const ColourFrame& frame, const MeasurementResult& result) {
        kText},
       {"green skin, red rivet, blue beyond tolerance, grey rejected", kText},
   };
-  cv::rectangle(colour, cv::Rect(8, 8, 900, 28 * static_cast<int>(lines.size()) + 12), cv::Scalar(0, 0, 0), cv::FILLED);
+  cv::rectangle(colour, cv::Rect(8, 8, 900, 28 * static_cast<int>(lines.size()) + 12), cv::Scalar(0, 0, 0),
+                cv::FILLED);
   for (std::size_t k = 0; k < lines.size(); ++k) {
-    cv::putText(colour, lines[k].first, cv::Point(18, 36 + 28 * static_cast<int>(k)), cv::FONT_HERSHEY_SIMPLEX, 0.7,
-                lines[k].second, 1, cv::LINE_AA);
+    cv::putText(colour, lines[k].first, cv::Point(18, 36 + 28 * static_cast<int>(k)),
+                cv::FONT_HERSHEY_SIMPLEX, 0.7, lines[k].second, 1, cv::LINE_AA);
   }
   return colour;
 }

@@ -87,7 +87,8 @@ std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red) {
   const double theta = projector.theta_deg * M_PI / 180.0, phi = projector.phi_deg * M_PI / 180.0;
   const double beta = projector.beta_deg * M_PI / 180.0;
   // a = (X - C) . e1, b = (X - C) . e2 (DEVICE.md section 2); reticle (ar, br) = R(-beta)(a, b) - offset.
-  const double e1x = std::cos(theta) * std::cos(phi), e1y = std::cos(theta) * std::sin(phi), e1z = -std::sin(theta);
+  const double e1x = std::cos(theta) * std::cos(phi), e1y = std::cos(theta) * std::sin(phi),
+               e1z = -std::sin(theta);
   const double e2x = -std::sin(phi), e2y = std::cos(phi);
   const double determinant = e1x * e2y - e1y * e2x;
   const double half = 0.5 * (projector.line_count - 1);
@@ -96,7 +97,8 @@ std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red) {
     for (int j = 0; j < projector.line_count; ++j) {
       const double ar = (i - half) * projector.period_um + projector.offset_a_um;
       const double br = (j - half) * projector.period_um + projector.offset_b_um;
-      const double a = std::cos(beta) * ar - std::sin(beta) * br, b = std::sin(beta) * ar + std::cos(beta) * br;
+      const double a = std::cos(beta) * ar - std::sin(beta) * br,
+                   b = std::sin(beta) * ar + std::cos(beta) * br;
       double z = 0.0, x = centre_x, y = centre_y;
       for (int iteration = 0; iteration < 6; ++iteration) {
         const double ra = a - z * e1z;  // (x - cx) e1x + (y - cy) e1y

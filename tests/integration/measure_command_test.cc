@@ -17,11 +17,12 @@ std::string Rivetctl() { return (BinaryDir() / "rivetctl").string(); }
 TEST(MeasureCommand, CalibrateThenMeasureGivesTheProtobufJson) {
   TempDir dir;
   const std::string set = (dir.path() / "set").string();
-  ASSERT_EQ(RunCommand({Rivetctl(), "simulate", "--calibration-set", "preset:default", "-o", set}).exit_code, 0);
+  ASSERT_EQ(RunCommand({Rivetctl(), "simulate", "--calibration-set", "preset:default", "-o", set}).exit_code,
+            0);
   const std::string calibration = (dir.path() / "calib.json").string();
-  const CommandResult calibrated = RunCommand({Rivetctl(), "calibrate", "--pillars", set + "/pillars.png", "--flat",
-                                               set + "/flat.png", "--target", set + "/target.json", "--device-id",
-                                               "SIM-7", "-o", calibration});
+  const CommandResult calibrated =
+      RunCommand({Rivetctl(), "calibrate", "--pillars", set + "/pillars.png", "--flat", set + "/flat.png",
+                  "--target", set + "/target.json", "--device-id", "SIM-7", "-o", calibration});
   ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
 
   struct Case {
@@ -31,10 +32,12 @@ TEST(MeasureCommand, CalibrateThenMeasureGivesTheProtobufJson) {
   };
   for (const Case& c : {Case{"proud_150", "FAIL", 150.0}, Case{"flush", "PASS", 0.0}}) {
     const std::string frame = (dir.path() / (std::string(c.preset) + ".png")).string();
-    ASSERT_EQ(RunCommand({Rivetctl(), "simulate", "--scene", std::string("preset:") + c.preset, "-o", frame}).exit_code, 0);
+    ASSERT_EQ(RunCommand({Rivetctl(), "simulate", "--scene", std::string("preset:") + c.preset, "-o", frame})
+                  .exit_code,
+              0);
     const std::string overlay = (dir.path() / (std::string(c.preset) + "-overlay.png")).string();
-    const CommandResult measured =
-        RunCommand({Rivetctl(), "measure", "--calibration", calibration, "--json", "--overlay", overlay, frame}, false);
+    const CommandResult measured = RunCommand(
+        {Rivetctl(), "measure", "--calibration", calibration, "--json", "--overlay", overlay, frame}, false);
     ASSERT_EQ(measured.exit_code, 0) << measured.output;
     // Exactly one JSON object on stdout.
     const nlohmann::json result = nlohmann::json::parse(measured.output);
@@ -63,10 +66,12 @@ TEST(MeasureCommand, CalibrateThenMeasureGivesTheProtobufJson) {
   const std::string small = (dir.path() / "small.png").string();
   cv::imwrite(small, cv::Mat(100, 100, CV_8UC3, cv::Scalar(1, 2, 3)));
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{Rivetctl(), "measure", "--calibration", calibration, (dir.path() / "none.png").string()},
+       {std::vector<std::string>{Rivetctl(), "measure", "--calibration", calibration,
+                                 (dir.path() / "none.png").string()},
         std::vector<std::string>{Rivetctl(), "measure", "--calibration", calibration, text},
         std::vector<std::string>{Rivetctl(), "measure", "--calibration", calibration, small},
-        std::vector<std::string>{Rivetctl(), "measure", "--calibration", calibration, "--method", "magic", small}}) {
+        std::vector<std::string>{Rivetctl(), "measure", "--calibration", calibration, "--method", "magic",
+                                 small}}) {
     const CommandResult refused = RunCommand(args);
     EXPECT_EQ(refused.exit_code, 2) << refused.output;
     EXPECT_EQ(std::count(refused.output.begin(), refused.output.end(), '\n'), 1) << refused.output;
