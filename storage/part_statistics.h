@@ -1,0 +1,75 @@
+#pragma once
+// Tolerance statistics of one aircraft part, from its stored measurements (pure C++; the
+// repository supplies the rows).
+//
+// A rivet is identified by (aircraft serial, rivet id). Its current status is its latest
+// measurement: a rivet re-measured after rework counts once, with the new result. The
+// "current" figures are over rivets; the "all" counts are over every measurement.
+//
+// Process capability uses the rivets' current mean heights against the two-sided band
+// [-tolerance, +tolerance]: Cp = 2 T / (6 s), Cpk = min(T - m, m + T) / (3 s), with m and s
+// the mean and sample standard deviation of those heights. Rivets whose verdict is
+// INCONCLUSIVE for lack of a head (no rivet points) are counted, but their heights are not
+// used in the height figures. Percentiles interpolate linearly between order statistics
+// (type 7 of Hyndman & Fan, the default of R and NumPy).
+#include <string>
+#include <vector>
+
+#include "storage/repository.h"
+
+namespace rivet::storage {
+
+struct PartStatisticsOptions {
+  // Band for Cp / Cpk and the histogram, um; <= 0: the tolerance of the latest measurement.
+  double tolerance_um = 0.0;
+  int histogram_bins = 20;  // over [-1.5 T, +1.5 T], plus an under- and an overflow count
+  int worst_count = 10;     // rivets with the largest |max height| first
+  std::string Check() const;
+};
+
+struct VerdictCounts {
+  int pass = 0, fail = 0, inconclusive = 0;
+  int total() const { return pass + fail + inconclusive; }
+};
+
+struct HeightSummary {
+  int count = 0;
+  double mean_um = 0.0, stddev_um = 0.0, min_um = 0.0, max_um = 0.0;
+  double p05_um = 0.0, p50_um = 0.0, p95_um = 0.0;
+};
+
+struct Histogram {
+  std::vector<double> edges_um;  // bins + 1 edges
+  std::vector<int> counts;       // bins
+  int underflow = 0, overflow = 0;
+};
+
+struct Breakdown {  // one calibration version or one device
+  std::string key;  // "RH-0001 v3" or "RH-0001"
+  VerdictCounts measurements;
+  HeightSummary mean_height;  // over its measurements' mean heights
+};
+
+struct PartStatistics {
+  std::string part_number;
+  double tolerance_um = 0.0;
+  int rivets_measured = 0;
+  VerdictCounts current;  // per rivet, latest measurement
+  VerdictCounts all;      // every measurement
+  HeightSummary mean_height;                 // of the rivets' current mean heights
+  double out_of_tolerance_points_pct = 0.0;  // current rivets' points beyond tolerance, % of their points
+  bool capability_defined = false;           // false with fewer than 2 heights or s == 0
+  double cp = 0.0, cpk = 0.0;
+  Histogram histogram;
+  std::vector<MeasurementSummary> rivets;  // current status per rivet, by serial then rivet id
+  std::vector<MeasurementSummary> worst;   // up to worst_count of `rivets`
+  std::vector<Breakdown> by_calibration;   // sorted by key
+  std::vector<Breakdown> by_device;
+};
+
+// `measurements`: one part's rows, any order. Throws std::invalid_argument for bad options.
+PartStatistics ComputePartStatistics(const std::string& part_number,
+                                     const std::vector<MeasurementSummary>& measurements,
+                                     const PartStatisticsOptions& options);
+
+}  // namespace rivet::storage

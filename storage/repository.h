@@ -1,0 +1,177 @@
+#pragma once
+// The rivetd database, as the service sees it: devices, immutable versioned calibrations with
+// one active version per device, immutable measurements with their points, an optional
+// content-addressed image archive, and the rows that part statistics are computed from.
+//
+// The interface knows nothing of SQLite; OpenSqliteRepository returns the one implementation.
+// Every method is safe to call from many threads at once, and several processes may open the
+// same file: all state is in the database, writers are serialised by SQLite's write lock
+// (BEGIN IMMEDIATE), and nothing is cached between calls.
+//
+// Records are never updated in place: a new calibration is a new version, activating one
+// appends an activation, a re-measured rivet is a new measurement (the latest one is the
+// rivet's current status).
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/calibration/calibration.h"
+#include "core/pipeline.h"
+
+namespace rivet::storage {
+
+// A lookup named a record that does not exist (an unknown result id, device or version).
+class NotFoundError : public std::runtime_error {
+ public:
+  explicit NotFoundError(const std::string& message) : std::runtime_error(message) {}
+};
+
+// A write contradicts what is stored, e.g. a request id reused for a different measurement.
+class ConflictError : public std::runtime_error {
+ public:
+  explicit ConflictError(const std::string& message) : std::runtime_error(message) {}
+};
+
+struct CalibrationRecord {
+  std::string device_id;
+  int version = 0;              // 1, 2, ... per device, in creation order
+  std::int64_t created_at_us = 0;  // stored, microseconds since the Unix epoch, UTC
+  bool active = false;          // the device's active version at the time of reading
+  core::Calibration calibration;
+};
+
+// Who and what a measurement is about; every text field may be empty except where the
+// service requires it.
+struct MeasurementContext {
+  std::string aircraft_program;  // e.g. "A350"
+  std::string aircraft_serial;   // manufacturer serial number (MSN)
+  std::string part_number;
+  std::string rivet_id;
+  std::string device_id;
+  std::string station;
+  std::string operator_id;
+  std::string request_id;  // idempotency key; empty = none
+  std::optional<double> part_x_mm;  // rivet position on the part, mm, part coordinates
+  std::optional<double> part_y_mm;
+};
+
+struct MeasurementRecord {
+  std::string result_id;           // assigned by the service, unique
+  std::int64_t created_at_us = 0;  // microseconds since the Unix epoch, UTC
+  MeasurementContext context;
+  int calibration_version = 0;  // of context.device_id
+  std::string software_version;
+  std::string image_sha256;  // of the encoded frame as received, hex
+  int image_width_px = 0;
+  int image_height_px = 0;
+  bool simulated = false;          // the frame came from the simulator
+  bool image_archived = false;     // the frame is in the archive, under image_sha256
+  double acquisition_ms = 0.0;     // receiving or capturing and decoding the frame
+  double processing_ms = 0.0;      // the measurement core
+  core::MeasurementResult result;  // points empty when read without points
+};
+
+struct InsertOutcome {
+  MeasurementRecord record;  // as stored
+  bool replayed = false;     // the request id was already stored: nothing new was written
+};
+
+// Every set field must match; unset fields match anything. Times are inclusive bounds.
+struct MeasurementFilter {
+  std::string part_number;
+  std::string aircraft_serial;
+  std::string rivet_id;
+  std::string device_id;
+  std::optional<int> calibration_version;
+  std::optional<core::Verdict> verdict;
+  std::optional<std::int64_t> created_from_us;
+  std::optional<std::int64_t> created_to_us;
+};
+
+struct MeasurementPage {
+  std::vector<MeasurementRecord> records;  // newest first
+  std::string next_page_token;             // empty on the last page
+};
+
+// One measurement as part statistics need it (no points).
+struct MeasurementSummary {
+  std::string result_id;
+  std::int64_t created_at_us = 0;
+  std::string aircraft_serial;
+  std::string rivet_id;
+  std::string device_id;
+  int calibration_version = 0;
+  std::optional<double> part_x_mm, part_y_mm;
+  core::Verdict verdict = core::Verdict::kInconclusive;
+  std::string reason;
+  double tolerance_um = 0.0;
+  double mean_height_um = 0.0;
+  double max_abs_height_um = 0.0;
+  double mean_uncertainty_um = 0.0;
+  double out_of_tolerance_pct = 0.0;
+  int rivet_point_count = 0;
+};
+
+struct PartListing {
+  std::string part_number;
+  int aircraft_count = 0;  // distinct serials
+  int rivet_count = 0;     // distinct (serial, rivet id)
+  int measurement_count = 0;
+  std::int64_t last_measured_at_us = 0;
+};
+
+struct RepositoryOptions {
+  int busy_timeout_ms = 5000;  // how long a writer waits for another process's lock
+  std::string Check() const;
+};
+
+class Repository {
+ public:
+  virtual ~Repository() = default;
+
+  // --- calibrations ---
+  // Stores a new version for calibration.device_id (registering the device when new) and
+  // makes it active when `activate` or when the device has no active version yet.
+  virtual CalibrationRecord AddCalibration(const core::Calibration& calibration, bool activate) = 0;
+  // NotFoundError when the device or version is unknown.
+  virtual CalibrationRecord GetCalibration(const std::string& device_id, int version) = 0;
+  virtual std::optional<CalibrationRecord> GetActiveCalibration(const std::string& device_id) = 0;
+  // All versions of one device (or of every device when empty), oldest first.
+  virtual std::vector<CalibrationRecord> ListCalibrations(const std::string& device_id) = 0;
+  virtual CalibrationRecord ActivateCalibration(const std::string& device_id, int version) = 0;
+
+  // --- measurements ---
+  // Stores the record, its points and (when given) the encoded frame, in one transaction.
+  // When record.context.request_id is already stored, writes nothing and returns the stored
+  // record with replayed = true, or throws ConflictError when that record is of another frame
+  // or rivet. Safe under concurrent retries, also from several processes.
+  virtual InsertOutcome AddMeasurement(const MeasurementRecord& record,
+                                       const std::vector<std::uint8_t>* archived_image) = 0;
+  virtual std::optional<MeasurementRecord> FindByRequestId(const std::string& request_id) = 0;
+  // NotFoundError when unknown.
+  virtual MeasurementRecord GetMeasurement(const std::string& result_id, bool with_points) = 0;
+  // Newest first. page_size 1..1000; the token is the previous page's next_page_token.
+  // std::invalid_argument for a malformed token.
+  virtual MeasurementPage ListMeasurements(const MeasurementFilter& filter, int page_size,
+                                           const std::string& page_token, bool with_points) = 0;
+  // Every match, newest first, read in pages so memory stays bounded; stops when `sink`
+  // returns false.
+  virtual void ExportMeasurements(const MeasurementFilter& filter, bool with_points,
+                                  const std::function<bool(const MeasurementRecord&)>& sink) = 0;
+  // The frame archived under `sha256`, if any.
+  virtual std::optional<std::vector<std::uint8_t>> GetArchivedImage(const std::string& sha256) = 0;
+
+  // --- statistics ---
+  // Every measurement of filter.part_number (required) that matches, oldest first.
+  virtual std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) = 0;
+  virtual std::vector<PartListing> ListParts() = 0;
+};
+
+// Opens (creating when missing) and migrates the SQLite database at `path`.
+std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path, const RepositoryOptions& options = {});
+
+}  // namespace rivet::storage
