@@ -1,7 +1,10 @@
 # rivet_proto: the generated API (messages and gRPC stubs) that the server and every client link.
 set(RIVET_PROTO_FILES
   grpc/health/v1/health.proto
+  rivet/v1/calibration.proto
   rivet/v1/measurement.proto
+  rivet/v1/measurement_service.proto
+  rivet/v1/statistics.proto
   rivet/v1/system.proto
 )
 

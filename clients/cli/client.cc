@@ -64,6 +64,21 @@ RivetClient::RivetClient(const ClientOptions& options) : options_(options) {
   channel_ = grpc::CreateCustomChannel(options.address, MakeCredentials(options), arguments);
   health_ = grpc::health::v1::Health::NewStub(channel_);
   system_ = rivet::v1::SystemService::NewStub(channel_);
+  measurements_ = rivet::v1::MeasurementService::NewStub(channel_);
+  calibrations_ = rivet::v1::CalibrationService::NewStub(channel_);
+  statistics_ = rivet::v1::StatisticsService::NewStub(channel_);
+}
+
+std::unique_ptr<grpc::ClientContext> RivetClient::NewContext() const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  SetDeadline(*context);
+  return context;
+}
+
+std::unique_ptr<grpc::ClientContext> RivetClient::NewStreamingContext() const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::hours(1));
+  return context;
 }
 
 void RivetClient::SetDeadline(grpc::ClientContext& context) const {

@@ -8,6 +8,9 @@
 #include <grpcpp/grpcpp.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "rivet/v1/calibration.grpc.pb.h"
+#include "rivet/v1/measurement_service.grpc.pb.h"
+#include "rivet/v1/statistics.grpc.pb.h"
 #include "rivet/v1/system.grpc.pb.h"
 
 namespace rivet::client {
@@ -35,6 +38,16 @@ class RivetClient {
   grpc::Status Health(grpc::health::v1::HealthCheckResponse* response);
   grpc::Status GetServerInfo(rivet::v1::ServerInfo* response);
 
+  // The stubs, for every other call: make its context with NewContext() so that it carries
+  // the configured deadline.
+  rivet::v1::MeasurementService::Stub& measurements() { return *measurements_; }
+  rivet::v1::CalibrationService::Stub& calibrations() { return *calibrations_; }
+  rivet::v1::StatisticsService::Stub& statistics() { return *statistics_; }
+  std::unique_ptr<grpc::ClientContext> NewContext() const;
+  // Deadline of a long streaming call (an export), which the per-call timeout would cut short.
+  std::unique_ptr<grpc::ClientContext> NewStreamingContext() const;
+  const ClientOptions& options() const { return options_; }
+
  private:
   void SetDeadline(grpc::ClientContext& context) const;
 
@@ -42,6 +55,9 @@ class RivetClient {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<grpc::health::v1::Health::Stub> health_;
   std::unique_ptr<rivet::v1::SystemService::Stub> system_;
+  std::unique_ptr<rivet::v1::MeasurementService::Stub> measurements_;
+  std::unique_ptr<rivet::v1::CalibrationService::Stub> calibrations_;
+  std::unique_ptr<rivet::v1::StatisticsService::Stub> statistics_;
 };
 
 }  // namespace rivet::client
