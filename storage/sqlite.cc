@@ -85,6 +85,12 @@ void Statement::Bind(int index, std::string_view value) {
       db_, sqlite3_bind_text(stmt_, index, value.data(), static_cast<int>(value.size()), SQLITE_TRANSIENT));
 }
 void Statement::BindBlob(int index, std::span<const std::uint8_t> value) {
+  if (value.empty()) {
+    // An empty span may have no data pointer, and SQLite binds a null pointer as NULL, not as
+    // an empty blob.
+    RIVET_SQLITE_CHECK(db_, sqlite3_bind_zeroblob(stmt_, index, 0));
+    return;
+  }
   RIVET_SQLITE_CHECK(db_, sqlite3_bind_blob64(stmt_, index, value.data(), value.size(), SQLITE_TRANSIENT));
 }
 void Statement::BindNull(int index) { RIVET_SQLITE_CHECK(db_, sqlite3_bind_null(stmt_, index)); }
@@ -138,6 +144,17 @@ Transaction::~Transaction() {
 void Transaction::Commit() {
   connection_.Execute("COMMIT");
   done_ = true;
+}
+
+ReadTransaction::ReadTransaction(Connection& connection) : connection_(connection) {
+  connection_.Execute("BEGIN");
+}
+
+ReadTransaction::~ReadTransaction() {
+  try {
+    connection_.Execute("ROLLBACK");
+  } catch (...) {  // NOLINT(bugprone-empty-catch): nothing was written; SQLite ends the read anyway
+  }
 }
 
 int SchemaVersion(Connection& connection) {

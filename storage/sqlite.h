@@ -115,6 +115,19 @@ class Transaction {
   bool done_ = false;
 };
 
+// BEGIN (deferred) ... ROLLBACK: several reads from one snapshot, and one lock taken for all of
+// them rather than one per statement. Only for reads; writes go through Transaction.
+class ReadTransaction {
+ public:
+  explicit ReadTransaction(Connection& connection);
+  ~ReadTransaction();
+  ReadTransaction(const ReadTransaction&) = delete;
+  ReadTransaction& operator=(const ReadTransaction&) = delete;
+
+ private:
+  Connection& connection_;
+};
+
 // One numbered schema step. Migrations are applied in order; `PRAGMA user_version` records the
 // last one applied, and each is applied in its own transaction together with that pragma.
 struct Migration {

@@ -55,6 +55,19 @@ TEST(Statement, ResetGuardAllowsReuse) {
   EXPECT_EQ(sum.ColumnInt64(1), 5);
 }
 
+TEST(Statement, EmptyBlobIsStoredAsEmptyNotNull) {
+  const rivet::testing::TempDir dir;
+  Connection connection((dir.path() / "a.db").string());
+  connection.Execute("CREATE TABLE t (b BLOB NOT NULL) STRICT");
+  Statement insert(connection.handle(), "INSERT INTO t (b) VALUES (?1)");
+  insert.BindBlob(1, std::span<const std::uint8_t>());
+  insert.Step();
+  Statement read(connection.handle(), "SELECT length(b), b IS NULL FROM t");
+  ASSERT_TRUE(read.Step());
+  EXPECT_EQ(read.ColumnInt64(0), 0);
+  EXPECT_EQ(read.ColumnInt64(1), 0);
+}
+
 TEST(Transaction, RollsBackWithoutCommit) {
   const rivet::testing::TempDir dir;
   Connection connection((dir.path() / "a.db").string());
