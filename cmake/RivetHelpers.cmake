@@ -1,7 +1,8 @@
 # rivet_add_library(NAME SRCS ... DEPS ...): a first-party static library.
 # rivet_add_executable(NAME SRCS ... DEPS ...): a first-party binary.
-# rivet_add_test(NAME SRCS ... DEPS ... [LABELS ...]): a GoogleTest binary with the project's
-#   test main (fixed random seeds), registered with ctest test by test.
+# rivet_add_test(NAME SRCS ... DEPS ... [LABELS ...] [PREFIX p]): a GoogleTest binary with the
+#   project's test main (fixed random seeds), registered with ctest test by test (named
+#   "<p>Suite.Test" with a PREFIX, so that `ctest -R <p>` selects one module's tests).
 include(CMakeParseArguments)
 include(GoogleTest)
 
@@ -25,7 +26,7 @@ function(rivet_add_test name)
   if(NOT RIVET_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;PREFIX" "SRCS;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SRCS})
   target_link_libraries(${name} PRIVATE rivet_build_options rivet_test_main ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
@@ -36,6 +37,7 @@ function(rivet_add_test name)
     set(ARG_TIMEOUT 300)
   endif()
   gtest_discover_tests(${name}
+    TEST_PREFIX "${ARG_PREFIX}"
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
     DISCOVERY_TIMEOUT 60)

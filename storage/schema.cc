@@ -13,6 +13,150 @@ CREATE TABLE devices (
   created_at_us INTEGER NOT NULL             -- first seen, microseconds since the Unix epoch, UTC
 ) STRICT;
 )sql"},
+    Migration{2, "calibrations, activations, measurements, projector results, points, image archive",
+              R"sql(
+-- Immutable, versioned per device: a new calibration is a new version, never an update.
+CREATE TABLE calibrations (
+  device_id        TEXT NOT NULL REFERENCES devices (device_id),
+  version          INTEGER NOT NULL CHECK (version >= 1),
+  created_at_us    INTEGER NOT NULL,            -- stored, microseconds since the Unix epoch, UTC
+  calibrated_at    TEXT NOT NULL,               -- the calibration's own createdAt, RFC 3339
+  software_version TEXT NOT NULL,
+  pillars_sha256   TEXT NOT NULL,               -- source images the calibration was computed from
+  flat_sha256      TEXT NOT NULL,
+  calibration_json TEXT NOT NULL CHECK (json_valid(calibration_json)),  -- core::CalibrationToJson
+  PRIMARY KEY (device_id, version)
+) STRICT;
+CREATE INDEX calibrations_by_source_images ON calibrations (pillars_sha256, flat_sha256);
+
+-- Append-only: a device's active version is its latest activation.
+CREATE TABLE calibration_activations (
+  activation_id    INTEGER PRIMARY KEY,
+  device_id        TEXT NOT NULL,
+  version          INTEGER NOT NULL,
+  activated_at_us  INTEGER NOT NULL,
+  FOREIGN KEY (device_id, version) REFERENCES calibrations (device_id, version)
+) STRICT;
+CREATE INDEX calibration_activations_by_device ON calibration_activations (device_id, activation_id);
+
+-- Content-addressed frames: one row per distinct frame, however many measurements refer to it.
+CREATE TABLE archived_images (
+  sha256         TEXT PRIMARY KEY NOT NULL CHECK (length(sha256) = 64 AND sha256 NOT GLOB '*[^0-9a-f]*'),
+  size_bytes     INTEGER NOT NULL CHECK (size_bytes = length(data)),
+  stored_at_us   INTEGER NOT NULL,
+  data           BLOB NOT NULL
+) STRICT;
+
+-- Immutable: a re-measured rivet is a new row; the latest row is the rivet's current status.
+-- measurement_id (the rowid) breaks ties between equal created_at_us in the newest-first order.
+CREATE TABLE measurements (
+  measurement_id          INTEGER PRIMARY KEY,
+  result_id               TEXT NOT NULL UNIQUE CHECK (result_id <> ''),
+  request_id              TEXT UNIQUE CHECK (request_id <> ''),   -- idempotency key, NULL = none
+  created_at_us           INTEGER NOT NULL,
+  aircraft_program        TEXT NOT NULL,
+  aircraft_serial         TEXT NOT NULL,
+  part_number             TEXT NOT NULL,
+  rivet_id                TEXT NOT NULL,
+  device_id               TEXT NOT NULL CHECK (device_id <> ''),
+  station                 TEXT NOT NULL,
+  operator_id             TEXT NOT NULL,
+  part_x_mm               REAL,
+  part_y_mm               REAL,
+  calibration_version     INTEGER NOT NULL,
+  software_version        TEXT NOT NULL,
+  image_sha256            TEXT NOT NULL CHECK (length(image_sha256) = 64 AND image_sha256 NOT GLOB '*[^0-9a-f]*'),
+  image_width_px          INTEGER NOT NULL CHECK (image_width_px >= 0),
+  image_height_px         INTEGER NOT NULL CHECK (image_height_px >= 0),
+  simulated               INTEGER NOT NULL CHECK (simulated IN (0, 1)),
+  archived_image_sha256   TEXT REFERENCES archived_images (sha256)
+                            CHECK (archived_image_sha256 IS NULL OR archived_image_sha256 = image_sha256),
+  acquisition_ms          REAL NOT NULL CHECK (acquisition_ms >= 0),
+  processing_ms           REAL NOT NULL CHECK (processing_ms >= 0),
+  verdict                 TEXT NOT NULL CHECK (verdict IN ('PASS', 'FAIL', 'INCONCLUSIVE')),
+  reason                  TEXT NOT NULL,
+  method                  TEXT NOT NULL CHECK (method IN ('paper', 'default')),
+  decision_rule           TEXT NOT NULL CHECK (decision_rule IN ('iso14253', 'simple')),
+  tolerance_um            REAL NOT NULL CHECK (tolerance_um > 0),
+  mean_height_um          REAL NOT NULL,
+  max_abs_height_um       REAL NOT NULL CHECK (max_abs_height_um >= 0),
+  out_of_tolerance_pct    REAL NOT NULL CHECK (out_of_tolerance_pct BETWEEN 0 AND 100),
+  rivet_point_count       INTEGER NOT NULL CHECK (rivet_point_count >= 0),
+  skin_point_count        INTEGER NOT NULL CHECK (skin_point_count >= 0),
+  head_tilt_deg           REAL NOT NULL,
+  head_tilt_direction_deg REAL NOT NULL,
+  mean_uncertainty_um     REAL NOT NULL CHECK (mean_uncertainty_um >= 0),
+  max_uncertainty_um      REAL NOT NULL CHECK (max_uncertainty_um >= 0),
+  head_found              INTEGER NOT NULL CHECK (head_found IN (0, 1)),
+  head_centre_u_px        REAL NOT NULL,
+  head_centre_v_px        REAL NOT NULL,
+  head_diameter_px        REAL NOT NULL CHECK (head_diameter_px >= 0),
+  red_blue_difference_um  REAL NOT NULL,
+  channels_ms             REAL NOT NULL,
+  crossings_ms            REAL NOT NULL,
+  grid_ms                 REAL NOT NULL,
+  heights_ms              REAL NOT NULL,
+  total_ms                REAL NOT NULL,
+  FOREIGN KEY (device_id, calibration_version) REFERENCES calibrations (device_id, version)
+) STRICT;
+-- The rowid is the last column of every index, so each of these also gives the newest-first
+-- order (created_at_us DESC, measurement_id DESC) of its filter without a sort.
+CREATE INDEX measurements_by_time ON measurements (created_at_us);
+CREATE INDEX measurements_by_part ON measurements (part_number, created_at_us);
+CREATE INDEX measurements_by_rivet ON measurements (aircraft_serial, rivet_id, created_at_us);
+CREATE INDEX measurements_by_calibration ON measurements (device_id, calibration_version, created_at_us);
+
+-- The two projectors' outcomes of each measurement: 0 red, 1 blue.
+CREATE TABLE projector_results (
+  measurement_id          INTEGER NOT NULL REFERENCES measurements (measurement_id),
+  projector               INTEGER NOT NULL CHECK (projector IN (0, 1)),
+  name                    TEXT NOT NULL,
+  usable                  INTEGER NOT NULL CHECK (usable IN (0, 1)),
+  problem                 TEXT NOT NULL,
+  mean_height_um          REAL NOT NULL,
+  max_abs_height_um       REAL NOT NULL,
+  out_of_tolerance_pct    REAL NOT NULL,
+  rivet_point_count       INTEGER NOT NULL CHECK (rivet_point_count >= 0),
+  skin_point_count        INTEGER NOT NULL CHECK (skin_point_count >= 0),
+  head_tilt_deg           REAL NOT NULL,
+  head_tilt_direction_deg REAL NOT NULL,
+  reference_sigma_um      REAL NOT NULL,
+  PRIMARY KEY (measurement_id, projector)
+) STRICT, WITHOUT ROWID;
+
+-- The measured points of one measurement as one BLOB (storage/point_codec.h, encoding 1:
+-- 21 bytes a point), kept apart so listing measurements never reads them.
+CREATE TABLE measurement_points (
+  measurement_id  INTEGER PRIMARY KEY REFERENCES measurements (measurement_id),
+  encoding        INTEGER NOT NULL CHECK (encoding = 1),
+  point_count     INTEGER NOT NULL CHECK (point_count >= 0),
+  points          BLOB NOT NULL CHECK (length(points) = 21 * point_count)
+) STRICT;
+
+-- Records are never changed in place: every correction is a new row.
+CREATE TRIGGER calibrations_immutable_update BEFORE UPDATE ON calibrations
+BEGIN SELECT RAISE(ABORT, 'calibrations are immutable: store a new version'); END;
+CREATE TRIGGER calibrations_immutable_delete BEFORE DELETE ON calibrations
+BEGIN SELECT RAISE(ABORT, 'calibrations are immutable: store a new version'); END;
+CREATE TRIGGER calibration_activations_append_only_update BEFORE UPDATE ON calibration_activations
+BEGIN SELECT RAISE(ABORT, 'calibration activations are append-only: activate again'); END;
+CREATE TRIGGER calibration_activations_append_only_delete BEFORE DELETE ON calibration_activations
+BEGIN SELECT RAISE(ABORT, 'calibration activations are append-only: activate again'); END;
+CREATE TRIGGER measurements_immutable_update BEFORE UPDATE ON measurements
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER measurements_immutable_delete BEFORE DELETE ON measurements
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER projector_results_immutable_update BEFORE UPDATE ON projector_results
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER projector_results_immutable_delete BEFORE DELETE ON projector_results
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER measurement_points_immutable_update BEFORE UPDATE ON measurement_points
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER measurement_points_immutable_delete BEFORE DELETE ON measurement_points
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER archived_images_immutable_update BEFORE UPDATE ON archived_images
+BEGIN SELECT RAISE(ABORT, 'archived images are content-addressed and never change'); END;
+)sql"},
 };
 
 }  // namespace
