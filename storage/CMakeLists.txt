@@ -1,10 +1,16 @@
 # Storage: SQLite only. The repository interface and its SQLite implementation live here; it
 # uses the core's record types (calibration, measurement result) and never sees gRPC.
 rivet_add_library(rivet_storage
-  SRCS sqlite.cc schema.cc point_codec.cc page_token.cc
+  SRCS sqlite.cc schema.cc point_codec.cc page_token.cc measurement_columns.cc session.cc
+       sqlite_repository.cc calibration_store.cc measurement_store.cc
   DEPS SQLite::SQLite3 rivet_core_pipeline rivet_core_calibration rivet_core_util nlohmann_json::nlohmann_json)
 
+# Records with every field set, for the tests and the benchmark.
+if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS)
+  rivet_add_library(rivet_storage_test_records SRCS test_records.cc DEPS rivet_storage)
+endif()
+
 rivet_add_test(storage_test
-  SRCS sqlite_test.cc codec_test.cc
-  DEPS rivet_storage
+  SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc
+  DEPS rivet_storage rivet_storage_test_records
   PREFIX storage.)

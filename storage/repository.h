@@ -38,9 +38,9 @@ class ConflictError : public std::runtime_error {
 
 struct CalibrationRecord {
   std::string device_id;
-  int version = 0;              // 1, 2, ... per device, in creation order
+  int version = 0;                 // 1, 2, ... per device, in creation order
   std::int64_t created_at_us = 0;  // stored, microseconds since the Unix epoch, UTC
-  bool active = false;          // the device's active version at the time of reading
+  bool active = false;             // the device's active version at the time of reading
   core::Calibration calibration;
 };
 
@@ -54,7 +54,7 @@ struct MeasurementContext {
   std::string device_id;
   std::string station;
   std::string operator_id;
-  std::string request_id;  // idempotency key; empty = none
+  std::string request_id;           // idempotency key; empty = none
   std::optional<double> part_x_mm;  // rivet position on the part, mm, part coordinates
   std::optional<double> part_y_mm;
 };
@@ -126,6 +126,7 @@ struct PartListing {
 
 struct RepositoryOptions {
   int busy_timeout_ms = 5000;  // how long a writer waits for another process's lock
+  int max_connections = 4;     // pooled SQLite connections, 1..64; more callers wait for one
   std::string Check() const;
 };
 
@@ -172,6 +173,7 @@ class Repository {
 };
 
 // Opens (creating when missing) and migrates the SQLite database at `path`.
-std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path, const RepositoryOptions& options = {});
+std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path,
+                                                 const RepositoryOptions& options = {});
 
 }  // namespace rivet::storage

@@ -1,0 +1,153 @@
+// Calibrations: immutable versions per device, and the append-only activations that say which
+// version is active (the latest activation).
+#include <nlohmann/json.hpp>
+
+#include "storage/sqlite_repository.h"
+
+namespace rivet::storage {
+namespace {
+
+// Reads the columns of kSelectCalibration (session.cc).
+CalibrationRecord ReadCalibrationRow(const Statement& statement) {
+  CalibrationRecord record;
+  record.device_id = statement.ColumnText(0);
+  record.version = static_cast<int>(statement.ColumnInt64(1));
+  record.created_at_us = statement.ColumnInt64(2);
+  record.calibration = core::CalibrationFromJson(nlohmann::json::parse(statement.ColumnText(3)));
+  record.active = statement.ColumnInt64(4) != 0;
+  return record;
+}
+
+std::optional<int> ActiveVersion(Session& session, const std::string& device_id) {
+  Statement& statement = session.active_calibration_version;
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(device_id));
+  if (!statement.Step()) return std::nullopt;
+  return static_cast<int>(statement.ColumnInt64(0));
+}
+
+std::optional<CalibrationRecord> FindCalibration(Session& session, const std::string& device_id,
+                                                 int version) {
+  Statement& statement = session.select_calibration;
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(device_id));
+  statement.Bind(2, static_cast<std::int64_t>(version));
+  if (!statement.Step()) return std::nullopt;
+  return ReadCalibrationRow(statement);
+}
+
+bool DeviceExists(Session& session, const std::string& device_id) {
+  Statement& statement = session.device_exists;
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(device_id));
+  return statement.Step();
+}
+
+void InsertActivation(Session& session, const std::string& device_id, int version) {
+  Statement& statement = session.insert_activation;
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(device_id));
+  statement.Bind(2, static_cast<std::int64_t>(version));
+  statement.Bind(3, NowUs());
+  statement.Step();
+}
+
+NotFoundError CalibrationNotFound(Session& session, const std::string& device_id, int version) {
+  if (!DeviceExists(session, device_id))
+    return NotFoundError("device '" + device_id + "' has no calibration");
+  return NotFoundError("device '" + device_id + "' has no calibration version " + std::to_string(version));
+}
+
+}  // namespace
+
+CalibrationRecord SqliteRepository::AddCalibration(const core::Calibration& calibration, bool activate) {
+  if (calibration.device_id.empty()) throw std::invalid_argument("calibration has no device id");
+  // Read back what will be stored before storing it: a calibration the reader would refuse
+  // must never get into the database (throws core::InvalidInputError naming the field).
+  const nlohmann::json json = core::CalibrationToJson(calibration);
+  CalibrationRecord record;
+  record.device_id = calibration.device_id;
+  record.calibration = core::CalibrationFromJson(json);
+  record.created_at_us = NowUs();
+  const std::string json_text = json.dump();
+
+  SessionPool::Lease session = pool_.Acquire();
+  const std::lock_guard write_lock(write_mutex_);
+  Transaction transaction(session->connection);
+  {
+    Statement& statement = session->insert_device;
+    const StatementReset reset(statement);
+    statement.Bind(1, std::string_view(record.device_id));
+    statement.Bind(2, record.created_at_us);
+    statement.Step();
+  }
+  {
+    // MAX + 1 inside BEGIN IMMEDIATE: no other writer, in any process, can take the same number.
+    Statement& statement = session->next_calibration_version;
+    const StatementReset reset(statement);
+    statement.Bind(1, std::string_view(record.device_id));
+    statement.Step();
+    record.version = static_cast<int>(statement.ColumnInt64(0));
+  }
+  {
+    Statement& statement = session->insert_calibration;
+    const StatementReset reset(statement);
+    statement.Bind(1, std::string_view(record.device_id));
+    statement.Bind(2, static_cast<std::int64_t>(record.version));
+    statement.Bind(3, record.created_at_us);
+    statement.Bind(4, std::string_view(calibration.created_at));
+    statement.Bind(5, std::string_view(calibration.software_version));
+    statement.Bind(6, std::string_view(calibration.pillars_sha256));
+    statement.Bind(7, std::string_view(calibration.flat_sha256));
+    statement.Bind(8, std::string_view(json_text));
+    statement.Step();
+  }
+  record.active = activate || !ActiveVersion(*session, record.device_id).has_value();
+  if (record.active) InsertActivation(*session, record.device_id, record.version);
+  transaction.Commit();
+  return record;
+}
+
+CalibrationRecord SqliteRepository::GetCalibration(const std::string& device_id, int version) {
+  SessionPool::Lease session = pool_.Acquire();
+  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
+  if (!record) throw CalibrationNotFound(*session, device_id, version);
+  return std::move(*record);
+}
+
+std::optional<CalibrationRecord> SqliteRepository::GetActiveCalibration(const std::string& device_id) {
+  SessionPool::Lease session = pool_.Acquire();
+  // One snapshot, so the version and its record are read as of the same moment.
+  const ReadTransaction snapshot(session->connection);
+  std::optional<CalibrationRecord> record;
+  if (const std::optional<int> version = ActiveVersion(*session, device_id)) {
+    record = FindCalibration(*session, device_id, *version);
+  }
+  return record;
+}
+
+std::vector<CalibrationRecord> SqliteRepository::ListCalibrations(const std::string& device_id) {
+  SessionPool::Lease session = pool_.Acquire();
+  Statement& statement = session->list_calibrations;
+  const StatementReset reset(statement);
+  if (!device_id.empty()) statement.Bind(1, std::string_view(device_id));
+  std::vector<CalibrationRecord> records;
+  while (statement.Step()) records.push_back(ReadCalibrationRow(statement));
+  return records;
+}
+
+CalibrationRecord SqliteRepository::ActivateCalibration(const std::string& device_id, int version) {
+  SessionPool::Lease session = pool_.Acquire();
+  const std::lock_guard write_lock(write_mutex_);
+  Transaction transaction(session->connection);
+  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
+  if (!record) throw CalibrationNotFound(*session, device_id, version);
+  // Appended even when the version is already active: the activations are the audit trail of
+  // every request.
+  InsertActivation(*session, device_id, version);
+  transaction.Commit();
+  record->active = true;
+  return std::move(*record);
+}
+
+}  // namespace rivet::storage

@@ -1,0 +1,401 @@
+#include "storage/measurement_columns.h"
+
+#include <array>
+#include <stdexcept>
+
+namespace rivet::storage {
+namespace {
+
+// Column kinds. `Access` is a captureless lambda returning a reference to the field, for a const
+// record when binding and a mutable one when reading.
+template <typename Record, typename Access>
+struct Columns {
+  using Bind = void (*)(Statement&, int, const Record&);
+  using Read = void (*)(const Statement&, int, Record&);
+  static constexpr Bind BindText = [](Statement& s, int i, const Record& r) {
+    s.Bind(i, std::string_view(Access{}(r)));
+  };
+  static constexpr Read ReadText = [](const Statement& s, int c, Record& r) {
+    Access{}(r) = s.ColumnText(c);
+  };
+  static constexpr Bind BindReal = [](Statement& s, int i, const Record& r) {
+    s.Bind(i, static_cast<double>(Access{}(r)));
+  };
+  static constexpr Read ReadReal = [](const Statement& s, int c, Record& r) {
+    Access{}(r) = s.ColumnDouble(c);
+  };
+  static constexpr Bind BindInteger = [](Statement& s, int i, const Record& r) {
+    s.Bind(i, static_cast<std::int64_t>(Access{}(r)));
+  };
+  static constexpr Read ReadInteger = [](const Statement& s, int c, Record& r) {
+    using Field = std::remove_reference_t<decltype(Access{}(r))>;
+    Access{}(r) = static_cast<Field>(s.ColumnInt64(c));
+  };
+  static constexpr Read ReadBool = [](const Statement& s, int c, Record& r) {
+    Access{}(r) = s.ColumnInt64(c) != 0;
+  };
+  static constexpr Bind BindOptionalReal = [](Statement& s, int i, const Record& r) {
+    if (const auto& value = Access{}(r)) {
+      s.Bind(i, *value);
+    } else {
+      s.BindNull(i);
+    }
+  };
+  static constexpr Read ReadOptionalReal = [](const Statement& s, int c, Record& r) {
+    Access{}(r) = s.ColumnIsNull(c) ? std::nullopt : std::optional<double>(s.ColumnDouble(c));
+  };
+};
+
+template <typename Access>
+MeasurementColumn Text(const char* name, Access) {
+  using C = Columns<MeasurementRecord, Access>;
+  return {name, C::BindText, C::ReadText};
+}
+template <typename Access>
+MeasurementColumn Real(const char* name, Access) {
+  using C = Columns<MeasurementRecord, Access>;
+  return {name, C::BindReal, C::ReadReal};
+}
+template <typename Access>
+MeasurementColumn Integer(const char* name, Access) {
+  using C = Columns<MeasurementRecord, Access>;
+  return {name, C::BindInteger, C::ReadInteger};
+}
+template <typename Access>
+MeasurementColumn Bool(const char* name, Access) {
+  using C = Columns<MeasurementRecord, Access>;
+  return {name, C::BindInteger, C::ReadBool};
+}
+template <typename Access>
+MeasurementColumn OptionalReal(const char* name, Access) {
+  using C = Columns<MeasurementRecord, Access>;
+  return {name, C::BindOptionalReal, C::ReadOptionalReal};
+}
+template <typename Access>
+ProjectorColumn ProjectorText(const char* name, Access) {
+  using C = Columns<core::ProjectorOutcome, Access>;
+  return {name, C::BindText, C::ReadText};
+}
+template <typename Access>
+ProjectorColumn ProjectorReal(const char* name, Access) {
+  using C = Columns<core::ProjectorOutcome, Access>;
+  return {name, C::BindReal, C::ReadReal};
+}
+template <typename Access>
+ProjectorColumn ProjectorInteger(const char* name, Access) {
+  using C = Columns<core::ProjectorOutcome, Access>;
+  return {name, C::BindInteger, C::ReadInteger};
+}
+template <typename Access>
+ProjectorColumn ProjectorBool(const char* name, Access) {
+  using C = Columns<core::ProjectorOutcome, Access>;
+  return {name, C::BindInteger, C::ReadBool};
+}
+
+core::Verdict ParseVerdict(const std::string& text) {
+  if (text == "PASS") return core::Verdict::kPass;
+  if (text == "FAIL") return core::Verdict::kFail;
+  if (text == "INCONCLUSIVE") return core::Verdict::kInconclusive;
+  throw std::runtime_error("stored verdict '" + text + "' is unknown");
+}
+
+// The columns whose encoding is not a plain copy of the field.
+MeasurementColumn RequestIdColumn() {
+  return {"request_id",
+          [](Statement& s, int i, const MeasurementRecord& r) {
+            // NULL, not '', when there is none: UNIQUE then allows any number of them.
+            if (r.context.request_id.empty()) {
+              s.BindNull(i);
+            } else {
+              s.Bind(i, std::string_view(r.context.request_id));
+            }
+          },
+          [](const Statement& s, int c, MeasurementRecord& r) { r.context.request_id = s.ColumnText(c); }};
+}
+
+MeasurementColumn ArchivedImageColumn() {
+  return {"archived_image_sha256",
+          [](Statement& s, int i, const MeasurementRecord& r) {
+            if (r.image_archived) {
+              s.Bind(i, std::string_view(r.image_sha256));
+            } else {
+              s.BindNull(i);
+            }
+          },
+          [](const Statement& s, int c, MeasurementRecord& r) { r.image_archived = !s.ColumnIsNull(c); }};
+}
+
+MeasurementColumn VerdictColumn() {
+  return {"verdict",
+          [](Statement& s, int i, const MeasurementRecord& r) {
+            s.Bind(i, std::string_view(core::VerdictName(r.result.verdict)));
+          },
+          [](const Statement& s, int c, MeasurementRecord& r) {
+            r.result.verdict = ParseVerdict(s.ColumnText(c));
+          }};
+}
+
+MeasurementColumn MethodColumn() {
+  return {"method",
+          [](Statement& s, int i, const MeasurementRecord& r) {
+            s.Bind(i, std::string_view(core::MethodName(r.result.method)));
+          },
+          [](const Statement& s, int c, MeasurementRecord& r) {
+            r.result.method = core::ParseMethod(s.ColumnText(c));
+          }};
+}
+
+MeasurementColumn DecisionRuleColumn() {
+  return {"decision_rule",
+          [](Statement& s, int i, const MeasurementRecord& r) {
+            s.Bind(i, std::string_view(core::DecisionRuleName(r.result.decision_rule)));
+          },
+          [](const Statement& s, int c, MeasurementRecord& r) {
+            r.result.decision_rule = core::ParseDecisionRule(s.ColumnText(c));
+          }};
+}
+
+#define RIVET_FIELD(expression) \
+  [](auto& r) -> auto& { return r.expression; }
+
+const std::vector<MeasurementColumn>& AllMeasurementColumns() {
+  static const std::vector<MeasurementColumn> columns = {
+      Text("result_id", RIVET_FIELD(result_id)),
+      RequestIdColumn(),
+      Integer("created_at_us", RIVET_FIELD(created_at_us)),
+      Text("aircraft_program", RIVET_FIELD(context.aircraft_program)),
+      Text("aircraft_serial", RIVET_FIELD(context.aircraft_serial)),
+      Text("part_number", RIVET_FIELD(context.part_number)),
+      Text("rivet_id", RIVET_FIELD(context.rivet_id)),
+      Text("device_id", RIVET_FIELD(context.device_id)),
+      Text("station", RIVET_FIELD(context.station)),
+      Text("operator_id", RIVET_FIELD(context.operator_id)),
+      OptionalReal("part_x_mm", RIVET_FIELD(context.part_x_mm)),
+      OptionalReal("part_y_mm", RIVET_FIELD(context.part_y_mm)),
+      Integer("calibration_version", RIVET_FIELD(calibration_version)),
+      Text("software_version", RIVET_FIELD(software_version)),
+      Text("image_sha256", RIVET_FIELD(image_sha256)),
+      Integer("image_width_px", RIVET_FIELD(image_width_px)),
+      Integer("image_height_px", RIVET_FIELD(image_height_px)),
+      Bool("simulated", RIVET_FIELD(simulated)),
+      ArchivedImageColumn(),
+      Real("acquisition_ms", RIVET_FIELD(acquisition_ms)),
+      Real("processing_ms", RIVET_FIELD(processing_ms)),
+      VerdictColumn(),
+      Text("reason", RIVET_FIELD(result.reason)),
+      MethodColumn(),
+      DecisionRuleColumn(),
+      Real("tolerance_um", RIVET_FIELD(result.tolerance_um)),
+      Real("mean_height_um", RIVET_FIELD(result.statistics.mean_height_um)),
+      Real("max_abs_height_um", RIVET_FIELD(result.statistics.max_abs_height_um)),
+      Real("out_of_tolerance_pct", RIVET_FIELD(result.statistics.out_of_tolerance_pct)),
+      Integer("rivet_point_count", RIVET_FIELD(result.statistics.rivet_point_count)),
+      Integer("skin_point_count", RIVET_FIELD(result.statistics.skin_point_count)),
+      Real("head_tilt_deg", RIVET_FIELD(result.statistics.head_tilt_deg)),
+      Real("head_tilt_direction_deg", RIVET_FIELD(result.statistics.head_tilt_direction_deg)),
+      Real("mean_uncertainty_um", RIVET_FIELD(result.mean_uncertainty_um)),
+      Real("max_uncertainty_um", RIVET_FIELD(result.max_uncertainty_um)),
+      Bool("head_found", RIVET_FIELD(result.head_found)),
+      Real("head_centre_u_px", RIVET_FIELD(result.head_centre_u_px)),
+      Real("head_centre_v_px", RIVET_FIELD(result.head_centre_v_px)),
+      Real("head_diameter_px", RIVET_FIELD(result.head_diameter_px)),
+      Real("red_blue_difference_um", RIVET_FIELD(result.red_blue_difference_um)),
+      Real("channels_ms", RIVET_FIELD(result.times.channels_ms)),
+      Real("crossings_ms", RIVET_FIELD(result.times.crossings_ms)),
+      Real("grid_ms", RIVET_FIELD(result.times.grid_ms)),
+      Real("heights_ms", RIVET_FIELD(result.times.heights_ms)),
+      Real("total_ms", RIVET_FIELD(result.times.total_ms)),
+  };
+  return columns;
+}
+
+const std::vector<ProjectorColumn>& AllProjectorColumns() {
+  static const std::vector<ProjectorColumn> columns = {
+      ProjectorText("name", RIVET_FIELD(name)),
+      ProjectorBool("usable", RIVET_FIELD(usable)),
+      ProjectorText("problem", RIVET_FIELD(problem)),
+      ProjectorReal("mean_height_um", RIVET_FIELD(statistics.mean_height_um)),
+      ProjectorReal("max_abs_height_um", RIVET_FIELD(statistics.max_abs_height_um)),
+      ProjectorReal("out_of_tolerance_pct", RIVET_FIELD(statistics.out_of_tolerance_pct)),
+      ProjectorInteger("rivet_point_count", RIVET_FIELD(statistics.rivet_point_count)),
+      ProjectorInteger("skin_point_count", RIVET_FIELD(statistics.skin_point_count)),
+      ProjectorReal("head_tilt_deg", RIVET_FIELD(statistics.head_tilt_deg)),
+      ProjectorReal("head_tilt_direction_deg", RIVET_FIELD(statistics.head_tilt_direction_deg)),
+      ProjectorReal("reference_sigma_um", RIVET_FIELD(reference_sigma_um)),
+  };
+  return columns;
+}
+
+#undef RIVET_FIELD
+
+std::string ParameterList(int first, std::size_t count) {
+  std::string list;
+  for (std::size_t i = 0; i < count; ++i) {
+    list += (i == 0 ? "?" : ", ?") + std::to_string(first + static_cast<int>(i));
+  }
+  return list;
+}
+
+template <typename Column>
+std::string NameList(std::span<const Column> columns, const char* prefix) {
+  std::string list;
+  for (const Column& column : columns) {
+    list += (list.empty() ? "" : ", ") + std::string(prefix) + column.name;
+  }
+  return list;
+}
+
+enum FilterBit : unsigned {
+  kPartNumber = 1u << 0,
+  kAircraftSerial = 1u << 1,
+  kRivetId = 1u << 2,
+  kDeviceId = 1u << 3,
+  kCalibrationVersion = 1u << 4,
+  kVerdict = 1u << 5,
+  kCreatedFrom = 1u << 6,
+  kCreatedTo = 1u << 7,
+  kCursor = 1u << 8,
+};
+
+struct FilterTerm {
+  FilterBit bit;
+  const char* sql;
+};
+
+constexpr std::array kFilterTerms = {
+    FilterTerm{kPartNumber, "m.part_number = ?1"},
+    FilterTerm{kAircraftSerial, "m.aircraft_serial = ?2"},
+    FilterTerm{kRivetId, "m.rivet_id = ?3"},
+    FilterTerm{kDeviceId, "m.device_id = ?4"},
+    FilterTerm{kCalibrationVersion, "m.calibration_version = ?5"},
+    FilterTerm{kVerdict, "m.verdict = ?6"},
+    FilterTerm{kCreatedFrom, "m.created_at_us >= ?7"},
+    FilterTerm{kCreatedTo, "m.created_at_us <= ?8"},
+    // Strictly after the cursor in newest-first order. The first term is a plain range an
+    // index on created_at_us can seek to; the second only sorts out rows of the same time.
+    FilterTerm{kCursor, "m.created_at_us <= ?9 AND (m.created_at_us < ?9 OR m.measurement_id < ?10)"},
+};
+
+}  // namespace
+
+std::span<const MeasurementColumn> MeasurementColumns() { return AllMeasurementColumns(); }
+std::span<const ProjectorColumn> ProjectorColumns() { return AllProjectorColumns(); }
+
+std::string InsertMeasurementSql() {
+  return "INSERT INTO measurements (" + NameList(MeasurementColumns(), "") + ") VALUES (" +
+         ParameterList(1, MeasurementColumns().size()) + ")";
+}
+
+std::string InsertProjectorSql() {
+  return "INSERT INTO projector_results (measurement_id, projector, " + NameList(ProjectorColumns(), "") +
+         ") VALUES (" + ParameterList(1, ProjectorColumns().size() + 2) + ")";
+}
+
+void BindMeasurement(Statement& statement, const MeasurementRecord& record) {
+  int index = 1;
+  for (const MeasurementColumn& column : MeasurementColumns()) column.bind(statement, index++, record);
+}
+
+void BindProjector(Statement& statement, std::int64_t measurement_id, int projector,
+                   const core::ProjectorOutcome& outcome) {
+  statement.Bind(1, measurement_id);
+  statement.Bind(2, static_cast<std::int64_t>(projector));
+  int index = 3;
+  for (const ProjectorColumn& column : ProjectorColumns()) column.bind(statement, index++, outcome);
+}
+
+std::string SelectMeasurementSql() {
+  return "SELECT m.measurement_id, " + NameList(MeasurementColumns(), "m.") + ", " +
+         NameList(ProjectorColumns(), "red.") + ", " + NameList(ProjectorColumns(), "blue.") +
+         " FROM measurements m"
+         " JOIN projector_results red ON red.measurement_id = m.measurement_id AND red.projector = 0"
+         " JOIN projector_results blue ON blue.measurement_id = m.measurement_id AND blue.projector = 1";
+}
+
+MeasurementRow ReadMeasurementRow(const Statement& statement) {
+  MeasurementRow row;
+  int column = 0;
+  row.measurement_id = statement.ColumnInt64(column++);
+  for (const MeasurementColumn& field : MeasurementColumns()) field.read(statement, column++, row.record);
+  for (const ProjectorColumn& field : ProjectorColumns())
+    field.read(statement, column++, row.record.result.red);
+  for (const ProjectorColumn& field : ProjectorColumns())
+    field.read(statement, column++, row.record.result.blue);
+  return row;
+}
+
+std::string SelectSummarySql() {
+  return "SELECT m.result_id, m.created_at_us, m.aircraft_serial, m.rivet_id, m.device_id, "
+         "m.calibration_version, m.part_x_mm, m.part_y_mm, m.verdict, m.reason, m.tolerance_um, "
+         "m.mean_height_um, m.max_abs_height_um, m.mean_uncertainty_um, m.out_of_tolerance_pct, "
+         "m.rivet_point_count FROM measurements m";
+}
+
+MeasurementSummary ReadSummaryRow(const Statement& s) {
+  MeasurementSummary summary;
+  summary.result_id = s.ColumnText(0);
+  summary.created_at_us = s.ColumnInt64(1);
+  summary.aircraft_serial = s.ColumnText(2);
+  summary.rivet_id = s.ColumnText(3);
+  summary.device_id = s.ColumnText(4);
+  summary.calibration_version = static_cast<int>(s.ColumnInt64(5));
+  if (!s.ColumnIsNull(6)) summary.part_x_mm = s.ColumnDouble(6);
+  if (!s.ColumnIsNull(7)) summary.part_y_mm = s.ColumnDouble(7);
+  summary.verdict = ParseVerdict(s.ColumnText(8));
+  summary.reason = s.ColumnText(9);
+  summary.tolerance_um = s.ColumnDouble(10);
+  summary.mean_height_um = s.ColumnDouble(11);
+  summary.max_abs_height_um = s.ColumnDouble(12);
+  summary.mean_uncertainty_um = s.ColumnDouble(13);
+  summary.out_of_tolerance_pct = s.ColumnDouble(14);
+  summary.rivet_point_count = static_cast<int>(s.ColumnInt64(15));
+  return summary;
+}
+
+unsigned FilterShape(const MeasurementFilter& filter, bool with_cursor) {
+  unsigned shape = 0;
+  if (!filter.part_number.empty()) shape |= kPartNumber;
+  if (!filter.aircraft_serial.empty()) shape |= kAircraftSerial;
+  if (!filter.rivet_id.empty()) shape |= kRivetId;
+  if (!filter.device_id.empty()) shape |= kDeviceId;
+  if (filter.calibration_version) shape |= kCalibrationVersion;
+  if (filter.verdict) shape |= kVerdict;
+  if (filter.created_from_us) shape |= kCreatedFrom;
+  if (filter.created_to_us) shape |= kCreatedTo;
+  if (with_cursor) shape |= kCursor;
+  return shape;
+}
+
+std::string FilterWhereSql(unsigned shape) {
+  std::string where;
+  for (const FilterTerm& term : kFilterTerms) {
+    if ((shape & term.bit) != 0) where += (where.empty() ? " WHERE " : " AND ") + std::string(term.sql);
+  }
+  return where;
+}
+
+std::string ListMeasurementsSql(unsigned shape) {
+  return SelectMeasurementSql() + FilterWhereSql(shape) +
+         " ORDER BY m.created_at_us DESC, m.measurement_id DESC LIMIT ?" + std::to_string(kPageSizeParameter);
+}
+
+std::string PartMeasurementsSql(unsigned shape) {
+  return SelectSummarySql() + FilterWhereSql(shape) + " ORDER BY m.created_at_us, m.measurement_id";
+}
+
+void BindFilter(Statement& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor) {
+  if (!filter.part_number.empty()) statement.Bind(1, std::string_view(filter.part_number));
+  if (!filter.aircraft_serial.empty()) statement.Bind(2, std::string_view(filter.aircraft_serial));
+  if (!filter.rivet_id.empty()) statement.Bind(3, std::string_view(filter.rivet_id));
+  if (!filter.device_id.empty()) statement.Bind(4, std::string_view(filter.device_id));
+  if (filter.calibration_version) statement.Bind(5, static_cast<std::int64_t>(*filter.calibration_version));
+  if (filter.verdict) statement.Bind(6, std::string_view(core::VerdictName(*filter.verdict)));
+  if (filter.created_from_us) statement.Bind(7, *filter.created_from_us);
+  if (filter.created_to_us) statement.Bind(8, *filter.created_to_us);
+  if (cursor) {
+    statement.Bind(9, cursor->created_at_us);
+    statement.Bind(10, cursor->measurement_id);
+  }
+}
+
+}  // namespace rivet::storage

@@ -1,0 +1,232 @@
+// Measurements: one write transaction per measurement (its row, its two projector rows, its
+// points blob and, when given, its frame), idempotent by request id; reads by id, by request
+// id, and newest-first pages by keyset.
+#include "core/util/sha256.h"
+#include "storage/measurement_columns.h"
+#include "storage/point_codec.h"
+#include "storage/sqlite_repository.h"
+
+namespace rivet::storage {
+namespace {
+
+constexpr int kMaxPageSize = 1000;
+constexpr int kExportPageSize = 256;  // records held in memory at once while exporting
+
+bool IsSha256Hex(const std::string& text) {
+  return text.size() == 64 && text.find_first_not_of("0123456789abcdef") == std::string::npos;
+}
+
+// The checks that give the caller a clear message; the schema's CHECK constraints back them.
+void CheckRecord(const MeasurementRecord& record) {
+  if (record.result_id.empty()) throw std::invalid_argument("measurement has no result id");
+  if (record.context.device_id.empty()) throw std::invalid_argument("measurement has no device id");
+  if (!IsSha256Hex(record.image_sha256)) {
+    throw std::invalid_argument("measurement image_sha256 '" + record.image_sha256 +
+                                "' is not 64 lowercase hex digits");
+  }
+}
+
+std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measurement_id) {
+  Statement& statement = session.select_points;
+  const StatementReset reset(statement);
+  statement.Bind(1, measurement_id);
+  if (!statement.Step()) return {};
+  const std::vector<std::uint8_t> blob = statement.ColumnBlob(1);
+  return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob);
+}
+
+// By request id or result id (`statement` is one of the two lookups).
+std::optional<MeasurementRecord> FindMeasurement(Session& session, Statement& statement,
+                                                 const std::string& key, bool with_points) {
+  std::optional<MeasurementRow> row;
+  {
+    const StatementReset reset(statement);
+    statement.Bind(1, std::string_view(key));
+    if (statement.Step()) row = ReadMeasurementRow(statement);
+  }
+  if (!row) return std::nullopt;
+  if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
+  return std::move(row->record);
+}
+
+bool Exists(Statement& statement, const std::string& text, std::optional<int> number = std::nullopt) {
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(text));
+  if (number) statement.Bind(2, static_cast<std::int64_t>(*number));
+  return statement.Step();
+}
+
+// What makes a retry the same request: the same frame of the same rivet on the same device.
+std::string ReplayMismatch(const MeasurementRecord& stored, const MeasurementRecord& retry) {
+  const auto differs = [](const char* field, const std::string& a, const std::string& b) {
+    return a == b ? std::string() : std::string(field) + " '" + a + "' vs '" + b + "'";
+  };
+  for (const std::string& difference :
+       {differs("image_sha256", stored.image_sha256, retry.image_sha256),
+        differs("part_number", stored.context.part_number, retry.context.part_number),
+        differs("aircraft_serial", stored.context.aircraft_serial, retry.context.aircraft_serial),
+        differs("rivet_id", stored.context.rivet_id, retry.context.rivet_id),
+        differs("device_id", stored.context.device_id, retry.context.device_id)}) {
+    if (!difference.empty()) return difference;
+  }
+  return {};
+}
+
+void InsertImage(Session& session, const std::string& sha256, const std::vector<std::uint8_t>& image) {
+  Statement& statement = session.insert_image;
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(sha256));
+  statement.Bind(2, static_cast<std::int64_t>(image.size()));
+  statement.Bind(3, NowUs());
+  statement.BindBlob(4, image);
+  statement.Step();  // does nothing when the frame is already archived
+}
+
+std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& record,
+                                   const std::vector<std::uint8_t>& points_blob) {
+  {
+    const StatementReset reset(session.insert_measurement);
+    BindMeasurement(session.insert_measurement, record);
+    session.insert_measurement.Step();
+  }
+  const std::int64_t measurement_id = sqlite3_last_insert_rowid(session.connection.handle());
+  for (const int projector : {0, 1}) {
+    const StatementReset reset(session.insert_projector);
+    BindProjector(session.insert_projector, measurement_id, projector,
+                  projector == 0 ? record.result.red : record.result.blue);
+    session.insert_projector.Step();
+  }
+  {
+    Statement& statement = session.insert_points;
+    const StatementReset reset(statement);
+    statement.Bind(1, measurement_id);
+    statement.Bind(2, static_cast<std::int64_t>(kPointEncoding));
+    statement.Bind(3, static_cast<std::int64_t>(record.result.points.size()));
+    statement.BindBlob(4, points_blob);
+    statement.Step();
+  }
+  return measurement_id;
+}
+
+}  // namespace
+
+InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
+                                               const std::vector<std::uint8_t>* archived_image) {
+  CheckRecord(input);
+  // Everything that needs no lock is done before taking it: encoding, hashing, checks.
+  InsertOutcome outcome{input, false};
+  MeasurementRecord& record = outcome.record;
+  record.image_archived = archived_image != nullptr;
+  if (archived_image != nullptr && core::Sha256Hex(*archived_image) != record.image_sha256) {
+    // The archive is addressed by content: a frame filed under another hash could never be found.
+    throw std::invalid_argument("archived image does not hash to the measurement's image_sha256 " +
+                                record.image_sha256);
+  }
+  const std::vector<std::uint8_t> points_blob = EncodePoints(record.result.points);
+  record.result.points = DecodePoints(kPointEncoding, points_blob);  // as stored, to float precision
+
+  SessionPool::Lease session = pool_.Acquire();
+  const std::lock_guard write_lock(write_mutex_);
+  // The request-id lookup and the insert are in one BEGIN IMMEDIATE transaction: no other
+  // writer, thread or process, can store the same request id in between.
+  Transaction transaction(session->connection);
+  if (!record.context.request_id.empty()) {
+    if (std::optional<MeasurementRecord> stored =
+            FindMeasurement(*session, session->measurement_by_request_id, record.context.request_id, true)) {
+      if (const std::string mismatch = ReplayMismatch(*stored, record); !mismatch.empty()) {
+        throw ConflictError("request id '" + record.context.request_id +
+                            "' was already used for another measurement (" + mismatch + ")");
+      }
+      return {std::move(*stored), true};  // the transaction rolls back: nothing is written
+    }
+  }
+  if (Exists(session->result_id_exists, record.result_id)) {
+    throw ConflictError("result id '" + record.result_id + "' is already stored");
+  }
+  if (!Exists(session->calibration_exists, record.context.device_id, record.calibration_version)) {
+    throw NotFoundError("device '" + record.context.device_id + "' has no calibration version " +
+                        std::to_string(record.calibration_version));
+  }
+  if (archived_image != nullptr) InsertImage(*session, record.image_sha256, *archived_image);
+  InsertMeasurementRows(*session, record, points_blob);
+  transaction.Commit();
+  return outcome;
+}
+
+std::optional<MeasurementRecord> SqliteRepository::FindByRequestId(const std::string& request_id) {
+  if (request_id.empty()) return std::nullopt;  // "no request id" names no measurement
+  SessionPool::Lease session = pool_.Acquire();
+  const ReadTransaction snapshot(session->connection);
+  return FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
+}
+
+MeasurementRecord SqliteRepository::GetMeasurement(const std::string& result_id, bool with_points) {
+  SessionPool::Lease session = pool_.Acquire();
+  const ReadTransaction snapshot(session->connection);
+  std::optional<MeasurementRecord> record =
+      FindMeasurement(*session, session->measurement_by_result_id, result_id, with_points);
+  if (!record) throw NotFoundError("no measurement has result id '" + result_id + "'");
+  return std::move(*record);
+}
+
+SqliteRepository::Page SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
+                                                  const std::optional<PageKey>& after, bool with_points) {
+  SessionPool::Lease session = pool_.Acquire();
+  const ReadTransaction snapshot(session->connection);
+  std::vector<MeasurementRow> rows;
+  {
+    Statement& statement = session->ListStatement(FilterShape(filter, after.has_value()));
+    const StatementReset reset(statement);
+    BindFilter(statement, filter, after);
+    // One row more than asked: whether it exists says whether there is a next page.
+    statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
+    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
+  }
+  Page page;
+  if (rows.size() > static_cast<std::size_t>(page_size)) {
+    rows.pop_back();
+    page.last = PageKey{rows.back().record.created_at_us, rows.back().measurement_id};
+  }
+  page.records.reserve(rows.size());
+  for (MeasurementRow& row : rows) {
+    if (with_points) row.record.result.points = ReadPoints(*session, row.measurement_id);
+    page.records.push_back(std::move(row.record));
+  }
+  return page;
+}
+
+MeasurementPage SqliteRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
+                                                   const std::string& page_token, bool with_points) {
+  if (page_size < 1 || page_size > kMaxPageSize) {
+    throw std::invalid_argument("page size " + std::to_string(page_size) + " must be within 1.." +
+                                std::to_string(kMaxPageSize));
+  }
+  std::optional<PageKey> after;
+  if (!page_token.empty()) after = DecodePageToken(page_token);
+  Page page = ReadPage(filter, page_size, after, with_points);
+  return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
+}
+
+void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
+                                          const std::function<bool(const MeasurementRecord&)>& sink) {
+  std::optional<PageKey> after;
+  do {
+    // The session goes back to the pool before `sink` runs, so a sink may call the repository.
+    Page page = ReadPage(filter, kExportPageSize, after, with_points);
+    for (const MeasurementRecord& record : page.records) {
+      if (!sink(record)) return;
+    }
+    after = page.last;
+  } while (after);
+}
+
+std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(const std::string& sha256) {
+  SessionPool::Lease session = pool_.Acquire();
+  Statement& statement = session->select_image;
+  const StatementReset reset(statement);
+  statement.Bind(1, std::string_view(sha256));
+  if (!statement.Step()) return std::nullopt;
+  return statement.ColumnBlob(0);
+}
+
+}  // namespace rivet::storage

@@ -1,0 +1,111 @@
+#include "storage/session.h"
+
+#include "storage/measurement_columns.h"
+
+namespace rivet::storage {
+namespace {
+
+// The calibration columns every calibration query returns, then whether it is the active one
+// (the version of the device's latest activation).
+constexpr const char* kSelectCalibration =
+    "SELECT c.device_id, c.version, c.created_at_us, c.calibration_json,"
+    " c.version IS (SELECT a.version FROM calibration_activations a WHERE a.device_id = c.device_id"
+    "               ORDER BY a.activation_id DESC LIMIT 1)"
+    " FROM calibrations c";
+
+}  // namespace
+
+Session::Session(const std::string& path, const ConnectionOptions& options)
+    : connection(path, options),
+      insert_device(connection.handle(),
+                    "INSERT INTO devices (device_id, created_at_us) VALUES (?1, ?2) ON CONFLICT (device_id) "
+                    "DO NOTHING"),
+      next_calibration_version(connection.handle(),
+                               "SELECT COALESCE(MAX(version), 0) + 1 FROM calibrations WHERE device_id = ?1"),
+      insert_calibration(
+          connection.handle(),
+          "INSERT INTO calibrations (device_id, version, created_at_us, calibrated_at, software_version,"
+          " pillars_sha256, flat_sha256, calibration_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"),
+      select_calibration(connection.handle(),
+                         std::string(kSelectCalibration) + " WHERE c.device_id = ?1 AND c.version = ?2"),
+      list_calibrations(connection.handle(),
+                        std::string(kSelectCalibration) +
+                            " WHERE ?1 IS NULL OR c.device_id = ?1 ORDER BY c.device_id, c.version"),
+      active_calibration_version(connection.handle(),
+                                 "SELECT version FROM calibration_activations WHERE device_id = ?1"
+                                 " ORDER BY activation_id DESC LIMIT 1"),
+      insert_activation(
+          connection.handle(),
+          "INSERT INTO calibration_activations (device_id, version, activated_at_us) VALUES (?1, ?2, ?3)"),
+      device_exists(connection.handle(), "SELECT 1 FROM devices WHERE device_id = ?1"),
+      calibration_exists(connection.handle(),
+                         "SELECT 1 FROM calibrations WHERE device_id = ?1 AND version = ?2"),
+      result_id_exists(connection.handle(), "SELECT 1 FROM measurements WHERE result_id = ?1"),
+      measurement_by_request_id(connection.handle(), SelectMeasurementSql() + " WHERE m.request_id = ?1"),
+      measurement_by_result_id(connection.handle(), SelectMeasurementSql() + " WHERE m.result_id = ?1"),
+      insert_image(
+          connection.handle(),
+          "INSERT INTO archived_images (sha256, size_bytes, stored_at_us, data) VALUES (?1, ?2, ?3, ?4)"
+          " ON CONFLICT (sha256) DO NOTHING"),
+      insert_measurement(connection.handle(), InsertMeasurementSql()),
+      insert_projector(connection.handle(), InsertProjectorSql()),
+      insert_points(connection.handle(),
+                    "INSERT INTO measurement_points (measurement_id, encoding, point_count, points)"
+                    " VALUES (?1, ?2, ?3, ?4)"),
+      select_points(connection.handle(),
+                    "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
+      select_image(connection.handle(), "SELECT data FROM archived_images WHERE sha256 = ?1"),
+      // Distinct rivets counted by a sub-query: concatenating serial and rivet id could merge two.
+      list_parts(connection.handle(),
+                 "SELECT m.part_number, COUNT(DISTINCT m.aircraft_serial),"
+                 " (SELECT COUNT(*) FROM (SELECT DISTINCT r.aircraft_serial, r.rivet_id FROM measurements r"
+                 "                        WHERE r.part_number = m.part_number)),"
+                 " COUNT(*), MAX(m.created_at_us)"
+                 " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number") {}
+
+Statement& Session::ListStatement(unsigned shape) {
+  std::unique_ptr<Statement>& statement = list_statements_[shape];
+  if (!statement) statement = std::make_unique<Statement>(connection.handle(), ListMeasurementsSql(shape));
+  return *statement;
+}
+
+Statement& Session::PartStatement(unsigned shape) {
+  std::unique_ptr<Statement>& statement = part_statements_[shape];
+  if (!statement) statement = std::make_unique<Statement>(connection.handle(), PartMeasurementsSql(shape));
+  return *statement;
+}
+
+SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions)
+    : path_(std::move(path)), options_(options), max_sessions_(max_sessions) {}
+
+SessionPool::Lease::~Lease() { pool_.Release(std::move(session_)); }
+
+SessionPool::Lease SessionPool::Acquire() {
+  {
+    std::unique_lock lock(mutex_);
+    released_.wait(lock, [this] { return !idle_.empty() || open_ < max_sessions_; });
+    if (!idle_.empty()) {
+      std::unique_ptr<Session> session = std::move(idle_.back());
+      idle_.pop_back();
+      return Lease(*this, std::move(session));
+    }
+    ++open_;
+  }
+  // Opening a connection and preparing its statements takes a while: not under the lock.
+  try {
+    return Lease(*this, std::make_unique<Session>(path_, options_));
+  } catch (...) {
+    const std::lock_guard lock(mutex_);
+    --open_;
+    released_.notify_one();
+    throw;
+  }
+}
+
+void SessionPool::Release(std::unique_ptr<Session> session) {
+  const std::lock_guard lock(mutex_);
+  idle_.push_back(std::move(session));
+  released_.notify_one();
+}
+
+}  // namespace rivet::storage

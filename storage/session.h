@@ -1,0 +1,90 @@
+#pragma once
+// One SQLite connection with its own prepared statements (a Session), and the small pool the
+// repository leases them from: a Session is used by one thread at a time and no statement is
+// ever shared between threads; WAL lets the pool's connections read while one writes.
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "storage/sqlite.h"
+
+namespace rivet::storage {
+
+class Session {
+ public:
+  // The database must already be at the newest schema version (the statements name its tables).
+  Session(const std::string& path, const ConnectionOptions& options);
+
+  Connection connection;
+
+  // Calibrations.
+  Statement insert_device;
+  Statement next_calibration_version;
+  Statement insert_calibration;
+  Statement select_calibration;
+  Statement list_calibrations;  // ?1 NULL: every device
+  Statement active_calibration_version;
+  Statement insert_activation;
+  Statement device_exists;
+
+  // Measurements.
+  Statement calibration_exists;
+  Statement result_id_exists;
+  Statement measurement_by_request_id;
+  Statement measurement_by_result_id;
+  Statement insert_image;
+  Statement insert_measurement;
+  Statement insert_projector;
+  Statement insert_points;
+  Statement select_points;
+  Statement select_image;
+  Statement list_parts;
+
+  // One statement per filter shape (measurement_columns.h), prepared on first use.
+  Statement& ListStatement(unsigned shape);
+  Statement& PartStatement(unsigned shape);
+
+ private:
+  std::map<unsigned, std::unique_ptr<Statement>> list_statements_;
+  std::map<unsigned, std::unique_ptr<Statement>> part_statements_;
+};
+
+class SessionPool {
+ public:
+  SessionPool(std::string path, ConnectionOptions options, int max_sessions);
+
+  // Returns its session to the pool when it goes out of scope.
+  class Lease {
+   public:
+    Lease(SessionPool& pool, std::unique_ptr<Session> session) : pool_(pool), session_(std::move(session)) {}
+    ~Lease();
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    Session& operator*() const { return *session_; }
+    Session* operator->() const { return session_.get(); }
+
+   private:
+    SessionPool& pool_;
+    std::unique_ptr<Session> session_;
+  };
+
+  // An idle session, a new one while fewer than max_sessions exist, else waits for one.
+  Lease Acquire();
+
+ private:
+  void Release(std::unique_ptr<Session> session);
+
+  const std::string path_;
+  const ConnectionOptions options_;
+  const int max_sessions_;
+  std::mutex mutex_;
+  std::condition_variable released_;
+  std::vector<std::unique_ptr<Session>> idle_;
+  int open_ = 0;
+};
+
+}  // namespace rivet::storage

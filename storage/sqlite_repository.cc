@@ -1,0 +1,80 @@
+#include "storage/sqlite_repository.h"
+
+#include <chrono>
+
+#include "storage/measurement_columns.h"
+#include "storage/schema.h"
+
+namespace rivet::storage {
+namespace {
+
+ConnectionOptions ConnectionOptionsOf(const RepositoryOptions& options) {
+  ConnectionOptions connection;
+  connection.busy_timeout_ms = options.busy_timeout_ms;
+  return connection;
+}
+
+const RepositoryOptions& Checked(const RepositoryOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw std::invalid_argument("repository options: " + problem);
+  }
+  return options;
+}
+
+}  // namespace
+
+std::int64_t NowUs() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string RepositoryOptions::Check() const {
+  if (busy_timeout_ms < 0) return "busy_timeout_ms must be >= 0";
+  if (max_connections < 1 || max_connections > 64) return "max_connections must be within 1..64";
+  return {};
+}
+
+SqliteRepository::SqliteRepository(const std::string& path, const RepositoryOptions& options)
+    : pool_(path, ConnectionOptionsOf(Checked(options)), options.max_connections) {
+  {
+    // Migrate on a connection of its own: the sessions' statements name the newest tables.
+    Connection connection(path, ConnectionOptionsOf(options));
+    OpenAndMigrate(connection);
+  }
+  // Open one session now, so that a file that cannot be used fails here and not at first use.
+  const SessionPool::Lease session = pool_.Acquire();
+}
+
+std::vector<MeasurementSummary> SqliteRepository::PartMeasurements(const MeasurementFilter& filter) {
+  if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
+  SessionPool::Lease session = pool_.Acquire();
+  Statement& statement = session->PartStatement(FilterShape(filter, false));
+  const StatementReset reset(statement);
+  BindFilter(statement, filter, std::nullopt);
+  std::vector<MeasurementSummary> summaries;
+  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
+  return summaries;
+}
+
+std::vector<PartListing> SqliteRepository::ListParts() {
+  SessionPool::Lease session = pool_.Acquire();
+  Statement& statement = session->list_parts;
+  const StatementReset reset(statement);
+  std::vector<PartListing> parts;
+  while (statement.Step()) {
+    PartListing& part = parts.emplace_back();
+    part.part_number = statement.ColumnText(0);
+    part.aircraft_count = static_cast<int>(statement.ColumnInt64(1));
+    part.rivet_count = static_cast<int>(statement.ColumnInt64(2));
+    part.measurement_count = static_cast<int>(statement.ColumnInt64(3));
+    part.last_measured_at_us = statement.ColumnInt64(4);
+  }
+  return parts;
+}
+
+std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path, const RepositoryOptions& options) {
+  return std::make_unique<SqliteRepository>(path, options);
+}
+
+}  // namespace rivet::storage

@@ -1,0 +1,54 @@
+#pragma once
+// The SQLite implementation of Repository (private to the storage module; OpenSqliteRepository
+// is the way in). Calibrations are in calibration_store.cc, measurements in
+// measurement_store.cc, statistics rows in sqlite_repository.cc.
+#include <mutex>
+
+#include "storage/page_token.h"
+#include "storage/repository.h"
+#include "storage/session.h"
+
+namespace rivet::storage {
+
+class SqliteRepository final : public Repository {
+ public:
+  SqliteRepository(const std::string& path, const RepositoryOptions& options);
+
+  CalibrationRecord AddCalibration(const core::Calibration& calibration, bool activate) override;
+  CalibrationRecord GetCalibration(const std::string& device_id, int version) override;
+  std::optional<CalibrationRecord> GetActiveCalibration(const std::string& device_id) override;
+  std::vector<CalibrationRecord> ListCalibrations(const std::string& device_id) override;
+  CalibrationRecord ActivateCalibration(const std::string& device_id, int version) override;
+
+  InsertOutcome AddMeasurement(const MeasurementRecord& record,
+                               const std::vector<std::uint8_t>* archived_image) override;
+  std::optional<MeasurementRecord> FindByRequestId(const std::string& request_id) override;
+  MeasurementRecord GetMeasurement(const std::string& result_id, bool with_points) override;
+  MeasurementPage ListMeasurements(const MeasurementFilter& filter, int page_size,
+                                   const std::string& page_token, bool with_points) override;
+  void ExportMeasurements(const MeasurementFilter& filter, bool with_points,
+                          const std::function<bool(const MeasurementRecord&)>& sink) override;
+  std::optional<std::vector<std::uint8_t>> GetArchivedImage(const std::string& sha256) override;
+
+  std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) override;
+  std::vector<PartListing> ListParts() override;
+
+ private:
+  struct Page {
+    std::vector<MeasurementRecord> records;
+    std::optional<PageKey> last;  // set when the page is full: there may be more
+  };
+  Page ReadPage(const MeasurementFilter& filter, int page_size, const std::optional<PageKey>& after,
+                bool with_points);
+
+  SessionPool pool_;
+  // Serialises this process's writers before SQLite's lock does: a writer waiting here is woken
+  // at once, one waiting on SQLite's busy handler polls with sleeps. Other processes still
+  // meet at SQLite's lock (BEGIN IMMEDIATE).
+  std::mutex write_mutex_;
+};
+
+// Microseconds since the Unix epoch, UTC, now.
+std::int64_t NowUs();
+
+}  // namespace rivet::storage
