@@ -54,8 +54,8 @@ struct PartStatistics {
   std::string part_number;
   double tolerance_um = 0.0;
   int rivets_measured = 0;
-  VerdictCounts current;  // per rivet, latest measurement
-  VerdictCounts all;      // every measurement
+  VerdictCounts current;                     // per rivet, latest measurement
+  VerdictCounts all;                         // every measurement
   HeightSummary mean_height;                 // of the rivets' current mean heights
   double out_of_tolerance_points_pct = 0.0;  // current rivets' points beyond tolerance, % of their points
   bool capability_defined = false;           // false with fewer than 2 heights or s == 0
@@ -63,8 +63,8 @@ struct PartStatistics {
   Histogram histogram;
   std::vector<MeasurementSummary> rivets;  // current status per rivet, by serial then rivet id
   std::vector<MeasurementSummary> worst;   // up to worst_count of `rivets`
-  std::vector<Breakdown> by_calibration;   // sorted by key
-  std::vector<Breakdown> by_device;
+  std::vector<Breakdown> by_calibration;   // sorted by device, then version (v2 before v10)
+  std::vector<Breakdown> by_device;        // sorted by key
 };
 
 // `measurements`: one part's rows, any order. Throws std::invalid_argument for bad options.

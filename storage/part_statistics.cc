@@ -1,0 +1,188 @@
+#include "storage/part_statistics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <tuple>
+
+namespace rivet::storage {
+namespace {
+
+// A rivet whose frame showed no head has no height to speak of; it still counts as measured.
+bool HasHeight(const MeasurementSummary& m) {
+  return !(m.verdict == core::Verdict::kInconclusive && m.rivet_point_count == 0);
+}
+
+// Later in time; of two at the same microsecond the larger result id, so that the answer does
+// not depend on the order of the input.
+bool IsLater(const MeasurementSummary& a, const MeasurementSummary& b) {
+  return std::tie(a.created_at_us, a.result_id) > std::tie(b.created_at_us, b.result_id);
+}
+
+void Count(VerdictCounts& counts, core::Verdict verdict) {
+  switch (verdict) {
+    case core::Verdict::kPass: ++counts.pass; break;
+    case core::Verdict::kFail: ++counts.fail; break;
+    case core::Verdict::kInconclusive: ++counts.inconclusive; break;
+  }
+}
+
+// Type 7 of Hyndman & Fan on sorted values: h = (n - 1) p, interpolated between the order
+// statistics either side of h.
+double Percentile(const std::vector<double>& sorted, double p) {
+  const double h = static_cast<double>(sorted.size() - 1) * p;
+  const auto low = static_cast<std::size_t>(std::floor(h));
+  const std::size_t high = std::min(low + 1, sorted.size() - 1);
+  return sorted[low] + (h - static_cast<double>(low)) * (sorted[high] - sorted[low]);
+}
+
+HeightSummary Summarise(std::vector<double> heights) {
+  HeightSummary summary;
+  summary.count = static_cast<int>(heights.size());
+  if (heights.empty()) return summary;
+  std::sort(heights.begin(), heights.end());
+  const double n = static_cast<double>(heights.size());
+  double sum = 0.0;
+  for (const double h : heights) sum += h;
+  summary.mean_um = sum / n;
+  if (heights.size() >= 2) {
+    double squares = 0.0;  // about the mean, not sum x^2 - n m^2: no cancellation
+    for (const double h : heights) squares += (h - summary.mean_um) * (h - summary.mean_um);
+    summary.stddev_um = std::sqrt(squares / (n - 1.0));
+  }
+  summary.min_um = heights.front();
+  summary.max_um = heights.back();
+  summary.p05_um = Percentile(heights, 0.05);
+  summary.p50_um = Percentile(heights, 0.50);
+  summary.p95_um = Percentile(heights, 0.95);
+  return summary;
+}
+
+// Bins of equal width over [-1.5 T, +1.5 T]; each bin holds [lower edge, upper edge) but the
+// last, which also holds +1.5 T (as NumPy's histogram).
+Histogram MakeHistogram(const std::vector<double>& heights, double tolerance_um, int bins) {
+  Histogram histogram;
+  if (!(tolerance_um > 0.0)) return histogram;  // no band, nothing to bin against
+  const double low = -1.5 * tolerance_um;
+  const double width = 3.0 * tolerance_um / bins;
+  for (int i = 0; i <= bins; ++i) histogram.edges_um.push_back(i == bins ? -low : low + i * width);
+  histogram.counts.assign(static_cast<std::size_t>(bins), 0);
+  for (const double h : heights) {
+    if (h < low) {
+      ++histogram.underflow;
+    } else if (h > -low) {
+      ++histogram.overflow;
+    } else {
+      // The division picks the bin; the edges, which are what the caller sees, settle rounding.
+      auto bin = std::clamp(static_cast<int>(std::floor((h - low) / width)), 0, bins - 1);
+      while (bin > 0 && h < histogram.edges_um[static_cast<std::size_t>(bin)]) --bin;
+      while (bin < bins - 1 && h >= histogram.edges_um[static_cast<std::size_t>(bin) + 1]) ++bin;
+      ++histogram.counts[static_cast<std::size_t>(bin)];
+    }
+  }
+  return histogram;
+}
+
+// Measurement counts and mean heights grouped by `key`, ordered by `order`.
+template <typename Order>
+std::vector<Breakdown> BreakDown(const std::vector<MeasurementSummary>& measurements,
+                                 std::string (*key)(const MeasurementSummary&), Order order) {
+  struct Group {
+    const MeasurementSummary* first;
+    VerdictCounts counts;
+    std::vector<double> heights;
+  };
+  std::map<std::string, Group> groups;
+  for (const MeasurementSummary& m : measurements) {
+    Group& group = groups.try_emplace(key(m), Group{&m, {}, {}}).first->second;
+    Count(group.counts, m.verdict);
+    if (HasHeight(m)) group.heights.push_back(m.mean_height_um);
+  }
+  std::vector<std::pair<const Group*, Breakdown>> rows;
+  for (auto& [name, group] : groups) {
+    rows.push_back({&group, Breakdown{name, group.counts, Summarise(group.heights)}});
+  }
+  std::sort(rows.begin(), rows.end(),
+            [&](const auto& a, const auto& b) { return order(*a.first->first, *b.first->first); });
+  std::vector<Breakdown> breakdowns;
+  for (auto& row : rows) breakdowns.push_back(std::move(row.second));
+  return breakdowns;
+}
+
+std::string CalibrationKey(const MeasurementSummary& m) {
+  return m.device_id + " v" + std::to_string(m.calibration_version);
+}
+std::string DeviceKey(const MeasurementSummary& m) { return m.device_id; }
+
+}  // namespace
+
+std::string PartStatisticsOptions::Check() const {
+  if (!std::isfinite(tolerance_um)) return "tolerance_um must be finite";
+  if (histogram_bins < 1 || histogram_bins > 1000) return "histogram_bins must be within 1..1000";
+  if (worst_count < 0) return "worst_count must be >= 0";
+  return {};
+}
+
+PartStatistics ComputePartStatistics(const std::string& part_number,
+                                     const std::vector<MeasurementSummary>& measurements,
+                                     const PartStatisticsOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw std::invalid_argument("part statistics options: " + problem);
+  }
+  PartStatistics stats;
+  stats.part_number = part_number;
+
+  // Each rivet's current status: its latest measurement.
+  std::map<std::pair<std::string, std::string>, const MeasurementSummary*> latest;
+  const MeasurementSummary* newest = nullptr;
+  for (const MeasurementSummary& m : measurements) {
+    Count(stats.all, m.verdict);
+    const MeasurementSummary*& current = latest[{m.aircraft_serial, m.rivet_id}];
+    if (current == nullptr || IsLater(m, *current)) current = &m;
+    if (newest == nullptr || IsLater(m, *newest)) newest = &m;
+  }
+  stats.tolerance_um = options.tolerance_um > 0.0 ? options.tolerance_um
+                       : newest != nullptr        ? newest->tolerance_um
+                                                  : 0.0;
+
+  std::vector<double> heights;
+  double points = 0.0, out_of_tolerance_points = 0.0;
+  for (const auto& [rivet, m] : latest) {  // the map orders rivets by serial, then rivet id
+    stats.rivets.push_back(*m);
+    Count(stats.current, m->verdict);
+    if (HasHeight(*m)) heights.push_back(m->mean_height_um);
+    points += m->rivet_point_count;
+    out_of_tolerance_points += m->out_of_tolerance_pct / 100.0 * m->rivet_point_count;
+  }
+  stats.rivets_measured = static_cast<int>(stats.rivets.size());
+  stats.out_of_tolerance_points_pct = points > 0.0 ? 100.0 * out_of_tolerance_points / points : 0.0;
+
+  stats.mean_height = Summarise(heights);
+  const double s = stats.mean_height.stddev_um, mean = stats.mean_height.mean_um, t = stats.tolerance_um;
+  stats.capability_defined = stats.mean_height.count >= 2 && s > 0.0 && t > 0.0;
+  if (stats.capability_defined) {
+    stats.cp = 2.0 * t / (6.0 * s);
+    stats.cpk = std::min(t - mean, mean + t) / (3.0 * s);
+  }
+  stats.histogram = MakeHistogram(heights, t, options.histogram_bins);
+
+  // Worst first by |max height|; rivets without a head have no height and are not ranked.
+  for (const MeasurementSummary& m : stats.rivets) {
+    if (HasHeight(m)) stats.worst.push_back(m);
+  }
+  std::stable_sort(stats.worst.begin(), stats.worst.end(),
+                   [](const auto& a, const auto& b) { return a.max_abs_height_um > b.max_abs_height_um; });
+  if (stats.worst.size() > static_cast<std::size_t>(options.worst_count)) {
+    stats.worst.resize(static_cast<std::size_t>(options.worst_count));
+  }
+
+  stats.by_calibration = BreakDown(measurements, CalibrationKey, [](const auto& a, const auto& b) {
+    return std::tie(a.device_id, a.calibration_version) < std::tie(b.device_id, b.calibration_version);
+  });
+  stats.by_device = BreakDown(measurements, DeviceKey,
+                              [](const auto& a, const auto& b) { return a.device_id < b.device_id; });
+  return stats;
+}
+
+}  // namespace rivet::storage
