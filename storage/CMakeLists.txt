@@ -14,3 +14,5 @@ rivet_add_test(storage_test
   SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc part_statistics_test.cc
   DEPS rivet_storage rivet_storage_test_records
   PREFIX storage.)
+
+rivet_add_benchmark(storage_bench SRCS repository_bench.cc DEPS rivet_storage rivet_storage_test_records)
