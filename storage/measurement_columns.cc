@@ -9,7 +9,7 @@ namespace {
 // Column kinds. `Access` is a captureless lambda returning a reference to the field, for a const
 // record when binding and a mutable one when reading.
 template <typename Record, typename Access>
-struct Columns {
+struct Codec {
   using Bind = void (*)(Statement&, int, const Record&);
   using Read = void (*)(const Statement&, int, Record&);
   static constexpr Bind BindText = [](Statement& s, int i, const Record& r) {
@@ -46,50 +46,26 @@ struct Columns {
   };
 };
 
-template <typename Access>
-MeasurementColumn Text(const char* name, Access) {
-  using C = Columns<MeasurementRecord, Access>;
-  return {name, C::BindText, C::ReadText};
+// One helper a kind, for either table: Text<Record>("name", RIVET_FIELD(field)).
+template <typename Record, typename Access>
+TableColumn<Record> Text(const char* name, Access) {
+  return {name, Codec<Record, Access>::BindText, Codec<Record, Access>::ReadText};
 }
-template <typename Access>
-MeasurementColumn Real(const char* name, Access) {
-  using C = Columns<MeasurementRecord, Access>;
-  return {name, C::BindReal, C::ReadReal};
+template <typename Record, typename Access>
+TableColumn<Record> Real(const char* name, Access) {
+  return {name, Codec<Record, Access>::BindReal, Codec<Record, Access>::ReadReal};
 }
-template <typename Access>
-MeasurementColumn Integer(const char* name, Access) {
-  using C = Columns<MeasurementRecord, Access>;
-  return {name, C::BindInteger, C::ReadInteger};
+template <typename Record, typename Access>
+TableColumn<Record> Integer(const char* name, Access) {
+  return {name, Codec<Record, Access>::BindInteger, Codec<Record, Access>::ReadInteger};
 }
-template <typename Access>
-MeasurementColumn Bool(const char* name, Access) {
-  using C = Columns<MeasurementRecord, Access>;
-  return {name, C::BindInteger, C::ReadBool};
+template <typename Record, typename Access>
+TableColumn<Record> Bool(const char* name, Access) {
+  return {name, Codec<Record, Access>::BindInteger, Codec<Record, Access>::ReadBool};
 }
-template <typename Access>
-MeasurementColumn OptionalReal(const char* name, Access) {
-  using C = Columns<MeasurementRecord, Access>;
-  return {name, C::BindOptionalReal, C::ReadOptionalReal};
-}
-template <typename Access>
-ProjectorColumn ProjectorText(const char* name, Access) {
-  using C = Columns<core::ProjectorOutcome, Access>;
-  return {name, C::BindText, C::ReadText};
-}
-template <typename Access>
-ProjectorColumn ProjectorReal(const char* name, Access) {
-  using C = Columns<core::ProjectorOutcome, Access>;
-  return {name, C::BindReal, C::ReadReal};
-}
-template <typename Access>
-ProjectorColumn ProjectorInteger(const char* name, Access) {
-  using C = Columns<core::ProjectorOutcome, Access>;
-  return {name, C::BindInteger, C::ReadInteger};
-}
-template <typename Access>
-ProjectorColumn ProjectorBool(const char* name, Access) {
-  using C = Columns<core::ProjectorOutcome, Access>;
-  return {name, C::BindInteger, C::ReadBool};
+template <typename Record, typename Access>
+TableColumn<Record> OptionalReal(const char* name, Access) {
+  return {name, Codec<Record, Access>::BindOptionalReal, Codec<Record, Access>::ReadOptionalReal};
 }
 
 core::Verdict ParseVerdict(const std::string& text) {
@@ -159,69 +135,71 @@ MeasurementColumn DecisionRuleColumn() {
   [](auto& r) -> auto& { return r.expression; }
 
 const std::vector<MeasurementColumn>& AllMeasurementColumns() {
+  using M = MeasurementRecord;
   static const std::vector<MeasurementColumn> columns = {
-      Text("result_id", RIVET_FIELD(result_id)),
+      Text<M>("result_id", RIVET_FIELD(result_id)),
       RequestIdColumn(),
-      Integer("created_at_us", RIVET_FIELD(created_at_us)),
-      Text("aircraft_program", RIVET_FIELD(context.aircraft_program)),
-      Text("aircraft_serial", RIVET_FIELD(context.aircraft_serial)),
-      Text("part_number", RIVET_FIELD(context.part_number)),
-      Text("rivet_id", RIVET_FIELD(context.rivet_id)),
-      Text("device_id", RIVET_FIELD(context.device_id)),
-      Text("station", RIVET_FIELD(context.station)),
-      Text("operator_id", RIVET_FIELD(context.operator_id)),
-      OptionalReal("part_x_mm", RIVET_FIELD(context.part_x_mm)),
-      OptionalReal("part_y_mm", RIVET_FIELD(context.part_y_mm)),
-      Integer("calibration_version", RIVET_FIELD(calibration_version)),
-      Text("software_version", RIVET_FIELD(software_version)),
-      Text("image_sha256", RIVET_FIELD(image_sha256)),
-      Integer("image_width_px", RIVET_FIELD(image_width_px)),
-      Integer("image_height_px", RIVET_FIELD(image_height_px)),
-      Bool("simulated", RIVET_FIELD(simulated)),
+      Integer<M>("created_at_us", RIVET_FIELD(created_at_us)),
+      Text<M>("aircraft_program", RIVET_FIELD(context.aircraft_program)),
+      Text<M>("aircraft_serial", RIVET_FIELD(context.aircraft_serial)),
+      Text<M>("part_number", RIVET_FIELD(context.part_number)),
+      Text<M>("rivet_id", RIVET_FIELD(context.rivet_id)),
+      Text<M>("device_id", RIVET_FIELD(context.device_id)),
+      Text<M>("station", RIVET_FIELD(context.station)),
+      Text<M>("operator_id", RIVET_FIELD(context.operator_id)),
+      OptionalReal<M>("part_x_mm", RIVET_FIELD(context.part_x_mm)),
+      OptionalReal<M>("part_y_mm", RIVET_FIELD(context.part_y_mm)),
+      Integer<M>("calibration_version", RIVET_FIELD(calibration_version)),
+      Text<M>("software_version", RIVET_FIELD(software_version)),
+      Text<M>("image_sha256", RIVET_FIELD(image_sha256)),
+      Integer<M>("image_width_px", RIVET_FIELD(image_width_px)),
+      Integer<M>("image_height_px", RIVET_FIELD(image_height_px)),
+      Bool<M>("simulated", RIVET_FIELD(simulated)),
       ArchivedImageColumn(),
-      Real("acquisition_ms", RIVET_FIELD(acquisition_ms)),
-      Real("processing_ms", RIVET_FIELD(processing_ms)),
+      Real<M>("acquisition_ms", RIVET_FIELD(acquisition_ms)),
+      Real<M>("processing_ms", RIVET_FIELD(processing_ms)),
       VerdictColumn(),
-      Text("reason", RIVET_FIELD(result.reason)),
+      Text<M>("reason", RIVET_FIELD(result.reason)),
       MethodColumn(),
       DecisionRuleColumn(),
-      Real("tolerance_um", RIVET_FIELD(result.tolerance_um)),
-      Real("mean_height_um", RIVET_FIELD(result.statistics.mean_height_um)),
-      Real("max_abs_height_um", RIVET_FIELD(result.statistics.max_abs_height_um)),
-      Real("out_of_tolerance_pct", RIVET_FIELD(result.statistics.out_of_tolerance_pct)),
-      Integer("rivet_point_count", RIVET_FIELD(result.statistics.rivet_point_count)),
-      Integer("skin_point_count", RIVET_FIELD(result.statistics.skin_point_count)),
-      Real("head_tilt_deg", RIVET_FIELD(result.statistics.head_tilt_deg)),
-      Real("head_tilt_direction_deg", RIVET_FIELD(result.statistics.head_tilt_direction_deg)),
-      Real("mean_uncertainty_um", RIVET_FIELD(result.mean_uncertainty_um)),
-      Real("max_uncertainty_um", RIVET_FIELD(result.max_uncertainty_um)),
-      Bool("head_found", RIVET_FIELD(result.head_found)),
-      Real("head_centre_u_px", RIVET_FIELD(result.head_centre_u_px)),
-      Real("head_centre_v_px", RIVET_FIELD(result.head_centre_v_px)),
-      Real("head_diameter_px", RIVET_FIELD(result.head_diameter_px)),
-      Real("red_blue_difference_um", RIVET_FIELD(result.red_blue_difference_um)),
-      Real("channels_ms", RIVET_FIELD(result.times.channels_ms)),
-      Real("crossings_ms", RIVET_FIELD(result.times.crossings_ms)),
-      Real("grid_ms", RIVET_FIELD(result.times.grid_ms)),
-      Real("heights_ms", RIVET_FIELD(result.times.heights_ms)),
-      Real("total_ms", RIVET_FIELD(result.times.total_ms)),
+      Real<M>("tolerance_um", RIVET_FIELD(result.tolerance_um)),
+      Real<M>("mean_height_um", RIVET_FIELD(result.statistics.mean_height_um)),
+      Real<M>("max_abs_height_um", RIVET_FIELD(result.statistics.max_abs_height_um)),
+      Real<M>("out_of_tolerance_pct", RIVET_FIELD(result.statistics.out_of_tolerance_pct)),
+      Integer<M>("rivet_point_count", RIVET_FIELD(result.statistics.rivet_point_count)),
+      Integer<M>("skin_point_count", RIVET_FIELD(result.statistics.skin_point_count)),
+      Real<M>("head_tilt_deg", RIVET_FIELD(result.statistics.head_tilt_deg)),
+      Real<M>("head_tilt_direction_deg", RIVET_FIELD(result.statistics.head_tilt_direction_deg)),
+      Real<M>("mean_uncertainty_um", RIVET_FIELD(result.mean_uncertainty_um)),
+      Real<M>("max_uncertainty_um", RIVET_FIELD(result.max_uncertainty_um)),
+      Bool<M>("head_found", RIVET_FIELD(result.head_found)),
+      Real<M>("head_centre_u_px", RIVET_FIELD(result.head_centre_u_px)),
+      Real<M>("head_centre_v_px", RIVET_FIELD(result.head_centre_v_px)),
+      Real<M>("head_diameter_px", RIVET_FIELD(result.head_diameter_px)),
+      Real<M>("red_blue_difference_um", RIVET_FIELD(result.red_blue_difference_um)),
+      Real<M>("channels_ms", RIVET_FIELD(result.times.channels_ms)),
+      Real<M>("crossings_ms", RIVET_FIELD(result.times.crossings_ms)),
+      Real<M>("grid_ms", RIVET_FIELD(result.times.grid_ms)),
+      Real<M>("heights_ms", RIVET_FIELD(result.times.heights_ms)),
+      Real<M>("total_ms", RIVET_FIELD(result.times.total_ms)),
   };
   return columns;
 }
 
 const std::vector<ProjectorColumn>& AllProjectorColumns() {
+  using P = core::ProjectorOutcome;
   static const std::vector<ProjectorColumn> columns = {
-      ProjectorText("name", RIVET_FIELD(name)),
-      ProjectorBool("usable", RIVET_FIELD(usable)),
-      ProjectorText("problem", RIVET_FIELD(problem)),
-      ProjectorReal("mean_height_um", RIVET_FIELD(statistics.mean_height_um)),
-      ProjectorReal("max_abs_height_um", RIVET_FIELD(statistics.max_abs_height_um)),
-      ProjectorReal("out_of_tolerance_pct", RIVET_FIELD(statistics.out_of_tolerance_pct)),
-      ProjectorInteger("rivet_point_count", RIVET_FIELD(statistics.rivet_point_count)),
-      ProjectorInteger("skin_point_count", RIVET_FIELD(statistics.skin_point_count)),
-      ProjectorReal("head_tilt_deg", RIVET_FIELD(statistics.head_tilt_deg)),
-      ProjectorReal("head_tilt_direction_deg", RIVET_FIELD(statistics.head_tilt_direction_deg)),
-      ProjectorReal("reference_sigma_um", RIVET_FIELD(reference_sigma_um)),
+      Text<P>("name", RIVET_FIELD(name)),
+      Bool<P>("usable", RIVET_FIELD(usable)),
+      Text<P>("problem", RIVET_FIELD(problem)),
+      Real<P>("mean_height_um", RIVET_FIELD(statistics.mean_height_um)),
+      Real<P>("max_abs_height_um", RIVET_FIELD(statistics.max_abs_height_um)),
+      Real<P>("out_of_tolerance_pct", RIVET_FIELD(statistics.out_of_tolerance_pct)),
+      Integer<P>("rivet_point_count", RIVET_FIELD(statistics.rivet_point_count)),
+      Integer<P>("skin_point_count", RIVET_FIELD(statistics.skin_point_count)),
+      Real<P>("head_tilt_deg", RIVET_FIELD(statistics.head_tilt_deg)),
+      Real<P>("head_tilt_direction_deg", RIVET_FIELD(statistics.head_tilt_direction_deg)),
+      Real<P>("reference_sigma_um", RIVET_FIELD(reference_sigma_um)),
   };
   return columns;
 }

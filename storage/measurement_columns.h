@@ -13,17 +13,14 @@
 
 namespace rivet::storage {
 
-struct MeasurementColumn {
+template <typename Record>
+struct TableColumn {
   const char* name;
-  void (*bind)(Statement& statement, int index, const MeasurementRecord& record);
-  void (*read)(const Statement& statement, int column, MeasurementRecord& record);
+  void (*bind)(Statement& statement, int index, const Record& record);
+  void (*read)(const Statement& statement, int column, Record& record);
 };
-
-struct ProjectorColumn {
-  const char* name;
-  void (*bind)(Statement& statement, int index, const core::ProjectorOutcome& outcome);
-  void (*read)(const Statement& statement, int column, core::ProjectorOutcome& outcome);
-};
+using MeasurementColumn = TableColumn<MeasurementRecord>;
+using ProjectorColumn = TableColumn<core::ProjectorOutcome>;
 
 // The measurements columns but measurement_id; the projector_results columns but the key.
 std::span<const MeasurementColumn> MeasurementColumns();
