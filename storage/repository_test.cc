@@ -3,6 +3,8 @@
 #include "storage/repository.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -411,6 +413,50 @@ TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
   ASSERT_TRUE(count.Step());
   EXPECT_EQ(count.ColumnInt64(0), kRounds);
   EXPECT_EQ(count.ColumnInt64(1), kRounds);
+}
+
+TEST(RepositoryConcurrency, ProcessesRetryingOneRequestStoreItOnce) {
+  const rivet::testing::TempDir dir;
+  const std::string path = (dir.path() / "rivet.db").string();
+  // Closed before forking: a child must never use (or close) a connection of its parent's.
+  OpenSqliteRepository(path)->AddCalibration(MakeCalibration("RH-0001"), true);
+  constexpr int kProcesses = 6;
+  int start[2];
+  ASSERT_EQ(pipe(start), 0);
+  std::vector<pid_t> children;
+  for (int i = 0; i < kProcesses; ++i) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      close(start[1]);
+      char go = 0;
+      [[maybe_unused]] const ssize_t ignored = read(start[0], &go, 1);  // EOF when the parent lets all go
+      int code = 2;                                                     // 0 stored, 1 replayed, 2 failed
+      try {
+        auto rng = rivet::testing::MakeRng(static_cast<std::uint64_t>(i));
+        MeasurementRecord attempt = MakeMeasurement(rng, "res-" + std::to_string(i), "RH-0001", 1, 42, 300);
+        attempt.context.request_id = "req-processes";
+        code = OpenSqliteRepository(path)->AddMeasurement(attempt, nullptr).replayed ? 1 : 0;
+      } catch (...) {  // NOLINT(bugprone-empty-catch): the exit code says it failed
+      }
+      _exit(code);
+    }
+    children.push_back(pid);
+  }
+  close(start[0]);
+  close(start[1]);
+  std::array<int, 3> codes{};
+  for (const pid_t child : children) {
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status));
+    ++codes.at(static_cast<std::size_t>(std::min(WEXITSTATUS(status), 2)));
+  }
+  EXPECT_EQ(codes[0], 1);
+  EXPECT_EQ(codes[1], kProcesses - 1);
+  EXPECT_EQ(codes[2], 0);
+  const auto repository = OpenSqliteRepository(path);
+  EXPECT_EQ(repository->ListMeasurements({}, 10, "", false).records.size(), 1u);
 }
 
 TEST(RepositoryConcurrency, ManyThreadsShareOneRepository) {
