@@ -43,4 +43,5 @@ rivet_add_library(rivet_core_overlay
 target_link_libraries(rivet_core INTERFACE rivet_core_overlay)
 rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS rivet_core_calibration rivet_sim)
 rivet_add_test(core_crossings_test SRCS crossings/crossings_test.cc DEPS rivet_core_crossings rivet_sim_support)
+rivet_add_test(core_grid_test SRCS grid/grid_test.cc DEPS rivet_core_grid rivet_opencv)
 rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline rivet_sim_support TIMEOUT 600)

@@ -154,7 +154,10 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
       if (p.component == grid->skin_component && r > head.radius_px) {
         p.cls = PointClass::kSkin;
         ++grid->skin_count;
-      } else if (p.component != grid->skin_component && head.found && r < head.radius_px) {
+      } else if (head.found && (p.component == grid->head_component ||
+                                (p.component != grid->skin_component && r < head.radius_px))) {
+        // The head component is the head's, also where the circle through the outermost
+        // sectors passes inside one of its crossings; smaller pieces join it inside the circle.
         p.cls = PointClass::kRivet;
         ++grid->rivet_count;
       }

@@ -1,0 +1,183 @@
+// The grid stage on synthetic crossings: a flat-plate lattice with a head region shifted along
+// the azimuth, a dark countersink ring and dark marks, so that every expected link, class and
+// candidate is known exactly, independently of the renderer and the detector.
+#include "core/grid/grid.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <functional>
+
+#include "core/grid/skin_reference.h"
+
+namespace rivet::core {
+namespace {
+
+constexpr int kWidth = 800, kHeight = 600;
+constexpr double kRingRadiusPx = 150.0;
+constexpr double kHeadShiftPx = 10.0;  // along the azimuth
+
+ProjectorCalibration RedLikeProjector() {
+  ProjectorCalibration p;
+  p.name = "red";
+  p.channel = 0;
+  p.phi_deg.value = 0.0;
+  p.theta_deg.value = 45.0;
+  p.lattice_a_px = {27.172, 0.0};
+  p.lattice_b_px = {0.0, 19.214};
+  p.origin_px = {5.0, 4.0};
+  p.threshold = 0.5;
+  return p;
+}
+
+struct SyntheticGrid {
+  cv::Mat1f channel = cv::Mat1f(kHeight, kWidth, 1.0f);
+  std::vector<Crossing> crossings;
+  std::vector<bool> on_head;
+};
+
+double DistanceFromCentre(double u, double v) { return std::hypot(u - 0.5 * kWidth, v - 0.5 * kHeight); }
+
+// `skin_px(u, v)`: the skin's displacement along the azimuth at a node.
+SyntheticGrid MakeGrid(const ProjectorCalibration& p, const std::function<double(double, double)>& skin_px) {
+  SyntheticGrid g;
+  cv::circle(g.channel, cv::Point(kWidth / 2, kHeight / 2), static_cast<int>(kRingRadiusPx), cv::Scalar(0.0),
+             6);
+  const double phase = BayerPhasePx(p.channel);
+  for (int i = -2; i * p.lattice_a_px[0] < kWidth + 60; ++i) {
+    for (int j = -2; j * p.lattice_b_px[1] < kHeight + 60; ++j) {
+      const double u0 = p.origin_px[0] - phase + i * p.lattice_a_px[0];
+      const double v0 = p.origin_px[1] - phase + j * p.lattice_b_px[1];
+      const double r = DistanceFromCentre(u0, v0);
+      if (std::abs(r - kRingRadiusPx) < 10.0) continue;  // hidden by the ring
+      const bool head = r < kRingRadiusPx;
+      const double u = u0 + (head ? kHeadShiftPx : skin_px(u0, v0));
+      if (u < 2 || u > kWidth - 2 || v0 < 2 || v0 > kHeight - 2) continue;
+      g.crossings.push_back({u, v0, 1.0});
+      g.on_head.push_back(head);
+    }
+  }
+  return g;
+}
+
+bool HasCandidateNear(const GridPoint& point, double value_px, double tolerance_px) {
+  for (double c : point.candidates_px)
+    if (std::abs(c - value_px) < tolerance_px) return true;
+  return false;
+}
+
+TEST(Grid, SeparatesHeadFromSkinAndFindsTheRim) {
+  const ProjectorCalibration p = RedLikeProjector();
+  const SyntheticGrid g = MakeGrid(p, [](double, double) { return 0.0; });
+  const ProjectorGrid grid = BuildGrid(g.channel, p, g.crossings, kWidth, kHeight);
+  ASSERT_TRUE(grid.head.found);
+  // The circle is through the head's crossings as seen, i.e. shifted with them.
+  EXPECT_NEAR(grid.head.centre_u_px, 0.5 * kWidth + kHeadShiftPx, 3.0);
+  EXPECT_NEAR(grid.head.centre_v_px, 0.5 * kHeight, 3.0);
+  EXPECT_NEAR(grid.head.radius_px, kRingRadiusPx, grid.min_step_px);
+  int head_points = 0;
+  for (std::size_t i = 0; i < g.crossings.size(); ++i) {
+    const GridPoint& point = grid.points[i];
+    const double r = DistanceFromCentre(point.crossing.u_px, point.crossing.v_px);
+    if (g.on_head[i]) {
+      ++head_points;
+      EXPECT_EQ(point.cls, PointClass::kRivet) << "head crossing at r = " << r;
+      EXPECT_TRUE(HasCandidateNear(point, kHeadShiftPx, 1e-6)) << "r = " << r;
+    } else if (r > kRingRadiusPx + 2 * grid.min_step_px) {
+      EXPECT_EQ(point.cls, PointClass::kSkin) << "skin crossing at r = " << r;
+      EXPECT_TRUE(HasCandidateNear(point, 0.0, 1e-6));
+    }
+  }
+  EXPECT_EQ(grid.rivet_count, head_points);
+  // beta = 0: one candidate per lattice period along the azimuth, out to the reach.
+  const GridPoint& any = grid.points.front();
+  EXPECT_GE(any.candidates_px.size(), 10u);
+  for (std::size_t k = 1; k < any.candidates_px.size(); ++k)
+    EXPECT_NEAR(std::abs(any.candidates_px[k] - any.candidates_px[k - 1]), p.lattice_a_px[0], 1e-6);
+}
+
+TEST(Grid, LinksFollowTheTenPercentBresenhamRule) {
+  const ProjectorCalibration p = RedLikeProjector();
+  SyntheticGrid g = MakeGrid(p, [](double, double) { return 0.0; });
+  // Two skin neighbours along a in the top-left corner: darken 2 px (7 %) of one path and
+  // 5 px (18 %) of another.
+  auto find = [&](double u, double v) {
+    for (std::size_t i = 0; i < g.crossings.size(); ++i)
+      if (std::abs(g.crossings[i].u_px - u) < 1.0 && std::abs(g.crossings[i].v_px - v) < 1.0)
+        return static_cast<int>(i);
+    return -1;
+  };
+  const double phase = BayerPhasePx(p.channel);
+  const double u0 = p.origin_px[0] - phase + 2 * p.lattice_a_px[0],
+               v0 = p.origin_px[1] - phase + 2 * p.lattice_b_px[1];
+  const double v1 = v0 + p.lattice_b_px[1];
+  const int a = find(u0, v0), b = find(u0 + p.lattice_a_px[0], v0);
+  const int c = find(u0, v1), d = find(u0 + p.lattice_a_px[0], v1);
+  ASSERT_TRUE(a >= 0 && b >= 0 && c >= 0 && d >= 0);
+  const int mid_u = static_cast<int>(u0 + phase + 0.5 * p.lattice_a_px[0]);
+  g.channel(cv::Rect(mid_u, static_cast<int>(std::floor(v0 + phase)) - 1, 2, 3)) = 0.0f;
+  g.channel(cv::Rect(mid_u, static_cast<int>(std::floor(v1 + phase)) - 1, 5, 3)) = 0.0f;
+  const ProjectorGrid grid = BuildGrid(g.channel, p, g.crossings, kWidth, kHeight);
+  auto linked = [&](int x, int y) {
+    const auto& n = grid.points[static_cast<std::size_t>(x)].neighbours;
+    return std::find(n.begin(), n.end(), y) != n.end();
+  };
+  EXPECT_TRUE(linked(a, b)) << "7 % dark keeps the link";
+  EXPECT_FALSE(linked(c, d)) << "18 % dark breaks it";
+  EXPECT_TRUE(linked(a, c)) << "the path across is untouched";
+}
+
+TEST(Grid, RejectsBadOptionsWithAMessage) {
+  GridOptions options;
+  options.max_dark_fraction = 1.5;
+  EXPECT_NE(options.Check().find("dark fraction"), std::string::npos);
+  const ProjectorCalibration p = RedLikeProjector();
+  EXPECT_THROW(BuildGrid(cv::Mat1f(10, 10, 1.0f), p, {}, 10, 10, options), std::exception);
+  EXPECT_TRUE(BuildGrid(cv::Mat1f(10, 10, 1.0f), p, {}, 10, 10).points.empty());
+}
+
+// The skin reference on a curved skin with glints: a quadratic follows it under the head, a
+// plane cannot, and robust weights ignore the outliers.
+TEST(SkinReference, QuadraticFollowsCurvedSkinUnderTheHeadDespiteOutliers) {
+  const ProjectorCalibration p = RedLikeProjector();
+  auto skin = [](double u, double v) {
+    const double x = (u - 400.0) / 400.0, y = (v - 300.0) / 300.0;
+    return 0.6 + 0.8 * x - 0.3 * y + 0.9 * x * x + 0.2 * x * y;  // px, a fuselage-like bend
+  };
+  SyntheticGrid g = MakeGrid(p, skin);
+  // Every 23rd skin crossing is a glint, 1.5 px off.
+  for (std::size_t i = 0; i < g.crossings.size(); i += 23)
+    if (!g.on_head[i]) g.crossings[i].u_px += 1.5;
+  ProjectorGrid grid = BuildGrid(g.channel, p, g.crossings, kWidth, kHeight);
+  ProjectorGrid grid_for_plane = grid;
+  SkinReference quadratic, plane;
+  std::string why;
+  ASSERT_TRUE(FitSkinReference(grid, 2, 100, quadratic, why)) << why;
+  ASSERT_TRUE(FitSkinReference(grid_for_plane, 1, 100, plane, why)) << why;
+  double worst_quadratic = 0.0, worst_plane = 0.0;
+  for (double u = 250.0; u <= 550.0; u += 25.0) {
+    for (double v = 150.0; v <= 450.0; v += 25.0) {
+      worst_quadratic = std::max(worst_quadratic, std::abs(quadratic.At(u, v) - skin(u, v)));
+      worst_plane = std::max(worst_plane, std::abs(plane.At(u, v) - skin(u, v)));
+    }
+  }
+  EXPECT_LT(worst_quadratic, 0.01) << "px, under the head";
+  EXPECT_GT(worst_plane, 0.1) << "a plane cannot follow the bend";
+  EXPECT_LT(quadratic.sigma_px, 0.01);
+  EXPECT_LT(quadratic.StdAt(400.0, 300.0), 0.01);
+  EXPECT_GT(quadratic.inliers, 500);
+}
+
+TEST(SkinReference, TooFewSkinPointsSaysWhy) {
+  const ProjectorCalibration p = RedLikeProjector();
+  SyntheticGrid g = MakeGrid(p, [](double, double) { return 0.0; });
+  ProjectorGrid grid = BuildGrid(g.channel, p, g.crossings, kWidth, kHeight);
+  SkinReference reference;
+  std::string why;
+  EXPECT_FALSE(FitSkinReference(grid, 2, 100000, reference, why));
+  EXPECT_NE(why.find("skin"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace rivet::core
