@@ -41,6 +41,12 @@ std::string ServerConfig::Check() const {
   if (log_format != "text" && log_format != "json") {
     return "--log-format '" + log_format + "' must be text or json";
   }
+  if (!(default_tolerance_um > 0.0 && default_tolerance_um <= 10000.0)) {
+    return "--default-tolerance-um " + std::to_string(default_tolerance_um) + " must be in (0, 10000] um";
+  }
+  if (const std::string problem = camera.Check(); !problem.empty()) {
+    return problem;
+  }
   return {};
 }
 
@@ -69,6 +75,21 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
   app.add_option("--log-format", config.log_format, "text or json")
       ->envname("RIVETD_LOG_FORMAT")
       ->capture_default_str();
+  app.add_option("--default-tolerance-um", config.default_tolerance_um,
+                 "tolerance on the head height when a request gives none, um")
+      ->envname("RIVETD_DEFAULT_TOLERANCE_UM")
+      ->capture_default_str();
+  app.add_flag("--archive-images", config.archive_images, "keep measured frames for re-analysis")
+      ->envname("RIVETD_ARCHIVE_IMAGES");
+  app.add_option("--camera", config.camera.kind, "Capture's camera: none, simulated or directory")
+      ->envname("RIVETD_CAMERA")
+      ->capture_default_str();
+  app.add_option("--camera-scene", config.camera.scene,
+                 "simulated camera: a preset name or a scene JSON file")
+      ->envname("RIVETD_CAMERA_SCENE")
+      ->capture_default_str();
+  app.add_option("--spool-dir", config.camera.spool_dir, "directory camera: the folder frames arrive in")
+      ->envname("RIVETD_SPOOL_DIR");
 }
 
 }  // namespace rivet::server

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "server/camera.h"
+
 namespace CLI {
 class App;
 }
@@ -27,6 +29,12 @@ struct ServerConfig {
   // Log level (trace, debug, info, warn, error) and format ("text" or "json" lines).
   std::string log_level = "info";
   std::string log_format = "text";
+  // Tolerance on the absolute head height when a request gives none, um.
+  double default_tolerance_um = 100.0;
+  // Keep every measured frame in the database (content-addressed) so it can be re-analysed.
+  bool archive_images = false;
+  // Where Capture takes frames from.
+  CameraConfig camera;
 
   // Empty when usable, otherwise a message naming the setting and what to fix.
   std::string Check() const;

@@ -21,7 +21,9 @@ void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector project
   m->set_reference_sigma_um(outcome.reference_sigma_um);
 }
 
-rivet::v1::MeasurementResult::Verdict VerdictOf(core::Verdict verdict) {
+}  // namespace
+
+rivet::v1::MeasurementResult::Verdict ToProtoVerdict(core::Verdict verdict) {
   switch (verdict) {
     case core::Verdict::kPass: return rivet::v1::MeasurementResult::PASS;
     case core::Verdict::kFail: return rivet::v1::MeasurementResult::FAIL;
@@ -30,10 +32,8 @@ rivet::v1::MeasurementResult::Verdict VerdictOf(core::Verdict verdict) {
   return rivet::v1::MeasurementResult::VERDICT_UNSPECIFIED;
 }
 
-}  // namespace
-
 void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m) {
-  m->set_verdict(VerdictOf(r.verdict));
+  m->set_verdict(ToProtoVerdict(r.verdict));
   m->set_reason(r.reason);
   m->set_method(core::MethodName(r.method));
   m->set_decision_rule(core::DecisionRuleName(r.decision_rule));

@@ -6,6 +6,8 @@
 
 namespace rivet::server {
 
+rivet::v1::MeasurementResult::Verdict ToProtoVerdict(core::Verdict verdict);
+
 void ToProto(const core::MeasurementResult& result, rivet::v1::MeasurementResult* message);
 
 // The protobuf JSON mapping of a message, on one line or indented.

@@ -10,8 +10,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "server/calibration_service.h"
+#include "server/camera.h"
+#include "server/measurement_service.h"
+#include "server/statistics_service.h"
 #include "server/system_service.h"
-#include "storage/schema.h"
 
 namespace rivet::server {
 namespace {
@@ -41,14 +44,14 @@ std::shared_ptr<grpc::ServerCredentials> MakeCredentials(const ServerConfig& con
   return grpc::SslServerCredentials(options);
 }
 
-void PrepareDatabase(const std::string& path) {
+std::unique_ptr<storage::Repository> OpenDatabase(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) {
     std::filesystem::create_directories(parent);
   }
-  storage::Connection connection(path);
-  const int version = storage::OpenAndMigrate(connection);
-  spdlog::info("database path={} schema_version={}", path, version);
+  auto repository = storage::OpenSqliteRepository(path);
+  spdlog::info("database path={}", path);
+  return repository;
 }
 
 }  // namespace
@@ -57,8 +60,15 @@ RivetServer::RivetServer(const ServerConfig& config) {
   if (const std::string problem = config.Check(); !problem.empty()) {
     throw std::runtime_error(problem);
   }
-  PrepareDatabase(config.database_path);
+  repository_ = OpenDatabase(config.database_path);
+  camera_ = MakeCamera(config.camera);
   system_service_ = std::make_unique<SystemService>(config.database_path);
+  MeasurementServiceOptions measurement_options;
+  measurement_options.default_tolerance_um = config.default_tolerance_um;
+  measurement_options.archive_images = config.archive_images;
+  measurement_service_ = std::make_unique<MeasurementService>(*repository_, *camera_, measurement_options);
+  calibration_service_ = std::make_unique<CalibrationService>(*repository_);
+  statistics_service_ = std::make_unique<StatisticsService>(*repository_);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -75,14 +85,18 @@ RivetServer::RivetServer(const ServerConfig& config) {
     builder.SetResourceQuota(quota);
   }
   builder.RegisterService(system_service_.get());
+  builder.RegisterService(measurement_service_.get());
+  builder.RegisterService(calibration_service_.get());
+  builder.RegisterService(statistics_service_.get());
   server_ = builder.BuildAndStart();
   if (!server_ || port_ == 0) {
     throw std::runtime_error("cannot listen on '" + config.listen_address +
                              "' (address in use or not local); choose another --listen");
   }
   server_->GetHealthCheckService()->SetServingStatus(true);
-  spdlog::info("listening address={} port={} tls={} mtls={}", config.listen_address, port_,
-               !config.tls_cert_path.empty(), !config.tls_client_ca_path.empty());
+  spdlog::info("listening address={} port={} tls={} mtls={} camera={} archive_images={}",
+               config.listen_address, port_, !config.tls_cert_path.empty(),
+               !config.tls_client_ca_path.empty(), config.camera.kind, config.archive_images);
 }
 
 RivetServer::~RivetServer() { Shutdown(0); }

@@ -7,10 +7,15 @@
 #include <grpcpp/grpcpp.h>
 
 #include "server/config.h"
+#include "storage/repository.h"
 
 namespace rivet::server {
 
 class SystemService;
+class MeasurementService;
+class CalibrationService;
+class StatisticsService;
+class Camera;
 
 class RivetServer {
  public:
@@ -29,7 +34,12 @@ class RivetServer {
   void Shutdown(int grace_ms = 5000);
 
  private:
+  std::unique_ptr<storage::Repository> repository_;
+  std::unique_ptr<Camera> camera_;
   std::unique_ptr<SystemService> system_service_;
+  std::unique_ptr<MeasurementService> measurement_service_;
+  std::unique_ptr<CalibrationService> calibration_service_;
+  std::unique_ptr<StatisticsService> statistics_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
 };

@@ -1,0 +1,311 @@
+#include "server/measurement_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "core/image/frame.h"
+#include "core/overlay/overlay.h"
+#include "core/pipeline.h"
+#include "core/util/sha256.h"
+#include "server/record_conversion.h"
+#include "server/status.h"
+#include "server/version.h"
+
+namespace rivet::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::int64_t NowUs() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// A random (version 4) UUID: result ids must be unique across processes sharing a database.
+std::string NewResultId() {
+  thread_local std::mt19937_64 random([] {
+    std::random_device device;
+    return (static_cast<std::uint64_t>(device()) << 32) ^ device();
+  }());
+  std::uint64_t high = random(), low = random();
+  high = (high & 0xffffffffffff0fffULL) | 0x0000000000004000ULL;
+  low = (low & 0x3fffffffffffffffULL) | 0x8000000000000000ULL;
+  char text[37];
+  std::snprintf(text, sizeof(text), "%08x-%04x-%04x-%04x-%012llx", static_cast<unsigned>(high >> 32),
+                static_cast<unsigned>((high >> 16) & 0xffff), static_cast<unsigned>(high & 0xffff),
+                static_cast<unsigned>(low >> 48), static_cast<unsigned long long>(low & 0xffffffffffffULL));
+  return text;
+}
+
+void CheckContext(const storage::MeasurementContext& c) {
+  RequireText(c.aircraft_serial, "context.aircraft_serial");
+  RequireText(c.part_number, "context.part_number");
+  RequireText(c.rivet_id, "context.rivet_id");
+  RequireText(c.device_id, "context.device_id");
+  LimitText(c.aircraft_program, "context.aircraft_program");
+  LimitText(c.station, "context.station");
+  LimitText(c.operator_id, "context.operator_id");
+  LimitText(c.request_id, "context.request_id", 128);
+  for (const auto& [value, name] :
+       {std::pair{c.part_x_mm, "context.part_x_mm"}, {c.part_y_mm, "context.part_y_mm"}}) {
+    if (value && !std::isfinite(*value)) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        std::string(name) + " must be a finite number of mm");
+    }
+  }
+}
+
+core::MeasureOptions CoreOptions(const rivet::v1::MeasureOptions& m, double default_tolerance_um) {
+  core::MeasureOptions options;
+  options.tolerance_um = m.has_tolerance_um() ? m.tolerance_um() : default_tolerance_um;
+  if (!m.method().empty()) options.method = core::ParseMethod(m.method());
+  if (!m.decision_rule().empty()) options.decision_rule = core::ParseDecisionRule(m.decision_rule());
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "options: " + problem);
+  }
+  return options;
+}
+
+// A retry must be of the same measurement; a request id reused for another rivet is a bug in
+// the caller that must not silently return someone else's result.
+void CheckReplay(const storage::MeasurementRecord& stored, const storage::MeasurementContext& context,
+                 const std::string* image_sha256) {
+  const storage::MeasurementContext& s = stored.context;
+  const bool same_rivet = s.aircraft_serial == context.aircraft_serial &&
+                          s.part_number == context.part_number && s.rivet_id == context.rivet_id &&
+                          s.device_id == context.device_id;
+  if (!same_rivet || (image_sha256 != nullptr && *image_sha256 != stored.image_sha256)) {
+    throw StatusError(grpc::StatusCode::ALREADY_EXISTS,
+                      "request_id '" + context.request_id + "' was already used for result " +
+                          stored.result_id + " of another " + (same_rivet ? "frame" : "rivet") +
+                          "; use a new request_id for a new measurement");
+  }
+}
+
+storage::CalibrationRecord ResolveCalibration(storage::Repository& repository, const std::string& device_id,
+                                              const rivet::v1::MeasureOptions& options) {
+  if (options.has_calibration_version()) {
+    return repository.GetCalibration(device_id, options.calibration_version());
+  }
+  std::optional<storage::CalibrationRecord> active = repository.GetActiveCalibration(device_id);
+  if (!active) {
+    throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
+                      "device '" + device_id +
+                          "' has no active calibration; calibrate it first (Calibrate) or "
+                          "activate a version (ActivateCalibration)");
+  }
+  return *std::move(active);
+}
+
+}  // namespace
+
+struct MeasurementService::Frame {
+  std::vector<std::uint8_t> png;
+  bool simulated = false;
+  Clock::time_point acquisition_start;
+};
+
+MeasurementService::MeasurementService(storage::Repository& repository, Camera& camera,
+                                       const MeasurementServiceOptions& options)
+    : repository_(repository), camera_(camera), options_(options) {}
+
+void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
+                                      const rivet::v1::MeasureOptions& request_options, const Frame& frame,
+                                      rivet::v1::MeasureResponse* response) {
+  if (frame.png.empty()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "image is empty; send the frame's PNG bytes");
+  }
+  const core::MeasureOptions options = CoreOptions(request_options, options_.default_tolerance_um);
+  const std::string image_sha256 = core::Sha256Hex(frame.png);
+  const storage::CalibrationRecord calibration =
+      ResolveCalibration(repository_, mc.device_id, request_options);
+
+  core::FrameFormat format;
+  format.colour_width_px = calibration.calibration.width_px;
+  format.colour_height_px = calibration.calibration.height_px;
+  const core::ColourFrame colour = core::DecodeFrame(frame.png, format);
+  const double acquisition_ms = MillisecondsSince(frame.acquisition_start);
+  const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
+  ThrowIfCallEnded(context, "before the result was stored");
+
+  storage::MeasurementRecord record;
+  record.result_id = NewResultId();
+  record.created_at_us = NowUs();
+  record.context = mc;
+  record.calibration_version = calibration.version;
+  record.software_version = kSoftwareVersion;
+  record.image_sha256 = image_sha256;
+  record.image_width_px = colour.red.cols;
+  record.image_height_px = colour.red.rows;
+  record.simulated = frame.simulated;
+  record.image_archived = options_.archive_images;
+  record.acquisition_ms = acquisition_ms;
+  record.processing_ms = result.times.total_ms;
+  record.result = result;
+  const storage::InsertOutcome outcome =
+      repository_.AddMeasurement(record, options_.archive_images ? &frame.png : nullptr);
+
+  ToProto(outcome.record, response->mutable_record());
+  response->set_replayed(outcome.replayed);
+  if (request_options.return_overlay() && !outcome.replayed) {
+    const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, result));
+    response->set_overlay_png(overlay.data(), overlay.size());
+  }
+  spdlog::info(
+      "measured result_id={} part={} serial={} rivet={} device={} calibration_version={} verdict={} "
+      "mean_height_um={:.2f} acquisition_ms={:.1f} processing_ms={:.1f} replayed={}",
+      outcome.record.result_id, mc.part_number, mc.aircraft_serial, mc.rivet_id, mc.device_id,
+      calibration.version, core::VerdictName(outcome.record.result.verdict),
+      outcome.record.result.statistics.mean_height_um, acquisition_ms, result.times.total_ms,
+      outcome.replayed);
+}
+
+grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
+                                         const rivet::v1::MeasureRequest* request,
+                                         rivet::v1::MeasureResponse* response) {
+  return GuardedCall("Measure", [&] {
+    Frame frame;
+    frame.acquisition_start = Clock::now();
+    const storage::MeasurementContext mc = FromProto(request->context());
+    CheckContext(mc);
+    frame.png.assign(request->image().begin(), request->image().end());
+    frame.simulated = request->simulated();
+    if (!mc.request_id.empty()) {
+      if (auto stored = repository_.FindByRequestId(mc.request_id)) {
+        const std::string sha = core::Sha256Hex(frame.png);
+        CheckReplay(*stored, mc, &sha);
+        ToProto(*stored, response->mutable_record());
+        response->set_replayed(true);
+        return;
+      }
+    }
+    MeasureFrame(context, mc, request->options(), frame, response);
+  });
+}
+
+grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
+                                         const rivet::v1::CaptureRequest* request,
+                                         rivet::v1::MeasureResponse* response) {
+  return GuardedCall("Capture", [&] {
+    Frame frame;
+    frame.acquisition_start = Clock::now();
+    const storage::MeasurementContext mc = FromProto(request->context());
+    CheckContext(mc);
+    if (!mc.request_id.empty()) {
+      // A retried capture takes a new frame; the request id alone says it is the same job.
+      if (auto stored = repository_.FindByRequestId(mc.request_id)) {
+        CheckReplay(*stored, mc, nullptr);
+        ToProto(*stored, response->mutable_record());
+        response->set_replayed(true);
+        return;
+      }
+    }
+    CoreOptions(request->options(), options_.default_tolerance_um);  // reject bad options before capturing
+    CapturedFrame captured;
+    try {
+      captured = camera_.Capture(request->simulated_scene());
+    } catch (const CameraUnavailableError& error) {
+      throw StatusError(grpc::StatusCode::UNAVAILABLE, error.what());
+    }
+    spdlog::debug("captured source={} bytes={}", captured.source, captured.png.size());
+    frame.png = std::move(captured.png);
+    frame.simulated = captured.simulated;
+    MeasureFrame(context, mc, request->options(), frame, response);
+  });
+}
+
+grpc::Status MeasurementService::GetMeasurement(grpc::ServerContext* /*context*/,
+                                                const rivet::v1::GetMeasurementRequest* request,
+                                                rivet::v1::MeasurementRecord* response) {
+  return GuardedCall("GetMeasurement", [&] {
+    RequireText(request->result_id(), "result_id");
+    ToProto(repository_.GetMeasurement(request->result_id(), request->include_points()), response);
+  });
+}
+
+grpc::Status MeasurementService::ListMeasurements(grpc::ServerContext* /*context*/,
+                                                  const rivet::v1::ListMeasurementsRequest* request,
+                                                  rivet::v1::ListMeasurementsResponse* response) {
+  return GuardedCall("ListMeasurements", [&] {
+    const int page_size = request->page_size() == 0 ? 100 : request->page_size();
+    if (page_size < 1 || page_size > 1000) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        "page_size " + std::to_string(request->page_size()) + " must be between 1 and 1000");
+    }
+    const storage::MeasurementPage page = repository_.ListMeasurements(
+        FromProto(request->filter()), page_size, request->page_token(), request->include_points());
+    for (const storage::MeasurementRecord& record : page.records) {
+      ToProto(record, response->add_records());
+    }
+    response->set_next_page_token(page.next_page_token);
+  });
+}
+
+grpc::Status MeasurementService::ExportMeasurements(
+    grpc::ServerContext* context, const rivet::v1::ExportMeasurementsRequest* request,
+    grpc::ServerWriter<rivet::v1::MeasurementRecord>* writer) {
+  return GuardedCall("ExportMeasurements", [&] {
+    int written = 0;
+    bool client_gone = false;
+    repository_.ExportMeasurements(FromProto(request->filter()), request->include_points(),
+                                   [&](const storage::MeasurementRecord& record) {
+                                     if (context->IsCancelled()) {
+                                       client_gone = true;
+                                       return false;
+                                     }
+                                     rivet::v1::MeasurementRecord message;
+                                     ToProto(record, &message);
+                                     if (!writer->Write(message)) {
+                                       client_gone = true;
+                                       return false;
+                                     }
+                                     ++written;
+                                     return true;
+                                   });
+    if (client_gone) {
+      throw StatusError(grpc::StatusCode::CANCELLED,
+                        "the client stopped reading after " + std::to_string(written) + " records");
+    }
+  });
+}
+
+grpc::Status MeasurementService::GetOverlay(grpc::ServerContext* /*context*/,
+                                            const rivet::v1::GetOverlayRequest* request,
+                                            rivet::v1::GetOverlayResponse* response) {
+  return GuardedCall("GetOverlay", [&] {
+    RequireText(request->result_id(), "result_id");
+    const storage::MeasurementRecord record = repository_.GetMeasurement(request->result_id(), false);
+    std::optional<std::vector<std::uint8_t>> png;
+    if (record.image_archived) png = repository_.GetArchivedImage(record.image_sha256);
+    if (!png) {
+      throw StatusError(grpc::StatusCode::NOT_FOUND,
+                        "the frame of result " + record.result_id +
+                            " was not archived (start rivetd with --archive-images "
+                            "to keep frames for re-analysis)");
+    }
+    const storage::CalibrationRecord calibration =
+        repository_.GetCalibration(record.context.device_id, record.calibration_version);
+    core::MeasureOptions options;
+    options.method = record.result.method;
+    options.decision_rule = record.result.decision_rule;
+    options.tolerance_um = record.result.tolerance_um;
+    core::FrameFormat format;
+    format.colour_width_px = calibration.calibration.width_px;
+    format.colour_height_px = calibration.calibration.height_px;
+    const core::ColourFrame colour = core::DecodeFrame(*png, format);
+    const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
+    const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, result));
+    response->set_overlay_png(overlay.data(), overlay.size());
+  });
+}
+
+}  // namespace rivet::server

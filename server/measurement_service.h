@@ -1,0 +1,53 @@
+#pragma once
+// rivet.v1.MeasurementService: one frame in (sent or captured), one stored result out.
+//
+// Follow one frame: validate the context and options -> look up an earlier result under the
+// request id -> resolve the calibration (the named version or the device's active one) ->
+// decode -> core::Measure -> store in one transaction (with the frame when archiving) ->
+// answer. Nothing is stored unless the whole path succeeded, and not after the caller's
+// deadline has passed.
+#include <memory>
+
+#include "rivet/v1/measurement_service.grpc.pb.h"
+#include "server/camera.h"
+#include "storage/repository.h"
+
+namespace rivet::server {
+
+struct MeasurementServiceOptions {
+  double default_tolerance_um = 100.0;  // when the request gives none
+  bool archive_images = false;          // keep every frame, content-addressed, for re-analysis
+};
+
+class MeasurementService final : public rivet::v1::MeasurementService::Service {
+ public:
+  MeasurementService(storage::Repository& repository, Camera& camera,
+                     const MeasurementServiceOptions& options);
+
+  grpc::Status Measure(grpc::ServerContext* context, const rivet::v1::MeasureRequest* request,
+                       rivet::v1::MeasureResponse* response) override;
+  grpc::Status Capture(grpc::ServerContext* context, const rivet::v1::CaptureRequest* request,
+                       rivet::v1::MeasureResponse* response) override;
+  grpc::Status GetMeasurement(grpc::ServerContext* context, const rivet::v1::GetMeasurementRequest* request,
+                              rivet::v1::MeasurementRecord* response) override;
+  grpc::Status ListMeasurements(grpc::ServerContext* context,
+                                const rivet::v1::ListMeasurementsRequest* request,
+                                rivet::v1::ListMeasurementsResponse* response) override;
+  grpc::Status ExportMeasurements(grpc::ServerContext* context,
+                                  const rivet::v1::ExportMeasurementsRequest* request,
+                                  grpc::ServerWriter<rivet::v1::MeasurementRecord>* writer) override;
+  grpc::Status GetOverlay(grpc::ServerContext* context, const rivet::v1::GetOverlayRequest* request,
+                          rivet::v1::GetOverlayResponse* response) override;
+
+ private:
+  struct Frame;
+  void MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& measurement_context,
+                    const rivet::v1::MeasureOptions& options, const Frame& frame,
+                    rivet::v1::MeasureResponse* response);
+
+  storage::Repository& repository_;
+  Camera& camera_;
+  MeasurementServiceOptions options_;
+};
+
+}  // namespace rivet::server

@@ -1,0 +1,32 @@
+#pragma once
+// Translation between the stored records (storage/) and the API's messages. With
+// server/conversion.h (core <-> API) it is the only code that knows both sides.
+#include <cstdint>
+
+#include <google/protobuf/timestamp.pb.h>
+
+#include "rivet/v1/calibration.pb.h"
+#include "rivet/v1/measurement_service.pb.h"
+#include "rivet/v1/statistics.pb.h"
+#include "storage/part_statistics.h"
+#include "storage/repository.h"
+
+namespace rivet::server {
+
+google::protobuf::Timestamp ToTimestamp(std::int64_t time_us);
+std::int64_t FromTimestamp(const google::protobuf::Timestamp& timestamp);
+
+storage::MeasurementContext FromProto(const rivet::v1::MeasurementContext& message);
+void ToProto(const storage::MeasurementContext& context, rivet::v1::MeasurementContext* message);
+void ToProto(const storage::MeasurementRecord& record, rivet::v1::MeasurementRecord* message);
+
+// Throws std::invalid_argument for an out-of-range verdict or an inverted time range.
+storage::MeasurementFilter FromProto(const rivet::v1::MeasurementFilter& message);
+
+core::TargetSpec FromProto(const rivet::v1::TargetSpec& message);
+void ToProto(const storage::CalibrationRecord& record, rivet::v1::CalibrationRecord* message);
+
+void ToProto(const storage::PartStatistics& statistics, rivet::v1::PartStatistics* message);
+void ToProto(const storage::PartListing& listing, rivet::v1::PartListing* message);
+
+}  // namespace rivet::server

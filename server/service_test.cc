@@ -1,0 +1,408 @@
+// The services in process: a real RivetServer on a temporary SQLite file, called through an
+// in-process channel with the generated stubs, as a client would over the network.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "core/image/frame.h"
+#include "rivet/v1/calibration.grpc.pb.h"
+#include "rivet/v1/measurement_service.grpc.pb.h"
+#include "rivet/v1/statistics.grpc.pb.h"
+#include "server/server.h"
+#include "tests/sim_support.h"
+#include "tests/test_util.h"
+
+namespace rivet::server {
+namespace {
+
+namespace v1 = rivet::v1;
+
+struct Frames {
+  testing::CalibrationFrames calibration;
+  std::vector<std::uint8_t> nominal_png;   // +40 um, PASS at 100 um
+  std::vector<std::uint8_t> proud150_png;  // +150 um, FAIL at 100 um
+};
+
+const Frames& SharedFrames() {
+  static const Frames frames = [] {
+    Frames f;
+    f.calibration = testing::RenderCalibrationFrames({});
+    f.nominal_png = testing::RenderPresetPng("nominal");
+    f.proud150_png = testing::RenderPresetPng("proud_150");
+    return f;
+  }();
+  return frames;
+}
+
+std::string AsString(const std::vector<std::uint8_t>& bytes) { return {bytes.begin(), bytes.end()}; }
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override { Start(ServerConfig{}); }
+
+  void Start(ServerConfig config) {
+    server_.reset();
+    config.listen_address = "127.0.0.1:0";
+    config.database_path = (dir_.path() / "rivet.db").string();
+    server_ = std::make_unique<RivetServer>(config);
+    auto channel = server_->InProcessChannel();
+    measurements_ = v1::MeasurementService::NewStub(channel);
+    calibrations_ = v1::CalibrationService::NewStub(channel);
+    statistics_ = v1::StatisticsService::NewStub(channel);
+  }
+
+  grpc::Status Calibrate(const std::string& device_id, bool activate, v1::CalibrationRecord* record) {
+    const Frames& frames = SharedFrames();
+    v1::CalibrateRequest request;
+    request.set_device_id(device_id);
+    request.set_pillars_image(AsString(frames.calibration.pillars_png));
+    request.set_flat_image(AsString(frames.calibration.flat_png));
+    const core::TargetSpec& t = frames.calibration.target;
+    request.mutable_target()->set_pillar_pitch_um(t.pillar_pitch_um);
+    request.mutable_target()->set_pillar_height_um(t.pillar_height_um);
+    request.mutable_target()->set_pillar_diameter_um(t.pillar_diameter_um);
+    request.mutable_target()->set_rows(t.rows);
+    request.mutable_target()->set_cols(t.cols);
+    request.set_activate(activate);
+    grpc::ClientContext context;
+    return calibrations_->Calibrate(&context, request, record);
+  }
+
+  static v1::MeasureRequest Request(const std::vector<std::uint8_t>& png, const std::string& rivet_id,
+                                    const std::string& request_id = "") {
+    v1::MeasureRequest request;
+    v1::MeasurementContext* c = request.mutable_context();
+    c->set_aircraft_program("A350");
+    c->set_aircraft_serial("MSN0001");
+    c->set_part_number("P-100");
+    c->set_rivet_id(rivet_id);
+    c->set_device_id("RH-0001");
+    c->set_request_id(request_id);
+    request.set_image(AsString(png));
+    return request;
+  }
+
+  grpc::Status Measure(const v1::MeasureRequest& request, v1::MeasureResponse* response) {
+    grpc::ClientContext context;
+    return measurements_->Measure(&context, request, response);
+  }
+
+  int StoredCount() {
+    grpc::ClientContext context;
+    v1::ListMeasurementsRequest request;
+    request.set_page_size(1000);
+    v1::ListMeasurementsResponse response;
+    EXPECT_TRUE(measurements_->ListMeasurements(&context, request, &response).ok());
+    return response.records_size();
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<RivetServer> server_;
+  std::unique_ptr<v1::MeasurementService::Stub> measurements_;
+  std::unique_ptr<v1::CalibrationService::Stub> calibrations_;
+  std::unique_ptr<v1::StatisticsService::Stub> statistics_;
+};
+
+TEST_F(ServiceTest, MeasureNeedsAnActiveCalibrationAndStoresNothingWithout) {
+  v1::MeasureResponse response;
+  const grpc::Status status = Measure(Request(SharedFrames().nominal_png, "R1"), &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
+  EXPECT_NE(status.error_message().find("RH-0001"), std::string::npos);
+  EXPECT_EQ(StoredCount(), 0);
+}
+
+TEST_F(ServiceTest, CalibrationsAreVersionedWithOneActivePerDevice) {
+  v1::CalibrationRecord first, second;
+  ASSERT_TRUE(Calibrate("RH-0001", false, &first).ok());
+  EXPECT_EQ(first.version(), 1);
+  EXPECT_TRUE(first.active()) << "a device's first version is made active";
+  EXPECT_NEAR(first.pixel_pitch_um().value(), 9.857, 0.01);
+  EXPECT_EQ(first.pillars_sha256().size(), 64u);
+  ASSERT_TRUE(Calibrate("RH-0001", false, &second).ok());
+  EXPECT_EQ(second.version(), 2);
+  EXPECT_FALSE(second.active());
+
+  grpc::ClientContext get_context;
+  v1::GetCalibrationRequest get;
+  get.set_device_id("RH-0001");
+  v1::CalibrationRecord active;
+  ASSERT_TRUE(calibrations_->GetCalibration(&get_context, get, &active).ok());
+  EXPECT_EQ(active.version(), 1);
+
+  grpc::ClientContext activate_context;
+  v1::ActivateCalibrationRequest activate;
+  activate.set_device_id("RH-0001");
+  activate.set_version(2);
+  v1::CalibrationRecord activated;
+  ASSERT_TRUE(calibrations_->ActivateCalibration(&activate_context, activate, &activated).ok());
+  EXPECT_TRUE(activated.active());
+
+  grpc::ClientContext list_context;
+  v1::ListCalibrationsRequest list;
+  list.set_device_id("RH-0001");
+  v1::ListCalibrationsResponse listed;
+  ASSERT_TRUE(calibrations_->ListCalibrations(&list_context, list, &listed).ok());
+  ASSERT_EQ(listed.calibrations_size(), 2);
+  EXPECT_FALSE(listed.calibrations(0).active());
+  EXPECT_TRUE(listed.calibrations(1).active());
+
+  grpc::ClientContext unknown_context;
+  activate.set_version(7);
+  v1::CalibrationRecord unknown;
+  EXPECT_EQ(calibrations_->ActivateCalibration(&unknown_context, activate, &unknown).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceTest, CalibrateRejectsBadFramesWithAMessage) {
+  v1::CalibrateRequest request;
+  request.set_device_id("RH-0002");
+  request.set_pillars_image("not a png");
+  request.set_flat_image("not a png either");
+  request.mutable_target()->set_pillar_pitch_um(3000);
+  request.mutable_target()->set_pillar_height_um(300);
+  request.mutable_target()->set_pillar_diameter_um(400);
+  request.mutable_target()->set_rows(4);
+  request.mutable_target()->set_cols(6);
+  grpc::ClientContext context;
+  v1::CalibrationRecord record;
+  const grpc::Status status = calibrations_->Calibrate(&context, request, &record);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_FALSE(status.error_message().empty());
+  grpc::ClientContext list_context;
+  v1::ListCalibrationsResponse listed;
+  ASSERT_TRUE(calibrations_->ListCalibrations(&list_context, {}, &listed).ok());
+  EXPECT_EQ(listed.calibrations_size(), 0);
+}
+
+TEST_F(ServiceTest, MeasuresStoresAndReadsBack) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  v1::MeasureRequest request = Request(SharedFrames().nominal_png, "R1", "job-1/R1");
+  request.mutable_context()->set_part_x_mm(120.5);
+  request.mutable_options()->set_return_overlay(true);
+  v1::MeasureResponse response;
+  ASSERT_TRUE(Measure(request, &response).ok());
+  const v1::MeasurementRecord& record = response.record();
+  EXPECT_FALSE(response.replayed());
+  EXPECT_EQ(record.result().verdict(), v1::MeasurementResult::PASS) << record.result().reason();
+  EXPECT_NEAR(record.result().mean_height_um(), 40.0, 1.5);
+  EXPECT_EQ(record.calibration_version(), 1);
+  EXPECT_EQ(record.result_id().size(), 36u);
+  EXPECT_EQ(record.image_width_px(), 2048);
+  EXPECT_GT(record.result().points_size(), 100);
+  EXPECT_DOUBLE_EQ(record.context().part_x_mm(), 120.5);
+  EXPECT_FALSE(record.context().has_part_y_mm());
+  const core::ColourFrame overlay = core::DecodeFrame(std::span(
+      reinterpret_cast<const std::uint8_t*>(response.overlay_png().data()), response.overlay_png().size()));
+  EXPECT_EQ(overlay.red.cols, 2048);
+
+  grpc::ClientContext get_context;
+  v1::GetMeasurementRequest get;
+  get.set_result_id(record.result_id());
+  get.set_include_points(true);
+  v1::MeasurementRecord read;
+  ASSERT_TRUE(measurements_->GetMeasurement(&get_context, get, &read).ok());
+  EXPECT_EQ(read.result().verdict(), record.result().verdict());
+  EXPECT_NEAR(read.result().mean_height_um(), record.result().mean_height_um(), 1e-9);
+  ASSERT_EQ(read.result().points_size(), record.result().points_size());
+  EXPECT_NEAR(read.result().points(7).height_um(), record.result().points(7).height_um(), 1e-3);
+  EXPECT_EQ(read.created_at().seconds(), record.created_at().seconds());
+
+  grpc::ClientContext missing_context;
+  get.set_result_id("00000000-0000-4000-8000-000000000000");
+  EXPECT_EQ(measurements_->GetMeasurement(&missing_context, get, &read).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceTest, ARetryWithTheSameRequestIdIsAnsweredFromTheStore) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  v1::MeasureResponse first, retry, concurrent[4];
+  ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, "R1", "job-7/R1"), &first).ok());
+  ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, "R1", "job-7/R1"), &retry).ok());
+  EXPECT_TRUE(retry.replayed());
+  EXPECT_EQ(retry.record().result_id(), first.record().result_id());
+
+  // Concurrent retries of a new job: one stored, every answer the same result.
+  std::vector<std::thread> threads;
+  grpc::Status statuses[4];
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&, i] {
+      statuses[i] = Measure(Request(SharedFrames().nominal_png, "R2", "job-8/R2"), &concurrent[i]);
+    });
+  }
+  for (auto& thread : threads) thread.join();
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(statuses[i].ok()) << statuses[i].error_message();
+    EXPECT_EQ(concurrent[i].record().result_id(), concurrent[0].record().result_id());
+  }
+  EXPECT_EQ(StoredCount(), 2);
+
+  v1::MeasureResponse conflict;
+  const grpc::Status status = Measure(Request(SharedFrames().nominal_png, "R3", "job-7/R1"), &conflict);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_NE(status.error_message().find("new request_id"), std::string::npos);
+  EXPECT_EQ(StoredCount(), 2);
+}
+
+TEST_F(ServiceTest, BadRequestsGetInvalidArgumentStoreNothingAndTheServerStaysUp) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  const std::vector<std::uint8_t>& png = SharedFrames().nominal_png;
+  struct Case {
+    const char* what;
+    v1::MeasureRequest request;
+    const char* message_part;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"empty image", Request({}, "R1"), "image"});
+  cases.push_back(
+      {"not a PNG", Request(std::vector<std::uint8_t>{'G', 'I', 'F', '8', '9', 'a'}, "R1"), "PNG"});
+  std::vector<std::uint8_t> truncated(png.begin(), png.begin() + static_cast<std::ptrdiff_t>(png.size() / 2));
+  cases.push_back({"truncated PNG", Request(truncated, "R1"), ""});
+  cases.push_back({"no part", Request(png, "R1"), "part_number"});
+  cases.back().request.mutable_context()->clear_part_number();
+  cases.push_back({"no rivet", Request(png, ""), "rivet_id"});
+  cases.push_back({"bad method", Request(png, "R1"), "method"});
+  cases.back().request.mutable_options()->set_method("fastest");
+  cases.push_back({"negative tolerance", Request(png, "R1"), "tolerance"});
+  cases.back().request.mutable_options()->set_tolerance_um(-5);
+  cases.push_back({"unknown calibration version", Request(png, "R1"), "version"});
+  cases.back().request.mutable_options()->set_calibration_version(9);
+  const cv::Mat small(100, 120, CV_8UC3, cv::Scalar(90, 90, 90));
+  cases.push_back({"wrong frame size", Request(core::EncodePng(small), "R1"), "2048"});
+  for (const Case& c : cases) {
+    v1::MeasureResponse response;
+    const grpc::Status status = Measure(c.request, &response);
+    const auto expected = std::string(c.what) == "unknown calibration version"
+                              ? grpc::StatusCode::NOT_FOUND
+                              : grpc::StatusCode::INVALID_ARGUMENT;
+    EXPECT_EQ(status.error_code(), expected) << c.what << ": " << status.error_message();
+    EXPECT_NE(status.error_message().find(c.message_part), std::string::npos)
+        << c.what << ": " << status.error_message();
+  }
+  EXPECT_EQ(StoredCount(), 0);
+  v1::MeasureResponse response;
+  EXPECT_TRUE(Measure(Request(png, "R1"), &response).ok()) << "still serving after the bad requests";
+}
+
+TEST_F(ServiceTest, ACallPastItsDeadlineStoresNothing) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(5));
+  v1::MeasureResponse response;
+  const grpc::Status status =
+      measurements_->Measure(&context, Request(SharedFrames().nominal_png, "R1"), &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // let the server finish the call
+  EXPECT_EQ(StoredCount(), 0);
+}
+
+TEST_F(ServiceTest, CaptureFromASpoolFolderAndNoCameraIsUnavailable) {
+  v1::CaptureRequest request;
+  *request.mutable_context() = Request({}, "R1").context();
+  grpc::ClientContext no_camera_context;
+  v1::MeasureResponse response;
+  EXPECT_EQ(measurements_->Capture(&no_camera_context, request, &response).error_code(),
+            grpc::StatusCode::UNAVAILABLE);
+
+  const std::filesystem::path spool = dir_.path() / "spool";
+  std::filesystem::create_directories(spool);
+  ServerConfig config;
+  config.camera.kind = "directory";
+  config.camera.spool_dir = spool.string();
+  Start(config);
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  grpc::ClientContext empty_context;
+  const grpc::Status empty = measurements_->Capture(&empty_context, request, &response);
+  EXPECT_EQ(empty.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_NE(empty.error_message().find("spool"), std::string::npos);
+
+  std::ofstream(spool / "0001.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(SharedFrames().proud150_png.data()),
+             static_cast<std::streamsize>(SharedFrames().proud150_png.size()));
+  grpc::ClientContext capture_context;
+  ASSERT_TRUE(measurements_->Capture(&capture_context, request, &response).ok());
+  EXPECT_EQ(response.record().result().verdict(), v1::MeasurementResult::FAIL);
+  EXPECT_FALSE(std::filesystem::exists(spool / "0001.png"));
+  EXPECT_TRUE(std::filesystem::exists(spool / "taken" / "0001.png"));
+}
+
+TEST_F(ServiceTest, PartStatisticsCountRivetsByTheirLatestMeasurement) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  v1::MeasureResponse response;
+  ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, "R1"), &response).ok());
+  ASSERT_TRUE(Measure(Request(SharedFrames().proud150_png, "R2"), &response).ok());
+  ASSERT_TRUE(Measure(Request(SharedFrames().proud150_png, "R3"), &response).ok());
+  // R3 reworked: measured again, now within tolerance.
+  ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, "R3"), &response).ok());
+
+  grpc::ClientContext context;
+  v1::GetPartStatisticsRequest request;
+  request.set_part_number("P-100");
+  v1::PartStatistics statistics;
+  ASSERT_TRUE(statistics_->GetPartStatistics(&context, request, &statistics).ok());
+  EXPECT_EQ(statistics.rivets_measured(), 3);
+  EXPECT_EQ(statistics.current().pass(), 2);
+  EXPECT_EQ(statistics.current().fail(), 1);
+  EXPECT_EQ(statistics.all_measurements().fail(), 2);
+  EXPECT_DOUBLE_EQ(statistics.tolerance_um(), 100.0);
+  ASSERT_GE(statistics.worst_rivets_size(), 1);
+  EXPECT_EQ(statistics.worst_rivets(0).rivet_id(), "R2");
+
+  grpc::ClientContext unknown_context;
+  request.set_part_number("P-999");
+  EXPECT_EQ(statistics_->GetPartStatistics(&unknown_context, request, &statistics).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  grpc::ClientContext parts_context;
+  v1::ListPartsResponse parts;
+  ASSERT_TRUE(statistics_->ListParts(&parts_context, {}, &parts).ok());
+  ASSERT_EQ(parts.parts_size(), 1);
+  EXPECT_EQ(parts.parts(0).rivet_count(), 3);
+  EXPECT_EQ(parts.parts(0).measurement_count(), 4);
+}
+
+TEST_F(ServiceTest, ArchivedFramesCanBeReanalysed) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  v1::MeasureResponse plain;
+  ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, "R1"), &plain).ok());
+  EXPECT_FALSE(plain.record().image_archived());
+  grpc::ClientContext refused_context;
+  v1::GetOverlayRequest overlay_request;
+  overlay_request.set_result_id(plain.record().result_id());
+  v1::GetOverlayResponse overlay;
+  EXPECT_EQ(measurements_->GetOverlay(&refused_context, overlay_request, &overlay).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+
+  ServerConfig config;
+  config.archive_images = true;
+  Start(config);
+  v1::MeasureResponse archived;
+  ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, "R2"), &archived).ok());
+  EXPECT_TRUE(archived.record().image_archived());
+  grpc::ClientContext context;
+  overlay_request.set_result_id(archived.record().result_id());
+  ASSERT_TRUE(measurements_->GetOverlay(&context, overlay_request, &overlay).ok());
+  const core::ColourFrame image = core::DecodeFrame(std::span(
+      reinterpret_cast<const std::uint8_t*>(overlay.overlay_png().data()), overlay.overlay_png().size()));
+  EXPECT_EQ(image.red.rows, 1500);
+}
+
+TEST_F(ServiceTest, AFrameOverTheSizeLimitIsResourceExhausted) {
+  ServerConfig config;
+  config.max_message_mib = 1;
+  Start(config);
+  v1::MeasureResponse response;
+  const grpc::Status status =
+      Measure(Request(std::vector<std::uint8_t>(2 * 1024 * 1024, 7), "R1"), &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
+}
+
+}  // namespace
+}  // namespace rivet::server

@@ -1,0 +1,23 @@
+#pragma once
+// rivet.v1.StatisticsService: tolerance statistics per aircraft part, computed on each call
+// from the stored measurements (storage/part_statistics.h says how).
+#include "rivet/v1/statistics.grpc.pb.h"
+#include "storage/repository.h"
+
+namespace rivet::server {
+
+class StatisticsService final : public rivet::v1::StatisticsService::Service {
+ public:
+  explicit StatisticsService(storage::Repository& repository) : repository_(repository) {}
+
+  grpc::Status GetPartStatistics(grpc::ServerContext* context,
+                                 const rivet::v1::GetPartStatisticsRequest* request,
+                                 rivet::v1::PartStatistics* response) override;
+  grpc::Status ListParts(grpc::ServerContext* context, const rivet::v1::ListPartsRequest* request,
+                         rivet::v1::ListPartsResponse* response) override;
+
+ private:
+  storage::Repository& repository_;
+};
+
+}  // namespace rivet::server

@@ -1,0 +1,34 @@
+#pragma once
+// One place that turns what the core and storage throw into a gRPC status with a message that
+// says what to fix, and logs it. Every RPC body runs inside GuardedCall, so no exception ever
+// reaches gRPC (which would abort the process) and a failed request stores nothing.
+#include <grpcpp/grpcpp.h>
+
+#include <functional>
+#include <string>
+
+namespace rivet::server {
+
+// An error the service itself raises, with the status code it must carry.
+class StatusError : public std::runtime_error {
+ public:
+  StatusError(grpc::StatusCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  grpc::StatusCode code() const { return code_; }
+
+ private:
+  grpc::StatusCode code_;
+};
+
+// Runs `body`; maps core::InvalidInputError and std::invalid_argument to INVALID_ARGUMENT,
+// storage::NotFoundError to NOT_FOUND, storage::ConflictError to ALREADY_EXISTS, a SQLite busy
+// database to UNAVAILABLE, StatusError to its code, anything else to INTERNAL.
+grpc::Status GuardedCall(const char* rpc, const std::function<void()>& body);
+
+// INVALID_ARGUMENT "<field> is required ..." when `value` is empty; otherwise checks length.
+void RequireText(const std::string& value, const char* field, std::size_t max_length = 256);
+void LimitText(const std::string& value, const char* field, std::size_t max_length = 256);
+
+// DEADLINE_EXCEEDED / CANCELLED when the client has given up, so nothing is stored for it.
+void ThrowIfCallEnded(grpc::ServerContext* context, const char* stage);
+
+}  // namespace rivet::server
