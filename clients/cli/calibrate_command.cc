@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/exit_codes.h"
+#include "clients/cli/server_commands.h"
 #include "core/calibration/calibrate.h"
 #include "core/image/frame.h"
 #include "core/util/error.h"
@@ -20,7 +21,39 @@ struct CalibrateFlags {
   std::string target;
   std::string device_id = "RH-0001";
   std::string output;
+  bool activate = false;
 };
+
+// Server mode: the frames go to rivetd, which calibrates and stores a new version.
+void RunCalibrateOnServer(const CalibrateFlags& flags, const ClientOptions& connection, int& exit_code) {
+  const core::TargetSpec target = core::LoadTargetSpec(flags.target);
+  const std::vector<std::uint8_t> pillars = core::ReadFileBytes(flags.pillars);
+  const std::vector<std::uint8_t> flat = core::ReadFileBytes(flags.flat);
+  rivet::v1::CalibrateRequest request;
+  request.set_device_id(flags.device_id);
+  request.set_pillars_image(pillars.data(), pillars.size());
+  request.set_flat_image(flat.data(), flat.size());
+  request.mutable_target()->set_pillar_pitch_um(target.pillar_pitch_um);
+  request.mutable_target()->set_pillar_height_um(target.pillar_height_um);
+  request.mutable_target()->set_pillar_diameter_um(target.pillar_diameter_um);
+  request.mutable_target()->set_rows(target.rows);
+  request.mutable_target()->set_cols(target.cols);
+  request.set_activate(flags.activate);
+  RivetClient client(connection);
+  rivet::v1::CalibrationRecord record;
+  const grpc::Status status = client.calibrations().Calibrate(client.NewContext().get(), request, &record);
+  if (!status.ok()) {
+    exit_code = ReportStatus(status, "calibrate");
+    return;
+  }
+  std::printf(
+      "stored device %s calibration v%d%s (p %.5f um; red theta %.3f phi %.3f deg; blue theta %.3f phi %.3f "
+      "deg)\n",
+      record.device_id().c_str(), record.version(), record.active() ? ", active" : "",
+      record.pixel_pitch_um().value(), record.red().theta_deg().value(), record.red().phi_deg().value(),
+      record.blue().theta_deg().value(), record.blue().phi_deg().value());
+  exit_code = kExitOk;
+}
 
 void RunCalibrate(const CalibrateFlags& flags, int& exit_code) {
   const core::TargetSpec target = core::LoadTargetSpec(flags.target);
@@ -49,10 +82,12 @@ void RunCalibrate(const CalibrateFlags& flags, int& exit_code) {
 
 }  // namespace
 
-void AddCalibrateCommand(CLI::App& app, int& exit_code) {
+void AddCalibrateCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   auto flags = std::make_shared<CalibrateFlags>();
   CLI::App* command = app.add_subcommand(
-      "calibrate", "calibrate the device offline from a pillar-target frame and a flat-plate frame");
+      "calibrate",
+      "calibrate a device from a pillar-target frame and a flat-plate frame: offline into a file with -o, "
+      "or on the rivetd server (a new stored version) without -o");
   command->add_option("--pillars", flags->pillars, "pillar-target frame (PNG, both projectors on)")
       ->required();
   command->add_option("--flat", flags->flat, "flat-plate frame (PNG, both projectors on)")->required();
@@ -61,8 +96,16 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
                    "target spec JSON: pillarPitchUm, pillarHeightUm, pillarDiameterUm, rows, cols")
       ->required();
   command->add_option("--device-id", flags->device_id, "serial of the measuring head")->capture_default_str();
-  command->add_option("-o,--output", flags->output, "calibration record to write (JSON)")->required();
-  command->callback([flags, &exit_code] { RunCalibrate(*flags, exit_code); });
+  command->add_option("-o,--output", flags->output, "offline: calibration record to write (JSON)");
+  command->add_flag("--activate", flags->activate,
+                    "server: make the new version active (a device's first version always is)");
+  command->callback([flags, &connection, &exit_code] {
+    if (flags->output.empty()) {
+      RunCalibrateOnServer(*flags, connection, exit_code);
+    } else {
+      RunCalibrate(*flags, exit_code);
+    }
+  });
 }
 
 }  // namespace rivet::client

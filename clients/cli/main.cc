@@ -7,6 +7,7 @@
 #include "clients/cli/calibrate_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/measure_command.h"
+#include "clients/cli/records_commands.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
 #include "core/util/error.h"
@@ -22,8 +23,9 @@ int main(int argc, char** argv) {
   int exit_code = rivet::client::kExitOk;
   rivet::client::AddServerCommands(app, connection, exit_code);
   rivet::client::AddSimulateCommand(app, exit_code);
-  rivet::client::AddCalibrateCommand(app, exit_code);
-  rivet::client::AddMeasureCommand(app, exit_code);
+  rivet::client::AddCalibrateCommand(app, connection, exit_code);
+  rivet::client::AddMeasureCommand(app, connection, exit_code);
+  rivet::client::AddRecordsCommands(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -3,9 +3,14 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 
+#include "clients/cli/context_flags.h"
 #include "clients/cli/exit_codes.h"
+#include "clients/cli/progress.h"
+#include "clients/cli/server_commands.h"
 #include "core/calibration/calibration.h"
 #include "core/image/frame.h"
 #include "core/overlay/overlay.h"
@@ -23,8 +28,53 @@ struct MeasureFlags {
   std::string decision_rule = "iso14253";
   std::string overlay;
   bool json = false;
-  std::string image;
+  std::vector<std::string> images;
+  std::string image;  // offline: the one image
+  ContextFlags context;
+  bool tolerance_given = false, method_given = false, rule_given = false;
 };
+
+void WriteFile(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())) || !out.flush()) {
+    throw core::InvalidInputError("cannot write '" + path + "'");
+  }
+}
+
+// Server mode: each file is sent to rivetd, measured there and stored with the context.
+void RunMeasureOnServer(MeasureFlags& flags, const ClientOptions& connection, int& exit_code) {
+  if (flags.images.size() > 1 && !flags.overlay.empty()) {
+    throw core::InvalidInputError("--overlay takes one image; measure the files one by one");
+  }
+  if (flags.tolerance_given) flags.context.tolerance_um = flags.tolerance_um;
+  if (flags.method_given) flags.context.method = flags.method;
+  if (flags.rule_given) flags.context.decision_rule = flags.decision_rule;
+  RivetClient client(connection);
+  ProgressBar progress("measure", static_cast<int>(flags.images.size()),
+                       !flags.json && flags.images.size() > 1);
+  exit_code = kExitOk;
+  for (const std::string& image : flags.images) {
+    rivet::v1::MeasureRequest request;
+    // One request id per file of a batch, so each file is its own idempotent job.
+    *request.mutable_context() = flags.context.Context(
+        flags.images.size() > 1 ? "/" + std::filesystem::path(image).filename().string() : "");
+    *request.mutable_options() = flags.context.Options();
+    request.mutable_options()->set_return_overlay(!flags.overlay.empty());
+    const std::vector<std::uint8_t> bytes = core::ReadFileBytes(image);
+    request.set_image(bytes.data(), bytes.size());
+    rivet::v1::MeasureResponse response;
+    const grpc::Status status = client.measurements().Measure(client.NewContext().get(), request, &response);
+    progress.Step();
+    if (!status.ok()) {
+      exit_code = ReportStatus(status, ("measure " + image).c_str());
+      return;
+    }
+    if (!flags.overlay.empty() && !response.overlay_png().empty())
+      WriteFile(flags.overlay, response.overlay_png());
+    progress.Print(flags.json ? server::ToJson(response, false)
+                              : image + ": " + RecordLine(response.record(), response.replayed()));
+  }
+}
 
 void RunMeasure(const MeasureFlags& flags, int& exit_code) {
   const core::Calibration calibration = core::LoadCalibration(flags.calibration);
@@ -69,21 +119,45 @@ void RunMeasure(const MeasureFlags& flags, int& exit_code) {
 
 }  // namespace
 
-void AddMeasureCommand(CLI::App& app, int& exit_code) {
+void AddMeasureCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   auto flags = std::make_shared<MeasureFlags>();
-  CLI::App* command = app.add_subcommand("measure", "measure one frame offline with a calibration file");
-  command
-      ->add_option("--calibration", flags->calibration, "calibration record (JSON, from rivetctl calibrate)")
-      ->required();
-  command->add_option("--method", flags->method, "paper or default")->capture_default_str();
-  command->add_option("--tolerance-um", flags->tolerance_um, "tolerance on |height| in um")
-      ->capture_default_str();
-  command->add_option("--decision-rule", flags->decision_rule, "iso14253 or simple")->capture_default_str();
+  CLI::App* command = app.add_subcommand(
+      "measure",
+      "measure frames: offline with --calibration FILE (one image, nothing stored), or on the rivetd server "
+      "with the context flags (stored with the device's calibration)");
+  command->add_option("--calibration", flags->calibration,
+                      "offline: calibration record (JSON, from rivetctl calibrate -o)");
+  CLI::Option* method =
+      command->add_option("--method", flags->method, "paper or default")->capture_default_str();
+  CLI::Option* tolerance =
+      command->add_option("--tolerance-um", flags->tolerance_um, "tolerance on |height| in um")
+          ->capture_default_str();
+  CLI::Option* rule = command->add_option("--decision-rule", flags->decision_rule, "iso14253 or simple")
+                          ->capture_default_str();
   command->add_option("--overlay", flags->overlay, "write the Figure-10 picture to this PNG");
   command->add_flag("--json", flags->json,
-                    "print the result as one JSON object (rivet.v1.MeasurementResult)");
-  command->add_option("image", flags->image, "colour PNG (8/16-bit RGB) or raw Bayer PNG")->required();
-  command->callback([flags, &exit_code] { RunMeasure(*flags, exit_code); });
+                    "offline: one JSON object (rivet.v1.MeasurementResult); server: one "
+                    "rivet.v1.MeasureResponse JSON object per line");
+  command
+      ->add_option("images", flags->images,
+                   "colour PNG (8/16-bit RGB) or raw Bayer PNG; several for the server")
+      ->required();
+  AddContextFlags(*command, flags->context);
+  command->callback([flags, method, tolerance, rule, &connection, &exit_code] {
+    if (flags->calibration.empty()) {
+      flags->method_given = method->count() > 0;
+      flags->tolerance_given = tolerance->count() > 0;
+      flags->rule_given = rule->count() > 0;
+      RunMeasureOnServer(*flags, connection, exit_code);
+      return;
+    }
+    if (flags->images.size() != 1) {
+      throw core::InvalidInputError("offline measure takes exactly one image (got " +
+                                    std::to_string(flags->images.size()) + ")");
+    }
+    flags->image = flags->images.front();
+    RunMeasure(*flags, exit_code);
+  });
 }
 
 }  // namespace rivet::client

@@ -19,3 +19,9 @@ rivet_add_test(integration_measure_test
   DEPS rivet_integration_support nlohmann_json::nlohmann_json
   LABELS integration)
 add_dependencies(integration_measure_test rivetctl)
+
+rivet_add_test(integration_service_test
+  SRCS service_process_test.cc
+  DEPS rivet_integration_support rivet_sim_support nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(integration_service_test rivetd rivetctl)

@@ -45,7 +45,8 @@ bool WaitServing(const std::string& address, std::chrono::seconds limit) {
 
 }  // namespace
 
-ServerProcess::ServerProcess(std::vector<std::string> extra_args) {
+ServerProcess::ServerProcess(std::vector<std::string> extra_args, std::string database_path)
+    : database_path_(std::move(database_path)) {
   if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0') {
     address_ = external;
     if (!WaitServing(address_, std::chrono::seconds(30))) {
@@ -54,8 +55,14 @@ ServerProcess::ServerProcess(std::vector<std::string> extra_args) {
     return;
   }
   address_ = "127.0.0.1:" + std::to_string(FreeLoopbackPort());
-  std::vector<std::string> args = {(BinaryDir() / "rivetd").string(),   "--listen",    address_, "--database",
-                                   (dir_.path() / "rivet.db").string(), "--log-level", "warn"};
+  if (database_path_.empty()) database_path_ = (dir_.path() / "rivet.db").string();
+  std::vector<std::string> args = {(BinaryDir() / "rivetd").string(),
+                                   "--listen",
+                                   address_,
+                                   "--database",
+                                   database_path_,
+                                   "--log-level",
+                                   "warn"};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   pid_ = ::fork();
   if (pid_ == 0) {

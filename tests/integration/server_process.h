@@ -11,12 +11,15 @@ namespace rivet::testing {
 
 class ServerProcess {
  public:
-  explicit ServerProcess(std::vector<std::string> extra_args = {});
+  // `database_path`: the SQLite file to serve; empty: a new one in a temporary folder. Several
+  // processes may serve one file (rivetd is stateless).
+  explicit ServerProcess(std::vector<std::string> extra_args = {}, std::string database_path = "");
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   const std::string& address() const { return address_; }
+  const std::string& database_path() const { return database_path_; }
   bool external() const { return pid_ <= 0; }
   // Sends SIGTERM and returns the exit status (-1 for an external server).
   int Stop();
@@ -24,6 +27,7 @@ class ServerProcess {
  private:
   TempDir dir_;
   std::string address_;
+  std::string database_path_;
   int pid_ = -1;
 };
 

@@ -1,0 +1,64 @@
+#include "clients/cli/context_flags.h"
+
+#include <cstdio>
+
+namespace rivet::client {
+
+rivet::v1::MeasurementContext ContextFlags::Context(const std::string& request_id_suffix) const {
+  rivet::v1::MeasurementContext c;
+  c.set_aircraft_program(program);
+  c.set_aircraft_serial(serial);
+  c.set_part_number(part);
+  c.set_rivet_id(rivet);
+  c.set_device_id(device);
+  c.set_station(station);
+  c.set_operator_id(operator_id);
+  if (!request_id.empty()) c.set_request_id(request_id + request_id_suffix);
+  if (x_mm) c.set_part_x_mm(*x_mm);
+  if (y_mm) c.set_part_y_mm(*y_mm);
+  return c;
+}
+
+rivet::v1::MeasureOptions ContextFlags::Options() const {
+  rivet::v1::MeasureOptions o;
+  if (tolerance_um) o.set_tolerance_um(*tolerance_um);
+  o.set_method(method);
+  o.set_decision_rule(decision_rule);
+  if (calibration_version) o.set_calibration_version(*calibration_version);
+  return o;
+}
+
+void AddContextFlags(CLI::App& command, ContextFlags& flags) {
+  const char* group = "Measurement context (server)";
+  command.add_option("--program", flags.program, "aircraft programme, e.g. A350")->group(group);
+  command.add_option("--serial", flags.serial, "aircraft serial number (MSN)")->group(group);
+  command.add_option("--part", flags.part, "part number")->group(group);
+  command.add_option("--rivet", flags.rivet, "rivet id on the part")->group(group);
+  command.add_option("--device", flags.device, "measuring head serial")->capture_default_str()->group(group);
+  command.add_option("--station", flags.station, "work station")->group(group);
+  command.add_option("--operator", flags.operator_id, "operator or robot program")->group(group);
+  command.add_option("--request-id", flags.request_id, "idempotency key: a retry stores nothing twice")
+      ->group(group);
+  command.add_option("--x-mm", flags.x_mm, "rivet position on the part, mm")->group(group);
+  command.add_option("--y-mm", flags.y_mm, "rivet position on the part, mm")->group(group);
+  command
+      .add_option("--calibration-version", flags.calibration_version,
+                  "device calibration version (default: the active one)")
+      ->group(group);
+}
+
+std::string RecordLine(const rivet::v1::MeasurementRecord& record, bool replayed) {
+  const rivet::v1::MeasurementResult& r = record.result();
+  char line[512];
+  std::snprintf(
+      line, sizeof(line), "%s %s %s: %s mean %.2f um (U %.2f) max |h| %.2f um, result %s, calibration v%d%s",
+      record.context().aircraft_serial().c_str(), record.context().part_number().c_str(),
+      record.context().rivet_id().c_str(), rivet::v1::MeasurementResult::Verdict_Name(r.verdict()).c_str(),
+      r.mean_height_um(), r.mean_uncertainty_um(), r.max_abs_height_um(), record.result_id().c_str(),
+      record.calibration_version(), replayed ? " (replayed)" : "");
+  std::string text = line;
+  if (r.verdict() != rivet::v1::MeasurementResult::PASS && !r.reason().empty()) text += " - " + r.reason();
+  return text;
+}
+
+}  // namespace rivet::client

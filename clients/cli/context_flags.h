@@ -1,0 +1,30 @@
+#pragma once
+// The measurement context flags shared by `rivetctl measure` (server mode) and `capture`, and
+// the measurement-options flags, with the API messages they fill.
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+
+#include "rivet/v1/measurement_service.pb.h"
+
+namespace rivet::client {
+
+struct ContextFlags {
+  std::string program, serial, part, rivet, device = "RH-0001", station, operator_id, request_id;
+  std::optional<double> x_mm, y_mm;
+  // Options; the server's defaults when unset.
+  std::optional<double> tolerance_um;
+  std::string method, decision_rule;
+  std::optional<int> calibration_version;
+
+  rivet::v1::MeasurementContext Context(const std::string& request_id_suffix = "") const;
+  rivet::v1::MeasureOptions Options() const;
+};
+
+void AddContextFlags(CLI::App& command, ContextFlags& flags);
+
+// One line for a stored measurement: verdict, heights, ids.
+std::string RecordLine(const rivet::v1::MeasurementRecord& record, bool replayed);
+
+}  // namespace rivet::client
