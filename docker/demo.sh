@@ -13,7 +13,8 @@ mkdir -p "$out/frames"
 step() { printf '\n== %s\n' "$*"; }
 
 step "starting rivetd on $address (database $out/rivet.db, log $out/rivetd.log)"
-"$bin/rivetd" --listen "$address" --database "$out/rivet.db" >"$out/rivetd.log" 2>&1 &
+"$bin/rivetd" --listen "$address" --database "$out/rivet.db" --camera simulated --camera-scene nominal \
+  --archive-images >"$out/rivetd.log" 2>&1 &
 server_pid=$!
 trap 'kill "$server_pid" 2>/dev/null || true' EXIT
 for _ in $(seq 1 100); do
@@ -45,7 +46,40 @@ for preset in $presets; do
   "$bin/rivetctl" measure --calibration "$out/calibration.json" --overlay "$out/overlays/$preset.png" \
     "$out/frames/$preset.png"
 done
-echo "(storing results and per-part statistics come with the service, issue 5)"
+
+step "calibrating the head on the server: a stored, versioned, active calibration"
+"$bin/rivetctl" --address "$address" calibrate --pillars "$out/calibration-set/pillars.png" \
+  --flat "$out/calibration-set/flat.png" --target "$out/calibration-set/target.json" --device-id SIM-0001
+"$bin/rivetctl" --address "$address" calibrations list
+
+step "measuring the same rivets on the server: part D5347001-200 of MSN0421, each result stored"
+index=0
+for preset in $presets; do
+  index=$((index + 1))
+  rivet=$(printf 'R%02d' "$index")
+  "$bin/rivetctl" --address "$address" measure --device SIM-0001 --program A350 --serial MSN0421 \
+    --part D5347001-200 --rivet "$rivet" --x-mm $((index % 4 * 25)) --y-mm $((index / 4 * 25)) \
+    --request-id "demo-order-1/$rivet" "$out/frames/$preset.png"
+done
+
+step "a retry of the same job (same request id) is answered from the database, nothing stored twice"
+"$bin/rivetctl" --address "$address" measure --device SIM-0001 --serial MSN0421 --part D5347001-200 \
+  --rivet R01 --request-id demo-order-1/R01 "$out/frames/nominal.png"
+
+step "capturing one more rivet with the server's (simulated) camera"
+"$bin/rivetctl" --address "$address" capture --device SIM-0001 --serial MSN0421 --part D5347001-200 --rivet R13 \
+  --x-mm 75 --y-mm 75
+
+step "history of the part (newest first)"
+"$bin/rivetctl" --address "$address" history --part D5347001-200 --limit 5
+
+step "tolerance statistics of the part"
+"$bin/rivetctl" --address "$address" stats D5347001-200
+
+if "$bin/rivetctl" report --help >/dev/null 2>&1; then
+  step "the part report a quality engineer opens"
+  "$bin/rivetctl" --address "$address" report D5347001-200 -o "$out/report"
+fi
 
 step "stopping rivetd"
 kill -TERM "$server_pid"
