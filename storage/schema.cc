@@ -104,7 +104,9 @@ CREATE TABLE measurements (
 CREATE INDEX measurements_by_time ON measurements (created_at_us);
 CREATE INDEX measurements_by_part ON measurements (part_number, created_at_us);
 CREATE INDEX measurements_by_rivet ON measurements (aircraft_serial, rivet_id, created_at_us);
-CREATE INDEX measurements_by_calibration ON measurements (device_id, calibration_version, created_at_us);
+-- By device, not (device, version): a device's page then needs no sort, and a device's rows are
+-- mostly of one version anyway.
+CREATE INDEX measurements_by_device ON measurements (device_id, created_at_us);
 
 -- The two projectors' outcomes of each measurement: 0 red, 1 blue.
 CREATE TABLE projector_results (

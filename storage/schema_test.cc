@@ -118,6 +118,13 @@ TEST(Schema, FiltersUseTheirIndexes) {
   EXPECT_NE(all_plan.find("USING INDEX measurements_by_time"), std::string::npos) << all_plan;
   EXPECT_EQ(all_plan.find("TEMP B-TREE"), std::string::npos) << all_plan;
 
+  MeasurementFilter device;
+  device.device_id = "RH-0001";
+  device.calibration_version = 2;
+  const std::string device_plan = QueryPlan(connection, ListMeasurementsSql(FilterShape(device, true)));
+  EXPECT_NE(device_plan.find("USING INDEX measurements_by_device"), std::string::npos) << device_plan;
+  EXPECT_EQ(device_plan.find("TEMP B-TREE"), std::string::npos) << device_plan;
+
   MeasurementFilter rivet;
   rivet.aircraft_serial = "MSN-1";
   rivet.rivet_id = "R-1";
