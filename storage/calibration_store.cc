@@ -71,8 +71,8 @@ CalibrationRecord SqliteRepository::AddCalibration(const core::Calibration& cali
   record.created_at_us = NowUs();
   const std::string json_text = json.dump();
 
+  const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
   SessionPool::Lease session = pool_.Acquire();
-  const std::lock_guard write_lock(write_mutex_);
   Transaction transaction(session->connection);
   {
     Statement& statement = session->insert_device;
@@ -137,8 +137,8 @@ std::vector<CalibrationRecord> SqliteRepository::ListCalibrations(const std::str
 }
 
 CalibrationRecord SqliteRepository::ActivateCalibration(const std::string& device_id, int version) {
+  const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
   SessionPool::Lease session = pool_.Acquire();
-  const std::lock_guard write_lock(write_mutex_);
   Transaction transaction(session->connection);
   std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
   if (!record) throw CalibrationNotFound(*session, device_id, version);

@@ -125,8 +125,8 @@ InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
   const std::vector<std::uint8_t> points_blob = EncodePoints(record.result.points);
   record.result.points = DecodePoints(kPointEncoding, points_blob);  // as stored, to float precision
 
+  const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
   SessionPool::Lease session = pool_.Acquire();
-  const std::lock_guard write_lock(write_mutex_);
   // The request-id lookup and the insert are in one BEGIN IMMEDIATE transaction: no other
   // writer, thread or process, can store the same request id in between.
   Transaction transaction(session->connection);

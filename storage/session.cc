@@ -103,8 +103,16 @@ SessionPool::Lease SessionPool::Acquire() {
 }
 
 void SessionPool::Release(std::unique_ptr<Session> session) {
+  // A connection still inside a transaction (a rollback that failed) would make the next
+  // caller's BEGIN fail: it is closed instead of reused.
+  const bool reusable = sqlite3_get_autocommit(session->connection.handle()) != 0;
+  if (!reusable) session.reset();
   const std::lock_guard lock(mutex_);
-  idle_.push_back(std::move(session));
+  if (reusable) {
+    idle_.push_back(std::move(session));
+  } else {
+    --open_;
+  }
   released_.notify_one();
 }
 

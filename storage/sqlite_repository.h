@@ -44,7 +44,8 @@ class SqliteRepository final : public Repository {
   SessionPool pool_;
   // Serialises this process's writers before SQLite's lock does: a writer waiting here is woken
   // at once, one waiting on SQLite's busy handler polls with sleeps. Other processes still
-  // meet at SQLite's lock (BEGIN IMMEDIATE).
+  // meet at SQLite's lock (BEGIN IMMEDIATE). Taken before a session is leased, so that writers
+  // queueing here leave the pool's sessions to readers.
   std::mutex write_mutex_;
 };
 
