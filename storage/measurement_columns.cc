@@ -131,8 +131,8 @@ MeasurementColumn DecisionRuleColumn() {
           }};
 }
 
-#define RIVET_FIELD(expression) \
-  [](auto& r) -> auto& { return r.expression; }
+// A field's accessor, for a const record when binding and a mutable one when reading.
+#define RIVET_FIELD(path) ([](auto& r) -> auto& { return r.path; })  // NOLINT(bugprone-macro-parentheses)
 
 const std::vector<MeasurementColumn>& AllMeasurementColumns() {
   using M = MeasurementRecord;

@@ -100,12 +100,14 @@ std::vector<Breakdown> BreakDown(const std::vector<MeasurementSummary>& measurem
     if (HasHeight(m)) group.heights.push_back(m.mean_height_um);
   }
   std::vector<std::pair<const Group*, Breakdown>> rows;
+  rows.reserve(groups.size());
   for (auto& [name, group] : groups) {
     rows.push_back({&group, Breakdown{name, group.counts, Summarise(group.heights)}});
   }
   std::sort(rows.begin(), rows.end(),
             [&](const auto& a, const auto& b) { return order(*a.first->first, *b.first->first); });
   std::vector<Breakdown> breakdowns;
+  breakdowns.reserve(rows.size());
   for (auto& row : rows) breakdowns.push_back(std::move(row.second));
   return breakdowns;
 }

@@ -48,7 +48,7 @@ std::vector<storage::MeasurementRecord> MakeRecords(int count, int parts) {
     records.back().context.part_number = "P-" + std::to_string(i % parts);
     records.back().context.rivet_id = "R-" + std::to_string(i / parts % 300);
     records.back().context.request_id = "req-" + std::to_string(i);
-    records.back().created_at_us = 1'765'000'000'000'000 + i * 1000;
+    records.back().created_at_us = 1'765'000'000'000'000 + std::int64_t{i} * 1000;
   }
   return records;
 }

@@ -215,9 +215,11 @@ TEST(RepositoryConcurrency, CalibrationVersionsAreUniqueAcrossRepositories) {
   const std::string path = (dir.path() / "rivet.db").string();
   constexpr int kRepositories = 4, kEach = 5;
   std::vector<std::unique_ptr<Repository>> repositories;
+  repositories.reserve(kRepositories);
   for (int i = 0; i < kRepositories; ++i) repositories.push_back(OpenSqliteRepository(path));
   std::vector<std::vector<int>> versions(kRepositories);
   std::vector<std::thread> threads;
+  threads.reserve(kRepositories);
   for (int i = 0; i < kRepositories; ++i) {
     threads.emplace_back([&, i] {
       for (int k = 0; k < kEach; ++k) {
@@ -374,13 +376,15 @@ TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
   OpenSqliteRepository(path)->AddCalibration(MakeCalibration("RH-0001"), true);
   constexpr int kThreads = 8, kRounds = 5;
   std::vector<std::unique_ptr<Repository>> repositories;
+  repositories.reserve(kThreads);
   for (int i = 0; i < kThreads; ++i) repositories.push_back(OpenSqliteRepository(path));
   for (int round = 0; round < kRounds; ++round) {
     // One frame and rivet, the same request id, but each attempt its own result id and timing,
     // as retries through several rivetd processes would be.
     std::vector<MeasurementRecord> attempts;
     for (int i = 0; i < kThreads; ++i) {
-      auto attempt_rng = rivet::testing::MakeRng(static_cast<std::uint64_t>(round * 100 + i));
+      auto attempt_rng =
+          rivet::testing::MakeRng(static_cast<std::uint64_t>(round) * 100 + static_cast<std::uint64_t>(i));
       attempts.push_back(MakeMeasurement(
           attempt_rng, "res-" + std::to_string(round) + "-" + std::to_string(i), "RH-0001", 1, round, 300));
       attempts.back().context.request_id = "req-" + std::to_string(round);
@@ -388,6 +392,7 @@ TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
     std::vector<InsertOutcome> outcomes(kThreads);
     std::barrier start(kThreads);
     std::vector<std::thread> threads;
+    threads.reserve(kThreads);
     for (int i = 0; i < kThreads; ++i) {
       threads.emplace_back([&, i] {
         const auto index = static_cast<std::size_t>(i);
@@ -469,6 +474,7 @@ TEST(RepositoryConcurrency, ManyThreadsShareOneRepository) {
   constexpr int kThreads = 6, kEach = 20;
   std::atomic<int> read_errors{0};
   std::vector<std::thread> threads;
+  threads.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
       auto rng = rivet::testing::MakeRng(static_cast<std::uint64_t>(t));
@@ -525,6 +531,7 @@ class ListingTest : public RepositoryTest {
     }
     std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
     std::vector<std::string> ids;
+    ids.reserve(keyed.size());
     for (const auto& entry : keyed) ids.push_back(entry.second);
     return ids;
   }
