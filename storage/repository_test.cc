@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <barrier>
+#include <chrono>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
@@ -333,6 +335,23 @@ TEST_F(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
   ASSERT_TRUE(read);
   EXPECT_EQ(*read, frame);
   EXPECT_FALSE(repository_->GetArchivedImage(not_archived.record.image_sha256));
+}
+
+TEST_F(RepositoryTest, CommitsReachTheDatabaseFileWithinAboutASecond) {
+  // The schema was checkpointed when the migrating connection closed; these go to the WAL.
+  repository_->AddMeasurement(Measurement("res-0"), nullptr);
+  const auto file_size = [&] { return std::filesystem::file_size(path_); };
+  const std::uintmax_t before = file_size();
+  for (int i = 1; i <= 20; ++i)
+    repository_->AddMeasurement(Measurement("res-" + std::to_string(i), i, 300), nullptr);
+  // 20 measurements are far below SQLite's own 1,000-page trigger: only the repository's
+  // checkpointer, within a second or so, brings them into the database file.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (file_size() < before + 20 * 4096 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_GE(file_size(), before + 20 * 4096);
+  EXPECT_EQ(repository_->ListMeasurements({}, 100, "", false).records.size(), 21u);
 }
 
 // --- idempotency ---

@@ -75,8 +75,9 @@ Statement& Session::PartStatement(unsigned shape) {
   return *statement;
 }
 
-SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions)
-    : path_(std::move(path)), options_(options), max_sessions_(max_sessions) {}
+SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions,
+                         std::function<void(Session&)> on_open)
+    : path_(std::move(path)), options_(options), max_sessions_(max_sessions), on_open_(std::move(on_open)) {}
 
 SessionPool::Lease::~Lease() { pool_.Release(std::move(session_)); }
 
@@ -93,7 +94,9 @@ SessionPool::Lease SessionPool::Acquire() {
   }
   // Opening a connection and preparing its statements takes a while: not under the lock.
   try {
-    return Lease(*this, std::make_unique<Session>(path_, options_));
+    auto session = std::make_unique<Session>(path_, options_);
+    if (on_open_) on_open_(*session);
+    return Lease(*this, std::move(session));
   } catch (...) {
     const std::lock_guard lock(mutex_);
     --open_;

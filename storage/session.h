@@ -4,6 +4,7 @@
 // ever shared between threads; WAL lets the pool's connections read while one writes.
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -55,7 +56,9 @@ class Session {
 
 class SessionPool {
  public:
-  SessionPool(std::string path, ConnectionOptions options, int max_sessions);
+  // `on_open` is called with each session the pool opens, before its first use.
+  SessionPool(std::string path, ConnectionOptions options, int max_sessions,
+              std::function<void(Session&)> on_open = {});
 
   // Returns its session to the pool when it goes out of scope.
   class Lease {
@@ -81,6 +84,7 @@ class SessionPool {
   const std::string path_;
   const ConnectionOptions options_;
   const int max_sessions_;
+  const std::function<void(Session&)> on_open_;
   std::mutex mutex_;
   std::condition_variable released_;
   std::vector<std::unique_ptr<Session>> idle_;

@@ -36,7 +36,9 @@ std::string RepositoryOptions::Check() const {
 }
 
 SqliteRepository::SqliteRepository(const std::string& path, const RepositoryOptions& options)
-    : pool_(path, ConnectionOptionsOf(Checked(options)), options.max_connections) {
+    : checkpointer_(path, ConnectionOptionsOf(Checked(options))),
+      pool_(path, ConnectionOptionsOf(options), options.max_connections,
+            [this](Session& session) { checkpointer_.Watch(session.connection); }) {
   {
     // Migrate on a connection of its own: the sessions' statements name the newest tables.
     Connection connection(path, ConnectionOptionsOf(options));

@@ -4,6 +4,7 @@
 // measurement_store.cc, statistics rows in sqlite_repository.cc.
 #include <mutex>
 
+#include "storage/checkpointer.h"
 #include "storage/page_token.h"
 #include "storage/repository.h"
 #include "storage/session.h"
@@ -41,6 +42,7 @@ class SqliteRepository final : public Repository {
   Page ReadPage(const MeasurementFilter& filter, int page_size, const std::optional<PageKey>& after,
                 bool with_points);
 
+  Checkpointer checkpointer_;  // before the pool: outlives the sessions whose commits it watches
   SessionPool pool_;
   // Serialises this process's writers before SQLite's lock does: a writer waiting here is woken
   // at once, one waiting on SQLite's busy handler polls with sleeps. Other processes still
