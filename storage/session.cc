@@ -61,7 +61,12 @@ Session::Session(const std::string& path, const ConnectionOptions& options)
                  " (SELECT COUNT(*) FROM (SELECT DISTINCT r.aircraft_serial, r.rivet_id FROM measurements r"
                  "                        WHERE r.part_number = m.part_number)),"
                  " COUNT(*), MAX(m.created_at_us)"
-                 " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number") {}
+                 " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number") {
+  // 16 MiB of page cache, not SQLite's 2 MiB: a part's rows are scattered over the measurements
+  // table (interleaved with every other part's), and the default cache re-reads them from the
+  // OS on each query. 10,000 stored results: PartMeasurements of 1,000 rows 3.3 -> 0.8 ms CPU.
+  connection.Execute("PRAGMA cache_size=-16384");
+}
 
 Statement& Session::ListStatement(unsigned shape) {
   std::unique_ptr<Statement>& statement = list_statements_[shape];
