@@ -338,7 +338,7 @@ TEST_F(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
 }
 
 TEST_F(RepositoryTest, CommitsReachTheDatabaseFileWithinAboutASecond) {
-  // The schema was checkpointed when the migrating connection closed; these go to the WAL.
+  // Commits are appended to the WAL; the database file only grows when they are checkpointed.
   repository_->AddMeasurement(Measurement("res-0"), nullptr);
   const auto file_size = [&] { return std::filesystem::file_size(path_); };
   const std::uintmax_t before = file_size();
