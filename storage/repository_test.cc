@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <barrier>
+#include <chrono>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
@@ -215,9 +217,11 @@ TEST(RepositoryConcurrency, CalibrationVersionsAreUniqueAcrossRepositories) {
   const std::string path = (dir.path() / "rivet.db").string();
   constexpr int kRepositories = 4, kEach = 5;
   std::vector<std::unique_ptr<Repository>> repositories;
+  repositories.reserve(kRepositories);
   for (int i = 0; i < kRepositories; ++i) repositories.push_back(OpenSqliteRepository(path));
   std::vector<std::vector<int>> versions(kRepositories);
   std::vector<std::thread> threads;
+  threads.reserve(kRepositories);
   for (int i = 0; i < kRepositories; ++i) {
     threads.emplace_back([&, i] {
       for (int k = 0; k < kEach; ++k) {
@@ -333,6 +337,23 @@ TEST_F(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
   EXPECT_FALSE(repository_->GetArchivedImage(not_archived.record.image_sha256));
 }
 
+TEST_F(RepositoryTest, CommitsReachTheDatabaseFileWithinAboutASecond) {
+  // Commits are appended to the WAL; the database file only grows when they are checkpointed.
+  repository_->AddMeasurement(Measurement("res-0"), nullptr);
+  const auto file_size = [&] { return std::filesystem::file_size(path_); };
+  const std::uintmax_t before = file_size();
+  for (int i = 1; i <= 20; ++i)
+    repository_->AddMeasurement(Measurement("res-" + std::to_string(i), i, 300), nullptr);
+  // 20 measurements are far below SQLite's own 1,000-page trigger: only the repository's
+  // checkpointer, within a second or so, brings them into the database file.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (file_size() < before + 20 * 4096 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_GE(file_size(), before + 20 * 4096);
+  EXPECT_EQ(repository_->ListMeasurements({}, 100, "", false).records.size(), 21u);
+}
+
 // --- idempotency ---
 
 TEST_F(RepositoryTest, RetryWithTheSameRequestIdIsReplayed) {
@@ -374,13 +395,15 @@ TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
   OpenSqliteRepository(path)->AddCalibration(MakeCalibration("RH-0001"), true);
   constexpr int kThreads = 8, kRounds = 5;
   std::vector<std::unique_ptr<Repository>> repositories;
+  repositories.reserve(kThreads);
   for (int i = 0; i < kThreads; ++i) repositories.push_back(OpenSqliteRepository(path));
   for (int round = 0; round < kRounds; ++round) {
     // One frame and rivet, the same request id, but each attempt its own result id and timing,
     // as retries through several rivetd processes would be.
     std::vector<MeasurementRecord> attempts;
     for (int i = 0; i < kThreads; ++i) {
-      auto attempt_rng = rivet::testing::MakeRng(static_cast<std::uint64_t>(round * 100 + i));
+      auto attempt_rng =
+          rivet::testing::MakeRng(static_cast<std::uint64_t>(round) * 100 + static_cast<std::uint64_t>(i));
       attempts.push_back(MakeMeasurement(
           attempt_rng, "res-" + std::to_string(round) + "-" + std::to_string(i), "RH-0001", 1, round, 300));
       attempts.back().context.request_id = "req-" + std::to_string(round);
@@ -388,6 +411,7 @@ TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
     std::vector<InsertOutcome> outcomes(kThreads);
     std::barrier start(kThreads);
     std::vector<std::thread> threads;
+    threads.reserve(kThreads);
     for (int i = 0; i < kThreads; ++i) {
       threads.emplace_back([&, i] {
         const auto index = static_cast<std::size_t>(i);
@@ -469,6 +493,7 @@ TEST(RepositoryConcurrency, ManyThreadsShareOneRepository) {
   constexpr int kThreads = 6, kEach = 20;
   std::atomic<int> read_errors{0};
   std::vector<std::thread> threads;
+  threads.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
       auto rng = rivet::testing::MakeRng(static_cast<std::uint64_t>(t));
@@ -525,6 +550,7 @@ class ListingTest : public RepositoryTest {
     }
     std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
     std::vector<std::string> ids;
+    ids.reserve(keyed.size());
     for (const auto& entry : keyed) ids.push_back(entry.second);
     return ids;
   }

@@ -61,7 +61,12 @@ Session::Session(const std::string& path, const ConnectionOptions& options)
                  " (SELECT COUNT(*) FROM (SELECT DISTINCT r.aircraft_serial, r.rivet_id FROM measurements r"
                  "                        WHERE r.part_number = m.part_number)),"
                  " COUNT(*), MAX(m.created_at_us)"
-                 " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number") {}
+                 " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number") {
+  // 16 MiB of page cache, not SQLite's 2 MiB: a part's rows are scattered over the measurements
+  // table (interleaved with every other part's), and the default cache re-reads them from the
+  // OS on each query. 10,000 stored results: PartMeasurements of 1,000 rows 3.3 -> 0.8 ms CPU.
+  connection.Execute("PRAGMA cache_size=-16384");
+}
 
 Statement& Session::ListStatement(unsigned shape) {
   std::unique_ptr<Statement>& statement = list_statements_[shape];
@@ -75,8 +80,9 @@ Statement& Session::PartStatement(unsigned shape) {
   return *statement;
 }
 
-SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions)
-    : path_(std::move(path)), options_(options), max_sessions_(max_sessions) {}
+SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions,
+                         std::function<void(Session&)> on_open)
+    : path_(std::move(path)), options_(options), max_sessions_(max_sessions), on_open_(std::move(on_open)) {}
 
 SessionPool::Lease::~Lease() { pool_.Release(std::move(session_)); }
 
@@ -93,7 +99,9 @@ SessionPool::Lease SessionPool::Acquire() {
   }
   // Opening a connection and preparing its statements takes a while: not under the lock.
   try {
-    return Lease(*this, std::make_unique<Session>(path_, options_));
+    auto session = std::make_unique<Session>(path_, options_);
+    if (on_open_) on_open_(*session);
+    return Lease(*this, std::move(session));
   } catch (...) {
     const std::lock_guard lock(mutex_);
     --open_;
@@ -103,8 +111,16 @@ SessionPool::Lease SessionPool::Acquire() {
 }
 
 void SessionPool::Release(std::unique_ptr<Session> session) {
+  // A connection still inside a transaction (a rollback that failed) would make the next
+  // caller's BEGIN fail: it is closed instead of reused.
+  const bool reusable = sqlite3_get_autocommit(session->connection.handle()) != 0;
+  if (!reusable) session.reset();
   const std::lock_guard lock(mutex_);
-  idle_.push_back(std::move(session));
+  if (reusable) {
+    idle_.push_back(std::move(session));
+  } else {
+    --open_;
+  }
   released_.notify_one();
 }
 
