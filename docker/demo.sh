@@ -76,7 +76,7 @@ step "history of the part (newest first)"
 step "tolerance statistics of the part"
 "$bin/rivetctl" --address "$address" stats D5347001-200
 
-if "$bin/rivetctl" report --help >/dev/null 2>&1; then
+if "$bin/rivetctl" --help | grep -q '^  report '; then
   step "the part report a quality engineer opens"
   "$bin/rivetctl" --address "$address" report D5347001-200 -o "$out/report"
 fi

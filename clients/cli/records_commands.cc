@@ -226,6 +226,7 @@ void RunHistory(const HistoryFlags& flags, const ClientOptions& connection, int&
   }
   if (format == TableFormat::kTable) {
     std::printf("%s", table.Text().c_str());
+    std::fflush(stdout);
     std::fprintf(stderr, "%d measurement(s)\n", count);
   }
   exit_code = kExitOk;
