@@ -22,3 +22,18 @@ target_include_directories(rivet_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rivet_opencv INTERFACE ${OpenCV_LIBS})
 
 find_program(RIVET_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+
+# The Python MES example (clients/python) runs on Debian's interpreter, the one python3-grpcio and
+# python3-protobuf install for: /usr/bin/python3 first, so that a pyenv or venv python3 earlier on
+# PATH (without those packages) is not picked. Its stubs are generated with the C++ build's protoc
+# (3.21, as python3-protobuf 4.21) and grpc_python_plugin (1.51, as python3-grpcio): Debian's
+# python3-grpc-tools bundles protoc 3.5, which refuses proto3 `optional` fields.
+find_program(RIVET_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(RIVET_PYTHON3 python3 REQUIRED)
+execute_process(COMMAND ${RIVET_PYTHON3} -c "import grpc, google.protobuf"
+  RESULT_VARIABLE rivet_python_imports OUTPUT_QUIET ERROR_VARIABLE rivet_python_error)
+if(NOT rivet_python_imports EQUAL 0)
+  message(FATAL_ERROR "${RIVET_PYTHON3} cannot import grpc and google.protobuf (${rivet_python_error}); "
+    "run docker/install-deps.sh, which installs python3-grpcio and python3-protobuf")
+endif()
+find_program(RIVET_GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
