@@ -25,3 +25,14 @@ rivet_add_test(integration_service_test
   DEPS rivet_integration_support rivet_sim_support nlohmann_json::nlohmann_json
   LABELS integration)
 add_dependencies(integration_service_test rivetd rivetctl)
+
+# The MES example (build/<preset>/python/rivet_mes.py) against a live rivetd, or the server at
+# RIVET_TEST_ADDRESS. Python on the stubs the build generates; RIVET_BIN_DIR and
+# RIVET_PYTHON_DIR, when set, override where it finds the binaries and the client.
+add_test(NAME integration_mes_client
+  COMMAND ${RIVET_PYTHON3} -m unittest --verbose mes_client_test
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(integration_mes_client PROPERTIES
+  LABELS integration
+  TIMEOUT 180
+  ENVIRONMENT "RIVET_DEFAULT_BIN_DIR=${PROJECT_BINARY_DIR}/bin;RIVET_DEFAULT_PYTHON_DIR=${RIVET_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")

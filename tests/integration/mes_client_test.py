@@ -1,0 +1,288 @@
+"""The MES example (build/<preset>/python/rivet_mes.py) against a live rivetd.
+
+By default the built rivetd is started on a free loopback port with a temporary database and a
+simulated camera showing the nominal scene, and stopped at the end; when RIVET_TEST_ADDRESS is
+set (the compose `integration` service), that server is used instead, and it must run a
+simulated camera whose configured scene is `nominal` (docker/compose.yaml does). Device, part
+and order ids are unique per run, so a shared server's earlier results do not matter.
+
+The device is calibrated through the Calibrate RPC from frames `rivetctl simulate
+--calibration-set` renders; measure mode sends frames `rivetctl simulate --scene` renders.
+Three rivets per order: nominal (+40 um) and flush (0 um) PASS, proud_150 (+150 um) FAILs at
+the 100 um tolerance, so an order exits 1. Each order is run twice: the second run must replay
+every rivet (same result ids) and the server must hold each rivet once.
+"""
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+import uuid
+
+BIN_DIR = os.environ.get("RIVET_BIN_DIR") or os.environ["RIVET_DEFAULT_BIN_DIR"]
+PYTHON_DIR = os.environ.get("RIVET_PYTHON_DIR") or os.environ["RIVET_DEFAULT_PYTHON_DIR"]
+sys.path.insert(0, PYTHON_DIR)
+
+import grpc  # noqa: E402
+
+from rivet.v1 import (  # noqa: E402
+    calibration_pb2,
+    calibration_pb2_grpc,
+    measurement_pb2,
+    measurement_service_pb2,
+    measurement_service_pb2_grpc,
+    system_pb2,
+    system_pb2_grpc,
+)
+
+RIVET_MES = os.path.join(PYTHON_DIR, "rivet_mes.py")
+RIVETCTL = os.path.join(BIN_DIR, "rivetctl")
+SCENES = {"R1": "nominal", "R2": "proud_150", "R3": "flush"}
+EXPECTED = {"R1": "PASS", "R2": "FAIL", "R3": "PASS"}
+Verdict = measurement_pb2.MeasurementResult.Verdict
+
+
+def free_loopback_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def run(argv, timeout=120):
+    started = time.monotonic()
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    done.seconds = time.monotonic() - started
+    # For assertion messages: what the program said.
+    done.report = f"exit {done.returncode} in {done.seconds:.1f} s\nstdout:\n{done.stdout}\nstderr:\n{done.stderr}"
+    return done
+
+
+def wait_serving(address, limit_s=30.0, process=None):
+    """True once GetServerInfo answers; False after limit_s or once `process` has exited. A
+    fresh channel per try: one that saw "connection refused" waits out its reconnect backoff."""
+    end = time.monotonic() + limit_s
+    while time.monotonic() < end and (process is None or process.poll() is None):
+        with grpc.insecure_channel(address) as channel:
+            try:
+                system_pb2_grpc.SystemServiceStub(channel).GetServerInfo(system_pb2.GetServerInfoRequest(), timeout=1)
+                return True
+            except grpc.RpcError:
+                pass
+        time.sleep(0.05)
+    return False
+
+
+class Server:
+    def __init__(self, tmp):
+        self.process = None
+        self.log_path = os.path.join(tmp, "rivetd.log")
+        external = os.environ.get("RIVET_TEST_ADDRESS", "")
+        if external:
+            self.address = external
+            if not wait_serving(external):
+                raise RuntimeError(f"RIVET_TEST_ADDRESS={external} is not serving")
+            return
+        self.address = f"127.0.0.1:{free_loopback_port()}"
+        argv = [os.path.join(BIN_DIR, "rivetd"), "--listen", self.address, "--database",
+                os.path.join(tmp, "rivet.db"), "--log-level", "warn", "--camera", "simulated",
+                "--camera-scene", "nominal"]
+        with open(self.log_path, "w") as log:
+            self.process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
+        if not wait_serving(self.address, process=self.process):
+            self.stop()
+            raise RuntimeError(f"{argv[0]} did not start serving on {self.address}:\n{self.log()}")
+
+    def log(self):
+        try:
+            with open(self.log_path) as f:
+                return f.read()[-4000:]
+        except OSError:
+            return "(no log)"
+
+    def stop(self):
+        if self.process is None:
+            return None
+        self.process.send_signal(signal.SIGTERM)
+        try:
+            code = self.process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            code = self.process.wait()
+        self.process = None
+        return code
+
+
+class MesClientTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="rivet-mes-it-")
+        cls.run_id = uuid.uuid4().hex[:8]
+        cls.device = f"MES-IT-{cls.run_id}"
+        cls.server = Server(cls.tmp)
+        cls.channel = grpc.insecure_channel(cls.server.address, options=[
+            ("grpc.max_send_message_length", 64 << 20), ("grpc.max_receive_message_length", 64 << 20)])
+        cls.measurements = measurement_service_pb2_grpc.MeasurementServiceStub(cls.channel)
+        cls.calibrate()
+        cls.frames = {}
+        for rivet, scene in SCENES.items():
+            path = os.path.join(cls.tmp, f"{scene}.png")
+            done = run([RIVETCTL, "simulate", "--scene", f"preset:{scene}", "-o", path])
+            assert done.returncode == 0, done.stdout + done.stderr
+            cls.frames[rivet] = path
+
+    @classmethod
+    def calibrate(cls):
+        cal_dir = os.path.join(cls.tmp, "calibration-set")
+        done = run([RIVETCTL, "simulate", "--calibration-set", "preset:default", "-o", cal_dir])
+        assert done.returncode == 0, done.stdout + done.stderr
+        with open(os.path.join(cal_dir, "target.json")) as f:
+            target = json.load(f)
+        with open(os.path.join(cal_dir, "pillars.png"), "rb") as f:
+            pillars = f.read()
+        with open(os.path.join(cal_dir, "flat.png"), "rb") as f:
+            flat = f.read()
+        request = calibration_pb2.CalibrateRequest(
+            device_id=cls.device, pillars_image=pillars, flat_image=flat, activate=True,
+            target=calibration_pb2.TargetSpec(
+                pillar_pitch_um=target["pillarPitchUm"], pillar_height_um=target["pillarHeightUm"],
+                pillar_diameter_um=target["pillarDiameterUm"], rows=target["rows"], cols=target["cols"]))
+        record = calibration_pb2_grpc.CalibrationServiceStub(cls.channel).Calibrate(request, timeout=120)
+        assert record.device_id == cls.device and record.active, record
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.channel.close()
+        code = cls.server.stop()
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+        if code not in (None, 0):
+            raise AssertionError(f"rivetd exited with {code} on SIGTERM")
+
+    # -- helpers
+
+    def write_order(self, name, header, rows):
+        path = os.path.join(self.tmp, name)
+        with open(path, "w") as f:
+            f.write(header + "\n" + "".join(row + "\n" for row in rows))
+        return path
+
+    def rivet_mes(self, order, order_id, *extra):
+        done = run([sys.executable, RIVET_MES, order, "--order-id", order_id, "--device", self.device,
+                    "--address", self.server.address, "--station", "IT", "--operator", "mes_client_test",
+                    *extra])
+        # On failure the assertion messages show what the server logged, too.
+        if self.server.process is not None:
+            done.report += f"\nrivetd log:\n{self.server.log()}"
+        return done
+
+    def table(self, done):
+        """{rivet: fields} of the table's rivet lines (header skipped)."""
+        lines = done.stdout.splitlines()
+        self.assertTrue(lines and lines[0].startswith("SERIAL"), done.report)
+        rows = {}
+        for line in lines[1:]:
+            fields = line.split()
+            rows[fields[2]] = fields
+        return rows
+
+    def stored(self, part):
+        response = self.measurements.ListMeasurements(measurement_service_pb2.ListMeasurementsRequest(
+            filter=measurement_service_pb2.MeasurementFilter(part_number=part), page_size=1000), timeout=30)
+        self.assertEqual(response.next_page_token, "")
+        return list(response.records)
+
+    def check_first_run(self, done, serial, part, order_id):
+        self.assertEqual(done.returncode, 1, done.report)  # proud_150 FAILs
+        rows = self.table(done)
+        self.assertEqual(sorted(rows), sorted(SCENES), done.report)
+        ids = {}
+        for rivet, fields in rows.items():
+            # serial part rivet verdict mean max U result_id [reason...]
+            self.assertEqual(fields[:4], [serial, part, rivet, EXPECTED[rivet]], done.report)
+            self.assertNotIn("(replayed)", fields, done.report)
+            ids[rivet] = fields[7]
+        self.assertAlmostEqual(float(rows["R1"][4]), 40.0, delta=10.0, msg=done.report)
+        self.assertAlmostEqual(float(rows["R2"][4]), 150.0, delta=10.0, msg=done.report)
+        self.assertGreater(float(rows["R2"][5]), 100.0, done.report)
+        self.assertIn("1 FAIL", done.stderr)
+        records = self.stored(part)
+        self.assertEqual(sorted(r.result_id for r in records), sorted(ids.values()))
+        for record in records:
+            c = record.context
+            self.assertEqual(c.request_id, f"{order_id}/{serial}/{part}/{c.rivet_id}")
+            self.assertEqual((c.device_id, c.station, c.operator_id), (self.device, "IT", "mes_client_test"))
+            self.assertEqual(Verdict.Name(record.result.verdict), EXPECTED[c.rivet_id])
+        return ids
+
+    def check_replay(self, done, ids, part):
+        self.assertEqual(done.returncode, 1, done.report)
+        docs = [json.loads(line) for line in done.stdout.splitlines()]
+        self.assertEqual(len(docs), 3, done.report)
+        for doc in docs:
+            self.assertTrue(doc["replayed"], done.report)
+            self.assertEqual(doc["result_id"], ids[doc["rivet"]], done.report)
+            self.assertEqual(doc["verdict"], EXPECTED[doc["rivet"]], done.report)
+        self.assertIn("3 replayed", done.stderr)
+        # Nothing stored twice.
+        self.assertEqual(len(self.stored(part)), 3)
+
+    # -- the tests
+
+    def test_capture_order_then_replay(self):
+        serial, part, order_id = "MSN0001", f"CAP-{self.run_id}", f"WO-CAP-{self.run_id}"
+        order = self.write_order("capture.csv", "serial,part,rivet,x_mm,y_mm,scene",
+                                 [f"{serial},{part},{r},{10 * i}.0,5.0,{s}" for i, (r, s) in enumerate(SCENES.items())])
+        first = self.rivet_mes(order, order_id, "--mode", "capture", "--tolerance-um", "100")
+        ids = self.check_first_run(first, serial, part, order_id)
+        positions = {r.context.rivet_id: (r.context.part_x_mm, r.context.part_y_mm) for r in self.stored(part)}
+        self.assertEqual(positions, {"R1": (0.0, 5.0), "R2": (10.0, 5.0), "R3": (20.0, 5.0)})
+
+        again = self.rivet_mes(order, order_id, "--mode", "capture", "--tolerance-um", "100", "--json")
+        self.check_replay(again, ids, part)
+
+    def test_measure_order_then_replay(self):
+        serial, part, order_id = "MSN0002", f"MEA-{self.run_id}", f"WO-MEA-{self.run_id}"
+        order = self.write_order("measure.csv", "serial,part,rivet,image",
+                                 [f"{serial},{part},{r},{self.frames[r]}" for r in SCENES])
+        first = self.rivet_mes(order, order_id, "--mode", "measure", "--simulated", "--tolerance-um", "100")
+        ids = self.check_first_run(first, serial, part, order_id)
+        self.assertTrue(all(r.simulated for r in self.stored(part)))
+
+        again = self.rivet_mes(order, order_id, "--mode", "measure", "--simulated", "--tolerance-um", "100",
+                               "--json")
+        self.check_replay(again, ids, part)
+
+    def test_passing_order_exits_zero_on_the_cameras_scene(self):
+        # No scene column: the camera's configured scene, nominal.
+        part = f"OK-{self.run_id}"
+        order = self.write_order("ok.csv", "serial,part,rivet", [f"MSN0003,{part},R1"])
+        done = self.rivet_mes(order, f"WO-OK-{self.run_id}", "--tolerance-um", "100")
+        self.assertEqual(done.returncode, 0, done.report)
+        self.assertEqual(self.table(done)["R1"][3], "PASS", done.report)
+
+    def test_device_without_calibration_exits_four(self):
+        order = self.write_order("nocal.csv", "serial,part,rivet", [f"MSN0004,NOCAL-{self.run_id},R1"])
+        done = run([sys.executable, RIVET_MES, order, "--order-id", f"WO-NOCAL-{self.run_id}",
+                    "--device", f"NO-SUCH-{self.run_id}", "--address", self.server.address])
+        self.assertEqual(done.returncode, 4, done.report)
+        self.assertIn("FAILED_PRECONDITION", done.stdout)
+
+    def test_unreachable_server_exits_three_and_sends_nothing_after(self):
+        order = self.write_order("down.csv", "serial,part,rivet", ["S,P,R1", "S,P,R2"])
+        done = run([sys.executable, RIVET_MES, order, "--order-id", "WO-DOWN", "--device", self.device,
+                    "--address", f"127.0.0.1:{free_loopback_port()}", "--attempts", "3", "--backoff-s", "0.05"])
+        self.assertEqual(done.returncode, 3, done.report)
+        rows = self.table(done)
+        self.assertIn("UNAVAILABLE", rows["R1"])
+        self.assertEqual(rows["R2"][3:5], ["NOT", "SENT"])
+        self.assertEqual(done.stderr.count("retry "), 2)
+        self.assertLess(done.seconds, 10.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
