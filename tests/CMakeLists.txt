@@ -13,3 +13,19 @@ endif()
 if(RIVET_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The containers, proven on the host (no Docker engine runs here): the runtime image's package
+# list against the built binaries, and the Dockerfile and compose.yaml against each other.
+if(RIVET_BUILD_TESTS)
+  add_test(NAME docker_runtime_packages
+    COMMAND ${RIVET_PYTHON3} -m unittest --verbose runtime_packages_test
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/docker)
+  set_tests_properties(docker_runtime_packages PROPERTIES
+    LABELS unit TIMEOUT 120
+    ENVIRONMENT "RIVET_DEFAULT_BIN_DIR=${PROJECT_BINARY_DIR}/bin;PYTHONDONTWRITEBYTECODE=1")
+  add_test(NAME docker_container_config
+    COMMAND ${RIVET_PYTHON3} -m unittest --verbose container_config_test
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/docker)
+  set_tests_properties(docker_container_config PROPERTIES
+    LABELS unit TIMEOUT 60 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
