@@ -16,7 +16,7 @@ Exit codes, as rivetctl's (clients/cli/exit_codes.h):
   3  the server could not be reached, or kept timing out, after the retries: the rivets not
      yet sent are listed as NOT SENT; re-run the same order with the same --order-id
   4  the server refused or failed a call (e.g. FAILED_PRECONDITION: no calibration)
-When several apply, the first of 3, 4, 2, 1 in that order is the exit code.
+When several apply, the first of 3, 4, 2, 1 in that order is the exit code. Ctrl-C: 130.
 
 The generated stubs (rivet/v1/*_pb2*.py) are built by CMake into build/<preset>/python/, next
 to a copy of this file: run build/release/python/rivet_mes.py, or put that folder on PYTHONPATH.
@@ -27,7 +27,7 @@ import json
 import os
 import random
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import List, Optional, TextIO
 
 try:
@@ -50,6 +50,7 @@ EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_UNAVAILABLE = 3
 EXIT_SERVER_ERROR = 4
+EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
 # Which exit code wins when rivets end differently: the one that most needs someone to act.
 EXIT_PRECEDENCE = (EXIT_UNAVAILABLE, EXIT_SERVER_ERROR, EXIT_BAD_INPUT, EXIT_FAILED)
 
@@ -418,7 +419,13 @@ def main(argv: Optional[List[str]] = None, out: TextIO = sys.stdout, log: TextIO
         return EXIT_BAD_INPUT
     with channel:
         stub = measurement_service_pb2_grpc.MeasurementServiceStub(channel)
-        return run_order(stub, rivets, args, out, log)
+        try:
+            return run_order(stub, rivets, args, out, log)
+        except KeyboardInterrupt:
+            # What was stored stays stored; the keys make a re-run pick up where this one stopped.
+            log.write(f"rivet_mes: interrupted; re-run with --order-id {args.order_id} to finish the order "
+                      "(rivets already stored are replayed, not stored twice)\n")
+            return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":
