@@ -312,7 +312,7 @@ def format_line(outcome: RivetOutcome, ids: str) -> str:
         else:
             tries = f" after {outcome.attempts} attempts" if outcome.attempts > 1 else ""
             code = outcome.error_code.name if outcome.error_code else "ERROR"
-            note = f"{code}{tries}: {outcome.error_message}"
+            note = f"{code}{tries}: {outcome.error_message}" if outcome.error_message else f"{code}{tries}"
         return f"{ids}  {outcome.verdict:<12}  {'-':>8}  {'-':>9}  {'-':>6}  {'-':<36}  {note}"
     record = outcome.response.record
     result = record.result

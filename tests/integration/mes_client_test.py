@@ -10,7 +10,9 @@ The device is calibrated through the Calibrate RPC from frames `rivetctl simulat
 --calibration-set` renders; measure mode sends frames `rivetctl simulate --scene` renders.
 Three rivets per order: nominal (+40 um) and flush (0 um) PASS, proud_150 (+150 um) FAILs at
 the 100 um tolerance, so an order exits 1. Each order is run twice: the second run must replay
-every rivet (same result ids) and the server must hold each rivet once.
+every rivet (same result ids) and the server must hold each rivet once. MesClientTlsTest starts
+a rivetd of its own that requires client certificates (throw-away ones from openssl) and checks
+--tls-ca / --tls-cert / --tls-key; it is skipped when RIVET_TEST_ADDRESS is set.
 """
 
 import json
@@ -63,12 +65,21 @@ def run(argv, timeout=120):
     return done
 
 
-def wait_serving(address, limit_s=30.0, process=None):
+CHANNEL_OPTIONS = [("grpc.max_send_message_length", 64 << 20), ("grpc.max_receive_message_length", 64 << 20)]
+
+
+def open_channel(address, credentials=None):
+    if credentials is None:
+        return grpc.insecure_channel(address, options=CHANNEL_OPTIONS)
+    return grpc.secure_channel(address, credentials, options=CHANNEL_OPTIONS)
+
+
+def wait_serving(address, limit_s=30.0, process=None, credentials=None):
     """True once GetServerInfo answers; False after limit_s or once `process` has exited. A
     fresh channel per try: one that saw "connection refused" waits out its reconnect backoff."""
     end = time.monotonic() + limit_s
     while time.monotonic() < end and (process is None or process.poll() is None):
-        with grpc.insecure_channel(address) as channel:
+        with open_channel(address, credentials) as channel:
             try:
                 system_pb2_grpc.SystemServiceStub(channel).GetServerInfo(system_pb2.GetServerInfoRequest(), timeout=1)
                 return True
@@ -79,10 +90,13 @@ def wait_serving(address, limit_s=30.0, process=None):
 
 
 class Server:
-    def __init__(self, tmp):
+    """The built rivetd on a free loopback port with a database in `tmp`, simulated camera on
+    the nominal scene; or, when `external_ok` and RIVET_TEST_ADDRESS is set, that server."""
+
+    def __init__(self, tmp, extra_args=(), credentials=None, external_ok=True):
         self.process = None
         self.log_path = os.path.join(tmp, "rivetd.log")
-        external = os.environ.get("RIVET_TEST_ADDRESS", "")
+        external = os.environ.get("RIVET_TEST_ADDRESS", "") if external_ok else ""
         if external:
             self.address = external
             if not wait_serving(external):
@@ -91,10 +105,10 @@ class Server:
         self.address = f"127.0.0.1:{free_loopback_port()}"
         argv = [os.path.join(BIN_DIR, "rivetd"), "--listen", self.address, "--database",
                 os.path.join(tmp, "rivet.db"), "--log-level", "warn", "--camera", "simulated",
-                "--camera-scene", "nominal"]
+                "--camera-scene", "nominal", *extra_args]
         with open(self.log_path, "w") as log:
             self.process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
-        if not wait_serving(self.address, process=self.process):
+        if not wait_serving(self.address, process=self.process, credentials=credentials):
             self.stop()
             raise RuntimeError(f"{argv[0]} did not start serving on {self.address}:\n{self.log()}")
 
@@ -118,52 +132,58 @@ class Server:
         return code
 
 
-class MesClientTest(unittest.TestCase):
+def calibrate(channel, device, tmp):
+    """Calibrates `device` through the Calibrate RPC from the default simulated head's frames."""
+    cal_dir = os.path.join(tmp, "calibration-set")
+    if not os.path.isdir(cal_dir):
+        done = run([RIVETCTL, "simulate", "--calibration-set", "preset:default", "-o", cal_dir])
+        assert done.returncode == 0, done.report
+    with open(os.path.join(cal_dir, "target.json")) as f:
+        target = json.load(f)
+    with open(os.path.join(cal_dir, "pillars.png"), "rb") as f:
+        pillars = f.read()
+    with open(os.path.join(cal_dir, "flat.png"), "rb") as f:
+        flat = f.read()
+    request = calibration_pb2.CalibrateRequest(
+        device_id=device, pillars_image=pillars, flat_image=flat, activate=True,
+        target=calibration_pb2.TargetSpec(
+            pillar_pitch_um=target["pillarPitchUm"], pillar_height_um=target["pillarHeightUm"],
+            pillar_diameter_um=target["pillarDiameterUm"], rows=target["rows"], cols=target["cols"]))
+    record = calibration_pb2_grpc.CalibrationServiceStub(channel).Calibrate(request, timeout=120)
+    assert record.device_id == device and record.active, record
+
+
+class LiveServerCase(unittest.TestCase):
+    """A server with one calibrated device for the class; unique ids per run. The cleanups run
+    even when setUpClass fails half-way, so no rivetd outlives the test."""
+
+    server_args = ()  # more rivetd flags
+    credentials = None  # grpc.ChannelCredentials of a TLS server
+    external_ok = True  # may use RIVET_TEST_ADDRESS instead
+
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.mkdtemp(prefix="rivet-mes-it-")
+        cls.addClassCleanup(shutil.rmtree, cls.tmp, True)
         cls.run_id = uuid.uuid4().hex[:8]
         cls.device = f"MES-IT-{cls.run_id}"
-        cls.server = Server(cls.tmp)
-        cls.channel = grpc.insecure_channel(cls.server.address, options=[
-            ("grpc.max_send_message_length", 64 << 20), ("grpc.max_receive_message_length", 64 << 20)])
+        cls.prepare()
+        cls.server = Server(cls.tmp, cls.server_args, cls.credentials, cls.external_ok)
+        cls.addClassCleanup(cls.stop_server)
+        cls.channel = open_channel(cls.server.address, cls.credentials)
+        cls.addClassCleanup(cls.channel.close)
         cls.measurements = measurement_service_pb2_grpc.MeasurementServiceStub(cls.channel)
-        cls.calibrate()
-        cls.frames = {}
-        for rivet, scene in SCENES.items():
-            path = os.path.join(cls.tmp, f"{scene}.png")
-            done = run([RIVETCTL, "simulate", "--scene", f"preset:{scene}", "-o", path])
-            assert done.returncode == 0, done.stdout + done.stderr
-            cls.frames[rivet] = path
+        calibrate(cls.channel, cls.device, cls.tmp)
 
     @classmethod
-    def calibrate(cls):
-        cal_dir = os.path.join(cls.tmp, "calibration-set")
-        done = run([RIVETCTL, "simulate", "--calibration-set", "preset:default", "-o", cal_dir])
-        assert done.returncode == 0, done.stdout + done.stderr
-        with open(os.path.join(cal_dir, "target.json")) as f:
-            target = json.load(f)
-        with open(os.path.join(cal_dir, "pillars.png"), "rb") as f:
-            pillars = f.read()
-        with open(os.path.join(cal_dir, "flat.png"), "rb") as f:
-            flat = f.read()
-        request = calibration_pb2.CalibrateRequest(
-            device_id=cls.device, pillars_image=pillars, flat_image=flat, activate=True,
-            target=calibration_pb2.TargetSpec(
-                pillar_pitch_um=target["pillarPitchUm"], pillar_height_um=target["pillarHeightUm"],
-                pillar_diameter_um=target["pillarDiameterUm"], rows=target["rows"], cols=target["cols"]))
-        record = calibration_pb2_grpc.CalibrationServiceStub(cls.channel).Calibrate(request, timeout=120)
-        assert record.device_id == cls.device and record.active, record
+    def prepare(cls):
+        """Before the server starts, in cls.tmp: a subclass may set server_args and credentials."""
 
     @classmethod
-    def tearDownClass(cls):
-        cls.channel.close()
+    def stop_server(cls):
         code = cls.server.stop()
-        shutil.rmtree(cls.tmp, ignore_errors=True)
         if code not in (None, 0):
-            raise AssertionError(f"rivetd exited with {code} on SIGTERM")
-
-    # -- helpers
+            raise AssertionError(f"rivetd exited with {code} on SIGTERM:\n{cls.server.log()}")
 
     def write_order(self, name, header, rows):
         path = os.path.join(self.tmp, name)
@@ -189,6 +209,20 @@ class MesClientTest(unittest.TestCase):
             fields = line.split()
             rows[fields[2]] = fields
         return rows
+
+
+class MesClientTest(LiveServerCase):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.frames = {}
+        for rivet, scene in SCENES.items():
+            path = os.path.join(cls.tmp, f"{scene}.png")
+            done = run([RIVETCTL, "simulate", "--scene", f"preset:{scene}", "-o", path])
+            assert done.returncode == 0, done.report
+            cls.frames[rivet] = path
+
+    # -- helpers
 
     def stored(self, part):
         response = self.measurements.ListMeasurements(measurement_service_pb2.ListMeasurementsRequest(
@@ -282,6 +316,65 @@ class MesClientTest(unittest.TestCase):
         self.assertEqual(rows["R2"][3:5], ["NOT", "SENT"])
         self.assertEqual(done.stderr.count("retry "), 2)
         self.assertLess(done.seconds, 10.0)
+
+
+def make_certificates(folder):
+    """A throw-away CA, a server certificate for 127.0.0.1 and a client certificate (openssl)."""
+    key = ["-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"]
+    paths = {name: os.path.join(folder, name) for name in
+             ("ca.pem", "ca.key", "server.pem", "server.key", "client.pem", "client.key")}
+
+    def openssl(*argv):
+        done = run(["openssl", *argv])
+        assert done.returncode == 0, done.report
+
+    openssl("req", "-x509", *key, "-keyout", paths["ca.key"], "-out", paths["ca.pem"], "-days", "2",
+            "-subj", "/CN=rivet-test-ca")
+    for who, extensions in (("server", "subjectAltName=IP:127.0.0.1\nextendedKeyUsage=serverAuth\n"),
+                            ("client", "extendedKeyUsage=clientAuth\n")):
+        csr, ext = os.path.join(folder, f"{who}.csr"), os.path.join(folder, f"{who}.ext")
+        with open(ext, "w") as f:
+            f.write(extensions)
+        openssl("req", *key, "-keyout", paths[f"{who}.key"], "-out", csr, "-subj", f"/CN=rivet-{who}")
+        openssl("x509", "-req", "-in", csr, "-CA", paths["ca.pem"], "-CAkey", paths["ca.key"], "-CAcreateserial",
+                "-out", paths[f"{who}.pem"], "-days", "2", "-extfile", ext)
+    return paths
+
+
+@unittest.skipIf(os.environ.get("RIVET_TEST_ADDRESS"), "starts a rivetd of its own, with mutual TLS")
+class MesClientTlsTest(LiveServerCase):
+    """--tls-ca, --tls-cert and --tls-key against a rivetd that requires client certificates."""
+
+    external_ok = False
+
+    @classmethod
+    def prepare(cls):
+        cls.certs = make_certificates(cls.tmp)
+
+        def read(name):
+            with open(cls.certs[name], "rb") as f:
+                return f.read()
+
+        cls.server_args = ("--tls-cert", cls.certs["server.pem"], "--tls-key", cls.certs["server.key"],
+                           "--tls-client-ca", cls.certs["ca.pem"])
+        cls.credentials = grpc.ssl_channel_credentials(read("ca.pem"), read("client.key"), read("client.pem"))
+
+    def order(self):
+        return self.write_order("tls.csv", "serial,part,rivet", [f"MSN0005,TLS-{self.run_id},R1"])
+
+    def test_mutual_tls_order_passes(self):
+        done = self.rivet_mes(self.order(), f"WO-TLS-{self.run_id}", "--tls-ca", self.certs["ca.pem"],
+                              "--tls-cert", self.certs["client.pem"], "--tls-key", self.certs["client.key"],
+                              "--tolerance-um", "100")
+        self.assertEqual(done.returncode, 0, done.report)
+        self.assertEqual(self.table(done)["R1"][3], "PASS", done.report)
+
+    def test_without_client_certificate_or_tls_the_server_is_unreachable(self):
+        for flags in (["--tls-ca", self.certs["ca.pem"]], []):
+            done = self.rivet_mes(self.order(), f"WO-TLS-NO-{self.run_id}", *flags, "--attempts", "2",
+                                  "--backoff-s", "0.05")
+            self.assertEqual(done.returncode, 3, done.report)
+            self.assertIn("UNAVAILABLE", self.table(done)["R1"], done.report)
 
 
 if __name__ == "__main__":
