@@ -270,8 +270,12 @@ def measure_rivet(stub, rivet: Rivet, args: argparse.Namespace, policy: RetryPol
                                    idempotent=bool(rivet.request_id), outcome=outcome, rng=rng,
                                    on_retry=on_retry, **kwargs)
     except grpc.RpcError as error:
-        return RivetOutcome(rivet, error_code=error.code(), error_message=error.details() or "",
-                            attempts=outcome.attempts)
+        message = error.details() or ""
+        if error.code() == grpc.StatusCode.ALREADY_EXISTS:
+            # The key is stored for another frame: this order id was measured before with other
+            # frames (Measure compares the frame). Re-measuring is a new order.
+            message += " (re-measuring a rivet needs a new --order-id)"
+        return RivetOutcome(rivet, error_code=error.code(), error_message=message, attempts=outcome.attempts)
     return RivetOutcome(rivet, response=response, attempts=outcome.attempts)
 
 

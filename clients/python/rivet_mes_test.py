@@ -153,6 +153,12 @@ class OrderTest(unittest.TestCase):
         self.assertIn("FAILED_PRECONDITION: fake FAILED_PRECONDITION", lines[1])
         self.assertIn("INVALID_ARGUMENT", lines[3])
 
+    def test_a_key_taken_by_another_frame_says_to_use_a_new_order_id(self):
+        code, lines, _, _ = run({"R1": [grpc.StatusCode.ALREADY_EXISTS], "R2": [response(Verdict.PASS)],
+                                 "R3": [response(Verdict.PASS)]})
+        self.assertEqual(code, 4)
+        self.assertIn("ALREADY_EXISTS: fake ALREADY_EXISTS (re-measuring a rivet needs a new --order-id)", lines[1])
+
     def test_json_lines(self):
         code, lines, _, _ = run({
             "R1": [response(Verdict.PASS, result_id="a")],

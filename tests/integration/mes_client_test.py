@@ -7,9 +7,10 @@ simulated camera whose configured scene is `nominal` (docker/compose.yaml does).
 and order ids are unique per run, so a shared server's earlier results do not matter.
 
 The device is calibrated through the Calibrate RPC from frames `rivetctl simulate
---calibration-set` renders; measure mode sends frames `rivetctl simulate --scene` renders.
-Three rivets per order: nominal (+40 um) and flush (0 um) PASS, proud_150 (+150 um) FAILs at
-the 100 um tolerance, so an order exits 1. Each order is run twice: the second run must replay
+--calibration-set` renders; measure mode sends frames `rivetctl simulate --scene` renders; both
+are rendered once for the module (a render takes seconds). Three rivets per order: nominal
+(+40 um) and flush (0 um) PASS, proud_150 (+150 um) FAILs at the 100 um tolerance, so an order
+exits 1; in capture mode the third rivet names no scene, so the camera's own (nominal) is taken. Each order is run twice: the second run must replay
 every rivet (same result ids) and the server must hold each rivet once. MesClientTlsTest starts
 a rivetd of its own that requires client certificates (throw-away ones from openssl) and checks
 --tls-ca / --tls-cert / --tls-key; it is skipped when RIVET_TEST_ADDRESS is set.
@@ -45,8 +46,10 @@ from rivet.v1 import (  # noqa: E402
 
 RIVET_MES = os.path.join(PYTHON_DIR, "rivet_mes.py")
 RIVETCTL = os.path.join(BIN_DIR, "rivetctl")
-SCENES = {"R1": "nominal", "R2": "proud_150", "R3": "flush"}
+SCENES = {"R1": "nominal", "R2": "proud_150", "R3": "flush"}  # measure mode's frames
+CAPTURE_SCENES = {"R1": "nominal", "R2": "proud_150", "R3": ""}  # "": the camera's scene, nominal
 EXPECTED = {"R1": "PASS", "R2": "FAIL", "R3": "PASS"}
+SHARED = {}  # rendered once by setUpModule: "dir", "calibration-set", and a frame per rivet
 Verdict = measurement_pb2.MeasurementResult.Verdict
 
 
@@ -132,12 +135,22 @@ class Server:
         return code
 
 
-def calibrate(channel, device, tmp):
-    """Calibrates `device` through the Calibrate RPC from the default simulated head's frames."""
-    cal_dir = os.path.join(tmp, "calibration-set")
-    if not os.path.isdir(cal_dir):
-        done = run([RIVETCTL, "simulate", "--calibration-set", "preset:default", "-o", cal_dir])
+def setUpModule():
+    SHARED["dir"] = tempfile.mkdtemp(prefix="rivet-mes-it-frames-")
+    unittest.addModuleCleanup(shutil.rmtree, SHARED["dir"], True)
+    SHARED["calibration-set"] = os.path.join(SHARED["dir"], "calibration-set")
+    renders = [[RIVETCTL, "simulate", "--calibration-set", "preset:default", "-o", SHARED["calibration-set"]]]
+    for rivet, scene in SCENES.items():
+        SHARED[rivet] = os.path.join(SHARED["dir"], f"{scene}.png")
+        renders.append([RIVETCTL, "simulate", "--scene", f"preset:{scene}", "-o", SHARED[rivet]])
+    for argv in renders:
+        done = run(argv)
         assert done.returncode == 0, done.report
+
+
+def calibrate(channel, device):
+    """Calibrates `device` through the Calibrate RPC from the default simulated head's frames."""
+    cal_dir = SHARED["calibration-set"]
     with open(os.path.join(cal_dir, "target.json")) as f:
         target = json.load(f)
     with open(os.path.join(cal_dir, "pillars.png"), "rb") as f:
@@ -173,7 +186,7 @@ class LiveServerCase(unittest.TestCase):
         cls.channel = open_channel(cls.server.address, cls.credentials)
         cls.addClassCleanup(cls.channel.close)
         cls.measurements = measurement_service_pb2_grpc.MeasurementServiceStub(cls.channel)
-        calibrate(cls.channel, cls.device, cls.tmp)
+        calibrate(cls.channel, cls.device)
 
     @classmethod
     def prepare(cls):
@@ -212,16 +225,6 @@ class LiveServerCase(unittest.TestCase):
 
 
 class MesClientTest(LiveServerCase):
-    @classmethod
-    def setUpClass(cls):
-        super().setUpClass()
-        cls.frames = {}
-        for rivet, scene in SCENES.items():
-            path = os.path.join(cls.tmp, f"{scene}.png")
-            done = run([RIVETCTL, "simulate", "--scene", f"preset:{scene}", "-o", path])
-            assert done.returncode == 0, done.report
-            cls.frames[rivet] = path
-
     # -- helpers
 
     def stored(self, part):
@@ -233,7 +236,7 @@ class MesClientTest(LiveServerCase):
     def check_first_run(self, done, serial, part, order_id):
         self.assertEqual(done.returncode, 1, done.report)  # proud_150 FAILs
         rows = self.table(done)
-        self.assertEqual(sorted(rows), sorted(SCENES), done.report)
+        self.assertEqual(sorted(rows), sorted(EXPECTED), done.report)
         ids = {}
         for rivet, fields in rows.items():
             # serial part rivet verdict mean max U result_id [reason...]
@@ -270,7 +273,7 @@ class MesClientTest(LiveServerCase):
     def test_capture_order_then_replay(self):
         serial, part, order_id = "MSN0001", f"CAP-{self.run_id}", f"WO-CAP-{self.run_id}"
         order = self.write_order("capture.csv", "serial,part,rivet,x_mm,y_mm,scene",
-                                 [f"{serial},{part},{r},{10 * i}.0,5.0,{s}" for i, (r, s) in enumerate(SCENES.items())])
+                                 [f"{serial},{part},{r},{10 * i}.0,5.0,{s}" for i, (r, s) in enumerate(CAPTURE_SCENES.items())])
         first = self.rivet_mes(order, order_id, "--mode", "capture", "--tolerance-um", "100")
         ids = self.check_first_run(first, serial, part, order_id)
         positions = {r.context.rivet_id: (r.context.part_x_mm, r.context.part_y_mm) for r in self.stored(part)}
@@ -282,7 +285,7 @@ class MesClientTest(LiveServerCase):
     def test_measure_order_then_replay(self):
         serial, part, order_id = "MSN0002", f"MEA-{self.run_id}", f"WO-MEA-{self.run_id}"
         order = self.write_order("measure.csv", "serial,part,rivet,image",
-                                 [f"{serial},{part},{r},{self.frames[r]}" for r in SCENES])
+                                 [f"{serial},{part},{r},{SHARED[r]}" for r in SCENES])
         first = self.rivet_mes(order, order_id, "--mode", "measure", "--simulated", "--tolerance-um", "100")
         ids = self.check_first_run(first, serial, part, order_id)
         self.assertTrue(all(r.simulated for r in self.stored(part)))
@@ -291,20 +294,34 @@ class MesClientTest(LiveServerCase):
                                "--json")
         self.check_replay(again, ids, part)
 
-    def test_passing_order_exits_zero_on_the_cameras_scene(self):
-        # No scene column: the camera's configured scene, nominal.
+    def test_passing_order_exits_zero(self):
         part = f"OK-{self.run_id}"
-        order = self.write_order("ok.csv", "serial,part,rivet", [f"MSN0003,{part},R1"])
-        done = self.rivet_mes(order, f"WO-OK-{self.run_id}", "--tolerance-um", "100")
+        order = self.write_order("ok.csv", "serial,part,rivet,image", [f"MSN0003,{part},R1,{SHARED['R1']}"])
+        done = self.rivet_mes(order, f"WO-OK-{self.run_id}", "--mode", "measure", "--tolerance-um", "100")
         self.assertEqual(done.returncode, 0, done.report)
         self.assertEqual(self.table(done)["R1"][3], "PASS", done.report)
 
     def test_device_without_calibration_exits_four(self):
-        order = self.write_order("nocal.csv", "serial,part,rivet", [f"MSN0004,NOCAL-{self.run_id},R1"])
-        done = run([sys.executable, RIVET_MES, order, "--order-id", f"WO-NOCAL-{self.run_id}",
+        order = self.write_order("nocal.csv", "serial,part,rivet,image",
+                                 [f"MSN0004,NOCAL-{self.run_id},R1,{SHARED['R1']}"])
+        done = run([sys.executable, RIVET_MES, order, "--order-id", f"WO-NOCAL-{self.run_id}", "--mode", "measure",
                     "--device", f"NO-SUCH-{self.run_id}", "--address", self.server.address])
         self.assertEqual(done.returncode, 4, done.report)
-        self.assertIn("FAILED_PRECONDITION", done.stdout)
+        self.assertEqual(self.table(done)["R1"][3], "ERROR", done.report)
+        self.assertIn("FAILED_PRECONDITION: ", done.stdout, done.report)
+
+    def test_same_key_for_another_frame_exits_four_and_stores_nothing(self):
+        # Measure compares the frame: re-using an order id with other frames is refused.
+        serial, part, order_id = "MSN0006", f"KEY-{self.run_id}", f"WO-KEY-{self.run_id}"
+        first = self.write_order("key1.csv", "serial,part,rivet,image", [f"{serial},{part},R1,{SHARED['R1']}"])
+        done = self.rivet_mes(first, order_id, "--mode", "measure", "--tolerance-um", "100")
+        self.assertEqual(done.returncode, 0, done.report)
+        other = self.write_order("key2.csv", "serial,part,rivet,image", [f"{serial},{part},R1,{SHARED['R3']}"])
+        done = self.rivet_mes(other, order_id, "--mode", "measure", "--tolerance-um", "100")
+        self.assertEqual(done.returncode, 4, done.report)
+        self.assertIn("ALREADY_EXISTS: ", done.stdout, done.report)
+        self.assertIn("re-measuring a rivet needs a new --order-id", done.stdout)
+        self.assertEqual(len(self.stored(part)), 1)
 
     def test_unreachable_server_exits_three_and_sends_nothing_after(self):
         order = self.write_order("down.csv", "serial,part,rivet", ["S,P,R1", "S,P,R2"])
@@ -360,10 +377,10 @@ class MesClientTlsTest(LiveServerCase):
         cls.credentials = grpc.ssl_channel_credentials(read("ca.pem"), read("client.key"), read("client.pem"))
 
     def order(self):
-        return self.write_order("tls.csv", "serial,part,rivet", [f"MSN0005,TLS-{self.run_id},R1"])
+        return self.write_order("tls.csv", "serial,part,rivet,image", [f"MSN0005,TLS-{self.run_id},R1,{SHARED['R1']}"])
 
     def test_mutual_tls_order_passes(self):
-        done = self.rivet_mes(self.order(), f"WO-TLS-{self.run_id}", "--tls-ca", self.certs["ca.pem"],
+        done = self.rivet_mes(self.order(), f"WO-TLS-{self.run_id}", "--mode", "measure", "--tls-ca", self.certs["ca.pem"],
                               "--tls-cert", self.certs["client.pem"], "--tls-key", self.certs["client.key"],
                               "--tolerance-um", "100")
         self.assertEqual(done.returncode, 0, done.report)
@@ -371,7 +388,7 @@ class MesClientTlsTest(LiveServerCase):
 
     def test_without_client_certificate_or_tls_the_server_is_unreachable(self):
         for flags in (["--tls-ca", self.certs["ca.pem"]], []):
-            done = self.rivet_mes(self.order(), f"WO-TLS-NO-{self.run_id}", *flags, "--attempts", "2",
+            done = self.rivet_mes(self.order(), f"WO-TLS-NO-{self.run_id}", "--mode", "measure", *flags, "--attempts", "2",
                                   "--backoff-s", "0.05")
             self.assertEqual(done.returncode, 3, done.report)
             self.assertIn("UNAVAILABLE", self.table(done)["R1"], done.report)
