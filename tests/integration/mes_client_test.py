@@ -106,8 +106,9 @@ class Server:
                 raise RuntimeError(f"RIVET_TEST_ADDRESS={external} is not serving")
             return
         self.address = f"127.0.0.1:{free_loopback_port()}"
+        self.database = os.path.join(tmp, "rivet.db")
         argv = [os.path.join(BIN_DIR, "rivetd"), "--listen", self.address, "--database",
-                os.path.join(tmp, "rivet.db"), "--log-level", "warn", "--camera", "simulated",
+                self.database, "--log-level", "warn", "--camera", "simulated",
                 "--camera-scene", "nominal", *extra_args]
         with open(self.log_path, "w") as log:
             self.process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
@@ -322,6 +323,32 @@ class MesClientTest(LiveServerCase):
         self.assertIn("ALREADY_EXISTS: ", done.stdout, done.report)
         self.assertIn("re-measuring a rivet needs a new --order-id", done.stdout)
         self.assertEqual(len(self.stored(part)), 1)
+
+    def test_retries_until_a_late_server_answers(self):
+        # A second rivetd on the same database (rivetd is stateless) starts a second after the
+        # client: its first attempts find nothing listening, a later one is answered.
+        if self.server.process is None:
+            self.skipTest("needs the database of a rivetd of its own")
+        port = free_loopback_port()
+        order = self.write_order("late.csv", "serial,part,rivet,image", [f"MSN0007,LATE-{self.run_id},R1,{SHARED['R1']}"])
+        client = subprocess.Popen(
+            [sys.executable, RIVET_MES, order, "--order-id", f"WO-LATE-{self.run_id}", "--device", self.device,
+             "--mode", "measure", "--address", f"127.0.0.1:{port}", "--attempts", "8", "--backoff-s", "0.2"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(1.0)
+        late = subprocess.Popen([os.path.join(BIN_DIR, "rivetd"), "--listen", f"127.0.0.1:{port}", "--database",
+                                 self.server.database, "--log-level", "warn"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            out, err = client.communicate(timeout=60)
+        finally:
+            late.send_signal(signal.SIGTERM)
+            late.wait(timeout=20)
+        report = f"exit {client.returncode}\nstdout:\n{out}\nstderr:\n{err}"
+        self.assertEqual(client.returncode, 0, report)
+        self.assertIn("UNAVAILABLE", err, report)
+        self.assertIn("retry 1 of 7", err, report)
+        self.assertRegex(out, r"R1\s+PASS", report)
 
     def test_unreachable_server_exits_three_and_sends_nothing_after(self):
         order = self.write_order("down.csv", "serial,part,rivet", ["S,P,R1", "S,P,R2"])
