@@ -322,7 +322,7 @@ def format_line(outcome: RivetOutcome, ids: str) -> str:
     result = record.result
     if _has_head_points(result):
         numbers = (f"{result.mean_height_um:>+8.1f}  {result.max_abs_height_um:>9.1f}  "
-                   f"{result.mean_uncertainty_um:>6.1f}")
+                   f"{result.mean_uncertainty_um:>6.2f}")
     else:
         numbers = f"{'-':>8}  {'-':>9}  {'-':>6}"
     line = f"{ids}  {outcome.verdict:<12}  {numbers}  {record.result_id:<36}"
