@@ -7,7 +7,8 @@ measures each rivet through rivetd - Capture (the server's camera takes the fram
 the idempotency key ORDER/SERIAL/PART/RIVET, so re-running an order (after a crash, a timeout,
 a lost answer) stores nothing twice: the server answers with the stored result, "(replayed)".
 
-Exit codes, as rivetctl's (clients/cli/exit_codes.h):
+Exit codes, those of rivetctl (clients/cli/exit_codes.h); but where `rivetctl measure` exits 0
+on a FAIL (one result), an order is judged as a whole, as the MES needs to know:
   0  every rivet PASS
   1  at least one rivet FAIL or INCONCLUSIVE: INCONCLUSIVE counts as not passed, because the
      rivet was not shown to be in tolerance and must be measured again or inspected by hand
