@@ -119,15 +119,14 @@ MeasurementService::MeasurementService(storage::Repository& repository, Camera& 
     : repository_(repository), camera_(camera), options_(options) {}
 
 void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
-                                      const rivet::v1::MeasureOptions& request_options, const Frame& frame,
+                                      const rivet::v1::MeasureOptions& request_options,
+                                      const storage::CalibrationRecord& calibration, const Frame& frame,
                                       rivet::v1::MeasureResponse* response) {
   if (frame.png.empty()) {
     throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "image is empty; send the frame's PNG bytes");
   }
   const core::MeasureOptions options = CoreOptions(request_options, options_.default_tolerance_um);
   const std::string image_sha256 = core::Sha256Hex(frame.png);
-  const storage::CalibrationRecord calibration =
-      ResolveCalibration(repository_, mc.device_id, request_options);
 
   core::FrameFormat format;
   format.colour_width_px = calibration.calibration.width_px;
@@ -188,7 +187,14 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
         return;
       }
     }
-    MeasureFrame(context, mc, request->options(), frame, response);
+    // The caller's mistakes first (INVALID_ARGUMENT), then the device's state.
+    if (frame.png.empty()) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "image is empty; send the frame's PNG bytes");
+    }
+    CoreOptions(request->options(), options_.default_tolerance_um);
+    const storage::CalibrationRecord calibration =
+        ResolveCalibration(repository_, mc.device_id, request->options());
+    MeasureFrame(context, mc, request->options(), calibration, frame, response);
   });
 }
 
@@ -209,7 +215,10 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
         return;
       }
     }
-    CoreOptions(request->options(), options_.default_tolerance_um);  // reject bad options before capturing
+    // Refuse bad options and an uncalibrated device before the camera spends time on a frame.
+    CoreOptions(request->options(), options_.default_tolerance_um);
+    const storage::CalibrationRecord calibration =
+        ResolveCalibration(repository_, mc.device_id, request->options());
     CapturedFrame captured;
     try {
       captured = camera_.Capture(request->simulated_scene());
@@ -219,7 +228,7 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     spdlog::debug("captured source={} bytes={}", captured.source, captured.png.size());
     frame.png = std::move(captured.png);
     frame.simulated = captured.simulated;
-    MeasureFrame(context, mc, request->options(), frame, response);
+    MeasureFrame(context, mc, request->options(), calibration, frame, response);
   });
 }
 

@@ -42,8 +42,8 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
  private:
   struct Frame;
   void MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& measurement_context,
-                    const rivet::v1::MeasureOptions& options, const Frame& frame,
-                    rivet::v1::MeasureResponse* response);
+                    const rivet::v1::MeasureOptions& options, const storage::CalibrationRecord& calibration,
+                    const Frame& frame, rivet::v1::MeasureResponse* response);
 
   storage::Repository& repository_;
   Camera& camera_;

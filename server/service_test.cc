@@ -111,6 +111,18 @@ TEST_F(ServiceTest, MeasureNeedsAnActiveCalibrationAndStoresNothingWithout) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
   EXPECT_NE(status.error_message().find("RH-0001"), std::string::npos);
   EXPECT_EQ(StoredCount(), 0);
+
+  // Capture refuses before the camera spends a frame on it: an empty spool folder would
+  // otherwise answer UNAVAILABLE.
+  ServerConfig config;
+  config.camera.kind = "directory";
+  config.camera.spool_dir = (dir_.path() / "spool").string();
+  Start(config);
+  v1::CaptureRequest capture;
+  *capture.mutable_context() = Request({}, "R1").context();
+  grpc::ClientContext capture_context;
+  EXPECT_EQ(measurements_->Capture(&capture_context, capture, &response).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
 }
 
 TEST_F(ServiceTest, CalibrationsAreVersionedWithOneActivePerDevice) {
@@ -302,6 +314,8 @@ TEST_F(ServiceTest, ACallPastItsDeadlineStoresNothing) {
 }
 
 TEST_F(ServiceTest, CaptureFromASpoolFolderAndNoCameraIsUnavailable) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
   v1::CaptureRequest request;
   *request.mutable_context() = Request({}, "R1").context();
   grpc::ClientContext no_camera_context;
@@ -314,9 +328,7 @@ TEST_F(ServiceTest, CaptureFromASpoolFolderAndNoCameraIsUnavailable) {
   ServerConfig config;
   config.camera.kind = "directory";
   config.camera.spool_dir = spool.string();
-  Start(config);
-  v1::CalibrationRecord calibration;
-  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  Start(config);  // same database: the device stays calibrated
   grpc::ClientContext empty_context;
   const grpc::Status empty = measurements_->Capture(&empty_context, request, &response);
   EXPECT_EQ(empty.error_code(), grpc::StatusCode::UNAVAILABLE);
