@@ -1,0 +1,59 @@
+#pragma once
+// The part report: one self-contained HTML page (inline SVG and CSS, no script, nothing fetched
+// from anywhere) with the tolerance statistics of one aircraft part, for people and printers.
+//
+// The renderer is pure: it takes the API's messages, as rivetctl fetched them, and returns the
+// page. The charts carry semantic hooks that tests (and a browser test) can count:
+//   <table id="summary">        <td data-field="rivets_measured|pass|fail|inconclusive|pass_rate|
+//                                mean_um|stddev_um|cp|cpk|...">
+//   <svg id="histogram">        one <rect class="bin" data-count="N"> per bin, <rect class="band">
+//                               and two <line class="tolerance-limit" data-um="-T|T">
+//   <svg id="run-chart">        one <circle class="point" data-verdict="PASS|FAIL|INCONCLUSIVE">
+//                               per measurement with a head, the band and limits as above
+//   <svg id="part-map">         only when some rivet has part coordinates: one
+//                               <circle class="marker" data-status="..."> per such rivet, and a
+//                               <g class="legend-entry" data-status="..." data-count="N"> each
+//   <table id="worst-rivets">   one <tr class="rivet"> per worst rivet, with an <img class=
+//                               "thumbnail"> (data: URI) or a <div class="thumbnail missing">
+//   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each
+#include <map>
+#include <string>
+#include <vector>
+
+#include <google/protobuf/timestamp.pb.h>
+
+#include "rivet/v1/calibration.pb.h"
+#include "rivet/v1/measurement_service.pb.h"
+#include "rivet/v1/statistics.pb.h"
+
+namespace rivet::report {
+
+struct PartReportInput {
+  rivet::v1::PartStatistics statistics;
+  // The part's measurements (re-measurements included), any order; points are not needed.
+  std::vector<rivet::v1::MeasurementRecord> measurements;
+  // The calibration versions the measurements used (others are ignored).
+  std::vector<rivet::v1::CalibrationRecord> calibrations;
+  // Overlay pictures of the worst rivets, result id -> PNG bytes.
+  std::map<std::string, std::string> thumbnails_png;
+  // Shown in place of a missing thumbnail, e.g. why it is missing.
+  std::string missing_thumbnail_note = "no overlay: frame not archived";
+  // What the report covers beyond the part number, e.g. "aircraft serial MSN0421"; may be empty.
+  std::string scope;
+  google::protobuf::Timestamp generated_at;
+  std::string server_version;
+};
+
+// The page, UTF-8. Every text from the input is escaped.
+std::string RenderPartReport(const PartReportInput& input);
+
+// Building blocks, exposed for the tests.
+// Text for HTML content and attribute values: & < > " ' escaped.
+std::string EscapeHtml(const std::string& text);
+std::string Base64(const std::string& bytes);
+// "2026-12-12 08:42:45Z" (UTC, whole seconds).
+std::string FormatTime(const google::protobuf::Timestamp& time);
+// True when the measurement found a rivet head: only then is its mean height a height.
+bool HasHead(const rivet::v1::MeasurementResult& result);
+
+}  // namespace rivet::report
