@@ -19,3 +19,13 @@ rivet_add_test(integration_measure_test
   DEPS rivet_integration_support nlohmann_json::nlohmann_json
   LABELS integration)
 add_dependencies(integration_measure_test rivetctl)
+
+# Headless Chromium, for the tests that look at a page in a real browser (ctest -R InBrowser).
+# Each browser run has its own time limit (chromium.h): the test cannot hang.
+add_library(rivet_browser_support STATIC chromium.cc)
+target_link_libraries(rivet_browser_support PUBLIC rivet_build_options rivet_test_main)
+
+rivet_add_test(integration_report_browser_test
+  SRCS report_browser_test.cc
+  DEPS rivet_browser_support rivet_report_testing
+  LABELS integration)
