@@ -3,8 +3,23 @@ rivet_add_library(rivet_client
   SRCS client.cc
   DEPS rivet_proto)
 
+# What the server commands share (connection options, gRPC status -> exit code).
+rivet_add_library(rivet_cli_server_commands
+  SRCS server_commands.cc
+  DEPS rivet_client CLI11::CLI11)
+
+# rivetctl report, a library of its own so that its test can drive it against a fake server.
+rivet_add_library(rivet_report_command
+  SRCS report_command.cc
+  DEPS rivet_cli_server_commands rivet_report rivet_conversion rivet_core_image)
+
 rivet_add_executable(rivetctl
-  SRCS main.cc server_commands.cc simulate_command.cc calibrate_command.cc measure_command.cc
-  DEPS rivet_client rivet_core rivet_sim rivet_core_image rivet_conversion CLI11::CLI11)
+  SRCS main.cc simulate_command.cc calibrate_command.cc measure_command.cc
+  DEPS rivet_cli_server_commands rivet_report_command rivet_client rivet_core rivet_sim rivet_core_image
+       rivet_conversion CLI11::CLI11)
 # The software version stamped into calibration records.
 target_include_directories(rivetctl PRIVATE ${PROJECT_BINARY_DIR}/server/gen)
+
+rivet_add_test(report_command_test
+  SRCS report_command_test.cc
+  DEPS rivet_report_command rivet_report_testing nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #include "clients/cli/calibrate_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/measure_command.h"
+#include "clients/cli/report_command.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
 #include "core/util/error.h"
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   rivet::client::AddSimulateCommand(app, exit_code);
   rivet::client::AddCalibrateCommand(app, exit_code);
   rivet::client::AddMeasureCommand(app, exit_code);
+  rivet::client::AddReportCommand(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
