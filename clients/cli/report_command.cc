@@ -53,7 +53,7 @@ grpc::Status FetchCalibrations(RivetClient& client, const std::vector<rivet::v1:
     rivet::v1::ListCalibrationsRequest request;
     request.set_device_id(device);
     rivet::v1::ListCalibrationsResponse response;
-    const grpc::Status status =
+    grpc::Status status =
         client.calibrations().ListCalibrations(client.NewContext().get(), request, &response);
     if (!status.ok()) return status;
     for (const auto& calibration : response.calibrations()) {
@@ -72,8 +72,7 @@ grpc::Status FetchThumbnails(RivetClient& client, report::PartReportInput* input
     rivet::v1::GetOverlayRequest request;
     request.set_result_id(rivet.result_id());
     rivet::v1::GetOverlayResponse response;
-    const grpc::Status status =
-        client.measurements().GetOverlay(client.NewContext().get(), request, &response);
+    grpc::Status status = client.measurements().GetOverlay(client.NewContext().get(), request, &response);
     // NOT_FOUND: the frame was not archived; the page shows a placeholder for that rivet.
     if (status.error_code() == grpc::StatusCode::NOT_FOUND) continue;
     if (!status.ok()) return status;
@@ -161,7 +160,7 @@ std::filesystem::path WritePartReport(const report::PartReportInput& input, cons
   if (error || !std::filesystem::is_directory(dir)) {
     throw core::InvalidInputError("cannot create the output folder '" + output_dir + "'");
   }
-  const std::filesystem::path page = dir / "index.html";
+  std::filesystem::path page = dir / "index.html";
   WriteFile(page, report::RenderPartReport(input));
   WriteFile(dir / "report.json", server::ToJson(input.statistics, true) + "\n");
   return page;

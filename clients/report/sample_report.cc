@@ -19,7 +19,7 @@ constexpr double kToleranceUm = 100.0;
 constexpr int kHistogramBins = 20;
 constexpr int kWorstCount = 5;
 constexpr std::int64_t kFirstMeasurementS = 1796889600;  // 2026-12-10 08:00:00 UTC
-constexpr std::int64_t kMeasurementSpacingS = 6 * 60;
+constexpr std::int64_t kMeasurementSpacingS = 360;       // 6 min
 constexpr const char* kPart = "D5347001-200";
 constexpr const char* kSerial = "MSN0421";
 
@@ -79,7 +79,8 @@ MeasurementRecord MakeRecord(std::size_t index, const SampleMeasurement& sample)
   // A 6 x 4 grid, 100 mm by 80 mm apart; the last two rivets were measured without a position.
   if (sample.rivet <= 22) {
     context.set_part_x_mm(50.0 + 100.0 * ((sample.rivet - 1) % 6));
-    context.set_part_y_mm(40.0 + 80.0 * ((sample.rivet - 1) / 6));
+    const int row = (sample.rivet - 1) / 6;  // whole rows of 6
+    context.set_part_y_mm(40.0 + 80.0 * row);
   }
   record.set_calibration_version(version);
   record.set_software_version("0.1.0");
@@ -236,7 +237,7 @@ rivet::v1::CalibrationRecord Calibration(const std::string& device, int version,
   rivet::v1::CalibrationRecord record;
   record.set_device_id(device);
   record.set_version(version);
-  record.mutable_created_at()->set_seconds(kFirstMeasurementS - 86400 + version * 3600);
+  record.mutable_created_at()->set_seconds(kFirstMeasurementS - 86400 + std::int64_t{3600} * version);
   record.set_active(active);
   record.set_software_version("0.1.0");
   record.mutable_pixel_pitch_um()->set_value(7.5 + 0.01 * version);
@@ -272,7 +273,7 @@ PartReportInput SamplePartReport(bool thumbnails) {
     }
   }
   input.scope = std::string("aircraft serial ") + kSerial;
-  input.generated_at.set_seconds(kFirstMeasurementS + 2 * 86400);
+  input.generated_at.set_seconds(kFirstMeasurementS + std::int64_t{2} * 86400);
   input.server_version = "0.1.0";
   return input;
 }

@@ -68,7 +68,7 @@ std::filesystem::path FindChromium() {
   const char* path = std::getenv("PATH");
   std::stringstream dirs(path != nullptr ? path : "");
   for (std::string dir; std::getline(dirs, dir, ':');) {
-    const std::filesystem::path candidate = std::filesystem::path(dir) / "chromium";
+    std::filesystem::path candidate = std::filesystem::path(dir) / "chromium";
     if (!dir.empty() && ::access(candidate.c_str(), X_OK) == 0) return candidate;
   }
   return {};
@@ -116,6 +116,7 @@ BrowserRun HeadlessChromium::Run(std::vector<std::string> extra_args, const std:
     ::close(pipe_fds[0]);
     ::close(pipe_fds[1]);
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (std::string& arg : args) argv.push_back(arg.data());
     argv.push_back(nullptr);
     ::execv(argv[0], argv.data());

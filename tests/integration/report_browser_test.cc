@@ -29,7 +29,7 @@ constexpr int kScreenshotHeightPx = 2400;
 std::filesystem::path BuildDir() { return BinaryDir().parent_path(); }
 
 std::filesystem::path WritePage(const std::filesystem::path& dir, const std::string& html) {
-  const std::filesystem::path page = dir / "index.html";
+  std::filesystem::path page = dir / "index.html";
   std::ofstream(page, std::ios::binary) << html;
   return page;
 }
