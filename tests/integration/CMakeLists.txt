@@ -20,6 +20,12 @@ rivet_add_test(integration_measure_test
   LABELS integration)
 add_dependencies(integration_measure_test rivetctl)
 
+rivet_add_test(integration_service_test
+  SRCS service_process_test.cc
+  DEPS rivet_integration_support rivet_sim_support nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(integration_service_test rivetd rivetctl)
+
 # Headless Chromium, for the tests that look at a page in a real browser (ctest -R InBrowser).
 # Each browser run has its own time limit (chromium.h): the test cannot hang.
 add_library(rivet_browser_support STATIC chromium.cc)
