@@ -280,7 +280,8 @@ std::string RenderRunChart(const PartReportInput& input) {
     for (const MeasurementRecord* record : plotted) {
       extent_um = std::max(extent_um, 1.05 * std::abs(record->result().mean_height_um()));
     }
-    if (extent_um <= 0.0) extent_um = 1.0;
+    // Rounded up to whole tens, so that the axis ends on a readable number.
+    extent_um = std::max(10.0, 10.0 * std::ceil(extent_um / 10.0));
     const Scale x{t0_s, t1_s, kMarginLeft + 8, kMarginLeft + kPlotWidth - 8};
     const Scale y{-extent_um, extent_um, bottom, kMarginTop};
 
@@ -419,6 +420,10 @@ std::string RenderThumbnail(const PartReportInput& input, const std::string& res
          Attr("src", "data:image/png;base64," + Base64(found->second)) + ">";
 }
 
+std::string NumberCell(double value, int decimals) {
+  return "<td class=\"number\">" + Number(value, decimals) + "</td>";
+}
+
 std::string RenderWorstRivets(const PartReportInput& input) {
   const PartStatistics& statistics = input.statistics;
   if (statistics.worst_rivets_size() == 0) {
@@ -432,13 +437,13 @@ std::string RenderWorstRivets(const PartReportInput& input) {
   for (const RivetStatus& rivet : statistics.worst_rivets()) {
     html += "<tr class=\"rivet\"" + Attr("data-verdict", VerdictName(rivet.verdict())) +
             Attr("data-result-id", rivet.result_id()) + "><td>" + std::to_string(++rank) + "</td><td>" +
-            EscapeHtml(rivet.aircraft_serial()) + "</td><td>" + EscapeHtml(rivet.rivet_id()) + "</td><td>" +
-            VerdictBadge(rivet.verdict()) + "<div class=\"reason\">" + EscapeHtml(rivet.reason()) +
-            "</div></td><td>" + Number(rivet.mean_height_um(), 2) + "</td><td>" +
-            Number(rivet.max_abs_height_um(), 2) + "</td><td>" + Number(rivet.mean_uncertainty_um(), 2) +
-            "</td><td>" + Number(rivet.out_of_tolerance_pct(), 1) + "</td><td>" +
-            EscapeHtml(rivet.device_id()) + "</td><td>v" + std::to_string(rivet.calibration_version()) +
-            "</td><td>" + EscapeHtml(FormatTime(rivet.measured_at())) + "</td><td>" +
+            EscapeHtml(rivet.aircraft_serial()) + "</td><td>" + EscapeHtml(rivet.rivet_id()) +
+            "</td><td class=\"verdict-cell\">" + VerdictBadge(rivet.verdict()) + "<div class=\"reason\">" +
+            EscapeHtml(rivet.reason()) + "</div></td>" + NumberCell(rivet.mean_height_um(), 2) +
+            NumberCell(rivet.max_abs_height_um(), 2) + NumberCell(rivet.mean_uncertainty_um(), 2) +
+            NumberCell(rivet.out_of_tolerance_pct(), 1) + "<td>" + EscapeHtml(rivet.device_id()) +
+            "</td><td>v" + std::to_string(rivet.calibration_version()) + "</td><td class=\"time\">" +
+            EscapeHtml(FormatTime(rivet.measured_at())) + "</td><td>" +
             RenderThumbnail(input, rivet.result_id()) + "</td></tr>\n";
   }
   return html + "</tbody>\n</table>\n";
@@ -523,8 +528,9 @@ img.thumbnail { width: 160px; height: auto; border: 1px solid #999; }
 div.thumbnail.missing { width: 160px; height: 90px; border: 1px dashed #999; color: #666; font-size: 12px;
                         display: flex; align-items: center; justify-content: center; text-align: center; }
 td.missing { color: #666; font-style: italic; }
-#worst-rivets td { white-space: nowrap; }
-#worst-rivets .reason { white-space: normal; }
+#worst-rivets td.verdict-cell { min-width: 200px; }
+#worst-rivets td.number { text-align: right; white-space: nowrap; }
+#worst-rivets td.time { min-width: 100px; }
 .note, .empty { color: #555; font-size: 13px; }
 @media print {
   body { margin: 0; max-width: none; font-size: 11px; }
