@@ -35,3 +35,9 @@ rivet_add_test(integration_report_browser_test
   SRCS report_browser_test.cc
   DEPS rivet_browser_support rivet_report_testing
   LABELS integration)
+
+rivet_add_test(integration_report_test
+  SRCS report_service_test.cc
+  DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support
+  LABELS integration)
+add_dependencies(integration_report_test rivetd rivetctl)
