@@ -20,8 +20,9 @@
 namespace rivet::client {
 namespace {
 
-// The square cut around a head, in head diameters: the head and a ring of skin for context.
-constexpr double kThumbnailHeadDiameters = 2.5;
+// The square cut around a head, in head diameters: the head's points fill the thumbnail, with a
+// ring of skin for context (2.5 diameters was most of a frame: the head too small to judge).
+constexpr double kThumbnailHeadDiameters = 1.4;
 
 grpc::Status Fail(const grpc::Status& status, const char* call, std::string* failed_call) {
   *failed_call = call;

@@ -271,17 +271,19 @@ TEST(OverlayThumbnail, CutsToTheHeadAndScales) {
   };
   // No head: the whole frame, scaled to 240 px wide.
   EXPECT_EQ(size_of(OverlayThumbnail(overlay, result)), cv::Size(240, 180));
-  // A 100 px head at the centre: a 250 px square around it, scaled to 240.
+  // A 300 px head at the centre: a 420 px square around it, scaled to 240.
   result.set_head_found(true);
-  result.set_head_diameter_px(100.0);
+  result.set_head_diameter_px(300.0);
   result.set_head_centre_u(320.0);
   result.set_head_centre_v(240.0);
   EXPECT_EQ(size_of(OverlayThumbnail(overlay, result)), cv::Size(240, 240));
-  // A small head near a corner: cut by the frame, not scaled up.
-  result.set_head_diameter_px(40.0);
+  // A 100 px head: its 140 px square, not scaled up.
+  result.set_head_diameter_px(100.0);
+  EXPECT_EQ(size_of(OverlayThumbnail(overlay, result)), cv::Size(140, 140));
+  // Near a corner: cut by the frame.
   result.set_head_centre_u(10.0);
   result.set_head_centre_v(10.0);
-  EXPECT_EQ(size_of(OverlayThumbnail(overlay, result)), cv::Size(60, 60));
+  EXPECT_EQ(size_of(OverlayThumbnail(overlay, result)), cv::Size(80, 80));
   EXPECT_EQ(OverlayThumbnail("not a picture", result), "");
   EXPECT_EQ(OverlayThumbnail("", result), "");
 }
