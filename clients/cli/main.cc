@@ -8,6 +8,7 @@
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/measure_command.h"
 #include "clients/cli/records_commands.h"
+#include "clients/cli/report_command.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
 #include "core/util/error.h"
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   rivet::client::AddCalibrateCommand(app, connection, exit_code);
   rivet::client::AddMeasureCommand(app, connection, exit_code);
   rivet::client::AddRecordsCommands(app, connection, exit_code);
+  rivet::client::AddReportCommand(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -36,3 +36,19 @@ set_tests_properties(integration_mes_client PROPERTIES
   LABELS integration
   TIMEOUT 180
   ENVIRONMENT "RIVET_DEFAULT_BIN_DIR=${PROJECT_BINARY_DIR}/bin;RIVET_DEFAULT_PYTHON_DIR=${RIVET_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+
+# Headless Chromium, for the tests that look at a page in a real browser (ctest -R InBrowser).
+# Each browser run has its own time limit (chromium.h): the test cannot hang.
+add_library(rivet_browser_support STATIC chromium.cc)
+target_link_libraries(rivet_browser_support PUBLIC rivet_build_options rivet_test_main)
+
+rivet_add_test(integration_report_browser_test
+  SRCS report_browser_test.cc
+  DEPS rivet_browser_support rivet_report_testing
+  LABELS integration)
+
+rivet_add_test(integration_report_test
+  SRCS report_service_test.cc
+  DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support
+  LABELS integration)
+add_dependencies(integration_report_test rivetd rivetctl)
