@@ -8,6 +8,14 @@
 
 #include "core/util/error.h"
 
+// The refinement's profile loops are compiled twice on x86-64, for AVX2 and for the baseline, and
+// the loader picks one for the machine: 8 floats a step where the CPU has it, same results.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define RIVET_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
+#else
+#define RIVET_AVX2_CLONE
+#endif
+
 namespace rivet::core {
 namespace {
 
@@ -31,51 +39,146 @@ struct LineGeometry {
   }
 };
 
-float Bilinear(const cv::Mat1f& image, double x, double y) {
-  // Continuous coordinates: pixel (u, v) has its centre at (u + 0.5, v + 0.5).
-  const double fx = x - 0.5, fy = y - 0.5;
-  const int u = static_cast<int>(std::floor(fx)), v = static_cast<int>(std::floor(fy));
-  if (u < 0 || v < 0 || u + 1 >= image.cols || v + 1 >= image.rows) return std::nanf("");
-  const float tx = static_cast<float>(fx - u), ty = static_cast<float>(fy - v);
-  const float* r0 = image.ptr<float>(v);
-  const float* r1 = image.ptr<float>(v + 1);
-  return (1 - ty) * ((1 - tx) * r0[u] + tx * r0[u + 1]) + ty * ((1 - tx) * r1[u] + tx * r1[u + 1]);
+// floor() for the pixel indices of the refinement, without a library call.
+int FloorInt(double x) {
+  const int truncated = static_cast<int>(x);
+  return truncated - (x < truncated ? 1 : 0);
+}
+
+// One arm sample's profile, in index coordinates of the profile axis p and the cross axis q
+// (pixel j's centre at j + 0.5): sample i lies at (p0 + fp + i, q0 + i * slope).
+struct ArmSample {
+  int p0 = 0;
+  float fp = 0.0f;
+  double q0 = 0.0;
+};
+
+// Scratch space of the refinement, sized once per call and reused for every profile.
+struct ProfileBuffers {
+  std::vector<ArmSample> arms;
+  std::vector<float> patch;   // transposed pixels, for a line whose profile runs down the columns
+  std::vector<float> sum;     // the profile summed over the arm samples
+  std::vector<float> sorted;  // a copy for its low percentile
+};
+
+// Adds samples [from, to) of one arm sample's profile, bilinear between the rows `row` and
+// `row` + 1 (both hold for the whole range): the fraction along the row is the same for every
+// sample and the one across grows linearly, so there is no floor and the loop vectorises.
+void AddProfileRange(const float* row, std::ptrdiff_t row_stride, float fp, float fq_first, float slope,
+                     int from, int to, float* sum) {
+  const float* next = row + row_stride;
+  for (int i = from; i < to; ++i) {
+    const float h0 = row[i] + fp * (row[i + 1] - row[i]);
+    const float h1 = next[i] + fp * (next[i + 1] - next[i]);
+    const float fq = fq_first + static_cast<float>(i) * slope;
+    sum[i] += h0 + fq * (h1 - h0);
+  }
 }
 
 // Centre of the line of normal `normal` through `centre`, from its profile averaged along the
 // arms (|t| in [arm_from, arm_to] along the line). Returns the offset along the normal and the
-// profile's contrast; NaN when the profile leaves the image.
-bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre, const Eigen::Vector2d& normal,
-                double half_window, double arm_from, double arm_to, double& offset, double& contrast) {
+// profile's contrast; false when the profile leaves the image.
+//
+// Each arm sample's profile runs parallel to the other family's lines (direction `other`), one
+// pixel per step along the image axis p closer to the normal (u for a nearly vertical line, v
+// for a horizontal one). Every sample of a profile then has the same fraction along p; and the
+// other line's blurred edge, which the arms start just beyond, adds the same light to the whole
+// profile rather than a ramp across it that would pull the centroid (a profile along the normal
+// is off the other family by the lattice's shear, over a degree for beta = 2 deg). A step is
+// `normal_step` along the normal. For a profile along v the pixels are first copied into a small
+// transposed patch, so that the sampling always reads along rows.
+RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre,
+                                 const Eigen::Vector2d& normal, const Eigen::Vector2d& other,
+                                 double half_window, double arm_from, double arm_to, ProfileBuffers& buffers,
+                                 double& offset, double& contrast) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
-  constexpr double kStep = 1.0;
-  const int samples = static_cast<int>(half_window / kStep);
-  std::vector<double> profile(static_cast<std::size_t>(2 * samples + 1), 0.0);
-  for (int i = -samples; i <= samples; ++i) {
-    double sum = 0.0;
-    int n = 0;
-    for (double t = arm_from; t <= arm_to; t += 1.0) {
-      for (const double side : {-1.0, 1.0}) {
-        const Eigen::Vector2d x = centre + i * kStep * normal + side * t * along;
-        const float value = Bilinear(image, x.x(), x.y());
-        if (std::isnan(value)) return false;
-        sum += value;
-        ++n;
-      }
+  const bool vertical = std::abs(normal.x()) >= std::abs(normal.y());
+  const int p_axis = vertical ? 0 : 1, q_axis = 1 - p_axis;
+  const double slope = other[q_axis] / other[p_axis];  // q per step of the profile
+  const double normal_step = normal[p_axis] + normal[q_axis] * slope;
+  const int p_size = vertical ? image.cols : image.rows, q_size = vertical ? image.rows : image.cols;
+  const int samples = static_cast<int>(half_window / std::abs(normal_step));
+  const int count = 2 * samples + 1;
+
+  // The arm samples, and the box of pixels their profiles read (per side along q: the crossing's
+  // centre between the arms is not needed).
+  std::vector<ArmSample>& arms = buffers.arms;
+  arms.clear();
+  int p_low = p_size, p_high = -1;
+  int q_low[2] = {q_size, q_size}, q_high[2] = {-1, -1};
+  for (double t = arm_from; t <= arm_to; t += 1.0) {
+    for (const int side : {0, 1}) {
+      const double signed_t = side == 0 ? -t : t;
+      const double p_first = centre[p_axis] + signed_t * along[p_axis] - 0.5 - samples;
+      const double q_first = centre[q_axis] + signed_t * along[q_axis] - 0.5 - samples * slope;
+      const int p0 = FloorInt(p_first);
+      const ArmSample arm{p0, static_cast<float>(p_first - p0), q_first};
+      const double q_last = q_first + (count - 1) * slope;
+      p_low = std::min(p_low, arm.p0);
+      p_high = std::max(p_high, arm.p0 + count);
+      q_low[side] = std::min(q_low[side], FloorInt(std::min(q_first, q_last)));
+      q_high[side] = std::max(q_high[side], FloorInt(std::max(q_first, q_last)) + 1);
+      arms.push_back(arm);
     }
-    profile[static_cast<std::size_t>(i + samples)] = sum / n;
   }
-  std::vector<double> sorted = profile;
-  std::sort(sorted.begin(), sorted.end());
-  const double low = sorted[sorted.size() / 10], high = sorted.back();
+  const int q_min = std::min(q_low[0], q_low[1]), q_max = std::max(q_high[0], q_high[1]);
+  if (arms.empty() || p_low < 0 || p_high >= p_size || q_min < 0 || q_max >= q_size) return false;
+
+  // Pixel (p, q) at pixels[(q - q_origin) * q_stride + (p - p_origin)].
+  const float* pixels = image.ptr<float>(0);
+  std::ptrdiff_t q_stride = static_cast<std::ptrdiff_t>(image.step1());
+  int p_origin = 0, q_origin = 0;
+  if (!vertical) {
+    const int width = p_high - p_low + 1;
+    buffers.patch.resize(static_cast<std::size_t>(width) * (q_max - q_min + 1));
+    float* patch = buffers.patch.data();
+    for (int v = p_low; v <= p_high; ++v) {
+      const float* row = image.ptr<float>(v);
+      for (const int side : {0, 1})
+        for (int u = q_low[side]; u <= q_high[side]; ++u) patch[(u - q_min) * width + (v - p_low)] = row[u];
+    }
+    pixels = patch;
+    q_stride = width;
+    p_origin = p_low;
+    q_origin = q_min;
+  }
+
+  std::vector<float>& sum = buffers.sum;
+  sum.assign(static_cast<std::size_t>(count), 0.0f);
+  const float slope_f = static_cast<float>(slope);
+  const double per_row = slope != 0.0 ? 1.0 / slope : 0.0;
+  for (const ArmSample& arm : arms) {
+    const float* first = pixels + (arm.p0 - p_origin);
+    // Runs of samples between the same two rows of the cross axis (one run unless the profile
+    // crosses a row boundary).
+    for (int from = 0; from < count;) {
+      const int row = FloorInt(arm.q0 + from * slope);
+      int to = count;
+      if (FloorInt(arm.q0 + (count - 1) * slope) != row) {
+        if (slope > 0.0) to = FloorInt((row + 1 - arm.q0) * per_row) + 1;
+        if (slope < 0.0) to = FloorInt((row - arm.q0) * per_row) + 1;
+        to = std::clamp(to, from + 1, count);
+      }
+      AddProfileRange(first + (row - q_origin) * q_stride, q_stride, arm.fp, static_cast<float>(arm.q0 - row),
+                      slope_f, from, to, sum.data());
+      from = to;
+    }
+  }
+  const float to_mean = 1.0f / static_cast<float>(arms.size());
+  for (float& value : sum) value *= to_mean;
+  std::vector<float>& sorted = buffers.sorted;
+  sorted.assign(sum.begin(), sum.end());
+  const auto tenth = sorted.begin() + count / 10;
+  std::nth_element(sorted.begin(), tenth, sorted.end());
+  const double low = *tenth, high = *std::max_element(sum.begin(), sum.end());
   double weight = 0.0, moment = 0.0;
-  for (int i = -samples; i <= samples; ++i) {
-    const double w = std::max(0.0, profile[static_cast<std::size_t>(i + samples)] - low);
+  for (int i = 0; i < count; ++i) {
+    const double w = std::max(0.0, static_cast<double>(sum[static_cast<std::size_t>(i)]) - low);
     weight += w;
-    moment += w * i * kStep;
+    moment += w * (i - samples);
   }
   if (weight <= 0.0) return false;
-  offset = moment / weight;
+  offset = moment / weight * normal_step;
   contrast = high - low;
   return true;
 }
@@ -291,8 +394,12 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
   normals.row(0) = geometry.normal_a.transpose();
   normals.row(1) = geometry.normal_b.transpose();
   const Eigen::Matrix2d inverse = normals.inverse();
+  // Each family's line direction: the other family's profiles run along it.
+  const Eigen::Vector2d along_a(-geometry.normal_a.y(), geometry.normal_a.x());
+  const Eigen::Vector2d along_b(-geometry.normal_b.y(), geometry.normal_b.x());
   std::vector<Crossing> refined;
   refined.reserve(seeds.size());
+  ProfileBuffers buffers;
   for (const Crossing& seed : seeds) {
     const Eigen::Vector2d start(seed.u_px + phase, seed.v_px + phase);
     Eigen::Vector2d x = start;
@@ -300,8 +407,10 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     double contrast_a = 0.0, contrast_b = 0.0;
     for (int iteration = 0; iteration < 2 && ok; ++iteration) {
       double offset_a = 0.0, offset_b = 0.0;
-      ok = LineCentre(channel, x, geometry.normal_a, window_a, arm_a_from, arm_a_to, offset_a, contrast_a) &&
-           LineCentre(channel, x, geometry.normal_b, window_b, arm_b_from, arm_b_to, offset_b, contrast_b);
+      ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to, buffers,
+                      offset_a, contrast_a) &&
+           LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to, buffers,
+                      offset_b, contrast_b);
       if (ok) x += inverse * Eigen::Vector2d(offset_a, offset_b);
     }
     if (!ok || (x - start).norm() > options.max_shift_px) continue;

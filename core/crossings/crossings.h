@@ -9,8 +9,12 @@
 //   - the refinement of the default method: around each detected crossing, the profile across
 //     each of the two lines, averaged along the line's arms (the crossing's centre, where both
 //     lines overlap, left out), gives the line's centre to a small fraction of a pixel; the
-//     crossing is where the two centre lines meet. A crossing whose averaged profile has too
-//     little contrast, or whose refinement moves it too far, is dropped rather than guessed.
+//     crossing is where the two centre lines meet. Each profile is sampled (bilinearly, one
+//     pixel apart along the image axis nearer the line's normal) parallel to the other family's
+//     lines: the other line's blurred edge, just before the arms start, then lifts the whole
+//     profile evenly instead of tilting it, which would pull the centre when the lattice is
+//     rotated (beta != 0). A crossing whose averaged profile has too little contrast, or whose
+//     refinement moves it too far, is dropped rather than guessed.
 // Positions are continuous colour-pixel coordinates (pixel (u, v) spans [u, u+1) x [v, v+1)),
 // corrected for the Bayer phase of the channel (the red photosite samples the top-left quarter
 // of each colour pixel, the blue one the bottom-right).
