@@ -183,6 +183,85 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
   return true;
 }
 
+// Barycentres of the 8-connected components of a binary image given pixel by pixel in raster
+// order (row by row, left to right), for sparse images: union-find over provisional labels, with
+// the labels of the current and the previous row only. Components come out in the raster order
+// of their first pixel.
+class RowLabeller {
+ public:
+  explicit RowLabeller(int cols)
+      : previous_(static_cast<std::size_t>(cols) + 2, 0), current_(static_cast<std::size_t>(cols) + 2, 0) {}
+
+  void NextRow() {
+    // The new current row is the one before the previous: clear what it holds.
+    std::swap(previous_, current_);
+    std::swap(previous_touched_, touched_);
+    for (const int u : touched_) current_[static_cast<std::size_t>(u) + 1] = 0;
+    touched_.clear();
+  }
+
+  void Add(int u, int v) {
+    // Neighbours already seen: left, and the three above (index u + 1 is pixel u).
+    const std::size_t i = static_cast<std::size_t>(u) + 1;
+    int label = 0;
+    for (const int neighbour : {current_[i - 1], previous_[i - 1], previous_[i], previous_[i + 1]}) {
+      if (neighbour == 0) continue;
+      const int root = Find(neighbour);
+      if (label == 0) {
+        label = root;
+      } else if (root != label) {
+        // Keep the older (smaller) label as the root: it is the component's first pixel.
+        parent_[static_cast<std::size_t>(std::max(root, label))] = std::min(root, label);
+        label = std::min(root, label);
+      }
+    }
+    if (label == 0) {
+      label = static_cast<int>(parent_.size());
+      parent_.push_back(label);
+      sums_.push_back({0.0, 0.0, 0.0});
+    }
+    current_[i] = label;
+    touched_.push_back(u);
+    Sums& sums = sums_[static_cast<std::size_t>(label)];
+    sums.u += u;
+    sums.v += v;
+    sums.n += 1.0;
+  }
+
+  std::vector<Eigen::Vector2d> Centroids() {
+    // Children have larger labels than their roots: fold them in from the end.
+    for (std::size_t label = parent_.size(); label-- > 1;) {
+      const std::size_t root = static_cast<std::size_t>(Find(static_cast<int>(label)));
+      if (root == label) continue;
+      sums_[root].u += sums_[label].u;
+      sums_[root].v += sums_[label].v;
+      sums_[root].n += sums_[label].n;
+    }
+    std::vector<Eigen::Vector2d> centroids;
+    for (std::size_t label = 1; label < parent_.size(); ++label) {
+      if (parent_[label] != static_cast<int>(label)) continue;
+      centroids.emplace_back(sums_[label].u / sums_[label].n, sums_[label].v / sums_[label].n);
+    }
+    return centroids;
+  }
+
+ private:
+  struct Sums {
+    double u, v, n;
+  };
+  int Find(int label) {
+    while (parent_[static_cast<std::size_t>(label)] != label) {
+      parent_[static_cast<std::size_t>(label)] =
+          parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(label)])];
+      label = parent_[static_cast<std::size_t>(label)];
+    }
+    return label;
+  }
+  std::vector<int> previous_, current_, touched_, previous_touched_;
+  std::vector<int> parent_{0};  // label 0: background
+  std::vector<Sums> sums_{{0.0, 0.0, 0.0}};
+};
+
 }  // namespace
 
 std::string PaperDetectorOptions::Check() const {
@@ -210,8 +289,22 @@ ProjectorChannels SeparateProjectors(const ColourFrame& frame, const Calibration
   const double blue_from_red = calibration.red_led_rgb[2].value;
   // Inverse of [[1, c_rb], [c_br, 1]]: exact unmixing of the two LEDs in R and B.
   const double determinant = 1.0 - red_from_blue * blue_from_red;
-  channels.red = (frame.red - red_from_blue * frame.blue) / determinant;
-  channels.blue = (frame.blue - blue_from_red * frame.red) / determinant;
+  // One pass over both inputs for both outputs, with the weights addWeighted would use.
+  const float red_red = static_cast<float>(1.0 / determinant);
+  const float red_blue = static_cast<float>(-red_from_blue / determinant);
+  const float blue_red = static_cast<float>(-blue_from_red / determinant);
+  channels.red.create(frame.red.size());
+  channels.blue.create(frame.blue.size());
+  for (int v = 0; v < frame.red.rows; ++v) {
+    const float* r = frame.red.ptr<float>(v);
+    const float* b = frame.blue.ptr<float>(v);
+    float* red = channels.red.ptr<float>(v);
+    float* blue = channels.blue.ptr<float>(v);
+    for (int u = 0; u < frame.red.cols; ++u) {
+      red[u] = r[u] * red_red + b[u] * red_blue;
+      blue[u] = b[u] * red_red + r[u] * blue_red;
+    }
+  }
   return channels;
 }
 
@@ -322,8 +415,6 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   // At half resolution (each pixel the mean of 2 x 2): seeds only need to be within a pixel or
   // two, and a quarter of the pixels cost a quarter of the time.
   constexpr int kScale = 2;
-  cv::Mat1f half;
-  cv::resize(channel, half, cv::Size(channel.cols / kScale, channel.rows / kScale), 0, 0, cv::INTER_AREA);
   // The cross: a vertical bar inside line a, a horizontal bar inside line b, each reaching 0.4
   // of the other family's period; bar half-widths a third of the line widths (safe for the
   // tilt of a few degrees over the bar's length).
@@ -333,9 +424,17 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
       std::max(1, static_cast<int>(geometry.width_b / kScale / 6.0 + 0.5));             // across line b (v)
   const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b / kScale));  // along line a
   const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));  // along line b
-  cv::Mat1b binary;
-  cv::threshold(half, half, projector.threshold, 1.0, cv::THRESH_BINARY);
-  half.convertTo(binary, CV_8U);
+  // Binarised at half resolution in one pass (2 x 2 sum against 4 x the threshold: the mean's
+  // test without a float image in between).
+  cv::Mat1b binary(channel.rows / kScale, channel.cols / kScale);
+  const float limit = 4.0f * static_cast<float>(projector.threshold);
+  for (int v = 0; v < binary.rows; ++v) {
+    const float* r0 = channel.ptr<float>(kScale * v);
+    const float* r1 = channel.ptr<float>(kScale * v + 1);
+    std::uint8_t* out = binary.ptr<std::uint8_t>(v);
+    for (int u = 0; u < binary.cols; ++u)
+      out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit ? 1 : 0;
+  }
   cv::Mat1i integral;
   cv::integral(binary, integral, CV_32S);
   const auto box = [&](int u0, int v0, int u1, int v1) {  // inclusive pixel bounds
@@ -347,27 +446,29 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   const int total = area_vertical + area_horizontal - area_both;
   const int needed = static_cast<int>(std::ceil(options.match_fraction * total - 1e-9));
   const int margin_u = std::max(half_a, reach_u), margin_v = std::max(half_b, reach_v);
-  cv::Mat1b matched = cv::Mat1b::zeros(binary.size());
+  // The matched pixels are few (a small blob per crossing): they are labelled as the scan finds
+  // them, without a mask image and a full-image component pass.
+  RowLabeller labeller(binary.cols);
   for (int v = margin_v; v < binary.rows - margin_v; ++v) {
     const std::uint8_t* b = binary.ptr<std::uint8_t>(v);
-    std::uint8_t* out = matched.ptr<std::uint8_t>(v);
+    labeller.NextRow();
     for (int u = margin_u; u < binary.cols - margin_u; ++u) {
       if (!b[u]) continue;  // the cross's centre is bright
-      const int count = box(u - half_a, v - reach_v, u + half_a, v + reach_v) +
-                        box(u - reach_u, v - half_b, u + reach_u, v + half_b) -
+      // Most bright pixels lie on one line only. On a horizontal line the vertical bar is mostly
+      // dark, and even a fully bright horizontal bar could not make up for it: four look-ups
+      // rule the pixel out instead of twelve.
+      const int vertical = box(u - half_a, v - reach_v, u + half_a, v + reach_v);
+      if (vertical + area_horizontal - area_both < needed) continue;
+      const int count = vertical + box(u - reach_u, v - half_b, u + reach_u, v + half_b) -
                         box(u - half_a, v - half_b, u + half_a, v + half_b);
-      if (count >= needed) out[u] = 255;
+      if (count >= needed) labeller.Add(u, v);
     }
   }
-  cv::Mat labels, stats, centroids;
-  const int count = cv::connectedComponentsWithStats(matched, labels, stats, centroids, 8, CV_32S);
   const double phase = BayerPhasePx(projector.channel);
   std::vector<Crossing> seeds;
-  seeds.reserve(static_cast<std::size_t>(count));
-  for (int label = 1; label < count; ++label) {
+  for (const Eigen::Vector2d& centroid : labeller.Centroids()) {
     // Half-resolution pixel i spans full-resolution [2i, 2i + 2).
-    seeds.push_back({kScale * (centroids.at<double>(label, 0) + 0.5) - phase,
-                     kScale * (centroids.at<double>(label, 1) + 0.5) - phase, 1.0});
+    seeds.push_back({kScale * (centroid.x() + 0.5) - phase, kScale * (centroid.y() + 0.5) - phase, 1.0});
   }
   return seeds;
 }

@@ -55,15 +55,16 @@ class SpatialIndex {
   std::unordered_map<long long, std::vector<int>> cells_;
 };
 
-// The paper's rule: the straight path between two crossings is bright on at least 90 % of its
-// Bresenham pixels.
-bool PathIsBright(const cv::Mat1b& bright, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                  double max_dark) {
+// The paper's rule: the straight path between two crossings is bright (above the threshold) on
+// at least 90 % of its Bresenham pixels. Read from the channel itself: a thresholded copy of the
+// whole frame would cost more than all the paths together.
+bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector2d& a,
+                  const Eigen::Vector2d& b, double max_dark) {
   const cv::Point pa(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())));
   const cv::Point pb(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())));
-  cv::LineIterator it(bright, pa, pb, 8);
+  cv::LineIterator it(channel, pa, pb, 8);
   int dark = 0;
-  for (int k = 0; k < it.count; ++k, ++it) dark += **it ? 0 : 1;
+  for (int k = 0; k < it.count; ++k, ++it) dark += *reinterpret_cast<const float*>(*it) > threshold ? 0 : 1;
   return it.count > 0 && dark <= max_dark * it.count;
 }
 
@@ -191,7 +192,7 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
 
   // Links.
   const double phase = BayerPhasePx(projector.channel);
-  cv::Mat1b bright = channel > projector.threshold;
+  const float threshold = static_cast<float>(projector.threshold);
   const SpatialIndex index(crossings, std::max(step_a.norm(), step_b.norm()));
   std::vector<int> parent(static_cast<std::size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
@@ -204,8 +205,8 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       if (j < 0) continue;
       const Eigen::Vector2d y(crossings[static_cast<std::size_t>(j)].u_px,
                               crossings[static_cast<std::size_t>(j)].v_px);
-      if (!PathIsBright(bright, x + Eigen::Vector2d(phase, phase), y + Eigen::Vector2d(phase, phase),
-                        options.max_dark_fraction))
+      if (!PathIsBright(channel, threshold, x + Eigen::Vector2d(phase, phase),
+                        y + Eigen::Vector2d(phase, phase), options.max_dark_fraction))
         continue;
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);
       grid.points[static_cast<std::size_t>(j)].neighbours.push_back(i);
