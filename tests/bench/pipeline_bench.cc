@@ -1,10 +1,23 @@
-// Speed of the full analysis of one frame (nominal rivet), both methods: decode excluded and
-// included, single-threaded and with the two grids on two threads, and each stage's share
-// (the result's own stage times, as counters).
+// Speed of the full analysis of one frame (nominal rivet), in one binary so that every ratio is
+// measured in one run on one machine:
+//   - the full analysis, both methods: decode excluded and included, one thread and the two
+//     grids on two threads, with the result's own stage times as counters;
+//   - each stage of the default method alone (channels, seeds, refinement, grid links, skin
+//     reference), per grid, one thread;
+//   - the naive baseline of the crossing stage: float cv::matchTemplate of each binarised
+//     channel with P, threshold at 90 % of P, connected components, barycentres; both channels.
+// cv::setNumThreads(1) everywhere: "one thread" means one core for OpenCV's own loops too.
 #include <benchmark/benchmark.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
 
 #include "core/calibration/calibrate.h"
+#include "core/crossings/crossings.h"
+#include "core/grid/grid.h"
+#include "core/grid/skin_reference.h"
 #include "core/pipeline.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
@@ -14,15 +27,36 @@ namespace {
 
 using namespace rivet;
 
+struct GridData {
+  std::vector<core::Crossing> seeds, refined;
+  core::ProjectorGrid grid;
+};
+
 struct Fixture {
   core::Calibration calibration;
   std::vector<std::uint8_t> png;
   core::ColourFrame frame;
+  core::ProjectorChannels channels;
+  GridData red, blue;
   Fixture() {
     calibration = testing::CalibrateSimulatedDevice({});
     png = core::EncodePng(sim::Render(sim::PresetScene("nominal")).colour);
     frame = core::DecodeFrame(png);
+    channels = core::SeparateProjectors(frame, calibration);
+    for (const bool is_red : {true, false}) {
+      GridData& data = is_red ? red : blue;
+      const cv::Mat1f& channel = is_red ? channels.red : channels.blue;
+      const core::ProjectorCalibration& projector = is_red ? calibration.red : calibration.blue;
+      data.seeds = core::DetectCrossingSeeds(channel, projector);
+      data.refined = core::RefineCrossings(channel, projector, data.seeds);
+      data.grid = core::BuildGrid(channel, projector, data.refined, frame.width_px(), frame.height_px());
+    }
   }
+  const cv::Mat1f& Channel(bool is_red) const { return is_red ? channels.red : channels.blue; }
+  const core::ProjectorCalibration& Projector(bool is_red) const {
+    return is_red ? calibration.red : calibration.blue;
+  }
+  const GridData& Grid(bool is_red) const { return is_red ? red : blue; }
 };
 
 const Fixture& Data() {
@@ -37,30 +71,164 @@ void BM_Measure(benchmark::State& state, core::Method method, bool parallel, boo
   options.method = method;
   options.parallel_grids = parallel;
   core::StageTimes sum;
+  double decode_ms = 0.0;
   for (auto _ : state) {
-    const core::MeasurementResult result =
-        decode ? core::Measure(core::DecodeFrame(f.png), f.calibration, options)
-               : core::Measure(f.frame, f.calibration, options);
+    core::MeasurementResult result;
+    if (decode) {
+      const auto start = std::chrono::steady_clock::now();
+      const core::ColourFrame frame = core::DecodeFrame(f.png);
+      decode_ms +=
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      result = core::Measure(frame, f.calibration, options);
+    } else {
+      result = core::Measure(f.frame, f.calibration, options);
+    }
     sum.channels_ms += result.times.channels_ms;
     sum.crossings_ms += result.times.crossings_ms;
     sum.grid_ms += result.times.grid_ms;
     sum.heights_ms += result.times.heights_ms;
+    benchmark::DoNotOptimize(result.statistics.mean_height_um);
   }
   const double n = static_cast<double>(state.iterations());
+  if (decode) state.counters["decode_ms"] = decode_ms / n;
   state.counters["channels_ms"] = sum.channels_ms / n;
   state.counters["crossings_ms"] = sum.crossings_ms / n;
   state.counters["grid_ms"] = sum.grid_ms / n;
   state.counters["heights_ms"] = sum.heights_ms / n;
 }
 
+// The default method's stages one at a time, one thread.
+void BM_Decode(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state) benchmark::DoNotOptimize(core::DecodeFrame(f.png).width_px());
+}
+
+void BM_Channels(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state) benchmark::DoNotOptimize(core::SeparateProjectors(f.frame, f.calibration).red.data);
+}
+
+void BM_Seeds(benchmark::State& state, bool is_red) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red)).size());
+  state.counters["seeds"] = static_cast<double>(f.Grid(is_red).seeds.size());
+}
+
+void BM_Refine(benchmark::State& state, bool is_red) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        core::RefineCrossings(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).seeds).size());
+  state.counters["crossings"] = static_cast<double>(f.Grid(is_red).refined.size());
+}
+
+void BM_GridLinks(benchmark::State& state, bool is_red) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(core::BuildGrid(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).refined,
+                                             f.frame.width_px(), f.frame.height_px())
+                                 .points.size());
+}
+
+void BM_SkinReference(benchmark::State& state, bool is_red) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state) {
+    state.PauseTiming();
+    core::ProjectorGrid grid = f.Grid(is_red).grid;  // the fit writes the unwrapped displacements
+    state.ResumeTiming();
+    core::SkinReference reference;
+    std::string why;
+    benchmark::DoNotOptimize(core::FitSkinReference(grid, 2, 100, reference, why));
+  }
+}
+
+// The naive baseline of the crossing stage, both channels: the paper's binary match with P done
+// by float cv::matchTemplate (P's count of bright pixels at every position), >= 90 % of P,
+// connected components, barycentres. Same output as core::DetectCrossingsPaper.
+std::vector<core::Crossing> NaiveCrossings(const cv::Mat1f& channel,
+                                           const core::ProjectorCalibration& projector) {
+  const core::CrossPattern& pattern = projector.cross_pattern;
+  cv::Mat1f templ(2 * pattern.half_height_px + 1, 2 * pattern.half_width_px + 1);
+  for (int dv = -pattern.half_height_px; dv <= pattern.half_height_px; ++dv)
+    for (int du = -pattern.half_width_px; du <= pattern.half_width_px; ++du)
+      templ(dv + pattern.half_height_px, du + pattern.half_width_px) = pattern.at(du, dv) ? 1.0f : 0.0f;
+  cv::Mat1f binary, score;
+  cv::threshold(channel, binary, projector.threshold, 1.0, cv::THRESH_BINARY);
+  cv::matchTemplate(binary, templ, score, cv::TM_CCORR);
+  // The score is a count of pixels; the DFT behind matchTemplate leaves it off by rounding only.
+  const int needed = static_cast<int>(std::ceil(0.9 * pattern.ones() - 1e-9));
+  const cv::Mat1b peaks = score > static_cast<float>(needed) - 0.5f;
+  cv::Mat labels, stats, centroids;
+  const int count = cv::connectedComponentsWithStats(peaks, labels, stats, centroids, 8, CV_32S);
+  const double phase = core::BayerPhasePx(projector.channel);
+  std::vector<core::Crossing> crossings;
+  for (int label = 1; label < count; ++label) {
+    // Score pixel (0, 0) is P centred on channel pixel (half_width, half_height).
+    crossings.push_back({centroids.at<double>(label, 0) + pattern.half_width_px + 0.5 - phase,
+                         centroids.at<double>(label, 1) + pattern.half_height_px + 0.5 - phase, 1.0});
+  }
+  return crossings;
+}
+
+void BM_NaiveMatchTemplateBothChannels(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  std::size_t found = 0;
+  for (auto _ : state) {
+    found = NaiveCrossings(f.channels.red, f.calibration.red).size() +
+            NaiveCrossings(f.channels.blue, f.calibration.blue).size();
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["crossings"] = static_cast<double>(found);
+}
+
+// The default's crossing stage, both grids, one thread: what the baseline is compared with.
+void BM_DefaultCrossingsBothChannels(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  std::size_t found = 0;
+  for (auto _ : state) {
+    found = 0;
+    for (const bool is_red : {true, false})
+      found += core::RefineCrossings(f.Channel(is_red), f.Projector(is_red),
+                                     core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red)))
+                   .size();
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["crossings"] = static_cast<double>(found);
+}
+
 BENCHMARK_CAPTURE(BM_Measure, default_one_thread, core::Method::kDefault, false, false)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Measure, default_two_grid_threads, core::Method::kDefault, true, false)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Measure, default_one_thread_with_decode, core::Method::kDefault, false, true)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Measure, default_with_decode, core::Method::kDefault, true, true)
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Measure, default_two_grid_threads_with_decode, core::Method::kDefault, true, true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_Measure, paper_one_thread, core::Method::kPaper, false, false)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Decode)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Channels)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Seeds, red, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Seeds, blue, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Refine, red, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Refine, blue, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GridLinks, red, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GridLinks, blue, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SkinReference, red, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SkinReference, blue, false)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DefaultCrossingsBothChannels)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NaiveMatchTemplateBothChannels)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
