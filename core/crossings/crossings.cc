@@ -262,6 +262,20 @@ class RowLabeller {
   std::vector<Sums> sums_{{0.0, 0.0, 0.0}};
 };
 
+// 1 where the 2 x 2 block's sum exceeds `limit`, at half resolution.
+RIVET_AVX2_CLONE cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, float limit) {
+  cv::Mat1b binary(channel.rows / 2, channel.cols / 2);
+  const int cols = binary.cols;  // a local: the byte stores below could alias a member
+  for (int v = 0; v < binary.rows; ++v) {
+    const float* __restrict r0 = channel.ptr<float>(2 * v);
+    const float* __restrict r1 = channel.ptr<float>(2 * v + 1);
+    std::uint8_t* __restrict out = binary.ptr<std::uint8_t>(v);
+    for (int u = 0; u < cols; ++u)
+      out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit ? 1 : 0;
+  }
+  return binary;
+}
+
 }  // namespace
 
 std::string PaperDetectorOptions::Check() const {
@@ -426,42 +440,41 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));  // along line b
   // Binarised at half resolution in one pass (2 x 2 sum against 4 x the threshold: the mean's
   // test without a float image in between).
-  cv::Mat1b binary(channel.rows / kScale, channel.cols / kScale);
-  const float limit = 4.0f * static_cast<float>(projector.threshold);
-  for (int v = 0; v < binary.rows; ++v) {
-    const float* r0 = channel.ptr<float>(kScale * v);
-    const float* r1 = channel.ptr<float>(kScale * v + 1);
-    std::uint8_t* out = binary.ptr<std::uint8_t>(v);
-    for (int u = 0; u < binary.cols; ++u)
-      out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit ? 1 : 0;
-  }
+  const cv::Mat1b binary = HalfResolutionBinary(channel, 4.0f * static_cast<float>(projector.threshold));
   cv::Mat1i integral;
   cv::integral(binary, integral, CV_32S);
-  const auto box = [&](int u0, int v0, int u1, int v1) {  // inclusive pixel bounds
-    return integral(v1 + 1, u1 + 1) - integral(v0, u1 + 1) - integral(v1 + 1, u0) + integral(v0, u0);
-  };
   const int area_vertical = (2 * half_a + 1) * (2 * reach_v + 1);
   const int area_horizontal = (2 * reach_u + 1) * (2 * half_b + 1);
   const int area_both = (2 * half_a + 1) * (2 * half_b + 1);
   const int total = area_vertical + area_horizontal - area_both;
   const int needed = static_cast<int>(std::ceil(options.match_fraction * total - 1e-9));
   const int margin_u = std::max(half_a, reach_u), margin_v = std::max(half_b, reach_v);
+  const int cols = binary.cols, rows = binary.rows;
   // The matched pixels are few (a small blob per crossing): they are labelled as the scan finds
   // them, without a mask image and a full-image component pass.
-  RowLabeller labeller(binary.cols);
-  for (int v = margin_v; v < binary.rows - margin_v; ++v) {
+  RowLabeller labeller(cols);
+  for (int v = margin_v; v < rows - margin_v; ++v) {
     const std::uint8_t* b = binary.ptr<std::uint8_t>(v);
+    // Integral rows of the bars' top and bottom edges (inclusive pixel bounds v0..v1 read rows
+    // v0 and v1 + 1).
+    const int* bar_top = integral.ptr<int>(v - reach_v);
+    const int* bar_bottom = integral.ptr<int>(v + reach_v + 1);
+    const int* band_top = integral.ptr<int>(v - half_b);
+    const int* band_bottom = integral.ptr<int>(v + half_b + 1);
     labeller.NextRow();
-    for (int u = margin_u; u < binary.cols - margin_u; ++u) {
+    for (int u = margin_u; u < cols - margin_u; ++u) {
       if (!b[u]) continue;  // the cross's centre is bright
       // Most bright pixels lie on one line only. On a horizontal line the vertical bar is mostly
       // dark, and even a fully bright horizontal bar could not make up for it: four look-ups
       // rule the pixel out instead of twelve.
-      const int vertical = box(u - half_a, v - reach_v, u + half_a, v + reach_v);
+      const int left = u - half_a, right = u + half_a + 1;
+      const int vertical = bar_bottom[right] - bar_top[right] - bar_bottom[left] + bar_top[left];
       if (vertical + area_horizontal - area_both < needed) continue;
-      const int count = vertical + box(u - reach_u, v - half_b, u + reach_u, v + half_b) -
-                        box(u - half_a, v - half_b, u + half_a, v + half_b);
-      if (count >= needed) labeller.Add(u, v);
+      const int far_left = u - reach_u, far_right = u + reach_u + 1;
+      const int horizontal =
+          band_bottom[far_right] - band_top[far_right] - band_bottom[far_left] + band_top[far_left];
+      const int both = band_bottom[right] - band_top[right] - band_bottom[left] + band_top[left];
+      if (vertical + horizontal - both >= needed) labeller.Add(u, v);
     }
   }
   const double phase = BayerPhasePx(projector.channel);
