@@ -8,6 +8,10 @@
 
 #include "core/util/error.h"
 
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 // The refinement's profile loops are compiled twice on x86-64, for AVX2 and for the baseline, and
 // the loader picks one for the machine: 8 floats a step where the CPU has it, same results.
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -75,6 +79,44 @@ void AddProfileRange(const float* row, std::ptrdiff_t row_stride, float fp, floa
   }
 }
 
+// Copies rows [v_from, v_to] x columns [u_from, u_to] of `image` transposed: column u to
+// out[(u - u_from) * out_stride], from row v_from on. In 4 x 4 blocks where SSE is there: one
+// float a store otherwise, which was a fifth of a transposed profile's time.
+void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int u_to, float* out,
+                   std::ptrdiff_t out_stride) {
+  int v = v_from;
+#if defined(__SSE__)
+  for (; v + 3 <= v_to; v += 4) {
+    const float* r0 = image.ptr<float>(v);
+    const float* r1 = image.ptr<float>(v + 1);
+    const float* r2 = image.ptr<float>(v + 2);
+    const float* r3 = image.ptr<float>(v + 3);
+    int u = u_from;
+    for (; u + 3 <= u_to; u += 4) {
+      __m128 a = _mm_loadu_ps(r0 + u), b = _mm_loadu_ps(r1 + u), c = _mm_loadu_ps(r2 + u),
+             d = _mm_loadu_ps(r3 + u);
+      _MM_TRANSPOSE4_PS(a, b, c, d);
+      float* o = out + (u - u_from) * out_stride + (v - v_from);
+      _mm_storeu_ps(o, a);
+      _mm_storeu_ps(o + out_stride, b);
+      _mm_storeu_ps(o + 2 * out_stride, c);
+      _mm_storeu_ps(o + 3 * out_stride, d);
+    }
+    for (; u <= u_to; ++u) {
+      float* o = out + (u - u_from) * out_stride + (v - v_from);
+      o[0] = r0[u];
+      o[1] = r1[u];
+      o[2] = r2[u];
+      o[3] = r3[u];
+    }
+  }
+#endif
+  for (; v <= v_to; ++v) {
+    const float* row = image.ptr<float>(v);
+    for (int u = u_from; u <= u_to; ++u) out[(u - u_from) * out_stride + (v - v_from)] = row[u];
+  }
+}
+
 // Centre of the line of normal `normal` through `centre`, from its profile averaged along the
 // arms (|t| in [arm_from, arm_to] along the line). Returns the offset along the normal and the
 // profile's contrast; false when the profile leaves the image.
@@ -132,11 +174,9 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
     const int width = p_high - p_low + 1;
     buffers.patch.resize(static_cast<std::size_t>(width) * (q_max - q_min + 1));
     float* patch = buffers.patch.data();
-    for (int v = p_low; v <= p_high; ++v) {
-      const float* row = image.ptr<float>(v);
-      for (const int side : {0, 1})
-        for (int u = q_low[side]; u <= q_high[side]; ++u) patch[(u - q_min) * width + (v - p_low)] = row[u];
-    }
+    for (const int side : {0, 1})
+      TransposeInto(image, p_low, p_high, q_low[side], q_high[side], patch + (q_low[side] - q_min) * width,
+                    width);
     pixels = patch;
     q_stride = width;
     p_origin = p_low;
