@@ -151,7 +151,7 @@ void BM_SkinReference(benchmark::State& state, bool is_red) {
 
 // The naive baseline of the crossing stage, both channels: the paper's binary match with P done
 // by float cv::matchTemplate (P's count of bright pixels at every position), >= 90 % of P,
-// connected components, barycentres. Same output as core::DetectCrossingsPaper.
+// connected components, barycentres: core::DetectCrossingsPaper's rule, without its tricks.
 std::vector<core::Crossing> NaiveCrossings(const cv::Mat1f& channel,
                                            const core::ProjectorCalibration& projector) {
   const core::CrossPattern& pattern = projector.cross_pattern;
