@@ -8,6 +8,18 @@
 
 #include "core/util/error.h"
 
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
+// The refinement's profile loops are compiled twice on x86-64, for AVX2 and for the baseline, and
+// the loader picks one for the machine: 8 floats a step where the CPU has it, same results.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define RIVET_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
+#else
+#define RIVET_AVX2_CLONE
+#endif
+
 namespace rivet::core {
 namespace {
 
@@ -31,53 +43,277 @@ struct LineGeometry {
   }
 };
 
-float Bilinear(const cv::Mat1f& image, double x, double y) {
-  // Continuous coordinates: pixel (u, v) has its centre at (u + 0.5, v + 0.5).
-  const double fx = x - 0.5, fy = y - 0.5;
-  const int u = static_cast<int>(std::floor(fx)), v = static_cast<int>(std::floor(fy));
-  if (u < 0 || v < 0 || u + 1 >= image.cols || v + 1 >= image.rows) return std::nanf("");
-  const float tx = static_cast<float>(fx - u), ty = static_cast<float>(fy - v);
-  const float* r0 = image.ptr<float>(v);
-  const float* r1 = image.ptr<float>(v + 1);
-  return (1 - ty) * ((1 - tx) * r0[u] + tx * r0[u + 1]) + ty * ((1 - tx) * r1[u] + tx * r1[u + 1]);
+// floor() for the pixel indices of the refinement, without a library call.
+int FloorInt(double x) {
+  const int truncated = static_cast<int>(x);
+  return truncated - (x < truncated ? 1 : 0);
+}
+
+// One arm sample's profile, in index coordinates of the profile axis p and the cross axis q
+// (pixel j's centre at j + 0.5): sample i lies at (p0 + fp + i, q0 + i * slope).
+struct ArmSample {
+  int p0 = 0;
+  float fp = 0.0f;
+  double q0 = 0.0;
+};
+
+// Scratch space of the refinement, sized once per call and reused for every profile.
+struct ProfileBuffers {
+  std::vector<ArmSample> arms;
+  std::vector<float> patch;   // transposed pixels, for a line whose profile runs down the columns
+  std::vector<float> sum;     // the profile summed over the arm samples
+  std::vector<float> sorted;  // a copy for its low percentile
+};
+
+// Adds samples [from, to) of one arm sample's profile, bilinear between the rows `row` and
+// `row` + 1 (both hold for the whole range): the fraction along the row is the same for every
+// sample and the one across grows linearly, so there is no floor and the loop vectorises.
+void AddProfileRange(const float* row, std::ptrdiff_t row_stride, float fp, float fq_first, float slope,
+                     int from, int to, float* sum) {
+  const float* next = row + row_stride;
+  for (int i = from; i < to; ++i) {
+    const float h0 = row[i] + fp * (row[i + 1] - row[i]);
+    const float h1 = next[i] + fp * (next[i + 1] - next[i]);
+    const float fq = fq_first + static_cast<float>(i) * slope;
+    sum[i] += h0 + fq * (h1 - h0);
+  }
+}
+
+// Copies rows [v_from, v_to] x columns [u_from, u_to] of `image` transposed: column u to
+// out[(u - u_from) * out_stride], from row v_from on. In 4 x 4 blocks where SSE is there: one
+// float a store otherwise, which was a fifth of a transposed profile's time.
+void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int u_to, float* out,
+                   std::ptrdiff_t out_stride) {
+  int v = v_from;
+#if defined(__SSE__)
+  for (; v + 3 <= v_to; v += 4) {
+    const float* r0 = image.ptr<float>(v);
+    const float* r1 = image.ptr<float>(v + 1);
+    const float* r2 = image.ptr<float>(v + 2);
+    const float* r3 = image.ptr<float>(v + 3);
+    int u = u_from;
+    for (; u + 3 <= u_to; u += 4) {
+      __m128 a = _mm_loadu_ps(r0 + u), b = _mm_loadu_ps(r1 + u), c = _mm_loadu_ps(r2 + u),
+             d = _mm_loadu_ps(r3 + u);
+      _MM_TRANSPOSE4_PS(a, b, c, d);
+      float* o = out + (u - u_from) * out_stride + (v - v_from);
+      _mm_storeu_ps(o, a);
+      _mm_storeu_ps(o + out_stride, b);
+      _mm_storeu_ps(o + 2 * out_stride, c);
+      _mm_storeu_ps(o + 3 * out_stride, d);
+    }
+    for (; u <= u_to; ++u) {
+      float* o = out + (u - u_from) * out_stride + (v - v_from);
+      o[0] = r0[u];
+      o[1] = r1[u];
+      o[2] = r2[u];
+      o[3] = r3[u];
+    }
+  }
+#endif
+  for (; v <= v_to; ++v) {
+    const float* row = image.ptr<float>(v);
+    for (int u = u_from; u <= u_to; ++u) out[(u - u_from) * out_stride + (v - v_from)] = row[u];
+  }
 }
 
 // Centre of the line of normal `normal` through `centre`, from its profile averaged along the
 // arms (|t| in [arm_from, arm_to] along the line). Returns the offset along the normal and the
-// profile's contrast; NaN when the profile leaves the image.
-bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre, const Eigen::Vector2d& normal,
-                double half_window, double arm_from, double arm_to, double& offset, double& contrast) {
+// profile's contrast; false when the profile leaves the image.
+//
+// Each arm sample's profile runs parallel to the other family's lines (direction `other`), one
+// pixel per step along the image axis p closer to the normal (u for a nearly vertical line, v
+// for a horizontal one). Every sample of a profile then has the same fraction along p; and the
+// other line's blurred edge, which the arms start just beyond, adds the same light to the whole
+// profile rather than a ramp across it that would pull the centroid (a profile along the normal
+// is off the other family by the lattice's shear, over a degree for beta = 2 deg). A step is
+// `normal_step` along the normal. For a profile along v the pixels are first copied into a small
+// transposed patch, so that the sampling always reads along rows.
+RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre,
+                                 const Eigen::Vector2d& normal, const Eigen::Vector2d& other,
+                                 double half_window, double arm_from, double arm_to, ProfileBuffers& buffers,
+                                 double& offset, double& contrast) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
-  constexpr double kStep = 1.0;
-  const int samples = static_cast<int>(half_window / kStep);
-  std::vector<double> profile(static_cast<std::size_t>(2 * samples + 1), 0.0);
-  for (int i = -samples; i <= samples; ++i) {
-    double sum = 0.0;
-    int n = 0;
-    for (double t = arm_from; t <= arm_to; t += 1.0) {
-      for (const double side : {-1.0, 1.0}) {
-        const Eigen::Vector2d x = centre + i * kStep * normal + side * t * along;
-        const float value = Bilinear(image, x.x(), x.y());
-        if (std::isnan(value)) return false;
-        sum += value;
-        ++n;
-      }
+  const bool vertical = std::abs(normal.x()) >= std::abs(normal.y());
+  const int p_axis = vertical ? 0 : 1, q_axis = 1 - p_axis;
+  const double slope = other[q_axis] / other[p_axis];  // q per step of the profile
+  const double normal_step = normal[p_axis] + normal[q_axis] * slope;
+  const int p_size = vertical ? image.cols : image.rows, q_size = vertical ? image.rows : image.cols;
+  const int samples = static_cast<int>(half_window / std::abs(normal_step));
+  const int count = 2 * samples + 1;
+
+  // The arm samples, and the box of pixels their profiles read (per side along q: the crossing's
+  // centre between the arms is not needed).
+  std::vector<ArmSample>& arms = buffers.arms;
+  arms.clear();
+  int p_low = p_size, p_high = -1;
+  int q_low[2] = {q_size, q_size}, q_high[2] = {-1, -1};
+  for (double t = arm_from; t <= arm_to; t += 1.0) {
+    for (const int side : {0, 1}) {
+      const double signed_t = side == 0 ? -t : t;
+      const double p_first = centre[p_axis] + signed_t * along[p_axis] - 0.5 - samples;
+      const double q_first = centre[q_axis] + signed_t * along[q_axis] - 0.5 - samples * slope;
+      const int p0 = FloorInt(p_first);
+      const ArmSample arm{p0, static_cast<float>(p_first - p0), q_first};
+      const double q_last = q_first + (count - 1) * slope;
+      p_low = std::min(p_low, arm.p0);
+      p_high = std::max(p_high, arm.p0 + count);
+      q_low[side] = std::min(q_low[side], FloorInt(std::min(q_first, q_last)));
+      q_high[side] = std::max(q_high[side], FloorInt(std::max(q_first, q_last)) + 1);
+      arms.push_back(arm);
     }
-    profile[static_cast<std::size_t>(i + samples)] = sum / n;
   }
-  std::vector<double> sorted = profile;
-  std::sort(sorted.begin(), sorted.end());
-  const double low = sorted[sorted.size() / 10], high = sorted.back();
+  const int q_min = std::min(q_low[0], q_low[1]), q_max = std::max(q_high[0], q_high[1]);
+  if (arms.empty() || p_low < 0 || p_high >= p_size || q_min < 0 || q_max >= q_size) return false;
+
+  // Pixel (p, q) at pixels[(q - q_origin) * q_stride + (p - p_origin)].
+  const float* pixels = image.ptr<float>(0);
+  std::ptrdiff_t q_stride = static_cast<std::ptrdiff_t>(image.step1());
+  int p_origin = 0, q_origin = 0;
+  if (!vertical) {
+    const int width = p_high - p_low + 1;
+    buffers.patch.resize(static_cast<std::size_t>(width) * (q_max - q_min + 1));
+    float* patch = buffers.patch.data();
+    for (const int side : {0, 1})
+      TransposeInto(image, p_low, p_high, q_low[side], q_high[side], patch + (q_low[side] - q_min) * width,
+                    width);
+    pixels = patch;
+    q_stride = width;
+    p_origin = p_low;
+    q_origin = q_min;
+  }
+
+  std::vector<float>& sum = buffers.sum;
+  sum.assign(static_cast<std::size_t>(count), 0.0f);
+  const float slope_f = static_cast<float>(slope);
+  const double per_row = slope != 0.0 ? 1.0 / slope : 0.0;
+  for (const ArmSample& arm : arms) {
+    const float* first = pixels + (arm.p0 - p_origin);
+    // Runs of samples between the same two rows of the cross axis (one run unless the profile
+    // crosses a row boundary).
+    for (int from = 0; from < count;) {
+      const int row = FloorInt(arm.q0 + from * slope);
+      int to = count;
+      if (FloorInt(arm.q0 + (count - 1) * slope) != row) {
+        if (slope > 0.0) to = FloorInt((row + 1 - arm.q0) * per_row) + 1;
+        if (slope < 0.0) to = FloorInt((row - arm.q0) * per_row) + 1;
+        to = std::clamp(to, from + 1, count);
+      }
+      AddProfileRange(first + (row - q_origin) * q_stride, q_stride, arm.fp, static_cast<float>(arm.q0 - row),
+                      slope_f, from, to, sum.data());
+      from = to;
+    }
+  }
+  const float to_mean = 1.0f / static_cast<float>(arms.size());
+  for (float& value : sum) value *= to_mean;
+  std::vector<float>& sorted = buffers.sorted;
+  sorted.assign(sum.begin(), sum.end());
+  const auto tenth = sorted.begin() + count / 10;
+  std::nth_element(sorted.begin(), tenth, sorted.end());
+  const double low = *tenth, high = *std::max_element(sum.begin(), sum.end());
   double weight = 0.0, moment = 0.0;
-  for (int i = -samples; i <= samples; ++i) {
-    const double w = std::max(0.0, profile[static_cast<std::size_t>(i + samples)] - low);
+  for (int i = 0; i < count; ++i) {
+    const double w = std::max(0.0, static_cast<double>(sum[static_cast<std::size_t>(i)]) - low);
     weight += w;
-    moment += w * i * kStep;
+    moment += w * (i - samples);
   }
   if (weight <= 0.0) return false;
-  offset = moment / weight;
+  offset = moment / weight * normal_step;
   contrast = high - low;
   return true;
+}
+
+// Barycentres of the 8-connected components of a binary image given pixel by pixel in raster
+// order (row by row, left to right), for sparse images: union-find over provisional labels, with
+// the labels of the current and the previous row only. Components come out in the raster order
+// of their first pixel.
+class RowLabeller {
+ public:
+  explicit RowLabeller(int cols)
+      : previous_(static_cast<std::size_t>(cols) + 2, 0), current_(static_cast<std::size_t>(cols) + 2, 0) {}
+
+  void NextRow() {
+    // The new current row is the one before the previous: clear what it holds.
+    std::swap(previous_, current_);
+    std::swap(previous_touched_, touched_);
+    for (const int u : touched_) current_[static_cast<std::size_t>(u) + 1] = 0;
+    touched_.clear();
+  }
+
+  void Add(int u, int v) {
+    // Neighbours already seen: left, and the three above (index u + 1 is pixel u).
+    const std::size_t i = static_cast<std::size_t>(u) + 1;
+    int label = 0;
+    for (const int neighbour : {current_[i - 1], previous_[i - 1], previous_[i], previous_[i + 1]}) {
+      if (neighbour == 0) continue;
+      const int root = Find(neighbour);
+      if (label == 0) {
+        label = root;
+      } else if (root != label) {
+        // Keep the older (smaller) label as the root: it is the component's first pixel.
+        parent_[static_cast<std::size_t>(std::max(root, label))] = std::min(root, label);
+        label = std::min(root, label);
+      }
+    }
+    if (label == 0) {
+      label = static_cast<int>(parent_.size());
+      parent_.push_back(label);
+      sums_.push_back({0.0, 0.0, 0.0});
+    }
+    current_[i] = label;
+    touched_.push_back(u);
+    Sums& sums = sums_[static_cast<std::size_t>(label)];
+    sums.u += u;
+    sums.v += v;
+    sums.n += 1.0;
+  }
+
+  std::vector<Eigen::Vector2d> Centroids() {
+    // Children have larger labels than their roots: fold them in from the end.
+    for (std::size_t label = parent_.size(); label-- > 1;) {
+      const std::size_t root = static_cast<std::size_t>(Find(static_cast<int>(label)));
+      if (root == label) continue;
+      sums_[root].u += sums_[label].u;
+      sums_[root].v += sums_[label].v;
+      sums_[root].n += sums_[label].n;
+    }
+    std::vector<Eigen::Vector2d> centroids;
+    for (std::size_t label = 1; label < parent_.size(); ++label) {
+      if (parent_[label] != static_cast<int>(label)) continue;
+      centroids.emplace_back(sums_[label].u / sums_[label].n, sums_[label].v / sums_[label].n);
+    }
+    return centroids;
+  }
+
+ private:
+  struct Sums {
+    double u, v, n;
+  };
+  int Find(int label) {
+    while (parent_[static_cast<std::size_t>(label)] != label) {
+      parent_[static_cast<std::size_t>(label)] =
+          parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(label)])];
+      label = parent_[static_cast<std::size_t>(label)];
+    }
+    return label;
+  }
+  std::vector<int> previous_, current_, touched_, previous_touched_;
+  std::vector<int> parent_{0};  // label 0: background
+  std::vector<Sums> sums_{{0.0, 0.0, 0.0}};
+};
+
+// 1 where the 2 x 2 block's sum exceeds `limit`, at half resolution.
+RIVET_AVX2_CLONE cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, float limit) {
+  cv::Mat1b binary(channel.rows / 2, channel.cols / 2);
+  const int cols = binary.cols;  // a local: the byte stores below could alias a member
+  for (int v = 0; v < binary.rows; ++v) {
+    const float* __restrict r0 = channel.ptr<float>(2 * v);
+    const float* __restrict r1 = channel.ptr<float>(2 * v + 1);
+    std::uint8_t* __restrict out = binary.ptr<std::uint8_t>(v);
+    for (int u = 0; u < cols; ++u)
+      out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit ? 1 : 0;
+  }
+  return binary;
 }
 
 }  // namespace
@@ -107,8 +343,22 @@ ProjectorChannels SeparateProjectors(const ColourFrame& frame, const Calibration
   const double blue_from_red = calibration.red_led_rgb[2].value;
   // Inverse of [[1, c_rb], [c_br, 1]]: exact unmixing of the two LEDs in R and B.
   const double determinant = 1.0 - red_from_blue * blue_from_red;
-  channels.red = (frame.red - red_from_blue * frame.blue) / determinant;
-  channels.blue = (frame.blue - blue_from_red * frame.red) / determinant;
+  // One pass over both inputs for both outputs, with the weights addWeighted would use.
+  const float red_red = static_cast<float>(1.0 / determinant);
+  const float red_blue = static_cast<float>(-red_from_blue / determinant);
+  const float blue_red = static_cast<float>(-blue_from_red / determinant);
+  channels.red.create(frame.red.size());
+  channels.blue.create(frame.blue.size());
+  for (int v = 0; v < frame.red.rows; ++v) {
+    const float* r = frame.red.ptr<float>(v);
+    const float* b = frame.blue.ptr<float>(v);
+    float* red = channels.red.ptr<float>(v);
+    float* blue = channels.blue.ptr<float>(v);
+    for (int u = 0; u < frame.red.cols; ++u) {
+      red[u] = r[u] * red_red + b[u] * red_blue;
+      blue[u] = b[u] * red_red + r[u] * blue_red;
+    }
+  }
   return channels;
 }
 
@@ -219,8 +469,6 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   // At half resolution (each pixel the mean of 2 x 2): seeds only need to be within a pixel or
   // two, and a quarter of the pixels cost a quarter of the time.
   constexpr int kScale = 2;
-  cv::Mat1f half;
-  cv::resize(channel, half, cv::Size(channel.cols / kScale, channel.rows / kScale), 0, 0, cv::INTER_AREA);
   // The cross: a vertical bar inside line a, a horizontal bar inside line b, each reaching 0.4
   // of the other family's period; bar half-widths a third of the line widths (safe for the
   // tilt of a few degrees over the bar's length).
@@ -230,41 +478,50 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
       std::max(1, static_cast<int>(geometry.width_b / kScale / 6.0 + 0.5));             // across line b (v)
   const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b / kScale));  // along line a
   const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));  // along line b
-  cv::Mat1b binary;
-  cv::threshold(half, half, projector.threshold, 1.0, cv::THRESH_BINARY);
-  half.convertTo(binary, CV_8U);
+  // Binarised at half resolution in one pass (2 x 2 sum against 4 x the threshold: the mean's
+  // test without a float image in between).
+  const cv::Mat1b binary = HalfResolutionBinary(channel, 4.0f * static_cast<float>(projector.threshold));
   cv::Mat1i integral;
   cv::integral(binary, integral, CV_32S);
-  const auto box = [&](int u0, int v0, int u1, int v1) {  // inclusive pixel bounds
-    return integral(v1 + 1, u1 + 1) - integral(v0, u1 + 1) - integral(v1 + 1, u0) + integral(v0, u0);
-  };
   const int area_vertical = (2 * half_a + 1) * (2 * reach_v + 1);
   const int area_horizontal = (2 * reach_u + 1) * (2 * half_b + 1);
   const int area_both = (2 * half_a + 1) * (2 * half_b + 1);
   const int total = area_vertical + area_horizontal - area_both;
   const int needed = static_cast<int>(std::ceil(options.match_fraction * total - 1e-9));
   const int margin_u = std::max(half_a, reach_u), margin_v = std::max(half_b, reach_v);
-  cv::Mat1b matched = cv::Mat1b::zeros(binary.size());
-  for (int v = margin_v; v < binary.rows - margin_v; ++v) {
+  const int cols = binary.cols, rows = binary.rows;
+  // The matched pixels are few (a small blob per crossing): they are labelled as the scan finds
+  // them, without a mask image and a full-image component pass.
+  RowLabeller labeller(cols);
+  for (int v = margin_v; v < rows - margin_v; ++v) {
     const std::uint8_t* b = binary.ptr<std::uint8_t>(v);
-    std::uint8_t* out = matched.ptr<std::uint8_t>(v);
-    for (int u = margin_u; u < binary.cols - margin_u; ++u) {
+    // Integral rows of the bars' top and bottom edges (inclusive pixel bounds v0..v1 read rows
+    // v0 and v1 + 1).
+    const int* bar_top = integral.ptr<int>(v - reach_v);
+    const int* bar_bottom = integral.ptr<int>(v + reach_v + 1);
+    const int* band_top = integral.ptr<int>(v - half_b);
+    const int* band_bottom = integral.ptr<int>(v + half_b + 1);
+    labeller.NextRow();
+    for (int u = margin_u; u < cols - margin_u; ++u) {
       if (!b[u]) continue;  // the cross's centre is bright
-      const int count = box(u - half_a, v - reach_v, u + half_a, v + reach_v) +
-                        box(u - reach_u, v - half_b, u + reach_u, v + half_b) -
-                        box(u - half_a, v - half_b, u + half_a, v + half_b);
-      if (count >= needed) out[u] = 255;
+      // Most bright pixels lie on one line only. On a horizontal line the vertical bar is mostly
+      // dark, and even a fully bright horizontal bar could not make up for it: four look-ups
+      // rule the pixel out instead of twelve.
+      const int left = u - half_a, right = u + half_a + 1;
+      const int vertical = bar_bottom[right] - bar_top[right] - bar_bottom[left] + bar_top[left];
+      if (vertical + area_horizontal - area_both < needed) continue;
+      const int far_left = u - reach_u, far_right = u + reach_u + 1;
+      const int horizontal =
+          band_bottom[far_right] - band_top[far_right] - band_bottom[far_left] + band_top[far_left];
+      const int both = band_bottom[right] - band_top[right] - band_bottom[left] + band_top[left];
+      if (vertical + horizontal - both >= needed) labeller.Add(u, v);
     }
   }
-  cv::Mat labels, stats, centroids;
-  const int count = cv::connectedComponentsWithStats(matched, labels, stats, centroids, 8, CV_32S);
   const double phase = BayerPhasePx(projector.channel);
   std::vector<Crossing> seeds;
-  seeds.reserve(static_cast<std::size_t>(count));
-  for (int label = 1; label < count; ++label) {
+  for (const Eigen::Vector2d& centroid : labeller.Centroids()) {
     // Half-resolution pixel i spans full-resolution [2i, 2i + 2).
-    seeds.push_back({kScale * (centroids.at<double>(label, 0) + 0.5) - phase,
-                     kScale * (centroids.at<double>(label, 1) + 0.5) - phase, 1.0});
+    seeds.push_back({kScale * (centroid.x() + 0.5) - phase, kScale * (centroid.y() + 0.5) - phase, 1.0});
   }
   return seeds;
 }
@@ -291,8 +548,12 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
   normals.row(0) = geometry.normal_a.transpose();
   normals.row(1) = geometry.normal_b.transpose();
   const Eigen::Matrix2d inverse = normals.inverse();
+  // Each family's line direction: the other family's profiles run along it.
+  const Eigen::Vector2d along_a(-geometry.normal_a.y(), geometry.normal_a.x());
+  const Eigen::Vector2d along_b(-geometry.normal_b.y(), geometry.normal_b.x());
   std::vector<Crossing> refined;
   refined.reserve(seeds.size());
+  ProfileBuffers buffers;
   for (const Crossing& seed : seeds) {
     const Eigen::Vector2d start(seed.u_px + phase, seed.v_px + phase);
     Eigen::Vector2d x = start;
@@ -300,8 +561,10 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     double contrast_a = 0.0, contrast_b = 0.0;
     for (int iteration = 0; iteration < 2 && ok; ++iteration) {
       double offset_a = 0.0, offset_b = 0.0;
-      ok = LineCentre(channel, x, geometry.normal_a, window_a, arm_a_from, arm_a_to, offset_a, contrast_a) &&
-           LineCentre(channel, x, geometry.normal_b, window_b, arm_b_from, arm_b_to, offset_b, contrast_b);
+      ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to, buffers,
+                      offset_a, contrast_a) &&
+           LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to, buffers,
+                      offset_b, contrast_b);
       if (ok) x += inverse * Eigen::Vector2d(offset_a, offset_b);
     }
     if (!ok || (x - start).norm() > options.max_shift_px) continue;
