@@ -1,7 +1,7 @@
 # The measurement core: pure C++ on OpenCV and Eigen. It never sees gRPC or SQLite.
 # (libcrypto for SHA-256 and nlohmann-json for records are its only other, leaf, dependencies.)
 rivet_add_library(rivet_core_util
-  SRCS util/sha256.cc
+  SRCS util/memory_policy.cc util/sha256.cc
   DEPS OpenSSL::Crypto)
 
 rivet_add_library(rivet_core_image

@@ -3,37 +3,19 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
-#include <malloc.h>
-
 #include <algorithm>
 #include <csignal>
 #include <exception>
 #include <thread>
 
+#include "core/util/memory_policy.h"
 #include "server/config.h"
 #include "server/logging.h"
 #include "server/server.h"
 #include "server/version.h"
 
-namespace {
-
-// Each measurement allocates and frees some 200 MB of frame-sized buffers. With glibc's
-// defaults these come from fresh mmap()s, or from arena memory trimmed back to the kernel,
-// and every page of every buffer is faulted in and zeroed again on each request: measured on
-// the development machine, that doubled the decode (48 -> 80 ms) and slowed the measurement
-// (72 -> 105 ms). Keeping freed memory in the process costs a steady resident set instead
-// (load_bench reports it); the arena cap bounds that to a few frames' worth per core.
-void KeepFreedMemoryForReuse() {
-  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
-  mallopt(M_TOP_PAD, 64 * 1024 * 1024);
-  mallopt(M_ARENA_MAX, 2 * static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  KeepFreedMemoryForReuse();
+  rivet::core::KeepFreedMemoryForReuse();
   rivet::server::ServerConfig config;
   CLI::App app{"rivetd: measures rivet heads from grid-projection frames and stores the results"};
   app.set_version_flag("--version", rivet::server::kSoftwareVersion);
