@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/calibration/calibrate.h"
+#include "server/conversion.h"
 #include "server/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"

@@ -75,6 +75,24 @@ void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m) 
   times->set_total_ms(r.times.total_ms);
 }
 
+void ToProto(const core::TargetSpec& spec, rivet::v1::TargetSpec* m) {
+  m->set_pillar_pitch_um(spec.pillar_pitch_um);
+  m->set_pillar_height_um(spec.pillar_height_um);
+  m->set_pillar_diameter_um(spec.pillar_diameter_um);
+  m->set_rows(spec.rows);
+  m->set_cols(spec.cols);
+}
+
+core::TargetSpec FromProto(const rivet::v1::TargetSpec& m) {
+  core::TargetSpec spec;
+  spec.pillar_pitch_um = m.pillar_pitch_um();
+  spec.pillar_height_um = m.pillar_height_um();
+  spec.pillar_diameter_um = m.pillar_diameter_um();
+  spec.rows = m.rows();
+  spec.cols = m.cols();
+  return spec;
+}
+
 std::string ToJson(const google::protobuf::Message& message, bool pretty) {
   google::protobuf::util::JsonPrintOptions options;
   options.add_whitespace = pretty;

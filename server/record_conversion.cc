@@ -145,16 +145,6 @@ storage::MeasurementFilter FromProto(const rivet::v1::MeasurementFilter& m) {
   return f;
 }
 
-core::TargetSpec FromProto(const rivet::v1::TargetSpec& m) {
-  core::TargetSpec spec;
-  spec.pillar_pitch_um = m.pillar_pitch_um();
-  spec.pillar_height_um = m.pillar_height_um();
-  spec.pillar_diameter_um = m.pillar_diameter_um();
-  spec.rows = m.rows();
-  spec.cols = m.cols();
-  return spec;
-}
-
 void ToProto(const storage::CalibrationRecord& r, rivet::v1::CalibrationRecord* m) {
   const core::Calibration& c = r.calibration;
   m->set_device_id(r.device_id);

@@ -23,7 +23,6 @@ void ToProto(const storage::MeasurementRecord& record, rivet::v1::MeasurementRec
 // Throws std::invalid_argument for an out-of-range verdict or an inverted time range.
 storage::MeasurementFilter FromProto(const rivet::v1::MeasurementFilter& message);
 
-core::TargetSpec FromProto(const rivet::v1::TargetSpec& message);
 void ToProto(const storage::CalibrationRecord& record, rivet::v1::CalibrationRecord* message);
 
 void ToProto(const storage::PartStatistics& statistics, rivet::v1::PartStatistics* message);

@@ -10,6 +10,7 @@
 #include "rivet/v1/calibration.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
+#include "server/conversion.h"
 #include "server/server.h"
 #include "tests/sim_support.h"
 #include "tests/test_util.h"
@@ -59,12 +60,7 @@ class ServiceTest : public ::testing::Test {
     request.set_device_id(device_id);
     request.set_pillars_image(AsString(frames.calibration.pillars_png));
     request.set_flat_image(AsString(frames.calibration.flat_png));
-    const core::TargetSpec& t = frames.calibration.target;
-    request.mutable_target()->set_pillar_pitch_um(t.pillar_pitch_um);
-    request.mutable_target()->set_pillar_height_um(t.pillar_height_um);
-    request.mutable_target()->set_pillar_diameter_um(t.pillar_diameter_um);
-    request.mutable_target()->set_rows(t.rows);
-    request.mutable_target()->set_cols(t.cols);
+    ToProto(frames.calibration.target, request.mutable_target());
     request.set_activate(activate);
     grpc::ClientContext context;
     return calibrations_->Calibrate(&context, request, record);

@@ -10,6 +10,7 @@
 #include "core/calibration/calibrate.h"
 #include "core/image/frame.h"
 #include "core/util/error.h"
+#include "server/conversion.h"
 #include "server/version.h"
 
 namespace rivet::client {
@@ -33,11 +34,7 @@ void RunCalibrateOnServer(const CalibrateFlags& flags, const ClientOptions& conn
   request.set_device_id(flags.device_id);
   request.set_pillars_image(pillars.data(), pillars.size());
   request.set_flat_image(flat.data(), flat.size());
-  request.mutable_target()->set_pillar_pitch_um(target.pillar_pitch_um);
-  request.mutable_target()->set_pillar_height_um(target.pillar_height_um);
-  request.mutable_target()->set_pillar_diameter_um(target.pillar_diameter_um);
-  request.mutable_target()->set_rows(target.rows);
-  request.mutable_target()->set_cols(target.cols);
+  server::ToProto(target, request.mutable_target());
   request.set_activate(flags.activate);
   RivetClient client(connection);
   rivet::v1::CalibrationRecord record;

@@ -10,6 +10,6 @@ set_target_properties(eval_measurement PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PRO
 rivet_add_benchmark(pipeline_bench SRCS pipeline_bench.cc DEPS rivet_core_pipeline rivet_sim_support)
 # Load on the built rivetd over loopback (not Google Benchmark: it measures a server process).
 add_executable(load_bench load_bench.cc)
-target_link_libraries(load_bench PRIVATE rivet_build_options rivet_client rivet_sim_support)
+target_link_libraries(load_bench PRIVATE rivet_build_options rivet_client rivet_conversion rivet_sim_support)
 set_target_properties(load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(load_bench rivetd)

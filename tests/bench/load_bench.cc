@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "clients/cli/client.h"
+#include "server/conversion.h"
 #include "tests/sim_support.h"
 
 namespace {
@@ -106,11 +107,7 @@ void Calibrate(client::RivetClient& client) {
   request.set_device_id("RH-LOAD");
   request.set_pillars_image(frames.pillars_png.data(), frames.pillars_png.size());
   request.set_flat_image(frames.flat_png.data(), frames.flat_png.size());
-  request.mutable_target()->set_pillar_pitch_um(frames.target.pillar_pitch_um);
-  request.mutable_target()->set_pillar_height_um(frames.target.pillar_height_um);
-  request.mutable_target()->set_pillar_diameter_um(frames.target.pillar_diameter_um);
-  request.mutable_target()->set_rows(frames.target.rows);
-  request.mutable_target()->set_cols(frames.target.cols);
+  server::ToProto(frames.target, request.mutable_target());
   v1::CalibrationRecord record;
   const grpc::Status status = client.calibrations().Calibrate(client.NewContext().get(), request, &record);
   if (!status.ok()) throw std::runtime_error("Calibrate: " + status.error_message());

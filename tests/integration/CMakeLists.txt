@@ -49,6 +49,6 @@ rivet_add_test(integration_report_browser_test
 
 rivet_add_test(integration_report_test
   SRCS report_service_test.cc
-  DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support
+  DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support rivet_conversion
   LABELS integration)
 add_dependencies(integration_report_test rivetd rivetctl)
