@@ -119,13 +119,9 @@ MeasurementService::MeasurementService(storage::Repository& repository, Camera& 
     : repository_(repository), camera_(camera), options_(options) {}
 
 void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
-                                      const rivet::v1::MeasureOptions& request_options,
+                                      const core::MeasureOptions& options, bool return_overlay,
                                       const storage::CalibrationRecord& calibration, const Frame& frame,
                                       rivet::v1::MeasureResponse* response) {
-  if (frame.png.empty()) {
-    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "image is empty; send the frame's PNG bytes");
-  }
-  const core::MeasureOptions options = CoreOptions(request_options, options_.default_tolerance_um);
   const std::string image_sha256 = core::Sha256Hex(frame.png);
 
   core::FrameFormat format;
@@ -155,7 +151,7 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
 
   ToProto(outcome.record, response->mutable_record());
   response->set_replayed(outcome.replayed);
-  if (request_options.return_overlay() && !outcome.replayed) {
+  if (return_overlay && !outcome.replayed) {
     const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, result));
     response->set_overlay_png(overlay.data(), overlay.size());
   }
@@ -191,10 +187,10 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     if (frame.png.empty()) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "image is empty; send the frame's PNG bytes");
     }
-    CoreOptions(request->options(), options_.default_tolerance_um);
+    const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
-    MeasureFrame(context, mc, request->options(), calibration, frame, response);
+    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, frame, response);
   });
 }
 
@@ -216,7 +212,7 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
       }
     }
     // Refuse bad options and an uncalibrated device before the camera spends time on a frame.
-    CoreOptions(request->options(), options_.default_tolerance_um);
+    const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
     CapturedFrame captured;
@@ -228,7 +224,7 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     spdlog::debug("captured source={} bytes={}", captured.source, captured.png.size());
     frame.png = std::move(captured.png);
     frame.simulated = captured.simulated;
-    MeasureFrame(context, mc, request->options(), calibration, frame, response);
+    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, frame, response);
   });
 }
 

@@ -8,6 +8,7 @@
 // deadline has passed.
 #include <memory>
 
+#include "core/pipeline.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "server/camera.h"
 #include "storage/repository.h"
@@ -41,9 +42,11 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
 
  private:
   struct Frame;
+  // `options` and `calibration` already checked and resolved by the caller.
   void MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& measurement_context,
-                    const rivet::v1::MeasureOptions& options, const storage::CalibrationRecord& calibration,
-                    const Frame& frame, rivet::v1::MeasureResponse* response);
+                    const core::MeasureOptions& options, bool return_overlay,
+                    const storage::CalibrationRecord& calibration, const Frame& frame,
+                    rivet::v1::MeasureResponse* response);
 
   storage::Repository& repository_;
   Camera& camera_;

@@ -263,6 +263,7 @@ TEST_F(ServiceTest, BadRequestsGetInvalidArgumentStoreNothingAndTheServerStaysUp
     const char* what;
     v1::MeasureRequest request;
     const char* message_part;
+    grpc::StatusCode code = grpc::StatusCode::INVALID_ARGUMENT;
   };
   std::vector<Case> cases;
   cases.push_back({"empty image", Request({}, "R1"), "image"});
@@ -277,17 +278,15 @@ TEST_F(ServiceTest, BadRequestsGetInvalidArgumentStoreNothingAndTheServerStaysUp
   cases.back().request.mutable_options()->set_method("fastest");
   cases.push_back({"negative tolerance", Request(png, "R1"), "tolerance"});
   cases.back().request.mutable_options()->set_tolerance_um(-5);
-  cases.push_back({"unknown calibration version", Request(png, "R1"), "version"});
+  cases.push_back(
+      {"unknown calibration version", Request(png, "R1"), "version", grpc::StatusCode::NOT_FOUND});
   cases.back().request.mutable_options()->set_calibration_version(9);
   const cv::Mat small(100, 120, CV_8UC3, cv::Scalar(90, 90, 90));
   cases.push_back({"wrong frame size", Request(core::EncodePng(small), "R1"), "2048"});
   for (const Case& c : cases) {
     v1::MeasureResponse response;
     const grpc::Status status = Measure(c.request, &response);
-    const auto expected = std::string(c.what) == "unknown calibration version"
-                              ? grpc::StatusCode::NOT_FOUND
-                              : grpc::StatusCode::INVALID_ARGUMENT;
-    EXPECT_EQ(status.error_code(), expected) << c.what << ": " << status.error_message();
+    EXPECT_EQ(status.error_code(), c.code) << c.what << ": " << status.error_message();
     EXPECT_NE(status.error_message().find(c.message_part), std::string::npos)
         << c.what << ": " << status.error_message();
   }

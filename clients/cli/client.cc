@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace rivet::client {
 namespace {
@@ -96,6 +97,21 @@ grpc::Status RivetClient::GetServerInfo(rivet::v1::ServerInfo* response) {
   grpc::ClientContext context;
   SetDeadline(context);
   return system_->GetServerInfo(&context, rivet::v1::GetServerInfoRequest(), response);
+}
+
+bool WaitUntilServing(const ClientOptions& options, std::chrono::milliseconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    // A fresh channel each try: a channel that saw "connection refused" backs off for seconds.
+    RivetClient client(options);
+    grpc::health::v1::HealthCheckResponse response;
+    if (client.Health(&response).ok() &&
+        response.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
 }
 
 }  // namespace rivet::client

@@ -60,4 +60,8 @@ class RivetClient {
   std::unique_ptr<rivet::v1::StatisticsService::Stub> statistics_;
 };
 
+// Polls the health service at options.address until it answers SERVING or `limit` passes
+// (a server that is starting). Each try has a deadline of options.timeout_s.
+bool WaitUntilServing(const ClientOptions& options, std::chrono::milliseconds limit);
+
 }  // namespace rivet::client

@@ -47,8 +47,6 @@ void AddCapture(CLI::App& app, const ClientOptions& connection, int& exit_code) 
     ContextFlags context;
     std::string scene;
     bool json = false;
-    std::optional<double> tolerance_um;
-    std::string method;
   };
   auto flags = std::make_shared<Flags>();
   CLI::App* command =

@@ -46,19 +46,6 @@ int FreePort() {
   return 40000 + static_cast<int>(::getpid() % 20000);
 }
 
-bool WaitServing(const std::string& address) {
-  for (int i = 0; i < 300; ++i) {
-    client::ClientOptions options;
-    options.address = address;
-    options.timeout_s = 1.0;
-    client::RivetClient client(options);
-    grpc::health::v1::HealthCheckResponse response;
-    if (client.Health(&response).ok()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return false;
-}
-
 void StartServer(Server& server, const std::filesystem::path& rivetd) {
   char name[64];
   std::snprintf(name, sizeof(name), "rivet-load-%d", static_cast<int>(::getpid()));
@@ -74,7 +61,11 @@ void StartServer(Server& server, const std::filesystem::path& rivetd) {
             database.c_str(), "--log-level", "warn", static_cast<char*>(nullptr));
     std::_Exit(127);
   }
-  if (!WaitServing(server.address)) throw std::runtime_error("rivetd did not start on " + server.address);
+  client::ClientOptions options;
+  options.address = server.address;
+  options.timeout_s = 1.0;
+  if (!client::WaitUntilServing(options, std::chrono::seconds(30)))
+    throw std::runtime_error("rivetd did not start on " + server.address);
 }
 
 // VmHWM: the peak resident set of the process so far, in MiB.

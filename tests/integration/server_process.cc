@@ -29,18 +29,7 @@ bool WaitServing(const std::string& address, std::chrono::seconds limit) {
   client::ClientOptions options;
   options.address = address;
   options.timeout_s = 1.0;
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < end) {
-    // A fresh channel each try: a channel that saw "connection refused" backs off for seconds.
-    client::RivetClient client(options);
-    grpc::health::v1::HealthCheckResponse response;
-    if (client.Health(&response).ok() &&
-        response.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
-      return true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return false;
+  return client::WaitUntilServing(options, limit);
 }
 
 }  // namespace
