@@ -87,12 +87,20 @@ TEST(Pipeline, HeightSweepOnRandomScenesKeepsMeanAndVerdict) {
     scene.skin.tilt_azimuth_deg = 180.0 * unit(rng);
     scene.skin.standoff_um = 500.0 * unit(rng);
     const sim::RivetTruth truth = sim::ComputeRivetTruth(scene);
-    MeasureOptions options;
-    options.decision_rule = DecisionRule::kSimple;
-    const MeasurementResult result = Measure(Frame(scene), SimulatedCalibration(), options);
+    // The product's rule, ISO 14253-1. A verdict is judged on the verified points, whose
+    // outermost lies up to a lattice step inside the rim, so near the tolerance a tilted head's
+    // true rim maximum can exceed the largest measured point by a micrometre or two: there the
+    // answer must be INCONCLUSIVE, never the wrong PASS or FAIL. (The simple rule cannot be
+    // right there, and a draw of random scenes lands there now and then.)
+    const MeasurementResult result = Measure(Frame(scene), SimulatedCalibration(), {});
     EXPECT_NEAR(result.statistics.mean_height_um, truth.mean_height_um, 1.5) << "height " << height;
-    EXPECT_EQ(VerdictName(result.verdict), truth.expected_verdict)
-        << "height " << height << ": " << result.reason;
+    if (result.verdict == Verdict::kInconclusive) {
+      EXPECT_LT(std::abs(truth.max_abs_height_um - result.tolerance_um), 2.0 * result.max_uncertainty_um)
+          << "height " << height << ": " << result.reason << "; true max " << truth.max_abs_height_um;
+    } else {
+      EXPECT_EQ(VerdictName(result.verdict), truth.expected_verdict)
+          << "height " << height << ": " << result.reason;
+    }
   }
 }
 

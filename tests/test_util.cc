@@ -14,7 +14,9 @@
 namespace rivet::testing {
 
 std::uint32_t TestSeed() {
-  const int seed = ::testing::UnitTest::GetInstance()->random_seed();
+  // The flag as given, not UnitTest::random_seed(): for --gtest_random_seed=0 (the default)
+  // GoogleTest picks a seed from the clock, which made every run draw other random scenes.
+  const int seed = GTEST_FLAG_GET(random_seed);
   return seed == 0 ? 20261212u : static_cast<std::uint32_t>(seed);
 }
 
