@@ -212,6 +212,22 @@ const char* VerdictName(Verdict verdict) {
   return verdict == Verdict::kPass ? "PASS" : verdict == Verdict::kFail ? "FAIL" : "INCONCLUSIVE";
 }
 
+const char* GridUseName(GridUse grids) {
+  switch (grids) {
+    case GridUse::kBoth: return "both";
+    case GridUse::kRedOnly: return "red_only";
+    case GridUse::kBlueOnly: return "blue_only";
+    case GridUse::kNone: break;
+  }
+  return "none";
+}
+
+GridUse ParseGridUse(const std::string& text) {
+  for (const GridUse grids : {GridUse::kNone, GridUse::kBoth, GridUse::kRedOnly, GridUse::kBlueOnly})
+    if (text == GridUseName(grids)) return grids;
+  throw InvalidInputError("grid use '" + text + "' must be none, both, red_only or blue_only");
+}
+
 Method ParseMethod(const std::string& text) {
   if (text == "paper") return Method::kPaper;
   if (text == "default") return Method::kDefault;
@@ -514,6 +530,10 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
       inconclusive("not decidable: the worst point is within U of the tolerance (ISO 14253-1)");
     }
   }
+  result.grids = red.usable && blue.usable ? GridUse::kBoth
+                 : red.usable              ? GridUse::kRedOnly
+                 : blue.usable             ? GridUse::kBlueOnly
+                                           : GridUse::kNone;
   if (!red.usable && blue.usable && result.verdict != Verdict::kInconclusive)
     result.reason += " (blue grid only: " + red.problem + ")";
   if (!blue.usable && red.usable && result.verdict != Verdict::kInconclusive)

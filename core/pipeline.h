@@ -27,13 +27,18 @@ namespace rivet::core {
 enum class Method { kPaper, kDefault };
 enum class DecisionRule { kIso14253, kSimple };
 enum class Verdict { kPass, kFail, kInconclusive };
+// Which grids a result's heights come from: both, fused (the normal case), or one alone because
+// the other could not be used (its reason in that ProjectorOutcome's `problem`): a degraded result.
+enum class GridUse { kNone, kBoth, kRedOnly, kBlueOnly };
 
 const char* MethodName(Method method);
 const char* DecisionRuleName(DecisionRule rule);
 const char* VerdictName(Verdict verdict);
+const char* GridUseName(GridUse grids);  // "none", "both", "red_only", "blue_only"
 // Parse "paper" / "default" and "iso14253" / "simple"; throw InvalidInputError otherwise.
 Method ParseMethod(const std::string& text);
 DecisionRule ParseDecisionRule(const std::string& text);
+GridUse ParseGridUse(const std::string& text);
 
 struct MeasureOptions {
   Method method = Method::kDefault;
@@ -72,6 +77,13 @@ struct ProjectorOutcome {
   std::string problem;  // why not usable
   HeadStatistics statistics;
   double reference_sigma_um = 0.0;  // skin crossings' scatter about the reference
+  // Where this frame's pattern lies, fitted on its skin crossings (the per-frame lattice):
+  // the lattice origin's offset from the calibration flat's, across the azimuth, reduced to
+  // within half a lattice row (px). Along the azimuth a drift cannot be told from the skin's
+  // stand-off, so only the across component is a drift indicator of the device.
+  bool lattice_fitted = false;
+  double pattern_offset_across_px = 0.0;
+  int saturated_crossing_count = 0;  // crossings clipped by the sensor: flagged, not measured
 };
 
 struct StageTimes {
@@ -81,6 +93,7 @@ struct StageTimes {
 struct MeasurementResult {
   Verdict verdict = Verdict::kInconclusive;
   std::string reason;
+  GridUse grids = GridUse::kNone;  // kRedOnly / kBlueOnly: degraded, one grid only
   Method method = Method::kDefault;
   DecisionRule decision_rule = DecisionRule::kIso14253;
   double tolerance_um = 100.0;
