@@ -23,7 +23,7 @@ rivet_add_library(rivet_core_calibration
 target_link_libraries(rivet_core INTERFACE rivet_core_calibration)
 
 rivet_add_library(rivet_core_crossings
-  SRCS crossings/crossings.cc
+  SRCS crossings/crossings.cc crossings/levels.cc
   DEPS rivet_core_calibration rivet_core_image Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_crossings)
 
@@ -32,9 +32,20 @@ rivet_add_library(rivet_core_grid
   DEPS rivet_core_crossings Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_grid)
 
+# The result types and their names: what storage and the API depend on.
+rivet_add_library(rivet_core_measurement
+  SRCS measurement.cc
+  DEPS rivet_core_util)
+target_link_libraries(rivet_core INTERFACE rivet_core_measurement)
+
+rivet_add_library(rivet_core_height
+  SRCS height/heights.cc height/fusion.cc height/verification.cc height/uncertainty.cc height/verdict.cc
+  DEPS rivet_core_grid rivet_core_measurement rivet_opencv Eigen3::Eigen)
+target_link_libraries(rivet_core INTERFACE rivet_core_height)
+
 rivet_add_library(rivet_core_pipeline
   SRCS pipeline.cc
-  DEPS rivet_core_grid Eigen3::Eigen)
+  DEPS rivet_core_height rivet_core_grid rivet_core_measurement Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_pipeline)
 
 rivet_add_library(rivet_core_overlay
@@ -44,4 +55,6 @@ target_link_libraries(rivet_core INTERFACE rivet_core_overlay)
 rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS rivet_core_calibration rivet_sim)
 rivet_add_test(core_crossings_test SRCS crossings/crossings_test.cc DEPS rivet_core_crossings rivet_sim_support)
 rivet_add_test(core_grid_test SRCS grid/grid_test.cc DEPS rivet_core_grid rivet_opencv)
+rivet_add_test(core_levels_test SRCS crossings/levels_test.cc DEPS rivet_core_crossings rivet_sim_support)
+rivet_add_test(core_height_test SRCS height/height_test.cc DEPS rivet_core_height)
 rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline rivet_sim_support TIMEOUT 600)

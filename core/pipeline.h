@@ -4,15 +4,22 @@
 //
 //   stage        paper                                     default
 //   channels     R and B, unmixed with the calibrated crosstalk (both)
-//   crossings    binary match with P, barycentres         + sub-pixel line-centre refinement
+//   levels       the calibration's fixed threshold         the frame's own local lit level
+//                                                          (core/crossings/levels.h)
+//   crossings    binary match with P, barycentres         + sub-pixel line-centre refinement;
+//                                                          clipped crossings flagged, not measured
 //   grid         links by the 10 % Bresenham rule; skin = the largest component; head = the
-//                largest inner component; candidate displacements along the azimuth (both)
+//                largest inner component; the frame's lattice fitted on its skin crossings (the
+//                paper's step 3: only the lattice's shape is calibrated, not where the pattern
+//                lies); candidate displacements along the azimuth (both)
 //   reference    plane through the skin crossings          robust quadratic (tilt, fuselage)
 //   heights      nearest node along the azimuth,           red's candidate nearest the blue
 //                per grid                                  head's plane (blue resolves red's wrap)
 //   verification an out-of-tolerance point needs a neighbour that agrees (both); default also
 //                rejects points far from their neighbours' median as false measurements
 //   verdict      simple comparison or ISO 14253-1 with the expanded uncertainty U (k = 2)
+// The stages after the grids are in core/height/height.h. Every setting any stage uses is in
+// MeasureOptions (the stages' own option structs inside it).
 //
 // A rivet is never passed on too little evidence: too few skin or rivet points, no head, or
 // red and blue disagreeing give INCONCLUSIVE with the reason.
@@ -20,25 +27,13 @@
 #include <vector>
 
 #include "core/calibration/calibration.h"
+#include "core/crossings/crossings.h"
+#include "core/grid/grid.h"
+#include "core/height/height.h"
 #include "core/image/frame.h"
+#include "core/measurement.h"
 
 namespace rivet::core {
-
-enum class Method { kPaper, kDefault };
-enum class DecisionRule { kIso14253, kSimple };
-enum class Verdict { kPass, kFail, kInconclusive };
-// Which grids a result's heights come from: both, fused (the normal case), or one alone because
-// the other could not be used (its reason in that ProjectorOutcome's `problem`): a degraded result.
-enum class GridUse { kNone, kBoth, kRedOnly, kBlueOnly };
-
-const char* MethodName(Method method);
-const char* DecisionRuleName(DecisionRule rule);
-const char* VerdictName(Verdict verdict);
-const char* GridUseName(GridUse grids);  // "none", "both", "red_only", "blue_only"
-// Parse "paper" / "default" and "iso14253" / "simple"; throw InvalidInputError otherwise.
-Method ParseMethod(const std::string& text);
-DecisionRule ParseDecisionRule(const std::string& text);
-GridUse ParseGridUse(const std::string& text);
 
 struct MeasureOptions {
   Method method = Method::kDefault;
@@ -48,64 +43,20 @@ struct MeasureOptions {
   int min_rivet_points = 20;               // fused, to say anything about the head
   double max_grid_disagreement_um = 10.0;  // red and blue head means, beyond their uncertainty
   bool parallel_grids = true;              // detect and link the red and blue grids on two threads
+  int min_crossings = 50;                  // per grid, to call it a grid
+
+  // The stages' settings.
+  LevelOptions levels;              // default: the frame's local lit levels
+  PaperDetectorOptions detector;    // paper: the binary match; default: its seeds
+  RefineOptions refinement;         // default: sub-pixel line centres
+  SaturationOptions saturation;     // both: clipped crossings
+  GridOptions grid;                 // links, classes, the frame's lattice, candidates
+  // The paper takes the nearest node along phi: its barycentres (~0.5 px) cannot use beta's
+  // across-azimuth test, which the refined crossings (~0.02 px) can.
+  double paper_across_tolerance_px = 1.5;
+  FusionOptions fusion;             // default: blue's wrap by the shadow, red from blue
+  double max_neighbour_deviation_um = 20.0;  // default: a point this far from its neighbours' median is false
   std::string Check() const;
-};
-
-struct MeasuredPoint {
-  double u_px = 0.0, v_px = 0.0;  // measured crossing, continuous colour-pixel coordinates
-  double theoretical_u_px = 0.0, theoretical_v_px = 0.0;  // its skin-extended node
-  double height_um = 0.0;                                 // relative to the skin reference
-  bool on_rivet = false;
-  bool out_of_tolerance = false;
-  bool rejected = false;  // a false measurement, left out of the statistics
-  int projector = 0;      // 0 red, 1 blue
-};
-
-struct HeadStatistics {
-  double mean_height_um = 0.0;
-  double max_abs_height_um = 0.0;
-  double out_of_tolerance_pct = 0.0;
-  int rivet_point_count = 0;
-  int skin_point_count = 0;
-  double head_tilt_deg = 0.0;
-  double head_tilt_direction_deg = 0.0;  // direction of steepest ascent, from +u towards +v
-};
-
-struct ProjectorOutcome {
-  std::string name;
-  bool usable = false;
-  std::string problem;  // why not usable
-  HeadStatistics statistics;
-  double reference_sigma_um = 0.0;  // skin crossings' scatter about the reference
-  // Where this frame's pattern lies, fitted on its skin crossings (the per-frame lattice):
-  // the lattice origin's offset from the calibration flat's, across the azimuth, reduced to
-  // within half a lattice row (px). Along the azimuth a drift cannot be told from the skin's
-  // stand-off, so only the across component is a drift indicator of the device.
-  bool lattice_fitted = false;
-  double pattern_offset_across_px = 0.0;
-  int saturated_crossing_count = 0;  // crossings clipped by the sensor: flagged, not measured
-};
-
-struct StageTimes {
-  double channels_ms = 0.0, crossings_ms = 0.0, grid_ms = 0.0, heights_ms = 0.0, total_ms = 0.0;
-};
-
-struct MeasurementResult {
-  Verdict verdict = Verdict::kInconclusive;
-  std::string reason;
-  GridUse grids = GridUse::kNone;  // kRedOnly / kBlueOnly: degraded, one grid only
-  Method method = Method::kDefault;
-  DecisionRule decision_rule = DecisionRule::kIso14253;
-  double tolerance_um = 100.0;
-  HeadStatistics statistics;         // fused over both grids
-  double mean_uncertainty_um = 0.0;  // expanded, k = 2
-  double max_uncertainty_um = 0.0;   // expanded, k = 2, of the worst point
-  bool head_found = false;
-  double head_centre_u_px = 0.0, head_centre_v_px = 0.0, head_diameter_px = 0.0;
-  ProjectorOutcome red, blue;
-  double red_blue_difference_um = 0.0;  // red head mean minus blue's
-  std::vector<MeasuredPoint> points;
-  StageTimes times;
 };
 
 // Throws InvalidInputError for invalid options or a calibration that does not fit the frame;

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
+#include "core/crossings/line_geometry.h"
 #include "core/util/error.h"
 
 #if defined(__SSE__)
@@ -22,26 +24,6 @@
 
 namespace rivet::core {
 namespace {
-
-// The channel's crossing geometry from the calibrated flat-plate lattice.
-struct LineGeometry {
-  Eigen::Vector2d normal_a, normal_b;     // unit normals of the two line families
-  double period_a = 0.0, period_b = 0.0;  // line spacing along each normal, px
-  double width_a = 0.0, width_b = 0.0;    // line widths across the lines, px
-
-  explicit LineGeometry(const ProjectorCalibration& projector) {
-    Eigen::Matrix2d lattice;
-    lattice << projector.lattice_a_px[0], projector.lattice_b_px[0], projector.lattice_a_px[1],
-        projector.lattice_b_px[1];
-    const Eigen::Matrix2d k = lattice.inverse();  // rows: k_a, k_b
-    normal_a = k.row(0).transpose().normalized();
-    normal_b = k.row(1).transpose().normalized();
-    period_a = 1.0 / k.row(0).norm();
-    period_b = 1.0 / k.row(1).norm();
-    width_a = projector.line_width_a_px;
-    width_b = projector.line_width_b_px;
-  }
-};
 
 // floor() for the pixel indices of the refinement, without a library call.
 int FloorInt(double x) {
@@ -302,16 +284,31 @@ class RowLabeller {
   std::vector<Sums> sums_{{0.0, 0.0, 0.0}};
 };
 
-// 1 where the 2 x 2 block's sum exceeds `limit`, at half resolution.
-RIVET_AVX2_CLONE cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, float limit) {
+// 1 where the 2 x 2 block's sum exceeds four times the local threshold, at half resolution.
+RIVET_AVX2_CLONE void HalfResolutionRow(const float* __restrict r0, const float* __restrict r1,
+                                        const float* __restrict limit, int cols, std::uint8_t* __restrict out) {
+  for (int u = 0; u < cols; ++u)
+    out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit[u] ? 1 : 0;
+}
+
+cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, const LocalLevels& levels) {
   cv::Mat1b binary(channel.rows / 2, channel.cols / 2);
-  const int cols = binary.cols;  // a local: the byte stores below could alias a member
+  const int cols = binary.cols;
+  std::vector<float> limit(static_cast<std::size_t>(cols));
+  int limit_row = -1;
   for (int v = 0; v < binary.rows; ++v) {
-    const float* __restrict r0 = channel.ptr<float>(2 * v);
-    const float* __restrict r1 = channel.ptr<float>(2 * v + 1);
-    std::uint8_t* __restrict out = binary.ptr<std::uint8_t>(v);
-    for (int u = 0; u < cols; ++u)
-      out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit ? 1 : 0;
+    // The limits of this row's blocks, expanded to half-resolution columns once per block row.
+    const int block_row = levels.uniform() ? 0 : std::min(2 * v / levels.block_px(), levels.block_rows() - 1);
+    if (block_row != limit_row) {
+      const float* thresholds = levels.ThresholdRow(block_row);
+      for (int u = 0; u < cols; ++u) {
+        const int block_col = levels.uniform() ? 0 : std::min(2 * u / levels.block_px(), levels.block_cols() - 1);
+        limit[static_cast<std::size_t>(u)] = 4.0f * thresholds[block_col];
+      }
+      limit_row = block_row;
+    }
+    HalfResolutionRow(channel.ptr<float>(2 * v), channel.ptr<float>(2 * v + 1), limit.data(), cols,
+                      binary.ptr<std::uint8_t>(v));
   }
   return binary;
 }
@@ -460,6 +457,11 @@ std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const Proje
 
 std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                           const PaperDetectorOptions& options) {
+  return DetectCrossingSeeds(channel, projector, LocalLevels::Uniform(projector.threshold), options);
+}
+
+std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                          const LocalLevels& levels, const PaperDetectorOptions& options) {
   const LineGeometry geometry(projector);
   // Family a must run (nearly) vertically, family b horizontally.
   const double cos15 = std::cos(15.0 * 3.14159265358979323846 / 180.0);
@@ -478,9 +480,9 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
       std::max(1, static_cast<int>(geometry.width_b / kScale / 6.0 + 0.5));             // across line b (v)
   const int reach_v = std::max(2, static_cast<int>(0.4 * geometry.period_b / kScale));  // along line a
   const int reach_u = std::max(2, static_cast<int>(0.4 * geometry.period_a / kScale));  // along line b
-  // Binarised at half resolution in one pass (2 x 2 sum against 4 x the threshold: the mean's
-  // test without a float image in between).
-  const cv::Mat1b binary = HalfResolutionBinary(channel, 4.0f * static_cast<float>(projector.threshold));
+  // Binarised at half resolution in one pass (2 x 2 sum against 4 x the local threshold: the
+  // mean's test without a float image in between).
+  const cv::Mat1b binary = HalfResolutionBinary(channel, levels);
   cv::Mat1i integral;
   cv::integral(binary, integral, CV_32S);
   const int area_vertical = (2 * half_a + 1) * (2 * reach_v + 1);
@@ -528,10 +530,15 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
 
 std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                       const std::vector<Crossing>& seeds, const RefineOptions& options) {
+  return RefineCrossings(channel, projector, seeds, LocalLevels::Uniform(projector.threshold), options);
+}
+
+std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                      const std::vector<Crossing>& seeds, const LocalLevels& levels,
+                                      const RefineOptions& options) {
   if (const std::string problem = options.Check(); !problem.empty())
     throw InvalidInputError("refinement: " + problem);
   const LineGeometry geometry(projector);
-  const double lit_level = projector.threshold / 0.75;
   const double phase = BayerPhasePx(projector.channel);
   // Along line a, its arms run from just beyond line b's half width to before the next line b.
   const double sine =
@@ -568,11 +575,55 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
       if (ok) x += inverse * Eigen::Vector2d(offset_a, offset_b);
     }
     if (!ok || (x - start).norm() > options.max_shift_px) continue;
+    // Contrast relative to the lit level where the crossing is, not the calibration flat's.
+    const double lit_level = levels.LitAt(static_cast<int>(x.x()), static_cast<int>(x.y()));
     const double contrast = std::min(contrast_a, contrast_b) / lit_level;
     if (contrast < options.min_line_contrast) continue;
     refined.push_back({x.x() - phase, x.y() - phase, contrast});
   }
   return refined;
+}
+
+std::string SaturationOptions::Check() const {
+  if (!(clip_margin >= 0.0 && clip_margin < 0.5)) return "clip margin must be within [0, 0.5)";
+  if (!(max_clipped_fraction > 0.0 && max_clipped_fraction <= 1.0))
+    return "maximum clipped fraction must be within (0, 1]";
+  return {};
+}
+
+int RemoveSaturatedCrossings(const cv::Mat1f& source, const ProjectorCalibration& projector,
+                             const SaturationOptions& options, std::vector<Crossing>& crossings) {
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("saturation: " + problem);
+  // Each line's two edges (its half-maximum level, half a width from its centre), sampled on
+  // the arms just beyond the other line: 8 points per family.
+  const LineGeometry geometry(projector);
+  std::vector<Eigen::Vector2d> edges;
+  for (const auto& [normal, width, other_width] :
+       {std::tuple{geometry.normal_a, geometry.width_a, geometry.width_b},
+        std::tuple{geometry.normal_b, geometry.width_b, geometry.width_a}}) {
+    const Eigen::Vector2d along(-normal.y(), normal.x());
+    for (const double t : {0.5 * other_width + 2.0, 0.5 * other_width + 4.0})
+      for (const double side : {-1.0, 1.0})
+        for (const double edge : {-0.5 * width, 0.5 * width}) edges.push_back(side * t * along + edge * normal);
+  }
+  const float clip = static_cast<float>(1.0 - options.clip_margin);
+  const double phase = BayerPhasePx(projector.channel);
+  const auto saturated = [&](const Crossing& c) {
+    int clipped = 0, total = 0;
+    for (const Eigen::Vector2d& offset : edges) {
+      const int u = static_cast<int>(std::floor(c.u_px + phase + offset.x()));
+      const int v = static_cast<int>(std::floor(c.v_px + phase + offset.y()));
+      if (u < 0 || v < 0 || u >= source.cols || v >= source.rows) continue;
+      clipped += source(v, u) >= clip ? 1 : 0;
+      ++total;
+    }
+    return total > 0 && clipped > options.max_clipped_fraction * total;
+  };
+  const auto end = std::remove_if(crossings.begin(), crossings.end(), saturated);
+  const int removed = static_cast<int>(crossings.end() - end);
+  crossings.erase(end, crossings.end());
+  return removed;
 }
 
 }  // namespace rivet::core

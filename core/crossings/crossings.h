@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/calibration/calibration.h"
+#include "core/crossings/levels.h"
 #include "core/image/frame.h"
 
 namespace rivet::core {
@@ -67,10 +68,34 @@ std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const Proje
 // Its barycentres are as coarse as the paper's; RefineCrossings makes them precise. Needs
 // lattices within 15 deg of the image axes (DEVICE.md: phi near 0 / 180, |beta| <= 5 deg);
 // otherwise it falls back to the paper's detector.
+// `levels` gives the threshold per place (the default method's local levels); without it, the
+// calibration's fixed threshold everywhere.
+std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                          const LocalLevels& levels, const PaperDetectorOptions& options = {});
 std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                           const PaperDetectorOptions& options = {});
 
+// The refinement's contrast test is relative to `levels`' lit level at each crossing.
+std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                      const std::vector<Crossing>& seeds, const LocalLevels& levels,
+                                      const RefineOptions& options = {});
 std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                       const std::vector<Crossing>& seeds, const RefineOptions& options = {});
+
+struct SaturationOptions {
+  // A crossing is clipped where the source plane reaches its full scale (1.0) less this much.
+  double clip_margin = 1e-3;
+  // Flagged when more than this fraction of its lines' edges (the half-maximum level, half a
+  // line width from the centre, on the arms) is clipped: the edges are then where the light
+  // meets the full scale, not where the line ends, and a reflectance change or a specular patch
+  // moves them unseen. A line whose top is clipped evenly keeps its edges, and its centre.
+  double max_clipped_fraction = 0.5;
+  std::string Check() const;
+};
+
+// Removes the crossings whose centre is clipped in `source` (the frame's plane as received,
+// before unmixing: that is where the sensor clips) and returns how many it removed.
+int RemoveSaturatedCrossings(const cv::Mat1f& source, const ProjectorCalibration& projector,
+                             const SaturationOptions& options, std::vector<Crossing>& crossings);
 
 }  // namespace rivet::core

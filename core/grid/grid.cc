@@ -4,12 +4,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <numeric>
 #include <queue>
 #include <unordered_map>
 
 #include "core/util/error.h"
+#include "core/util/robust_fit.h"
 
 namespace rivet::core {
 namespace {
@@ -58,14 +60,90 @@ class SpatialIndex {
 // The paper's rule: the straight path between two crossings is bright (above the threshold) on
 // at least 90 % of its Bresenham pixels. Read from the channel itself: a thresholded copy of the
 // whole frame would cost more than all the paths together.
-bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector2d& a,
+// Each pixel against the threshold where it lies (the default's local levels; the paper's one
+// threshold is a uniform level map).
+bool PathIsBright(const cv::Mat1f& channel, const LocalLevels& levels, const Eigen::Vector2d& a,
                   const Eigen::Vector2d& b, double max_dark) {
   const cv::Point pa(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())));
   const cv::Point pb(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())));
   cv::LineIterator it(channel, pa, pb, 8);
   int dark = 0;
-  for (int k = 0; k < it.count; ++k, ++it) dark += *reinterpret_cast<const float*>(*it) > threshold ? 0 : 1;
+  for (int k = 0; k < it.count; ++k, ++it) {
+    const cv::Point at = it.pos();
+    dark += *reinterpret_cast<const float*>(*it) > levels.ThresholdAt(at.x, at.y) ? 0 : 1;
+  }
   return it.count > 0 && dark <= max_dark * it.count;
+}
+
+// The lattice walk: breadth first over the skin's links from its best-linked crossing nearest
+// the head, each link one step along A or B (the calibrated shape), so every reached crossing
+// gets the indices of its node. Returns the reached crossings.
+std::vector<int> IndexSkin(ProjectorGrid& grid, const Eigen::Matrix2d& to_indices) {
+  const int n = static_cast<int>(grid.points.size());
+  const Eigen::Vector2d target = grid.head.found ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
+                                                 : Eigen::Vector2d(0.0, 0.0);
+  int seed = -1;
+  double seed_distance = 1e18;
+  for (int i = 0; i < n; ++i) {
+    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    if (p.cls != PointClass::kSkin || p.neighbours.size() < 4) continue;
+    const double d = (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - target).norm();
+    if (d < seed_distance) {
+      seed_distance = d;
+      seed = i;
+    }
+  }
+  std::vector<int> reached;
+  if (seed < 0) return reached;
+  std::queue<int> queue;
+  GridPoint& first = grid.points[static_cast<std::size_t>(seed)];
+  first.indexed = true;
+  first.index_a = first.index_b = 0;
+  queue.push(seed);
+  while (!queue.empty()) {
+    const int i = queue.front();
+    queue.pop();
+    reached.push_back(i);
+    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    for (const int j : p.neighbours) {
+      GridPoint& q = grid.points[static_cast<std::size_t>(j)];
+      if (q.indexed || q.cls != PointClass::kSkin) continue;
+      const Eigen::Vector2d step = to_indices * Eigen::Vector2d(q.crossing.u_px - p.crossing.u_px,
+                                                                q.crossing.v_px - p.crossing.v_px);
+      q.indexed = true;
+      q.index_a = p.index_a + static_cast<int>(std::lround(step.x()));
+      q.index_b = p.index_b + static_cast<int>(std::lround(step.y()));
+      queue.push(j);
+    }
+  }
+  return reached;
+}
+
+// Candidate displacements along the azimuth of every point: nodes O + i A + j B of the frame's
+// lattice on the azimuth line through it, within `across_tolerance_px` across.
+void ListCandidates(ProjectorGrid& grid, const GridOptions& options) {
+  const FrameLattice& l = grid.lattice;
+  const Eigen::Vector2d across(-grid.azimuth.y(), grid.azimuth.x());
+  Eigen::Matrix2d lattice;
+  lattice.col(0) = l.step_a;
+  lattice.col(1) = l.step_b;
+  const Eigen::Matrix2d k = lattice.inverse();
+  const Eigen::Vector2d g = k * grid.azimuth;  // index change per pixel along the azimuth
+  for (GridPoint& p : grid.points) {
+    p.candidates_px.clear();
+    const Eigen::Vector2d x(p.crossing.u_px, p.crossing.v_px);
+    const Eigen::Vector2d q = k * (x - l.origin);
+    // Along the azimuth index a changes fastest: enumerate its integers in reach.
+    const double reach = options.max_displacement_px * std::abs(g.x());
+    for (long i = static_cast<long>(std::ceil(q.x() - reach)); i <= static_cast<long>(std::floor(q.x() + reach));
+         ++i) {
+      const double s = (q.x() - static_cast<double>(i)) / g.x();
+      const double j = std::round(q.y() - s * g.y());
+      const Eigen::Vector2d node = l.origin + lattice * Eigen::Vector2d(static_cast<double>(i), j);
+      const Eigen::Vector2d d = x - node;
+      if (std::abs(d.dot(across)) < options.across_tolerance_px) p.candidates_px.push_back(d.dot(grid.azimuth));
+    }
+  }
 }
 
 int Find(std::vector<int>& parent, int i) {
@@ -172,12 +250,103 @@ std::string GridOptions::Check() const {
     return "maximum dark fraction must be within [0, 1)";
   if (!(across_tolerance_px > 0.0)) return "across-azimuth tolerance must be > 0 px";
   if (!(max_displacement_px > 0.0)) return "maximum displacement must be > 0 px";
+  if (min_lattice_points < 3) return "minimum lattice points must be at least 3";
+  if (!(max_lattice_correction >= 0.0 && max_lattice_correction < 0.2))
+    return "maximum lattice correction must be within [0, 0.2)";
+  if (lattice_fit_passes < 1) return "lattice fit passes must be at least 1";
   return {};
+}
+
+FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& projector,
+                             const GridOptions& options) {
+  FrameLattice lattice;
+  lattice.step_a = Eigen::Vector2d(projector.lattice_a_px[0], projector.lattice_a_px[1]);
+  lattice.step_b = Eigen::Vector2d(projector.lattice_b_px[0], projector.lattice_b_px[1]);
+  const Eigen::Vector2d calibrated_origin = Eigen::Vector2d(projector.origin_px[0], projector.origin_px[1]) -
+                                            Eigen::Vector2d::Constant(BayerPhasePx(projector.channel));
+  lattice.origin = calibrated_origin;
+  Eigen::Matrix2d shape;
+  shape.col(0) = lattice.step_a;
+  shape.col(1) = lattice.step_b;
+  const Eigen::Matrix2d to_indices = shape.inverse();
+  const std::vector<int> reached = IndexSkin(grid, to_indices);
+  if (static_cast<int>(reached.size()) < options.min_lattice_points) {
+    lattice.problem = "too few linked skin crossings to fit the frame's lattice (" + std::to_string(reached.size()) +
+                      ", need " + std::to_string(options.min_lattice_points) + ")";
+    return lattice;
+  }
+  // Across the azimuth: c . n = O_n + i A_n + j B_n, whatever the heights.
+  const Eigen::Vector2d across(-grid.azimuth.y(), grid.azimuth.x());
+  const long m = static_cast<long>(reached.size());
+  Eigen::MatrixXd design(m, 3);
+  Eigen::VectorXd observed(m);
+  for (long k = 0; k < m; ++k) {
+    const GridPoint& p = grid.points[static_cast<std::size_t>(reached[static_cast<std::size_t>(k)])];
+    design.row(k) << 1.0, p.index_a, p.index_b;
+    observed(k) = Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px).dot(across);
+  }
+  const RobustFit fit = FitTukey(design, observed, options.lattice_fit_passes, 1e-3);
+  const double correction_a = fit.solution(1) - lattice.step_a.dot(across);
+  const double correction_b = fit.solution(2) - lattice.step_b.dot(across);
+  const double relative = std::max(std::abs(correction_a) / lattice.step_a.norm(),
+                                   std::abs(correction_b) / lattice.step_b.norm());
+  if (relative > options.max_lattice_correction) {
+    char text[200];
+    std::snprintf(text, sizeof(text),
+                  "the %s pattern's lattice differs from the calibration's by %.2f %% across the azimuth "
+                  "(at most %.2f %%): recalibrate the device",
+                  projector.name.c_str(), 100.0 * relative, 100.0 * options.max_lattice_correction);
+    lattice.problem = text;
+    return lattice;
+  }
+  lattice.step_a += correction_a * across;
+  lattice.step_b += correction_b * across;
+  // The origin: the seed's node, across as fitted; along the azimuth (where a drift is the
+  // stand-off's) where the calibration's nearest node to the seed lies.
+  const GridPoint& seed = grid.points[static_cast<std::size_t>(reached.front())];
+  const Eigen::Vector2d seed_x(seed.crossing.u_px, seed.crossing.v_px);
+  const Eigen::Vector2d nearest = to_indices * (seed_x - calibrated_origin);
+  const Eigen::Vector2d calibrated_node =
+      calibrated_origin + shape * Eigen::Vector2d(std::round(nearest.x()), std::round(nearest.y()));
+  lattice.origin = calibrated_node.dot(grid.azimuth) * grid.azimuth + fit.solution(0) * across;
+  lattice.fitted = true;
+  lattice.points = static_cast<int>(reached.size());
+  lattice.sigma_across_px = fit.sigma;
+  // The drift indicator: the offset to the frame lattice's node nearest the calibrated origin.
+  Eigen::Matrix2d frame_shape;
+  frame_shape.col(0) = lattice.step_a;
+  frame_shape.col(1) = lattice.step_b;
+  const Eigen::Vector2d delta = lattice.origin - calibrated_origin;
+  const Eigen::Vector2d q = frame_shape.inverse() * delta;
+  double best = 1e18;
+  for (const double i : {std::floor(q.x()), std::ceil(q.x())}) {
+    for (const double j : {std::floor(q.y()), std::ceil(q.y())}) {
+      const Eigen::Vector2d r = delta - frame_shape * Eigen::Vector2d(i, j);
+      if (r.norm() < best) {
+        best = r.norm();
+        lattice.offset_across_px = r.dot(across);
+      }
+    }
+  }
+  // Each indexed skin crossing's displacement along the azimuth from its node.
+  for (const int i : reached) {
+    GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    const Eigen::Vector2d node = lattice.origin + frame_shape * Eigen::Vector2d(p.index_a, p.index_b);
+    p.displacement_px = (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - node).dot(grid.azimuth);
+  }
+  return lattice;
 }
 
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                         const std::vector<Crossing>& crossings, int width_px, int height_px,
                         const GridOptions& options) {
+  return BuildGrid(channel, projector, crossings, LocalLevels::Uniform(projector.threshold), width_px, height_px,
+                   options);
+}
+
+ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                        const std::vector<Crossing>& crossings, const LocalLevels& levels, int width_px,
+                        int height_px, const GridOptions& options) {
   if (const std::string problem = options.Check(); !problem.empty())
     throw InvalidInputError("grid options: " + problem);
   ProjectorGrid grid;
@@ -187,15 +356,17 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
     grid.points[static_cast<std::size_t>(i)].crossing = crossings[static_cast<std::size_t>(i)];
   const double phi = projector.phi_deg.value * kDegToRad;
   grid.azimuth = Eigen::Vector2d(std::cos(phi), std::sin(phi));
-  const Eigen::Vector2d across(-grid.azimuth.y(), grid.azimuth.x());
   const Eigen::Vector2d step_a(projector.lattice_a_px[0], projector.lattice_a_px[1]);
   const Eigen::Vector2d step_b(projector.lattice_b_px[0], projector.lattice_b_px[1]);
   grid.min_step_px = std::min(step_a.norm(), step_b.norm());
+  grid.lattice.step_a = step_a;
+  grid.lattice.step_b = step_b;
+  grid.lattice.origin = Eigen::Vector2d(projector.origin_px[0], projector.origin_px[1]) -
+                        Eigen::Vector2d::Constant(BayerPhasePx(projector.channel));
   if (n == 0) return grid;
 
   // Links.
   const double phase = BayerPhasePx(projector.channel);
-  const float threshold = static_cast<float>(projector.threshold);
   const SpatialIndex index(crossings, std::max(step_a.norm(), step_b.norm()));
   std::vector<int> parent(static_cast<std::size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
@@ -208,7 +379,7 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       if (j < 0) continue;
       const Eigen::Vector2d y(crossings[static_cast<std::size_t>(j)].u_px,
                               crossings[static_cast<std::size_t>(j)].v_px);
-      if (!PathIsBright(channel, threshold, x + Eigen::Vector2d(phase, phase),
+      if (!PathIsBright(channel, levels, x + Eigen::Vector2d(phase, phase),
                         y + Eigen::Vector2d(phase, phase), options.max_dark_fraction))
         continue;
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);
@@ -243,28 +414,8 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   grid.head_component = head;
   FuseHeadCircle({&grid});
 
-  // Candidate displacements along the azimuth: nodes O + i A + j B on the azimuth line.
-  Eigen::Matrix2d lattice;
-  lattice.col(0) = step_a;
-  lattice.col(1) = step_b;
-  const Eigen::Matrix2d k = lattice.inverse();
-  const Eigen::Vector2d origin(projector.origin_px[0] - phase, projector.origin_px[1] - phase);
-  const Eigen::Vector2d g = k * grid.azimuth;  // index change per pixel along the azimuth
-  for (GridPoint& p : grid.points) {
-    const Eigen::Vector2d x(p.crossing.u_px, p.crossing.v_px);
-    const Eigen::Vector2d q = k * (x - origin);
-    // Along the azimuth index a changes fastest: enumerate its integers in reach.
-    const double reach = options.max_displacement_px * std::abs(g.x());
-    for (long i = static_cast<long>(std::ceil(q.x() - reach));
-         i <= static_cast<long>(std::floor(q.x() + reach)); ++i) {
-      const double s = (q.x() - static_cast<double>(i)) / g.x();
-      const double j = std::round(q.y() - s * g.y());
-      const Eigen::Vector2d node = origin + lattice * Eigen::Vector2d(static_cast<double>(i), j);
-      const Eigen::Vector2d d = x - node;
-      if (std::abs(d.dot(across)) < options.across_tolerance_px)
-        p.candidates_px.push_back(d.dot(grid.azimuth));
-    }
-  }
+  grid.lattice = FitFrameLattice(grid, projector, options);
+  ListCandidates(grid, options);
   return grid;
 }
 

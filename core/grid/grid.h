@@ -7,10 +7,21 @@
 //     apart from the skin's even for a flush rivet;
 //   - skin: the components that reach the grid's edge; rivet: the largest component near the
 //     frame centre that does not (merged with the smaller pieces inside its circle);
+//   - the frame's lattice (DEVICE.md section 5 step 3: the theoretical grid is rebuilt in every
+//     frame from that frame's skin lines): where the pattern lies in the image is not a
+//     calibrated constant (the projector-to-camera relation drifts with temperature, shocks and
+//     service by micrometres to tens of micrometres), only the lattice's shape is. The skin
+//     crossings get lattice indices by walking their links from one crossing; their positions
+//     across the azimuth, which no height changes, then give the frame's origin and the across
+//     components of the two lattice vectors (a small affine correction) by a robust linear fit.
+//     Along the azimuth a drift cannot be told from the skin's stand-off: the skin reference
+//     absorbs both. Each indexed skin crossing's displacement along the azimuth from its node
+//     is what the skin reference fits;
 //   - displacement along the azimuth: a height z shifts a crossing by z tan(theta) / p pixels
-//     along the azimuth from its flat-plate node. A crossing's candidate displacements are those
-//     along the azimuth line through it that land within `across_tolerance_px` of a node: with
-//     beta = 0 one per lattice period along the azimuth (the ambiguity), with beta != 0 far fewer.
+//     along the azimuth from its node. A crossing's candidate displacements are those along the
+//     azimuth line through it that land within `across_tolerance_px` of a node of the frame's
+//     lattice: with beta = 0 one per lattice period along the azimuth (the ambiguity), with
+//     beta != 0 far fewer.
 // Positions are continuous colour-pixel coordinates.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -31,6 +42,12 @@ struct GridOptions {
   double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
   double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
   double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
+  int min_lattice_points = 30;         // indexed skin crossings to fit the frame's lattice
+  // Largest correction of a lattice vector's across-azimuth component, relative to its length:
+  // beyond it the pattern no longer has the calibrated shape (a lens refocused, a reticle
+  // swapped) and the device must be recalibrated.
+  double max_lattice_correction = 0.01;
+  int lattice_fit_passes = 6;          // robust (Tukey) passes of the lattice fit
   std::string Check() const;
 };
 
@@ -40,7 +57,20 @@ struct GridPoint {
   int component = -1;
   std::vector<int> neighbours;        // linked crossings (indices into the grid's points)
   std::vector<double> candidates_px;  // displacements along +azimuth that land on a node
-  double displacement_px = 0.0;       // the chosen one (skin: unwrapped; rivet: see height/)
+  double displacement_px = 0.0;       // skin: from its node of the frame's lattice; rivet: chosen later
+  bool indexed = false;               // skin: reached by the lattice walk, indices below valid
+  int index_a = 0, index_b = 0;       // its node O + index_a A + index_b B of the frame's lattice
+};
+
+// The lattice of one projector in one frame (continuous colour-pixel coordinates of crossings).
+struct FrameLattice {
+  bool fitted = false;  // false: the calibration's origin and vectors, and `problem` says why
+  std::string problem;
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();  // one node
+  Eigen::Vector2d step_a = Eigen::Vector2d::Zero(), step_b = Eigen::Vector2d::Zero();
+  double offset_across_px = 0.0;  // origin relative to the calibration's, across the azimuth, reduced
+  double sigma_across_px = 0.0;   // robust scatter of the skin crossings about it, across
+  int points = 0;                 // indexed skin crossings it was fitted on
 };
 
 struct HeadCircle {
@@ -59,6 +89,7 @@ struct ProjectorGrid {
   int skin_component = -1;
   int head_component = -1;
   double min_step_px = 0.0;  // the shorter lattice step
+  FrameLattice lattice;
 };
 
 // One head circle for several grids of the same frame: through the outermost head crossing of
@@ -66,10 +97,18 @@ struct ProjectorGrid {
 // hides the other's), robustly refitted. Sets it on every grid and classifies their points again.
 void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids);
 
-// Links, classifies and lists candidate displacements. `binary_source` is the channel the
-// Bresenham rule reads (thresholded at the calibration's threshold).
+// Links, classifies, fits the frame's lattice and lists candidate displacements. The Bresenham
+// rule reads `channel` against `levels`' threshold (without levels: the calibration's).
+ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                        const std::vector<Crossing>& crossings, const LocalLevels& levels, int width_px,
+                        int height_px, const GridOptions& options = {});
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                         const std::vector<Crossing>& crossings, int width_px, int height_px,
                         const GridOptions& options = {});
+
+// The stage of BuildGrid that fits the frame's lattice on the classified skin crossings (and
+// sets their indices and displacements). Exposed for tests.
+FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& projector,
+                             const GridOptions& options);
 
 }  // namespace rivet::core

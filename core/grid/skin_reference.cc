@@ -6,7 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <queue>
+#include <vector>
 
 namespace rivet::core {
 namespace {
@@ -29,52 +29,15 @@ double SkinReference::StdAt(double u, double v) const {
 
 bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference,
                       std::string& why) {
-  const int n = static_cast<int>(grid.points.size());
-  // Seed: a skin crossing with all four links, nearest the head (or the frame's middle).
-  const Eigen::Vector2d target = grid.head.found
-                                     ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
-                                     : Eigen::Vector2d(0.0, 0.0);
-  int seed = -1;
-  double seed_distance = 1e18;
-  for (int i = 0; i < n; ++i) {
-    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
-    if (p.cls != PointClass::kSkin || p.candidates_px.empty() || p.neighbours.size() < 4) continue;
-    const double d = (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - target).norm();
-    if (d < seed_distance) {
-      seed_distance = d;
-      seed = i;
-    }
-  }
-  if (seed < 0) {
-    why = "too few skin points to fit a reference (no well-linked skin crossing)";
+  if (!grid.lattice.fitted) {
+    why = grid.lattice.problem.empty() ? "the frame's lattice was not fitted" : grid.lattice.problem;
     return false;
   }
-  std::vector<bool> visited(static_cast<std::size_t>(n), false);
-  std::queue<int> queue;
-  GridPoint& first = grid.points[static_cast<std::size_t>(seed)];
-  first.displacement_px = *std::min_element(first.candidates_px.begin(), first.candidates_px.end(),
-                                            [](double a, double b) { return std::abs(a) < std::abs(b); });
-  visited[static_cast<std::size_t>(seed)] = true;
-  queue.push(seed);
+  // The skin crossings the lattice walk reached carry their displacement from their node.
   std::vector<int> unwrapped;
-  constexpr double kMaxStepPx = 3.0;  // skin slope x one lattice step, with margin
-  while (!queue.empty()) {
-    const int i = queue.front();
-    queue.pop();
-    unwrapped.push_back(i);
-    const double here = grid.points[static_cast<std::size_t>(i)].displacement_px;
-    for (const int j : grid.points[static_cast<std::size_t>(i)].neighbours) {
-      GridPoint& q = grid.points[static_cast<std::size_t>(j)];
-      if (visited[static_cast<std::size_t>(j)] || q.cls != PointClass::kSkin || q.candidates_px.empty())
-        continue;
-      const double best =
-          *std::min_element(q.candidates_px.begin(), q.candidates_px.end(),
-                            [here](double a, double b) { return std::abs(a - here) < std::abs(b - here); });
-      if (std::abs(best - here) > kMaxStepPx) continue;
-      q.displacement_px = best;
-      visited[static_cast<std::size_t>(j)] = true;
-      queue.push(j);
-    }
+  for (int i = 0; i < static_cast<int>(grid.points.size()); ++i) {
+    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    if (p.cls == PointClass::kSkin && p.indexed) unwrapped.push_back(i);
   }
   const int terms = order == 1 ? 3 : 6;
   if (static_cast<int>(unwrapped.size()) < std::max(min_points, 3 * terms)) {

@@ -3,10 +3,10 @@
 // point, continued under the rivet head (DEVICE.md section 2: heights are relative to the skin
 // surface continued under the rivet).
 //
-// The skin crossings' candidate displacements are unwrapped over the grid's links (breadth
-// first from a well-linked crossing near the head: each neighbour takes the candidate nearest to
-// the crossing it was reached from), then a low-order surface s(u, v) is fitted by iteratively
-// reweighted least squares with Tukey's biweight. A plane (order 1, the paper's fitted lines)
+// The skin crossings' displacements from their nodes of the frame's lattice (grid.h: the lattice
+// walk over the skin's links gives each its node, so they are unwrapped by construction) are
+// fitted with a low-order surface s(u, v) by iteratively reweighted least squares with Tukey's
+// biweight. A plane (order 1, the paper's fitted lines)
 // cannot follow a 1 m fuselage; a quadratic (order 2, the default) follows a cylinder to well
 // below a micrometre over the frame, and the robust weights keep glints and dust out.
 #include <Eigen/Core>
@@ -30,8 +30,9 @@ struct SkinReference {
   double StdAt(double u, double v) const;
 };
 
-// Unwraps the skin points' displacements (stored in GridPoint::displacement_px) and fits the
-// surface. Returns false with `why` when too few skin crossings can be unwrapped.
+// Fits the surface to the indexed skin points' displacements (GridPoint::displacement_px).
+// Returns false with `why` when the frame's lattice was not fitted or too few skin crossings
+// were indexed.
 bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference,
                       std::string& why);
 

@@ -1,0 +1,72 @@
+#include "core/crossings/levels.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "core/crossings/line_geometry.h"
+#include "core/util/error.h"
+
+namespace rivet::core {
+
+std::string LevelOptions::Check() const {
+  if (!(binarisation_fraction > 0.0 && binarisation_fraction < 1.0))
+    return "binarisation fraction must be within (0, 1)";
+  if (!(window_periods >= 0.5 && window_periods <= 10.0)) return "level window must be within [0.5, 10] periods";
+  if (block_px < 1 || block_px > 64) return "level block size must be within [1, 64] px";
+  if (!(floor_fraction >= 0.0 && floor_fraction < 1.0)) return "level floor fraction must be within [0, 1)";
+  return {};
+}
+
+LocalLevels LocalLevels::Uniform(double threshold, double binarisation_fraction) {
+  LocalLevels levels;
+  levels.block_px_ = 1;
+  levels.threshold_ = cv::Mat1f(1, 1, static_cast<float>(threshold));
+  levels.lit_ = cv::Mat1f(1, 1, static_cast<float>(threshold / binarisation_fraction));
+  levels.bright_level_ = threshold / binarisation_fraction;
+  return levels;
+}
+
+LocalLevels EstimateLocalLevels(const cv::Mat1f& channel, const ProjectorCalibration& projector,
+                                const LevelOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty())
+    throw InvalidInputError("local levels: " + problem);
+  const LineGeometry geometry(projector);
+  const double lit_fraction = geometry.LitAreaFraction();
+  if (!(lit_fraction > 0.0)) throw InvalidInputError("calibration of " + projector.name + " has no line widths");
+  const int block = options.block_px;
+  const int rows = std::max(1, channel.rows / block), cols = std::max(1, channel.cols / block);
+  // Block means by area resampling of the whole blocks (a partial last block is left out and
+  // takes its neighbour's level).
+  cv::Mat1f means;
+  cv::resize(channel(cv::Rect(0, 0, std::min(channel.cols, cols * block), std::min(channel.rows, rows * block))),
+             means, cv::Size(cols, rows), 0.0, 0.0, cv::INTER_AREA);
+  // A window of about one lattice period along u and along v (the larger of the two lattice
+  // vectors' components): the mean over it hardly depends on the pattern's phase.
+  const double window_u = options.window_periods *
+                          std::max(std::abs(projector.lattice_a_px[0]), std::abs(projector.lattice_b_px[0]));
+  const double window_v = options.window_periods *
+                          std::max(std::abs(projector.lattice_a_px[1]), std::abs(projector.lattice_b_px[1]));
+  const int k_u = std::max(1, static_cast<int>(std::lround(window_u / block)));
+  const int k_v = std::max(1, static_cast<int>(std::lround(window_v / block)));
+  LocalLevels levels;
+  levels.block_px_ = block;
+  cv::blur(means, levels.lit_, cv::Size(k_u, k_v), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  levels.lit_ *= 1.0 / lit_fraction;
+  // The frame's bright level: the 95th percentile of the block levels (every 7th block suffices).
+  std::vector<float> sample;
+  sample.reserve(levels.lit_.total() / 7 + 1);
+  const float* data = levels.lit_.ptr<float>(0);
+  for (std::size_t i = 0; i < levels.lit_.total(); i += 7) sample.push_back(data[i]);
+  const auto rank = sample.begin() + static_cast<long>(0.95 * (sample.size() - 1));
+  std::nth_element(sample.begin(), rank, sample.end());
+  levels.bright_level_ = std::max(0.0f, *rank);
+  const float floor_level = static_cast<float>(options.floor_fraction * levels.bright_level_);
+  cv::max(levels.lit_, floor_level, levels.lit_);
+  levels.threshold_ = levels.lit_ * options.binarisation_fraction;
+  return levels;
+}
+
+}  // namespace rivet::core
