@@ -65,7 +65,9 @@ void FitReference(const MeasureOptions& options, ProjectorWork& work, StageTimes
   const auto start = Clock::now();
   std::string why;
   const int order = options.method == Method::kDefault ? 2 : 1;
-  if (!FitSkinReference(work.grid, order, options.min_skin_points, work.reference, why)) {
+  const double step_px = std::max(work.grid.lattice.step_a.norm(), work.grid.lattice.step_b.norm());
+  if (!FitSkinReference(work.grid, order, options.min_skin_points, work.reference, why,
+                        options.reference_head_margin_steps * step_px)) {
     work.problem = work.calibration->name + ": " + why;
     if (work.saturated > 0)
       work.problem += " (" + std::to_string(work.saturated) + " crossings clipped by the sensor: lower the exposure)";
@@ -144,6 +146,7 @@ std::string MeasureOptions::Check() const {
   if (min_crossings < 3) return "minimum crossings must be at least 3";
   if (!(paper_across_tolerance_px > 0.0)) return "paper's across-azimuth tolerance must be > 0 px";
   if (!(max_neighbour_deviation_um > 0.0)) return "maximum neighbour deviation must be > 0 um";
+  if (!(reference_head_margin_steps >= 0.0)) return "reference head margin must be >= 0 steps";
   for (const auto& [stage, problem] :
        {std::pair{"levels", levels.Check()}, std::pair{"detector", detector.Check()},
         std::pair{"refinement", refinement.Check()}, std::pair{"saturation", saturation.Check()},

@@ -54,6 +54,9 @@ struct MeasureOptions {
   // The paper takes the nearest node along phi: its barycentres (~0.5 px) cannot use beta's
   // across-azimuth test, which the refined crossings (~0.02 px) can.
   double paper_across_tolerance_px = 1.5;
+  // Skin crossings within this many lattice steps (the longer) of the head's circle are left
+  // out of the skin reference: the countersink ring and the cast shadow reach into them.
+  double reference_head_margin_steps = 1.0;
   FusionOptions fusion;             // default: blue's wrap by the shadow, red from blue
   double max_neighbour_deviation_um = 20.0;  // default: a point this far from its neighbours' median is false
   std::string Check() const;

@@ -203,23 +203,38 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   // Flat frame: blue first (its fundamental is clean of red), then red corrected for blue's leak.
   const FlatGrid blue_grid =
       AnalyseFlatGrid(flat.blue, options.nominal_blue_phi_deg, "blue channel of the flat frame");
-  const double red_from_blue = LeakRatio(flat.red, flat.blue, blue_grid.families);
+  double red_from_blue = LeakRatio(flat.red, flat.blue, blue_grid.families);
   const double green_from_blue = LeakRatio(flat.green, flat.blue, blue_grid.families);
-  const cv::Mat1f flat_red = flat.red - red_from_blue * flat.blue;
-  const FlatGrid red_grid =
-      AnalyseFlatGrid(flat_red, options.nominal_red_phi_deg, "red channel of the flat frame");
 
   // Pillar frame: pixel pitch from the shadow lattices, then the shadow angles.
-  const cv::Mat1f pillars_red = pillars.red - red_from_blue * pillars.blue;
   const double pitch_guess_px = target.pillar_pitch_um / options.nominal_pixel_pitch_um;
   const double shadow_area_guess =
       (target.pillar_diameter_um / options.nominal_pixel_pitch_um) *
       (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
        options.nominal_pixel_pitch_um);
   const double radius_guess_px = 0.5 * target.pillar_diameter_um / options.nominal_pixel_pitch_um;
-  PillarChannelResult red_pillars = AnalysePillarChannel(
-      pillars_red, flat_red, red_grid.families, LatticeCell(red_grid.families), pitch_guess_px,
-      radius_guess_px, shadow_area_guess, options.nominal_red_phi_deg, "red channel");
+  // The red grid and its pillar shadows, from R corrected for blue's leak.
+  cv::Mat1f flat_red;
+  FlatGrid red_grid;
+  PillarChannelResult red_pillars;
+  const auto analyse_red = [&] {
+    flat_red = flat.red - red_from_blue * flat.blue;
+    red_grid = AnalyseFlatGrid(flat_red, options.nominal_red_phi_deg, "red channel of the flat frame");
+    red_pillars = AnalysePillarChannel(pillars.red - red_from_blue * pillars.blue, flat_red, red_grid.families,
+                                       LatticeCell(red_grid.families), pitch_guess_px, radius_guess_px,
+                                       shadow_area_guess, options.nominal_red_phi_deg, "red channel");
+  };
+  analyse_red();
+  // The flat frame's leak reads R at blue's fundamentals, where the red grid's own finite
+  // extent (53 lines, narrower than the blue grid) also puts energy: on the simulated head it
+  // came out 0.0135 low, which left a 1.4 % blue ghost in red that moved red's crossings with the
+  // pattern's phase (0.6 um on a rivet's mean). In red's pillar shadows only blue light falls:
+  // the slope of R against B there is the leak itself. The red grid is analysed again with it.
+  const Estimate shadow_leak = Slope(pillars.red, pillars.blue, red_pillars.weight > 0.9f);
+  if (shadow_leak.uncertainty >= 0.0) {
+    red_from_blue = shadow_leak.value;
+    analyse_red();
+  }
   PillarChannelResult blue_pillars = AnalysePillarChannel(
       pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families), pitch_guess_px,
       radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
@@ -261,8 +276,10 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
     projector->shadow_phi_deg = pillar->phi_deg;
     projector->shadows_found = pillar->lattice_points;
   }
-  // Crosstalk. Blue LED: from the flat frame. Red LED: in the blue shadows of the pillar frame.
-  calibration.blue_led_rgb = {Estimate{red_from_blue, -1.0}, Estimate{green_from_blue, -1.0},
+  // Crosstalk. Blue LED: in R from the red shadows of the pillar frame (the flat frame's estimate
+  // where there are none), in G from the flat frame. Red LED: in the blue shadows.
+  calibration.blue_led_rgb = {shadow_leak.uncertainty >= 0.0 ? shadow_leak : Estimate{red_from_blue, -1.0},
+                              Estimate{green_from_blue, -1.0},
                               Estimate{1.0, 0.0}};
   cv::Mat1b blue_shadow = blue_pillars.weight > 0.9f;
   calibration.red_led_rgb = {Estimate{1.0, 0.0}, Slope(pillars.green, pillars.red, blue_shadow),

@@ -28,16 +28,21 @@ double SkinReference::StdAt(double u, double v) const {
 }
 
 bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference,
-                      std::string& why) {
+                      std::string& why, double head_margin_px) {
   if (!grid.lattice.fitted) {
     why = grid.lattice.problem.empty() ? "the frame's lattice was not fitted" : grid.lattice.problem;
     return false;
   }
   // The skin crossings the lattice walk reached carry their displacement from their node.
   std::vector<int> unwrapped;
+  const HeadCircle& head = grid.head;
+  const double keep_out_px = head.radius_px + head_margin_px;
   for (int i = 0; i < static_cast<int>(grid.points.size()); ++i) {
     const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
-    if (p.cls == PointClass::kSkin && p.indexed) unwrapped.push_back(i);
+    if (p.cls != PointClass::kSkin || !p.indexed) continue;
+    if (head.found && std::hypot(p.crossing.u_px - head.centre_u_px, p.crossing.v_px - head.centre_v_px) < keep_out_px)
+      continue;
+    unwrapped.push_back(i);
   }
   const int terms = order == 1 ? 3 : 6;
   if (static_cast<int>(unwrapped.size()) < std::max(min_points, 3 * terms)) {

@@ -33,7 +33,10 @@ struct SkinReference {
 // Fits the surface to the indexed skin points' displacements (GridPoint::displacement_px).
 // Returns false with `why` when the frame's lattice was not fitted or too few skin crossings
 // were indexed.
+// Skin crossings closer than `head_margin_px` to the head's circle are left out: the dark
+// countersink ring and the head's cast shadow reach into their profiles and pull them by up to
+// a pixel, and they sit just where the surface is continued under the head.
 bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinReference& reference,
-                      std::string& why);
+                      std::string& why, double head_margin_px = 0.0);
 
 }  // namespace rivet::core
