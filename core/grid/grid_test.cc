@@ -128,6 +128,47 @@ TEST(Grid, LinksFollowTheTenPercentBresenhamRule) {
   EXPECT_TRUE(linked(a, c)) << "the path across is untouched";
 }
 
+// The pattern drifted since calibration (across the azimuth by 7.3 px, a third of a row, and
+// along it by 5 px): the frame's lattice is fitted on the skin, the drift is reported, and every
+// point still has its true displacement among its candidates.
+TEST(Grid, FitsTheFramesLatticeWhereverThePatternLies) {
+  const ProjectorCalibration calibrated = RedLikeProjector();
+  ProjectorCalibration drifted = calibrated;
+  drifted.origin_px = {calibrated.origin_px[0] + 5.0, calibrated.origin_px[1] + 7.3};
+  const SyntheticGrid g = MakeGrid(drifted, [](double, double) { return 0.0; });
+  const ProjectorGrid grid = BuildGrid(g.channel, calibrated, g.crossings, kWidth, kHeight);
+  ASSERT_TRUE(grid.lattice.fitted) << grid.lattice.problem;
+  EXPECT_NEAR(grid.lattice.offset_across_px, 7.3, 1e-6);
+  EXPECT_NEAR(grid.lattice.step_b.y(), calibrated.lattice_b_px[1], 1e-6);
+  EXPECT_GT(grid.lattice.points, 300);
+  int head = 0, skin = 0;
+  for (std::size_t i = 0; i < g.crossings.size(); ++i) {
+    const GridPoint& point = grid.points[i];
+    if (point.cls == PointClass::kRivet) {
+      ++head;
+      // Along the azimuth a drift is the skin's stand-off: 5 px on skin and head alike.
+      EXPECT_TRUE(HasCandidateNear(point, kHeadShiftPx + 5.0, 1e-6));
+    } else if (point.cls == PointClass::kSkin && point.indexed) {
+      ++skin;
+      EXPECT_NEAR(point.displacement_px, 5.0, 1e-6);
+    }
+  }
+  EXPECT_GT(head, 100);
+  EXPECT_GT(skin, 300);
+}
+
+TEST(Grid, ALatticeOfAnotherShapeAsksForARecalibration) {
+  const ProjectorCalibration calibrated = RedLikeProjector();
+  ProjectorCalibration refocused = calibrated;
+  refocused.lattice_b_px = {0.0, calibrated.lattice_b_px[1] * 1.02};  // rows 2 % further apart
+  const SyntheticGrid g = MakeGrid(refocused, [](double, double) { return 0.0; });
+  GridOptions options;
+  options.link_tolerance_px = 6.0;  // so that the rows still link
+  const ProjectorGrid grid = BuildGrid(g.channel, calibrated, g.crossings, kWidth, kHeight, options);
+  EXPECT_FALSE(grid.lattice.fitted);
+  EXPECT_NE(grid.lattice.problem.find("recalibrate"), std::string::npos) << grid.lattice.problem;
+}
+
 TEST(Grid, RejectsBadOptionsWithAMessage) {
   GridOptions options;
   options.max_dark_fraction = 1.5;
