@@ -93,5 +93,54 @@ TEST(Crossings, PaperAndRefinedLocalisationOnAFlatPlate) {
   }
 }
 
+// The default's crossings from the frame's own levels: a plate lit at 0.4 and 1.6 times the
+// calibration flat's power, and one whose right part reflects a third of the rest, are found and
+// located as well as the nominal one. A frame clipped far beyond full scale is flagged, not
+// measured; an evenly clipped line top is not.
+TEST(Crossings, LocalLevelsFindEveryCrossingFromDimToClippedAndFlagSaturation) {
+  sim::CalibrationSetSpec spec;
+  const Calibration calibration = rivet::testing::CalibrateSimulatedDevice(spec);
+  struct Case {
+    const char* name;
+    double power;
+    bool dark_region;
+    bool expect_flagged;
+  };
+  for (const Case& c : {Case{"power 0.4", 0.4, false, false}, Case{"power 1.6", 1.6, false, false},
+                        Case{"dark region 0.33", 1.0, true, false}, Case{"power 4", 4.0, false, true}}) {
+    sim::Scene plate = sim::FlatScene(spec);
+    plate.seed = 91;
+    plate.device.red.power = plate.device.blue.power = c.power;
+    if (c.dark_region) {
+      plate.appearance.boundary = true;
+      plate.appearance.boundary_angle_deg = 0.0;
+      plate.appearance.boundary_offset_mm = 1.0;
+      plate.appearance.skin_finish = sim::Finish::kPaint;
+      plate.appearance.raw_albedo = plate.appearance.paint_albedo / 3.0;  // the far side: raw, a third
+    }
+    const ColourFrame frame = DecodeFrame(EncodePng(sim::Render(plate).colour));
+    const ProjectorChannels channels = SeparateProjectors(frame, calibration);
+    for (const bool red : {true, false}) {
+      const ProjectorCalibration& projector = red ? calibration.red : calibration.blue;
+      const cv::Mat1f& channel = red ? channels.red : channels.blue;
+      const std::vector<sim::TrueCrossing> truth = sim::TrueSkinCrossings(plate, red);
+      const LocalLevels levels = EstimateLocalLevels(channel, projector);
+      std::vector<Crossing> found =
+          RefineCrossings(channel, projector, DetectCrossingSeeds(channel, projector, levels), levels);
+      const int flagged = RemoveSaturatedCrossings(red ? frame.red : frame.blue, projector, {}, found);
+      const Localisation error = Compare(found, truth);
+      std::printf("%s, %s: %zu true, %d matched, rms %.4f px, %d flagged saturated\n", c.name,
+                  projector.name.c_str(), truth.size(), error.matched, error.rms_px, flagged);
+      if (c.expect_flagged) {
+        EXPECT_GT(flagged, 0.5 * truth.size()) << c.name << ", " << projector.name;
+        continue;
+      }
+      EXPECT_EQ(flagged, 0) << c.name << ", " << projector.name;
+      EXPECT_GT(error.matched, 0.85 * truth.size()) << c.name << ", " << projector.name;
+      EXPECT_LT(error.rms_px, 0.06) << c.name << ", " << projector.name;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rivet::core

@@ -2,8 +2,9 @@
 // measured in one run on one machine:
 //   - the full analysis, both methods: decode excluded and included, one thread and the two
 //     grids on two threads, with the result's own stage times as counters;
-//   - each stage of the default method alone (channels, seeds, refinement, grid links, skin
-//     reference), per grid, one thread;
+//   - each stage of the default method alone (channels, local levels, seeds, refinement,
+//     saturation check, grid links with the frame's lattice fit, skin reference), per grid, one
+//     thread;
 //   - the naive baseline of the crossing stage: float cv::matchTemplate of each binarised
 //     channel with P, threshold at 90 % of P, connected components, barycentres; both channels.
 // cv::setNumThreads(1) everywhere: "one thread" means one core for OpenCV's own loops too.
@@ -29,6 +30,7 @@ namespace {
 using namespace rivet;
 
 struct GridData {
+  core::LocalLevels levels;
   std::vector<core::Crossing> seeds, refined;
   core::ProjectorGrid grid;
 };
@@ -48,9 +50,11 @@ struct Fixture {
       GridData& data = is_red ? red : blue;
       const cv::Mat1f& channel = is_red ? channels.red : channels.blue;
       const core::ProjectorCalibration& projector = is_red ? calibration.red : calibration.blue;
-      data.seeds = core::DetectCrossingSeeds(channel, projector);
-      data.refined = core::RefineCrossings(channel, projector, data.seeds);
-      data.grid = core::BuildGrid(channel, projector, data.refined, frame.width_px(), frame.height_px());
+      data.levels = core::EstimateLocalLevels(channel, projector);
+      data.seeds = core::DetectCrossingSeeds(channel, projector, data.levels);
+      data.refined = core::RefineCrossings(channel, projector, data.seeds, data.levels);
+      data.grid =
+          core::BuildGrid(channel, projector, data.refined, data.levels, frame.width_px(), frame.height_px());
     }
   }
   const cv::Mat1f& Channel(bool is_red) const { return is_red ? channels.red : channels.blue; }
@@ -111,11 +115,19 @@ void BM_Channels(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(core::SeparateProjectors(f.frame, f.calibration).red.data);
 }
 
+void BM_Levels(benchmark::State& state, bool is_red) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(core::EstimateLocalLevels(f.Channel(is_red), f.Projector(is_red)).bright_level());
+}
+
 void BM_Seeds(benchmark::State& state, bool is_red) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
   for (auto _ : state)
-    benchmark::DoNotOptimize(core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red)).size());
+    benchmark::DoNotOptimize(
+        core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).levels).size());
   state.counters["seeds"] = static_cast<double>(f.Grid(is_red).seeds.size());
 }
 
@@ -124,8 +136,21 @@ void BM_Refine(benchmark::State& state, bool is_red) {
   const Fixture& f = Data();
   for (auto _ : state)
     benchmark::DoNotOptimize(
-        core::RefineCrossings(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).seeds).size());
+        core::RefineCrossings(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).seeds, f.Grid(is_red).levels)
+            .size());
   state.counters["crossings"] = static_cast<double>(f.Grid(is_red).refined.size());
+}
+
+void BM_Saturation(benchmark::State& state, bool is_red) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::vector<core::Crossing> crossings = f.Grid(is_red).refined;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(core::RemoveSaturatedCrossings(is_red ? f.frame.red : f.frame.blue, f.Projector(is_red),
+                                                            core::SaturationOptions{}, crossings));
+  }
 }
 
 void BM_GridLinks(benchmark::State& state, bool is_red) {
@@ -133,7 +158,7 @@ void BM_GridLinks(benchmark::State& state, bool is_red) {
   const Fixture& f = Data();
   for (auto _ : state)
     benchmark::DoNotOptimize(core::BuildGrid(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).refined,
-                                             f.frame.width_px(), f.frame.height_px())
+                                             f.Grid(is_red).levels, f.frame.width_px(), f.frame.height_px())
                                  .points.size());
 }
 
@@ -190,17 +215,21 @@ void BM_NaiveMatchTemplateBothChannels(benchmark::State& state) {
   state.counters["crossings"] = static_cast<double>(found);
 }
 
-// The default's crossing stage, both grids, one thread: what the baseline is compared with.
+// The default's crossing stage (local levels, seeds, refinement), both grids, one thread: what
+// the baseline is compared with.
 void BM_DefaultCrossingsBothChannels(benchmark::State& state) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
   std::size_t found = 0;
   for (auto _ : state) {
     found = 0;
-    for (const bool is_red : {true, false})
+    for (const bool is_red : {true, false}) {
+      const core::LocalLevels levels = core::EstimateLocalLevels(f.Channel(is_red), f.Projector(is_red));
       found += core::RefineCrossings(f.Channel(is_red), f.Projector(is_red),
-                                     core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red)))
+                                     core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red), levels),
+                                     levels)
                    .size();
+    }
     benchmark::DoNotOptimize(found);
   }
   state.counters["crossings"] = static_cast<double>(found);
@@ -220,10 +249,14 @@ BENCHMARK_CAPTURE(BM_Measure, paper_one_thread, core::Method::kPaper, false, fal
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Decode)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Channels)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Levels, red, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Levels, blue, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Seeds, red, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Seeds, blue, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Refine, red, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Refine, blue, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Saturation, red, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Saturation, blue, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_GridLinks, red, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_GridLinks, blue, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SkinReference, red, true)->Unit(benchmark::kMillisecond);
