@@ -131,6 +131,16 @@ MeasurementColumn DecisionRuleColumn() {
           }};
 }
 
+MeasurementColumn GridsColumn() {
+  return {"grids",
+          [](Statement& s, int i, const MeasurementRecord& r) {
+            s.Bind(i, std::string_view(core::GridUseName(r.result.grids)));
+          },
+          [](const Statement& s, int c, MeasurementRecord& r) {
+            r.result.grids = core::ParseGridUse(s.ColumnText(c));
+          }};
+}
+
 // A field's accessor, for a const record when binding and a mutable one when reading.
 #define RIVET_FIELD(path) ([](auto& r) -> auto& { return r.path; })  // NOLINT(bugprone-macro-parentheses)
 
@@ -182,6 +192,7 @@ const std::vector<MeasurementColumn>& AllMeasurementColumns() {
       Real<M>("grid_ms", RIVET_FIELD(result.times.grid_ms)),
       Real<M>("heights_ms", RIVET_FIELD(result.times.heights_ms)),
       Real<M>("total_ms", RIVET_FIELD(result.times.total_ms)),
+      GridsColumn(),
   };
   return columns;
 }
@@ -200,6 +211,9 @@ const std::vector<ProjectorColumn>& AllProjectorColumns() {
       Real<P>("head_tilt_deg", RIVET_FIELD(statistics.head_tilt_deg)),
       Real<P>("head_tilt_direction_deg", RIVET_FIELD(statistics.head_tilt_direction_deg)),
       Real<P>("reference_sigma_um", RIVET_FIELD(reference_sigma_um)),
+      Bool<P>("lattice_fitted", RIVET_FIELD(lattice_fitted)),
+      Real<P>("pattern_offset_across_px", RIVET_FIELD(pattern_offset_across_px)),
+      Integer<P>("saturated_crossing_count", RIVET_FIELD(saturated_crossing_count)),
   };
   return columns;
 }
@@ -306,7 +320,7 @@ std::string SelectSummarySql() {
   return "SELECT m.result_id, m.created_at_us, m.aircraft_serial, m.rivet_id, m.device_id, "
          "m.calibration_version, m.part_x_mm, m.part_y_mm, m.verdict, m.reason, m.tolerance_um, "
          "m.mean_height_um, m.max_abs_height_um, m.mean_uncertainty_um, m.out_of_tolerance_pct, "
-         "m.rivet_point_count FROM measurements m";
+         "m.rivet_point_count, m.grids FROM measurements m";
 }
 
 MeasurementSummary ReadSummaryRow(const Statement& s) {
@@ -327,6 +341,7 @@ MeasurementSummary ReadSummaryRow(const Statement& s) {
   summary.mean_uncertainty_um = s.ColumnDouble(13);
   summary.out_of_tolerance_pct = s.ColumnDouble(14);
   summary.rivet_point_count = static_cast<int>(s.ColumnInt64(15));
+  summary.grids = core::ParseGridUse(s.ColumnText(16));
   return summary;
 }
 

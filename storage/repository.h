@@ -114,6 +114,7 @@ struct MeasurementSummary {
   double mean_uncertainty_um = 0.0;
   double out_of_tolerance_pct = 0.0;
   int rivet_point_count = 0;
+  core::GridUse grids = core::GridUse::kNone;  // kRedOnly / kBlueOnly: degraded
 };
 
 struct PartListing {

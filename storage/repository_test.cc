@@ -69,6 +69,9 @@ void ExpectSameProjector(const core::ProjectorOutcome& a, const core::ProjectorO
   EXPECT_EQ(a.problem, b.problem);
   ExpectSameStatistics(a.statistics, b.statistics);
   EXPECT_EQ(a.reference_sigma_um, b.reference_sigma_um);
+  EXPECT_EQ(a.lattice_fitted, b.lattice_fitted);
+  EXPECT_EQ(a.pattern_offset_across_px, b.pattern_offset_across_px);
+  EXPECT_EQ(a.saturated_crossing_count, b.saturated_crossing_count);
 }
 
 // Every field equal; points to float precision (the blob stores float32).
@@ -97,6 +100,7 @@ void ExpectSameRecord(const MeasurementRecord& a, const MeasurementRecord& b, bo
   const core::MeasurementResult& x = a.result;
   const core::MeasurementResult& y = b.result;
   EXPECT_EQ(x.verdict, y.verdict);
+  EXPECT_EQ(x.grids, y.grids);
   EXPECT_EQ(x.reason, y.reason);
   EXPECT_EQ(x.method, y.method);
   EXPECT_EQ(x.decision_rule, y.decision_rule);
@@ -270,6 +274,9 @@ TEST_F(RepositoryTest, MeasurementRoundTripsEveryField) {
   other.context.part_x_mm.reset();
   other.simulated = false;
   other.result.head_found = false;
+  other.result.grids = core::GridUse::kBlueOnly;
+  other.result.red.lattice_fitted = false;
+  other.result.blue.lattice_fitted = true;
   repository_->AddMeasurement(other, nullptr);
   ExpectSameRecord(repository_->GetMeasurement("res-2", true), other);
   EXPECT_EQ(Count("measurements"), 2);
@@ -525,6 +532,8 @@ class ListingTest : public RepositoryTest {
     const std::array<std::string, 2> serials = {"MSN-1", "MSN-2"};
     const std::array<core::Verdict, 3> verdicts = {core::Verdict::kPass, core::Verdict::kFail,
                                                    core::Verdict::kInconclusive};
+    const std::array<core::GridUse, 4> grid_uses = {core::GridUse::kBoth, core::GridUse::kRedOnly,
+                                                    core::GridUse::kBlueOnly, core::GridUse::kNone};
     for (int i = 0; i < 90; ++i) {
       const bool second_device = i % 5 == 0;
       MeasurementRecord r =
@@ -534,6 +543,7 @@ class ListingTest : public RepositoryTest {
       r.context.aircraft_serial = serials[static_cast<std::size_t>(i / 7 % 2)];
       r.context.rivet_id = "R-" + std::to_string(i % 4);
       r.result.verdict = verdicts[static_cast<std::size_t>(i / 2 % 3)];
+      r.result.grids = grid_uses[static_cast<std::size_t>(i % 4)];
       // Not in insertion order, and many share a microsecond: the id must break the ties.
       r.created_at_us = 1'000'000 + (i * 37 % 11) * 1000;
       repository_->AddMeasurement(r, nullptr);
@@ -721,6 +731,7 @@ TEST_F(ListingTest, PartMeasurementsAreOldestFirstAndPartsAreListed) {
     EXPECT_EQ(summaries[i].mean_uncertainty_um, r.result.mean_uncertainty_um);
     EXPECT_EQ(summaries[i].out_of_tolerance_pct, r.result.statistics.out_of_tolerance_pct);
     EXPECT_EQ(summaries[i].rivet_point_count, r.result.statistics.rivet_point_count);
+    EXPECT_EQ(summaries[i].grids, r.result.grids);
   }
   EXPECT_THROW(repository_->PartMeasurements({}), std::invalid_argument);
 

@@ -159,6 +159,38 @@ BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement')
 CREATE TRIGGER archived_images_immutable_update BEFORE UPDATE ON archived_images
 BEGIN SELECT RAISE(ABORT, 'archived images are content-addressed and never change'); END;
 )sql"},
+    Migration{3, "grid use of each measurement; per projector the frame's lattice fit, pattern offset, saturation",
+              R"sql(
+-- Which grids a result's heights come from (core::GridUse): 'red_only' and 'blue_only' are
+-- degraded results. Per projector: whether the frame's own lattice was fitted on its skin
+-- crossings, the pattern's drift across the projector azimuth against the calibration flat (px),
+-- and the crossings the sensor clipped. The DEFAULTs are only there because ADD COLUMN ...
+-- NOT NULL needs one: every insert names every column (storage/measurement_columns.cc).
+ALTER TABLE measurements ADD COLUMN grids TEXT NOT NULL DEFAULT 'none'
+  CHECK (grids IN ('none', 'both', 'red_only', 'blue_only'));
+ALTER TABLE projector_results ADD COLUMN lattice_fitted INTEGER NOT NULL DEFAULT 0
+  CHECK (lattice_fitted IN (0, 1));
+ALTER TABLE projector_results ADD COLUMN pattern_offset_across_px REAL NOT NULL DEFAULT 0;
+ALTER TABLE projector_results ADD COLUMN saturated_crossing_count INTEGER NOT NULL DEFAULT 0
+  CHECK (saturated_crossing_count >= 0);
+
+-- Rows stored before this version had no lattice fit and no saturation count (the defaults say
+-- so), but their grid use is known: the core used every usable grid, as it still does, so it
+-- follows from the two projector rows' usable flags. Filling the new column is the one write
+-- to stored measurements: the trigger that forbids it is lifted for this statement only, within
+-- the migration's transaction (no other connection ever sees it missing), and restored as it was.
+DROP TRIGGER measurements_immutable_update;
+UPDATE measurements SET grids = (
+  SELECT CASE WHEN red.usable AND blue.usable THEN 'both'
+              WHEN red.usable THEN 'red_only'
+              WHEN blue.usable THEN 'blue_only'
+              ELSE 'none' END
+  FROM projector_results red
+  JOIN projector_results blue ON blue.measurement_id = red.measurement_id AND blue.projector = 1
+  WHERE red.measurement_id = measurements.measurement_id AND red.projector = 0);
+CREATE TRIGGER measurements_immutable_update BEFORE UPDATE ON measurements
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+)sql"},
 };
 
 }  // namespace

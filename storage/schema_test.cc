@@ -1,8 +1,14 @@
-// The rivetd schema on real files: from an empty file, from a released version-1 database with
-// data, a database newer than this software, and the query plans the filters rely on.
+// The rivetd schema on real files: from an empty file, from released version-1 and version-2
+// databases with data, a database newer than this software, the new columns' CHECKs, and the
+// query plans the filters rely on.
 #include "storage/schema.h"
 
 #include <gtest/gtest.h>
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <tuple>
 
 #include "storage/measurement_columns.h"
 #include "storage/repository.h"
@@ -64,6 +70,186 @@ TEST(Schema, VersionOneDatabaseKeepsItsDevicesAndIsMigrated) {
   Connection connection(path);
   EXPECT_EQ(QueryInt(connection, "SELECT COUNT(*) FROM devices"), 1);
   EXPECT_EQ(QueryInt(connection, "SELECT created_at_us FROM devices"), 1700000000000000);
+}
+
+// Migration 3's columns, which the released version-2 software did not write.
+bool AddedInVersion3(std::string_view column) {
+  return column == "grids" || column == "lattice_fitted" || column == "pattern_offset_across_px" ||
+         column == "saturated_crossing_count";
+}
+
+// One row into `table` as the version-2 software wrote it: `key` (the leading columns and their
+// values), then every column of `columns` that version 2 had, bound from `record`.
+template <typename Column, typename Record>
+void InsertAsVersion2(Connection& connection, const std::string& table,
+                      const std::vector<std::pair<std::string, std::int64_t>>& key,
+                      std::span<const Column> columns, const Record& record) {
+  std::string names, parameters;
+  std::vector<const Column*> written;
+  for (const auto& [name, value] : key) {
+    names += (names.empty() ? "" : ", ") + name;
+    parameters += parameters.empty() ? "?" : ", ?";
+  }
+  for (const Column& column : columns) {
+    if (AddedInVersion3(column.name)) continue;
+    names += (names.empty() ? "" : ", ") + std::string(column.name);
+    parameters += parameters.empty() ? "?" : ", ?";
+    written.push_back(&column);
+  }
+  Statement insert(connection.handle(),
+                   "INSERT INTO " + table + " (" + names + ") VALUES (" + parameters + ")");
+  int index = 1;
+  for (const auto& [name, value] : key) insert.Bind(index++, value);
+  for (const Column* column : written) column->bind(insert, index++, record);
+  insert.Step();
+}
+
+// A measurement with its two projector rows and an empty points blob, as version 2 stored it.
+void InsertMeasurementAsVersion2(Connection& connection, const MeasurementRecord& record) {
+  InsertAsVersion2(connection, "measurements", {}, MeasurementColumns(), record);
+  const std::int64_t id = sqlite3_last_insert_rowid(connection.handle());
+  InsertAsVersion2(connection, "projector_results", {{"measurement_id", id}, {"projector", 0}},
+                   ProjectorColumns(), record.result.red);
+  InsertAsVersion2(connection, "projector_results", {{"measurement_id", id}, {"projector", 1}},
+                   ProjectorColumns(), record.result.blue);
+  connection.Execute("INSERT INTO measurement_points VALUES (" + std::to_string(id) + ", 1, 0, x'')");
+}
+
+std::string TriggersSql(Connection& connection) {
+  Statement statement(connection.handle(),
+                      "SELECT name, sql FROM sqlite_schema WHERE type = 'trigger' ORDER BY name");
+  std::string text;
+  while (statement.Step()) text += statement.ColumnText(0) + ": " + statement.ColumnText(1) + "\n";
+  return text;
+}
+
+TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
+  const rivet::testing::TempDir dir;
+  const std::string path = (dir.path() / "rivet.db").string();
+  std::mt19937_64 rng = rivet::testing::MakeRng();
+  // Red and blue usable, and the grid use the core derives from that.
+  const std::vector<std::tuple<bool, bool, core::GridUse>> cases = {{true, true, core::GridUse::kBoth},
+                                                                    {true, false, core::GridUse::kRedOnly},
+                                                                    {false, true, core::GridUse::kBlueOnly},
+                                                                    {false, false, core::GridUse::kNone}};
+  std::vector<MeasurementRecord> stored;
+  std::string triggers_before;
+  {
+    Connection connection(path);
+    ASSERT_EQ(ApplyMigrations(connection, RivetMigrations().first(2)), 2);
+    connection.Execute("INSERT INTO devices VALUES ('RH-0001', 1700000000000000)");
+    Statement calibration(
+        connection.handle(),
+        "INSERT INTO calibrations VALUES ('RH-0001', 1, 1700000000000000, '', '', '', '', ?1)");
+    calibration.Bind(1,
+                     std::string_view(core::CalibrationToJson(testing::MakeCalibration("RH-0001")).dump()));
+    calibration.Step();
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      MeasurementRecord record =
+          testing::MakeMeasurement(rng, "res-" + std::to_string(i), "RH-0001", 1, static_cast<int>(i), 0);
+      record.result.red.usable = std::get<0>(cases[i]);
+      record.result.blue.usable = std::get<1>(cases[i]);
+      InsertMeasurementAsVersion2(connection, record);
+      stored.push_back(record);
+    }
+    triggers_before = TriggersSql(connection);
+  }
+
+  const auto repository = OpenSqliteRepository(path);
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const MeasurementRecord read = repository->GetMeasurement(stored[i].result_id, true);
+    EXPECT_EQ(read.result.grids, std::get<2>(cases[i])) << i;
+    EXPECT_EQ(read.result.red.usable, std::get<0>(cases[i]));
+    EXPECT_EQ(read.result.statistics.mean_height_um, stored[i].result.statistics.mean_height_um);
+    EXPECT_EQ(read.result.reason, stored[i].result.reason);
+    for (const core::ProjectorOutcome* outcome : {&read.result.red, &read.result.blue}) {
+      EXPECT_FALSE(outcome->lattice_fitted);
+      EXPECT_EQ(outcome->pattern_offset_across_px, 0.0);
+      EXPECT_EQ(outcome->saturated_crossing_count, 0);
+    }
+  }
+  MeasurementFilter part;
+  part.part_number = stored[0].context.part_number;
+  const std::vector<MeasurementSummary> summaries = repository->PartMeasurements(part);
+  ASSERT_EQ(summaries.size(), cases.size());
+  for (const MeasurementSummary& summary : summaries) {
+    const auto i = static_cast<std::size_t>(summary.result_id.back() - '0');
+    EXPECT_EQ(summary.grids, std::get<2>(cases[i])) << summary.result_id;
+  }
+
+  // The triggers are as they were, and still refuse every change; new records keep new fields.
+  Connection connection(path);
+  EXPECT_EQ(SchemaVersion(connection), NewestVersion());
+  EXPECT_EQ(TriggersSql(connection), triggers_before);
+  EXPECT_THROW(connection.Execute("UPDATE measurements SET grids = 'both'"), SqliteError);
+  EXPECT_THROW(connection.Execute("UPDATE projector_results SET lattice_fitted = 1"), SqliteError);
+  EXPECT_EQ(QueryInt(connection, "SELECT COUNT(*) FROM measurements WHERE grids = 'none'"), 1);
+  MeasurementRecord fresh = testing::MakeMeasurement(rng, "res-new", "RH-0001", 1, 9, 3);
+  repository->AddMeasurement(fresh, nullptr);
+  const MeasurementRecord read = repository->GetMeasurement("res-new", false);
+  EXPECT_EQ(read.result.grids, core::GridUse::kRedOnly);
+  EXPECT_TRUE(read.result.red.lattice_fitted);
+  EXPECT_EQ(read.result.red.saturated_crossing_count, 7);
+  EXPECT_EQ(read.result.blue.pattern_offset_across_px, fresh.result.blue.pattern_offset_across_px);
+}
+
+// "INSERT INTO table (keys, columns) SELECT key values, columns FROM table WHERE where": a copy
+// of stored rows under new keys, with `changes` (column -> SQL value) in place of some values.
+template <typename Column>
+std::string CopyRowsSql(const std::string& table, const std::string& keys, const std::string& key_values,
+                        std::span<const Column> columns, const std::map<std::string, std::string>& changes,
+                        const std::string& where) {
+  std::string names = keys, values = key_values;
+  for (const Column& column : columns) {
+    const auto change = changes.find(column.name);
+    names += (names.empty() ? "" : ", ") + std::string(column.name);
+    values += (values.empty() ? "" : ", ") + (change != changes.end() ? change->second : column.name);
+  }
+  return "INSERT INTO " + table + " (" + names + ") SELECT " + values + " FROM " + table + " WHERE " + where;
+}
+
+TEST(Schema, NewColumnsRefuseValuesOutsideTheirDomain) {
+  const rivet::testing::TempDir dir;
+  const std::string path = (dir.path() / "rivet.db").string();
+  const auto repository = OpenSqliteRepository(path);
+  repository->AddCalibration(testing::MakeCalibration("RH-0001"), true);
+  std::mt19937_64 rng = rivet::testing::MakeRng();
+  repository->AddMeasurement(testing::MakeMeasurement(rng, "res-1", "RH-0001", 1, 1, 0), nullptr);
+  Connection connection(path);
+  const auto copy_measurement = [](const std::string& grids) {
+    return CopyRowsSql("measurements", "", "", MeasurementColumns(),
+                       {{"result_id", "'res-2'"}, {"request_id", "NULL"}, {"grids", grids}},
+                       "result_id = 'res-1'");
+  };
+  const auto copy_projectors = [](const std::map<std::string, std::string>& changes) {
+    return CopyRowsSql("projector_results", "measurement_id, projector", "2, projector", ProjectorColumns(),
+                       changes, "measurement_id = 1");
+  };
+  const auto expect_refused = [&](const std::string& sql, const char* constraint) {
+    try {
+      connection.Execute(sql);
+      ADD_FAILURE() << "allowed: " << sql;
+    } catch (const SqliteError& error) {
+      EXPECT_NE(std::string(error.what()).find(constraint), std::string::npos) << error.what();
+    }
+  };
+  expect_refused(copy_measurement("'red'"), "CHECK constraint failed");
+  expect_refused(copy_measurement("'BOTH'"), "CHECK constraint failed");
+  expect_refused(copy_measurement("NULL"), "NOT NULL constraint failed: measurements.grids");
+  // The unchanged copies are stored: what was refused above and below is the new columns' doing.
+  connection.Execute(copy_measurement("'both'"));
+  expect_refused(copy_projectors({{"lattice_fitted", "2"}}), "CHECK constraint failed");
+  expect_refused(copy_projectors({{"saturated_crossing_count", "-1"}}), "CHECK constraint failed");
+  expect_refused(copy_projectors({{"pattern_offset_across_px", "NULL"}}),
+                 "NOT NULL constraint failed: projector_results.pattern_offset_across_px");
+  connection.Execute(copy_projectors({}));
+  EXPECT_EQ(QueryInt(connection, "SELECT COUNT(*) FROM projector_results"), 4);
+
+  // Through the repository a refused value stores nothing, not even the measurement's own row.
+  MeasurementRecord negative = testing::MakeMeasurement(rng, "res-3", "RH-0001", 1, 3, 0);
+  negative.result.blue.saturated_crossing_count = -1;
+  EXPECT_THROW(repository->AddMeasurement(negative, nullptr), SqliteError);
+  EXPECT_EQ(QueryInt(connection, "SELECT COUNT(*) FROM measurements"), 2);
 }
 
 TEST(Schema, OpeningTwiceAppliesNothingAgain) {

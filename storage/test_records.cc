@@ -99,6 +99,12 @@ MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& resul
             "too few skin points",
             {draw(-100, 100), draw(0, 150), 0.0, 0, 12, 0.0, 0.0},
             draw(0.5, 2.0)};
+  m.grids = core::GridUse::kRedOnly;  // as the core says of red usable, blue not
+  m.red.lattice_fitted = true;
+  m.red.pattern_offset_across_px = draw(-0.5, 0.5);
+  m.red.saturated_crossing_count = 7;
+  m.blue.pattern_offset_across_px = draw(-0.5, 0.5);
+  m.blue.saturated_crossing_count = 3;
   m.red_blue_difference_um = draw(-5.0, 5.0);
   m.times = {draw(1, 3), draw(10, 30), draw(5, 10), draw(1, 5), draw(20, 50)};
   m.points.resize(static_cast<std::size_t>(point_count));
