@@ -12,12 +12,20 @@
 // INCONCLUSIVE for lack of a head (no rivet points) are counted, but their heights are not
 // used in the height figures. Percentiles interpolate linearly between order statistics
 // (type 7 of Hyndman & Fan, the default of R and NumPy).
+//
+// A degraded result is one measured on one grid only (red or blue alone, the other unusable):
+// its heights stand, but without the red/blue cross-check. They are counted per rivet (current),
+// over all measurements and per breakdown, so that a device that loses a grid shows.
 #include <string>
 #include <vector>
 
 #include "storage/repository.h"
 
 namespace rivet::storage {
+
+// One grid only: kRedOnly or kBlueOnly (kNone is no measurement at all, not a degraded one).
+// The same rule as server::IsDegraded for the API; it belongs beside core::GridUse.
+bool IsDegraded(core::GridUse grids);
 
 struct PartStatisticsOptions {
   // Band for Cp / Cpk and the histogram, um; <= 0: the tolerance of the latest measurement.
@@ -48,6 +56,7 @@ struct Breakdown {  // one calibration version or one device
   std::string key;  // "RH-0001 v3" or "RH-0001"
   VerdictCounts measurements;
   HeightSummary mean_height;  // over its measurements' mean heights
+  int degraded_measurements = 0;
 };
 
 struct PartStatistics {
@@ -56,6 +65,8 @@ struct PartStatistics {
   int rivets_measured = 0;
   VerdictCounts current;                     // per rivet, latest measurement
   VerdictCounts all;                         // every measurement
+  int degraded_rivets = 0;                   // rivets whose latest measurement is degraded
+  int degraded_measurements = 0;             // every degraded measurement
   HeightSummary mean_height;                 // of the rivets' current mean heights
   double out_of_tolerance_points_pct = 0.0;  // current rivets' points beyond tolerance, % of their points
   bool capability_defined = false;           // false with fewer than 2 heights or s == 0

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 namespace rivet::storage {
 namespace {
@@ -165,6 +166,34 @@ TEST(PartStatistics, BreakdownsByCalibrationAndDevice) {
   EXPECT_DOUBLE_EQ(stats.by_device[0].mean_height.mean_um, (120.0 + 10.0 - 20.0 - 70.0 + 50.0) / 5.0);
   EXPECT_EQ(stats.by_device[1].key, "RH-B");
   EXPECT_EQ(stats.by_device[1].measurements.total(), 2);
+}
+
+// One grid only is degraded; no grid (m4, no head found) is not a measurement to degrade.
+TEST(PartStatistics, DegradedResultsAreCountedPerRivetMeasurementAndBreakdown) {
+  std::vector<MeasurementSummary> rows = Part();
+  const std::map<std::string, core::GridUse> grids = {
+      {"m1", core::GridUse::kRedOnly}, {"m2", core::GridUse::kBoth}, {"m3", core::GridUse::kBoth},
+      {"m4", core::GridUse::kNone},    {"m5", core::GridUse::kBoth}, {"m6", core::GridUse::kBlueOnly},
+      {"m7", core::GridUse::kRedOnly}};
+  for (MeasurementSummary& row : rows) row.grids = grids.at(row.result_id);
+  const PartStatistics stats = ComputePartStatistics("P-1", rows, {});
+  EXPECT_EQ(stats.degraded_measurements, 3);  // m1, m6, m7
+  EXPECT_EQ(stats.degraded_rivets, 1);        // MSN-2 R-2 (m6); MSN-1 R-1 was re-measured on both (m2)
+  ASSERT_EQ(stats.rivets.size(), 5u);
+  EXPECT_EQ(stats.rivets[4].result_id, "m6");
+  EXPECT_EQ(stats.rivets[4].grids, core::GridUse::kBlueOnly);  // each rivet's row says which
+  std::vector<int> by_calibration;
+  for (const Breakdown& b : stats.by_calibration) by_calibration.push_back(b.degraded_measurements);
+  EXPECT_EQ(by_calibration, (std::vector<int>{1, 1, 1, 0}));  // RH-A v1: m1; v2: m7; v10: m6; RH-B v1
+  ASSERT_EQ(stats.by_device.size(), 2u);
+  EXPECT_EQ(stats.by_device[0].degraded_measurements, 3);
+  EXPECT_EQ(stats.by_device[1].degraded_measurements, 0);
+
+  EXPECT_FALSE(IsDegraded(core::GridUse::kNone));
+  EXPECT_FALSE(IsDegraded(core::GridUse::kBoth));
+  EXPECT_TRUE(IsDegraded(core::GridUse::kRedOnly));
+  EXPECT_TRUE(IsDegraded(core::GridUse::kBlueOnly));
+  EXPECT_EQ(ComputePartStatistics("P-1", Part(), {}).degraded_measurements, 0);  // kNone by default
 }
 
 TEST(PartStatistics, InputOrderDoesNotMatter) {
