@@ -15,4 +15,4 @@ target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
 
 rivet_add_test(server_test SRCS server_test.cc DEPS rivet_server)
-rivet_add_test(server_service_test SRCS service_test.cc DEPS rivet_server rivet_sim_support)
+rivet_add_test(server_service_test SRCS service_test.cc DEPS rivet_server rivet_sim_support rivet_storage_test_records)

@@ -7,8 +7,14 @@
 namespace rivet::server {
 namespace {
 
+// One grid only. The API's copy of storage::IsDegraded (this library sits below storage); the
+// rule belongs beside core::GridUse.
+bool IsDegraded(core::GridUse grids) {
+  return grids == core::GridUse::kRedOnly || grids == core::GridUse::kBlueOnly;
+}
+
 void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector projector,
-             rivet::v1::ProjectorResult* m) {
+             std::optional<double> pixel_pitch_um, rivet::v1::ProjectorResult* m) {
   m->set_projector(projector);
   m->set_usable(outcome.usable);
   m->set_problem(outcome.problem);
@@ -19,6 +25,10 @@ void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector project
   m->set_skin_point_count(outcome.statistics.skin_point_count);
   m->set_head_tilt_deg(outcome.statistics.head_tilt_deg);
   m->set_reference_sigma_um(outcome.reference_sigma_um);
+  m->set_lattice_fitted(outcome.lattice_fitted);
+  m->set_pattern_offset_across_px(outcome.pattern_offset_across_px);
+  if (pixel_pitch_um) m->set_pattern_offset_across_um(outcome.pattern_offset_across_px * *pixel_pitch_um);
+  m->set_saturated_crossing_count(outcome.saturated_crossing_count);
 }
 
 }  // namespace
@@ -32,9 +42,22 @@ rivet::v1::MeasurementResult::Verdict ToProtoVerdict(core::Verdict verdict) {
   return rivet::v1::MeasurementResult::VERDICT_UNSPECIFIED;
 }
 
-void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m) {
+rivet::v1::MeasurementResult::GridUse ToProtoGridUse(core::GridUse grids) {
+  switch (grids) {
+    case core::GridUse::kNone: return rivet::v1::MeasurementResult::NO_GRID;
+    case core::GridUse::kBoth: return rivet::v1::MeasurementResult::BOTH_GRIDS;
+    case core::GridUse::kRedOnly: return rivet::v1::MeasurementResult::RED_ONLY;
+    case core::GridUse::kBlueOnly: return rivet::v1::MeasurementResult::BLUE_ONLY;
+  }
+  return rivet::v1::MeasurementResult::GRID_USE_UNSPECIFIED;
+}
+
+void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m,
+             std::optional<double> pixel_pitch_um) {
   m->set_verdict(ToProtoVerdict(r.verdict));
   m->set_reason(r.reason);
+  m->set_grids(ToProtoGridUse(r.grids));
+  m->set_degraded(IsDegraded(r.grids));
   m->set_method(core::MethodName(r.method));
   m->set_decision_rule(core::DecisionRuleName(r.decision_rule));
   m->set_tolerance_um(r.tolerance_um);
@@ -52,8 +75,8 @@ void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m) 
   m->set_head_centre_v(r.head_centre_v_px);
   m->set_head_diameter_px(r.head_diameter_px);
   m->set_red_blue_difference_um(r.red_blue_difference_um);
-  ToProto(r.red, rivet::v1::RED, m->add_projectors());
-  ToProto(r.blue, rivet::v1::BLUE, m->add_projectors());
+  ToProto(r.red, rivet::v1::RED, pixel_pitch_um, m->add_projectors());
+  ToProto(r.blue, rivet::v1::BLUE, pixel_pitch_um, m->add_projectors());
   m->mutable_points()->Reserve(static_cast<int>(r.points.size()));
   for (const core::MeasuredPoint& p : r.points) {
     rivet::v1::MeasuredPoint* point = m->add_points();

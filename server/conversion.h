@@ -1,6 +1,8 @@
 #pragma once
 // Translation between the measurement core's types and the API's messages: the only place
 // that knows both, shared by rivetd and rivetctl.
+#include <optional>
+
 #include "core/pipeline.h"
 #include "rivet/v1/calibration.pb.h"
 #include "rivet/v1/measurement.pb.h"
@@ -9,7 +11,12 @@ namespace rivet::server {
 
 rivet::v1::MeasurementResult::Verdict ToProtoVerdict(core::Verdict verdict);
 
-void ToProto(const core::MeasurementResult& result, rivet::v1::MeasurementResult* message);
+rivet::v1::MeasurementResult::GridUse ToProtoGridUse(core::GridUse grids);
+
+// `pixel_pitch_um`, the calibration's, when the caller has it: each projector's pattern offset is
+// then also given in um.
+void ToProto(const core::MeasurementResult& result, rivet::v1::MeasurementResult* message,
+             std::optional<double> pixel_pitch_um = std::nullopt);
 
 // The pillar target's spec, both ways (Calibrate requests).
 void ToProto(const core::TargetSpec& spec, rivet::v1::TargetSpec* message);

@@ -60,12 +60,15 @@ void ToProto(const storage::MeasurementSummary& s, rivet::v1::RivetStatus* m) {
   m->set_calibration_version(s.calibration_version);
   if (s.part_x_mm) m->set_part_x_mm(*s.part_x_mm);
   if (s.part_y_mm) m->set_part_y_mm(*s.part_y_mm);
+  m->set_grids(ToProtoGridUse(s.grids));
+  m->set_degraded(storage::IsDegraded(s.grids));  // the rule the counts use
 }
 
 void ToProto(const storage::Breakdown& b, rivet::v1::Breakdown* m) {
   m->set_key(b.key);
   ToProto(b.measurements, m->mutable_measurements());
   ToProto(b.mean_height, m->mutable_mean_height());
+  m->set_degraded_measurements(b.degraded_measurements);
 }
 
 }  // namespace
@@ -183,6 +186,8 @@ void ToProto(const storage::PartStatistics& s, rivet::v1::PartStatistics* m) {
   for (const auto& rivet : s.worst) ToProto(rivet, m->add_worst_rivets());
   for (const auto& b : s.by_calibration) ToProto(b, m->add_by_calibration());
   for (const auto& b : s.by_device) ToProto(b, m->add_by_device());
+  m->set_degraded_rivets(s.degraded_rivets);
+  m->set_degraded_measurements(s.degraded_measurements);
 }
 
 void ToProto(const storage::PartListing& p, rivet::v1::PartListing* m) {

@@ -7,11 +7,15 @@
 #include <thread>
 
 #include "core/image/frame.h"
+#include "core/sim/renderer.h"
+#include "core/sim/scene.h"
 #include "rivet/v1/calibration.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "server/conversion.h"
 #include "server/server.h"
+#include "storage/repository.h"
+#include "storage/test_records.h"
 #include "tests/sim_support.h"
 #include "tests/test_util.h"
 
@@ -372,6 +376,87 @@ TEST_F(ServiceTest, PartStatisticsCountRivetsByTheirLatestMeasurement) {
   ASSERT_EQ(parts.parts_size(), 1);
   EXPECT_EQ(parts.parts(0).rivet_count(), 3);
   EXPECT_EQ(parts.parts(0).measurement_count(), 4);
+}
+
+// The nominal scene with the blue projector dark: blue cannot be used, red alone measures.
+std::vector<std::uint8_t> BlueDarkPng() {
+  sim::Scene scene = sim::PresetScene("nominal");
+  scene.seed = 1;
+  scene.device.blue.power = 0.0;
+  return core::EncodePng(sim::Render(scene).colour);
+}
+
+// Over a real TCP connection on loopback, not the in-process channel: which grids a result used,
+// the degraded flag and count, and the per-projector lattice fields, from the core (two frames)
+// and from a stored record whose every projector field is set.
+TEST_F(ServiceTest, GridUseAndProjectorFieldsArriveOverLoopback) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  const auto channel =
+      grpc::CreateChannel("127.0.0.1:" + std::to_string(server_->port()), grpc::InsecureChannelCredentials());
+  const auto measurements = v1::MeasurementService::NewStub(channel);
+  const auto statistics = v1::StatisticsService::NewStub(channel);
+
+  v1::MeasureResponse both, red_only;
+  grpc::ClientContext both_context, red_only_context;
+  ASSERT_TRUE(measurements->Measure(&both_context, Request(SharedFrames().nominal_png, "R1"), &both).ok());
+  ASSERT_TRUE(measurements->Measure(&red_only_context, Request(BlueDarkPng(), "R2"), &red_only).ok());
+  EXPECT_EQ(both.record().result().grids(), v1::MeasurementResult::BOTH_GRIDS);
+  EXPECT_FALSE(both.record().result().degraded());
+  const v1::MeasurementResult& degraded = red_only.record().result();
+  EXPECT_EQ(degraded.grids(), v1::MeasurementResult::RED_ONLY) << degraded.reason();
+  EXPECT_TRUE(degraded.degraded());
+  ASSERT_EQ(degraded.projectors_size(), 2);
+  EXPECT_FALSE(degraded.projectors(1).usable());
+  EXPECT_FALSE(degraded.projectors(1).problem().empty());
+
+  // A record with every projector field set, stored beside the server in its database file.
+  std::mt19937_64 rng = rivet::testing::MakeRng();
+  storage::MeasurementRecord record = storage::testing::MakeMeasurement(rng, "res-set", "RH-0001", 1, 3, 0);
+  record.context.part_number = "P-200";
+  storage::OpenSqliteRepository((dir_.path() / "rivet.db").string())->AddMeasurement(record, nullptr);
+  grpc::ClientContext get_context;
+  v1::GetMeasurementRequest get;
+  get.set_result_id("res-set");
+  v1::MeasurementRecord read;
+  ASSERT_TRUE(measurements->GetMeasurement(&get_context, get, &read).ok());
+  EXPECT_EQ(read.result().grids(), v1::MeasurementResult::RED_ONLY);
+  EXPECT_TRUE(read.result().degraded());
+  ASSERT_EQ(read.result().projectors_size(), 2);
+  const v1::ProjectorResult& red = read.result().projectors(0);
+  const v1::ProjectorResult& blue = read.result().projectors(1);
+  EXPECT_TRUE(red.lattice_fitted());
+  EXPECT_FALSE(blue.lattice_fitted());
+  EXPECT_EQ(red.pattern_offset_across_px(), record.result.red.pattern_offset_across_px);
+  EXPECT_EQ(blue.pattern_offset_across_px(), record.result.blue.pattern_offset_across_px);
+  EXPECT_NE(red.pattern_offset_across_px(), 0.0);
+  EXPECT_EQ(red.saturated_crossing_count(), 7);
+  EXPECT_EQ(blue.saturated_crossing_count(), 3);
+  EXPECT_FALSE(red.has_pattern_offset_across_um());  // the server leaves um to whoever has the pitch
+
+  // R1 on both grids, R2 on red alone; R2 re-measured on both is no longer a degraded rivet.
+  const auto part_statistics = [&] {
+    grpc::ClientContext context;
+    v1::GetPartStatisticsRequest request;
+    request.set_part_number("P-100");
+    v1::PartStatistics answer;
+    EXPECT_TRUE(statistics->GetPartStatistics(&context, request, &answer).ok());
+    return answer;
+  };
+  v1::PartStatistics stats = part_statistics();
+  EXPECT_EQ(stats.degraded_rivets(), 1);
+  EXPECT_EQ(stats.degraded_measurements(), 1);
+  ASSERT_EQ(stats.rivets_size(), 2);
+  EXPECT_FALSE(stats.rivets(0).degraded());
+  EXPECT_EQ(stats.rivets(1).grids(), v1::MeasurementResult::RED_ONLY);
+  EXPECT_TRUE(stats.rivets(1).degraded());
+  ASSERT_EQ(stats.by_device_size(), 1);
+  EXPECT_EQ(stats.by_device(0).degraded_measurements(), 1);
+  grpc::ClientContext again_context;
+  ASSERT_TRUE(measurements->Measure(&again_context, Request(SharedFrames().nominal_png, "R2"), &both).ok());
+  stats = part_statistics();
+  EXPECT_EQ(stats.degraded_rivets(), 0);
+  EXPECT_EQ(stats.degraded_measurements(), 1);
 }
 
 TEST_F(ServiceTest, ArchivedFramesCanBeReanalysed) {
