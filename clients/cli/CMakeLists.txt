@@ -26,6 +26,7 @@ rivet_add_executable(rivetctl
 target_include_directories(rivetctl PRIVATE ${PROJECT_BINARY_DIR}/server/gen)
 
 rivet_add_test(cli_table_test SRCS table_test.cc DEPS rivet_cli_support)
+rivet_add_test(cli_result_text_test SRCS result_text_test.cc DEPS rivet_cli_support rivet_conversion)
 
 rivet_add_test(report_command_test
   SRCS report_command_test.cc

@@ -3,6 +3,13 @@
 #include <cstdio>
 
 namespace rivet::client {
+namespace {
+
+std::string ProjectorName(rivet::v1::Projector projector) {
+  return projector == rivet::v1::RED ? "red" : projector == rivet::v1::BLUE ? "blue" : "?";
+}
+
+}  // namespace
 
 rivet::v1::MeasurementContext ContextFlags::Context(const std::string& request_id_suffix) const {
   rivet::v1::MeasurementContext c;
@@ -47,6 +54,46 @@ void AddContextFlags(CLI::App& command, ContextFlags& flags) {
       ->group(group);
 }
 
+std::string GridUseText(const rivet::v1::MeasurementResult& result) {
+  std::string text;
+  switch (result.grids()) {
+    case rivet::v1::MeasurementResult::BOTH_GRIDS: text = "grids both"; break;
+    case rivet::v1::MeasurementResult::RED_ONLY: text = "grids red only"; break;
+    case rivet::v1::MeasurementResult::BLUE_ONLY: text = "grids blue only"; break;
+    case rivet::v1::MeasurementResult::NO_GRID: text = "grids none"; break;
+    default: text = "grids unknown"; break;
+  }
+  // The server's flag, not a rule of our own: the API says which results are degraded.
+  if (result.degraded()) text += ", DEGRADED (one grid, no red/blue cross-check)";
+  return text;
+}
+
+std::string PatternOffsetText(const rivet::v1::ProjectorResult& projector) {
+  if (!projector.lattice_fitted()) return "n/a (no lattice fitted)";
+  char text[64];
+  if (projector.has_pattern_offset_across_um()) {
+    std::snprintf(text, sizeof(text), "%+.3f px (%+.2f um)", projector.pattern_offset_across_px(),
+                  projector.pattern_offset_across_um());
+  } else {
+    std::snprintf(text, sizeof(text), "%+.3f px", projector.pattern_offset_across_px());
+  }
+  return text;
+}
+
+namespace {
+
+// "; pattern offset across: red +0.123 px, blue n/a (no lattice fitted)"
+std::string PatternOffsetsText(const rivet::v1::MeasurementResult& result) {
+  std::string text;
+  for (const rivet::v1::ProjectorResult& projector : result.projectors()) {
+    text += (text.empty() ? "; pattern offset across: " : ", ") + ProjectorName(projector.projector()) + " " +
+            PatternOffsetText(projector);
+  }
+  return text;
+}
+
+}  // namespace
+
 std::string RecordLine(const rivet::v1::MeasurementRecord& record, bool replayed) {
   const rivet::v1::MeasurementResult& r = record.result();
   char line[512];
@@ -56,7 +103,7 @@ std::string RecordLine(const rivet::v1::MeasurementRecord& record, bool replayed
       record.context().rivet_id().c_str(), rivet::v1::MeasurementResult::Verdict_Name(r.verdict()).c_str(),
       r.mean_height_um(), r.mean_uncertainty_um(), r.max_abs_height_um(), record.result_id().c_str(),
       record.calibration_version(), replayed ? " (replayed)" : "");
-  std::string text = line;
+  std::string text = std::string(line) + "; " + GridUseText(r) + PatternOffsetsText(r);
   if (r.verdict() != rivet::v1::MeasurementResult::PASS && !r.reason().empty()) text += " - " + r.reason();
   return text;
 }

@@ -24,7 +24,12 @@ struct ContextFlags {
 
 void AddContextFlags(CLI::App& command, ContextFlags& flags);
 
-// One line for a stored measurement: verdict, heights, ids.
+// One line for a stored measurement: verdict, heights, ids, grid use, pattern offsets.
 std::string RecordLine(const rivet::v1::MeasurementRecord& record, bool replayed);
+
+// "grids both", or "grids red only, DEGRADED (one grid, no red/blue cross-check)".
+std::string GridUseText(const rivet::v1::MeasurementResult& result);
+// "+0.123 px (+1.21 um)" (um when the result carries it), or "n/a (no lattice fitted)".
+std::string PatternOffsetText(const rivet::v1::ProjectorResult& projector);
 
 }  // namespace rivet::client

@@ -97,9 +97,11 @@ void RunMeasure(const MeasureFlags& flags, int& exit_code) {
   if (!flags.overlay.empty() && !cv::imwrite(flags.overlay, core::DrawOverlay(frame, result))) {
     throw core::InvalidInputError("cannot write overlay '" + flags.overlay + "'");
   }
+  // The proto message for both outputs, so that the text shows what the JSON says; offline the
+  // calibration is at hand, so the pattern offsets come in um too.
+  rivet::v1::MeasurementResult message;
+  server::ToProto(result, &message, calibration.pixel_pitch_um.value);
   if (flags.json) {
-    rivet::v1::MeasurementResult message;
-    server::ToProto(result, &message);
     std::printf("%s\n", server::ToJson(message, false).c_str());
   } else {
     std::printf("%s: %s (%s)\n", flags.image.c_str(), core::VerdictName(result.verdict),
@@ -113,6 +115,14 @@ void RunMeasure(const MeasureFlags& flags, int& exit_code) {
                 result.statistics.head_tilt_deg, result.red.statistics.mean_height_um,
                 result.blue.statistics.mean_height_um, result.times.total_ms,
                 core::MethodName(result.method));
+    std::printf("  %s\n", GridUseText(message).c_str());
+    for (const rivet::v1::ProjectorResult& projector : message.projectors()) {
+      std::printf("  %s: %s, pattern offset across %s, saturated crossings %d%s%s\n",
+                  projector.projector() == rivet::v1::RED ? "red" : "blue",
+                  projector.usable() ? "usable" : "not usable", PatternOffsetText(projector).c_str(),
+                  projector.saturated_crossing_count(), projector.problem().empty() ? "" : " - ",
+                  projector.problem().c_str());
+    }
   }
   exit_code = kExitOk;
 }

@@ -173,6 +173,11 @@ v1::MeasurementFilter FilterOf(const HistoryFlags& flags) {
   return filter;
 }
 
+// "BOTH_GRIDS", "RED_ONLY DEGRADED": one cell, readable in a table and a CSV alike.
+std::string GridsCell(v1::MeasurementResult::GridUse grids, bool degraded) {
+  return v1::MeasurementResult::GridUse_Name(grids) + (degraded ? " DEGRADED" : "");
+}
+
 std::vector<std::string> HistoryRow(const v1::MeasurementRecord& r) {
   return {TimeText(r.created_at()),
           r.context().aircraft_serial(),
@@ -185,12 +190,13 @@ std::vector<std::string> HistoryRow(const v1::MeasurementRecord& r) {
           Fixed(r.result().tolerance_um(), 1),
           r.context().device_id(),
           std::to_string(r.calibration_version()),
-          r.result_id()};
+          r.result_id(),
+          GridsCell(r.result().grids(), r.result().degraded())};
 }
 
-const std::vector<std::string> kHistoryColumns = {"created_at",   "serial",  "part",        "rivet",
-                                                  "verdict",      "mean_um", "max_abs_um",  "U_mean_um",
-                                                  "tolerance_um", "device",  "calibration", "result_id"};
+const std::vector<std::string> kHistoryColumns = {
+    "created_at", "serial",       "part",   "rivet",       "verdict",   "mean_um", "max_abs_um",
+    "U_mean_um",  "tolerance_um", "device", "calibration", "result_id", "grids"};
 
 void RunHistory(const HistoryFlags& flags, const ClientOptions& connection, int& exit_code) {
   const TableFormat format = ParseTableFormat(flags.format);
@@ -264,21 +270,25 @@ void PrintStatistics(const v1::PartStatistics& s) {
   std::printf(
       "  mean height  n %d  mean %.2f  sd %.2f  min %.2f  p05 %.2f  p50 %.2f  p95 %.2f  max %.2f um\n",
       h.count(), h.mean_um(), h.stddev_um(), h.min_um(), h.p05_um(), h.p50_um(), h.p95_um(), h.max_um());
+  std::printf("  degraded (one grid only)  %d rivet(s) now, %d measurement(s) in all\n", s.degraded_rivets(),
+              s.degraded_measurements());
   std::printf("  points beyond tolerance %.2f %%   Cp %s   Cpk %s\n", s.out_of_tolerance_points_pct(),
               s.has_cp() ? Fixed(s.cp(), 2).c_str() : "n/a", s.has_cpk() ? Fixed(s.cpk(), 2).c_str() : "n/a");
-  Table worst({"serial", "rivet", "verdict", "mean_um", "max_abs_um", "measured_at", "result_id"});
+  Table worst({"serial", "rivet", "verdict", "mean_um", "max_abs_um", "measured_at", "result_id", "grids"});
   for (const auto& r : s.worst_rivets()) {
     worst.Add({r.aircraft_serial(), r.rivet_id(), VerdictText(r.verdict()), Fixed(r.mean_height_um(), 2),
-               Fixed(r.max_abs_height_um(), 2), TimeText(r.measured_at()), r.result_id()});
+               Fixed(r.max_abs_height_um(), 2), TimeText(r.measured_at()), r.result_id(),
+               GridsCell(r.grids(), r.degraded())});
   }
   std::printf("\nworst rivets\n%s", worst.Text().c_str());
-  Table breakdown({"by", "key", "pass", "fail", "inconclusive", "mean_um", "sd_um"});
+  Table breakdown({"by", "key", "pass", "fail", "inconclusive", "degraded", "mean_um", "sd_um"});
   for (const auto& [name, list] :
        {std::pair{"calibration", &s.by_calibration()}, {"device", &s.by_device()}}) {
     for (const auto& b : *list) {
       breakdown.Add({name, b.key(), std::to_string(b.measurements().pass()),
                      std::to_string(b.measurements().fail()), std::to_string(b.measurements().inconclusive()),
-                     Fixed(b.mean_height().mean_um(), 2), Fixed(b.mean_height().stddev_um(), 2)});
+                     std::to_string(b.degraded_measurements()), Fixed(b.mean_height().mean_um(), 2),
+                     Fixed(b.mean_height().stddev_um(), 2)});
     }
   }
   std::printf("\n%s", breakdown.Text().c_str());
