@@ -174,6 +174,9 @@ std::string RenderSummary(const PartStatistics& statistics) {
       CountCell("measurements", "Measurements (re-measurements incl.)",
                 all.pass() + all.fail() + all.inconclusive()),
       CountCell("heights", "Rivets with a measured head", height.count()),
+      // One grid only, no red/blue cross-check: a device losing a grid shows here first.
+      CountCell("degraded_rivets", "Degraded, one grid only (current)", statistics.degraded_rivets()),
+      CountCell("degraded_measurements", "Degraded measurements", statistics.degraded_measurements()),
       SummaryCell("tolerance_um", "Tolerance band", "\u00b1" + Number(statistics.tolerance_um(), 1) + " um",
                   Raw(statistics.tolerance_um())),
       SummaryCell("out_of_tolerance_points_pct", "Head points beyond tolerance",
@@ -438,11 +441,13 @@ std::string RenderWorstRivets(const PartReportInput& input) {
     html += "<tr class=\"rivet\"" + Attr("data-verdict", VerdictName(rivet.verdict())) +
             Attr("data-result-id", rivet.result_id()) + "><td>" + std::to_string(++rank) + "</td><td>" +
             EscapeHtml(rivet.aircraft_serial()) + "</td><td>" + EscapeHtml(rivet.rivet_id()) +
-            "</td><td class=\"verdict-cell\">" + VerdictBadge(rivet.verdict()) + "<div class=\"reason\">" +
-            EscapeHtml(rivet.reason()) + "</div></td>" + NumberCell(rivet.mean_height_um(), 2) +
-            NumberCell(rivet.max_abs_height_um(), 2) + NumberCell(rivet.mean_uncertainty_um(), 2) +
-            NumberCell(rivet.out_of_tolerance_pct(), 1) + "<td>" + EscapeHtml(rivet.device_id()) +
-            "</td><td>v" + std::to_string(rivet.calibration_version()) + "</td><td class=\"time\">" +
+            "</td><td class=\"verdict-cell\">" + VerdictBadge(rivet.verdict()) +
+            (rivet.degraded() ? "<div class=\"degraded\">DEGRADED: one grid only</div>" : "") +
+            "<div class=\"reason\">" + EscapeHtml(rivet.reason()) + "</div></td>" +
+            NumberCell(rivet.mean_height_um(), 2) + NumberCell(rivet.max_abs_height_um(), 2) +
+            NumberCell(rivet.mean_uncertainty_um(), 2) + NumberCell(rivet.out_of_tolerance_pct(), 1) +
+            "<td>" + EscapeHtml(rivet.device_id()) + "</td><td>v" +
+            std::to_string(rivet.calibration_version()) + "</td><td class=\"time\">" +
             EscapeHtml(FormatTime(rivet.measured_at())) + "</td><td>" +
             RenderThumbnail(input, rivet.result_id()) + "</td></tr>\n";
   }
@@ -452,6 +457,12 @@ std::string RenderWorstRivets(const PartReportInput& input) {
 std::string CountsCell(const rivet::v1::VerdictCounts& counts) {
   return std::to_string(counts.pass()) + " / " + std::to_string(counts.fail()) + " / " +
          std::to_string(counts.inconclusive());
+}
+
+// Measurements on one grid only, with the count as data for a reader of the page.
+std::string DegradedCell(const rivet::v1::Breakdown& breakdown) {
+  const std::string count = std::to_string(breakdown.degraded_measurements());
+  return "<td" + Attr("data-field", "degraded") + Attr("data-value", count) + ">" + count + "</td>";
 }
 
 std::string HeightCell(const rivet::v1::HeightSummary& height) {
@@ -469,13 +480,13 @@ std::string RenderCalibrations(const PartReportInput& input) {
   for (const auto& record : input.calibrations) records[CalibrationKey(record)] = &record;
   std::string html =
       "<table id=\"calibrations\">\n<thead><tr><th>Calibration</th><th>Measurements pass / fail / "
-      "inconcl.</th>"
+      "inconcl.</th><th>Degraded</th>"
       "<th>Mean height (um)</th><th>Created (UTC)</th><th>Active now</th><th>Software</th>"
       "<th>Pixel pitch (um)</th></tr></thead>\n<tbody>\n";
   for (const auto& breakdown : input.statistics.by_calibration()) {
     html += "<tr class=\"calibration\"" + Attr("data-key", breakdown.key()) + "><td>" +
-            EscapeHtml(breakdown.key()) + "</td><td>" + CountsCell(breakdown.measurements()) + "</td><td>" +
-            HeightCell(breakdown.mean_height()) + "</td>";
+            EscapeHtml(breakdown.key()) + "</td><td>" + CountsCell(breakdown.measurements()) + "</td>" +
+            DegradedCell(breakdown) + "<td>" + HeightCell(breakdown.mean_height()) + "</td>";
     const auto found = records.find(breakdown.key());
     if (found == records.end()) {
       html += "<td colspan=\"4\" class=\"missing\">record not available</td></tr>\n";
@@ -489,11 +500,11 @@ std::string RenderCalibrations(const PartReportInput& input) {
   html += "</tbody>\n</table>\n";
   html +=
       "<table id=\"devices\">\n<thead><tr><th>Device</th><th>Measurements pass / fail / inconcl.</th>"
-      "<th>Mean height (um)</th></tr></thead>\n<tbody>\n";
+      "<th>Degraded</th><th>Mean height (um)</th></tr></thead>\n<tbody>\n";
   for (const auto& breakdown : input.statistics.by_device()) {
     html += "<tr class=\"device\"" + Attr("data-key", breakdown.key()) + "><td>" +
-            EscapeHtml(breakdown.key()) + "</td><td>" + CountsCell(breakdown.measurements()) + "</td><td>" +
-            HeightCell(breakdown.mean_height()) + "</td></tr>\n";
+            EscapeHtml(breakdown.key()) + "</td><td>" + CountsCell(breakdown.measurements()) + "</td>" +
+            DegradedCell(breakdown) + "<td>" + HeightCell(breakdown.mean_height()) + "</td></tr>\n";
   }
   return html + "</tbody>\n</table>\n";
 }
@@ -524,6 +535,7 @@ svg .part-outline { fill: #f7f7f7; stroke: #666; }
 .verdict-pass { background: #1b7f3b; } .verdict-fail { background: #c62828; }
 .verdict-inconclusive { background: #f2b705; color: #222; } .verdict-unspecified { background: #9e9e9e; }
 .reason { color: #555; font-size: 12px; max-width: 260px; }
+.degraded { color: #b00020; font-size: 12px; font-weight: bold; }
 img.thumbnail { width: 160px; height: auto; border: 1px solid #999; }
 div.thumbnail.missing { width: 160px; height: 90px; border: 1px dashed #999; color: #666; font-size: 12px;
                         display: flex; align-items: center; justify-content: center; text-align: center; }

@@ -38,6 +38,9 @@ TEST(PartReport, SummaryShowsTheStatisticsCounts) {
   EXPECT_EQ(FieldText(html, "fail"), std::to_string(statistics.current().fail()));
   EXPECT_EQ(FieldText(html, "inconclusive"), std::to_string(statistics.current().inconclusive()));
   EXPECT_EQ(FieldText(html, "measurements"), std::to_string(input.measurements.size()));
+  EXPECT_EQ(FieldText(html, "degraded_rivets"), std::to_string(statistics.degraded_rivets()));
+  EXPECT_EQ(FieldText(html, "degraded_measurements"), std::to_string(statistics.degraded_measurements()));
+  EXPECT_GT(statistics.degraded_measurements(), 0);  // the sample has some: a zero would prove nothing
   // The sample: 24 rivets, 20 passing now; 23 heights.
   EXPECT_EQ(FieldText(html, "rivets_measured"), "24");
   EXPECT_EQ(FieldText(html, "pass_rate"), "83.3 %");
@@ -230,7 +233,11 @@ TEST(PartReport, NoPartMapWithoutCoordinates) {
 TEST(PartReport, WorstRivetsTableHasThumbnailsOrAPlaceholder) {
   PartReportInput input = SamplePartReport();
   input.thumbnails_png[input.statistics.worst_rivets(4).result_id()] = "GIF89a, not a PNG";
+  input.statistics.mutable_worst_rivets(1)->set_degraded(true);
   const std::string table = TableOf(RenderPartReport(input), "worst-rivets");
+  int degraded = 0;
+  for (const auto& rivet : input.statistics.worst_rivets()) degraded += rivet.degraded() ? 1 : 0;
+  EXPECT_EQ(Tags(table, "<div class=\"degraded\"").size(), static_cast<std::size_t>(degraded));
   const std::vector<std::string> rows = Tags(table, "<tr class=\"rivet\"");
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(input.statistics.worst_rivets_size()));
   for (int i = 0; i < input.statistics.worst_rivets_size(); ++i) {
@@ -256,6 +263,13 @@ TEST(PartReport, CalibrationsAndDevicesInvolved) {
     EXPECT_EQ(AttrOf(rows[i], "data-key"), input.statistics.by_calibration(i).key());
   }
   EXPECT_EQ(AttrOf(rows.at(0), "data-key"), "RH-0001 v1");
+  const std::vector<std::string> degraded = Tags(TableOf(html, "devices"), "<td data-field=\"degraded\"");
+  ASSERT_EQ(degraded.size(), static_cast<std::size_t>(input.statistics.by_device_size()));
+  for (int i = 0; i < input.statistics.by_device_size(); ++i) {
+    EXPECT_EQ(AttrOf(degraded[static_cast<std::size_t>(i)], "data-value"),
+              std::to_string(input.statistics.by_device(i).degraded_measurements()));
+  }
+  EXPECT_EQ(input.statistics.by_device(1).degraded_measurements(), 2);  // RH-0002: the sample's two
   // RH-0001 v3 is a record no measurement used: not listed.
   EXPECT_EQ(html.find("RH-0001 v3"), std::string::npos);
   EXPECT_EQ(Tags(TableOf(html, "devices"), "<tr class=\"device\"").size(), 2u);

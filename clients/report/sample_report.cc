@@ -103,6 +103,10 @@ MeasurementRecord MakeRecord(std::size_t index, const SampleMeasurement& sample)
     result.set_reason("no rivet head found");
   }
   result.set_skin_point_count(900);
+  // Two of RH-0002's measurements on the red grid alone.
+  const bool red_only = index == 19 || index == 22;
+  result.set_grids(red_only ? MeasurementResult::RED_ONLY : MeasurementResult::BOTH_GRIDS);
+  result.set_degraded(red_only);
   return record;
 }
 
@@ -173,6 +177,8 @@ rivet::v1::RivetStatus StatusOf(const MeasurementRecord& record) {
   status.set_calibration_version(record.calibration_version());
   if (record.context().has_part_x_mm()) status.set_part_x_mm(record.context().part_x_mm());
   if (record.context().has_part_y_mm()) status.set_part_y_mm(record.context().part_y_mm());
+  status.set_grids(record.result().grids());
+  status.set_degraded(record.result().degraded());
   return status;
 }
 
@@ -190,6 +196,7 @@ void AddBreakdowns(const std::vector<MeasurementRecord>& records, rivet::v1::Par
       std::vector<double> heights_um;
       for (const MeasurementRecord* record : members) {
         Count(record->result().verdict(), breakdown.mutable_measurements());
+        breakdown.set_degraded_measurements(breakdown.degraded_measurements() + record->result().degraded());
         if (HasHead(record->result())) heights_um.push_back(record->result().mean_height_um());
       }
       Summarise(heights_um, breakdown.mutable_mean_height());
@@ -206,12 +213,14 @@ rivet::v1::PartStatistics StatisticsOf(const std::vector<MeasurementRecord>& rec
   std::map<std::string, const MeasurementRecord*> latest;  // by rivet id: one serial only
   for (const MeasurementRecord& record : records) {
     Count(record.result().verdict(), statistics.mutable_all_measurements());
+    statistics.set_degraded_measurements(statistics.degraded_measurements() + record.result().degraded());
     latest[record.context().rivet_id()] = &record;  // in time order: the last one wins
   }
   statistics.set_rivets_measured(static_cast<int>(latest.size()));
   std::vector<double> heights_um;
   for (const auto& [rivet_id, record] : latest) {
     Count(record->result().verdict(), statistics.mutable_current());
+    statistics.set_degraded_rivets(statistics.degraded_rivets() + record->result().degraded());
     *statistics.add_rivets() = StatusOf(*record);
     if (HasHead(record->result())) heights_um.push_back(record->result().mean_height_um());
   }
