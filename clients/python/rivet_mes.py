@@ -309,6 +309,11 @@ def _has_head_points(result) -> bool:
     return result.rivet_point_count > 0
 
 
+def _grids_name(result) -> str:
+    """BOTH_GRIDS, RED_ONLY, ...: which grids the heights come from."""
+    return measurement_pb2.MeasurementResult.GridUse.Name(result.grids)
+
+
 def format_line(outcome: RivetOutcome, ids: str) -> str:
     """ids, verdict, mean height, max |h|, U (expanded, of the mean), result id, notes."""
     if outcome.response is None:
@@ -329,6 +334,8 @@ def format_line(outcome: RivetOutcome, ids: str) -> str:
     line = f"{ids}  {outcome.verdict:<12}  {numbers}  {record.result_id:<36}"
     if outcome.response.replayed:
         line += "  (replayed)"
+    if result.degraded:  # the server's flag: one grid only, no red/blue cross-check
+        line += f"  DEGRADED ({_grids_name(result)})"
     if result.verdict != Verdict.PASS and result.reason:
         line += f"  {result.reason}"
     return line.rstrip()
@@ -358,6 +365,8 @@ def json_line(outcome: RivetOutcome) -> str:
             "mean_uncertainty_um": result.mean_uncertainty_um if head else None,
             "tolerance_um": result.tolerance_um,
             "calibration_version": record.calibration_version,
+            "grids": _grids_name(result),
+            "degraded": result.degraded,
         })
     else:
         doc["error"] = {

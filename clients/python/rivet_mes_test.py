@@ -17,7 +17,11 @@ from rivet.v1 import measurement_pb2, measurement_service_pb2
 Verdict = measurement_pb2.MeasurementResult.Verdict
 
 
-def response(verdict, mean=40.0, max_abs=44.0, u=2.5, result_id="id", replayed=False, reason="", points=50):
+GridUse = measurement_pb2.MeasurementResult.GridUse
+
+
+def response(verdict, mean=40.0, max_abs=44.0, u=2.5, result_id="id", replayed=False, reason="", points=50,
+             grids=GridUse.BOTH_GRIDS, degraded=False):
     r = measurement_service_pb2.MeasureResponse(replayed=replayed)
     r.record.result_id = result_id
     r.record.calibration_version = 1
@@ -29,6 +33,8 @@ def response(verdict, mean=40.0, max_abs=44.0, u=2.5, result_id="id", replayed=F
     res.rivet_point_count = points
     res.reason = reason
     res.tolerance_um = 100.0
+    res.grids = grids
+    res.degraded = degraded
     return r
 
 
@@ -122,6 +128,16 @@ class OrderTest(unittest.TestCase):
             self.assertIn("because", lines[2])
             self.assertNotIn("+40.0", lines[2])  # no head points: no numbers
 
+    def test_a_degraded_result_says_so_on_its_line(self):
+        code, lines, _, _ = run({
+            "R1": [response(Verdict.PASS)],
+            "R2": [response(Verdict.PASS, grids=GridUse.BLUE_ONLY, degraded=True)],
+            "R3": [response(Verdict.PASS)],
+        })
+        self.assertEqual(code, 0)  # degraded is not a failed rivet
+        self.assertIn("DEGRADED (BLUE_ONLY)", lines[2])
+        self.assertNotIn("DEGRADED", lines[1] + lines[3])
+
     def test_unavailable_is_retried_then_answered(self):
         code, lines, log, stub = run({
             "R1": [grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.UNAVAILABLE, response(Verdict.PASS)],
@@ -173,6 +189,7 @@ class OrderTest(unittest.TestCase):
         self.assertEqual(docs[0]["request_id"], "WO-7/MSN1/P-200/R1")
         self.assertEqual((docs[1]["verdict"], docs[1]["replayed"], docs[1]["reason"], docs[1]["exit_code"]),
                          ("FAIL", True, "too proud", 1))
+        self.assertEqual((docs[0]["grids"], docs[0]["degraded"]), ("BOTH_GRIDS", False))
         self.assertEqual(docs[2]["error"]["code"], "INTERNAL")
         self.assertEqual(docs[2]["exit_code"], 4)
 
