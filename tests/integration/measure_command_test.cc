@@ -51,10 +51,21 @@ TEST(MeasureCommand, CalibrateThenMeasureGivesTheProtobufJson) {
     EXPECT_EQ(result["toleranceUm"], 100);
     ASSERT_EQ(result["projectors"].size(), 2u);
     EXPECT_EQ(result["projectors"][0]["projector"], "RED");
+    EXPECT_EQ(result["grids"], "BOTH_GRIDS") << c.preset;
+    EXPECT_EQ(result["degraded"], false) << c.preset;
+    for (const char* key :
+         {"latticeFitted", "patternOffsetAcrossPx", "patternOffsetAcrossUm", "saturatedCrossingCount"}) {
+      EXPECT_TRUE(result["projectors"][1].contains(key)) << key;  // um too: offline has the pixel pitch
+    }
     ASSERT_GT(result["points"].size(), 1000u);
     for (const char* key : {"u", "v", "heightUm", "onRivet", "outOfTolerance", "projector"}) {
       EXPECT_TRUE(result["points"][0].contains(key)) << key;
     }
+    const CommandResult text =
+        RunCommand({Rivetctl(), "measure", "--calibration", calibration, frame}, false);
+    ASSERT_EQ(text.exit_code, 0) << text.output;
+    EXPECT_NE(text.output.find("  grids both\n"), std::string::npos) << text.output;
+    EXPECT_NE(text.output.find("  blue: usable, pattern offset across "), std::string::npos) << text.output;
     const cv::Mat picture = cv::imread(overlay, cv::IMREAD_UNCHANGED);
     EXPECT_EQ(picture.cols, 2048);
     EXPECT_EQ(picture.type(), CV_8UC3);

@@ -95,6 +95,8 @@ TEST_F(ServiceProcessTest, CalibrateMeasureRetryHistoryAndStatistics) {
       MeasureFile(server.address(), Context(device, serial, part, "R1"), Files().nominal, Unique("job/R1"));
   ASSERT_EQ(pass.exit_code, 0) << pass.output;
   EXPECT_NE(pass.output.find(": PASS mean"), std::string::npos) << pass.output;
+  EXPECT_NE(pass.output.find("; grids both; pattern offset across: red "), std::string::npos) << pass.output;
+  EXPECT_EQ(pass.output.find("DEGRADED"), std::string::npos) << pass.output;
   const CommandResult retry =
       MeasureFile(server.address(), Context(device, serial, part, "R1"), Files().nominal, Unique("job/R1"));
   ASSERT_EQ(retry.exit_code, 0) << retry.output;
@@ -124,6 +126,8 @@ TEST_F(ServiceProcessTest, CalibrateMeasureRetryHistoryAndStatistics) {
   EXPECT_EQ(statistics["current"]["pass"], 1);
   EXPECT_EQ(statistics["current"]["fail"], 1);
   EXPECT_EQ(statistics["worstRivets"][0]["rivetId"], "R2");
+  EXPECT_EQ(statistics["degradedMeasurements"], 0);
+  EXPECT_EQ(statistics["worstRivets"][0]["grids"], "BOTH_GRIDS");
 
   const CommandResult table = Ctl(server.address(), {"stats", part});
   ASSERT_EQ(table.exit_code, 0) << table.output;
