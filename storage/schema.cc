@@ -159,7 +159,7 @@ BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement')
 CREATE TRIGGER archived_images_immutable_update BEFORE UPDATE ON archived_images
 BEGIN SELECT RAISE(ABORT, 'archived images are content-addressed and never change'); END;
 )sql"},
-    Migration{3, "grid use of each measurement; per projector the frame's lattice fit, pattern offset, saturation",
+    Migration{3, "grid use; per projector: lattice fitted, pattern offset, saturated crossings",
               R"sql(
 -- Which grids a result's heights come from (core::GridUse): 'red_only' and 'blue_only' are
 -- degraded results. Per projector: whether the frame's own lattice was fitted on its skin
