@@ -21,6 +21,8 @@ const char* GridUseName(GridUse grids);  // "none", "both", "red_only", "blue_on
 Method ParseMethod(const std::string& text);
 DecisionRule ParseDecisionRule(const std::string& text);
 GridUse ParseGridUse(const std::string& text);
+// A degraded result: one grid only (kNone is no measurement at all, not a degraded one).
+inline bool IsDegraded(GridUse grids) { return grids == GridUse::kRedOnly || grids == GridUse::kBlueOnly; }
 
 struct MeasuredPoint {
   double u_px = 0.0, v_px = 0.0;  // measured crossing, continuous colour-pixel coordinates

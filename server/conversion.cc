@@ -7,12 +7,6 @@
 namespace rivet::server {
 namespace {
 
-// One grid only. The API's copy of storage::IsDegraded (this library sits below storage); the
-// rule belongs beside core::GridUse.
-bool IsDegraded(core::GridUse grids) {
-  return grids == core::GridUse::kRedOnly || grids == core::GridUse::kBlueOnly;
-}
-
 void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector projector,
              std::optional<double> pixel_pitch_um, rivet::v1::ProjectorResult* m) {
   m->set_projector(projector);
@@ -57,7 +51,7 @@ void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m,
   m->set_verdict(ToProtoVerdict(r.verdict));
   m->set_reason(r.reason);
   m->set_grids(ToProtoGridUse(r.grids));
-  m->set_degraded(IsDegraded(r.grids));
+  m->set_degraded(core::IsDegraded(r.grids));
   m->set_method(core::MethodName(r.method));
   m->set_decision_rule(core::DecisionRuleName(r.decision_rule));
   m->set_tolerance_um(r.tolerance_um);

@@ -98,7 +98,7 @@ std::vector<Breakdown> BreakDown(const std::vector<MeasurementSummary>& measurem
   for (const MeasurementSummary& m : measurements) {
     Group& group = groups.try_emplace(key(m), Group{&m, {}, {}, 0}).first->second;
     Count(group.counts, m.verdict);
-    if (IsDegraded(m.grids)) ++group.degraded;
+    if (core::IsDegraded(m.grids)) ++group.degraded;
     if (HasHeight(m)) group.heights.push_back(m.mean_height_um);
   }
   std::vector<std::pair<const Group*, Breakdown>> rows;
@@ -121,10 +121,6 @@ std::string DeviceKey(const MeasurementSummary& m) { return m.device_id; }
 
 }  // namespace
 
-bool IsDegraded(core::GridUse grids) {
-  return grids == core::GridUse::kRedOnly || grids == core::GridUse::kBlueOnly;
-}
-
 std::string PartStatisticsOptions::Check() const {
   if (!std::isfinite(tolerance_um)) return "tolerance_um must be finite";
   if (histogram_bins < 1 || histogram_bins > 1000) return "histogram_bins must be within 1..1000";
@@ -146,7 +142,7 @@ PartStatistics ComputePartStatistics(const std::string& part_number,
   const MeasurementSummary* newest = nullptr;
   for (const MeasurementSummary& m : measurements) {
     Count(stats.all, m.verdict);
-    if (IsDegraded(m.grids)) ++stats.degraded_measurements;
+    if (core::IsDegraded(m.grids)) ++stats.degraded_measurements;
     const MeasurementSummary*& current = latest[{m.aircraft_serial, m.rivet_id}];
     if (current == nullptr || IsLater(m, *current)) current = &m;
     if (newest == nullptr || IsLater(m, *newest)) newest = &m;
@@ -160,7 +156,7 @@ PartStatistics ComputePartStatistics(const std::string& part_number,
   for (const auto& [rivet, m] : latest) {  // the map orders rivets by serial, then rivet id
     stats.rivets.push_back(*m);
     Count(stats.current, m->verdict);
-    if (IsDegraded(m->grids)) ++stats.degraded_rivets;
+    if (core::IsDegraded(m->grids)) ++stats.degraded_rivets;
     if (HasHeight(*m)) heights.push_back(m->mean_height_um);
     points += m->rivet_point_count;
     out_of_tolerance_points += m->out_of_tolerance_pct / 100.0 * m->rivet_point_count;

@@ -23,9 +23,6 @@
 
 namespace rivet::storage {
 
-// One grid only: kRedOnly or kBlueOnly (kNone is no measurement at all, not a degraded one).
-// The same rule as server::IsDegraded for the API; it belongs beside core::GridUse.
-bool IsDegraded(core::GridUse grids);
 
 struct PartStatisticsOptions {
   // Band for Cp / Cpk and the histogram, um; <= 0: the tolerance of the latest measurement.

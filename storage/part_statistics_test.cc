@@ -189,10 +189,10 @@ TEST(PartStatistics, DegradedResultsAreCountedPerRivetMeasurementAndBreakdown) {
   EXPECT_EQ(stats.by_device[0].degraded_measurements, 3);
   EXPECT_EQ(stats.by_device[1].degraded_measurements, 0);
 
-  EXPECT_FALSE(IsDegraded(core::GridUse::kNone));
-  EXPECT_FALSE(IsDegraded(core::GridUse::kBoth));
-  EXPECT_TRUE(IsDegraded(core::GridUse::kRedOnly));
-  EXPECT_TRUE(IsDegraded(core::GridUse::kBlueOnly));
+  EXPECT_FALSE(core::IsDegraded(core::GridUse::kNone));
+  EXPECT_FALSE(core::IsDegraded(core::GridUse::kBoth));
+  EXPECT_TRUE(core::IsDegraded(core::GridUse::kRedOnly));
+  EXPECT_TRUE(core::IsDegraded(core::GridUse::kBlueOnly));
   EXPECT_EQ(ComputePartStatistics("P-1", Part(), {}).degraded_measurements, 0);  // kNone by default
 }
 
