@@ -3,6 +3,9 @@
 # Shared by the tests and the benchmarks that measure simulated frames.
 add_library(rivet_sim_support STATIC sim_support.cc)
 target_link_libraries(rivet_sim_support PUBLIC rivet_build_options rivet_core_calibration rivet_sim)
+# The simulated heads other than the nominal one (tests/sim_devices.h), for every evaluation.
+add_library(rivet_sim_devices STATIC sim_devices.cc)
+target_link_libraries(rivet_sim_devices PUBLIC rivet_build_options rivet_sim)
 
 if(RIVET_BUILD_TESTS)
   add_library(rivet_test_main STATIC test_main.cc test_util.cc)

@@ -5,8 +5,15 @@ target_link_libraries(eval_calibration PRIVATE rivet_build_options rivet_core_ca
 set_target_properties(eval_calibration PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 rivet_add_benchmark(crossings_bench SRCS crossings_bench.cc DEPS rivet_core_crossings rivet_sim_support)
 add_executable(eval_measurement eval_measurement.cc)
-target_link_libraries(eval_measurement PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support)
+target_link_libraries(eval_measurement PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support
+  rivet_sim_devices)
 set_target_properties(eval_measurement PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+# Robustness of the measurement to what changes between calibration and measurement in a
+# factory: pattern drift, LED power, skin reflectance (issue 10).
+add_executable(eval_robustness eval_robustness.cc)
+target_link_libraries(eval_robustness PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support
+  rivet_sim_devices rivet_opencv)
+set_target_properties(eval_robustness PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 rivet_add_benchmark(pipeline_bench SRCS pipeline_bench.cc DEPS rivet_core_pipeline rivet_sim_support)
 # Load on the built rivetd over loopback (not Google Benchmark: it measures a server process).
 add_executable(load_bench load_bench.cc)
