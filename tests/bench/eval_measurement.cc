@@ -3,10 +3,24 @@
 // Per scene: error of the mean height, per-point height error (RMS and max, against the truth
 // at each reported point), rivet / skin classification precision and recall, verdict against
 // the expected one, points per grid. Then the repeatability study (the same rivet after five
-// random re-positionings of the head, for three rivets) and the summary against the goals.
+// random re-positionings of the head, for three rivets) and the summary against the goals,
+// over all scenes and per group:
+//   old          the original set: the paper's Table 1, heights -300 to +300 um, DEVICE.md
+//                section 6 (skin, placement, appearance, sensor), raw Bayer input, crosstalk;
+//   drift        the reticle moved since the calibration flat (thermal drift, a knock): offsets
+//                across and along the azimuth, red, blue and both (a camera shift), at several
+//                fractions of each grid's period;
+//   exposure     LED power 0.4 to 1.6, both together and one against the other;
+//   reflectance  darker paint or raw skin (down to 0.3 of the calibration plate) and paint /
+//                raw boundaries with 0.3 to 0.35 contrast;
+//   device 2, 3  other assemblies of the head (tests/sim_devices.h), each with its own
+//                calibration, calibrated once.
+// Every scene of the groups after "old" changes something the calibration flat did not show;
+// none is made to suit the core.
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +35,7 @@
 #include "core/sim/renderer.h"
 #include "core/sim/surface.h"
 #include "core/sim/truth.h"
+#include "tests/sim_devices.h"
 #include "tests/sim_support.h"
 
 namespace {
@@ -31,6 +46,11 @@ struct EvalScene {
   sim::Scene scene;
   bool raw_input = false;   // measure the raw Bayer frame instead of the colour frame
   bool own_device = false;  // calibrate this scene's device separately (e.g. crosstalk)
+  std::string group = "old";
+  // With own_device: scenes with the same non-empty key share one calibration of their device
+  // (calibrated once, with seed calibration_seed); an empty key calibrates per scene.
+  std::string calibration_key = "";
+  std::uint64_t calibration_seed = 0;
 };
 
 sim::Scene Base(const std::string& name, double height_um, std::uint64_t seed) {
@@ -41,7 +61,7 @@ sim::Scene Base(const std::string& name, double height_um, std::uint64_t seed) {
   return scene;
 }
 
-std::vector<EvalScene> EvaluationSet(bool quick) {
+std::vector<EvalScene> OldScenes() {
   std::vector<EvalScene> set;
   // The 20 rivets of the paper's Table 1 (first row of each cell): mean height, and the maximum
   // absolute height reached at the rim by a tilt of the planar head.
@@ -88,8 +108,145 @@ std::vector<EvalScene> EvaluationSet(bool quick) {
   sim::Scene flush_raw = Base("flush_raw_skin", 0.0, ++seed);
   flush_raw.appearance.skin_finish = sim::Finish::kRaw;
   set.push_back({flush_raw});
-  if (quick) set.resize(8);
   return set;
+}
+
+// Heights the new groups cycle through: within tolerance, beyond it, across red's (133.9 um)
+// and near blue's (267.8 um) ambiguity, proud and sunk, so that a disturbance cannot hide
+// behind one easy height.
+double CycledHeightUm(std::size_t i) {
+  const double heights_um[] = {40.0, -60.0, 140.0, -150.0, 250.0, -265.0, 90.0, 0.0};
+  return heights_um[i % (sizeof heights_um / sizeof heights_um[0])];
+}
+
+std::string Fixed(double value, int decimals) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%+.*f", decimals, value);
+  return text;
+}
+
+// The reticle moved since the calibration flat. Fractions of each grid's period, across
+// (offset_b) and along (offset_a) the azimuth; "both" is a camera moved against the two
+// projectors: the same image shift for both grids, i.e. red's offset +s and blue's -s (their
+// e1 and e2 are opposite at phi 0 and 180 deg), s a fraction of blue's period.
+std::vector<EvalScene> DriftScenes(std::uint64_t& seed) {
+  std::vector<EvalScene> set;
+  const sim::DeviceTruth nominal;
+  for (const std::string who : {"red", "blue", "both"}) {
+    for (const bool along : {false, true}) {
+      const double period_um = who == "red" ? nominal.red.period_um : nominal.blue.period_um;
+      for (const double fraction : {-0.375, -0.125, 0.25, 0.5}) {
+        const double offset_um = fraction * period_um;
+        sim::Scene s = Base("drift-" + who + (along ? "-a" : "-b") + Fixed(offset_um, 0),
+                            CycledHeightUm(set.size()), ++seed);
+        auto shift = [along](sim::ProjectorTruth& p, double um) {
+          (along ? p.offset_a_um : p.offset_b_um) = um;
+        };
+        if (who != "blue") shift(s.device.red, offset_um);
+        if (who == "blue") shift(s.device.blue, offset_um);
+        if (who == "both") shift(s.device.blue, -offset_um);
+        set.push_back({s, false, false, "drift"});
+      }
+    }
+  }
+  return set;
+}
+
+// LED power: ageing, temperature or a changed setting since the calibration.
+std::vector<EvalScene> ExposureScenes(std::uint64_t& seed) {
+  std::vector<EvalScene> set;
+  const double powers[][2] = {{0.4, 0.4}, {0.6, 0.6}, {0.8, 0.8}, {1.2, 1.2},
+                              {1.4, 1.4}, {1.6, 1.6}, {0.5, 1.5}, {1.5, 0.6}};
+  for (const auto& power : powers) {
+    sim::Scene s = Base("power-r" + Fixed(power[0], 1).substr(1) + "-b" + Fixed(power[1], 1).substr(1),
+                        CycledHeightUm(set.size() + 3), ++seed);
+    s.device.red.power = power[0];
+    s.device.blue.power = power[1];
+    set.push_back({s, false, false, "exposure"});
+  }
+  return set;
+}
+
+// A skin darker than the calibration plate, and boundaries whose far side reflects 0.3 to 0.35
+// of the near side, in several orientations (1 mm from the centre: the boundary runs under the
+// head's neighbourhood).
+std::vector<EvalScene> ReflectanceScenes(std::uint64_t& seed) {
+  std::vector<EvalScene> set;
+  const sim::Appearance nominal;
+  for (const double scale : {0.6, 0.45, 0.3}) {
+    sim::Scene s = Base("paint-x" + Fixed(scale, 2).substr(1), CycledHeightUm(set.size() + 1), ++seed);
+    s.appearance.paint_albedo = scale * nominal.paint_albedo;
+    set.push_back({s, false, false, "reflectance"});
+  }
+  sim::Scene raw = Base("raw-skin-x0.30", CycledHeightUm(set.size() + 1), ++seed);
+  raw.appearance.skin_finish = sim::Finish::kRaw;
+  raw.appearance.raw_albedo = 0.3 * nominal.raw_albedo;
+  set.push_back({raw, false, false, "reflectance"});
+  struct Boundary {
+    sim::Finish near;
+    double angle_deg, ratio;
+  };
+  for (const Boundary& b :
+       {Boundary{sim::Finish::kPaint, 0.0, 0.3}, Boundary{sim::Finish::kPaint, 90.0, 0.3},
+        Boundary{sim::Finish::kPaint, 200.0, 0.35}, Boundary{sim::Finish::kPaint, 270.0, 0.35},
+        Boundary{sim::Finish::kRaw, 45.0, 0.3}}) {
+    const bool paint_near = b.near == sim::Finish::kPaint;
+    sim::Scene s =
+        Base(std::string("boundary-") + (paint_near ? "paint" : "raw") + "-" +
+                 std::to_string(static_cast<int>(b.angle_deg)) + "-x" + Fixed(b.ratio, 2).substr(1),
+             CycledHeightUm(set.size() + 1), ++seed);
+    s.appearance.boundary = true;
+    s.appearance.boundary_angle_deg = b.angle_deg;
+    s.appearance.boundary_offset_mm = 1.0;
+    s.appearance.skin_finish = b.near;
+    if (paint_near) s.appearance.raw_albedo = b.ratio * nominal.paint_albedo;
+    if (!paint_near) s.appearance.paint_albedo = b.ratio * nominal.raw_albedo;
+    set.push_back({s, false, false, "reflectance"});
+  }
+  return set;
+}
+
+// Another assembly of the head, measured with its own calibration (calibrated once).
+std::vector<EvalScene> DeviceScenes(const std::string& group, const sim::DeviceTruth& device,
+                                    std::uint64_t calibration_seed, std::uint64_t& seed) {
+  std::vector<EvalScene> set;
+  auto add = [&](sim::Scene s) {
+    s.device = device;
+    set.push_back({s, false, true, group, group, calibration_seed});
+  };
+  const std::string prefix = group == "device 2" ? "dev2-" : "dev3-";
+  const double sign = group == "device 2" ? 1.0 : -1.0;  // proud on one device, sunk on the other
+  for (const double h : {40.0, -100.0, 150.0, 285.0}) {
+    add(Base(prefix + "height" + Fixed(sign * h, 0), sign * h, ++seed));
+  }
+  sim::Scene tilted = sim::PresetScene("tilted_skin");
+  tilted.name = prefix + "tilted_skin";
+  tilted.seed = ++seed;
+  add(tilted);
+  sim::Scene curved = sim::PresetScene("fuselage");
+  curved.name = prefix + "fuselage";
+  curved.seed = ++seed;
+  add(curved);
+  return set;
+}
+
+std::vector<EvalScene> EvaluationSet(bool quick) {
+  std::vector<EvalScene> set = OldScenes();
+  std::uint64_t seed = 1000;  // the old scenes keep their seeds (101 ...)
+  for (const std::vector<EvalScene>& group :
+       {DriftScenes(seed), ExposureScenes(seed), ReflectanceScenes(seed),
+        DeviceScenes("device 2", testing::SecondDevice(), 2, seed),
+        DeviceScenes("device 3", testing::ThirdDevice(), 3, seed)}) {
+    set.insert(set.end(), group.begin(), group.end());
+  }
+  if (!quick) return set;
+  // --quick: the first 8 old scenes and the first 2 of every other group.
+  std::vector<EvalScene> subset;
+  std::map<std::string, int> taken;
+  for (const EvalScene& e : set) {
+    if (taken[e.group]++ < (e.group == "old" ? 8 : 2)) subset.push_back(e);
+  }
+  return subset;
 }
 
 core::Calibration CalibrateDevice(const sim::DeviceTruth& device, std::uint64_t seed) {
@@ -102,10 +259,13 @@ core::Calibration CalibrateDevice(const sim::DeviceTruth& device, std::uint64_t 
 struct Score {
   double mean_error_um = 0.0;
   double point_rms_um = 0.0, point_max_um = 0.0;
+  double point_error_sq_sum_um2 = 0.0;  // for the pooled RMS over scenes
+  int point_count = 0;
   double precision = 1.0, recall = 1.0;
   std::string verdict, expected;
   int red_points = 0, blue_points = 0;
   bool wrong_pass = false;
+  bool one_grid = false;  // a degraded result: red or blue alone (core::GridUse)
   double ms = 0.0;
 };
 
@@ -122,6 +282,7 @@ Score Evaluate(const EvalScene& e, const core::ColourFrame& frame, const core::C
   s.verdict = core::VerdictName(r.verdict);
   s.expected = truth.expected_verdict;
   s.wrong_pass = r.verdict == core::Verdict::kPass && truth.expected_verdict == "FAIL";
+  s.one_grid = r.grids == core::GridUse::kRedOnly || r.grids == core::GridUse::kBlueOnly;
   s.ms = r.times.total_ms;
   double sum_sq = 0.0;
   int n = 0, tp = 0, fp = 0, fn = 0;
@@ -141,74 +302,150 @@ Score Evaluate(const EvalScene& e, const core::ColourFrame& frame, const core::C
     }
   }
   s.point_rms_um = n > 0 ? std::sqrt(sum_sq / n) : 0.0;
+  s.point_error_sq_sum_um2 = sum_sq;
+  s.point_count = n;
   s.precision = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : 0.0;
   s.recall = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 0.0;
   return s;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  bool markdown = false, quick = false;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
-    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+// One calibration per device: the nominal one, one per calibration_key, or one per scene.
+class Calibrations {
+ public:
+  Calibrations() : nominal_(CalibrateDevice(sim::DeviceTruth(), 1)) {}
+  const core::Calibration& For(const EvalScene& e) {
+    if (!e.own_device) return nominal_;
+    if (e.calibration_key.empty()) {
+      scene_own_ = CalibrateDevice(e.scene.device, e.scene.seed);
+      return scene_own_;
+    }
+    auto it = by_key_.find(e.calibration_key);
+    if (it == by_key_.end()) {
+      it = by_key_.emplace(e.calibration_key, CalibrateDevice(e.scene.device, e.calibration_seed)).first;
+    }
+    return it->second;
   }
-  const sim::DeviceTruth nominal;
-  const core::Calibration nominal_calibration = CalibrateDevice(nominal, 1);
-  const std::vector<EvalScene> set = EvaluationSet(quick);
-  const char* methods[2] = {"paper", "default"};
-  std::map<std::string, std::vector<Score>> scores;  // per method
+  const core::Calibration& nominal() const { return nominal_; }
+
+ private:
+  core::Calibration nominal_;
+  core::Calibration scene_own_;
+  std::map<std::string, core::Calibration> by_key_;
+};
+
+const char* kMethodNames[2] = {"paper", "default"};
+
+// The figures of one method over a list of scenes, and the goals they are judged by.
+struct Summary {
+  std::size_t scenes = 0;
+  double worst_mean_um = 0.0, worst_rms_um = 0.0, mean_rms_um = 0.0, pooled_rms_um = 0.0;
+  double min_precision = 1.0, min_recall = 1.0, ms = 0.0;
+  int wrong_pass = 0, agree = 0, inconclusive = 0, wrapped = 0, one_grid = 0;
+  std::string worst_scene;
+};
+
+// A wrapped reading lands on another lattice node: off by a lattice step along the azimuth,
+// at least red's 133.9 um at theta 45 deg (or it has no points at all, which is not a wrap).
+constexpr double kWrapErrorUm = 60.0;
+
+Summary Summarise(const std::vector<const Score*>& scores, const std::vector<const EvalScene*>& scenes) {
+  Summary m;
+  m.scenes = scores.size();
+  double sq_sum = 0.0;
+  long points = 0;
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    const Score& s = *scores[i];
+    if (std::abs(s.mean_error_um) >= m.worst_mean_um) {
+      m.worst_mean_um = std::abs(s.mean_error_um);
+      m.worst_scene = scenes[i]->scene.name;
+    }
+    m.worst_rms_um = std::max(m.worst_rms_um, s.point_rms_um);
+    m.mean_rms_um += s.point_rms_um / scores.size();
+    sq_sum += s.point_error_sq_sum_um2;
+    points += s.point_count;
+    m.min_precision = std::min(m.min_precision, s.precision);
+    m.min_recall = std::min(m.min_recall, s.recall);
+    m.wrong_pass += s.wrong_pass ? 1 : 0;
+    m.one_grid += s.one_grid ? 1 : 0;
+    m.agree += s.verdict == s.expected ? 1 : 0;
+    m.inconclusive += s.verdict == "INCONCLUSIVE" ? 1 : 0;
+    m.wrapped += s.point_count > 0 && std::abs(s.mean_error_um) > kWrapErrorUm ? 1 : 0;
+    m.ms += s.ms / scores.size();
+  }
+  m.pooled_rms_um = points > 0 ? std::sqrt(sq_sum / points) : 0.0;
+  return m;
+}
+
+void PrintSummary(const char* method, const Summary& m, double spread_um) {
+  std::printf(
+      "  %-7s worst |mean error| %.2f um (%s), point RMS mean %.2f worst %.2f pooled %.2f um, min precision "
+      "%.4f, min recall %.4f, verdicts as expected %d / %zu (%d inconclusive), wrong PASS %d, wrapped %d, "
+      "one grid only %d",
+      method, m.worst_mean_um, m.worst_scene.c_str(), m.mean_rms_um, m.worst_rms_um, m.pooled_rms_um,
+      m.min_precision, m.min_recall, m.agree, m.scenes, m.inconclusive, m.wrong_pass, m.wrapped, m.one_grid);
+  if (spread_um >= 0.0) std::printf(", repeatability spread %.3f um", spread_um);
+  std::printf(", %.0f ms per frame\n", m.ms);
+}
+
+// The goals of the default method, each PASS or FAIL.
+void PrintGoals(const std::string& label, const Summary& m) {
+  auto goal = [&label](const char* what, bool pass, const std::string& figure) {
+    std::printf("GOAL %-12s %-36s %s (%s)\n", label.c_str(), what, pass ? "PASS" : "FAIL", figure.c_str());
+  };
+  char text[96];
+  std::snprintf(text, sizeof text, "worst %.2f um, %s", m.worst_mean_um, m.worst_scene.c_str());
+  goal("every |mean error| <= 1.5 um", m.worst_mean_um <= 1.5, text);
+  std::snprintf(text, sizeof text, "%.2f um", m.pooled_rms_um);
+  goal("pooled point RMS <= 4 um", m.pooled_rms_um <= 4.0, text);
+  std::snprintf(text, sizeof text, "min %.4f / %.4f", m.min_precision, m.min_recall);
+  goal("precision and recall >= 0.99", m.min_precision >= 0.99 && m.min_recall >= 0.99, text);
+  goal("no wrong PASS", m.wrong_pass == 0, std::to_string(m.wrong_pass) + " wrong PASS");
+  goal("no wrap from -300 to +300 um", m.wrapped == 0, std::to_string(m.wrapped) + " wrapped");
+}
+
+void PrintTableHeader(bool markdown, const std::string& group) {
   if (markdown) {
+    std::printf("\n#### %s\n\n", group.c_str());
     std::printf(
         "| scene | truth mean | paper: mean err | RMS | max | P / R | verdict | default: mean err | RMS | "
         "max | P / R | verdict | expected | points red / blue |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
-    std::printf("%-18s %8s | %-40s | %-40s | %-8s %s\n", "scene", "truth", "paper: err rms max P R verdict",
-                "default: err rms max P R verdict", "expected", "points r/b");
+    std::printf("\n== %s\n%-22s %8s | %-40s | %-40s | %-8s %s\n", group.c_str(), "scene", "truth",
+                "paper: err rms max P R verdict", "default: err rms max P R verdict", "expected",
+                "points r/b");
   }
-  for (const EvalScene& e : set) {
-    const core::Calibration calibration =
-        e.own_device ? CalibrateDevice(e.scene.device, e.scene.seed) : nominal_calibration;
-    sim::RenderOptions render_options;
-    render_options.keep_raw = e.raw_input;
-    const sim::RenderedFrame rendered = sim::Render(e.scene, render_options);
-    const core::ColourFrame frame =
-        core::DecodeFrame(core::EncodePng(e.raw_input ? rendered.raw : rendered.colour));
-    const double truth_mean = sim::ComputeRivetTruth(e.scene).mean_height_um;
-    Score s[2];
-    for (int m = 0; m < 2; ++m) {
-      s[m] = Evaluate(e, frame, calibration, m == 0 ? core::Method::kPaper : core::Method::kDefault);
-      scores[methods[m]].push_back(s[m]);
-    }
-    if (markdown) {
-      std::printf(
-          "| %s | %.1f | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | "
-          "%s | %d / %d |\n",
-          e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
-          s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
-          s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
-          s[1].red_points, s[1].blue_points);
-    } else {
-      std::printf(
-          "%-18s %8.1f | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %-8s "
-          "%d/%d\n",
-          e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
-          s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
-          s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
-          s[1].red_points, s[1].blue_points);
-    }
-    std::fflush(stdout);
-  }
+}
 
-  // Repeatability: three rivets, five random re-positionings each (stand-off, tilt, lateral
-  // offset of the head in the frame, a new noise draw).
+void PrintSceneRow(bool markdown, const EvalScene& e, double truth_mean, const Score (&s)[2]) {
+  if (markdown) {
+    std::printf(
+        "| %s | %.1f | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | %+.2f | %.2f | %.1f | %.3f / %.3f | %s | "
+        "%s | %d / %d |\n",
+        e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
+        s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
+        s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
+        s[1].red_points, s[1].blue_points);
+  } else {
+    std::printf(
+        "%-22s %8.1f | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %+7.2f %6.2f %6.1f %.3f %.3f %-12s | %-8s "
+        "%d/%d\n",
+        e.scene.name.c_str(), truth_mean, s[0].mean_error_um, s[0].point_rms_um, s[0].point_max_um,
+        s[0].precision, s[0].recall, s[0].verdict.c_str(), s[1].mean_error_um, s[1].point_rms_um,
+        s[1].point_max_um, s[1].precision, s[1].recall, s[1].verdict.c_str(), s[1].expected.c_str(),
+        s[1].red_points, s[1].blue_points);
+  }
+  std::fflush(stdout);
+}
+
+// Repeatability: three rivets, five random re-positionings each (stand-off, tilt, lateral
+// offset of the head in the frame, a new noise draw). Returns the worst spread per method.
+std::array<double, 2> Repeatability(const core::Calibration& calibration) {
   std::printf(
       "\nRepeatability (5 re-positionings, spread = sample standard deviation of the mean height):\n");
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  double worst_spread[2] = {0.0, 0.0};
+  std::array<double, 2> worst_spread = {0.0, 0.0};
   for (const double height : {-45.0, 30.0, 80.0}) {
     std::vector<double> means[2];
     for (int k = 0; k < 5; ++k) {
@@ -224,7 +461,7 @@ int main(int argc, char** argv) {
       for (int m = 0; m < 2; ++m) {
         core::MeasureOptions options;
         options.method = m == 0 ? core::Method::kPaper : core::Method::kDefault;
-        means[m].push_back(core::Measure(frame, nominal_calibration, options).statistics.mean_height_um);
+        means[m].push_back(core::Measure(frame, calibration, options).statistics.mean_height_um);
       }
     }
     for (int m = 0; m < 2; ++m) {
@@ -232,38 +469,85 @@ int main(int argc, char** argv) {
       for (const double x : means[m]) mean += x / 5.0;
       for (const double x : means[m]) var += (x - mean) * (x - mean) / 4.0;
       worst_spread[m] = std::max(worst_spread[m], std::sqrt(var));
-      std::printf("  rivet %+6.1f um, %-7s: mean %.2f um, spread %.3f um\n", height, methods[m], mean,
+      std::printf("  rivet %+6.1f um, %-7s: mean %.2f um, spread %.3f um\n", height, kMethodNames[m], mean,
                   std::sqrt(var));
     }
   }
+  return worst_spread;
+}
 
-  std::printf(
-      "\nSummary over %zu scenes (goals for the default: |mean error| <= 1.5 um on every scene, point RMS <= "
-      "4 um, "
-      "precision and recall >= 99 %%, no wrong PASS, spread < 0.5 um):\n",
-      set.size());
-  for (int m = 0; m < 2; ++m) {
-    const std::vector<Score>& v = scores[methods[m]];
-    double worst_mean = 0.0, worst_rms = 0.0, sum_rms = 0.0, min_p = 1.0, min_r = 1.0, ms = 0.0;
-    int wrong_pass = 0, agree = 0, inconclusive = 0;
-    for (const Score& s : v) {
-      worst_mean = std::max(worst_mean, std::abs(s.mean_error_um));
-      worst_rms = std::max(worst_rms, s.point_rms_um);
-      sum_rms += s.point_rms_um / v.size();
-      min_p = std::min(min_p, s.precision);
-      min_r = std::min(min_r, s.recall);
-      wrong_pass += s.wrong_pass ? 1 : 0;
-      agree += s.verdict == s.expected ? 1 : 0;
-      inconclusive += s.verdict == "INCONCLUSIVE" ? 1 : 0;
-      ms += s.ms / v.size();
-    }
-    std::printf(
-        "  %-7s worst |mean error| %.2f um, point RMS mean %.2f worst %.2f um, min precision %.4f, min "
-        "recall %.4f, "
-        "verdicts as expected %d / %zu (%d inconclusive), wrong PASS %d, repeatability spread %.3f um, %.0f "
-        "ms per frame\n",
-        methods[m], worst_mean, sum_rms, worst_rms, min_p, min_r, agree, v.size(), inconclusive, wrong_pass,
-        worst_spread[m], ms);
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool markdown = false, quick = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
+    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
   }
+  Calibrations calibrations;
+  const std::vector<EvalScene> set = EvaluationSet(quick);
+  std::vector<std::array<Score, 2>> scores;  // per scene, per method
+  std::vector<std::string> groups;
+  for (const EvalScene& e : set) {
+    if (groups.empty() || groups.back() != e.group) {
+      groups.push_back(e.group);
+      PrintTableHeader(markdown, e.group);
+    }
+    const core::Calibration& calibration = calibrations.For(e);
+    sim::RenderOptions render_options;
+    render_options.keep_raw = e.raw_input;
+    const sim::RenderedFrame rendered = sim::Render(e.scene, render_options);
+    const core::ColourFrame frame =
+        core::DecodeFrame(core::EncodePng(e.raw_input ? rendered.raw : rendered.colour));
+    const double truth_mean = sim::ComputeRivetTruth(e.scene).mean_height_um;
+    Score s[2];
+    for (int m = 0; m < 2; ++m) {
+      s[m] = Evaluate(e, frame, calibration, m == 0 ? core::Method::kPaper : core::Method::kDefault);
+    }
+    scores.push_back({s[0], s[1]});
+    PrintSceneRow(markdown, e, truth_mean, s);
+  }
+  const std::array<double, 2> spread = Repeatability(calibrations.nominal());
+
+  auto select = [&](const std::string& group, int m, std::vector<const Score*>& picked,
+                    std::vector<const EvalScene*>& picked_scenes) {
+    for (std::size_t i = 0; i < set.size(); ++i) {
+      if (group.empty() || set[i].group == group) {
+        picked.push_back(&scores[i][m]);
+        picked_scenes.push_back(&set[i]);
+      }
+    }
+  };
+  std::printf(
+      "\nSummary over %zu scenes (goals for the default: |mean error| <= 1.5 um on every scene, pooled point "
+      "RMS <= 4 um, precision and recall >= 99 %%, no wrong PASS, no wrap from -300 to +300 um, spread < 0.5 "
+      "um):\n",
+      set.size());
+  Summary all[2];
+  for (int m = 0; m < 2; ++m) {
+    std::vector<const Score*> picked;
+    std::vector<const EvalScene*> picked_scenes;
+    select("", m, picked, picked_scenes);
+    all[m] = Summarise(picked, picked_scenes);
+    PrintSummary(kMethodNames[m], all[m], spread[m]);
+  }
+  std::printf("\nSummary per group:\n");
+  std::vector<Summary> by_group;
+  for (const std::string& group : groups) {
+    std::printf(" %s:\n", group.c_str());
+    for (int m = 0; m < 2; ++m) {
+      std::vector<const Score*> picked;
+      std::vector<const EvalScene*> picked_scenes;
+      select(group, m, picked, picked_scenes);
+      const Summary summary = Summarise(picked, picked_scenes);
+      PrintSummary(kMethodNames[m], summary, -1.0);
+      if (m == 1) by_group.push_back(summary);
+    }
+  }
+  std::printf("\nGoals of the default method:\n");
+  PrintGoals("all", all[1]);
+  std::printf("GOAL %-12s %-36s %s (%.3f um)\n", "all", "repeatability spread < 0.5 um",
+              spread[1] < 0.5 ? "PASS" : "FAIL", spread[1]);
+  for (std::size_t g = 0; g < groups.size(); ++g) PrintGoals(groups[g], by_group[g]);
   return 0;
 }
