@@ -45,3 +45,7 @@ rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS r
 rivet_add_test(core_crossings_test SRCS crossings/crossings_test.cc DEPS rivet_core_crossings rivet_sim_support)
 rivet_add_test(core_grid_test SRCS grid/grid_test.cc DEPS rivet_core_grid rivet_opencv)
 rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline rivet_sim_support TIMEOUT 600)
+# Issue 10: the same rivet at other pattern offsets and LED powers than the calibration flat's
+# gives the same mean height. Fails until the core fits the lattice per frame (expected).
+rivet_add_test(core_invariance_test SRCS invariance_test.cc DEPS rivet_core_pipeline rivet_sim_support Threads::Threads
+  TIMEOUT 120)
