@@ -113,9 +113,11 @@ std::vector<EvalScene> OldScenes() {
 
 // Heights the new groups cycle through: within tolerance, beyond it, across red's (133.9 um)
 // and near blue's (267.8 um) ambiguity, proud and sunk, so that a disturbance cannot hide
-// behind one easy height.
+// behind one easy height. 200 um is where a wrapped red-only reading (200 - 267.8 = -67.8 um)
+// would look like a good rivet. Nine heights: the cycle does not line up with the groups of four
+// drift scenes, so that each direction of drift meets different heights.
 double CycledHeightUm(std::size_t i) {
-  const double heights_um[] = {40.0, -60.0, 140.0, -150.0, 250.0, -265.0, 90.0, 0.0};
+  const double heights_um[] = {40.0, -60.0, 140.0, -150.0, 250.0, -265.0, 90.0, 0.0, 200.0};
   return heights_um[i % (sizeof heights_um / sizeof heights_um[0])];
 }
 
