@@ -58,3 +58,7 @@ rivet_add_test(core_grid_test SRCS grid/grid_test.cc DEPS rivet_core_grid rivet_
 rivet_add_test(core_levels_test SRCS crossings/levels_test.cc DEPS rivet_core_crossings rivet_sim_support)
 rivet_add_test(core_height_test SRCS height/height_test.cc DEPS rivet_core_height)
 rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline rivet_sim_support TIMEOUT 600)
+# Issue 10: the same rivet at other pattern offsets and LED powers than the calibration flat's
+# gives the same mean height. Fails until the core fits the lattice per frame (expected).
+rivet_add_test(core_invariance_test SRCS invariance_test.cc DEPS rivet_core_pipeline rivet_sim_support Threads::Threads
+  TIMEOUT 120)
