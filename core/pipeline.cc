@@ -55,7 +55,7 @@ void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane, cons
   start = Clock::now();
   GridOptions grid_options = options.grid;
   if (paper) grid_options.across_tolerance_px = options.paper_across_tolerance_px;
-  work.grid = BuildGrid(channel, calibration, crossings, levels, width, height, grid_options);
+  work.grid = BuildGrid(channel, calibration, crossings, width, height, grid_options);
   work.linked = true;
   times.grid_ms += Ms(start);
 }
@@ -271,6 +271,10 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   verdict.tolerance_um = options.tolerance_um;
   verdict.min_rivet_points = options.min_rivet_points;
   verdict.max_grid_disagreement_um = options.max_grid_disagreement_um;
+  const double red_phi = calibration.red.phi_deg.value * M_PI / 180.0;
+  verdict.red_wrap_um = std::abs(Eigen::Vector2d(std::cos(red_phi), std::sin(red_phi))
+                                     .dot(Eigen::Vector2d(calibration.red.lattice_a_px[0], calibration.red.lattice_a_px[1]))) *
+                        p / std::tan(calibration.red.theta_deg.value * M_PI / 180.0);
   Decide(verdict, options.decision_rule, result);
   result.times.total_ms = Ms(start);
   return result;

@@ -114,7 +114,7 @@ void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int
 RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre,
                                  const Eigen::Vector2d& normal, const Eigen::Vector2d& other,
                                  double half_window, double arm_from, double arm_to, ProfileBuffers& buffers,
-                                 double& offset, double& contrast) {
+                                 double& offset, double& contrast, double& level) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
   const bool vertical = std::abs(normal.x()) >= std::abs(normal.y());
   const int p_axis = vertical ? 0 : 1, q_axis = 1 - p_axis;
@@ -202,6 +202,7 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
   if (weight <= 0.0) return false;
   offset = moment / weight * normal_step;
   contrast = high - low;
+  level = high;
   return true;
 }
 
@@ -565,13 +566,13 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     const Eigen::Vector2d start(seed.u_px + phase, seed.v_px + phase);
     Eigen::Vector2d x = start;
     bool ok = true;
-    double contrast_a = 0.0, contrast_b = 0.0;
+    double contrast_a = 0.0, contrast_b = 0.0, level_a = 0.0, level_b = 0.0;
     for (int iteration = 0; iteration < 2 && ok; ++iteration) {
       double offset_a = 0.0, offset_b = 0.0;
       ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to, buffers,
-                      offset_a, contrast_a) &&
+                      offset_a, contrast_a, level_a) &&
            LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to, buffers,
-                      offset_b, contrast_b);
+                      offset_b, contrast_b, level_b);
       if (ok) x += inverse * Eigen::Vector2d(offset_a, offset_b);
     }
     if (!ok || (x - start).norm() > options.max_shift_px) continue;
@@ -579,7 +580,7 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     const double lit_level = levels.LitAt(static_cast<int>(x.x()), static_cast<int>(x.y()));
     const double contrast = std::min(contrast_a, contrast_b) / lit_level;
     if (contrast < options.min_line_contrast) continue;
-    refined.push_back({x.x() - phase, x.y() - phase, contrast});
+    refined.push_back({x.x() - phase, x.y() - phase, contrast, std::min(level_a, level_b)});
   }
   return refined;
 }

@@ -35,6 +35,9 @@ struct Crossing {
   // Paper: fraction of P matched at the best pixel; refined: contrast of the weaker line
   // relative to the channel's lit level.
   double strength = 0.0;
+  // Refined: the weaker line's lit level at the crossing (its profile's top, full scale 1).
+  // 0: unknown (the paper's detector), the calibration's lit level is meant.
+  double level = 0.0;
 };
 
 struct PaperDetectorOptions {

@@ -60,18 +60,13 @@ class SpatialIndex {
 // The paper's rule: the straight path between two crossings is bright (above the threshold) on
 // at least 90 % of its Bresenham pixels. Read from the channel itself: a thresholded copy of the
 // whole frame would cost more than all the paths together.
-// Each pixel against the threshold where it lies (the default's local levels; the paper's one
-// threshold is a uniform level map).
-bool PathIsBright(const cv::Mat1f& channel, const LocalLevels& levels, const Eigen::Vector2d& a,
-                  const Eigen::Vector2d& b, double max_dark) {
+bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                  double max_dark) {
   const cv::Point pa(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())));
   const cv::Point pb(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())));
   cv::LineIterator it(channel, pa, pb, 8);
   int dark = 0;
-  for (int k = 0; k < it.count; ++k, ++it) {
-    const cv::Point at = it.pos();
-    dark += *reinterpret_cast<const float*>(*it) > levels.ThresholdAt(at.x, at.y) ? 0 : 1;
-  }
+  for (int k = 0; k < it.count; ++k, ++it) dark += *reinterpret_cast<const float*>(*it) > threshold ? 0 : 1;
   return it.count > 0 && dark <= max_dark * it.count;
 }
 
@@ -248,6 +243,8 @@ std::string GridOptions::Check() const {
   if (!(link_tolerance_px > 0.0)) return "link tolerance must be > 0 px";
   if (!(max_dark_fraction >= 0.0 && max_dark_fraction < 1.0))
     return "maximum dark fraction must be within [0, 1)";
+  if (!(link_threshold_fraction > 0.0 && link_threshold_fraction < 1.0))
+    return "link threshold fraction must be within (0, 1)";
   if (!(across_tolerance_px > 0.0)) return "across-azimuth tolerance must be > 0 px";
   if (!(max_displacement_px > 0.0)) return "maximum displacement must be > 0 px";
   if (min_lattice_points < 3) return "minimum lattice points must be at least 3";
@@ -340,13 +337,6 @@ FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& pr
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                         const std::vector<Crossing>& crossings, int width_px, int height_px,
                         const GridOptions& options) {
-  return BuildGrid(channel, projector, crossings, LocalLevels::Uniform(projector.threshold), width_px, height_px,
-                   options);
-}
-
-ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
-                        const std::vector<Crossing>& crossings, const LocalLevels& levels, int width_px,
-                        int height_px, const GridOptions& options) {
   if (const std::string problem = options.Check(); !problem.empty())
     throw InvalidInputError("grid options: " + problem);
   ProjectorGrid grid;
@@ -366,6 +356,8 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   if (n == 0) return grid;
 
   // Links.
+  const double calibrated_lit = projector.threshold / options.link_threshold_fraction;
+  const auto LitLevel = [calibrated_lit](const Crossing& c) { return c.level > 0.0 ? c.level : calibrated_lit; };
   const double phase = BayerPhasePx(projector.channel);
   const SpatialIndex index(crossings, std::max(step_a.norm(), step_b.norm()));
   std::vector<int> parent(static_cast<std::size_t>(n));
@@ -379,7 +371,10 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       if (j < 0) continue;
       const Eigen::Vector2d y(crossings[static_cast<std::size_t>(j)].u_px,
                               crossings[static_cast<std::size_t>(j)].v_px);
-      if (!PathIsBright(channel, levels, x + Eigen::Vector2d(phase, phase),
+      const double level = std::min(LitLevel(crossings[static_cast<std::size_t>(i)]),
+                                    LitLevel(crossings[static_cast<std::size_t>(j)]));
+      if (!PathIsBright(channel, static_cast<float>(options.link_threshold_fraction * level),
+                        x + Eigen::Vector2d(phase, phase),
                         y + Eigen::Vector2d(phase, phase), options.max_dark_fraction))
         continue;
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);

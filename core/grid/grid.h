@@ -2,7 +2,11 @@
 // The grid of one projector in a frame (DEVICE.md section 5, step 3, and section 3):
 //   - links: each crossing is linked to the crossings one calibrated lattice step away (along
 //     either family, tolerance a few pixels), when the straight path between them is bright:
-//     at most 10 % of its Bresenham pixels below the threshold (the paper's rule). The dark
+//     at most 10 % of its Bresenham pixels below the threshold (the paper's rule). The
+//     threshold is `link_threshold_fraction` of the dimmer end's lit level (Crossing::level;
+//     the calibration's lit level where unknown, which is the paper's fixed threshold): a line
+//     between two crossings is as bright as they are, on a dark primer as on bare aluminium,
+//     and across a reflectance boundary the path is judged by its darker side's level. The dark
 //     countersink ring, shadows and a height step break links, so the head's crossings come
 //     apart from the skin's even for a flush rivet;
 //   - skin: the components that reach the grid's edge; rivet: the largest component near the
@@ -39,6 +43,7 @@ enum class PointClass { kUnknown = 0, kSkin = 1, kRivet = 2 };
 struct GridOptions {
   double link_tolerance_px = 3.0;      // |offset - lattice step| for a link
   double max_dark_fraction = 0.10;     // the paper's Bresenham rule
+  double link_threshold_fraction = 0.75;  // of the dimmer end's lit level (the paper's 75 %)
   double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
   double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
   double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
@@ -98,10 +103,7 @@ struct ProjectorGrid {
 void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids);
 
 // Links, classifies, fits the frame's lattice and lists candidate displacements. The Bresenham
-// rule reads `channel` against `levels`' threshold (without levels: the calibration's).
-ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
-                        const std::vector<Crossing>& crossings, const LocalLevels& levels, int width_px,
-                        int height_px, const GridOptions& options = {});
+// rule reads `channel`.
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                         const std::vector<Crossing>& crossings, int width_px, int height_px,
                         const GridOptions& options = {});

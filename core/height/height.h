@@ -116,10 +116,14 @@ struct VerdictOptions {
   double tolerance_um = 100.0;
   int min_rivet_points = 20;
   double max_grid_disagreement_um = 10.0;
+  double red_wrap_um = 0.0;  // red's period of ambiguity along the azimuth (for the message)
 };
 
 // The verdict and its reason from the result's statistics (both projectors' outcomes, head,
-// uncertainty), and the degraded single-grid case noted in result.grids.
+// uncertainty), and the degraded single-grid case noted in result.grids. Red alone never
+// decides: its heights repeat every red_wrap_um (133.9 um at beta = 0), so a head read as
+// -68 um may stand 200 um proud; blue, which resolves that, is what red-only lacks. Blue alone
+// decides, degraded (its own wrap is resolved by the cast shadow, as when both grids are used).
 void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult& result);
 
 }  // namespace rivet::core

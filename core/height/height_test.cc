@@ -189,6 +189,11 @@ TEST(Verdict, IsoRuleGridsUsedAndDisagreement) {
   EXPECT_EQ(fail.verdict, Verdict::kFail);
   EXPECT_EQ(fail.grids, GridUse::kBlueOnly) << "degraded, in a field of its own";
   EXPECT_NE(fail.reason.find("blue grid only"), std::string::npos);
+  MeasurementResult red_only = Measured(true, false, 60.0, 40.0, 0.0);
+  Decide(options, DecisionRule::kIso14253, red_only);
+  EXPECT_EQ(red_only.grids, GridUse::kRedOnly);
+  EXPECT_EQ(red_only.verdict, Verdict::kInconclusive) << "red alone cannot tell h from h - 133.9 um";
+  EXPECT_NE(red_only.reason.find("red grid only"), std::string::npos);
   MeasurementResult disagree = Measured(true, true, 60.0, 40.0, 55.0);
   Decide(options, DecisionRule::kIso14253, disagree);
   EXPECT_EQ(disagree.verdict, Verdict::kInconclusive);

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "core/height/height.h"
@@ -25,6 +26,12 @@ void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult&
   const HeadStatistics& s = result.statistics;
   if (result.grids == GridUse::kNone) {
     inconclusive(result.red.problem + "; " + result.blue.problem);
+  } else if (result.grids == GridUse::kRedOnly) {
+    char text[160];
+    std::snprintf(text, sizeof(text),
+                  "red grid only: its heights repeat every %.1f um and blue, which resolves that, is unusable: ",
+                  options.red_wrap_um);
+    inconclusive(text + result.blue.problem);
   } else if (!result.head_found) {
     inconclusive("no rivet head found in the frame");
   } else if (s.rivet_point_count < options.min_rivet_points) {
@@ -53,7 +60,6 @@ void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult&
   }
   if (result.verdict == Verdict::kInconclusive) return;
   if (result.grids == GridUse::kBlueOnly) result.reason += " (blue grid only: " + result.red.problem + ")";
-  if (result.grids == GridUse::kRedOnly) result.reason += " (red grid only: " + result.blue.problem + ")";
 }
 
 }  // namespace rivet::core

@@ -54,7 +54,7 @@ struct Fixture {
       data.seeds = core::DetectCrossingSeeds(channel, projector, data.levels);
       data.refined = core::RefineCrossings(channel, projector, data.seeds, data.levels);
       data.grid =
-          core::BuildGrid(channel, projector, data.refined, data.levels, frame.width_px(), frame.height_px());
+          core::BuildGrid(channel, projector, data.refined, frame.width_px(), frame.height_px());
     }
   }
   const cv::Mat1f& Channel(bool is_red) const { return is_red ? channels.red : channels.blue; }
@@ -158,7 +158,7 @@ void BM_GridLinks(benchmark::State& state, bool is_red) {
   const Fixture& f = Data();
   for (auto _ : state)
     benchmark::DoNotOptimize(core::BuildGrid(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).refined,
-                                             f.Grid(is_red).levels, f.frame.width_px(), f.frame.height_px())
+                                             f.frame.width_px(), f.frame.height_px())
                                  .points.size());
 }
 
