@@ -65,7 +65,14 @@ LocalLevels EstimateLocalLevels(const cv::Mat1f& channel, const ProjectorCalibra
   levels.bright_level_ = std::max(0.0f, *rank);
   const float floor_level = static_cast<float>(options.floor_fraction * levels.bright_level_);
   cv::max(levels.lit_, floor_level, levels.lit_);
-  levels.threshold_ = levels.lit_ * options.binarisation_fraction;
+  // The threshold follows the darker side of a reflectance boundary over the window's reach
+  // (a minimum over the window): the window's mean straddles a boundary, and the row of
+  // crossings just beyond it on the dark side would otherwise be binarised against the bright
+  // side's level, lost, and with them every link across the boundary. A lower threshold on the
+  // bright side costs nothing: the gaps between lines are dark on any reflectance.
+  cv::erode(levels.lit_, levels.threshold_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k_u, k_v)),
+            cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  levels.threshold_ *= options.binarisation_fraction;
   return levels;
 }
 

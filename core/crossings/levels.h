@@ -17,7 +17,8 @@
 // glints average out in the mean (a percentile or maximum would be pulled up by them), shadows
 // and the dark countersink ring pull L down, which only makes the test more lenient there; a
 // floor keeps fully dark places (outside the grid, cast shadows) from binarising their noise.
-// The threshold is `binarisation_fraction` of L (the paper's 75 % of the lit level).
+// The threshold is `binarisation_fraction` of the lowest L within a window's reach (the paper's
+// 75 % of the lit level, on the darker side of a reflectance boundary).
 //
 // The paper's method keeps its fixed threshold (it is the reference): Uniform() gives it.
 #include <opencv2/core.hpp>

@@ -44,7 +44,7 @@ TEST(LocalLevels, LitLevelFollowsExposureWhateverThePatternsPhase) {
       const LocalLevels levels = EstimateLocalLevels(Pattern(p, lit, shift, 0.6 * shift), p);
       for (const auto& [u, v] : {std::pair{100, 100}, std::pair{200, 150}, std::pair{300, 220}}) {
         EXPECT_NEAR(levels.LitAt(u, v), lit, 0.05 * lit) << "lit " << lit << " shift " << shift;
-        EXPECT_NEAR(levels.ThresholdAt(u, v), 0.75 * levels.LitAt(u, v), 1e-6);
+        EXPECT_NEAR(levels.ThresholdAt(u, v), 0.75 * levels.LitAt(u, v), 0.05 * 0.75 * lit);
       }
     }
   }
@@ -56,6 +56,9 @@ TEST(LocalLevels, ADarkerRegionAcrossABoundaryGetsItsOwnLevel) {
   EXPECT_NEAR(levels.LitAt(80, 150), 0.8, 0.05);
   EXPECT_NEAR(levels.LitAt(330, 150), 0.28, 0.03);
   EXPECT_NEAR(levels.bright_level(), 0.8, 0.05);
+  // Just inside the bright side the threshold is already the dark side's.
+  EXPECT_NEAR(levels.ThresholdAt(206, 150), 0.75 * 0.28, 0.03);
+  EXPECT_NEAR(levels.ThresholdAt(150, 150), 0.75 * 0.8, 0.04);
 }
 
 TEST(LocalLevels, DarknessIsFlooredAndUniformLevelsAreTheCalibrations) {

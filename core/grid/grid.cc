@@ -247,6 +247,7 @@ std::string GridOptions::Check() const {
     return "link threshold fraction must be within (0, 1)";
   if (!(across_tolerance_px > 0.0)) return "across-azimuth tolerance must be > 0 px";
   if (!(max_displacement_px > 0.0)) return "maximum displacement must be > 0 px";
+  if (!(max_head_radius_px > 0.0)) return "maximum head radius must be > 0 px";
   if (min_lattice_points < 3) return "minimum lattice points must be at least 3";
   if (!(max_lattice_correction >= 0.0 && max_lattice_correction < 0.2))
     return "maximum lattice correction must be within [0, 0.2)";
@@ -398,11 +399,18 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
     it->second += Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px);
   }
   const Eigen::Vector2d frame_centre(0.5 * width_px, 0.5 * height_px);
+  std::unordered_map<int, double> reach;  // farthest point from the component's centroid
+  for (const GridPoint& p : grid.points) {
+    const Eigen::Vector2d c = centroid[p.component] / sizes[p.component];
+    double& r = reach[p.component];
+    r = std::max(r, (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - c).norm());
+  }
   int head = -1;
   for (const auto& [component, size] : sizes) {
     if (component == skin || size < 6) continue;
     const Eigen::Vector2d c = centroid[component] / size;
-    if ((c - frame_centre).norm() > options.centre_search_px) continue;
+    if ((c - frame_centre).norm() > options.centre_search_px || reach[component] > options.max_head_radius_px)
+      continue;
     if (head < 0 || size > sizes[head]) head = component;
   }
   grid.skin_component = skin;

@@ -47,6 +47,9 @@ struct GridOptions {
   double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
   double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
   double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
+  // A head component reaches at most this far from its centroid: an 8 mm head (DEVICE.md) is
+  // 406 px in radius at 9.86 um/px. A larger one is a piece of skin cut off by broken links.
+  double max_head_radius_px = 500.0;
   int min_lattice_points = 30;         // indexed skin crossings to fit the frame's lattice
   // Largest correction of a lattice vector's across-azimuth component, relative to its length:
   // beyond it the pattern no longer has the calibrated shape (a lens refocused, a reticle

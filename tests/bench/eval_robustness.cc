@@ -33,6 +33,7 @@
 
 #include "core/pipeline.h"
 #include "core/sim/renderer.h"
+#include "core/sim/surface.h"
 #include "core/sim/truth.h"
 #include "tests/sim_support.h"
 
@@ -55,6 +56,7 @@ struct Outcome {
   std::string verdict, grids;
   bool both_grids = false;
   double mean_um = NAN, error_um = NAN;  // NaN without rivet points
+  double point_rms_um = NAN;             // rivet points against the truth there; NaN for edited frames
   int red_points = 0, blue_points = 0;
   double red_share_pct = 0.0, blue_share_pct = 0.0;  // of the undisturbed frame's, same method
   double red_offset_px = NAN, blue_offset_px = NAN;  // pattern_offset_across_px; NaN: not fitted
@@ -221,8 +223,10 @@ std::vector<Row> ReflectanceRows(bool quick) {
   return rows;
 }
 
+// `scene`: the truth at each point, for the point RMS (null for a frame edited after rendering,
+// whose truth has moved with it).
 Outcome Measure(const core::ColourFrame& frame, const core::Calibration& calibration, core::Method method,
-                double truth_mean_um) {
+                double truth_mean_um, const sim::Scene* scene) {
   core::MeasureOptions options;
   options.method = method;
   const core::MeasurementResult r = core::Measure(frame, calibration, options);
@@ -236,6 +240,17 @@ Outcome Measure(const core::ColourFrame& frame, const core::Calibration& calibra
   if (o.red_points + o.blue_points > 0) {
     o.mean_um = r.statistics.mean_height_um;
     o.error_um = o.mean_um - truth_mean_um;
+  }
+  if (scene != nullptr && o.red_points + o.blue_points > 0) {
+    const sim::SurfaceModel surface(*scene);
+    double sum_sq = 0.0;
+    for (const core::MeasuredPoint& point : r.points) {
+      if (!point.on_rivet || point.rejected) continue;
+      const double error =
+          point.height_um - sim::TrueHeightUm(surface, scene->device.pixel_pitch_um, point.u_px, point.v_px);
+      sum_sq += error * error;
+    }
+    o.point_rms_um = std::sqrt(sum_sq / (o.red_points + o.blue_points));
   }
   if (r.red.lattice_fitted) o.red_offset_px = r.red.pattern_offset_across_px;
   if (r.blue.lattice_fitted) o.blue_offset_px = r.blue.pattern_offset_across_px;
@@ -262,28 +277,28 @@ void PrintHeader(bool markdown, const std::string& group) {
   if (markdown) {
     std::printf("\n#### %s\n\n", group.c_str());
     std::printf(
-        "| row | truth | paper: verdict | grids | mean | err | points r / b | %% r / b | default: verdict | "
-        "grids | "
-        "mean | err | points r / b | %% r / b | offset across r / b px |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "| row | truth | paper: verdict | grids | mean | err | point RMS | points r / b | %% r / b | default: "
+        "verdict | grids | mean | err | point RMS | points r / b | %% r / b | offset across r / b px |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
-    std::printf("\n== %s\n%-50s %6s | %-58s | %-58s | %s\n", group.c_str(), "row", "truth",
-                "paper: verdict grids mean err points r/b % r/b",
-                "default: verdict grids mean err points r/b % r/b", "offset across r/b px");
+    std::printf("\n== %s\n%-50s %6s | %-64s | %-64s | %s\n", group.c_str(), "row", "truth",
+                "paper: verdict grids mean err rms points r/b % r/b",
+                "default: verdict grids mean err rms points r/b % r/b", "offset across r/b px");
   }
 }
 
 std::string Cells(const Outcome& o, bool markdown) {
   char text[256];
-  const std::string mean = Number(o.mean_um, "%.2f"), error = Number(o.error_um, "%+.2f");
+  const std::string mean = Number(o.mean_um, "%.2f"), error = Number(o.error_um, "%+.2f"),
+                    rms = Number(o.point_rms_um, "%.2f");
   if (markdown) {
-    std::snprintf(text, sizeof text, "%s | %s | %s | %s | %d / %d | %.0f / %.0f", o.verdict.c_str(),
-                  o.grids.c_str(), mean.c_str(), error.c_str(), o.red_points, o.blue_points, o.red_share_pct,
-                  o.blue_share_pct);
+    std::snprintf(text, sizeof text, "%s | %s | %s | %s | %s | %d / %d | %.0f / %.0f", o.verdict.c_str(),
+                  o.grids.c_str(), mean.c_str(), error.c_str(), rms.c_str(), o.red_points, o.blue_points,
+                  o.red_share_pct, o.blue_share_pct);
   } else {
-    std::snprintf(text, sizeof text, "%-12s %-9s %7s %7s %4d/%-4d %3.0f/%-3.0f", o.verdict.c_str(),
-                  o.grids.c_str(), mean.c_str(), error.c_str(), o.red_points, o.blue_points, o.red_share_pct,
-                  o.blue_share_pct);
+    std::snprintf(text, sizeof text, "%-12s %-9s %7s %7s %5s %4d/%-4d %3.0f/%-3.0f", o.verdict.c_str(),
+                  o.grids.c_str(), mean.c_str(), error.c_str(), rms.c_str(), o.red_points, o.blue_points,
+                  o.red_share_pct, o.blue_share_pct);
   }
   return text;
 }
@@ -295,7 +310,7 @@ void PrintRow(bool markdown, const Row& row, double truth_mean_um, const Outcome
     std::printf("| %s | %.1f | %s | %s | %s |\n", row.name.c_str(), truth_mean_um, Cells(o[0], true).c_str(),
                 Cells(o[1], true).c_str(), offsets.c_str());
   } else {
-    std::printf("%-50s %6.1f | %-58s | %-58s | %s\n", row.name.c_str(), truth_mean_um,
+    std::printf("%-50s %6.1f | %-64s | %-64s | %s\n", row.name.c_str(), truth_mean_um,
                 Cells(o[0], false).c_str(), Cells(o[1], false).c_str(), offsets.c_str());
   }
   std::fflush(stdout);
@@ -378,7 +393,7 @@ int main(int argc, char** argv) {
     Measured m{&row, {}};
     for (int k = 0; k < 2; ++k) {
       Outcome& o = m.outcome[k];
-      o = Measure(frame, calibration, kMethods[k], truth_mean_um);
+      o = Measure(frame, calibration, kMethods[k], truth_mean_um, row.edit ? nullptr : &row.scene);
       if (measured.empty()) undisturbed[k][0] = o.red_points, undisturbed[k][1] = o.blue_points;
       o.red_share_pct = SharePct(o.red_points, undisturbed[k][0]);
       o.blue_share_pct = SharePct(o.blue_points, undisturbed[k][1]);
