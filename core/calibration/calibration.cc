@@ -33,8 +33,35 @@ void Require(JsonObjectReader& reader, const char* key, T& value) {
   reader.Read(key, value);
 }
 
-json ProjectorToJson(const ProjectorCalibration& p) {
-  return {{"name", p.name},
+json PillarsToJson(const std::vector<PillarIndex>& pillars) {
+  json list = json::array();
+  for (const PillarIndex& pillar : pillars) list.push_back({pillar.row, pillar.col});
+  return list;
+}
+
+// [[row, col], ...]: each within the target, none twice.
+std::vector<PillarIndex> ReadPillars(const json& j, const std::string& path, const TargetSpec& target) {
+  if (!j.is_array()) throw InvalidInputError(path + " must be an array of [row, col] pairs");
+  std::vector<PillarIndex> pillars;
+  for (std::size_t k = 0; k < j.size(); ++k) {
+    const json& pair = j[k];
+    const std::string where = path + "[" + std::to_string(k) + "]";
+    if (!pair.is_array() || pair.size() != 2 || !pair[0].is_number_integer() || !pair[1].is_number_integer())
+      throw InvalidInputError(where + " must be a [row, col] pair of integers");
+    const PillarIndex pillar{pair[0].get<int>(), pair[1].get<int>()};
+    if (pillar.row < 0 || pillar.row >= target.rows || pillar.col < 0 || pillar.col >= target.cols) {
+      throw InvalidInputError(where + " is outside the target's " + std::to_string(target.rows) + " rows x " +
+                              std::to_string(target.cols) + " cols");
+    }
+    if (std::find(pillars.begin(), pillars.end(), pillar) != pillars.end())
+      throw InvalidInputError(where + " names a pillar twice");
+    pillars.push_back(pillar);
+  }
+  return pillars;
+}
+
+json ProjectorToJson(const ProjectorCalibration& p, int schema_version) {
+  json j = {{"name", p.name},
           {"channel", p.channel},
           {"thetaDeg", EstimateToJson(p.theta_deg)},
           {"phiDeg", EstimateToJson(p.phi_deg)},
@@ -57,9 +84,14 @@ json ProjectorToJson(const ProjectorCalibration& p) {
           {"shadowThetaDeg", EstimateToJson(p.shadow_theta_deg)},
           {"shadowPhiDeg", EstimateToJson(p.shadow_phi_deg)},
           {"shadowsFound", p.shadows_found}};
+  if (schema_version >= 2) j["pillarsUsed"] = PillarsToJson(p.pillars_used);
+  return j;
 }
 
-ProjectorCalibration ReadProjector(JsonObjectReader reader) {
+// `raw` is the object `reader` reads; `target` bounds the pillar indices. Version 2 requires
+// pillarsUsed, version 1 refuses it (as an unknown key).
+ProjectorCalibration ReadProjector(JsonObjectReader reader, const json& raw, int schema_version,
+                                   const TargetSpec& target) {
   ProjectorCalibration p;
   Require(reader, "name", p.name);
   Require(reader, "channel", p.channel);
@@ -97,6 +129,11 @@ ProjectorCalibration ReadProjector(JsonObjectReader reader) {
   p.shadow_theta_deg = ReadEstimate(reader.Child("shadowThetaDeg"));
   p.shadow_phi_deg = ReadEstimate(reader.Child("shadowPhiDeg"));
   reader.Read("shadowsFound", p.shadows_found);
+  if (schema_version >= 2) {
+    if (!reader.Has("pillarsUsed")) throw InvalidInputError(reader.path() + ".pillarsUsed is missing");
+    reader.Skip("pillarsUsed");
+    p.pillars_used = ReadPillars(raw["pillarsUsed"], reader.path() + ".pillarsUsed", target);
+  }
   reader.Finish();
   if (p.channel < 0 || p.channel > 2) throw InvalidInputError(reader.path() + ".channel must be 0, 1 or 2");
   return p;
@@ -183,8 +220,8 @@ json CalibrationToJson(const Calibration& c) {
           {"widthPx", c.width_px},
           {"heightPx", c.height_px},
           {"pixelPitchUm", EstimateToJson(c.pixel_pitch_um)},
-          {"red", ProjectorToJson(c.red)},
-          {"blue", ProjectorToJson(c.blue)},
+          {"red", ProjectorToJson(c.red, c.schema_version)},
+          {"blue", ProjectorToJson(c.blue, c.schema_version)},
           {"redLedRgb", RgbToJson(c.red_led_rgb)},
           {"blueLedRgb", RgbToJson(c.blue_led_rgb)},
           {"target", TargetSpecToJson(c.target)},
@@ -195,19 +232,24 @@ Calibration CalibrationFromJson(const json& j) {
   Calibration c;
   JsonObjectReader reader(j, "calibration");
   Require(reader, "schemaVersion", c.schema_version);
-  if (c.schema_version != kCalibrationSchemaVersion) {
+  if (c.schema_version < kOldestCalibrationSchemaVersion || c.schema_version > kCalibrationSchemaVersion) {
     throw InvalidInputError("calibration schemaVersion " + std::to_string(c.schema_version) +
-                            " is not supported (this software reads version " +
+                            " is not supported (this software reads versions " +
+                            std::to_string(kOldestCalibrationSchemaVersion) + " to " +
                             std::to_string(kCalibrationSchemaVersion) + ")");
   }
+  // The target first: it bounds the projectors' pillar indices.
+  if (!j.contains("target")) throw InvalidInputError("calibration.target is missing");
+  reader.Skip("target");
+  c.target = TargetSpecFromJson(j["target"]);
   Require(reader, "deviceId", c.device_id);
   Require(reader, "createdAt", c.created_at);
   reader.Read("softwareVersion", c.software_version);
   Require(reader, "widthPx", c.width_px);
   Require(reader, "heightPx", c.height_px);
   c.pixel_pitch_um = ReadEstimate(reader.Child("pixelPitchUm"));
-  c.red = ReadProjector(reader.Child("red"));
-  c.blue = ReadProjector(reader.Child("blue"));
+  c.red = ReadProjector(reader.Child("red"), j.value("red", json::object()), c.schema_version, c.target);
+  c.blue = ReadProjector(reader.Child("blue"), j.value("blue", json::object()), c.schema_version, c.target);
   reader.Skip("redLedRgb");
   reader.Skip("blueLedRgb");
   if (!j.contains("redLedRgb") || !j.contains("blueLedRgb")) {
@@ -215,9 +257,6 @@ Calibration CalibrationFromJson(const json& j) {
   }
   c.red_led_rgb = ReadRgb(j["redLedRgb"], "calibration.redLedRgb");
   c.blue_led_rgb = ReadRgb(j["blueLedRgb"], "calibration.blueLedRgb");
-  if (!j.contains("target")) throw InvalidInputError("calibration.target is missing");
-  reader.Skip("target");
-  c.target = TargetSpecFromJson(j["target"]);
   JsonObjectReader sources = reader.Child("sourceImages");
   Require(sources, "pillarsSha256", c.pillars_sha256);
   Require(sources, "flatSha256", c.flat_sha256);

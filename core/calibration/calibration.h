@@ -15,7 +15,10 @@
 
 namespace rivet::core {
 
-inline constexpr int kCalibrationSchemaVersion = 1;
+// Version 2 added each projector's pillarsUsed. Version 1 records are still read (their
+// pillars_used stays empty and their schema_version 1, so they are written back unchanged).
+inline constexpr int kCalibrationSchemaVersion = 2;
+inline constexpr int kOldestCalibrationSchemaVersion = 1;
 
 // The pillar target as its maker specifies it (JSON keys in camelCase, as supplied).
 struct TargetSpec {
@@ -50,6 +53,14 @@ struct CrossPattern {
   }
 };
 
+// One pillar of the target: its row (along +v before rotation) and column (along +u), from 0.
+struct PillarIndex {
+  int row = 0;
+  int col = 0;
+  bool operator==(const PillarIndex&) const = default;
+  auto operator<=>(const PillarIndex&) const = default;
+};
+
 struct ProjectorCalibration {
   std::string name;    // "red" or "blue"
   int channel = 0;     // colour channel carrying this projector: 0 R, 1 G, 2 B
@@ -76,7 +87,10 @@ struct ProjectorCalibration {
   // Baseline estimates from the pillar shadows (the paper's method), for cross-checking.
   Estimate shadow_theta_deg;
   Estimate shadow_phi_deg;
-  int shadows_found = 0;
+  int shadows_found = 0;  // distinct pillars whose shadow (complete or not) this channel shows
+  // The pillars whose shadows were complete in this channel and entered its lattice fit (the
+  // pixel pitch), sorted; empty in a version 1 record, which did not say.
+  std::vector<PillarIndex> pillars_used;
 };
 
 struct Calibration {
