@@ -4,6 +4,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
+#include <cstdio>
+#include <tuple>
 #include <cmath>
 #include <ctime>
 
@@ -181,6 +183,74 @@ Estimate Slope(const cv::Mat1f& channel, const cv::Mat1f& reference, const cv::M
   return {slope, std::sqrt(residual / (n - 2) / var_x)};
 }
 
+// The pixel pitch of one channel's pillar lattice, with its standard uncertainty.
+Estimate ChannelPixelPitch(const PillarLatticeFit& fit, const TargetSpec& target) {
+  const double p = target.pillar_pitch_um / fit.pitch_px;
+  return {p, p * fit.pitch_px_uncertainty / fit.pitch_px};
+}
+
+std::string Percent(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3f %%", 100.0 * fraction);
+  return text;
+}
+
+struct ChannelPillars {
+  std::string name;
+  const std::vector<PillarShadow>* shadows;
+  const PillarLatticeFit* fit;
+};
+
+// "red: 9 usable of 20 seen (11 cut by the grid's edge or out of shape)".
+std::string DescribeUsable(const ChannelPillars& channel) {
+  const int seen = PillarsSeen(*channel.shadows);
+  return channel.name + ": " + std::to_string(channel.fit->pillars) + " usable of " + std::to_string(seen) +
+         " seen (" + std::to_string(seen - channel.fit->pillars) +
+         " with a shadow cut by the grid's edge, out of shape or off the lattice)";
+}
+
+// The pixel pitch from the channels' pillar lattices, inverse-variance weighted. Throws when
+// too few pillars remain to meet options.max_pixel_pitch_uncertainty_pct, saying how many each
+// channel had, how many are needed and why.
+Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const TargetSpec& target,
+                            const PillarOptions& options) {
+  double weight_sum = 0.0, pitch_sum = 0.0;
+  int usable = 0;
+  std::string counts;
+  for (const ChannelPillars& channel : channels) {
+    counts += (counts.empty() ? "" : "; ") + DescribeUsable(channel);
+    if (!channel.fit->fitted) continue;
+    const Estimate p = ChannelPixelPitch(*channel.fit, target);
+    // A perfect fit of exactly placed centres has no scatter: floor the weight, not divide by 0.
+    const double u = std::max(1e-9, p.uncertainty);
+    weight_sum += 1.0 / (u * u);
+    pitch_sum += p.value / (u * u);
+    usable += channel.fit->pillars;
+  }
+  const std::string limit = Percent(options.max_pixel_pitch_uncertainty_pct / 100.0);
+  if (weight_sum == 0.0) {
+    throw InvalidInputError(
+        "too few pillars to calibrate the pixel pitch (" + counts + "): the pillar lattice of a channel needs at least " +
+        std::to_string(options.min_pillars_per_channel) +
+        " pillars with complete shadows, not all on one line (the fit has 3 unknowns and must measure its own "
+        "scatter to show that the pitch meets its " +
+        limit + " uncertainty); centre the target under the grids");
+  }
+  const Estimate pitch{pitch_sum / weight_sum, std::sqrt(1.0 / weight_sum)};
+  const double relative = pitch.uncertainty / pitch.value;
+  if (relative > options.max_pixel_pitch_uncertainty_pct / 100.0) {
+    // The uncertainty of a lattice fit falls about as 1 / sqrt(number of pillars).
+    const double ratio = relative / (options.max_pixel_pitch_uncertainty_pct / 100.0);
+    const int needed = static_cast<int>(std::ceil(usable * ratio * ratio));
+    throw InvalidInputError("too few pillars for the pixel pitch's uncertainty (" + counts +
+                            "): from these the pixel pitch is uncertain by " + Percent(relative) +
+                            " (k = 1), more than the " + limit + " required; about " + std::to_string(needed) +
+                            " usable pillars would be needed (the uncertainty falls as 1 / sqrt(pillars)); "
+                            "centre the target under the grids");
+  }
+  return pitch;
+}
+
 }  // namespace
 
 std::string CalibrationOptions::Check() const {
@@ -188,6 +258,7 @@ std::string CalibrationOptions::Check() const {
   if (!(nominal_pixel_pitch_um > 0.0)) return "nominal pixel pitch must be > 0";
   if (!(nominal_theta_deg > 10.0 && nominal_theta_deg < 80.0))
     return "nominal theta must be within (10, 80) deg";
+  if (const std::string problem = pillars.Check(); !problem.empty()) return problem;
   return frame_format.Check();
 }
 
@@ -197,6 +268,13 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
     throw InvalidInputError("calibration options: " + problem);
   if (const std::string problem = target.Check(); !problem.empty())
     throw InvalidInputError("target spec: " + problem);
+  // The placement is identified to the nearest whole pitch: that needs the offset limit below
+  // half a pitch.
+  if (options.pillars.max_target_offset_um >= 0.5 * target.pillar_pitch_um) {
+    throw InvalidInputError("calibration options: the max target offset (" +
+                            std::to_string(options.pillars.max_target_offset_um) +
+                            " um) must be below half the target's pillar pitch");
+  }
   const ColourFrame flat = DecodeNamed(flat_png, options.frame_format, "flat frame");
   const ColourFrame pillars = DecodeNamed(pillars_png, options.frame_format, "pillar frame");
 
@@ -217,36 +295,28 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
       (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
        options.nominal_pixel_pitch_um);
   const double radius_guess_px = 0.5 * target.pillar_diameter_um / options.nominal_pixel_pitch_um;
-  PillarChannelResult red_pillars = AnalysePillarChannel(
-      pillars_red, flat_red, red_grid.families, LatticeCell(red_grid.families), pitch_guess_px,
-      radius_guess_px, shadow_area_guess, options.nominal_red_phi_deg, "red channel");
-  PillarChannelResult blue_pillars = AnalysePillarChannel(
-      pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families), pitch_guess_px,
-      radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
-  const int expected = target.rows * target.cols;
-  // The red grid is narrower than the target: its outer pillars cast their shadows in blue only.
-  const int seen = PillarsSeenInEither(red_pillars, blue_pillars);
-  if (seen != expected) {
-    throw InvalidInputError("pillars not found: the target spec has " + std::to_string(target.rows) + " x " +
-                            std::to_string(target.cols) + " = " + std::to_string(expected) +
-                            " pillars, but the pillar frame shows " + std::to_string(seen) + " (" +
-                            std::to_string(red_pillars.lattice_points) + " shadows in red, " +
-                            std::to_string(blue_pillars.lattice_points) +
-                            " in blue); check the target spec and that the whole target is in the grids");
-  }
-  // Inverse-variance weighted pitch over both channels.
-  double weight_sum = 0.0, pitch_sum = 0.0;
-  for (const PillarChannelResult* result : {&red_pillars, &blue_pillars}) {
-    const double p = target.pillar_pitch_um / result->pitch_px;
-    const double u = std::max(1e-9, p * result->pitch_px_uncertainty / result->pitch_px);
-    weight_sum += 1.0 / (u * u);
-    pitch_sum += p / (u * u);
-  }
+  PillarChannelShadows red_shadows =
+      FindPillarShadows(pillars_red, flat_red, red_grid.families, LatticeCell(red_grid.families), radius_guess_px,
+                        shadow_area_guess, options.nominal_red_phi_deg, "red channel");
+  PillarChannelShadows blue_shadows =
+      FindPillarShadows(pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families),
+                        radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
+  SelectMeasurable(red_shadows.shadows);
+  SelectMeasurable(blue_shadows.shadows);
+  // Both channels see the same pillars: identify them together, so that their indices agree
+  // and a channel showing few pillars is still placed.
+  const Eigen::Vector2d frame_centre(0.5 * pillars.width_px(), 0.5 * pillars.height_px());
+  IdentifyPillars({&red_shadows.shadows, &blue_shadows.shadows}, target, frame_centre, pitch_guess_px,
+                  options.nominal_pixel_pitch_um, options.pillars);
+  const int min_pillars = options.pillars.min_pillars_per_channel;
+  const PillarLatticeFit red_fit = FitPillarLattice(red_shadows.shadows, options.nominal_red_phi_deg, min_pillars);
+  const PillarLatticeFit blue_fit =
+      FitPillarLattice(blue_shadows.shadows, options.nominal_blue_phi_deg, min_pillars);
   Calibration calibration;
-  calibration.pixel_pitch_um = {pitch_sum / weight_sum, std::sqrt(1.0 / weight_sum)};
+  calibration.pixel_pitch_um = CombinedPixelPitch(
+      {{"red", &red_shadows.shadows, &red_fit}, {"blue", &blue_shadows.shadows, &blue_fit}}, target,
+      options.pillars);
   const double pixel_pitch = calibration.pixel_pitch_um.value;
-  ShadowAngles(red_pillars, target, pixel_pitch, options.nominal_red_phi_deg);
-  ShadowAngles(blue_pillars, target, pixel_pitch, options.nominal_blue_phi_deg);
 
   calibration.device_id = options.device_id;
   calibration.created_at = NowRfc3339();
@@ -255,16 +325,20 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   calibration.height_px = flat.height_px();
   calibration.red = DescribeProjector("red", 0, red_grid, flat_red, flat.red, pixel_pitch);
   calibration.blue = DescribeProjector("blue", 2, blue_grid, flat.blue, flat.blue, pixel_pitch);
-  for (auto [projector, pillar] :
-       {std::pair{&calibration.red, &red_pillars}, std::pair{&calibration.blue, &blue_pillars}}) {
-    projector->shadow_theta_deg = pillar->theta_deg;
-    projector->shadow_phi_deg = pillar->phi_deg;
-    projector->shadows_found = pillar->lattice_points;
+  for (const auto& [projector, shadows, fit, phi_hint] :
+       {std::tuple{&calibration.red, &red_shadows.shadows, &red_fit, options.nominal_red_phi_deg},
+        std::tuple{&calibration.blue, &blue_shadows.shadows, &blue_fit, options.nominal_blue_phi_deg}}) {
+    const ShadowAngleEstimates angles = ShadowAngles(*shadows, target, pixel_pitch, phi_hint);
+    projector->shadow_theta_deg = angles.theta_deg;
+    projector->shadow_phi_deg = angles.phi_deg;
+    projector->shadows_found = PillarsSeen(*shadows);
+    // A channel whose fit did not reach its minimum contributed nothing to p.
+    if (fit->fitted) projector->pillars_used = fit->used;
   }
   // Crosstalk. Blue LED: from the flat frame. Red LED: in the blue shadows of the pillar frame.
   calibration.blue_led_rgb = {Estimate{red_from_blue, -1.0}, Estimate{green_from_blue, -1.0},
                               Estimate{1.0, 0.0}};
-  cv::Mat1b blue_shadow = blue_pillars.weight > 0.9f;
+  cv::Mat1b blue_shadow = blue_shadows.weight > 0.9f;
   calibration.red_led_rgb = {Estimate{1.0, 0.0}, Slope(pillars.green, pillars.red, blue_shadow),
                              Slope(pillars.blue, pillars.red, blue_shadow)};
   calibration.target = target;

@@ -7,8 +7,12 @@
 //     bin (core/calibration/lattice.h); hence the lattice vectors, and theta, phi and beta by
 //     factoring the frequency matrix; theta from the ratio of the two spacings does not depend
 //     on p, so it is far more precise than the shadow length;
-//   - the pixel pitch p, from the pillar pitch: the lattice of shadow centroids
-//     (core/calibration/pillars.h); p then turns the line spacing into the projected period;
+//   - the pixel pitch p, from the pillar pitch: the lattice of the pillar centres measured from
+//     their shadows (core/calibration/pillars.h), per channel from the pillars whose shadows
+//     are complete there (a hand-placed target overhangs the grids), combined over both
+//     channels by inverse variance; p then turns the line spacing into the projected period.
+//     The calibration fails only when too few pillars remain for p's stated uncertainty
+//     (PillarOptions), and says how many each channel had and how many were needed;
 //   - theta and phi from the shadows (the paper's method), kept as a cross-check;
 //   - line widths and the cross pattern P from the flat frame folded over the lattice; the
 //     binarisation threshold by the paper's rule;
@@ -24,6 +28,7 @@
 #include <string>
 
 #include "core/calibration/calibration.h"
+#include "core/calibration/pillars.h"
 #include "core/image/frame.h"
 
 namespace rivet::core {
@@ -38,6 +43,8 @@ struct CalibrationOptions {
   double nominal_red_phi_deg = 0.0;
   double nominal_blue_phi_deg = 180.0;
   double nominal_theta_deg = 45.0;
+  // The target's placement envelope and how many pillars the pixel pitch needs.
+  PillarOptions pillars;
   // Empty when valid.
   std::string Check() const;
 };

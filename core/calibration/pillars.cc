@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <set>
 
 #include "core/calibration/lattice.h"
 #include "core/util/error.h"
@@ -113,12 +115,21 @@ bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, c
 
 }  // namespace
 
-PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                         const LineFamilies& families, const cv::Size& cell_px,
-                                         double pitch_guess_px, double radius_px,
-                                         double shadow_area_guess_px2, double phi_hint_deg,
-                                         const std::string& what) {
-  PillarChannelResult result;
+std::string PillarOptions::Check() const {
+  if (!(max_target_offset_um > 0.0)) return "max target offset must be > 0";
+  if (!(max_target_rotation_deg > 0.0 && max_target_rotation_deg < 45.0))
+    return "max target rotation must be within (0, 45) deg: a quarter turn maps the lattice onto itself";
+  if (min_pillars_per_channel < 4)
+    return "min pillars per channel must be at least 4 (the lattice fit has 3 unknowns and needs its scatter)";
+  if (!(max_pixel_pitch_uncertainty_pct > 0.0)) return "max pixel pitch uncertainty must be > 0";
+  return {};
+}
+
+PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
+                                       const LineFamilies& families, const cv::Size& cell_px, double radius_px,
+                                       double shadow_area_guess_px2, double phi_hint_deg,
+                                       const std::string& what) {
+  PillarChannelShadows result;
   // Where the grid falls on the plate, from the flat frame (no pillars, so a mean is fine).
   double flat_lit_level = 0.0;
   const cv::Mat1f flat_mean = CellMean(flat_channel, cell_px, flat_lit_level);
@@ -156,7 +167,7 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
     PillarShadow shadow;
     shadow.centroid_px =
         Eigen::Vector2d(centroids.at<double>(label, 0) + 0.5, centroids.at<double>(label, 1) + 0.5);
-    // A shadow at the grid's end is counted as a pillar seen, not measured.
+    // A shadow at the grid's end (or the frame's) is counted as a pillar seen, not measured.
     if ((box & cv::Rect(0, 0, channel.cols, channel.rows)) != box ||
         cv::countNonZero(support(box)) < box.area()) {
       result.shadows.push_back(shadow);
@@ -196,30 +207,33 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
     }
     shadow.centroid_px = pillar.head<2>();
     shadow.vector_px = pillar.tail<2>();
-    shadow.measurable = true;
+    shadow.complete = true;
     result.shadows.push_back(shadow);
   }
-  const auto measurable = std::count_if(result.shadows.begin(), result.shadows.end(),
-                                        [](const PillarShadow& s) { return s.measurable; });
-  if (measurable < 4) {
-    throw InvalidInputError(
-        "pillars not found in the " + what + " of the pillar frame: " + std::to_string(measurable) +
-        " measurable pillar shadows (need at least 4); check the target and its placement");
-  }
+  return result;
+}
 
-  // Lattice indices: relative to the shadow nearest the middle of all, in the rotation of the
-  // neighbour vectors.
-  Eigen::Vector2d middle = Eigen::Vector2d::Zero();
-  for (const PillarShadow& s : result.shadows)
-    middle += s.centroid_px / static_cast<double>(result.shadows.size());
-  const auto reference =
-      std::min_element(result.shadows.begin(), result.shadows.end(), [&](const auto& a, const auto& b) {
-        return (a.centroid_px - middle).norm() < (b.centroid_px - middle).norm();
-      });
+void SelectMeasurable(std::vector<PillarShadow>& shadows) {
+  // Every pillar of a channel casts the same shadow: one whose size is off by more than a
+  // quarter of the typical (complete) one is a fragment or not a pillar's.
+  std::vector<float> sizes;
+  for (const PillarShadow& shadow : shadows)
+    if (shadow.complete) sizes.push_back(static_cast<float>(shadow.weight_sum));
+  const double typical_size = Median(sizes);
+  for (PillarShadow& shadow : shadows)
+    shadow.measurable = shadow.complete && std::abs(shadow.weight_sum - typical_size) <= 0.25 * typical_size;
+}
+
+namespace {
+
+// The in-plane rotation of the target from the vectors between neighbouring pillars (about one
+// pitch apart), modulo a quarter turn; 0 (the nominal placement) when no two are neighbours.
+double TargetRotationRad(const std::vector<Eigen::Vector2d>& centres, double pitch_guess_px) {
   double sin_sum = 0.0, cos_sum = 0.0;
-  for (const PillarShadow& a : result.shadows) {
-    for (const PillarShadow& b : result.shadows) {
-      const Eigen::Vector2d d = b.centroid_px - a.centroid_px;
+  for (const Eigen::Vector2d& a : centres) {
+    for (const Eigen::Vector2d& b : centres) {
+      const Eigen::Vector2d d = b - a;
+      // 15 % of a pitch: far more than the pixel pitch's spread, far less than to a diagonal.
       if (std::abs(d.norm() - pitch_guess_px) < 0.15 * pitch_guess_px) {
         const double angle = 4.0 * std::atan2(d.y(), d.x());  // modulo a quarter turn
         sin_sum += std::sin(angle);
@@ -227,72 +241,146 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
       }
     }
   }
-  const double rotation = 0.25 * std::atan2(sin_sum, cos_sum);
-  const Eigen::Rotation2Dd unrotate(-rotation);
-  std::map<std::pair<int, int>, int> seen;
-  std::vector<Eigen::Vector2i> indices;
-  for (const PillarShadow& s : result.shadows) {
-    const Eigen::Vector2d grid = unrotate * (s.centroid_px - reference->centroid_px) / pitch_guess_px;
-    const Eigen::Vector2i index(static_cast<int>(std::round(grid.x())),
-                                static_cast<int>(std::round(grid.y())));
-    indices.push_back(index);
-    ++seen[{index.x(), index.y()}];
-  }
-  result.lattice_points = static_cast<int>(seen.size());
-  // Every pillar of a channel casts the same shadow: one whose size is off (a fragment, a
-  // shadow crossed by dust or by the paint boundary) is seen but not measured, and of several
-  // pieces at one lattice position only the largest is measured.
-  std::vector<float> sizes;
-  for (const PillarShadow& shadow : result.shadows)
-    if (shadow.measurable) sizes.push_back(static_cast<float>(shadow.weight_sum));
-  const double typical_size = Median(sizes);
-  std::map<std::pair<int, int>, std::size_t> largest;
-  for (std::size_t s = 0; s < result.shadows.size(); ++s) {
-    PillarShadow& shadow = result.shadows[s];
+  return sin_sum == 0.0 && cos_sum == 0.0 ? 0.0 : 0.25 * std::atan2(sin_sum, cos_sum);
+}
+
+std::string Signed(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%+.2f", value);
+  return text;
+}
+
+// Of several measurable shadows of one channel at one pillar, only the largest stays measurable.
+void KeepLargestPerPillar(std::vector<PillarShadow>& shadows) {
+  std::map<PillarIndex, std::size_t> largest;
+  for (std::size_t s = 0; s < shadows.size(); ++s) {
+    PillarShadow& shadow = shadows[s];
     if (!shadow.measurable) continue;
-    if (std::abs(shadow.weight_sum - typical_size) > 0.25 * typical_size) {
-      shadow.measurable = false;
-      continue;
-    }
-    const std::pair<int, int> key{indices[s].x(), indices[s].y()};
-    const auto it = largest.find(key);
+    const auto it = largest.find(shadow.index);
     if (it == largest.end()) {
-      largest[key] = s;
-    } else if (result.shadows[it->second].weight_sum < shadow.weight_sum) {
-      result.shadows[it->second].measurable = false;
+      largest[shadow.index] = s;
+    } else if (shadows[it->second].weight_sum < shadow.weight_sum) {
+      shadows[it->second].measurable = false;
       it->second = s;
     } else {
       shadow.measurable = false;
     }
   }
-  // Similarity fit over the measurable shadows, c = o + i P + j R90 P, on the centroids'
+}
+
+}  // namespace
+
+TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels, const TargetSpec& target,
+                                const Eigen::Vector2d& frame_centre_px, double pitch_guess_px,
+                                double nominal_pixel_pitch_um, const PillarOptions& options) {
+  std::vector<Eigen::Vector2d> anchors;
+  std::size_t seen = 0;
+  for (const std::vector<PillarShadow>* shadows : channels) {
+    seen += shadows->size();
+    for (const PillarShadow& shadow : *shadows)
+      if (shadow.measurable) anchors.push_back(shadow.centroid_px);
+  }
+  if (anchors.empty()) {
+    throw InvalidInputError("pillars not found: no complete pillar shadow in either channel of the pillar frame (" +
+                            std::to_string(seen) +
+                            " incomplete ones); check that the pillar target is under the grids and that the "
+                            "frame is the pillar frame, not the flat one");
+  }
+  // Target coordinates (col, row) of a point: the nominal lattice about the frame centre,
+  // rotated by the target's rotation; pillars sit at integers when the offset is zero.
+  const double rotation = TargetRotationRad(anchors, pitch_guess_px);
+  const Eigen::Rotation2Dd unrotate(-rotation);
+  const Eigen::Vector2d centre_index(0.5 * (target.cols - 1), 0.5 * (target.rows - 1));
+  const auto coordinates = [&](const Eigen::Vector2d& x) -> Eigen::Vector2d {
+    return unrotate * (x - frame_centre_px) / pitch_guess_px + centre_index;
+  };
+  // The sub-pitch offset of the lattice: the circular mean of the anchors' fractional parts,
+  // in (-0.5, 0.5] of a pitch per target axis; the target's centre is then the lattice point
+  // nearest the frame centre.
+  Eigen::Vector2d sin_sum = Eigen::Vector2d::Zero(), cos_sum = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& x : anchors) {
+    const Eigen::Vector2d t = coordinates(x);
+    for (int axis = 0; axis < 2; ++axis) {
+      sin_sum(axis) += std::sin(2.0 * kPi * t(axis));
+      cos_sum(axis) += std::cos(2.0 * kPi * t(axis));
+    }
+  }
+  Eigen::Vector2d shift;
+  for (int axis = 0; axis < 2; ++axis) shift(axis) = std::atan2(sin_sum(axis), cos_sum(axis)) / (2.0 * kPi);
+  TargetPlacement placement;
+  const Eigen::Vector2d offset_um =
+      Eigen::Rotation2Dd(rotation) * shift * pitch_guess_px * nominal_pixel_pitch_um;
+  placement.offset_u_um = offset_um.x();
+  placement.offset_v_um = offset_um.y();
+  placement.rotation_deg = rotation * kRadToDeg;
+  const std::string found = "the target's centre is found at (" + Signed(placement.offset_u_um / 1000.0) +
+                            ", " + Signed(placement.offset_v_um / 1000.0) + ") mm from the frame centre, rotated " +
+                            Signed(placement.rotation_deg) + " deg";
+  if (std::abs(placement.offset_u_um) > options.max_target_offset_um ||
+      std::abs(placement.offset_v_um) > options.max_target_offset_um ||
+      std::abs(placement.rotation_deg) > options.max_target_rotation_deg) {
+    throw InvalidInputError(
+        "pillar target placement: " + found + ", beyond the +-" + Signed(options.max_target_offset_um / 1000.0).substr(1) +
+        " mm and +-" + Signed(options.max_target_rotation_deg).substr(1) +
+        " deg within which its pillars can be told apart; centre the target under the grids (or check that "
+        "the target spec's rows and cols are the target's)");
+  }
+  for (std::vector<PillarShadow>* shadows : channels) {
+    for (PillarShadow& shadow : *shadows) {
+      const Eigen::Vector2d t = coordinates(shadow.centroid_px) - shift;
+      shadow.index = {static_cast<int>(std::lround(t.y())), static_cast<int>(std::lround(t.x()))};
+      shadow.identified = shadow.index.row >= 0 && shadow.index.row < target.rows && shadow.index.col >= 0 &&
+                          shadow.index.col < target.cols;
+      if (!shadow.identified && shadow.measurable) {
+        throw InvalidInputError("pillar target: a pillar shadow lies at row " + std::to_string(shadow.index.row) +
+                                ", col " + std::to_string(shadow.index.col) + ", outside the target spec's " +
+                                std::to_string(target.rows) + " rows x " + std::to_string(target.cols) +
+                                " cols (" + found + "); check the target spec's rows and cols");
+      }
+    }
+    KeepLargestPerPillar(*shadows);
+  }
+  return placement;
+}
+
+PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, double phi_hint_deg,
+                                  int min_pillars) {
+  // Similarity fit over the measurable shadows, c = o + col P + row R90 P, on the centres'
   // coordinate along the azimuth only: across it, how far the max window erodes the shadow
   // depends on where the lines fall beside it (up to a line gap), along it it does not. The
   // unknowns are o . azimuth and P; a shadow far off the others (3.5 robust sigmas) is dropped
   // and the fit repeated.
+  PillarLatticeFit fit;
   const Eigen::Vector2d along(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
-  std::vector<bool> used(result.shadows.size());
-  for (std::size_t s = 0; s < result.shadows.size(); ++s) used[s] = result.shadows[s].measurable;
+  std::vector<bool> used(shadows.size());
+  for (std::size_t s = 0; s < shadows.size(); ++s) used[s] = shadows[s].measurable && shadows[s].identified;
   Eigen::Vector3d solution = Eigen::Vector3d::Zero();
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  double residual_rms = 0.0;
+  bool solved = false;
   for (int round = 0; round < 3; ++round) {
     const int n = static_cast<int>(std::count(used.begin(), used.end(), true));
-    if (n < 4) break;
+    if (n < min_pillars) break;
     Eigen::MatrixXd design(n, 3);
     Eigen::VectorXd observed(n);
     int k = 0;
-    for (std::size_t s = 0; s < result.shadows.size(); ++s) {
+    for (std::size_t s = 0; s < shadows.size(); ++s) {
       if (!used[s]) continue;
-      const double i = indices[s].x(), j = indices[s].y();
+      const double i = shadows[s].index.col, j = shadows[s].index.row;
       // (i P + j R90 P) . along = P_x (i a_x + j a_y) + P_y (i a_y - j a_x)
       design.row(k) << 1.0, i * along.x() + j * along.y(), i * along.y() - j * along.x();
-      observed(k) = result.shadows[s].centroid_px.dot(along);
+      observed(k) = shadows[s].centroid_px.dot(along);
       ++k;
     }
-    solution = design.colPivHouseholderQr().solve(observed);
+    // Pillars all on one row, column or diagonal leave the pitch vector undetermined.
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(design);
+    if (qr.rank() < 3) break;
+    solution = qr.solve(observed);
     const Eigen::VectorXd residual = observed - design * solution;
     const double sigma2 = residual.squaredNorm() / std::max(1, n - 3);
     covariance = (design.transpose() * design).inverse() * sigma2;
+    residual_rms = std::sqrt(residual.squaredNorm() / n);
+    solved = true;
     std::vector<double> magnitudes(residual.data(), residual.data() + n);
     for (double& m : magnitudes) m = std::abs(m);
     std::vector<double> sorted = magnitudes;
@@ -300,7 +388,7 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
     const double limit = std::max(0.2, 3.5 * 1.4826 * sorted[sorted.size() / 2]);
     bool dropped = false;
     k = 0;
-    for (std::size_t s = 0; s < result.shadows.size(); ++s) {
+    for (std::size_t s = 0; s < shadows.size(); ++s) {
       if (!used[s]) continue;
       if (magnitudes[static_cast<std::size_t>(k)] > limit) {
         used[s] = false;
@@ -308,50 +396,45 @@ PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat
       }
       ++k;
     }
-    if (!dropped) break;
+    // Dropping outliers must not take the fit below its minimum: keep the last solution then.
+    if (!dropped || std::count(used.begin(), used.end(), true) < min_pillars) break;
   }
-  // The origin across the azimuth is not fitted: take it from the mean of the centroids.
-  Eigen::Vector2d origin_across = Eigen::Vector2d::Zero();
-  {
-    const Eigen::Vector2d pitch(solution(1), solution(2));
-    const Eigen::Vector2d pitch_across(-pitch.y(), pitch.x());
-    int n = 0;
-    for (std::size_t s = 0; s < result.shadows.size(); ++s) {
-      if (!used[s]) continue;
-      origin_across += result.shadows[s].centroid_px - indices[s].x() * pitch - indices[s].y() * pitch_across;
-      ++n;
-    }
-    origin_across /= std::max(1, n);
+  for (std::size_t s = 0; s < shadows.size(); ++s)
+    if (used[s]) fit.used.push_back(shadows[s].index);
+  std::sort(fit.used.begin(), fit.used.end());
+  fit.pillars = static_cast<int>(fit.used.size());
+  if (!solved) return fit;
+  const Eigen::Vector2d pitch(solution(1), solution(2));
+  const Eigen::Vector2d pitch_across(-pitch.y(), pitch.x());
+  // The origin across the azimuth is not fitted: take it from the mean of the centres.
+  Eigen::Vector2d origin_mean = Eigen::Vector2d::Zero();
+  for (std::size_t s = 0; s < shadows.size(); ++s) {
+    if (!used[s]) continue;
+    origin_mean += (shadows[s].centroid_px - shadows[s].index.col * pitch - shadows[s].index.row * pitch_across) /
+                   static_cast<double>(fit.pillars);
   }
   const Eigen::Vector2d across(-along.y(), along.x());
-  const Eigen::Vector2d fitted_origin = solution(0) * along + origin_across.dot(across) * across;
-  const Eigen::Vector2d pitch(solution(1), solution(2));
-  result.indices = indices;
-  result.origin_px = fitted_origin;
-  result.pitch_vector_px = pitch;
-  result.pitch_px = pitch.norm();
-  const Eigen::Vector2d direction = pitch / result.pitch_px;
-  result.pitch_px_uncertainty = std::sqrt(direction.transpose() * covariance.block<2, 2>(1, 1) * direction);
-  result.rotation_deg = std::atan2(pitch.y(), pitch.x()) * kRadToDeg;
-  return result;
+  fit.fitted = true;
+  fit.origin_px = solution(0) * along + origin_mean.dot(across) * across;
+  fit.pitch_vector_px = pitch;
+  fit.pitch_px = pitch.norm();
+  const Eigen::Vector2d direction = pitch / fit.pitch_px;
+  fit.pitch_px_uncertainty = std::sqrt(direction.transpose() * covariance.block<2, 2>(1, 1) * direction);
+  fit.residual_px = residual_rms;
+  return fit;
 }
 
-int PillarsSeenInEither(const PillarChannelResult& red, const PillarChannelResult& blue) {
-  const Eigen::Vector2d step = red.pitch_vector_px;
-  const Eigen::Vector2d across(-step.y(), step.x());
-  const Eigen::Vector2d offset = blue.origin_px - red.origin_px;
-  const Eigen::Vector2i shift(static_cast<int>(std::round(offset.dot(step) / step.squaredNorm())),
-                              static_cast<int>(std::round(offset.dot(across) / across.squaredNorm())));
-  std::map<std::pair<int, int>, int> seen;
-  for (const Eigen::Vector2i& index : red.indices) ++seen[{index.x(), index.y()}];
-  for (const Eigen::Vector2i& index : blue.indices) ++seen[{index.x() + shift.x(), index.y() + shift.y()}];
+int PillarsSeen(const std::vector<PillarShadow>& shadows) {
+  std::set<PillarIndex> seen;
+  for (const PillarShadow& shadow : shadows)
+    if (shadow.identified) seen.insert(shadow.index);
   return static_cast<int>(seen.size());
 }
 
-void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um,
-                  double phi_hint_deg) {
+ShadowAngleEstimates ShadowAngles(const std::vector<PillarShadow>& shadows, const TargetSpec& target,
+                                  double pixel_pitch_um, double phi_hint_deg) {
   std::vector<double> phis, thetas;
-  for (const PillarShadow& shadow : result.shadows) {
+  for (const PillarShadow& shadow : shadows) {
     if (!shadow.measurable) continue;
     // The shadow runs along -azimuth: the azimuth is the direction of -d, |d| = H tan(theta) / p.
     const double azimuth = std::atan2(-shadow.vector_px.y(), -shadow.vector_px.x()) * kRadToDeg;
@@ -371,8 +454,7 @@ void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double 
                      : -1.0;
     return estimate;
   };
-  result.phi_deg = mean_and_error(phis);
-  result.theta_deg = mean_and_error(thetas);
+  return {mean_and_error(phis), mean_and_error(thetas)};
 }
 
 }  // namespace rivet::core

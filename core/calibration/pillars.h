@@ -3,19 +3,41 @@
 // each projector's channel, a shadow from its base along -azimuth of length L = H tan(theta).
 // The visible shadow is the disc swept over L minus the disc itself (the lit pillar top).
 //
-// A linear filter cannot tell shadow from grid here: on a pillar top the grid is shifted by L,
-// and any window straddling the top's rim sees one line too many or too few. So, per channel:
-//   - finding the shadows: lit(x) = max of the channel over 0.8 of a family-b period across
-//     the lines that run along the azimuth (family b), which is bright wherever light falls,
-//     whatever the shift; shadows are the unlit holes in the grid's support (from the flat frame);
-//   - measuring them: on the rows of the family-b lines the grid is bright everywhere but in
-//     the shadow, so each row's dark run has two sharp ends, which do not depend on where the
-//     other lines fall. The near ends lie on the pillar's rim, the far ends on that rim moved by
-//     the shadow vector d = -L azimuth; a fit of both arcs gives the pillar centre and d;
-//   - the lattice of the pillar centres (a similarity: one pitch vector, fitted along the
-//     azimuth, robust to outliers) gives the pixel pitch p = pitch / |pitch vector|;
-//   - d gives phi and theta = atan(|d| p / H): the paper's baseline, reported beside the
-//     flat-frame estimate (few rows cross each blue shadow, so blue's is the weaker).
+// The target is placed by hand and is larger than the red grid (6 columns 3 mm apart span
+// 15 mm, the red grid about 14.2 mm along its azimuth), so outer pillars are routinely outside a
+// grid or on its edge. The calibration therefore works from the pillars it can see, in stages:
+//
+//   1. FindPillarShadows, per channel. A linear filter cannot tell shadow from grid here: on a
+//      pillar top the grid is shifted by L, and any window straddling the top's rim sees one
+//      line too many or too few. So:
+//        - finding the shadows: lit(x) = max of the channel over 0.8 of a family-b period
+//          across the lines that run along the azimuth (family b), which is bright wherever
+//          light falls, whatever the shift; shadows are the unlit holes in the grid's support
+//          (from the flat frame);
+//        - a shadow is complete when it and a margin around it lie inside that support and the
+//          frame: a shadow cut by the grid's edge is seen (it names a pillar) but not measured;
+//        - measuring a complete one: on the rows of the family-b lines the grid is bright
+//          everywhere but in the shadow, so each row's dark run has two sharp ends, which do
+//          not depend on where the other lines fall. The near ends lie on the pillar's rim, the
+//          far ends on that rim moved by the shadow vector d = -L azimuth; a fit of both arcs
+//          gives the pillar centre and d.
+//   2. SelectMeasurable, per channel: every pillar of a channel casts the same shadow, so a
+//      complete one whose size is off (a fragment, a shadow crossed by dust or the paint
+//      boundary, a dust blob) is not measured.
+//   3. IdentifyPillars, from both channels together: which (row, col) of the target each seen
+//      pillar is. The spec gives the pitch and the counts; the placement (offset, rotation) is
+//      unknown but small. The rotation comes from the neighbour vectors (modulo a quarter
+//      turn), the lattice's sub-pitch offset from the circular mean of the pillars' target
+//      coordinates, and the whole-pitch offset from the target's centre being nearest the
+//      frame centre: unique while the offset stays below half a pitch on each axis, so a
+//      placement found beyond the envelope of PillarOptions is refused rather than guessed.
+//      Of several measurable pieces at one pillar only the largest is kept.
+//   4. FitPillarLattice, per channel: a similarity c = o + col P + row R90 P over the measured
+//      centres, fitted on their coordinate along the azimuth only (across it the max window's
+//      erosion depends on where the lines fall beside the shadow), robust to outliers; the
+//      pixel pitch is p = pitch / |P|, its uncertainty from the fit's covariance.
+//   5. ShadowAngles: d gives phi and theta = atan(|d| p / H), the paper's baseline, reported
+//      beside the flat-frame estimate (few rows cross each blue shadow, so blue's is weaker).
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
@@ -27,46 +49,96 @@
 
 namespace rivet::core {
 
+// What the calibration accepts of a hand-placed target, and what it needs of it.
+struct PillarOptions {
+  // Limits of the placement found, about the frame centre (per image axis) and in rotation. The
+  // operator is asked for +-1 mm and +-5 deg (docs/calibration.md); the limits sit beyond that
+  // so that a placement at the envelope's edge is not refused for the error of its coarse
+  // estimate (made at the nominal pixel pitch), and short of where the identification becomes
+  // ambiguous (half a pitch, 1.5 mm for the default target; a quarter turn's half, 45 deg).
+  double max_target_offset_um = 1250.0;
+  double max_target_rotation_deg = 10.0;
+  // A channel's lattice fit has three unknowns (the origin along the azimuth and the two
+  // components of the pitch vector); one more pillar gives its scatter, hence its uncertainty.
+  int min_pillars_per_channel = 4;
+  // Largest standard uncertainty (k = 1) of the pixel pitch from the channels together: 0.025 %
+  // keeps the expanded uncertainty (k = 2) within the 0.05 % goal of docs/calibration.md.
+  double max_pixel_pitch_uncertainty_pct = 0.025;
+  // Empty when valid.
+  std::string Check() const;
+};
+
 struct PillarShadow {
+  // The pillar centre when the shadow was measured, else the centroid of its hole.
   Eigen::Vector2d centroid_px = Eigen::Vector2d::Zero();
   double weight_sum = 0.0;  // ~ shadow area in px^2
   // The shadow vector d = -L azimuth (px), from the fit of the shadow's ends.
   Eigen::Vector2d vector_px = Eigen::Vector2d::Zero();
-  bool measurable = false;  // wholly inside the grid: used for the lattice and the angles
+  bool complete = false;    // wholly inside the grid and the frame, and its ends fitted
+  bool measurable = false;  // complete, of the channel's typical size, the largest at its pillar
+  bool identified = false;  // `index` names a pillar of the target (IdentifyPillars)
+  PillarIndex index;
 };
 
-struct PillarChannelResult {
+// Stage 1: the shadows of one single-projector (crosstalk-corrected) channel, and the shadow
+// weight map (for crosstalk estimation and inspection). `cell_px` is the lattice cell (from the
+// flat frame): its height sets the max window and its size the box that finds the grid's support
+// on `flat_channel` (the same channel of the flat frame); `phi_hint_deg` resolves the shadow
+// axis' half-turn ambiguity. Throws InvalidInputError when the channel shows no grid.
+struct PillarChannelShadows {
   std::vector<PillarShadow> shadows;
-  int lattice_points = 0;                // distinct lattice positions found
-  std::vector<Eigen::Vector2i> indices;  // lattice index of each shadow, relative to a reference
-  Eigen::Vector2d origin_px = Eigen::Vector2d::Zero();        // fitted position of index (0, 0)
-  Eigen::Vector2d pitch_vector_px = Eigen::Vector2d::Zero();  // fitted step of the first index
+  cv::Mat1f weight;
+};
+PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
+                                       const LineFamilies& families, const cv::Size& cell_px, double radius_px,
+                                       double shadow_area_guess_px2, double phi_hint_deg,
+                                       const std::string& what);
+
+// Stage 2: marks the complete shadows of a channel that are measured (of the typical size).
+void SelectMeasurable(std::vector<PillarShadow>& shadows);
+
+// Stage 3: the target's placement and the (row, col) of every shadow of both channels. The
+// measurable shadows' pillar centres anchor it; `frame_centre_px` is where the target's centre
+// is nominally placed, `pitch_guess_px` the pillar pitch at the nominal pixel pitch. A shadow
+// whose index falls outside the target is left unidentified when it is not measurable (a
+// fragment, dust) and refused when it is (a spec with too few rows or columns). Of several
+// measurable shadows of one channel at one pillar only the largest stays measurable.
+// Throws InvalidInputError: "pillars not found" when no shadow is measurable; naming the
+// placement found when it is beyond the limits of `options`.
+struct TargetPlacement {
+  double offset_u_um = 0.0;  // target centre relative to the frame centre, at the nominal pitch
+  double offset_v_um = 0.0;
+  double rotation_deg = 0.0;
+};
+TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels, const TargetSpec& target,
+                                const Eigen::Vector2d& frame_centre_px, double pitch_guess_px,
+                                double nominal_pixel_pitch_um, const PillarOptions& options);
+
+// Stage 4: the pillar lattice of one channel from its measurable shadows (their indices set).
+struct PillarLatticeFit {
+  bool fitted = false;  // false when too few pillars or all on one line
+  int pillars = 0;      // pillars in the final fit (after dropping outliers)
+  std::vector<PillarIndex> used;                              // sorted
+  Eigen::Vector2d origin_px = Eigen::Vector2d::Zero();        // fitted centre of pillar (0, 0)
+  Eigen::Vector2d pitch_vector_px = Eigen::Vector2d::Zero();  // step of one column
   double pitch_px = 0.0;                                      // |pitch vector|
   double pitch_px_uncertainty = 0.0;
-  double rotation_deg = 0.0;
+  double residual_px = 0.0;  // RMS residual along the azimuth
+};
+// `min_pillars` (>= 4) is the fewest pillars the fit accepts; `phi_hint_deg` is the direction
+// along which the centres are fitted.
+PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, double phi_hint_deg,
+                                  int min_pillars);
+
+// Stage 5: theta and phi from the measured shadows, once the pixel pitch is known.
+struct ShadowAngleEstimates {
   Estimate phi_deg;
   Estimate theta_deg;
-  cv::Mat1f weight;  // the shadow weight map (for crosstalk estimation and inspection)
 };
+ShadowAngleEstimates ShadowAngles(const std::vector<PillarShadow>& shadows, const TargetSpec& target,
+                                  double pixel_pitch_um, double phi_hint_deg);
 
-// Finds the shadows in one single-projector (crosstalk-corrected) channel and fits the pillar
-// lattice. `cell_px` is the lattice cell (from the flat frame): its height sets the max window
-// and its size the box that finds the grid's support on the flat frame;
-// `pitch_guess_px` the pillar pitch at the nominal pixel pitch; `phi_hint_deg` resolves the
-// shadow axis' half-turn ambiguity and is the direction along which centroids are fitted.
-// `flat_channel` (the same channel of the flat frame) tells where the grid falls on the plate.
-PillarChannelResult AnalysePillarChannel(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                         const LineFamilies& families, const cv::Size& cell_px,
-                                         double pitch_guess_px, double radius_px,
-                                         double shadow_area_guess_px2, double phi_hint_deg,
-                                         const std::string& what);
-
-// Pillars seen in either channel: the blue lattice indices are carried into the red ones'
-// frame (the two shadow lattices differ by less than half a pitch plus whole pitches).
-int PillarsSeenInEither(const PillarChannelResult& red, const PillarChannelResult& blue);
-
-// Theta and phi from the shadows, once the pixel pitch is known.
-void ShadowAngles(PillarChannelResult& result, const TargetSpec& target, double pixel_pitch_um,
-                  double phi_hint_deg);
+// Distinct pillars a channel shows a shadow of, complete or not.
+int PillarsSeen(const std::vector<PillarShadow>& shadows);
 
 }  // namespace rivet::core
