@@ -191,7 +191,7 @@ Estimate ChannelPixelPitch(const PillarLatticeFit& fit, const TargetSpec& target
 
 std::string Percent(double fraction) {
   char text[32];
-  std::snprintf(text, sizeof(text), "%.3f %%", 100.0 * fraction);
+  std::snprintf(text, sizeof(text), "%.3g %%", 100.0 * fraction);
   return text;
 }
 
@@ -242,10 +242,13 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
     // The uncertainty of a lattice fit falls about as 1 / sqrt(number of pillars).
     const double ratio = relative / (options.max_pixel_pitch_uncertainty_pct / 100.0);
     const int needed = static_cast<int>(std::ceil(usable * ratio * ratio));
+    const int all = target.rows * target.cols;
+    const std::string how_many = needed <= all ? "about " + std::to_string(needed) + " usable pillars"
+                                               : "more usable pillars than the target's " + std::to_string(all);
     throw InvalidInputError("too few pillars for the pixel pitch's uncertainty (" + counts +
                             "): from these the pixel pitch is uncertain by " + Percent(relative) +
-                            " (k = 1), more than the " + limit + " required; about " + std::to_string(needed) +
-                            " usable pillars would be needed (the uncertainty falls as 1 / sqrt(pillars)); "
+                            " (k = 1), more than the " + limit + " required; " + how_many +
+                            " would be needed at this scatter (the uncertainty falls about as 1 / sqrt(pillars)); "
                             "centre the target under the grids");
   }
   return pitch;
@@ -306,8 +309,8 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   // Both channels see the same pillars: identify them together, so that their indices agree
   // and a channel showing few pillars is still placed.
   const Eigen::Vector2d frame_centre(0.5 * pillars.width_px(), 0.5 * pillars.height_px());
-  IdentifyPillars({&red_shadows.shadows, &blue_shadows.shadows}, target, frame_centre, pitch_guess_px,
-                  options.nominal_pixel_pitch_um, options.pillars);
+  const TargetPlacement placement = IdentifyPillars({&red_shadows.shadows, &blue_shadows.shadows}, target,
+                                                    frame_centre, pitch_guess_px, options.nominal_pixel_pitch_um);
   const int min_pillars = options.pillars.min_pillars_per_channel;
   const PillarLatticeFit red_fit = FitPillarLattice(red_shadows.shadows, options.nominal_red_phi_deg, min_pillars);
   const PillarLatticeFit blue_fit =
@@ -316,6 +319,7 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   calibration.pixel_pitch_um = CombinedPixelPitch(
       {{"red", &red_shadows.shadows, &red_fit}, {"blue", &blue_shadows.shadows, &blue_fit}}, target,
       options.pillars);
+  CheckPlacement(placement, {&red_shadows.shadows, &blue_shadows.shadows}, target, options.pillars);
   const double pixel_pitch = calibration.pixel_pitch_um.value;
 
   calibration.device_id = options.device_id;

@@ -5,9 +5,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <set>
+#include <tuple>
+
 #include "core/calibration/calibration.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
+#include "core/sim/truth.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
 
@@ -21,6 +26,22 @@ std::string ErrorOf(const std::function<void()>& call) {
     return error.what();
   }
   return "no error";
+}
+
+// The pillars of `scene` whose shadow lies inside a projector's grid and the frame by more than
+// `margin_um` (the simulator's truth); a negative margin selects those cut by the edge.
+std::set<PillarIndex> PillarsInside(const sim::Scene& scene, bool red, double margin_um) {
+  std::set<PillarIndex> inside;
+  for (const sim::PillarVisibility& v : sim::TruePillarVisibility(scene, red))
+    if (std::min(v.grid_margin_um, v.frame_margin_um) > margin_um) inside.insert({v.row, v.col});
+  return inside;
+}
+
+std::set<PillarIndex> PillarsOnEdge(const sim::Scene& scene, bool red, double within_um) {
+  std::set<PillarIndex> edge;
+  for (const sim::PillarVisibility& v : sim::TruePillarVisibility(scene, red))
+    if (std::abs(v.grid_margin_um) < within_um) edge.insert({v.row, v.col});
+  return edge;
 }
 
 // One simulated calibration set (a tilted reticle, off-nominal angles), rendered once.
@@ -76,7 +97,16 @@ TEST_F(CalibrationTest, RecoversTheDeviceTruth) {
   EXPECT_NEAR(c.red_led_rgb[2].value, truth.red_led_rgb[2], 0.01);
   EXPECT_EQ(c.pillars_sha256, Sha256Hex(*pillars_));
   EXPECT_EQ(c.flat_sha256, Sha256Hex(*flat_));
-  EXPECT_EQ(c.red.shadows_found + c.blue.shadows_found >= 24, true);
+  EXPECT_GE(c.red.shadows_found + c.blue.shadows_found, 24);
+  // Near the frame centre the red grid misses the outer columns: each channel uses only
+  // pillars whose shadows lie wholly inside its grid, and enough for the stated uncertainty.
+  const sim::Scene scene = sim::PillarScene(*spec_);
+  for (const auto& [used, red] : {std::pair{&c.red.pillars_used, true}, std::pair{&c.blue.pillars_used, false}}) {
+    const std::set<PillarIndex> inside = PillarsInside(scene, red, 0.0);
+    EXPECT_GE(used->size(), 4u);
+    for (const PillarIndex& pillar : *used) EXPECT_TRUE(inside.contains(pillar)) << pillar.row << ", " << pillar.col;
+  }
+  EXPECT_LE(c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, 0.00025);
 }
 
 TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
@@ -94,6 +124,35 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
   nlohmann::json extra = json;
   extra["blue"]["thetaDegrees"] = 1;
   EXPECT_NE(ErrorOf([&] { CalibrationFromJson(extra); }).find("unknown key 'thetaDegrees'"),
+            std::string::npos);
+  // Version 2 names the pillars used, strictly.
+  ASSERT_EQ(json["schemaVersion"], 2);
+  EXPECT_EQ(json["red"]["pillarsUsed"].size(), c.red.pillars_used.size());
+  nlohmann::json unnamed = json;
+  unnamed["blue"].erase("pillarsUsed");
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(unnamed); }).find("calibration.blue.pillarsUsed is missing"),
+            std::string::npos);
+  nlohmann::json beyond = json;
+  beyond["red"]["pillarsUsed"].push_back({4, 0});
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(beyond); }).find("calibration.red.pillarsUsed[" +
+                                                                 std::to_string(c.red.pillars_used.size()) +
+                                                                 "] is outside the target's 4 rows x 6 cols"),
+            std::string::npos);
+  nlohmann::json twice = json;
+  twice["red"]["pillarsUsed"].push_back(twice["red"]["pillarsUsed"][0]);
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(twice); }).find("names a pillar twice"), std::string::npos);
+  // A version 1 record (before pillarsUsed) is still read, and written back as it was.
+  nlohmann::json old = json;
+  old["schemaVersion"] = 1;
+  old["red"].erase("pillarsUsed");
+  old["blue"].erase("pillarsUsed");
+  const Calibration read_old = CalibrationFromJson(old);
+  EXPECT_EQ(read_old.schema_version, 1);
+  EXPECT_TRUE(read_old.red.pillars_used.empty());
+  EXPECT_EQ(CalibrationToJson(read_old), old);
+  nlohmann::json old_with_new_key = old;
+  old_with_new_key["red"]["pillarsUsed"] = nlohmann::json::array();
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(old_with_new_key); }).find("unknown key 'pillarsUsed'"),
             std::string::npos);
 }
 
@@ -113,12 +172,111 @@ TEST_F(CalibrationTest, BadFramesAreRefusedWithWhichAndWhy) {
   // A flat frame where the pillar frame should be: no shadows.
   EXPECT_NE(ErrorOf([&] { Calibrate(*flat_, *flat_, TargetSpec{}, {}); }).find("pillars not found"),
             std::string::npos);
-  // A spec promising more pillars than the frame shows.
+  // A spec with one row more than the target: its centre would be half a pitch off the frame's,
+  // where no placement tells the rows apart.
   TargetSpec bigger;
   bigger.rows = 5;
+  const std::string placement = ErrorOf([&] { Calibrate(*pillars_, *flat_, bigger, {}); });
+  EXPECT_NE(placement.find("pillar target placement: the target's centre is found at"), std::string::npos)
+      << placement;
+  EXPECT_NE(placement.find("rows and cols"), std::string::npos) << placement;
+  // A spec with two rows fewer: the frame shows pillars beyond it.
+  TargetSpec smaller;
+  smaller.rows = 2;
+  EXPECT_NE(ErrorOf([&] { Calibrate(*pillars_, *flat_, smaller, {}); }).find("outside the target spec's 2 rows"),
+            std::string::npos);
+}
+
+// A hand-placed target: shifted so that its last column is outside the red grid, rotated by the
+// 5 deg the operator may leave, with pillars on the grids' edges.
+TEST_F(CalibrationTest, UsesThePillarsItCanSeeOfAShiftedRotatedTarget) {
+  sim::CalibrationSetSpec shifted = *spec_;
+  shifted.target.offset_u_um = 900.0;
+  shifted.target.offset_v_um = -400.0;
+  shifted.target.rotation_deg = 5.0;
+  const sim::Scene scene = sim::PillarScene(shifted);
+  // The premises, from the simulator's geometry: column 5 is outside the red grid, some pillar
+  // straddles a grid's edge (within 100 um), and the target still shows most of its pillars.
+  const std::set<PillarIndex> red_inside = PillarsInside(scene, true, 0.0);
+  const std::set<PillarIndex> blue_inside = PillarsInside(scene, false, 0.0);
+  for (int row = 0; row < 4; ++row) EXPECT_FALSE(red_inside.contains({row, 5})) << "row " << row;
+  const std::set<PillarIndex> red_edge = PillarsOnEdge(scene, true, 100.0);
+  const std::set<PillarIndex> blue_edge = PillarsOnEdge(scene, false, 100.0);
+  ASSERT_FALSE(red_edge.empty() && blue_edge.empty());
+
+  const std::vector<std::uint8_t> pillars = EncodePng(sim::Render(scene).colour);
+  const Calibration c = Calibrate(pillars, *flat_, TargetSpec{}, {});
+  const sim::DeviceTruth& truth = shifted.device;
+  EXPECT_NEAR(c.red.theta_deg.value, truth.red.theta_deg, 0.05);
+  EXPECT_NEAR(c.blue.phi_deg.value, truth.blue.phi_deg, 0.05);
+  EXPECT_NEAR(c.pixel_pitch_um.value, truth.pixel_pitch_um, 0.0005 * truth.pixel_pitch_um);
+  // Every pillar used is one whose shadow is wholly inside that channel's grid: so the indices
+  // are the target's (an index off by a column would name a pillar outside the red grid), and
+  // no pillar on an edge was used.
+  for (const auto& [used, inside, edge, name] :
+       {std::tuple{&c.red.pillars_used, &red_inside, &red_edge, "red"},
+        std::tuple{&c.blue.pillars_used, &blue_inside, &blue_edge, "blue"}}) {
+    for (const PillarIndex& pillar : *used) {
+      EXPECT_TRUE(inside->contains(pillar)) << name << " used (" << pillar.row << ", " << pillar.col << ")";
+      EXPECT_FALSE(edge->contains(pillar)) << name << " used (" << pillar.row << ", " << pillar.col << ")";
+    }
+    EXPECT_TRUE(std::is_sorted(used->begin(), used->end()));
+    // Most of the pillars well inside (by a line period) are used: all but a few in red; in blue,
+    // whose shadows are crossed by few rows of its lines, the fit of a shadow's ends fails on
+    // about a third (13 of 20 here when written).
+    const bool red = std::string(name) == "red";
+    const std::size_t well_inside = PillarsInside(scene, red, red ? 190.0 : 380.0).size();
+    EXPECT_GE(used->size(), red ? well_inside - 2 : well_inside / 2) << name;
+  }
+  EXPECT_LE(c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, 0.00025);
+  // The record says which pillars were used, through its JSON.
+  EXPECT_EQ(CalibrationFromJson(CalibrationToJson(c)).red.pillars_used, c.red.pillars_used);
+
+  // The same frame against a stricter uncertainty than it can meet: refused, saying why.
+  CalibrationOptions strict;
+  strict.pillars.max_pixel_pitch_uncertainty_pct = 1e-5;
+  const std::string error = ErrorOf([&] { Calibrate(pillars, *flat_, TargetSpec{}, strict); });
+  EXPECT_NE(error.find("too few pillars for the pixel pitch's uncertainty (red: " +
+                       std::to_string(c.red.pillars_used.size()) + " usable of "),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("more than the 1e-05 % required"), std::string::npos) << error;
+  EXPECT_NE(error.find("would be needed at this scatter"), std::string::npos) << error;
+}
+
+// A target mostly outside the grids (its centre near the frame's corner): too few pillars remain.
+TEST_F(CalibrationTest, FailsWhenTooFewPillarsRemainAndSaysHowMany) {
+  sim::CalibrationSetSpec outside = *spec_;
+  outside.target.offset_u_um = 5000.0;
+  outside.target.offset_v_um = 7000.0;
+  outside.target.rotation_deg = 1.0;
+  const sim::Scene scene = sim::PillarScene(outside);
+  // The premise: at most a third of the target's pillars lie inside either grid.
+  const std::size_t red_inside = PillarsInside(scene, true, 0.0).size();
+  const std::size_t blue_inside = PillarsInside(scene, false, 0.0).size();
+  ASSERT_LE(red_inside, 8u);
+  ASSERT_LE(blue_inside, 8u);
+  const std::vector<std::uint8_t> pillars = EncodePng(sim::Render(scene).colour);
+  const std::string error = ErrorOf([&] { Calibrate(pillars, *flat_, TargetSpec{}, {}); });
+  EXPECT_NE(error.find("too few pillars"), std::string::npos) << error;
+  EXPECT_NE(error.find("(red: "), std::string::npos) << error;
+  EXPECT_NE(error.find(" usable of "), std::string::npos) << error;
+  EXPECT_NE(error.find("; blue: "), std::string::npos) << error;
+  EXPECT_NE(error.find("centre the target under the grids"), std::string::npos) << error;
+}
+
+TEST(CalibrationOptions, PillarLimitsAreChecked) {
+  CalibrationOptions options;
+  options.pillars.min_pillars_per_channel = 3;
+  EXPECT_NE(options.Check().find("at least 4"), std::string::npos);
+  options = {};
+  options.pillars.max_target_rotation_deg = 45.0;
+  EXPECT_NE(options.Check().find("quarter turn"), std::string::npos);
+  options = {};
+  options.pillars.max_target_offset_um = 1600.0;  // the default target's half pitch is 1500 um
   EXPECT_NE(ErrorOf([&] {
-              Calibrate(*pillars_, *flat_, bigger, {});
-            }).find("the target spec has 5 x 6 = 30 pillars"),
+              Calibrate(std::vector<std::uint8_t>{}, std::vector<std::uint8_t>{}, TargetSpec{}, options);
+            }).find("must be below half the target's pillar pitch"),
             std::string::npos);
 }
 

@@ -201,7 +201,12 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
                         stats.at<int>(label, cv::CC_STAT_WIDTH), stats.at<int>(label, cv::CC_STAT_HEIGHT));
     Eigen::Vector4d pillar;
     const double sign = std::cos(phi_hint_deg / kRadToDeg) >= 0.0 ? 1.0 : -1.0;
-    if (!FitPillarFromRows(channel, families, hole, sign, radius_px, pillar)) {
+    // The near ends lie on the pillar's rim, so its centre is within a radius of the hole: a
+    // fit that wandered further (a piece of a shadow split by the lit pillar top) failed.
+    const cv::Rect2d reach(hole.x - radius_px, hole.y - radius_px, hole.width + 2.0 * radius_px,
+                           hole.height + 2.0 * radius_px);
+    if (!FitPillarFromRows(channel, families, hole, sign, radius_px, pillar) ||
+        !reach.contains(cv::Point2d(pillar(0), pillar(1)))) {
       result.shadows.push_back(shadow);
       continue;
     }
@@ -214,14 +219,25 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
 }
 
 void SelectMeasurable(std::vector<PillarShadow>& shadows) {
-  // Every pillar of a channel casts the same shadow: one whose size is off by more than a
-  // quarter of the typical (complete) one is a fragment or not a pillar's.
-  std::vector<float> sizes;
-  for (const PillarShadow& shadow : shadows)
-    if (shadow.complete) sizes.push_back(static_cast<float>(shadow.weight_sum));
+  // Every pillar of a channel casts the same shadow: one whose shadow vector is off by more than
+  // a quarter of the typical (complete) one's, or whose size is off by more than half, is a
+  // fragment or not a pillar's. The size is the looser test: the max window erodes a shadow by
+  // where the lines fall beside it, which spreads blue's sizes by about a third.
+  std::vector<float> sizes, along_u, along_v;
+  for (const PillarShadow& shadow : shadows) {
+    if (!shadow.complete) continue;
+    sizes.push_back(static_cast<float>(shadow.weight_sum));
+    along_u.push_back(static_cast<float>(shadow.vector_px.x()));
+    along_v.push_back(static_cast<float>(shadow.vector_px.y()));
+  }
   const double typical_size = Median(sizes);
-  for (PillarShadow& shadow : shadows)
-    shadow.measurable = shadow.complete && std::abs(shadow.weight_sum - typical_size) <= 0.25 * typical_size;
+  const Eigen::Vector2d typical_vector(Median(along_u), Median(along_v));
+  constexpr double kSameSize = 0.5, kSameVector = 0.25;
+  for (PillarShadow& shadow : shadows) {
+    shadow.measurable = shadow.complete &&
+                        std::abs(shadow.weight_sum - typical_size) <= kSameSize * typical_size &&
+                        (shadow.vector_px - typical_vector).norm() <= kSameVector * typical_vector.norm();
+  }
 }
 
 namespace {
@@ -272,7 +288,7 @@ void KeepLargestPerPillar(std::vector<PillarShadow>& shadows) {
 
 TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels, const TargetSpec& target,
                                 const Eigen::Vector2d& frame_centre_px, double pitch_guess_px,
-                                double nominal_pixel_pitch_um, const PillarOptions& options) {
+                                double nominal_pixel_pitch_um) {
   std::vector<Eigen::Vector2d> anchors;
   std::size_t seen = 0;
   for (const std::vector<PillarShadow>* shadows : channels) {
@@ -313,34 +329,41 @@ TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& c
   placement.offset_u_um = offset_um.x();
   placement.offset_v_um = offset_um.y();
   placement.rotation_deg = rotation * kRadToDeg;
-  const std::string found = "the target's centre is found at (" + Signed(placement.offset_u_um / 1000.0) +
-                            ", " + Signed(placement.offset_v_um / 1000.0) + ") mm from the frame centre, rotated " +
-                            Signed(placement.rotation_deg) + " deg";
-  if (std::abs(placement.offset_u_um) > options.max_target_offset_um ||
-      std::abs(placement.offset_v_um) > options.max_target_offset_um ||
-      std::abs(placement.rotation_deg) > options.max_target_rotation_deg) {
-    throw InvalidInputError(
-        "pillar target placement: " + found + ", beyond the +-" + Signed(options.max_target_offset_um / 1000.0).substr(1) +
-        " mm and +-" + Signed(options.max_target_rotation_deg).substr(1) +
-        " deg within which its pillars can be told apart; centre the target under the grids (or check that "
-        "the target spec's rows and cols are the target's)");
-  }
   for (std::vector<PillarShadow>* shadows : channels) {
     for (PillarShadow& shadow : *shadows) {
       const Eigen::Vector2d t = coordinates(shadow.centroid_px) - shift;
       shadow.index = {static_cast<int>(std::lround(t.y())), static_cast<int>(std::lround(t.x()))};
       shadow.identified = shadow.index.row >= 0 && shadow.index.row < target.rows && shadow.index.col >= 0 &&
                           shadow.index.col < target.cols;
-      if (!shadow.identified && shadow.measurable) {
-        throw InvalidInputError("pillar target: a pillar shadow lies at row " + std::to_string(shadow.index.row) +
-                                ", col " + std::to_string(shadow.index.col) + ", outside the target spec's " +
-                                std::to_string(target.rows) + " rows x " + std::to_string(target.cols) +
-                                " cols (" + found + "); check the target spec's rows and cols");
-      }
     }
     KeepLargestPerPillar(*shadows);
   }
   return placement;
+}
+
+void CheckPlacement(const TargetPlacement& placement, const std::vector<const std::vector<PillarShadow>*>& channels,
+                    const TargetSpec& target, const PillarOptions& options) {
+  const std::string found = "the target's centre is found at (" + Signed(placement.offset_u_um / 1000.0) + ", " +
+                            Signed(placement.offset_v_um / 1000.0) + ") mm from the frame centre, rotated " +
+                            Signed(placement.rotation_deg) + " deg";
+  if (std::abs(placement.offset_u_um) > options.max_target_offset_um ||
+      std::abs(placement.offset_v_um) > options.max_target_offset_um ||
+      std::abs(placement.rotation_deg) > options.max_target_rotation_deg) {
+    throw InvalidInputError("pillar target placement: " + found + ", beyond the +-" +
+                            Signed(options.max_target_offset_um / 1000.0).substr(1) + " mm and +-" +
+                            Signed(options.max_target_rotation_deg).substr(1) +
+                            " deg within which its pillars can be told apart; centre the target under the grids "
+                            "(or check that the target spec's rows and cols are the target's)");
+  }
+  for (const std::vector<PillarShadow>* shadows : channels) {
+    for (const PillarShadow& shadow : *shadows) {
+      if (shadow.identified || !shadow.measurable) continue;
+      throw InvalidInputError("pillar target: a pillar shadow lies at row " + std::to_string(shadow.index.row) +
+                              ", col " + std::to_string(shadow.index.col) + ", outside the target spec's " +
+                              std::to_string(target.rows) + " rows x " + std::to_string(target.cols) + " cols (" +
+                              found + "); check the target spec's rows and cols");
+    }
+  }
 }
 
 PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, double phi_hint_deg,
@@ -348,8 +371,9 @@ PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, doub
   // Similarity fit over the measurable shadows, c = o + col P + row R90 P, on the centres'
   // coordinate along the azimuth only: across it, how far the max window erodes the shadow
   // depends on where the lines fall beside it (up to a line gap), along it it does not. The
-  // unknowns are o . azimuth and P; a shadow far off the others (3.5 robust sigmas) is dropped
-  // and the fit repeated.
+  // unknowns are o . azimuth and P; the shadow farthest off the others, when beyond 3.5 robust
+  // sigmas (and 0.2 px: a centre is not known better than that), is dropped and the fit repeated.
+  constexpr double kOutlierSigmas = 3.5, kOutlierFloorPx = 0.2;
   PillarLatticeFit fit;
   const Eigen::Vector2d along(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
   std::vector<bool> used(shadows.size());
@@ -358,7 +382,7 @@ PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, doub
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   double residual_rms = 0.0;
   bool solved = false;
-  for (int round = 0; round < 3; ++round) {
+  for (int round = 0;; ++round) {
     const int n = static_cast<int>(std::count(used.begin(), used.end(), true));
     if (n < min_pillars) break;
     Eigen::MatrixXd design(n, 3);
@@ -385,19 +409,16 @@ PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, doub
     for (double& m : magnitudes) m = std::abs(m);
     std::vector<double> sorted = magnitudes;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-    const double limit = std::max(0.2, 3.5 * 1.4826 * sorted[sorted.size() / 2]);
-    bool dropped = false;
+    const double limit = std::max(kOutlierFloorPx, kOutlierSigmas * 1.4826 * sorted[sorted.size() / 2]);
+    // Drop the worst only, then refit: one gross outlier inflates every residual of the fit it
+    // spoils, so dropping all beyond the limit at once would drop good pillars with it.
+    const auto worst = std::max_element(magnitudes.begin(), magnitudes.end());
+    if (*worst <= limit || n - 1 < min_pillars) break;
     k = 0;
     for (std::size_t s = 0; s < shadows.size(); ++s) {
       if (!used[s]) continue;
-      if (magnitudes[static_cast<std::size_t>(k)] > limit) {
-        used[s] = false;
-        dropped = true;
-      }
-      ++k;
+      if (k++ == worst - magnitudes.begin()) used[s] = false;
     }
-    // Dropping outliers must not take the fit below its minimum: keep the last solution then.
-    if (!dropped || std::count(used.begin(), used.end(), true) < min_pillars) break;
   }
   for (std::size_t s = 0; s < shadows.size(); ++s)
     if (used[s]) fit.used.push_back(shadows[s].index);

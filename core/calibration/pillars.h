@@ -100,11 +100,9 @@ void SelectMeasurable(std::vector<PillarShadow>& shadows);
 // Stage 3: the target's placement and the (row, col) of every shadow of both channels. The
 // measurable shadows' pillar centres anchor it; `frame_centre_px` is where the target's centre
 // is nominally placed, `pitch_guess_px` the pillar pitch at the nominal pixel pitch. A shadow
-// whose index falls outside the target is left unidentified when it is not measurable (a
-// fragment, dust) and refused when it is (a spec with too few rows or columns). Of several
-// measurable shadows of one channel at one pillar only the largest stays measurable.
-// Throws InvalidInputError: "pillars not found" when no shadow is measurable; naming the
-// placement found when it is beyond the limits of `options`.
+// whose index falls outside the target is left unidentified (and out of the lattice fits). Of
+// several measurable shadows of one channel at one pillar only the largest stays measurable.
+// Throws InvalidInputError "pillars not found" when no shadow is measurable.
 struct TargetPlacement {
   double offset_u_um = 0.0;  // target centre relative to the frame centre, at the nominal pitch
   double offset_v_um = 0.0;
@@ -112,7 +110,14 @@ struct TargetPlacement {
 };
 TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels, const TargetSpec& target,
                                 const Eigen::Vector2d& frame_centre_px, double pitch_guess_px,
-                                double nominal_pixel_pitch_um, const PillarOptions& options);
+                                double nominal_pixel_pitch_um);
+
+// Refuses (InvalidInputError, naming the placement found) a placement beyond the limits of
+// `options`, where a pillar's index could be off by a whole pitch, and a measurable shadow
+// outside the target (a spec with too few rows or columns). Called once the pixel pitch is
+// known to be measurable, so that a target mostly outside the grids is told so first.
+void CheckPlacement(const TargetPlacement& placement, const std::vector<const std::vector<PillarShadow>*>& channels,
+                    const TargetSpec& target, const PillarOptions& options);
 
 // Stage 4: the pillar lattice of one channel from its measurable shadows (their indices set).
 struct PillarLatticeFit {

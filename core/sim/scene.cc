@@ -158,8 +158,10 @@ std::string Scene::Check() const {
                  0.5e-3 * device.width_px * device.pixel_pitch_um),
            Range("rivet.centre_v_mm", rivet.centre_v_mm, -0.5e-3 * device.height_px * device.pixel_pitch_um,
                  0.5e-3 * device.height_px * device.pixel_pitch_um),
-           Range("pillars.offset_u_um", pillars.offset_u_um, -2000.0, 2000.0),
-           Range("pillars.offset_v_um", pillars.offset_v_um, -2000.0, 2000.0),
+           Range("pillars.offset_u_um", pillars.offset_u_um, -0.5 * device.width_px * device.pixel_pitch_um,
+                 0.5 * device.width_px * device.pixel_pitch_um),
+           Range("pillars.offset_v_um", pillars.offset_v_um, -0.5 * device.height_px * device.pixel_pitch_um,
+                 0.5 * device.height_px * device.pixel_pitch_um),
            // Shadow rays are searched for the nearest pillars only: they must be shorter than the pitch.
            Range("pillars.height_um", pillars.height_um, 1.0, 0.3 * pillars.pitch_um),
        }) {

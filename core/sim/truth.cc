@@ -1,5 +1,6 @@
 #include "core/sim/truth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -113,6 +114,55 @@ std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red) {
     }
   }
   return crossings;
+}
+
+std::vector<PillarVisibility> TruePillarVisibility(const Scene& scene, bool red) {
+  std::vector<PillarVisibility> result;
+  if (!scene.pillars.present) return result;
+  const SurfaceModel surface(scene);
+  const ProjectorTruth& projector = red ? scene.device.red : scene.device.blue;
+  constexpr double kDegToRad = M_PI / 180.0;
+  const double theta = projector.theta_deg * kDegToRad, phi = projector.phi_deg * kDegToRad,
+               beta = projector.beta_deg * kDegToRad;
+  // DEVICE.md section 2, as the renderer: (a, b) = (X . e1, X . e2) about the frame centre,
+  // rotated by beta, less the reticle's offset.
+  const double e1[3] = {std::cos(theta) * std::cos(phi), std::cos(theta) * std::sin(phi), -std::sin(theta)};
+  const double e2[2] = {-std::sin(phi), std::cos(phi)};
+  const double p = scene.device.pixel_pitch_um;
+  const double width = scene.device.width_px * p, height = scene.device.height_px * p;
+  const double cx = 0.5 * width, cy = 0.5 * height;
+  const double half_extent = 0.5 * (projector.line_count - 1) * projector.period_um + 0.5 * projector.line_width_um;
+  const double shadow_length = scene.pillars.height_um * std::tan(theta);
+  const double radius = surface.pillar_radius_um();
+  const auto& centres = surface.pillar_centres_um();
+  constexpr int kRimSamples = 360;
+  for (std::size_t k = 0; k < centres.size(); ++k) {
+    PillarVisibility visibility;
+    visibility.row = static_cast<int>(k) / scene.pillars.cols;
+    visibility.col = static_cast<int>(k) % scene.pillars.cols;
+    visibility.grid_margin_um = visibility.frame_margin_um = 1e30;
+    const auto [px, py] = centres[k];
+    const double base = surface.SkinZ(px, py);
+    for (int sample = 0; sample < kRimSamples; ++sample) {
+      const double angle = 2.0 * M_PI * sample / kRimSamples;
+      const double x = px + radius * std::cos(angle), y = py + radius * std::sin(angle);
+      for (const double z : {base, base + scene.pillars.height_um}) {
+        const double a = (x - cx) * e1[0] + (y - cy) * e1[1] + z * e1[2];
+        const double b = (x - cx) * e2[0] + (y - cy) * e2[1];
+        const double ar = std::cos(beta) * a + std::sin(beta) * b - projector.offset_a_um;
+        const double br = -std::sin(beta) * a + std::cos(beta) * b - projector.offset_b_um;
+        visibility.grid_margin_um =
+            std::min({visibility.grid_margin_um, half_extent - std::abs(ar), half_extent - std::abs(br)});
+      }
+      // On the plate: the rim and the rim moved along -azimuth by the shadow's length.
+      for (const double along : {0.0, shadow_length}) {
+        const double sx = x - along * std::cos(phi), sy = y - along * std::sin(phi);
+        visibility.frame_margin_um = std::min({visibility.frame_margin_um, sx, width - sx, sy, height - sy});
+      }
+    }
+    result.push_back(visibility);
+  }
+  return result;
 }
 
 }  // namespace rivet::sim

@@ -52,4 +52,19 @@ struct TrueCrossing {
 };
 std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red);
 
+// Where each pillar of a calibration target falls against one projector's grid (red or blue)
+// and the frame, for tests of the calibration. A pillar blocks the rays its cylinder (base to
+// top) intercepts; in the projector plane those fill the hull of its base and top discs, on the
+// plate its shadow. grid_margin_um: the least distance of that hull to the grid's outer edge, in
+// the projector plane (< 0: the grid's end cuts the shadow or the lit top); frame_margin_um: the
+// least distance of the pillar and its shadow to the frame's edge, on the object (< 0: cut).
+// Row-major, as the target's pillars.
+struct PillarVisibility {
+  int row = 0;
+  int col = 0;
+  double grid_margin_um = 0.0;
+  double frame_margin_um = 0.0;
+};
+std::vector<PillarVisibility> TruePillarVisibility(const Scene& scene, bool red);
+
 }  // namespace rivet::sim
