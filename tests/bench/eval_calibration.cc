@@ -1,8 +1,16 @@
 // Calibration accuracy over simulated device truths (issue: phi, theta <= 0.1 deg, beta <= 0.05 deg,
-// p <= 0.05 %, lattice periods <= 0.02 px), all nuisances on. Prints one table row per value and
-// device: truth, estimate, error, limit, and a summary; exits 1 when any limit is exceeded.
-//   build/release/bench/eval_calibration [--devices N] [--markdown]
+// p <= 0.05 %, lattice periods <= 0.02 px), all nuisances on. Two parts:
+//   1. devices: one table row per value and device: truth, estimate, error, limit, and a summary;
+//   2. placement sweep: for three devices (the nominal one and two with beta of both signs, phi
+//      off nominal, theta 44 to 46 deg), the pillar target hand-placed at the 8 corners of the
+//      envelope (offset +-1 mm on both axes, rotation +-5 deg) and at N deterministic
+//      pseudo-random placements inside it; per device the success rate and the worst errors.
+// Exits 1 when any limit is exceeded or any calibration fails.
+//   build/release/bench/eval_calibration [--devices N] [--first K] [--placements N] [--verbose]
+//                                        [--markdown]
+// --devices 0 skips part 1, --placements -1 skips part 2; --verbose prints every placement.
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -10,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -78,14 +87,163 @@ void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, d
   period_b = lattice.col(1).norm();
 }
 
+
+// The devices of the placement sweep: the nominal one, and two with beta of both signs, phi off
+// nominal and theta between 44 and 46 deg, different per projector.
+std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
+  std::vector<rivet::sim::CalibrationSetSpec> devices(3);
+  devices[0].name = "nominal";
+  devices[0].device = rivet::sim::DeviceTruth{};
+  const auto set_angles = [](rivet::sim::ProjectorTruth& projector, double theta, double phi, double beta) {
+    projector.theta_deg = theta;
+    projector.phi_deg = phi;
+    projector.beta_deg = beta;
+  };
+  devices[1].name = "tilted-a";
+  set_angles(devices[1].device.red, 44.2, 1.0, 1.5);
+  set_angles(devices[1].device.blue, 45.8, 181.5, -1.0);
+  devices[2].name = "tilted-b";
+  devices[2].device.pixel_pitch_um = 9.83;
+  set_angles(devices[2].device.red, 45.6, -1.2, -2.0);
+  set_angles(devices[2].device.blue, 44.4, 178.8, 1.2);
+  for (std::size_t k = 0; k < devices.size(); ++k) {
+    rivet::sim::CalibrationSetSpec& spec = devices[k];
+    spec.device.device_id = spec.name;
+    spec.seed = 2000 + k;
+    // Nuisances of a real acquisition: a paint / raw boundary, dust, blur, noise, crosstalk.
+    spec.appearance.boundary = true;
+    spec.appearance.boundary_angle_deg = 70.0 + 25.0 * static_cast<double>(k);
+    spec.appearance.boundary_offset_mm = -2.0 + 1.5 * static_cast<double>(k);
+    spec.appearance.dust_count = 12;
+    spec.sensor.blur_sigma_px = 0.7 + 0.1 * static_cast<double>(k);
+  }
+  return devices;
+}
+
+struct Placement {
+  double offset_u_um, offset_v_um, rotation_deg;
+};
+
+// The 8 corners of the envelope, then `random` placements drawn uniformly inside it.
+std::vector<Placement> SweepPlacements(int random) {
+  constexpr double kOffsetUm = 1000.0, kRotationDeg = 5.0;
+  std::vector<Placement> placements;
+  for (const double u : {-kOffsetUm, kOffsetUm})
+    for (const double v : {-kOffsetUm, kOffsetUm})
+      for (const double r : {-kRotationDeg, kRotationDeg}) placements.push_back({u, v, r});
+  std::mt19937_64 rng(20261216);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < random; ++k) {
+    const double u = kOffsetUm * unit(rng), v = kOffsetUm * unit(rng), r = kRotationDeg * unit(rng);
+    placements.push_back({u, v, r});
+  }
+  return placements;
+}
+
+struct SweepSummary {
+  std::string device;
+  int placements = 0, calibrated = 0;
+  double phi = 0.0, theta = 0.0, beta = 0.0, pitch_pct = 0.0;  // worst absolute errors
+  int fewest_red = 1 << 30, fewest_blue = 1 << 30;             // pillars used
+  double worst_u_pct = 0.0;                                    // largest stated uncertainty of p
+  std::vector<std::string> failures;
+};
+
+SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::vector<Placement>& placements,
+                         bool verbose) {
+  SweepSummary summary;
+  summary.device = base.name;
+  // The flat frame does not depend on the target: one per device.
+  const auto flat = rivet::core::EncodePng(rivet::sim::Render(rivet::sim::FlatScene(base)).colour);
+  const rivet::core::TargetSpec target = rivet::core::TargetSpecFromJson(rivet::sim::TargetSpecJson(base.target));
+  for (const Placement& placement : placements) {
+    rivet::sim::CalibrationSetSpec spec = base;
+    spec.target.offset_u_um = placement.offset_u_um;
+    spec.target.offset_v_um = placement.offset_v_um;
+    spec.target.rotation_deg = placement.rotation_deg;
+    const auto pillars = rivet::core::EncodePng(rivet::sim::Render(rivet::sim::PillarScene(spec)).colour);
+    ++summary.placements;
+    char where[96];
+    std::snprintf(where, sizeof(where), "offset (%+6.0f, %+6.0f) um, rotation %+5.2f deg", placement.offset_u_um,
+                  placement.offset_v_um, placement.rotation_deg);
+    rivet::core::Calibration c;
+    try {
+      c = rivet::core::Calibrate(pillars, flat, target, {});
+    } catch (const std::exception& error) {
+      summary.failures.push_back(base.name + ", " + where + ": " + error.what());
+      if (verbose) std::printf("%-9s %s: FAILED %s\n", base.name.c_str(), where, error.what());
+      continue;
+    }
+    ++summary.calibrated;
+    const rivet::sim::DeviceTruth& truth = spec.device;
+    const double pitch_pct = 100.0 * (c.pixel_pitch_um.value - truth.pixel_pitch_um) / truth.pixel_pitch_um;
+    summary.pitch_pct = std::max(summary.pitch_pct, std::abs(pitch_pct));
+    summary.worst_u_pct =
+        std::max(summary.worst_u_pct, 100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value);
+    double phi = 0.0, theta = 0.0, beta = 0.0;
+    for (const auto& [t, e] : {std::pair{&truth.red, &c.red}, std::pair{&truth.blue, &c.blue}}) {
+      phi = std::max(phi, std::abs(e->phi_deg.value - t->phi_deg));
+      theta = std::max(theta, std::abs(e->theta_deg.value - t->theta_deg));
+      beta = std::max(beta, std::abs(e->beta_deg.value - t->beta_deg));
+    }
+    summary.phi = std::max(summary.phi, phi);
+    summary.theta = std::max(summary.theta, theta);
+    summary.beta = std::max(summary.beta, beta);
+    const int red = static_cast<int>(c.red.pillars_used.size()), blue = static_cast<int>(c.blue.pillars_used.size());
+    summary.fewest_red = std::min(summary.fewest_red, red);
+    summary.fewest_blue = std::min(summary.fewest_blue, blue);
+    if (verbose) {
+      std::printf("%-9s %s: pillars used red %2d blue %2d; p %+.4f %% (u %.4f %%), worst phi %.4f theta %.4f "
+                  "beta %.4f deg\n",
+                  base.name.c_str(), where, red, blue, pitch_pct,
+                  100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, phi, theta, beta);
+    }
+    std::fflush(stdout);
+  }
+  return summary;
+}
+
+// Prints the sweep table; returns the number of devices outside a goal or with a failure.
+int PrintSweep(const std::vector<SweepSummary>& summaries, bool markdown) {
+  constexpr double kAngleLimitDeg = 0.1, kBetaLimitDeg = 0.05, kPitchLimitPct = 0.05;
+  if (markdown) {
+    std::printf(
+        "\n| device | calibrated | worst phi err (deg) | worst theta err (deg) | worst beta err (deg) | worst p err "
+        "(%%) | largest u(p) (%%) | fewest pillars used red / blue | ok |\n|---|---|---|---|---|---|---|---|---|\n");
+  } else {
+    std::printf("\nplacement sweep: device, calibrated, worst |error| of phi, theta, beta (deg) and p (%%), largest "
+                "stated u(p) (%%), fewest pillars used red / blue, ok\n");
+  }
+  int bad = 0;
+  for (const SweepSummary& s : summaries) {
+    const bool ok = s.calibrated == s.placements && s.phi <= kAngleLimitDeg && s.theta <= kAngleLimitDeg &&
+                    s.beta <= kBetaLimitDeg && s.pitch_pct <= kPitchLimitPct;
+    bad += ok ? 0 : 1;
+    const int red = s.calibrated > 0 ? s.fewest_red : 0, blue = s.calibrated > 0 ? s.fewest_blue : 0;
+    std::printf(markdown ? "| %s | %d / %d | %.4f | %.4f | %.4f | %.4f | %.4f | %d / %d | %s |\n"
+                         : "%-9s %3d / %-3d %-8.4f %-8.4f %-8.4f %-8.4f %-8.4f %2d / %-2d %s\n",
+                s.device.c_str(), s.calibrated, s.placements, s.phi, s.theta, s.beta, s.pitch_pct, s.worst_u_pct,
+                red, blue, ok ? "yes" : "NO");
+  }
+  std::printf("%sgoals: phi and theta within %.2f deg, beta within %.2f deg, p within %.2f %%; every placement "
+              "calibrated\n",
+              markdown ? "\n" : "", kAngleLimitDeg, kBetaLimitDeg, kPitchLimitPct);
+  for (const SweepSummary& s : summaries)
+    for (const std::string& failure : s.failures) std::printf("%sfailed: %s\n", markdown ? "- " : "", failure.c_str());
+  return bad;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int devices = 8;
-  bool markdown = false;
+  int random_placements = 16;  // plus the 8 corners of the envelope
+  bool markdown = false, verbose = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--devices") == 0 && i + 1 < argc) devices = std::atoi(argv[++i]);
+    if (std::strcmp(argv[i], "--placements") == 0 && i + 1 < argc) random_placements = std::atoi(argv[++i]);
     if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
+    if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
   }
   std::vector<Row> rows;
   double seconds = 0.0;
@@ -128,6 +286,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   int failures = 0;
+  if (devices > 0) {
   const char* header =
       markdown
           ? "| device | value | truth | estimate | error | limit | ok |\n|---|---|---|---|---|---|---|\n"
@@ -157,5 +316,14 @@ int main(int argc, char** argv) {
       "calibration %.2f s per device\n",
       devices, calibration_failures, checked, failures,
       seconds / std::max(1, devices - calibration_failures));
-  return failures == 0 && calibration_failures == 0 ? 0 : 1;
+  }
+  int sweep_bad = 0;
+  if (random_placements >= 0) {
+    const std::vector<Placement> placements = SweepPlacements(random_placements);
+    std::vector<SweepSummary> summaries;
+    for (const rivet::sim::CalibrationSetSpec& device : SweepDevices())
+      summaries.push_back(SweepDevice(device, placements, verbose));
+    sweep_bad = PrintSweep(summaries, markdown);
+  }
+  return failures == 0 && calibration_failures == 0 && sweep_bad == 0 ? 0 : 1;
 }
