@@ -302,9 +302,17 @@ cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, const LocalLevels& leve
     const int block_row = levels.uniform() ? 0 : std::min(2 * v / levels.block_px(), levels.block_rows() - 1);
     if (block_row != limit_row) {
       const float* thresholds = levels.ThresholdRow(block_row);
-      for (int u = 0; u < cols; ++u) {
-        const int block_col = levels.uniform() ? 0 : std::min(2 * u / levels.block_px(), levels.block_cols() - 1);
-        limit[static_cast<std::size_t>(u)] = 4.0f * thresholds[block_col];
+      if (levels.uniform()) {
+        std::fill(limit.begin(), limit.end(), 4.0f * thresholds[0]);
+      } else {
+        // Half-resolution column u lies in block 2 u / block_px; the last block takes the rest.
+        const int per_block = std::max(1, levels.block_px() / 2);
+        int u = 0;
+        for (int c = 0; c < levels.block_cols() && u < cols; ++c) {
+          const int end = c + 1 == levels.block_cols() ? cols : std::min(cols, u + per_block);
+          std::fill(limit.begin() + u, limit.begin() + end, 4.0f * thresholds[c]);
+          u = end;
+        }
       }
       limit_row = block_row;
     }

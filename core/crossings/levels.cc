@@ -10,13 +10,46 @@
 #include "core/util/error.h"
 
 namespace rivet::core {
+namespace {
+
+// Means of the whole blocks of `block` x `block` pixels (a partial last block is left out and
+// takes its neighbour's level): the rows of a block summed column by column, vectorised, then
+// each block's columns. One pass over the channel, which is all this costs (memory-bound; the
+// area mode of cv::resize took 1.5 times as long). Every row is read: every other row biased the
+// level by up to 10 % with the phase of a 19.2 px row period.
+cv::Mat1f BlockMeans(const cv::Mat1f& channel, int block, int rows, int cols) {
+  cv::Mat1f means(rows, cols);
+  const int width = cols * block;
+  std::vector<float> column_sums(static_cast<std::size_t>(width));
+  const float scale = 1.0f / static_cast<float>(block * block);
+  for (int r = 0; r < rows; ++r) {
+    float* __restrict sums = column_sums.data();
+    std::fill(sums, sums + width, 0.0f);
+    for (int k = 0; k < block; ++k) {
+      const float* __restrict row = channel.ptr<float>(r * block + k);
+      for (int x = 0; x < width; ++x) sums[x] += row[x];
+    }
+    float* out = means.ptr<float>(r);
+    for (int c = 0; c < cols; ++c) {
+      float sum = 0.0f;
+      for (int k = 0; k < block; ++k) sum += sums[c * block + k];
+      out[c] = sum * scale;
+    }
+  }
+  return means;
+}
+
+}  // namespace
 
 std::string LevelOptions::Check() const {
   if (!(binarisation_fraction > 0.0 && binarisation_fraction < 1.0))
     return "binarisation fraction must be within (0, 1)";
   if (!(window_periods >= 0.5 && window_periods <= 10.0)) return "level window must be within [0.5, 10] periods";
-  if (block_px < 1 || block_px > 64) return "level block size must be within [1, 64] px";
+  if (block_px < 2 || block_px > 64 || block_px % 2 != 0)
+    return "level block size must be even and within [2, 64] px (the seeds work at half resolution)";
   if (!(floor_fraction >= 0.0 && floor_fraction < 1.0)) return "level floor fraction must be within [0, 1)";
+  if (!(min_relative_threshold > 0.0 && min_relative_threshold <= 1.0))
+    return "minimum relative threshold must be within (0, 1]";
   return {};
 }
 
@@ -37,12 +70,9 @@ LocalLevels EstimateLocalLevels(const cv::Mat1f& channel, const ProjectorCalibra
   const double lit_fraction = geometry.LitAreaFraction();
   if (!(lit_fraction > 0.0)) throw InvalidInputError("calibration of " + projector.name + " has no line widths");
   const int block = options.block_px;
-  const int rows = std::max(1, channel.rows / block), cols = std::max(1, channel.cols / block);
-  // Block means by area resampling of the whole blocks (a partial last block is left out and
-  // takes its neighbour's level).
-  cv::Mat1f means;
-  cv::resize(channel(cv::Rect(0, 0, std::min(channel.cols, cols * block), std::min(channel.rows, rows * block))),
-             means, cv::Size(cols, rows), 0.0, 0.0, cv::INTER_AREA);
+  if (channel.cols < block || channel.rows < block) throw InvalidInputError("channel smaller than a level block");
+  const int rows = channel.rows / block, cols = channel.cols / block;
+  const cv::Mat1f means = BlockMeans(channel, block, rows, cols);
   // A window of about one lattice period along u and along v (the larger of the two lattice
   // vectors' components): the mean over it hardly depends on the pattern's phase.
   const double window_u = options.window_periods *
@@ -70,8 +100,12 @@ LocalLevels EstimateLocalLevels(const cv::Mat1f& channel, const ProjectorCalibra
   // crossings just beyond it on the dark side would otherwise be binarised against the bright
   // side's level, lost, and with them every link across the boundary. A lower threshold on the
   // bright side costs nothing: the gaps between lines are dark on any reflectance.
+  // It follows a darker neighbour down to `min_relative_threshold` of the local level only: next
+  // to the countersink ring, a shadow or the grid's end a threshold down at the floor would
+  // widen every line's bright plateau there (merging seeds, and costing the seed search time).
   cv::erode(levels.lit_, levels.threshold_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k_u, k_v)),
             cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::max(levels.threshold_, levels.lit_ * options.min_relative_threshold, levels.threshold_);
   levels.threshold_ *= options.binarisation_fraction;
   return levels;
 }

@@ -37,6 +37,12 @@ struct LevelOptions {
   // Lit levels below this fraction of the frame's bright level (its 95th percentile) are
   // raised to it: a cast shadow's noise must not become bright.
   double floor_fraction = 0.12;
+  // Near a darker region the threshold follows its level, but not below this fraction of the
+  // local one. At a boundary of contrast r the window's level on the dark side is (1 + r) / 2 of
+  // the bright side's, so its threshold is 0.75 max(r, (1 + r) / 4) and its lines (r) stay
+  // above it for r > 0.23; next to the ring or a shadow the threshold stays near the lines'
+  // own level.
+  double min_relative_threshold = 0.5;
   std::string Check() const;
 };
 

@@ -383,35 +383,35 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       parent[static_cast<std::size_t>(Find(parent, i))] = Find(parent, j);
     }
   }
-  std::unordered_map<int, int> sizes;
+  // Per component (a component is named by its root, an index into the points): size,
+  // centroid, and reach (its farthest point from the centroid).
+  std::vector<int> sizes(static_cast<std::size_t>(n), 0);
+  std::vector<Eigen::Vector2d> centroid(static_cast<std::size_t>(n), Eigen::Vector2d::Zero());
   for (int i = 0; i < n; ++i) {
-    grid.points[static_cast<std::size_t>(i)].component = Find(parent, i);
-    ++sizes[grid.points[static_cast<std::size_t>(i)].component];
+    GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    p.component = Find(parent, i);
+    ++sizes[static_cast<std::size_t>(p.component)];
+    centroid[static_cast<std::size_t>(p.component)] += Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px);
   }
-  // Skin: the largest component. Head: the largest other component whose centre is near the
-  // frame centre.
-  const int skin = std::max_element(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) {
-                     return a.second < b.second;
-                   })->first;
-  std::unordered_map<int, Eigen::Vector2d> centroid;  // sums first
+  for (int c = 0; c < n; ++c)
+    if (sizes[static_cast<std::size_t>(c)] > 0) centroid[static_cast<std::size_t>(c)] /= sizes[static_cast<std::size_t>(c)];
+  std::vector<double> reach(static_cast<std::size_t>(n), 0.0);
   for (const GridPoint& p : grid.points) {
-    const auto [it, inserted] = centroid.try_emplace(p.component, Eigen::Vector2d::Zero());
-    it->second += Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px);
+    const std::size_t c = static_cast<std::size_t>(p.component);
+    reach[c] = std::max(reach[c], (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - centroid[c]).norm());
   }
+  // Skin: the largest component. Head: the largest other component near the frame centre that
+  // is no larger than a head.
+  const int skin = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
   const Eigen::Vector2d frame_centre(0.5 * width_px, 0.5 * height_px);
-  std::unordered_map<int, double> reach;  // farthest point from the component's centroid
-  for (const GridPoint& p : grid.points) {
-    const Eigen::Vector2d c = centroid[p.component] / sizes[p.component];
-    double& r = reach[p.component];
-    r = std::max(r, (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - c).norm());
-  }
   int head = -1;
-  for (const auto& [component, size] : sizes) {
-    if (component == skin || size < 6) continue;
-    const Eigen::Vector2d c = centroid[component] / size;
-    if ((c - frame_centre).norm() > options.centre_search_px || reach[component] > options.max_head_radius_px)
+  for (int c = 0; c < n; ++c) {
+    const int size = sizes[static_cast<std::size_t>(c)];
+    if (c == skin || size < 6) continue;
+    if ((centroid[static_cast<std::size_t>(c)] - frame_centre).norm() > options.centre_search_px ||
+        reach[static_cast<std::size_t>(c)] > options.max_head_radius_px)
       continue;
-    if (head < 0 || size > sizes[head]) head = component;
+    if (head < 0 || size > sizes[static_cast<std::size_t>(head)]) head = c;
   }
   grid.skin_component = skin;
   grid.head_component = head;
