@@ -217,15 +217,17 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
   double weight_sum = 0.0, pitch_sum = 0.0;
   int usable = 0;
   std::string counts;
+  std::vector<Estimate> per_channel;
   for (const ChannelPillars& channel : channels) {
     counts += (counts.empty() ? "" : "; ") + DescribeUsable(channel);
     if (!channel.fit->fitted) continue;
-    const Estimate p = ChannelPixelPitch(*channel.fit, target);
+    Estimate p = ChannelPixelPitch(*channel.fit, target);
     // A perfect fit of exactly placed centres has no scatter: floor the weight, not divide by 0.
-    const double u = std::max(1e-9, p.uncertainty);
-    weight_sum += 1.0 / (u * u);
-    pitch_sum += p.value / (u * u);
+    p.uncertainty = std::max(1e-9, p.uncertainty);
+    weight_sum += 1.0 / (p.uncertainty * p.uncertainty);
+    pitch_sum += p.value / (p.uncertainty * p.uncertainty);
     usable += channel.fit->pillars;
+    per_channel.push_back(p);
   }
   const std::string limit = Percent(options.max_pixel_pitch_uncertainty_pct / 100.0);
   if (weight_sum == 0.0) {
@@ -236,7 +238,25 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
         "scatter to show that the pitch meets its " +
         limit + " uncertainty); centre the target under the grids");
   }
-  const Estimate pitch{pitch_sum / weight_sum, std::sqrt(1.0 / weight_sum)};
+  Estimate pitch{pitch_sum / weight_sum, std::sqrt(1.0 / weight_sum)};
+  // Each channel's uncertainty comes from the scatter of its own 9 or 10 pillars (7 degrees of
+  // freedom): often too small, and then that channel takes all the weight. Where the channels
+  // disagree by more than their uncertainties say, the combined uncertainty is scaled by the
+  // Birge ratio (sqrt of chi^2 per degree of freedom; the scale factor of the Particle Data
+  // Group's averages), so that the stated uncertainty covers the channels' disagreement.
+  std::string disagreement;
+  if (per_channel.size() > 1) {
+    double chi2 = 0.0;
+    for (const Estimate& p : per_channel)
+      chi2 += (p.value - pitch.value) * (p.value - pitch.value) / (p.uncertainty * p.uncertainty);
+    const double birge = std::sqrt(chi2 / static_cast<double>(per_channel.size() - 1));
+    if (birge > 1.0) {
+      disagreement = "; the channels' pitches differ by " +
+                     Percent(std::abs(per_channel.front().value - per_channel.back().value) / pitch.value) +
+                     ", " + std::to_string(birge).substr(0, 4) + " times what their own scatter allows";
+      pitch.uncertainty *= birge;
+    }
+  }
   const double relative = pitch.uncertainty / pitch.value;
   if (relative > options.max_pixel_pitch_uncertainty_pct / 100.0) {
     // The uncertainty of a lattice fit falls about as 1 / sqrt(number of pillars).
@@ -247,7 +267,7 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
                                                : "more usable pillars than the target's " + std::to_string(all);
     throw InvalidInputError("too few pillars for the pixel pitch's uncertainty (" + counts +
                             "): from these the pixel pitch is uncertain by " + Percent(relative) +
-                            " (k = 1), more than the " + limit + " required; " + how_many +
+                            " (k = 1)" + disagreement + ", more than the " + limit + " required; " + how_many +
                             " would be needed at this scatter (the uncertainty falls about as 1 / sqrt(pillars)); "
                             "centre the target under the grids");
   }
