@@ -268,7 +268,9 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
     throw InvalidInputError("too few pillars for the pixel pitch's uncertainty (" + counts +
                             "): from these the pixel pitch is uncertain by " + Percent(relative) +
                             " (k = 1)" + disagreement + ", more than the " + limit + " required; " + how_many +
-                            " would be needed at this scatter (the uncertainty falls about as 1 / sqrt(pillars)); "
+                            " would be needed at this scatter (the uncertainty falls about as 1 / sqrt(pillars)); " +
+                            (disagreement.empty() ? std::string()
+                                                  : "acquire the pillar frame again at another placement, or ") +
                             "centre the target under the grids");
   }
   return pitch;
