@@ -39,12 +39,14 @@ void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane, cons
   const bool paper = options.method == Method::kPaper;
   // The paper binarises at the calibration's fixed threshold (its reference behaviour); the
   // default at the frame's own local lit level.
-  const LocalLevels levels = paper ? LocalLevels::Uniform(calibration.threshold, options.levels.binarisation_fraction)
-                                   : EstimateLocalLevels(channel, calibration, options.levels);
-  std::vector<Crossing> crossings =
-      paper ? DetectCrossingsPaper(channel, calibration, options.detector)
-            : RefineCrossings(channel, calibration, DetectCrossingSeeds(channel, calibration, levels, options.detector),
-                              levels, options.refinement);
+  std::vector<Crossing> crossings;
+  if (paper) {
+    crossings = DetectCrossingsPaper(channel, calibration, options.detector);
+  } else {
+    const LocalLevels levels = EstimateLocalLevels(channel, calibration, options.levels);
+    crossings = RefineCrossings(channel, calibration, DetectCrossingSeeds(channel, calibration, levels, options.detector),
+                                levels, options.refinement);
+  }
   work.saturated = RemoveSaturatedCrossings(source_plane, calibration, options.saturation, crossings);
   times.crossings_ms += Ms(start);
   if (static_cast<int>(crossings.size()) < options.min_crossings) {
@@ -91,9 +93,8 @@ void ResolveHeights(const MeasureOptions& options, const Calibration& calibratio
     return;
   }
   if (blue.usable) {
-    const Eigen::Vector2d a(calibration.blue.lattice_a_px[0], calibration.blue.lattice_a_px[1]);
     const double theta = calibration.blue.theta_deg.value;
-    const double wrap_um = std::abs(blue.grid.azimuth.dot(a)) * p / std::tan(theta * M_PI / 180.0);
+    const double wrap_um = WrapHeightUm(calibration.blue, p);
     ShadowEvidence shadow;
     shadow.blue_channel = &blue_channel;
     // The red grid's denser crossings give the better rim.
@@ -271,10 +272,7 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   verdict.tolerance_um = options.tolerance_um;
   verdict.min_rivet_points = options.min_rivet_points;
   verdict.max_grid_disagreement_um = options.max_grid_disagreement_um;
-  const double red_phi = calibration.red.phi_deg.value * M_PI / 180.0;
-  verdict.red_wrap_um = std::abs(Eigen::Vector2d(std::cos(red_phi), std::sin(red_phi))
-                                     .dot(Eigen::Vector2d(calibration.red.lattice_a_px[0], calibration.red.lattice_a_px[1]))) *
-                        p / std::tan(calibration.red.theta_deg.value * M_PI / 180.0);
+  verdict.red_wrap_um = WrapHeightUm(calibration.red, p);
   Decide(verdict, options.decision_rule, result);
   result.times.total_ms = Ms(start);
   return result;

@@ -255,14 +255,20 @@ std::string GridOptions::Check() const {
   return {};
 }
 
-FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& projector,
-                             const GridOptions& options) {
+// The calibration flat's lattice, in crossing coordinates (the channel's Bayer phase removed).
+static FrameLattice CalibratedLattice(const ProjectorCalibration& projector) {
   FrameLattice lattice;
   lattice.step_a = Eigen::Vector2d(projector.lattice_a_px[0], projector.lattice_a_px[1]);
   lattice.step_b = Eigen::Vector2d(projector.lattice_b_px[0], projector.lattice_b_px[1]);
-  const Eigen::Vector2d calibrated_origin = Eigen::Vector2d(projector.origin_px[0], projector.origin_px[1]) -
-                                            Eigen::Vector2d::Constant(BayerPhasePx(projector.channel));
-  lattice.origin = calibrated_origin;
+  lattice.origin = Eigen::Vector2d(projector.origin_px[0], projector.origin_px[1]) -
+                   Eigen::Vector2d::Constant(BayerPhasePx(projector.channel));
+  return lattice;
+}
+
+FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& projector,
+                             const GridOptions& options) {
+  FrameLattice lattice = CalibratedLattice(projector);
+  const Eigen::Vector2d calibrated_origin = lattice.origin;
   Eigen::Matrix2d shape;
   shape.col(0) = lattice.step_a;
   shape.col(1) = lattice.step_b;
@@ -347,13 +353,9 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
     grid.points[static_cast<std::size_t>(i)].crossing = crossings[static_cast<std::size_t>(i)];
   const double phi = projector.phi_deg.value * kDegToRad;
   grid.azimuth = Eigen::Vector2d(std::cos(phi), std::sin(phi));
-  const Eigen::Vector2d step_a(projector.lattice_a_px[0], projector.lattice_a_px[1]);
-  const Eigen::Vector2d step_b(projector.lattice_b_px[0], projector.lattice_b_px[1]);
+  grid.lattice = CalibratedLattice(projector);  // until the frame's is fitted
+  const Eigen::Vector2d step_a = grid.lattice.step_a, step_b = grid.lattice.step_b;
   grid.min_step_px = std::min(step_a.norm(), step_b.norm());
-  grid.lattice.step_a = step_a;
-  grid.lattice.step_b = step_b;
-  grid.lattice.origin = Eigen::Vector2d(projector.origin_px[0], projector.origin_px[1]) -
-                        Eigen::Vector2d::Constant(BayerPhasePx(projector.channel));
   if (n == 0) return grid;
 
   // Links.

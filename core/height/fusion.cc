@@ -88,6 +88,13 @@ std::string FusionOptions::Check() const {
   return {};
 }
 
+double WrapHeightUm(const ProjectorCalibration& projector, double pixel_pitch_um) {
+  const double phi = projector.phi_deg.value * M_PI / 180.0;
+  const Eigen::Vector2d azimuth(std::cos(phi), std::sin(phi));
+  const Eigen::Vector2d step_a(projector.lattice_a_px[0], projector.lattice_a_px[1]);
+  return std::abs(azimuth.dot(step_a)) * pixel_pitch_um / std::tan(projector.theta_deg.value * M_PI / 180.0);
+}
+
 void ResolveBlueHeights(GridHeights& blue, double pixel_pitch_um, double theta_deg, double wrap_um,
                         const ShadowEvidence* shadow, const FusionOptions& options) {
   AssignHeights(blue, pixel_pitch_um, theta_deg, [](const GridPoint&) { return 0.0; });

@@ -63,6 +63,10 @@ struct ShadowEvidence {
   double blue_fallback_lit_level = 0.0;  // when no lit skin can be sampled around the head
 };
 
+// The height at which a projector's candidates repeat when beta = 0: its lattice step along the
+// azimuth as a height, |A . azimuth| p / tan(theta) (133.9 um red, 267.8 um blue).
+double WrapHeightUm(const ProjectorCalibration& projector, double pixel_pitch_um);
+
 // Blue alone: every rivet point's candidate nearest one head height (circular mean modulo the
 // wrap), and the shadow's choice of sign beyond `shadow_check_fraction` of the wrap. `blue` must
 // hold a usable grid; `wrap_um` is blue's lattice period along the azimuth in um.
