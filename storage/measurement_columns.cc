@@ -194,7 +194,12 @@ const std::vector<MeasurementColumn>& AllMeasurementColumns() {
       Real<M>("total_ms", RIVET_FIELD(result.times.total_ms)),
       GridsColumn(),
   };
-  return columns;
+  static const std::vector<MeasurementColumn> with_study = [] {
+    std::vector<MeasurementColumn> all = columns;
+    for (const MeasurementColumn& column : StudyColumns()) all.push_back(column);
+    return all;
+  }();
+  return with_study;
 }
 
 const std::vector<ProjectorColumn>& AllProjectorColumns() {
@@ -322,7 +327,7 @@ std::string SelectSummarySql() {
   return "SELECT m.result_id, m.created_at_us, m.aircraft_serial, m.rivet_id, m.device_id, "
          "m.calibration_version, m.part_x_mm, m.part_y_mm, m.verdict, m.reason, m.tolerance_um, "
          "m.mean_height_um, m.max_abs_height_um, m.mean_uncertainty_um, m.out_of_tolerance_pct, "
-         "m.rivet_point_count, m.grids FROM measurements m";
+         "m.rivet_point_count, m.grids, m.part_number, m.study_id, m.appraiser, m.trial FROM measurements m";
 }
 
 namespace {
@@ -346,6 +351,8 @@ MeasurementSummary SummaryFromRow(const Statement& s) {
   summary.out_of_tolerance_pct = s.ColumnDouble(14);
   summary.rivet_point_count = static_cast<int>(s.ColumnInt64(15));
   summary.grids = core::ParseGridUse(s.ColumnText(16));
+  summary.part_number = s.ColumnText(17);
+  ReadStudyTags(s, 18, summary.study_id, summary.appraiser, summary.trial);
   return summary;
 }
 

@@ -43,6 +43,12 @@ struct MeasurementRow {
 };
 MeasurementRow ReadMeasurementRow(const Statement& statement);
 
+// The gauge-study columns (study_id, appraiser, trial; storage/study_store.cc), NULL when unset,
+// appended to MeasurementColumns(); ReadStudyTags reads them from three columns from `first`.
+std::span<const MeasurementColumn> StudyColumns();
+void ReadStudyTags(const Statement& statement, int first, std::string& study_id, std::string& appraiser,
+                   std::optional<int>& trial);
+
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
 MeasurementSummary ReadSummaryRow(const Statement& statement);

@@ -7,18 +7,16 @@
 #include <tuple>
 
 namespace rivet::storage {
-namespace {
 
-// A rivet whose frame showed no head has no height to speak of; it still counts as measured.
 bool HasHeight(const MeasurementSummary& m) {
   return !(m.verdict == core::Verdict::kInconclusive && m.rivet_point_count == 0);
 }
 
-// Later in time; of two at the same microsecond the larger result id, so that the answer does
-// not depend on the order of the input.
 bool IsLater(const MeasurementSummary& a, const MeasurementSummary& b) {
   return std::tie(a.created_at_us, a.result_id) > std::tie(b.created_at_us, b.result_id);
 }
+
+namespace {
 
 void Count(VerdictCounts& counts, core::Verdict verdict) {
   switch (verdict) {

@@ -23,6 +23,11 @@
 
 namespace rivet::storage {
 
+// A rivet whose frame showed no head has no height to speak of; it still counts as measured.
+bool HasHeight(const MeasurementSummary& m);
+// Later in time; of two at the same microsecond the larger result id, so that the answer does
+// not depend on the order of the input (the rule "a rivet's current status is its latest").
+bool IsLater(const MeasurementSummary& a, const MeasurementSummary& b);
 
 struct PartStatisticsOptions {
   // Band for Cp / Cpk and the histogram, um; <= 0: the tolerance of the latest measurement.

@@ -46,6 +46,10 @@ struct MeasurementContext {
   std::string request_id;           // idempotency key; empty = none
   std::optional<double> part_x_mm;  // rivet position on the part, mm, part coordinates
   std::optional<double> part_y_mm;
+  // Gauge study tags (storage/quality_statistics.h): empty / unset = none.
+  std::string study_id;
+  std::string appraiser;     // empty: the device id
+  std::optional<int> trial;  // >= 1; unset: the order of measurement
 };
 
 struct MeasurementRecord {
@@ -104,6 +108,9 @@ struct MeasurementSummary {
   double out_of_tolerance_pct = 0.0;
   int rivet_point_count = 0;
   core::GridUse grids = core::GridUse::kNone;  // kRedOnly / kBlueOnly: degraded
+  std::string part_number;
+  std::string study_id, appraiser;  // the gauge study tags, empty when none
+  std::optional<int> trial;
 };
 
 struct PartListing {
@@ -160,6 +167,11 @@ class Repository {
   // Every measurement of filter.part_number (required) that matches, oldest first.
   virtual std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) = 0;
   virtual std::vector<PartListing> ListParts() = 0;
+  // Every measurement that matches, oldest first, as PartMeasurements; filter.part_number or
+  // filter.device_id is required (std::invalid_argument), so that no call scans every row.
+  virtual std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) = 0;
+  // Every measurement tagged with `study_id` (non-empty), oldest first.
+  virtual std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) = 0;
 
   // --- health ---
   // Empty when the database can serve; otherwise why not (it cannot be read, or a newer

@@ -191,6 +191,25 @@ UPDATE measurements SET grids = (
 CREATE TRIGGER measurements_immutable_update BEFORE UPDATE ON measurements
 BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
 )sql"},
+    // PLACEHOLDERS of the quality branch, to be dropped at merge: versions 4 and 5 are other
+    // branches' migrations (calibration actors, ...), and a database must climb one version at
+    // a time; these two do nothing so that migration 6 below can be applied and tested here.
+    Migration{4, "placeholder for another branch's migration 4", "-- nothing\n"},
+    Migration{5, "placeholder for another branch's migration 5", "-- nothing\n"},
+    Migration{6, "gauge study tags of a measurement: study id, appraiser, trial",
+              R"sql(
+-- A measurement may be a reading of a gauge study (storage/quality_statistics.h): the study's
+-- id, its appraiser (NULL: the device id) and its trial number (NULL: the order of measurement).
+-- NULL, never '', when not set; appraiser and trial only with a study id. Rows stored before
+-- this version belong to no study: NULL is what they need, so nothing is written to them.
+ALTER TABLE measurements ADD COLUMN study_id TEXT CHECK (study_id IS NULL OR study_id <> '');
+ALTER TABLE measurements ADD COLUMN appraiser TEXT
+  CHECK (appraiser IS NULL OR (appraiser <> '' AND study_id IS NOT NULL));
+ALTER TABLE measurements ADD COLUMN trial INTEGER
+  CHECK (trial IS NULL OR (trial >= 1 AND study_id IS NOT NULL));
+-- A study's rows in measurement order; partial, so that the rows of no study cost nothing.
+CREATE INDEX measurements_by_study ON measurements (study_id, created_at_us) WHERE study_id IS NOT NULL;
+)sql"},
 };
 
 }  // namespace

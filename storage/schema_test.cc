@@ -72,10 +72,12 @@ TEST(Schema, VersionOneDatabaseKeepsItsDevicesAndIsMigrated) {
   EXPECT_EQ(QueryInt(connection, "SELECT created_at_us FROM devices"), 1700000000000000);
 }
 
-// Migration 3's columns, which the released version-2 software did not write.
+// Migration 3's columns, which the released version-2 software did not write (and migration 6's
+// gauge-study tags).
 bool AddedInVersion3(std::string_view column) {
   return column == "grids" || column == "lattice_fitted" || column == "pattern_offset_across_px" ||
-         column == "saturated_crossing_count";
+         column == "saturated_crossing_count" || column == "study_id" || column == "appraiser" ||
+         column == "trial";
 }
 
 // One row into `table` as the version-2 software wrote it: `key` (the leading columns and their
@@ -162,6 +164,8 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
     EXPECT_EQ(read.result.red.usable, std::get<0>(cases[i]));
     EXPECT_EQ(read.result.statistics.mean_height_um, stored[i].result.statistics.mean_height_um);
     EXPECT_EQ(read.result.reason, stored[i].result.reason);
+    EXPECT_TRUE(read.context.study_id.empty());  // migration 6: old rows belong to no study
+    EXPECT_FALSE(read.context.trial);
     for (const core::ProjectorOutcome* outcome : {&read.result.red, &read.result.blue}) {
       EXPECT_FALSE(outcome->lattice_fitted);
       EXPECT_EQ(outcome->pattern_offset_across_px, 0.0);

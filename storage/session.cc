@@ -80,6 +80,12 @@ Statement& Session::PartStatement(unsigned shape) {
   return *statement;
 }
 
+Statement& Session::Prepared(const std::string& sql) {
+  std::unique_ptr<Statement>& statement = prepared_[sql];
+  if (!statement) statement = std::make_unique<Statement>(connection.handle(), sql);
+  return *statement;
+}
+
 SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions,
                          std::function<void(Session&)> on_open)
     : path_(std::move(path)), options_(options), max_sessions_(max_sessions), on_open_(std::move(on_open)) {}

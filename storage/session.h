@@ -48,10 +48,13 @@ class Session {
   // One statement per filter shape (measurement_columns.h), prepared on first use.
   Statement& ListStatement(unsigned shape);
   Statement& PartStatement(unsigned shape);
+  // Any other query by its text, prepared on first use (storage/study_store.cc's).
+  Statement& Prepared(const std::string& sql);
 
  private:
   std::map<unsigned, std::unique_ptr<Statement>> list_statements_;
   std::map<unsigned, std::unique_ptr<Statement>> part_statements_;
+  std::map<std::string, std::unique_ptr<Statement>> prepared_;
 };
 
 class SessionPool {

@@ -50,13 +50,7 @@ SqliteRepository::SqliteRepository(const std::string& path, const RepositoryOpti
 
 std::vector<MeasurementSummary> SqliteRepository::PartMeasurements(const MeasurementFilter& filter) {
   if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
-  SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->PartStatement(FilterShape(filter, false));
-  const StatementReset reset(statement);
-  BindFilter(statement, filter, std::nullopt);
-  std::vector<MeasurementSummary> summaries;
-  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
-  return summaries;
+  return Summaries(filter);
 }
 
 std::string SqliteRepository::HealthProblem() {

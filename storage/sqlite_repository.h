@@ -1,7 +1,7 @@
 #pragma once
 // The SQLite implementation of Repository (private to the storage module; OpenSqliteRepository
 // is the way in). Calibrations are in calibration_store.cc, measurements in
-// measurement_store.cc, statistics rows in sqlite_repository.cc.
+// measurement_store.cc, statistics rows in sqlite_repository.cc and study_store.cc.
 #include <mutex>
 
 #include "storage/checkpointer.h"
@@ -33,6 +33,8 @@ class SqliteRepository final : public Repository {
 
   std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) override;
   std::vector<PartListing> ListParts() override;
+  std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) override;
+  std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) override;
 
   std::string HealthProblem() override;
 

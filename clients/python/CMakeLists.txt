@@ -11,6 +11,7 @@ set(python_protos
   rivet/v1/calibration.proto
   rivet/v1/measurement.proto
   rivet/v1/measurement_service.proto
+  rivet/v1/quality.proto
   rivet/v1/statistics.proto
   rivet/v1/system.proto
 )
