@@ -1,3 +1,4 @@
 add_subdirectory(report)
+add_subdirectory(qif)
 add_subdirectory(cli)
 add_subdirectory(python)

@@ -3,12 +3,12 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/server/version.h @ON
 
 # core <-> API translation, shared by rivetd and rivetctl.
 rivet_add_library(rivet_conversion
-  SRCS conversion.cc
+  SRCS conversion.cc chart_conversion.cc
   DEPS rivet_proto rivet_core)
 
 rivet_add_library(rivet_server
   SRCS admission.cc calibration_service.cc camera.cc config.cc interceptors.cc logging.cc measurement_service.cc record_conversion.cc
-       server.cc statistics_service.cc status.cc system_service.cc
+       quality_conversion.cc quality_service.cc server.cc statistics_service.cc status.cc system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage gRPC::grpc++_reflection CLI11::CLI11 spdlog::spdlog OpenSSL::SSL)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 

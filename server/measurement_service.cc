@@ -11,6 +11,7 @@
 #include "core/overlay/overlay.h"
 #include "core/pipeline.h"
 #include "core/util/sha256.h"
+#include "server/quality_conversion.h"
 #include "server/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"
@@ -55,6 +56,7 @@ void CheckContext(const storage::MeasurementContext& c) {
   LimitText(c.station, "context.station");
   LimitText(c.operator_id, "context.operator_id");
   LimitText(c.request_id, "context.request_id", 128);
+  CheckStudyTags(c);
   for (const auto& [value, name] :
        {std::pair{c.part_x_mm, "context.part_x_mm"}, {c.part_y_mm, "context.part_y_mm"}}) {
     if (value && !std::isfinite(*value)) {

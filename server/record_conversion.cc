@@ -62,6 +62,7 @@ void ToProto(const storage::MeasurementSummary& s, rivet::v1::RivetStatus* m) {
   if (s.part_y_mm) m->set_part_y_mm(*s.part_y_mm);
   m->set_grids(ToProtoGridUse(s.grids));
   m->set_degraded(core::IsDegraded(s.grids));  // the rule the counts use
+  m->set_has_height(storage::HasHeight(s));      // likewise
 }
 
 void ToProto(const storage::Breakdown& b, rivet::v1::Breakdown* m) {
@@ -102,6 +103,9 @@ storage::MeasurementContext FromProto(const rivet::v1::MeasurementContext& m) {
   c.request_id = m.request_id();
   if (m.has_part_x_mm()) c.part_x_mm = m.part_x_mm();
   if (m.has_part_y_mm()) c.part_y_mm = m.part_y_mm();
+  c.study_id = m.study_id();
+  c.appraiser = m.appraiser();
+  if (m.has_trial()) c.trial = m.trial();
   return c;
 }
 
@@ -116,6 +120,9 @@ void ToProto(const storage::MeasurementContext& c, rivet::v1::MeasurementContext
   m->set_request_id(c.request_id);
   if (c.part_x_mm) m->set_part_x_mm(*c.part_x_mm);
   if (c.part_y_mm) m->set_part_y_mm(*c.part_y_mm);
+  m->set_study_id(c.study_id);
+  m->set_appraiser(c.appraiser);
+  if (c.trial) m->set_trial(*c.trial);
 }
 
 void ToProto(const storage::MeasurementRecord& r, rivet::v1::MeasurementRecord* m) {

@@ -1,6 +1,7 @@
 #pragma once
 // rivet.v1.StatisticsService: tolerance statistics per aircraft part, computed on each call
-// from the stored measurements (storage/part_statistics.h says how).
+// from the stored measurements (storage/part_statistics.h says how), and the measuring system's
+// gauge studies and control charts (storage/quality_statistics.h, core/stats).
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "storage/repository.h"
 
@@ -15,6 +16,13 @@ class StatisticsService final : public rivet::v1::StatisticsService::Service {
                                  rivet::v1::PartStatistics* response) override;
   grpc::Status ListParts(grpc::ServerContext* context, const rivet::v1::ListPartsRequest* request,
                          rivet::v1::ListPartsResponse* response) override;
+  // The measuring system's statistics (server/quality_service.cc).
+  grpc::Status GetGaugeStudy(grpc::ServerContext* context, const rivet::v1::GetGaugeStudyRequest* request,
+                             rivet::v1::GaugeStudy* response) override;
+  grpc::Status GetType1Study(grpc::ServerContext* context, const rivet::v1::GetType1StudyRequest* request,
+                             rivet::v1::Type1Study* response) override;
+  grpc::Status GetControlChart(grpc::ServerContext* context, const rivet::v1::GetControlChartRequest* request,
+                               rivet::v1::ControlChart* response) override;
 
  private:
   storage::Repository& repository_;

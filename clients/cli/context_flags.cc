@@ -23,6 +23,9 @@ rivet::v1::MeasurementContext ContextFlags::Context(const std::string& request_i
   if (!request_id.empty()) c.set_request_id(request_id + request_id_suffix);
   if (x_mm) c.set_part_x_mm(*x_mm);
   if (y_mm) c.set_part_y_mm(*y_mm);
+  c.set_study_id(study_id);
+  c.set_appraiser(appraiser);
+  if (trial) c.set_trial(*trial);
   return c;
 }
 
@@ -48,6 +51,13 @@ void AddContextFlags(CLI::App& command, ContextFlags& flags) {
       ->group(group);
   command.add_option("--x-mm", flags.x_mm, "rivet position on the part, mm")->group(group);
   command.add_option("--y-mm", flags.y_mm, "rivet position on the part, mm")->group(group);
+  command.add_option("--study", flags.study_id, "gauge study id this measurement is a reading of")->group(group);
+  command
+      .add_option("--appraiser", flags.appraiser,
+                  "the study's appraiser, e.g. a re-positioning (default: the device)")
+      ->group(group);
+  command.add_option("--trial", flags.trial, "the study's trial number (default: order of measurement)")
+      ->group(group);
   command
       .add_option("--calibration-version", flags.calibration_version,
                   "device calibration version (default: the active one)")

@@ -13,6 +13,8 @@ namespace rivet::client {
 struct ContextFlags {
   std::string program, serial, part, rivet, device = "RH-0001", station, operator_id, request_id;
   std::optional<double> x_mm, y_mm;
+  std::string study_id, appraiser;  // gauge study tags (rivetctl study)
+  std::optional<int> trial;
   // Options; the server's defaults when unset.
   std::optional<double> tolerance_um;
   std::string method, decision_rule;

@@ -5,12 +5,14 @@
 #include <exception>
 
 #include "clients/cli/calibrate_command.h"
+#include "clients/cli/export_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/measure_command.h"
 #include "clients/cli/records_commands.h"
 #include "clients/cli/report_command.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
+#include "clients/cli/study_command.h"
 #include "core/util/error.h"
 
 int main(int argc, char** argv) {
@@ -28,6 +30,8 @@ int main(int argc, char** argv) {
   rivet::client::AddMeasureCommand(app, connection, exit_code);
   rivet::client::AddRecordsCommands(app, connection, exit_code);
   rivet::client::AddReportCommand(app, connection, exit_code);
+  rivet::client::AddStudyCommand(app, connection, exit_code);
+  rivet::client::AddExportCommand(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "clients/cli/chart_command.h"
 #include "clients/cli/context_flags.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/progress.h"
@@ -299,18 +300,25 @@ void AddStats(CLI::App& app, const ClientOptions& connection, int& exit_code) {
     std::string part, serial, device;
     std::optional<double> tolerance_um;
     bool json = false;
+    ChartFlags chart;
   };
   auto flags = std::make_shared<Flags>();
-  CLI::App* command =
-      app.add_subcommand("stats", "tolerance statistics of one part (rivets by latest measurement)");
-  command->add_option("part", flags->part, "part number")->required();
+  CLI::App* command = app.add_subcommand(
+      "stats", "tolerance statistics of one part (rivets by latest measurement), or a control chart");
+  command->add_option("part", flags->part, "part number (required but for a device's chart)");
   command->add_option("--serial", flags->serial, "one aircraft serial only");
   command->add_option("--device", flags->device, "one measuring head only");
   command->add_option("--tolerance-um", flags->tolerance_um,
                       "band for Cp / Cpk (default: the measurements')");
   command->add_flag("--json", flags->json, "print rivet.v1.PartStatistics as JSON");
+  AddChartFlags(*command, flags->chart);
   command->callback([flags, &connection, &exit_code] {
     RivetClient client(connection);
+    if (flags->chart.chart) {
+      exit_code = RunChart(client, flags->part, flags->device, flags->chart, flags->json);
+      return;
+    }
+    if (flags->part.empty()) throw std::invalid_argument("stats needs a part number (or --chart --device)");
     v1::GetPartStatisticsRequest request;
     request.set_part_number(flags->part);
     request.set_aircraft_serial(flags->serial);

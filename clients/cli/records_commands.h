@@ -4,6 +4,7 @@
 //   calibrations list|show|activate the device calibration versions
 //   history                         stored measurements by filter, as a table, CSV or JSON lines
 //   stats PART                      tolerance statistics of a part, as a table or JSON
+//   stats ... --chart               a control chart (clients/cli/chart_command.h)
 #include <CLI/CLI.hpp>
 
 #include "clients/cli/client.h"

@@ -65,6 +65,67 @@ grpc::Status FetchCalibrations(RivetClient& client, const std::vector<rivet::v1:
   return grpc::Status::OK;
 }
 
+// Rivet positions charted at most (those measured on the most aircraft first): each is a call.
+constexpr std::size_t kMaxPositionCharts = 8;
+
+// One chart into the report, or a note why the series has none (too few counted results, an
+// older server). Other errors fail the report.
+grpc::Status AddControlChart(RivetClient& client, const rivet::v1::GetControlChartRequest& request,
+                             report::ControlChartPanel panel, report::PartReportInput* input) {
+  const grpc::Status status =
+      client.statistics().GetControlChart(client.NewContext().get(), request, &panel.chart);
+  if (status.ok()) {
+    input->control_charts.push_back(std::move(panel));
+  } else if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION ||
+             status.error_code() == grpc::StatusCode::NOT_FOUND ||
+             status.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
+    input->control_chart_notes.push_back(panel.title + ": no chart (" +
+                                         (status.error_message().empty() ? "not served by this rivetd"
+                                                                         : status.error_message()) +
+                                         ")");
+  } else {
+    return status;
+  }
+  return grpc::Status::OK;
+}
+
+// Each device over time on this part, and the rivet positions measured on several aircraft.
+grpc::Status FetchControlCharts(RivetClient& client, const ReportFlags& flags, report::PartReportInput* input) {
+  for (const auto& device : input->statistics.by_device()) {
+    rivet::v1::GetControlChartRequest request;
+    request.set_part_number(flags.part_number);
+    request.set_device_id(device.key());
+    if (grpc::Status status = AddControlChart(client, request, {"device " + device.key(), "device " + device.key(), {}},
+                                              input);
+        !status.ok())
+      return status;
+  }
+  if (!flags.aircraft_serial.empty()) return grpc::Status::OK;  // across aircraft, one is shown
+  std::map<std::string, int> aircraft_by_rivet;
+  for (const auto& rivet : input->statistics.rivets()) ++aircraft_by_rivet[rivet.rivet_id()];
+  std::vector<std::pair<int, std::string>> positions;
+  for (const auto& [rivet_id, aircraft] : aircraft_by_rivet) {
+    if (aircraft >= 2) positions.push_back({-aircraft, rivet_id});
+  }
+  std::sort(positions.begin(), positions.end());
+  if (positions.size() > kMaxPositionCharts) {
+    input->control_chart_notes.push_back(std::to_string(positions.size() - kMaxPositionCharts) +
+                                         " more rivet position(s) measured on several aircraft are not charted "
+                                         "here (rivetctl stats PART --chart --rivet R)");
+    positions.resize(kMaxPositionCharts);
+  }
+  for (const auto& [aircraft, rivet_id] : positions) {
+    rivet::v1::GetControlChartRequest request;
+    request.set_part_number(flags.part_number);
+    request.set_rivet_id(rivet_id);
+    if (grpc::Status status =
+            AddControlChart(client, request, {"rivet " + rivet_id + " across aircraft", "rivet " + rivet_id, {}}, input);
+        !status.ok())
+      return status;
+  }
+  return grpc::Status::OK;
+}
+
 grpc::Status FetchThumbnails(RivetClient& client, report::PartReportInput* input) {
   std::map<std::string, const rivet::v1::MeasurementResult*> results;
   for (const auto& record : input->measurements) results[record.result_id()] = &record.result();
@@ -142,6 +203,9 @@ grpc::Status FetchPartReport(RivetClient& client, const ReportFlags& flags, repo
   if (const grpc::Status status = FetchCalibrations(client, input->measurements, &input->calibrations);
       !status.ok()) {
     return Fail(status, "ListCalibrations", failed_call);
+  }
+  if (const grpc::Status status = FetchControlCharts(client, flags, input); !status.ok()) {
+    return Fail(status, "GetControlChart", failed_call);
   }
   if (!flags.thumbnails) {
     input->missing_thumbnail_note = "thumbnails not requested (--no-thumbnails)";

@@ -10,48 +10,39 @@
 #include <set>
 #include <utility>
 
+#include "clients/report/control_chart_svg.h"
+#include "clients/report/svg.h"
+
 namespace rivet::report {
 namespace {
+
+using svg::Attr;
+using svg::Coord;
+using svg::kMarginBottom;
+using svg::kMarginLeft;
+using svg::kMarginTop;
+using svg::kPlotWidth;
+using svg::Line;
+using svg::Number;
+using svg::Raw;
+using svg::Scale;
+using svg::Seconds;
+using svg::Text;
+
+std::string SvgOpen(const char* id, double height, const std::string& label) {
+  return svg::SvgOpen(Attr("id", id), height, label);
+}
 
 using rivet::v1::MeasurementRecord;
 using rivet::v1::PartStatistics;
 using rivet::v1::RivetStatus;
 using Verdict = rivet::v1::MeasurementResult::Verdict;
 
-// Every chart is drawn in a 760-unit-wide viewBox and scaled by CSS to the page's width.
-constexpr double kChartWidth = 760.0;
-constexpr double kMarginLeft = 60.0;
-constexpr double kMarginRight = 20.0;
-constexpr double kMarginTop = 20.0;
-constexpr double kMarginBottom = 50.0;
-constexpr double kPlotWidth = kChartWidth - kMarginLeft - kMarginRight;
-
 // Rivet ids are written beside the map markers only while they stay readable.
 constexpr int kMaxMapLabels = 60;
 
 // A PNG starts with these 8 bytes; anything else is not shown as a thumbnail.
 constexpr char kPngSignature[] = "\x89PNG\r\n\x1a\n";
-
-std::string Number(double value, int decimals) {
-  if (!std::isfinite(value)) return "n/a";
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
-  return text;
-}
-
-// Coordinates in the SVG: one decimal is below a screen pixel.
-std::string Coord(double value) { return Number(value, 1); }
-
-// A machine-readable value for data-* attributes: enough digits to compare with the input.
-std::string Raw(double value) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.10g", value);
-  return text;
-}
-
-std::string Attr(const char* name, const std::string& value) {
-  return std::string(" ") + name + "=\"" + EscapeHtml(value) + "\"";
-}
 
 const char* VerdictName(Verdict verdict) {
   switch (verdict) {
@@ -77,35 +68,6 @@ std::string VerdictBadge(Verdict verdict) {
   std::string lower = name;
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
   return "<span class=\"verdict verdict-" + lower + "\">" + name + "</span>";
-}
-
-double Seconds(const google::protobuf::Timestamp& time) { return time.seconds() + time.nanos() * 1e-9; }
-
-// Linear map from a value interval onto a drawing interval; a degenerate interval maps to its
-// drawing interval's middle.
-struct Scale {
-  double from_lo, from_hi, to_lo, to_hi;
-  double operator()(double value) const {
-    if (from_hi == from_lo) return (to_lo + to_hi) / 2.0;
-    return to_lo + (value - from_lo) * (to_hi - to_lo) / (from_hi - from_lo);
-  }
-};
-
-std::string Text(double x, double y, const std::string& text, const char* anchor = "middle",
-                 const char* css_class = "label") {
-  return "<text" + Attr("class", css_class) + Attr("x", Coord(x)) + Attr("y", Coord(y)) +
-         Attr("text-anchor", anchor) + ">" + EscapeHtml(text) + "</text>";
-}
-
-std::string Line(double x1, double y1, double x2, double y2, const char* css_class,
-                 const std::string& extra = {}) {
-  return "<line" + Attr("class", css_class) + Attr("x1", Coord(x1)) + Attr("y1", Coord(y1)) +
-         Attr("x2", Coord(x2)) + Attr("y2", Coord(y2)) + extra + "/>";
-}
-
-std::string SvgOpen(const char* id, double height, const std::string& label) {
-  return "<svg" + Attr("id", id) + Attr("viewBox", "0 0 " + Coord(kChartWidth) + " " + Coord(height)) +
-         Attr("role", "img") + Attr("aria-label", label) + ">";
 }
 
 // The tolerance band [-T, +T] on a vertical value axis (run chart) or a horizontal one
@@ -530,6 +492,11 @@ svg .bin { fill: #3f6ea6; }
 svg .trace { fill: none; stroke: #999; stroke-width: 0.8; }
 svg .point { stroke: #222; stroke-width: 0.5; }
 svg .marker { stroke: #222; stroke-width: 1; }
+svg .centre-line { stroke: #1b7f3b; stroke-width: 1.5; }
+svg .control-limit { stroke: #8e24aa; stroke-width: 1.5; stroke-dasharray: 6 3; }
+svg .chart-trace { fill: none; stroke: #90a4ae; stroke-width: 1; }
+figure.control-chart { margin: 12px 0 20px 0; }
+table.violations td.ids { font-family: monospace; font-size: 11px; max-width: 700px; }
 svg .part-outline { fill: #f7f7f7; stroke: #666; }
 .verdict { font-weight: bold; padding: 1px 6px; border-radius: 3px; color: #fff; }
 .verdict-pass { background: #1b7f3b; } .verdict-fail { background: #c62828; }
@@ -618,6 +585,8 @@ std::string RenderPartReport(const PartReportInput& input) {
   html +=
       "<section>\n<h2>Histogram of rivet mean heights</h2>\n" + RenderHistogram(statistics) + "</section>\n";
   html += "<section>\n<h2>Run chart</h2>\n" + RenderRunChart(input) + "</section>\n";
+  html += "<section id=\"control-charts\">\n<h2>Control charts (individuals, Western Electric rules 1-4)</h2>\n" +
+          RenderControlCharts(input) + "</section>\n";
   if (const std::string map = RenderPartMap(statistics); !map.empty()) {
     html += "<section>\n<h2>Part map</h2>\n" + map + "</section>\n";
   }

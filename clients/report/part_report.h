@@ -13,6 +13,12 @@
 //   <svg id="part-map">         only when some rivet has part coordinates: one
 //                               <circle class="marker" data-status="..."> per such rivet, and a
 //                               <g class="legend-entry" data-status="..." data-count="N"> each
+//   <section id="control-charts"> one <figure class="control-chart" data-series="..."> a chart,
+//                               each with <svg class="control-chart"> holding a <line class=
+//                               "centre-line" data-um>, two <line class="control-limit"
+//                               data-limit="UCL|LCL" data-um>, one <circle class="chart-point"
+//                               data-result-id data-flagged="true|false" data-rules="1,2"> per
+//                               point, and a <tr class="violation" data-rule data-points> each
 //   <table id="worst-rivets">   one <tr class="rivet"> per worst rivet, with an <img class=
 //                               "thumbnail"> (data: URI) or a <div class="thumbnail missing">
 //   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each
@@ -24,9 +30,18 @@
 
 #include "rivet/v1/calibration.pb.h"
 #include "rivet/v1/measurement_service.pb.h"
+#include "rivet/v1/quality.pb.h"
 #include "rivet/v1/statistics.pb.h"
 
 namespace rivet::report {
+
+// One control chart of the report: a rivet position across aircraft or a device on this part,
+// as GetControlChart answered it.
+struct ControlChartPanel {
+  std::string title;   // e.g. "rivet R0005 across aircraft", "device RH-0001"
+  std::string series;  // its data-series hook, e.g. "rivet R0005", "device RH-0001"
+  rivet::v1::ControlChart chart;
+};
 
 struct PartReportInput {
   rivet::v1::PartStatistics statistics;
@@ -34,6 +49,9 @@ struct PartReportInput {
   std::vector<rivet::v1::MeasurementRecord> measurements;
   // The calibration versions the measurements used (others are ignored).
   std::vector<rivet::v1::CalibrationRecord> calibrations;
+  // Control charts (limits, centre line, flagged points), and why a series has none.
+  std::vector<ControlChartPanel> control_charts;
+  std::vector<std::string> control_chart_notes;
   // Overlay pictures of the worst rivets, result id -> PNG bytes.
   std::map<std::string, std::string> thumbnails_png;
   // Shown in place of a missing thumbnail, e.g. why it is missing.

@@ -9,6 +9,9 @@
 #include <optional>
 #include <vector>
 
+#include "core/stats/control_chart.h"
+#include "server/chart_conversion.h"
+
 namespace rivet::report {
 namespace {
 
@@ -266,6 +269,75 @@ std::string ThumbnailPng(int seed) {
   return std::string(png.begin(), png.end());
 }
 
+// A chart of `points` (identity and value filled in, in order), its limits and rules from the
+// core's chart, as rivetd's GetControlChart answers.
+ControlChartPanel Chart(const std::string& title, const std::string& series, std::vector<rivet::v1::ChartPoint> points,
+                        int baseline_count) {
+  ControlChartPanel panel{title, series, {}};
+  std::vector<double> values;
+  for (rivet::v1::ChartPoint& point : points) {
+    values.push_back(point.value_um());
+    *panel.chart.add_points() = std::move(point);
+  }
+  core::ControlChartOptions options;
+  options.baseline_count = baseline_count;
+  server::ToProto(core::BuildIndividualsChart(values, options), &panel.chart);
+  return panel;
+}
+
+// Each device's measurements with a head, in measurement order.
+std::vector<ControlChartPanel> DeviceCharts(const std::vector<MeasurementRecord>& records) {
+  std::map<std::string, std::vector<rivet::v1::ChartPoint>> by_device;
+  std::map<std::string, std::vector<rivet::v1::ExcludedResult>> excluded;
+  for (const MeasurementRecord& record : records) {
+    if (!HasHead(record.result()) || record.result().degraded()) {
+      rivet::v1::ExcludedResult& left_out = excluded[record.context().device_id()].emplace_back();
+      left_out.set_result_id(record.result_id());
+      left_out.set_reason(HasHead(record.result()) ? rivet::v1::DEGRADED : rivet::v1::NO_HEIGHT);
+      left_out.set_rivet_id(record.context().rivet_id());
+      left_out.set_aircraft_serial(record.context().aircraft_serial());
+      continue;
+    }
+    rivet::v1::ChartPoint point;
+    point.set_result_id(record.result_id());
+    *point.mutable_measured_at() = record.created_at();
+    point.set_aircraft_serial(record.context().aircraft_serial());
+    point.set_part_number(record.context().part_number());
+    point.set_rivet_id(record.context().rivet_id());
+    point.set_device_id(record.context().device_id());
+    point.set_calibration_version(record.calibration_version());
+    point.set_value_um(record.result().mean_height_um());
+    by_device[record.context().device_id()].push_back(point);
+  }
+  std::vector<ControlChartPanel> panels;
+  for (auto& [device, points] : by_device) {
+    panels.push_back(Chart("device " + device, "device " + device, std::move(points), 20));
+    for (const rivet::v1::ExcludedResult& left_out : excluded[device]) *panels.back().chart.add_excluded() = left_out;
+  }
+  return panels;
+}
+
+// Rivet R0005 on 19 other aircraft: in control for ten, then nine in a row above the centre
+// (rule 2), the last of them beyond 3 sigma (rule 1).
+ControlChartPanel PositionChart() {
+  const std::vector<double> heights_um = {10.2, 8.9, 11.5, 9.4, 10.8, 9.1, 10.4, 11.0, 9.6, 9.7,
+                                          12.0, 12.4, 11.8, 12.9, 12.2, 13.1, 12.6, 12.8, 19.5};
+  std::vector<rivet::v1::ChartPoint> points;
+  for (std::size_t i = 0; i < heights_um.size(); ++i) {
+    rivet::v1::ChartPoint point;
+    point.set_result_id("r5-" + std::to_string(i + 1));
+    point.mutable_measured_at()->set_seconds(kFirstMeasurementS - static_cast<std::int64_t>(heights_um.size() - i) * 86400);
+    point.set_aircraft_serial("MSN" + std::to_string(400 + i));
+    point.set_part_number(kPart);
+    point.set_rivet_id(RivetId(5));
+    point.set_device_id("RH-0001");
+    point.set_calibration_version(1);
+    point.set_value_um(heights_um[i]);
+    points.push_back(point);
+  }
+  return Chart("rivet " + RivetId(5) + " across aircraft", "rivet " + RivetId(5), std::move(points), 10);
+}
+
 }  // namespace
 
 PartReportInput SamplePartReport(bool thumbnails) {
@@ -281,6 +353,8 @@ PartReportInput SamplePartReport(bool thumbnails) {
       input.thumbnails_png[input.statistics.worst_rivets(rank).result_id()] = ThumbnailPng(rank);
     }
   }
+  input.control_charts = DeviceCharts(input.measurements);
+  input.control_charts.push_back(PositionChart());
   input.scope = std::string("aircraft serial ") + kSerial;
   input.generated_at.set_seconds(kFirstMeasurementS + std::int64_t{2} * 86400);
   input.server_version = "0.1.0";

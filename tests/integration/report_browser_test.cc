@@ -8,6 +8,7 @@
 
 #include <fstream>
 #include <map>
+#include <set>
 
 #include "clients/report/page_probe.h"
 #include "clients/report/part_report.h"
@@ -24,7 +25,7 @@ using report::TableOf;
 using report::Tags;
 
 constexpr int kScreenshotWidthPx = 1280;
-constexpr int kScreenshotHeightPx = 2400;
+constexpr int kScreenshotHeightPx = 3600;  // down to the control charts
 
 std::filesystem::path BuildDir() { return BinaryDir().parent_path(); }
 
@@ -120,6 +121,57 @@ TEST_F(ReportInBrowser, DomHoldsTheChartsWithTheExpectedCounts) {
   EXPECT_EQ(dom.find("<script"), std::string::npos);
 }
 
+// The control charts as the browser parsed them: per chart its centre line and limits at the
+// server's values, one point per chart point, exactly the points of the rule violations flagged,
+// and one violation row per violation. The sample's chart of R0005 must show rules 1 and 2.
+TEST_F(ReportInBrowser, ControlChartsShowLimitsCentreLineAndFlaggedPoints) {
+  const report::PartReportInput input = report::SamplePartReport();
+  ASSERT_EQ(input.control_charts.size(), 3u);  // RH-0001, RH-0002, rivet R0005
+  const BrowserRun run = browser_->DumpDom(WritePage(dir_.path(), report::RenderPartReport(input)));
+  ASSERT_FALSE(run.timed_out) << Tail(run.log);
+  ASSERT_EQ(run.exit_code, 0) << Tail(run.log);
+  const std::vector<std::string> figures =
+      report::Elements(run.stdout_text, "<figure class=\"control-chart\"", "</figure>");
+  ASSERT_EQ(figures.size(), input.control_charts.size()) << Tail(run.stdout_text);
+  int flagged_total = 0;
+  for (std::size_t i = 0; i < figures.size(); ++i) {
+    const report::ControlChartPanel& panel = input.control_charts[i];
+    const rivet::v1::ControlChart& chart = panel.chart;
+    const std::string& figure = figures[i];
+    EXPECT_EQ(AttrOf(figure, "data-series"), panel.series);
+    const std::vector<std::string> centre = Tags(figure, "<line class=\"centre-line\"");
+    ASSERT_EQ(centre.size(), 1u) << panel.series;
+    EXPECT_NEAR(report::NumberAttr(centre[0], "data-um"), chart.centre_um(), 1e-6);
+    std::map<std::string, double> limits;
+    for (const std::string& limit : Tags(figure, "<line class=\"control-limit\"")) {
+      limits[AttrOf(limit, "data-limit")] = report::NumberAttr(limit, "data-um");
+    }
+    ASSERT_EQ(limits.size(), 2u) << panel.series;
+    EXPECT_NEAR(limits["UCL"], chart.ucl_um(), 1e-6);
+    EXPECT_NEAR(limits["LCL"], chart.lcl_um(), 1e-6);
+    // Points in chart order; flagged exactly when a violation names them.
+    std::set<std::string> violating;
+    for (const auto& violation : chart.violations()) violating.insert(violation.result_ids().begin(), violation.result_ids().end());
+    const std::vector<std::string> points = Tags(figure, "<circle class=\"chart-point\"");
+    ASSERT_EQ(points.size(), static_cast<std::size_t>(chart.points_size())) << panel.series;
+    for (int p = 0; p < chart.points_size(); ++p) {
+      EXPECT_EQ(AttrOf(points[p], "data-result-id"), chart.points(p).result_id());
+      const bool flagged = AttrOf(points[p], "data-flagged") == "true";
+      EXPECT_EQ(flagged, violating.count(chart.points(p).result_id()) == 1) << panel.series << " point " << p;
+      flagged_total += flagged;
+    }
+    EXPECT_EQ(Tags(figure, "<tr class=\"violation\"").size(), static_cast<std::size_t>(chart.violations_size()));
+  }
+  // R0005: rule 2 over the last nine points, rule 1 on the last one.
+  const std::vector<std::string> rows = Tags(figures[2], "<tr class=\"violation\"");
+  std::map<std::string, std::string> points_by_rule;
+  for (const std::string& row : rows) points_by_rule[AttrOf(row, "data-rule")] = AttrOf(row, "data-points");
+  EXPECT_EQ(points_by_rule, (std::map<std::string, std::string>{{"1", "1"}, {"2", "9"}}));
+  EXPECT_EQ(flagged_total, 9);
+  const std::vector<std::string> r5 = Tags(figures[2], "<circle class=\"chart-point\"");
+  EXPECT_EQ(AttrOf(r5.back(), "data-rules"), "1,2");
+}
+
 TEST_F(ReportInBrowser, ScreenshotShowsThePaintedCharts) {
   const report::PartReportInput input = report::SamplePartReport();
   const std::string html = report::RenderPartReport(input);
@@ -146,6 +198,8 @@ TEST_F(ReportInBrowser, ScreenshotShowsThePaintedCharts) {
   EXPECT_GT(CountColour(picture, 0x3f6ea6), 2000) << "no histogram bars painted";
   EXPECT_GT(CountColour(picture, 0xc62828), 300) << "no FAIL red painted";
   EXPECT_GT(CountColour(picture, 0x1b7f3b), 1000) << "no PASS green painted";
+  // The control charts' limits (dashed purple) and their flagged points (red, above).
+  EXPECT_GT(CountColour(picture, 0x8e24aa), 1500) << "no control limits painted";
   std::printf("screenshot: %s\n", png.c_str());
 }
 

@@ -1,0 +1,35 @@
+#pragma once
+// rivetctl stats --chart: the individuals / moving-range control chart of a running rivetd
+// (StatisticsService.GetControlChart), with the Western Electric / Nelson rules 1-4:
+//   rivetctl stats PART --chart --rivet R [--device D]      a rivet position across aircraft
+//   rivetctl stats --chart --device D [PART]                a head over time
+//   [--baseline N | --frozen-centre-um C --frozen-sigma-um S] [--json]
+// Prints the limits, each point with its moving range and the rules it is part of, and the
+// violations with their result ids, then the results left out.
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+
+#include "clients/cli/client.h"
+#include "rivet/v1/quality.pb.h"
+
+namespace rivet::client {
+
+struct ChartFlags {
+  bool chart = false;
+  std::string rivet;
+  int baseline_count = 0;  // 0: the server's default (20)
+  std::optional<double> frozen_centre_um, frozen_sigma_um;
+};
+
+void AddChartFlags(CLI::App& command, ChartFlags& flags);
+
+// The whole `stats --chart`; returns the exit code.
+int RunChart(RivetClient& client, const std::string& part_number, const std::string& device_id,
+             const ChartFlags& flags, bool json);
+
+// The text it prints, exposed for the tests.
+std::string ControlChartText(const rivet::v1::ControlChart& chart, const std::string& title);
+
+}  // namespace rivet::client

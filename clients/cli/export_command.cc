@@ -1,0 +1,163 @@
+#include "clients/cli/export_command.h"
+
+#include <google/protobuf/util/time_util.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "clients/cli/exit_codes.h"
+#include "clients/cli/server_commands.h"
+#include "clients/cli/table.h"
+#include "core/util/error.h"
+#include "server/version.h"
+
+namespace rivet::client {
+namespace {
+
+namespace v1 = rivet::v1;
+using google::protobuf::util::TimeUtil;
+
+struct ExportFlags {
+  std::string format, document = "results", part, serial, output = "-";
+  std::optional<double> tolerance_um;
+};
+
+std::string Number(double value) { return std::isfinite(value) ? qif::ExactNumber(value) : ""; }
+
+grpc::Status PartRivets(RivetClient& client, const std::string& part, const ExportFlags& flags,
+                        v1::PartStatistics* statistics) {
+  v1::GetPartStatisticsRequest request;
+  request.set_part_number(part);
+  request.set_aircraft_serial(flags.serial);
+  if (flags.tolerance_um) request.set_tolerance_um(*flags.tolerance_um);
+  request.set_worst_count(0);
+  return client.statistics().GetPartStatistics(client.NewContext().get(), request, statistics);
+}
+
+// Every rivet of the aircraft: each part's statistics restricted to the serial (the server's
+// rule of the current status, not one of ours); parts never measured on it are NOT_FOUND.
+grpc::Status AircraftRivets(RivetClient& client, const ExportFlags& flags, std::vector<qif::Rivet>* rivets) {
+  v1::ListPartsResponse parts;
+  grpc::Status status = client.statistics().ListParts(client.NewContext().get(), v1::ListPartsRequest(), &parts);
+  if (!status.ok()) return status;
+  for (const v1::PartListing& listing : parts.parts()) {
+    v1::PartStatistics statistics;
+    status = PartRivets(client, listing.part_number(), flags, &statistics);
+    if (status.error_code() == grpc::StatusCode::NOT_FOUND) continue;
+    if (!status.ok()) return status;
+    for (const v1::RivetStatus& rivet : statistics.rivets()) rivets->push_back({listing.part_number(), rivet});
+  }
+  if (rivets->empty()) {
+    return {grpc::StatusCode::NOT_FOUND, "no measurement of aircraft serial '" + flags.serial + "' is stored"};
+  }
+  return grpc::Status::OK;
+}
+
+void Write(const std::string& output, const std::string& text) {
+  if (output == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    return;
+  }
+  std::ofstream out(output, std::ios::binary);
+  out << text;
+  if (!out.flush()) throw core::InvalidInputError("cannot write '" + output + "'");
+}
+
+int RunExport(RivetClient& client, const ExportFlags& flags) {
+  if (flags.format != "qif" && flags.format != "csv") {
+    throw std::invalid_argument("--format '" + flags.format + "' must be qif or csv");
+  }
+  if (flags.document != "results" && flags.document != "statistics") {
+    throw std::invalid_argument("--document '" + flags.document + "' must be results or statistics");
+  }
+  if (flags.part.empty() && (flags.document == "statistics" || flags.serial.empty())) {
+    throw std::invalid_argument(flags.document == "statistics" ? "--document statistics needs --part"
+                                                               : "export needs --part or --serial");
+  }
+  v1::ServerInfo info;
+  if (const grpc::Status status = client.GetServerInfo(&info); !status.ok()) return ReportStatus(status, "export");
+  qif::DocumentInfo document;
+  document.generated_at = TimeUtil::GetCurrentTime();
+  document.application =
+      std::string("rivetctl ") + server::kSoftwareVersion + " (rivetd " + info.software_version() + ")";
+  document.scope = (flags.part.empty() ? std::string() : "part " + flags.part) +
+                   (flags.part.empty() || flags.serial.empty() ? "" : ", ") +
+                   (flags.serial.empty() ? std::string() : "aircraft serial " + flags.serial);
+
+  std::vector<qif::Rivet> rivets;
+  v1::PartStatistics statistics;
+  const grpc::Status status = flags.part.empty() ? AircraftRivets(client, flags, &rivets)
+                                                 : PartRivets(client, flags.part, flags, &statistics);
+  if (!status.ok()) return ReportStatus(status, "export");
+  for (const v1::RivetStatus& rivet : statistics.rivets()) rivets.push_back({flags.part, rivet});
+
+  std::string text;
+  if (flags.document == "statistics") {
+    text = flags.format == "qif" ? qif::QifStatisticsDocument(document, statistics) : StatisticsCsv(statistics);
+  } else {
+    text = flags.format == "qif" ? qif::QifResultsDocument(document, rivets) : ResultsCsv(rivets);
+  }
+  Write(flags.output, text);
+  if (flags.output != "-") {
+    std::fprintf(stderr, "%s: %s %s of %zu rivet(s), %s\n", flags.output.c_str(), flags.format.c_str(),
+                 flags.document.c_str(), rivets.size(), document.scope.c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+std::string ResultsCsv(const std::vector<qif::Rivet>& rivets) {
+  std::string text = Table::CsvLine({"serial", "part", "rivet", "result_id", "measured_at", "verdict",
+                                     "mean_height_um", "max_abs_height_um", "U_mean_um", "tolerance_um", "device",
+                                     "calibration_version", "grids", "degraded", "has_height"}) +
+                     "\n";
+  for (const qif::Rivet& r : rivets) {
+    const v1::RivetStatus& s = r.status;
+    text += Table::CsvLine({s.aircraft_serial(), r.part_number, s.rivet_id(), s.result_id(),
+                            TimeUtil::ToString(s.measured_at()), v1::MeasurementResult::Verdict_Name(s.verdict()),
+                            Number(s.mean_height_um()), Number(s.max_abs_height_um()),
+                            Number(s.mean_uncertainty_um()), Number(s.tolerance_um()), s.device_id(),
+                            std::to_string(s.calibration_version()), v1::MeasurementResult::GridUse_Name(s.grids()),
+                            s.degraded() ? "true" : "false", s.has_height() ? "true" : "false"}) +
+            "\n";
+  }
+  return text;
+}
+
+std::string StatisticsCsv(const v1::PartStatistics& s) {
+  int out_of_tolerance = 0;  // the QIF document's NumberOutOfTolerance: mean heights beyond +-T
+  for (const v1::RivetStatus& rivet : s.rivets()) {
+    if (rivet.has_height() && std::abs(rivet.mean_height_um()) > s.tolerance_um()) ++out_of_tolerance;
+  }
+  const v1::HeightSummary& h = s.mean_height();
+  return Table::CsvLine({"part", "tolerance_um", "rivets_measured", "heights", "mean_um", "stddev_um", "min_um",
+                         "max_um", "number_out_of_tolerance", "fail", "inconclusive", "cp", "cpk"}) +
+         "\n" +
+         Table::CsvLine({s.part_number(), Number(s.tolerance_um()), std::to_string(s.rivets_measured()),
+                         std::to_string(h.count()), Number(h.mean_um()), h.count() >= 2 ? Number(h.stddev_um()) : "",
+                         Number(h.min_um()), Number(h.max_um()), std::to_string(out_of_tolerance),
+                         std::to_string(s.current().fail()), std::to_string(s.current().inconclusive()),
+                         s.has_cp() ? Number(s.cp()) : "", s.has_cpk() ? Number(s.cpk()) : ""}) +
+         "\n";
+}
+
+void AddExportCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
+  auto flags = std::make_shared<ExportFlags>();
+  CLI::App* command = app.add_subcommand(
+      "export", "each rivet's current result of an aircraft or a part as QIF 3.0 or CSV (or the part's statistics)");
+  command->add_option("--format", flags->format, "qif or csv")->required();
+  command->add_option("--document", flags->document, "results or statistics")->capture_default_str();
+  command->add_option("--part", flags->part, "part number");
+  command->add_option("--serial", flags->serial, "aircraft serial (MSN)");
+  command->add_option("--tolerance-um", flags->tolerance_um, "statistics: band for Cp / Cpk (default: the latest's)");
+  command->add_option("-o,--output", flags->output, "file to write, - for standard output")->capture_default_str();
+  command->callback([flags, &connection, &exit_code] {
+    RivetClient client(connection);
+    exit_code = RunExport(client, *flags);
+  });
+}
+
+}  // namespace rivet::client

@@ -1,0 +1,183 @@
+#include "clients/cli/study_command.h"
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "clients/cli/exit_codes.h"
+#include "clients/cli/server_commands.h"
+#include "clients/cli/table.h"
+#include "server/conversion.h"
+
+namespace rivet::client {
+namespace {
+
+namespace v1 = rivet::v1;
+
+std::string Optional(bool has, double value, int decimals) { return has ? Fixed(value, decimals) : "-"; }
+
+std::string AnovaText(const v1::AnovaTable& table) {
+  Table text({"source", "df", "SS_um2", "MS_um2", "F", "p"});
+  const auto add = [&](const char* name, const v1::AnovaRow& row) {
+    text.Add({name, std::to_string(row.df()), Fixed(row.ss_um2(), 4), Fixed(row.ms_um2(), 4),
+              Optional(row.has_f(), row.f(), 3), Optional(row.has_p(), row.p(), 4)});
+  };
+  add("part", table.part());
+  add("appraiser", table.appraiser());
+  if (table.interaction_included()) add("part x appraiser", table.interaction());
+  add(table.interaction_included() ? "repeatability" : "repeatability (pooled)", table.repeatability());
+  add("total", table.total());
+  return text.Text();
+}
+
+std::string VerdictText(v1::GaugeVerdict verdict) { return v1::GaugeVerdict_Name(verdict); }
+
+std::string ComponentsText(const v1::GaugeStudy& s) {
+  Table text({"component", "variance_um2", "sd_um", "study_var_um", "%study_var", "%contribution", "%tolerance"});
+  const auto add = [&](const char* name, const v1::GaugeComponent& c) {
+    text.Add({name, Fixed(c.variance_um2(), 4), Fixed(c.sd_um(), 4), Fixed(c.study_variation_um(), 3),
+              Fixed(c.percent_total_variation(), 2), Fixed(c.percent_contribution(), 2),
+              Optional(c.has_percent_tolerance(), c.percent_tolerance(), 2)});
+  };
+  add("repeatability (EV)", s.repeatability());
+  add("reproducibility (AV)", s.reproducibility());
+  add("  appraiser", s.appraiser());
+  add("  part x appraiser", s.interaction());
+  add("gauge R&R (GRR)", s.grr());
+  add("part (PV)", s.part());
+  add("total (TV)", s.total());
+  return text.Text();
+}
+
+std::string ExcludedText(const google::protobuf::RepeatedPtrField<v1::ExcludedResult>& excluded) {
+  if (excluded.empty()) return "results left out: none\n";
+  Table text({"result_id", "reason", "serial", "rivet"});
+  for (const v1::ExcludedResult& e : excluded) {
+    std::string reason = v1::ExclusionReason_Name(e.reason());
+    text.Add({e.result_id(), reason, e.aircraft_serial(), e.rivet_id()});
+  }
+  return "results left out: " + std::to_string(excluded.size()) + "\n" + text.Text();
+}
+
+template <typename Readings>
+std::string ReadingsText(const Readings& readings) {
+  Table text({"part", "appraiser", "trial", "mean_um", "device", "calibration", "result_id"});
+  for (const v1::StudyReading& r : readings) {
+    text.Add({r.part(), r.appraiser(), std::to_string(r.trial()), Fixed(r.mean_height_um(), 3), r.device_id(),
+              std::to_string(r.calibration_version()), r.result_id()});
+  }
+  return text.Text();
+}
+
+std::string Join(const google::protobuf::RepeatedPtrField<std::string>& names) {
+  std::string text;
+  for (const std::string& name : names) text += (text.empty() ? "" : ", ") + name;
+  return text;
+}
+
+std::string Line(const char* format, auto... values) {
+  char line[512];
+  std::snprintf(line, sizeof(line), format, values...);
+  return line;
+}
+
+struct StudyFlags {
+  std::string study_id;
+  std::optional<double> tolerance_width_um, pool_alpha, study_variation, reference_um;
+  bool type1 = false, readings = false, json = false;
+};
+
+int RunGaugeStudy(RivetClient& client, const StudyFlags& flags) {
+  v1::GetGaugeStudyRequest request;
+  request.set_study_id(flags.study_id);
+  if (flags.tolerance_width_um) request.set_tolerance_width_um(*flags.tolerance_width_um);
+  if (flags.pool_alpha) request.set_interaction_pool_alpha(*flags.pool_alpha);
+  if (flags.study_variation) request.set_study_variation_multiplier(*flags.study_variation);
+  v1::GaugeStudy study;
+  const grpc::Status status = client.statistics().GetGaugeStudy(client.NewContext().get(), request, &study);
+  if (!status.ok()) return ReportStatus(status, "study");
+  std::printf("%s", flags.json ? (server::ToJson(study, true) + "\n").c_str()
+                               : GaugeStudyText(study, flags.readings).c_str());
+  return kExitOk;
+}
+
+int RunType1Study(RivetClient& client, const StudyFlags& flags) {
+  if (!flags.reference_um) throw std::invalid_argument("--type1 needs --reference-um, the reference's height");
+  v1::GetType1StudyRequest request;
+  request.set_study_id(flags.study_id);
+  request.set_reference_um(*flags.reference_um);
+  if (flags.tolerance_width_um) request.set_tolerance_width_um(*flags.tolerance_width_um);
+  v1::Type1Study study;
+  const grpc::Status status = client.statistics().GetType1Study(client.NewContext().get(), request, &study);
+  if (!status.ok()) return ReportStatus(status, "study --type1");
+  std::printf("%s", flags.json ? (server::ToJson(study, true) + "\n").c_str() : Type1StudyText(study).c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+std::string GaugeStudyText(const v1::GaugeStudy& s, bool with_readings) {
+  std::string text = Line("gauge R&R study %s: %d parts x %d appraisers x %d trials, tolerance width %.1f um\n",
+                          s.study_id().c_str(), s.parts(), s.appraisers(), s.trials(), s.tolerance_width_um());
+  text += "appraisers: " + Join(s.appraiser_names()) + "\nparts: " + Join(s.part_names()) + "\n";
+  text += Line("grand mean %.3f um\n\nANOVA with interaction\n", s.grand_mean_um());
+  text += AnovaText(s.with_interaction());
+  const v1::AnovaRow& interaction = s.with_interaction().interaction();
+  if (s.interaction_pooled()) {
+    text += Line("interaction p = %.4f > %.2f: pooled into the repeatability\n\nANOVA without interaction\n",
+                 interaction.p(), s.interaction_pool_alpha());
+    text += AnovaText(s.without_interaction());
+  } else {
+    text += Line("interaction p = %.4f <= %.2f: kept\n", interaction.p(), s.interaction_pool_alpha());
+  }
+  text += Line("\nvariance components (study variation = %.2f sd)\n", s.study_variation_multiplier());
+  text += ComponentsText(s);
+  text += Line("\n%%EV %.2f %%  %%AV %.2f %%  %%GRR %.2f %%  %%PV %.2f %% of the total variation\n",
+               s.repeatability().percent_total_variation(), s.reproducibility().percent_total_variation(),
+               s.grr().percent_total_variation(), s.part().percent_total_variation());
+  text += Line("%%GRR %.2f %% of the total variation: %s\n", s.grr().percent_total_variation(),
+               VerdictText(s.verdict()).c_str());
+  if (s.grr().has_percent_tolerance()) {
+    text += Line("%%GRR %.2f %% of the tolerance (%.1f um): %s\n", s.grr().percent_tolerance(),
+                 s.tolerance_width_um(), VerdictText(s.verdict_tolerance()).c_str());
+  }
+  text += Line("number of distinct categories ndc %d%s\n", s.distinct_categories(),
+               s.distinct_categories() >= 5 ? "" : " (AIAG asks for at least 5)");
+  if (with_readings) text += "\nreadings\n" + ReadingsText(s.readings());
+  return text + "\n" + ExcludedText(s.excluded());
+}
+
+std::string Type1StudyText(const v1::Type1Study& s) {
+  std::string text = Line("type 1 study %s: part %s, appraiser %s, %d readings\n", s.study_id().c_str(),
+                          s.part().c_str(), s.appraiser().c_str(), s.count());
+  text += Line("reference %.3f um, tolerance width %.1f um (K %.0f %%, L %.1f)\n", s.reference_um(),
+               s.tolerance_width_um(), s.percent_of_tolerance(), s.sigma_multiplier());
+  text += Line("mean %.3f um  s %.4f um  bias %+.3f um  t %.3f  p %.4f%s\n", s.mean_um(), s.stddev_um(),
+               s.bias_um(), s.bias_t(), s.bias_p(), s.bias_significant() ? " (significant)" : "");
+  text += Line("Cg %.2f  Cgk %.2f  %%Var(repeatability) %.2f %%  %%Var(repeatability and bias) %.2f %%\n", s.cg(),
+               s.cgk(), s.percent_var_repeatability(), s.percent_var_repeatability_and_bias());
+  text += std::string(s.capable() ? "capable (Cg and Cgk >= 1.33)\n" : "NOT capable (Cg or Cgk < 1.33)\n");
+  return text + "\nreadings\n" + ReadingsText(s.readings()) + "\n" + ExcludedText(s.excluded());
+}
+
+void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
+  auto flags = std::make_shared<StudyFlags>();
+  CLI::App* command = app.add_subcommand(
+      "study", "gauge R&R (ANOVA) or type 1 study of the results measured with --study ID");
+  command->add_option("study_id", flags->study_id, "the study id the measurements were tagged with")->required();
+  command->add_option("--tolerance-width-um", flags->tolerance_width_um,
+                      "USL - LSL in um (default: twice the measurements' tolerance)");
+  command->add_option("--pool-alpha", flags->pool_alpha,
+                      "pool the interaction when its p-value is above this (default 0.25)");
+  command->add_option("--study-variation", flags->study_variation, "sd multiplier (default 6)");
+  command->add_flag("--type1", flags->type1, "a type 1 study (Cg, Cgk) of one reference rivet");
+  command->add_option("--reference-um", flags->reference_um, "type 1: the reference rivet's height, um");
+  command->add_flag("--readings", flags->readings, "also list the readings");
+  command->add_flag("--json", flags->json, "print rivet.v1.GaugeStudy (or Type1Study) as JSON");
+  command->callback([flags, &connection, &exit_code] {
+    RivetClient client(connection);
+    exit_code = flags->type1 ? RunType1Study(client, *flags) : RunGaugeStudy(client, *flags);
+  });
+}
+
+}  // namespace rivet::client

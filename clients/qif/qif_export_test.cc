@@ -1,0 +1,186 @@
+// The QIF export on a constructed part: every document validates against the QIF 3.0 schemas
+// (xmllint, every key and keyref), a broken reference does not (so the validation can fail), and
+// each rivet's values in the document read back to the statuses it was made from.
+#include "clients/qif/qif_export.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <limits>
+#include <regex>
+
+#include "clients/qif/qif_validation.h"
+
+namespace rivet::qif {
+namespace {
+
+using rivet::v1::MeasurementResult;
+
+rivet::v1::RivetStatus Status(const std::string& serial, const std::string& rivet, MeasurementResult::Verdict verdict,
+                              double mean_um, double max_abs_um, const std::string& device, int version) {
+  rivet::v1::RivetStatus s;
+  s.set_aircraft_serial(serial);
+  s.set_rivet_id(rivet);
+  s.set_result_id("result-" + serial + "-" + rivet);
+  s.mutable_measured_at()->set_seconds(1'796'000'000 + static_cast<int>(mean_um * 10));
+  s.set_verdict(verdict);
+  s.set_reason(verdict == MeasurementResult::PASS ? "" : "a reason & <more>");
+  s.set_mean_height_um(mean_um);
+  s.set_max_abs_height_um(max_abs_um);
+  s.set_mean_uncertainty_um(1.25);
+  s.set_out_of_tolerance_pct(verdict == MeasurementResult::FAIL ? 12.5 : 0.0);
+  s.set_tolerance_um(100.0);
+  s.set_device_id(device);
+  s.set_calibration_version(version);
+  s.set_grids(MeasurementResult::BOTH_GRIDS);
+  s.set_has_height(true);
+  return s;
+}
+
+rivet::v1::PartStatistics Part() {
+  rivet::v1::PartStatistics p;
+  p.set_part_number("D5347001-200");
+  p.set_tolerance_um(100.0);
+  *p.add_rivets() = Status("MSN0421", "R01", MeasurementResult::PASS, 12.5, 30.0, "RH-0001", 1);
+  *p.add_rivets() = Status("MSN0421", "R02", MeasurementResult::FAIL, 104.25, 150.0, "RH-0001", 2);
+  rivet::v1::RivetStatus& headless = *p.add_rivets();
+  headless = Status("MSN0422", "R01", MeasurementResult::INCONCLUSIVE, 0.0, 0.0, "RH-0002", 1);
+  headless.set_has_height(false);
+  headless.set_grids(MeasurementResult::NO_GRID);
+  rivet::v1::RivetStatus& degraded = *p.add_rivets();
+  degraded = Status("MSN0422", "R<&\"'>", MeasurementResult::PASS, -0.1, 8.0, "RH-0002", 1);
+  degraded.set_result_id("result-MSN0422-R03");
+  degraded.set_grids(MeasurementResult::RED_ONLY);
+  degraded.set_degraded(true);
+  p.set_rivets_measured(4);
+  p.mutable_current()->set_pass(2);
+  p.mutable_current()->set_fail(1);
+  p.mutable_current()->set_inconclusive(1);
+  rivet::v1::HeightSummary& h = *p.mutable_mean_height();
+  h.set_count(3);
+  h.set_mean_um((12.5 + 104.25 - 0.1) / 3.0);
+  h.set_stddev_um(57.3);
+  h.set_min_um(-0.1);
+  h.set_max_um(104.25);
+  p.set_cp(0.58);
+  p.set_cpk(0.39);
+  return p;
+}
+
+DocumentInfo Info() {
+  DocumentInfo info;
+  info.generated_at.set_seconds(1'796'100'000);
+  info.application = "rivetctl test";
+  info.scope = "part D5347001-200";
+  return info;
+}
+
+std::vector<Rivet> Rivets(const rivet::v1::PartStatistics& part) {
+  std::vector<Rivet> rivets;
+  for (const auto& status : part.rivets()) rivets.push_back({part.part_number(), status});
+  return rivets;
+}
+
+// The characteristic measurement whose result_id attribute is `result_id`.
+std::string MeasurementOf(const std::string& document, const std::string& result_id) {
+  const std::regex block("<UserDefinedLinearCharacteristicMeasurement [\\s\\S]*?</UserDefinedLinearCharacteristicMeasurement>");
+  for (auto it = std::sregex_iterator(document.begin(), document.end(), block); it != std::sregex_iterator(); ++it) {
+    if (it->str().find("name=\"result_id\" value=\"" + result_id + "\"") != std::string::npos) return it->str();
+  }
+  return {};
+}
+
+std::string Match(const std::string& text, const std::string& pattern) {
+  std::smatch match;
+  return std::regex_search(text, match, std::regex(pattern)) ? match[1].str() : std::string("(missing)");
+}
+
+TEST(QifExport, ResultsDocumentValidatesAndCarriesEachRivet) {
+  const rivet::v1::PartStatistics part = Part();
+  const std::string document = QifResultsDocument(Info(), Rivets(part));
+  const Validation validation = ValidateQif(document);
+  ASSERT_TRUE(validation.valid) << validation.output << "\n" << document;
+
+  for (const auto& status : part.rivets()) {
+    const std::string block = MeasurementOf(document, status.result_id());
+    ASSERT_FALSE(block.empty()) << status.result_id();
+    EXPECT_EQ(Match(block, "name=\"max_abs_height_um\" value=\"([^\"]*)\""), ExactNumber(status.max_abs_height_um()));
+    EXPECT_EQ(Match(block, "name=\"expanded_uncertainty_um\" value=\"([^\"]*)\""), "1.25");
+    EXPECT_EQ(Match(block, "name=\"device_id\" value=\"([^\"]*)\""), status.device_id());
+    EXPECT_EQ(Match(block, "name=\"calibration_version\" value=\"([^\"]*)\""),
+              std::to_string(status.calibration_version()));
+    if (status.has_height()) {
+      EXPECT_EQ(Match(block, "<Value combinedUncertainty=\"0.625\">([^<]*)</Value>"),
+                ExactNumber(status.mean_height_um()));
+    } else {
+      EXPECT_EQ(block.find("<Value"), std::string::npos) << "a rivet without a head has no value";
+    }
+  }
+  EXPECT_NE(MeasurementOf(document, "result-MSN0421-R02").find("<CharacteristicStatusEnum>FAIL<"), std::string::npos);
+  EXPECT_NE(MeasurementOf(document, "result-MSN0422-R01").find(">INDETERMINATE<"), std::string::npos);
+  EXPECT_NE(document.find("<Name>R&lt;&amp;&quot;&apos;&gt;</Name>"), std::string::npos) << "escaped rivet id";
+  EXPECT_NE(document.find("name=\"degraded\" value=\"true\""), std::string::npos);
+  // Two aircraft: two results, two components, one failed and one undecided.
+  EXPECT_NE(document.find("<MeasurementResultsSet n=\"2\">"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(
+      document, std::regex("<SerialNumber>MSN0421</SerialNumber>\\s*<Status>\\s*<InspectionStatusEnum>FAIL<")));
+  EXPECT_TRUE(std::regex_search(
+      document, std::regex("<SerialNumber>MSN0422</SerialNumber>\\s*<Status>\\s*<InspectionStatusEnum>UNKNOWN<")));
+  // One device record per (head, calibration version): RH-0001 v1, v2, RH-0002 v1.
+  EXPECT_NE(document.find("<MeasurementDevices n=\"3\">"), std::string::npos);
+}
+
+TEST(QifExport, StatisticsDocumentValidatesWithTheStatisticsValues) {
+  const rivet::v1::PartStatistics part = Part();
+  const std::string document = QifStatisticsDocument(Info(), part);
+  const Validation validation = ValidateQif(document);
+  ASSERT_TRUE(validation.valid) << validation.output << "\n" << document;
+  const std::string stats = Match(document, "(<ValueStats>[\\s\\S]*</ValueStats>)");
+  EXPECT_EQ(Match(stats, "<Average>\\s*<Value>([^<]*)<"), ExactNumber(part.mean_height().mean_um()));
+  EXPECT_EQ(Match(stats, "<StandardDeviation>\\s*<Value>([^<]*)<"), "57.3");
+  EXPECT_EQ(Match(stats, "<Minimum>\\s*<Value>([^<]*)<"), "-0.1");
+  EXPECT_EQ(Match(stats, "<Maximum>\\s*<Value>([^<]*)<"), "104.25");
+  EXPECT_EQ(Match(stats, "<NumberOutOfTolerance>\\s*<Value>([^<]*)<"), "1");  // 104.25 beyond 100
+  EXPECT_EQ(Match(stats, "<Cp>\\s*<Value>([^<]*)<"), "0.58");
+  EXPECT_EQ(Match(stats, "<Cpk>\\s*<Value>([^<]*)<"), "0.39");
+  EXPECT_EQ(Match(document, "<NumberOfSamples>([^<]*)<"), "3");
+  // The rivets with a height, by the ids of their characteristic measurements.
+  EXPECT_EQ(Match(document, "<MeasuredIds>\\s*<Ids n=\"([0-9]+)\""), "3");
+  EXPECT_EQ(Match(document, "name=\"fail_rivets\" value=\"([^\"]*)\""), "1");
+}
+
+TEST(QifExport, ABrokenReferenceFailsTheValidation) {
+  std::string document = QifResultsDocument(Info(), Rivets(Part()));
+  const std::string item = "<CharacteristicItemId>";
+  const std::size_t at = document.find(item);
+  ASSERT_NE(at, std::string::npos);
+  document.insert(at + item.size(), "9");  // an id that no item has
+  const Validation validation = ValidateQif(document);
+  EXPECT_FALSE(validation.valid);
+  EXPECT_NE(validation.output.find("keyref"), std::string::npos) << validation.output;
+}
+
+TEST(QifExport, NumbersReadBackExactlyInFixedNotation) {
+  for (const double value : {0.1, -0.1, 12.5, 1e-5, 123456.789, 2.0 / 3.0, 0.0, -0.0}) {
+    const std::string text = ExactNumber(value);
+    EXPECT_EQ(text.find('e'), std::string::npos) << text;
+    EXPECT_EQ(std::strtod(text.c_str(), nullptr), value) << text;
+  }
+  EXPECT_EQ(ExactNumber(-0.0), "0");
+  EXPECT_THROW(ExactNumber(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+}
+
+TEST(QifExport, TheDocumentIdIsTheHashOfItsContent) {
+  const std::vector<Rivet> rivets = Rivets(Part());
+  const std::string a = QifResultsDocument(Info(), rivets);
+  DocumentInfo later = Info();
+  later.generated_at.set_seconds(later.generated_at.seconds() + 1);
+  const std::string b = QifResultsDocument(later, rivets);
+  EXPECT_EQ(QifResultsDocument(Info(), rivets), a);
+  EXPECT_NE(Match(a, "<QPId>([^<]*)</QPId>"), Match(b, "<QPId>([^<]*)</QPId>"));
+  EXPECT_TRUE(std::regex_match(Match(a, "<QPId>([^<]*)</QPId>"),
+                               std::regex("[0-9a-f]{8}-[0-9a-f]{4}-8[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")));
+}
+
+}  // namespace
+}  // namespace rivet::qif

@@ -1,0 +1,24 @@
+#pragma once
+// Validation of a QIF document against the QIF 3.0 schemas with xmllint (libxml2-utils), the
+// way a quality system receiving it would check it: offline (--nonet), every key and keyref of
+// the schemas enforced. For the tests of the export.
+#include <filesystem>
+#include <string>
+
+namespace rivet::qif {
+
+struct Validation {
+  bool valid = false;
+  std::string output;  // xmllint's messages (the first errors name line and element)
+};
+
+// The folder holding QIFApplications/ and QIFLibrary/: $RIVET_QIF_SCHEMA_DIR, else the build's
+// default (../shared/reference/qif3 beside the source tree).
+std::filesystem::path QifSchemaDir();
+
+// Writes `document` to a temporary file and runs
+//   xmllint --nonet --noout --schema DIR/QIFApplications/QIFDocument.xsd FILE
+// valid is false (with the reason in output) also when xmllint or the schemas are missing.
+Validation ValidateQif(const std::string& document);
+
+}  // namespace rivet::qif

@@ -1,0 +1,15 @@
+#pragma once
+// The part report's control charts (part_report.h): each an individuals chart drawn as inline
+// SVG with its centre line, control limits and points in chart order, the points that break a
+// Western Electric / Nelson rule drawn large and red, and a table of the violations with the
+// result ids. The limits, rules and flags are the server's (GetControlChart): drawn, not computed.
+#include <string>
+
+#include "clients/report/part_report.h"
+
+namespace rivet::report {
+
+// The "Control charts" section's content: every panel of input.control_charts, then its notes.
+std::string RenderControlCharts(const PartReportInput& input);
+
+}  // namespace rivet::report

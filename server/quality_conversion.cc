@@ -1,0 +1,146 @@
+#include "server/quality_conversion.h"
+
+#include "server/chart_conversion.h"
+#include "server/record_conversion.h"
+#include "server/status.h"
+
+namespace rivet::server {
+namespace {
+
+namespace v1 = rivet::v1;
+
+v1::ExclusionReason ToProto(storage::ExclusionReason reason) {
+  switch (reason) {
+    case storage::ExclusionReason::kDegraded: return v1::DEGRADED;
+    case storage::ExclusionReason::kNoHeight: return v1::NO_HEIGHT;
+    case storage::ExclusionReason::kSuperseded: return v1::SUPERSEDED;
+  }
+  return v1::EXCLUSION_REASON_UNSPECIFIED;
+}
+
+v1::GaugeVerdict ToProto(core::GaugeVerdict verdict) {
+  switch (verdict) {
+    case core::GaugeVerdict::kAcceptable: return v1::ACCEPTABLE;
+    case core::GaugeVerdict::kConditional: return v1::CONDITIONAL;
+    case core::GaugeVerdict::kUnacceptable: return v1::UNACCEPTABLE;
+  }
+  return v1::GAUGE_VERDICT_UNSPECIFIED;
+}
+
+void ToProto(const core::AnovaRow& row, v1::AnovaRow* m) {
+  m->set_df(row.df);
+  m->set_ss_um2(row.ss);
+  m->set_ms_um2(row.ms);
+  if (row.f) m->set_f(*row.f);
+  if (row.p) m->set_p(*row.p);
+}
+
+void ToProto(const core::AnovaTable& table, v1::AnovaTable* m) {
+  m->set_interaction_included(table.has_interaction);
+  ToProto(table.part, m->mutable_part());
+  ToProto(table.appraiser, m->mutable_appraiser());
+  ToProto(table.interaction, m->mutable_interaction());
+  ToProto(table.repeatability, m->mutable_repeatability());
+  ToProto(table.total, m->mutable_total());
+}
+
+void ToProto(const core::GaugeComponent& c, v1::GaugeComponent* m) {
+  m->set_variance_um2(c.variance);
+  m->set_sd_um(c.sd);
+  m->set_study_variation_um(c.study_variation);
+  m->set_percent_total_variation(c.percent_total_variation);
+  m->set_percent_contribution(c.percent_contribution);
+  if (c.percent_tolerance) m->set_percent_tolerance(*c.percent_tolerance);
+}
+
+}  // namespace
+
+void CheckStudyTags(const storage::MeasurementContext& c) {
+  LimitText(c.study_id, "context.study_id");
+  LimitText(c.appraiser, "context.appraiser");
+  if (c.study_id.empty() && (!c.appraiser.empty() || c.trial)) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                      std::string("context.") + (c.appraiser.empty() ? "trial" : "appraiser") +
+                          " belongs to a gauge study: set context.study_id too, or leave it unset");
+  }
+  if (c.trial && *c.trial < 1) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                      "context.trial " + std::to_string(*c.trial) +
+                          " must be >= 1 (trials count from 1), or unset to number them in measurement order");
+  }
+}
+
+void ToProto(const storage::StudyReading& r, v1::StudyReading* m) {
+  m->set_result_id(r.measurement.result_id);
+  *m->mutable_measured_at() = ToTimestamp(r.measurement.created_at_us);
+  m->set_part(r.part);
+  m->set_appraiser(r.appraiser);
+  m->set_trial(r.trial);
+  m->set_mean_height_um(r.measurement.mean_height_um);
+  m->set_device_id(r.measurement.device_id);
+  m->set_calibration_version(r.measurement.calibration_version);
+}
+
+void ToProto(const storage::ExcludedMeasurement& e, v1::ExcludedResult* m) {
+  m->set_result_id(e.measurement.result_id);
+  m->set_reason(ToProto(e.reason));
+  m->set_rivet_id(e.measurement.rivet_id);
+  m->set_aircraft_serial(e.measurement.aircraft_serial);
+}
+
+void ToProto(const core::GaugeStudyResult& r, v1::GaugeStudy* m) {
+  m->set_parts(r.parts);
+  m->set_appraisers(r.appraisers);
+  m->set_trials(r.trials);
+  for (const std::string& name : r.part_names) m->add_part_names(name);
+  for (const std::string& name : r.appraiser_names) m->add_appraiser_names(name);
+  m->set_grand_mean_um(r.grand_mean);
+  ToProto(r.with_interaction, m->mutable_with_interaction());
+  if (r.without_interaction) ToProto(*r.without_interaction, m->mutable_without_interaction());
+  m->set_interaction_pooled(r.interaction_pooled);
+  ToProto(r.repeatability, m->mutable_repeatability());
+  ToProto(r.appraiser, m->mutable_appraiser());
+  ToProto(r.interaction, m->mutable_interaction());
+  ToProto(r.reproducibility, m->mutable_reproducibility());
+  ToProto(r.grr, m->mutable_grr());
+  ToProto(r.part, m->mutable_part());
+  ToProto(r.total, m->mutable_total());
+  m->set_distinct_categories(r.distinct_categories);
+  m->set_verdict(ToProto(r.verdict));
+  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+}
+
+void ToProto(const core::Type1StudyResult& r, v1::Type1Study* m) {
+  m->set_count(r.readings.count);
+  m->set_mean_um(r.readings.mean);
+  m->set_stddev_um(r.readings.stddev);
+  m->set_reference_um(r.reference);
+  m->set_tolerance_width_um(r.tolerance_width);
+  m->set_bias_um(r.bias);
+  m->set_bias_t(r.bias_t);
+  m->set_bias_p(r.bias_p);
+  m->set_bias_significant(r.bias_significant);
+  m->set_cg(r.cg);
+  m->set_cgk(r.cgk);
+  m->set_percent_var_repeatability(r.percent_var_repeatability);
+  m->set_percent_var_repeatability_and_bias(r.percent_var_repeatability_and_bias);
+  m->set_capable(r.capable);
+}
+
+void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,
+             v1::ControlChart* m) {
+  for (const storage::MeasurementSummary& p : points) {
+    v1::ChartPoint* point = m->add_points();
+    point->set_result_id(p.result_id);
+    *point->mutable_measured_at() = ToTimestamp(p.created_at_us);
+    point->set_aircraft_serial(p.aircraft_serial);
+    point->set_part_number(p.part_number);
+    point->set_rivet_id(p.rivet_id);
+    point->set_device_id(p.device_id);
+    point->set_calibration_version(p.calibration_version);
+    point->set_value_um(p.mean_height_um);
+  }
+  ToProto(chart, m);
+}
+
+}  // namespace rivet::server

@@ -1,0 +1,255 @@
+// StatisticsService's quality statistics: gauge R&R and type 1 studies of the results tagged with
+// a study id, and I-MR control charts of a rivet position or a device. A thin translation: the
+// repository reads the rows, storage/quality_statistics.h decides which count and how a study's
+// readings are numbered, core/stats computes. The request's own mistakes are INVALID_ARGUMENT;
+// stored results that do not (yet) make an analysable study or chart are FAILED_PRECONDITION,
+// with the core's message naming what is missing and the count of results left out.
+#include <cmath>
+#include <map>
+
+#include "core/util/error.h"
+#include "server/quality_conversion.h"
+#include "server/record_conversion.h"
+#include "server/statistics_service.h"
+#include "server/status.h"
+
+namespace rivet::server {
+namespace {
+
+namespace v1 = rivet::v1;
+
+constexpr int kDefaultBaselineCount = 20;
+constexpr int kMaxBaselineCount = 10000;
+
+// "; 2 results were left out (1 degraded, 1 superseded)", or "".
+std::string ExcludedNote(const std::vector<storage::ExcludedMeasurement>& excluded) {
+  if (excluded.empty()) return {};
+  std::map<std::string, int> by_reason;
+  for (const auto& e : excluded) ++by_reason[storage::ExclusionReasonName(e.reason)];
+  std::string note = "; " + std::to_string(excluded.size()) + " result(s) were left out (";
+  bool first = true;
+  for (const auto& [reason, count] : by_reason) {
+    note += (first ? "" : ", ") + std::to_string(count) + " " + reason;
+    first = false;
+  }
+  return note + ")";
+}
+
+// Runs the analysis; what the core refuses about the stored data is the data's state, not the
+// request's fault: FAILED_PRECONDITION, with what is wrong and what was left out.
+template <typename Analysis>
+auto Analysed(const std::string& what, const std::vector<storage::ExcludedMeasurement>& excluded,
+              Analysis analysis) {
+  try {
+    return analysis();
+  } catch (const core::InvalidInputError& error) {
+    throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
+                      what + " cannot be analysed: " + error.what() + ExcludedNote(excluded));
+  }
+}
+
+double PositiveOption(bool has, double value, const char* field, double fallback) {
+  if (!has) return fallback;
+  if (!std::isfinite(value) || !(value > 0.0)) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, std::string(field) + " must be a positive number");
+  }
+  return value;
+}
+
+// The study's rows, NOT_FOUND when none is tagged with its id, assembled into readings.
+storage::StudyReadings ReadStudy(storage::Repository& repository, const std::string& study_id) {
+  RequireText(study_id, "study_id");
+  const std::vector<storage::MeasurementSummary> rows = repository.StudyMeasurements(study_id);
+  if (rows.empty()) {
+    throw StatusError(grpc::StatusCode::NOT_FOUND,
+                      "no measurement is tagged with study_id '" + study_id +
+                          "' (MeasurementContext.study_id of Measure or Capture)");
+  }
+  return Analysed("study '" + study_id + "'", {}, [&] { return storage::AssembleStudyReadings(rows); });
+}
+
+// The tolerance width: the request's, or twice the counted results' common tolerance.
+double ToleranceWidth(const storage::StudyReadings& study, const std::string& study_id, bool has_width,
+                      double width_um) {
+  if (has_width) return PositiveOption(true, width_um, "tolerance_width_um", 0.0);
+  if (!study.common_tolerance_um) {
+    throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
+                      "the results of study '" + study_id +
+                          "' were judged against different tolerances: give tolerance_width_um" +
+                          ExcludedNote(study.excluded));
+  }
+  return 2.0 * *study.common_tolerance_um;
+}
+
+template <typename Message>
+void AddReadings(const storage::StudyReadings& study, Message* response) {
+  for (const storage::StudyReading& reading : study.readings) ToProto(reading, response->add_readings());
+  for (const storage::ExcludedMeasurement& excluded : study.excluded) ToProto(excluded, response->add_excluded());
+}
+
+// The series a chart request names, as a filter, and which kind it is.
+std::pair<storage::MeasurementFilter, storage::ChartSeriesKind> ChartFilter(const v1::GetControlChartRequest& r) {
+  storage::MeasurementFilter filter;
+  filter.part_number = r.part_number();
+  filter.rivet_id = r.rivet_id();
+  filter.device_id = r.device_id();
+  LimitText(filter.part_number, "part_number");
+  LimitText(filter.rivet_id, "rivet_id");
+  LimitText(filter.device_id, "device_id", kMaxDeviceIdBytes);
+  if (r.has_created_from()) filter.created_from_us = FromTimestamp(r.created_from(), "created_from");
+  if (r.has_created_to()) filter.created_to_us = FromTimestamp(r.created_to(), "created_to");
+  if (filter.created_from_us && filter.created_to_us && *filter.created_from_us > *filter.created_to_us) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "created_from is after created_to");
+  }
+  if (!filter.rivet_id.empty()) {
+    if (filter.part_number.empty()) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        "a rivet position's chart needs part_number with rivet_id");
+    }
+    return {filter, storage::ChartSeriesKind::kRivetPosition};
+  }
+  if (filter.device_id.empty()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                      "name the series: part_number and rivet_id (a rivet position across aircraft), or "
+                      "device_id (a head over time)");
+  }
+  return {filter, storage::ChartSeriesKind::kDevice};
+}
+
+core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
+  core::ControlChartOptions options;
+  if (r.baseline_count() != 0) {
+    if (r.baseline_count() < 2 || r.baseline_count() > kMaxBaselineCount) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        "baseline_count " + std::to_string(r.baseline_count()) + " must be within 2.." +
+                            std::to_string(kMaxBaselineCount) + " (0: " +
+                            std::to_string(kDefaultBaselineCount) + ")");
+    }
+    options.baseline_count = r.baseline_count();
+  } else {
+    options.baseline_count = kDefaultBaselineCount;
+  }
+  if (r.has_frozen_centre_um() != r.has_frozen_sigma_um()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                      "a frozen baseline needs both frozen_centre_um and frozen_sigma_um");
+  }
+  if (r.has_frozen_centre_um()) {
+    if (!std::isfinite(r.frozen_centre_um())) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "frozen_centre_um must be a finite number of um");
+    }
+    options.frozen = core::FrozenBaseline{r.frozen_centre_um(),
+                                          PositiveOption(true, r.frozen_sigma_um(), "frozen_sigma_um", 0.0)};
+  }
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
+  }
+  return options;
+}
+
+}  // namespace
+
+grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* /*context*/,
+                                              const v1::GetGaugeStudyRequest* request, v1::GaugeStudy* response) {
+  return GuardedCall("GetGaugeStudy", [&] {
+    core::GaugeStudyOptions options;
+    if (request->has_interaction_pool_alpha()) options.interaction_pool_alpha = request->interaction_pool_alpha();
+    options.study_variation_multiplier =
+        PositiveOption(request->has_study_variation_multiplier(), request->study_variation_multiplier(),
+                       "study_variation_multiplier", options.study_variation_multiplier);
+    if (request->has_tolerance_width_um()) {
+      PositiveOption(true, request->tolerance_width_um(), "tolerance_width_um", 0.0);
+    }
+    if (const std::string problem = options.Check(); !problem.empty()) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
+    }
+    const std::string& study_id = request->study_id();
+    const storage::StudyReadings study = ReadStudy(repository_, study_id);
+    options.tolerance_width =
+        ToleranceWidth(study, study_id, request->has_tolerance_width_um(), request->tolerance_width_um());
+    const core::GaugeStudyResult result = Analysed("study '" + study_id + "'", study.excluded, [&] {
+      return core::AnalyseGaugeStudy(study.GaugeMeasurements(), options);
+    });
+    ToProto(result, response);
+    response->set_study_id(study_id);
+    response->set_tolerance_width_um(options.tolerance_width);
+    response->set_interaction_pool_alpha(options.interaction_pool_alpha);
+    response->set_study_variation_multiplier(options.study_variation_multiplier);
+    AddReadings(study, response);
+  });
+}
+
+grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* /*context*/,
+                                              const v1::GetType1StudyRequest* request, v1::Type1Study* response) {
+  return GuardedCall("GetType1Study", [&] {
+    if (!request->has_reference_um() || !std::isfinite(request->reference_um())) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        "reference_um, the reference rivet's certified height in um, is required");
+    }
+    core::Type1StudyOptions options;
+    if (request->has_percent_of_tolerance()) options.percent_of_tolerance = request->percent_of_tolerance();
+    options.sigma_multiplier = PositiveOption(request->has_sigma_multiplier(), request->sigma_multiplier(),
+                                              "sigma_multiplier", options.sigma_multiplier);
+    if (request->has_tolerance_width_um()) {
+      PositiveOption(true, request->tolerance_width_um(), "tolerance_width_um", 0.0);
+    }
+    if (const std::string problem = options.Check(); !problem.empty()) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
+    }
+    const std::string& study_id = request->study_id();
+    const storage::StudyReadings study = ReadStudy(repository_, study_id);
+    const double width_um =
+        ToleranceWidth(study, study_id, request->has_tolerance_width_um(), request->tolerance_width_um());
+    std::vector<double> readings;
+    for (const storage::StudyReading& reading : study.readings) {
+      const storage::StudyReading& first = study.readings.front();
+      if (reading.part != first.part || reading.appraiser != first.appraiser) {
+        throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
+                          "a type 1 study is one reference rivet measured by one appraiser; study '" + study_id +
+                              "' has part '" + first.part + "' by '" + first.appraiser + "' and part '" +
+                              reading.part + "' by '" + reading.appraiser + "' (use GetGaugeStudy)");
+      }
+      readings.push_back(reading.measurement.mean_height_um);
+    }
+    const core::Type1StudyResult result = Analysed("type 1 study '" + study_id + "'", study.excluded, [&] {
+      return core::AnalyseType1Study(readings, request->reference_um(), width_um, options);
+    });
+    ToProto(result, response);
+    response->set_study_id(study_id);
+    if (!study.readings.empty()) {
+      response->set_part(study.readings.front().part);
+      response->set_appraiser(study.readings.front().appraiser);
+    }
+    response->set_percent_of_tolerance(options.percent_of_tolerance);
+    response->set_sigma_multiplier(options.sigma_multiplier);
+    AddReadings(study, response);
+  });
+}
+
+grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* /*context*/,
+                                                const v1::GetControlChartRequest* request,
+                                                v1::ControlChart* response) {
+  return GuardedCall("GetControlChart", [&] {
+    const auto [filter, kind] = ChartFilter(*request);
+    const core::ControlChartOptions options = ChartOptions(*request);
+    const std::vector<storage::MeasurementSummary> rows = repository_.Summaries(filter);
+    const std::string series = kind == storage::ChartSeriesKind::kRivetPosition
+                                   ? "rivet " + filter.rivet_id + " of part " + filter.part_number
+                                   : "device " + filter.device_id;
+    if (rows.empty()) {
+      throw StatusError(grpc::StatusCode::NOT_FOUND, "no measurement of " + series + " matches");
+    }
+    const storage::ChartSeries chart_series = storage::AssembleChartSeries(rows, kind);
+    std::vector<double> values;
+    for (const storage::MeasurementSummary& point : chart_series.points) values.push_back(point.mean_height_um);
+    const core::IndividualsChart chart = Analysed("the chart of " + series, chart_series.excluded, [&] {
+      return core::BuildIndividualsChart(values, options);
+    });
+    ToProto(chart, chart_series.points, response);
+    response->set_frozen(options.frozen.has_value());
+    for (const storage::ExcludedMeasurement& excluded : chart_series.excluded) {
+      ToProto(excluded, response->add_excluded());
+    }
+  });
+}
+
+}  // namespace rivet::server
