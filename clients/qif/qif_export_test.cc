@@ -81,19 +81,11 @@ std::vector<Rivet> Rivets(const rivet::v1::PartStatistics& part) {
   return rivets;
 }
 
-// The characteristic measurement whose result_id attribute is `result_id`.
 std::string MeasurementOf(const std::string& document, const std::string& result_id) {
-  const std::regex block("<UserDefinedLinearCharacteristicMeasurement [\\s\\S]*?</UserDefinedLinearCharacteristicMeasurement>");
-  for (auto it = std::sregex_iterator(document.begin(), document.end(), block); it != std::sregex_iterator(); ++it) {
-    if (it->str().find("name=\"result_id\" value=\"" + result_id + "\"") != std::string::npos) return it->str();
-  }
-  return {};
+  return CharacteristicMeasurementOf(document, result_id);
 }
 
-std::string Match(const std::string& text, const std::string& pattern) {
-  std::smatch match;
-  return std::regex_search(text, match, std::regex(pattern)) ? match[1].str() : std::string("(missing)");
-}
+std::string Match(const std::string& text, const std::string& pattern) { return FirstMatch(text, pattern); }
 
 TEST(QifExport, ResultsDocumentValidatesAndCarriesEachRivet) {
   const rivet::v1::PartStatistics part = Part();

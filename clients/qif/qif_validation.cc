@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <regex>
 
 namespace rivet::qif {
 namespace {
@@ -47,6 +48,20 @@ Validation ValidateQif(const std::string& document) {
   }
   std::filesystem::remove(file);
   return validation;
+}
+
+std::string CharacteristicMeasurementOf(const std::string& document, const std::string& result_id) {
+  const std::regex block(
+      "<UserDefinedLinearCharacteristicMeasurement [\\s\\S]*?</UserDefinedLinearCharacteristicMeasurement>");
+  for (auto it = std::sregex_iterator(document.begin(), document.end(), block); it != std::sregex_iterator(); ++it) {
+    if (it->str().find("name=\"result_id\" value=\"" + result_id + "\"") != std::string::npos) return it->str();
+  }
+  return {};
+}
+
+std::string FirstMatch(const std::string& text, const std::string& pattern) {
+  std::smatch match;
+  return std::regex_search(text, match, std::regex(pattern)) ? match[1].str() : std::string("(missing)");
 }
 
 }  // namespace rivet::qif

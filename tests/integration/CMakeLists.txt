@@ -52,3 +52,10 @@ rivet_add_test(integration_report_test
   DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support rivet_conversion
   LABELS integration)
 add_dependencies(integration_report_test rivetd rivetctl)
+
+# Gauge studies, control charts and the QIF export through the built rivetd and rivetctl.
+rivet_add_test(integration_quality_test
+  SRCS quality_process_test.cc
+  DEPS rivet_integration_support rivet_sim_support rivet_qif_testing rivet_conversion nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(integration_quality_test rivetd rivetctl)

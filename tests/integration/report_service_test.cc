@@ -2,7 +2,8 @@
 // calibrated and measures four rivets of one part, each with its position on the part, through
 // the client library; `rivetctl report` writes the page, and headless Chromium must show what
 // the server stored: four rivets with their verdicts on the map and the run chart, the four
-// worst rivets with their overlays (rivetd --archive-images), the one calibration version.
+// worst rivets with their overlays (rivetd --archive-images), the device's control chart, the one
+// calibration version.
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <opencv2/core.hpp>
@@ -170,6 +171,13 @@ TEST(ReportAgainstRivetd, MeasuredRivetsRenderInChromium) {
   if (!server.external()) {
     EXPECT_EQ(thumbnails, 4u);
   }
+  // The device's control chart on this part: its four results, with the server's limits. Each
+  // rivet is on one aircraft only, so no rivet position is charted.
+  const std::vector<std::string> charts = report::Elements(dom, "<figure class=\"control-chart\"", "</figure>");
+  ASSERT_EQ(charts.size(), 1u) << Tail(dom);
+  EXPECT_EQ(AttrOf(charts[0], "data-series"), "device " + Device());
+  EXPECT_EQ(Tags(charts[0], "<circle class=\"chart-point\"").size(), 4u);
+  EXPECT_EQ(Tags(charts[0], "<line class=\"control-limit\"").size(), 2u);
   // The one calibration version, with its record.
   const std::string calibrations = TableOf(dom, "calibrations");
   const std::vector<std::string> versions = Tags(calibrations, "<tr class=\"calibration\"");
