@@ -8,8 +8,8 @@ namespace rivet::server {
 
 void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* m) {
   if (static_cast<std::size_t>(m->points_size()) != chart.moving_ranges.size() + 1) {
-    throw std::invalid_argument("a chart of " + std::to_string(chart.moving_ranges.size() + 1) + " values given " +
-                                std::to_string(m->points_size()) + " points");
+    throw std::invalid_argument("a chart of " + std::to_string(chart.moving_ranges.size() + 1) +
+                                " values given " + std::to_string(m->points_size()) + " points");
   }
   m->set_centre_um(chart.individuals.centre);
   m->set_sigma_um(chart.individuals.sigma);

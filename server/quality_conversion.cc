@@ -64,9 +64,10 @@ void CheckStudyTags(const storage::MeasurementContext& c) {
                           " belongs to a gauge study: set context.study_id too, or leave it unset");
   }
   if (c.trial && *c.trial < 1) {
-    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
-                      "context.trial " + std::to_string(*c.trial) +
-                          " must be >= 1 (trials count from 1), or unset to number them in measurement order");
+    throw StatusError(
+        grpc::StatusCode::INVALID_ARGUMENT,
+        "context.trial " + std::to_string(*c.trial) +
+            " must be >= 1 (trials count from 1), or unset to number them in measurement order");
   }
 }
 

@@ -56,22 +56,10 @@ double PositiveOption(bool has, double value, const char* field, double fallback
   return value;
 }
 
-// The study's rows, NOT_FOUND when none is tagged with its id, assembled into readings.
-storage::StudyReadings ReadStudy(storage::Repository& repository, const std::string& study_id) {
-  RequireText(study_id, "study_id");
-  const std::vector<storage::MeasurementSummary> rows = repository.StudyMeasurements(study_id);
-  if (rows.empty()) {
-    throw StatusError(grpc::StatusCode::NOT_FOUND,
-                      "no measurement is tagged with study_id '" + study_id +
-                          "' (MeasurementContext.study_id of Measure or Capture)");
-  }
-  return Analysed("study '" + study_id + "'", {}, [&] { return storage::AssembleStudyReadings(rows); });
-}
-
 // The tolerance width: the request's, or twice the counted results' common tolerance.
 double ToleranceWidth(const storage::StudyReadings& study, const std::string& study_id, bool has_width,
                       double width_um) {
-  if (has_width) return PositiveOption(true, width_um, "tolerance_width_um", 0.0);
+  if (has_width) return width_um;
   if (!study.common_tolerance_um) {
     throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
                       "the results of study '" + study_id +
@@ -81,14 +69,47 @@ double ToleranceWidth(const storage::StudyReadings& study, const std::string& st
   return 2.0 * *study.common_tolerance_um;
 }
 
+struct Study {
+  storage::StudyReadings readings;
+  double tolerance_width_um = 0.0;
+};
+
+// A study request's own mistakes first (INVALID_ARGUMENT: its tolerance width, its options),
+// then the study's rows (NOT_FOUND when no result carries its id), assembled into readings, and
+// the tolerance width it is judged against.
+template <typename Request, typename Options>
+Study ReadStudy(storage::Repository& repository, const Request& request, const Options& options) {
+  if (request.has_tolerance_width_um())
+    PositiveOption(true, request.tolerance_width_um(), "tolerance_width_um", 0.0);
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
+  }
+  const std::string& study_id = request.study_id();
+  RequireText(study_id, "study_id");
+  const std::vector<storage::MeasurementSummary> rows = repository.StudyMeasurements(study_id);
+  if (rows.empty()) {
+    throw StatusError(grpc::StatusCode::NOT_FOUND,
+                      "no measurement is tagged with study_id '" + study_id +
+                          "' (MeasurementContext.study_id of Measure or Capture)");
+  }
+  Study study;
+  study.readings =
+      Analysed("study '" + study_id + "'", {}, [&] { return storage::AssembleStudyReadings(rows); });
+  study.tolerance_width_um = ToleranceWidth(study.readings, study_id, request.has_tolerance_width_um(),
+                                            request.tolerance_width_um());
+  return study;
+}
+
 template <typename Message>
 void AddReadings(const storage::StudyReadings& study, Message* response) {
   for (const storage::StudyReading& reading : study.readings) ToProto(reading, response->add_readings());
-  for (const storage::ExcludedMeasurement& excluded : study.excluded) ToProto(excluded, response->add_excluded());
+  for (const storage::ExcludedMeasurement& excluded : study.excluded)
+    ToProto(excluded, response->add_excluded());
 }
 
 // The series a chart request names, as a filter, and which kind it is.
-std::pair<storage::MeasurementFilter, storage::ChartSeriesKind> ChartFilter(const v1::GetControlChartRequest& r) {
+std::pair<storage::MeasurementFilter, storage::ChartSeriesKind> ChartFilter(
+    const v1::GetControlChartRequest& r) {
   storage::MeasurementFilter filter;
   filter.part_number = r.part_number();
   filter.rivet_id = r.rivet_id();
@@ -122,8 +143,8 @@ core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
     if (r.baseline_count() < 2 || r.baseline_count() > kMaxBaselineCount) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
                         "baseline_count " + std::to_string(r.baseline_count()) + " must be within 2.." +
-                            std::to_string(kMaxBaselineCount) + " (0: " +
-                            std::to_string(kDefaultBaselineCount) + ")");
+                            std::to_string(kMaxBaselineCount) +
+                            " (0: " + std::to_string(kDefaultBaselineCount) + ")");
     }
     options.baseline_count = r.baseline_count();
   } else {
@@ -149,37 +170,33 @@ core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
 }  // namespace
 
 grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* /*context*/,
-                                              const v1::GetGaugeStudyRequest* request, v1::GaugeStudy* response) {
+                                              const v1::GetGaugeStudyRequest* request,
+                                              v1::GaugeStudy* response) {
   return GuardedCall("GetGaugeStudy", [&] {
     core::GaugeStudyOptions options;
-    if (request->has_interaction_pool_alpha()) options.interaction_pool_alpha = request->interaction_pool_alpha();
+    if (request->has_interaction_pool_alpha())
+      options.interaction_pool_alpha = request->interaction_pool_alpha();
     options.study_variation_multiplier =
         PositiveOption(request->has_study_variation_multiplier(), request->study_variation_multiplier(),
                        "study_variation_multiplier", options.study_variation_multiplier);
-    if (request->has_tolerance_width_um()) {
-      PositiveOption(true, request->tolerance_width_um(), "tolerance_width_um", 0.0);
-    }
-    if (const std::string problem = options.Check(); !problem.empty()) {
-      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
-    }
+    const Study study = ReadStudy(repository_, *request, options);
     const std::string& study_id = request->study_id();
-    const storage::StudyReadings study = ReadStudy(repository_, study_id);
-    options.tolerance_width =
-        ToleranceWidth(study, study_id, request->has_tolerance_width_um(), request->tolerance_width_um());
-    const core::GaugeStudyResult result = Analysed("study '" + study_id + "'", study.excluded, [&] {
-      return core::AnalyseGaugeStudy(study.GaugeMeasurements(), options);
+    options.tolerance_width = study.tolerance_width_um;
+    const core::GaugeStudyResult result = Analysed("study '" + study_id + "'", study.readings.excluded, [&] {
+      return core::AnalyseGaugeStudy(study.readings.GaugeMeasurements(), options);
     });
     ToProto(result, response);
     response->set_study_id(study_id);
     response->set_tolerance_width_um(options.tolerance_width);
     response->set_interaction_pool_alpha(options.interaction_pool_alpha);
     response->set_study_variation_multiplier(options.study_variation_multiplier);
-    AddReadings(study, response);
+    AddReadings(study.readings, response);
   });
 }
 
 grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* /*context*/,
-                                              const v1::GetType1StudyRequest* request, v1::Type1Study* response) {
+                                              const v1::GetType1StudyRequest* request,
+                                              v1::Type1Study* response) {
   return GuardedCall("GetType1Study", [&] {
     if (!request->has_reference_um() || !std::isfinite(request->reference_um())) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
@@ -189,24 +206,19 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* /*context*/,
     if (request->has_percent_of_tolerance()) options.percent_of_tolerance = request->percent_of_tolerance();
     options.sigma_multiplier = PositiveOption(request->has_sigma_multiplier(), request->sigma_multiplier(),
                                               "sigma_multiplier", options.sigma_multiplier);
-    if (request->has_tolerance_width_um()) {
-      PositiveOption(true, request->tolerance_width_um(), "tolerance_width_um", 0.0);
-    }
-    if (const std::string problem = options.Check(); !problem.empty()) {
-      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
-    }
+    const Study input = ReadStudy(repository_, *request, options);
+    const storage::StudyReadings& study = input.readings;
     const std::string& study_id = request->study_id();
-    const storage::StudyReadings study = ReadStudy(repository_, study_id);
-    const double width_um =
-        ToleranceWidth(study, study_id, request->has_tolerance_width_um(), request->tolerance_width_um());
+    const double width_um = input.tolerance_width_um;
     std::vector<double> readings;
     for (const storage::StudyReading& reading : study.readings) {
       const storage::StudyReading& first = study.readings.front();
       if (reading.part != first.part || reading.appraiser != first.appraiser) {
         throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
-                          "a type 1 study is one reference rivet measured by one appraiser; study '" + study_id +
-                              "' has part '" + first.part + "' by '" + first.appraiser + "' and part '" +
-                              reading.part + "' by '" + reading.appraiser + "' (use GetGaugeStudy)");
+                          "a type 1 study is one reference rivet measured by one appraiser; study '" +
+                              study_id + "' has part '" + first.part + "' by '" + first.appraiser +
+                              "' and part '" + reading.part + "' by '" + reading.appraiser +
+                              "' (use GetGaugeStudy)");
       }
       readings.push_back(reading.measurement.mean_height_um);
     }
@@ -240,7 +252,8 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* /*context*/
     }
     const storage::ChartSeries chart_series = storage::AssembleChartSeries(rows, kind);
     std::vector<double> values;
-    for (const storage::MeasurementSummary& point : chart_series.points) values.push_back(point.mean_height_um);
+    for (const storage::MeasurementSummary& point : chart_series.points)
+      values.push_back(point.mean_height_um);
     const core::IndividualsChart chart = Analysed("the chart of " + series, chart_series.excluded, [&] {
       return core::BuildIndividualsChart(values, options);
     });

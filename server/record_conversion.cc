@@ -62,7 +62,7 @@ void ToProto(const storage::MeasurementSummary& s, rivet::v1::RivetStatus* m) {
   if (s.part_y_mm) m->set_part_y_mm(*s.part_y_mm);
   m->set_grids(ToProtoGridUse(s.grids));
   m->set_degraded(core::IsDegraded(s.grids));  // the rule the counts use
-  m->set_has_height(storage::HasHeight(s));      // likewise
+  m->set_has_height(storage::HasHeight(s));    // likewise
 }
 
 void ToProto(const storage::Breakdown& b, rivet::v1::Breakdown* m) {

@@ -14,12 +14,14 @@ namespace {
 // The study's part names: the rivet id, unless the rivet ids alone could merge two rivets.
 std::vector<std::string> PartNames(const std::vector<MeasurementSummary>& measurements) {
   std::set<std::pair<std::string, std::string>> aircraft_and_part;
-  for (const MeasurementSummary& m : measurements) aircraft_and_part.insert({m.aircraft_serial, m.part_number});
+  for (const MeasurementSummary& m : measurements)
+    aircraft_and_part.insert({m.aircraft_serial, m.part_number});
   std::vector<std::string> names;
   names.reserve(measurements.size());
   for (const MeasurementSummary& m : measurements) {
-    names.push_back(aircraft_and_part.size() <= 1 ? m.rivet_id
-                                                  : m.aircraft_serial + "/" + m.part_number + "/" + m.rivet_id);
+    names.push_back(aircraft_and_part.size() <= 1
+                        ? m.rivet_id
+                        : m.aircraft_serial + "/" + m.part_number + "/" + m.rivet_id);
   }
   return names;
 }
@@ -149,9 +151,8 @@ ChartSeries AssembleChartSeries(const std::vector<MeasurementSummary>& measureme
     }
     counted = std::move(points);
   }
-  std::stable_sort(counted.begin(), counted.end(), [](const MeasurementSummary* a, const MeasurementSummary* b) {
-    return IsLater(*b, *a);
-  });
+  std::stable_sort(counted.begin(), counted.end(),
+                   [](const MeasurementSummary* a, const MeasurementSummary* b) { return IsLater(*b, *a); });
   for (const MeasurementSummary* m : counted) series.points.push_back(*m);
   return series;
 }

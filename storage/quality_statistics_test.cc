@@ -56,7 +56,8 @@ TEST(QualityExclusion, DegradedAndHeadlessResultsDoNotCount) {
 
 TEST(StudyReadings, TrialsFollowTheOrderOfCountedResultsAndAppraisersDefaultToTheDevice) {
   std::vector<MeasurementSummary> rows = {
-      Row("1", "R1", "RH-A", 10, 1.0), Row("2", "R1", "RH-B", 11, 2.0),
+      Row("1", "R1", "RH-A", 10, 1.0),
+      Row("2", "R1", "RH-B", 11, 2.0),
       Row("3", "R1", "RH-A", 12, 3.0),  // R1 RH-A trial 2
       Row("4", "R2", "RH-A", 13, 4.0),
   };
@@ -101,10 +102,12 @@ TEST(StudyReadings, ACellMixingExplicitAndImplicitTrialsIsRefused) {
     AssembleStudyReadings(rows);
     FAIL() << "mixed trials were accepted";
   } catch (const core::InvalidInputError& error) {
-    EXPECT_NE(std::string(error.what()).find("part 'R1', appraiser 'RH-A'"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("part 'R1', appraiser 'RH-A'"), std::string::npos)
+        << error.what();
   }
   // Other cells may use the other way.
-  EXPECT_NO_THROW(AssembleStudyReadings({Row("1", "R1", "RH-A", 10, 1.0, "", 1), Row("2", "R2", "RH-A", 11, 2.0)}));
+  EXPECT_NO_THROW(
+      AssembleStudyReadings({Row("1", "R1", "RH-A", 10, 1.0, "", 1), Row("2", "R2", "RH-A", 11, 2.0)}));
 }
 
 TEST(StudyReadings, PartsAcrossAircraftAreNamedInFullAndTolerancesMustAgree) {

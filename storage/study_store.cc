@@ -19,7 +19,8 @@ void BindText(Statement& s, int i, const std::string& text) {
 
 const std::vector<MeasurementColumn>& AllStudyColumns() {
   static const std::vector<MeasurementColumn> columns = {
-      {"study_id", [](Statement& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.study_id); },
+      {"study_id",
+       [](Statement& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.study_id); },
        [](const Statement& s, int c, MeasurementRecord& r) { r.context.study_id = s.ColumnText(c); }},
       {"appraiser",
        [](Statement& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.appraiser); },
@@ -54,8 +55,9 @@ void ReadStudyTags(const Statement& statement, int first, std::string& study_id,
                    std::optional<int>& trial) {
   study_id = statement.ColumnText(first);
   appraiser = statement.ColumnText(first + 1);
-  trial = statement.ColumnIsNull(first + 2) ? std::nullopt
-                                            : std::optional<int>(static_cast<int>(statement.ColumnInt64(first + 2)));
+  trial = statement.ColumnIsNull(first + 2)
+              ? std::nullopt
+              : std::optional<int>(static_cast<int>(statement.ColumnInt64(first + 2)));
 }
 
 std::vector<MeasurementSummary> SqliteRepository::Summaries(const MeasurementFilter& filter) {
@@ -72,8 +74,8 @@ std::vector<MeasurementSummary> SqliteRepository::Summaries(const MeasurementFil
 std::vector<MeasurementSummary> SqliteRepository::StudyMeasurements(const std::string& study_id) {
   if (study_id.empty()) throw std::invalid_argument("a study needs its study id");
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->Prepared(SelectSummarySql() +
-                                           " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id");
+  Statement& statement = session->Prepared(
+      SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id");
   const StatementReset reset(statement);
   statement.Bind(1, std::string_view(study_id));
   return ReadSummaries(statement);

@@ -54,8 +54,9 @@ TEST_F(StudyStoreTest, TagsRoundTripAndUnsetTagsAreNull) {
   EXPECT_FALSE(untagged.context.trial);
 
   Connection connection(path_);
-  Statement nulls(connection.handle(),
-                  "SELECT study_id IS NULL, appraiser IS NULL, trial IS NULL FROM measurements WHERE result_id = 'r2'");
+  Statement nulls(
+      connection.handle(),
+      "SELECT study_id IS NULL, appraiser IS NULL, trial IS NULL FROM measurements WHERE result_id = 'r2'");
   ASSERT_TRUE(nulls.Step());
   EXPECT_EQ(nulls.ColumnInt64(0) + nulls.ColumnInt64(1) + nulls.ColumnInt64(2), 3);
 }

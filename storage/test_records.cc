@@ -64,9 +64,19 @@ MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& resul
   MeasurementRecord r;
   r.result_id = result_id;
   r.created_at_us = 1'765'000'000'000'000 + static_cast<std::int64_t>(draw(0.0, 1e9));
-  r.context = {
-      "A350", "MSN-0042",          "P-7781",    "R-" + std::to_string(frame % 97), device_id, "ST-2", "op-17",
-      "",     draw(-500.0, 500.0), std::nullopt, "",          "",          std::nullopt};
+  r.context = {"A350",
+               "MSN-0042",
+               "P-7781",
+               "R-" + std::to_string(frame % 97),
+               device_id,
+               "ST-2",
+               "op-17",
+               "",
+               draw(-500.0, 500.0),
+               std::nullopt,
+               "",
+               "",
+               std::nullopt};
   r.calibration_version = calibration_version;
   r.software_version = "rivet 0.9.1";
   r.image_sha256 = core::Sha256Hex(MakeFrame(frame));

@@ -17,12 +17,14 @@ void AddChartFlags(CLI::App& command, ChartFlags& flags) {
   const char* group = "Control chart (--chart)";
   command.add_flag("--chart", flags.chart, "print the I-MR control chart instead of the statistics")
       ->group(group);
-  command.add_option("--rivet", flags.rivet, "chart this rivet position of PART across aircraft")->group(group);
+  command.add_option("--rivet", flags.rivet, "chart this rivet position of PART across aircraft")
+      ->group(group);
   command.add_option("--baseline", flags.baseline_count, "limits from the first N points (default 20)")
       ->group(group);
   command.add_option("--frozen-centre-um", flags.frozen_centre_um, "a frozen baseline's centre line, um")
       ->group(group);
-  command.add_option("--frozen-sigma-um", flags.frozen_sigma_um, "a frozen baseline's sigma, um")->group(group);
+  command.add_option("--frozen-sigma-um", flags.frozen_sigma_um, "a frozen baseline's sigma, um")
+      ->group(group);
 }
 
 std::string ControlChartText(const v1::ControlChart& c, const std::string& title) {
@@ -31,8 +33,8 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
                 "control chart of %s: %d points\n"
                 "individuals: centre %.3f um, sigma %.3f um, LCL %.3f um, UCL %.3f um\n"
                 "moving range: centre %.3f um, UCL %.3f um\n",
-                title.c_str(), c.points_size(), c.centre_um(), c.sigma_um(), c.lcl_um(), c.ucl_um(), c.mr_centre_um(),
-                c.mr_ucl_um());
+                title.c_str(), c.points_size(), c.centre_um(), c.sigma_um(), c.lcl_um(), c.ucl_um(),
+                c.mr_centre_um(), c.mr_ucl_um());
   std::string text = line;
   if (c.frozen()) {
     text += "limits from a frozen baseline\n";
@@ -41,7 +43,8 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
                   c.baseline_complete() ? "" : " (fewer than the baseline asks for: provisional)");
     text += line;
   }
-  Table points({"#", "measured_at", "serial", "part", "rivet", "device", "value_um", "MR_um", "rules", "result_id"});
+  Table points(
+      {"#", "measured_at", "serial", "part", "rivet", "device", "value_um", "MR_um", "rules", "result_id"});
   int index = 0;
   for (const v1::ChartPoint& p : c.points()) {
     std::string rules;
@@ -57,13 +60,13 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
   for (const v1::RuleViolation& v : c.violations()) {
     std::string ids;
     for (const std::string& id : v.result_ids()) ids += (ids.empty() ? "" : " ") + id;
-    text += "  rule " + std::to_string(v.rule()) + " (" + std::to_string(v.result_ids_size()) + " points): " + ids +
-            "\n";
+    text += "  rule " + std::to_string(v.rule()) + " (" + std::to_string(v.result_ids_size()) +
+            " points): " + ids + "\n";
   }
   text += "results left out: " + std::to_string(c.excluded_size()) + "\n";
   for (const v1::ExcludedResult& e : c.excluded()) {
-    text += "  " + e.result_id() + " " + v1::ExclusionReason_Name(e.reason()) + " (" + e.aircraft_serial() + " " +
-            e.rivet_id() + ")\n";
+    text += "  " + e.result_id() + " " + v1::ExclusionReason_Name(e.reason()) + " (" + e.aircraft_serial() +
+            " " + e.rivet_id() + ")\n";
   }
   return text;
 }
@@ -80,11 +83,12 @@ int RunChart(RivetClient& client, const std::string& part_number, const std::str
   v1::ControlChart chart;
   const grpc::Status status = client.statistics().GetControlChart(client.NewContext().get(), request, &chart);
   if (!status.ok()) return ReportStatus(status, "stats --chart");
-  const std::string title = flags.rivet.empty()
-                                ? "device " + device_id + (part_number.empty() ? "" : " on part " + part_number)
-                                : "rivet " + flags.rivet + " of part " + part_number +
-                                      (device_id.empty() ? "" : " by device " + device_id);
-  std::printf("%s", json ? (server::ToJson(chart, true) + "\n").c_str() : ControlChartText(chart, title).c_str());
+  const std::string title =
+      flags.rivet.empty() ? "device " + device_id + (part_number.empty() ? "" : " on part " + part_number)
+                          : "rivet " + flags.rivet + " of part " + part_number +
+                                (device_id.empty() ? "" : " by device " + device_id);
+  std::printf("%s",
+              json ? (server::ToJson(chart, true) + "\n").c_str() : ControlChartText(chart, title).c_str());
   return kExitOk;
 }
 

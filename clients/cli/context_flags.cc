@@ -51,7 +51,8 @@ void AddContextFlags(CLI::App& command, ContextFlags& flags) {
       ->group(group);
   command.add_option("--x-mm", flags.x_mm, "rivet position on the part, mm")->group(group);
   command.add_option("--y-mm", flags.y_mm, "rivet position on the part, mm")->group(group);
-  command.add_option("--study", flags.study_id, "gauge study id this measurement is a reading of")->group(group);
+  command.add_option("--study", flags.study_id, "gauge study id this measurement is a reading of")
+      ->group(group);
   command
       .add_option("--appraiser", flags.appraiser,
                   "the study's appraiser, e.g. a re-positioning (default: the device)")

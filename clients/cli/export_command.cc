@@ -40,17 +40,20 @@ grpc::Status PartRivets(RivetClient& client, const std::string& part, const Expo
 // rule of the current status, not one of ours); parts never measured on it are NOT_FOUND.
 grpc::Status AircraftRivets(RivetClient& client, const ExportFlags& flags, std::vector<qif::Rivet>* rivets) {
   v1::ListPartsResponse parts;
-  grpc::Status status = client.statistics().ListParts(client.NewContext().get(), v1::ListPartsRequest(), &parts);
+  grpc::Status status =
+      client.statistics().ListParts(client.NewContext().get(), v1::ListPartsRequest(), &parts);
   if (!status.ok()) return status;
   for (const v1::PartListing& listing : parts.parts()) {
     v1::PartStatistics statistics;
     status = PartRivets(client, listing.part_number(), flags, &statistics);
     if (status.error_code() == grpc::StatusCode::NOT_FOUND) continue;
     if (!status.ok()) return status;
-    for (const v1::RivetStatus& rivet : statistics.rivets()) rivets->push_back({listing.part_number(), rivet});
+    for (const v1::RivetStatus& rivet : statistics.rivets())
+      rivets->push_back({listing.part_number(), rivet});
   }
   if (rivets->empty()) {
-    return {grpc::StatusCode::NOT_FOUND, "no measurement of aircraft serial '" + flags.serial + "' is stored"};
+    return {grpc::StatusCode::NOT_FOUND,
+            "no measurement of aircraft serial '" + flags.serial + "' is stored"};
   }
   return grpc::Status::OK;
 }
@@ -77,7 +80,8 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
                                                                : "export needs --part or --serial");
   }
   v1::ServerInfo info;
-  if (const grpc::Status status = client.GetServerInfo(&info); !status.ok()) return ReportStatus(status, "export");
+  if (const grpc::Status status = client.GetServerInfo(&info); !status.ok())
+    return ReportStatus(status, "export");
   qif::DocumentInfo document;
   document.generated_at = TimeUtil::GetCurrentTime();
   document.application =
@@ -95,7 +99,8 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
 
   std::string text;
   if (flags.document == "statistics") {
-    text = flags.format == "qif" ? qif::QifStatisticsDocument(document, statistics) : StatisticsCsv(statistics);
+    text =
+        flags.format == "qif" ? qif::QifStatisticsDocument(document, statistics) : StatisticsCsv(statistics);
   } else {
     text = flags.format == "qif" ? qif::QifResultsDocument(document, rivets) : ResultsCsv(rivets);
   }
@@ -111,17 +116,18 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
 
 std::string ResultsCsv(const std::vector<qif::Rivet>& rivets) {
   std::string text = Table::CsvLine({"serial", "part", "rivet", "result_id", "measured_at", "verdict",
-                                     "mean_height_um", "max_abs_height_um", "U_mean_um", "tolerance_um", "device",
-                                     "calibration_version", "grids", "degraded", "has_height"}) +
+                                     "mean_height_um", "max_abs_height_um", "U_mean_um", "tolerance_um",
+                                     "device", "calibration_version", "grids", "degraded", "has_height"}) +
                      "\n";
   for (const qif::Rivet& r : rivets) {
     const v1::RivetStatus& s = r.status;
     text += Table::CsvLine({s.aircraft_serial(), r.part_number, s.rivet_id(), s.result_id(),
-                            TimeUtil::ToString(s.measured_at()), v1::MeasurementResult::Verdict_Name(s.verdict()),
-                            Number(s.mean_height_um()), Number(s.max_abs_height_um()),
-                            Number(s.mean_uncertainty_um()), Number(s.tolerance_um()), s.device_id(),
-                            std::to_string(s.calibration_version()), v1::MeasurementResult::GridUse_Name(s.grids()),
-                            s.degraded() ? "true" : "false", s.has_height() ? "true" : "false"}) +
+                            TimeUtil::ToString(s.measured_at()),
+                            v1::MeasurementResult::Verdict_Name(s.verdict()), Number(s.mean_height_um()),
+                            Number(s.max_abs_height_um()), Number(s.mean_uncertainty_um()),
+                            Number(s.tolerance_um()), s.device_id(), std::to_string(s.calibration_version()),
+                            v1::MeasurementResult::GridUse_Name(s.grids()), s.degraded() ? "true" : "false",
+                            s.has_height() ? "true" : "false"}) +
             "\n";
   }
   return text;
@@ -133,27 +139,32 @@ std::string StatisticsCsv(const v1::PartStatistics& s) {
     if (rivet.has_height() && std::abs(rivet.mean_height_um()) > s.tolerance_um()) ++out_of_tolerance;
   }
   const v1::HeightSummary& h = s.mean_height();
-  return Table::CsvLine({"part", "tolerance_um", "rivets_measured", "heights", "mean_um", "stddev_um", "min_um",
-                         "max_um", "number_out_of_tolerance", "fail", "inconclusive", "cp", "cpk"}) +
+  return Table::CsvLine({"part", "tolerance_um", "rivets_measured", "heights", "mean_um", "stddev_um",
+                         "min_um", "max_um", "number_out_of_tolerance", "fail", "inconclusive", "cp",
+                         "cpk"}) +
          "\n" +
          Table::CsvLine({s.part_number(), Number(s.tolerance_um()), std::to_string(s.rivets_measured()),
-                         std::to_string(h.count()), Number(h.mean_um()), h.count() >= 2 ? Number(h.stddev_um()) : "",
-                         Number(h.min_um()), Number(h.max_um()), std::to_string(out_of_tolerance),
-                         std::to_string(s.current().fail()), std::to_string(s.current().inconclusive()),
-                         s.has_cp() ? Number(s.cp()) : "", s.has_cpk() ? Number(s.cpk()) : ""}) +
+                         std::to_string(h.count()), Number(h.mean_um()),
+                         h.count() >= 2 ? Number(h.stddev_um()) : "", Number(h.min_um()), Number(h.max_um()),
+                         std::to_string(out_of_tolerance), std::to_string(s.current().fail()),
+                         std::to_string(s.current().inconclusive()), s.has_cp() ? Number(s.cp()) : "",
+                         s.has_cpk() ? Number(s.cpk()) : ""}) +
          "\n";
 }
 
 void AddExportCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   auto flags = std::make_shared<ExportFlags>();
   CLI::App* command = app.add_subcommand(
-      "export", "each rivet's current result of an aircraft or a part as QIF 3.0 or CSV (or the part's statistics)");
+      "export",
+      "each rivet's current result of an aircraft or a part as QIF 3.0 or CSV (or the part's statistics)");
   command->add_option("--format", flags->format, "qif or csv")->required();
   command->add_option("--document", flags->document, "results or statistics")->capture_default_str();
   command->add_option("--part", flags->part, "part number");
   command->add_option("--serial", flags->serial, "aircraft serial (MSN)");
-  command->add_option("--tolerance-um", flags->tolerance_um, "statistics: band for Cp / Cpk (default: the latest's)");
-  command->add_option("-o,--output", flags->output, "file to write, - for standard output")->capture_default_str();
+  command->add_option("--tolerance-um", flags->tolerance_um,
+                      "statistics: band for Cp / Cpk (default: the latest's)");
+  command->add_option("-o,--output", flags->output, "file to write, - for standard output")
+      ->capture_default_str();
   command->callback([flags, &connection, &exit_code] {
     RivetClient client(connection);
     exit_code = RunExport(client, *flags);

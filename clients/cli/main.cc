@@ -5,8 +5,8 @@
 #include <exception>
 
 #include "clients/cli/calibrate_command.h"
-#include "clients/cli/export_command.h"
 #include "clients/cli/exit_codes.h"
+#include "clients/cli/export_command.h"
 #include "clients/cli/measure_command.h"
 #include "clients/cli/records_commands.h"
 #include "clients/cli/report_command.h"

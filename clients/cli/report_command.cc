@@ -79,10 +79,9 @@ grpc::Status AddControlChart(RivetClient& client, const rivet::v1::GetControlCha
   } else if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION ||
              status.error_code() == grpc::StatusCode::NOT_FOUND ||
              status.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
-    input->control_chart_notes.push_back(panel.title + ": no chart (" +
-                                         (status.error_message().empty() ? "not served by this rivetd"
-                                                                         : status.error_message()) +
-                                         ")");
+    input->control_chart_notes.push_back(
+        panel.title + ": no chart (" +
+        (status.error_message().empty() ? "not served by this rivetd" : status.error_message()) + ")");
   } else {
     return status;
   }
@@ -90,13 +89,14 @@ grpc::Status AddControlChart(RivetClient& client, const rivet::v1::GetControlCha
 }
 
 // Each device over time on this part, and the rivet positions measured on several aircraft.
-grpc::Status FetchControlCharts(RivetClient& client, const ReportFlags& flags, report::PartReportInput* input) {
+grpc::Status FetchControlCharts(RivetClient& client, const ReportFlags& flags,
+                                report::PartReportInput* input) {
   for (const auto& device : input->statistics.by_device()) {
     rivet::v1::GetControlChartRequest request;
     request.set_part_number(flags.part_number);
     request.set_device_id(device.key());
-    if (grpc::Status status = AddControlChart(client, request, {"device " + device.key(), "device " + device.key(), {}},
-                                              input);
+    if (grpc::Status status =
+            AddControlChart(client, request, {"device " + device.key(), "device " + device.key(), {}}, input);
         !status.ok())
       return status;
   }
@@ -109,17 +109,18 @@ grpc::Status FetchControlCharts(RivetClient& client, const ReportFlags& flags, r
   }
   std::sort(positions.begin(), positions.end());
   if (positions.size() > kMaxPositionCharts) {
-    input->control_chart_notes.push_back(std::to_string(positions.size() - kMaxPositionCharts) +
-                                         " more rivet position(s) measured on several aircraft are not charted "
-                                         "here (rivetctl stats PART --chart --rivet R)");
+    input->control_chart_notes.push_back(
+        std::to_string(positions.size() - kMaxPositionCharts) +
+        " more rivet position(s) measured on several aircraft are not charted "
+        "here (rivetctl stats PART --chart --rivet R)");
     positions.resize(kMaxPositionCharts);
   }
   for (const auto& [aircraft, rivet_id] : positions) {
     rivet::v1::GetControlChartRequest request;
     request.set_part_number(flags.part_number);
     request.set_rivet_id(rivet_id);
-    if (grpc::Status status =
-            AddControlChart(client, request, {"rivet " + rivet_id + " across aircraft", "rivet " + rivet_id, {}}, input);
+    if (grpc::Status status = AddControlChart(
+            client, request, {"rivet " + rivet_id + " across aircraft", "rivet " + rivet_id, {}}, input);
         !status.ok())
       return status;
   }

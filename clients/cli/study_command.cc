@@ -33,7 +33,8 @@ std::string AnovaText(const v1::AnovaTable& table) {
 std::string VerdictText(v1::GaugeVerdict verdict) { return v1::GaugeVerdict_Name(verdict); }
 
 std::string ComponentsText(const v1::GaugeStudy& s) {
-  Table text({"component", "variance_um2", "sd_um", "study_var_um", "%study_var", "%contribution", "%tolerance"});
+  Table text(
+      {"component", "variance_um2", "sd_um", "study_var_um", "%study_var", "%contribution", "%tolerance"});
   const auto add = [&](const char* name, const v1::GaugeComponent& c) {
     text.Add({name, Fixed(c.variance_um2(), 4), Fixed(c.sd_um(), 4), Fixed(c.study_variation_um(), 3),
               Fixed(c.percent_total_variation(), 2), Fixed(c.percent_contribution(), 2),
@@ -102,7 +103,8 @@ int RunGaugeStudy(RivetClient& client, const StudyFlags& flags) {
 }
 
 int RunType1Study(RivetClient& client, const StudyFlags& flags) {
-  if (!flags.reference_um) throw std::invalid_argument("--type1 needs --reference-um, the reference's height");
+  if (!flags.reference_um)
+    throw std::invalid_argument("--type1 needs --reference-um, the reference's height");
   v1::GetType1StudyRequest request;
   request.set_study_id(flags.study_id);
   request.set_reference_um(*flags.reference_um);
@@ -110,15 +112,17 @@ int RunType1Study(RivetClient& client, const StudyFlags& flags) {
   v1::Type1Study study;
   const grpc::Status status = client.statistics().GetType1Study(client.NewContext().get(), request, &study);
   if (!status.ok()) return ReportStatus(status, "study --type1");
-  std::printf("%s", flags.json ? (server::ToJson(study, true) + "\n").c_str() : Type1StudyText(study).c_str());
+  std::printf("%s",
+              flags.json ? (server::ToJson(study, true) + "\n").c_str() : Type1StudyText(study).c_str());
   return kExitOk;
 }
 
 }  // namespace
 
 std::string GaugeStudyText(const v1::GaugeStudy& s, bool with_readings) {
-  std::string text = Line("gauge R&R study %s: %d parts x %d appraisers x %d trials, tolerance width %.1f um\n",
-                          s.study_id().c_str(), s.parts(), s.appraisers(), s.trials(), s.tolerance_width_um());
+  std::string text =
+      Line("gauge R&R study %s: %d parts x %d appraisers x %d trials, tolerance width %.1f um\n",
+           s.study_id().c_str(), s.parts(), s.appraisers(), s.trials(), s.tolerance_width_um());
   text += "appraisers: " + Join(s.appraiser_names()) + "\nparts: " + Join(s.part_names()) + "\n";
   text += Line("grand mean %.3f um\n\nANOVA with interaction\n", s.grand_mean_um());
   text += AnovaText(s.with_interaction());
@@ -154,8 +158,8 @@ std::string Type1StudyText(const v1::Type1Study& s) {
                s.tolerance_width_um(), s.percent_of_tolerance(), s.sigma_multiplier());
   text += Line("mean %.3f um  s %.4f um  bias %+.3f um  t %.3f  p %.4f%s\n", s.mean_um(), s.stddev_um(),
                s.bias_um(), s.bias_t(), s.bias_p(), s.bias_significant() ? " (significant)" : "");
-  text += Line("Cg %.2f  Cgk %.2f  %%Var(repeatability) %.2f %%  %%Var(repeatability and bias) %.2f %%\n", s.cg(),
-               s.cgk(), s.percent_var_repeatability(), s.percent_var_repeatability_and_bias());
+  text += Line("Cg %.2f  Cgk %.2f  %%Var(repeatability) %.2f %%  %%Var(repeatability and bias) %.2f %%\n",
+               s.cg(), s.cgk(), s.percent_var_repeatability(), s.percent_var_repeatability_and_bias());
   text += std::string(s.capable() ? "capable (Cg and Cgk >= 1.33)\n" : "NOT capable (Cg or Cgk < 1.33)\n");
   return text + "\nreadings\n" + ReadingsText(s.readings()) + "\n" + ExcludedText(s.excluded());
 }
@@ -164,7 +168,8 @@ void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_c
   auto flags = std::make_shared<StudyFlags>();
   CLI::App* command = app.add_subcommand(
       "study", "gauge R&R (ANOVA) or type 1 study of the results measured with --study ID");
-  command->add_option("study_id", flags->study_id, "the study id the measurements were tagged with")->required();
+  command->add_option("study_id", flags->study_id, "the study id the measurements were tagged with")
+      ->required();
   command->add_option("--tolerance-width-um", flags->tolerance_width_um,
                       "USL - LSL in um (default: twice the measurements' tolerance)");
   command->add_option("--pool-alpha", flags->pool_alpha,

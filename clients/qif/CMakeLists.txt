@@ -3,7 +3,7 @@
 # (libxml2-utils) against the QIF 3.0 schemas of ../shared/reference/qif3.
 rivet_add_library(rivet_qif
   SRCS qif_export.cc
-  DEPS rivet_proto rivet_core_util)
+  DEPS rivet_proto rivet_report rivet_core_util)
 
 if(RIVET_BUILD_TESTS)
   # The XSD validation, shared with the integration test of rivetctl export.

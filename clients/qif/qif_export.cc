@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "clients/report/part_report.h"
 #include "core/util/sha256.h"
 
 namespace rivet::qif {
@@ -18,22 +19,9 @@ using rivet::v1::MeasurementResult;
 using rivet::v1::RivetStatus;
 
 // The few lines of XML these documents need: elements with escaped text and attributes, indented.
-// (libxml2's writer would do it too, at the price of one more runtime library for five escapes.)
-std::string Escape(const std::string& text) {
-  std::string escaped;
-  escaped.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&': escaped += "&amp;"; break;
-      case '<': escaped += "&lt;"; break;
-      case '>': escaped += "&gt;"; break;
-      case '"': escaped += "&quot;"; break;
-      case '\'': escaped += "&apos;"; break;
-      default: escaped += c;
-    }
-  }
-  return escaped;
-}
+// (libxml2's writer would do it too, at the price of one more runtime library.) The part
+// report's escaper serves: & < > " ' are what XML needs escaped as well.
+std::string Escape(const std::string& text) { return report::EscapeHtml(text); }
 
 std::string Attr(const char* name, const std::string& value) {
   return std::string(" ") + name + "=\"" + Escape(value) + "\"";
@@ -91,7 +79,8 @@ struct Attributes {
     entries.push_back({"AttributeStr", Attr("name", name) + Attr("value", value)});
   }
   void Double(const char* name, double value) {
-    if (std::isfinite(value)) entries.push_back({"AttributeD1", Attr("name", name) + Attr("value", ExactNumber(value))});
+    if (std::isfinite(value))
+      entries.push_back({"AttributeD1", Attr("name", name) + Attr("value", ExactNumber(value))});
   }
   void Integer(const char* name, long long value) {
     entries.push_back({"AttributeI1", Attr("name", name) + Attr("value", std::to_string(value))});
@@ -145,13 +134,15 @@ class ResultsLayout {
   };
   int id_max = 0;
   int standard_id = 0;
-  std::map<std::pair<std::string, int>, int> devices;          // (device, version) -> id
-  std::map<double, std::pair<int, int>> definitions;           // tolerance -> (definition, nominal)
+  std::map<std::pair<std::string, int>, int> devices;                 // (device, version) -> id
+  std::map<double, std::pair<int, int>> definitions;                  // tolerance -> (definition, nominal)
   std::map<std::tuple<std::string, std::string, double>, int> items;  // (part, rivet, tolerance)
   std::map<std::string, Serial> serials;
   std::vector<int> measurement_ids;  // of rivets_[i]
 
-  int MeasurementId(const Rivet* rivet) const { return measurement_ids[static_cast<std::size_t>(rivet - &rivets_[0])]; }
+  int MeasurementId(const Rivet* rivet) const {
+    return measurement_ids[static_cast<std::size_t>(rivet - &rivets_[0])];
+  }
 
  private:
   const std::vector<Rivet>& rivets_;
@@ -197,8 +188,8 @@ void WriteDevices(Xml& xml, const ResultsLayout& layout) {
     const auto& [device, version] = key;
     xml.Open("MeasurementDevice", Attr("id", std::to_string(id)));
     xml.Leaf("Name", device + " v" + std::to_string(version));
-    xml.Leaf("Description", "optical rivet-inspection head " + device + ", calibration version " +
-                                std::to_string(version));
+    xml.Leaf("Description",
+             "optical rivet-inspection head " + device + ", calibration version " + std::to_string(version));
     xml.Leaf("SerialNumber", device);
     Attributes attributes;
     attributes.Integer("calibration_version", version);
@@ -255,7 +246,8 @@ void WriteCharacteristics(Xml& xml, const ResultsLayout& layout) {
 
 void WriteMeasurement(Xml& xml, const ResultsLayout& layout, const Rivet& rivet, int component_id) {
   const RivetStatus& s = rivet.status;
-  xml.Open("UserDefinedLinearCharacteristicMeasurement", Attr("id", std::to_string(layout.MeasurementId(&rivet))));
+  xml.Open("UserDefinedLinearCharacteristicMeasurement",
+           Attr("id", std::to_string(layout.MeasurementId(&rivet))));
   Attributes attributes;
   attributes.Str("result_id", s.result_id());
   attributes.Double("max_abs_height_um", s.max_abs_height_um());
@@ -302,10 +294,12 @@ void WriteResults(Xml& xml, const ResultsLayout& layout, const DocumentInfo& inf
     google::protobuf::Timestamp first = group.rivets.front()->status.measured_at(), last = first;
     for (const Rivet* r : group.rivets) {
       if (r->status.measured_at().seconds() < first.seconds() ||
-          (r->status.measured_at().seconds() == first.seconds() && r->status.measured_at().nanos() < first.nanos()))
+          (r->status.measured_at().seconds() == first.seconds() &&
+           r->status.measured_at().nanos() < first.nanos()))
         first = r->status.measured_at();
       if (r->status.measured_at().seconds() > last.seconds() ||
-          (r->status.measured_at().seconds() == last.seconds() && r->status.measured_at().nanos() > last.nanos()))
+          (r->status.measured_at().seconds() == last.seconds() &&
+           r->status.measured_at().nanos() > last.nanos()))
         last = r->status.measured_at();
     }
     xml.Open("InspectionTraceability");
@@ -374,7 +368,8 @@ void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& 
   xml.Leaf("Name", "part " + statistics.part_number());
   xml.Leaf("Description",
            "mean head heights of the part's rivets at their current status (latest measurement), "
-           "against +-" + ExactNumber(statistics.tolerance_um()) + " um");
+           "against +-" +
+               ExactNumber(statistics.tolerance_um()) + " um");
   IdList(xml, "ResultsIds", results_ids);
   xml.Open("CharacteristicsStats", Count(1));
   xml.Open("UserDefinedLinearCharacteristicStats");
@@ -442,7 +437,7 @@ std::string ExactNumber(double value) {
 
 std::string QpidOf(const std::string& content) {
   std::string hex = core::Sha256Hex(std::string_view(content)).substr(0, 32);
-  hex[12] = '8';                                                        // RFC 9562 version 8: name-based, custom hash
+  hex[12] = '8';  // RFC 9562 version 8: name-based, custom hash
   hex[16] = "89ab"[std::stoi(hex.substr(16, 1), nullptr, 16) & 3];  // the RFC variant
   return hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" +
          hex.substr(20, 12);

@@ -1,7 +1,8 @@
 #pragma once
 // Export of stored results as QIF 3.0 (ANSI/DMSC Quality Information Framework) documents, for a
-// plant's quality system (rivetctl export, clients/cli/export_command.h, also writes them as CSV). Pure: it takes the API's messages, as
-// rivetctl fetched them, and returns the text. The documents validate against the QIF 3.0 XSDs
+// plant's quality system (rivetctl export, clients/cli/export_command.h, also writes them as CSV). Pure: it
+// takes the API's messages, as rivetctl fetched them, and returns the text. The documents validate against
+// the QIF 3.0 XSDs
 // (../shared/reference/qif3/; clients/qif/qif_export_test.cc runs xmllint on every one).
 //
 // The Results document (QifResultsDocument) of a set of rivets, each at its current status:

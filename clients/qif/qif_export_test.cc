@@ -16,8 +16,9 @@ namespace {
 
 using rivet::v1::MeasurementResult;
 
-rivet::v1::RivetStatus Status(const std::string& serial, const std::string& rivet, MeasurementResult::Verdict verdict,
-                              double mean_um, double max_abs_um, const std::string& device, int version) {
+rivet::v1::RivetStatus Status(const std::string& serial, const std::string& rivet,
+                              MeasurementResult::Verdict verdict, double mean_um, double max_abs_um,
+                              const std::string& device, int version) {
   rivet::v1::RivetStatus s;
   s.set_aircraft_serial(serial);
   s.set_rivet_id(rivet);
@@ -96,7 +97,8 @@ TEST(QifExport, ResultsDocumentValidatesAndCarriesEachRivet) {
   for (const auto& status : part.rivets()) {
     const std::string block = MeasurementOf(document, status.result_id());
     ASSERT_FALSE(block.empty()) << status.result_id();
-    EXPECT_EQ(Match(block, "name=\"max_abs_height_um\" value=\"([^\"]*)\""), ExactNumber(status.max_abs_height_um()));
+    EXPECT_EQ(Match(block, "name=\"max_abs_height_um\" value=\"([^\"]*)\""),
+              ExactNumber(status.max_abs_height_um()));
     EXPECT_EQ(Match(block, "name=\"expanded_uncertainty_um\" value=\"([^\"]*)\""), "1.25");
     EXPECT_EQ(Match(block, "name=\"device_id\" value=\"([^\"]*)\""), status.device_id());
     EXPECT_EQ(Match(block, "name=\"calibration_version\" value=\"([^\"]*)\""),
@@ -108,16 +110,19 @@ TEST(QifExport, ResultsDocumentValidatesAndCarriesEachRivet) {
       EXPECT_EQ(block.find("<Value"), std::string::npos) << "a rivet without a head has no value";
     }
   }
-  EXPECT_NE(MeasurementOf(document, "result-MSN0421-R02").find("<CharacteristicStatusEnum>FAIL<"), std::string::npos);
+  EXPECT_NE(MeasurementOf(document, "result-MSN0421-R02").find("<CharacteristicStatusEnum>FAIL<"),
+            std::string::npos);
   EXPECT_NE(MeasurementOf(document, "result-MSN0422-R01").find(">INDETERMINATE<"), std::string::npos);
-  EXPECT_NE(document.find("<Name>R&lt;&amp;&quot;&apos;&gt;</Name>"), std::string::npos) << "escaped rivet id";
+  EXPECT_NE(document.find("<Name>R&lt;&amp;&quot;&#39;&gt;</Name>"), std::string::npos) << "escaped rivet id";
   EXPECT_NE(document.find("name=\"degraded\" value=\"true\""), std::string::npos);
   // Two aircraft: two results, two components, one failed and one undecided.
   EXPECT_NE(document.find("<MeasurementResultsSet n=\"2\">"), std::string::npos);
   EXPECT_TRUE(std::regex_search(
-      document, std::regex("<SerialNumber>MSN0421</SerialNumber>\\s*<Status>\\s*<InspectionStatusEnum>FAIL<")));
+      document,
+      std::regex("<SerialNumber>MSN0421</SerialNumber>\\s*<Status>\\s*<InspectionStatusEnum>FAIL<")));
   EXPECT_TRUE(std::regex_search(
-      document, std::regex("<SerialNumber>MSN0422</SerialNumber>\\s*<Status>\\s*<InspectionStatusEnum>UNKNOWN<")));
+      document,
+      std::regex("<SerialNumber>MSN0422</SerialNumber>\\s*<Status>\\s*<InspectionStatusEnum>UNKNOWN<")));
   // One device record per (head, calibration version): RH-0001 v1, v2, RH-0002 v1.
   EXPECT_NE(document.find("<MeasurementDevices n=\"3\">"), std::string::npos);
 }
@@ -170,8 +175,9 @@ TEST(QifExport, TheDocumentIdIsTheHashOfItsContent) {
   const std::string b = QifResultsDocument(later, rivets);
   EXPECT_EQ(QifResultsDocument(Info(), rivets), a);
   EXPECT_NE(Match(a, "<QPId>([^<]*)</QPId>"), Match(b, "<QPId>([^<]*)</QPId>"));
-  EXPECT_TRUE(std::regex_match(Match(a, "<QPId>([^<]*)</QPId>"),
-                               std::regex("[0-9a-f]{8}-[0-9a-f]{4}-8[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")));
+  EXPECT_TRUE(
+      std::regex_match(Match(a, "<QPId>([^<]*)</QPId>"),
+                       std::regex("[0-9a-f]{8}-[0-9a-f]{4}-8[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")));
 }
 
 }  // namespace

@@ -39,10 +39,12 @@ Validation ValidateQif(const std::string& document) {
   if (FILE* pipe = ::popen(command.c_str(), "r")) {
     std::array<char, 4096> buffer{};
     std::size_t read = 0;
-    while ((read = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) validation.output.append(buffer.data(), read);
+    while ((read = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+      validation.output.append(buffer.data(), read);
     const int status = ::pclose(pipe);
     validation.valid = status == 0;
-    if (status != 0 && validation.output.empty()) validation.output = "xmllint did not run (is libxml2-utils installed?)";
+    if (status != 0 && validation.output.empty())
+      validation.output = "xmllint did not run (is libxml2-utils installed?)";
   } else {
     validation.output = "cannot run xmllint";
   }
@@ -53,8 +55,10 @@ Validation ValidateQif(const std::string& document) {
 std::string CharacteristicMeasurementOf(const std::string& document, const std::string& result_id) {
   const std::regex block(
       "<UserDefinedLinearCharacteristicMeasurement [\\s\\S]*?</UserDefinedLinearCharacteristicMeasurement>");
-  for (auto it = std::sregex_iterator(document.begin(), document.end(), block); it != std::sregex_iterator(); ++it) {
-    if (it->str().find("name=\"result_id\" value=\"" + result_id + "\"") != std::string::npos) return it->str();
+  for (auto it = std::sregex_iterator(document.begin(), document.end(), block); it != std::sregex_iterator();
+       ++it) {
+    if (it->str().find("name=\"result_id\" value=\"" + result_id + "\"") != std::string::npos)
+      return it->str();
   }
   return {};
 }

@@ -11,18 +11,11 @@ namespace {
 using rivet::v1::ChartPoint;
 using rivet::v1::ControlChart;
 using svg::Attr;
-using svg::Coord;
-using svg::kMarginLeft;
-using svg::kMarginTop;
-using svg::kPlotWidth;
-using svg::Line;
 using svg::Number;
 using svg::Raw;
-using svg::Scale;
-using svg::Text;
 
 constexpr double kChartHeight = 260.0;
-constexpr double kMarginBottom = 40.0;
+constexpr double kBottomMargin = 40.0;  // less than the other charts: no date axis
 constexpr const char* kFlagged = "#c62828";
 constexpr const char* kPoint = "#37474f";
 
@@ -46,7 +39,7 @@ std::string Rules(const ChartPoint& point) {
 }
 
 std::string RenderChart(const ControlChart& c, const std::string& label) {
-  const double bottom = kChartHeight - kMarginBottom;
+  const double bottom = kChartHeight - kBottomMargin;
   double lo_um = std::min(c.lcl_um(), c.centre_um()), hi_um = std::max(c.ucl_um(), c.centre_um());
   for (const ChartPoint& p : c.points()) {
     lo_um = std::min(lo_um, p.value_um());
@@ -55,65 +48,72 @@ std::string RenderChart(const ControlChart& c, const std::string& label) {
   const double pad_um = std::max(0.08 * (hi_um - lo_um), 1.0);
   lo_um -= pad_um;
   hi_um += pad_um;
-  const Scale y{lo_um, hi_um, bottom, kMarginTop};
-  const Scale x{0.0, static_cast<double>(std::max(1, c.points_size() - 1)), kMarginLeft + 10,
-                kMarginLeft + kPlotWidth - 10};
-  std::string svg = svg::SvgOpen(Attr("class", "control-chart") + Attr("data-centre-um", Raw(c.centre_um())) +
-                                     Attr("data-lcl-um", Raw(c.lcl_um())) + Attr("data-ucl-um", Raw(c.ucl_um())),
-                                 kChartHeight, label);
-  svg += Line(kMarginLeft, y(c.centre_um()), kMarginLeft + kPlotWidth, y(c.centre_um()), "centre-line",
-              Attr("data-um", Raw(c.centre_um())));
+  const svg::Scale y{lo_um, hi_um, bottom, svg::kMarginTop};
+  const svg::Scale x{0.0, static_cast<double>(std::max(1, c.points_size() - 1)), svg::kMarginLeft + 10,
+                     svg::kMarginLeft + svg::kPlotWidth - 10};
+  std::string svg =
+      svg::SvgOpen(Attr("class", "control-chart") + Attr("data-centre-um", Raw(c.centre_um())) +
+                       Attr("data-lcl-um", Raw(c.lcl_um())) + Attr("data-ucl-um", Raw(c.ucl_um())),
+                   kChartHeight, label);
+  svg += svg::Line(svg::kMarginLeft, y(c.centre_um()), svg::kMarginLeft + svg::kPlotWidth, y(c.centre_um()),
+                   "centre-line", Attr("data-um", Raw(c.centre_um())));
   for (const auto& [name, value] : {std::pair{"UCL", c.ucl_um()}, {"LCL", c.lcl_um()}}) {
-    svg += Line(kMarginLeft, y(value), kMarginLeft + kPlotWidth, y(value), "control-limit",
-                Attr("data-limit", name) + Attr("data-um", Raw(value)));
-    svg += Text(kMarginLeft + kPlotWidth - 2, y(value) - 4, std::string(name) + " " + Number(value, 1), "end");
+    svg += svg::Line(svg::kMarginLeft, y(value), svg::kMarginLeft + svg::kPlotWidth, y(value),
+                     "control-limit", Attr("data-limit", name) + Attr("data-um", Raw(value)));
+    svg += svg::Text(svg::kMarginLeft + svg::kPlotWidth - 2, y(value) - 4,
+                     std::string(name) + " " + Number(value, 1), "end");
   }
-  svg += Text(kMarginLeft + kPlotWidth - 2, y(c.centre_um()) - 4, "centre " + Number(c.centre_um(), 1), "end");
+  svg += svg::Text(svg::kMarginLeft + svg::kPlotWidth - 2, y(c.centre_um()) - 4,
+                   "centre " + Number(c.centre_um(), 1), "end");
   std::string trace, points;
   for (int i = 0; i < c.points_size(); ++i) {
     const ChartPoint& p = c.points(i);
     const bool flagged = p.rules_size() > 0;
     std::string rule_note;
     if (flagged) rule_note.append(", rule ").append(Rules(p));
-    trace += Coord(x(i)) + "," + Coord(y(p.value_um())) + " ";
+    trace += svg::Coord(x(i)) + "," + svg::Coord(y(p.value_um())) + " ";
     points += "<circle class=\"chart-point\"" + Attr("data-result-id", p.result_id()) +
               Attr("data-value-um", Raw(p.value_um())) + Attr("data-flagged", flagged ? "true" : "false") +
-              Attr("data-rules", Rules(p)) + Attr("cx", Coord(x(i))) + Attr("cy", Coord(y(p.value_um()))) +
-              Attr("r", flagged ? "6" : "3.5") + Attr("fill", flagged ? kFlagged : kPoint) + "><title>" +
+              Attr("data-rules", Rules(p)) + Attr("cx", svg::Coord(x(i))) +
+              Attr("cy", svg::Coord(y(p.value_um()))) + Attr("r", flagged ? "6" : "3.5") +
+              Attr("fill", flagged ? kFlagged : kPoint) + "><title>" +
               EscapeHtml(std::string("#").append(std::to_string(i + 1)) + " " + p.aircraft_serial() + " " +
-                         p.rivet_id() + " " + p.device_id() + ": " + Number(p.value_um(), 2) + " um" + rule_note +
-                         " (" + p.result_id() + ")") +
+                         p.rivet_id() + " " + p.device_id() + ": " + Number(p.value_um(), 2) + " um" +
+                         rule_note + " (" + p.result_id() + ")") +
               "</title></circle>";
   }
   svg += "<polyline class=\"chart-trace\"" + Attr("points", trace) + "/>" + points;
-  svg += Line(kMarginLeft, bottom, kMarginLeft + kPlotWidth, bottom, "axis");
-  svg += Line(kMarginLeft, bottom, kMarginLeft, kMarginTop, "axis");
-  svg += Text(kMarginLeft - 6, y(hi_um) + 10, Number(hi_um, 0), "end");
-  svg += Text(kMarginLeft - 6, y(lo_um), Number(lo_um, 0), "end");
-  svg += Text(kMarginLeft + kPlotWidth / 2, kChartHeight - 8, "points in measurement order; mean height, um");
+  svg += svg::Line(svg::kMarginLeft, bottom, svg::kMarginLeft + svg::kPlotWidth, bottom, "axis");
+  svg += svg::Line(svg::kMarginLeft, bottom, svg::kMarginLeft, svg::kMarginTop, "axis");
+  svg += svg::Text(svg::kMarginLeft - 6, y(hi_um) + 10, Number(hi_um, 0), "end");
+  svg += svg::Text(svg::kMarginLeft - 6, y(lo_um), Number(lo_um, 0), "end");
+  svg += svg::Text(svg::kMarginLeft + svg::kPlotWidth / 2, kChartHeight - 8,
+                   "points in measurement order; mean height, um");
   return svg + "</svg>\n";
 }
 
 std::string RenderViolations(const ControlChart& c) {
   if (c.violations_size() == 0) return "<p class=\"note no-violations\">No rule violated.</p>\n";
-  std::string html = "<table class=\"violations\">\n<thead><tr><th>Rule</th><th>Points</th><th>Results</th></tr>"
-                     "</thead>\n<tbody>\n";
+  std::string html =
+      "<table class=\"violations\">\n<thead><tr><th>Rule</th><th>Points</th><th>Results</th></tr>"
+      "</thead>\n<tbody>\n";
   for (const rivet::v1::RuleViolation& v : c.violations()) {
     std::string ids;
     for (const std::string& id : v.result_ids()) ids += (ids.empty() ? "" : " ") + id;
     html += "<tr class=\"violation\"" + Attr("data-rule", std::to_string(v.rule())) +
-            Attr("data-points", std::to_string(v.result_ids_size())) + "><td>" + std::to_string(v.rule()) + ": " +
-            RuleText(v.rule()) + "</td><td>" + std::to_string(v.result_ids_size()) + "</td><td class=\"ids\">" +
-            EscapeHtml(ids) + "</td></tr>\n";
+            Attr("data-points", std::to_string(v.result_ids_size())) + "><td>" + std::to_string(v.rule()) +
+            ": " + RuleText(v.rule()) + "</td><td>" + std::to_string(v.result_ids_size()) +
+            "</td><td class=\"ids\">" + EscapeHtml(ids) + "</td></tr>\n";
   }
   return html + "</tbody>\n</table>\n";
 }
 
 std::string Caption(const ControlChartPanel& panel) {
   const ControlChart& c = panel.chart;
-  std::string baseline = c.frozen() ? "limits from a frozen baseline"
-                                    : "limits from the first " + std::to_string(c.baseline_points()) + " points" +
-                                          (c.baseline_complete() ? "" : " (provisional: the baseline is not complete)");
+  std::string baseline =
+      c.frozen() ? "limits from a frozen baseline"
+                 : "limits from the first " + std::to_string(c.baseline_points()) + " points" +
+                       (c.baseline_complete() ? "" : " (provisional: the baseline is not complete)");
   return "<figcaption><strong>" + EscapeHtml(panel.title) + "</strong>: " + std::to_string(c.points_size()) +
          " points, centre " + Number(c.centre_um(), 2) + " um, sigma " + Number(c.sigma_um(), 2) + " um, " +
          EscapeHtml(baseline) + "; moving range centre " + Number(c.mr_centre_um(), 2) + " um, UCL " +
@@ -126,12 +126,14 @@ std::string Caption(const ControlChartPanel& panel) {
 std::string RenderControlCharts(const PartReportInput& input) {
   std::string html;
   if (input.control_charts.empty()) {
-    html += "<p class=\"empty\" id=\"control-charts-empty\">No control chart: no series with two counted results.</p>\n";
+    html +=
+        "<p class=\"empty\" id=\"control-charts-empty\">No control chart: no series with two counted "
+        "results.</p>\n";
   }
   for (const ControlChartPanel& panel : input.control_charts) {
     html += "<figure class=\"control-chart\"" + Attr("data-series", panel.series) + ">\n" + Caption(panel) +
-            RenderChart(panel.chart, "Individuals control chart of " + panel.title) + RenderViolations(panel.chart) +
-            "</figure>\n";
+            RenderChart(panel.chart, "Individuals control chart of " + panel.title) +
+            RenderViolations(panel.chart) + "</figure>\n";
   }
   for (const std::string& note : input.control_chart_notes) {
     html += "<p class=\"note control-chart-note\">" + EscapeHtml(note) + "</p>\n";

@@ -21,7 +21,8 @@ std::vector<std::string> Tags(const std::string& html, const std::string& prefix
   return tags;
 }
 
-std::vector<std::string> Elements(const std::string& html, const std::string& prefix, const std::string& close) {
+std::vector<std::string> Elements(const std::string& html, const std::string& prefix,
+                                  const std::string& close) {
   std::vector<std::string> elements;
   for (std::size_t at = html.find(prefix); at != std::string::npos; at = html.find(prefix, at + 1)) {
     elements.push_back(html.substr(at, html.find(close, at) - at));

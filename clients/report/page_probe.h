@@ -11,7 +11,8 @@ namespace rivet::report {
 std::vector<std::string> Tags(const std::string& html, const std::string& prefix);
 // The elements that start with `prefix`, each up to the first `close` after it (e.g. the
 // figures "<figure class=\"control-chart\"" ... "</figure>"), in page order.
-std::vector<std::string> Elements(const std::string& html, const std::string& prefix, const std::string& close);
+std::vector<std::string> Elements(const std::string& html, const std::string& prefix,
+                                  const std::string& close);
 // The value of attribute `name` in one opening tag, or "<missing NAME>".
 std::string AttrOf(const std::string& tag, const std::string& name);
 double NumberAttr(const std::string& tag, const std::string& name);

@@ -271,8 +271,8 @@ std::string ThumbnailPng(int seed) {
 
 // A chart of `points` (identity and value filled in, in order), its limits and rules from the
 // core's chart, as rivetd's GetControlChart answers.
-ControlChartPanel Chart(const std::string& title, const std::string& series, std::vector<rivet::v1::ChartPoint> points,
-                        int baseline_count) {
+ControlChartPanel Chart(const std::string& title, const std::string& series,
+                        std::vector<rivet::v1::ChartPoint> points, int baseline_count) {
   ControlChartPanel panel{title, series, {}};
   std::vector<double> values;
   for (rivet::v1::ChartPoint& point : points) {
@@ -312,7 +312,8 @@ std::vector<ControlChartPanel> DeviceCharts(const std::vector<MeasurementRecord>
   std::vector<ControlChartPanel> panels;
   for (auto& [device, points] : by_device) {
     panels.push_back(Chart("device " + device, "device " + device, std::move(points), 20));
-    for (const rivet::v1::ExcludedResult& left_out : excluded[device]) *panels.back().chart.add_excluded() = left_out;
+    for (const rivet::v1::ExcludedResult& left_out : excluded[device])
+      *panels.back().chart.add_excluded() = left_out;
   }
   return panels;
 }
@@ -320,13 +321,14 @@ std::vector<ControlChartPanel> DeviceCharts(const std::vector<MeasurementRecord>
 // Rivet R0005 on 19 other aircraft: in control for ten, then nine in a row above the centre
 // (rule 2), the last of them beyond 3 sigma (rule 1).
 ControlChartPanel PositionChart() {
-  const std::vector<double> heights_um = {10.2, 8.9, 11.5, 9.4, 10.8, 9.1, 10.4, 11.0, 9.6, 9.7,
+  const std::vector<double> heights_um = {10.2, 8.9,  11.5, 9.4,  10.8, 9.1,  10.4, 11.0, 9.6, 9.7,
                                           12.0, 12.4, 11.8, 12.9, 12.2, 13.1, 12.6, 12.8, 19.5};
   std::vector<rivet::v1::ChartPoint> points;
   for (std::size_t i = 0; i < heights_um.size(); ++i) {
     rivet::v1::ChartPoint point;
     point.set_result_id("r5-" + std::to_string(i + 1));
-    point.mutable_measured_at()->set_seconds(kFirstMeasurementS - static_cast<std::int64_t>(heights_um.size() - i) * 86400);
+    point.mutable_measured_at()->set_seconds(kFirstMeasurementS -
+                                             static_cast<std::int64_t>(heights_um.size() - i) * 86400);
     point.set_aircraft_serial("MSN" + std::to_string(400 + i));
     point.set_part_number(kPart);
     point.set_rivet_id(RivetId(5));

@@ -33,7 +33,8 @@ std::string Text(double x, double y, const std::string& text, const char* anchor
          Attr("text-anchor", anchor) + ">" + EscapeHtml(text) + "</text>";
 }
 
-std::string Line(double x1, double y1, double x2, double y2, const char* css_class, const std::string& extra) {
+std::string Line(double x1, double y1, double x2, double y2, const char* css_class,
+                 const std::string& extra) {
   return "<line" + Attr("class", css_class) + Attr("x1", Coord(x1)) + Attr("y1", Coord(y1)) +
          Attr("x2", Coord(x2)) + Attr("y2", Coord(y2)) + extra + "/>";
 }

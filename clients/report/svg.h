@@ -38,7 +38,8 @@ struct Scale {
 
 std::string Text(double x, double y, const std::string& text, const char* anchor = "middle",
                  const char* css_class = "label");
-std::string Line(double x1, double y1, double x2, double y2, const char* css_class, const std::string& extra = {});
+std::string Line(double x1, double y1, double x2, double y2, const char* css_class,
+                 const std::string& extra = {});
 // <svg> of the chart width and `height`, with `attributes` (id or class) and an accessible label.
 std::string SvgOpen(const std::string& attributes, double height, const std::string& label);
 

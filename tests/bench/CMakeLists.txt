@@ -20,3 +20,10 @@ add_executable(load_bench load_bench.cc)
 target_link_libraries(load_bench PRIVATE rivet_build_options rivet_client rivet_conversion rivet_sim_support)
 set_target_properties(load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(load_bench rivetd)
+# A gauge R&R study (10 rivets x 3 simulated heads x 3 trials) and a type 1 study through
+# rivetd in process and the built rivetctl (issue 13).
+add_executable(eval_gauge_study eval_gauge_study.cc)
+target_link_libraries(eval_gauge_study PRIVATE rivet_build_options rivet_server rivet_client rivet_conversion
+  rivet_sim_support rivet_sim_devices)
+set_target_properties(eval_gauge_study PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_dependencies(eval_gauge_study rivetctl)

@@ -59,7 +59,9 @@ class Frames {
   }
 
  private:
-  static cv::Mat Decode(const std::vector<std::uint8_t>& png) { return cv::imdecode(png, cv::IMREAD_UNCHANGED); }
+  static cv::Mat Decode(const std::vector<std::uint8_t>& png) {
+    return cv::imdecode(png, cv::IMREAD_UNCHANGED);
+  }
   cv::Mat proud_, flush_;
 };
 
@@ -80,7 +82,8 @@ class QualityProcessTest : public ::testing::Test {
     server::ToProto(calibration.target, request.mutable_target());
     request.set_activate(true);
     rivet::v1::CalibrationRecord record;
-    const grpc::Status status = client_->calibrations().Calibrate(client_->NewContext().get(), request, &record);
+    const grpc::Status status =
+        client_->calibrations().Calibrate(client_->NewContext().get(), request, &record);
     ASSERT_TRUE(status.ok()) << status.error_message();
   }
   static void TearDownTestSuite() {
@@ -114,13 +117,15 @@ class QualityProcessTest : public ::testing::Test {
     request.mutable_options()->set_tolerance_um(100.0);
     request.set_simulated(true);
     rivet::v1::MeasureResponse response;
-    const grpc::Status status = client_->measurements().Measure(client_->NewContext().get(), request, &response);
+    const grpc::Status status =
+        client_->measurements().Measure(client_->NewContext().get(), request, &response);
     EXPECT_TRUE(status.ok()) << status.error_message();
     return response.record();
   }
 
   static CommandResult Ctl(std::vector<std::string> args, bool with_stderr = true) {
-    args.insert(args.begin(), {(BinaryDir() / "rivetctl").string(), "--address", server_->address(), "--timeout", "120"});
+    args.insert(args.begin(),
+                {(BinaryDir() / "rivetctl").string(), "--address", server_->address(), "--timeout", "120"});
     return RunCommand(args, with_stderr);
   }
 
@@ -166,9 +171,9 @@ void CheckGaugeStudy() {
   }
   const CommandResult text = Q::Ctl({"study", study});
   ASSERT_EQ(text.exit_code, 0) << text.output;
-  for (const char* expected : {"2 parts x 2 appraisers x 2 trials, tolerance width 200.0 um", "ANOVA with interaction",
-                               "gauge R&R (GRR)", "% of the tolerance (200.0 um): ", "number of distinct categories",
-                               "results left out: none"}) {
+  for (const char* expected : {"2 parts x 2 appraisers x 2 trials, tolerance width 200.0 um",
+                               "ANOVA with interaction", "gauge R&R (GRR)", "% of the tolerance (200.0 um): ",
+                               "number of distinct categories", "results left out: none"}) {
     EXPECT_NE(text.output.find(expected), std::string::npos) << expected << "\n" << text.output;
   }
   std::printf("%s", text.output.c_str());
@@ -182,7 +187,8 @@ void CheckGaugeStudy() {
   double sum = 0.0, squares = 0.0;
   for (const std::string& id : ids) sum += history.at(id)["result"]["meanHeightUm"].get<double>();
   const double mean = sum / 8.0;
-  for (const std::string& id : ids) squares += std::pow(history.at(id)["result"]["meanHeightUm"].get<double>() - mean, 2);
+  for (const std::string& id : ids)
+    squares += std::pow(history.at(id)["result"]["meanHeightUm"].get<double>() - mean, 2);
   EXPECT_NEAR(s["withInteraction"]["total"]["ssUm2"].get<double>(), squares, 1e-9 * std::max(1.0, squares));
   EXPECT_NEAR(s["grandMeanUm"].get<double>(), mean, 1e-9);
   // The parts are 40 um apart: nearly all the variation is the parts'.
@@ -198,7 +204,8 @@ void CheckGaugeStudy() {
   EXPECT_NE(refused.output.find("cannot be analysed"), std::string::npos) << refused.output;
   const CommandResult unknown = Q::Ctl({"study", Unique("GRR-none")});
   EXPECT_EQ(unknown.exit_code, 4) << unknown.output;
-  EXPECT_NE(unknown.output.find("no measurement is tagged with study_id"), std::string::npos) << unknown.output;
+  EXPECT_NE(unknown.output.find("no measurement is tagged with study_id"), std::string::npos)
+      << unknown.output;
 }
 
 // Bad study tags are refused and store nothing.
@@ -208,7 +215,7 @@ void CheckBadStudyTags() {
   const std::string frame = (dir.path() / "frame.png").string();
   std::ofstream(frame, std::ios::binary) << Q::frames_->Noisy(true, 7);
   const std::vector<std::string> context = {"measure", "--device", Q::Device(), "--serial", "MSN-BAD",
-                                            "--part",  Q::Part(),     "--rivet",  "R1"};
+                                            "--part",  Q::Part(),  "--rivet",   "R1"};
   std::vector<std::string> zero = context;
   zero.insert(zero.end(), {"--study", "S", "--trial", "0", frame});
   const CommandResult trial = Q::Ctl(zero);
@@ -265,16 +272,15 @@ void CheckControlCharts() {
 
   // Against a frozen baseline of a flush rivet every one of these 40 um rivets breaks rule 1,
   // and the violations name their results.
-  const json frozen =
-      Q::CtlJson({"stats", Q::Part(), "--chart", "--rivet", "R9", "--frozen-centre-um", "0", "--frozen-sigma-um", "1",
-               "--json"});
+  const json frozen = Q::CtlJson({"stats", Q::Part(), "--chart", "--rivet", "R9", "--frozen-centre-um", "0",
+                                  "--frozen-sigma-um", "1", "--json"});
   std::set<std::string> rule1;
   for (const json& violation : frozen["violations"]) {
     if (violation["rule"] == 1) rule1.insert(violation["resultIds"].begin(), violation["resultIds"].end());
   }
   EXPECT_EQ(rule1, charted);
-  const CommandResult text =
-      Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9", "--frozen-centre-um", "0", "--frozen-sigma-um", "1"});
+  const CommandResult text = Q::Ctl(
+      {"stats", Q::Part(), "--chart", "--rivet", "R9", "--frozen-centre-um", "0", "--frozen-sigma-um", "1"});
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("rule 1 (1 points): " + ids[0]), std::string::npos) << text.output;
 
@@ -306,7 +312,8 @@ void CheckQifExport() {
   };
 
   const std::filesystem::path results = dir.path() / "part.qif";
-  const CommandResult exported = Q::Ctl({"export", "--format", "qif", "--part", Q::Part(), "-o", results.string()});
+  const CommandResult exported =
+      Q::Ctl({"export", "--format", "qif", "--part", Q::Part(), "-o", results.string()});
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   const std::string document = read(results);
   const qif::Validation validation = qif::ValidateQif(document);
@@ -335,7 +342,8 @@ void CheckQifExport() {
   }
 
   const std::filesystem::path aircraft = dir.path() / "aircraft.qif";
-  ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--serial", "MSN-QIF-1", "-o", aircraft.string()}).exit_code, 0);
+  ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--serial", "MSN-QIF-1", "-o", aircraft.string()}).exit_code,
+            0);
   const std::string aircraft_document = read(aircraft);
   EXPECT_TRUE(qif::ValidateQif(aircraft_document).valid);
   EXPECT_EQ(qif::FirstMatch(aircraft_document, "<MeasurementResultsSet n=\"([0-9]+)\""), "1");
@@ -343,19 +351,23 @@ void CheckQifExport() {
 
   const std::filesystem::path statistics = dir.path() / "statistics.qif";
   ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--document", "statistics", "--part", Q::Part(), "-o",
-                 statistics.string()})
+                    statistics.string()})
                 .exit_code,
             0);
   const std::string statistics_document = read(statistics);
   const qif::Validation statistics_validation = qif::ValidateQif(statistics_document);
   EXPECT_TRUE(statistics_validation.valid) << statistics_validation.output;
-  const std::string value_stats = qif::FirstMatch(statistics_document, "(<ValueStats>[\\s\\S]*</ValueStats>)");
+  const std::string value_stats =
+      qif::FirstMatch(statistics_document, "(<ValueStats>[\\s\\S]*</ValueStats>)");
   const json& height = stats["meanHeight"];
-  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Average>\\s*<Value>([^<]*)<")), height["meanUm"].get<double>());
+  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Average>\\s*<Value>([^<]*)<")),
+            height["meanUm"].get<double>());
   EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<StandardDeviation>\\s*<Value>([^<]*)<")),
             height["stddevUm"].get<double>());
-  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Minimum>\\s*<Value>([^<]*)<")), height["minUm"].get<double>());
-  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Maximum>\\s*<Value>([^<]*)<")), height["maxUm"].get<double>());
+  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Minimum>\\s*<Value>([^<]*)<")),
+            height["minUm"].get<double>());
+  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Maximum>\\s*<Value>([^<]*)<")),
+            height["maxUm"].get<double>());
   EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Cpk>\\s*<Value>([^<]*)<")), stats["cpk"].get<double>());
 
   const CommandResult csv = Q::Ctl({"export", "--format", "csv", "--part", Q::Part()}, false);

@@ -151,7 +151,8 @@ TEST_F(ReportInBrowser, ControlChartsShowLimitsCentreLineAndFlaggedPoints) {
     EXPECT_NEAR(limits["LCL"], chart.lcl_um(), 1e-6);
     // Points in chart order; flagged exactly when a violation names them.
     std::set<std::string> violating;
-    for (const auto& violation : chart.violations()) violating.insert(violation.result_ids().begin(), violation.result_ids().end());
+    for (const auto& violation : chart.violations())
+      violating.insert(violation.result_ids().begin(), violation.result_ids().end());
     const std::vector<std::string> points = Tags(figure, "<circle class=\"chart-point\"");
     ASSERT_EQ(points.size(), static_cast<std::size_t>(chart.points_size())) << panel.series;
     for (int p = 0; p < chart.points_size(); ++p) {
@@ -160,7 +161,8 @@ TEST_F(ReportInBrowser, ControlChartsShowLimitsCentreLineAndFlaggedPoints) {
       EXPECT_EQ(flagged, violating.count(chart.points(p).result_id()) == 1) << panel.series << " point " << p;
       flagged_total += flagged;
     }
-    EXPECT_EQ(Tags(figure, "<tr class=\"violation\"").size(), static_cast<std::size_t>(chart.violations_size()));
+    EXPECT_EQ(Tags(figure, "<tr class=\"violation\"").size(),
+              static_cast<std::size_t>(chart.violations_size()));
   }
   // R0005: rule 2 over the last nine points, rule 1 on the last one.
   const std::vector<std::string> rows = Tags(figures[2], "<tr class=\"violation\"");

@@ -173,7 +173,8 @@ TEST(ReportAgainstRivetd, MeasuredRivetsRenderInChromium) {
   }
   // The device's control chart on this part: its four results, with the server's limits. Each
   // rivet is on one aircraft only, so no rivet position is charted.
-  const std::vector<std::string> charts = report::Elements(dom, "<figure class=\"control-chart\"", "</figure>");
+  const std::vector<std::string> charts =
+      report::Elements(dom, "<figure class=\"control-chart\"", "</figure>");
   ASSERT_EQ(charts.size(), 1u) << Tail(dom);
   EXPECT_EQ(AttrOf(charts[0], "data-series"), "device " + Device());
   EXPECT_EQ(Tags(charts[0], "<circle class=\"chart-point\"").size(), 4u);

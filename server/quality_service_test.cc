@@ -1,0 +1,217 @@
+// StatisticsService's quality RPCs in process: a real RivetServer on a temporary SQLite file,
+// results stored beforehand through the repository (constructed values, no frames to render),
+// called through the generated stubs. Every bad request is INVALID_ARGUMENT with a message, data
+// that make no study or chart is FAILED_PRECONDITION or NOT_FOUND, and what comes back is what
+// core/stats computes from the stored values, degraded results left out by id.
+#include <gtest/gtest.h>
+
+#include "core/stats/control_chart.h"
+#include "core/stats/type1.h"
+#include "rivet/v1/statistics.grpc.pb.h"
+#include "server/server.h"
+#include "storage/test_records.h"
+#include "tests/test_util.h"
+
+namespace rivet::server {
+namespace {
+
+namespace v1 = rivet::v1;
+
+class QualityServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ServerConfig config;
+    config.listen_address = "127.0.0.1:0";
+    config.database_path = (dir_.path() / "rivet.db").string();
+    server_ = std::make_unique<RivetServer>(config);
+    statistics_ = v1::StatisticsService::NewStub(server_->InProcessChannel());
+    repository_ = storage::OpenSqliteRepository(config.database_path);
+    repository_->AddCalibration(storage::testing::MakeCalibration("RH-1"), true);
+  }
+
+  // A counted result (both grids, a head) of `rivet` on `serial`, stored now.
+  std::string Store(const std::string& rivet, double mean_um, const std::string& study = "",
+                    const std::string& appraiser = "", const std::string& serial = "MSN-1",
+                    core::GridUse grids = core::GridUse::kBoth, double tolerance_um = 100.0) {
+    ++count_;
+    storage::MeasurementRecord r =
+        storage::testing::MakeMeasurement(rng_, "res-" + std::to_string(count_), "RH-1", 1, count_, 0);
+    r.created_at_us = 1'800'000'000'000'000 + count_;
+    r.context.request_id.clear();
+    r.context.aircraft_serial = serial;
+    r.context.part_number = "P-1";
+    r.context.rivet_id = rivet;
+    r.context.study_id = study;
+    r.context.appraiser = appraiser;
+    r.result.grids = grids;
+    r.result.verdict = core::Verdict::kPass;
+    r.result.statistics.rivet_point_count = 40;
+    r.result.statistics.mean_height_um = mean_um;
+    r.result.tolerance_um = tolerance_um;
+    return repository_->AddMeasurement(r, nullptr).record.result_id;
+  }
+
+  template <typename Request, typename Response, typename Call>
+  grpc::Status Ask(Call call, const Request& request, Response* response) {
+    grpc::ClientContext context;
+    return ((*statistics_).*call)(&context, request, response);
+  }
+
+  grpc::Status Study(const v1::GetGaugeStudyRequest& request, v1::GaugeStudy* study) {
+    return Ask(&v1::StatisticsService::Stub::GetGaugeStudy, request, study);
+  }
+  grpc::Status Chart(const v1::GetControlChartRequest& request, v1::ControlChart* chart) {
+    return Ask(&v1::StatisticsService::Stub::GetControlChart, request, chart);
+  }
+
+  static void ExpectStatus(const grpc::Status& status, grpc::StatusCode code, const std::string& part) {
+    EXPECT_EQ(status.error_code(), code) << status.error_message();
+    EXPECT_NE(status.error_message().find(part), std::string::npos) << status.error_message();
+  }
+
+  rivet::testing::TempDir dir_;
+  std::unique_ptr<RivetServer> server_;
+  std::unique_ptr<v1::StatisticsService::Stub> statistics_;
+  std::unique_ptr<storage::Repository> repository_;
+  std::mt19937_64 rng_ = rivet::testing::MakeRng();
+  int count_ = 0;
+};
+
+TEST_F(QualityServiceTest, GaugeStudyRequestsAreCheckedAndIncompleteStudiesNamed) {
+  v1::GaugeStudy study;
+  v1::GetGaugeStudyRequest request;
+  ExpectStatus(Study(request, &study), grpc::StatusCode::INVALID_ARGUMENT, "study_id is required");
+  request.set_study_id("S");
+  request.set_tolerance_width_um(-1.0);
+  ExpectStatus(Study(request, &study), grpc::StatusCode::INVALID_ARGUMENT,
+               "tolerance_width_um must be a positive");
+  request.clear_tolerance_width_um();
+  request.set_interaction_pool_alpha(2.0);
+  ExpectStatus(Study(request, &study), grpc::StatusCode::INVALID_ARGUMENT, "interaction_pool_alpha");
+  request.clear_interaction_pool_alpha();
+  ExpectStatus(Study(request, &study), grpc::StatusCode::NOT_FOUND,
+               "no measurement is tagged with study_id 'S'");
+
+  // Two rivets, two appraisers, two trials, but one trial of R2 by B was measured degraded.
+  const double values[2][2][2] = {{{10.0, 10.4}, {10.9, 10.2}}, {{30.1, 29.6}, {30.5, 29.9}}};
+  std::string degraded;
+  for (int part = 0; part < 2; ++part) {
+    for (int appraiser = 0; appraiser < 2; ++appraiser) {
+      for (int trial = 0; trial < 2; ++trial) {
+        const bool last = part == 1 && appraiser == 1 && trial == 1;
+        const std::string id =
+            Store(part == 0 ? "R1" : "R2", values[part][appraiser][trial], "S", appraiser == 0 ? "A" : "B",
+                  "MSN-1", last ? core::GridUse::kRedOnly : core::GridUse::kBoth);
+        if (last) degraded = id;
+      }
+    }
+  }
+  ExpectStatus(Study(request, &study), grpc::StatusCode::FAILED_PRECONDITION,
+               "part 'R2', appraiser 'B', trial 2 is missing (1 of 8 cells missing)");
+  ExpectStatus(Study(request, &study), grpc::StatusCode::FAILED_PRECONDITION,
+               "; 1 result(s) were left out (1 degraded)");
+  // Measured again: the study is complete, the degraded result listed as left out.
+  Store("R2", values[1][1][1], "S", "B");
+  ASSERT_TRUE(Study(request, &study).ok());
+  EXPECT_EQ(study.parts(), 2);
+  EXPECT_EQ(study.appraisers(), 2);
+  EXPECT_EQ(study.trials(), 2);
+  EXPECT_EQ(study.readings_size(), 8);
+  EXPECT_EQ(study.tolerance_width_um(), 200.0);  // twice the results' tolerance
+  ASSERT_EQ(study.excluded_size(), 1);
+  EXPECT_EQ(study.excluded(0).result_id(), degraded);
+  EXPECT_EQ(study.excluded(0).reason(), v1::DEGRADED);
+  double sum = 0.0;
+  for (const auto& reading : study.readings()) sum += reading.mean_height_um();
+  EXPECT_NEAR(study.grand_mean_um(), sum / 8.0, 1e-12);
+  EXPECT_TRUE(study.grr().has_percent_tolerance());
+  EXPECT_EQ(study.interaction_pool_alpha(), 0.25);
+
+  // Another result judged against another tolerance: the width must then be given.
+  Store("R1", 10.1, "S", "A", "MSN-1", core::GridUse::kBoth, 80.0);
+  ExpectStatus(Study(request, &study), grpc::StatusCode::FAILED_PRECONDITION, "give tolerance_width_um");
+}
+
+TEST_F(QualityServiceTest, Type1StudyIsTheCoresOnTheStoredValues) {
+  std::vector<double> readings;
+  for (int i = 0; i < 25; ++i) {
+    readings.push_back(40.0 + 0.1 * ((i * 7) % 11 - 5));
+    Store("REF", readings.back(), "T1");
+  }
+  v1::GetType1StudyRequest request;
+  request.set_study_id("T1");
+  v1::Type1Study study;
+  ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
+               grpc::StatusCode::INVALID_ARGUMENT, "reference_um");
+  request.set_reference_um(40.0);
+  ASSERT_TRUE(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study).ok());
+  const core::Type1StudyResult expected = core::AnalyseType1Study(readings, 40.0, 200.0);
+  EXPECT_EQ(study.count(), 25);
+  EXPECT_DOUBLE_EQ(study.cg(), expected.cg);
+  EXPECT_DOUBLE_EQ(study.cgk(), expected.cgk);
+  EXPECT_DOUBLE_EQ(study.bias_um(), expected.bias);
+  EXPECT_EQ(study.part(), "REF");
+  EXPECT_EQ(study.appraiser(), "RH-1");
+  Store("OTHER", 40.0, "T1");
+  ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
+               grpc::StatusCode::FAILED_PRECONDITION, "one reference rivet measured by one appraiser");
+}
+
+TEST_F(QualityServiceTest, ControlChartRequestsAreCheckedAndViolationsNameTheirResults) {
+  v1::ControlChart chart;
+  v1::GetControlChartRequest request;
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT, "name the series");
+  request.set_rivet_id("R1");
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT, "needs part_number with rivet_id");
+  request.set_part_number("P-1");
+  request.set_frozen_centre_um(0.0);
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT, "needs both frozen_centre_um");
+  request.set_frozen_sigma_um(0.0);
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT,
+               "frozen_sigma_um must be a positive");
+  request.clear_frozen_centre_um();
+  request.clear_frozen_sigma_um();
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::NOT_FOUND, "no measurement of rivet R1 of part P-1");
+
+  Store("R1", 10.0, "", "", "MSN-1");
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::FAILED_PRECONDITION, "cannot be analysed");
+
+  // Eleven aircraft; the ninth far off (rule 1), the last one measured degraded.
+  const std::vector<double> heights = {10.0, 10.6, 9.7, 10.3, 9.9, 10.2, 9.8, 10.4, 25.0, 10.1};
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    ids.push_back(Store("R1", heights[i], "", "", "MSN-" + std::to_string(i + 2)));
+  }
+  const std::string degraded = Store("R1", 10.0, "", "", "MSN-20", core::GridUse::kBlueOnly);
+  request.set_baseline_count(8);
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  ASSERT_EQ(chart.points_size(), 11);  // MSN-1 and the ten
+  ASSERT_EQ(chart.excluded_size(), 1);
+  EXPECT_EQ(chart.excluded(0).result_id(), degraded);
+  std::vector<double> values = {10.0};
+  values.insert(values.end(), heights.begin(), heights.end());
+  core::ControlChartOptions options;
+  options.baseline_count = 8;
+  const core::IndividualsChart expected = core::BuildIndividualsChart(values, options);
+  EXPECT_DOUBLE_EQ(chart.ucl_um(), expected.individuals.ucl);
+  EXPECT_EQ(chart.baseline_points(), 8);
+  bool rule1 = false;
+  for (const auto& violation : chart.violations()) {
+    if (violation.rule() != 1) continue;
+    rule1 = true;
+    ASSERT_EQ(violation.result_ids_size(), 1);
+    EXPECT_EQ(violation.result_ids(0), ids[8]);
+  }
+  EXPECT_TRUE(rule1);
+  EXPECT_EQ(chart.points(9).result_id(), ids[8]);
+  ASSERT_EQ(chart.points(9).rules_size(), 1);
+  EXPECT_EQ(chart.points(9).rules(0), 1);
+  EXPECT_TRUE(chart.points(9).moving_range_beyond());
+
+  request.set_baseline_count(1);
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT,
+               "baseline_count 1 must be within 2..");
+}
+
+}  // namespace
+}  // namespace rivet::server
