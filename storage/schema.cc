@@ -210,6 +210,20 @@ ALTER TABLE calibration_activations ADD COLUMN activated_by TEXT NOT NULL DEFAUL
 ALTER TABLE measurements ADD COLUMN frame_source TEXT NOT NULL DEFAULT 'unknown'
   CHECK (frame_source IN ('unknown', 'request', 'camera'));
 )sql"},
+    Migration{6, "gauge study tags of a measurement: study id, appraiser, trial",
+              R"sql(
+-- A measurement may be a reading of a gauge study (storage/quality_statistics.h): the study's
+-- id, its appraiser (NULL: the device id) and its trial number (NULL: the order of measurement).
+-- NULL, never '', when not set; appraiser and trial only with a study id. Rows stored before
+-- this version belong to no study: NULL is what they need, so nothing is written to them.
+ALTER TABLE measurements ADD COLUMN study_id TEXT CHECK (study_id IS NULL OR study_id <> '');
+ALTER TABLE measurements ADD COLUMN appraiser TEXT
+  CHECK (appraiser IS NULL OR (appraiser <> '' AND study_id IS NOT NULL));
+ALTER TABLE measurements ADD COLUMN trial INTEGER
+  CHECK (trial IS NULL OR (trial >= 1 AND study_id IS NOT NULL));
+-- A study's rows in measurement order; partial, so that the rows of no study cost nothing.
+CREATE INDEX measurements_by_study ON measurements (study_id, created_at_us) WHERE study_id IS NOT NULL;
+)sql"},
 };
 
 }  // namespace
