@@ -121,8 +121,13 @@ std::string DeviceKey(const MeasurementSummary& m) { return m.device_id; }
 
 std::string PartStatisticsOptions::Check() const {
   if (!std::isfinite(tolerance_um)) return "tolerance_um must be finite";
-  if (histogram_bins < 1 || histogram_bins > 1000) return "histogram_bins must be within 1..1000";
-  if (worst_count < 0) return "worst_count must be >= 0";
+  if (histogram_bins < 1 || histogram_bins > kMaxHistogramBins) {
+    return "histogram_bins " + std::to_string(histogram_bins) + " must be within 1.." +
+           std::to_string(kMaxHistogramBins);
+  }
+  if (worst_count < 0 || worst_count > kMaxWorstCount) {
+    return "worst_count " + std::to_string(worst_count) + " must be within 0.." + std::to_string(kMaxWorstCount);
+  }
   return {};
 }
 

@@ -32,8 +32,12 @@ bool IsLater(const MeasurementSummary& a, const MeasurementSummary& b);
 struct PartStatisticsOptions {
   // Band for Cp / Cpk and the histogram, um; <= 0: the tolerance of the latest measurement.
   double tolerance_um = 0.0;
-  int histogram_bins = 20;  // over [-1.5 T, +1.5 T], plus an under- and an overflow count
-  int worst_count = 10;     // rivets with the largest |max height| first
+  // The API's documented ranges (statistics.proto): a larger answer would only be a larger
+  // message, and the bounds are what a client may rely on.
+  static constexpr int kMaxHistogramBins = 200;
+  static constexpr int kMaxWorstCount = 1000;
+  int histogram_bins = 20;  // over [-1.5 T, +1.5 T], plus an under- and an overflow count; 1..200
+  int worst_count = 10;     // rivets with the largest |max height| first; 0..1000
   std::string Check() const;
 };
 

@@ -377,6 +377,8 @@ std::vector<Case> Cases() {
     {"stats: tolerance NaN", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_tolerance_um(kNaN); }), StatusCode::INVALID_ARGUMENT, "tolerance_um must be > 0 um"},
     {"stats: histogram bins -1", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_histogram_bins(-1); }), StatusCode::INVALID_ARGUMENT, "bins"},
     {"stats: worst count -1", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_worst_count(-1); }), StatusCode::INVALID_ARGUMENT, "worst"},
+    {"stats: histogram bins 201 (the proto says 1..200)", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_histogram_bins(201); }), StatusCode::INVALID_ARGUMENT, "histogram_bins 201 must be within 1..200"},
+    {"stats: worst count 1001 (the proto says 0..1000)", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_worst_count(1001); }), StatusCode::INVALID_ARGUMENT, "worst_count 1001 must be within 0..1000"},
     {"stats: time range reversed", Statistics([](v1::GetPartStatisticsRequest& r) { *r.mutable_created_from() = TimeUtil::SecondsToTimestamp(2000000000); *r.mutable_created_to() = TimeUtil::SecondsToTimestamp(1000000000); }), StatusCode::INVALID_ARGUMENT, "filter.created_from is after filter.created_to"},
     {"stats: unknown serial", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_aircraft_serial("MSN-NEVER"); }), StatusCode::NOT_FOUND, "matches the filter"},
     // Calibration.
@@ -444,8 +446,6 @@ struct Pending {
 
 std::vector<Pending> PendingCases() {
   return {
-    {"found: histogram bins 201 (the proto says 1..200)", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_histogram_bins(201); })},
-    {"found: worst count 1001 (the proto says 0..1000)", Statistics([](v1::GetPartStatisticsRequest& r) { r.set_worst_count(1001); })},
   };
 }
 // clang-format on
