@@ -5,8 +5,8 @@ rivet_add_library(rivet_core_util
   DEPS OpenSSL::Crypto)
 
 rivet_add_library(rivet_core_image
-  SRCS image/frame.cc
-  DEPS rivet_core_util rivet_opencv nlohmann_json::nlohmann_json)
+  SRCS image/frame.cc image/pixels.cc
+  DEPS rivet_core_util rivet_opencv nlohmann_json::nlohmann_json PRIVATE_DEPS PkgConfig::ZSTD)
 
 # Everything the measurement core offers, as one target for the server and the clients.
 add_library(rivet_core INTERFACE)
@@ -15,7 +15,7 @@ target_link_libraries(rivet_core INTERFACE rivet_core_image rivet_core_util)
 add_subdirectory(sim)
 
 rivet_add_test(core_util_test SRCS util/error_test.cc util/sha256_test.cc DEPS rivet_core_util)
-rivet_add_test(core_image_test SRCS image/frame_test.cc DEPS rivet_core_image)
+rivet_add_test(core_image_test SRCS image/frame_test.cc image/pixels_test.cc DEPS rivet_core_image)
 
 rivet_add_library(rivet_core_calibration
   SRCS calibration/calibration.cc calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc

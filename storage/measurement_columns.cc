@@ -218,6 +218,24 @@ const std::vector<ProjectorColumn>& AllProjectorColumns() {
   return columns;
 }
 
+const std::vector<TableColumn<core::Acquisition>>& AllAcquisitionColumns() {
+  using A = core::Acquisition;
+  static const std::vector<TableColumn<A>> columns = {
+      Text<A>("camera_vendor", RIVET_FIELD(camera_vendor)),
+      Text<A>("camera_model", RIVET_FIELD(camera_model)),
+      Text<A>("camera_serial", RIVET_FIELD(camera_serial)),
+      Text<A>("pixel_format", RIVET_FIELD(pixel_format)),
+      Real<A>("exposure_us", RIVET_FIELD(exposure_us)),
+      Real<A>("gain", RIVET_FIELD(gain)),
+      Text<A>("gain_feature", RIVET_FIELD(gain_feature)),
+      Integer<A>("camera_timestamp_ns", RIVET_FIELD(camera_timestamp_ns)),
+      Integer<A>("received_at_us", RIVET_FIELD(received_at_us)),
+      Integer<A>("frame_id", RIVET_FIELD(frame_id)),
+      Integer<A>("discarded_buffers", RIVET_FIELD(discarded_buffers)),
+  };
+  return columns;
+}
+
 #undef RIVET_FIELD
 
 std::string ParameterList(int first, std::size_t count) {
@@ -316,6 +334,31 @@ MeasurementRow ReadMeasurementRow(const Statement& statement) {
       field.read(statement, column++, row.record.result.blue);
   });
   return row;
+}
+
+std::string InsertAcquisitionSql() {
+  const std::span<const TableColumn<core::Acquisition>> columns = AllAcquisitionColumns();
+  return "INSERT INTO measurement_acquisitions (measurement_id, " + NameList(columns, "") + ") VALUES (" +
+         ParameterList(1, columns.size() + 1) + ")";
+}
+
+void BindAcquisition(Statement& statement, std::int64_t measurement_id,
+                     const core::Acquisition& acquisition) {
+  statement.Bind(1, measurement_id);
+  int index = 2;
+  for (const auto& column : AllAcquisitionColumns()) column.bind(statement, index++, acquisition);
+}
+
+std::string SelectAcquisitionSql() {
+  return "SELECT " + NameList(std::span<const TableColumn<core::Acquisition>>(AllAcquisitionColumns()), "") +
+         " FROM measurement_acquisitions WHERE measurement_id = ?1";
+}
+
+core::Acquisition ReadAcquisitionRow(const Statement& statement) {
+  core::Acquisition acquisition;
+  int column = 0;
+  for (const auto& field : AllAcquisitionColumns()) field.read(statement, column++, acquisition);
+  return acquisition;
 }
 
 std::string SelectSummarySql() {

@@ -43,6 +43,13 @@ struct MeasurementRow {
 };
 MeasurementRow ReadMeasurementRow(const Statement& statement);
 
+// measurement_acquisitions: INSERT with ?1 measurement_id then the fields, and the SELECT of one
+// measurement's row (?1 measurement_id) that ReadAcquisitionRow reads.
+std::string InsertAcquisitionSql();
+void BindAcquisition(Statement& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);
+std::string SelectAcquisitionSql();
+core::Acquisition ReadAcquisitionRow(const Statement& statement);
+
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
 MeasurementSummary ReadSummaryRow(const Statement& statement);

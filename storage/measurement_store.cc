@@ -1,7 +1,7 @@
 // Measurements: one write transaction per measurement (its row, its two projector rows, its
 // points blob and, when given, its frame), idempotent by request id; reads by id, by request
 // id, and newest-first pages by keyset.
-#include "core/util/sha256.h"
+#include "core/image/pixels.h"
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
 #include "storage/sqlite_repository.h"
@@ -26,6 +26,15 @@ void CheckRecord(const MeasurementRecord& record) {
   }
 }
 
+std::optional<core::Acquisition> ReadAcquisition(Session& session, std::int64_t measurement_id) {
+  Statement& statement = session.select_acquisition;
+  const StatementReset reset(statement);
+  statement.Bind(1, measurement_id);
+  if (!statement.Step()) return std::nullopt;
+  return ReadStored("acquisition of measurement " + std::to_string(measurement_id),
+                    [&] { return ReadAcquisitionRow(statement); });
+}
+
 std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measurement_id) {
   Statement& statement = session.select_points;
   const StatementReset reset(statement);
@@ -46,6 +55,7 @@ std::optional<MeasurementRecord> FindMeasurement(Session& session, Statement& st
     if (statement.Step()) row = ReadMeasurementRow(statement);
   }
   if (!row) return std::nullopt;
+  row->record.acquisition = ReadAcquisition(session, row->measurement_id);
   if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
   return std::move(row->record);
 }
@@ -106,6 +116,12 @@ std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& re
     statement.BindBlob(4, points_blob);
     statement.Step();
   }
+  if (record.acquisition) {
+    Statement& statement = session.insert_acquisition;
+    const StatementReset reset(statement);
+    BindAcquisition(statement, measurement_id, *record.acquisition);
+    statement.Step();
+  }
   return measurement_id;
 }
 
@@ -118,7 +134,7 @@ InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
   InsertOutcome outcome{input, false};
   MeasurementRecord& record = outcome.record;
   record.image_archived = archived_image != nullptr;
-  if (archived_image != nullptr && core::Sha256Hex(*archived_image) != record.image_sha256) {
+  if (archived_image != nullptr && core::ArchivedFrameSha256Hex(*archived_image) != record.image_sha256) {
     // The archive is addressed by content: a frame filed under another hash could never be found.
     throw std::invalid_argument("archived image does not hash to the measurement's image_sha256 " +
                                 record.image_sha256);
@@ -190,6 +206,7 @@ SqliteRepository::Page SqliteRepository::ReadPage(const MeasurementFilter& filte
   }
   page.records.reserve(rows.size());
   for (MeasurementRow& row : rows) {
+    row.record.acquisition = ReadAcquisition(*session, row.measurement_id);
     if (with_points) row.record.result.points = ReadPoints(*session, row.measurement_id);
     page.records.push_back(std::move(row.record));
   }

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/calibration/calibration.h"
+#include "core/image/acquisition.h"
 #include "core/pipeline.h"
 #include "storage/errors.h"
 
@@ -54,7 +55,7 @@ struct MeasurementRecord {
   MeasurementContext context;
   int calibration_version = 0;  // of context.device_id
   std::string software_version;
-  std::string image_sha256;  // of the encoded frame as received, hex
+  std::string image_sha256;  // of the frame as received: a PNG's bytes, or core::PixelSha256Hex
   int image_width_px = 0;
   int image_height_px = 0;
   bool simulated = false;          // the frame came from the simulator
@@ -62,6 +63,8 @@ struct MeasurementRecord {
   double acquisition_ms = 0.0;     // receiving or capturing and decoding the frame
   double processing_ms = 0.0;      // the measurement core
   core::MeasurementResult result;  // points empty when read without points
+  // How the server's camera took the frame (GenICam cameras); nullopt for frames sent or simulated.
+  std::optional<core::Acquisition> acquisition;
 };
 
 struct InsertOutcome {
@@ -136,7 +139,9 @@ class Repository {
   virtual CalibrationRecord ActivateCalibration(const std::string& device_id, int version) = 0;
 
   // --- measurements ---
-  // Stores the record, its points and (when given) the encoded frame, in one transaction.
+  // Stores the record, its points, its acquisition and (when given) the frame, in one
+  // transaction. The archived frame is a PNG file or a core/image/pixels.h container and must
+  // have the record's image_sha256 as its identity (core::ArchivedFrameSha256Hex).
   // When record.context.request_id is already stored, writes nothing and returns the stored
   // record with replayed = true, or throws ConflictError when that record is of another frame
   // or rivet. Safe under concurrent retries, also from several processes.

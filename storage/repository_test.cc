@@ -15,6 +15,7 @@
 #include <set>
 #include <thread>
 
+#include "core/image/pixels.h"
 #include "core/util/sha256.h"
 #include "storage/sqlite.h"
 #include "storage/test_records.h"
@@ -97,6 +98,22 @@ void ExpectSameRecord(const MeasurementRecord& a, const MeasurementRecord& b, bo
   EXPECT_EQ(a.image_archived, b.image_archived);
   EXPECT_EQ(a.acquisition_ms, b.acquisition_ms);
   EXPECT_EQ(a.processing_ms, b.processing_ms);
+  ASSERT_EQ(a.acquisition.has_value(), b.acquisition.has_value());
+  if (a.acquisition) {
+    const core::Acquisition& p = *a.acquisition;
+    const core::Acquisition& q = *b.acquisition;
+    EXPECT_EQ(p.camera_vendor, q.camera_vendor);
+    EXPECT_EQ(p.camera_model, q.camera_model);
+    EXPECT_EQ(p.camera_serial, q.camera_serial);
+    EXPECT_EQ(p.pixel_format, q.pixel_format);
+    EXPECT_EQ(p.exposure_us, q.exposure_us);
+    EXPECT_EQ(p.gain, q.gain);
+    EXPECT_EQ(p.gain_feature, q.gain_feature);
+    EXPECT_EQ(p.camera_timestamp_ns, q.camera_timestamp_ns);
+    EXPECT_EQ(p.received_at_us, q.received_at_us);
+    EXPECT_EQ(p.frame_id, q.frame_id);
+    EXPECT_EQ(p.discarded_buffers, q.discarded_buffers);
+  }
   const core::MeasurementResult& x = a.result;
   const core::MeasurementResult& y = b.result;
   EXPECT_EQ(x.verdict, y.verdict);
@@ -342,6 +359,43 @@ TEST_F(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
   ASSERT_TRUE(read);
   EXPECT_EQ(*read, frame);
   EXPECT_FALSE(repository_->GetArchivedImage(not_archived.record.image_sha256));
+}
+
+TEST_F(RepositoryTest, AcquisitionIsStoredWithItsMeasurementOnlyWhenThereIsOne) {
+  MeasurementRecord captured = Measurement("res-cam", 3);
+  captured.context.request_id = "req-cam";
+  ASSERT_TRUE(captured.acquisition);
+  MeasurementRecord sent = Measurement("res-sent", 4);
+  sent.acquisition.reset();
+  repository_->AddMeasurement(captured, nullptr);
+  repository_->AddMeasurement(sent, nullptr);
+  EXPECT_EQ(Count("measurement_acquisitions"), 1);
+  ExpectSameRecord(repository_->GetMeasurement("res-cam", true), captured);
+  ExpectSameRecord(*repository_->FindByRequestId("req-cam"), captured);
+  EXPECT_FALSE(repository_->GetMeasurement("res-sent", false).acquisition);
+  const MeasurementPage page = repository_->ListMeasurements({}, 10, "", false);
+  ASSERT_EQ(page.records.size(), 2u);
+  for (const MeasurementRecord& record : page.records) {
+    EXPECT_EQ(record.acquisition.has_value(), record.result_id == "res-cam") << record.result_id;
+  }
+  Connection connection(path_);
+  EXPECT_THROW(connection.Execute("UPDATE measurement_acquisitions SET exposure_us = 1"), SqliteError);
+  EXPECT_THROW(connection.Execute("DELETE FROM measurement_acquisitions"), SqliteError);
+}
+
+TEST_F(RepositoryTest, ArchivesAPixelFrameUnderThePixelsIdentity) {
+  core::PixelFrame pixels{core::PixelFormat::kRgb8, 64, 48, std::vector<std::uint8_t>(64 * 48 * 3)};
+  for (std::size_t i = 0; i < pixels.bytes.size(); ++i) pixels.bytes[i] = static_cast<std::uint8_t>(i * 7);
+  const std::vector<std::uint8_t> archived = core::EncodePixelArchive(pixels.view());
+  MeasurementRecord record = Measurement("res-px");
+  record.image_sha256 = core::PixelSha256Hex(pixels.view());
+  EXPECT_TRUE(repository_->AddMeasurement(record, &archived).record.image_archived);
+  EXPECT_EQ(*repository_->GetArchivedImage(record.image_sha256), archived);
+  // Filed under the hash of its compressed bytes it could never be found by the frame's identity.
+  MeasurementRecord misfiled = Measurement("res-px2");
+  misfiled.image_sha256 = core::Sha256Hex(archived);
+  EXPECT_THROW(repository_->AddMeasurement(misfiled, &archived), std::invalid_argument);
+  EXPECT_EQ(Count("measurements"), 1);
 }
 
 TEST_F(RepositoryTest, CommitsReachTheDatabaseFileWithinAboutASecond) {

@@ -191,6 +191,36 @@ UPDATE measurements SET grids = (
 CREATE TRIGGER measurements_immutable_update BEFORE UPDATE ON measurements
 BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
 )sql"},
+    // BRANCH genicam: 4, 5 and 6 are the numbers of other branches' migrations; these three
+    // empty steps only keep the numbering contiguous on this branch. At the merge they are
+    // dropped for the real ones (and this 7 renumbered if need be).
+    Migration{4, "placeholder (branch genicam): another branch's migration 4", "-- nothing"},
+    Migration{5, "placeholder (branch genicam): another branch's migration 5", "-- nothing"},
+    Migration{6, "placeholder (branch genicam): another branch's migration 6", "-- nothing"},
+    Migration{7, "acquisition metadata of frames a GenICam camera took",
+              R"sql(
+-- One row per measurement whose frame the server's camera took (Capture, --camera genicam):
+-- which camera, with what settings, when, and which frame of its stream. Measurements from
+-- frames sent by a client, simulated or spooled have none. Immutable like its measurement.
+CREATE TABLE measurement_acquisitions (
+  measurement_id       INTEGER PRIMARY KEY REFERENCES measurements (measurement_id),
+  camera_vendor        TEXT NOT NULL,      -- GenICam DeviceVendorName
+  camera_model         TEXT NOT NULL,      -- DeviceModelName
+  camera_serial        TEXT NOT NULL,      -- DeviceSerialNumber
+  pixel_format         TEXT NOT NULL,      -- PFNC name of the delivered frame, e.g. 'BayerRG12'
+  exposure_us          REAL NOT NULL CHECK (exposure_us >= 0),
+  gain                 REAL NOT NULL,      -- in the unit of gain_feature
+  gain_feature         TEXT NOT NULL CHECK (gain_feature IN ('Gain', 'GainRaw', '')),  -- dB / camera steps
+  camera_timestamp_ns  INTEGER NOT NULL,   -- the camera's clock
+  received_at_us       INTEGER NOT NULL,   -- host clock, microseconds since the Unix epoch, UTC
+  frame_id             INTEGER NOT NULL,
+  discarded_buffers    INTEGER NOT NULL CHECK (discarded_buffers >= 0)  -- incomplete buffers retried
+) STRICT;
+CREATE TRIGGER measurement_acquisitions_immutable_update BEFORE UPDATE ON measurement_acquisitions
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+CREATE TRIGGER measurement_acquisitions_immutable_delete BEFORE DELETE ON measurement_acquisitions
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+)sql"},
 };
 
 }  // namespace

@@ -115,9 +115,11 @@ void InsertMeasurementAsVersion2(Connection& connection, const MeasurementRecord
   connection.Execute("INSERT INTO measurement_points VALUES (" + std::to_string(id) + ", 1, 0, x'')");
 }
 
-std::string TriggersSql(Connection& connection) {
-  Statement statement(connection.handle(),
-                      "SELECT name, sql FROM sqlite_schema WHERE type = 'trigger' ORDER BY name");
+// `tables`: an SQL condition on tbl_name, e.g. to leave out tables of later migrations.
+std::string TriggersSql(Connection& connection, const std::string& tables = "1") {
+  Statement statement(
+      connection.handle(),
+      "SELECT name, sql FROM sqlite_schema WHERE type = 'trigger' AND (" + tables + ") ORDER BY name");
   std::string text;
   while (statement.Step()) text += statement.ColumnText(0) + ": " + statement.ColumnText(1) + "\n";
   return text;
@@ -180,7 +182,8 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
   // The triggers are as they were, and still refuse every change; new records keep new fields.
   Connection connection(path);
   EXPECT_EQ(SchemaVersion(connection), NewestVersion());
-  EXPECT_EQ(TriggersSql(connection), triggers_before);
+  // (Those of version 2's tables, that is: migration 7 adds a table with its own.)
+  EXPECT_EQ(TriggersSql(connection, "tbl_name <> 'measurement_acquisitions'"), triggers_before);
   EXPECT_THROW(connection.Execute("UPDATE measurements SET grids = 'both'"), SqliteError);
   EXPECT_THROW(connection.Execute("UPDATE projector_results SET lattice_fitted = 1"), SqliteError);
   EXPECT_EQ(QueryInt(connection, "SELECT COUNT(*) FROM measurements WHERE grids = 'none'"), 1);

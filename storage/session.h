@@ -42,6 +42,8 @@ class Session {
   Statement insert_projector;
   Statement insert_points;
   Statement select_points;
+  Statement insert_acquisition;
+  Statement select_acquisition;
   Statement select_image;
   Statement list_parts;
 

@@ -107,6 +107,18 @@ MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& resul
   m.blue.saturated_crossing_count = 3;
   m.red_blue_difference_um = draw(-5.0, 5.0);
   m.times = {draw(1, 3), draw(10, 30), draw(5, 10), draw(1, 5), draw(20, 50)};
+  core::Acquisition& a = r.acquisition.emplace();
+  a = {"Aravis",
+       "Fake",
+       "GV-" + std::to_string(frame),
+       "BayerRG12",
+       draw(100.0, 20000.0),
+       draw(0.0, 10.0),
+       "Gain",
+       static_cast<std::uint64_t>(draw(1e12, 2e12)),
+       r.created_at_us - 40'000,
+       static_cast<std::uint64_t>(frame),
+       2};
   m.points.resize(static_cast<std::size_t>(point_count));
   for (core::MeasuredPoint& p : m.points) {
     p.u_px = draw(0.0, 1280.0);

@@ -17,7 +17,7 @@ core::Calibration MakeCalibration(const std::string& device_id, double pixel_pit
 std::vector<std::uint8_t> MakeFrame(int frame, std::size_t size_bytes = 4096);
 
 // A measurement of `frame` by `device_id` at calibration `calibration_version`, every field set
-// from `rng`, with `point_count` points.
+// from `rng` (its acquisition too), with `point_count` points.
 MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& result_id,
                                   const std::string& device_id, int calibration_version, int frame,
                                   int point_count);

@@ -1,0 +1,449 @@
+#include "core/image/pixels.h"
+
+#include <openssl/evp.h>
+#include <zstd.h>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/util/error.h"
+#include "core/util/sha256.h"
+
+namespace rivet::core {
+namespace {
+
+constexpr std::array kFormats = {
+    PixelFormat::kBayerRg8,  PixelFormat::kBayerRg12, PixelFormat::kBayerRg12Packed,
+    PixelFormat::kBayerRg16, PixelFormat::kRgb8,      PixelFormat::kRgb16};
+
+// The container: "RIVETPX" + version 1, then little-endian u32 format, width, height (the
+// identity header), then u32 compression (1 = zstd), u64 uncompressed size, the zstd frame.
+constexpr std::array<std::uint8_t, 8> kMagic = {'R', 'I', 'V', 'E', 'T', 'P', 'X', 1};
+constexpr std::size_t kIdentityHeaderBytes = 8 + 3 * 4;
+constexpr std::size_t kArchiveHeaderBytes = kIdentityHeaderBytes + 4 + 8;
+constexpr std::uint32_t kZstdCompression = 1;
+constexpr int kZstdLevel = 1;
+
+void PutLe(std::vector<std::uint8_t>& out, std::uint64_t value, int bytes) {
+  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<std::uint8_t>(value >> (8 * i)));
+}
+
+std::uint64_t GetLe(std::span<const std::uint8_t> in, std::size_t offset, int bytes) {
+  std::uint64_t value = 0;
+  for (int i = 0; i < bytes; ++i) value |= static_cast<std::uint64_t>(in[offset + i]) << (8 * i);
+  return value;
+}
+
+std::vector<std::uint8_t> IdentityHeader(const PixelView& pixels) {
+  std::vector<std::uint8_t> header(kMagic.begin(), kMagic.end());
+  PutLe(header, static_cast<std::uint32_t>(pixels.format), 4);
+  PutLe(header, static_cast<std::uint32_t>(pixels.width_px), 4);
+  PutLe(header, static_cast<std::uint32_t>(pixels.height_px), 4);
+  return header;
+}
+
+std::string Describe(const PixelView& pixels) {
+  return std::string(PixelFormatName(pixels.format)) + " " + std::to_string(pixels.width_px) + " x " +
+         std::to_string(pixels.height_px);
+}
+
+std::string BytesPerSample(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kBayerRg8: return "1 byte per photosite";
+    case PixelFormat::kBayerRg12:
+    case PixelFormat::kBayerRg16: return "2 bytes per photosite";
+    case PixelFormat::kBayerRg12Packed: return "3 bytes per 2 photosites";
+    case PixelFormat::kRgb8: return "3 bytes per pixel";
+    case PixelFormat::kRgb16: return "6 bytes per pixel";
+  }
+  return "";
+}
+
+// Checks everything but the sample values; throws InvalidInputError saying what was expected.
+void CheckPixels(const PixelView& pixels, const FrameFormat& format) {
+  if (const std::string problem = format.Check(); !problem.empty()) {
+    throw InvalidInputError(problem);
+  }
+  const int expected_width = IsBayer(pixels.format) ? 2 * format.colour_width_px : format.colour_width_px;
+  const int expected_height = IsBayer(pixels.format) ? 2 * format.colour_height_px : format.colour_height_px;
+  if (pixels.width_px != expected_width || pixels.height_px != expected_height) {
+    std::ostringstream out;
+    out << "raw frame is " << Describe(pixels) << "; the calibration expects "
+        << (IsBayer(pixels.format) ? "Bayer frames of " : "RGB frames of ") << expected_width << " x "
+        << expected_height << (IsBayer(pixels.format) ? " photosites" : " pixels") << " (colour frame "
+        << format.colour_width_px << " x " << format.colour_height_px << ")";
+    throw InvalidInputError(out.str());
+  }
+  const std::uint64_t expected_bytes = PixelBytes(pixels.format, pixels.width_px, pixels.height_px);
+  if (pixels.bytes.size() != expected_bytes) {
+    throw InvalidInputError("raw frame " + Describe(pixels) + " must hold " + std::to_string(expected_bytes) +
+                            " bytes (" + BytesPerSample(pixels.format) + "); got " +
+                            std::to_string(pixels.bytes.size()));
+  }
+}
+
+std::uint16_t Load16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
+
+// One little-endian 16-bit sample, so that row pointers step in samples.
+struct Le16 {
+  std::uint8_t low, high;
+};
+static_assert(sizeof(Le16) == 2);
+
+// BayerRG12p: two photosites in three bytes, least significant bits first.
+std::vector<std::uint16_t> UnpackBayer12p(const PixelView& pixels) {
+  const std::size_t count = static_cast<std::size_t>(pixels.width_px) * pixels.height_px;
+  std::vector<std::uint16_t> samples(count);
+  const std::uint8_t* in = pixels.bytes.data();
+  std::size_t i = 0;
+  for (; i + 1 < count; i += 2, in += 3) {
+    samples[i] = static_cast<std::uint16_t>(in[0] | ((in[1] & 0x0f) << 8));
+    samples[i + 1] = static_cast<std::uint16_t>((in[1] >> 4) | (in[2] << 4));
+  }
+  if (i < count) samples[i] = static_cast<std::uint16_t>(in[0] | ((in[1] & 0x0f) << 8));
+  return samples;
+}
+
+// BayerRG12 keeps 12 bits in 16: a larger count is a frame of another depth, mislabelled.
+void CheckTwelveBits(const PixelView& pixels) {
+  const std::uint8_t* in = pixels.bytes.data();
+  const std::size_t count = pixels.bytes.size() / 2;
+  std::uint8_t high = 0;
+  for (std::size_t i = 0; i < count; ++i) high |= in[2 * i + 1];
+  if ((high & 0xf0) == 0) return;
+  for (std::size_t i = 0; i < count; ++i) {
+    if ((in[2 * i + 1] & 0xf0) != 0) {
+      const std::size_t u = i % static_cast<std::size_t>(pixels.width_px);
+      const std::size_t v = i / static_cast<std::size_t>(pixels.width_px);
+      throw InvalidInputError("raw frame BayerRG12 has the count " + std::to_string(Load16(in + 2 * i)) +
+                              " at photosite (" + std::to_string(u) + ", " + std::to_string(v) +
+                              "), above 4095; send 16-bit data as BayerRG16");
+    }
+  }
+}
+
+// R = top-left, G = mean of top-right and bottom-left, B = bottom-right of each 2 x 2 block.
+template <typename Sample, typename Load>
+ColourFrame BinRggb(const Sample* samples, int raw_width, int raw_height, double full_scale, Load load) {
+  const int width = raw_width / 2;
+  const int height = raw_height / 2;
+  ColourFrame frame;
+  frame.encoding = FrameEncoding::kBayerRggb16;
+  frame.full_scale = full_scale;
+  frame.red.create(height, width);
+  frame.green.create(height, width);
+  frame.blue.create(height, width);
+  const float scale = static_cast<float>(1.0 / full_scale);
+  for (int v = 0; v < height; ++v) {
+    const Sample* top = samples + static_cast<std::size_t>(2 * v) * raw_width;
+    const Sample* bottom = top + raw_width;
+    float* red = frame.red.ptr<float>(v);
+    float* green = frame.green.ptr<float>(v);
+    float* blue = frame.blue.ptr<float>(v);
+    for (int u = 0; u < width; ++u) {
+      red[u] = scale * static_cast<float>(load(top, 2 * u));
+      green[u] =
+          0.5f * scale * (static_cast<float>(load(top, 2 * u + 1)) + static_cast<float>(load(bottom, 2 * u)));
+      blue[u] = scale * static_cast<float>(load(bottom, 2 * u + 1));
+    }
+  }
+  return frame;
+}
+
+template <int kBytesPerSample>
+ColourFrame SplitRgb(const PixelView& pixels, double full_scale) {
+  ColourFrame frame;
+  frame.encoding = kBytesPerSample == 1 ? FrameEncoding::kRgb8 : FrameEncoding::kRgb16;
+  frame.full_scale = full_scale;
+  frame.red.create(pixels.height_px, pixels.width_px);
+  frame.green.create(pixels.height_px, pixels.width_px);
+  frame.blue.create(pixels.height_px, pixels.width_px);
+  const float scale = static_cast<float>(1.0 / full_scale);
+  const std::size_t row_bytes = static_cast<std::size_t>(pixels.width_px) * 3 * kBytesPerSample;
+  for (int v = 0; v < pixels.height_px; ++v) {
+    const std::uint8_t* in = pixels.bytes.data() + v * row_bytes;
+    float* red = frame.red.ptr<float>(v);
+    float* green = frame.green.ptr<float>(v);
+    float* blue = frame.blue.ptr<float>(v);
+    for (int u = 0; u < pixels.width_px; ++u, in += 3 * kBytesPerSample) {
+      if constexpr (kBytesPerSample == 1) {
+        red[u] = scale * in[0];
+        green[u] = scale * in[1];
+        blue[u] = scale * in[2];
+      } else {
+        red[u] = scale * Load16(in);
+        green[u] = scale * Load16(in + 2);
+        blue[u] = scale * Load16(in + 4);
+      }
+    }
+  }
+  return frame;
+}
+
+struct DigestDeleter {
+  void operator()(EVP_MD_CTX* context) const { EVP_MD_CTX_free(context); }
+};
+
+}  // namespace
+
+const char* PixelFormatName(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kBayerRg8: return "BayerRG8";
+    case PixelFormat::kBayerRg12: return "BayerRG12";
+    case PixelFormat::kBayerRg12Packed: return "BayerRG12p";
+    case PixelFormat::kBayerRg16: return "BayerRG16";
+    case PixelFormat::kRgb8: return "RGB8";
+    case PixelFormat::kRgb16: return "RGB16";
+  }
+  return "unknown";
+}
+
+std::optional<PixelFormat> ParsePixelFormat(std::string_view name) {
+  for (const PixelFormat format : kFormats) {
+    if (name == PixelFormatName(format)) return format;
+  }
+  // GigE Vision's older name of the same RGB8 layout.
+  if (name == "RGB8Packed") return PixelFormat::kRgb8;
+  return std::nullopt;
+}
+
+std::optional<PixelFormat> PixelFormatFromCode(std::uint32_t pfnc_code) {
+  for (const PixelFormat format : kFormats) {
+    if (pfnc_code == static_cast<std::uint32_t>(format)) return format;
+  }
+  return std::nullopt;
+}
+
+std::string PixelFormatList() {
+  std::string list;
+  for (const PixelFormat format : kFormats)
+    list += (list.empty() ? "" : ", ") + std::string(PixelFormatName(format));
+  return list;
+}
+
+bool IsBayer(PixelFormat format) { return format != PixelFormat::kRgb8 && format != PixelFormat::kRgb16; }
+
+double PixelFullScale(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kBayerRg8:
+    case PixelFormat::kRgb8: return 255.0;
+    case PixelFormat::kBayerRg12:
+    case PixelFormat::kBayerRg12Packed: return 4095.0;
+    case PixelFormat::kBayerRg16:
+    case PixelFormat::kRgb16: return 65535.0;
+  }
+  return 255.0;
+}
+
+std::uint64_t PixelBytes(PixelFormat format, std::int64_t width_px, std::int64_t height_px) {
+  if (width_px <= 0 || height_px <= 0) return 0;
+  const auto count = static_cast<std::uint64_t>(width_px) * static_cast<std::uint64_t>(height_px);
+  switch (format) {
+    case PixelFormat::kBayerRg8: return count;
+    case PixelFormat::kBayerRg12:
+    case PixelFormat::kBayerRg16: return 2 * count;
+    case PixelFormat::kBayerRg12Packed: return (3 * count + 1) / 2;
+    case PixelFormat::kRgb8: return 3 * count;
+    case PixelFormat::kRgb16: return 6 * count;
+  }
+  return 0;
+}
+
+ColourFrame FrameFromPixels(const PixelView& pixels, const FrameFormat& format) {
+  CheckPixels(pixels, format);
+  const double full_scale = PixelFullScale(pixels.format);
+  const int w = pixels.width_px;
+  const int h = pixels.height_px;
+  switch (pixels.format) {
+    case PixelFormat::kBayerRg8:
+      return BinRggb(pixels.bytes.data(), w, h, full_scale,
+                     [](const std::uint8_t* row, int i) { return row[i]; });
+    case PixelFormat::kBayerRg12: CheckTwelveBits(pixels); [[fallthrough]];
+    case PixelFormat::kBayerRg16:
+      return BinRggb(
+          reinterpret_cast<const Le16*>(pixels.bytes.data()), w, h, full_scale,
+          [](const Le16* row, int i) { return static_cast<std::uint16_t>(row[i].low | (row[i].high << 8)); });
+    case PixelFormat::kBayerRg12Packed: {
+      const std::vector<std::uint16_t> samples = UnpackBayer12p(pixels);
+      return BinRggb(samples.data(), w, h, full_scale,
+                     [](const std::uint16_t* row, int i) { return row[i]; });
+    }
+    case PixelFormat::kRgb8: return SplitRgb<1>(pixels, full_scale);
+    case PixelFormat::kRgb16: return SplitRgb<2>(pixels, full_scale);
+  }
+  throw InvalidInputError("raw frame pixel format is unknown; expected one of " + PixelFormatList());
+}
+
+std::string PixelSha256Hex(const PixelView& pixels) {
+  const std::unique_ptr<EVP_MD_CTX, DigestDeleter> context(EVP_MD_CTX_new());
+  const std::vector<std::uint8_t> header = IdentityHeader(pixels);
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  if (!context || EVP_DigestInit_ex(context.get(), EVP_sha256(), nullptr) != 1 ||
+      EVP_DigestUpdate(context.get(), header.data(), header.size()) != 1 ||
+      EVP_DigestUpdate(context.get(), pixels.bytes.data(), pixels.bytes.size()) != 1 ||
+      EVP_DigestFinal_ex(context.get(), digest, &length) != 1) {
+    throw std::runtime_error("SHA-256 of a pixel frame failed (OpenSSL)");
+  }
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string hex;
+  hex.reserve(2 * length);
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[digest[i] >> 4];
+    hex += kHex[digest[i] & 0x0f];
+  }
+  return hex;
+}
+
+std::vector<std::uint8_t> EncodePixelArchive(const PixelView& pixels) {
+  std::vector<std::uint8_t> out = IdentityHeader(pixels);
+  PutLe(out, kZstdCompression, 4);
+  PutLe(out, pixels.bytes.size(), 8);
+  const std::size_t header_bytes = out.size();
+  out.resize(header_bytes + ZSTD_compressBound(pixels.bytes.size()));
+  const std::size_t compressed = ZSTD_compress(out.data() + header_bytes, out.size() - header_bytes,
+                                               pixels.bytes.data(), pixels.bytes.size(), kZstdLevel);
+  if (ZSTD_isError(compressed)) {
+    throw std::runtime_error(std::string("cannot compress a frame for the archive: ") +
+                             ZSTD_getErrorName(compressed));
+  }
+  out.resize(header_bytes + compressed);
+  out.shrink_to_fit();
+  return out;
+}
+
+bool IsPixelArchive(std::span<const std::uint8_t> bytes) {
+  return bytes.size() >= kMagic.size() && std::equal(kMagic.begin(), kMagic.end(), bytes.begin());
+}
+
+PixelFrame DecodePixelArchive(std::span<const std::uint8_t> bytes) {
+  if (!IsPixelArchive(bytes) || bytes.size() < kArchiveHeaderBytes) {
+    throw InvalidInputError("archived frame is not a whole pixel container (" + std::to_string(bytes.size()) +
+                            " bytes)");
+  }
+  const auto code = static_cast<std::uint32_t>(GetLe(bytes, 8, 4));
+  const std::optional<PixelFormat> format = PixelFormatFromCode(code);
+  if (!format) {
+    throw InvalidInputError("archived frame has the unknown pixel format code " + std::to_string(code));
+  }
+  PixelFrame frame;
+  frame.format = *format;
+  frame.width_px = static_cast<int>(GetLe(bytes, 12, 4));
+  frame.height_px = static_cast<int>(GetLe(bytes, 16, 4));
+  const std::uint64_t size = GetLe(bytes, kIdentityHeaderBytes + 4, 8);
+  if (GetLe(bytes, kIdentityHeaderBytes, 4) != kZstdCompression || frame.width_px <= 0 ||
+      frame.height_px <= 0 || size != PixelBytes(frame.format, frame.width_px, frame.height_px)) {
+    throw InvalidInputError("archived frame's header is inconsistent (" + Describe(frame.view()) + ", " +
+                            std::to_string(size) + " bytes)");
+  }
+  frame.bytes.resize(size);
+  const std::size_t written =
+      ZSTD_decompress(frame.bytes.data(), frame.bytes.size(), bytes.data() + kArchiveHeaderBytes,
+                      bytes.size() - kArchiveHeaderBytes);
+  if (ZSTD_isError(written) || written != size) {
+    throw InvalidInputError("archived frame's pixels cannot be decompressed (" +
+                            std::string(ZSTD_isError(written) ? ZSTD_getErrorName(written) : "short") + ")");
+  }
+  return frame;
+}
+
+std::string ArchivedFrameSha256Hex(std::span<const std::uint8_t> bytes) {
+  if (IsPixelArchive(bytes)) return PixelSha256Hex(DecodePixelArchive(bytes).view());
+  return Sha256Hex(bytes);
+}
+
+ColourFrame DecodeArchivedFrame(std::span<const std::uint8_t> bytes, const FrameFormat& format) {
+  if (IsPixelArchive(bytes)) return FrameFromPixels(DecodePixelArchive(bytes).view(), format);
+  return DecodeFrame(bytes, format);
+}
+
+cv::Mat PixelsToImage(const PixelView& pixels) {
+  if (pixels.bytes.size() != PixelBytes(pixels.format, pixels.width_px, pixels.height_px)) {
+    throw InvalidInputError("raw frame " + Describe(pixels) + " must hold " +
+                            std::to_string(PixelBytes(pixels.format, pixels.width_px, pixels.height_px)) +
+                            " bytes; got " + std::to_string(pixels.bytes.size()));
+  }
+  const int w = pixels.width_px;
+  const int h = pixels.height_px;
+  const std::uint8_t* in = pixels.bytes.data();
+  switch (pixels.format) {
+    case PixelFormat::kRgb8: {
+      cv::Mat bgr;
+      cv::cvtColor(cv::Mat(h, w, CV_8UC3, const_cast<std::uint8_t*>(in)), bgr, cv::COLOR_RGB2BGR);
+      return bgr;
+    }
+    case PixelFormat::kRgb16: {
+      cv::Mat3w bgr(h, w);
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u, in += 6)
+          bgr(v, u) = cv::Vec3w(Load16(in + 4), Load16(in + 2), Load16(in));
+      }
+      return bgr;
+    }
+    case PixelFormat::kBayerRg8: {
+      cv::Mat1w raw(h, w);
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) raw(v, u) = static_cast<std::uint16_t>(257 * *in++);
+      }
+      return raw;
+    }
+    case PixelFormat::kBayerRg12:
+    case PixelFormat::kBayerRg16: {
+      cv::Mat1w raw(h, w);
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u, in += 2) raw(v, u) = Load16(in);
+      }
+      return raw;
+    }
+    case PixelFormat::kBayerRg12Packed: {
+      const std::vector<std::uint16_t> samples = UnpackBayer12p(pixels);
+      return cv::Mat1w(h, w, const_cast<std::uint16_t*>(samples.data())).clone();
+    }
+  }
+  throw InvalidInputError("raw frame pixel format is unknown");
+}
+
+PixelFrame PixelsFromImage(const cv::Mat& image) {
+  PixelFrame frame;
+  frame.width_px = image.cols;
+  frame.height_px = image.rows;
+  if (image.type() == CV_8UC3) {
+    frame.format = PixelFormat::kRgb8;
+    cv::Mat rgb(image.rows, image.cols, CV_8UC3);
+    cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
+    frame.bytes.assign(rgb.datastart, rgb.dataend);
+    return frame;
+  }
+  if (image.type() == CV_16UC3 || image.type() == CV_16UC1) {
+    double max_count = 0.0;
+    cv::minMaxLoc(image.reshape(1), nullptr, &max_count);
+    frame.format = image.channels() == 3 ? PixelFormat::kRgb16
+                   : max_count <= 4095.0 ? PixelFormat::kBayerRg12
+                                         : PixelFormat::kBayerRg16;
+    cv::Mat ordered;  // a new buffer: converting in place would change the caller's image
+    if (image.channels() == 3) {
+      cv::cvtColor(image, ordered, cv::COLOR_BGR2RGB);
+    } else {
+      ordered = image;
+    }
+    frame.bytes.reserve(PixelBytes(frame.format, image.cols, image.rows));
+    for (int v = 0; v < ordered.rows; ++v) {
+      const auto* row = ordered.ptr<std::uint16_t>(v);
+      for (int i = 0; i < ordered.cols * ordered.channels(); ++i) {
+        frame.bytes.push_back(static_cast<std::uint8_t>(row[i] & 0xff));
+        frame.bytes.push_back(static_cast<std::uint8_t>(row[i] >> 8));
+      }
+    }
+    return frame;
+  }
+  throw InvalidInputError("cannot take a " + std::to_string(image.cols) + " x " + std::to_string(image.rows) +
+                          " image of OpenCV type " + std::to_string(image.type()) +
+                          " as pixels; expected 8/16-bit BGR or a 16-bit raw Bayer frame");
+}
+
+}  // namespace rivet::core
