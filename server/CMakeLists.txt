@@ -7,9 +7,10 @@ rivet_add_library(rivet_conversion
   DEPS rivet_proto rivet_core)
 
 rivet_add_library(rivet_server
-  SRCS admission.cc calibration_service.cc camera.cc config.cc interceptors.cc logging.cc measurement_service.cc record_conversion.cc
-       server.cc statistics_service.cc status.cc system_service.cc
-  DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage gRPC::grpc++_reflection CLI11::CLI11 spdlog::spdlog OpenSSL::SSL)
+  SRCS admission.cc calibration_service.cc camera.cc config.cc genicam_camera.cc interceptors.cc logging.cc
+       measurement_service.cc record_conversion.cc server.cc statistics_service.cc status.cc system_service.cc
+  DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage gRPC::grpc++_reflection CLI11::CLI11 spdlog::spdlog OpenSSL::SSL
+  PRIVATE_DEPS PkgConfig::ARAVIS)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
@@ -17,3 +18,7 @@ rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
 rivet_add_test(server_test SRCS server_test.cc DEPS rivet_server)
 rivet_add_test(server_service_test SRCS service_test.cc DEPS rivet_server rivet_sim_support rivet_storage_test_records)
 rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
+
+# GenICam capture on Aravis's in-process fake camera (no hardware, nothing broadcast).
+rivet_add_test(server_genicam_test SRCS genicam_camera_test.cc
+  DEPS rivet_server rivet_sim_support rivet_fake_camera_support PkgConfig::ARAVIS TIMEOUT 300)

@@ -9,9 +9,11 @@
 #include <random>
 
 #include "core/image/frame.h"
+#include "core/image/pixels.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
 #include "core/util/error.h"
+#include "server/genicam_camera.h"
 
 namespace rivet::server {
 namespace fs = std::filesystem;
@@ -21,8 +23,8 @@ class NoCamera final : public Camera {
  public:
   CapturedFrame Capture(const std::string& /*simulated_scene*/) override {
     throw CameraUnavailableError(
-        "this rivetd has no camera; start it with --camera simulated or --camera "
-        "directory --spool-dir DIR, or send the frame with Measure");
+        "this rivetd has no camera; start it with --camera genicam --camera-id ID, --camera simulated "
+        "or --camera directory --spool-dir DIR, or send the frame with Measure");
   }
 };
 
@@ -60,7 +62,7 @@ class SimulatedCamera final : public Camera {
     // A new noise draw per frame, as a real sensor gives.
     scene.seed = next_seed_.fetch_add(1);
     CapturedFrame frame;
-    frame.png = core::EncodePng(sim::Render(scene).colour);
+    frame.pixels = core::PixelsFromImage(sim::Render(scene).colour);
     frame.simulated = true;
     frame.source = simulated_scene.empty() ? "configured scene" : "requested scene";
     return frame;
@@ -124,8 +126,11 @@ class DirectoryCamera final : public Camera {
 }  // namespace
 
 std::string CameraConfig::Check() const {
-  if (kind != "none" && kind != "simulated" && kind != "directory") {
-    return "--camera '" + kind + "' must be none, simulated or directory";
+  if (kind != "none" && kind != "simulated" && kind != "directory" && kind != "genicam") {
+    return "--camera '" + kind + "' must be none, simulated, directory or genicam";
+  }
+  if (kind == "genicam") {
+    return genicam.Check();
   }
   if (kind == "directory" && spool_dir.empty()) {
     return "--camera directory needs --spool-dir DIR";
@@ -145,6 +150,9 @@ std::unique_ptr<Camera> MakeCamera(const CameraConfig& config) {
   }
   if (config.kind == "directory") {
     return std::make_unique<DirectoryCamera>(config.spool_dir);
+  }
+  if (config.kind == "genicam") {
+    return std::make_unique<GenicamCamera>(config.genicam);
   }
   return std::make_unique<NoCamera>();
 }

@@ -1,12 +1,19 @@
 #pragma once
 // Where Capture gets its frame. One interface, several cameras: the simulator (a scene from
 // the configuration or the request, a new noise draw each time), a spool folder that another
-// program fills with frame files, and later a GenICam camera behind the same interface.
+// program fills with frame files, and a GenICam camera (server/genicam_camera.h). Cameras hand
+// over decoded pixels where they have them (the simulator, GenICam), so that the frame the
+// server's own camera took is never encoded to PNG and decoded again; a spool folder holds files.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "core/image/acquisition.h"
+#include "core/image/pixels.h"
+#include "server/genicam_options.h"
 
 namespace rivet::server {
 
@@ -17,10 +24,20 @@ class CameraUnavailableError : public std::runtime_error {
   explicit CameraUnavailableError(const std::string& message) : std::runtime_error(message) {}
 };
 
+// The camera does not hold the settings it was given (it reports other values, or refuses one):
+// no frame of it is measured until that is fixed. Maps to FAILED_PRECONDITION.
+class CameraSettingsError : public std::runtime_error {
+ public:
+  explicit CameraSettingsError(const std::string& message) : std::runtime_error(message) {}
+};
+
+// Exactly one of `png` and `pixels` is set.
 struct CapturedFrame {
-  std::vector<std::uint8_t> png;  // encoded as for Measure
+  std::vector<std::uint8_t> png;                 // an encoded file, as for Measure (a spool folder's)
+  std::optional<core::PixelFrame> pixels;        // decoded pixels (the simulator, a GenICam camera)
+  std::optional<core::Acquisition> acquisition;  // how a GenICam camera took it
   bool simulated = false;
-  std::string source;  // for the log: the scene, or the spool file taken
+  std::string source;  // for the log: the scene, the spool file taken, the camera
 };
 
 class Camera {
@@ -32,11 +49,13 @@ class Camera {
 };
 
 struct CameraConfig {
-  std::string kind = "none";  // "none", "simulated" or "directory"
+  std::string kind = "none";  // "none", "simulated", "directory" or "genicam"
   // simulated: a preset name or the path of a scene JSON file.
   std::string scene = "nominal";
   // directory: the spool folder; frames taken are moved into its "taken/" subfolder.
   std::string spool_dir;
+  // genicam: which camera and its settings.
+  GenicamOptions genicam;
   std::string Check() const;
 };
 

@@ -14,6 +14,40 @@ bool ReadableFile(const std::string& path) {
   return std::filesystem::is_regular_file(path, error);
 }
 
+// --camera genicam's settings (server/genicam_options.h says what each does).
+void AddGenicamOptions(CLI::App& app, GenicamOptions& genicam) {
+  app.add_option(
+         "--camera-id", genicam.camera_id,
+         "genicam camera: an Aravis device id, a serial number or an IP address (Fake_1: Aravis's fake)")
+      ->envname("RIVETD_CAMERA_ID");
+  app.add_option("--camera-pixel-format", genicam.pixel_format,
+                 "genicam camera: BayerRG8, BayerRG12, BayerRG12p, BayerRG16, RGB8 or RGB16")
+      ->envname("RIVETD_CAMERA_PIXEL_FORMAT");
+  app.add_option("--camera-width", genicam.width_px, "genicam camera: frame width, px (0: the whole sensor)")
+      ->envname("RIVETD_CAMERA_WIDTH");
+  app.add_option("--camera-height", genicam.height_px,
+                 "genicam camera: frame height, px (0: the whole sensor)")
+      ->envname("RIVETD_CAMERA_HEIGHT");
+  app.add_option("--camera-exposure-us", genicam.exposure_us,
+                 "genicam camera: exposure time, us (unset: the camera's)")
+      ->envname("RIVETD_CAMERA_EXPOSURE_US");
+  app.add_option("--camera-gain", genicam.gain,
+                 "genicam camera: gain, dB (steps on cameras with only GainRaw; unset: the camera's)")
+      ->envname("RIVETD_CAMERA_GAIN");
+  app.add_option("--camera-trigger", genicam.trigger,
+                 "genicam camera: software (one trigger per Capture) or free-run (the next frame)")
+      ->envname("RIVETD_CAMERA_TRIGGER");
+  app.add_option("--camera-timeout-ms", genicam.frame_timeout_ms,
+                 "genicam camera: longest wait for a frame, ms")
+      ->envname("RIVETD_CAMERA_TIMEOUT_MS");
+  app.add_option("--camera-packet-size", genicam.packet_size_bytes,
+                 "genicam camera, GigE Vision: stream packet size, bytes (0: the camera's)")
+      ->envname("RIVETD_CAMERA_PACKET_SIZE");
+  app.add_option("--camera-retries", genicam.max_retries,
+                 "genicam camera: incomplete frames retried per Capture before it fails")
+      ->envname("RIVETD_CAMERA_RETRIES");
+}
+
 }  // namespace
 
 std::string ServerConfig::Check() const {
@@ -95,7 +129,7 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
       ->capture_default_str();
   app.add_flag("--archive-images", config.archive_images, "keep measured frames for re-analysis")
       ->envname("RIVETD_ARCHIVE_IMAGES");
-  app.add_option("--camera", config.camera.kind, "Capture's camera: none, simulated or directory")
+  app.add_option("--camera", config.camera.kind, "Capture's camera: none, simulated, directory or genicam")
       ->envname("RIVETD_CAMERA")
       ->capture_default_str();
   app.add_option("--camera-scene", config.camera.scene,
@@ -104,6 +138,7 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
       ->capture_default_str();
   app.add_option("--spool-dir", config.camera.spool_dir, "directory camera: the folder frames arrive in")
       ->envname("RIVETD_SPOOL_DIR");
+  AddGenicamOptions(app, config.camera.genicam);
 }
 
 }  // namespace rivet::server

@@ -2,7 +2,9 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace rivet::server {
 namespace {
@@ -25,7 +27,48 @@ void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector project
   m->set_saturated_crossing_count(outcome.saturated_crossing_count);
 }
 
+using RawFormat = rivet::v1::RawFrame;
+constexpr std::pair<RawFormat::PixelFormat, core::PixelFormat> kPixelFormats[] = {
+    {RawFormat::BAYER_RG8, core::PixelFormat::kBayerRg8},
+    {RawFormat::BAYER_RG12, core::PixelFormat::kBayerRg12},
+    {RawFormat::BAYER_RG12P, core::PixelFormat::kBayerRg12Packed},
+    {RawFormat::BAYER_RG16, core::PixelFormat::kBayerRg16},
+    {RawFormat::RGB8, core::PixelFormat::kRgb8},
+    {RawFormat::RGB16, core::PixelFormat::kRgb16},
+};
+
 }  // namespace
+
+core::PixelView FromProto(const rivet::v1::RawFrame& m) {
+  const auto* known = std::find_if(std::begin(kPixelFormats), std::end(kPixelFormats),
+                                   [&](const auto& pair) { return pair.first == m.pixel_format(); });
+  if (known == std::end(kPixelFormats)) {
+    std::string names;
+    for (const auto& [value, format] : kPixelFormats) {
+      names += (names.empty() ? "" : ", ") + RawFormat::PixelFormat_Name(value);
+    }
+    const std::string given = RawFormat::PixelFormat_IsValid(m.pixel_format())
+                                  ? RawFormat::PixelFormat_Name(m.pixel_format())
+                                  : std::to_string(m.pixel_format());
+    throw std::invalid_argument("raw_frame.pixel_format " + given +
+                                " is not one rivetd measures; expected one of " + names);
+  }
+  constexpr std::uint32_t kLargest = 1u << 16;  // px a side: far beyond any sensor, and no overflow
+  if (m.width_px() > kLargest || m.height_px() > kLargest) {
+    throw std::invalid_argument("raw_frame is " + std::to_string(m.width_px()) + " x " +
+                                std::to_string(m.height_px()) + " px; at most " + std::to_string(kLargest) +
+                                " px a side");
+  }
+  return {known->second, static_cast<int>(m.width_px()), static_cast<int>(m.height_px()),
+          std::span(reinterpret_cast<const std::uint8_t*>(m.pixels().data()), m.pixels().size())};
+}
+
+rivet::v1::RawFrame::PixelFormat ToProto(core::PixelFormat format) {
+  for (const auto& [value, known] : kPixelFormats) {
+    if (known == format) return value;
+  }
+  return RawFormat::PIXEL_FORMAT_UNSPECIFIED;
+}
 
 rivet::v1::MeasurementResult::Verdict ToProtoVerdict(core::Verdict verdict) {
   switch (verdict) {

@@ -8,9 +8,11 @@
 #include <random>
 
 #include "core/image/frame.h"
+#include "core/image/pixels.h"
 #include "core/overlay/overlay.h"
 #include "core/pipeline.h"
 #include "core/util/sha256.h"
+#include "server/conversion.h"
 #include "server/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"
@@ -108,10 +110,16 @@ storage::CalibrationRecord ResolveCalibration(storage::Repository& repository, c
 
 }  // namespace
 
+// One frame to measure: an encoded file or pixels (a request's raw frame, a camera's frame),
+// never both. The pixels are a view: of the request, or of `captured`.
 struct MeasurementService::Frame {
   std::vector<std::uint8_t> png;
+  std::optional<core::PixelView> pixels;
+  std::optional<core::Acquisition> acquisition;
   bool simulated = false;
   Clock::time_point acquisition_start;
+
+  std::string Sha256() const { return pixels ? core::PixelSha256Hex(*pixels) : core::Sha256Hex(png); }
 };
 
 MeasurementService::MeasurementService(storage::Repository& repository, Camera& camera,
@@ -124,13 +132,14 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
                                       const storage::CalibrationRecord& calibration, const Frame& frame,
                                       rivet::v1::MeasureResponse* response) {
   ThrowIfCallEnded(context, "before its frame was decoded");
-  const std::string image_sha256 = core::Sha256Hex(frame.png);
-
   core::FrameFormat format;
   format.colour_width_px = calibration.calibration.width_px;
   format.colour_height_px = calibration.calibration.height_px;
-  const core::ColourFrame colour = core::DecodeFrame(frame.png, format);
+  // Pixels go straight to the core; only a PNG file is decoded.
+  const core::ColourFrame colour =
+      frame.pixels ? core::FrameFromPixels(*frame.pixels, format) : core::DecodeFrame(frame.png, format);
   const double acquisition_ms = MillisecondsSince(frame.acquisition_start);
+  const std::string image_sha256 = frame.Sha256();
   const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
   // From here on the result is stored whether or not the caller still waits (the store rule).
 
@@ -148,8 +157,14 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   record.acquisition_ms = acquisition_ms;
   record.processing_ms = result.times.total_ms;
   record.result = result;
-  const storage::InsertOutcome outcome =
-      repository_.AddMeasurement(record, options_.archive_images ? &frame.png : nullptr);
+  record.acquisition = frame.acquisition;
+  // Pixels are archived compressed (core/image/pixels.h), a PNG file as it came.
+  std::vector<std::uint8_t> archived_pixels;
+  if (options_.archive_images && frame.pixels) archived_pixels = core::EncodePixelArchive(*frame.pixels);
+  const std::vector<std::uint8_t>* archived = !options_.archive_images ? nullptr
+                                              : frame.pixels           ? &archived_pixels
+                                                                       : &frame.png;
+  const storage::InsertOutcome outcome = repository_.AddMeasurement(record, archived);
 
   ToProto(outcome.record, response->mutable_record());
   response->set_replayed(outcome.replayed);
@@ -174,11 +189,19 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     frame.acquisition_start = Clock::now();
     const storage::MeasurementContext mc = FromProto(request->context());
     CheckContext(mc);
-    frame.png.assign(request->image().begin(), request->image().end());
+    if (request->has_raw_frame()) {
+      if (!request->image().empty()) {
+        throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                          "send the frame either as image (a PNG file) or as raw_frame (pixels), not both");
+      }
+      frame.pixels = FromProto(request->raw_frame());
+    } else {
+      frame.png.assign(request->image().begin(), request->image().end());
+    }
     frame.simulated = request->simulated();
     if (!mc.request_id.empty()) {
       if (auto stored = repository_.FindByRequestId(mc.request_id)) {
-        const std::string sha = core::Sha256Hex(frame.png);
+        const std::string sha = frame.Sha256();
         CheckReplay(*stored, mc, &sha);
         ToProto(*stored, response->mutable_record());
         response->set_replayed(true);
@@ -186,8 +209,9 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
       }
     }
     // The caller's mistakes first (INVALID_ARGUMENT), then the device's state.
-    if (frame.png.empty()) {
-      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "image is empty; send the frame's PNG bytes");
+    if (frame.png.empty() && !frame.pixels) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        "image is empty; send the frame's PNG bytes, or its pixels as raw_frame");
     }
     const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
     const storage::CalibrationRecord calibration =
@@ -224,9 +248,14 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
       captured = camera_.Capture(request->simulated_scene());
     } catch (const CameraUnavailableError& error) {
       throw StatusError(grpc::StatusCode::UNAVAILABLE, error.what());
+    } catch (const CameraSettingsError& error) {
+      throw StatusError(grpc::StatusCode::FAILED_PRECONDITION, error.what());
     }
-    spdlog::debug("captured source={} bytes={}", captured.source, captured.png.size());
+    spdlog::debug("captured source={} bytes={}", captured.source,
+                  captured.pixels ? captured.pixels->bytes.size() : captured.png.size());
     frame.png = std::move(captured.png);
+    if (captured.pixels) frame.pixels = captured.pixels->view();
+    frame.acquisition = std::move(captured.acquisition);
     frame.simulated = captured.simulated;
     MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, frame, response);
   });
@@ -307,8 +336,8 @@ grpc::Status MeasurementService::GetOverlay(grpc::ServerContext* context,
     core::FrameFormat format;
     format.colour_width_px = record.image_width_px;
     format.colour_height_px = record.image_height_px;
-    const core::ColourFrame colour =
-        storage::ReadStored("frame " + record.image_sha256, [&] { return core::DecodeFrame(*png, format); });
+    const core::ColourFrame colour = storage::ReadStored(
+        "frame " + record.image_sha256, [&] { return core::DecodeArchivedFrame(*png, format); });
     const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, record.result));
     response->set_overlay_png(overlay.data(), overlay.size());
   });

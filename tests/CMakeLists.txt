@@ -3,6 +3,9 @@
 # Shared by the tests and the benchmarks that measure simulated frames.
 add_library(rivet_sim_support STATIC sim_support.cc)
 target_link_libraries(rivet_sim_support PUBLIC rivet_build_options rivet_core_calibration rivet_sim)
+# Aravis's fake camera showing simulated frames (tests/fake_camera_support.h).
+add_library(rivet_fake_camera_support STATIC fake_camera_support.cc)
+target_link_libraries(rivet_fake_camera_support PUBLIC rivet_build_options rivet_core_image PkgConfig::ARAVIS)
 # The simulated heads other than the nominal one (tests/sim_devices.h), for every evaluation.
 add_library(rivet_sim_devices STATIC sim_devices.cc)
 target_link_libraries(rivet_sim_devices PUBLIC rivet_build_options rivet_sim)

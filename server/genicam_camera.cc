@@ -1,0 +1,551 @@
+#include "server/genicam_camera.h"
+
+#include <arpa/inet.h>
+#include <arv.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "core/util/error.h"
+
+namespace rivet::server {
+namespace {
+
+// Owns a GError and gives its message.
+struct Error {
+  GError* error = nullptr;
+  ~Error() { g_clear_error(&error); }
+  GError** out() {
+    g_clear_error(&error);
+    return &error;
+  }
+  explicit operator bool() const { return error != nullptr; }
+  std::string message() const { return error != nullptr ? error->message : "no error"; }
+  // The camera did not answer or went away: worth a reconnection, not a settings problem.
+  bool IsCommunication() const {
+    if (error == nullptr || error->domain != ARV_DEVICE_ERROR) return false;
+    switch (error->code) {
+      case ARV_DEVICE_ERROR_NOT_CONNECTED:
+      case ARV_DEVICE_ERROR_PROTOCOL_ERROR:
+      case ARV_DEVICE_ERROR_TRANSFER_ERROR:
+      case ARV_DEVICE_ERROR_TIMEOUT:
+      case ARV_DEVICE_ERROR_NOT_FOUND:
+      case ARV_DEVICE_ERROR_NOT_CONTROLLER: return true;
+      default: return false;
+    }
+  }
+};
+
+const char* BufferStatusName(ArvBufferStatus status) {
+  switch (status) {
+    case ARV_BUFFER_STATUS_SUCCESS: return "SUCCESS";
+    case ARV_BUFFER_STATUS_CLEARED: return "CLEARED";
+    case ARV_BUFFER_STATUS_TIMEOUT: return "TIMEOUT (not all packets arrived in time)";
+    case ARV_BUFFER_STATUS_MISSING_PACKETS: return "MISSING_PACKETS";
+    case ARV_BUFFER_STATUS_WRONG_PACKET_ID: return "WRONG_PACKET_ID";
+    case ARV_BUFFER_STATUS_SIZE_MISMATCH: return "SIZE_MISMATCH (the frame did not fit the buffer)";
+    case ARV_BUFFER_STATUS_FILLING: return "FILLING";
+    case ARV_BUFFER_STATUS_ABORTED: return "ABORTED";
+    default: return "UNKNOWN";
+  }
+}
+
+std::string Text(const char* text) { return text != nullptr ? text : ""; }
+
+bool IsIpv4Address(const std::string& text) {
+  in_addr address{};
+  return inet_pton(AF_INET, text.c_str(), &address) == 1;
+}
+
+// Which Aravis interfaces may look for the camera. Discovery on GigE Vision broadcasts on every
+// network interface; an IP address or the fake camera needs none, so those close the others.
+void ChooseInterfaces(const std::string& camera_id) {
+  static std::once_flag once;
+  std::call_once(once, [&] {
+    if (camera_id.rfind("Fake_", 0) == 0) {
+      arv_enable_interface("Fake");
+      arv_disable_interface("GigEVision");
+      arv_disable_interface("USB3Vision");
+    } else if (IsIpv4Address(camera_id)) {
+      arv_disable_interface("USB3Vision");
+    }
+  });
+}
+
+int64_t NowUs() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+std::string GenicamOptions::Check() const {
+  if (camera_id.empty()) return "--camera genicam needs --camera-id (a device id, a serial or an IP address)";
+  if (!core::ParsePixelFormat(pixel_format)) {
+    return "--camera-pixel-format " + core::Quoted(pixel_format) + " must be one of " +
+           core::PixelFormatList();
+  }
+  if (width_px < 0 || height_px < 0)
+    return "--camera-width and --camera-height must be >= 0 (0: the whole sensor)";
+  if (exposure_us && !(std::isfinite(*exposure_us) && *exposure_us > 0.0)) {
+    return "--camera-exposure-us must be a positive number of us";
+  }
+  if (gain && !std::isfinite(*gain)) return "--camera-gain must be a finite number";
+  if (trigger != "software" && trigger != "free-run") {
+    return "--camera-trigger " + core::Quoted(trigger) + " must be software or free-run";
+  }
+  if (frame_timeout_ms < 1 || frame_timeout_ms > 600'000)
+    return "--camera-timeout-ms must be within 1..600000";
+  if (packet_size_bytes < 0 || packet_size_bytes > 65'535)
+    return "--camera-packet-size must be within 0..65535";
+  if (buffer_count < 1 || buffer_count > 64) return "camera buffer count must be within 1..64";
+  if (max_retries < 0 || max_retries > 100) return "--camera-retries must be within 0..100";
+  if (!(read_back_tolerance >= 0.0 && read_back_tolerance < 1.0))
+    return "read-back tolerance must be within [0, 1)";
+  return {};
+}
+
+struct GenicamCamera::Connection {
+  ArvCamera* camera = nullptr;
+  ArvStream* stream = nullptr;
+  std::vector<ArvBuffer*> buffers;  // owned by the stream while queued in it
+  gulong control_lost_handler = 0;
+  std::atomic<bool> control_lost{false};
+  core::PixelFormat pixel_format = core::PixelFormat::kRgb8;
+  int width_px = 0, height_px = 0;
+  std::uint64_t frame_bytes = 0;
+  std::uint64_t payload_bytes = 0;
+  // Read back from the camera once its settings held, for every frame's record.
+  core::Acquisition identity;
+  bool acquiring = false;
+
+  ~Connection() {
+    if (camera != nullptr && control_lost_handler != 0) {
+      g_signal_handler_disconnect(arv_camera_get_device(camera), control_lost_handler);
+    }
+    if (acquiring) {
+      Error ignored;  // a camera that is gone cannot be stopped; closing it is all that is left
+      arv_camera_stop_acquisition(camera, ignored.out());
+    }
+    if (stream != nullptr) {
+      // Unreffing the stream stops its thread and frees the buffers it holds.
+      g_object_unref(stream);
+    }
+    if (camera != nullptr) g_object_unref(camera);
+  }
+};
+
+namespace {
+
+// The camera's identity and what it reports for the settings just applied; CameraSettingsError
+// for the first one that differs from what was asked.
+class SettingsApplier {
+ public:
+  SettingsApplier(ArvCamera* camera, const GenicamOptions& options, const std::string& name)
+      : camera_(camera), options_(options), name_(name) {}
+
+  // Runs `set`; a refusal is the camera's answer to this setting, a lost link is not.
+  template <typename Set>
+  void Apply(const std::string& setting, Set set) {
+    Error error;
+    set(error.out());
+    if (error) Throw(error, "refused " + setting);
+  }
+
+  template <typename Get>
+  auto Read(const std::string& what, Get get) {
+    Error error;
+    auto value = get(error.out());
+    if (error) Throw(error, "cannot report " + what);
+    return value;
+  }
+
+  void ExpectNear(const char* feature, const char* flag, double asked, double reported, const char* unit) {
+    if (std::abs(reported - asked) > options_.read_back_tolerance * std::abs(asked) + 1e-9) {
+      std::ostringstream out;
+      out << "camera " << name_ << " reports " << feature << " " << reported << unit << " after rivetd set "
+          << asked << unit << " (" << flag << ", tolerance " << 100.0 * options_.read_back_tolerance
+          << " %); set a value the camera can hold";
+      throw CameraSettingsError(out.str());
+    }
+  }
+
+  void ExpectEqual(const char* feature, const char* flag, const std::string& asked,
+                   const std::string& reported) {
+    if (reported != asked) {
+      throw CameraSettingsError("camera " + name_ + " reports " + feature + " " + core::Quoted(reported) +
+                                " after rivetd set " + core::Quoted(asked) + " (" + flag + ")");
+    }
+  }
+
+  [[noreturn]] void Throw(const Error& error, const std::string& what) const {
+    const std::string message = "camera " + name_ + " " + what + ": " + error.message();
+    if (error.IsCommunication()) throw CameraUnavailableError(message);
+    throw CameraSettingsError(message);
+  }
+
+ private:
+  ArvCamera* camera_;
+  const GenicamOptions& options_;
+  const std::string& name_;
+};
+
+// Takes the array Aravis returned (its strings are Aravis's own, the array is the caller's).
+std::vector<std::string> Strings(const char** strings, guint count) {
+  std::vector<std::string> out;
+  for (guint i = 0; i < count; ++i) out.emplace_back(Text(strings[i]));
+  g_free(static_cast<void*>(strings));
+  return out;
+}
+
+std::string Join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+void OnControlLost(ArvDevice* /*device*/, gpointer flag) {
+  static_cast<std::atomic<bool>*>(flag)->store(true);
+}
+
+}  // namespace
+
+GenicamCamera::GenicamCamera(GenicamOptions options) : options_(std::move(options)) {
+  if (const std::string problem = options_.Check(); !problem.empty()) throw std::invalid_argument(problem);
+  ChooseInterfaces(options_.camera_id);
+  const std::lock_guard lock(mutex_);
+  try {
+    const Connection& connection = Connected();
+    spdlog::info("camera genicam id={} vendor={} model={} serial={} pixel_format={} width_px={} height_px={}",
+                 options_.camera_id, connection.identity.camera_vendor, connection.identity.camera_model,
+                 connection.identity.camera_serial, core::PixelFormatName(connection.pixel_format),
+                 connection.width_px, connection.height_px);
+  } catch (const std::exception& error) {
+    // rivetd starts all the same: the camera may be plugged in later, and Capture says why not.
+    spdlog::warn("camera genicam id={} not ready: {}", options_.camera_id, error.what());
+  }
+}
+
+GenicamCamera::~GenicamCamera() {
+  const std::lock_guard lock(mutex_);
+  connection_.reset();
+}
+
+void GenicamCamera::Disconnect() { connection_.reset(); }
+
+GenicamCamera::Connection& GenicamCamera::Connected() {
+  if (connection_ && !connection_->control_lost.load()) return *connection_;
+  if (connection_) {
+    spdlog::warn("camera genicam id={}: control lost; reconnecting", options_.camera_id);
+    connection_.reset();
+  }
+  const std::string name = core::Quoted(options_.camera_id);
+  auto connection = std::make_unique<Connection>();
+  Error error;
+  connection->camera = arv_camera_new(options_.camera_id.c_str(), error.out());
+  if (connection->camera == nullptr) {
+    throw CameraUnavailableError("cannot open GenICam camera " + name + ": " + error.message() +
+                                 " (is it connected and powered, and not held by another program?)");
+  }
+  ArvCamera* camera = connection->camera;
+  SettingsApplier settings(camera, options_, name);
+
+  core::Acquisition& identity = connection->identity;
+  identity.camera_vendor =
+      Text(settings.Read("its vendor", [&](GError** e) { return arv_camera_get_vendor_name(camera, e); }));
+  identity.camera_model =
+      Text(settings.Read("its model", [&](GError** e) { return arv_camera_get_model_name(camera, e); }));
+  identity.camera_serial = Text(settings.Read(
+      "its serial", [&](GError** e) { return arv_camera_get_device_serial_number(camera, e); }));
+
+  // Settings are applied with acquisition stopped: cameras lock the image format while streaming.
+  settings.Apply("AcquisitionStop", [&](GError** e) { arv_camera_stop_acquisition(camera, e); });
+  settings.Apply("AcquisitionMode Continuous", [&](GError** e) {
+    arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, e);
+  });
+
+  guint format_count = 0;
+  const char** formats = settings.Read("its pixel formats", [&](GError** e) {
+    return arv_camera_dup_available_pixel_formats_as_strings(camera, &format_count, e);
+  });
+  const std::vector<std::string> offered = Strings(formats, format_count);
+  if (std::find(offered.begin(), offered.end(), options_.pixel_format) == offered.end()) {
+    throw CameraSettingsError("camera " + name + " offers the pixel formats " + Join(offered) +
+                              "; --camera-pixel-format " + options_.pixel_format + " is not one of them");
+  }
+  settings.Apply("PixelFormat " + options_.pixel_format, [&](GError** e) {
+    arv_camera_set_pixel_format_from_string(camera, options_.pixel_format.c_str(), e);
+  });
+
+  int min_width = 0, max_width = 0, min_height = 0, max_height = 0;
+  settings.Apply("its width bounds",
+                 [&](GError** e) { arv_camera_get_width_bounds(camera, &min_width, &max_width, e); });
+  settings.Apply("its height bounds",
+                 [&](GError** e) { arv_camera_get_height_bounds(camera, &min_height, &max_height, e); });
+  const int width = options_.width_px > 0 ? options_.width_px : max_width;
+  const int height = options_.height_px > 0 ? options_.height_px : max_height;
+  if (width < min_width || width > max_width || height < min_height || height > max_height) {
+    throw CameraSettingsError("camera " + name + " takes frames of " + std::to_string(min_width) + ".." +
+                              std::to_string(max_width) + " x " + std::to_string(min_height) + ".." +
+                              std::to_string(max_height) + " px; --camera-width / --camera-height ask for " +
+                              std::to_string(width) + " x " + std::to_string(height));
+  }
+  settings.Apply("the region " + std::to_string(width) + " x " + std::to_string(height),
+                 [&](GError** e) { arv_camera_set_region(camera, 0, 0, width, height, e); });
+
+  if (options_.exposure_us) {
+    if (arv_camera_is_exposure_auto_available(camera, nullptr)) {
+      settings.Apply("ExposureAuto Off",
+                     [&](GError** e) { arv_camera_set_exposure_time_auto(camera, ARV_AUTO_OFF, e); });
+    }
+    settings.Apply("ExposureTime " + std::to_string(*options_.exposure_us) + " us",
+                   [&](GError** e) { arv_camera_set_exposure_time(camera, *options_.exposure_us, e); });
+  }
+  identity.gain_feature = arv_camera_is_feature_available(camera, "Gain", nullptr) ? "Gain" : "GainRaw";
+  if (options_.gain) {
+    if (arv_camera_is_gain_auto_available(camera, nullptr)) {
+      settings.Apply("GainAuto Off", [&](GError** e) { arv_camera_set_gain_auto(camera, ARV_AUTO_OFF, e); });
+    }
+    settings.Apply(identity.gain_feature + " " + std::to_string(*options_.gain),
+                   [&](GError** e) { arv_camera_set_gain(camera, *options_.gain, e); });
+  }
+  if (options_.trigger == "software") {
+    settings.Apply("TriggerMode On / TriggerSource Software",
+                   [&](GError** e) { arv_camera_set_trigger(camera, "Software", e); });
+  } else {
+    settings.Apply("TriggerMode Off", [&](GError** e) { arv_camera_clear_triggers(camera, e); });
+  }
+  const bool gige = arv_camera_is_gv_device(camera);
+  if (gige && options_.packet_size_bytes > 0) {
+    settings.Apply("GevSCPSPacketSize " + std::to_string(options_.packet_size_bytes),
+                   [&](GError** e) { arv_camera_gv_set_packet_size(camera, options_.packet_size_bytes, e); });
+  }
+
+  // Read every setting back: the camera's word, not what was sent, decides.
+  const std::string format = Text(settings.Read(
+      "its pixel format", [&](GError** e) { return arv_camera_get_pixel_format_as_string(camera, e); }));
+  settings.ExpectEqual("PixelFormat", "--camera-pixel-format", options_.pixel_format, format);
+  int x = 0, y = 0, read_width = 0, read_height = 0;
+  settings.Apply("its region",
+                 [&](GError** e) { arv_camera_get_region(camera, &x, &y, &read_width, &read_height, e); });
+  settings.ExpectEqual("Width x Height", "--camera-width / --camera-height",
+                       std::to_string(width) + " x " + std::to_string(height),
+                       std::to_string(read_width) + " x " + std::to_string(read_height));
+  identity.exposure_us =
+      arv_camera_is_exposure_time_available(camera, nullptr)
+          ? settings.Read("its exposure time",
+                          [&](GError** e) { return arv_camera_get_exposure_time(camera, e); })
+          : 0.0;
+  if (options_.exposure_us) {
+    settings.ExpectNear("ExposureTime", "--camera-exposure-us", *options_.exposure_us, identity.exposure_us,
+                        " us");
+  }
+  identity.gain = arv_camera_is_gain_available(camera, nullptr)
+                      ? settings.Read("its gain", [&](GError** e) { return arv_camera_get_gain(camera, e); })
+                      : 0.0;
+  if (options_.gain)
+    settings.ExpectNear(identity.gain_feature.c_str(), "--camera-gain", *options_.gain, identity.gain, "");
+  const std::string trigger_mode = Text(settings.Read(
+      "TriggerMode", [&](GError** e) { return arv_camera_get_string(camera, "TriggerMode", e); }));
+  settings.ExpectEqual("TriggerMode", "--camera-trigger", options_.trigger == "software" ? "On" : "Off",
+                       trigger_mode);
+  if (options_.trigger == "software") {
+    const std::string source = Text(
+        settings.Read("TriggerSource", [&](GError** e) { return arv_camera_get_trigger_source(camera, e); }));
+    settings.ExpectEqual("TriggerSource", "--camera-trigger", "Software", source);
+  }
+  if (gige && options_.packet_size_bytes > 0) {
+    const auto packet_size = static_cast<int>(settings.Read(
+        "its packet size", [&](GError** e) { return arv_camera_gv_get_packet_size(camera, e); }));
+    settings.ExpectEqual("GevSCPSPacketSize", "--camera-packet-size",
+                         std::to_string(options_.packet_size_bytes), std::to_string(packet_size));
+  }
+  const std::optional<core::PixelFormat> pixel_format = core::ParsePixelFormat(format);
+  connection->pixel_format = *pixel_format;  // the read-back check above made it the asked one
+  connection->width_px = read_width;
+  connection->height_px = read_height;
+  connection->frame_bytes = core::PixelBytes(*pixel_format, read_width, read_height);
+  connection->payload_bytes =
+      settings.Read("its payload size", [&](GError** e) { return arv_camera_get_payload(camera, e); });
+  if (connection->payload_bytes < connection->frame_bytes) {
+    throw CameraSettingsError(
+        "camera " + name + " reports a payload of " + std::to_string(connection->payload_bytes) +
+        " bytes, less than a " + format + " frame of " + std::to_string(read_width) + " x " +
+        std::to_string(read_height) + " needs (" + std::to_string(connection->frame_bytes) + ")");
+  }
+
+  if (options_.on_connect) options_.on_connect(camera);
+
+  connection->control_lost_handler = g_signal_connect(arv_camera_get_device(camera), "control-lost",
+                                                      G_CALLBACK(OnControlLost), &connection->control_lost);
+  connection->stream = arv_camera_create_stream(camera, nullptr, nullptr, error.out());
+  if (connection->stream == nullptr) {
+    settings.Throw(error, "cannot open a stream");
+  }
+  for (int i = 0; i < options_.buffer_count; ++i) {
+    ArvBuffer* buffer = arv_buffer_new_allocate(connection->payload_bytes);
+    connection->buffers.push_back(buffer);
+    arv_stream_push_buffer(connection->stream, buffer);
+  }
+  settings.Apply("AcquisitionStart", [&](GError** e) { arv_camera_start_acquisition(camera, e); });
+  connection->acquiring = true;
+  connection_ = std::move(connection);
+  return *connection_;
+}
+
+CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
+  if (!simulated_scene.empty()) {
+    throw std::invalid_argument(
+        "simulated_scene is for a simulated camera; this rivetd captures from GenICam camera " +
+        core::Quoted(options_.camera_id));
+  }
+  const std::lock_guard lock(mutex_);
+  Connection* connection = nullptr;
+  try {
+    connection = &Connected();
+  } catch (...) {
+    Disconnect();
+    throw;
+  }
+  const std::string name = core::Quoted(options_.camera_id);
+  // Frames that arrived since the last Capture (free-running cameras, or a fake one that ignores
+  // its trigger) are older than this request: back to the stream with them.
+  while (ArvBuffer* stale = arv_stream_try_pop_buffer(connection->stream)) {
+    arv_stream_push_buffer(connection->stream, stale);
+  }
+  int discarded = 0;
+  std::string last_problem;
+  for (int attempt = 0; attempt <= options_.max_retries; ++attempt) {
+    if (options_.trigger == "software") {
+      Error error;
+      arv_camera_software_trigger(connection->camera, error.out());
+      if (error) {
+        Disconnect();
+        throw CameraUnavailableError("camera " + name + " did not take the software trigger: " +
+                                     error.message() + "; the next Capture reconnects");
+      }
+    }
+    ArvBuffer* buffer = arv_stream_timeout_pop_buffer(connection->stream,
+                                                      static_cast<guint64>(options_.frame_timeout_ms) * 1000);
+    if (buffer == nullptr) {
+      const bool lost = connection->control_lost.load();
+      Disconnect();
+      throw CameraUnavailableError("no frame from camera " + name + " within " +
+                                   std::to_string(options_.frame_timeout_ms) + " ms" +
+                                   (lost ? " (control of the camera lost: unplugged or powered off?)" : "") +
+                                   "; the next Capture reconnects");
+    }
+    const ArvBufferStatus status = arv_buffer_get_status(buffer);
+    std::string problem;
+    size_t reported_bytes = 0;
+    const auto* data = static_cast<const std::uint8_t*>(
+        status == ARV_BUFFER_STATUS_SUCCESS ? arv_buffer_get_image_data(buffer, &reported_bytes) : nullptr);
+    const std::optional<core::PixelFormat> format =
+        status == ARV_BUFFER_STATUS_SUCCESS
+            ? core::PixelFormatFromCode(arv_buffer_get_image_pixel_format(buffer))
+            : std::nullopt;
+    if (status != ARV_BUFFER_STATUS_SUCCESS) {
+      problem = std::string("status ") + BufferStatusName(status);
+    } else if (arv_buffer_get_payload_type(buffer) != ARV_BUFFER_PAYLOAD_TYPE_IMAGE) {
+      problem = "a payload that is not an image";
+    } else if (format != connection->pixel_format ||
+               arv_buffer_get_image_width(buffer) != connection->width_px ||
+               arv_buffer_get_image_height(buffer) != connection->height_px) {
+      problem = "a frame of another format or size than set";
+    } else if (reported_bytes != 0 && reported_bytes != connection->frame_bytes) {
+      // 0: Aravis 0.8.26's fake camera with a fill callback never sets it (see the header).
+      problem =
+          std::to_string(reported_bytes) + " bytes instead of " + std::to_string(connection->frame_bytes);
+    }
+    if (!problem.empty()) {
+      ++discarded;
+      last_problem = problem;
+      spdlog::warn("camera genicam id={} discarded a buffer: {}", options_.camera_id, problem);
+      arv_stream_push_buffer(connection->stream, buffer);
+      continue;
+    }
+    CapturedFrame frame;
+    frame.pixels = core::PixelFrame{connection->pixel_format, connection->width_px, connection->height_px,
+                                    std::vector<std::uint8_t>(data, data + connection->frame_bytes)};
+    core::Acquisition& acquisition = frame.acquisition.emplace(connection->identity);
+    acquisition.pixel_format = core::PixelFormatName(connection->pixel_format);
+    acquisition.camera_timestamp_ns = arv_buffer_get_timestamp(buffer);
+    const guint64 received_ns = arv_buffer_get_system_timestamp(buffer);
+    acquisition.received_at_us = received_ns != 0 ? static_cast<std::int64_t>(received_ns / 1000) : NowUs();
+    acquisition.frame_id = arv_buffer_get_frame_id(buffer);
+    acquisition.discarded_buffers = discarded;
+    arv_stream_push_buffer(connection->stream, buffer);
+    frame.source = "camera " + options_.camera_id + " frame " + std::to_string(acquisition.frame_id);
+    return frame;
+  }
+  throw CameraUnavailableError("camera " + name + " sent " + std::to_string(discarded) +
+                               " incomplete or corrupt frames in a row (last: " + last_problem +
+                               "); none was measured. On GigE Vision check the link for packet loss and "
+                               "--camera-packet-size against the network's MTU");
+}
+
+GenicamDescription GenicamCamera::Describe() {
+  const std::lock_guard lock(mutex_);
+  Connection* connection = nullptr;
+  try {
+    connection = &Connected();
+  } catch (...) {
+    Disconnect();
+    throw;
+  }
+  ArvCamera* camera = connection->camera;
+  // Each reading gets a fresh error; the first that says the camera is gone ends the description.
+  std::vector<std::unique_ptr<Error>> errors;
+  const auto e = [&] { return errors.emplace_back(std::make_unique<Error>())->out(); };
+  GenicamDescription d;
+  d.camera_id = options_.camera_id;
+  d.vendor = connection->identity.camera_vendor;
+  d.model = connection->identity.camera_model;
+  d.serial = connection->identity.camera_serial;
+  if (arv_camera_is_feature_available(camera, "DeviceVersion", nullptr)) {
+    d.device_version = Text(arv_camera_get_string(camera, "DeviceVersion", e()));
+  }
+  d.protocol = arv_camera_is_gv_device(camera)   ? "GigEVision"
+               : arv_camera_is_uv_device(camera) ? "USB3Vision"
+                                                 : "Fake";
+  if (arv_camera_is_gv_device(camera)) {
+    GSocketAddress* address = arv_gv_device_get_device_address(ARV_GV_DEVICE(arv_camera_get_device(camera)));
+    if (address != nullptr) {
+      gchar* text =
+          g_inet_address_to_string(g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(address)));
+      d.address = Text(text);
+      g_free(text);
+    }
+    d.packet_size_bytes = static_cast<int>(arv_camera_gv_get_packet_size(camera, e()));
+  }
+  arv_camera_get_sensor_size(camera, &d.sensor_width_px, &d.sensor_height_px, e());
+  guint count = 0;
+  const char** formats = arv_camera_dup_available_pixel_formats_as_strings(camera, &count, e());
+  d.pixel_formats = Strings(formats, count);
+  d.pixel_format = Text(arv_camera_get_pixel_format_as_string(camera, e()));
+  int x = 0, y = 0;
+  arv_camera_get_region(camera, &x, &y, &d.width_px, &d.height_px, e());
+  if (arv_camera_is_exposure_time_available(camera, nullptr))
+    d.exposure_us = arv_camera_get_exposure_time(camera, e());
+  if (arv_camera_is_gain_available(camera, nullptr)) d.gain = arv_camera_get_gain(camera, e());
+  d.gain_feature = connection->identity.gain_feature;
+  d.trigger_mode = Text(arv_camera_get_string(camera, "TriggerMode", e()));
+  d.trigger_source = Text(arv_camera_get_trigger_source(camera, e()));
+  d.payload_bytes = static_cast<std::int64_t>(connection->payload_bytes);
+  for (const std::unique_ptr<Error>& error : errors) {
+    if (error->IsCommunication()) {
+      const std::string message = error->message();
+      Disconnect();
+      throw CameraUnavailableError("camera " + core::Quoted(options_.camera_id) +
+                                   " stopped answering: " + message);
+    }
+  }
+  return d;
+}
+
+}  // namespace rivet::server

@@ -1,0 +1,76 @@
+#pragma once
+// A GenICam camera (GigE Vision or USB3 Vision) behind the Camera interface, on Aravis 0.8.
+//
+// Connection: opened at construction when the camera answers (otherwise on the first Capture),
+// then kept. Opening applies every setting of GenicamOptions and reads each one back; a camera
+// that reports another value or refuses one gets CameraSettingsError naming the setting, and
+// no frame is taken until it holds them (each Capture tries again). Buffers (buffer_count of the
+// camera's payload size) are allocated once per connection and handed back to the stream after
+// each frame is copied out; acquisition runs continuously, triggered per frame.
+//
+// One acquisition at a time: Capture holds the camera for its whole exchange (drain stale
+// frames, trigger, wait, copy), so concurrent Captures queue here and never see each other's frame.
+//
+// Failures: a camera that stops answering (unplugged, powered off, a GVCP timeout, the heartbeat's
+// control lost) gives CameraUnavailableError saying what happened, and the connection is dropped;
+// the next Capture opens it again, so the server needs no restart. A buffer that arrives
+// incomplete or corrupt (status not SUCCESS, a size other than its format's) is discarded and
+// the frame triggered again, up to max_retries times; then CameraUnavailableError with the last
+// status. A discarded buffer is never measured; the count is recorded with the frame.
+//
+// Aravis 0.8.26 caveat: with a custom fill callback its in-process fake camera leaves the
+// buffer's reported size at 0, so a reported size of 0 is taken as the size the width, height
+// and pixel format imply (the buffer holds at least that many bytes: it was allocated so).
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "server/camera.h"
+#include "server/genicam_options.h"
+
+namespace rivet::server {
+
+// What an engineer setting up a head asks of the camera (rivetctl camera info / settings).
+struct GenicamDescription {
+  std::string camera_id;                                        // as configured
+  std::string vendor, model, serial, device_version, protocol;  // protocol: "GigEVision", "USB3Vision", ...
+  std::string address;                                          // GigE: the camera's IP address
+  int sensor_width_px = 0, sensor_height_px = 0;
+  std::vector<std::string> pixel_formats;  // offered by the camera
+  // Current values, read from the camera.
+  std::string pixel_format;
+  int width_px = 0, height_px = 0;
+  double exposure_us = 0.0;
+  double gain = 0.0;
+  std::string gain_feature;  // "Gain" (dB) or "GainRaw" (camera steps)
+  std::string trigger_mode, trigger_source;
+  int packet_size_bytes = 0;  // GigE only
+  std::int64_t payload_bytes = 0;
+};
+
+class GenicamCamera final : public Camera {
+ public:
+  // Throws std::invalid_argument for options that do not Check(); a camera that cannot be
+  // opened now is only logged (Capture opens it later).
+  explicit GenicamCamera(GenicamOptions options);
+  ~GenicamCamera() override;
+  GenicamCamera(const GenicamCamera&) = delete;
+  GenicamCamera& operator=(const GenicamCamera&) = delete;
+
+  CapturedFrame Capture(const std::string& simulated_scene) override;
+  // Opens the camera when needed; CameraUnavailableError / CameraSettingsError as Capture.
+  GenicamDescription Describe();
+
+ private:
+  struct Connection;
+  // Under mutex_: the open connection, opened (settings applied and read back) when missing.
+  Connection& Connected();
+  void Disconnect();
+
+  const GenicamOptions options_;
+  std::mutex mutex_;
+  std::unique_ptr<Connection> connection_;
+};
+
+}  // namespace rivet::server

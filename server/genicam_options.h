@@ -1,0 +1,53 @@
+#pragma once
+// The settings of a GenICam camera (rivetd --camera genicam), apart from the camera itself
+// (server/genicam_camera.h) so that the configuration needs no Aravis header.
+#include <functional>
+#include <optional>
+#include <string>
+
+typedef struct _ArvCamera ArvCamera;  // Aravis's camera object (arvcamera.h)
+
+namespace rivet::server {
+
+struct GenicamOptions {
+  // Which camera: an Aravis device id ("Vendor-Model-Serial", e.g. "Basler-21234567"), a serial
+  // number, or an IP address (GigE Vision, opened directly: nothing is broadcast). "Fake_1"
+  // is Aravis's in-process fake camera; it disables the GigE Vision and USB3 Vision interfaces.
+  std::string camera_id;
+  // GenICam PFNC name: BayerRG8, BayerRG12, BayerRG12p, BayerRG16, RGB8 or RGB16 (what the core
+  // takes, core/image/pixels.h); the camera must offer it.
+  std::string pixel_format = "BayerRG12";
+  // The frame's size, px (photosites for Bayer formats); 0: the sensor's whole width / height.
+  // The region starts at the sensor's top-left corner.
+  int width_px = 0;
+  int height_px = 0;
+  // Exposure time, us, and gain in the camera's unit (dB for "Gain", steps for "GainRaw"); unset:
+  // as the camera has them. Setting one turns the camera's automatic control of it off.
+  std::optional<double> exposure_us;
+  std::optional<double> gain;
+  // "software": one software trigger per Capture (TriggerMode On, TriggerSource Software), so a
+  // frame is exposed when it is asked for; "free-run": the camera streams (TriggerMode Off) and
+  // Capture takes the next complete frame.
+  std::string trigger = "software";
+  // How long Capture waits for a frame after its trigger, ms.
+  int frame_timeout_ms = 2000;
+  // GigE Vision stream packet size, bytes (GevSCPSPacketSize); 0: as the camera has it. Jumbo
+  // frames (e.g. 8192) need a network whose MTU takes them.
+  int packet_size_bytes = 0;
+  // Buffers allocated at connection and reused for every frame of it.
+  int buffer_count = 3;
+  // Incomplete or corrupt buffers retried (with a new trigger) within one Capture before it is
+  // refused; none of them is ever measured.
+  int max_retries = 3;
+  // A float setting read back may differ by this fraction of its value (cameras quantise the
+  // exposure time to their line period) before the camera is said not to hold it.
+  double read_back_tolerance = 0.01;
+  // Called with each new connection's camera once its settings are applied, before acquisition
+  // starts (the tests give Aravis's fake camera its frames here). Empty: nothing.
+  std::function<void(ArvCamera*)> on_connect;
+
+  // Empty when usable, otherwise what to fix, naming the rivetd flag.
+  std::string Check() const;
+};
+
+}  // namespace rivet::server
