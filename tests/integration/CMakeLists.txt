@@ -52,3 +52,15 @@ rivet_add_test(integration_report_test
   DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support rivet_conversion
   LABELS integration)
 add_dependencies(integration_report_test rivetd rivetctl)
+
+# rivetd --camera genicam against Aravis's GigE fake camera on 127.0.0.1 (GVCP and GVSP for real,
+# opened by IP address: nothing is broadcast). The camera's GVCP port is fixed (UDP 3956), so the
+# test holds a file lock while its camera runs.
+add_executable(fake_gige_camera fake_gige_camera.cc)
+target_link_libraries(fake_gige_camera PRIVATE rivet_build_options rivet_fake_camera_support rivet_opencv CLI11::CLI11)
+set_target_properties(fake_gige_camera PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+rivet_add_test(integration_genicam_test
+  SRCS genicam_process_test.cc
+  DEPS rivet_integration_support rivet_sim_support nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 240)
+add_dependencies(integration_genicam_test rivetd rivetctl fake_gige_camera)
