@@ -26,6 +26,8 @@ class NoCamera final : public Camera {
         "this rivetd has no camera; start it with --camera genicam --camera-id ID, --camera simulated "
         "or --camera directory --spool-dir DIR, or send the frame with Measure");
   }
+  CameraDescription Describe() override { return {Kind(), "", std::nullopt}; }
+  std::string Kind() const override { return "none"; }
 };
 
 // A preset name, or scene JSON (an object's text, or a file holding one).
@@ -68,6 +70,9 @@ class SimulatedCamera final : public Camera {
     return frame;
   }
 
+  CameraDescription Describe() override { return {Kind(), default_scene_.name, std::nullopt}; }
+  std::string Kind() const override { return "simulated"; }
+
  private:
   sim::Scene default_scene_;
   std::atomic<std::uint64_t> next_seed_;
@@ -101,6 +106,9 @@ class DirectoryCamera final : public Camera {
     }
     throw CameraUnavailableError("the spool folder " + spool_dir_.string() + " has no frame (*.png) to take");
   }
+
+  CameraDescription Describe() override { return {Kind(), spool_dir_.string(), std::nullopt}; }
+  std::string Kind() const override { return "directory"; }
 
  private:
   std::vector<fs::path> SortedFrames() const {

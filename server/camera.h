@@ -40,12 +40,23 @@ struct CapturedFrame {
   std::string source;  // for the log: the scene, the spool file taken, the camera
 };
 
+// What the camera is (rivetctl camera info / settings).
+struct CameraDescription {
+  std::string kind;                           // "none", "simulated", "directory" or "genicam"
+  std::string source;                         // the configured scene, the spool folder, the camera id
+  std::optional<GenicamDescription> genicam;  // read from a GenICam camera now
+};
+
 class Camera {
  public:
   virtual ~Camera() = default;
   // `simulated_scene`: a preset name or scene JSON, honoured by the simulated camera only
   // (std::invalid_argument from others when not empty).
   virtual CapturedFrame Capture(const std::string& simulated_scene) = 0;
+  // CameraUnavailableError / CameraSettingsError as Capture, for a camera that must be asked.
+  virtual CameraDescription Describe() = 0;
+  // CameraConfig::kind: "none", "simulated", "directory" or "genicam"; asks the camera nothing.
+  virtual std::string Kind() const = 0;
 };
 
 struct CameraConfig {

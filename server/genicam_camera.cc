@@ -489,7 +489,7 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
                                "--camera-packet-size against the network's MTU");
 }
 
-GenicamDescription GenicamCamera::Describe() {
+CameraDescription GenicamCamera::Describe() {
   const std::lock_guard lock(mutex_);
   Connection* connection = nullptr;
   try {
@@ -499,10 +499,11 @@ GenicamDescription GenicamCamera::Describe() {
     throw;
   }
   ArvCamera* camera = connection->camera;
+  CameraDescription description{"genicam", options_.camera_id, GenicamDescription{}};
+  GenicamDescription& d = *description.genicam;
   // Each reading gets a fresh error; the first that says the camera is gone ends the description.
   std::vector<std::unique_ptr<Error>> errors;
   const auto e = [&] { return errors.emplace_back(std::make_unique<Error>())->out(); };
-  GenicamDescription d;
   d.camera_id = options_.camera_id;
   d.vendor = connection->identity.camera_vendor;
   d.model = connection->identity.camera_model;
@@ -545,7 +546,7 @@ GenicamDescription GenicamCamera::Describe() {
                                    " stopped answering: " + message);
     }
   }
-  return d;
+  return description;
 }
 
 }  // namespace rivet::server

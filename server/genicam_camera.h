@@ -31,24 +31,6 @@
 
 namespace rivet::server {
 
-// What an engineer setting up a head asks of the camera (rivetctl camera info / settings).
-struct GenicamDescription {
-  std::string camera_id;                                        // as configured
-  std::string vendor, model, serial, device_version, protocol;  // protocol: "GigEVision", "USB3Vision", ...
-  std::string address;                                          // GigE: the camera's IP address
-  int sensor_width_px = 0, sensor_height_px = 0;
-  std::vector<std::string> pixel_formats;  // offered by the camera
-  // Current values, read from the camera.
-  std::string pixel_format;
-  int width_px = 0, height_px = 0;
-  double exposure_us = 0.0;
-  double gain = 0.0;
-  std::string gain_feature;  // "Gain" (dB) or "GainRaw" (camera steps)
-  std::string trigger_mode, trigger_source;
-  int packet_size_bytes = 0;  // GigE only
-  std::int64_t payload_bytes = 0;
-};
-
 class GenicamCamera final : public Camera {
  public:
   // Throws std::invalid_argument for options that do not Check(); a camera that cannot be
@@ -59,8 +41,9 @@ class GenicamCamera final : public Camera {
   GenicamCamera& operator=(const GenicamCamera&) = delete;
 
   CapturedFrame Capture(const std::string& simulated_scene) override;
-  // Opens the camera when needed; CameraUnavailableError / CameraSettingsError as Capture.
-  GenicamDescription Describe();
+  // Reads the camera now (opening it when needed); CameraUnavailableError / CameraSettingsError as Capture.
+  CameraDescription Describe() override;
+  std::string Kind() const override { return "genicam"; }
 
  private:
   struct Connection;

@@ -8,7 +8,11 @@
 
 #include <arv.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include "core/image/frame.h"
 #include "core/sim/renderer.h"
@@ -175,7 +179,7 @@ class GenicamServiceTest : public ::testing::Test {
     calibrations_ = v1::CalibrationService::NewStub(channel);
   }
 
-  void StartWithFakeCamera(bool archive = false) {
+  void StartWithFakeCamera(bool archive = false, bool calibrate = true) {
     ServerConfig config;
     config.camera.kind = "genicam";
     server_.reset();  // the old camera's frames go with it
@@ -183,7 +187,7 @@ class GenicamServiceTest : public ::testing::Test {
     config.camera.genicam = FakeOptions(frames_.get());
     config.archive_images = archive;
     Start(config);
-    Calibrate();
+    if (calibrate) Calibrate();
   }
 
   void Calibrate() {
@@ -300,6 +304,66 @@ TEST_F(GenicamServiceTest, ArchivedCameraFramesAreCompressedPixelsTheOverlayIsDr
   const std::vector<std::uint8_t> png(overlay.overlay_png().begin(), overlay.overlay_png().end());
   const core::ColourFrame drawn = core::DecodeFrame(png, {});
   EXPECT_EQ(drawn.width_px(), 2048);
+}
+
+TEST_F(GenicamServiceTest, GetCameraReadsTheCameraAndGrabFrameStoresNothing) {
+  StartWithFakeCamera(/*archive=*/false, /*calibrate=*/false);
+  grpc::ClientContext info_context;
+  v1::CameraInfo info;
+  ASSERT_TRUE(measurements_->GetCamera(&info_context, {}, &info).ok());
+  EXPECT_EQ(info.kind(), "genicam");
+  EXPECT_EQ(info.source(), "Fake_1");
+  const v1::GenicamCameraInfo& g = info.genicam();
+  EXPECT_EQ(g.vendor(), "Aravis");
+  EXPECT_EQ(g.model(), "Fake");
+  EXPECT_EQ(g.protocol(), "Fake");
+  EXPECT_EQ(g.pixel_format(), "RGB8");
+  EXPECT_EQ(g.width_px(), 2048);
+  EXPECT_EQ(g.height_px(), 1500);
+  EXPECT_EQ(g.sensor_width_px(), 2048);
+  EXPECT_EQ(g.trigger_mode(), "On");
+  EXPECT_EQ(g.trigger_source(), "Software");
+  EXPECT_EQ(g.payload_bytes(), 2048 * 1500 * 3);
+  EXPECT_NE(std::find(g.pixel_formats().begin(), g.pixel_formats().end(), "BayerRG8"),
+            g.pixel_formats().end());
+
+  // A frame is 9 MB, past gRPC's default 4 MiB for what a client receives: as rivetctl, allow more.
+  grpc::ChannelArguments arguments;
+  arguments.SetMaxReceiveMessageSize(64 * 1024 * 1024);
+  const auto client = v1::MeasurementService::NewStub(grpc::CreateCustomChannel(
+      "127.0.0.1:" + std::to_string(server_->port()), grpc::InsecureChannelCredentials(), arguments));
+  grpc::ClientContext grab_context;
+  v1::GrabFrameResponse grabbed;
+  const grpc::Status status = client->GrabFrame(&grab_context, {}, &grabbed);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(grabbed.raw_frame().pixel_format(), v1::RawFrame::RGB8);
+  EXPECT_EQ(grabbed.raw_frame().width_px(), 2048u);
+  const std::string& bytes = grabbed.raw_frame().pixels();
+  ASSERT_EQ(bytes.size(), SharedScene().pixels.bytes.size());
+  EXPECT_EQ(std::memcmp(bytes.data(), SharedScene().pixels.bytes.data(), bytes.size()), 0);
+  EXPECT_EQ(grabbed.acquisition().camera_model(), "Fake");
+  EXPECT_EQ(StoredCount(), 0);
+}
+
+TEST_F(GenicamServiceTest, GrabFrameLeavesASpoolFoldersFramesToCapture) {
+  ServerConfig config;
+  config.camera.kind = "directory";
+  config.camera.spool_dir = (dir_.path() / "spool").string();
+  Start(config);
+  const std::filesystem::path frame = dir_.path() / "spool" / "0001.png";
+  std::ofstream(frame, std::ios::binary)
+      .write(reinterpret_cast<const char*>(SharedScene().png.data()),
+             static_cast<std::streamsize>(SharedScene().png.size()));
+  grpc::ClientContext context;
+  v1::GrabFrameResponse grabbed;
+  const grpc::Status status = measurements_->GrabFrame(&context, {}, &grabbed);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
+  EXPECT_TRUE(std::filesystem::exists(frame)) << "the frame is still there for Capture";
+  grpc::ClientContext info_context;
+  v1::CameraInfo info;
+  ASSERT_TRUE(measurements_->GetCamera(&info_context, {}, &info).ok());
+  EXPECT_EQ(info.kind(), "directory");
+  EXPECT_FALSE(info.has_genicam());
 }
 
 TEST_F(GenicamServiceTest, SettingsTheCameraDoesNotHoldAreFailedPrecondition) {

@@ -1,9 +1,11 @@
 #pragma once
 // The settings of a GenICam camera (rivetd --camera genicam), apart from the camera itself
 // (server/genicam_camera.h) so that the configuration needs no Aravis header.
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 typedef struct _ArvCamera ArvCamera;  // Aravis's camera object (arvcamera.h)
 
@@ -48,6 +50,24 @@ struct GenicamOptions {
 
   // Empty when usable, otherwise what to fix, naming the rivetd flag.
   std::string Check() const;
+};
+
+// What an engineer setting up a head asks of the camera (rivetctl camera info / settings).
+struct GenicamDescription {
+  std::string camera_id;                                        // as configured
+  std::string vendor, model, serial, device_version, protocol;  // protocol: "GigEVision", "USB3Vision", ...
+  std::string address;                                          // GigE: the camera's IP address
+  int sensor_width_px = 0, sensor_height_px = 0;
+  std::vector<std::string> pixel_formats;  // offered by the camera
+  // Current values, read from the camera.
+  std::string pixel_format;
+  int width_px = 0, height_px = 0;
+  double exposure_us = 0.0;
+  double gain = 0.0;
+  std::string gain_feature;  // "Gain" (dB) or "GainRaw" (camera steps)
+  std::string trigger_mode, trigger_source;
+  int packet_size_bytes = 0;  // GigE only
+  std::int64_t payload_bytes = 0;
 };
 
 }  // namespace rivet::server

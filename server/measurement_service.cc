@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <random>
 
 #include "core/image/frame.h"
@@ -108,6 +109,48 @@ storage::CalibrationRecord ResolveCalibration(storage::Repository& repository, c
   return *std::move(active);
 }
 
+// What the camera says of itself or of a frame, in the API's codes: UNAVAILABLE for a camera that
+// cannot give one now (the next call tries again), FAILED_PRECONDITION for one that does not hold
+// its settings.
+template <typename Call>
+auto AskCamera(Call call) -> decltype(call()) {
+  try {
+    return call();
+  } catch (const CameraUnavailableError& error) {
+    throw StatusError(grpc::StatusCode::UNAVAILABLE, error.what());
+  } catch (const CameraSettingsError& error) {
+    throw StatusError(grpc::StatusCode::FAILED_PRECONDITION, error.what());
+  }
+}
+
+void ToProto(const CameraDescription& d, rivet::v1::CameraInfo* m) {
+  m->set_kind(d.kind);
+  m->set_source(d.source);
+  if (!d.genicam) return;
+  const GenicamDescription& g = *d.genicam;
+  rivet::v1::GenicamCameraInfo* out = m->mutable_genicam();
+  out->set_camera_id(g.camera_id);
+  out->set_vendor(g.vendor);
+  out->set_model(g.model);
+  out->set_serial(g.serial);
+  out->set_device_version(g.device_version);
+  out->set_protocol(g.protocol);
+  out->set_address(g.address);
+  out->set_sensor_width_px(g.sensor_width_px);
+  out->set_sensor_height_px(g.sensor_height_px);
+  for (const std::string& format : g.pixel_formats) out->add_pixel_formats(format);
+  out->set_pixel_format(g.pixel_format);
+  out->set_width_px(g.width_px);
+  out->set_height_px(g.height_px);
+  out->set_exposure_us(g.exposure_us);
+  out->set_gain(g.gain);
+  out->set_gain_feature(g.gain_feature);
+  out->set_trigger_mode(g.trigger_mode);
+  out->set_trigger_source(g.trigger_source);
+  out->set_packet_size_bytes(g.packet_size_bytes);
+  out->set_payload_bytes(g.payload_bytes);
+}
+
 }  // namespace
 
 // One frame to measure: an encoded file or pixels (a request's raw frame, a camera's frame),
@@ -139,8 +182,21 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   const core::ColourFrame colour =
       frame.pixels ? core::FrameFromPixels(*frame.pixels, format) : core::DecodeFrame(frame.png, format);
   const double acquisition_ms = MillisecondsSince(frame.acquisition_start);
-  const std::string image_sha256 = frame.Sha256();
+  // The frame's identity and, when archiving, its compressed pixels are only needed to store the
+  // result: another thread makes them while the core measures (SHA-256 of a 9 MB frame alone is
+  // 5 ms). Should Measure throw, the future's destructor waits for that thread.
+  struct StoredFrame {
+    std::string sha256;
+    std::vector<std::uint8_t> archived_pixels;  // pixels archived compressed (core/image/pixels.h)
+  };
+  std::future<StoredFrame> stored_frame = std::async(std::launch::async, [&] {
+    StoredFrame stored{frame.Sha256(), {}};
+    if (options_.archive_images && frame.pixels)
+      stored.archived_pixels = core::EncodePixelArchive(*frame.pixels);
+    return stored;
+  });
   const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
+  const StoredFrame stored = stored_frame.get();
   // From here on the result is stored whether or not the caller still waits (the store rule).
 
   storage::MeasurementRecord record;
@@ -149,7 +205,7 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   record.context = mc;
   record.calibration_version = calibration.version;
   record.software_version = kSoftwareVersion;
-  record.image_sha256 = image_sha256;
+  record.image_sha256 = stored.sha256;
   record.image_width_px = colour.red.cols;
   record.image_height_px = colour.red.rows;
   record.simulated = frame.simulated;
@@ -158,11 +214,9 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   record.processing_ms = result.times.total_ms;
   record.result = result;
   record.acquisition = frame.acquisition;
-  // Pixels are archived compressed (core/image/pixels.h), a PNG file as it came.
-  std::vector<std::uint8_t> archived_pixels;
-  if (options_.archive_images && frame.pixels) archived_pixels = core::EncodePixelArchive(*frame.pixels);
+  // A PNG file is archived as it came.
   const std::vector<std::uint8_t>* archived = !options_.archive_images ? nullptr
-                                              : frame.pixels           ? &archived_pixels
+                                              : frame.pixels           ? &stored.archived_pixels
                                                                        : &frame.png;
   const storage::InsertOutcome outcome = repository_.AddMeasurement(record, archived);
 
@@ -243,14 +297,7 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
     const AdmissionController::Ticket ticket = admission_.Admit(context, "Capture");
-    CapturedFrame captured;
-    try {
-      captured = camera_.Capture(request->simulated_scene());
-    } catch (const CameraUnavailableError& error) {
-      throw StatusError(grpc::StatusCode::UNAVAILABLE, error.what());
-    } catch (const CameraSettingsError& error) {
-      throw StatusError(grpc::StatusCode::FAILED_PRECONDITION, error.what());
-    }
+    CapturedFrame captured = AskCamera([&] { return camera_.Capture(request->simulated_scene()); });
     spdlog::debug("captured source={} bytes={}", captured.source,
                   captured.pixels ? captured.pixels->bytes.size() : captured.png.size());
     frame.png = std::move(captured.png);
@@ -340,6 +387,39 @@ grpc::Status MeasurementService::GetOverlay(grpc::ServerContext* context,
         "frame " + record.image_sha256, [&] { return core::DecodeArchivedFrame(*png, format); });
     const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, record.result));
     response->set_overlay_png(overlay.data(), overlay.size());
+  });
+}
+
+grpc::Status MeasurementService::GetCamera(grpc::ServerContext* /*context*/,
+                                           const rivet::v1::GetCameraRequest* /*request*/,
+                                           rivet::v1::CameraInfo* response) {
+  return GuardedCall("GetCamera", [&] { ToProto(AskCamera([&] { return camera_.Describe(); }), response); });
+}
+
+grpc::Status MeasurementService::GrabFrame(grpc::ServerContext* context,
+                                           const rivet::v1::GrabFrameRequest* request,
+                                           rivet::v1::GrabFrameResponse* response) {
+  return GuardedCall("GrabFrame", [&] {
+    if (camera_.Kind() == "directory") {
+      throw StatusError(
+          grpc::StatusCode::FAILED_PRECONDITION,
+          "this rivetd takes frames from a spool folder: they are Capture's to take; look at the "
+          "files there instead");
+    }
+    const AdmissionController::Ticket ticket = admission_.Admit(context, "GrabFrame");
+    CapturedFrame captured = AskCamera([&] { return camera_.Capture(request->simulated_scene()); });
+    if (!captured.pixels) {
+      throw StatusError(grpc::StatusCode::INTERNAL, "the camera gave a file, not pixels");
+    }
+    const core::PixelFrame& pixels = *captured.pixels;
+    rivet::v1::RawFrame* raw = response->mutable_raw_frame();
+    raw->set_pixel_format(ToProto(pixels.format));
+    raw->set_width_px(static_cast<std::uint32_t>(pixels.width_px));
+    raw->set_height_px(static_cast<std::uint32_t>(pixels.height_px));
+    raw->set_pixels(pixels.bytes.data(), pixels.bytes.size());
+    if (captured.acquisition) ToProto(*captured.acquisition, response->mutable_acquisition());
+    spdlog::info("grabbed source={} pixel_format={} width_px={} height_px={}", captured.source,
+                 core::PixelFormatName(pixels.format), pixels.width_px, pixels.height_px);
   });
 }
 

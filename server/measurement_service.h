@@ -45,6 +45,10 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
                                   grpc::ServerWriter<rivet::v1::MeasurementRecord>* writer) override;
   grpc::Status GetOverlay(grpc::ServerContext* context, const rivet::v1::GetOverlayRequest* request,
                           rivet::v1::GetOverlayResponse* response) override;
+  grpc::Status GetCamera(grpc::ServerContext* context, const rivet::v1::GetCameraRequest* request,
+                         rivet::v1::CameraInfo* response) override;
+  grpc::Status GrabFrame(grpc::ServerContext* context, const rivet::v1::GrabFrameRequest* request,
+                         rivet::v1::GrabFrameResponse* response) override;
 
  private:
   struct Frame;

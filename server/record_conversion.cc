@@ -132,21 +132,21 @@ void ToProto(const storage::MeasurementRecord& r, rivet::v1::MeasurementRecord* 
   m->set_acquisition_ms(r.acquisition_ms);
   m->set_processing_ms(r.processing_ms);
   ToProto(r.result, m->mutable_result());
-  if (r.acquisition) {
-    const core::Acquisition& a = *r.acquisition;
-    rivet::v1::Acquisition* out = m->mutable_acquisition();
-    out->set_camera_vendor(a.camera_vendor);
-    out->set_camera_model(a.camera_model);
-    out->set_camera_serial(a.camera_serial);
-    out->set_pixel_format(a.pixel_format);
-    out->set_exposure_us(a.exposure_us);
-    out->set_gain(a.gain);
-    out->set_gain_feature(a.gain_feature);
-    out->set_camera_timestamp_ns(a.camera_timestamp_ns);
-    *out->mutable_received_at() = ToTimestamp(a.received_at_us);
-    out->set_frame_id(a.frame_id);
-    out->set_discarded_buffers(static_cast<std::uint32_t>(a.discarded_buffers));
-  }
+  if (r.acquisition) ToProto(*r.acquisition, m->mutable_acquisition());
+}
+
+void ToProto(const core::Acquisition& a, rivet::v1::Acquisition* out) {
+  out->set_camera_vendor(a.camera_vendor);
+  out->set_camera_model(a.camera_model);
+  out->set_camera_serial(a.camera_serial);
+  out->set_pixel_format(a.pixel_format);
+  out->set_exposure_us(a.exposure_us);
+  out->set_gain(a.gain);
+  out->set_gain_feature(a.gain_feature);
+  out->set_camera_timestamp_ns(a.camera_timestamp_ns);
+  *out->mutable_received_at() = ToTimestamp(a.received_at_us);
+  out->set_frame_id(a.frame_id);
+  out->set_discarded_buffers(static_cast<std::uint32_t>(a.discarded_buffers));
 }
 
 storage::MeasurementFilter FromProto(const rivet::v1::MeasurementFilter& m) {

@@ -21,6 +21,7 @@ std::int64_t FromTimestamp(const google::protobuf::Timestamp& timestamp, const c
 storage::MeasurementContext FromProto(const rivet::v1::MeasurementContext& message);
 void ToProto(const storage::MeasurementContext& context, rivet::v1::MeasurementContext* message);
 void ToProto(const storage::MeasurementRecord& record, rivet::v1::MeasurementRecord* message);
+void ToProto(const core::Acquisition& acquisition, rivet::v1::Acquisition* message);
 
 // Throws std::invalid_argument for an out-of-range verdict or an inverted time range.
 storage::MeasurementFilter FromProto(const rivet::v1::MeasurementFilter& message);

@@ -19,7 +19,7 @@ rivet_add_library(rivet_report_command
   DEPS rivet_cli_server_commands rivet_report rivet_conversion rivet_core_image)
 
 rivet_add_executable(rivetctl
-  SRCS main.cc simulate_command.cc calibrate_command.cc measure_command.cc records_commands.cc
+  SRCS main.cc simulate_command.cc calibrate_command.cc measure_command.cc records_commands.cc camera_command.cc
   DEPS rivet_cli_server_commands rivet_report_command rivet_client rivet_cli_support rivet_core rivet_sim
        rivet_core_image rivet_conversion CLI11::CLI11)
 # The software version stamped into calibration records.

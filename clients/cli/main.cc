@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "clients/cli/calibrate_command.h"
+#include "clients/cli/camera_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/measure_command.h"
 #include "clients/cli/records_commands.h"
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   rivet::client::AddMeasureCommand(app, connection, exit_code);
   rivet::client::AddRecordsCommands(app, connection, exit_code);
   rivet::client::AddReportCommand(app, connection, exit_code);
+  rivet::client::AddCameraCommand(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -20,3 +20,8 @@ add_executable(load_bench load_bench.cc)
 target_link_libraries(load_bench PRIVATE rivet_build_options rivet_client rivet_conversion rivet_sim_support)
 set_target_properties(load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(load_bench rivetd)
+# Capture end to end from Aravis's in-process fake camera, with and without the PNG round trip.
+add_executable(capture_bench capture_bench.cc)
+target_link_libraries(capture_bench PRIVATE rivet_build_options rivet_server rivet_sim_support
+  rivet_fake_camera_support)
+set_target_properties(capture_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

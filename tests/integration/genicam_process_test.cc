@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
 
 #include "core/sim/calibration_set.h"
@@ -170,6 +171,24 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
   EXPECT_EQ(record["acquisition"]["cameraSerial"], "RIVET-GV1") << record.dump();
   EXPECT_EQ(record["acquisition"]["cameraModel"], "Fake");
   EXPECT_EQ(record["acquisition"]["pixelFormat"], "RGB8");
+
+  // What an engineer setting up the head sees.
+  const CommandResult info = Ctl(server.address(), {"camera", "info"});
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  for (const char* expected : {"genicam", "RIVET-GV1", "GigEVision", "127.0.0.1", "RGB8"}) {
+    EXPECT_NE(info.output.find(expected), std::string::npos) << expected << " in\n" << info.output;
+  }
+  const CommandResult settings = Ctl(server.address(), {"camera", "settings"});
+  ASSERT_EQ(settings.exit_code, 0) << settings.output;
+  EXPECT_NE(settings.output.find("2048 x 1500"), std::string::npos) << settings.output;
+  EXPECT_NE(settings.output.find("8192"), std::string::npos) << settings.output;  // the packet size
+  const std::string grabbed = (files.dir.path() / "grabbed.png").string();
+  const CommandResult grab = Ctl(server.address(), {"camera", "grab", "-o", grabbed});
+  ASSERT_EQ(grab.exit_code, 0) << grab.output;
+  EXPECT_EQ(cv::norm(cv::imread(grabbed, cv::IMREAD_UNCHANGED),
+                     cv::imread(files.nominal, cv::IMREAD_UNCHANGED), cv::NORM_INF),
+            0.0)
+      << "the grabbed frame is the one the camera sent";
 
   // Stored with the result.
   const CommandResult history = Ctl(server.address(), {"history", "--part", "P-100", "--format", "json"});
