@@ -405,13 +405,7 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
         core::Quoted(options_.camera_id));
   }
   const std::lock_guard lock(mutex_);
-  Connection* connection = nullptr;
-  try {
-    connection = &Connected();
-  } catch (...) {
-    Disconnect();
-    throw;
-  }
+  Connection* connection = &Connected();  // a failed opening leaves no connection behind
   const std::string name = core::Quoted(options_.camera_id);
   // Frames that arrived since the last Capture (free-running cameras, or a fake one that ignores
   // its trigger) are older than this request: back to the stream with them.
@@ -491,13 +485,7 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
 
 CameraDescription GenicamCamera::Describe() {
   const std::lock_guard lock(mutex_);
-  Connection* connection = nullptr;
-  try {
-    connection = &Connected();
-  } catch (...) {
-    Disconnect();
-    throw;
-  }
+  Connection* connection = &Connected();  // a failed opening leaves no connection behind
   ArvCamera* camera = connection->camera;
   CameraDescription description{"genicam", options_.camera_id, GenicamDescription{}};
   GenicamDescription& d = *description.genicam;

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <sstream>
@@ -89,12 +91,6 @@ void CheckPixels(const PixelView& pixels, const FrameFormat& format) {
 
 std::uint16_t Load16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
 
-// One little-endian 16-bit sample, so that row pointers step in samples.
-struct Le16 {
-  std::uint8_t low, high;
-};
-static_assert(sizeof(Le16) == 2);
-
 // BayerRG12p: two photosites in three bytes, least significant bits first.
 std::vector<std::uint16_t> UnpackBayer12p(const PixelView& pixels) {
   const std::size_t count = static_cast<std::size_t>(pixels.width_px) * pixels.height_px;
@@ -127,32 +123,17 @@ void CheckTwelveBits(const PixelView& pixels) {
   }
 }
 
-// R = top-left, G = mean of top-right and bottom-left, B = bottom-right of each 2 x 2 block.
-template <typename Sample, typename Load>
-ColourFrame BinRggb(const Sample* samples, int raw_width, int raw_height, double full_scale, Load load) {
-  const int width = raw_width / 2;
-  const int height = raw_height / 2;
-  ColourFrame frame;
-  frame.encoding = FrameEncoding::kBayerRggb16;
-  frame.full_scale = full_scale;
-  frame.red.create(height, width);
-  frame.green.create(height, width);
-  frame.blue.create(height, width);
-  const float scale = static_cast<float>(1.0 / full_scale);
-  for (int v = 0; v < height; ++v) {
-    const Sample* top = samples + static_cast<std::size_t>(2 * v) * raw_width;
-    const Sample* bottom = top + raw_width;
-    float* red = frame.red.ptr<float>(v);
-    float* green = frame.green.ptr<float>(v);
-    float* blue = frame.blue.ptr<float>(v);
-    for (int u = 0; u < width; ++u) {
-      red[u] = scale * static_cast<float>(load(top, 2 * u));
-      green[u] =
-          0.5f * scale * (static_cast<float>(load(top, 2 * u + 1)) + static_cast<float>(load(bottom, 2 * u)));
-      blue[u] = scale * static_cast<float>(load(bottom, 2 * u + 1));
-    }
+// The 16-bit samples of a BayerRG12 / BayerRG16 buffer as an image BinBayerRggb takes: read in
+// place where they are aligned (the PFNC's little-endian is this host's), copied where not.
+cv::Mat SixteenBitImage(const PixelView& pixels, std::vector<std::uint16_t>& copy) {
+  static_assert(std::endian::native == std::endian::little, "PFNC samples are little-endian");
+  const std::uint8_t* data = pixels.bytes.data();
+  if (reinterpret_cast<std::uintptr_t>(data) % alignof(std::uint16_t) != 0) {
+    copy.resize(pixels.bytes.size() / 2);
+    std::memcpy(copy.data(), data, pixels.bytes.size());
+    data = reinterpret_cast<const std::uint8_t*>(copy.data());
   }
-  return frame;
+  return cv::Mat(pixels.height_px, pixels.width_px, CV_16UC1, const_cast<std::uint8_t*>(data));
 }
 
 template <int kBytesPerSample>
@@ -259,19 +240,20 @@ ColourFrame FrameFromPixels(const PixelView& pixels, const FrameFormat& format) 
   const double full_scale = PixelFullScale(pixels.format);
   const int w = pixels.width_px;
   const int h = pixels.height_px;
+  std::vector<std::uint16_t> copy;
   switch (pixels.format) {
-    case PixelFormat::kBayerRg8:
-      return BinRggb(pixels.bytes.data(), w, h, full_scale,
-                     [](const std::uint8_t* row, int i) { return row[i]; });
-    case PixelFormat::kBayerRg12: CheckTwelveBits(pixels); [[fallthrough]];
-    case PixelFormat::kBayerRg16:
-      return BinRggb(
-          reinterpret_cast<const Le16*>(pixels.bytes.data()), w, h, full_scale,
-          [](const Le16* row, int i) { return static_cast<std::uint16_t>(row[i].low | (row[i].high << 8)); });
+    case PixelFormat::kBayerRg8: {
+      cv::Mat raw16;
+      cv::Mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(pixels.bytes.data())).convertTo(raw16, CV_16U);
+      return BinBayerRggb(raw16, full_scale);
+    }
+    case PixelFormat::kBayerRg12:
+      CheckTwelveBits(pixels);
+      return BinBayerRggb(SixteenBitImage(pixels, copy), full_scale);
+    case PixelFormat::kBayerRg16: return BinBayerRggb(SixteenBitImage(pixels, copy), full_scale);
     case PixelFormat::kBayerRg12Packed: {
-      const std::vector<std::uint16_t> samples = UnpackBayer12p(pixels);
-      return BinRggb(samples.data(), w, h, full_scale,
-                     [](const std::uint16_t* row, int i) { return row[i]; });
+      copy = UnpackBayer12p(pixels);
+      return BinBayerRggb(cv::Mat(h, w, CV_16UC1, copy.data()), full_scale);
     }
     case PixelFormat::kRgb8: return SplitRgb<1>(pixels, full_scale);
     case PixelFormat::kRgb16: return SplitRgb<2>(pixels, full_scale);
