@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
@@ -34,23 +35,33 @@ void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_
       .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
+// The frame the camera serves and the device's calibration frames, rendered once per test
+// process, lazily: a test that only grabs frames needs no calibration.
 struct Files {
   TempDir dir;
-  std::string pillars, flat, target, nominal;
+  std::string nominal;
   double truth_mean_height_um = 0.0;
   Files() {
-    const CalibrationFrames calibration = RenderCalibrationFrames({});
-    pillars = (dir.path() / "pillars.png").string();
-    flat = (dir.path() / "flat.png").string();
-    target = (dir.path() / "target.json").string();
     nominal = (dir.path() / "nominal.png").string();
-    WriteBytes(pillars, calibration.pillars_png);
-    WriteBytes(flat, calibration.flat_png);
-    std::ofstream(target) << sim::TargetSpecJson(sim::CalibrationSetSpec{}.target).dump();
     WriteBytes(nominal, RenderPresetPng("nominal", 1));
     sim::Scene scene = sim::PresetScene("nominal");
     scene.seed = 1;
     truth_mean_height_um = sim::ComputeRivetTruth(scene).mean_height_um;
+  }
+  struct Calibration {
+    std::string pillars, flat, target;
+  };
+  const Calibration& calibration() const {
+    static const Calibration files = [this] {
+      const CalibrationFrames frames = RenderCalibrationFrames({});
+      Calibration c{(dir.path() / "pillars.png").string(), (dir.path() / "flat.png").string(),
+                    (dir.path() / "target.json").string()};
+      WriteBytes(c.pillars, frames.pillars_png);
+      WriteBytes(c.flat, frames.flat_png);
+      std::ofstream(c.target) << sim::TargetSpecJson(sim::CalibrationSetSpec{}.target).dump();
+      return c;
+    }();
+    return files;
   }
 };
 
@@ -76,22 +87,43 @@ class GvcpPortLock {
   int fd_;
 };
 
-// fake_gige_camera as a child process, started when it printed "ready".
+// A GigE fake camera as a child process: fake_gige_camera (started once it printed "ready"), or
+// Aravis's own arv-fake-gv-camera-0.8 (its test pattern; it says nothing when it is up).
 class FakeCamera {
  public:
-  explicit FakeCamera(const std::string& frame) {
+  static std::unique_ptr<FakeCamera> Serving(const std::string& frame, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {(BinaryDir().parent_path() / "tests" / "fake_gige_camera").string(),
+                                     "--frame", frame, "--serial", "RIVET-GV1"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<FakeCamera>(args, true);
+  }
+  static std::unique_ptr<FakeCamera> Stock(int lost_packets_per_thousand) {
+    return std::make_unique<FakeCamera>(
+        std::vector<std::string>{"/usr/bin/arv-fake-gv-camera-0.8", "-i", "127.0.0.1", "-s", "LOSSY", "-r",
+                                 std::to_string(lost_packets_per_thousand)},
+        false);
+  }
+
+  FakeCamera(std::vector<std::string> args, bool says_ready) {
     int out[2];
     if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
     pid_ = ::fork();
     if (pid_ == 0) {
-      ::dup2(out[1], STDOUT_FILENO);
+      if (says_ready) ::dup2(out[1], STDOUT_FILENO);
       ::close(out[0]);
       ::close(out[1]);
-      const std::string binary = (BinaryDir().parent_path() / "tests" / "fake_gige_camera").string();
-      ::execl(binary.c_str(), binary.c_str(), "--frame", frame.c_str(), "--serial", "RIVET-GV1", nullptr);
+      std::vector<char*> argv;
+      for (std::string& arg : args) argv.push_back(arg.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
       std::_Exit(127);
     }
     ::close(out[1]);
+    if (!says_ready) {
+      ::close(out[0]);
+      ready_ = pid_ > 0;
+      return;
+    }
     FILE* output = ::fdopen(out[0], "r");
     char line[64] = {};
     ready_ = output != nullptr && std::fgets(line, sizeof(line), output) != nullptr &&
@@ -103,7 +135,7 @@ class FakeCamera {
   FakeCamera& operator=(const FakeCamera&) = delete;
 
   bool ready() const { return ready_; }
-  // SIGKILL: the camera is gone mid-acquisition, without a word to its client.
+  // SIGKILL: the camera is gone without a word to its client.
   void Kill(int signal_number) {
     if (pid_ <= 0) return;
     ::kill(pid_, signal_number);
@@ -130,9 +162,10 @@ class GenicamProcessTest : public ::testing::Test {
     return RunCommand(args);
   }
 
-  static std::vector<std::string> CameraArgs() {
+  static std::vector<std::string> CameraArgs(int timeout_ms = 2000) {
     return {"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8",
-            "--camera-width", "2048", "--camera-height", "1500", "--camera-timeout-ms", "2000",
+            "--camera-width", "2048", "--camera-height", "1500", "--camera-timeout-ms",
+            std::to_string(timeout_ms),
             // Loopback takes datagrams up to 64 KiB: 8 KiB packets cut a frame into 1,125, not 6,600.
             "--camera-packet-size", "8192"};
   }
@@ -152,12 +185,13 @@ nlohmann::json LastJsonObject(const std::string& output) {
 TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCameraWasGone) {
   const Files& files = SharedFiles();
   const GvcpPortLock lock;
-  auto camera = std::make_unique<FakeCamera>(files.nominal);
+  auto camera = FakeCamera::Serving(files.nominal);
   ASSERT_TRUE(camera->ready()) << "fake_gige_camera did not start";
   ServerProcess server(CameraArgs());
+  const Files::Calibration& calibration = files.calibration();
   const CommandResult calibrated =
-      Ctl(server.address(), {"calibrate", "--pillars", files.pillars, "--flat", files.flat, "--target",
-                             files.target, "--device-id", "RH-0001"});
+      Ctl(server.address(), {"calibrate", "--pillars", calibration.pillars, "--flat", calibration.flat,
+                             "--target", calibration.target, "--device-id", "RH-0001"});
   ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
 
   const CommandResult first = Capture(server.address(), "R1");
@@ -200,7 +234,7 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
   EXPECT_EQ(gone.exit_code, 3) << gone.output;  // UNAVAILABLE: retry later
   EXPECT_NE(gone.output.find("127.0.0.1"), std::string::npos) << gone.output;
 
-  camera = std::make_unique<FakeCamera>(files.nominal);
+  camera = FakeCamera::Serving(files.nominal);
   ASSERT_TRUE(camera->ready());
   const CommandResult again = Capture(server.address(), "R2");
   ASSERT_EQ(again.exit_code, 0) << again.output;
@@ -209,6 +243,63 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
   const CommandResult listed = Ctl(server.address(), {"history", "--part", "P-100", "--format", "csv"});
   EXPECT_EQ(std::count(listed.output.begin(), listed.output.end(), '\n'), 3)
       << listed.output;  // header + R1 + R2
+}
+
+// Killed while a Capture waits for its frame: the camera (at one frame every 5 s) has taken the
+// trigger but not yet sent the frame.
+TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAgain) {
+  const Files& files = SharedFiles();
+  const GvcpPortLock lock;
+  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.2"});
+  ASSERT_TRUE(camera->ready());
+  ServerProcess server(CameraArgs(3000));
+  // A first frame comes at once (until it has sent one, the fake camera looks for a trigger every
+  // 0.1 s); from then on it sends at whole multiples of its period (5 s) of the wall clock.
+  const std::string grabbed = (files.dir.path() / "mid.png").string();
+  ASSERT_EQ(Ctl(server.address(), {"camera", "grab", "-o", grabbed}).exit_code, 0);
+  std::filesystem::remove(grabbed);
+  // Start just after a period's start, so that the frame is still 4 s away when the camera dies 1 s later.
+  const auto period = std::chrono::seconds(5);
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  std::this_thread::sleep_for(period - now % period + std::chrono::milliseconds(100));
+  auto grab = std::async(std::launch::async, [&] {
+    return Ctl(server.address(), {"camera", "grab", "-o", grabbed});
+  });
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  camera->Kill(SIGKILL);
+  const CommandResult gone = grab.get();
+  EXPECT_EQ(gone.exit_code, 3) << gone.output;
+  EXPECT_NE(gone.output.find("no frame from camera '127.0.0.1' within 3000 ms"), std::string::npos)
+      << gone.output;
+  EXPECT_FALSE(std::filesystem::exists(grabbed));
+
+  camera = FakeCamera::Serving(files.nominal);
+  ASSERT_TRUE(camera->ready());
+  const CommandResult again = Ctl(server.address(), {"camera", "grab", "-o", grabbed});
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+}
+
+// Aravis's own fake camera losing 10 % of its GVSP packets: every frame of its 512 x 512 test
+// pattern (about 560 packets) arrives incomplete, so each is retried and none is handed over.
+TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
+  const GvcpPortLock lock;
+  auto camera = FakeCamera::Stock(100);
+  ASSERT_TRUE(camera->ready());
+  ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8",
+                        "--camera-width", "512", "--camera-height", "512", "--camera-timeout-ms", "1500",
+                        "--camera-retries", "2"});
+  CommandResult info;
+  for (int attempt = 0; attempt < 20; ++attempt) {  // the stock camera says nothing once it is up
+    info = Ctl(server.address(), {"camera", "info"});
+    if (info.exit_code == 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_NE(info.output.find("LOSSY"), std::string::npos) << info.output;
+  const CommandResult grab = Ctl(server.address(), {"camera", "grab", "-o", "/dev/null"});
+  EXPECT_EQ(grab.exit_code, 3) << grab.output;
+  EXPECT_NE(grab.output.find("sent 3 incomplete or corrupt frames in a row"), std::string::npos)
+      << grab.output;
 }
 
 }  // namespace
