@@ -4,19 +4,47 @@
 //   fake_gige_camera --frame FRAME.png [--serial S] [--interface 127.0.0.1] [--genicam XML]
 //                    [--frequency-hz 50]
 // The frame: an 8/16-bit colour PNG (served as RGB8 / RGB16) or a 16-bit raw Bayer PNG
-// (BayerRG12 or BayerRG16). Prints "ready" on stdout once it answers, then serves until SIGTERM
-// or SIGINT. Exit 1 when it cannot start (a port already taken, an unknown interface).
+// (BayerRG12 or BayerRG16). The camera's sensor is the frame's size, and a pixel format Aravis's
+// fake camera does not list (BayerRG12, BayerRG16, RGB16) is added to its GenICam XML (a copy of
+// Aravis's own, written next to the frame), so that rivetd can ask for it by name.
+// Prints "ready" on stdout once it answers, then serves until SIGTERM or SIGINT. Exit 1 when it
+// cannot start (a port already taken, an unknown interface).
 #include <arv.h>
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cstdint>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <string>
 
 #include "core/image/pixels.h"
 #include "tests/fake_camera_support.h"
+
+namespace {
+
+// Aravis's fake camera XML with `format` among its PixelFormat entries; empty when it already is.
+std::string XmlOffering(rivet::core::PixelFormat format) {
+  ArvFakeCamera* reference = arv_fake_camera_new("XML");
+  size_t size = 0;
+  const char* text = arv_fake_camera_get_genicam_xml(reference, &size);
+  std::string xml(text, size);
+  g_object_unref(reference);
+  const std::string name = rivet::core::PixelFormatName(format);
+  if (xml.find("<EnumEntry Name=\"" + name + "\"") != std::string::npos) return {};
+  const std::string anchor = "<Enumeration Name=\"PixelFormat\" NameSpace=\"Standard\">";
+  const std::size_t at = xml.find(anchor);
+  if (at == std::string::npos) return {};
+  xml.insert(at + anchor.size(), "\n<EnumEntry Name=\"" + name + "\" NameSpace=\"Standard\"><Value>" +
+                                     std::to_string(static_cast<std::uint32_t>(format)) +
+                                     "</Value></EnumEntry>");
+  return xml;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("Aravis's GigE Vision fake camera serving one frame file");
@@ -35,6 +63,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   rivet::testing::FakeCameraFrames frames(rivet::core::PixelsFromImage(image));
+  if (genicam.empty()) {
+    if (const std::string xml = XmlOffering(frames.frame().format); !xml.empty()) {
+      genicam = frame_path + ".genicam.xml";
+      std::ofstream(genicam) << xml;
+    }
+  }
 
   // Blocked before Aravis starts its threads, so that only sigwait below sees them.
   sigset_t stop;
@@ -51,6 +85,11 @@ int main(int argc, char** argv) {
   }
   ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera);
   arv_fake_camera_set_trigger_frequency(fake, frequency_hz);
+  // The sensor is the frame: rivetd's default region (the whole sensor) is then the frame's.
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH,
+                                 static_cast<guint32>(frames.frame().width_px));
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT,
+                                 static_cast<guint32>(frames.frame().height_px));
   frames.Serve(fake);
   std::printf("ready\n");
   std::fflush(stdout);

@@ -21,7 +21,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
+#include "core/image/frame.h"
 #include "core/sim/calibration_set.h"
+#include "core/sim/renderer.h"
 #include "core/sim/scene.h"
 #include "core/sim/truth.h"
 #include "tests/integration/server_process.h"
@@ -39,13 +41,19 @@ void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_
 // process, lazily: a test that only grabs frames needs no calibration.
 struct Files {
   TempDir dir;
-  std::string nominal;
+  std::string nominal;      // the colour frame, 2048 x 1500 RGB, 8-bit
+  std::string nominal_raw;  // the same acquisition's raw frame, 4096 x 3000 Bayer RGGB, 12-bit counts
   double truth_mean_height_um = 0.0;
   Files() {
-    nominal = (dir.path() / "nominal.png").string();
-    WriteBytes(nominal, RenderPresetPng("nominal", 1));
     sim::Scene scene = sim::PresetScene("nominal");
     scene.seed = 1;
+    sim::RenderOptions options;
+    options.keep_raw = true;
+    const sim::RenderedFrame rendered = sim::Render(scene, options);
+    nominal = (dir.path() / "nominal.png").string();
+    nominal_raw = (dir.path() / "nominal_raw.png").string();
+    WriteBytes(nominal, core::EncodePng(rendered.colour));
+    WriteBytes(nominal_raw, core::EncodePng(rendered.raw));
     truth_mean_height_um = sim::ComputeRivetTruth(scene).mean_height_um;
   }
   struct Calibration {
@@ -243,6 +251,29 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
   const CommandResult listed = Ctl(server.address(), {"history", "--part", "P-100", "--format", "csv"});
   EXPECT_EQ(std::count(listed.output.begin(), listed.output.end(), '\n'), 3)
       << listed.output;  // header + R1 + R2
+}
+
+// The head's own format: the camera's whole 4096 x 3000 sensor as 12-bit Bayer (rivetd's defaults),
+// 24.6 MB a frame through GVSP, binned by the server.
+TEST_F(GenicamProcessTest, CapturesTheWholeSensorAsTwelveBitBayer) {
+  const Files& files = SharedFiles();
+  const GvcpPortLock lock;
+  auto camera = FakeCamera::Serving(files.nominal_raw);
+  ASSERT_TRUE(camera->ready());
+  ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-packet-size", "8192"});
+  const Files::Calibration& calibration = files.calibration();
+  ASSERT_EQ(Ctl(server.address(), {"calibrate", "--pillars", calibration.pillars, "--flat", calibration.flat,
+                                   "--target", calibration.target, "--device-id", "RH-0001"})
+                .exit_code,
+            0);
+  const CommandResult captured = Capture(server.address(), "R1");
+  ASSERT_EQ(captured.exit_code, 0) << captured.output;
+  const nlohmann::json record = LastJsonObject(captured.output)["record"];
+  std::printf("captured BayerRG12 4096 x 3000 over GigE Vision: mean height %.3f um, scene truth %.3f um\n",
+              record["result"]["meanHeightUm"].get<double>(), files.truth_mean_height_um);
+  EXPECT_NEAR(record["result"]["meanHeightUm"].get<double>(), files.truth_mean_height_um, 1.0);
+  EXPECT_EQ(record["acquisition"]["pixelFormat"], "BayerRG12");
+  EXPECT_EQ(record["imageWidthPx"], 2048);
 }
 
 // Killed while a Capture waits for its frame: the camera (at one frame every 5 s) has taken the
