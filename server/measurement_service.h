@@ -3,8 +3,10 @@
 //
 // Follow one frame: validate the context and options -> look up an earlier result under the
 // request id -> resolve the calibration (the named version or the device's active one) ->
-// admission (server/admission.h) -> decode -> core::Measure -> store in one transaction (with
-// the frame when archiving) -> answer.
+// admission (server/admission.h) -> decode (a PNG) or convert (pixels: a raw_frame, a camera's
+// frame; core/image/pixels.h) -> core::Measure, while another thread hashes the frame (and
+// compresses it when archiving) -> store in one transaction (with the frame when archiving, and
+// how a GenICam camera took it) -> answer.
 //
 // The store rule, one for every outcome: a result is stored if and only if the core finished
 // measuring it. A call refused, failed, or given up by its caller before the core finished
