@@ -234,15 +234,24 @@ GenicamCamera::GenicamCamera(GenicamOptions options) : options_(std::move(option
 GenicamCamera::~GenicamCamera() {
   const std::lock_guard lock(mutex_);
   connection_.reset();
+  if (closing_.joinable()) closing_.join();
 }
 
-void GenicamCamera::Disconnect() { connection_.reset(); }
+void GenicamCamera::DropLostConnection() {
+  if (!connection_) return;
+  // The camera does not answer: asking it to stop would only wait for more timeouts, and closing
+  // the link (Aravis leaves control of it, stops its heartbeat) takes seconds of them, which the
+  // caller of this Capture need not wait for.
+  connection_->acquiring = false;
+  if (closing_.joinable()) closing_.join();
+  closing_ = std::thread([lost = std::move(connection_)]() mutable { lost.reset(); });
+}
 
 GenicamCamera::Connection& GenicamCamera::Connected() {
   if (connection_ && !connection_->control_lost.load()) return *connection_;
   if (connection_) {
     spdlog::warn("camera genicam id={}: control lost; reconnecting", options_.camera_id);
-    connection_.reset();
+    DropLostConnection();
   }
   const std::string name = core::Quoted(options_.camera_id);
   auto connection = std::make_unique<Connection>();
@@ -419,7 +428,7 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
       Error error;
       arv_camera_software_trigger(connection->camera, error.out());
       if (error) {
-        Disconnect();
+        DropLostConnection();
         throw CameraUnavailableError("camera " + name + " did not take the software trigger: " +
                                      error.message() + "; the next Capture reconnects");
       }
@@ -428,7 +437,7 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
                                                       static_cast<guint64>(options_.frame_timeout_ms) * 1000);
     if (buffer == nullptr) {
       const bool lost = connection->control_lost.load();
-      Disconnect();
+      DropLostConnection();
       throw CameraUnavailableError("no frame from camera " + name + " within " +
                                    std::to_string(options_.frame_timeout_ms) + " ms" +
                                    (lost ? " (control of the camera lost: unplugged or powered off?)" : "") +
@@ -529,7 +538,7 @@ CameraDescription GenicamCamera::Describe() {
   for (const std::unique_ptr<Error>& error : errors) {
     if (error->IsCommunication()) {
       const std::string message = error->message();
-      Disconnect();
+      DropLostConnection();
       throw CameraUnavailableError("camera " + core::Quoted(options_.camera_id) +
                                    " stopped answering: " + message);
     }

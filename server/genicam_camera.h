@@ -24,6 +24,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server/camera.h"
@@ -49,11 +50,13 @@ class GenicamCamera final : public Camera {
   struct Connection;
   // Under mutex_: the open connection, opened (settings applied and read back) when missing.
   Connection& Connected();
-  void Disconnect();
+  // After the camera stopped answering: closes the connection without asking it anything more.
+  void DropLostConnection();
 
   const GenicamOptions options_;
   std::mutex mutex_;
   std::unique_ptr<Connection> connection_;
+  std::thread closing_;  // closes the last lost connection
 };
 
 }  // namespace rivet::server

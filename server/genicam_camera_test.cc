@@ -252,7 +252,7 @@ class GenicamServiceTest : public ::testing::Test {
 };
 
 TEST_F(GenicamServiceTest, CaptureMeasuresTheCamerasRivetAndStoresHowItWasTaken) {
-  StartWithFakeCamera();
+  StartWithFakeCamera(/*archive=*/true);
   v1::MeasureResponse captured;
   const grpc::Status status = Capture("R1", &captured);
   ASSERT_TRUE(status.ok()) << status.error_message();
@@ -288,22 +288,17 @@ TEST_F(GenicamServiceTest, CaptureMeasuresTheCamerasRivetAndStoresHowItWasTaken)
   EXPECT_EQ(from_raw.record().result().mean_height_um(), record.result().mean_height_um());
   EXPECT_EQ(from_raw.record().image_sha256(), record.image_sha256());
   EXPECT_FALSE(from_raw.record().has_acquisition());
-}
 
-TEST_F(GenicamServiceTest, ArchivedCameraFramesAreCompressedPixelsTheOverlayIsDrawnOn) {
-  StartWithFakeCamera(/*archive=*/true);
-  v1::MeasureResponse captured;
-  ASSERT_TRUE(Capture("R1", &captured).ok());
-  EXPECT_TRUE(captured.record().image_archived());
-  grpc::ClientContext context;
-  v1::GetOverlayRequest request;
-  request.set_result_id(captured.record().result_id());
+  // Archived as compressed pixels, which the overlay is drawn on.
+  EXPECT_TRUE(record.image_archived());
+  grpc::ClientContext overlay_context;
+  v1::GetOverlayRequest overlay_request;
+  overlay_request.set_result_id(record.result_id());
   v1::GetOverlayResponse overlay;
-  const grpc::Status status = measurements_->GetOverlay(&context, request, &overlay);
-  ASSERT_TRUE(status.ok()) << status.error_message();
+  const grpc::Status overlay_status = measurements_->GetOverlay(&overlay_context, overlay_request, &overlay);
+  ASSERT_TRUE(overlay_status.ok()) << overlay_status.error_message();
   const std::vector<std::uint8_t> png(overlay.overlay_png().begin(), overlay.overlay_png().end());
-  const core::ColourFrame drawn = core::DecodeFrame(png, {});
-  EXPECT_EQ(drawn.width_px(), 2048);
+  EXPECT_EQ(core::DecodeFrame(png, {}).width_px(), 2048);
 }
 
 TEST_F(GenicamServiceTest, GetCameraReadsTheCameraAndGrabFrameStoresNothing) {
@@ -366,23 +361,20 @@ TEST_F(GenicamServiceTest, GrabFrameLeavesASpoolFoldersFramesToCapture) {
   EXPECT_FALSE(info.has_genicam());
 }
 
-TEST_F(GenicamServiceTest, SettingsTheCameraDoesNotHoldAreFailedPrecondition) {
+// Refusals that store nothing: raw frames that are not what the calibration expects, and a camera
+// that does not hold its settings (one server, one calibration).
+TEST_F(GenicamServiceTest, BadRawFramesAndACameraNotHoldingItsSettingsStoreNothing) {
   ServerConfig config;
   config.camera.kind = "genicam";
   config.camera.genicam = FakeOptions(nullptr);
-  config.camera.genicam.gain = 2.5;
+  config.camera.genicam.gain = 2.5;  // the fake camera's gain is an integer
   Start(config);
   Calibrate();
-  v1::MeasureResponse response;
-  const grpc::Status status = Capture("R1", &response);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
-  EXPECT_NE(status.error_message().find("--camera-gain"), std::string::npos) << status.error_message();
-  EXPECT_EQ(StoredCount(), 0);
-}
+  v1::MeasureResponse refused;
+  const grpc::Status capture = Capture("R1", &refused);
+  EXPECT_EQ(capture.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << capture.error_message();
+  EXPECT_NE(capture.error_message().find("--camera-gain"), std::string::npos) << capture.error_message();
 
-TEST_F(GenicamServiceTest, RawFramesAreValidatedExactlyAndABadOneStoresNothing) {
-  Start({});
-  Calibrate();
   const core::PixelFrame& good = SharedScene().pixels;
   struct Case {
     const char* name;

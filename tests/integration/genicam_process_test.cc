@@ -171,11 +171,20 @@ class GenicamProcessTest : public ::testing::Test {
   }
 
   static std::vector<std::string> CameraArgs(int timeout_ms = 2000) {
-    return {"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8",
-            "--camera-width", "2048", "--camera-height", "1500", "--camera-timeout-ms",
+    return {"--camera",
+            "genicam",
+            "--camera-id",
+            "127.0.0.1",
+            "--camera-pixel-format",
+            "RGB8",
+            "--camera-width",
+            "2048",
+            "--camera-height",
+            "1500",
+            "--camera-timeout-ms",
             std::to_string(timeout_ms),
-            // Loopback takes datagrams up to 64 KiB: 8 KiB packets cut a frame into 1,125, not 6,600.
-            "--camera-packet-size", "8192"};
+            "--camera-packet-size",
+            "8192"};
   }
 
   CommandResult Capture(const std::string& address, const std::string& rivet) {
@@ -190,12 +199,15 @@ nlohmann::json LastJsonObject(const std::string& output) {
   return nlohmann::json::parse(output.substr(start), nullptr, false);
 }
 
-TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCameraWasGone) {
+// The head's own format with rivetd's defaults: the camera's whole 4096 x 3000 sensor as 12-bit
+// Bayer, 24.6 MB a frame through GVSP, binned by the server. Then the camera dies and comes back.
+TEST_F(GenicamProcessTest, CapturesTheHeadsFrameOverGigEVisionAndReconnectsAfterTheCameraWasGone) {
   const Files& files = SharedFiles();
   const GvcpPortLock lock;
-  auto camera = FakeCamera::Serving(files.nominal);
+  auto camera = FakeCamera::Serving(files.nominal_raw);
   ASSERT_TRUE(camera->ready()) << "fake_gige_camera did not start";
-  ServerProcess server(CameraArgs());
+  // Loopback takes datagrams up to 64 KiB: 8 KiB packets cut a frame into 3,000, not 17,600.
+  ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-packet-size", "8192"});
   const Files::Calibration& calibration = files.calibration();
   const CommandResult calibrated =
       Ctl(server.address(), {"calibrate", "--pillars", calibration.pillars, "--flat", calibration.flat,
@@ -207,28 +219,30 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
   const nlohmann::json record = LastJsonObject(first.output)["record"];
   ASSERT_TRUE(record.is_object()) << first.output;
   const double height_um = record["result"]["meanHeightUm"].get<double>();
-  std::printf("captured over GigE Vision: mean height %.3f um, scene truth %.3f um\n", height_um,
-              files.truth_mean_height_um);
+  std::printf("captured BayerRG12 4096 x 3000 over GigE Vision: mean height %.3f um, scene truth %.3f um\n",
+              height_um, files.truth_mean_height_um);
   EXPECT_NEAR(height_um, files.truth_mean_height_um, 1.0);
+  EXPECT_EQ(record["imageWidthPx"], 2048);
   EXPECT_EQ(record["acquisition"]["cameraSerial"], "RIVET-GV1") << record.dump();
   EXPECT_EQ(record["acquisition"]["cameraModel"], "Fake");
-  EXPECT_EQ(record["acquisition"]["pixelFormat"], "RGB8");
+  EXPECT_EQ(record["acquisition"]["pixelFormat"], "BayerRG12");
 
   // What an engineer setting up the head sees.
   const CommandResult info = Ctl(server.address(), {"camera", "info"});
   ASSERT_EQ(info.exit_code, 0) << info.output;
-  for (const char* expected : {"genicam", "RIVET-GV1", "GigEVision", "127.0.0.1", "RGB8"}) {
+  for (const char* expected :
+       {"genicam", "RIVET-GV1", "GigEVision", "127.0.0.1", "4096 x 3000", "BayerRG12"}) {
     EXPECT_NE(info.output.find(expected), std::string::npos) << expected << " in\n" << info.output;
   }
   const CommandResult settings = Ctl(server.address(), {"camera", "settings"});
   ASSERT_EQ(settings.exit_code, 0) << settings.output;
-  EXPECT_NE(settings.output.find("2048 x 1500"), std::string::npos) << settings.output;
+  EXPECT_NE(settings.output.find("4096 x 3000"), std::string::npos) << settings.output;
   EXPECT_NE(settings.output.find("8192"), std::string::npos) << settings.output;  // the packet size
   const std::string grabbed = (files.dir.path() / "grabbed.png").string();
   const CommandResult grab = Ctl(server.address(), {"camera", "grab", "-o", grabbed});
   ASSERT_EQ(grab.exit_code, 0) << grab.output;
   EXPECT_EQ(cv::norm(cv::imread(grabbed, cv::IMREAD_UNCHANGED),
-                     cv::imread(files.nominal, cv::IMREAD_UNCHANGED), cv::NORM_INF),
+                     cv::imread(files.nominal_raw, cv::IMREAD_UNCHANGED), cv::NORM_INF),
             0.0)
       << "the grabbed frame is the one the camera sent";
 
@@ -242,7 +256,7 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
   EXPECT_EQ(gone.exit_code, 3) << gone.output;  // UNAVAILABLE: retry later
   EXPECT_NE(gone.output.find("127.0.0.1"), std::string::npos) << gone.output;
 
-  camera = FakeCamera::Serving(files.nominal);
+  camera = FakeCamera::Serving(files.nominal_raw);
   ASSERT_TRUE(camera->ready());
   const CommandResult again = Capture(server.address(), "R2");
   ASSERT_EQ(again.exit_code, 0) << again.output;
@@ -253,44 +267,22 @@ TEST_F(GenicamProcessTest, CapturesARivetOverGigEVisionAndReconnectsAfterTheCame
       << listed.output;  // header + R1 + R2
 }
 
-// The head's own format: the camera's whole 4096 x 3000 sensor as 12-bit Bayer (rivetd's defaults),
-// 24.6 MB a frame through GVSP, binned by the server.
-TEST_F(GenicamProcessTest, CapturesTheWholeSensorAsTwelveBitBayer) {
-  const Files& files = SharedFiles();
-  const GvcpPortLock lock;
-  auto camera = FakeCamera::Serving(files.nominal_raw);
-  ASSERT_TRUE(camera->ready());
-  ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-packet-size", "8192"});
-  const Files::Calibration& calibration = files.calibration();
-  ASSERT_EQ(Ctl(server.address(), {"calibrate", "--pillars", calibration.pillars, "--flat", calibration.flat,
-                                   "--target", calibration.target, "--device-id", "RH-0001"})
-                .exit_code,
-            0);
-  const CommandResult captured = Capture(server.address(), "R1");
-  ASSERT_EQ(captured.exit_code, 0) << captured.output;
-  const nlohmann::json record = LastJsonObject(captured.output)["record"];
-  std::printf("captured BayerRG12 4096 x 3000 over GigE Vision: mean height %.3f um, scene truth %.3f um\n",
-              record["result"]["meanHeightUm"].get<double>(), files.truth_mean_height_um);
-  EXPECT_NEAR(record["result"]["meanHeightUm"].get<double>(), files.truth_mean_height_um, 1.0);
-  EXPECT_EQ(record["acquisition"]["pixelFormat"], "BayerRG12");
-  EXPECT_EQ(record["imageWidthPx"], 2048);
-}
-
-// Killed while a Capture waits for its frame: the camera (at one frame every 5 s) has taken the
-// trigger but not yet sent the frame.
+// Killed while a Capture waits for its frame: the camera (at one frame every 2 s) has taken the
+// trigger but not yet sent the frame. Alive, it would have sent it within the 3 s rivetd waits.
 TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAgain) {
   const Files& files = SharedFiles();
   const GvcpPortLock lock;
-  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.2"});
+  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.5"});
   ASSERT_TRUE(camera->ready());
   ServerProcess server(CameraArgs(3000));
   // A first frame comes at once (until it has sent one, the fake camera looks for a trigger every
-  // 0.1 s); from then on it sends at whole multiples of its period (5 s) of the wall clock.
+  // 0.1 s); from then on it sends at whole multiples of its period (2 s) of the wall clock.
   const std::string grabbed = (files.dir.path() / "mid.png").string();
   ASSERT_EQ(Ctl(server.address(), {"camera", "grab", "-o", grabbed}).exit_code, 0);
   std::filesystem::remove(grabbed);
-  // Start just after a period's start, so that the frame is still 4 s away when the camera dies 1 s later.
-  const auto period = std::chrono::seconds(5);
+  // Start just after a period's start: the trigger is in within 1 s, when the camera dies, 0.9 s
+  // before its frame was due.
+  const auto period = std::chrono::seconds(2);
   const auto now = std::chrono::system_clock::now().time_since_epoch();
   std::this_thread::sleep_for(period - now % period + std::chrono::milliseconds(100));
   auto grab = std::async(std::launch::async, [&] {
