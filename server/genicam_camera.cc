@@ -146,8 +146,7 @@ namespace {
 // for the first one that differs from what was asked.
 class SettingsApplier {
  public:
-  SettingsApplier(ArvCamera* camera, const GenicamOptions& options, const std::string& name)
-      : camera_(camera), options_(options), name_(name) {}
+  SettingsApplier(const GenicamOptions& options, const std::string& name) : options_(options), name_(name) {}
 
   // Runs `set`; a refusal is the camera's answer to this setting, a lost link is not.
   template <typename Set>
@@ -190,7 +189,6 @@ class SettingsApplier {
   }
 
  private:
-  ArvCamera* camera_;
   const GenicamOptions& options_;
   const std::string& name_;
 };
@@ -262,7 +260,7 @@ GenicamCamera::Connection& GenicamCamera::Connected() {
                                  " (is it connected and powered, and not held by another program?)");
   }
   ArvCamera* camera = connection->camera;
-  SettingsApplier settings(camera, options_, name);
+  SettingsApplier settings(options_, name);
 
   core::Acquisition& identity = connection->identity;
   identity.camera_vendor =

@@ -151,7 +151,7 @@ ColourFrame SplitRgb(const PixelView& pixels, double full_scale) {
     float* red = frame.red.ptr<float>(v);
     float* green = frame.green.ptr<float>(v);
     float* blue = frame.blue.ptr<float>(v);
-    for (int u = 0; u < pixels.width_px; ++u, in += 3 * kBytesPerSample) {
+    for (int u = 0; u < pixels.width_px; ++u, in += std::size_t{3} * kBytesPerSample) {
       if constexpr (kBytesPerSample == 1) {
         red[u] = scale * in[0];
         green[u] = scale * in[1];
@@ -274,7 +274,7 @@ std::string PixelSha256Hex(const PixelView& pixels) {
   }
   static constexpr char kHex[] = "0123456789abcdef";
   std::string hex;
-  hex.reserve(2 * length);
+  hex.reserve(2 * static_cast<std::size_t>(length));
   for (unsigned int i = 0; i < length; ++i) {
     hex += kHex[digest[i] >> 4];
     hex += kHex[digest[i] & 0x0f];
