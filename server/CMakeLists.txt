@@ -10,11 +10,12 @@ rivet_add_library(rivet_conversion
 rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_server
-  SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc interceptors.cc logging.cc measurement_service.cc
-       quality_conversion.cc quality_service.cc record_conversion.cc server.cc statistics_service.cc status.cc
-       system_service.cc
+  SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc genicam_camera.cc interceptors.cc logging.cc
+       measurement_service.cc quality_conversion.cc quality_service.cc record_conversion.cc server.cc
+       statistics_service.cc status.cc system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage rivet_policy gRPC::grpc++_reflection CLI11::CLI11
-       spdlog::spdlog OpenSSL::SSL)
+       spdlog::spdlog OpenSSL::SSL
+  PRIVATE_DEPS PkgConfig::ARAVIS)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
@@ -25,3 +26,7 @@ rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
 rivet_add_test(server_policy_test SRCS policy_test.cc DEPS rivet_policy)
 rivet_add_test(server_auth_test SRCS auth_test.cc DEPS rivet_server)
 rivet_add_test(server_quality_test SRCS quality_service_test.cc DEPS rivet_server rivet_storage_test_records)
+
+# GenICam capture on Aravis's in-process fake camera (no hardware, nothing broadcast).
+rivet_add_test(server_genicam_test SRCS genicam_camera_test.cc
+  DEPS rivet_server rivet_sim_support rivet_fake_camera_support PkgConfig::ARAVIS TIMEOUT 300)

@@ -9,9 +9,11 @@
 #include <random>
 
 #include "core/image/frame.h"
+#include "core/image/pixels.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
 #include "core/util/error.h"
+#include "server/genicam_camera.h"
 
 namespace rivet::server {
 namespace fs = std::filesystem;
@@ -21,9 +23,11 @@ class NoCamera final : public Camera {
  public:
   CapturedFrame Capture(const std::string& /*simulated_scene*/) override {
     throw CameraUnavailableError(
-        "this rivetd has no camera; start it with --camera simulated or --camera "
-        "directory --spool-dir DIR, or send the frame with Measure");
+        "this rivetd has no camera; start it with --camera genicam --camera-id ID, --camera simulated "
+        "or --camera directory --spool-dir DIR, or send the frame with Measure");
   }
+  CameraDescription Describe() override { return {Kind(), "", std::nullopt}; }
+  std::string Kind() const override { return "none"; }
 };
 
 // A preset name, or scene JSON (an object's text, or a file holding one).
@@ -60,11 +64,14 @@ class SimulatedCamera final : public Camera {
     // A new noise draw per frame, as a real sensor gives.
     scene.seed = next_seed_.fetch_add(1);
     CapturedFrame frame;
-    frame.png = core::EncodePng(sim::Render(scene).colour);
+    frame.pixels = core::PixelsFromImage(sim::Render(scene).colour);
     frame.simulated = true;
     frame.source = simulated_scene.empty() ? "configured scene" : "requested scene";
     return frame;
   }
+
+  CameraDescription Describe() override { return {Kind(), default_scene_.name, std::nullopt}; }
+  std::string Kind() const override { return "simulated"; }
 
  private:
   sim::Scene default_scene_;
@@ -100,6 +107,9 @@ class DirectoryCamera final : public Camera {
     throw CameraUnavailableError("the spool folder " + spool_dir_.string() + " has no frame (*.png) to take");
   }
 
+  CameraDescription Describe() override { return {Kind(), spool_dir_.string(), std::nullopt}; }
+  std::string Kind() const override { return "directory"; }
+
  private:
   std::vector<fs::path> SortedFrames() const {
     std::vector<fs::path> frames;
@@ -124,8 +134,11 @@ class DirectoryCamera final : public Camera {
 }  // namespace
 
 std::string CameraConfig::Check() const {
-  if (kind != "none" && kind != "simulated" && kind != "directory") {
-    return "--camera '" + kind + "' must be none, simulated or directory";
+  if (kind != "none" && kind != "simulated" && kind != "directory" && kind != "genicam") {
+    return "--camera '" + kind + "' must be none, simulated, directory or genicam";
+  }
+  if (kind == "genicam") {
+    return genicam.Check();
   }
   if (kind == "directory" && spool_dir.empty()) {
     return "--camera directory needs --spool-dir DIR";
@@ -145,6 +158,9 @@ std::unique_ptr<Camera> MakeCamera(const CameraConfig& config) {
   }
   if (config.kind == "directory") {
     return std::make_unique<DirectoryCamera>(config.spool_dir);
+  }
+  if (config.kind == "genicam") {
+    return std::make_unique<GenicamCamera>(config.genicam);
   }
   return std::make_unique<NoCamera>();
 }

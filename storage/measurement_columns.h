@@ -49,6 +49,13 @@ std::span<const MeasurementColumn> StudyColumns();
 void ReadStudyTags(const Statement& statement, int first, std::string& study_id, std::string& appraiser,
                    std::optional<int>& trial);
 
+// measurement_acquisitions: INSERT with ?1 measurement_id then the fields, and the SELECT of one
+// measurement's row (?1 measurement_id) that ReadAcquisitionRow reads.
+std::string InsertAcquisitionSql();
+void BindAcquisition(Statement& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);
+std::string SelectAcquisitionSql();
+core::Acquisition ReadAcquisitionRow(const Statement& statement);
+
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
 MeasurementSummary ReadSummaryRow(const Statement& statement);

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/calibration/calibration.h"
+#include "core/image/acquisition.h"
 #include "core/pipeline.h"
 #include "storage/errors.h"
 
@@ -76,7 +77,7 @@ struct MeasurementRecord {
   MeasurementContext context;
   int calibration_version = 0;  // of context.device_id
   std::string software_version;
-  std::string image_sha256;  // of the encoded frame as received, hex
+  std::string image_sha256;  // of the frame as received: a PNG's bytes, or core::PixelSha256Hex
   int image_width_px = 0;
   int image_height_px = 0;
   bool simulated = false;       // the frame came from the simulator
@@ -85,6 +86,8 @@ struct MeasurementRecord {
   double acquisition_ms = 0.0;     // receiving or capturing and decoding the frame
   double processing_ms = 0.0;      // the measurement core
   core::MeasurementResult result;  // points empty when read without points
+  // How the server's camera took the frame (GenICam cameras); nullopt for frames sent or simulated.
+  std::optional<core::Acquisition> acquisition;
 };
 
 // The replay rule, the one place it is written: `retry` repeats `stored` (the measurement under
@@ -176,7 +179,9 @@ class Repository {
                                                 const std::string& actor) = 0;
 
   // --- measurements ---
-  // Stores the record, its points and (when given) the encoded frame, in one transaction.
+  // Stores the record, its points, its acquisition and (when given) the frame, in one
+  // transaction. The archived frame is a PNG file or a core/image/pixels.h container and must
+  // have the record's image_sha256 as its identity (core::ArchivedFrameSha256Hex).
   // When record.context.request_id is already stored, writes nothing and returns the stored
   // record with replayed = true, or throws ConflictError when ReplayMismatch says it is another
   // measurement. Safe under concurrent retries, also from several processes.

@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "clients/cli/calibrate_command.h"
+#include "clients/cli/camera_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/export_command.h"
 #include "clients/cli/measure_command.h"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   rivet::client::AddReportCommand(app, connection, exit_code);
   rivet::client::AddStudyCommand(app, connection, exit_code);
   rivet::client::AddExportCommand(app, connection, exit_code);
+  rivet::client::AddCameraCommand(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
