@@ -11,6 +11,7 @@ find_package(OpenSSL REQUIRED)            # libcrypto: SHA-256 of frames and sou
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 2.1 CONFIG REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)  # 1.0.1 (no version file): rivetd's /metrics
 find_package(Boost 1.74 REQUIRED)       # header-only Boost.Math: F and t distributions (core/stats)
 if(RIVET_BUILD_TESTS)
   find_package(GTest 1.12 REQUIRED)

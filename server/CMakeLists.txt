@@ -11,9 +11,9 @@ rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_server
   SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc interceptors.cc logging.cc measurement_service.cc
-       record_conversion.cc server.cc statistics_service.cc status.cc system_service.cc
+       metrics.cc record_conversion.cc request_id.cc server.cc statistics_service.cc status.cc system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage rivet_policy gRPC::grpc++_reflection CLI11::CLI11
-       spdlog::spdlog OpenSSL::SSL)
+       spdlog::spdlog OpenSSL::SSL prometheus-cpp::pull)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)

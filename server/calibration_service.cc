@@ -39,8 +39,9 @@ grpc::Status CalibrationService::Calibrate(grpc::ServerContext* context,
     const core::Calibration calibration =
         core::Calibrate(Bytes(request->pillars_image()), Bytes(request->flat_image()), target, options);
     // Stored whether or not the caller still waits: the store rule of measurement_service.h.
-    const storage::CalibrationRecord record =
-        repository_.AddCalibration(calibration, request->activate(), caller.identity);
+    const storage::CalibrationRecord record = metrics_.TimedWrite("add_calibration", [&] {
+      return repository_.AddCalibration(calibration, request->activate(), caller.identity);
+    });
     ToProto(record, response);
     spdlog::info("calibrated device={} version={} active={} pixel_pitch_um={:.5f} by={}", record.device_id,
                  record.version, record.active, calibration.pixel_pitch_um.value, caller.identity);
@@ -87,7 +88,11 @@ grpc::Status CalibrationService::ActivateCalibration(grpc::ServerContext* contex
     if (request->version() < 1) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "version must be >= 1");
     }
-    ToProto(repository_.ActivateCalibration(request->device_id(), request->version(), caller.identity),
+    ToProto(metrics_.TimedWrite("activate_calibration",
+                                [&] {
+                                  return repository_.ActivateCalibration(request->device_id(),
+                                                                         request->version(), caller.identity);
+                                }),
             response);
     spdlog::info("activated device={} version={} by={}", request->device_id(), request->version(),
                  caller.identity);

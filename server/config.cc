@@ -6,6 +6,7 @@
 
 #include "core/pipeline.h"
 #include "server/auth.h"
+#include "server/metrics.h"
 
 namespace rivet::server {
 namespace {
@@ -54,6 +55,9 @@ std::string ServerConfig::Check() const {
     return "--default-tolerance-um " + std::to_string(default_tolerance_um) + ": " + problem;
   }
   if (const std::string problem = camera.Check(); !problem.empty()) {
+    return problem;
+  }
+  if (const std::string problem = CheckMetricsListen(metrics_listen); !problem.empty()) {
     return problem;
   }
   return {};
@@ -136,6 +140,10 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
       ->capture_default_str();
   app.add_option("--spool-dir", config.camera.spool_dir, "directory camera: the folder frames arrive in")
       ->envname("RIVETD_SPOOL_DIR");
+  app.add_option(
+         "--metrics-listen", config.metrics_listen,
+         "IP:PORT to serve Prometheus metrics on (/metrics, plain HTTP), e.g. 127.0.0.1:9464; off if empty")
+      ->envname("RIVETD_METRICS_LISTEN");
 }
 
 }  // namespace rivet::server

@@ -44,6 +44,8 @@ struct ServerConfig {
   bool archive_images = false;
   // Where Capture takes frames from.
   CameraConfig camera;
+  // IP:PORT to serve Prometheus metrics on (/metrics, plain HTTP; server/metrics.h); empty = off.
+  std::string metrics_listen;
 
   // Empty when usable, otherwise a message naming the setting and what to fix.
   std::string Check() const;

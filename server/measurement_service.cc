@@ -4,15 +4,15 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <random>
 
 #include "core/image/frame.h"
 #include "core/overlay/overlay.h"
 #include "core/pipeline.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
+#include "server/metrics.h"
 #include "server/record_conversion.h"
+#include "server/request_id.h"
 #include "server/status.h"
 #include "server/version.h"
 
@@ -29,22 +29,6 @@ std::int64_t NowUs() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
-}
-
-// A random (version 4) UUID: result ids must be unique across processes sharing a database.
-std::string NewResultId() {
-  thread_local std::mt19937_64 random([] {
-    std::random_device device;
-    return (static_cast<std::uint64_t>(device()) << 32) ^ device();
-  }());
-  std::uint64_t high = random(), low = random();
-  high = (high & 0xffffffffffff0fffULL) | 0x0000000000004000ULL;
-  low = (low & 0x3fffffffffffffffULL) | 0x8000000000000000ULL;
-  char text[37];
-  std::snprintf(text, sizeof(text), "%08x-%04x-%04x-%04x-%012llx", static_cast<unsigned>(high >> 32),
-                static_cast<unsigned>((high >> 16) & 0xffff), static_cast<unsigned>(high & 0xffff),
-                static_cast<unsigned>(low >> 48), static_cast<unsigned long long>(low & 0xffffffffffffULL));
-  return text;
 }
 
 void CheckContext(const storage::MeasurementContext& c) {
@@ -118,8 +102,13 @@ struct MeasurementService::Frame {
 
 MeasurementService::MeasurementService(storage::Repository& repository, Camera& camera,
                                        const AccessControl& access, AdmissionController& admission,
-                                       const MeasurementServiceOptions& options)
-    : repository_(repository), camera_(camera), access_(access), admission_(admission), options_(options) {}
+                                       const MeasurementServiceOptions& options, ServerMetrics& metrics)
+    : repository_(repository),
+      camera_(camera),
+      access_(access),
+      admission_(admission),
+      options_(options),
+      metrics_(metrics) {}
 
 void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
                                       const core::MeasureOptions& options, bool return_overlay,
@@ -131,13 +120,16 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   core::FrameFormat format;
   format.colour_width_px = calibration.calibration.width_px;
   format.colour_height_px = calibration.calibration.height_px;
+  const Clock::time_point decode_start = Clock::now();
   const core::ColourFrame colour = core::DecodeFrame(frame.png, format);
+  metrics_.ObserveDecode(MillisecondsSince(decode_start) / 1000.0);
   const double acquisition_ms = MillisecondsSince(frame.acquisition_start);
   const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
+  metrics_.ObserveMeasurement(mc.device_id, result);
   // From here on the result is stored whether or not the caller still waits (the store rule).
 
   storage::MeasurementRecord record;
-  record.result_id = NewResultId();
+  record.result_id = NewUuid();  // unique across processes sharing a database
   record.created_at_us = NowUs();
   record.context = mc;
   record.calibration_version = calibration.version;
@@ -151,8 +143,9 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   record.acquisition_ms = acquisition_ms;
   record.processing_ms = result.times.total_ms;
   record.result = result;
-  const storage::InsertOutcome outcome =
-      repository_.AddMeasurement(record, options_.archive_images ? &frame.png : nullptr);
+  const storage::InsertOutcome outcome = metrics_.TimedWrite("add_measurement", [&] {
+    return repository_.AddMeasurement(record, options_.archive_images ? &frame.png : nullptr);
+  });
 
   ToProto(outcome.record, response->mutable_record());
   response->set_replayed(outcome.replayed);

@@ -18,6 +18,7 @@
 #include "server/admission.h"
 #include "server/auth.h"
 #include "server/camera.h"
+#include "server/metrics.h"
 #include "storage/repository.h"
 
 namespace rivet::server {
@@ -30,8 +31,8 @@ struct MeasurementServiceOptions {
 class MeasurementService final : public rivet::v1::MeasurementService::Service {
  public:
   MeasurementService(storage::Repository& repository, Camera& camera, const AccessControl& access,
-                     AdmissionController& admission,
-                     const MeasurementServiceOptions& options);
+                     AdmissionController& admission, const MeasurementServiceOptions& options,
+                     ServerMetrics& metrics);
 
   grpc::Status Measure(grpc::ServerContext* context, const rivet::v1::MeasureRequest* request,
                        rivet::v1::MeasureResponse* response) override;
@@ -61,6 +62,7 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
   const AccessControl& access_;
   AdmissionController& admission_;
   MeasurementServiceOptions options_;
+  ServerMetrics& metrics_;  // decode, analysis and write times, verdicts, pattern offsets
 };
 
 }  // namespace rivet::server

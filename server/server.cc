@@ -18,6 +18,7 @@
 #include "server/camera.h"
 #include "server/interceptors.h"
 #include "server/measurement_service.h"
+#include "server/metrics.h"
 #include "server/statistics_service.h"
 #include "server/system_service.h"
 
@@ -123,13 +124,24 @@ RivetServer::RivetServer(const ServerConfig& config) {
   repository_ = OpenDatabase(config.database_path);
   camera_ = MakeCamera(config.camera);
   admission_ = std::make_unique<AdmissionController>(config.admission);
+  metrics_ = std::make_unique<ServerMetrics>();
+  metrics_->WatchAdmission(*admission_);
+  if (!config.metrics_listen.empty()) {
+    metrics_->Serve(config.metrics_listen);
+    if (!IsLoopbackListenAddress(config.metrics_listen)) {
+      spdlog::warn(
+          "metrics: /metrics on {} is plaintext and open to everyone who reaches it (device ids included)",
+          config.metrics_listen);
+    }
+    spdlog::info("metrics address={} path=/metrics", config.metrics_listen);
+  }
   system_service_ = std::make_unique<SystemService>(config.database_path, *access_);
   MeasurementServiceOptions measurement_options;
   measurement_options.default_tolerance_um = config.default_tolerance_um;
   measurement_options.archive_images = config.archive_images;
-  measurement_service_ =
-      std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_, measurement_options);
-  calibration_service_ = std::make_unique<CalibrationService>(*repository_, *access_, *admission_);
+  measurement_service_ = std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_,
+                                                              measurement_options, *metrics_);
+  calibration_service_ = std::make_unique<CalibrationService>(*repository_, *access_, *admission_, *metrics_);
   statistics_service_ = std::make_unique<StatisticsService>(*repository_, *access_);
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -147,7 +159,7 @@ RivetServer::RivetServer(const ServerConfig& config) {
   grpc::ResourceQuota quota("rivetd");
   quota.SetMaxThreads(admission.max_in_flight + admission.max_queued + kThreadsBesideFrames);
   builder.SetResourceQuota(quota);
-  builder.experimental().SetInterceptorCreators(MakeInterceptors());
+  builder.experimental().SetInterceptorCreators(MakeInterceptors(*metrics_));
   builder.RegisterService(system_service_.get());
   builder.RegisterService(measurement_service_.get());
   builder.RegisterService(calibration_service_.get());

@@ -22,6 +22,7 @@ class StatisticsService;
 class Camera;
 class AdmissionController;
 class AccessControl;
+class ServerMetrics;
 
 class RivetServer {
  public:
@@ -46,6 +47,7 @@ class RivetServer {
   void UpdateHealth();
   void WatchHealth();
 
+  std::unique_ptr<ServerMetrics> metrics_;  // first: the services and interceptors report to it
   std::unique_ptr<storage::Repository> repository_;
   std::unique_ptr<Camera> camera_;
   std::unique_ptr<AdmissionController> admission_;

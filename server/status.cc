@@ -6,6 +6,8 @@
 
 #include "core/util/error.h"
 #include "server/auth.h"
+#include "server/logging.h"
+#include "server/request_id.h"
 #include "storage/errors.h"
 
 namespace rivet::server {
@@ -34,6 +36,8 @@ grpc::Status Logged(const char* rpc, grpc::StatusCode code, std::string message)
 
 grpc::Status GuardedCall(const char* rpc, grpc::ServerContext* context, const AccessControl& access,
                          const std::function<void(const Caller&)>& body) {
+  // Every line logged for this call, here and in the body, carries its request id.
+  const ScopedRequestId request_id(RequestIdOf(*context));
   try {
     body(access.Authorize(rpc, *context));
     return grpc::Status::OK;

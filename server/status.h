@@ -27,7 +27,7 @@ class StatusError : public std::runtime_error {
 // std::invalid_argument to INVALID_ARGUMENT, storage::NotFoundError to NOT_FOUND,
 // storage::ConflictError to ALREADY_EXISTS, storage::BusyError to UNAVAILABLE,
 // storage::CorruptRecordError to DATA_LOSS, StatusError to its code, anything else to INTERNAL.
-// Messages are cut at 2 KiB.
+// Messages are cut at 2 KiB. The body's log lines carry the call's request id (server/logging.h).
 grpc::Status GuardedCall(const char* rpc, grpc::ServerContext* context, const AccessControl& access,
                          const std::function<void(const Caller&)>& body);
 
