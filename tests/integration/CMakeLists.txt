@@ -65,3 +65,11 @@ rivet_add_test(integration_report_test
   DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support rivet_conversion
   LABELS integration)
 add_dependencies(integration_report_test rivetd rivetctl)
+
+# /metrics of the built rivetd read over HTTP after real calls; request ids in messages,
+# metadata and log lines.
+rivet_add_test(integration_metrics_test
+  SRCS metrics_test.cc
+  DEPS rivet_integration_support rivet_service_support
+  LABELS integration)
+add_dependencies(integration_metrics_test rivetd rivetctl)

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdlib>
@@ -34,8 +35,10 @@ bool WaitServing(const std::string& address, std::chrono::seconds limit, client:
 }  // namespace
 
 ServerProcess::ServerProcess(std::vector<std::string> extra_args, std::string database_path,
-                             client::ClientOptions health_client)
-    : database_path_(std::move(database_path)), health_client_(std::move(health_client)) {
+                             client::ClientOptions health_client, std::string log_path)
+    : database_path_(std::move(database_path)),
+      health_client_(std::move(health_client)),
+      log_path_(std::move(log_path)) {
   if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0') {
     address_ = external;
     if (!WaitServing(address_, std::chrono::seconds(30), health_client_)) {
@@ -45,13 +48,10 @@ ServerProcess::ServerProcess(std::vector<std::string> extra_args, std::string da
   }
   address_ = "127.0.0.1:" + std::to_string(FreeLoopbackPort());
   if (database_path_.empty()) database_path_ = (dir_.path() / "rivet.db").string();
-  args_ = {(BinaryDir() / "rivetd").string(),
-           "--listen",
-           address_,
-           "--database",
-           database_path_,
-           "--log-level",
-           "warn"};
+  args_ = {(BinaryDir() / "rivetd").string(), "--listen", address_, "--database", database_path_};
+  if (std::find(extra_args.begin(), extra_args.end(), "--log-level") == extra_args.end()) {
+    args_.insert(args_.end(), {"--log-level", "warn"});
+  }
   args_.insert(args_.end(), extra_args.begin(), extra_args.end());
   Start();
 }
@@ -61,6 +61,11 @@ ServerProcess::~ServerProcess() { Stop(); }
 void ServerProcess::Start() {
   pid_ = ::fork();
   if (pid_ == 0) {
+    if (!log_path_.empty()) {
+      const int log = ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (log < 0) std::_Exit(126);
+      ::dup2(log, STDERR_FILENO);
+    }
     std::vector<char*> argv = ArgvPointers(args_);
     ::execv(argv[0], argv.data());
     std::_Exit(127);

@@ -16,8 +16,10 @@ class ServerProcess {
   // `database_path`: the SQLite file to serve; empty: a new one in a temporary folder. Several
   // processes may serve one file (rivetd is stateless). `health_client`: how to reach it while
   // waiting for it to serve (its TLS files, for a TLS server); its address is replaced.
+  // `log_path`: a file its stderr (the log) is appended to; empty: the test's stderr. Its log
+  // level is warn unless `extra_args` name another --log-level.
   explicit ServerProcess(std::vector<std::string> extra_args = {}, std::string database_path = "",
-                         client::ClientOptions health_client = {});
+                         client::ClientOptions health_client = {}, std::string log_path = "");
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
@@ -43,6 +45,7 @@ class ServerProcess {
   std::string address_;
   std::string database_path_;
   client::ClientOptions health_client_;  // how Start() reaches it while waiting for health
+  std::string log_path_;
   int pid_ = -1;
 };
 
