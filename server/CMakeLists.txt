@@ -23,3 +23,4 @@ rivet_add_test(server_service_test SRCS service_test.cc DEPS rivet_server rivet_
 rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
 rivet_add_test(server_policy_test SRCS policy_test.cc DEPS rivet_policy)
 rivet_add_test(server_auth_test SRCS auth_test.cc DEPS rivet_server)
+rivet_add_test(server_metrics_test SRCS metrics_test.cc DEPS rivet_server)

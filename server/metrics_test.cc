@@ -1,0 +1,92 @@
+#include "server/metrics.h"
+
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <string>
+
+#include "server/logging.h"
+#include "server/request_id.h"
+
+namespace rivet::server {
+namespace {
+
+TEST(CheckMetricsListen, TakesAnIpAddressAndAPortOnly) {
+  for (const char* good :
+       {"", "127.0.0.1:9464", "[::1]:9464", "0.0.0.0:9464", "10.1.2.3:1", "127.0.0.1:65535"}) {
+    EXPECT_EQ(CheckMetricsListen(good), "") << good;
+  }
+  for (const char* bad : {"9464", ":9464", "127.0.0.1", "127.0.0.1:", "127.0.0.1:0", "127.0.0.1:65536",
+                          "127.0.0.1:94x4", "localhost:9464", "::1:9464", "[::1:9464", "300.0.0.1:9464"}) {
+    const std::string problem = CheckMetricsListen(bad);
+    EXPECT_NE(problem.find("--metrics-listen"), std::string::npos) << bad << ": " << problem;
+  }
+}
+
+TEST(ServerMetrics, DeviceLabelsAreBoundedWithAnOtherBucket) {
+  ServerMetrics metrics;
+  core::MeasurementResult result;
+  result.verdict = core::Verdict::kPass;
+  result.red.lattice_fitted = true;
+  result.red.pattern_offset_across_px = 0.25;
+  const std::size_t devices = kMaxDeviceLabels + 6;
+  for (std::size_t i = 0; i < devices; ++i) metrics.ObserveMeasurement("RH-" + std::to_string(i), result);
+  metrics.ObserveMeasurement("RH-0", result);  // seen before: keeps its label
+  const std::string text = metrics.Text();
+  const auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("rivet_frames_measured_total{"), kMaxDeviceLabels + 1) << text;
+  EXPECT_NE(text.find(R"(rivet_frames_measured_total{device="other",verdict="PASS"} 6)"), std::string::npos);
+  EXPECT_NE(text.find(R"(rivet_frames_measured_total{device="RH-0",verdict="PASS"} 2)"), std::string::npos);
+  EXPECT_EQ(count("rivet_pattern_offset_across_px{"), kMaxDeviceLabels + 1);
+  EXPECT_EQ(text.find(R"(projector="blue")"), std::string::npos) << "blue's lattice was not fitted";
+}
+
+TEST(ServerMetrics, CallsAreCountedByServiceMethodAndCodeName) {
+  ServerMetrics metrics;
+  metrics.ObserveCall("/rivet.v1.MeasurementService/Measure", grpc::StatusCode::RESOURCE_EXHAUSTED, 0.002);
+  const std::string text = metrics.Text();
+  EXPECT_NE(text.find(R"(grpc_server_handled_total{grpc_code="RESOURCE_EXHAUSTED",grpc_method="Measure",)"
+                      R"(grpc_service="rivet.v1.MeasurementService"} 1)"),
+            std::string::npos)
+      << text;
+}
+
+TEST(RequestId, PrintableAndBounded) {
+  EXPECT_EQ(RequestIdProblem("order-77/R12:a.b_c+d=e@f"), "");
+  EXPECT_EQ(RequestIdProblem(std::string(kMaxRequestIdBytes, 'x')), "");
+  EXPECT_NE(RequestIdProblem(""), "");
+  EXPECT_NE(RequestIdProblem(std::string(kMaxRequestIdBytes + 1, 'x')).find("129 bytes"), std::string::npos);
+  EXPECT_NE(RequestIdProblem("two words").find("byte 3"), std::string::npos);
+  EXPECT_NE(RequestIdProblem("line\nbreak"), "");
+  EXPECT_NE(RequestIdProblem("caf\xc3\xa9"), "");
+  EXPECT_NE(NewUuid(), NewUuid());
+  EXPECT_EQ(RequestIdProblem(NewUuid()), "");
+}
+
+TEST(Logging, TheCallsRequestIdIsAFieldOfEachLineWhileItsScopeLasts) {
+  for (const std::string format : {"text", "json"}) {
+    ConfigureLogging("info", format);
+    ::testing::internal::CaptureStderr();
+    {
+      const ScopedRequestId scope("order-77\"x");
+      spdlog::info("rpc=Measure in call");
+    }
+    spdlog::info("outside");
+    const std::string lines = ::testing::internal::GetCapturedStderr();
+    const std::string expected = format == "json"
+                                     ? R"("request_id":"order-77\"x","msg":"rpc=Measure in call")"
+                                     : "request_id=order-77\"x rpc=Measure in call";
+    EXPECT_NE(lines.find(expected), std::string::npos) << format << ": " << lines;
+    EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 2) << lines;
+    EXPECT_EQ(lines.find("request_id", lines.find("outside") - 40), std::string::npos) << lines;
+  }
+  ConfigureLogging("info", "text");
+}
+
+}  // namespace
+}  // namespace rivet::server
