@@ -7,14 +7,15 @@ bin="$build_dir/bin"
 out=${DEMO_OUT:-out/demo}
 port=${DEMO_PORT:-50561}
 address="127.0.0.1:$port"
+metrics_address="127.0.0.1:${DEMO_METRICS_PORT:-9464}"
 rm -rf "$out"
 mkdir -p "$out/frames"
 
 step() { printf '\n== %s\n' "$*"; }
 
-step "starting rivetd on $address (database $out/rivet.db, log $out/rivetd.log)"
+step "starting rivetd on $address (database $out/rivet.db, log $out/rivetd.log, metrics http://$metrics_address/metrics)"
 "$bin/rivetd" --listen "$address" --database "$out/rivet.db" --camera simulated --camera-scene nominal \
-  --archive-images >"$out/rivetd.log" 2>&1 &
+  --archive-images --metrics-listen "$metrics_address" >"$out/rivetd.log" 2>&1 &
 server_pid=$!
 trap 'kill "$server_pid" 2>/dev/null || true' EXIT
 for _ in $(seq 1 100); do
@@ -80,6 +81,12 @@ if "$bin/rivetctl" --help | grep -q '^  report '; then
   step "the part report a quality engineer opens"
   "$bin/rivetctl" --address "$address" report D5347001-200 -o "$out/report"
 fi
+
+step "the server's metrics (all of them in $out/metrics.txt)"
+python3 -c "import sys, urllib.request; sys.stdout.write(urllib.request.urlopen('http://$metrics_address/metrics', timeout=5).read().decode())" \
+  >"$out/metrics.txt"
+grep -E '^(grpc_server_handled_total|rivet_frames_measured_total|rivet_pattern_offset_across_px|rivet_admission_(in_flight|queued))[{ ]' \
+  "$out/metrics.txt"
 
 step "stopping rivetd"
 kill -TERM "$server_pid"
