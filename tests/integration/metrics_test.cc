@@ -150,6 +150,8 @@ TEST(Metrics, CountersMoveByExactlyWhatWasSent) {
         context.get(), MeasureRequestFor({device, "MSN-M", "PART-M", "R" + std::to_string(i), ""}, frame),
         &response);
     ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(Metadata(context->GetServerTrailingMetadata(), "x-request-id").size(), 36u)
+        << "a generated UUID";
     ++verdicts[v1::MeasurementResult::Verdict_Name(response.record().result().verdict())];
     last = response;
   }
