@@ -39,7 +39,7 @@ class BoundedLabel {
 
   std::string operator()(std::string_view value) {
     const std::lock_guard lock(mutex_);
-    const std::string text(value);
+    std::string text(value);
     if (seen_.count(text) != 0) return text;
     if (seen_.size() >= max_values_) return kOtherLabel;
     seen_.insert(text);

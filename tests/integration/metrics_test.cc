@@ -233,7 +233,7 @@ class RequestIdTest : public ::testing::Test {
     const auto context = client.NewContext();
     if (!sent.empty()) context->AddMetadata("x-request-id", sent);
     v1::MeasureResponse response;
-    const grpc::Status status = client.measurements().Measure(context.get(), v1::MeasureRequest(), &response);
+    grpc::Status status = client.measurements().Measure(context.get(), v1::MeasureRequest(), &response);
     *returned_initial = Metadata(context->GetServerInitialMetadata(), "x-request-id");
     *returned_trailing = Metadata(context->GetServerTrailingMetadata(), "x-request-id");
     return status;
