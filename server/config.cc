@@ -6,6 +6,7 @@
 
 #include "core/pipeline.h"
 #include "server/auth.h"
+#include "server/metrics.h"
 
 namespace rivet::server {
 namespace {
@@ -90,6 +91,9 @@ std::string ServerConfig::Check() const {
   if (const std::string problem = camera.Check(); !problem.empty()) {
     return problem;
   }
+  if (const std::string problem = CheckMetricsListen(metrics_listen); !problem.empty()) {
+    return problem;
+  }
   return {};
 }
 
@@ -171,6 +175,10 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
   app.add_option("--spool-dir", config.camera.spool_dir, "directory camera: the folder frames arrive in")
       ->envname("RIVETD_SPOOL_DIR");
   AddGenicamOptions(app, config.camera.genicam);
+  app.add_option(
+         "--metrics-listen", config.metrics_listen,
+         "IP:PORT to serve Prometheus metrics on (/metrics, plain HTTP), e.g. 127.0.0.1:9464; off if empty")
+      ->envname("RIVETD_METRICS_LISTEN");
 }
 
 }  // namespace rivet::server

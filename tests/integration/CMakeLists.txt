@@ -84,3 +84,11 @@ rivet_add_test(integration_genicam_test
   DEPS rivet_integration_support rivet_sim_support nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 240)
 add_dependencies(integration_genicam_test rivetd rivetctl fake_gige_camera)
+
+# /metrics of the built rivetd read over HTTP after real calls; request ids in messages,
+# metadata and log lines.
+rivet_add_test(integration_metrics_test
+  SRCS metrics_test.cc
+  DEPS rivet_integration_support rivet_service_support
+  LABELS integration)
+add_dependencies(integration_metrics_test rivetd rivetctl)
