@@ -27,3 +27,8 @@ target_link_libraries(eval_gauge_study PRIVATE rivet_build_options rivet_server 
   rivet_sim_support rivet_sim_devices)
 set_target_properties(eval_gauge_study PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(eval_gauge_study rivetctl)
+# The gauge study's frames measured by the core directly, with the head points off the truth.
+add_executable(eval_outliers eval_outliers.cc)
+target_link_libraries(eval_outliers PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support
+  rivet_sim_devices)
+set_target_properties(eval_outliers PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -22,7 +22,6 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -37,6 +36,7 @@
 #include "core/sim/truth.h"
 #include "server/conversion.h"
 #include "server/server.h"
+#include "tests/bench/gauge_study_scenes.h"
 #include "tests/sim_devices.h"
 #include "tests/sim_support.h"
 
@@ -45,7 +45,7 @@ namespace {
 using namespace rivet;  // NOLINT(google-build-using-namespace): a program, not a header
 namespace v1 = rivet::v1;
 
-constexpr double kToleranceUm = 100.0;
+constexpr double kToleranceUm = testing::kStudyToleranceUm;
 constexpr double kReferenceUm = 40.0;
 
 struct Options {
@@ -69,38 +69,6 @@ Options Parse(int argc, char** argv) {
       throw std::invalid_argument("unknown flag " + flag);
   }
   return options;
-}
-
-// The rivets of the study: heights across the production range, each its own small tilt and dome.
-std::vector<sim::RivetHead> StudyRivets(int count) {
-  const std::vector<double> heights_um = {-55, -38, -20, -8, 0, 12, 25, 41, 58, 76};
-  std::vector<sim::RivetHead> rivets;
-  for (int i = 0; i < count; ++i) {
-    sim::RivetHead rivet;
-    rivet.height_um = heights_um[static_cast<std::size_t>(i) % heights_um.size()] + 3.0 * (i / 10);
-    rivet.tilt_deg = 0.1 * (i % 4);
-    rivet.tilt_azimuth_deg = 37.0 * i;
-    rivet.dome_um = 2.0 * (i % 3);
-    rivets.push_back(rivet);
-  }
-  return rivets;
-}
-
-// One placement of a rivet under a head: where it lies, how the skin sits, the noise.
-sim::Scene Placement(const sim::DeviceTruth& device, const sim::RivetHead& rivet, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  sim::Scene scene;
-  scene.seed = seed;
-  scene.device = device;
-  scene.rivet = rivet;
-  scene.rivet.centre_u_mm = 0.4 * unit(rng);
-  scene.rivet.centre_v_mm = 0.4 * unit(rng);
-  scene.skin.standoff_um = 80.0 * unit(rng);
-  scene.skin.tilt_deg = 0.25 * (1.0 + unit(rng));
-  scene.skin.tilt_azimuth_deg = 180.0 * unit(rng);
-  scene.tolerance_um = kToleranceUm;
-  return scene;
 }
 
 void Calibrate(client::RivetClient& client, const sim::DeviceTruth& device) {
@@ -213,21 +181,21 @@ int main(int argc, char** argv) {
   for (const sim::DeviceTruth& head : heads) Calibrate(client, head);
 
   std::vector<Job> jobs;
-  const std::vector<sim::RivetHead> rivets = StudyRivets(options.rivets);
-  std::uint64_t seed = 20261217;
+  const std::vector<sim::RivetHead> rivets = testing::StudyRivets(options.rivets);
+  std::uint64_t seed = testing::kStudyFirstSeed;
   for (std::size_t r = 0; r < rivets.size(); ++r) {
     for (const sim::DeviceTruth& head : heads) {
       for (int trial = 0; trial < options.trials; ++trial) {
         char id[32];
         std::snprintf(id, sizeof(id), "R%02zu", r + 1);
-        jobs.push_back({Placement(head, rivets[r], ++seed), "GRR-EVAL", id});
+        jobs.push_back({testing::StudyPlacement(head, rivets[r], ++seed), "GRR-EVAL", id});
       }
     }
   }
   sim::RivetHead reference;
   reference.height_um = kReferenceUm;
   for (int i = 0; i < options.type1; ++i)
-    jobs.push_back({Placement(nominal, reference, ++seed), "T1-EVAL", "REF"});
+    jobs.push_back({testing::StudyPlacement(nominal, reference, ++seed), "T1-EVAL", "REF"});
   std::printf("rendering and measuring %zu frames with %d threads...\n", jobs.size(), options.threads);
   const std::map<std::string, std::vector<double>> errors = Run(jobs, client, options.threads);
   std::printf("\nerror of the mean height against the simulation's truth, per head (all its frames)\n");
