@@ -63,6 +63,11 @@ rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline
 rivet_add_test(core_invariance_test SRCS invariance_test.cc DEPS rivet_core_pipeline rivet_sim_support Threads::Threads
   TIMEOUT 120)
 
+# The gauge study's frames whose rim crossings the countersink ring displaced across the azimuth
+# (read whole periods off and confirmed by their neighbours: false FAILs before the fix).
+rivet_add_test(core_rim_crossings_test SRCS rim_crossings_test.cc
+  DEPS rivet_core_pipeline rivet_sim_support rivet_sim_devices TIMEOUT 300)
+
 # Statistics on stored records: gauge studies (type 1, type 2 crossed ANOVA) and I-MR control
 # charts with the run rules. Pure computation; Boost.Math (header-only) for the F and t tails.
 rivet_add_library(rivet_core_stats

@@ -4,8 +4,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <numeric>
 #include <queue>
 #include <unordered_map>
@@ -60,8 +61,8 @@ class SpatialIndex {
 // The paper's rule: the straight path between two crossings is bright (above the threshold) on
 // at least 90 % of its Bresenham pixels. Read from the channel itself: a thresholded copy of the
 // whole frame would cost more than all the paths together.
-bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                  double max_dark) {
+bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector2d& a,
+                  const Eigen::Vector2d& b, double max_dark) {
   const cv::Point pa(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())));
   const cv::Point pb(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())));
   cv::LineIterator it(channel, pa, pb, 8);
@@ -70,30 +71,17 @@ bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector
   return it.count > 0 && dark <= max_dark * it.count;
 }
 
-// The lattice walk: breadth first over the skin's links from its best-linked crossing nearest
-// the head, each link one step along A or B (the calibrated shape), so every reached crossing
-// gets the indices of its node. Returns the reached crossings.
-std::vector<int> IndexSkin(ProjectorGrid& grid, const Eigen::Matrix2d& to_indices) {
-  const int n = static_cast<int>(grid.points.size());
-  const Eigen::Vector2d target = grid.head.found ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
-                                                 : Eigen::Vector2d(0.0, 0.0);
-  int seed = -1;
-  double seed_distance = 1e18;
-  for (int i = 0; i < n; ++i) {
-    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
-    if (p.cls != PointClass::kSkin || p.neighbours.size() < 4) continue;
-    const double d = (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - target).norm();
-    if (d < seed_distance) {
-      seed_distance = d;
-      seed = i;
-    }
-  }
+// Breadth first over the links from `seed` among the points `member` accepts, each link one
+// step along A or B (the calibrated shape, `to_indices` its inverse): every reached point gets
+// the indices of its node relative to the seed's. Returns the reached points, the seed first.
+std::vector<int> WalkLinks(const ProjectorGrid& grid, int seed, const Eigen::Matrix2d& to_indices,
+                           const std::function<bool(const GridPoint&)>& member,
+                           std::vector<Eigen::Vector2i>& indices) {
+  indices.assign(grid.points.size(), Eigen::Vector2i::Zero());
+  std::vector<bool> visited(grid.points.size(), false);
   std::vector<int> reached;
-  if (seed < 0) return reached;
   std::queue<int> queue;
-  GridPoint& first = grid.points[static_cast<std::size_t>(seed)];
-  first.indexed = true;
-  first.index_a = first.index_b = 0;
+  visited[static_cast<std::size_t>(seed)] = true;
   queue.push(seed);
   while (!queue.empty()) {
     const int i = queue.front();
@@ -101,15 +89,53 @@ std::vector<int> IndexSkin(ProjectorGrid& grid, const Eigen::Matrix2d& to_indice
     reached.push_back(i);
     const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
     for (const int j : p.neighbours) {
-      GridPoint& q = grid.points[static_cast<std::size_t>(j)];
-      if (q.indexed || q.cls != PointClass::kSkin) continue;
-      const Eigen::Vector2d step = to_indices * Eigen::Vector2d(q.crossing.u_px - p.crossing.u_px,
-                                                                q.crossing.v_px - p.crossing.v_px);
-      q.indexed = true;
-      q.index_a = p.index_a + static_cast<int>(std::lround(step.x()));
-      q.index_b = p.index_b + static_cast<int>(std::lround(step.y()));
+      const GridPoint& q = grid.points[static_cast<std::size_t>(j)];
+      if (visited[static_cast<std::size_t>(j)] || !member(q)) continue;
+      const Eigen::Vector2d step =
+          to_indices * Eigen::Vector2d(q.crossing.u_px - p.crossing.u_px, q.crossing.v_px - p.crossing.v_px);
+      visited[static_cast<std::size_t>(j)] = true;
+      indices[static_cast<std::size_t>(j)] =
+          indices[static_cast<std::size_t>(i)] +
+          Eigen::Vector2i(static_cast<int>(std::lround(step.x())), static_cast<int>(std::lround(step.y())));
       queue.push(j);
     }
+  }
+  return reached;
+}
+
+// The point `member` accepts with at least `min_links` links nearest `target`, or -1.
+int NearestWellLinked(const ProjectorGrid& grid, const Eigen::Vector2d& target, std::size_t min_links,
+                      const std::function<bool(const GridPoint&)>& member) {
+  int seed = -1;
+  double seed_distance = 1e18;
+  for (int i = 0; i < static_cast<int>(grid.points.size()); ++i) {
+    const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    if (!member(p) || p.neighbours.size() < min_links) continue;
+    const double d = (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - target).norm();
+    if (d < seed_distance) {
+      seed_distance = d;
+      seed = i;
+    }
+  }
+  return seed;
+}
+
+// The lattice walk of the skin: from its best-linked crossing nearest the head, so every
+// reached skin crossing gets the indices of its node. Returns the reached crossings.
+std::vector<int> IndexSkin(ProjectorGrid& grid, const Eigen::Matrix2d& to_indices) {
+  const Eigen::Vector2d target = grid.head.found
+                                     ? Eigen::Vector2d(grid.head.centre_u_px, grid.head.centre_v_px)
+                                     : Eigen::Vector2d(0.0, 0.0);
+  const auto skin = [](const GridPoint& p) { return p.cls == PointClass::kSkin; };
+  const int seed = NearestWellLinked(grid, target, 4, skin);
+  if (seed < 0) return {};
+  std::vector<Eigen::Vector2i> indices;
+  const std::vector<int> reached = WalkLinks(grid, seed, to_indices, skin, indices);
+  for (const int i : reached) {
+    GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+    p.indexed = true;
+    p.index_a = indices[static_cast<std::size_t>(i)].x();
+    p.index_b = indices[static_cast<std::size_t>(i)].y();
   }
   return reached;
 }
@@ -130,15 +156,73 @@ void ListCandidates(ProjectorGrid& grid, const GridOptions& options) {
     const Eigen::Vector2d q = k * (x - l.origin);
     // Along the azimuth index a changes fastest: enumerate its integers in reach.
     const double reach = options.max_displacement_px * std::abs(g.x());
-    for (long i = static_cast<long>(std::ceil(q.x() - reach)); i <= static_cast<long>(std::floor(q.x() + reach));
-         ++i) {
+    for (long i = static_cast<long>(std::ceil(q.x() - reach));
+         i <= static_cast<long>(std::floor(q.x() + reach)); ++i) {
       const double s = (q.x() - static_cast<double>(i)) / g.x();
       const double j = std::round(q.y() - s * g.y());
       const Eigen::Vector2d node = l.origin + lattice * Eigen::Vector2d(static_cast<double>(i), j);
       const Eigen::Vector2d d = x - node;
-      if (std::abs(d.dot(across)) < options.across_tolerance_px) p.candidates_px.push_back(d.dot(grid.azimuth));
+      if (std::abs(d.dot(across)) < options.across_tolerance_px)
+        p.candidates_px.push_back(d.dot(grid.azimuth));
     }
   }
+}
+
+// No height moves a crossing across the azimuth, on the head as on the skin. A crossing that the
+// countersink ring or a shadow cuts (at the head's rim where the rim runs along the azimuth,
+// the line along the rim loses an edge) is displaced across by up to a pixel, while the
+// candidate test per point allows `across_tolerance_px`: its own node then falls outside and a
+// node a period or two along the azimuth may fall inside, a height off by whole wraps that the
+// next such crossing along the rim confirms. The links see it: walked from an inner crossing,
+// every crossing of a component off the skin gets its node relative to the walk's start, and
+// its position across the azimuth from that node is the component's common one, whatever the
+// heights. A crossing farther from the component's median than the across tolerance is not on
+// its node: its candidates are removed (it gets no height). Returns how many were removed.
+int RemoveMislocatedCandidates(ProjectorGrid& grid, const GridOptions& options) {
+  const FrameLattice& l = grid.lattice;
+  Eigen::Matrix2d lattice;
+  lattice.col(0) = l.step_a;
+  lattice.col(1) = l.step_b;
+  const Eigen::Matrix2d to_indices = lattice.inverse();
+  const Eigen::Vector2d across(-grid.azimuth.y(), grid.azimuth.x());
+  std::unordered_map<int, std::vector<int>> components;  // off the skin, by component
+  for (int i = 0; i < static_cast<int>(grid.points.size()); ++i)
+    if (grid.points[static_cast<std::size_t>(i)].component != grid.skin_component)
+      components[grid.points[static_cast<std::size_t>(i)].component].push_back(i);
+  int removed = 0;
+  for (const auto& [component, members] : components) {
+    if (static_cast<int>(members.size()) < options.min_walk_points) continue;
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    for (const int i : members) {
+      const Crossing& c = grid.points[static_cast<std::size_t>(i)].crossing;
+      centroid += Eigen::Vector2d(c.u_px, c.v_px) / static_cast<double>(members.size());
+    }
+    const auto in_component = [component](const GridPoint& p) { return p.component == component; };
+    int seed = NearestWellLinked(grid, centroid, 4, in_component);
+    if (seed < 0) seed = NearestWellLinked(grid, centroid, 1, in_component);
+    if (seed < 0) continue;
+    std::vector<Eigen::Vector2i> indices;
+    const std::vector<int> reached = WalkLinks(grid, seed, to_indices, in_component, indices);
+    std::vector<double> offset(grid.points.size(), 0.0);
+    std::vector<double> sorted;
+    for (const int i : reached) {
+      const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+      const Eigen::Vector2d relative_node = lattice * indices[static_cast<std::size_t>(i)].cast<double>();
+      offset[static_cast<std::size_t>(i)] =
+          (Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px) - relative_node).dot(across);
+      sorted.push_back(offset[static_cast<std::size_t>(i)]);
+    }
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    for (const int i : reached) {
+      GridPoint& p = grid.points[static_cast<std::size_t>(i)];
+      if (std::abs(offset[static_cast<std::size_t>(i)] - median) <= options.across_tolerance_px) continue;
+      removed += p.candidates_px.empty() ? 0 : 1;
+      p.candidates_px.clear();
+      p.mislocated = true;
+    }
+  }
+  return removed;
 }
 
 int Find(std::vector<int>& parent, int i) {
@@ -252,6 +336,7 @@ std::string GridOptions::Check() const {
   if (!(max_lattice_correction >= 0.0 && max_lattice_correction < 0.2))
     return "maximum lattice correction must be within [0, 0.2)";
   if (lattice_fit_passes < 1) return "lattice fit passes must be at least 1";
+  if (min_walk_points < 2) return "minimum walk points must be at least 2";
   return {};
 }
 
@@ -275,8 +360,9 @@ FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& pr
   const Eigen::Matrix2d to_indices = shape.inverse();
   const std::vector<int> reached = IndexSkin(grid, to_indices);
   if (static_cast<int>(reached.size()) < options.min_lattice_points) {
-    lattice.problem = "too few linked skin crossings to fit the frame's lattice (" + std::to_string(reached.size()) +
-                      ", need " + std::to_string(options.min_lattice_points) + ")";
+    lattice.problem = "too few linked skin crossings to fit the frame's lattice (" +
+                      std::to_string(reached.size()) + ", need " +
+                      std::to_string(options.min_lattice_points) + ")";
     return lattice;
   }
   // Across the azimuth: c . n = O_n + i A_n + j B_n, whatever the heights.
@@ -360,7 +446,9 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
 
   // Links.
   const double calibrated_lit = projector.threshold / options.link_threshold_fraction;
-  const auto LitLevel = [calibrated_lit](const Crossing& c) { return c.level > 0.0 ? c.level : calibrated_lit; };
+  const auto LitLevel = [calibrated_lit](const Crossing& c) {
+    return c.level > 0.0 ? c.level : calibrated_lit;
+  };
   const double phase = BayerPhasePx(projector.channel);
   const SpatialIndex index(crossings, std::max(step_a.norm(), step_b.norm()));
   std::vector<int> parent(static_cast<std::size_t>(n));
@@ -377,8 +465,8 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       const double level = std::min(LitLevel(crossings[static_cast<std::size_t>(i)]),
                                     LitLevel(crossings[static_cast<std::size_t>(j)]));
       if (!PathIsBright(channel, static_cast<float>(options.link_threshold_fraction * level),
-                        x + Eigen::Vector2d(phase, phase),
-                        y + Eigen::Vector2d(phase, phase), options.max_dark_fraction))
+                        x + Eigen::Vector2d(phase, phase), y + Eigen::Vector2d(phase, phase),
+                        options.max_dark_fraction))
         continue;
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);
       grid.points[static_cast<std::size_t>(j)].neighbours.push_back(i);
@@ -396,7 +484,8 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
     centroid[static_cast<std::size_t>(p.component)] += Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px);
   }
   for (int c = 0; c < n; ++c)
-    if (sizes[static_cast<std::size_t>(c)] > 0) centroid[static_cast<std::size_t>(c)] /= sizes[static_cast<std::size_t>(c)];
+    if (sizes[static_cast<std::size_t>(c)] > 0)
+      centroid[static_cast<std::size_t>(c)] /= sizes[static_cast<std::size_t>(c)];
   std::vector<double> reach(static_cast<std::size_t>(n), 0.0);
   for (const GridPoint& p : grid.points) {
     const std::size_t c = static_cast<std::size_t>(p.component);
@@ -421,6 +510,7 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
 
   grid.lattice = FitFrameLattice(grid, projector, options);
   ListCandidates(grid, options);
+  grid.mislocated_count = RemoveMislocatedCandidates(grid, options);
   return grid;
 }
 

@@ -25,7 +25,15 @@
 //     along the azimuth from its node. A crossing's candidate displacements are those along the
 //     azimuth line through it that land within `across_tolerance_px` of a node of the frame's
 //     lattice: with beta = 0 one per lattice period along the azimuth (the ambiguity), with
-//     beta != 0 far fewer.
+//     beta != 0 far fewer;
+//   - crossings off their node across the azimuth: no height moves a crossing across the
+//     azimuth, so within each component off the skin, walked over its links like the skin,
+//     every crossing lies across the azimuth where the component's nodes lie. One that does not
+//     (by more than `across_tolerance_px` from the component's median) was displaced by the
+//     countersink ring or a shadow cutting one of its lines, typically at the head's rim where
+//     it runs along the azimuth; its own node fails the candidate test and a node one or two
+//     periods along the azimuth may pass it, a height wrong by whole wraps. It gets no
+//     candidates (no height) and is counted in `mislocated_count`.
 // Positions are continuous colour-pixel coordinates.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -41,21 +49,25 @@ namespace rivet::core {
 enum class PointClass { kUnknown = 0, kSkin = 1, kRivet = 2 };
 
 struct GridOptions {
-  double link_tolerance_px = 3.0;      // |offset - lattice step| for a link
-  double max_dark_fraction = 0.10;     // the paper's Bresenham rule
+  double link_tolerance_px = 3.0;         // |offset - lattice step| for a link
+  double max_dark_fraction = 0.10;        // the paper's Bresenham rule
   double link_threshold_fraction = 0.75;  // of the dimmer end's lit level (the paper's 75 %)
-  double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
-  double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
-  double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
+  double across_tolerance_px = 0.35;      // of a candidate node, across the azimuth
+  double max_displacement_px = 150.0;     // stand-off plus rivet height, in pixels along the azimuth
+  double centre_search_px = 400.0;        // the head's centre lies this close to the frame centre
   // A head component reaches at most this far from its centroid: an 8 mm head (DEVICE.md) is
   // 406 px in radius at 9.86 um/px. A larger one is a piece of skin cut off by broken links.
   double max_head_radius_px = 500.0;
-  int min_lattice_points = 30;         // indexed skin crossings to fit the frame's lattice
+  int min_lattice_points = 30;  // indexed skin crossings to fit the frame's lattice
   // Largest correction of a lattice vector's across-azimuth component, relative to its length:
   // beyond it the pattern no longer has the calibrated shape (a lens refocused, a reticle
   // swapped) and the device must be recalibrated.
   double max_lattice_correction = 0.01;
-  int lattice_fit_passes = 6;          // robust (Tukey) passes of the lattice fit
+  int lattice_fit_passes = 6;  // robust (Tukey) passes of the lattice fit
+  // Components off the skin with at least this many crossings are walked to find the crossings
+  // that lie off their node across the azimuth; smaller pieces keep every candidate (their
+  // points must pass the verification against their few neighbours).
+  int min_walk_points = 6;
   std::string Check() const;
 };
 
@@ -67,6 +79,7 @@ struct GridPoint {
   std::vector<double> candidates_px;  // displacements along +azimuth that land on a node
   double displacement_px = 0.0;       // skin: from its node of the frame's lattice; rivet: chosen later
   bool indexed = false;               // skin: reached by the lattice walk, indices below valid
+  bool mislocated = false;            // off the skin: off its node across the azimuth, no candidates
   int index_a = 0, index_b = 0;       // its node O + index_a A + index_b B of the frame's lattice
 };
 
@@ -97,6 +110,7 @@ struct ProjectorGrid {
   int skin_component = -1;
   int head_component = -1;
   double min_step_px = 0.0;  // the shorter lattice step
+  int mislocated_count = 0;  // crossings off the skin whose candidates were removed (off their node)
   FrameLattice lattice;
 };
 

@@ -169,6 +169,71 @@ TEST(Grid, ALatticeOfAnotherShapeAsksForARecalibration) {
   EXPECT_NE(grid.lattice.problem.find("recalibrate"), std::string::npos) << grid.lattice.problem;
 }
 
+// A rotated lattice (beta 1.5 deg): along the azimuth the nodes step 0.71 px across per period,
+// so a head crossing displaced 0.9 px across (as the countersink ring displaces the row at the
+// rim where it runs along the azimuth) fails its own node's test and passes the next node's, a
+// height one period off. The walk over the head's links finds it off its node.
+TEST(Grid, HeadCrossingsOffTheirNodeAcrossTheAzimuthGetNoCandidates) {
+  ProjectorCalibration p = RedLikeProjector();
+  const double beta = 1.5 * M_PI / 180.0;
+  p.lattice_a_px = {27.172 * std::cos(beta), 27.172 * std::sin(beta)};
+  p.lattice_b_px = {-19.214 * std::sin(beta), 19.214 * std::cos(beta)};
+  const Eigen::Vector2d a(p.lattice_a_px[0], p.lattice_a_px[1]), b(p.lattice_b_px[0], p.lattice_b_px[1]);
+  const Eigen::Vector2d origin =
+      Eigen::Vector2d(p.origin_px[0], p.origin_px[1]) - Eigen::Vector2d::Constant(BayerPhasePx(p.channel));
+  cv::Mat1f channel(kHeight, kWidth, 1.0f);
+  cv::circle(channel, cv::Point(kWidth / 2, kHeight / 2), static_cast<int>(kRingRadiusPx), cv::Scalar(0.0),
+             6);
+  constexpr double kDisplacedAcrossPx = 0.9;
+  std::vector<Crossing> crossings;
+  std::vector<int> kind;  // 0 skin, 1 head, 2 head displaced across
+  for (int i = -3; i < 35; ++i) {
+    for (int j = -3; j < 35; ++j) {
+      const Eigen::Vector2d node = origin + i * a + j * b;
+      const double r = DistanceFromCentre(node.x(), node.y());
+      if (std::abs(r - kRingRadiusPx) < 10.0) continue;  // hidden by the ring
+      const bool head = r < kRingRadiusPx;
+      // The head's top row at the rim, where the rim runs along the azimuth.
+      const bool displaced = head && r > kRingRadiusPx - 30.0 && node.y() < 0.5 * kHeight - 120.0;
+      const Eigen::Vector2d x =
+          node + Eigen::Vector2d(head ? kHeadShiftPx : 0.0, displaced ? kDisplacedAcrossPx : 0.0);
+      if (x.x() < 2 || x.x() > kWidth - 2 || x.y() < 2 || x.y() > kHeight - 2) continue;
+      crossings.push_back({x.x(), x.y(), 1.0});
+      kind.push_back(displaced ? 2 : head ? 1 : 0);
+    }
+  }
+  const ProjectorGrid grid = BuildGrid(channel, p, crossings, kWidth, kHeight);
+  ASSERT_TRUE(grid.lattice.fitted) << grid.lattice.problem;
+  int displaced = 0;
+  for (std::size_t i = 0; i < crossings.size(); ++i) {
+    const GridPoint& point = grid.points[i];
+    if (kind[i] == 2) {
+      ++displaced;
+      EXPECT_TRUE(point.mislocated) << "displaced crossing " << i;
+      EXPECT_TRUE(point.candidates_px.empty()) << "displaced crossing " << i;
+    } else if (kind[i] == 1) {
+      EXPECT_FALSE(point.mislocated) << "head crossing " << i;
+      EXPECT_TRUE(HasCandidateNear(point, kHeadShiftPx, 0.05)) << "head crossing " << i;
+    }
+  }
+  ASSERT_GE(displaced, 2);
+  EXPECT_EQ(grid.mislocated_count, displaced);
+  // Without the walk (no component is large enough), the displaced crossings keep the node a
+  // period along the azimuth and not their own: what the walk prevents.
+  GridOptions no_walk;
+  no_walk.min_walk_points = static_cast<int>(crossings.size()) + 1;
+  const ProjectorGrid unwalked = BuildGrid(channel, p, crossings, kWidth, kHeight, no_walk);
+  const double period_px = a.x() - b.x() * a.y() / b.y();  // along the azimuth to the next node on its line
+  for (std::size_t i = 0; i < crossings.size(); ++i) {
+    if (kind[i] != 2) continue;
+    EXPECT_FALSE(HasCandidateNear(unwalked.points[i], kHeadShiftPx, 0.5)) << "displaced crossing " << i;
+    EXPECT_TRUE(HasCandidateNear(unwalked.points[i], kHeadShiftPx + period_px, 0.5) ||
+                HasCandidateNear(unwalked.points[i], kHeadShiftPx - period_px, 0.5))
+        << "displaced crossing " << i;
+  }
+  EXPECT_EQ(unwalked.mislocated_count, 0);
+}
+
 TEST(Grid, RejectsBadOptionsWithAMessage) {
   GridOptions options;
   options.max_dark_fraction = 1.5;

@@ -72,13 +72,14 @@ bool Report(std::size_t job, const sim::Scene& scene, const core::MeasurementRes
   const sim::RivetTruth truth = sim::ComputeRivetTruth(scene);
   const std::string verdict = core::VerdictName(r.verdict);
   const bool wrong = verdict != truth.expected_verdict;
-  std::printf("%3zu %s seed %llu centre (%+.3f, %+.3f) mm standoff %+6.1f um tilt %.3f deg @ %+6.1f: mean %8.3f "
-              "(true %8.3f) max|h| %7.2f (true %7.2f) U %.2f %s%s%s\n",
-              job, scene.device.device_id.c_str(), static_cast<unsigned long long>(scene.seed),
-              scene.rivet.centre_u_mm, scene.rivet.centre_v_mm, scene.skin.standoff_um, scene.skin.tilt_deg,
-              scene.skin.tilt_azimuth_deg, r.statistics.mean_height_um, truth.mean_height_um,
-              r.statistics.max_abs_height_um, truth.max_abs_height_um, r.max_uncertainty_um, verdict.c_str(),
-              wrong ? " WRONG, truth " : "", wrong ? (truth.expected_verdict + ": " + r.reason).c_str() : "");
+  std::printf(
+      "%3zu %s seed %llu centre (%+.3f, %+.3f) mm standoff %+6.1f um tilt %.3f deg @ %+6.1f: mean %8.3f "
+      "(true %8.3f) max|h| %7.2f (true %7.2f) U %.2f %s%s%s\n",
+      job, scene.device.device_id.c_str(), static_cast<unsigned long long>(scene.seed),
+      scene.rivet.centre_u_mm, scene.rivet.centre_v_mm, scene.skin.standoff_um, scene.skin.tilt_deg,
+      scene.skin.tilt_azimuth_deg, r.statistics.mean_height_um, truth.mean_height_um,
+      r.statistics.max_abs_height_um, truth.max_abs_height_um, r.max_uncertainty_um, verdict.c_str(),
+      wrong ? " WRONG, truth " : "", wrong ? (truth.expected_verdict + ": " + r.reason).c_str() : "");
   const sim::SurfaceModel surface(scene);
   const double p = scene.device.pixel_pitch_um;
   for (const core::MeasuredPoint& point : r.points) {
@@ -98,7 +99,8 @@ bool Report(std::size_t job, const sim::Scene& scene, const core::MeasurementRes
 
 int main(int argc, char** argv) {
   const Options options = Parse(argc, argv);
-  const std::vector<sim::DeviceTruth> heads = {sim::DeviceTruth{}, testing::SecondDevice(), testing::ThirdDevice()};
+  const std::vector<sim::DeviceTruth> heads = {sim::DeviceTruth{}, testing::SecondDevice(),
+                                               testing::ThirdDevice()};
   std::vector<core::Calibration> calibrations;
   for (const sim::DeviceTruth& head : heads) {
     sim::CalibrationSetSpec spec;

@@ -28,7 +28,8 @@ inline std::vector<sim::RivetHead> StudyRivets(int count) {
 }
 
 // One placement of a rivet under a head: where it lies, how the skin sits, the noise.
-inline sim::Scene StudyPlacement(const sim::DeviceTruth& device, const sim::RivetHead& rivet, std::uint64_t seed) {
+inline sim::Scene StudyPlacement(const sim::DeviceTruth& device, const sim::RivetHead& rivet,
+                                 std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   sim::Scene scene;
