@@ -33,7 +33,8 @@ endif()
 if(RIVET_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
-if(RIVET_FUZZ)
+# The fuzz targets: libFuzzer binaries in the fuzz preset, seed-and-mutant replays in make test.
+if(RIVET_FUZZ OR RIVET_BUILD_TESTS)
   add_subdirectory(fuzz)
 endif()
 

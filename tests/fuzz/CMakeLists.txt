@@ -1,16 +1,39 @@
-# libFuzzer targets for every parser of outside input (issue 11), one file per target, built by
-# the fuzz preset only (clang, RIVET_FUZZ=ON: every first-party object carries the coverage and
-# the sanitizers; a target links libFuzzer's main). `make fuzz` runs each (tests/fuzz/run.sh).
-# A crash found becomes a unit test beside its parser, so the fix is kept by `make test`.
+# libFuzzer targets for every parser of outside input (issue 11), one file per target.
+# - The fuzz preset (clang, RIVET_FUZZ=ON: every first-party object carries the coverage and the
+#   sanitizers) links each with libFuzzer's main; `make fuzz` runs each (tests/fuzz/run.sh).
+# - Every other build with tests links each with replay_main.cc instead, and ctest runs it on its
+#   seeds and a fixed number of fixed-seed mutants of them (fuzz_replay_<target>, seconds each):
+#   the contracts checked in make test with the release compiler. A crash file found by fuzzing
+#   goes into tests/fuzz/regressions/<target>/, which the replay runs too, until it is fixed;
+#   then it becomes a unit test beside its parser.
 add_custom_target(rivet_fuzzers ALL)
+if(NOT RIVET_FUZZ)
+  add_library(rivet_fuzz_replay_main STATIC replay_main.cc)
+  target_link_libraries(rivet_fuzz_replay_main PRIVATE rivet_build_options)
+endif()
+# Mutants per seed in make test: 5 s for all eight targets on the development machine (scene JSON
+# 3 s, frames 1 s: each accepted scene is rendered, each accepted frame decoded).
+set(RIVET_FUZZ_REPLAY_MUTATIONS 5000)
 
 function(rivet_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE rivet_build_options ${ARG_DEPS})
-  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
   add_dependencies(rivet_fuzzers ${name})
+  if(RIVET_FUZZ)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    return()
+  endif()
+  target_link_libraries(${name} PRIVATE rivet_fuzz_replay_main)
+  set(inputs ${PROJECT_BINARY_DIR}/fuzz/seeds/${name})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+    list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+  endif()
+  add_test(NAME fuzz_replay_${name}
+    COMMAND ${name} --mutations ${RIVET_FUZZ_REPLAY_MUTATIONS} ${inputs}
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
+  set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS unit TIMEOUT 120)
 endfunction()
 
 rivet_add_fuzzer(frame_fuzz DEPS rivet_core_image)
@@ -20,6 +43,7 @@ rivet_add_fuzzer(scene_json_fuzz DEPS rivet_sim)
 rivet_add_fuzzer(calibration_set_json_fuzz DEPS rivet_sim)
 rivet_add_fuzzer(page_token_fuzz DEPS rivet_storage)
 rivet_add_fuzzer(point_codec_fuzz DEPS rivet_storage)
+rivet_add_fuzzer(policy_fuzz DEPS rivet_policy)
 
 # The seed corpora, written from the tests' own records at build time (fuzz/seeds/<target>/).
 add_executable(fuzz_seeds fuzz_seeds.cc)

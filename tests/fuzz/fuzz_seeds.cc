@@ -96,8 +96,12 @@ void StorageSeeds(const fs::path& root) {
   Write(root / "page_token_fuzz", "extremes", rivet::storage::EncodePageToken({-1, INT64_MAX}));
   std::mt19937_64 rng(11);
   for (const int count : {0, 1, 12}) {
-    const rivet::storage::MeasurementRecord record = rivet::storage::testing::MakeMeasurement(
-        rng, "r" + std::to_string(count), "RH-0001", 1, count, count);
+    // Appended, not "r" + to_string: gcc 12's -Wrestrict misreads the operator+ (a known false
+    // positive) and the release preset builds this file with -Werror.
+    std::string result_id = "r";
+    result_id += std::to_string(count);
+    const rivet::storage::MeasurementRecord record =
+        rivet::storage::testing::MakeMeasurement(rng, result_id, "RH-0001", 1, count, count);
     std::vector<std::uint8_t> input = {static_cast<std::uint8_t>(rivet::storage::kPointEncoding)};
     const std::vector<std::uint8_t> blob = rivet::storage::EncodePoints(record.result.points);
     input.insert(input.end(), blob.begin(), blob.end());
@@ -106,6 +110,22 @@ void StorageSeeds(const fs::path& root) {
 }
 
 }  // namespace
+
+// Policy files as the policy tests write them: every kind of identity, and the smallest.
+void PolicySeeds(const fs::path& dir) {
+  Write(dir, "plant.json", std::string(R"({
+  "version": 1,
+  "comment": "line 3 heads",
+  "default_role": "reader",
+  "identities": [
+    {"cn": "qa-lead", "role": "admin", "comment": "quality lead"},
+    {"email": "inspector@plant.example", "role": "reader"},
+    {"dns": "MES-Line3.Plant.Example", "role": "operator"},
+    {"uri": "spiffe://plant.example/rivet/mes", "role": "operator"}
+  ]
+})"));
+  Write(dir, "empty.json", std::string(R"({"version": 1, "default_role": "none", "identities": []})"));
+}
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -116,5 +136,6 @@ int main(int argc, char** argv) {
   FrameSeeds(root / "frame_fuzz");
   JsonSeeds(root);
   StorageSeeds(root);
+  PolicySeeds(root / "policy_fuzz");
   return 0;
 }
