@@ -1,6 +1,8 @@
 // The policy file parser: good files and what they give, bad files and the message each gets.
 #include "server/policy.h"
 
+#include "server/policy_examples.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
@@ -10,17 +12,8 @@
 namespace rivet::server {
 namespace {
 
-constexpr const char* kPlantPolicy = R"({
-  "version": 1,
-  "comment": "line 3 heads",
-  "default_role": "reader",
-  "identities": [
-    {"cn": "qa-lead", "role": "admin", "comment": "quality lead"},
-    {"email": "inspector@plant.example", "role": "reader"},
-    {"dns": "MES-Line3.Plant.Example", "role": "operator"},
-    {"uri": "spiffe://plant.example/rivet/mes", "role": "operator"}
-  ]
-})";
+using examples::kEmptyPolicy;
+using examples::kPlantPolicy;
 
 TEST(Policy, ParsesEveryKindOfIdentity) {
   const Policy policy = ParsePolicy(kPlantPolicy);
@@ -39,7 +32,7 @@ TEST(Policy, ParsesEveryKindOfIdentity) {
 }
 
 TEST(Policy, AnEmptyListWithDefaultNoneIsValid) {
-  const Policy policy = ParsePolicy(R"({"version": 1, "default_role": "none", "identities": []})");
+  const Policy policy = ParsePolicy(kEmptyPolicy);
   EXPECT_EQ(policy.default_role, Role::kNone);
   EXPECT_TRUE(policy.identities.empty());
 }

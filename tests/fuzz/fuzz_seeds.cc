@@ -20,6 +20,7 @@
 #include "core/image/frame.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/scene.h"
+#include "server/policy_examples.h"
 #include "storage/page_token.h"
 #include "storage/point_codec.h"
 #include "storage/test_records.h"
@@ -113,18 +114,8 @@ void StorageSeeds(const fs::path& root) {
 
 // Policy files as the policy tests write them: every kind of identity, and the smallest.
 void PolicySeeds(const fs::path& dir) {
-  Write(dir, "plant.json", std::string(R"({
-  "version": 1,
-  "comment": "line 3 heads",
-  "default_role": "reader",
-  "identities": [
-    {"cn": "qa-lead", "role": "admin", "comment": "quality lead"},
-    {"email": "inspector@plant.example", "role": "reader"},
-    {"dns": "MES-Line3.Plant.Example", "role": "operator"},
-    {"uri": "spiffe://plant.example/rivet/mes", "role": "operator"}
-  ]
-})"));
-  Write(dir, "empty.json", std::string(R"({"version": 1, "default_role": "none", "identities": []})"));
+  Write(dir, "plant.json", std::string(rivet::server::examples::kPlantPolicy));
+  Write(dir, "empty.json", std::string(rivet::server::examples::kEmptyPolicy));
 }
 
 int main(int argc, char** argv) {
