@@ -1,8 +1,9 @@
 # rivet_add_library(NAME SRCS ... DEPS ...): a first-party static library.
 # rivet_add_executable(NAME SRCS ... DEPS ...): a first-party binary.
-# rivet_add_test(NAME SRCS ... DEPS ... [LABELS ...] [PREFIX p]): a GoogleTest binary with the
-#   project's test main (fixed random seeds), registered with ctest test by test (named
-#   "<p>Suite.Test" with a PREFIX, so that `ctest -R <p>` selects one module's tests).
+# rivet_add_test(NAME SRCS ... DEPS ... [LABELS ...] [PREFIX p] [PROPERTIES k v ...]): a GoogleTest
+#   binary with the project's test main (fixed random seeds), registered with ctest test by test
+#   (named "<p>Suite.Test" with a PREFIX, so that `ctest -R <p>` selects one module's tests);
+#   PROPERTIES are more ctest properties of every test (e.g. FIXTURES_REQUIRED, ENVIRONMENT).
 include(CMakeParseArguments)
 include(GoogleTest)
 
@@ -26,7 +27,7 @@ function(rivet_add_test name)
   if(NOT RIVET_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "TIMEOUT;PREFIX" "SRCS;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;PREFIX" "SRCS;DEPS;LABELS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SRCS})
   target_link_libraries(${name} PRIVATE rivet_build_options rivet_test_main ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
@@ -39,7 +40,7 @@ function(rivet_add_test name)
   gtest_discover_tests(${name}
     TEST_PREFIX "${ARG_PREFIX}"
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ${ARG_PROPERTIES}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

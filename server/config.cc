@@ -22,7 +22,8 @@ std::string ServerConfig::Check() const {
     return "--listen '" + listen_address + "' must be host:port, e.g. 127.0.0.1:50051";
   }
   if (database_path.empty()) {
-    return "--database must name a SQLite file, e.g. var/rivet.db";
+    return "--database must name a SQLite file, e.g. var/rivet.db, or a PostgreSQL URI, e.g. "
+           "postgresql://rivet@db.plant.example/rivet";
   }
   if (const std::string problem = admission.Check(); !problem.empty()) {
     return problem;
@@ -85,7 +86,8 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
   app.add_option("--listen", config.listen_address, "host:port to listen on")
       ->envname("RIVETD_LISTEN")
       ->capture_default_str();
-  app.add_option("--database", config.database_path, "SQLite database file")
+  app.add_option("--database", config.database_path,
+                 "SQLite database file, or a PostgreSQL URI (postgresql://user@host/database, libpq syntax)")
       ->envname("RIVETD_DATABASE")
       ->capture_default_str();
   app.add_option("--threads", config.admission.max_in_flight,

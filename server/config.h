@@ -16,7 +16,8 @@ namespace rivet::server {
 struct ServerConfig {
   // host:port to listen on. Default loopback: exposing the service is a deliberate choice.
   std::string listen_address = "127.0.0.1:50051";
-  // SQLite database file; its folder is created when missing.
+  // SQLite database file (its folder is created when missing), or a PostgreSQL libpq URI
+  // (postgresql://...; storage::OpenRepository), served by a pool of --threads + 2 connections.
   std::string database_path = "var/rivet.db";
   // Admission control (server/admission.h): frames analysed at once (Measure, Capture,
   // Calibrate, GetOverlay; 0 = one per hardware core), calls waiting beyond those (-1 = twice

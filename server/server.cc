@@ -7,6 +7,7 @@
 #include <openssl/x509.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -78,13 +79,24 @@ std::shared_ptr<grpc::ServerCredentials> MakeCredentials(const ServerConfig& con
   return grpc::SslServerCredentials(options);
 }
 
-std::unique_ptr<storage::Repository> OpenDatabase(const std::string& path) {
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+std::unique_ptr<storage::Repository> OpenDatabase(const ServerConfig& config) {
+  const std::string& database = config.database_path;
+  if (storage::IsPostgresUri(database)) {
+    // One connection per frame analysed at once, and two for the calls outside admission control
+    // (listings, statistics, health), so that those never wait behind the frames.
+    storage::RepositoryOptions options;
+    options.max_connections = std::min(64, config.admission.Resolved().max_in_flight + 2);
+    auto repository = storage::OpenPostgresRepository(database, options);
+    spdlog::info("database postgresql={} connections={}", storage::RedactedPostgresUri(database),
+                 options.max_connections);
+    return repository;
+  }
+  const std::filesystem::path parent = std::filesystem::path(database).parent_path();
   if (!parent.empty()) {
     std::filesystem::create_directories(parent);
   }
-  auto repository = storage::OpenSqliteRepository(path);
-  spdlog::info("database path={}", path);
+  auto repository = storage::OpenSqliteRepository(database);
+  spdlog::info("database path={}", database);
   return repository;
 }
 
@@ -120,15 +132,16 @@ RivetServer::RivetServer(const ServerConfig& config) {
     throw std::runtime_error(problem);
   }
   access_ = MakeAccessControl(config);
-  repository_ = OpenDatabase(config.database_path);
+  repository_ = OpenDatabase(config);
   camera_ = MakeCamera(config.camera);
   admission_ = std::make_unique<AdmissionController>(config.admission);
-  system_service_ = std::make_unique<SystemService>(config.database_path, *access_);
+  system_service_ =
+      std::make_unique<SystemService>(storage::RedactedPostgresUri(config.database_path), *access_);
   MeasurementServiceOptions measurement_options;
   measurement_options.default_tolerance_um = config.default_tolerance_um;
   measurement_options.archive_images = config.archive_images;
-  measurement_service_ =
-      std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_, measurement_options);
+  measurement_service_ = std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_,
+                                                              measurement_options);
   calibration_service_ = std::make_unique<CalibrationService>(*repository_, *access_, *admission_);
   statistics_service_ = std::make_unique<StatisticsService>(*repository_, *access_);
 

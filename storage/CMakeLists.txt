@@ -1,18 +1,40 @@
-# Storage: SQLite only. The repository interface and its SQLite implementation live here; it
-# uses the core's record types (calibration, measurement result) and never sees gRPC.
+# Storage: the repository interface and its two implementations, SQLite (one host) and
+# PostgreSQL (many hosts on one database server), side by side; it uses the core's record types
+# (calibration, measurement result) and never sees gRPC.
 rivet_add_library(rivet_storage
   SRCS sqlite.cc schema.cc point_codec.cc page_token.cc measurement_columns.cc session.cc checkpointer.cc
        sqlite_repository.cc calibration_store.cc measurement_store.cc part_statistics.cc
-  DEPS SQLite::SQLite3 rivet_core_pipeline rivet_core_calibration rivet_core_util nlohmann_json::nlohmann_json)
+       repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
+  DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_calibration rivet_core_util nlohmann_json::nlohmann_json)
 
 # Records with every field set, for the tests, the benchmark and the fuzz targets' seeds.
 if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS OR RIVET_FUZZ)
   rivet_add_library(rivet_storage_test_records SRCS test_records.cc DEPS rivet_storage)
 endif()
 
+# The repository suite runs against both backends (storage/test_databases.h): the PostgreSQL
+# cases on a throw-away server that the fixture "postgres" starts before them and stops after
+# them, whatever their outcome (tests/postgres/test_server.sh); without the server's binaries
+# they skip, saying so.
+if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS)
+  rivet_add_library(rivet_storage_test_databases SRCS test_databases.cc DEPS rivet_storage rivet_test_util)
+endif()
+if(RIVET_BUILD_TESTS)
+  set(RIVET_POSTGRES_TEST_STATE ${PROJECT_BINARY_DIR}/postgres-test)
+  add_test(NAME storage.postgres_start
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/postgres/test_server.sh start ${RIVET_POSTGRES_TEST_STATE})
+  add_test(NAME storage.postgres_stop
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/postgres/test_server.sh stop ${RIVET_POSTGRES_TEST_STATE})
+  set_tests_properties(storage.postgres_start PROPERTIES FIXTURES_SETUP postgres LABELS unit TIMEOUT 60)
+  set_tests_properties(storage.postgres_stop PROPERTIES FIXTURES_CLEANUP postgres LABELS unit TIMEOUT 60)
+endif()
+
 rivet_add_test(storage_test
   SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc part_statistics_test.cc
-  DEPS rivet_storage rivet_storage_test_records
-  PREFIX storage.)
+       postgres_test.cc
+  DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases
+  PREFIX storage.
+  PROPERTIES FIXTURES_REQUIRED postgres ENVIRONMENT RIVET_TEST_POSTGRES_STATE=${RIVET_POSTGRES_TEST_STATE})
 
-rivet_add_benchmark(storage_bench SRCS repository_bench.cc DEPS rivet_storage rivet_storage_test_records)
+rivet_add_benchmark(storage_bench SRCS repository_bench.cc
+  DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases)

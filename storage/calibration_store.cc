@@ -1,27 +1,9 @@
 // Calibrations: immutable versions per device, and the append-only activations that say which
 // version is active (the latest activation).
-#include <nlohmann/json.hpp>
-
 #include "storage/sqlite_repository.h"
 
 namespace rivet::storage {
 namespace {
-
-// Reads the columns of kSelectCalibration (session.cc).
-CalibrationRecord ReadCalibrationRow(const Statement& statement) {
-  CalibrationRecord record;
-  record.device_id = statement.ColumnText(0);
-  record.version = static_cast<int>(statement.ColumnInt64(1));
-  record.created_at_us = statement.ColumnInt64(2);
-  record.calibration =
-      ReadStored("calibration " + std::to_string(record.version) + " of device '" + record.device_id + "'",
-                 [&] { return core::CalibrationFromJson(nlohmann::json::parse(statement.ColumnText(3))); });
-  record.active = statement.ColumnInt64(4) != 0;
-  record.created_by = statement.ColumnText(5);
-  record.activated_by = statement.ColumnText(6);  // NULL (never activated): empty
-  record.activated_at_us = statement.ColumnInt64(7);
-  return record;
-}
 
 std::optional<int> ActiveVersion(Session& session, const std::string& device_id) {
   Statement& statement = session.active_calibration_version;
@@ -61,32 +43,18 @@ void InsertActivation(Session& session, CalibrationRecord& record, const std::st
   statement.Step();
 }
 
-void RequireActor(const std::string& actor, const char* what) {
-  if (actor.empty())
-    throw std::invalid_argument(std::string(what) + " needs the identity of who asks for it");
-}
-
 NotFoundError CalibrationNotFound(Session& session, const std::string& device_id, int version) {
-  if (!DeviceExists(session, device_id))
-    return NotFoundError("device '" + device_id + "' has no calibration");
-  return NotFoundError("device '" + device_id + "' has no calibration version " + std::to_string(version));
+  if (!DeviceExists(session, device_id)) return NoCalibration(device_id);
+  return NoCalibrationVersion(device_id, version);
 }
 
 }  // namespace
 
 CalibrationRecord SqliteRepository::AddCalibration(const core::Calibration& calibration, bool activate,
                                                    const std::string& actor) {
-  if (calibration.device_id.empty()) throw std::invalid_argument("calibration has no device id");
-  RequireActor(actor, "storing a calibration");
-  // Read back what will be stored before storing it: a calibration the reader would refuse
-  // must never get into the database (throws core::InvalidInputError naming the field).
-  const nlohmann::json json = core::CalibrationToJson(calibration);
-  CalibrationRecord record;
-  record.device_id = calibration.device_id;
-  record.calibration = core::CalibrationFromJson(json);
-  record.created_at_us = NowUs();
-  record.created_by = actor;
-  const std::string json_text = json.dump();
+  CalibrationToStore prepared = PrepareCalibration(calibration, actor);
+  CalibrationRecord& record = prepared.record;
+  const std::string& json_text = prepared.json_text;
 
   const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
   SessionPool::Lease session = pool_.Acquire();
@@ -123,7 +91,7 @@ CalibrationRecord SqliteRepository::AddCalibration(const core::Calibration& cali
   record.active = activate || !ActiveVersion(*session, record.device_id).has_value();
   if (record.active) InsertActivation(*session, record, actor);
   transaction.Commit();
-  return record;
+  return std::move(record);
 }
 
 CalibrationRecord SqliteRepository::GetCalibration(const std::string& device_id, int version) {

@@ -3,69 +3,65 @@
 #include <array>
 #include <stdexcept>
 
+#include "storage/postgres.h"
+
 namespace rivet::storage {
 namespace {
 
 // Column kinds. `Access` is a captureless lambda returning a reference to the field, for a const
 // record when binding and a mutable one when reading.
-template <typename Record, typename Access>
+template <typename Record, typename Access, typename S>
 struct Codec {
-  using Bind = void (*)(Statement&, int, const Record&);
-  using Read = void (*)(const Statement&, int, Record&);
-  static constexpr Bind BindText = [](Statement& s, int i, const Record& r) {
+  using Bind = void (*)(S&, int, const Record&);
+  using Read = void (*)(const S&, int, Record&);
+  static constexpr Bind BindText = [](S& s, int i, const Record& r) {
     s.Bind(i, std::string_view(Access{}(r)));
   };
-  static constexpr Read ReadText = [](const Statement& s, int c, Record& r) {
-    Access{}(r) = s.ColumnText(c);
-  };
-  static constexpr Bind BindReal = [](Statement& s, int i, const Record& r) {
+  static constexpr Read ReadText = [](const S& s, int c, Record& r) { Access{}(r) = s.ColumnText(c); };
+  static constexpr Bind BindReal = [](S& s, int i, const Record& r) {
     s.Bind(i, static_cast<double>(Access{}(r)));
   };
-  static constexpr Read ReadReal = [](const Statement& s, int c, Record& r) {
-    Access{}(r) = s.ColumnDouble(c);
-  };
-  static constexpr Bind BindInteger = [](Statement& s, int i, const Record& r) {
+  static constexpr Read ReadReal = [](const S& s, int c, Record& r) { Access{}(r) = s.ColumnDouble(c); };
+  static constexpr Bind BindInteger = [](S& s, int i, const Record& r) {
     s.Bind(i, static_cast<std::int64_t>(Access{}(r)));
   };
-  static constexpr Read ReadInteger = [](const Statement& s, int c, Record& r) {
+  static constexpr Read ReadInteger = [](const S& s, int c, Record& r) {
     using Field = std::remove_reference_t<decltype(Access{}(r))>;
     Access{}(r) = static_cast<Field>(s.ColumnInt64(c));
   };
-  static constexpr Read ReadBool = [](const Statement& s, int c, Record& r) {
-    Access{}(r) = s.ColumnInt64(c) != 0;
-  };
-  static constexpr Bind BindOptionalReal = [](Statement& s, int i, const Record& r) {
+  static constexpr Read ReadBool = [](const S& s, int c, Record& r) { Access{}(r) = s.ColumnInt64(c) != 0; };
+  static constexpr Bind BindOptionalReal = [](S& s, int i, const Record& r) {
     if (const auto& value = Access{}(r)) {
       s.Bind(i, *value);
     } else {
       s.BindNull(i);
     }
   };
-  static constexpr Read ReadOptionalReal = [](const Statement& s, int c, Record& r) {
+  static constexpr Read ReadOptionalReal = [](const S& s, int c, Record& r) {
     Access{}(r) = s.ColumnIsNull(c) ? std::nullopt : std::optional<double>(s.ColumnDouble(c));
   };
 };
 
 // One helper a kind, for either table: Text<Record>("name", RIVET_FIELD(field)).
-template <typename Record, typename Access>
-TableColumn<Record> Text(const char* name, Access) {
-  return {name, Codec<Record, Access>::BindText, Codec<Record, Access>::ReadText};
+template <typename Record, typename S, typename Access>
+TableColumn<Record, S> Text(const char* name, Access) {
+  return {name, Codec<Record, Access, S>::BindText, Codec<Record, Access, S>::ReadText};
 }
-template <typename Record, typename Access>
-TableColumn<Record> Real(const char* name, Access) {
-  return {name, Codec<Record, Access>::BindReal, Codec<Record, Access>::ReadReal};
+template <typename Record, typename S, typename Access>
+TableColumn<Record, S> Real(const char* name, Access) {
+  return {name, Codec<Record, Access, S>::BindReal, Codec<Record, Access, S>::ReadReal};
 }
-template <typename Record, typename Access>
-TableColumn<Record> Integer(const char* name, Access) {
-  return {name, Codec<Record, Access>::BindInteger, Codec<Record, Access>::ReadInteger};
+template <typename Record, typename S, typename Access>
+TableColumn<Record, S> Integer(const char* name, Access) {
+  return {name, Codec<Record, Access, S>::BindInteger, Codec<Record, Access, S>::ReadInteger};
 }
-template <typename Record, typename Access>
-TableColumn<Record> Bool(const char* name, Access) {
-  return {name, Codec<Record, Access>::BindInteger, Codec<Record, Access>::ReadBool};
+template <typename Record, typename S, typename Access>
+TableColumn<Record, S> Bool(const char* name, Access) {
+  return {name, Codec<Record, Access, S>::BindInteger, Codec<Record, Access, S>::ReadBool};
 }
-template <typename Record, typename Access>
-TableColumn<Record> OptionalReal(const char* name, Access) {
-  return {name, Codec<Record, Access>::BindOptionalReal, Codec<Record, Access>::ReadOptionalReal};
+template <typename Record, typename S, typename Access>
+TableColumn<Record, S> OptionalReal(const char* name, Access) {
+  return {name, Codec<Record, Access, S>::BindOptionalReal, Codec<Record, Access, S>::ReadOptionalReal};
 }
 
 core::Verdict ParseVerdict(const std::string& text) {
@@ -76,9 +72,10 @@ core::Verdict ParseVerdict(const std::string& text) {
 }
 
 // The columns whose encoding is not a plain copy of the field.
-MeasurementColumn RequestIdColumn() {
+template <typename S>
+TableColumn<MeasurementRecord, S> RequestIdColumn() {
   return {"request_id",
-          [](Statement& s, int i, const MeasurementRecord& r) {
+          [](S& s, int i, const MeasurementRecord& r) {
             // NULL, not '', when there is none: UNIQUE then allows any number of them.
             if (r.context.request_id.empty()) {
               s.BindNull(i);
@@ -86,145 +83,148 @@ MeasurementColumn RequestIdColumn() {
               s.Bind(i, std::string_view(r.context.request_id));
             }
           },
-          [](const Statement& s, int c, MeasurementRecord& r) { r.context.request_id = s.ColumnText(c); }};
+          [](const S& s, int c, MeasurementRecord& r) { r.context.request_id = s.ColumnText(c); }};
 }
 
-MeasurementColumn ArchivedImageColumn() {
+template <typename S>
+TableColumn<MeasurementRecord, S> ArchivedImageColumn() {
   return {"archived_image_sha256",
-          [](Statement& s, int i, const MeasurementRecord& r) {
+          [](S& s, int i, const MeasurementRecord& r) {
             if (r.image_archived) {
               s.Bind(i, std::string_view(r.image_sha256));
             } else {
               s.BindNull(i);
             }
           },
-          [](const Statement& s, int c, MeasurementRecord& r) { r.image_archived = !s.ColumnIsNull(c); }};
+          [](const S& s, int c, MeasurementRecord& r) { r.image_archived = !s.ColumnIsNull(c); }};
 }
 
-MeasurementColumn FrameSourceColumn() {
-  return {"frame_source",
-          [](Statement& s, int i, const MeasurementRecord& r) {
-            s.Bind(i, std::string_view(FrameSourceName(r.frame_source)));
-          },
-          [](const Statement& s, int c, MeasurementRecord& r) {
-            r.frame_source = ParseFrameSource(s.ColumnText(c));
-          }};
+template <typename S>
+TableColumn<MeasurementRecord, S> FrameSourceColumn() {
+  return {
+      "frame_source",
+      [](S& s, int i, const MeasurementRecord& r) {
+        s.Bind(i, std::string_view(FrameSourceName(r.frame_source)));
+      },
+      [](const S& s, int c, MeasurementRecord& r) { r.frame_source = ParseFrameSource(s.ColumnText(c)); }};
 }
 
-MeasurementColumn VerdictColumn() {
+template <typename S>
+TableColumn<MeasurementRecord, S> VerdictColumn() {
   return {"verdict",
-          [](Statement& s, int i, const MeasurementRecord& r) {
+          [](S& s, int i, const MeasurementRecord& r) {
             s.Bind(i, std::string_view(core::VerdictName(r.result.verdict)));
           },
-          [](const Statement& s, int c, MeasurementRecord& r) {
-            r.result.verdict = ParseVerdict(s.ColumnText(c));
-          }};
+          [](const S& s, int c, MeasurementRecord& r) { r.result.verdict = ParseVerdict(s.ColumnText(c)); }};
 }
 
-MeasurementColumn MethodColumn() {
-  return {"method",
-          [](Statement& s, int i, const MeasurementRecord& r) {
-            s.Bind(i, std::string_view(core::MethodName(r.result.method)));
-          },
-          [](const Statement& s, int c, MeasurementRecord& r) {
-            r.result.method = core::ParseMethod(s.ColumnText(c));
-          }};
+template <typename S>
+TableColumn<MeasurementRecord, S> MethodColumn() {
+  return {
+      "method",
+      [](S& s, int i, const MeasurementRecord& r) {
+        s.Bind(i, std::string_view(core::MethodName(r.result.method)));
+      },
+      [](const S& s, int c, MeasurementRecord& r) { r.result.method = core::ParseMethod(s.ColumnText(c)); }};
 }
 
-MeasurementColumn DecisionRuleColumn() {
+template <typename S>
+TableColumn<MeasurementRecord, S> DecisionRuleColumn() {
   return {"decision_rule",
-          [](Statement& s, int i, const MeasurementRecord& r) {
+          [](S& s, int i, const MeasurementRecord& r) {
             s.Bind(i, std::string_view(core::DecisionRuleName(r.result.decision_rule)));
           },
-          [](const Statement& s, int c, MeasurementRecord& r) {
+          [](const S& s, int c, MeasurementRecord& r) {
             r.result.decision_rule = core::ParseDecisionRule(s.ColumnText(c));
           }};
 }
 
-MeasurementColumn GridsColumn() {
-  return {"grids",
-          [](Statement& s, int i, const MeasurementRecord& r) {
-            s.Bind(i, std::string_view(core::GridUseName(r.result.grids)));
-          },
-          [](const Statement& s, int c, MeasurementRecord& r) {
-            r.result.grids = core::ParseGridUse(s.ColumnText(c));
-          }};
+template <typename S>
+TableColumn<MeasurementRecord, S> GridsColumn() {
+  return {
+      "grids",
+      [](S& s, int i, const MeasurementRecord& r) {
+        s.Bind(i, std::string_view(core::GridUseName(r.result.grids)));
+      },
+      [](const S& s, int c, MeasurementRecord& r) { r.result.grids = core::ParseGridUse(s.ColumnText(c)); }};
 }
 
 // A field's accessor, for a const record when binding and a mutable one when reading.
 #define RIVET_FIELD(path) ([](auto& r) -> auto& { return r.path; })  // NOLINT(bugprone-macro-parentheses)
 
-const std::vector<MeasurementColumn>& AllMeasurementColumns() {
+template <typename S>
+const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
   using M = MeasurementRecord;
-  static const std::vector<MeasurementColumn> columns = {
-      Text<M>("result_id", RIVET_FIELD(result_id)),
-      RequestIdColumn(),
-      Integer<M>("created_at_us", RIVET_FIELD(created_at_us)),
-      Text<M>("aircraft_program", RIVET_FIELD(context.aircraft_program)),
-      Text<M>("aircraft_serial", RIVET_FIELD(context.aircraft_serial)),
-      Text<M>("part_number", RIVET_FIELD(context.part_number)),
-      Text<M>("rivet_id", RIVET_FIELD(context.rivet_id)),
-      Text<M>("device_id", RIVET_FIELD(context.device_id)),
-      Text<M>("station", RIVET_FIELD(context.station)),
-      Text<M>("operator_id", RIVET_FIELD(context.operator_id)),
-      OptionalReal<M>("part_x_mm", RIVET_FIELD(context.part_x_mm)),
-      OptionalReal<M>("part_y_mm", RIVET_FIELD(context.part_y_mm)),
-      Integer<M>("calibration_version", RIVET_FIELD(calibration_version)),
-      Text<M>("software_version", RIVET_FIELD(software_version)),
-      Text<M>("image_sha256", RIVET_FIELD(image_sha256)),
-      Integer<M>("image_width_px", RIVET_FIELD(image_width_px)),
-      Integer<M>("image_height_px", RIVET_FIELD(image_height_px)),
-      Bool<M>("simulated", RIVET_FIELD(simulated)),
-      ArchivedImageColumn(),
-      Real<M>("acquisition_ms", RIVET_FIELD(acquisition_ms)),
-      Real<M>("processing_ms", RIVET_FIELD(processing_ms)),
-      VerdictColumn(),
-      Text<M>("reason", RIVET_FIELD(result.reason)),
-      MethodColumn(),
-      DecisionRuleColumn(),
-      Real<M>("tolerance_um", RIVET_FIELD(result.tolerance_um)),
-      Real<M>("mean_height_um", RIVET_FIELD(result.statistics.mean_height_um)),
-      Real<M>("max_abs_height_um", RIVET_FIELD(result.statistics.max_abs_height_um)),
-      Real<M>("out_of_tolerance_pct", RIVET_FIELD(result.statistics.out_of_tolerance_pct)),
-      Integer<M>("rivet_point_count", RIVET_FIELD(result.statistics.rivet_point_count)),
-      Integer<M>("skin_point_count", RIVET_FIELD(result.statistics.skin_point_count)),
-      Real<M>("head_tilt_deg", RIVET_FIELD(result.statistics.head_tilt_deg)),
-      Real<M>("head_tilt_direction_deg", RIVET_FIELD(result.statistics.head_tilt_direction_deg)),
-      Real<M>("mean_uncertainty_um", RIVET_FIELD(result.mean_uncertainty_um)),
-      Real<M>("max_uncertainty_um", RIVET_FIELD(result.max_uncertainty_um)),
-      Bool<M>("head_found", RIVET_FIELD(result.head_found)),
-      Real<M>("head_centre_u_px", RIVET_FIELD(result.head_centre_u_px)),
-      Real<M>("head_centre_v_px", RIVET_FIELD(result.head_centre_v_px)),
-      Real<M>("head_diameter_px", RIVET_FIELD(result.head_diameter_px)),
-      Real<M>("red_blue_difference_um", RIVET_FIELD(result.red_blue_difference_um)),
-      Real<M>("channels_ms", RIVET_FIELD(result.times.channels_ms)),
-      Real<M>("crossings_ms", RIVET_FIELD(result.times.crossings_ms)),
-      Real<M>("grid_ms", RIVET_FIELD(result.times.grid_ms)),
-      Real<M>("heights_ms", RIVET_FIELD(result.times.heights_ms)),
-      Real<M>("total_ms", RIVET_FIELD(result.times.total_ms)),
-      GridsColumn(),
-      FrameSourceColumn(),
+  static const std::vector<TableColumn<MeasurementRecord, S>> columns = {
+      Text<M, S>("result_id", RIVET_FIELD(result_id)),
+      RequestIdColumn<S>(),
+      Integer<M, S>("created_at_us", RIVET_FIELD(created_at_us)),
+      Text<M, S>("aircraft_program", RIVET_FIELD(context.aircraft_program)),
+      Text<M, S>("aircraft_serial", RIVET_FIELD(context.aircraft_serial)),
+      Text<M, S>("part_number", RIVET_FIELD(context.part_number)),
+      Text<M, S>("rivet_id", RIVET_FIELD(context.rivet_id)),
+      Text<M, S>("device_id", RIVET_FIELD(context.device_id)),
+      Text<M, S>("station", RIVET_FIELD(context.station)),
+      Text<M, S>("operator_id", RIVET_FIELD(context.operator_id)),
+      OptionalReal<M, S>("part_x_mm", RIVET_FIELD(context.part_x_mm)),
+      OptionalReal<M, S>("part_y_mm", RIVET_FIELD(context.part_y_mm)),
+      Integer<M, S>("calibration_version", RIVET_FIELD(calibration_version)),
+      Text<M, S>("software_version", RIVET_FIELD(software_version)),
+      Text<M, S>("image_sha256", RIVET_FIELD(image_sha256)),
+      Integer<M, S>("image_width_px", RIVET_FIELD(image_width_px)),
+      Integer<M, S>("image_height_px", RIVET_FIELD(image_height_px)),
+      Bool<M, S>("simulated", RIVET_FIELD(simulated)),
+      ArchivedImageColumn<S>(),
+      Real<M, S>("acquisition_ms", RIVET_FIELD(acquisition_ms)),
+      Real<M, S>("processing_ms", RIVET_FIELD(processing_ms)),
+      VerdictColumn<S>(),
+      Text<M, S>("reason", RIVET_FIELD(result.reason)),
+      MethodColumn<S>(),
+      DecisionRuleColumn<S>(),
+      Real<M, S>("tolerance_um", RIVET_FIELD(result.tolerance_um)),
+      Real<M, S>("mean_height_um", RIVET_FIELD(result.statistics.mean_height_um)),
+      Real<M, S>("max_abs_height_um", RIVET_FIELD(result.statistics.max_abs_height_um)),
+      Real<M, S>("out_of_tolerance_pct", RIVET_FIELD(result.statistics.out_of_tolerance_pct)),
+      Integer<M, S>("rivet_point_count", RIVET_FIELD(result.statistics.rivet_point_count)),
+      Integer<M, S>("skin_point_count", RIVET_FIELD(result.statistics.skin_point_count)),
+      Real<M, S>("head_tilt_deg", RIVET_FIELD(result.statistics.head_tilt_deg)),
+      Real<M, S>("head_tilt_direction_deg", RIVET_FIELD(result.statistics.head_tilt_direction_deg)),
+      Real<M, S>("mean_uncertainty_um", RIVET_FIELD(result.mean_uncertainty_um)),
+      Real<M, S>("max_uncertainty_um", RIVET_FIELD(result.max_uncertainty_um)),
+      Bool<M, S>("head_found", RIVET_FIELD(result.head_found)),
+      Real<M, S>("head_centre_u_px", RIVET_FIELD(result.head_centre_u_px)),
+      Real<M, S>("head_centre_v_px", RIVET_FIELD(result.head_centre_v_px)),
+      Real<M, S>("head_diameter_px", RIVET_FIELD(result.head_diameter_px)),
+      Real<M, S>("red_blue_difference_um", RIVET_FIELD(result.red_blue_difference_um)),
+      Real<M, S>("channels_ms", RIVET_FIELD(result.times.channels_ms)),
+      Real<M, S>("crossings_ms", RIVET_FIELD(result.times.crossings_ms)),
+      Real<M, S>("grid_ms", RIVET_FIELD(result.times.grid_ms)),
+      Real<M, S>("heights_ms", RIVET_FIELD(result.times.heights_ms)),
+      Real<M, S>("total_ms", RIVET_FIELD(result.times.total_ms)),
+      GridsColumn<S>(),
+      FrameSourceColumn<S>(),
   };
   return columns;
 }
 
-const std::vector<ProjectorColumn>& AllProjectorColumns() {
+template <typename S>
+const std::vector<TableColumn<core::ProjectorOutcome, S>>& AllProjectorColumns() {
   using P = core::ProjectorOutcome;
-  static const std::vector<ProjectorColumn> columns = {
-      Text<P>("name", RIVET_FIELD(name)),
-      Bool<P>("usable", RIVET_FIELD(usable)),
-      Text<P>("problem", RIVET_FIELD(problem)),
-      Real<P>("mean_height_um", RIVET_FIELD(statistics.mean_height_um)),
-      Real<P>("max_abs_height_um", RIVET_FIELD(statistics.max_abs_height_um)),
-      Real<P>("out_of_tolerance_pct", RIVET_FIELD(statistics.out_of_tolerance_pct)),
-      Integer<P>("rivet_point_count", RIVET_FIELD(statistics.rivet_point_count)),
-      Integer<P>("skin_point_count", RIVET_FIELD(statistics.skin_point_count)),
-      Real<P>("head_tilt_deg", RIVET_FIELD(statistics.head_tilt_deg)),
-      Real<P>("head_tilt_direction_deg", RIVET_FIELD(statistics.head_tilt_direction_deg)),
-      Real<P>("reference_sigma_um", RIVET_FIELD(reference_sigma_um)),
-      Bool<P>("lattice_fitted", RIVET_FIELD(lattice_fitted)),
-      Real<P>("pattern_offset_across_px", RIVET_FIELD(pattern_offset_across_px)),
-      Integer<P>("saturated_crossing_count", RIVET_FIELD(saturated_crossing_count)),
+  static const std::vector<TableColumn<core::ProjectorOutcome, S>> columns = {
+      Text<P, S>("name", RIVET_FIELD(name)),
+      Bool<P, S>("usable", RIVET_FIELD(usable)),
+      Text<P, S>("problem", RIVET_FIELD(problem)),
+      Real<P, S>("mean_height_um", RIVET_FIELD(statistics.mean_height_um)),
+      Real<P, S>("max_abs_height_um", RIVET_FIELD(statistics.max_abs_height_um)),
+      Real<P, S>("out_of_tolerance_pct", RIVET_FIELD(statistics.out_of_tolerance_pct)),
+      Integer<P, S>("rivet_point_count", RIVET_FIELD(statistics.rivet_point_count)),
+      Integer<P, S>("skin_point_count", RIVET_FIELD(statistics.skin_point_count)),
+      Real<P, S>("head_tilt_deg", RIVET_FIELD(statistics.head_tilt_deg)),
+      Real<P, S>("head_tilt_direction_deg", RIVET_FIELD(statistics.head_tilt_direction_deg)),
+      Real<P, S>("reference_sigma_um", RIVET_FIELD(reference_sigma_um)),
+      Bool<P, S>("lattice_fitted", RIVET_FIELD(lattice_fitted)),
+      Real<P, S>("pattern_offset_across_px", RIVET_FIELD(pattern_offset_across_px)),
+      Integer<P, S>("saturated_crossing_count", RIVET_FIELD(saturated_crossing_count)),
   };
   return columns;
 }
@@ -281,8 +281,8 @@ constexpr std::array kFilterTerms = {
 
 }  // namespace
 
-std::span<const MeasurementColumn> MeasurementColumns() { return AllMeasurementColumns(); }
-std::span<const ProjectorColumn> ProjectorColumns() { return AllProjectorColumns(); }
+std::span<const MeasurementColumn> MeasurementColumns() { return AllMeasurementColumns<Statement>(); }
+std::span<const ProjectorColumn> ProjectorColumns() { return AllProjectorColumns<Statement>(); }
 
 std::string InsertMeasurementSql() {
   return "INSERT INTO measurements (" + NameList(MeasurementColumns(), "") + ") VALUES (" +
@@ -294,17 +294,19 @@ std::string InsertProjectorSql() {
          ") VALUES (" + ParameterList(1, ProjectorColumns().size() + 2) + ")";
 }
 
-void BindMeasurement(Statement& statement, const MeasurementRecord& record) {
+template <typename S>
+void BindMeasurement(S& statement, const MeasurementRecord& record) {
   int index = 1;
-  for (const MeasurementColumn& column : MeasurementColumns()) column.bind(statement, index++, record);
+  for (const auto& column : AllMeasurementColumns<S>()) column.bind(statement, index++, record);
 }
 
-void BindProjector(Statement& statement, std::int64_t measurement_id, int projector,
+template <typename S>
+void BindProjector(S& statement, std::int64_t measurement_id, int projector,
                    const core::ProjectorOutcome& outcome) {
   statement.Bind(1, measurement_id);
   statement.Bind(2, static_cast<std::int64_t>(projector));
   int index = 3;
-  for (const ProjectorColumn& column : ProjectorColumns()) column.bind(statement, index++, outcome);
+  for (const auto& column : AllProjectorColumns<S>()) column.bind(statement, index++, outcome);
 }
 
 std::string SelectMeasurementSql() {
@@ -315,15 +317,15 @@ std::string SelectMeasurementSql() {
          " JOIN projector_results blue ON blue.measurement_id = m.measurement_id AND blue.projector = 1";
 }
 
-MeasurementRow ReadMeasurementRow(const Statement& statement) {
+template <typename S>
+MeasurementRow ReadMeasurementRow(const S& statement) {
   MeasurementRow row;
   int column = 0;
   row.measurement_id = statement.ColumnInt64(column++);
   ReadStored("measurement " + std::to_string(row.measurement_id), [&] {
-    for (const MeasurementColumn& field : MeasurementColumns()) field.read(statement, column++, row.record);
-    for (const ProjectorColumn& field : ProjectorColumns())
-      field.read(statement, column++, row.record.result.red);
-    for (const ProjectorColumn& field : ProjectorColumns())
+    for (const auto& field : AllMeasurementColumns<S>()) field.read(statement, column++, row.record);
+    for (const auto& field : AllProjectorColumns<S>()) field.read(statement, column++, row.record.result.red);
+    for (const auto& field : AllProjectorColumns<S>())
       field.read(statement, column++, row.record.result.blue);
   });
   return row;
@@ -338,7 +340,8 @@ std::string SelectSummarySql() {
 
 namespace {
 
-MeasurementSummary SummaryFromRow(const Statement& s) {
+template <typename S>
+MeasurementSummary SummaryFromRow(const S& s) {
   MeasurementSummary summary;
   summary.result_id = s.ColumnText(0);
   summary.created_at_us = s.ColumnInt64(1);
@@ -362,7 +365,8 @@ MeasurementSummary SummaryFromRow(const Statement& s) {
 
 }  // namespace
 
-MeasurementSummary ReadSummaryRow(const Statement& s) {
+template <typename S>
+MeasurementSummary ReadSummaryRow(const S& s) {
   return ReadStored("measurement " + s.ColumnText(0), [&] { return SummaryFromRow(s); });
 }
 
@@ -397,7 +401,8 @@ std::string PartMeasurementsSql(unsigned shape) {
   return SelectSummarySql() + FilterWhereSql(shape) + " ORDER BY m.created_at_us, m.measurement_id";
 }
 
-void BindFilter(Statement& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor) {
+template <typename S>
+void BindFilter(S& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor) {
   if (!filter.part_number.empty()) statement.Bind(1, std::string_view(filter.part_number));
   if (!filter.aircraft_serial.empty()) statement.Bind(2, std::string_view(filter.aircraft_serial));
   if (!filter.rivet_id.empty()) statement.Bind(3, std::string_view(filter.rivet_id));
@@ -411,5 +416,16 @@ void BindFilter(Statement& statement, const MeasurementFilter& filter, const std
     statement.Bind(10, cursor->measurement_id);
   }
 }
+
+// The two databases' statements (storage/sqlite.h, storage/postgres.h).
+#define RIVET_MEASUREMENT_COLUMNS_FOR(S)                                                \
+  template void BindMeasurement<S>(S&, const MeasurementRecord&);                       \
+  template void BindProjector<S>(S&, std::int64_t, int, const core::ProjectorOutcome&); \
+  template MeasurementRow ReadMeasurementRow<S>(const S&);                              \
+  template MeasurementSummary ReadSummaryRow<S>(const S&);                              \
+  template void BindFilter<S>(S&, const MeasurementFilter&, const std::optional<PageKey>&);
+RIVET_MEASUREMENT_COLUMNS_FOR(Statement)
+RIVET_MEASUREMENT_COLUMNS_FOR(PgStatement)
+#undef RIVET_MEASUREMENT_COLUMNS_FOR
 
 }  // namespace rivet::storage

@@ -13,11 +13,14 @@
 
 namespace rivet::storage {
 
-template <typename Record>
+// `S` is the statement type of the database: SQLite's Statement or PgStatement
+// (storage/postgres.h), which take the same calls; the functions below that bind or read are
+// instantiated for both, so the two databases store a field in the same column.
+template <typename Record, typename S = Statement>
 struct TableColumn {
   const char* name;
-  void (*bind)(Statement& statement, int index, const Record& record);
-  void (*read)(const Statement& statement, int column, Record& record);
+  void (*bind)(S& statement, int index, const Record& record);
+  void (*read)(const S& statement, int column, Record& record);
 };
 using MeasurementColumn = TableColumn<MeasurementRecord>;
 using ProjectorColumn = TableColumn<core::ProjectorOutcome>;
@@ -30,8 +33,10 @@ std::span<const ProjectorColumn> ProjectorColumns();
 std::string InsertMeasurementSql();
 // INSERT INTO projector_results: ?1 measurement_id, ?2 projector, then ProjectorColumns().
 std::string InsertProjectorSql();
-void BindMeasurement(Statement& statement, const MeasurementRecord& record);
-void BindProjector(Statement& statement, std::int64_t measurement_id, int projector,
+template <typename S>
+void BindMeasurement(S& statement, const MeasurementRecord& record);
+template <typename S>
+void BindProjector(S& statement, std::int64_t measurement_id, int projector,
                    const core::ProjectorOutcome& outcome);
 
 // "SELECT <measurement_id, every column, red's and blue's columns> FROM measurements m JOIN ..."
@@ -41,11 +46,13 @@ struct MeasurementRow {
   std::int64_t measurement_id = 0;
   MeasurementRecord record;
 };
-MeasurementRow ReadMeasurementRow(const Statement& statement);
+template <typename S>
+MeasurementRow ReadMeasurementRow(const S& statement);
 
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
-MeasurementSummary ReadSummaryRow(const Statement& statement);
+template <typename S>
+MeasurementSummary ReadSummaryRow(const S& statement);
 
 // Filters. Each combination of set fields is one query shape with its own statement, so that
 // SQLite plans each with the index that fits (a catch-all "(?1 IS NULL OR part_number = ?1)"
@@ -60,6 +67,7 @@ std::string FilterWhereSql(unsigned shape);
 // every summary of a part oldest first (SelectSummarySql).
 std::string ListMeasurementsSql(unsigned shape);
 std::string PartMeasurementsSql(unsigned shape);
-void BindFilter(Statement& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor);
+template <typename S>
+void BindFilter(S& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor);
 
 }  // namespace rivet::storage

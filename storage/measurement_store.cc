@@ -2,30 +2,13 @@
 // points blob and, when given, its frame), idempotent by request id; reads by id, by request
 // id, and newest-first pages by keyset.
 #include "core/util/error.h"
-#include "core/util/sha256.h"
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
+#include "storage/repository_rules.h"
 #include "storage/sqlite_repository.h"
 
 namespace rivet::storage {
 namespace {
-
-constexpr int kMaxPageSize = 1000;
-constexpr int kExportPageSize = 256;  // records held in memory at once while exporting
-
-bool IsSha256Hex(const std::string& text) {
-  return text.size() == 64 && text.find_first_not_of("0123456789abcdef") == std::string::npos;
-}
-
-// The checks that give the caller a clear message; the schema's CHECK constraints back them.
-void CheckRecord(const MeasurementRecord& record) {
-  if (record.result_id.empty()) throw std::invalid_argument("measurement has no result id");
-  if (record.context.device_id.empty()) throw std::invalid_argument("measurement has no device id");
-  if (!IsSha256Hex(record.image_sha256)) {
-    throw std::invalid_argument("measurement image_sha256 '" + record.image_sha256 +
-                                "' is not 64 lowercase hex digits");
-  }
-}
 
 std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measurement_id) {
   Statement& statement = session.select_points;
@@ -99,18 +82,11 @@ std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& re
 
 InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
                                                const std::vector<std::uint8_t>* archived_image) {
-  CheckRecord(input);
   // Everything that needs no lock is done before taking it: encoding, hashing, checks.
-  InsertOutcome outcome{input, false};
-  MeasurementRecord& record = outcome.record;
-  record.image_archived = archived_image != nullptr;
-  if (archived_image != nullptr && core::Sha256Hex(*archived_image) != record.image_sha256) {
-    // The archive is addressed by content: a frame filed under another hash could never be found.
-    throw std::invalid_argument("archived image does not hash to the measurement's image_sha256 " +
-                                record.image_sha256);
-  }
-  const std::vector<std::uint8_t> points_blob = EncodePoints(record.result.points);
-  record.result.points = DecodePoints(kPointEncoding, points_blob);  // as stored, to float precision
+  MeasurementToStore prepared = PrepareMeasurement(input, archived_image);
+  InsertOutcome outcome{std::move(prepared.record), false};
+  const MeasurementRecord& record = outcome.record;
+  const std::vector<std::uint8_t>& points_blob = prepared.points_blob;
 
   const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
   SessionPool::Lease session = pool_.Acquire();
@@ -120,21 +96,14 @@ InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
   if (!record.context.request_id.empty()) {
     if (std::optional<MeasurementRecord> stored =
             FindMeasurement(*session, session->measurement_by_request_id, record.context.request_id, true)) {
-      if (const std::string mismatch = ReplayMismatch(*stored, record); !mismatch.empty()) {
-        throw ConflictError("request id " + core::Quoted(record.context.request_id) +
-                            " was already used for result " + stored->result_id +
-                            " of another measurement (" + mismatch +
-                            "); use a new request id for a new measurement");
-      }
-      return {std::move(*stored), true};  // the transaction rolls back: nothing is written
+      return AnswerRetry(std::move(*stored), record);  // the transaction rolls back: nothing is written
     }
   }
   if (Exists(session->result_id_exists, record.result_id)) {
-    throw ConflictError("result id '" + record.result_id + "' is already stored");
+    throw ResultIdTaken(record.result_id);
   }
   if (!Exists(session->calibration_exists, record.context.device_id, record.calibration_version)) {
-    throw NotFoundError("device '" + record.context.device_id + "' has no calibration version " +
-                        std::to_string(record.calibration_version));
+    throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
   }
   if (archived_image != nullptr) InsertImage(*session, record.image_sha256, *archived_image);
   InsertMeasurementRows(*session, record, points_blob);
@@ -158,8 +127,8 @@ MeasurementRecord SqliteRepository::GetMeasurement(const std::string& result_id,
   return std::move(*record);
 }
 
-SqliteRepository::Page SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
-                                                  const std::optional<PageKey>& after, bool with_points) {
+RecordPage SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
+                                      const std::optional<PageKey>& after, bool with_points) {
   SessionPool::Lease session = pool_.Acquire();
   const ReadTransaction snapshot(session->connection);
   std::vector<MeasurementRow> rows;
@@ -171,7 +140,7 @@ SqliteRepository::Page SqliteRepository::ReadPage(const MeasurementFilter& filte
     statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
     while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
   }
-  Page page;
+  RecordPage page;
   if (rows.size() > static_cast<std::size_t>(page_size)) {
     rows.pop_back();
     page.last = PageKey{rows.back().record.created_at_us, rows.back().measurement_id};
@@ -186,27 +155,21 @@ SqliteRepository::Page SqliteRepository::ReadPage(const MeasurementFilter& filte
 
 MeasurementPage SqliteRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
                                                    const std::string& page_token, bool with_points) {
-  if (page_size < 1 || page_size > kMaxPageSize) {
-    throw std::invalid_argument("page size " + std::to_string(page_size) + " must be within 1.." +
-                                std::to_string(kMaxPageSize));
-  }
+  CheckPageSize(page_size);
   std::optional<PageKey> after;
   if (!page_token.empty()) after = DecodePageToken(page_token);
-  Page page = ReadPage(filter, page_size, after, with_points);
+  RecordPage page = ReadPage(filter, page_size, after, with_points);
   return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
 }
 
 void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
                                           const std::function<bool(const MeasurementRecord&)>& sink) {
-  std::optional<PageKey> after;
-  do {
-    // The session goes back to the pool before `sink` runs, so a sink may call the repository.
-    Page page = ReadPage(filter, kExportPageSize, after, with_points);
-    for (const MeasurementRecord& record : page.records) {
-      if (!sink(record)) return;
-    }
-    after = page.last;
-  } while (after);
+  // The session goes back to the pool before `sink` runs, so a sink may call the repository.
+  ExportInPages(
+      [&](const std::optional<PageKey>& after) {
+        return ReadPage(filter, kExportPageSize, after, with_points);
+      },
+      sink);
 }
 
 std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(const std::string& sha256) {

@@ -3,10 +3,12 @@
 // one active version per device, immutable measurements with their points, an optional
 // content-addressed image archive, and the rows that part statistics are computed from.
 //
-// The interface knows nothing of SQLite; OpenSqliteRepository returns the one implementation.
-// Every method is safe to call from many threads at once, and several processes may open the
-// same file: all state is in the database, writers are serialised by SQLite's write lock
-// (BEGIN IMMEDIATE), and nothing is cached between calls.
+// The interface knows nothing of the database behind it; OpenRepository returns the SQLite
+// implementation for a file's path and the PostgreSQL one for a postgresql:// URI. Every method is
+// safe to call from many threads at once, and several processes (on several hosts, for
+// PostgreSQL) may open the same database: all state is in the database, writers meet at its
+// locks and constraints (SQLite: BEGIN IMMEDIATE; PostgreSQL: row locks and the request id's
+// UNIQUE constraint), and nothing is cached between calls.
 //
 // Records are never updated in place: a new calibration is a new version, activating one
 // appends an activation, a re-measured rivet is a new measurement (the latest one is the
@@ -143,7 +145,7 @@ struct PartListing {
 
 struct RepositoryOptions {
   int busy_timeout_ms = 5000;  // how long a writer waits for another process's lock
-  int max_connections = 4;     // pooled SQLite connections, 1..64; more callers wait for one
+  int max_connections = 4;     // pooled connections, 1..64; more callers wait for one
   std::string Check() const;
 };
 
@@ -203,5 +205,22 @@ class Repository {
 // Opens (creating when missing) and migrates the SQLite database at `path`.
 std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path,
                                                  const RepositoryOptions& options = {});
+
+// Connects to the PostgreSQL database at `uri` (a libpq URI, e.g.
+// "postgresql://rivet@/rivet?host=/run/postgresql") and creates or migrates its schema;
+// options.max_connections is the pool of connections. BusyError when the server cannot be had.
+std::unique_ptr<Repository> OpenPostgresRepository(const std::string& uri,
+                                                   const RepositoryOptions& options = {});
+
+// True when `database` names a PostgreSQL database (a libpq URI, postgresql:// or postgres://)
+// rather than a SQLite file.
+bool IsPostgresUri(const std::string& database);
+// A URI without its password, for logs and the admin's server info; anything else as it is.
+std::string RedactedPostgresUri(const std::string& uri);
+
+// The factory: a postgresql:// or postgres:// URI opens PostgreSQL, anything else is a SQLite
+// file's path.
+std::unique_ptr<Repository> OpenRepository(const std::string& database,
+                                           const RepositoryOptions& options = {});
 
 }  // namespace rivet::storage

@@ -1,14 +1,17 @@
-// Speed of the storage path alone, on a real file in a temporary folder: AddMeasurement with
-// 300 points (the goal: above 2,000 results/s), a ListMeasurements page and PartMeasurements
-// over 10,000 stored results.
+// Speed of the storage path alone: AddMeasurement with 300 points (the goal: above 2,000
+// results/s), a ListMeasurements page and PartMeasurements over 10,000 stored results, on a real
+// SQLite file in a temporary folder, or with --backend=postgresql on a fresh database of the
+// PostgreSQL server that RIVET_TEST_POSTGRES_URI names (storage/test_databases.h; e.g. one that
+// tests/postgres/test_server.sh started, with RIVET_PG_DURABLE=1 for fsync on every commit).
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
-#include <filesystem>
+#include <cstring>
 #include <random>
 
 #include "storage/part_statistics.h"
 #include "storage/repository.h"
+#include "storage/test_databases.h"
 #include "storage/test_records.h"
 
 namespace {
@@ -22,23 +25,15 @@ constexpr int kPointsPerResult = 300;
 constexpr int kStoredResults = 10'000;
 constexpr int kParts = 10;  // 1,000 results a part
 
-// A folder removed with its database when the benchmark ends.
-class BenchFolder {
- public:
-  BenchFolder() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "rivet-storage-bench-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("cannot create " + pattern);
-    path_ = pattern;
-  }
-  ~BenchFolder() {
-    std::error_code ignored;
-    std::filesystem::remove_all(path_, ignored);
-  }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
+storage::testing::Backend backend = storage::testing::Backend::kSqlite;  // --backend
 
- private:
-  std::filesystem::path path_;
-};
+// A fresh database of the chosen backend, removed when the benchmark ends.
+std::unique_ptr<storage::testing::TestDatabase> BenchDatabase() {
+  std::string skip;
+  auto database = storage::testing::MakeTestDatabase(backend, skip);
+  if (!database) throw std::runtime_error(skip);
+  return database;
+}
 
 // Distinct records made before timing, so the loop measures storage and not their making.
 std::vector<storage::MeasurementRecord> MakeRecords(int count, int parts) {
@@ -55,8 +50,8 @@ std::vector<storage::MeasurementRecord> MakeRecords(int count, int parts) {
 }
 
 void BM_AddMeasurement(benchmark::State& state) {
-  const BenchFolder folder;
-  const auto repository = storage::OpenSqliteRepository(folder.File("add.db"));
+  const auto database = BenchDatabase();
+  const auto repository = database->Open();
   repository->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
   const std::vector<storage::MeasurementRecord> records = MakeRecords(256, kParts);
   std::int64_t stored = 0;
@@ -73,16 +68,17 @@ void BM_AddMeasurement(benchmark::State& state) {
 }
 BENCHMARK(BM_AddMeasurement)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
-// The same from several threads on one repository: writes are serialised, so this shows what
-// the lock costs rather than a speed-up.
+// The same from several threads on one repository: SQLite serialises the writes, so this shows
+// what its lock costs rather than a speed-up; PostgreSQL runs them side by side (and commits
+// several at once with one WAL flush).
 void BM_AddMeasurementThreads(benchmark::State& state) {
-  static std::unique_ptr<BenchFolder> folder;
+  static std::unique_ptr<storage::testing::TestDatabase> database;
   static std::unique_ptr<storage::Repository> repository;
   static std::vector<storage::MeasurementRecord> records;
   static std::atomic<std::int64_t> next{0};
   if (state.thread_index() == 0) {
-    folder = std::make_unique<BenchFolder>();
-    repository = storage::OpenSqliteRepository(folder->File("threads.db"));
+    database = BenchDatabase();
+    repository = database->Open();
     repository->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
     records = MakeRecords(256, kParts);
   }
@@ -94,18 +90,20 @@ void BM_AddMeasurementThreads(benchmark::State& state) {
     benchmark::DoNotOptimize(repository->AddMeasurement(record, nullptr));
   }
   state.SetItemsProcessed(state.iterations());
+  state.counters["results_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   if (state.thread_index() == 0) {
     repository.reset();
-    folder.reset();
+    database.reset();
   }
 }
-BENCHMARK(BM_AddMeasurementThreads)->Threads(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_AddMeasurementThreads)->Threads(4)->Threads(8)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // One database of 10,000 results with 300 points each, filled once for the read benchmarks.
 struct Filled {
-  BenchFolder folder;
-  std::unique_ptr<storage::Repository> repository;
-  Filled() : repository(storage::OpenSqliteRepository(folder.File("filled.db"))) {
+  std::unique_ptr<storage::testing::TestDatabase> database = BenchDatabase();
+  std::unique_ptr<storage::Repository> repository = database->Open();
+  Filled() {
     repository->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
     for (const storage::MeasurementRecord& record : MakeRecords(kStoredResults, kParts)) {
       repository->AddMeasurement(record, nullptr);
@@ -170,4 +168,23 @@ BENCHMARK(BM_ExportAll)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// --backend=sqlite (the default) or --backend=postgresql; every other flag is Google Benchmark's.
+int main(int argc, char** argv) {
+  std::vector<char*> arguments;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--backend=postgresql") == 0) {
+      backend = storage::testing::Backend::kPostgres;
+    } else if (std::strcmp(argv[i], "--backend=sqlite") == 0) {
+      backend = storage::testing::Backend::kSqlite;
+    } else {
+      arguments.push_back(argv[i]);
+    }
+  }
+  int count = static_cast<int>(arguments.size());
+  benchmark::Initialize(&count, arguments.data());
+  if (benchmark::ReportUnrecognizedArguments(count, arguments.data())) return 1;
+  benchmark::AddCustomContext("backend", storage::testing::BackendName(backend));
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

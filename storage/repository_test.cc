@@ -1,5 +1,7 @@
-// The SQLite repository on real files in temporary folders, no mocks: round trips, immutability,
-// filters and pages, export, the image archive, idempotency under concurrency.
+// The repository suite, run unchanged against both backends (storage/test_databases.h): SQLite
+// on real files in temporary folders, PostgreSQL on a real server (the ctest fixture's throw-away
+// one), no mocks: round trips, immutability, filters and pages, export, the image archive,
+// idempotency under concurrency, also across processes.
 #include "storage/repository.h"
 
 #include <gtest/gtest.h>
@@ -17,20 +19,44 @@
 
 #include "core/util/sha256.h"
 #include "storage/sqlite.h"
+#include "storage/test_databases.h"
 #include "storage/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::storage {
 namespace {
 
+using testing::Backend;
 using testing::kTestActor;
 using testing::MakeCalibration;
 using testing::MakeFrame;
 using testing::MakeMeasurement;
 
-class RepositoryTest : public ::testing::Test {
+// A fresh, empty database of the parameter's backend (skipped, saying why, where it cannot be had).
+class BackendTest : public ::testing::TestWithParam<Backend> {
  protected:
-  RepositoryTest() : path_((dir_.path() / "rivet.db").string()), repository_(OpenSqliteRepository(path_)) {}
+  void SetUp() override {
+    std::string skip;
+    db_ = testing::MakeTestDatabase(GetParam(), skip);
+    if (!db_) GTEST_SKIP() << skip;
+  }
+
+  std::int64_t Count(const std::string& table) { return db_->Count(table); }
+
+  std::unique_ptr<testing::TestDatabase> db_;
+};
+
+std::string BackendTestName(const ::testing::TestParamInfo<Backend>& info) {
+  return testing::BackendName(info.param);
+}
+
+class RepositoryTest : public BackendTest {
+ protected:
+  void SetUp() override {
+    BackendTest::SetUp();
+    if (IsSkipped()) return;
+    repository_ = db_->Open();
+  }
 
   // A measurement of a calibrated device (RH-0001 v1 unless said otherwise).
   MeasurementRecord Measurement(const std::string& result_id, int frame = 1, int point_count = 50) {
@@ -39,15 +65,6 @@ class RepositoryTest : public ::testing::Test {
     return MakeMeasurement(rng_, result_id, "RH-0001", 1, frame, point_count);
   }
 
-  std::int64_t Count(const std::string& table) {
-    Connection connection(path_);
-    Statement statement(connection.handle(), "SELECT COUNT(*) FROM " + table);
-    statement.Step();
-    return statement.ColumnInt64(0);
-  }
-
-  const rivet::testing::TempDir dir_;
-  const std::string path_;
   std::unique_ptr<Repository> repository_;
   std::mt19937_64 rng_ = rivet::testing::MakeRng();
 };
@@ -139,9 +156,11 @@ void ExpectSameRecord(const MeasurementRecord& a, const MeasurementRecord& b, bo
   }
 }
 
+class RepositoryConcurrency : public BackendTest {};
+
 // --- calibrations ---
 
-TEST_F(RepositoryTest, CalibrationRoundTripsEveryField) {
+TEST_P(RepositoryTest, CalibrationRoundTripsEveryField) {
   const core::Calibration calibration = MakeCalibration("RH-0001");
   const CalibrationRecord added = repository_->AddCalibration(calibration, false, kTestActor);
   EXPECT_EQ(added.device_id, "RH-0001");
@@ -156,17 +175,16 @@ TEST_F(RepositoryTest, CalibrationRoundTripsEveryField) {
   EXPECT_EQ(read.activated_by, kTestActor);
   EXPECT_EQ(read.activated_at_us, added.activated_at_us);
   // The indexed columns are the calibration's own values.
-  Connection connection(path_);
-  Statement columns(connection.handle(),
-                    "SELECT calibrated_at, software_version, pillars_sha256, flat_sha256 FROM calibrations");
-  ASSERT_TRUE(columns.Step());
-  EXPECT_EQ(columns.ColumnText(0), calibration.created_at);
-  EXPECT_EQ(columns.ColumnText(1), calibration.software_version);
-  EXPECT_EQ(columns.ColumnText(2), calibration.pillars_sha256);
-  EXPECT_EQ(columns.ColumnText(3), calibration.flat_sha256);
+  const std::vector<std::string> columns =
+      db_->Row("SELECT calibrated_at, software_version, pillars_sha256, flat_sha256 FROM calibrations");
+  ASSERT_EQ(columns.size(), 4u);
+  EXPECT_EQ(columns[0], calibration.created_at);
+  EXPECT_EQ(columns[1], calibration.software_version);
+  EXPECT_EQ(columns[2], calibration.pillars_sha256);
+  EXPECT_EQ(columns[3], calibration.flat_sha256);
 }
 
-TEST_F(RepositoryTest, VersionsCountPerDeviceAndActivationIsTheLatest) {
+TEST_P(RepositoryTest, VersionsCountPerDeviceAndActivationIsTheLatest) {
   const CalibrationRecord a1 =
       repository_->AddCalibration(MakeCalibration("RH-0001", 7.5), false, kTestActor);
   const CalibrationRecord a2 =
@@ -205,7 +223,7 @@ TEST_F(RepositoryTest, VersionsCountPerDeviceAndActivationIsTheLatest) {
   EXPECT_EQ(Count("calibration_activations"), 4);  // a1 (first), b1 (first), a3, a2 again
 }
 
-TEST_F(RepositoryTest, WhoStoredAndActivatedEachVersionIsKept) {
+TEST_P(RepositoryTest, WhoStoredAndActivatedEachVersionIsKept) {
   const CalibrationRecord a1 = repository_->AddCalibration(MakeCalibration("RH-0001"), false, "cn:alice");
   EXPECT_EQ(a1.created_by, "cn:alice");
   EXPECT_EQ(a1.activated_by, "cn:alice");  // a device's first version is activated with it
@@ -245,13 +263,12 @@ TEST_F(RepositoryTest, WhoStoredAndActivatedEachVersionIsKept) {
   EXPECT_THROW(repository_->ActivateCalibration("RH-0001", 2, ""), std::invalid_argument);
   EXPECT_EQ(Count("calibrations"), 2);
   EXPECT_EQ(Count("calibration_activations"), 3);
-  Connection connection(path_);
-  EXPECT_THROW(connection.Execute("INSERT INTO calibration_activations (device_id, version, activated_at_us,"
-                                  " activated_by) VALUES ('RH-0001', 1, 1, '')"),
-               SqliteError);
+  EXPECT_THROW(db_->Execute("INSERT INTO calibration_activations (device_id, version, activated_at_us,"
+                            " activated_by) VALUES ('RH-0001', 1, 1, '')"),
+               std::runtime_error);
 }
 
-TEST_F(RepositoryTest, UnknownCalibrationsAreNotFound) {
+TEST_P(RepositoryTest, UnknownCalibrationsAreNotFound) {
   repository_->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
   EXPECT_THROW(repository_->GetCalibration("RH-0001", 2), NotFoundError);
   EXPECT_THROW(repository_->GetCalibration("RH-0404", 1), NotFoundError);
@@ -261,7 +278,7 @@ TEST_F(RepositoryTest, UnknownCalibrationsAreNotFound) {
   EXPECT_EQ(Count("calibration_activations"), 1);
 }
 
-TEST_F(RepositoryTest, InvalidCalibrationIsNotStored) {
+TEST_P(RepositoryTest, InvalidCalibrationIsNotStored) {
   core::Calibration bad = MakeCalibration("RH-0001");
   bad.width_px = 8;  // the reader refuses it, so it must never be stored
   EXPECT_ANY_THROW(repository_->AddCalibration(bad, true, kTestActor));
@@ -269,13 +286,11 @@ TEST_F(RepositoryTest, InvalidCalibrationIsNotStored) {
   EXPECT_THROW(repository_->AddCalibration(MakeCalibration(""), true, kTestActor), std::invalid_argument);
 }
 
-TEST(RepositoryConcurrency, CalibrationVersionsAreUniqueAcrossRepositories) {
-  const rivet::testing::TempDir dir;
-  const std::string path = (dir.path() / "rivet.db").string();
+TEST_P(RepositoryConcurrency, CalibrationVersionsAreUniqueAcrossRepositories) {
   constexpr int kRepositories = 4, kEach = 5;
   std::vector<std::unique_ptr<Repository>> repositories;
   repositories.reserve(kRepositories);
-  for (int i = 0; i < kRepositories; ++i) repositories.push_back(OpenSqliteRepository(path));
+  for (int i = 0; i < kRepositories; ++i) repositories.push_back(db_->Open());
   std::vector<std::vector<int>> versions(kRepositories);
   std::vector<std::thread> threads;
   threads.reserve(kRepositories);
@@ -300,7 +315,7 @@ TEST(RepositoryConcurrency, CalibrationVersionsAreUniqueAcrossRepositories) {
 
 // --- measurements ---
 
-TEST_F(RepositoryTest, MeasurementRoundTripsEveryField) {
+TEST_P(RepositoryTest, MeasurementRoundTripsEveryField) {
   MeasurementRecord record = Measurement("res-1", 1, 300);
   record.context.request_id = "req-1";
   record.context.part_y_mm = 12.25;
@@ -337,19 +352,18 @@ TEST_F(RepositoryTest, MeasurementRoundTripsEveryField) {
   EXPECT_EQ(Count("measurement_points"), 2);
 }
 
-TEST_F(RepositoryTest, StoredRecordsCannotBeUpdatedOrDeleted) {
+TEST_P(RepositoryTest, StoredRecordsCannotBeUpdatedOrDeleted) {
   repository_->AddMeasurement(Measurement("res-1"), nullptr);
-  Connection connection(path_);
   for (const char* sql :
        {"UPDATE measurements SET verdict = 'PASS'", "DELETE FROM measurements",
-        "UPDATE projector_results SET usable = 1", "DELETE FROM projector_results",
+        "UPDATE projector_results SET problem = ''", "DELETE FROM projector_results",
         "UPDATE measurement_points SET point_count = 0", "DELETE FROM measurement_points",
         "UPDATE calibrations SET software_version = 'x'", "DELETE FROM calibrations",
         "UPDATE calibration_activations SET version = 2", "DELETE FROM calibration_activations"}) {
     try {
-      connection.Execute(sql);
+      db_->Execute(sql);
       ADD_FAILURE() << "allowed: " << sql;
-    } catch (const SqliteError& error) {
+    } catch (const std::runtime_error& error) {
       const std::string message = error.what();
       EXPECT_TRUE(message.find("immutable") != std::string::npos ||
                   message.find("append-only") != std::string::npos)
@@ -360,7 +374,7 @@ TEST_F(RepositoryTest, StoredRecordsCannotBeUpdatedOrDeleted) {
   EXPECT_EQ(Count("measurements"), 1);
 }
 
-TEST_F(RepositoryTest, InvalidMeasurementsAreRefusedBeforeWriting) {
+TEST_P(RepositoryTest, InvalidMeasurementsAreRefusedBeforeWriting) {
   MeasurementRecord no_calibration = Measurement("res-1");
   no_calibration.calibration_version = 9;
   EXPECT_THROW(repository_->AddMeasurement(no_calibration, nullptr), NotFoundError);
@@ -379,7 +393,7 @@ TEST_F(RepositoryTest, InvalidMeasurementsAreRefusedBeforeWriting) {
   EXPECT_EQ(Count("measurements"), 1);
 }
 
-TEST_F(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
+TEST_P(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
   const std::vector<std::uint8_t> frame = MakeFrame(7);
   MeasurementRecord first = Measurement("res-1", 7);
   MeasurementRecord second = Measurement("res-2", 7);
@@ -397,13 +411,22 @@ TEST_F(RepositoryTest, ArchivedFrameIsStoredOnceForTwoMeasurements) {
   EXPECT_FALSE(repository_->GetArchivedImage(not_archived.record.image_sha256));
 }
 
-TEST_F(RepositoryTest, CommitsReachTheDatabaseFileWithinAboutASecond) {
+// SQLite only: its checkpointer (storage/checkpointer.h); PostgreSQL's server does its own.
+TEST(SqliteRepository, CommitsReachTheDatabaseFileWithinAboutASecond) {
+  const rivet::testing::TempDir dir;
+  const std::string path = (dir.path() / "rivet.db").string();
+  const auto repository = OpenSqliteRepository(path);
+  repository->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
+  auto rng = rivet::testing::MakeRng();
+  const auto measurement = [&](const std::string& id, int frame = 1, int points = 50) {
+    return MakeMeasurement(rng, id, "RH-0001", 1, frame, points);
+  };
   // Commits are appended to the WAL; the database file only grows when they are checkpointed.
-  repository_->AddMeasurement(Measurement("res-0"), nullptr);
-  const auto file_size = [&] { return std::filesystem::file_size(path_); };
+  repository->AddMeasurement(measurement("res-0"), nullptr);
+  const auto file_size = [&] { return std::filesystem::file_size(path); };
   const std::uintmax_t before = file_size();
   for (int i = 1; i <= 20; ++i)
-    repository_->AddMeasurement(Measurement("res-" + std::to_string(i), i, 300), nullptr);
+    repository->AddMeasurement(measurement("res-" + std::to_string(i), i, 300), nullptr);
   // 20 measurements are far below SQLite's own 1,000-page trigger: only the repository's
   // checkpointer, within a second or so, brings them into the database file.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -411,12 +434,12 @@ TEST_F(RepositoryTest, CommitsReachTheDatabaseFileWithinAboutASecond) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   EXPECT_GE(file_size(), before + 20 * 4096);
-  EXPECT_EQ(repository_->ListMeasurements({}, 100, "", false).records.size(), 21u);
+  EXPECT_EQ(repository->ListMeasurements({}, 100, "", false).records.size(), 21u);
 }
 
 // --- idempotency ---
 
-TEST_F(RepositoryTest, RetryWithTheSameRequestIdIsReplayed) {
+TEST_P(RepositoryTest, RetryWithTheSameRequestIdIsReplayed) {
   MeasurementRecord record = Measurement("res-1", 3);
   record.context.request_id = "req-1";
   const InsertOutcome first = repository_->AddMeasurement(record, nullptr);
@@ -452,7 +475,7 @@ TEST_F(RepositoryTest, RetryWithTheSameRequestIdIsReplayed) {
 // The one replay rule (storage::ReplayMismatch), as the service and storage both apply it: two
 // Captures under one request id that raced past the service's look-up each took their own frame,
 // and the second must get the first's result, not ALREADY_EXISTS.
-TEST_F(RepositoryTest, ACapturedRetryIsTheSameMeasurementWhateverItsFrame) {
+TEST_P(RepositoryTest, ACapturedRetryIsTheSameMeasurementWhateverItsFrame) {
   MeasurementRecord captured = Measurement("res-1", 3);
   captured.context.request_id = "job-7";
   captured.frame_source = FrameSource::kCamera;
@@ -477,14 +500,12 @@ TEST_F(RepositoryTest, ACapturedRetryIsTheSameMeasurementWhateverItsFrame) {
   EXPECT_EQ(Count("measurements"), 1);
 }
 
-TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
-  const rivet::testing::TempDir dir;
-  const std::string path = (dir.path() / "rivet.db").string();
-  OpenSqliteRepository(path)->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
+TEST_P(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
+  db_->Open()->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
   constexpr int kThreads = 8, kRounds = 5;
   std::vector<std::unique_ptr<Repository>> repositories;
   repositories.reserve(kThreads);
-  for (int i = 0; i < kThreads; ++i) repositories.push_back(OpenSqliteRepository(path));
+  for (int i = 0; i < kThreads; ++i) repositories.push_back(db_->Open());
   for (int round = 0; round < kRounds; ++round) {
     // One frame and rivet, the same request id, but each attempt its own result id and timing,
     // as retries through several rivetd processes would be.
@@ -520,18 +541,16 @@ TEST(RepositoryConcurrency, EightRepositoriesRetryingOneRequestStoreItOnce) {
     conflicting.context.rivet_id = "R-elsewhere";
     EXPECT_THROW(repositories[3]->AddMeasurement(conflicting, nullptr), ConflictError);
   }
-  Connection connection(path);
-  Statement count(connection.handle(), "SELECT COUNT(*), COUNT(DISTINCT request_id) FROM measurements");
-  ASSERT_TRUE(count.Step());
-  EXPECT_EQ(count.ColumnInt64(0), kRounds);
-  EXPECT_EQ(count.ColumnInt64(1), kRounds);
+  const std::vector<std::string> count =
+      db_->Row("SELECT COUNT(*), COUNT(DISTINCT request_id) FROM measurements");
+  ASSERT_EQ(count.size(), 2u);
+  EXPECT_EQ(count[0], std::to_string(kRounds));
+  EXPECT_EQ(count[1], std::to_string(kRounds));
 }
 
-TEST(RepositoryConcurrency, ProcessesRetryingOneRequestStoreItOnce) {
-  const rivet::testing::TempDir dir;
-  const std::string path = (dir.path() / "rivet.db").string();
+TEST_P(RepositoryConcurrency, ProcessesRetryingOneRequestStoreItOnce) {
   // Closed before forking: a child must never use (or close) a connection of its parent's.
-  OpenSqliteRepository(path)->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
+  db_->Open()->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
   constexpr int kProcesses = 6;
   int start[2];
   ASSERT_EQ(pipe(start), 0);
@@ -548,7 +567,7 @@ TEST(RepositoryConcurrency, ProcessesRetryingOneRequestStoreItOnce) {
         auto rng = rivet::testing::MakeRng(static_cast<std::uint64_t>(i));
         MeasurementRecord attempt = MakeMeasurement(rng, "res-" + std::to_string(i), "RH-0001", 1, 42, 300);
         attempt.context.request_id = "req-processes";
-        code = OpenSqliteRepository(path)->AddMeasurement(attempt, nullptr).replayed ? 1 : 0;
+        code = db_->Open()->AddMeasurement(attempt, nullptr).replayed ? 1 : 0;
       } catch (...) {  // NOLINT(bugprone-empty-catch): the exit code says it failed
       }
       _exit(code);
@@ -567,16 +586,14 @@ TEST(RepositoryConcurrency, ProcessesRetryingOneRequestStoreItOnce) {
   EXPECT_EQ(codes[0], 1);
   EXPECT_EQ(codes[1], kProcesses - 1);
   EXPECT_EQ(codes[2], 0);
-  const auto repository = OpenSqliteRepository(path);
+  const auto repository = db_->Open();
   EXPECT_EQ(repository->ListMeasurements({}, 10, "", false).records.size(), 1u);
 }
 
-TEST(RepositoryConcurrency, ManyThreadsShareOneRepository) {
-  const rivet::testing::TempDir dir;
-  const std::string path = (dir.path() / "rivet.db").string();
+TEST_P(RepositoryConcurrency, ManyThreadsShareOneRepository) {
   RepositoryOptions options;
   options.max_connections = 2;  // fewer connections than threads: callers wait for a lease
-  const auto repository = OpenSqliteRepository(path, options);
+  const auto repository = db_->Open(options);
   repository->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
   constexpr int kThreads = 6, kEach = 20;
   std::atomic<int> read_errors{0};
@@ -606,6 +623,8 @@ TEST(RepositoryConcurrency, ManyThreadsShareOneRepository) {
 class ListingTest : public RepositoryTest {
  protected:
   void SetUp() override {
+    RepositoryTest::SetUp();
+    if (IsSkipped()) return;
     repository_->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
     repository_->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
     repository_->AddCalibration(MakeCalibration("RH-0002"), true, kTestActor);
@@ -665,7 +684,7 @@ class ListingTest : public RepositoryTest {
   std::vector<MeasurementRecord> stored_;
 };
 
-TEST_F(ListingTest, EachFilterPagesThroughExactlyItsMatches) {
+TEST_P(ListingTest, EachFilterPagesThroughExactlyItsMatches) {
   struct Case {
     const char* name;
     MeasurementFilter filter;
@@ -724,7 +743,7 @@ TEST_F(ListingTest, EachFilterPagesThroughExactlyItsMatches) {
   }
 }
 
-TEST_F(ListingTest, PagesReadWithPointsAndNewRowsDoNotShiftThem) {
+TEST_P(ListingTest, PagesReadWithPointsAndNewRowsDoNotShiftThem) {
   const MeasurementPage first = repository_->ListMeasurements({}, 10, "", true);
   ASSERT_EQ(first.records.size(), 10u);
   for (const MeasurementRecord& record : first.records) EXPECT_EQ(record.result.points.size(), 5u);
@@ -744,7 +763,7 @@ TEST_F(ListingTest, PagesReadWithPointsAndNewRowsDoNotShiftThem) {
   EXPECT_EQ(repository_->ListMeasurements({}, 1, "", false).records.front().result_id, "res-new");
 }
 
-TEST_F(ListingTest, BadPageArgumentsAreInvalid) {
+TEST_P(ListingTest, BadPageArgumentsAreInvalid) {
   EXPECT_THROW(repository_->ListMeasurements({}, 0, "", false), std::invalid_argument);
   EXPECT_THROW(repository_->ListMeasurements({}, 1001, "", false), std::invalid_argument);
   try {
@@ -755,7 +774,7 @@ TEST_F(ListingTest, BadPageArgumentsAreInvalid) {
   }
 }
 
-TEST_F(ListingTest, ExportStreamsEveryMatchAndStopsWhenAsked) {
+TEST_P(ListingTest, ExportStreamsEveryMatchAndStopsWhenAsked) {
   // More than one export page (256) of matches.
   for (int i = 0; i < 300; ++i) {
     MeasurementRecord r = MakeMeasurement(rng_, "bulk-" + std::to_string(i), "RH-0001", 1, i, 3);
@@ -784,7 +803,7 @@ TEST_F(ListingTest, ExportStreamsEveryMatchAndStopsWhenAsked) {
   EXPECT_EQ(seen, 260);
 }
 
-TEST_F(ListingTest, PartMeasurementsAreOldestFirstAndPartsAreListed) {
+TEST_P(ListingTest, PartMeasurementsAreOldestFirstAndPartsAreListed) {
   MeasurementFilter filter;
   filter.part_number = "P-3";
   filter.device_id = "RH-0001";
@@ -838,6 +857,11 @@ TEST_F(ListingTest, PartMeasurementsAreOldestFirstAndPartsAreListed) {
   EXPECT_EQ(parts[0].part_number, "P-1");
   EXPECT_EQ(parts[2].part_number, "P-3");
 }
+
+const auto kBackends = ::testing::Values(Backend::kSqlite, Backend::kPostgres);
+INSTANTIATE_TEST_SUITE_P(Backends, RepositoryTest, kBackends, BackendTestName);
+INSTANTIATE_TEST_SUITE_P(Backends, RepositoryConcurrency, kBackends, BackendTestName);
+INSTANTIATE_TEST_SUITE_P(Backends, ListingTest, kBackends, BackendTestName);
 
 }  // namespace
 }  // namespace rivet::storage

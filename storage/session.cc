@@ -1,24 +1,9 @@
 #include "storage/session.h"
 
 #include "storage/measurement_columns.h"
+#include "storage/repository_rules.h"
 
 namespace rivet::storage {
-namespace {
-
-// The calibration columns every calibration query returns, then whether it is the active one
-// (the version of the device's latest activation), who stored it, and who asked for the
-// version's latest activation and when (NULL when it was never activated).
-constexpr const char* kSelectCalibration =
-    "SELECT c.device_id, c.version, c.created_at_us, c.calibration_json,"
-    " c.version IS (SELECT a.version FROM calibration_activations a WHERE a.device_id = c.device_id"
-    "               ORDER BY a.activation_id DESC LIMIT 1),"
-    " c.created_by, last.activated_by, last.activated_at_us"
-    " FROM calibrations c"
-    " LEFT JOIN calibration_activations last ON last.activation_id ="
-    "   (SELECT MAX(a.activation_id) FROM calibration_activations a"
-    "    WHERE a.device_id = c.device_id AND a.version = c.version)";
-
-}  // namespace
 
 Session::Session(const std::string& path, const ConnectionOptions& options)
     : connection(path, options),
@@ -33,9 +18,9 @@ Session::Session(const std::string& path, const ConnectionOptions& options)
           " pillars_sha256, flat_sha256, calibration_json, created_by) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
           "?8, ?9)"),
       select_calibration(connection.handle(),
-                         std::string(kSelectCalibration) + " WHERE c.device_id = ?1 AND c.version = ?2"),
+                         std::string(kSelectCalibrationSql) + " WHERE c.device_id = ?1 AND c.version = ?2"),
       list_calibrations(connection.handle(),
-                        std::string(kSelectCalibration) +
+                        std::string(kSelectCalibrationSql) +
                             " WHERE ?1 IS NULL OR c.device_id = ?1 ORDER BY c.device_id, c.version"),
       active_calibration_version(connection.handle(),
                                  "SELECT version FROM calibration_activations WHERE device_id = ?1"
@@ -89,46 +74,13 @@ Statement& Session::PartStatement(unsigned shape) {
 
 SessionPool::SessionPool(std::string path, ConnectionOptions options, int max_sessions,
                          std::function<void(Session&)> on_open)
-    : path_(std::move(path)), options_(options), max_sessions_(max_sessions), on_open_(std::move(on_open)) {}
-
-SessionPool::Lease::~Lease() { pool_.Release(std::move(session_)); }
-
-SessionPool::Lease SessionPool::Acquire() {
-  {
-    std::unique_lock lock(mutex_);
-    released_.wait(lock, [this] { return !idle_.empty() || open_ < max_sessions_; });
-    if (!idle_.empty()) {
-      std::unique_ptr<Session> session = std::move(idle_.back());
-      idle_.pop_back();
-      return Lease(*this, std::move(session));
-    }
-    ++open_;
-  }
-  // Opening a connection and preparing its statements takes a while: not under the lock.
-  try {
-    auto session = std::make_unique<Session>(path_, options_);
-    if (on_open_) on_open_(*session);
-    return Lease(*this, std::move(session));
-  } catch (...) {
-    const std::lock_guard lock(mutex_);
-    --open_;
-    released_.notify_one();
-    throw;
-  }
-}
-
-void SessionPool::Release(std::unique_ptr<Session> session) {
-  // A connection still inside a transaction (a rollback that failed) would make the next
-  // caller's BEGIN fail: it is closed instead of reused.
-  const bool reusable = sqlite3_get_autocommit(session->connection.handle()) != 0;
-  if (!reusable) session.reset();
-  const std::lock_guard lock(mutex_);
-  if (reusable) {
-    idle_.push_back(std::move(session));
-  } else {
-    --open_;
-  }
-  released_.notify_one();
-}
+    : LeasePool<Session>(
+          max_sessions,
+          [path = std::move(path), options, on_open = std::move(on_open)] {
+            auto session = std::make_unique<Session>(path, options);
+            if (on_open) on_open(*session);
+            return session;
+          },
+          [](Session& session) { return sqlite3_get_autocommit(session.connection.handle()) != 0; }) {}
 
 }  // namespace rivet::storage

@@ -2,15 +2,14 @@
 // One SQLite connection with its own prepared statements (a Session), and the small pool the
 // repository leases them from: a Session is used by one thread at a time and no statement is
 // ever shared between threads; WAL lets the pool's connections read while one writes.
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
+#include "storage/lease_pool.h"
 #include "storage/sqlite.h"
 
 namespace rivet::storage {
@@ -54,41 +53,13 @@ class Session {
   std::map<unsigned, std::unique_ptr<Statement>> part_statements_;
 };
 
-class SessionPool {
+// SQLite's sessions: a connection left inside a transaction (a rollback that failed) would make
+// the next caller's BEGIN fail, so it is closed instead of reused.
+class SessionPool : public LeasePool<Session> {
  public:
   // `on_open` is called with each session the pool opens, before its first use.
   SessionPool(std::string path, ConnectionOptions options, int max_sessions,
               std::function<void(Session&)> on_open = {});
-
-  // Returns its session to the pool when it goes out of scope.
-  class Lease {
-   public:
-    Lease(SessionPool& pool, std::unique_ptr<Session> session) : pool_(pool), session_(std::move(session)) {}
-    ~Lease();
-    Lease(const Lease&) = delete;
-    Lease& operator=(const Lease&) = delete;
-    Session& operator*() const { return *session_; }
-    Session* operator->() const { return session_.get(); }
-
-   private:
-    SessionPool& pool_;
-    std::unique_ptr<Session> session_;
-  };
-
-  // An idle session, a new one while fewer than max_sessions exist, else waits for one.
-  Lease Acquire();
-
- private:
-  void Release(std::unique_ptr<Session> session);
-
-  const std::string path_;
-  const ConnectionOptions options_;
-  const int max_sessions_;
-  const std::function<void(Session&)> on_open_;
-  std::mutex mutex_;
-  std::condition_variable released_;
-  std::vector<std::unique_ptr<Session>> idle_;
-  int open_ = 0;
 };
 
 }  // namespace rivet::storage

@@ -1,7 +1,5 @@
 #include "storage/sqlite_repository.h"
 
-#include <chrono>
-
 #include "storage/measurement_columns.h"
 #include "storage/schema.h"
 
@@ -22,12 +20,6 @@ const RepositoryOptions& Checked(const RepositoryOptions& options) {
 }
 
 }  // namespace
-
-std::int64_t NowUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string RepositoryOptions::Check() const {
   if (busy_timeout_ms < 0) return "busy_timeout_ms must be >= 0";

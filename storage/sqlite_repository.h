@@ -7,6 +7,7 @@
 #include "storage/checkpointer.h"
 #include "storage/page_token.h"
 #include "storage/repository.h"
+#include "storage/repository_rules.h"
 #include "storage/session.h"
 
 namespace rivet::storage {
@@ -39,12 +40,8 @@ class SqliteRepository final : public Repository {
   std::string HealthProblem() override;
 
  private:
-  struct Page {
-    std::vector<MeasurementRecord> records;
-    std::optional<PageKey> last;  // set when the page is full: there may be more
-  };
-  Page ReadPage(const MeasurementFilter& filter, int page_size, const std::optional<PageKey>& after,
-                bool with_points);
+  RecordPage ReadPage(const MeasurementFilter& filter, int page_size, const std::optional<PageKey>& after,
+                      bool with_points);
 
   Checkpointer checkpointer_;  // before the pool: outlives the sessions whose commits it watches
   SessionPool pool_;
@@ -54,8 +51,5 @@ class SqliteRepository final : public Repository {
   // queueing here leave the pool's sessions to readers.
   std::mutex write_mutex_;
 };
-
-// Microseconds since the Unix epoch, UTC, now.
-std::int64_t NowUs();
 
 }  // namespace rivet::storage

@@ -1,0 +1,451 @@
+#include "storage/postgres_repository.h"
+
+#include "storage/measurement_columns.h"
+#include "storage/point_codec.h"
+#include "storage/postgres_schema.h"
+
+namespace rivet::storage {
+namespace {
+
+const RepositoryOptions& Checked(const RepositoryOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw std::invalid_argument("repository options: " + problem);
+  }
+  return options;
+}
+
+// By request id or result id (`statement` is one of the two lookups).
+std::optional<MeasurementRecord> FindMeasurement(PostgresSession& session, PgStatement& statement,
+                                                 const std::string& key, bool with_points);
+
+std::vector<core::MeasuredPoint> ReadPoints(PostgresSession& session, std::int64_t measurement_id) {
+  PgStatement& statement = session.select_points;
+  const PgStatementReset reset(statement);
+  statement.Bind(1, measurement_id);
+  if (!statement.Step()) return {};
+  const std::vector<std::uint8_t> blob = statement.ColumnBlob(1);
+  return ReadStored("points of measurement " + std::to_string(measurement_id),
+                    [&] { return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob); });
+}
+
+std::optional<MeasurementRecord> FindMeasurement(PostgresSession& session, PgStatement& statement,
+                                                 const std::string& key, bool with_points) {
+  std::optional<MeasurementRow> row;
+  {
+    const PgStatementReset reset(statement);
+    statement.Bind(1, std::string_view(key));
+    if (statement.Step()) row = ReadMeasurementRow(statement);
+  }
+  if (!row) return std::nullopt;
+  if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
+  return std::move(row->record);
+}
+
+bool Exists(PgStatement& statement, const std::string& text, std::optional<int> number = std::nullopt) {
+  const PgStatementReset reset(statement);
+  statement.Bind(1, std::string_view(text));
+  if (number) statement.Bind(2, static_cast<std::int64_t>(*number));
+  return statement.Step();
+}
+
+std::optional<int> ActiveVersion(PostgresSession& session, const std::string& device_id) {
+  PgStatement& statement = session.active_calibration_version;
+  const PgStatementReset reset(statement);
+  statement.Bind(1, std::string_view(device_id));
+  if (!statement.Step()) return std::nullopt;
+  return static_cast<int>(statement.ColumnInt64(0));
+}
+
+std::optional<CalibrationRecord> FindCalibration(PostgresSession& session, const std::string& device_id,
+                                                 int version) {
+  PgStatement& statement = session.select_calibration;
+  const PgStatementReset reset(statement);
+  statement.Bind(1, std::string_view(device_id));
+  statement.Bind(2, static_cast<std::int64_t>(version));
+  if (!statement.Step()) return std::nullopt;
+  return ReadCalibrationRow(statement);
+}
+
+NotFoundError CalibrationNotFound(PostgresSession& session, const std::string& device_id, int version) {
+  if (!Exists(session.device_exists, device_id)) return NoCalibration(device_id);
+  return NoCalibrationVersion(device_id, version);
+}
+
+// Numbering a device's versions and ordering its activations: one writer per device at a time,
+// whichever host it is on. The row exists (AddCalibration inserts it first) or the device is
+// unknown, and then nothing is locked and the caller finds nothing.
+void LockDevice(PostgresSession& session, const std::string& device_id) {
+  const PgStatementReset reset(session.lock_device);
+  session.lock_device.Bind(1, std::string_view(device_id));
+  session.lock_device.Step();
+}
+
+void InsertActivation(PostgresSession& session, CalibrationRecord& record, const std::string& actor) {
+  record.activated_by = actor;
+  record.activated_at_us = NowUs();
+  PgStatement& statement = session.insert_activation;
+  const PgStatementReset reset(statement);
+  statement.Bind(1, std::string_view(record.device_id));
+  statement.Bind(2, static_cast<std::int64_t>(record.version));
+  statement.Bind(3, record.activated_at_us);
+  statement.Bind(4, std::string_view(actor));
+  statement.Step();
+}
+
+// The measurement's rows; std::nullopt (and nothing written) when its request id is taken.
+std::optional<std::int64_t> InsertMeasurementRows(PostgresSession& session, const MeasurementRecord& record,
+                                                  const std::vector<std::uint8_t>& points_blob) {
+  std::int64_t measurement_id = 0;
+  {
+    const PgStatementReset reset(session.insert_measurement);
+    BindMeasurement(session.insert_measurement, record);
+    if (!session.insert_measurement.Step()) return std::nullopt;
+    measurement_id = session.insert_measurement.ColumnInt64(0);
+  }
+  for (const int projector : {0, 1}) {
+    const PgStatementReset reset(session.insert_projector);
+    BindProjector(session.insert_projector, measurement_id, projector,
+                  projector == 0 ? record.result.red : record.result.blue);
+    session.insert_projector.Step();
+  }
+  PgStatement& statement = session.insert_points;
+  const PgStatementReset reset(statement);
+  statement.Bind(1, measurement_id);
+  statement.Bind(2, static_cast<std::int64_t>(kPointEncoding));
+  statement.Bind(3, static_cast<std::int64_t>(record.result.points.size()));
+  statement.BindBlob(4, points_blob);
+  statement.Step();
+  return measurement_id;
+}
+
+}  // namespace
+
+PostgresSession::PostgresSession(const std::string& uri, int lock_timeout_ms)
+    : connection(uri),
+      insert_device(connection,
+                    "INSERT INTO devices (device_id, created_at_us) VALUES (?1, ?2) ON CONFLICT (device_id) "
+                    "DO NOTHING"),
+      lock_device(connection, "SELECT 1 FROM devices WHERE device_id = ?1 FOR UPDATE"),
+      next_calibration_version(connection,
+                               "SELECT COALESCE(MAX(version), 0) + 1 FROM calibrations WHERE device_id = ?1"),
+      insert_calibration(
+          connection,
+          "INSERT INTO calibrations (device_id, version, created_at_us, calibrated_at, software_version,"
+          " pillars_sha256, flat_sha256, calibration_json, created_by) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+          "?8, ?9)"),
+      select_calibration(connection,
+                         std::string(kSelectCalibrationSql) + " WHERE c.device_id = ?1 AND c.version = ?2"),
+      list_calibrations(connection,
+                        std::string(kSelectCalibrationSql) +
+                            " WHERE ?1::text IS NULL OR c.device_id = ?1 ORDER BY c.device_id, c.version"),
+      active_calibration_version(connection,
+                                 "SELECT version FROM calibration_activations WHERE device_id = ?1"
+                                 " ORDER BY activation_id DESC LIMIT 1"),
+      insert_activation(
+          connection,
+          "INSERT INTO calibration_activations (device_id, version, activated_at_us, activated_by)"
+          " VALUES (?1, ?2, ?3, ?4)"),
+      device_exists(connection, "SELECT 1 FROM devices WHERE device_id = ?1"),
+      calibration_exists(connection, "SELECT 1 FROM calibrations WHERE device_id = ?1 AND version = ?2"),
+      result_id_exists(connection, "SELECT 1 FROM measurements WHERE result_id = ?1"),
+      measurement_by_request_id(connection, SelectMeasurementSql() + " WHERE m.request_id = ?1"),
+      measurement_by_result_id(connection, SelectMeasurementSql() + " WHERE m.result_id = ?1"),
+      insert_image(
+          connection,
+          "INSERT INTO archived_images (sha256, size_bytes, stored_at_us, data) VALUES (?1, ?2, ?3, ?4)"
+          " ON CONFLICT (sha256) DO NOTHING"),
+      insert_measurement(connection, InsertMeasurementSql() +
+                                         " ON CONFLICT (request_id) DO NOTHING RETURNING measurement_id"),
+      insert_projector(connection, InsertProjectorSql()),
+      insert_points(connection,
+                    "INSERT INTO measurement_points (measurement_id, encoding, point_count, points)"
+                    " VALUES (?1, ?2, ?3, ?4)"),
+      select_points(connection, "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
+      select_image(connection, "SELECT data FROM archived_images WHERE sha256 = ?1"),
+      // One pass: distinct rivets as distinct (serial, rivet id) rows, never a concatenation.
+      list_parts(
+          connection,
+          "SELECT part_number, COUNT(DISTINCT aircraft_serial), COUNT(DISTINCT (aircraft_serial, rivet_id)),"
+          " COUNT(*), MAX(created_at_us) FROM measurements GROUP BY part_number ORDER BY part_number") {
+  // A lock held by another writer past the busy timeout is a BusyError (55P03), as in SQLite.
+  connection.Execute("SET lock_timeout = " + std::to_string(lock_timeout_ms));
+}
+
+PgStatement& PostgresSession::ListStatement(unsigned shape) {
+  std::unique_ptr<PgStatement>& statement = list_statements_[shape];
+  if (!statement) statement = std::make_unique<PgStatement>(connection, ListMeasurementsSql(shape));
+  return *statement;
+}
+
+PgStatement& PostgresSession::PartStatement(unsigned shape) {
+  std::unique_ptr<PgStatement>& statement = part_statements_[shape];
+  if (!statement) statement = std::make_unique<PgStatement>(connection, PartMeasurementsSql(shape));
+  return *statement;
+}
+
+PostgresRepository::PostgresRepository(const std::string& uri, const RepositoryOptions& options)
+    : pool_(
+          Checked(options).max_connections,
+          [uri, timeout = options.busy_timeout_ms] {
+            return std::make_unique<PostgresSession>(uri, timeout);
+          },
+          [](PostgresSession& session) { return session.connection.Reusable(); }) {
+  {
+    // Migrate on a connection of its own: the sessions' statements name the newest tables.
+    PgConnection connection(uri);
+    MigratePostgres(connection);
+  }
+  // Open one session now, so that a database that cannot be used fails here and not at first use.
+  const Pool::Lease session = pool_.Acquire();
+}
+
+// --- calibrations ---
+
+CalibrationRecord PostgresRepository::AddCalibration(const core::Calibration& calibration, bool activate,
+                                                     const std::string& actor) {
+  CalibrationToStore prepared = PrepareCalibration(calibration, actor);
+  CalibrationRecord& record = prepared.record;
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  {
+    PgStatement& statement = session->insert_device;
+    const PgStatementReset reset(statement);
+    statement.Bind(1, std::string_view(record.device_id));
+    statement.Bind(2, record.created_at_us);
+    statement.Step();
+  }
+  LockDevice(*session, record.device_id);
+  {
+    PgStatement& statement = session->next_calibration_version;
+    const PgStatementReset reset(statement);
+    statement.Bind(1, std::string_view(record.device_id));
+    statement.Step();
+    record.version = static_cast<int>(statement.ColumnInt64(0));
+  }
+  {
+    PgStatement& statement = session->insert_calibration;
+    const PgStatementReset reset(statement);
+    statement.Bind(1, std::string_view(record.device_id));
+    statement.Bind(2, static_cast<std::int64_t>(record.version));
+    statement.Bind(3, record.created_at_us);
+    statement.Bind(4, std::string_view(calibration.created_at));
+    statement.Bind(5, std::string_view(calibration.software_version));
+    statement.Bind(6, std::string_view(calibration.pillars_sha256));
+    statement.Bind(7, std::string_view(calibration.flat_sha256));
+    statement.Bind(8, std::string_view(prepared.json_text));
+    statement.Bind(9, std::string_view(actor));
+    statement.Step();
+  }
+  record.active = activate || !ActiveVersion(*session, record.device_id).has_value();
+  if (record.active) InsertActivation(*session, record, actor);
+  transaction.Commit();
+  return std::move(record);
+}
+
+CalibrationRecord PostgresRepository::GetCalibration(const std::string& device_id, int version) {
+  Pool::Lease session = pool_.Acquire();
+  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
+  if (!record) throw CalibrationNotFound(*session, device_id, version);
+  return std::move(*record);
+}
+
+std::optional<CalibrationRecord> PostgresRepository::GetActiveCalibration(const std::string& device_id) {
+  Pool::Lease session = pool_.Acquire();
+  // One snapshot, so the version and its record are read as of the same moment.
+  const PgTransaction snapshot(session->connection, true);
+  std::optional<CalibrationRecord> record;
+  if (const std::optional<int> version = ActiveVersion(*session, device_id)) {
+    record = FindCalibration(*session, device_id, *version);
+  }
+  return record;
+}
+
+std::vector<CalibrationRecord> PostgresRepository::ListCalibrations(const std::string& device_id) {
+  Pool::Lease session = pool_.Acquire();
+  PgStatement& statement = session->list_calibrations;
+  const PgStatementReset reset(statement);
+  if (!device_id.empty()) statement.Bind(1, std::string_view(device_id));
+  std::vector<CalibrationRecord> records;
+  while (statement.Step()) records.push_back(ReadCalibrationRow(statement));
+  return records;
+}
+
+CalibrationRecord PostgresRepository::ActivateCalibration(const std::string& device_id, int version,
+                                                          const std::string& actor) {
+  RequireActor(actor, "activating a calibration");
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  LockDevice(*session, device_id);
+  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
+  if (!record) throw CalibrationNotFound(*session, device_id, version);
+  // Appended even when the version is already active: the activations are the audit trail.
+  InsertActivation(*session, *record, actor);
+  transaction.Commit();
+  record->active = true;
+  return std::move(*record);
+}
+
+// --- measurements ---
+
+InsertOutcome PostgresRepository::AddMeasurement(const MeasurementRecord& input,
+                                                 const std::vector<std::uint8_t>* archived_image) {
+  MeasurementToStore prepared = PrepareMeasurement(input, archived_image);
+  const MeasurementRecord& record = prepared.record;
+  const std::string& request_id = record.context.request_id;
+  Pool::Lease session = pool_.Acquire();
+  // A retry of a stored request is answered without writing (the common retry, and the cheap one).
+  if (!request_id.empty()) {
+    if (std::optional<MeasurementRecord> stored =
+            FindMeasurement(*session, session->measurement_by_request_id, request_id, true)) {
+      return AnswerRetry(std::move(*stored), record);
+    }
+  }
+  {
+    PgTransaction transaction(session->connection);
+    if (Exists(session->result_id_exists, record.result_id)) throw ResultIdTaken(record.result_id);
+    if (!Exists(session->calibration_exists, record.context.device_id, record.calibration_version)) {
+      throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
+    }
+    if (archived_image != nullptr) {
+      PgStatement& statement = session->insert_image;
+      const PgStatementReset reset(statement);
+      statement.Bind(1, std::string_view(record.image_sha256));
+      statement.Bind(2, static_cast<std::int64_t>(archived_image->size()));
+      statement.Bind(3, NowUs());
+      statement.BindBlob(4, *archived_image);
+      statement.Step();  // does nothing when the frame is already archived
+    }
+    if (InsertMeasurementRows(*session, record, prepared.points_blob)) {
+      transaction.Commit();
+      return {std::move(prepared.record), false};
+    }
+  }  // the request id was claimed meanwhile by a transaction that committed: rolled back
+  std::optional<MeasurementRecord> stored =
+      FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
+  if (!stored) throw BusyError("request id '" + request_id + "' was being stored concurrently; retry");
+  return AnswerRetry(std::move(*stored), record);
+}
+
+std::optional<MeasurementRecord> PostgresRepository::FindByRequestId(const std::string& request_id) {
+  if (request_id.empty()) return std::nullopt;  // "no request id" names no measurement
+  Pool::Lease session = pool_.Acquire();
+  const PgTransaction snapshot(session->connection, true);
+  return FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
+}
+
+MeasurementRecord PostgresRepository::GetMeasurement(const std::string& result_id, bool with_points) {
+  Pool::Lease session = pool_.Acquire();
+  const PgTransaction snapshot(session->connection, true);
+  std::optional<MeasurementRecord> record =
+      FindMeasurement(*session, session->measurement_by_result_id, result_id, with_points);
+  if (!record) throw NotFoundError("no measurement has result id '" + result_id + "'");
+  return std::move(*record);
+}
+
+RecordPage PostgresRepository::ReadPage(const MeasurementFilter& filter, int page_size,
+                                        const std::optional<PageKey>& after, bool with_points) {
+  Pool::Lease session = pool_.Acquire();
+  const PgTransaction snapshot(session->connection, true);
+  std::vector<MeasurementRow> rows;
+  {
+    PgStatement& statement = session->ListStatement(FilterShape(filter, after.has_value()));
+    const PgStatementReset reset(statement);
+    BindFilter(statement, filter, after);
+    // One row more than asked: whether it exists says whether there is a next page.
+    statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
+    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
+  }
+  RecordPage page;
+  if (rows.size() > static_cast<std::size_t>(page_size)) {
+    rows.pop_back();
+    page.last = PageKey{rows.back().record.created_at_us, rows.back().measurement_id};
+  }
+  page.records.reserve(rows.size());
+  for (MeasurementRow& row : rows) {
+    if (with_points) row.record.result.points = ReadPoints(*session, row.measurement_id);
+    page.records.push_back(std::move(row.record));
+  }
+  return page;
+}
+
+MeasurementPage PostgresRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
+                                                     const std::string& page_token, bool with_points) {
+  CheckPageSize(page_size);
+  std::optional<PageKey> after;
+  if (!page_token.empty()) after = DecodePageToken(page_token);
+  RecordPage page = ReadPage(filter, page_size, after, with_points);
+  return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
+}
+
+void PostgresRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
+                                            const std::function<bool(const MeasurementRecord&)>& sink) {
+  ExportInPages(
+      [&](const std::optional<PageKey>& after) {
+        return ReadPage(filter, kExportPageSize, after, with_points);
+      },
+      sink);
+}
+
+std::optional<std::vector<std::uint8_t>> PostgresRepository::GetArchivedImage(const std::string& sha256) {
+  Pool::Lease session = pool_.Acquire();
+  PgStatement& statement = session->select_image;
+  const PgStatementReset reset(statement);
+  statement.Bind(1, std::string_view(sha256));
+  if (!statement.Step()) return std::nullopt;
+  return statement.ColumnBlob(0);
+}
+
+// --- statistics ---
+
+std::vector<MeasurementSummary> PostgresRepository::PartMeasurements(const MeasurementFilter& filter) {
+  if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
+  Pool::Lease session = pool_.Acquire();
+  PgStatement& statement = session->PartStatement(FilterShape(filter, false));
+  const PgStatementReset reset(statement);
+  BindFilter(statement, filter, std::nullopt);
+  std::vector<MeasurementSummary> summaries;
+  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
+  return summaries;
+}
+
+std::vector<PartListing> PostgresRepository::ListParts() {
+  Pool::Lease session = pool_.Acquire();
+  PgStatement& statement = session->list_parts;
+  const PgStatementReset reset(statement);
+  std::vector<PartListing> parts;
+  while (statement.Step()) {
+    PartListing& part = parts.emplace_back();
+    part.part_number = statement.ColumnText(0);
+    part.aircraft_count = static_cast<int>(statement.ColumnInt64(1));
+    part.rivet_count = static_cast<int>(statement.ColumnInt64(2));
+    part.measurement_count = static_cast<int>(statement.ColumnInt64(3));
+    part.last_measured_at_us = statement.ColumnInt64(4);
+  }
+  return parts;
+}
+
+std::string PostgresRepository::HealthProblem() {
+  try {
+    Pool::Lease session = pool_.Acquire();
+    const int version = PostgresSchemaVersion(session->connection);
+    const int known = PostgresMigrations().back().version;
+    if (version != known) {
+      return "the database has schema version " + std::to_string(version) +
+             "; this software serves version " + std::to_string(known) + " (a newer rivetd migrated it?)";
+    }
+    return {};
+  } catch (const std::exception& error) {
+    return std::string("the database cannot be read: ") + error.what();
+  }
+}
+
+std::unique_ptr<Repository> OpenPostgresRepository(const std::string& uri, const RepositoryOptions& options) {
+  return std::make_unique<PostgresRepository>(uri, options);
+}
+
+std::unique_ptr<Repository> OpenRepository(const std::string& database, const RepositoryOptions& options) {
+  if (IsPostgresUri(database)) return OpenPostgresRepository(database, options);
+  return OpenSqliteRepository(database, options);
+}
+
+}  // namespace rivet::storage
