@@ -294,6 +294,37 @@ std::string InsertProjectorSql() {
          ") VALUES (" + ParameterList(1, ProjectorColumns().size() + 2) + ")";
 }
 
+std::string InsertMeasurementWithRowsSql() {
+  const std::size_t measurement = MeasurementColumns().size();
+  const std::size_t projector = ProjectorColumns().size();
+  const auto projector_insert = [&](const char* name, int number, std::size_t first) {
+    return std::string(name) + " AS (INSERT INTO projector_results (measurement_id, projector, " +
+           NameList(ProjectorColumns(), "") + ") SELECT measurement_id, " + std::to_string(number) + ", " +
+           ParameterList(static_cast<int>(first), projector) + " FROM m)";
+  };
+  const int points = static_cast<int>(measurement + 2 * projector + 1);
+  return "WITH m AS (" + InsertMeasurementSql() +
+         " ON CONFLICT (request_id) DO NOTHING RETURNING measurement_id), " +
+         projector_insert("red", 0, measurement + 1) + ", " +
+         projector_insert("blue", 1, measurement + projector + 1) +
+         ", points AS (INSERT INTO measurement_points (measurement_id, encoding, point_count, points)"
+         " SELECT measurement_id, " +
+         ParameterList(points, 3) + " FROM m) SELECT measurement_id FROM m";
+}
+
+template <typename S>
+void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int point_encoding,
+                             std::span<const std::uint8_t> points_blob) {
+  int index = 1;
+  for (const auto& column : AllMeasurementColumns<S>()) column.bind(statement, index++, record);
+  for (const core::ProjectorOutcome* outcome : {&record.result.red, &record.result.blue}) {
+    for (const auto& column : AllProjectorColumns<S>()) column.bind(statement, index++, *outcome);
+  }
+  statement.Bind(index++, static_cast<std::int64_t>(point_encoding));
+  statement.Bind(index++, static_cast<std::int64_t>(record.result.points.size()));
+  statement.BindBlob(index, points_blob);
+}
+
 template <typename S>
 void BindMeasurement(S& statement, const MeasurementRecord& record) {
   int index = 1;
@@ -421,6 +452,8 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
 #define RIVET_MEASUREMENT_COLUMNS_FOR(S)                                                \
   template void BindMeasurement<S>(S&, const MeasurementRecord&);                       \
   template void BindProjector<S>(S&, std::int64_t, int, const core::ProjectorOutcome&); \
+  template void BindMeasurementWithRows<S>(S&, const MeasurementRecord&, int,           \
+                                           std::span<const std::uint8_t>);              \
   template MeasurementRow ReadMeasurementRow<S>(const S&);                              \
   template MeasurementSummary ReadSummaryRow<S>(const S&);                              \
   template void BindFilter<S>(S&, const MeasurementFilter&, const std::optional<PageKey>&);

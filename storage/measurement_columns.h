@@ -39,6 +39,16 @@ template <typename S>
 void BindProjector(S& statement, std::int64_t measurement_id, int projector,
                    const core::ProjectorOutcome& outcome);
 
+// PostgreSQL's one-statement insert of a measurement, its two projector rows and its points
+// (data-modifying WITH: one round trip and one implicit transaction instead of six), returning
+// the new measurement_id, or no row when the request id is already stored (ON CONFLICT DO
+// NOTHING). Parameters: the measurement columns, red's and blue's projector columns, then the
+// points' encoding, count and blob, bound by BindMeasurementWithRows.
+std::string InsertMeasurementWithRowsSql();
+template <typename S>
+void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int point_encoding,
+                             std::span<const std::uint8_t> points_blob);
+
 // "SELECT <measurement_id, every column, red's and blue's columns> FROM measurements m JOIN ..."
 // without WHERE; ReadMeasurementRow reads its row (points are read separately).
 std::string SelectMeasurementSql();

@@ -92,30 +92,14 @@ void InsertActivation(PostgresSession& session, CalibrationRecord& record, const
   statement.Step();
 }
 
-// The measurement's rows; std::nullopt (and nothing written) when its request id is taken.
+// The measurement with its rows; std::nullopt (and nothing written) when its request id is taken.
 std::optional<std::int64_t> InsertMeasurementRows(PostgresSession& session, const MeasurementRecord& record,
                                                   const std::vector<std::uint8_t>& points_blob) {
-  std::int64_t measurement_id = 0;
-  {
-    const PgStatementReset reset(session.insert_measurement);
-    BindMeasurement(session.insert_measurement, record);
-    if (!session.insert_measurement.Step()) return std::nullopt;
-    measurement_id = session.insert_measurement.ColumnInt64(0);
-  }
-  for (const int projector : {0, 1}) {
-    const PgStatementReset reset(session.insert_projector);
-    BindProjector(session.insert_projector, measurement_id, projector,
-                  projector == 0 ? record.result.red : record.result.blue);
-    session.insert_projector.Step();
-  }
-  PgStatement& statement = session.insert_points;
+  PgStatement& statement = session.insert_measurement;
   const PgStatementReset reset(statement);
-  statement.Bind(1, measurement_id);
-  statement.Bind(2, static_cast<std::int64_t>(kPointEncoding));
-  statement.Bind(3, static_cast<std::int64_t>(record.result.points.size()));
-  statement.BindBlob(4, points_blob);
-  statement.Step();
-  return measurement_id;
+  BindMeasurementWithRows(statement, record, kPointEncoding, points_blob);
+  if (!statement.Step()) return std::nullopt;
+  return statement.ColumnInt64(0);
 }
 
 }  // namespace
@@ -146,20 +130,17 @@ PostgresSession::PostgresSession(const std::string& uri, int lock_timeout_ms)
           "INSERT INTO calibration_activations (device_id, version, activated_at_us, activated_by)"
           " VALUES (?1, ?2, ?3, ?4)"),
       device_exists(connection, "SELECT 1 FROM devices WHERE device_id = ?1"),
-      calibration_exists(connection, "SELECT 1 FROM calibrations WHERE device_id = ?1 AND version = ?2"),
-      result_id_exists(connection, "SELECT 1 FROM measurements WHERE result_id = ?1"),
+      insert_checks(connection,
+                    "SELECT EXISTS (SELECT 1 FROM measurements WHERE request_id = ?1),"
+                    " EXISTS (SELECT 1 FROM measurements WHERE result_id = ?2),"
+                    " EXISTS (SELECT 1 FROM calibrations WHERE device_id = ?3 AND version = ?4)"),
       measurement_by_request_id(connection, SelectMeasurementSql() + " WHERE m.request_id = ?1"),
       measurement_by_result_id(connection, SelectMeasurementSql() + " WHERE m.result_id = ?1"),
       insert_image(
           connection,
           "INSERT INTO archived_images (sha256, size_bytes, stored_at_us, data) VALUES (?1, ?2, ?3, ?4)"
           " ON CONFLICT (sha256) DO NOTHING"),
-      insert_measurement(connection, InsertMeasurementSql() +
-                                         " ON CONFLICT (request_id) DO NOTHING RETURNING measurement_id"),
-      insert_projector(connection, InsertProjectorSql()),
-      insert_points(connection,
-                    "INSERT INTO measurement_points (measurement_id, encoding, point_count, points)"
-                    " VALUES (?1, ?2, ?3, ?4)"),
+      insert_measurement(connection, InsertMeasurementWithRowsSql()),
       select_points(connection, "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
       select_image(connection, "SELECT data FROM archived_images WHERE sha256 = ?1"),
       // One pass: distinct rivets as distinct (serial, rivet id) rows, never a concatenation.
@@ -293,21 +274,37 @@ InsertOutcome PostgresRepository::AddMeasurement(const MeasurementRecord& input,
   const MeasurementRecord& record = prepared.record;
   const std::string& request_id = record.context.request_id;
   Pool::Lease session = pool_.Acquire();
+  bool request_stored = false, result_id_taken = false, calibrated = false;
+  {
+    PgStatement& checks = session->insert_checks;
+    const PgStatementReset reset(checks);
+    if (!request_id.empty()) checks.Bind(1, std::string_view(request_id));  // NULL matches nothing
+    checks.Bind(2, std::string_view(record.result_id));
+    checks.Bind(3, std::string_view(record.context.device_id));
+    checks.Bind(4, static_cast<std::int64_t>(record.calibration_version));
+    checks.Step();
+    request_stored = checks.ColumnInt64(0) != 0;
+    result_id_taken = checks.ColumnInt64(1) != 0;
+    calibrated = checks.ColumnInt64(2) != 0;
+  }
   // A retry of a stored request is answered without writing (the common retry, and the cheap one).
-  if (!request_id.empty()) {
+  if (request_stored) {
     if (std::optional<MeasurementRecord> stored =
             FindMeasurement(*session, session->measurement_by_request_id, request_id, true)) {
       return AnswerRetry(std::move(*stored), record);
     }
   }
-  {
+  if (result_id_taken) throw ResultIdTaken(record.result_id);
+  // Calibrations are never deleted: one checked here is still there at the insert.
+  if (!calibrated) throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
+  if (archived_image == nullptr) {
+    // One statement: its own transaction.
+    if (InsertMeasurementRows(*session, record, prepared.points_blob))
+      return {std::move(prepared.record), false};
+  } else {
     PgTransaction transaction(session->connection);
-    if (Exists(session->result_id_exists, record.result_id)) throw ResultIdTaken(record.result_id);
-    if (!Exists(session->calibration_exists, record.context.device_id, record.calibration_version)) {
-      throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
-    }
-    if (archived_image != nullptr) {
-      PgStatement& statement = session->insert_image;
+    PgStatement& statement = session->insert_image;
+    {
       const PgStatementReset reset(statement);
       statement.Bind(1, std::string_view(record.image_sha256));
       statement.Bind(2, static_cast<std::int64_t>(archived_image->size()));

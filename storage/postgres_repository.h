@@ -12,6 +12,11 @@
 //     a concurrent transaction holding the same id, and when that one commits, inserts nothing;
 //     the stored record is then read (a new statement sees the commit) and answered by
 //     storage::ReplayMismatch, as SQLite's path does;
+//   - a measurement is stored in two round trips, not SQLite's nine statements: one query checks
+//     the request id, the result id and the calibration, and one statement (measurement_columns.h,
+//     InsertMeasurementWithRowsSql) inserts the measurement, its projector rows and its points,
+//     atomically as any single statement is; a round trip costs far more here than in SQLite
+//     (a context switch to the server, and a wait for a core on a loaded host);
 //   - a connection lost, a server restarting or a lock held past busy_timeout_ms (lock_timeout)
 //     are BusyError: nothing was written and a retry may succeed.
 #include <map>
@@ -45,14 +50,11 @@ class PostgresSession {
   PgStatement device_exists;
 
   // Measurements.
-  PgStatement calibration_exists;
-  PgStatement result_id_exists;
+  PgStatement insert_checks;  // is the request id stored, the result id taken, the calibration there
   PgStatement measurement_by_request_id;
   PgStatement measurement_by_result_id;
   PgStatement insert_image;
-  PgStatement insert_measurement;  // RETURNING measurement_id; nothing when the request id is taken
-  PgStatement insert_projector;
-  PgStatement insert_points;
+  PgStatement insert_measurement;  // with its rows; RETURNING measurement_id, none when the id is taken
   PgStatement select_points;
   PgStatement select_image;
   PgStatement list_parts;
