@@ -3,7 +3,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/server/version.h @ON
 
 # core <-> API translation, shared by rivetd and rivetctl.
 rivet_add_library(rivet_conversion
-  SRCS conversion.cc
+  SRCS conversion.cc chart_conversion.cc
   DEPS rivet_proto rivet_core)
 
 # The policy file's parser: pure C++ on nlohmann-json, so that it is tested and fuzzed alone.
@@ -11,7 +11,8 @@ rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_server
   SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc interceptors.cc logging.cc measurement_service.cc
-       record_conversion.cc server.cc statistics_service.cc status.cc system_service.cc
+       quality_conversion.cc quality_service.cc record_conversion.cc server.cc statistics_service.cc status.cc
+       system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage rivet_policy gRPC::grpc++_reflection CLI11::CLI11
        spdlog::spdlog OpenSSL::SSL)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
@@ -23,3 +24,4 @@ rivet_add_test(server_service_test SRCS service_test.cc DEPS rivet_server rivet_
 rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
 rivet_add_test(server_policy_test SRCS policy_test.cc DEPS rivet_policy)
 rivet_add_test(server_auth_test SRCS auth_test.cc DEPS rivet_server)
+rivet_add_test(server_quality_test SRCS quality_service_test.cc DEPS rivet_server rivet_storage_test_records)

@@ -4,8 +4,10 @@
 rivet_add_library(rivet_storage
   SRCS sqlite.cc schema.cc point_codec.cc page_token.cc measurement_columns.cc session.cc checkpointer.cc
        sqlite_repository.cc calibration_store.cc measurement_store.cc part_statistics.cc
+       study_store.cc quality_statistics.cc
        repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
-  DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_calibration rivet_core_util nlohmann_json::nlohmann_json)
+  DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_stats rivet_core_calibration
+       rivet_core_util nlohmann_json::nlohmann_json)
 
 # Records with every field set, for the tests, the benchmark and the fuzz targets' seeds.
 if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS OR RIVET_FUZZ)
@@ -31,7 +33,7 @@ endif()
 
 rivet_add_test(storage_test
   SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc part_statistics_test.cc
-       postgres_test.cc
+       study_store_test.cc quality_statistics_test.cc postgres_test.cc
   DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases
   PREFIX storage.
   PROPERTIES FIXTURES_REQUIRED postgres ENVIRONMENT RIVET_TEST_POSTGRES_STATE=${RIVET_POSTGRES_TEST_STATE})

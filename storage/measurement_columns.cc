@@ -204,7 +204,12 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
       GridsColumn<S>(),
       FrameSourceColumn<S>(),
   };
-  return columns;
+  static const std::vector<TableColumn<MeasurementRecord, S>> with_study = [] {
+    std::vector<TableColumn<MeasurementRecord, S>> all = columns;
+    for (const auto& column : StudyColumnsOf<S>()) all.push_back(column);
+    return all;
+  }();
+  return with_study;
 }
 
 template <typename S>
@@ -366,7 +371,7 @@ std::string SelectSummarySql() {
   return "SELECT m.result_id, m.created_at_us, m.aircraft_serial, m.rivet_id, m.device_id, "
          "m.calibration_version, m.part_x_mm, m.part_y_mm, m.verdict, m.reason, m.tolerance_um, "
          "m.mean_height_um, m.max_abs_height_um, m.mean_uncertainty_um, m.out_of_tolerance_pct, "
-         "m.rivet_point_count, m.grids FROM measurements m";
+         "m.rivet_point_count, m.grids, m.part_number, m.study_id, m.appraiser, m.trial FROM measurements m";
 }
 
 namespace {
@@ -391,6 +396,8 @@ MeasurementSummary SummaryFromRow(const S& s) {
   summary.out_of_tolerance_pct = s.ColumnDouble(14);
   summary.rivet_point_count = static_cast<int>(s.ColumnInt64(15));
   summary.grids = core::ParseGridUse(s.ColumnText(16));
+  summary.part_number = s.ColumnText(17);
+  ReadStudyTags(s, 18, summary.study_id, summary.appraiser, summary.trial);
   return summary;
 }
 
@@ -430,6 +437,10 @@ std::string ListMeasurementsSql(unsigned shape) {
 
 std::string PartMeasurementsSql(unsigned shape) {
   return SelectSummarySql() + FilterWhereSql(shape) + " ORDER BY m.created_at_us, m.measurement_id";
+}
+
+std::string StudyMeasurementsSql() {
+  return SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id";
 }
 
 template <typename S>

@@ -59,6 +59,16 @@ struct MeasurementRow {
 template <typename S>
 MeasurementRow ReadMeasurementRow(const S& statement);
 
+// The gauge-study columns (study_id, appraiser, trial; storage/study_store.cc), NULL when unset,
+// appended to MeasurementColumns(); ReadStudyTags reads them from three columns from `first`.
+// Both for SQLite's Statement and PgStatement.
+template <typename S>
+std::span<const TableColumn<MeasurementRecord, S>> StudyColumnsOf();
+inline std::span<const MeasurementColumn> StudyColumns() { return StudyColumnsOf<Statement>(); }
+template <typename S>
+void ReadStudyTags(const S& statement, int first, std::string& study_id, std::string& appraiser,
+                   std::optional<int>& trial);
+
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
 template <typename S>
@@ -77,6 +87,8 @@ std::string FilterWhereSql(unsigned shape);
 // every summary of a part oldest first (SelectSummarySql).
 std::string ListMeasurementsSql(unsigned shape);
 std::string PartMeasurementsSql(unsigned shape);
+// Every summary of one study (?1), oldest first.
+std::string StudyMeasurementsSql();
 template <typename S>
 void BindFilter(S& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor);
 

@@ -7,18 +7,16 @@
 #include <tuple>
 
 namespace rivet::storage {
-namespace {
 
-// A rivet whose frame showed no head has no height to speak of; it still counts as measured.
 bool HasHeight(const MeasurementSummary& m) {
   return !(m.verdict == core::Verdict::kInconclusive && m.rivet_point_count == 0);
 }
 
-// Later in time; of two at the same microsecond the larger result id, so that the answer does
-// not depend on the order of the input.
 bool IsLater(const MeasurementSummary& a, const MeasurementSummary& b) {
   return std::tie(a.created_at_us, a.result_id) > std::tie(b.created_at_us, b.result_id);
 }
+
+namespace {
 
 void Count(VerdictCounts& counts, core::Verdict verdict) {
   switch (verdict) {
@@ -123,8 +121,13 @@ std::string DeviceKey(const MeasurementSummary& m) { return m.device_id; }
 
 std::string PartStatisticsOptions::Check() const {
   if (!std::isfinite(tolerance_um)) return "tolerance_um must be finite";
-  if (histogram_bins < 1 || histogram_bins > 1000) return "histogram_bins must be within 1..1000";
-  if (worst_count < 0) return "worst_count must be >= 0";
+  if (histogram_bins < 1 || histogram_bins > kMaxHistogramBins) {
+    return "histogram_bins " + std::to_string(histogram_bins) + " must be within 1.." +
+           std::to_string(kMaxHistogramBins);
+  }
+  if (worst_count < 0 || worst_count > kMaxWorstCount) {
+    return "worst_count " + std::to_string(worst_count) + " must be within 0.." + std::to_string(kMaxWorstCount);
+  }
   return {};
 }
 

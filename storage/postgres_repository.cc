@@ -164,6 +164,12 @@ PgStatement& PostgresSession::PartStatement(unsigned shape) {
   return *statement;
 }
 
+PgStatement& PostgresSession::Prepared(const std::string& sql) {
+  std::unique_ptr<PgStatement>& statement = prepared_[sql];
+  if (!statement) statement = std::make_unique<PgStatement>(connection, sql);
+  return *statement;
+}
+
 PostgresRepository::PostgresRepository(const std::string& uri, const RepositoryOptions& options)
     : pool_(
           Checked(options).max_connections,
@@ -394,15 +400,37 @@ std::optional<std::vector<std::uint8_t>> PostgresRepository::GetArchivedImage(co
 
 // --- statistics ---
 
+namespace {
+
+std::vector<MeasurementSummary> ReadSummaries(PgStatement& statement) {
+  std::vector<MeasurementSummary> summaries;
+  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
+  return summaries;
+}
+
+}  // namespace
+
 std::vector<MeasurementSummary> PostgresRepository::PartMeasurements(const MeasurementFilter& filter) {
   if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
+  return Summaries(filter);
+}
+
+std::vector<MeasurementSummary> PostgresRepository::Summaries(const MeasurementFilter& filter) {
+  CheckSeriesFilter(filter);
   Pool::Lease session = pool_.Acquire();
   PgStatement& statement = session->PartStatement(FilterShape(filter, false));
   const PgStatementReset reset(statement);
   BindFilter(statement, filter, std::nullopt);
-  std::vector<MeasurementSummary> summaries;
-  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
-  return summaries;
+  return ReadSummaries(statement);
+}
+
+std::vector<MeasurementSummary> PostgresRepository::StudyMeasurements(const std::string& study_id) {
+  CheckStudyId(study_id);
+  Pool::Lease session = pool_.Acquire();
+  PgStatement& statement = session->Prepared(StudyMeasurementsSql());
+  const PgStatementReset reset(statement);
+  statement.Bind(1, std::string_view(study_id));
+  return ReadSummaries(statement);
 }
 
 std::vector<PartListing> PostgresRepository::ListParts() {

@@ -62,10 +62,13 @@ class PostgresSession {
   // One statement per filter shape (measurement_columns.h), prepared on first use.
   PgStatement& ListStatement(unsigned shape);
   PgStatement& PartStatement(unsigned shape);
+  // Any other query by its text, prepared on first use.
+  PgStatement& Prepared(const std::string& sql);
 
  private:
   std::map<unsigned, std::unique_ptr<PgStatement>> list_statements_;
   std::map<unsigned, std::unique_ptr<PgStatement>> part_statements_;
+  std::map<std::string, std::unique_ptr<PgStatement>> prepared_;
 };
 
 class PostgresRepository final : public Repository {
@@ -92,6 +95,8 @@ class PostgresRepository final : public Repository {
 
   std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) override;
   std::vector<PartListing> ListParts() override;
+  std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) override;
+  std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) override;
 
   std::string HealthProblem() override;
 

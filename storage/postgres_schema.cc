@@ -188,6 +188,17 @@ ALTER TABLE calibration_activations ADD COLUMN activated_by text NOT NULL DEFAUL
 ALTER TABLE measurements ADD COLUMN frame_source text NOT NULL DEFAULT 'unknown'
   CHECK (frame_source IN ('unknown', 'request', 'camera'));
 )sql"},
+    Migration{6, "gauge study tags of a measurement: study id, appraiser, trial",
+              R"sql(
+-- As SQLite's migration 6: NULL, never '', when not set; appraiser and trial only with a study.
+ALTER TABLE measurements ADD COLUMN study_id text CHECK (study_id IS NULL OR study_id <> '');
+ALTER TABLE measurements ADD COLUMN appraiser text
+  CHECK (appraiser IS NULL OR (appraiser <> '' AND study_id IS NOT NULL));
+ALTER TABLE measurements ADD COLUMN trial integer
+  CHECK (trial IS NULL OR (trial >= 1 AND study_id IS NOT NULL));
+CREATE INDEX measurements_by_study ON measurements (study_id, created_at_us, measurement_id)
+  WHERE study_id IS NOT NULL;
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

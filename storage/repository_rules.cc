@@ -81,6 +81,16 @@ ConflictError ResultIdTaken(const std::string& result_id) {
   return ConflictError("result id '" + result_id + "' is already stored");
 }
 
+void CheckSeriesFilter(const MeasurementFilter& filter) {
+  if (filter.part_number.empty() && filter.device_id.empty()) {
+    throw std::invalid_argument("a series of measurements needs a part number or a device id");
+  }
+}
+
+void CheckStudyId(const std::string& study_id) {
+  if (study_id.empty()) throw std::invalid_argument("a study needs its study id");
+}
+
 void CheckPageSize(int page_size) {
   if (page_size < 1 || page_size > kMaxPageSize) {
     throw std::invalid_argument("page size " + std::to_string(page_size) + " must be within 1.." +

@@ -79,6 +79,11 @@ MeasurementToStore PrepareMeasurement(const MeasurementRecord& input,
 InsertOutcome AnswerRetry(MeasurementRecord stored, const MeasurementRecord& retry);
 ConflictError ResultIdTaken(const std::string& result_id);
 
+// Summaries: filter.part_number or filter.device_id is required, so that no call scans every
+// row; StudyMeasurements: a study id. std::invalid_argument otherwise.
+void CheckSeriesFilter(const MeasurementFilter& filter);
+void CheckStudyId(const std::string& study_id);
+
 // std::invalid_argument unless 1..kMaxPageSize.
 void CheckPageSize(int page_size);
 
