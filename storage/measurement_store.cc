@@ -5,52 +5,11 @@
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
 #include "storage/repository_rules.h"
+#include "storage/session_queries.h"
 #include "storage/sqlite_repository.h"
 
 namespace rivet::storage {
 namespace {
-
-std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measurement_id) {
-  Statement& statement = session.select_points;
-  const StatementReset reset(statement);
-  statement.Bind(1, measurement_id);
-  if (!statement.Step()) return {};
-  const std::vector<std::uint8_t> blob = statement.ColumnBlob(1);
-  return ReadStored("points of measurement " + std::to_string(measurement_id),
-                    [&] { return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob); });
-}
-
-// By request id or result id (`statement` is one of the two lookups).
-std::optional<MeasurementRecord> FindMeasurement(Session& session, Statement& statement,
-                                                 const std::string& key, bool with_points) {
-  std::optional<MeasurementRow> row;
-  {
-    const StatementReset reset(statement);
-    statement.Bind(1, std::string_view(key));
-    if (statement.Step()) row = ReadMeasurementRow(statement);
-  }
-  if (!row) return std::nullopt;
-  if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
-  return std::move(row->record);
-}
-
-bool Exists(Statement& statement, const std::string& text, std::optional<int> number = std::nullopt) {
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(text));
-  if (number) statement.Bind(2, static_cast<std::int64_t>(*number));
-  return statement.Step();
-}
-
-// What makes a retry the same request: the same frame of the same rivet on the same device.
-void InsertImage(Session& session, const std::string& sha256, const std::vector<std::uint8_t>& image) {
-  Statement& statement = session.insert_image;
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(sha256));
-  statement.Bind(2, static_cast<std::int64_t>(image.size()));
-  statement.Bind(3, NowUs());
-  statement.BindBlob(4, image);
-  statement.Step();  // does nothing when the frame is already archived
-}
 
 std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& record,
                                    const std::vector<std::uint8_t>& points_blob) {
@@ -131,35 +90,14 @@ RecordPage SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_
                                       const std::optional<PageKey>& after, bool with_points) {
   SessionPool::Lease session = pool_.Acquire();
   const ReadTransaction snapshot(session->connection);
-  std::vector<MeasurementRow> rows;
-  {
-    Statement& statement = session->ListStatement(FilterShape(filter, after.has_value()));
-    const StatementReset reset(statement);
-    BindFilter(statement, filter, after);
-    // One row more than asked: whether it exists says whether there is a next page.
-    statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
-    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
-  }
-  RecordPage page;
-  if (rows.size() > static_cast<std::size_t>(page_size)) {
-    rows.pop_back();
-    page.last = PageKey{rows.back().record.created_at_us, rows.back().measurement_id};
-  }
-  page.records.reserve(rows.size());
-  for (MeasurementRow& row : rows) {
-    if (with_points) row.record.result.points = ReadPoints(*session, row.measurement_id);
-    page.records.push_back(std::move(row.record));
-  }
-  return page;
+  return ReadPageRows(*session, filter, page_size, after, with_points);
 }
 
 MeasurementPage SqliteRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
                                                    const std::string& page_token, bool with_points) {
-  CheckPageSize(page_size);
-  std::optional<PageKey> after;
-  if (!page_token.empty()) after = DecodePageToken(page_token);
-  RecordPage page = ReadPage(filter, page_size, after, with_points);
-  return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
+  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
+    return ReadPage(filter, size, after, with_points);
+  });
 }
 
 void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
@@ -174,11 +112,7 @@ void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool 
 
 std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(const std::string& sha256) {
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->select_image;
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(sha256));
-  if (!statement.Step()) return std::nullopt;
-  return statement.ColumnBlob(0);
+  return ReadArchivedImage(*session, sha256);
 }
 
 const char* FrameSourceName(FrameSource source) {

@@ -3,6 +3,7 @@
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
 #include "storage/postgres_schema.h"
+#include "storage/session_queries.h"
 
 namespace rivet::storage {
 namespace {
@@ -14,63 +15,6 @@ const RepositoryOptions& Checked(const RepositoryOptions& options) {
   return options;
 }
 
-// By request id or result id (`statement` is one of the two lookups).
-std::optional<MeasurementRecord> FindMeasurement(PostgresSession& session, PgStatement& statement,
-                                                 const std::string& key, bool with_points);
-
-std::vector<core::MeasuredPoint> ReadPoints(PostgresSession& session, std::int64_t measurement_id) {
-  PgStatement& statement = session.select_points;
-  const PgStatementReset reset(statement);
-  statement.Bind(1, measurement_id);
-  if (!statement.Step()) return {};
-  const std::vector<std::uint8_t> blob = statement.ColumnBlob(1);
-  return ReadStored("points of measurement " + std::to_string(measurement_id),
-                    [&] { return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob); });
-}
-
-std::optional<MeasurementRecord> FindMeasurement(PostgresSession& session, PgStatement& statement,
-                                                 const std::string& key, bool with_points) {
-  std::optional<MeasurementRow> row;
-  {
-    const PgStatementReset reset(statement);
-    statement.Bind(1, std::string_view(key));
-    if (statement.Step()) row = ReadMeasurementRow(statement);
-  }
-  if (!row) return std::nullopt;
-  if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
-  return std::move(row->record);
-}
-
-bool Exists(PgStatement& statement, const std::string& text, std::optional<int> number = std::nullopt) {
-  const PgStatementReset reset(statement);
-  statement.Bind(1, std::string_view(text));
-  if (number) statement.Bind(2, static_cast<std::int64_t>(*number));
-  return statement.Step();
-}
-
-std::optional<int> ActiveVersion(PostgresSession& session, const std::string& device_id) {
-  PgStatement& statement = session.active_calibration_version;
-  const PgStatementReset reset(statement);
-  statement.Bind(1, std::string_view(device_id));
-  if (!statement.Step()) return std::nullopt;
-  return static_cast<int>(statement.ColumnInt64(0));
-}
-
-std::optional<CalibrationRecord> FindCalibration(PostgresSession& session, const std::string& device_id,
-                                                 int version) {
-  PgStatement& statement = session.select_calibration;
-  const PgStatementReset reset(statement);
-  statement.Bind(1, std::string_view(device_id));
-  statement.Bind(2, static_cast<std::int64_t>(version));
-  if (!statement.Step()) return std::nullopt;
-  return ReadCalibrationRow(statement);
-}
-
-NotFoundError CalibrationNotFound(PostgresSession& session, const std::string& device_id, int version) {
-  if (!Exists(session.device_exists, device_id)) return NoCalibration(device_id);
-  return NoCalibrationVersion(device_id, version);
-}
-
 // Numbering a device's versions and ordering its activations: one writer per device at a time,
 // whichever host it is on. The row exists (AddCalibration inserts it first) or the device is
 // unknown, and then nothing is locked and the caller finds nothing.
@@ -78,18 +22,6 @@ void LockDevice(PostgresSession& session, const std::string& device_id) {
   const PgStatementReset reset(session.lock_device);
   session.lock_device.Bind(1, std::string_view(device_id));
   session.lock_device.Step();
-}
-
-void InsertActivation(PostgresSession& session, CalibrationRecord& record, const std::string& actor) {
-  record.activated_by = actor;
-  record.activated_at_us = NowUs();
-  PgStatement& statement = session.insert_activation;
-  const PgStatementReset reset(statement);
-  statement.Bind(1, std::string_view(record.device_id));
-  statement.Bind(2, static_cast<std::int64_t>(record.version));
-  statement.Bind(3, record.activated_at_us);
-  statement.Bind(4, std::string_view(actor));
-  statement.Step();
 }
 
 // The measurement with its rows; std::nullopt (and nothing written) when its request id is taken.
@@ -194,35 +126,10 @@ CalibrationRecord PostgresRepository::AddCalibration(const core::Calibration& ca
   CalibrationRecord& record = prepared.record;
   Pool::Lease session = pool_.Acquire();
   PgTransaction transaction(session->connection);
-  {
-    PgStatement& statement = session->insert_device;
-    const PgStatementReset reset(statement);
-    statement.Bind(1, std::string_view(record.device_id));
-    statement.Bind(2, record.created_at_us);
-    statement.Step();
-  }
+  InsertDevice(*session, record);
   LockDevice(*session, record.device_id);
-  {
-    PgStatement& statement = session->next_calibration_version;
-    const PgStatementReset reset(statement);
-    statement.Bind(1, std::string_view(record.device_id));
-    statement.Step();
-    record.version = static_cast<int>(statement.ColumnInt64(0));
-  }
-  {
-    PgStatement& statement = session->insert_calibration;
-    const PgStatementReset reset(statement);
-    statement.Bind(1, std::string_view(record.device_id));
-    statement.Bind(2, static_cast<std::int64_t>(record.version));
-    statement.Bind(3, record.created_at_us);
-    statement.Bind(4, std::string_view(calibration.created_at));
-    statement.Bind(5, std::string_view(calibration.software_version));
-    statement.Bind(6, std::string_view(calibration.pillars_sha256));
-    statement.Bind(7, std::string_view(calibration.flat_sha256));
-    statement.Bind(8, std::string_view(prepared.json_text));
-    statement.Bind(9, std::string_view(actor));
-    statement.Step();
-  }
+  record.version = NextCalibrationVersion(*session, record.device_id);
+  InsertCalibration(*session, calibration, prepared);
   record.active = activate || !ActiveVersion(*session, record.device_id).has_value();
   if (record.active) InsertActivation(*session, record, actor);
   transaction.Commit();
@@ -249,12 +156,7 @@ std::optional<CalibrationRecord> PostgresRepository::GetActiveCalibration(const 
 
 std::vector<CalibrationRecord> PostgresRepository::ListCalibrations(const std::string& device_id) {
   Pool::Lease session = pool_.Acquire();
-  PgStatement& statement = session->list_calibrations;
-  const PgStatementReset reset(statement);
-  if (!device_id.empty()) statement.Bind(1, std::string_view(device_id));
-  std::vector<CalibrationRecord> records;
-  while (statement.Step()) records.push_back(ReadCalibrationRow(statement));
-  return records;
+  return ReadCalibrations(*session, device_id);
 }
 
 CalibrationRecord PostgresRepository::ActivateCalibration(const std::string& device_id, int version,
@@ -309,15 +211,7 @@ InsertOutcome PostgresRepository::AddMeasurement(const MeasurementRecord& input,
       return {std::move(prepared.record), false};
   } else {
     PgTransaction transaction(session->connection);
-    PgStatement& statement = session->insert_image;
-    {
-      const PgStatementReset reset(statement);
-      statement.Bind(1, std::string_view(record.image_sha256));
-      statement.Bind(2, static_cast<std::int64_t>(archived_image->size()));
-      statement.Bind(3, NowUs());
-      statement.BindBlob(4, *archived_image);
-      statement.Step();  // does nothing when the frame is already archived
-    }
+    InsertImage(*session, record.image_sha256, *archived_image);
     if (InsertMeasurementRows(*session, record, prepared.points_blob)) {
       transaction.Commit();
       return {std::move(prepared.record), false};
@@ -349,35 +243,14 @@ RecordPage PostgresRepository::ReadPage(const MeasurementFilter& filter, int pag
                                         const std::optional<PageKey>& after, bool with_points) {
   Pool::Lease session = pool_.Acquire();
   const PgTransaction snapshot(session->connection, true);
-  std::vector<MeasurementRow> rows;
-  {
-    PgStatement& statement = session->ListStatement(FilterShape(filter, after.has_value()));
-    const PgStatementReset reset(statement);
-    BindFilter(statement, filter, after);
-    // One row more than asked: whether it exists says whether there is a next page.
-    statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
-    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
-  }
-  RecordPage page;
-  if (rows.size() > static_cast<std::size_t>(page_size)) {
-    rows.pop_back();
-    page.last = PageKey{rows.back().record.created_at_us, rows.back().measurement_id};
-  }
-  page.records.reserve(rows.size());
-  for (MeasurementRow& row : rows) {
-    if (with_points) row.record.result.points = ReadPoints(*session, row.measurement_id);
-    page.records.push_back(std::move(row.record));
-  }
-  return page;
+  return ReadPageRows(*session, filter, page_size, after, with_points);
 }
 
 MeasurementPage PostgresRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
                                                      const std::string& page_token, bool with_points) {
-  CheckPageSize(page_size);
-  std::optional<PageKey> after;
-  if (!page_token.empty()) after = DecodePageToken(page_token);
-  RecordPage page = ReadPage(filter, page_size, after, with_points);
-  return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
+  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
+    return ReadPage(filter, size, after, with_points);
+  });
 }
 
 void PostgresRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
@@ -391,24 +264,10 @@ void PostgresRepository::ExportMeasurements(const MeasurementFilter& filter, boo
 
 std::optional<std::vector<std::uint8_t>> PostgresRepository::GetArchivedImage(const std::string& sha256) {
   Pool::Lease session = pool_.Acquire();
-  PgStatement& statement = session->select_image;
-  const PgStatementReset reset(statement);
-  statement.Bind(1, std::string_view(sha256));
-  if (!statement.Step()) return std::nullopt;
-  return statement.ColumnBlob(0);
+  return ReadArchivedImage(*session, sha256);
 }
 
 // --- statistics ---
-
-namespace {
-
-std::vector<MeasurementSummary> ReadSummaries(PgStatement& statement) {
-  std::vector<MeasurementSummary> summaries;
-  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
-  return summaries;
-}
-
-}  // namespace
 
 std::vector<MeasurementSummary> PostgresRepository::PartMeasurements(const MeasurementFilter& filter) {
   if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
@@ -418,47 +277,25 @@ std::vector<MeasurementSummary> PostgresRepository::PartMeasurements(const Measu
 std::vector<MeasurementSummary> PostgresRepository::Summaries(const MeasurementFilter& filter) {
   CheckSeriesFilter(filter);
   Pool::Lease session = pool_.Acquire();
-  PgStatement& statement = session->PartStatement(FilterShape(filter, false));
-  const PgStatementReset reset(statement);
-  BindFilter(statement, filter, std::nullopt);
-  return ReadSummaries(statement);
+  return ReadSeries(*session, filter);
 }
 
 std::vector<MeasurementSummary> PostgresRepository::StudyMeasurements(const std::string& study_id) {
   CheckStudyId(study_id);
   Pool::Lease session = pool_.Acquire();
-  PgStatement& statement = session->Prepared(StudyMeasurementsSql());
-  const PgStatementReset reset(statement);
-  statement.Bind(1, std::string_view(study_id));
-  return ReadSummaries(statement);
+  return ReadStudy(*session, study_id);
 }
 
 std::vector<PartListing> PostgresRepository::ListParts() {
   Pool::Lease session = pool_.Acquire();
-  PgStatement& statement = session->list_parts;
-  const PgStatementReset reset(statement);
-  std::vector<PartListing> parts;
-  while (statement.Step()) {
-    PartListing& part = parts.emplace_back();
-    part.part_number = statement.ColumnText(0);
-    part.aircraft_count = static_cast<int>(statement.ColumnInt64(1));
-    part.rivet_count = static_cast<int>(statement.ColumnInt64(2));
-    part.measurement_count = static_cast<int>(statement.ColumnInt64(3));
-    part.last_measured_at_us = statement.ColumnInt64(4);
-  }
-  return parts;
+  return ReadPartListings(*session);
 }
 
 std::string PostgresRepository::HealthProblem() {
   try {
     Pool::Lease session = pool_.Acquire();
-    const int version = PostgresSchemaVersion(session->connection);
-    const int known = PostgresMigrations().back().version;
-    if (version != known) {
-      return "the database has schema version " + std::to_string(version) +
-             "; this software serves version " + std::to_string(known) + " (a newer rivetd migrated it?)";
-    }
-    return {};
+    return SchemaVersionProblem(PostgresSchemaVersion(session->connection),
+                                PostgresMigrations().back().version);
   } catch (const std::exception& error) {
     return std::string("the database cannot be read: ") + error.what();
   }

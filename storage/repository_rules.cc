@@ -98,6 +98,22 @@ void CheckPageSize(int page_size) {
   }
 }
 
+MeasurementPage ListInPages(
+    int page_size, const std::string& page_token,
+    const std::function<RecordPage(int page_size, const std::optional<PageKey>& after)>& read_page) {
+  CheckPageSize(page_size);
+  std::optional<PageKey> after;
+  if (!page_token.empty()) after = DecodePageToken(page_token);
+  RecordPage page = read_page(page_size, after);
+  return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
+}
+
+std::string SchemaVersionProblem(int version, int known) {
+  if (version == known) return {};
+  return "the database has schema version " + std::to_string(version) + "; this software serves version " +
+         std::to_string(known) + " (a newer rivetd migrated it?)";
+}
+
 void ExportInPages(const std::function<RecordPage(const std::optional<PageKey>& after)>& read_page,
                    const std::function<bool(const MeasurementRecord&)>& sink) {
   std::optional<PageKey> after;

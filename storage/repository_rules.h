@@ -92,9 +92,19 @@ struct RecordPage {
   std::vector<MeasurementRecord> records;
   std::optional<PageKey> last;  // set when the page is full: there may be more
 };
+using PageReader = std::function<RecordPage(const std::optional<PageKey>& after)>;
+// ListMeasurements over any page reader: checks the page size, decodes the token (std::invalid_argument
+// for a malformed one) and encodes the next.
+MeasurementPage ListInPages(
+    int page_size, const std::string& page_token,
+    const std::function<RecordPage(int page_size, const std::optional<PageKey>& after)>& read_page);
 // ExportMeasurements over any page reader: pages of kExportPageSize, each read before `sink`
 // sees its records (so that a sink may call the repository), until `sink` returns false.
 void ExportInPages(const std::function<RecordPage(const std::optional<PageKey>& after)>& read_page,
                    const std::function<bool(const MeasurementRecord&)>& sink);
+
+// HealthProblem's answer for a database at schema `version` when this software serves `known`:
+// empty when they agree.
+std::string SchemaVersionProblem(int version, int known);
 
 }  // namespace rivet::storage

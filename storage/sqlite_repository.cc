@@ -2,6 +2,7 @@
 
 #include "storage/measurement_columns.h"
 #include "storage/schema.h"
+#include "storage/session_queries.h"
 
 namespace rivet::storage {
 namespace {
@@ -48,13 +49,7 @@ std::vector<MeasurementSummary> SqliteRepository::PartMeasurements(const Measure
 std::string SqliteRepository::HealthProblem() {
   try {
     SessionPool::Lease session = pool_.Acquire();
-    const int version = SchemaVersion(session->connection);
-    const int known = RivetMigrations().back().version;
-    if (version != known) {
-      return "the database has schema version " + std::to_string(version) +
-             "; this software serves version " + std::to_string(known) + " (a newer rivetd migrated it?)";
-    }
-    return {};
+    return SchemaVersionProblem(SchemaVersion(session->connection), RivetMigrations().back().version);
   } catch (const std::exception& error) {
     return std::string("the database cannot be read: ") + error.what();
   }
@@ -62,18 +57,7 @@ std::string SqliteRepository::HealthProblem() {
 
 std::vector<PartListing> SqliteRepository::ListParts() {
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->list_parts;
-  const StatementReset reset(statement);
-  std::vector<PartListing> parts;
-  while (statement.Step()) {
-    PartListing& part = parts.emplace_back();
-    part.part_number = statement.ColumnText(0);
-    part.aircraft_count = static_cast<int>(statement.ColumnInt64(1));
-    part.rivet_count = static_cast<int>(statement.ColumnInt64(2));
-    part.measurement_count = static_cast<int>(statement.ColumnInt64(3));
-    part.last_measured_at_us = statement.ColumnInt64(4);
-  }
-  return parts;
+  return ReadPartListings(*session);
 }
 
 std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path, const RepositoryOptions& options) {

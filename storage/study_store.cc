@@ -4,6 +4,7 @@
 // measurements_by_study (migration 6), a chart by the part or device index.
 #include "storage/measurement_columns.h"
 #include "storage/postgres.h"
+#include "storage/session_queries.h"
 #include "storage/sqlite_repository.h"
 
 namespace rivet::storage {
@@ -42,12 +43,6 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllStudyColumns() {
   return columns;
 }
 
-std::vector<MeasurementSummary> ReadSummaries(Statement& statement) {
-  std::vector<MeasurementSummary> summaries;
-  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
-  return summaries;
-}
-
 }  // namespace
 
 template <typename S>
@@ -75,19 +70,13 @@ template void ReadStudyTags<PgStatement>(const PgStatement&, int, std::string&, 
 std::vector<MeasurementSummary> SqliteRepository::Summaries(const MeasurementFilter& filter) {
   CheckSeriesFilter(filter);
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->PartStatement(FilterShape(filter, false));
-  const StatementReset reset(statement);
-  BindFilter(statement, filter, std::nullopt);
-  return ReadSummaries(statement);
+  return ReadSeries(*session, filter);
 }
 
 std::vector<MeasurementSummary> SqliteRepository::StudyMeasurements(const std::string& study_id) {
   CheckStudyId(study_id);
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->Prepared(StudyMeasurementsSql());
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(study_id));
-  return ReadSummaries(statement);
+  return ReadStudy(*session, study_id);
 }
 
 }  // namespace rivet::storage
