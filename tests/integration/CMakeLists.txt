@@ -33,6 +33,14 @@ rivet_add_test(integration_service_test
   LABELS integration)
 add_dependencies(integration_service_test rivetd rivetctl)
 
+# Two rivetd on one PostgreSQL database (issue 14), on the fixture's throw-away server.
+rivet_add_test(integration_postgres_test
+  SRCS postgres_process_test.cc
+  DEPS rivet_integration_support rivet_sim_support rivet_storage_test_databases nlohmann_json::nlohmann_json
+  LABELS integration
+  PROPERTIES FIXTURES_REQUIRED postgres ENVIRONMENT RIVET_TEST_POSTGRES_STATE=${PROJECT_BINARY_DIR}/postgres-test)
+add_dependencies(integration_postgres_test rivetd rivetctl)
+
 rivet_add_test(integration_access_control_test
   SRCS access_control_test.cc
   DEPS rivet_integration_support rivet_sim_support rivet_conversion
