@@ -24,6 +24,7 @@ constexpr std::array kRequiredRoles = {
     std::pair{std::string_view("GetOverlay"), Role::kReader},
     std::pair{std::string_view("GetCalibration"), Role::kReader},
     std::pair{std::string_view("ListCalibrations"), Role::kReader},
+    std::pair{std::string_view("GetCamera"), Role::kReader},
     std::pair{std::string_view("GetPartStatistics"), Role::kReader},
     std::pair{std::string_view("ListParts"), Role::kReader},
     std::pair{std::string_view("GetGaugeStudy"), Role::kReader},
@@ -31,6 +32,8 @@ constexpr std::array kRequiredRoles = {
     std::pair{std::string_view("GetControlChart"), Role::kReader},
     std::pair{std::string_view("Measure"), Role::kOperator},
     std::pair{std::string_view("Capture"), Role::kOperator},
+    // Stores nothing, but triggers the head's camera and takes it from the line for that frame.
+    std::pair{std::string_view("GrabFrame"), Role::kOperator},
     std::pair{std::string_view("Calibrate"), Role::kAdmin},
     std::pair{std::string_view("ActivateCalibration"), Role::kAdmin},
 };

@@ -234,6 +234,25 @@ const std::vector<TableColumn<core::ProjectorOutcome, S>>& AllProjectorColumns()
   return columns;
 }
 
+template <typename S>
+const std::vector<TableColumn<core::Acquisition, S>>& AllAcquisitionColumns() {
+  using A = core::Acquisition;
+  static const std::vector<TableColumn<A, S>> columns = {
+      Text<A, S>("camera_vendor", RIVET_FIELD(camera_vendor)),
+      Text<A, S>("camera_model", RIVET_FIELD(camera_model)),
+      Text<A, S>("camera_serial", RIVET_FIELD(camera_serial)),
+      Text<A, S>("pixel_format", RIVET_FIELD(pixel_format)),
+      Real<A, S>("exposure_us", RIVET_FIELD(exposure_us)),
+      Real<A, S>("gain", RIVET_FIELD(gain)),
+      Text<A, S>("gain_feature", RIVET_FIELD(gain_feature)),
+      Integer<A, S>("camera_timestamp_ns", RIVET_FIELD(camera_timestamp_ns)),
+      Integer<A, S>("received_at_us", RIVET_FIELD(received_at_us)),
+      Integer<A, S>("frame_id", RIVET_FIELD(frame_id)),
+      Integer<A, S>("discarded_buffers", RIVET_FIELD(discarded_buffers)),
+  };
+  return columns;
+}
+
 #undef RIVET_FIELD
 
 std::string ParameterList(int first, std::size_t count) {
@@ -308,13 +327,19 @@ std::string InsertMeasurementWithRowsSql() {
            ParameterList(static_cast<int>(first), projector) + " FROM m)";
   };
   const int points = static_cast<int>(measurement + 2 * projector + 1);
+  // The acquisition row only when ?has_acquisition is true; its parameters are NULL otherwise.
+  const int has_acquisition = points + 3;
   return "WITH m AS (" + InsertMeasurementSql() +
          " ON CONFLICT (request_id) DO NOTHING RETURNING measurement_id), " +
          projector_insert("red", 0, measurement + 1) + ", " +
          projector_insert("blue", 1, measurement + projector + 1) +
          ", points AS (INSERT INTO measurement_points (measurement_id, encoding, point_count, points)"
          " SELECT measurement_id, " +
-         ParameterList(points, 3) + " FROM m) SELECT measurement_id FROM m";
+         ParameterList(points, 3) +
+         " FROM m), acquisition AS (INSERT INTO measurement_acquisitions (measurement_id, " +
+         NameList(AcquisitionColumns(), "") + ") SELECT measurement_id, " +
+         ParameterList(has_acquisition + 1, AcquisitionColumns().size()) + " FROM m WHERE ?" +
+         std::to_string(has_acquisition) + "::boolean) SELECT measurement_id FROM m";
 }
 
 template <typename S>
@@ -327,7 +352,16 @@ void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int 
   }
   statement.Bind(index++, static_cast<std::int64_t>(point_encoding));
   statement.Bind(index++, static_cast<std::int64_t>(record.result.points.size()));
-  statement.BindBlob(index, points_blob);
+  statement.BindBlob(index++, points_blob);
+  statement.Bind(index++, std::string_view(record.acquisition ? "true" : "false"));
+  for (const auto& column : AllAcquisitionColumns<S>()) {
+    if (record.acquisition) {
+      column.bind(statement, index, *record.acquisition);
+    } else {
+      statement.BindNull(index);
+    }
+    ++index;
+  }
 }
 
 template <typename S>
@@ -365,6 +399,33 @@ MeasurementRow ReadMeasurementRow(const S& statement) {
       field.read(statement, column++, row.record.result.blue);
   });
   return row;
+}
+
+std::span<const AcquisitionColumn> AcquisitionColumns() { return AllAcquisitionColumns<Statement>(); }
+
+std::string InsertAcquisitionSql() {
+  return "INSERT INTO measurement_acquisitions (measurement_id, " + NameList(AcquisitionColumns(), "") +
+         ") VALUES (" + ParameterList(1, AcquisitionColumns().size() + 1) + ")";
+}
+
+template <typename S>
+void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acquisition& acquisition) {
+  statement.Bind(1, measurement_id);
+  int index = 2;
+  for (const auto& column : AllAcquisitionColumns<S>()) column.bind(statement, index++, acquisition);
+}
+
+std::string SelectAcquisitionSql() {
+  return "SELECT " + NameList(AcquisitionColumns(), "") +
+         " FROM measurement_acquisitions WHERE measurement_id = ?1";
+}
+
+template <typename S>
+core::Acquisition ReadAcquisitionRow(const S& statement) {
+  core::Acquisition acquisition;
+  int column = 0;
+  for (const auto& field : AllAcquisitionColumns<S>()) field.read(statement, column++, acquisition);
+  return acquisition;
 }
 
 std::string SelectSummarySql() {
@@ -467,6 +528,8 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
                                            std::span<const std::uint8_t>);              \
   template MeasurementRow ReadMeasurementRow<S>(const S&);                              \
   template MeasurementSummary ReadSummaryRow<S>(const S&);                              \
+  template void BindAcquisition<S>(S&, std::int64_t, const core::Acquisition&);         \
+  template core::Acquisition ReadAcquisitionRow<S>(const S&);                           \
   template void BindFilter<S>(S&, const MeasurementFilter&, const std::optional<PageKey>&);
 RIVET_MEASUREMENT_COLUMNS_FOR(Statement)
 RIVET_MEASUREMENT_COLUMNS_FOR(PgStatement)

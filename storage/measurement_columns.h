@@ -24,6 +24,7 @@ struct TableColumn {
 };
 using MeasurementColumn = TableColumn<MeasurementRecord>;
 using ProjectorColumn = TableColumn<core::ProjectorOutcome>;
+using AcquisitionColumn = TableColumn<core::Acquisition>;
 
 // The measurements columns but measurement_id; the projector_results columns but the key.
 std::span<const MeasurementColumn> MeasurementColumns();
@@ -40,10 +41,11 @@ void BindProjector(S& statement, std::int64_t measurement_id, int projector,
                    const core::ProjectorOutcome& outcome);
 
 // PostgreSQL's one-statement insert of a measurement, its two projector rows and its points
-// (data-modifying WITH: one round trip and one implicit transaction instead of six), returning
-// the new measurement_id, or no row when the request id is already stored (ON CONFLICT DO
-// NOTHING). Parameters: the measurement columns, red's and blue's projector columns, then the
-// points' encoding, count and blob, bound by BindMeasurementWithRows.
+// and its acquisition row when it has one (data-modifying WITH: one round trip and one implicit
+// transaction instead of seven), returning the new measurement_id, or no row when the request id
+// is already stored (ON CONFLICT DO NOTHING). Parameters: the measurement columns, red's and
+// blue's projector columns, the points' encoding, count and blob, whether there is an
+// acquisition, then its columns (NULL when there is none), bound by BindMeasurementWithRows.
 std::string InsertMeasurementWithRowsSql();
 template <typename S>
 void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int point_encoding,
@@ -68,6 +70,17 @@ inline std::span<const MeasurementColumn> StudyColumns() { return StudyColumnsOf
 template <typename S>
 void ReadStudyTags(const S& statement, int first, std::string& study_id, std::string& appraiser,
                    std::optional<int>& trial);
+
+// measurement_acquisitions: INSERT with ?1 measurement_id then the fields, and the SELECT of one
+// measurement's row (?1 measurement_id) that ReadAcquisitionRow reads.
+// Both for SQLite's Statement and PgStatement; the one list of its columns is AcquisitionColumns().
+std::span<const AcquisitionColumn> AcquisitionColumns();
+std::string InsertAcquisitionSql();
+template <typename S>
+void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);
+std::string SelectAcquisitionSql();
+template <typename S>
+core::Acquisition ReadAcquisitionRow(const S& statement);
 
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();

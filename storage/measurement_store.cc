@@ -34,6 +34,12 @@ std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& re
     statement.BindBlob(4, points_blob);
     statement.Step();
   }
+  if (record.acquisition) {
+    Statement& statement = session.insert_acquisition;
+    const StatementReset reset(statement);
+    BindAcquisition(statement, measurement_id, *record.acquisition);
+    statement.Step();
+  }
   return measurement_id;
 }
 

@@ -14,7 +14,8 @@
 //     storage::ReplayMismatch, as SQLite's path does;
 //   - a measurement is stored in two round trips, not SQLite's nine statements: one query checks
 //     the request id, the result id and the calibration, and one statement (measurement_columns.h,
-//     InsertMeasurementWithRowsSql) inserts the measurement, its projector rows and its points,
+//     InsertMeasurementWithRowsSql) inserts the measurement, its projector rows, its points and
+//     its acquisition,
 //     atomically as any single statement is; a round trip costs far more here than in SQLite
 //     (a context switch to the server, and a wait for a core on a loaded host);
 //   - a connection lost, a server restarting or a lock held past busy_timeout_ms (lock_timeout)
@@ -56,6 +57,7 @@ class PostgresSession {
   PgStatement insert_image;
   PgStatement insert_measurement;  // with its rows; RETURNING measurement_id, none when the id is taken
   PgStatement select_points;
+  PgStatement select_acquisition;
   PgStatement select_image;
   PgStatement list_parts;
 

@@ -199,6 +199,27 @@ ALTER TABLE measurements ADD COLUMN trial integer
 CREATE INDEX measurements_by_study ON measurements (study_id, created_at_us, measurement_id)
   WHERE study_id IS NOT NULL;
 )sql"},
+    Migration{7, "acquisition metadata of frames a GenICam camera took",
+              R"sql(
+-- As SQLite's migration 7: one row per measurement whose frame the server's camera took,
+-- inserted by the same statement as its measurement; immutable like it.
+CREATE TABLE measurement_acquisitions (
+  measurement_id       bigint PRIMARY KEY REFERENCES measurements (measurement_id),
+  camera_vendor        text NOT NULL,      -- GenICam DeviceVendorName
+  camera_model         text NOT NULL,      -- DeviceModelName
+  camera_serial        text NOT NULL,      -- DeviceSerialNumber
+  pixel_format         text NOT NULL,      -- PFNC name of the delivered frame, e.g. 'BayerRG12'
+  exposure_us          double precision NOT NULL CHECK (exposure_us >= 0),
+  gain                 double precision NOT NULL,  -- in the unit of gain_feature
+  gain_feature         text NOT NULL CHECK (gain_feature IN ('Gain', 'GainRaw', '')),
+  camera_timestamp_ns  bigint NOT NULL,    -- the camera's clock
+  received_at_us       bigint NOT NULL,    -- host clock, microseconds since the Unix epoch, UTC
+  frame_id             bigint NOT NULL,
+  discarded_buffers    integer NOT NULL CHECK (discarded_buffers >= 0)
+);
+CREATE TRIGGER measurement_acquisitions_immutable BEFORE UPDATE OR DELETE OR TRUNCATE ON measurement_acquisitions
+  FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('measurements are immutable: store a new measurement');
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

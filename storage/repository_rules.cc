@@ -3,6 +3,7 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 
+#include "core/image/pixels.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
 #include "storage/point_codec.h"
@@ -57,7 +58,7 @@ MeasurementToStore PrepareMeasurement(const MeasurementRecord& input,
     throw std::invalid_argument("measurement image_sha256 '" + input.image_sha256 +
                                 "' is not 64 lowercase hex digits");
   }
-  if (archived_image != nullptr && core::Sha256Hex(*archived_image) != input.image_sha256) {
+  if (archived_image != nullptr && core::ArchivedFrameSha256Hex(*archived_image) != input.image_sha256) {
     // The archive is addressed by content: a frame filed under another hash could never be found.
     throw std::invalid_argument("archived image does not hash to the measurement's image_sha256 " +
                                 input.image_sha256);

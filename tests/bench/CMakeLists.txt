@@ -44,3 +44,9 @@ target_link_libraries(eval_gauge_study PRIVATE rivet_build_options rivet_server 
   rivet_sim_support rivet_sim_devices)
 set_target_properties(eval_gauge_study PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(eval_gauge_study rivetctl)
+
+# Capture end to end from Aravis's in-process fake camera, with and without the PNG round trip.
+add_executable(capture_bench capture_bench.cc)
+target_link_libraries(capture_bench PRIVATE rivet_build_options rivet_server rivet_sim_support
+  rivet_fake_camera_support)
+set_target_properties(capture_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
