@@ -6,6 +6,7 @@ rivet_add_library(rivet_storage
        sqlite_repository.cc calibration_store.cc measurement_store.cc part_statistics.cc
        study_store.cc quality_statistics.cc
        repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
+       postgres_migration.cc row_digest.cc
   DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_stats rivet_core_calibration
        rivet_core_util nlohmann_json::nlohmann_json)
 
@@ -33,7 +34,7 @@ endif()
 
 rivet_add_test(storage_test
   SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc part_statistics_test.cc
-       study_store_test.cc quality_statistics_test.cc postgres_test.cc
+       study_store_test.cc quality_statistics_test.cc postgres_test.cc postgres_migration_test.cc
   DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases
   PREFIX storage.
   PROPERTIES FIXTURES_REQUIRED postgres ENVIRONMENT RIVET_TEST_POSTGRES_STATE=${RIVET_POSTGRES_TEST_STATE})

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "storage/postgres.h"
+#include "storage/row_digest.h"
 
 namespace rivet::storage {
 namespace {
@@ -534,5 +535,9 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
 RIVET_MEASUREMENT_COLUMNS_FOR(Statement)
 RIVET_MEASUREMENT_COLUMNS_FOR(PgStatement)
 #undef RIVET_MEASUREMENT_COLUMNS_FOR
+// The checksum of a copy (storage/row_digest.h): the binding half only.
+template void BindMeasurement<RowDigest>(RowDigest&, const MeasurementRecord&);
+template void BindProjector<RowDigest>(RowDigest&, std::int64_t, int, const core::ProjectorOutcome&);
+template void BindAcquisition<RowDigest>(RowDigest&, std::int64_t, const core::Acquisition&);
 
 }  // namespace rivet::storage

@@ -4,6 +4,7 @@
 // measurements_by_study (migration 6), a chart by the part or device index.
 #include "storage/measurement_columns.h"
 #include "storage/postgres.h"
+#include "storage/row_digest.h"
 #include "storage/session_queries.h"
 #include "storage/sqlite_repository.h"
 
@@ -62,6 +63,8 @@ void ReadStudyTags(const S& statement, int first, std::string& study_id, std::st
 
 template std::span<const TableColumn<MeasurementRecord, Statement>> StudyColumnsOf<Statement>();
 template std::span<const TableColumn<MeasurementRecord, PgStatement>> StudyColumnsOf<PgStatement>();
+// The checksum of a copy (storage/row_digest.h) binds the study columns too.
+template std::span<const TableColumn<MeasurementRecord, RowDigest>> StudyColumnsOf<RowDigest>();
 template void ReadStudyTags<Statement>(const Statement&, int, std::string&, std::string&,
                                        std::optional<int>&);
 template void ReadStudyTags<PgStatement>(const PgStatement&, int, std::string&, std::string&,
