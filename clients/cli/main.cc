@@ -9,6 +9,7 @@
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/export_command.h"
 #include "clients/cli/measure_command.h"
+#include "clients/cli/migrate_command.h"
 #include "clients/cli/records_commands.h"
 #include "clients/cli/report_command.h"
 #include "clients/cli/server_commands.h"
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   rivet::client::AddStudyCommand(app, connection, exit_code);
   rivet::client::AddExportCommand(app, connection, exit_code);
   rivet::client::AddCameraCommand(app, connection, exit_code);
+  rivet::client::AddMigrateCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

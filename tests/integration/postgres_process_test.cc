@@ -28,8 +28,36 @@ CommandResult Ctl(const std::string& address, std::vector<std::string> args) {
   return RunCommand(args, false);
 }
 
+// The calibration frames, the target and a rivet's frame in `dir`; returns the frame's path.
+std::string WriteInputs(const TempDir& dir) {
+  const CalibrationFrames calibration = RenderCalibrationFrames({});
+  WriteBytes(dir.path() / "pillars.png", calibration.pillars_png);
+  WriteBytes(dir.path() / "flat.png", calibration.flat_png);
+  std::ofstream(dir.path() / "target.json") << sim::TargetSpecJson(sim::CalibrationSetSpec{}.target).dump();
+  const std::string frame = (dir.path() / "nominal.png").string();
+  WriteBytes(frame, RenderPresetPng("nominal"));
+  return frame;
+}
+
+CommandResult Calibrate(const std::string& address, const TempDir& dir) {
+  return Ctl(address, {"calibrate", "--pillars", (dir.path() / "pillars.png").string(), "--flat",
+                       (dir.path() / "flat.png").string(), "--target", (dir.path() / "target.json").string(),
+                       "--device-id", "RH-0001"});
+}
+
+CommandResult Measure(const std::string& address, const std::string& frame, const std::string& rivet,
+                      const std::string& request) {
+  return Ctl(address, {"measure", "--device", "RH-0001", "--serial", "MSN-1", "--part", "P-1", "--rivet",
+                       rivet, "--request-id", request, frame});
+}
+
+bool ExternalServer() {
+  const char* external = std::getenv("RIVET_TEST_ADDRESS");
+  return external != nullptr && *external != '\0';
+}
+
 TEST(PostgresProcesses, TwoRivetdOnOneDatabaseStoreARequestOnce) {
-  if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0') {
+  if (ExternalServer()) {
     GTEST_SKIP() << "RIVET_TEST_ADDRESS names a server of its own; this test starts two on PostgreSQL";
   }
   std::string skip;
@@ -39,21 +67,11 @@ TEST(PostgresProcesses, TwoRivetdOnOneDatabaseStoreARequestOnce) {
   ServerProcess station_b({}, database->location());
 
   const TempDir dir;
-  const CalibrationFrames calibration = RenderCalibrationFrames({});
-  WriteBytes(dir.path() / "pillars.png", calibration.pillars_png);
-  WriteBytes(dir.path() / "flat.png", calibration.flat_png);
-  std::ofstream(dir.path() / "target.json") << sim::TargetSpecJson(sim::CalibrationSetSpec{}.target).dump();
-  const std::string frame = (dir.path() / "nominal.png").string();
-  WriteBytes(frame, RenderPresetPng("nominal"));
-
-  const CommandResult calibrated =
-      Ctl(station_a.address(), {"calibrate", "--pillars", (dir.path() / "pillars.png").string(), "--flat",
-                                (dir.path() / "flat.png").string(), "--target",
-                                (dir.path() / "target.json").string(), "--device-id", "RH-0001"});
+  const std::string frame = WriteInputs(dir);
+  const CommandResult calibrated = Calibrate(station_a.address(), dir);
   ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
   const auto measure = [&](const std::string& address, const std::string& rivet, const std::string& request) {
-    return Ctl(address, {"measure", "--device", "RH-0001", "--serial", "MSN-1", "--part", "P-1", "--rivet",
-                         rivet, "--request-id", request, frame});
+    return Measure(address, frame, rivet, request);
   };
   const CommandResult first = measure(station_a.address(), "R1", "order-1/R1");
   ASSERT_EQ(first.exit_code, 0) << first.output;
@@ -79,6 +97,52 @@ TEST(PostgresProcesses, TwoRivetdOnOneDatabaseStoreARequestOnce) {
     ASSERT_EQ(history.exit_code, 0) << history.output;
     EXPECT_EQ(std::count(history.output.begin(), history.output.end(), '\n'), 3) << history.output;
   }
+}
+
+// A station's history on SQLite moved to PostgreSQL with rivetctl migrate, twice (the second
+// run copies nothing), then served from PostgreSQL by a rivetd: the same records, and a retry
+// of a migrated request id is answered as a replay.
+TEST(PostgresProcesses, MigrateCopiesAStationsHistoryOnce) {
+  if (ExternalServer())
+    GTEST_SKIP() << "RIVET_TEST_ADDRESS names a server of its own; this test starts its own";
+  std::string skip;
+  const auto database = storage::testing::MakeTestDatabase(storage::testing::Backend::kPostgres, skip);
+  if (!database) GTEST_SKIP() << skip;
+  const TempDir dir;
+  const std::string frame = WriteInputs(dir);
+  ServerProcess station;
+  ASSERT_EQ(Calibrate(station.address(), dir).exit_code, 0);
+  ASSERT_EQ(Measure(station.address(), frame, "R1", "order-2/R1").exit_code, 0);
+  ASSERT_EQ(Measure(station.address(), frame, "R2", "order-2/R2").exit_code, 0);
+  const CommandResult station_history =
+      Ctl(station.address(), {"history", "--part", "P-1", "--format", "csv"});
+  ASSERT_EQ(station_history.exit_code, 0) << station_history.output;
+  station.Stop();  // its database stays until `station` goes
+  const std::string station_db = station.database_path();
+  const auto migrate = [&] {
+    return RunCommand(
+        {(BinaryDir() / "rivetctl").string(), "migrate", "--from", station_db, "--to", database->location()},
+        false);
+  };
+  const CommandResult first = migrate();
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(first.output.find("measurements"), std::string::npos) << first.output;
+  EXPECT_EQ(database->Count("measurements"), 2);
+  EXPECT_EQ(database->Count("calibrations"), 1);
+  const CommandResult second = migrate();
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_EQ(database->Count("measurements"), 2);
+  EXPECT_EQ(database->Count("projector_results"), 4);
+  EXPECT_EQ(database->Count("calibration_activations"), 1);
+
+  ServerProcess central({}, database->location());
+  const CommandResult history = Ctl(central.address(), {"history", "--part", "P-1", "--format", "csv"});
+  ASSERT_EQ(history.exit_code, 0) << history.output;
+  EXPECT_EQ(history.output, station_history.output);
+  const CommandResult retry = Measure(central.address(), frame, "R1", "order-2/R1");
+  ASSERT_EQ(retry.exit_code, 0) << retry.output;
+  EXPECT_NE(retry.output.find("(replayed)"), std::string::npos) << retry.output;
+  EXPECT_EQ(database->Count("measurements"), 2);
 }
 
 }  // namespace
