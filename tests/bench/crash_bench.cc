@@ -17,7 +17,12 @@
 // Exit status 0 when all of that holds, 1 otherwise: ctest runs it with --cycles 3, the
 // benchmark with 20 (docs/service.md quotes it).
 //
-//   build/release/bench/crash_bench [--cycles 20] [--clients 4] [--seed 1]
+// --database DB: rivetd serves DB instead of a fresh SQLite file, a SQLite path or a
+// postgresql:// URI (a fresh database: the checks count every row in it); on PostgreSQL the
+// "new row" is read from the server beside rivetd the same way, and there is no integrity_check
+// (the column says "n/a": PostgreSQL's own WAL recovery is what the killed client never touches).
+//
+//   build/release/bench/crash_bench [--cycles 20] [--clients 4] [--seed 1] [--database DB]
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -26,6 +31,7 @@
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <set>
@@ -34,6 +40,7 @@
 #include <vector>
 
 #include "rivet/v1/measurement_service.grpc.pb.h"
+#include "storage/postgres.h"
 #include "storage/sqlite.h"
 #include "tests/integration/server_process.h"
 #include "tests/service_support.h"
@@ -127,50 +134,78 @@ void RunClient(int client, const std::string& address, const std::string& run,
   }
 }
 
+// The database rivetd serves, read beside it: the SQLite file (read-only) or the PostgreSQL
+// database, on a connection of its own.
+class Reader {
+ public:
+  explicit Reader(const std::string& database) {
+    if (storage::IsPostgresUri(database)) {
+      postgres_ = std::make_unique<storage::PgConnection>(database);
+    } else {
+      storage::ConnectionOptions options;
+      options.read_only = true;
+      sqlite_ = std::make_unique<storage::Connection>(database, options);
+    }
+  }
+  // Every row of `sql`, each column as text (NULL as "").
+  std::vector<std::vector<std::string>> Rows(const std::string& sql) {
+    std::vector<std::vector<std::string>> rows;
+    if (postgres_) {
+      storage::PgStatement statement(*postgres_, sql);
+      while (statement.Step()) {
+        auto& row = rows.emplace_back();
+        for (int i = 0; i < statement.ColumnCount(); ++i) row.push_back(statement.ColumnText(i));
+      }
+    } else {
+      storage::Statement statement(sqlite_->handle(), sql);
+      while (statement.Step()) {
+        auto& row = rows.emplace_back();
+        for (int i = 0; i < sqlite3_column_count(statement.handle()); ++i)
+          row.push_back(statement.ColumnText(i));
+      }
+    }
+    return rows;
+  }
+  bool postgres() const { return postgres_ != nullptr; }
+
+ private:
+  std::unique_ptr<storage::Connection> sqlite_;
+  std::unique_ptr<storage::PgConnection> postgres_;
+};
+
 struct Stored {
   std::multimap<std::string, std::string> result_by_request;  // request id -> result id
   std::int64_t torn = 0;  // measurements without their two projector rows or their points
-  std::string integrity;
+  std::string integrity;  // SQLite's integrity_check; "n/a" on PostgreSQL
 };
 
-Stored ReadStored(const std::string& database_path) {
-  storage::ConnectionOptions options;
-  options.read_only = true;
-  storage::Connection connection(database_path, options);
+Stored ReadStored(const std::string& database) {
+  Reader reader(database);
   Stored stored;
-  storage::Statement rows(connection.handle(), "SELECT request_id, result_id FROM measurements");
-  while (rows.Step()) stored.result_by_request.emplace(rows.ColumnText(0), rows.ColumnText(1));
-  storage::Statement torn(
-      connection.handle(),
-      "SELECT COUNT(*) FROM measurements m WHERE "
-      "(SELECT COUNT(*) FROM projector_results p WHERE p.measurement_id = m.measurement_id) <> 2 "
-      "OR NOT EXISTS (SELECT 1 FROM measurement_points q WHERE q.measurement_id = m.measurement_id)");
-  torn.Step();
-  stored.torn = torn.ColumnInt64(0);
-  stored.integrity = testing::ReadDatabaseState(database_path).integrity;
+  for (const auto& row : reader.Rows("SELECT request_id, result_id FROM measurements"))
+    stored.result_by_request.emplace(row.at(0), row.at(1));
+  stored.torn = std::stoll(
+      reader
+          .Rows(
+              "SELECT COUNT(*) FROM measurements m WHERE "
+              "(SELECT COUNT(*) FROM projector_results p WHERE p.measurement_id = m.measurement_id) <> 2 "
+              "OR NOT EXISTS (SELECT 1 FROM measurement_points q WHERE q.measurement_id = m.measurement_id)")
+          .at(0)
+          .at(0));
+  stored.integrity = reader.postgres() ? "n/a" : testing::ReadDatabaseState(database).integrity;
   return stored;
 }
 
-// The newest measurement's row id in the file (0 when none), as a reader beside the server sees it.
+// The newest measurement's row id in the database (0 when none), as a reader beside the server sees it.
 class RowWatcher {
  public:
-  explicit RowWatcher(const std::string& database_path)
-      : connection_(database_path, ReadOnly()),
-        newest_(connection_.handle(), "SELECT COALESCE(MAX(measurement_id), 0) FROM measurements") {}
+  explicit RowWatcher(const std::string& database) : reader_(database) {}
   std::int64_t Newest() {
-    storage::StatementReset reset(newest_);
-    newest_.Step();
-    return newest_.ColumnInt64(0);
+    return std::stoll(reader_.Rows("SELECT COALESCE(MAX(measurement_id), 0) FROM measurements").at(0).at(0));
   }
 
  private:
-  static storage::ConnectionOptions ReadOnly() {
-    storage::ConnectionOptions options;
-    options.read_only = true;
-    return options;
-  }
-  storage::Connection connection_;
-  storage::Statement newest_;
+  Reader reader_;
 };
 
 bool WaitFor(const std::function<bool()>& condition, std::chrono::seconds limit) {
@@ -185,15 +220,16 @@ bool WaitFor(const std::function<bool()>& condition, std::chrono::seconds limit)
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, std::string> flags = {{"--cycles", "20"}, {"--clients", "4"}, {"--seed", "1"}};
+  std::map<std::string, std::string> flags = {
+      {"--cycles", "20"}, {"--clients", "4"}, {"--seed", "1"}, {"--database", ""}};
   if (!testing::ParseBenchmarkFlags(argc, argv, flags)) {
-    std::fprintf(stderr, "usage: crash_bench [--cycles N] [--clients C] [--seed S]\n");
+    std::fprintf(stderr, "usage: crash_bench [--cycles N] [--clients C] [--seed S] [--database DB]\n");
     return 2;
   }
   const int cycles = std::max(1, std::stoi(flags["--cycles"]));
   const int clients = std::max(1, std::stoi(flags["--clients"]));
   const std::uint64_t seed = std::stoull(flags["--seed"]);
-  testing::ServerProcess server;
+  testing::ServerProcess server({}, flags["--database"]);
   if (server.external()) {
     std::fprintf(stderr, "crash_bench kills its own rivetd: unset RIVET_TEST_ADDRESS\n");
     return 2;
@@ -230,7 +266,7 @@ int main(int argc, char** argv) {
     const Clock::time_point killed = Clock::now();
     server.Restart();
     std::printf("cycle %2d: killed %s, %d calls in flight; serving again after %.0f ms\n", cycle,
-                on_commit ? "as a new row showed in the file" : "at a random moment", in_flight,
+                on_commit ? "as a new row showed in the database" : "at a random moment", in_flight,
                 std::chrono::duration<double, std::milli>(Clock::now() - killed).count());
     std::fflush(stdout);
   }
@@ -281,8 +317,8 @@ int main(int argc, char** argv) {
               failures.empty() ? "none" : failures.c_str(), static_cast<long long>(stored.torn),
               stored.integrity.c_str());
   const bool sound = load_flowed && lost == 0 && duplicates == 0 && stored.torn == 0 &&
-                     stored.integrity == "ok" && load.refused == 0 && load.abandoned == 0 &&
-                     !load.acks.empty();
+                     (stored.integrity == "ok" || stored.integrity == "n/a") && load.refused == 0 &&
+                     load.abandoned == 0 && !load.acks.empty();
   if (!load_flowed) std::printf("FAILED: the load stopped flowing (no answer within 60 s of a restart)\n");
   if (load.refused > 0 || load.abandoned > 0)
     std::printf("FAILED: %d jobs refused, %d never answered\n", load.refused, load.abandoned);

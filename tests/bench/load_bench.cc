@@ -10,13 +10,20 @@
 // PNG whose header declares 16000 x 16000 RGB pixels (768 MB decoded) for the calibrated
 // device: what the server answers, how fast, and how much memory it takes to say so.
 //
+// --database DB serves DB (a SQLite file's path or a postgresql:// URI, e.g. a fresh database on
+// the server tests/postgres/test_server.sh starts) instead of a fresh SQLite file; --servers N
+// starts N rivetd on it (stations on one machine, each on its own loopback port), the clients
+// spread over them in turn; the peak RSS is then the largest of the N.
+//
 //   build/release/bench/load_bench [--seconds 10] [--clients 1,2,4] [--bomb-clients 1,4]
+//                                  [--database DB] [--servers 1]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -57,11 +64,16 @@ std::string CodeCounts(const std::map<std::string, int>& counts) {
 }
 
 // `clients` threads send requests made by `request_for(sequence number)` until `seconds` pass.
-PhaseResult RunPhase(const testing::ServerProcess& server, int clients, double seconds,
+using Servers = std::vector<std::unique_ptr<testing::ServerProcess>>;
+
+// `clients` threads, client c on server c mod N, send requests made by `request_for(sequence
+// number)` until `seconds` pass.
+PhaseResult RunPhase(const Servers& servers, int clients, double seconds,
                      const std::function<v1::MeasureRequest(int)>& request_for) {
   PhaseResult result;
   result.clients = clients;
-  result.peak_since_phase = testing::ResetPeakResident(server.pid());
+  for (const auto& server : servers)
+    result.peak_since_phase = testing::ResetPeakResident(server->pid()) && result.peak_since_phase;
   std::mutex mutex;
   std::atomic<int> sequence{0};
   const Clock::time_point start = Clock::now();
@@ -69,9 +81,9 @@ PhaseResult RunPhase(const testing::ServerProcess& server, int clients, double s
       start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   std::vector<std::thread> threads;
   for (int c = 0; c < clients; ++c) {
-    threads.emplace_back([&] {
+    threads.emplace_back([&, c] {
       client::ClientOptions options;
-      options.address = server.address();
+      options.address = servers[static_cast<std::size_t>(c) % servers.size()]->address();
       options.timeout_s = 120;
       client::RivetClient client(options);
       while (Clock::now() < end) {
@@ -97,7 +109,8 @@ PhaseResult RunPhase(const testing::ServerProcess& server, int clients, double s
   }
   for (auto& thread : threads) thread.join();
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  result.peak_rss_mib = testing::PeakResidentMib(server.pid());
+  for (const auto& server : servers)
+    result.peak_rss_mib = std::max(result.peak_rss_mib, testing::PeakResidentMib(server->pid()));
   return result;
 }
 
@@ -114,22 +127,34 @@ std::vector<int> ParseList(const std::string& list) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, std::string> flags = {
-      {"--seconds", "10"}, {"--clients", "1,2,4"}, {"--bomb-clients", ""}};
+  std::map<std::string, std::string> flags = {{"--seconds", "10"},
+                                              {"--clients", "1,2,4"},
+                                              {"--bomb-clients", ""},
+                                              {"--database", ""},
+                                              {"--servers", "1"}};
   if (!testing::ParseBenchmarkFlags(argc, argv, flags)) {
-    std::fprintf(stderr, "usage: load_bench [--seconds S] [--clients 1,2,4] [--bomb-clients 1,4]\n");
+    std::fprintf(stderr,
+                 "usage: load_bench [--seconds S] [--clients 1,2,4] [--bomb-clients 1,4] [--database DB] "
+                 "[--servers N]\n");
     return 2;
   }
   const double seconds = std::stod(flags["--seconds"]);
   const std::vector<int> client_counts = ParseList(flags["--clients"]);
   const std::vector<int> bomb_client_counts = ParseList(flags["--bomb-clients"]);
-  testing::ServerProcess server;
+  Servers servers;
+  servers.push_back(
+      std::make_unique<testing::ServerProcess>(std::vector<std::string>{}, flags["--database"]));
+  const testing::ServerProcess& server = *servers.front();
   if (server.external()) {
     std::fprintf(stderr, "load_bench measures its own rivetd: unset RIVET_TEST_ADDRESS\n");
     return 2;
   }
-  std::printf("rivetd %s, pid %d; calibrating and rendering frames...\n", server.address().c_str(),
-              server.pid());
+  for (int i = 1; i < std::max(1, std::stoi(flags["--servers"])); ++i)
+    servers.push_back(
+        std::make_unique<testing::ServerProcess>(std::vector<std::string>{}, server.database_path()));
+  for (const auto& s : servers) std::printf("rivetd %s, pid %d\n", s->address().c_str(), s->pid());
+  std::printf("database %s; calibrating and rendering frames...\n",
+              flags["--database"].empty() ? "a fresh SQLite file" : flags["--database"].c_str());
   testing::CalibrateSimulatedDevice(server.address(), kDevice);
   std::vector<std::vector<std::uint8_t>> frames;
   for (const char* preset : {"nominal", "proud_80", "sunk_60", "flush"})
@@ -146,7 +171,7 @@ int main(int argc, char** argv) {
   for (int clients : client_counts) {
     const std::string part = std::string("P-LOAD-") + std::to_string(clients);
     const std::string run = std::to_string(::getpid()) + "-" + std::to_string(clients);
-    const PhaseResult r = RunPhase(server, clients, seconds, [&](int n) {
+    const PhaseResult r = RunPhase(servers, clients, seconds, [&](int n) {
       const std::string rivet = std::string("R") + std::to_string(n);
       return testing::MeasureRequestFor({kDevice, "MSN-LOAD", part, rivet, "load-" + run + "-" + rivet},
                                         frames[static_cast<std::size_t>(n) % frames.size()]);
@@ -169,7 +194,7 @@ int main(int argc, char** argv) {
   std::printf("|---:|---:|---|---:|---:|---:|---:|\n");
   for (int clients : bomb_client_counts) {
     const double before_mib = testing::ResidentMib(server.pid());
-    const PhaseResult r = RunPhase(server, clients, seconds, [&](int n) {
+    const PhaseResult r = RunPhase(servers, clients, seconds, [&](int n) {
       return testing::MeasureRequestFor(
           {kDevice, "MSN-LOAD", "P-BOMB", std::string("R") + std::to_string(n), ""}, bomb);
     });
