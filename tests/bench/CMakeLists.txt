@@ -21,8 +21,8 @@ add_executable(load_bench load_bench.cc)
 target_link_libraries(load_bench PRIVATE rivet_build_options rivet_server_process rivet_service_support)
 set_target_properties(load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(load_bench rivetd)
-# kill -9 under load, then every acknowledged result checked in the file: 20 cycles as the
-# benchmark, 3 as an integration test.
+# kill -9 under load, then every acknowledged result checked in the database: 20 cycles as the
+# benchmark, 3 as an integration test, on SQLite and on PostgreSQL.
 add_executable(crash_bench crash_bench.cc)
 target_link_libraries(crash_bench PRIVATE rivet_build_options rivet_server_process rivet_service_support)
 set_target_properties(crash_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
@@ -30,6 +30,12 @@ add_dependencies(crash_bench rivetd)
 if(RIVET_BUILD_TESTS)
   add_test(NAME integration_crash_bench COMMAND crash_bench --cycles 3)
   set_tests_properties(integration_crash_bench PROPERTIES LABELS integration TIMEOUT 120)
+  # The same against PostgreSQL: a fresh database on the fixture's server (skipped without one).
+  add_test(NAME integration_crash_bench_postgres
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/postgres/with_database.sh ${PROJECT_BINARY_DIR}/postgres-test
+            $<TARGET_FILE:crash_bench> --cycles 3 --database {uri})
+  set_tests_properties(integration_crash_bench_postgres PROPERTIES
+    LABELS integration TIMEOUT 120 FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77)
 endif()
 
 # A decompression bomb against the frame intake: refusal, time and peak RSS (issue 11).
