@@ -11,10 +11,10 @@ rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_server
   SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc genicam_camera.cc interceptors.cc logging.cc
-       measurement_service.cc quality_conversion.cc quality_service.cc record_conversion.cc server.cc
-       statistics_service.cc status.cc system_service.cc
+       measurement_service.cc metrics.cc quality_conversion.cc quality_service.cc record_conversion.cc request_id.cc
+       server.cc statistics_service.cc status.cc system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage rivet_policy gRPC::grpc++_reflection CLI11::CLI11
-       spdlog::spdlog OpenSSL::SSL
+       spdlog::spdlog OpenSSL::SSL prometheus-cpp::pull
   PRIVATE_DEPS PkgConfig::ARAVIS)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
@@ -30,3 +30,4 @@ rivet_add_test(server_quality_test SRCS quality_service_test.cc DEPS rivet_serve
 # GenICam capture on Aravis's in-process fake camera (no hardware, nothing broadcast).
 rivet_add_test(server_genicam_test SRCS genicam_camera_test.cc
   DEPS rivet_server rivet_sim_support rivet_fake_camera_support PkgConfig::ARAVIS TIMEOUT 300)
+rivet_add_test(server_metrics_test SRCS metrics_test.cc DEPS rivet_server)

@@ -16,7 +16,9 @@
 #include "core/util/sha256.h"
 #include "server/quality_conversion.h"
 #include "server/conversion.h"
+#include "server/metrics.h"
 #include "server/record_conversion.h"
+#include "server/request_id.h"
 #include "server/status.h"
 #include "server/version.h"
 
@@ -33,22 +35,6 @@ std::int64_t NowUs() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
-}
-
-// A random (version 4) UUID: result ids must be unique across processes sharing a database.
-std::string NewResultId() {
-  thread_local std::mt19937_64 random([] {
-    std::random_device device;
-    return (static_cast<std::uint64_t>(device()) << 32) ^ device();
-  }());
-  std::uint64_t high = random(), low = random();
-  high = (high & 0xffffffffffff0fffULL) | 0x0000000000004000ULL;
-  low = (low & 0x3fffffffffffffffULL) | 0x8000000000000000ULL;
-  char text[37];
-  std::snprintf(text, sizeof(text), "%08x-%04x-%04x-%04x-%012llx", static_cast<unsigned>(high >> 32),
-                static_cast<unsigned>((high >> 16) & 0xffff), static_cast<unsigned>(high & 0xffff),
-                static_cast<unsigned>(low >> 48), static_cast<unsigned long long>(low & 0xffffffffffffULL));
-  return text;
 }
 
 void CheckContext(const storage::MeasurementContext& c) {
@@ -171,8 +157,13 @@ struct MeasurementService::Frame {
 
 MeasurementService::MeasurementService(storage::Repository& repository, Camera& camera,
                                        const AccessControl& access, AdmissionController& admission,
-                                       const MeasurementServiceOptions& options)
-    : repository_(repository), camera_(camera), access_(access), admission_(admission), options_(options) {}
+                                       const MeasurementServiceOptions& options, ServerMetrics& metrics)
+    : repository_(repository),
+      camera_(camera),
+      access_(access),
+      admission_(admission),
+      options_(options),
+      metrics_(metrics) {}
 
 void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
                                       const core::MeasureOptions& options, bool return_overlay,
@@ -183,8 +174,10 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   format.colour_width_px = calibration.calibration.width_px;
   format.colour_height_px = calibration.calibration.height_px;
   // Pixels go straight to the core; only a PNG file is decoded.
+  const Clock::time_point decode_start = Clock::now();
   const core::ColourFrame colour =
       frame.pixels ? core::FrameFromPixels(*frame.pixels, format) : core::DecodeFrame(frame.png, format);
+  metrics_.ObserveDecode(MillisecondsSince(decode_start) / 1000.0);
   const double acquisition_ms = MillisecondsSince(frame.acquisition_start);
   // The frame's identity and, when archiving, its compressed pixels are only needed to store the
   // result: another thread makes them while the core measures (SHA-256 of a 9 MB frame alone is
@@ -201,10 +194,11 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   });
   const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
   const StoredFrame stored = stored_frame.get();
+  metrics_.ObserveMeasurement(mc.device_id, result);
   // From here on the result is stored whether or not the caller still waits (the store rule).
 
   storage::MeasurementRecord record;
-  record.result_id = NewResultId();
+  record.result_id = NewUuid();  // unique across processes sharing a database
   record.created_at_us = NowUs();
   record.context = mc;
   record.calibration_version = calibration.version;
@@ -223,7 +217,8 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   const std::vector<std::uint8_t>* archived = !options_.archive_images ? nullptr
                                               : frame.pixels           ? &stored.archived_pixels
                                                                        : &frame.png;
-  const storage::InsertOutcome outcome = repository_.AddMeasurement(record, archived);
+  const storage::InsertOutcome outcome =
+      metrics_.TimedWrite("add_measurement", [&] { return repository_.AddMeasurement(record, archived); });
 
   ToProto(outcome.record, response->mutable_record());
   response->set_replayed(outcome.replayed);

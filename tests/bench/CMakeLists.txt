@@ -56,3 +56,9 @@ add_executable(capture_bench capture_bench.cc)
 target_link_libraries(capture_bench PRIVATE rivet_build_options rivet_server rivet_sim_support
   rivet_fake_camera_support)
 set_target_properties(capture_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+# The gauge study's frames measured by the core directly, with the head points off the truth.
+add_executable(eval_outliers eval_outliers.cc)
+target_link_libraries(eval_outliers PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support
+  rivet_sim_devices)
+set_target_properties(eval_outliers PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -35,6 +35,7 @@
 #include "server/admission.h"
 #include "server/genicam_camera.h"
 #include "server/measurement_service.h"
+#include "server/metrics.h"
 #include "storage/repository.h"
 #include "tests/fake_camera_support.h"
 #include "tests/sim_support.h"
@@ -88,7 +89,8 @@ PathResult RunPath(const std::string& path, const core::Calibration& calibration
   server::Camera& camera = path == "png" ? static_cast<server::Camera&>(png) : genicam;
   server::AdmissionController admission({});
   const server::AccessControl access({});  // plaintext on loopback: full access
-  server::MeasurementService service(*repository, camera, access, admission, {});
+  server::ServerMetrics metrics;  // observed but not served: the benchmark times the calls itself
+  server::MeasurementService service(*repository, camera, access, admission, {}, metrics);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
