@@ -13,14 +13,18 @@
 
 namespace rivet::storage {
 
-template <typename Record>
+// `S` is the statement type of the database: SQLite's Statement or PgStatement
+// (storage/postgres.h), which take the same calls; the functions below that bind or read are
+// instantiated for both, so the two databases store a field in the same column.
+template <typename Record, typename S = Statement>
 struct TableColumn {
   const char* name;
-  void (*bind)(Statement& statement, int index, const Record& record);
-  void (*read)(const Statement& statement, int column, Record& record);
+  void (*bind)(S& statement, int index, const Record& record);
+  void (*read)(const S& statement, int column, Record& record);
 };
 using MeasurementColumn = TableColumn<MeasurementRecord>;
 using ProjectorColumn = TableColumn<core::ProjectorOutcome>;
+using AcquisitionColumn = TableColumn<core::Acquisition>;
 
 // The measurements columns but measurement_id; the projector_results columns but the key.
 std::span<const MeasurementColumn> MeasurementColumns();
@@ -30,9 +34,22 @@ std::span<const ProjectorColumn> ProjectorColumns();
 std::string InsertMeasurementSql();
 // INSERT INTO projector_results: ?1 measurement_id, ?2 projector, then ProjectorColumns().
 std::string InsertProjectorSql();
-void BindMeasurement(Statement& statement, const MeasurementRecord& record);
-void BindProjector(Statement& statement, std::int64_t measurement_id, int projector,
+template <typename S>
+void BindMeasurement(S& statement, const MeasurementRecord& record);
+template <typename S>
+void BindProjector(S& statement, std::int64_t measurement_id, int projector,
                    const core::ProjectorOutcome& outcome);
+
+// PostgreSQL's one-statement insert of a measurement, its two projector rows and its points
+// and its acquisition row when it has one (data-modifying WITH: one round trip and one implicit
+// transaction instead of seven), returning the new measurement_id, or no row when the request id
+// is already stored (ON CONFLICT DO NOTHING). Parameters: the measurement columns, red's and
+// blue's projector columns, the points' encoding, count and blob, whether there is an
+// acquisition, then its columns (NULL when there is none), bound by BindMeasurementWithRows.
+std::string InsertMeasurementWithRowsSql();
+template <typename S>
+void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int point_encoding,
+                             std::span<const std::uint8_t> points_blob);
 
 // "SELECT <measurement_id, every column, red's and blue's columns> FROM measurements m JOIN ..."
 // without WHERE; ReadMeasurementRow reads its row (points are read separately).
@@ -41,24 +58,34 @@ struct MeasurementRow {
   std::int64_t measurement_id = 0;
   MeasurementRecord record;
 };
-MeasurementRow ReadMeasurementRow(const Statement& statement);
+template <typename S>
+MeasurementRow ReadMeasurementRow(const S& statement);
 
 // The gauge-study columns (study_id, appraiser, trial; storage/study_store.cc), NULL when unset,
 // appended to MeasurementColumns(); ReadStudyTags reads them from three columns from `first`.
-std::span<const MeasurementColumn> StudyColumns();
-void ReadStudyTags(const Statement& statement, int first, std::string& study_id, std::string& appraiser,
+// Both for SQLite's Statement and PgStatement.
+template <typename S>
+std::span<const TableColumn<MeasurementRecord, S>> StudyColumnsOf();
+inline std::span<const MeasurementColumn> StudyColumns() { return StudyColumnsOf<Statement>(); }
+template <typename S>
+void ReadStudyTags(const S& statement, int first, std::string& study_id, std::string& appraiser,
                    std::optional<int>& trial);
 
 // measurement_acquisitions: INSERT with ?1 measurement_id then the fields, and the SELECT of one
 // measurement's row (?1 measurement_id) that ReadAcquisitionRow reads.
+// Both for SQLite's Statement and PgStatement; the one list of its columns is AcquisitionColumns().
+std::span<const AcquisitionColumn> AcquisitionColumns();
 std::string InsertAcquisitionSql();
-void BindAcquisition(Statement& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);
+template <typename S>
+void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);
 std::string SelectAcquisitionSql();
-core::Acquisition ReadAcquisitionRow(const Statement& statement);
+template <typename S>
+core::Acquisition ReadAcquisitionRow(const S& statement);
 
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
-MeasurementSummary ReadSummaryRow(const Statement& statement);
+template <typename S>
+MeasurementSummary ReadSummaryRow(const S& statement);
 
 // Filters. Each combination of set fields is one query shape with its own statement, so that
 // SQLite plans each with the index that fits (a catch-all "(?1 IS NULL OR part_number = ?1)"
@@ -73,6 +100,9 @@ std::string FilterWhereSql(unsigned shape);
 // every summary of a part oldest first (SelectSummarySql).
 std::string ListMeasurementsSql(unsigned shape);
 std::string PartMeasurementsSql(unsigned shape);
-void BindFilter(Statement& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor);
+// Every summary of one study (?1), oldest first.
+std::string StudyMeasurementsSql();
+template <typename S>
+void BindFilter(S& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor);
 
 }  // namespace rivet::storage

@@ -2,83 +2,14 @@
 // points blob and, when given, its frame), idempotent by request id; reads by id, by request
 // id, and newest-first pages by keyset.
 #include "core/util/error.h"
-#include "core/util/sha256.h"
-#include "core/image/pixels.h"
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
+#include "storage/repository_rules.h"
+#include "storage/session_queries.h"
 #include "storage/sqlite_repository.h"
 
 namespace rivet::storage {
 namespace {
-
-constexpr int kMaxPageSize = 1000;
-constexpr int kExportPageSize = 256;  // records held in memory at once while exporting
-
-bool IsSha256Hex(const std::string& text) {
-  return text.size() == 64 && text.find_first_not_of("0123456789abcdef") == std::string::npos;
-}
-
-// The checks that give the caller a clear message; the schema's CHECK constraints back them.
-void CheckRecord(const MeasurementRecord& record) {
-  if (record.result_id.empty()) throw std::invalid_argument("measurement has no result id");
-  if (record.context.device_id.empty()) throw std::invalid_argument("measurement has no device id");
-  if (!IsSha256Hex(record.image_sha256)) {
-    throw std::invalid_argument("measurement image_sha256 '" + record.image_sha256 +
-                                "' is not 64 lowercase hex digits");
-  }
-}
-
-std::optional<core::Acquisition> ReadAcquisition(Session& session, std::int64_t measurement_id) {
-  Statement& statement = session.select_acquisition;
-  const StatementReset reset(statement);
-  statement.Bind(1, measurement_id);
-  if (!statement.Step()) return std::nullopt;
-  return ReadStored("acquisition of measurement " + std::to_string(measurement_id),
-                    [&] { return ReadAcquisitionRow(statement); });
-}
-
-std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measurement_id) {
-  Statement& statement = session.select_points;
-  const StatementReset reset(statement);
-  statement.Bind(1, measurement_id);
-  if (!statement.Step()) return {};
-  const std::vector<std::uint8_t> blob = statement.ColumnBlob(1);
-  return ReadStored("points of measurement " + std::to_string(measurement_id),
-                    [&] { return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob); });
-}
-
-// By request id or result id (`statement` is one of the two lookups).
-std::optional<MeasurementRecord> FindMeasurement(Session& session, Statement& statement,
-                                                 const std::string& key, bool with_points) {
-  std::optional<MeasurementRow> row;
-  {
-    const StatementReset reset(statement);
-    statement.Bind(1, std::string_view(key));
-    if (statement.Step()) row = ReadMeasurementRow(statement);
-  }
-  if (!row) return std::nullopt;
-  row->record.acquisition = ReadAcquisition(session, row->measurement_id);
-  if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
-  return std::move(row->record);
-}
-
-bool Exists(Statement& statement, const std::string& text, std::optional<int> number = std::nullopt) {
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(text));
-  if (number) statement.Bind(2, static_cast<std::int64_t>(*number));
-  return statement.Step();
-}
-
-// What makes a retry the same request: the same frame of the same rivet on the same device.
-void InsertImage(Session& session, const std::string& sha256, const std::vector<std::uint8_t>& image) {
-  Statement& statement = session.insert_image;
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(sha256));
-  statement.Bind(2, static_cast<std::int64_t>(image.size()));
-  statement.Bind(3, NowUs());
-  statement.BindBlob(4, image);
-  statement.Step();  // does nothing when the frame is already archived
-}
 
 std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& record,
                                    const std::vector<std::uint8_t>& points_blob) {
@@ -116,18 +47,11 @@ std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& re
 
 InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
                                                const std::vector<std::uint8_t>* archived_image) {
-  CheckRecord(input);
   // Everything that needs no lock is done before taking it: encoding, hashing, checks.
-  InsertOutcome outcome{input, false};
-  MeasurementRecord& record = outcome.record;
-  record.image_archived = archived_image != nullptr;
-  if (archived_image != nullptr && core::ArchivedFrameSha256Hex(*archived_image) != record.image_sha256) {
-    // The archive is addressed by content: a frame filed under another hash could never be found.
-    throw std::invalid_argument("archived image does not hash to the measurement's image_sha256 " +
-                                record.image_sha256);
-  }
-  const std::vector<std::uint8_t> points_blob = EncodePoints(record.result.points);
-  record.result.points = DecodePoints(kPointEncoding, points_blob);  // as stored, to float precision
+  MeasurementToStore prepared = PrepareMeasurement(input, archived_image);
+  InsertOutcome outcome{std::move(prepared.record), false};
+  const MeasurementRecord& record = outcome.record;
+  const std::vector<std::uint8_t>& points_blob = prepared.points_blob;
 
   const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
   SessionPool::Lease session = pool_.Acquire();
@@ -137,21 +61,14 @@ InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
   if (!record.context.request_id.empty()) {
     if (std::optional<MeasurementRecord> stored =
             FindMeasurement(*session, session->measurement_by_request_id, record.context.request_id, true)) {
-      if (const std::string mismatch = ReplayMismatch(*stored, record); !mismatch.empty()) {
-        throw ConflictError("request id " + core::Quoted(record.context.request_id) +
-                            " was already used for result " + stored->result_id +
-                            " of another measurement (" + mismatch +
-                            "); use a new request id for a new measurement");
-      }
-      return {std::move(*stored), true};  // the transaction rolls back: nothing is written
+      return AnswerRetry(std::move(*stored), record);  // the transaction rolls back: nothing is written
     }
   }
   if (Exists(session->result_id_exists, record.result_id)) {
-    throw ConflictError("result id '" + record.result_id + "' is already stored");
+    throw ResultIdTaken(record.result_id);
   }
   if (!Exists(session->calibration_exists, record.context.device_id, record.calibration_version)) {
-    throw NotFoundError("device '" + record.context.device_id + "' has no calibration version " +
-                        std::to_string(record.calibration_version));
+    throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
   }
   if (archived_image != nullptr) InsertImage(*session, record.image_sha256, *archived_image);
   InsertMeasurementRows(*session, record, points_blob);
@@ -175,65 +92,33 @@ MeasurementRecord SqliteRepository::GetMeasurement(const std::string& result_id,
   return std::move(*record);
 }
 
-SqliteRepository::Page SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
-                                                  const std::optional<PageKey>& after, bool with_points) {
+RecordPage SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
+                                      const std::optional<PageKey>& after, bool with_points) {
   SessionPool::Lease session = pool_.Acquire();
   const ReadTransaction snapshot(session->connection);
-  std::vector<MeasurementRow> rows;
-  {
-    Statement& statement = session->ListStatement(FilterShape(filter, after.has_value()));
-    const StatementReset reset(statement);
-    BindFilter(statement, filter, after);
-    // One row more than asked: whether it exists says whether there is a next page.
-    statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
-    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
-  }
-  Page page;
-  if (rows.size() > static_cast<std::size_t>(page_size)) {
-    rows.pop_back();
-    page.last = PageKey{rows.back().record.created_at_us, rows.back().measurement_id};
-  }
-  page.records.reserve(rows.size());
-  for (MeasurementRow& row : rows) {
-    row.record.acquisition = ReadAcquisition(*session, row.measurement_id);
-    if (with_points) row.record.result.points = ReadPoints(*session, row.measurement_id);
-    page.records.push_back(std::move(row.record));
-  }
-  return page;
+  return ReadPageRows(*session, filter, page_size, after, with_points);
 }
 
 MeasurementPage SqliteRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
                                                    const std::string& page_token, bool with_points) {
-  if (page_size < 1 || page_size > kMaxPageSize) {
-    throw std::invalid_argument("page size " + std::to_string(page_size) + " must be within 1.." +
-                                std::to_string(kMaxPageSize));
-  }
-  std::optional<PageKey> after;
-  if (!page_token.empty()) after = DecodePageToken(page_token);
-  Page page = ReadPage(filter, page_size, after, with_points);
-  return {std::move(page.records), page.last ? EncodePageToken(*page.last) : std::string()};
+  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
+    return ReadPage(filter, size, after, with_points);
+  });
 }
 
 void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
                                           const std::function<bool(const MeasurementRecord&)>& sink) {
-  std::optional<PageKey> after;
-  do {
-    // The session goes back to the pool before `sink` runs, so a sink may call the repository.
-    Page page = ReadPage(filter, kExportPageSize, after, with_points);
-    for (const MeasurementRecord& record : page.records) {
-      if (!sink(record)) return;
-    }
-    after = page.last;
-  } while (after);
+  // The session goes back to the pool before `sink` runs, so a sink may call the repository.
+  ExportInPages(
+      [&](const std::optional<PageKey>& after) {
+        return ReadPage(filter, kExportPageSize, after, with_points);
+      },
+      sink);
 }
 
 std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(const std::string& sha256) {
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->select_image;
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(sha256));
-  if (!statement.Step()) return std::nullopt;
-  return statement.ColumnBlob(0);
+  return ReadArchivedImage(*session, sha256);
 }
 
 const char* FrameSourceName(FrameSource source) {

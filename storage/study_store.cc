@@ -3,13 +3,17 @@
 // the summary columns only (no points, no projector rows), through an index: a study by
 // measurements_by_study (migration 6), a chart by the part or device index.
 #include "storage/measurement_columns.h"
+#include "storage/postgres.h"
+#include "storage/row_digest.h"
+#include "storage/session_queries.h"
 #include "storage/sqlite_repository.h"
 
 namespace rivet::storage {
 namespace {
 
 // NULL, not '', when a tag is not set: the schema's CHECKs say a stored tag is never empty.
-void BindText(Statement& s, int i, const std::string& text) {
+template <typename S>
+void BindText(S& s, int i, const std::string& text) {
   if (text.empty()) {
     s.BindNull(i);
   } else {
@@ -17,23 +21,22 @@ void BindText(Statement& s, int i, const std::string& text) {
   }
 }
 
-const std::vector<MeasurementColumn>& AllStudyColumns() {
-  static const std::vector<MeasurementColumn> columns = {
-      {"study_id",
-       [](Statement& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.study_id); },
-       [](const Statement& s, int c, MeasurementRecord& r) { r.context.study_id = s.ColumnText(c); }},
-      {"appraiser",
-       [](Statement& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.appraiser); },
-       [](const Statement& s, int c, MeasurementRecord& r) { r.context.appraiser = s.ColumnText(c); }},
+template <typename S>
+const std::vector<TableColumn<MeasurementRecord, S>>& AllStudyColumns() {
+  static const std::vector<TableColumn<MeasurementRecord, S>> columns = {
+      {"study_id", [](S& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.study_id); },
+       [](const S& s, int c, MeasurementRecord& r) { r.context.study_id = s.ColumnText(c); }},
+      {"appraiser", [](S& s, int i, const MeasurementRecord& r) { BindText(s, i, r.context.appraiser); },
+       [](const S& s, int c, MeasurementRecord& r) { r.context.appraiser = s.ColumnText(c); }},
       {"trial",
-       [](Statement& s, int i, const MeasurementRecord& r) {
+       [](S& s, int i, const MeasurementRecord& r) {
          if (r.context.trial) {
            s.Bind(i, static_cast<std::int64_t>(*r.context.trial));
          } else {
            s.BindNull(i);
          }
        },
-       [](const Statement& s, int c, MeasurementRecord& r) {
+       [](const S& s, int c, MeasurementRecord& r) {
          r.context.trial =
              s.ColumnIsNull(c) ? std::nullopt : std::optional<int>(static_cast<int>(s.ColumnInt64(c)));
        }},
@@ -41,17 +44,15 @@ const std::vector<MeasurementColumn>& AllStudyColumns() {
   return columns;
 }
 
-std::vector<MeasurementSummary> ReadSummaries(Statement& statement) {
-  std::vector<MeasurementSummary> summaries;
-  while (statement.Step()) summaries.push_back(ReadSummaryRow(statement));
-  return summaries;
-}
-
 }  // namespace
 
-std::span<const MeasurementColumn> StudyColumns() { return AllStudyColumns(); }
+template <typename S>
+std::span<const TableColumn<MeasurementRecord, S>> StudyColumnsOf() {
+  return AllStudyColumns<S>();
+}
 
-void ReadStudyTags(const Statement& statement, int first, std::string& study_id, std::string& appraiser,
+template <typename S>
+void ReadStudyTags(const S& statement, int first, std::string& study_id, std::string& appraiser,
                    std::optional<int>& trial) {
   study_id = statement.ColumnText(first);
   appraiser = statement.ColumnText(first + 1);
@@ -60,25 +61,25 @@ void ReadStudyTags(const Statement& statement, int first, std::string& study_id,
               : std::optional<int>(static_cast<int>(statement.ColumnInt64(first + 2)));
 }
 
+template std::span<const TableColumn<MeasurementRecord, Statement>> StudyColumnsOf<Statement>();
+template std::span<const TableColumn<MeasurementRecord, PgStatement>> StudyColumnsOf<PgStatement>();
+// The checksum of a copy (storage/row_digest.h) binds the study columns too.
+template std::span<const TableColumn<MeasurementRecord, RowDigest>> StudyColumnsOf<RowDigest>();
+template void ReadStudyTags<Statement>(const Statement&, int, std::string&, std::string&,
+                                       std::optional<int>&);
+template void ReadStudyTags<PgStatement>(const PgStatement&, int, std::string&, std::string&,
+                                         std::optional<int>&);
+
 std::vector<MeasurementSummary> SqliteRepository::Summaries(const MeasurementFilter& filter) {
-  if (filter.part_number.empty() && filter.device_id.empty()) {
-    throw std::invalid_argument("a series of measurements needs a part number or a device id");
-  }
+  CheckSeriesFilter(filter);
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->PartStatement(FilterShape(filter, false));
-  const StatementReset reset(statement);
-  BindFilter(statement, filter, std::nullopt);
-  return ReadSummaries(statement);
+  return ReadSeries(*session, filter);
 }
 
 std::vector<MeasurementSummary> SqliteRepository::StudyMeasurements(const std::string& study_id) {
-  if (study_id.empty()) throw std::invalid_argument("a study needs its study id");
+  CheckStudyId(study_id);
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->Prepared(
-      SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id");
-  const StatementReset reset(statement);
-  statement.Bind(1, std::string_view(study_id));
-  return ReadSummaries(statement);
+  return ReadStudy(*session, study_id);
 }
 
 }  // namespace rivet::storage

@@ -1,21 +1,28 @@
-// The gauge-study tags on a real SQLite file: stored and read back (NULL when unset, never ''),
-// refused by the schema when inconsistent, a study's rows read by its tag in measurement order
-// through the study index, and a device's rows across parts.
+// The gauge-study tags on both backends (a real SQLite file, a real PostgreSQL database;
+// storage/test_databases.h): stored and read back (NULL when unset, never ''), refused by the
+// schema when inconsistent, a study's rows read by its tag in measurement order (through the
+// study index: checked on SQLite's plan), and a device's rows across parts.
 #include <gtest/gtest.h>
 
 #include "storage/sqlite.h"
+#include "storage/test_databases.h"
 #include "storage/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::storage {
 namespace {
 
+using testing::Backend;
 using testing::MakeCalibration;
 using testing::MakeMeasurement;
 
-class StudyStoreTest : public ::testing::Test {
+class StudyStoreTest : public ::testing::TestWithParam<Backend> {
  protected:
-  StudyStoreTest() : path_((dir_.path() / "rivet.db").string()), repository_(OpenSqliteRepository(path_)) {
+  void SetUp() override {
+    std::string skip;
+    db_ = testing::MakeTestDatabase(GetParam(), skip);
+    if (!db_) GTEST_SKIP() << skip;
+    repository_ = db_->Open();
     repository_->AddCalibration(MakeCalibration("RH-0001"), true, testing::kTestActor);
     repository_->AddCalibration(MakeCalibration("RH-0002"), true, testing::kTestActor);
   }
@@ -34,14 +41,13 @@ class StudyStoreTest : public ::testing::Test {
     return repository_->AddMeasurement(record, nullptr).record;
   }
 
-  const rivet::testing::TempDir dir_;
-  const std::string path_;
+  std::unique_ptr<testing::TestDatabase> db_;
   std::unique_ptr<Repository> repository_;
   std::mt19937_64 rng_ = rivet::testing::MakeRng();
   int frame_ = 0;
 };
 
-TEST_F(StudyStoreTest, TagsRoundTripAndUnsetTagsAreNull) {
+TEST_P(StudyStoreTest, TagsRoundTripAndUnsetTagsAreNull) {
   Add("r1", "RH-0001", "P-1", "R1", "GRR-1", "fixture-B", 3);
   Add("r2", "RH-0001", "P-1", "R1", "");
   const MeasurementRecord tagged = repository_->GetMeasurement("r1", false);
@@ -53,15 +59,12 @@ TEST_F(StudyStoreTest, TagsRoundTripAndUnsetTagsAreNull) {
   EXPECT_EQ(untagged.context.appraiser, "");
   EXPECT_FALSE(untagged.context.trial);
 
-  Connection connection(path_);
-  Statement nulls(
-      connection.handle(),
-      "SELECT study_id IS NULL, appraiser IS NULL, trial IS NULL FROM measurements WHERE result_id = 'r2'");
-  ASSERT_TRUE(nulls.Step());
-  EXPECT_EQ(nulls.ColumnInt64(0) + nulls.ColumnInt64(1) + nulls.ColumnInt64(2), 3);
+  EXPECT_EQ(db_->Row("SELECT COUNT(*) FROM measurements WHERE result_id = 'r2'"
+                     " AND study_id IS NULL AND appraiser IS NULL AND trial IS NULL"),
+            std::vector<std::string>{"1"});
 }
 
-TEST_F(StudyStoreTest, SchemaRefusesInconsistentTags) {
+TEST_P(StudyStoreTest, SchemaRefusesInconsistentTags) {
   // The server validates first (server/quality_conversion.cc); the schema backs it.
   const auto attempt = [&](const std::string& study, const std::string& appraiser, std::optional<int> trial) {
     MeasurementRecord record = MakeMeasurement(rng_, "bad", "RH-0001", 1, 99, 0);
@@ -77,7 +80,7 @@ TEST_F(StudyStoreTest, SchemaRefusesInconsistentTags) {
   EXPECT_THROW(repository_->GetMeasurement("bad", false), NotFoundError);
 }
 
-TEST_F(StudyStoreTest, StudyRowsComeOldestFirstWithTheirTags) {
+TEST_P(StudyStoreTest, StudyRowsComeOldestFirstWithTheirTags) {
   Add("a", "RH-0001", "P-1", "R1", "GRR-1");
   Add("b", "RH-0002", "P-2", "R7", "GRR-1", "", 2);
   Add("c", "RH-0001", "P-1", "R1", "GRR-2");
@@ -94,8 +97,10 @@ TEST_F(StudyStoreTest, StudyRowsComeOldestFirstWithTheirTags) {
   EXPECT_TRUE(repository_->StudyMeasurements("GRR-404").empty());
   EXPECT_THROW(repository_->StudyMeasurements(""), std::invalid_argument);
 
-  // Read through the partial index, not by scanning the table.
-  Connection connection(path_);
+  // Read through the partial index, not by scanning the table (SQLite's plan; PostgreSQL's
+  // planner rightly scans a table of four rows).
+  if (GetParam() != Backend::kSqlite) return;
+  Connection connection(db_->location());
   Statement plan(connection.handle(),
                  "EXPLAIN QUERY PLAN SELECT result_id FROM measurements m WHERE m.study_id = 'GRR-1' "
                  "ORDER BY m.created_at_us, m.measurement_id");
@@ -104,7 +109,7 @@ TEST_F(StudyStoreTest, StudyRowsComeOldestFirstWithTheirTags) {
   EXPECT_NE(details.find("measurements_by_study"), std::string::npos) << details;
 }
 
-TEST_F(StudyStoreTest, SummariesOfADeviceSpanParts) {
+TEST_P(StudyStoreTest, SummariesOfADeviceSpanParts) {
   Add("a", "RH-0001", "P-1", "R1", "");
   Add("b", "RH-0002", "P-1", "R1", "");
   Add("c", "RH-0001", "P-2", "R5", "");
@@ -116,6 +121,9 @@ TEST_F(StudyStoreTest, SummariesOfADeviceSpanParts) {
   EXPECT_EQ(rows[1].part_number, "P-2");
   EXPECT_THROW(repository_->Summaries(MeasurementFilter{}), std::invalid_argument);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StudyStoreTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
+                         [](const auto& info) { return testing::BackendName(info.param); });
 
 }  // namespace
 }  // namespace rivet::storage
