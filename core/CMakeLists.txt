@@ -73,3 +73,11 @@ target_link_libraries(rivet_core INTERFACE rivet_core_stats)
 rivet_add_test(core_stats_test
   SRCS stats/gauge_rr_test.cc stats/type1_test.cc stats/control_chart_test.cc
   DEPS rivet_core_stats)
+
+# Interim checks of a head on a reference artefact (ISO 10360 / ISO 14253-1 rule).
+rivet_add_library(rivet_core_verify
+  SRCS verify/device_check.cc
+  DEPS rivet_core_measurement rivet_core_util)
+target_link_libraries(rivet_core INTERFACE rivet_core_verify)
+rivet_add_test(core_verify_test SRCS verify/device_check_test.cc DEPS rivet_core_verify rivet_core_pipeline rivet_sim_support
+  TIMEOUT 300)

@@ -204,6 +204,7 @@ const std::vector<MeasurementColumn>& AllMeasurementColumns() {
       Real<M>("total_ms", RIVET_FIELD(result.times.total_ms)),
       GridsColumn(),
       FrameSourceColumn(),
+      Bool<M>("unverified", RIVET_FIELD(unverified)),
   };
   static const std::vector<MeasurementColumn> with_study = [] {
     std::vector<MeasurementColumn> all = columns;
@@ -444,7 +445,9 @@ std::string ListMeasurementsSql(unsigned shape) {
 }
 
 std::string PartMeasurementsSql(unsigned shape) {
-  return SelectSummarySql() + FilterWhereSql(shape) + " ORDER BY m.created_at_us, m.measurement_id";
+  const std::string where = FilterWhereSql(shape);
+  return SelectSummarySql() + where + (where.empty() ? " WHERE " : " AND ") + kCountsInStatisticsSql +
+         " ORDER BY m.created_at_us, m.measurement_id";
 }
 
 void BindFilter(Statement& statement, const MeasurementFilter& filter, const std::optional<PageKey>& cursor) {

@@ -56,6 +56,11 @@ void BindAcquisition(Statement& statement, std::int64_t measurement_id, const co
 std::string SelectAcquisitionSql();
 core::Acquisition ReadAcquisitionRow(const Statement& statement);
 
+// The one rule of which stored measurements count in statistics (part statistics, studies,
+// control charts): not those made unverified (a device whose interim check had failed or was
+// overdue, measured because the request asked). An SQL condition on `m`.
+inline constexpr const char* kCountsInStatisticsSql = "m.unverified = 0";
+
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
 MeasurementSummary ReadSummaryRow(const Statement& statement);

@@ -88,6 +88,9 @@ struct MeasurementRecord {
   core::MeasurementResult result;  // points empty when read without points
   // How the server's camera took the frame (GenICam cameras); nullopt for frames sent or simulated.
   std::optional<core::Acquisition> acquisition;
+  // Measured although the device's interim check had failed or was overdue, because the request
+  // asked (measure_unverified): listed like any other, never counted in statistics.
+  bool unverified = false;
 };
 
 // The replay rule, the one place it is written: `retry` repeats `stored` (the measurement under
@@ -151,6 +154,40 @@ struct PartListing {
   std::int64_t last_measured_at_us = 0;
 };
 
+// The interim-check settings of a device (append-only; the latest is in force).
+struct DeviceCheckSetting {
+  std::int64_t setting_id = 0;  // assigned when stored
+  std::string device_id;
+  std::int64_t interval_s = 0;        // a check older than this is overdue, seconds
+  double mpe_um = 0.0;                // maximum permissible error of one indication
+  double max_repeatability_um = 0.0;  // 0: not judged
+  std::string artefact_id;
+  double certified_height_um = 0.0;
+  double certified_uncertainty_um = 0.0;  // expanded, k = 2
+  std::string set_by;
+  std::int64_t set_at_us = 0;  // microseconds since the Unix epoch, UTC; assigned when stored
+};
+
+// One interim check of a device on its artefact (core/verify/device_check.h), immutable.
+struct DeviceCheckRecord {
+  std::int64_t check_id = 0;  // assigned when stored, increasing
+  std::string device_id;
+  int calibration_version = 0;
+  std::string artefact_id;
+  double certified_height_um = 0.0;
+  double certified_uncertainty_um = 0.0;  // k = 2
+  int frame_count = 0;
+  double measured_height_um = 0.0;
+  double bias_um = 0.0;
+  double repeatability_um = 0.0;
+  double max_abs_error_um = 0.0;
+  double mpe_um = 0.0;
+  bool passed = false;
+  std::string reason;
+  std::string checked_by;
+  std::int64_t checked_at_us = 0;  // assigned when stored
+};
+
 struct RepositoryOptions {
   int busy_timeout_ms = 5000;  // how long a writer waits for another process's lock
   int max_connections = 4;     // pooled SQLite connections, 1..64; more callers wait for one
@@ -210,6 +247,21 @@ class Repository {
   virtual std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) = 0;
   // Every measurement tagged with `study_id` (non-empty), oldest first.
   virtual std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) = 0;
+
+  // --- interim checks of devices ---
+  // Appends a setting (setting_id and set_at_us assigned); the device must have a calibration
+  // (NotFoundError otherwise: a check needs a version to check). std::invalid_argument for an
+  // empty set_by.
+  virtual DeviceCheckSetting AddDeviceCheckSetting(const DeviceCheckSetting& setting) = 0;
+  // The setting in force, if any.
+  virtual std::optional<DeviceCheckSetting> GetDeviceCheckSetting(const std::string& device_id) = 0;
+  // Stores the check (check_id and checked_at_us assigned). NotFoundError when its calibration
+  // version is unknown; std::invalid_argument for an empty checked_by.
+  virtual DeviceCheckRecord AddDeviceCheck(const DeviceCheckRecord& check) = 0;
+  // The device's latest check, if any.
+  virtual std::optional<DeviceCheckRecord> GetLatestDeviceCheck(const std::string& device_id) = 0;
+  // Its checks, newest first, at most `limit` (1..1000).
+  virtual std::vector<DeviceCheckRecord> ListDeviceChecks(const std::string& device_id, int limit) = 0;
 
   // --- health ---
   // Empty when the database can serve; otherwise why not (it cannot be read, or a newer

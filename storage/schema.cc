@@ -248,6 +248,61 @@ BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement')
 CREATE TRIGGER measurement_acquisitions_immutable_delete BEFORE DELETE ON measurement_acquisitions
 BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
 )sql"},
+    Migration{8, "interim checks of each device on a reference artefact, their settings, unverified measurements",
+              R"sql(
+-- The check settings of a device, append-only: the latest row is in force; a change is a new row
+-- by an admin, so who set which interval and MPE, and when, is never lost. No row: the device
+-- has no interim checks (the gate applies to it only when rivetd runs --require-device-checks).
+CREATE TABLE device_check_settings (
+  setting_id               INTEGER PRIMARY KEY,
+  device_id                TEXT NOT NULL REFERENCES devices (device_id),
+  interval_s               INTEGER NOT NULL CHECK (interval_s >= 1),   -- a check older than this is overdue
+  mpe_um                   REAL NOT NULL CHECK (mpe_um > 0),           -- maximum permissible error
+  max_repeatability_um     REAL NOT NULL CHECK (max_repeatability_um >= 0),  -- 0: not judged
+  artefact_id              TEXT NOT NULL CHECK (artefact_id <> ''),    -- the artefact's serial
+  certified_height_um      REAL NOT NULL CHECK (certified_height_um > 0),
+  certified_uncertainty_um REAL NOT NULL CHECK (certified_uncertainty_um >= 0 AND certified_uncertainty_um < mpe_um),  -- k = 2
+  set_by                   TEXT NOT NULL CHECK (set_by <> ''),
+  set_at_us                INTEGER NOT NULL                            -- microseconds since the Unix epoch, UTC
+) STRICT;
+CREATE INDEX device_check_settings_by_device ON device_check_settings (device_id, setting_id);
+CREATE TRIGGER device_check_settings_immutable_update BEFORE UPDATE ON device_check_settings
+BEGIN SELECT RAISE(ABORT, 'check settings are append-only: store a new setting'); END;
+CREATE TRIGGER device_check_settings_immutable_delete BEFORE DELETE ON device_check_settings
+BEGIN SELECT RAISE(ABORT, 'check settings are append-only: store a new setting'); END;
+
+-- One row per interim check, immutable: the artefact measured with a calibration version and the
+-- verdict against the settings in force then (copied, so that a later setting changes no record).
+CREATE TABLE device_checks (
+  check_id                 INTEGER PRIMARY KEY,
+  device_id                TEXT NOT NULL,
+  calibration_version      INTEGER NOT NULL,
+  artefact_id              TEXT NOT NULL CHECK (artefact_id <> ''),
+  certified_height_um      REAL NOT NULL,
+  certified_uncertainty_um REAL NOT NULL,       -- k = 2
+  frame_count              INTEGER NOT NULL CHECK (frame_count >= 1),
+  measured_height_um       REAL NOT NULL,       -- mean over the frames (0 when a frame was not measured)
+  bias_um                  REAL NOT NULL,       -- measured - certified
+  repeatability_um         REAL NOT NULL CHECK (repeatability_um >= 0),  -- sample sd of the frames
+  max_abs_error_um         REAL NOT NULL CHECK (max_abs_error_um >= 0),  -- worst frame
+  mpe_um                   REAL NOT NULL CHECK (mpe_um > 0),
+  passed                   INTEGER NOT NULL CHECK (passed IN (0, 1)),
+  reason                   TEXT NOT NULL,
+  checked_by               TEXT NOT NULL CHECK (checked_by <> ''),
+  checked_at_us            INTEGER NOT NULL,    -- microseconds since the Unix epoch, UTC
+  FOREIGN KEY (device_id, calibration_version) REFERENCES calibrations (device_id, version)
+) STRICT;
+CREATE INDEX device_checks_by_device ON device_checks (device_id, check_id);
+CREATE TRIGGER device_checks_immutable_update BEFORE UPDATE ON device_checks
+BEGIN SELECT RAISE(ABORT, 'device checks are immutable: run a new check'); END;
+CREATE TRIGGER device_checks_immutable_delete BEFORE DELETE ON device_checks
+BEGIN SELECT RAISE(ABORT, 'device checks are immutable: run a new check'); END;
+
+-- A measurement made although its device's check had failed or was overdue, because the request
+-- asked for it: 1. It is kept and listed, never counted in statistics (part statistics, studies,
+-- control charts). Rows stored before this version were made without checks: 0.
+ALTER TABLE measurements ADD COLUMN unverified INTEGER NOT NULL DEFAULT 0 CHECK (unverified IN (0, 1));
+)sql"},
 };
 
 }  // namespace

@@ -74,11 +74,11 @@ TEST(Schema, VersionOneDatabaseKeepsItsDevicesAndIsMigrated) {
 }
 
 // Columns added after version 2, which the released version-2 software did not write: migration
-// 3's, migration 5's frame source and migration 6's gauge-study tags.
+// 3's, migration 5's frame source, migration 6's gauge-study tags and migration 8's unverified flag.
 bool AddedAfterVersion2(std::string_view column) {
   return column == "grids" || column == "lattice_fitted" || column == "pattern_offset_across_px" ||
          column == "saturated_crossing_count" || column == "frame_source" || column == "study_id" ||
-         column == "appraiser" || column == "trial";
+         column == "appraiser" || column == "trial" || column == "unverified";
 }
 
 // One row into `table` as the version-2 software wrote it: `key` (the leading columns and their
@@ -119,9 +119,10 @@ void InsertMeasurementAsVersion2(Connection& connection, const MeasurementRecord
 }
 
 // `tables`: an SQL condition on tbl_name, e.g. to leave out tables of later migrations.
-// Migration 7 adds a table with triggers of its own; the older tables' triggers must stay as
-// they were.
-constexpr const char* kTablesBeforeVersion7 = "tbl_name <> 'measurement_acquisitions'";
+// Migrations 7 and 8 add tables with triggers of their own; the older tables' triggers must stay
+// as they were.
+constexpr const char* kTablesBeforeVersion7 =
+    "tbl_name NOT IN ('measurement_acquisitions', 'device_check_settings', 'device_checks')";
 
 std::string TriggersSql(Connection& connection, const std::string& tables = "1") {
   Statement statement(
@@ -172,6 +173,7 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
     EXPECT_EQ(read.result.statistics.mean_height_um, stored[i].result.statistics.mean_height_um);
     EXPECT_EQ(read.result.reason, stored[i].result.reason);
     EXPECT_EQ(read.frame_source, FrameSource::kUnknown) << "migration 5 guesses no frame source";
+    EXPECT_FALSE(read.unverified) << "migration 8: rows made before interim checks are not unverified";
     EXPECT_TRUE(read.context.study_id.empty());  // migration 6: old rows belong to no study
     EXPECT_FALSE(read.context.trial);
     for (const core::ProjectorOutcome* outcome : {&read.result.red, &read.result.blue}) {

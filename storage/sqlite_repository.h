@@ -38,6 +38,12 @@ class SqliteRepository final : public Repository {
   std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) override;
   std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) override;
 
+  DeviceCheckSetting AddDeviceCheckSetting(const DeviceCheckSetting& setting) override;
+  std::optional<DeviceCheckSetting> GetDeviceCheckSetting(const std::string& device_id) override;
+  DeviceCheckRecord AddDeviceCheck(const DeviceCheckRecord& check) override;
+  std::optional<DeviceCheckRecord> GetLatestDeviceCheck(const std::string& device_id) override;
+  std::vector<DeviceCheckRecord> ListDeviceChecks(const std::string& device_id, int limit) override;
+
   std::string HealthProblem() override;
 
  private:

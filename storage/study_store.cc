@@ -74,8 +74,9 @@ std::vector<MeasurementSummary> SqliteRepository::Summaries(const MeasurementFil
 std::vector<MeasurementSummary> SqliteRepository::StudyMeasurements(const std::string& study_id) {
   if (study_id.empty()) throw std::invalid_argument("a study needs its study id");
   SessionPool::Lease session = pool_.Acquire();
-  Statement& statement = session->Prepared(
-      SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id");
+  Statement& statement =
+      session->Prepared(SelectSummarySql() + " WHERE m.study_id = ?1 AND " + kCountsInStatisticsSql +
+                        " ORDER BY m.created_at_us, m.measurement_id");
   const StatementReset reset(statement);
   statement.Bind(1, std::string_view(study_id));
   return ReadSummaries(statement);

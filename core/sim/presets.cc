@@ -3,6 +3,7 @@
 #include <functional>
 #include <map>
 
+#include "core/sim/artefact.h"
 #include "core/sim/scene.h"
 #include "core/util/error.h"
 
@@ -105,6 +106,8 @@ const std::map<std::string, Edit>& Presets() {
          s.sensor.read_noise_dn = 6.0;
        }},
       {"flat_plate", [](Scene& s) { s.rivet.present = false; }},
+      // The interim checks' reference artefact (core/sim/artefact.h): a 100.0 um step.
+      {"step_artefact", [](Scene& s) { s = StepArtefactScene(StepArtefact{}); }},
       {"pillar_target",
        [](Scene& s) {
          s.rivet.present = false;
