@@ -2,6 +2,7 @@
 set(RIVET_PROTO_FILES
   grpc/health/v1/health.proto
   rivet/v1/calibration.proto
+  rivet/v1/device_check.proto
   rivet/v1/measurement.proto
   rivet/v1/measurement_service.proto
   rivet/v1/quality.proto

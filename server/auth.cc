@@ -30,12 +30,17 @@ constexpr std::array kRequiredRoles = {
     std::pair{std::string_view("GetGaugeStudy"), Role::kReader},
     std::pair{std::string_view("GetType1Study"), Role::kReader},
     std::pair{std::string_view("GetControlChart"), Role::kReader},
+    std::pair{std::string_view("GetDeviceCheckStatus"), Role::kReader},
     std::pair{std::string_view("Measure"), Role::kOperator},
     std::pair{std::string_view("Capture"), Role::kOperator},
     // Stores nothing, but triggers the head's camera and takes it from the line for that frame.
     std::pair{std::string_view("GrabFrame"), Role::kOperator},
+    // Stores a check, as Measure stores a result: it judges the head, it changes no result's meaning.
+    std::pair{std::string_view("VerifyDevice"), Role::kOperator},
     std::pair{std::string_view("Calibrate"), Role::kAdmin},
     std::pair{std::string_view("ActivateCalibration"), Role::kAdmin},
+    // The interval and MPE decide which heads may measure: the plant's quality rule.
+    std::pair{std::string_view("SetDeviceCheckSettings"), Role::kAdmin},
 };
 
 // Identities are stored and logged: control characters as \xNN, and bounded in length.

@@ -161,6 +161,10 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
       ->capture_default_str();
   app.add_flag("--archive-images", config.archive_images, "keep measured frames for re-analysis")
       ->envname("RIVETD_ARCHIVE_IMAGES");
+  app.add_flag("--require-device-checks", config.require_device_checks,
+               "refuse Measure and Capture for every device without a passed, current interim check "
+               "(without it, only devices with check settings are gated)")
+      ->envname("RIVETD_REQUIRE_DEVICE_CHECKS");
   app.add_option("--camera", config.camera.kind, "Capture's camera: none, simulated, directory or genicam")
       ->envname("RIVETD_CAMERA")
       ->capture_default_str();

@@ -42,6 +42,9 @@ struct ServerConfig {
   double default_tolerance_um = 100.0;
   // Keep every measured frame in the database (content-addressed) so it can be re-analysed.
   bool archive_images = false;
+  // The interim-check gate (server/device_gate.h) for every device, not only for those with
+  // check settings.
+  bool require_device_checks = false;
   // Where Capture takes frames from.
   CameraConfig camera;
 

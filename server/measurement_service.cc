@@ -14,8 +14,9 @@
 #include "core/pipeline.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
-#include "server/quality_conversion.h"
 #include "server/conversion.h"
+#include "server/device_gate.h"
+#include "server/quality_conversion.h"
 #include "server/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"
@@ -176,8 +177,8 @@ MeasurementService::MeasurementService(storage::Repository& repository, Camera& 
 
 void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
                                       const core::MeasureOptions& options, bool return_overlay,
-                                      const storage::CalibrationRecord& calibration, const Frame& frame,
-                                      rivet::v1::MeasureResponse* response) {
+                                      const storage::CalibrationRecord& calibration, bool unverified,
+                                      const Frame& frame, rivet::v1::MeasureResponse* response) {
   ThrowIfCallEnded(context, "before its frame was decoded");
   core::FrameFormat format;
   format.colour_width_px = calibration.calibration.width_px;
@@ -219,6 +220,7 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   record.processing_ms = result.times.total_ms;
   record.result = result;
   record.acquisition = frame.acquisition;
+  record.unverified = unverified;
   // A PNG file is archived as it came.
   const std::vector<std::uint8_t>* archived = !options_.archive_images ? nullptr
                                               : frame.pixels           ? &stored.archived_pixels
@@ -233,11 +235,11 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   }
   spdlog::info(
       "measured result_id={} part={} serial={} rivet={} device={} calibration_version={} verdict={} "
-      "mean_height_um={:.2f} acquisition_ms={:.1f} processing_ms={:.1f} replayed={}",
+      "mean_height_um={:.2f} acquisition_ms={:.1f} processing_ms={:.1f} replayed={} unverified={}",
       outcome.record.result_id, mc.part_number, mc.aircraft_serial, mc.rivet_id, mc.device_id,
       calibration.version, core::VerdictName(outcome.record.result.verdict),
       outcome.record.result.statistics.mean_height_um, acquisition_ms, result.times.total_ms,
-      outcome.replayed);
+      outcome.replayed, outcome.record.unverified);
 }
 
 grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
@@ -276,8 +278,11 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
+    const bool unverified = AdmitDevice(repository_, mc.device_id, options_.require_device_checks,
+                                        request->options().measure_unverified());
     const AdmissionController::Ticket ticket = admission_.Admit(context, "Measure");
-    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, frame, response);
+    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, unverified, frame,
+                 response);
   });
 }
 
@@ -301,6 +306,9 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
+    // An unverified device is refused before the camera is triggered.
+    const bool unverified = AdmitDevice(repository_, mc.device_id, options_.require_device_checks,
+                                        request->options().measure_unverified());
     const AdmissionController::Ticket ticket = admission_.Admit(context, "Capture");
     CapturedFrame captured = AskCamera([&] { return camera_.Capture(request->simulated_scene()); });
     spdlog::debug("captured source={} bytes={}", captured.source,
@@ -310,7 +318,8 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     frame.acquisition = std::move(captured.acquisition);
     frame.simulated = captured.simulated;
     frame.source = storage::FrameSource::kCamera;
-    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, frame, response);
+    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, unverified, frame,
+                 response);
   });
 }
 
@@ -399,7 +408,9 @@ grpc::Status MeasurementService::GetOverlay(grpc::ServerContext* context,
 grpc::Status MeasurementService::GetCamera(grpc::ServerContext* context,
                                            const rivet::v1::GetCameraRequest* /*request*/,
                                            rivet::v1::CameraInfo* response) {
-  return GuardedCall("GetCamera", context, access_, [&](const Caller&) { ToProto(AskCamera([&] { return camera_.Describe(); }), response); });
+  return GuardedCall("GetCamera", context, access_, [&](const Caller&) {
+    ToProto(AskCamera([&] { return camera_.Describe(); }), response);
+  });
 }
 
 grpc::Status MeasurementService::GrabFrame(grpc::ServerContext* context,

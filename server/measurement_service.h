@@ -27,13 +27,13 @@ namespace rivet::server {
 struct MeasurementServiceOptions {
   double default_tolerance_um = 100.0;  // when the request gives none
   bool archive_images = false;          // keep every frame, content-addressed, for re-analysis
+  bool require_device_checks = false;   // the interim-check gate for every device (device_gate.h)
 };
 
 class MeasurementService final : public rivet::v1::MeasurementService::Service {
  public:
   MeasurementService(storage::Repository& repository, Camera& camera, const AccessControl& access,
-                     AdmissionController& admission,
-                     const MeasurementServiceOptions& options);
+                     AdmissionController& admission, const MeasurementServiceOptions& options);
 
   grpc::Status Measure(grpc::ServerContext* context, const rivet::v1::MeasureRequest* request,
                        rivet::v1::MeasureResponse* response) override;
@@ -59,7 +59,7 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
   // `options` and `calibration` already checked and resolved by the caller.
   void MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& measurement_context,
                     const core::MeasureOptions& options, bool return_overlay,
-                    const storage::CalibrationRecord& calibration, const Frame& frame,
+                    const storage::CalibrationRecord& calibration, bool unverified, const Frame& frame,
                     rivet::v1::MeasureResponse* response);
 
   storage::Repository& repository_;

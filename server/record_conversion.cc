@@ -3,6 +3,7 @@
 #include <google/protobuf/util/time_util.h>
 #include <nlohmann/json.hpp>
 
+#include <ctime>
 #include <stdexcept>
 
 #include "core/calibration/calibration.h"
@@ -78,6 +79,16 @@ google::protobuf::Timestamp ToTimestamp(std::int64_t time_us) {
   return TimeUtil::MicrosecondsToTimestamp(time_us);
 }
 
+std::string Rfc3339Utc(std::int64_t time_us) {
+  const std::time_t seconds =
+      static_cast<std::time_t>(time_us / 1'000'000 - (time_us % 1'000'000 < 0 ? 1 : 0));
+  std::tm utc{};
+  if (gmtime_r(&seconds, &utc) == nullptr) return "(time out of range)";
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
 std::int64_t FromTimestamp(const google::protobuf::Timestamp& timestamp, const char* field) {
   // google.protobuf.Timestamp's own range (years 1 to 9999) and nanos within a second; protobuf's
   // conversion would otherwise take any numbers silently.
@@ -137,6 +148,7 @@ void ToProto(const storage::MeasurementRecord& r, rivet::v1::MeasurementRecord* 
   m->set_simulated(r.simulated);
   m->set_image_archived(r.image_archived);
   m->set_frame_source(storage::FrameSourceName(r.frame_source));
+  m->set_unverified(r.unverified);
   m->set_acquisition_ms(r.acquisition_ms);
   m->set_processing_ms(r.processing_ms);
   ToProto(r.result, m->mutable_result());

@@ -2,6 +2,7 @@
 // Translation between the stored records (storage/) and the API's messages. With
 // server/conversion.h (core <-> API) it is the only code that knows both sides.
 #include <cstdint>
+#include <string>
 
 #include <google/protobuf/timestamp.pb.h>
 
@@ -17,6 +18,8 @@ google::protobuf::Timestamp ToTimestamp(std::int64_t time_us);
 // Microseconds since the epoch; std::invalid_argument naming `field` when the Timestamp is out of
 // its range (years 1 to 9999) or its nanos are not within a second.
 std::int64_t FromTimestamp(const google::protobuf::Timestamp& timestamp, const char* field);
+// "2026-12-17T14:02:58Z": a time for messages and logs, to the second.
+std::string Rfc3339Utc(std::int64_t time_us);
 
 storage::MeasurementContext FromProto(const rivet::v1::MeasurementContext& message);
 void ToProto(const storage::MeasurementContext& context, rivet::v1::MeasurementContext* message);

@@ -16,6 +16,7 @@
 #include "server/auth.h"
 #include "server/calibration_service.h"
 #include "server/camera.h"
+#include "server/device_check_service.h"
 #include "server/interceptors.h"
 #include "server/measurement_service.h"
 #include "server/statistics_service.h"
@@ -127,10 +128,13 @@ RivetServer::RivetServer(const ServerConfig& config) {
   MeasurementServiceOptions measurement_options;
   measurement_options.default_tolerance_um = config.default_tolerance_um;
   measurement_options.archive_images = config.archive_images;
-  measurement_service_ =
-      std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_, measurement_options);
+  measurement_options.require_device_checks = config.require_device_checks;
+  measurement_service_ = std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_,
+                                                              measurement_options);
   calibration_service_ = std::make_unique<CalibrationService>(*repository_, *access_, *admission_);
   statistics_service_ = std::make_unique<StatisticsService>(*repository_, *access_);
+  device_check_service_ =
+      std::make_unique<DeviceCheckService>(*repository_, *access_, *admission_, config.require_device_checks);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -152,6 +156,7 @@ RivetServer::RivetServer(const ServerConfig& config) {
   builder.RegisterService(measurement_service_.get());
   builder.RegisterService(calibration_service_.get());
   builder.RegisterService(statistics_service_.get());
+  builder.RegisterService(device_check_service_.get());
   server_ = builder.BuildAndStart();
   if (!server_ || port_ == 0) {
     throw std::runtime_error("cannot listen on '" + config.listen_address +

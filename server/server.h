@@ -19,6 +19,7 @@ class SystemService;
 class MeasurementService;
 class CalibrationService;
 class StatisticsService;
+class DeviceCheckService;
 class Camera;
 class AdmissionController;
 class AccessControl;
@@ -54,6 +55,7 @@ class RivetServer {
   std::unique_ptr<MeasurementService> measurement_service_;
   std::unique_ptr<CalibrationService> calibration_service_;
   std::unique_ptr<StatisticsService> statistics_service_;
+  std::unique_ptr<DeviceCheckService> device_check_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
 

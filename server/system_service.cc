@@ -2,24 +2,11 @@
 
 #include <unistd.h>
 
-#include <ctime>
-
+#include "server/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"
 
 namespace rivet::server {
-namespace {
-
-std::string Rfc3339Utc(std::chrono::system_clock::time_point time) {
-  const std::time_t seconds = std::chrono::system_clock::to_time_t(time);
-  std::tm utc{};
-  gmtime_r(&seconds, &utc);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return text;
-}
-
-}  // namespace
 
 SystemService::SystemService(std::string database_path, const AccessControl& access)
     : database_path_(std::move(database_path)),
@@ -33,7 +20,8 @@ grpc::Status SystemService::GetServerInfo(grpc::ServerContext* context,
   return GuardedCall("GetServerInfo", context, access_, [&](const Caller& caller) {
     response->set_software_version(kSoftwareVersion);
     response->set_api_version("rivet.v1");
-    response->set_started_at(Rfc3339Utc(started_at_));
+    response->set_started_at(Rfc3339Utc(
+        std::chrono::duration_cast<std::chrono::microseconds>(started_at_.time_since_epoch()).count()));
     response->set_uptime_s(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started_steady_).count());
     // Where the data lives is for those who administer it.

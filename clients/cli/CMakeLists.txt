@@ -20,7 +20,7 @@ rivet_add_library(rivet_report_command
 
 rivet_add_executable(rivetctl
   SRCS main.cc simulate_command.cc calibrate_command.cc measure_command.cc records_commands.cc
-       study_command.cc chart_command.cc export_command.cc camera_command.cc
+       study_command.cc chart_command.cc export_command.cc camera_command.cc verify_command.cc
   DEPS rivet_cli_server_commands rivet_report_command rivet_client rivet_cli_support rivet_core rivet_sim
        rivet_core_image rivet_conversion rivet_qif CLI11::CLI11)
 # The software version stamped into calibration records.

@@ -68,6 +68,7 @@ RivetClient::RivetClient(const ClientOptions& options) : options_(options) {
   measurements_ = rivet::v1::MeasurementService::NewStub(channel_);
   calibrations_ = rivet::v1::CalibrationService::NewStub(channel_);
   statistics_ = rivet::v1::StatisticsService::NewStub(channel_);
+  device_checks_ = rivet::v1::DeviceCheckService::NewStub(channel_);
 }
 
 std::unique_ptr<grpc::ClientContext> RivetClient::NewContext() const {

@@ -9,6 +9,7 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "rivet/v1/calibration.grpc.pb.h"
+#include "rivet/v1/device_check.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "rivet/v1/system.grpc.pb.h"
@@ -43,6 +44,7 @@ class RivetClient {
   rivet::v1::MeasurementService::Stub& measurements() { return *measurements_; }
   rivet::v1::CalibrationService::Stub& calibrations() { return *calibrations_; }
   rivet::v1::StatisticsService::Stub& statistics() { return *statistics_; }
+  rivet::v1::DeviceCheckService::Stub& device_checks() { return *device_checks_; }
   std::unique_ptr<grpc::ClientContext> NewContext() const;
   // Deadline of a long streaming call (an export), which the per-call timeout would cut short.
   std::unique_ptr<grpc::ClientContext> NewStreamingContext() const;
@@ -58,6 +60,7 @@ class RivetClient {
   std::unique_ptr<rivet::v1::MeasurementService::Stub> measurements_;
   std::unique_ptr<rivet::v1::CalibrationService::Stub> calibrations_;
   std::unique_ptr<rivet::v1::StatisticsService::Stub> statistics_;
+  std::unique_ptr<rivet::v1::DeviceCheckService::Stub> device_checks_;
 };
 
 // Polls the health service at options.address until it answers SERVING or `limit` passes

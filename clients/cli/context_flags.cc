@@ -35,6 +35,7 @@ rivet::v1::MeasureOptions ContextFlags::Options() const {
   o.set_method(method);
   o.set_decision_rule(decision_rule);
   if (calibration_version) o.set_calibration_version(*calibration_version);
+  o.set_measure_unverified(measure_unverified);
   return o;
 }
 
@@ -62,6 +63,11 @@ void AddContextFlags(CLI::App& command, ContextFlags& flags) {
   command
       .add_option("--calibration-version", flags.calibration_version,
                   "device calibration version (default: the active one)")
+      ->group(group);
+  command
+      .add_flag("--measure-unverified", flags.measure_unverified,
+                "measure although the device's interim check failed or is overdue (stored marked unverified, "
+                "never counted in statistics)")
       ->group(group);
 }
 
@@ -116,6 +122,7 @@ std::string RecordLine(const rivet::v1::MeasurementRecord& record, bool replayed
       record.calibration_version(), replayed ? " (replayed)" : "");
   std::string text = std::string(line) + "; " + GridUseText(r) + PatternOffsetsText(r);
   if (r.verdict() != rivet::v1::MeasurementResult::PASS && !r.reason().empty()) text += " - " + r.reason();
+  if (record.unverified()) text += " [UNVERIFIED device: not counted in statistics]";
   return text;
 }
 

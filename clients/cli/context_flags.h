@@ -19,6 +19,7 @@ struct ContextFlags {
   std::optional<double> tolerance_um;
   std::string method, decision_rule;
   std::optional<int> calibration_version;
+  bool measure_unverified = false;  // measure although the device's interim check failed or is overdue
 
   rivet::v1::MeasurementContext Context(const std::string& request_id_suffix = "") const;
   rivet::v1::MeasureOptions Options() const;

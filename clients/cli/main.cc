@@ -14,6 +14,7 @@
 #include "clients/cli/server_commands.h"
 #include "clients/cli/simulate_command.h"
 #include "clients/cli/study_command.h"
+#include "clients/cli/verify_command.h"
 #include "core/util/error.h"
 
 int main(int argc, char** argv) {
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   rivet::client::AddStudyCommand(app, connection, exit_code);
   rivet::client::AddExportCommand(app, connection, exit_code);
   rivet::client::AddCameraCommand(app, connection, exit_code);
+  rivet::client::AddVerifyCommands(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
