@@ -84,3 +84,10 @@ rivet_add_test(integration_genicam_test
   DEPS rivet_integration_support rivet_sim_support nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 240)
 add_dependencies(integration_genicam_test rivetd rivetctl fake_gige_camera)
+
+# The interim-check gate through the built rivetd (--require-device-checks) and rivetctl verify.
+rivet_add_test(integration_device_check_test
+  SRCS device_check_process_test.cc
+  DEPS rivet_integration_support rivet_sim_support rivet_conversion nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 300)
+add_dependencies(integration_device_check_test rivetd rivetctl)
