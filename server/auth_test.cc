@@ -70,6 +70,10 @@ TEST(RoleTable, CalibrationChangesNeedAdminMeasuringOperatorAndTheRestReader) {
   EXPECT_EQ(RequiredRole("ActivateCalibration"), Role::kAdmin);
   EXPECT_EQ(RequiredRole("Measure"), Role::kOperator);
   EXPECT_EQ(RequiredRole("Capture"), Role::kOperator);
+  // Interim checks: running one is an operator's, setting the interval and MPE an admin's.
+  EXPECT_EQ(RequiredRole("VerifyDevice"), Role::kOperator);
+  EXPECT_EQ(RequiredRole("SetDeviceCheckSettings"), Role::kAdmin);
+  EXPECT_EQ(RequiredRole("GetDeviceCheckStatus"), Role::kReader);
   for (const char* rpc :
        {"GetServerInfo", "GetMeasurement", "ListMeasurements", "ExportMeasurements", "GetOverlay",
         "GetCalibration", "ListCalibrations", "GetPartStatistics", "ListParts"}) {
