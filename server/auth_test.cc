@@ -11,6 +11,7 @@
 #include <set>
 
 #include "rivet/v1/calibration.grpc.pb.h"
+#include "rivet/v1/device_check.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "rivet/v1/system.grpc.pb.h"
@@ -34,7 +35,8 @@ std::vector<std::string> ApiMethods() {
   const RivetServer server(config);
   const std::set<std::string> linked = {
       rivet::v1::MeasurementService::service_full_name(), rivet::v1::CalibrationService::service_full_name(),
-      rivet::v1::StatisticsService::service_full_name(), rivet::v1::SystemService::service_full_name()};
+      rivet::v1::StatisticsService::service_full_name(), rivet::v1::SystemService::service_full_name(),
+      rivet::v1::DeviceCheckService::service_full_name()};
   std::vector<std::string> files;
   EXPECT_TRUE(google::protobuf::DescriptorPool::internal_generated_database()->FindAllFileNames(&files));
   std::vector<std::string> methods;

@@ -127,6 +127,22 @@ grpc::Status FetchControlCharts(RivetClient& client, const ReportFlags& flags,
   return grpc::Status::OK;
 }
 
+// Each device's interim-check status; an older rivetd without the service answers UNIMPLEMENTED
+// and the report says "n/a".
+grpc::Status FetchDeviceChecks(RivetClient& client, report::PartReportInput* input) {
+  for (const auto& device : input->statistics.by_device()) {
+    rivet::v1::GetDeviceCheckStatusRequest request;
+    request.set_device_id(device.key());
+    rivet::v1::DeviceCheckStatus status;
+    const grpc::Status answer =
+        client.device_checks().GetDeviceCheckStatus(client.NewContext().get(), request, &status);
+    if (answer.error_code() == grpc::StatusCode::UNIMPLEMENTED) return grpc::Status::OK;
+    if (!answer.ok()) return answer;
+    input->device_checks[device.key()] = status;
+  }
+  return grpc::Status::OK;
+}
+
 grpc::Status FetchThumbnails(RivetClient& client, report::PartReportInput* input) {
   std::map<std::string, const rivet::v1::MeasurementResult*> results;
   for (const auto& record : input->measurements) results[record.result_id()] = &record.result();
@@ -207,6 +223,9 @@ grpc::Status FetchPartReport(RivetClient& client, const ReportFlags& flags, repo
   }
   if (const grpc::Status status = FetchControlCharts(client, flags, input); !status.ok()) {
     return Fail(status, "GetControlChart", failed_call);
+  }
+  if (const grpc::Status status = FetchDeviceChecks(client, input); !status.ok()) {
+    return Fail(status, "GetDeviceCheckStatus", failed_call);
   }
   if (!flags.thumbnails) {
     input->missing_thumbnail_note = "thumbnails not requested (--no-thumbnails)";

@@ -437,6 +437,29 @@ std::string CalibrationKey(const rivet::v1::CalibrationRecord& record) {
   return record.device_id() + " v" + std::to_string(record.version());
 }
 
+// The device's interim-check status as the report's time saw it: verified (the last check, when
+// due), not verified (why, as the gate says), not gated, or unknown.
+std::string DeviceCheckCell(const std::map<std::string, rivet::v1::DeviceCheckStatus>& checks,
+                            const std::string& device_id) {
+  const auto found = checks.find(device_id);
+  if (found == checks.end()) return "<td class=\"device-check\" data-check=\"unknown\">n/a</td>";
+  const rivet::v1::DeviceCheckStatus& status = found->second;
+  if (!status.checks_required())
+    return "<td class=\"device-check\" data-check=\"not-gated\">no interim checks set up</td>";
+  std::string text;
+  if (status.has_latest_check()) {
+    const rivet::v1::DeviceCheck& check = status.latest_check();
+    text = "check " + std::to_string(check.check_id()) + (check.passed() ? " passed " : " FAILED ") +
+           FormatTime(check.checked_at()) + ", bias " + Number(check.bias_um(), 2) + " um (MPE " +
+           Number(check.mpe_um(), 2) + " um)";
+    if (status.has_due_at()) text += ", due " + FormatTime(status.due_at());
+  }
+  if (status.verified())
+    return "<td class=\"device-check\" data-check=\"verified\">verified: " + EscapeHtml(text) + "</td>";
+  return "<td class=\"device-check\" data-check=\"not-verified\"><strong>NOT VERIFIED</strong>: " +
+         EscapeHtml(status.problem()) + "</td>";
+}
+
 std::string RenderCalibrations(const PartReportInput& input) {
   std::map<std::string, const rivet::v1::CalibrationRecord*> records;
   for (const auto& record : input.calibrations) records[CalibrationKey(record)] = &record;
@@ -462,11 +485,12 @@ std::string RenderCalibrations(const PartReportInput& input) {
   html += "</tbody>\n</table>\n";
   html +=
       "<table id=\"devices\">\n<thead><tr><th>Device</th><th>Measurements pass / fail / inconcl.</th>"
-      "<th>Degraded</th><th>Mean height (um)</th></tr></thead>\n<tbody>\n";
+      "<th>Degraded</th><th>Mean height (um)</th><th>Interim check</th></tr></thead>\n<tbody>\n";
   for (const auto& breakdown : input.statistics.by_device()) {
     html += "<tr class=\"device\"" + Attr("data-key", breakdown.key()) + "><td>" +
             EscapeHtml(breakdown.key()) + "</td><td>" + CountsCell(breakdown.measurements()) + "</td>" +
-            DegradedCell(breakdown) + "<td>" + HeightCell(breakdown.mean_height()) + "</td></tr>\n";
+            DegradedCell(breakdown) + "<td>" + HeightCell(breakdown.mean_height()) + "</td>" +
+            DeviceCheckCell(input.device_checks, breakdown.key()) + "</tr>\n";
   }
   return html + "</tbody>\n</table>\n";
 }

@@ -21,7 +21,9 @@
 //                               point, and a <tr class="violation" data-rule data-points> each
 //   <table id="worst-rivets">   one <tr class="rivet"> per worst rivet, with an <img class=
 //                               "thumbnail"> (data: URI) or a <div class="thumbnail missing">
-//   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each
+//   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each; a
+//                               device's <td class="device-check" data-check="verified|
+//                               not-verified|not-gated|unknown"> its interim-check status
 #include <map>
 #include <string>
 #include <vector>
@@ -29,6 +31,7 @@
 #include <google/protobuf/timestamp.pb.h>
 
 #include "rivet/v1/calibration.pb.h"
+#include "rivet/v1/device_check.pb.h"
 #include "rivet/v1/measurement_service.pb.h"
 #include "rivet/v1/quality.pb.h"
 #include "rivet/v1/statistics.pb.h"
@@ -49,6 +52,9 @@ struct PartReportInput {
   std::vector<rivet::v1::MeasurementRecord> measurements;
   // The calibration versions the measurements used (others are ignored).
   std::vector<rivet::v1::CalibrationRecord> calibrations;
+  // Interim-check status of each device, by device id, as GetDeviceCheckStatus answered when the
+  // report was made; a device missing here is shown as unknown (e.g. an older rivetd).
+  std::map<std::string, rivet::v1::DeviceCheckStatus> device_checks;
   // Control charts (limits, centre line, flagged points), and why a series has none.
   std::vector<ControlChartPanel> control_charts;
   std::vector<std::string> control_chart_notes;

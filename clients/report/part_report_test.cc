@@ -280,6 +280,44 @@ TEST(PartReport, CalibrationsAndDevicesInvolved) {
             std::string::npos);
 }
 
+TEST(PartReport, DevicesShowTheirInterimCheckStatus) {
+  PartReportInput input = SamplePartReport();
+  ASSERT_EQ(input.statistics.by_device_size(), 2);
+  const std::string first = input.statistics.by_device(0).key(), second = input.statistics.by_device(1).key();
+  // No status fetched (an older rivetd): n/a for both.
+  for (const std::string& cell :
+       Tags(TableOf(RenderPartReport(input), "devices"), "<td class=\"device-check\""))
+    EXPECT_EQ(AttrOf(cell, "data-check"), "unknown");
+
+  rivet::v1::DeviceCheckStatus verified;
+  verified.set_device_id(first);
+  verified.set_checks_required(true);
+  verified.set_verified(true);
+  verified.mutable_latest_check()->set_check_id(7);
+  verified.mutable_latest_check()->set_passed(true);
+  verified.mutable_latest_check()->set_bias_um(-0.03);
+  verified.mutable_latest_check()->set_mpe_um(5.0);
+  rivet::v1::DeviceCheckStatus failed;
+  failed.set_device_id(second);
+  failed.set_checks_required(true);
+  failed.set_verified(false);
+  failed.set_problem("device is not verified: its last interim check 8 FAILED <at> ...");
+  input.device_checks = {{first, verified}, {second, failed}};
+  const std::string devices = TableOf(RenderPartReport(input), "devices");
+  const std::vector<std::string> cells = Tags(devices, "<td class=\"device-check\"");
+  ASSERT_EQ(cells.size(), 2u);
+  EXPECT_EQ(AttrOf(cells[0], "data-check"), "verified");
+  EXPECT_EQ(AttrOf(cells[1], "data-check"), "not-verified");
+  EXPECT_NE(devices.find("check 7 passed"), std::string::npos) << devices;
+  EXPECT_NE(devices.find("NOT VERIFIED"), std::string::npos);
+  EXPECT_NE(devices.find("check 8 FAILED &lt;at&gt;"), std::string::npos) << "escaped";
+
+  input.device_checks[first].set_checks_required(false);
+  EXPECT_EQ(AttrOf(Tags(TableOf(RenderPartReport(input), "devices"), "<td class=\"device-check\"").at(0),
+                   "data-check"),
+            "not-gated");
+}
+
 TEST(PartReport, EscapesEveryUserText) {
   PartReportInput input = SamplePartReport();
   const std::string attack = "<script>alert('x')</script>";
