@@ -13,6 +13,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -180,6 +182,15 @@ TEST_F(DeviceCheckProcessTest, GateRefusesUncheckedFailedAndOverdueDevices) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(status.error_message().find("overdue since"), std::string::npos) << status.error_message();
   EXPECT_NE(status.error_message().find("passed"), std::string::npos) << status.error_message();
+
+  // The part report shows the device's check status as it is now: overdue, not verified.
+  const TempDir report_dir;
+  const CommandResult report = Ctl({"report", Part(), "-o", report_dir.path().string(), "--no-thumbnails"});
+  ASSERT_EQ(report.exit_code, 0) << report.output;
+  std::ifstream page(report_dir.path() / "index.html");
+  const std::string html((std::istreambuf_iterator<char>(page)), std::istreambuf_iterator<char>());
+  EXPECT_NE(html.find("data-check=\"not-verified\""), std::string::npos);
+  EXPECT_NE(html.find("overdue since"), std::string::npos);
 }
 
 }  // namespace
