@@ -204,6 +204,7 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
       Real<M, S>("total_ms", RIVET_FIELD(result.times.total_ms)),
       GridsColumn<S>(),
       FrameSourceColumn<S>(),
+      Bool<M, S>("unverified", RIVET_FIELD(unverified)),
   };
   static const std::vector<TableColumn<MeasurementRecord, S>> with_study = [] {
     std::vector<TableColumn<MeasurementRecord, S>> all = columns;
@@ -498,11 +499,14 @@ std::string ListMeasurementsSql(unsigned shape) {
 }
 
 std::string PartMeasurementsSql(unsigned shape) {
-  return SelectSummarySql() + FilterWhereSql(shape) + " ORDER BY m.created_at_us, m.measurement_id";
+  const std::string where = FilterWhereSql(shape);
+  return SelectSummarySql() + where + (where.empty() ? " WHERE " : " AND ") + kCountsInStatisticsSql +
+         " ORDER BY m.created_at_us, m.measurement_id";
 }
 
 std::string StudyMeasurementsSql() {
-  return SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id";
+  return SelectSummarySql() + " WHERE m.study_id = ?1 AND " + kCountsInStatisticsSql +
+         " ORDER BY m.created_at_us, m.measurement_id";
 }
 
 template <typename S>

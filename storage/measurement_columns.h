@@ -82,6 +82,12 @@ std::string SelectAcquisitionSql();
 template <typename S>
 core::Acquisition ReadAcquisitionRow(const S& statement);
 
+// The one rule of which stored measurements count in statistics (part statistics, studies,
+// control charts): not those made unverified (a device whose interim check had failed or was
+// overdue, measured because the request asked). An SQL condition on `m`.
+// (NOT: SQLite's 0/1 INTEGER and PostgreSQL's boolean read it alike.)
+inline constexpr const char* kCountsInStatisticsSql = "NOT m.unverified";
+
 // "SELECT <the MeasurementSummary columns> FROM measurements m" without WHERE.
 std::string SelectSummarySql();
 template <typename S>

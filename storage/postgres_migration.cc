@@ -6,6 +6,7 @@
 #include <set>
 #include <tuple>
 
+#include "storage/device_check_queries.h"
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
 #include "storage/postgres.h"
@@ -177,6 +178,133 @@ TableTally CopyActivations(Connection& station, PgConnection& central,
   tally.central_sha256 = TextRowsSha256(stored);
   return tally;
 }
+
+// The interim-check tables (settings, checks): append-only per device, ordered by their ids, so
+// copied like the activations: the rows the central database lacks are appended in the station's
+// order, and a device with rows centrally that the station lacks is refused (appending would
+// change which setting is in force or which check is the latest). Rows are read as typed records
+// (their doubles exact), compared and digested through the INSERT's own Bind function.
+template <typename Record>
+struct AppendOnlyTable {
+  const char* table;
+  std::string select_sql;  // "SELECT id, <columns> FROM table"
+  const char* id_column;
+  std::string insert_sql;
+  Record (*read_sqlite)(const Statement&);
+  Record (*read_postgres)(const PgStatement&);
+  void (*digest)(RowDigest&, const Record&);
+  void (*bind_postgres)(PgStatement&, const Record&);
+  const std::string& (*device_of)(const Record&);
+};
+
+template <typename Record>
+std::string RecordDigest(const AppendOnlyTable<Record>& spec, const Record& record) {
+  RowDigest digest;
+  spec.digest(digest, record);
+  digest.EndRow();
+  return digest.Hex();
+}
+
+template <typename Record>
+std::string RecordsSha256(const AppendOnlyTable<Record>& spec, std::vector<Record> records) {
+  std::stable_sort(records.begin(), records.end(),
+                   [&](const Record& a, const Record& b) { return spec.device_of(a) < spec.device_of(b); });
+  RowDigest digest;
+  for (const Record& record : records) {
+    spec.digest(digest, record);
+    digest.EndRow();
+  }
+  return digest.Hex();
+}
+
+template <typename Record>
+std::vector<Record> CentralRecords(PgConnection& central, const AppendOnlyTable<Record>& spec,
+                                   const std::vector<std::string>& devices) {
+  PgStatement statement(central, spec.select_sql + " WHERE device_id = ANY (?1::text[]) ORDER BY " +
+                                     spec.id_column);
+  statement.Bind(1, std::string_view(TextArray(devices)));
+  std::vector<Record> records;
+  while (statement.Step()) records.push_back(spec.read_postgres(statement));
+  return records;
+}
+
+template <typename Record>
+TableTally CopyAppendOnly(Connection& station, PgConnection& central, const AppendOnlyTable<Record>& spec,
+                          const std::vector<std::string>& devices) {
+  std::vector<Record> rows;
+  {
+    Statement statement(station.handle(), spec.select_sql + " ORDER BY " + spec.id_column);
+    while (statement.Step()) rows.push_back(spec.read_sqlite(statement));
+  }
+  TableTally tally;
+  tally.table = spec.table;
+  tally.station_rows = static_cast<std::int64_t>(rows.size());
+  {
+    PgTransaction transaction(central);
+    // The devices' rows locked, as rivetd locks them to add a setting or a check: none appears meanwhile.
+    CentralRows(central, "SELECT 1 FROM devices WHERE device_id = ANY (?1::text[]) FOR UPDATE", devices);
+    std::map<std::string, int> central_left;  // row digest -> how many not yet matched
+    std::map<std::string, std::string> device_of_digest;
+    for (const Record& record : CentralRecords(central, spec, devices)) {
+      const std::string digest = RecordDigest(spec, record);
+      ++central_left[digest];
+      device_of_digest[digest] = spec.device_of(record);
+    }
+    std::vector<const Record*> missing;
+    for (const Record& record : rows) {
+      if (int& left = central_left[RecordDigest(spec, record)]; left > 0) {
+        --left;
+      } else {
+        missing.push_back(&record);
+      }
+    }
+    for (const Record* record : missing) {
+      for (const auto& [digest, left] : central_left) {
+        if (left > 0 && device_of_digest[digest] == spec.device_of(*record)) {
+          throw ConflictError("device '" + spec.device_of(*record) + "' has rows in the central " + spec.table +
+                              " that the station's lacks; appending the station's would change which is "
+                              "the latest: migrate a station before pointing its rivetd at the central "
+                              "database");
+        }
+      }
+    }
+    PgStatement insert(central, spec.insert_sql);
+    for (const Record* record : missing) {
+      const PgStatementReset reset(insert);
+      spec.bind_postgres(insert, *record);
+      insert.Step();
+    }
+    transaction.Commit();
+    tally.copied = static_cast<std::int64_t>(missing.size());
+  }
+  const std::vector<Record> stored = CentralRecords(central, spec, devices);
+  tally.central_rows = static_cast<std::int64_t>(stored.size());
+  tally.station_sha256 = RecordsSha256(spec, rows);
+  tally.central_sha256 = RecordsSha256(spec, stored);
+  return tally;
+}
+
+const AppendOnlyTable<DeviceCheckSetting> kCheckSettingsTable{
+    "device_check_settings",
+    SelectDeviceCheckSettingsSql(),
+    "setting_id",
+    InsertDeviceCheckSettingSql(),
+    &ReadDeviceCheckSetting<Statement>,
+    &ReadDeviceCheckSetting<PgStatement>,
+    &BindDeviceCheckSetting<RowDigest>,
+    &BindDeviceCheckSetting<PgStatement>,
+    [](const DeviceCheckSetting& s) -> const std::string& { return s.device_id; }};
+
+const AppendOnlyTable<DeviceCheckRecord> kChecksTable{
+    "device_checks",
+    SelectDeviceChecksSql(),
+    "check_id",
+    InsertDeviceCheckSql(),
+    &ReadDeviceCheck<Statement>,
+    &ReadDeviceCheck<PgStatement>,
+    &BindDeviceCheck<RowDigest>,
+    &BindDeviceCheck<PgStatement>,
+    [](const DeviceCheckRecord& c) -> const std::string& { return c.device_id; }};
 
 // The four tables of measurements, digested from records read back through a repository.
 struct MeasurementDigests {
@@ -364,6 +492,8 @@ MigrationReport MigrateSqliteToPostgres(const std::string& sqlite_path, const st
   }
   if (progress) progress("calibrations copied");
   report.tables.push_back(CopyActivations(station_db, central_db, devices));
+  report.tables.push_back(CopyAppendOnly(station_db, central_db, kCheckSettingsTable, devices));
+  report.tables.push_back(CopyAppendOnly(station_db, central_db, kChecksTable, devices));
   const std::set<std::string> images_before = CentralImageHashes(station_db, central_db);
   for (TableTally& tally : CopyMeasurements(station_db, *station, central_db, *central, progress))
     report.tables.push_back(std::move(tally));

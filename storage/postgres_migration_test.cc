@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/util/sha256.h"
 #include "storage/test_databases.h"
 #include "storage/test_records.h"
@@ -28,7 +30,8 @@ class MigrationTest : public ::testing::Test {
   }
 
   // Two devices, three calibrations activated back and forth, measurements with and without
-  // acquisition, request id and archived frame.
+  // acquisition, request id and archived frame, one of them unverified; check settings changed
+  // once and interim checks on both devices, with doubles that no short decimal holds.
   void FillStation() {
     const auto station = station_->Open();
     station->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
@@ -41,9 +44,46 @@ class MigrationTest : public ::testing::Test {
                                                  i % 3 == 2 ? "RH-0002" : "RH-0001", 1, i + 1, 40 + i);
       if (i % 2 == 0) record.acquisition.reset();
       if (i % 4 == 0) record.context.request_id.clear();
+      record.unverified = i == 5;
       const std::vector<std::uint8_t> frame = MakeFrame(i + 1);
       station->AddMeasurement(record, i % 3 == 0 ? &frame : nullptr);
     }
+    for (const double mpe_um : {5.0, 4.0 + 1.0 / 3.0}) station->AddDeviceCheckSetting(Setting("RH-0001", mpe_um));
+    station->AddDeviceCheckSetting(Setting("RH-0002", 6.0));
+    station->AddDeviceCheck(Check("RH-0001", 100.0 + 1.0 / 7.0, true));
+    station->AddDeviceCheck(Check("RH-0002", 93.1, false));
+    station->AddDeviceCheck(Check("RH-0001", 100.0 - 1.0 / 9.0, true));
+  }
+
+  static DeviceCheckSetting Setting(const std::string& device_id, double mpe_um) {
+    DeviceCheckSetting setting;
+    setting.device_id = device_id;
+    setting.interval_s = 8 * 3600;
+    setting.mpe_um = mpe_um;
+    setting.artefact_id = "STEP-7";
+    setting.certified_height_um = 100.0;
+    setting.certified_uncertainty_um = 0.5;
+    setting.set_by = "cn:qa-admin";
+    return setting;
+  }
+
+  static DeviceCheckRecord Check(const std::string& device_id, double measured_um, bool passed) {
+    DeviceCheckRecord check;
+    check.device_id = device_id;
+    check.calibration_version = 1;
+    check.artefact_id = "STEP-7";
+    check.certified_height_um = 100.0;
+    check.certified_uncertainty_um = 0.5;
+    check.frame_count = 3;
+    check.measured_height_um = measured_um;
+    check.bias_um = measured_um - 100.0;
+    check.repeatability_um = 0.1 * std::sqrt(2.0);
+    check.max_abs_error_um = std::abs(measured_um - 100.0) + 0.1;
+    check.mpe_um = 5.0;
+    check.passed = passed;
+    check.reason = passed ? "within the MPE" : "error exceeds the MPE";
+    check.checked_by = "cn:operator-1";
+    return check;
   }
 
   std::unique_ptr<testing::TestDatabase> station_, central_;
@@ -59,7 +99,7 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
   FillStation();
   const MigrationReport first = MigrateSqliteToPostgres(station_->location(), central_->location());
   EXPECT_TRUE(first.Verified());
-  ASSERT_EQ(first.tables.size(), 8u);
+  ASSERT_EQ(first.tables.size(), 10u);
   for (const TableTally& tally : first.tables) {
     EXPECT_EQ(tally.copied, tally.station_rows) << tally.table;
     EXPECT_EQ(tally.central_rows, tally.station_rows) << tally.table;
@@ -70,6 +110,8 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
   EXPECT_EQ(Table(first, "measurement_acquisitions").station_rows, 6);
   EXPECT_EQ(Table(first, "calibration_activations").station_rows, 4);
   EXPECT_EQ(Table(first, "archived_images").station_rows, 4);
+  EXPECT_EQ(Table(first, "device_check_settings").station_rows, 3);
+  EXPECT_EQ(Table(first, "device_checks").station_rows, 3);
 
   const MigrationReport second = MigrateSqliteToPostgres(station_->location(), central_->location());
   EXPECT_TRUE(second.Verified());
@@ -91,6 +133,7 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
     EXPECT_EQ(a.context.device_id, b.context.device_id);
     EXPECT_EQ(a.image_sha256, b.image_sha256);
     EXPECT_EQ(a.image_archived, b.image_archived);
+    EXPECT_EQ(a.unverified, b.unverified) << id;
     EXPECT_EQ(a.result.statistics.mean_height_um, b.result.statistics.mean_height_um);
     EXPECT_EQ(a.result.blue.problem, b.result.blue.problem);
     ASSERT_EQ(a.result.points.size(), b.result.points.size());
@@ -119,6 +162,22 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
     }
   }
   EXPECT_EQ(central->GetActiveCalibration("RH-0001")->version, 1);  // re-activated after v2
+  EXPECT_TRUE(central->GetMeasurement("res-5", false).unverified);
+  for (const std::string device : {"RH-0001", "RH-0002"}) {
+    const DeviceCheckSetting a = *station->GetDeviceCheckSetting(device);
+    const DeviceCheckSetting b = *central->GetDeviceCheckSetting(device);
+    EXPECT_EQ(a.mpe_um, b.mpe_um) << device;  // exact: 4 + 1/3 for RH-0001
+    EXPECT_EQ(a.set_at_us, b.set_at_us) << device;
+    const std::vector<DeviceCheckRecord> ca = station->ListDeviceChecks(device, 10);
+    const std::vector<DeviceCheckRecord> cb = central->ListDeviceChecks(device, 10);
+    ASSERT_EQ(ca.size(), cb.size()) << device;
+    for (std::size_t c = 0; c < ca.size(); ++c) {
+      EXPECT_EQ(ca[c].measured_height_um, cb[c].measured_height_um) << device;
+      EXPECT_EQ(ca[c].repeatability_um, cb[c].repeatability_um) << device;
+      EXPECT_EQ(ca[c].passed, cb[c].passed) << device;
+      EXPECT_EQ(ca[c].checked_at_us, cb[c].checked_at_us) << device;
+    }
+  }
 }
 
 TEST_F(MigrationTest, ACentralCalibrationThatDiffersFailsVerification) {
@@ -146,6 +205,16 @@ TEST_F(MigrationTest, ActivationsMadeCentrallyAreNotReordered) {
   central_->Open()->ActivateCalibration("RH-0001", 1, "central");
   station_->Open()->ActivateCalibration("RH-0001", 1, "station");
   EXPECT_THROW(MigrateSqliteToPostgres(station_->location(), central_->location()), ConflictError);
+}
+
+TEST_F(MigrationTest, ChecksMadeCentrallyAreNotReordered) {
+  station_->Open()->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
+  MigrateSqliteToPostgres(station_->location(), central_->location());
+  // A check run centrally, then one at the station: the station's cannot become the latest.
+  central_->Open()->AddDeviceCheck(Check("RH-0001", 100.2, true));
+  station_->Open()->AddDeviceCheck(Check("RH-0001", 112.0, false));
+  EXPECT_THROW(MigrateSqliteToPostgres(station_->location(), central_->location()), ConflictError);
+  EXPECT_EQ(central_->Count("device_checks"), 1);
 }
 
 TEST_F(MigrationTest, NoStationDatabaseIsABadArgument) {

@@ -1,5 +1,6 @@
 #include "storage/postgres_repository.h"
 
+#include "storage/device_check_queries.h"
 #include "storage/measurement_columns.h"
 #include "storage/point_codec.h"
 #include "storage/postgres_schema.h"
@@ -290,6 +291,47 @@ std::vector<MeasurementSummary> PostgresRepository::StudyMeasurements(const std:
 std::vector<PartListing> PostgresRepository::ListParts() {
   Pool::Lease session = pool_.Acquire();
   return ReadPartListings(*session);
+}
+
+// --- interim checks of devices ---
+// The queries are storage/device_check_queries.h's, shared with SQLite. Under the device's row
+// lock, as its calibrations: a device's settings and checks are numbered in the order they
+// commit, so the latest by id is the latest stored, whichever host stored it.
+
+DeviceCheckSetting PostgresRepository::AddDeviceCheckSetting(const DeviceCheckSetting& setting) {
+  DeviceCheckSetting stored = SettingToStore(setting);
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  LockDevice(*session, stored.device_id);
+  stored = InsertDeviceCheckSetting(*session, std::move(stored));
+  transaction.Commit();
+  return stored;
+}
+
+std::optional<DeviceCheckSetting> PostgresRepository::GetDeviceCheckSetting(const std::string& device_id) {
+  Pool::Lease session = pool_.Acquire();
+  return ReadDeviceCheckSettingInForce(*session, device_id);
+}
+
+DeviceCheckRecord PostgresRepository::AddDeviceCheck(const DeviceCheckRecord& check) {
+  DeviceCheckRecord stored = CheckToStore(check);
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  LockDevice(*session, stored.device_id);
+  stored = InsertDeviceCheck(*session, std::move(stored));
+  transaction.Commit();
+  return stored;
+}
+
+std::optional<DeviceCheckRecord> PostgresRepository::GetLatestDeviceCheck(const std::string& device_id) {
+  std::vector<DeviceCheckRecord> latest = ListDeviceChecks(device_id, 1);
+  if (latest.empty()) return std::nullopt;
+  return std::move(latest.front());
+}
+
+std::vector<DeviceCheckRecord> PostgresRepository::ListDeviceChecks(const std::string& device_id, int limit) {
+  Pool::Lease session = pool_.Acquire();
+  return ReadDeviceChecks(*session, device_id, limit);
 }
 
 std::string PostgresRepository::HealthProblem() {

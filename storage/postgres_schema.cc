@@ -220,6 +220,54 @@ CREATE TABLE measurement_acquisitions (
 CREATE TRIGGER measurement_acquisitions_immutable BEFORE UPDATE OR DELETE OR TRUNCATE ON measurement_acquisitions
   FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('measurements are immutable: store a new measurement');
 )sql"},
+    Migration{8, "interim checks of each device on a reference artefact, their settings, unverified measurements",
+              R"sql(
+-- As SQLite's migration 8. The check settings of a device, append-only: the latest row is in force.
+CREATE TABLE device_check_settings (
+  setting_id               bigint GENERATED ALWAYS AS IDENTITY PRIMARY KEY,
+  device_id                text NOT NULL REFERENCES devices (device_id),
+  interval_s               bigint NOT NULL CHECK (interval_s >= 1),            -- a check older than this is overdue
+  mpe_um                   double precision NOT NULL CHECK (mpe_um > 0),       -- maximum permissible error
+  max_repeatability_um     double precision NOT NULL CHECK (max_repeatability_um >= 0),  -- 0: not judged
+  artefact_id              text NOT NULL CHECK (artefact_id <> ''),            -- the artefact's serial
+  certified_height_um      double precision NOT NULL CHECK (certified_height_um > 0),
+  certified_uncertainty_um double precision NOT NULL
+                             CHECK (certified_uncertainty_um >= 0 AND certified_uncertainty_um < mpe_um),  -- k = 2
+  set_by                   text NOT NULL CHECK (set_by <> ''),
+  set_at_us                bigint NOT NULL                                     -- microseconds since the Unix epoch, UTC
+);
+CREATE INDEX device_check_settings_by_device ON device_check_settings (device_id, setting_id);
+CREATE TRIGGER device_check_settings_append_only BEFORE UPDATE OR DELETE OR TRUNCATE ON device_check_settings
+  FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('check settings are append-only: store a new setting');
+
+-- One row per interim check, immutable, with the settings in force then copied into it.
+CREATE TABLE device_checks (
+  check_id                 bigint GENERATED ALWAYS AS IDENTITY PRIMARY KEY,
+  device_id                text NOT NULL,
+  calibration_version      integer NOT NULL,
+  artefact_id              text NOT NULL CHECK (artefact_id <> ''),
+  certified_height_um      double precision NOT NULL,
+  certified_uncertainty_um double precision NOT NULL,       -- k = 2
+  frame_count              integer NOT NULL CHECK (frame_count >= 1),
+  measured_height_um       double precision NOT NULL,       -- mean over the frames (0 when a frame was not measured)
+  bias_um                  double precision NOT NULL,       -- measured - certified
+  repeatability_um         double precision NOT NULL CHECK (repeatability_um >= 0),  -- sample sd of the frames
+  max_abs_error_um         double precision NOT NULL CHECK (max_abs_error_um >= 0),  -- worst frame
+  mpe_um                   double precision NOT NULL CHECK (mpe_um > 0),
+  passed                   boolean NOT NULL,
+  reason                   text NOT NULL,
+  checked_by               text NOT NULL CHECK (checked_by <> ''),
+  checked_at_us            bigint NOT NULL,                 -- microseconds since the Unix epoch, UTC
+  FOREIGN KEY (device_id, calibration_version) REFERENCES calibrations (device_id, version)
+);
+CREATE INDEX device_checks_by_device ON device_checks (device_id, check_id);
+CREATE TRIGGER device_checks_immutable BEFORE UPDATE OR DELETE OR TRUNCATE ON device_checks
+  FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('device checks are immutable: run a new check');
+
+-- A measurement made although its device's check had failed or was overdue, because the request
+-- asked for it: true. Kept and listed, never counted in statistics. Rows stored before: false.
+ALTER TABLE measurements ADD COLUMN unverified boolean NOT NULL DEFAULT false;
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

@@ -19,6 +19,7 @@
 
 #include "core/image/pixels.h"
 #include "core/util/sha256.h"
+#include "storage/backend_test.h"
 #include "storage/sqlite.h"
 #include "storage/test_databases.h"
 #include "storage/test_records.h"
@@ -33,23 +34,9 @@ using testing::MakeCalibration;
 using testing::MakeFrame;
 using testing::MakeMeasurement;
 
-// A fresh, empty database of the parameter's backend (skipped, saying why, where it cannot be had).
-class BackendTest : public ::testing::TestWithParam<Backend> {
- protected:
-  void SetUp() override {
-    std::string skip;
-    db_ = testing::MakeTestDatabase(GetParam(), skip);
-    if (!db_) GTEST_SKIP() << skip;
-  }
-
-  std::int64_t Count(const std::string& table) { return db_->Count(table); }
-
-  std::unique_ptr<testing::TestDatabase> db_;
-};
-
-std::string BackendTestName(const ::testing::TestParamInfo<Backend>& info) {
-  return testing::BackendName(info.param);
-}
+using testing::BackendTest;
+using testing::BackendTestName;
+using testing::kBackends;
 
 class RepositoryTest : public BackendTest {
  protected:
@@ -919,7 +906,6 @@ TEST_P(ListingTest, PartMeasurementsAreOldestFirstAndPartsAreListed) {
   EXPECT_EQ(parts[2].part_number, "P-3");
 }
 
-const auto kBackends = ::testing::Values(Backend::kSqlite, Backend::kPostgres);
 INSTANTIATE_TEST_SUITE_P(Backends, RepositoryTest, kBackends, BackendTestName);
 INSTANTIATE_TEST_SUITE_P(Backends, RepositoryConcurrency, kBackends, BackendTestName);
 INSTANTIATE_TEST_SUITE_P(Backends, ListingTest, kBackends, BackendTestName);
