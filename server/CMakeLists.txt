@@ -26,6 +26,7 @@ rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
 rivet_add_test(server_policy_test SRCS policy_test.cc DEPS rivet_policy)
 rivet_add_test(server_auth_test SRCS auth_test.cc DEPS rivet_server)
 rivet_add_test(server_quality_test SRCS quality_service_test.cc DEPS rivet_server rivet_storage_test_records)
+rivet_add_test(server_device_gate_test SRCS device_gate_test.cc DEPS rivet_server rivet_storage_test_records)
 
 # GenICam capture on Aravis's in-process fake camera (no hardware, nothing broadcast).
 rivet_add_test(server_genicam_test SRCS genicam_camera_test.cc

@@ -1,4 +1,5 @@
 #include "server/device_check_service.h"
+#include "core/util/clock.h"
 
 #include <spdlog/spdlog.h>
 
@@ -17,12 +18,6 @@ namespace {
 
 constexpr int kMaxCheckFrames = 10;
 constexpr double kMaxCertifiedHeightUm = 250.0;  // within the blue grid's unambiguous range
-
-std::int64_t NowUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 void Require(bool ok, const std::string& message) {
   if (!ok) throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, message);
@@ -179,8 +174,8 @@ grpc::Status DeviceCheckService::GetDeviceCheckStatus(grpc::ServerContext* conte
                                                       rivet::v1::DeviceCheckStatus* response) {
   return GuardedCall("GetDeviceCheckStatus", context, access_, [&](const Caller&) {
     RequireText(request->device_id(), "device_id", kMaxDeviceIdBytes);
-    const DeviceGateState state =
-        EvaluateDeviceGate(repository_, request->device_id(), require_device_checks_, NowUs());
+    const DeviceGateState state = EvaluateDeviceGate(repository_, request->device_id(), std::nullopt,
+                                                     require_device_checks_, core::NowUs());
     response->set_device_id(request->device_id());
     response->set_checks_required(state.checks_required);
     if (state.setting) ToProto(*state.setting, response->mutable_settings());

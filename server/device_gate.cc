@@ -1,7 +1,6 @@
 #include "server/device_gate.h"
 
-#include <chrono>
-
+#include "core/util/clock.h"
 #include "core/util/error.h"
 #include "server/record_conversion.h"
 #include "server/status.h"
@@ -19,8 +18,14 @@ std::string Summary(const storage::DeviceCheckRecord& check) {
 }  // namespace
 
 DeviceGateState EvaluateDeviceGate(storage::Repository& repository, const std::string& device_id,
-                                   bool require_device_checks, std::int64_t now_us) {
+                                   std::optional<int> calibration_version, bool require_device_checks,
+                                   std::int64_t now_us) {
   DeviceGateState state;
+  state.calibration_version = calibration_version;
+  if (!state.calibration_version) {
+    if (const std::optional<storage::CalibrationRecord> active = repository.GetActiveCalibration(device_id))
+      state.calibration_version = active->version;
+  }
   state.setting = repository.GetDeviceCheckSetting(device_id);
   state.latest = repository.GetLatestDeviceCheck(device_id);
   if (state.setting && state.latest)
@@ -42,6 +47,12 @@ DeviceGateState EvaluateDeviceGate(storage::Repository& repository, const std::s
     state.problem = device + " is not verified: its last " + Summary(*state.latest) + "; failed since " +
                     Rfc3339Utc(state.latest->checked_at_us) +
                     "; recalibrate or fix the head, then verify it again";
+  } else if (state.calibration_version != state.latest->calibration_version) {
+    state.problem =
+        device + " is not verified with calibration version " +
+        (state.calibration_version ? std::to_string(*state.calibration_version) : "(none active)") +
+        ": its last " + Summary(*state.latest) +
+        "; a check verifies one calibration: activate the version and verify it again";
   } else if (now_us >= *state.due_at_us) {
     state.problem = device + " is not verified: its last " + Summary(*state.latest) + "; overdue since " +
                     Rfc3339Utc(*state.due_at_us) + " (interval " + std::to_string(state.setting->interval_s) +
@@ -51,12 +62,10 @@ DeviceGateState EvaluateDeviceGate(storage::Repository& repository, const std::s
   return state;
 }
 
-bool AdmitDevice(storage::Repository& repository, const std::string& device_id, bool require_device_checks,
-                 bool measure_unverified) {
-  const std::int64_t now_us = std::chrono::duration_cast<std::chrono::microseconds>(
-                                  std::chrono::system_clock::now().time_since_epoch())
-                                  .count();
-  const DeviceGateState state = EvaluateDeviceGate(repository, device_id, require_device_checks, now_us);
+bool AdmitDevice(storage::Repository& repository, const std::string& device_id, int calibration_version,
+                 bool require_device_checks, bool measure_unverified) {
+  const DeviceGateState state =
+      EvaluateDeviceGate(repository, device_id, calibration_version, require_device_checks, core::NowUs());
   if (state.verified) return false;
   if (measure_unverified) return true;
   throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "core/util/clock.h"
 #include "core/util/error.h"
 
 namespace rivet::server {
@@ -74,12 +75,6 @@ void ChooseInterfaces(const std::string& camera_id) {
       arv_disable_interface("USB3Vision");
     }
   });
-}
-
-int64_t NowUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace
@@ -477,7 +472,8 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
     acquisition.pixel_format = core::PixelFormatName(connection->pixel_format);
     acquisition.camera_timestamp_ns = arv_buffer_get_timestamp(buffer);
     const guint64 received_ns = arv_buffer_get_system_timestamp(buffer);
-    acquisition.received_at_us = received_ns != 0 ? static_cast<std::int64_t>(received_ns / 1000) : NowUs();
+    acquisition.received_at_us =
+        received_ns != 0 ? static_cast<std::int64_t>(received_ns / 1000) : core::NowUs();
     acquisition.frame_id = arv_buffer_get_frame_id(buffer);
     acquisition.discarded_buffers = discarded;
     arv_stream_push_buffer(connection->stream, buffer);

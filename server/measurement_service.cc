@@ -12,6 +12,7 @@
 #include "core/image/pixels.h"
 #include "core/overlay/overlay.h"
 #include "core/pipeline.h"
+#include "core/util/clock.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
 #include "server/conversion.h"
@@ -30,12 +31,6 @@ using Clock = std::chrono::steady_clock;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-std::int64_t NowUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 void CheckContext(const storage::MeasurementContext& c) {
@@ -200,7 +195,7 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
 
   storage::MeasurementRecord record;
   record.result_id = NewUuid();  // unique across processes sharing a database
-  record.created_at_us = NowUs();
+  record.created_at_us = core::NowUs();
   record.context = mc;
   record.calibration_version = calibration.version;
   record.software_version = kSoftwareVersion;
@@ -273,8 +268,9 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
-    const bool unverified = AdmitDevice(repository_, mc.device_id, options_.require_device_checks,
-                                        request->options().measure_unverified());
+    const bool unverified =
+        AdmitDevice(repository_, mc.device_id, calibration.version, options_.require_device_checks,
+                    request->options().measure_unverified());
     const AdmissionController::Ticket ticket = admission_.Admit(context, "Measure");
     MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, unverified, frame,
                  response);
@@ -302,8 +298,9 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     const storage::CalibrationRecord calibration =
         ResolveCalibration(repository_, mc.device_id, request->options());
     // An unverified device is refused before the camera is triggered.
-    const bool unverified = AdmitDevice(repository_, mc.device_id, options_.require_device_checks,
-                                        request->options().measure_unverified());
+    const bool unverified =
+        AdmitDevice(repository_, mc.device_id, calibration.version, options_.require_device_checks,
+                    request->options().measure_unverified());
     const AdmissionController::Ticket ticket = admission_.Admit(context, "Capture");
     CapturedFrame captured = AskCamera([&] { return camera_.Capture(request->simulated_scene()); });
     spdlog::debug("captured source={} bytes={}", captured.source,

@@ -14,6 +14,7 @@ v1::ExclusionReason ToProto(storage::ExclusionReason reason) {
     case storage::ExclusionReason::kDegraded: return v1::DEGRADED;
     case storage::ExclusionReason::kNoHeight: return v1::NO_HEIGHT;
     case storage::ExclusionReason::kSuperseded: return v1::SUPERSEDED;
+    case storage::ExclusionReason::kUnverified: return v1::UNVERIFIED;
   }
   return v1::EXCLUSION_REASON_UNSPECIFIED;
 }

@@ -114,13 +114,15 @@ DeviceCheckRecord ReadDeviceCheck(const S& s) {
 
 // The checks both repositories make before storing, and the stored copy with its time.
 inline DeviceCheckSetting SettingToStore(const DeviceCheckSetting& setting) {
-  if (setting.set_by.empty()) throw std::invalid_argument("a check setting needs the identity of who sets it");
+  if (setting.set_by.empty())
+    throw std::invalid_argument("a check setting needs the identity of who sets it");
   DeviceCheckSetting stored = setting;
   stored.set_at_us = NowUs();
   return stored;
 }
 inline DeviceCheckRecord CheckToStore(const DeviceCheckRecord& check) {
-  if (check.checked_by.empty()) throw std::invalid_argument("a device check needs the identity of who ran it");
+  if (check.checked_by.empty())
+    throw std::invalid_argument("a device check needs the identity of who ran it");
   DeviceCheckRecord stored = check;
   stored.checked_at_us = NowUs();
   return stored;
@@ -160,9 +162,10 @@ DeviceCheckRecord InsertDeviceCheck(Session& session, DeviceCheckRecord stored) 
 }
 
 template <typename Session>
-std::optional<DeviceCheckSetting> ReadDeviceCheckSettingInForce(Session& session, const std::string& device_id) {
-  auto& statement =
-      session.Prepared(SelectDeviceCheckSettingsSql() + " WHERE device_id = ?1 ORDER BY setting_id DESC LIMIT 1");
+std::optional<DeviceCheckSetting> ReadDeviceCheckSettingInForce(Session& session,
+                                                                const std::string& device_id) {
+  auto& statement = session.Prepared(SelectDeviceCheckSettingsSql() +
+                                     " WHERE device_id = ?1 ORDER BY setting_id DESC LIMIT 1");
   const ResetGuard<decltype(statement)> reset(statement);
   statement.Bind(1, std::string_view(device_id));
   if (!statement.Step()) return std::nullopt;

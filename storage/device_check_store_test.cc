@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "storage/backend_test.h"
+#include "storage/quality_statistics.h"
 #include "storage/test_records.h"
 #include "tests/test_util.h"
 
@@ -142,7 +143,15 @@ TEST_P(DeviceCheckStoreTest, UnverifiedMeasurementsAreListedButNotCounted) {
   MeasurementFilter device;
   device.device_id = "RH-0001";
   EXPECT_EQ(ids(repository_->Summaries(device)), only_verified);
-  EXPECT_EQ(ids(repository_->StudyMeasurements("GRR-1")), only_verified);
+  // A study reads both, the unverified marked: it lists that one as excluded.
+  const std::vector<MeasurementSummary> study = repository_->StudyMeasurements("GRR-1");
+  ASSERT_EQ(study.size(), 2u);
+  for (const MeasurementSummary& row : study) {
+    const bool is_unverified = row.result_id == "r-unverified";
+    EXPECT_EQ(row.unverified, is_unverified) << row.result_id;
+    // (The verified record may be left out for another reason: MakeMeasurement draws its grids.)
+    EXPECT_EQ(QualityExclusion(row) == ExclusionReason::kUnverified, is_unverified) << row.result_id;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, DeviceCheckStoreTest, testing::kBackends, testing::BackendTestName);

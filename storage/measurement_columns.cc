@@ -434,7 +434,8 @@ std::string SelectSummarySql() {
   return "SELECT m.result_id, m.created_at_us, m.aircraft_serial, m.rivet_id, m.device_id, "
          "m.calibration_version, m.part_x_mm, m.part_y_mm, m.verdict, m.reason, m.tolerance_um, "
          "m.mean_height_um, m.max_abs_height_um, m.mean_uncertainty_um, m.out_of_tolerance_pct, "
-         "m.rivet_point_count, m.grids, m.part_number, m.study_id, m.appraiser, m.trial FROM measurements m";
+         "m.rivet_point_count, m.grids, m.part_number, m.study_id, m.appraiser, m.trial, m.unverified "
+         "FROM measurements m";
 }
 
 namespace {
@@ -461,6 +462,7 @@ MeasurementSummary SummaryFromRow(const S& s) {
   summary.grids = core::ParseGridUse(s.ColumnText(16));
   summary.part_number = s.ColumnText(17);
   ReadStudyTags(s, 18, summary.study_id, summary.appraiser, summary.trial);
+  summary.unverified = s.ColumnInt64(21) != 0;
   return summary;
 }
 
@@ -504,9 +506,10 @@ std::string PartMeasurementsSql(unsigned shape) {
          " ORDER BY m.created_at_us, m.measurement_id";
 }
 
+// Every result of the study, unverified ones too: a study lists them as excluded, and why
+// (storage/quality_statistics.h, QualityExclusion), so that the engineer sees what to measure again.
 std::string StudyMeasurementsSql() {
-  return SelectSummarySql() + " WHERE m.study_id = ?1 AND " + kCountsInStatisticsSql +
-         " ORDER BY m.created_at_us, m.measurement_id";
+  return SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id";
 }
 
 template <typename S>

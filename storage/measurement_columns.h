@@ -82,9 +82,10 @@ std::string SelectAcquisitionSql();
 template <typename S>
 core::Acquisition ReadAcquisitionRow(const S& statement);
 
-// The one rule of which stored measurements count in statistics (part statistics, studies,
-// control charts): not those made unverified (a device whose interim check had failed or was
-// overdue, measured because the request asked). An SQL condition on `m`.
+// The one rule of which stored measurements count in statistics (part statistics, control
+// charts): not those made unverified (a device whose interim check had failed or was overdue,
+// measured because the request asked). An SQL condition on `m`. A study reads all its results
+// and leaves these out by the same flag, listing them as excluded (QualityExclusion).
 // (NOT: SQLite's 0/1 INTEGER and PostgreSQL's boolean read it alike.)
 inline constexpr const char* kCountsInStatisticsSql = "NOT m.unverified";
 

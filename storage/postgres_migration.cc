@@ -220,8 +220,8 @@ std::string RecordsSha256(const AppendOnlyTable<Record>& spec, std::vector<Recor
 template <typename Record>
 std::vector<Record> CentralRecords(PgConnection& central, const AppendOnlyTable<Record>& spec,
                                    const std::vector<std::string>& devices) {
-  PgStatement statement(central, spec.select_sql + " WHERE device_id = ANY (?1::text[]) ORDER BY " +
-                                     spec.id_column);
+  PgStatement statement(central,
+                        spec.select_sql + " WHERE device_id = ANY (?1::text[]) ORDER BY " + spec.id_column);
   statement.Bind(1, std::string_view(TextArray(devices)));
   std::vector<Record> records;
   while (statement.Step()) records.push_back(spec.read_postgres(statement));
@@ -261,7 +261,8 @@ TableTally CopyAppendOnly(Connection& station, PgConnection& central, const Appe
     for (const Record* record : missing) {
       for (const auto& [digest, left] : central_left) {
         if (left > 0 && device_of_digest[digest] == spec.device_of(*record)) {
-          throw ConflictError("device '" + spec.device_of(*record) + "' has rows in the central " + spec.table +
+          throw ConflictError("device '" + spec.device_of(*record) + "' has rows in the central " +
+                              spec.table +
                               " that the station's lacks; appending the station's would change which is "
                               "the latest: migrate a station before pointing its rivetd at the central "
                               "database");

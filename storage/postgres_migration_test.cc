@@ -48,7 +48,8 @@ class MigrationTest : public ::testing::Test {
       const std::vector<std::uint8_t> frame = MakeFrame(i + 1);
       station->AddMeasurement(record, i % 3 == 0 ? &frame : nullptr);
     }
-    for (const double mpe_um : {5.0, 4.0 + 1.0 / 3.0}) station->AddDeviceCheckSetting(Setting("RH-0001", mpe_um));
+    for (const double mpe_um : {5.0, 4.0 + 1.0 / 3.0})
+      station->AddDeviceCheckSetting(Setting("RH-0001", mpe_um));
     station->AddDeviceCheckSetting(Setting("RH-0002", 6.0));
     station->AddDeviceCheck(Check("RH-0001", 100.0 + 1.0 / 7.0, true));
     station->AddDeviceCheck(Check("RH-0002", 93.1, false));

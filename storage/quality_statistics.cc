@@ -41,11 +41,13 @@ const char* ExclusionReasonName(ExclusionReason reason) {
     case ExclusionReason::kDegraded: return "degraded";
     case ExclusionReason::kNoHeight: return "no height";
     case ExclusionReason::kSuperseded: return "superseded";
+    case ExclusionReason::kUnverified: return "unverified";
   }
   return "?";
 }
 
 std::optional<ExclusionReason> QualityExclusion(const MeasurementSummary& measurement) {
+  if (measurement.unverified) return ExclusionReason::kUnverified;
   if (!HasHeight(measurement)) return ExclusionReason::kNoHeight;
   if (core::IsDegraded(measurement.grids)) return ExclusionReason::kDegraded;
   return std::nullopt;

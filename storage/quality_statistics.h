@@ -34,10 +34,11 @@
 
 namespace rivet::storage {
 
-enum class ExclusionReason { kDegraded, kNoHeight, kSuperseded };
-const char* ExclusionReasonName(ExclusionReason reason);  // "degraded", "no height", "superseded"
+enum class ExclusionReason { kDegraded, kNoHeight, kSuperseded, kUnverified };
+const char* ExclusionReasonName(ExclusionReason reason);  // "degraded", "no height", "superseded", "unverified"
 
-// Empty when the result counts in a study or chart; otherwise why not (degraded or no height).
+// Empty when the result counts in a study or chart; otherwise why not (unverified, no height,
+// or degraded, in that order).
 std::optional<ExclusionReason> QualityExclusion(const MeasurementSummary& measurement);
 
 struct ExcludedMeasurement {

@@ -146,6 +146,7 @@ struct MeasurementSummary {
   std::string part_number;
   std::string study_id, appraiser;  // the gauge study tags, empty when none
   std::optional<int> trial;
+  bool unverified = false;  // MeasurementRecord::unverified: never counted
 };
 
 struct PartListing {

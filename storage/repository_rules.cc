@@ -17,12 +17,6 @@ bool IsSha256Hex(const std::string& text) {
 
 }  // namespace
 
-std::int64_t NowUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 void RequireActor(const std::string& actor, const char* what) {
   if (actor.empty())
     throw std::invalid_argument(std::string(what) + " needs the identity of who asks for it");

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/util/clock.h"
 #include "storage/page_token.h"
 #include "storage/repository.h"
 
@@ -18,7 +19,7 @@ inline constexpr int kMaxPageSize = 1000;
 inline constexpr int kExportPageSize = 256;  // records held in memory at once while exporting
 
 // Microseconds since the Unix epoch, UTC, now.
-std::int64_t NowUs();
+using core::NowUs;
 
 // std::invalid_argument when an actor is empty: a change to a calibration is never anonymous.
 void RequireActor(const std::string& actor, const char* what);

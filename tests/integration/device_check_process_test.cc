@@ -7,7 +7,8 @@
 //     large, so every height is 10 % too large): the check fails, and Measure is refused with
 //     FAILED_PRECONDITION naming the check, its result and since when;
 //   - measure_unverified: stored, marked, listed, and not in the part's statistics;
-//   - a check older than the interval: refused as overdue.
+//   - a check older than the interval: refused as overdue;
+//   - a recalibration (a new active version): refused until the device is verified with it.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -191,6 +192,14 @@ TEST_F(DeviceCheckProcessTest, GateRefusesUncheckedFailedAndOverdueDevices) {
   const std::string html((std::istreambuf_iterator<char>(page)), std::istreambuf_iterator<char>());
   EXPECT_NE(html.find("data-check=\"not-verified\""), std::string::npos);
   EXPECT_NE(html.find("overdue since"), std::string::npos);
+
+  // A recalibration activates version 2: the checks so far were of version 1, so the device is
+  // not verified for the version it now measures with.
+  Calibrate(good, 1.0);
+  status = Measure(good, false, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(status.error_message().find("not verified with calibration version 2"), std::string::npos)
+      << status.error_message();
 }
 
 }  // namespace
