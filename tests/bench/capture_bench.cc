@@ -8,7 +8,9 @@
 // Printed per path: end-to-end latency p50 / p99 / max as the client sees it, and the server's own
 // split (acquisition_ms: waiting for the camera and converting or decoding; processing_ms: the
 // measurement core alone) from the stored records.
-//   capture_bench [--captures 100] [--frame-rate-hz 200] [--markdown]
+// Also the server's overhead per Capture: its end-to-end time minus its own core time (the p50 of
+// the differences, not the difference of the p50s), beside the acquisition p50.
+//   capture_bench [--captures 100] [--frame-rate-hz 200] [--paths pixels,png] [--markdown]
 // The fake camera fills a frame every 1 / frame-rate seconds whether triggered or not (it ignores
 // its trigger in process): the wait for the next frame, on average half that period, is part of
 // every Capture, as a real camera's exposure and read-out would be.
@@ -70,6 +72,7 @@ struct PathResult {
   std::string path;
   int captures = 0, errors = 0;
   std::vector<double> end_to_end_ms, acquisition_ms, processing_ms;
+  std::vector<double> overhead_ms;  // end to end minus the core, per Capture
 };
 
 PathResult RunPath(const std::string& path, const core::Calibration& calibration,
@@ -89,7 +92,7 @@ PathResult RunPath(const std::string& path, const core::Calibration& calibration
   server::Camera& camera = path == "png" ? static_cast<server::Camera&>(png) : genicam;
   server::AdmissionController admission({});
   const server::AccessControl access({});  // plaintext on loopback: full access
-  server::ServerMetrics metrics;  // observed but not served: the benchmark times the calls itself
+  server::ServerMetrics metrics;           // observed but not served: the benchmark times the calls itself
   server::MeasurementService service(*repository, camera, access, admission, {}, metrics);
   grpc::ServerBuilder builder;
   int port = 0;
@@ -124,6 +127,7 @@ PathResult RunPath(const std::string& path, const core::Calibration& calibration
     result.end_to_end_ms.push_back(ms);
     result.acquisition_ms.push_back(response.record().acquisition_ms());
     result.processing_ms.push_back(response.record().processing_ms());
+    result.overhead_ms.push_back(ms - response.record().processing_ms());
   }
   grpc_server->Shutdown();
   return result;
@@ -139,11 +143,15 @@ int main(int argc, char** argv) {
   int captures = 100;
   double frame_rate_hz = 200.0;
   bool markdown = false;
+  std::vector<std::string> paths = {"pixels", "png"};
   app.add_option("--captures", captures, "Captures per path (after two warm-up ones)")
       ->check(CLI::Range(1, 100000));
   app.add_option("--frame-rate-hz", frame_rate_hz, "how often the fake camera fills a frame")
       ->check(CLI::Range(1.0, 1000.0));
   app.add_flag("--markdown", markdown, "print the table as Markdown");
+  app.add_option("--paths", paths, "which paths to run, in order")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"pixels", "png"}));
   app.allow_extras();  // make bench passes Google Benchmark's flags to every program
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
@@ -160,16 +168,17 @@ int main(int argc, char** argv) {
       std::filesystem::temp_directory_path() / ("rivet-capture-bench-" + std::to_string(::getpid()));
   std::filesystem::create_directories(folder);
   std::vector<PathResult> results;
-  for (const char* path : {"pixels", "png"}) {
+  for (const std::string& path : paths) {
     results.push_back(RunPath(path, calibration, frames, frame_rate_hz, captures, folder));
   }
   std::filesystem::remove_all(folder);
 
   const char* header =
-      markdown
-          ? "| path | captures | errors | p50 ms | p99 ms | max ms | acquisition p50 ms | core p50 ms |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|\n"
-          : "path     captures errors  p50_ms  p99_ms  max_ms  acquisition_p50_ms  core_p50_ms\n";
+      markdown ? "| path | captures | errors | p50 ms | p99 ms | max ms | acquisition p50 ms | core p50 ms | "
+                 "overhead p50 ms |\n"
+                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+               : "path     captures errors  p50_ms  p99_ms  max_ms  acquisition_p50_ms  core_p50_ms  "
+                 "overhead_p50_ms\n";
   std::printf("\nfake camera at %.0f Hz, RGB8 2048 x 1500, one client, %d Captures per path\n%s",
               frame_rate_hz, captures, header);
   for (const PathResult& r : results) {
@@ -180,11 +189,13 @@ int main(int argc, char** argv) {
     const double p50 = Percentile(r.end_to_end_ms, 0.5), p99 = Percentile(r.end_to_end_ms, 0.99);
     const double max = *std::max_element(r.end_to_end_ms.begin(), r.end_to_end_ms.end());
     const double acquisition = Percentile(r.acquisition_ms, 0.5), core = Percentile(r.processing_ms, 0.5);
-    std::printf(markdown ? "| %s | %d | %d | %.1f | %.1f | %.1f | %.1f | %.1f |\n"
-                         : "%-8s %8d %6d %7.1f %7.1f %7.1f %19.1f %12.1f\n",
-                r.path.c_str(), r.captures, r.errors, p50, p99, max, acquisition, core);
+    std::printf(markdown ? "| %s | %d | %d | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n"
+                         : "%-8s %8d %6d %7.1f %7.1f %7.1f %19.1f %12.1f %16.1f\n",
+                r.path.c_str(), r.captures, r.errors, p50, p99, max, acquisition, core,
+                Percentile(r.overhead_ms, 0.5));
   }
-  if (results.size() == 2 && !results[0].end_to_end_ms.empty() && !results[1].end_to_end_ms.empty()) {
+  if (results.size() == 2 && results[0].path == "pixels" && !results[0].end_to_end_ms.empty() &&
+      !results[1].end_to_end_ms.empty()) {
     const double pixels = Percentile(results[0].end_to_end_ms, 0.5);
     const double png = Percentile(results[1].end_to_end_ms, 0.5);
     std::printf("p50 png / pixels: %.2f; pixels p50 minus its core p50: %.1f ms\n", png / pixels,
