@@ -7,18 +7,19 @@
 #include <string>
 #include <vector>
 
+#include "core/stats/test_data.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
 namespace {
 
 // Montgomery, Introduction to Statistical Quality Control, 6th ed., section 6.4, Example 6.5
-// (Table 6.6): weekly cost of processing mortgage loan applications, 20 weeks. Published:
+// (Table 6.6, tests/data/stats/individuals_montgomery_6_5.csv): weekly cost of processing
+// mortgage loan applications, 20 weeks. Published:
 // xbar = 300.5, MRbar = 7.79, UCL = 321.22, LCL = 279.78 (d2 = 1.128), MR chart UCL = 25.45
 // (D4 = 3.267). Every point lies inside these limits.
 TEST(IndividualsChart, MatchesMontgomeryExample6_5) {
-  const std::vector<double> cost = {310, 288, 297, 298, 307, 303, 294, 297, 308, 306,
-                                    294, 299, 297, 299, 314, 295, 293, 306, 301, 304};
+  const std::vector<double> cost = testing::ReadStatsValues("individuals_montgomery_6_5.csv");
   const IndividualsChart chart = BuildIndividualsChart(cost);
   EXPECT_EQ(chart.baseline_points, 20);
   EXPECT_TRUE(chart.baseline_complete);

@@ -6,63 +6,23 @@
 #include <string>
 #include <vector>
 
+#include "core/stats/test_data.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
 namespace {
 
-// AIAG, Measurement Systems Analysis Reference Manual, 4th ed. (2010), ch. III section B, the
-// GRR data collection sheet of the worked example (Table III-B 6): 10 parts, appraisers A, B,
-// C, 3 trials. The same data are Minitab's sample worksheet of its crossed gage R&R example.
-// kAiag[appraiser][trial][part].
-const double kAiag[3][3][10] = {{{0.29, -0.56, 1.34, 0.47, -0.80, 0.02, 0.59, -0.31, 2.26, -1.36},
-                                 {0.41, -0.68, 1.17, 0.50, -0.92, -0.11, 0.75, -0.20, 1.99, -1.25},
-                                 {0.64, -0.58, 1.27, 0.64, -0.84, -0.21, 0.66, -0.17, 2.01, -1.31}},
-                                {{0.08, -0.47, 1.19, 0.01, -0.56, -0.20, 0.47, -0.63, 1.80, -1.68},
-                                 {0.25, -1.22, 0.94, 1.03, -1.20, 0.22, 0.55, 0.08, 2.12, -1.62},
-                                 {0.07, -0.68, 1.34, 0.20, -1.28, 0.06, 0.83, -0.34, 2.19, -1.50}},
-                                {{0.04, -1.38, 0.88, 0.14, -1.46, -0.29, 0.02, -0.46, 1.77, -1.49},
-                                 {-0.11, -1.13, 1.09, 0.20, -1.07, -0.67, 0.01, -0.56, 1.45, -1.77},
-                                 {-0.15, -0.96, 0.67, 0.11, -1.45, -0.49, 0.21, -0.49, 1.87, -2.16}}};
-
-std::vector<GaugeMeasurement> AiagStudy() {
-  const char* appraisers[] = {"A", "B", "C"};
-  std::vector<GaugeMeasurement> readings;
-  for (int a = 0; a < 3; ++a)
-    for (int t = 0; t < 3; ++t)
-      for (int p = 0; p < 10; ++p)
-        readings.push_back({std::to_string(p + 1), appraisers[a], t + 1, kAiag[a][t][p]});
-  return readings;
-}
-
-// Houf, R. E. and Burman, D. B. (1988), "Statistical analysis of power module thermal test
-// equipment performance", IEEE Trans. Components, Hybrids and Manufacturing Technology 11,
-// 516-520; the data as printed in SAS/STAT User's Guide, The VARCOMP Procedure, Example "Using
-// the GRR Method" (support.sas.com/documentation, statug_varcomp_examples02): thermal
-// performance of 10 modules (a, parts), 3 operators (b), 3 readings each, in C/W.
-// kHouf[part][operator][trial].
-const int kHouf[10][3][3] = {
-    {{37, 38, 37}, {41, 41, 40}, {41, 42, 41}}, {{42, 41, 43}, {42, 42, 42}, {43, 42, 43}},
-    {{30, 31, 31}, {31, 31, 31}, {29, 30, 28}}, {{42, 43, 42}, {43, 43, 43}, {42, 42, 42}},
-    {{28, 30, 29}, {29, 30, 29}, {31, 29, 29}}, {{42, 42, 43}, {45, 45, 45}, {44, 46, 45}},
-    {{25, 26, 27}, {28, 28, 30}, {29, 27, 27}}, {{40, 40, 40}, {43, 42, 42}, {43, 43, 41}},
-    {{25, 25, 25}, {27, 29, 28}, {26, 26, 26}}, {{35, 34, 34}, {35, 35, 34}, {35, 34, 35}}};
+// The published worked examples, in tests/data/stats/ with their sources named there:
+// AIAG MSA 4th ed., Table III-B 6 (also Minitab's crossed gage R&R worksheet), and Houf and
+// Burman (1988) as printed in SAS/STAT's VARCOMP example "Using the GRR Method".
+std::vector<GaugeMeasurement> AiagStudy() { return testing::ReadGaugeStudy("gauge_rr_aiag_msa4.csv"); }
+std::vector<GaugeMeasurement> HoufStudy() { return testing::ReadGaugeStudy("gauge_rr_houf_burman_1988.csv"); }
 
 // name + number, appended (GCC 12's -Wrestrict misfires on "literal" + std::to_string at -O3).
 std::string Name(const char* prefix, int number) {
   std::string name = prefix;
   name += std::to_string(number);
   return name;
-}
-
-std::vector<GaugeMeasurement> HoufStudy() {
-  std::vector<GaugeMeasurement> readings;
-  for (int p = 0; p < 10; ++p)
-    for (int o = 0; o < 3; ++o)
-      for (int t = 0; t < 3; ++t)
-        readings.push_back(
-            {Name("module ", p + 1), Name("operator ", o + 1), t + 1, static_cast<double>(kHouf[p][o][t])});
-  return readings;
 }
 
 // Published: AIAG MSA 4th ed., Table III-B 7 (ANOVA table: sums of squares to 4 decimals, df);

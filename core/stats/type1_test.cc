@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/stats/test_data.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
@@ -13,11 +14,11 @@ namespace {
 
 // AIAG, Measurement Systems Analysis Reference Manual, 4th ed. (2010), ch. III section B, bias
 // study (independent sample method): one part of reference value 6.00 measured 15 times (the
-// data of Table III-B 1). Published on the same pages: mean 6.0067, sigma_r 0.2120, bias 0.0067,
-// t statistic 0.1218 (14 degrees of freedom), bias not significant at alpha 0.05.
+// data of Table III-B 1, tests/data/stats/bias_aiag_msa4.csv). Published on the same pages: mean 6.0067,
+// sigma_r 0.2120, bias 0.0067, t statistic 0.1218 (14 degrees of freedom), bias not significant at alpha
+// 0.05.
 TEST(Type1Study, BiasMatchesTheAiagExample) {
-  const std::vector<double> readings = {5.8, 5.7, 5.9, 5.9, 6.0, 6.1, 6.0, 6.1,
-                                        6.4, 6.3, 6.0, 6.1, 6.2, 5.6, 6.0};
+  const std::vector<double> readings = testing::ReadStatsValues("bias_aiag_msa4.csv");
   Type1StudyOptions options;
   options.minimum_readings = 15;  // AIAG's bias study takes 10 or more; the type 1 default is 25
   // The bias study has no tolerance; 1.0 only lets the call run (Cg and Cgk are not compared).
