@@ -489,6 +489,17 @@ MigrationReport MigrateSqliteToPostgres(const std::string& sqlite_path, const st
                        "device_id, version, created_at_us, calibrated_at, software_version,"
                        " pillars_sha256, flat_sha256, calibration_json, created_by",
                        9, devices));
+    // Another calibration under a station's device and version (or versions the station lacks):
+    // the station's activations and measurements would then name calibrations they were not
+    // made with. Nothing is copied (the transaction rolls back).
+    if (const TableTally& calibrations = report.tables.back(); !calibrations.Matches()) {
+      throw ConflictError(
+          "the central database holds calibrations of the station's devices that differ from "
+          "the station's (station " +
+          std::to_string(calibrations.station_rows) + " rows, central " +
+          std::to_string(calibrations.central_rows) +
+          " rows, their digests differ): the two histories disagree; nothing was copied");
+    }
     transaction.Commit();
   }
   if (progress) progress("calibrations copied");

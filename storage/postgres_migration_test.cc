@@ -181,22 +181,22 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
   }
 }
 
-TEST_F(MigrationTest, ACentralCalibrationThatDiffersFailsVerification) {
+TEST_F(MigrationTest, ACentralCalibrationThatDiffersIsAConflictAndNothingIsCopied) {
   // The central database already has another RH-0001 v1 (never activated): the station's is not
-  // copied over it, and the verification says the table differs.
+  // copied over it, nor its activations and measurements, which would name the central one.
   central_->Open();  // the schema
   central_->Execute(
       "INSERT INTO devices (device_id, created_at_us) VALUES ('RH-0001', 1);"
       " INSERT INTO calibrations (device_id, version, created_at_us, calibrated_at, software_version,"
       " pillars_sha256, flat_sha256, calibration_json, created_by)"
       " VALUES ('RH-0001', 1, 1, 'then', 'other', 'p', 'f', '{}', 'someone else')");
-  station_->Open()->AddCalibration(MakeCalibration("RH-0001"), true, kTestActor);
-  const MigrationReport report = MigrateSqliteToPostgres(station_->location(), central_->location());
-  EXPECT_FALSE(report.Verified());
-  EXPECT_FALSE(Table(report, "calibrations").Matches());
-  EXPECT_EQ(Table(report, "calibrations").copied, 0);
-  EXPECT_EQ(Table(report, "calibrations").central_rows, 1);
-  EXPECT_TRUE(Table(report, "measurements").Matches());
+  FillStation();
+  EXPECT_THROW(MigrateSqliteToPostgres(station_->location(), central_->location()), ConflictError);
+  EXPECT_EQ(central_->Count("devices"), 1);
+  EXPECT_EQ(central_->Count("calibrations"), 1);
+  EXPECT_EQ(central_->Row("SELECT created_by FROM calibrations").at(0), "someone else");
+  EXPECT_EQ(central_->Count("calibration_activations"), 0);
+  EXPECT_EQ(central_->Count("measurements"), 0);
 }
 
 TEST_F(MigrationTest, ActivationsMadeCentrallyAreNotReordered) {
