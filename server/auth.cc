@@ -1,6 +1,7 @@
 #include "server/auth.h"
 
 #include <grpc/grpc_security_constants.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <array>
@@ -266,12 +267,31 @@ Policy LoadPolicyFile(const std::string& path) {
   }
 }
 
+std::shared_ptr<const AccessSettings> AccessControl::settings() const {
+  const std::lock_guard lock(mutex_);
+  return settings_;
+}
+
+void AccessControl::ReplacePolicy(Policy policy) {
+  const std::lock_guard lock(mutex_);
+  auto replaced = std::make_shared<AccessSettings>(*settings_);
+  replaced->policy = std::move(policy);
+  settings_ = std::move(replaced);
+}
+
+void LogPolicy(const std::string& path, const Policy& policy) {
+  int admins = 0;
+  for (const PolicyEntry& entry : policy.identities) admins += entry.role == Role::kAdmin ? 1 : 0;
+  spdlog::info("access policy={} identities={} admins={} default_role={}", path, policy.identities.size(),
+               admins, RoleName(policy.default_role));
+}
+
 Caller AccessControl::Authorize(const char* rpc, const grpc::ServerContext& context) const {
   if (!RequiredRole(rpc)) {
     throw StatusError(grpc::StatusCode::INTERNAL,
                       std::string(rpc) + " has no required role in server/auth.cc; refused until it has one");
   }
-  Caller caller = IdentifyCaller(settings_, PeerOf(context));
+  Caller caller = IdentifyCaller(*settings(), PeerOf(context));
   if (std::string refusal = Refusal(rpc, caller); !refusal.empty()) {
     throw StatusError(grpc::StatusCode::PERMISSION_DENIED, refusal);
   }

@@ -18,6 +18,8 @@
 // health check needs no identity, and reflection describes only the public API.
 #include <grpcpp/grpcpp.h>
 
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -78,19 +80,28 @@ std::string Refusal(std::string_view rpc, const Caller& caller);
 // Reads and parses the --policy file; std::runtime_error naming the file and the problem.
 Policy LoadPolicyFile(const std::string& path);
 
-// The settings of one server and the check of each call.
+// The settings of one server and the check of each call. The policy can be replaced while the
+// server runs (rivetd re-reads its --policy file on SIGHUP): a plant changes who may calibrate
+// without stopping the line. Each call is judged by the settings in force when it arrives.
 class AccessControl {
  public:
-  explicit AccessControl(AccessSettings settings) : settings_(std::move(settings)) {}
+  explicit AccessControl(AccessSettings settings)
+      : settings_(std::make_shared<const AccessSettings>(std::move(settings))) {}
 
   // The caller of `context` when it may call `rpc`; otherwise throws StatusError with
   // PERMISSION_DENIED (or INTERNAL for an RPC missing from the table).
   Caller Authorize(const char* rpc, const grpc::ServerContext& context) const;
-  const AccessSettings& settings() const { return settings_; }
+  std::shared_ptr<const AccessSettings> settings() const;
+  // The policy from now on (the TLS settings stay as they are).
+  void ReplacePolicy(Policy policy);
 
  private:
-  AccessSettings settings_;
+  mutable std::mutex mutex_;
+  std::shared_ptr<const AccessSettings> settings_;
 };
+
+// Logs what a policy grants (identities, admins, default role), at start and on each reload.
+void LogPolicy(const std::string& path, const Policy& policy);
 
 // The peer address and, when verified, the client certificate's names of a call.
 Peer PeerOf(const grpc::ServerContext& context);

@@ -1,5 +1,6 @@
 // rivetd: the rivet-inspection measurement service. Configuration from flags or RIVETD_*
-// environment variables (rivetd --help); stops cleanly on SIGINT or SIGTERM.
+// environment variables (rivetd --help); stops cleanly on SIGINT or SIGTERM; re-reads its
+// --policy file on SIGHUP.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -33,19 +34,20 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  // Block the stop signals in every thread (gRPC's included); one thread waits for them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // Block the signals in every thread (gRPC's included); one thread waits for them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   try {
     rivet::server::RivetServer server(config);
     spdlog::info("rivetd started version={}", rivet::server::kSoftwareVersion);
-    std::thread stopper([&server, stop_signals] {
+    std::thread stopper([&server, signals] {
       int signal = 0;
-      sigwait(&stop_signals, &signal);
+      while (sigwait(&signals, &signal) == 0 && signal == SIGHUP) server.ReloadPolicy();
       spdlog::info("stopping signal={}", signal);
       server.Shutdown();
     });

@@ -109,10 +109,7 @@ std::unique_ptr<AccessControl> MakeAccessControl(const ServerConfig& config) {
   settings.allow_insecure_remote = config.allow_insecure_remote;
   if (!config.policy_path.empty()) settings.policy = LoadPolicyFile(config.policy_path);
   if (settings.policy) {
-    int admins = 0;
-    for (const PolicyEntry& entry : settings.policy->identities) admins += entry.role == Role::kAdmin ? 1 : 0;
-    spdlog::info("access policy={} identities={} admins={} default_role={}", config.policy_path,
-                 settings.policy->identities.size(), admins, RoleName(settings.policy->default_role));
+    LogPolicy(config.policy_path, *settings.policy);
   } else if (settings.client_certificates) {
     spdlog::info(
         "access: no --policy; every client certificate of the CA may read and measure, none may "
@@ -134,6 +131,7 @@ RivetServer::RivetServer(const ServerConfig& config) {
     throw std::runtime_error(problem);
   }
   access_ = MakeAccessControl(config);
+  policy_path_ = config.policy_path;
   repository_ = OpenDatabase(config);
   camera_ = MakeCamera(config.camera);
   admission_ = std::make_unique<AdmissionController>(config.admission);
@@ -148,7 +146,8 @@ RivetServer::RivetServer(const ServerConfig& config) {
     }
     spdlog::info("metrics address={} path=/metrics", config.metrics_listen);
   }
-  system_service_ = std::make_unique<SystemService>(storage::RedactedPostgresUri(config.database_path), *access_);
+  system_service_ =
+      std::make_unique<SystemService>(storage::RedactedPostgresUri(config.database_path), *access_);
   MeasurementServiceOptions measurement_options;
   measurement_options.default_tolerance_um = config.default_tolerance_um;
   measurement_options.archive_images = config.archive_images;
@@ -228,6 +227,23 @@ void RivetServer::WatchHealth() {
 std::shared_ptr<grpc::Channel> RivetServer::InProcessChannel() { return server_->InProcessChannel({}); }
 
 void RivetServer::Wait() { server_->Wait(); }
+
+bool RivetServer::ReloadPolicy() {
+  if (policy_path_.empty()) {
+    spdlog::warn("access: policy reload asked, but this rivetd runs without --policy; nothing changed");
+    return false;
+  }
+  try {
+    Policy policy = LoadPolicyFile(policy_path_);
+    LogPolicy(policy_path_, policy);
+    access_->ReplacePolicy(std::move(policy));
+    spdlog::info("access: policy reloaded from {}; in force for the calls from now on", policy_path_);
+    return true;
+  } catch (const std::exception& error) {
+    spdlog::error("access: policy not reloaded, the previous one stays in force: {}", error.what());
+    return false;
+  }
+}
 
 void RivetServer::Shutdown(int grace_ms) {
   if (!server_) {

@@ -40,6 +40,10 @@ class RivetServer {
   // Marks the server NOT_SERVING, then stops taking calls, letting calls in flight finish
   // for up to `grace_ms`.
   void Shutdown(int grace_ms = 5000);
+  // Re-reads the --policy file and puts it in force for the calls that arrive from now on
+  // (rivetd does on SIGHUP). A file that cannot be read or parsed changes nothing: the previous
+  // policy stays, and the error is logged. False when nothing was replaced.
+  bool ReloadPolicy();
 
   // How often health is re-checked: SERVING only while the database can serve.
   static constexpr std::chrono::seconds kHealthCheckInterval{2};
@@ -53,6 +57,7 @@ class RivetServer {
   std::unique_ptr<Camera> camera_;
   std::unique_ptr<AdmissionController> admission_;
   std::unique_ptr<AccessControl> access_;
+  std::string policy_path_;  // --policy, empty when none
   std::unique_ptr<SystemService> system_service_;
   std::unique_ptr<MeasurementService> measurement_service_;
   std::unique_ptr<CalibrationService> calibration_service_;

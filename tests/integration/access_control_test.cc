@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <csignal>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -264,6 +265,41 @@ TEST_F(AccessControlTest, AnUnlistedCertificateGetsTheDefaultRoleAndHealthStaysO
       Contains(denied.error_message(), "ListParts requires the reader role; cn:visitor has the none role"))
       << denied.error_message();
   EXPECT_TRUE(Contains(denied.error_message(), "default_role is none")) << denied.error_message();
+  grpc::health::v1::HealthCheckResponse health;
+  ASSERT_TRUE(visitor.Health(&health).ok());
+  EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+}
+
+// SIGHUP re-reads the policy file: a role granted in it holds for the next call, a broken file
+// changes nothing (the previous policy stays), and the server keeps serving throughout.
+TEST_F(AccessControlTest, SighupReloadsThePolicyAndABrokenFileChangesNothing) {
+  client::RivetClient visitor(Options("visitor"));
+  const auto visitor_may_read = [&] {
+    v1::ListPartsResponse parts;
+    return visitor.statistics().ListParts(visitor.NewContext().get(), {}, &parts).ok();
+  };
+  // Waits up to 10 s for the reload to be in force (the signal is handled on rivetd's own thread).
+  const auto eventually = [&](bool want) {
+    for (int i = 0; i < 100 && visitor_may_read() != want; ++i) ::usleep(100'000);
+    return visitor_may_read() == want;
+  };
+  const auto rewrite_and_signal = [&](const std::string& text) {
+    std::ofstream(Path("policy.json")) << text;
+    ASSERT_EQ(::kill(server_->pid(), SIGHUP), 0);
+  };
+  ASSERT_FALSE(visitor_may_read());
+  std::string granted = kPolicy;
+  granted.replace(granted.find("  ]"), 3, R"(,  {"cn": "visitor", "role": "reader"}
+  ])");
+  rewrite_and_signal(granted);
+  EXPECT_TRUE(eventually(true)) << "the visitor was not made reader by the reloaded policy:\n" << granted;
+
+  rewrite_and_signal("{ this is not a policy");
+  ::usleep(500'000);
+  EXPECT_TRUE(visitor_may_read()) << "a broken policy file must leave the previous policy in force";
+
+  rewrite_and_signal(kPolicy);  // as the other tests expect it
+  EXPECT_TRUE(eventually(false));
   grpc::health::v1::HealthCheckResponse health;
   ASSERT_TRUE(visitor.Health(&health).ok());
   EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
