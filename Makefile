@@ -5,7 +5,7 @@ BUILD_DIR := build/$(PRESET)
 JOBS ?= $(shell nproc)
 export JOBS
 
-.PHONY: all deps build test demo run bench fuzz format lint clean
+.PHONY: all deps build test demo run bench fuzz image image-test format lint clean
 
 all: build
 
@@ -31,6 +31,14 @@ bench: build
 fuzz: deps
 	@docker/build.sh fuzz
 	@tests/fuzz/run.sh build/fuzz
+
+# The runtime and test images (docker/image.sh; podman where no Docker daemon answers), and the
+# containers run as an operator would (docker/image-test.sh). Not part of test: tens of minutes.
+image:
+	@docker/image.sh
+
+image-test:
+	@docker/image-test.sh
 
 SOURCES = $(shell git ls-files '*.h' '*.cc')
 

@@ -13,7 +13,10 @@ WORKDIR /src
 COPY docker/packages.txt docker/install-deps.sh docker/
 RUN docker/install-deps.sh
 COPY . .
-RUN docker/build.sh release
+# ccache's directory (its default for root) as a build cache that outlives the image: a rebuild
+# after a source change compiles only what changed, and ccache, which hashes the compiler and
+# each preprocessed unit, answers for nothing else. Needs BuildKit (Docker 23+) or buildah (podman).
+RUN --mount=type=cache,id=rivet-ccache,target=/root/.cache/ccache docker/build.sh release
 RUN ctest --preset release -L unit
 
 # -- test: the builder, run by compose's `integration` service against the rivetd service
