@@ -27,7 +27,8 @@ services:
       - rivet-data:/var/lib/rivet
     ports:
       # Published on the host's loopback only; choose otherwise deliberately (and add TLS).
-      - "127.0.0.1:50051:50051"
+      # RIVET_HOST_PORT: another host port (docker/image-test.sh takes a free one).
+      - "127.0.0.1:${RIVET_HOST_PORT:-50051}:50051"
     # tini as PID 1: signals reach rivetd, which then stops cleanly.
     init: true
     # The image's HEALTHCHECK (rivetctl health), restated so that it reads here.

@@ -1,9 +1,10 @@
 """docker/Dockerfile and docker/compose.yaml agree with each other and with the repository.
 
-No Docker engine runs on the development machines, so neither file is ever built or started
-there; this reads both and checks what a typo would silently break: stage names, the port and
-the database folder on both sides, the health condition the integration service waits for,
-the address it gives the suite, and that every RUN calls a script CI runs on the host too.
+Building and running them takes tens of minutes (make image, make image-test: docker/image.sh,
+docker/image-test.sh, not part of make test); this reads both in milliseconds and checks what a
+typo would silently break: stage names, the port and the database folder on both sides, the
+health condition the integration service waits for, the address it gives the suite, that every
+RUN calls a script CI runs on the host too, and that make image tags what compose runs.
 """
 
 import os
@@ -77,7 +78,7 @@ class ContainerConfigTest(unittest.TestCase):
         for stage, keyword, arguments in self.instructions:
             if keyword != "RUN" or arguments.startswith(CONTAINER_ONLY_RUN):
                 continue
-            words = shlex.split(arguments)
+            words = [w for w in shlex.split(arguments) if not w.startswith("--mount=")]
             program = words[0]
             if program == "ctest":
                 # make test, which CI runs, is `ctest --preset PRESET`.
@@ -91,6 +92,25 @@ class ContainerConfigTest(unittest.TestCase):
             for word in words[1:]:
                 if word.endswith(".txt"):
                     self.assertTrue(os.path.isfile(os.path.join(HERE, os.path.basename(word))), word)
+
+    def test_the_only_mount_is_the_compilers_cache_on_the_build(self):
+        # A cache mount holds no input of the build (ccache hashes every one it answers for);
+        # a bind or secret mount would make the image depend on the machine that built it.
+        mounts = []
+        for stage, keyword, arguments in self.instructions:
+            if keyword == "RUN":
+                for word in shlex.split(arguments):
+                    if word.startswith("--mount="):
+                        mounts.append((stage, dict(f.split("=", 1) for f in word[len("--mount="):].split(",")),
+                                       arguments))
+        self.assertEqual(len(mounts), 1, mounts)
+        stage, mount, arguments = mounts[0]
+        self.assertEqual(stage, "builder")
+        self.assertEqual(mount.get("type"), "cache")
+        self.assertEqual(mount.get("target"), "/root/.cache/ccache")  # ccache's default for root
+        self.assertIn("docker/build.sh", arguments)
+        with open(os.path.join(HERE, "packages.txt")) as f:
+            self.assertIn("ccache", f.read().split())
 
     def test_copied_files_exist(self):
         for stage, keyword, arguments in self.instructions:
@@ -182,6 +202,31 @@ class ContainerConfigTest(unittest.TestCase):
         command = integration["command"]
         self.assertEqual(command[0], "ctest")
         self.assertEqual(command[command.index("-L") + 1], "integration")
+
+
+    def test_rivetd_published_on_the_port_it_listens_on(self):
+        rivetd = self.service("rivetd")
+        port = rivetd.get("environment", {}).get("RIVETD_LISTEN", self.env["RIVETD_LISTEN"]).rsplit(":", 1)[1]
+        exposed = self.of_stage("runtime", "EXPOSE")
+        self.assertEqual(exposed, [port])
+        for published in rivetd.get("ports", []):
+            self.assertEqual(str(published).rsplit(":", 1)[1], port, published)
+
+    # -- make image, make image-test (docker/image.sh, docker/image-test.sh)
+
+    def test_make_image_builds_what_compose_runs(self):
+        self.assertRegex(self.makefile, r"\nimage:\n\t@docker/image\.sh\n")
+        self.assertRegex(self.makefile, r"\nimage-test:\n\t@docker/image-test\.sh\n")
+        with open(os.path.join(HERE, "image.sh")) as f:
+            builds = dict(re.findall(r"^build (\S+) (\S+)$", f.read(), re.MULTILINE))
+        for name in ("rivetd", "integration"):
+            service = self.service(name)
+            self.assertEqual(builds.get(service["build"]["target"]), service["image"], name)
+        with open(os.path.join(HERE, "image-test.sh")) as f:
+            image_test = f.read()
+        self.assertIn(f"runtime_image={self.service('rivetd')['image']}\n", image_test)
+        self.assertIn(f"test_image={self.service('integration')['image']}\n", image_test)
+        self.assertIn("RIVET_HOST_PORT", " ".join(self.service("rivetd")["ports"]))
 
 
 if __name__ == "__main__":
