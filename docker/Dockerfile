@@ -1,6 +1,7 @@
 # rivetd in containers. Build from the repository root:
 #   docker build -f docker/Dockerfile -t rivet/rivetd .          # the runtime image
 #   docker compose -f docker/compose.yaml up                      # rivetd + the integration suite
+#   make image; make image-test     # both images with Docker or podman, then checked as run
 # Every RUN that installs, builds or tests calls a script CI also runs on the host (.ci/run is
 # `make test`: docker/install-deps.sh, docker/build.sh, ctest; the runtime list is proven by the
 # ctest docker_runtime_packages), so what CI proves there holds here.

@@ -2,6 +2,7 @@
 #   docker compose -f docker/compose.yaml up -d rivetd                 # the server alone
 #   docker compose -f docker/compose.yaml run --rm integration         # the suite against it
 #   docker compose -f docker/compose.yaml up --abort-on-container-exit --exit-code-from integration
+# make image-test runs this stack (Docker or podman-compose) and checks it (docker/image-test.sh).
 # Paths are relative to this folder; the build context is the repository (.dockerignore).
 name: rivet
 
