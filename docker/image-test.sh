@@ -23,6 +23,8 @@ runtime_image=rivet/rivetd:dev
 test_image=rivet/rivet-test:dev
 rivetctl=build/release/bin/rivetctl
 work=$(mktemp -d /tmp/rivet-image-test.XXXXXX)
+logs=build/image
+mkdir -p "$logs"
 failures=0
 
 for image in "$runtime_image" "$test_image"; do
@@ -175,13 +177,18 @@ else
 fi
 
 # -- the integration suite inside the test container, against the container's rivetd
+# podman-compose 1.0.3's `run` exits 0 whatever the command's status, so ctest's own summary
+# line is required too: "100% tests passed, 0 tests failed out of N".
 suite_started=$(date +%s)
-if compose run -T --rm integration >"$work/integration.log" 2>&1; then
-  summary=$(grep -E 'tests passed|tests failed' "$work/integration.log" | tail -1)
+suite_log=$logs/integration.log
+suite_status=0
+compose run -T --rm integration >"$suite_log" 2>&1 || suite_status=$?
+summary=$(grep -E '^[0-9]+% tests passed' "$suite_log" | tail -1)
+if [ "$suite_status" = 0 ] && [[ "$summary" == "100% tests passed, 0 tests failed"* ]]; then
   pass "integration suite in $test_image against rivetd:50051: $summary ($(($(date +%s) - suite_started)) s)"
 else
-  grep -E 'Failed|\*\*\*|tests passed|tests failed' "$work/integration.log" | tail -30
-  fail "integration suite in $test_image against rivetd:50051 ($(($(date +%s) - suite_started)) s)"
+  grep -E 'Failed|\*\*\*|tests passed|tests failed' "$suite_log" | tail -30
+  fail "integration suite in $test_image against rivetd:50051: exit $suite_status, '${summary:-no ctest summary}' ($(($(date +%s) - suite_started)) s, log $suite_log)"
 fi
 
 echo "image-test: $failures check(s) failed; done in $(($(date +%s) - started)) s ($engine)"

@@ -29,7 +29,7 @@ set_target_properties(crash_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_
 add_dependencies(crash_bench rivetd)
 if(RIVET_BUILD_TESTS)
   add_test(NAME integration_crash_bench COMMAND crash_bench --cycles 3)
-  set_tests_properties(integration_crash_bench PROPERTIES LABELS integration TIMEOUT 120)
+  set_tests_properties(integration_crash_bench PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)
   # The same against PostgreSQL: a fresh database on the fixture's server (skipped without one).
   add_test(NAME integration_crash_bench_postgres
     COMMAND ${PROJECT_SOURCE_DIR}/tests/postgres/with_database.sh ${PROJECT_BINARY_DIR}/postgres-test

@@ -231,8 +231,11 @@ int main(int argc, char** argv) {
   const std::uint64_t seed = std::stoull(flags["--seed"]);
   testing::ServerProcess server({}, flags["--database"]);
   if (server.external()) {
-    std::fprintf(stderr, "crash_bench kills its own rivetd: unset RIVET_TEST_ADDRESS\n");
-    return 2;
+    // 77: skipped, ctest's SKIP_RETURN_CODE of both integration_crash_bench tests, so that the
+    // suite run against a server it may not kill (make image-test) skips them as it skips the
+    // other tests that need a rivetd of their own.
+    std::fprintf(stderr, "crash_bench kills its own rivetd: unset RIVET_TEST_ADDRESS (skipped)\n");
+    return 77;
   }
   std::printf("rivetd %s, %d kill -9 cycles, %d clients, seed %llu; calibrating and rendering frames...\n",
               server.address().c_str(), cycles, clients, static_cast<unsigned long long>(seed));
