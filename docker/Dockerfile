@@ -1,6 +1,7 @@
 # rivetd in containers. Build from the repository root:
 #   docker build -f docker/Dockerfile -t rivet/rivetd .          # the runtime image
 #   docker compose -f docker/compose.yaml up                      # rivetd + the integration suite
+#   make image; make image-test     # both images with Docker or podman, then checked as run
 # Every RUN that installs, builds or tests calls a script CI also runs on the host (.ci/run is
 # `make test`: docker/install-deps.sh, docker/build.sh, ctest; the runtime list is proven by the
 # ctest docker_runtime_packages), so what CI proves there holds here.
@@ -13,7 +14,10 @@ WORKDIR /src
 COPY docker/packages.txt docker/install-deps.sh docker/
 RUN docker/install-deps.sh
 COPY . .
-RUN docker/build.sh release
+# ccache's directory (its default for root) as a build cache that outlives the image: a rebuild
+# after a source change compiles only what changed, and ccache, which hashes the compiler and
+# each preprocessed unit, answers for nothing else. Needs BuildKit (Docker 23+) or buildah (podman).
+RUN --mount=type=cache,id=rivet-ccache,target=/root/.cache/ccache docker/build.sh release
 RUN ctest --preset release -L unit
 
 # -- test: the builder, run by compose's `integration` service against the rivetd service

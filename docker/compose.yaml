@@ -2,6 +2,7 @@
 #   docker compose -f docker/compose.yaml up -d rivetd                 # the server alone
 #   docker compose -f docker/compose.yaml run --rm integration         # the suite against it
 #   docker compose -f docker/compose.yaml up --abort-on-container-exit --exit-code-from integration
+# make image-test runs this stack (Docker or podman-compose) and checks it (docker/image-test.sh).
 # Paths are relative to this folder; the build context is the repository (.dockerignore).
 name: rivet
 
@@ -27,7 +28,8 @@ services:
       - rivet-data:/var/lib/rivet
     ports:
       # Published on the host's loopback only; choose otherwise deliberately (and add TLS).
-      - "127.0.0.1:50051:50051"
+      # RIVET_HOST_PORT: another host port (docker/image-test.sh takes a free one).
+      - "127.0.0.1:${RIVET_HOST_PORT:-50051}:50051"
     # tini as PID 1: signals reach rivetd, which then stops cleanly.
     init: true
     # The image's HEALTHCHECK (rivetctl health), restated so that it reads here.
