@@ -64,7 +64,7 @@ class SimulatedCamera final : public Camera {
     // A new noise draw per frame, as a real sensor gives.
     scene.seed = next_seed_.fetch_add(1);
     CapturedFrame frame;
-    frame.pixels = core::PixelsFromImage(sim::Render(scene).colour);
+    frame.OwnPixels(core::PixelsFromImage(sim::Render(scene).colour));
     frame.simulated = true;
     frame.source = simulated_scene.empty() ? "configured scene" : "requested scene";
     return frame;
@@ -147,6 +147,12 @@ std::string CameraConfig::Check() const {
     return "--camera simulated needs --camera-scene (a preset name or a scene JSON file)";
   }
   return {};
+}
+
+void CapturedFrame::OwnPixels(core::PixelFrame frame) {
+  auto owned = std::make_shared<const core::PixelFrame>(std::move(frame));
+  pixels = owned->view();
+  pixel_owner = std::move(owned);
 }
 
 std::unique_ptr<Camera> MakeCamera(const CameraConfig& config) {

@@ -33,11 +33,19 @@ class CameraSettingsError : public std::runtime_error {
 
 // Exactly one of `png` and `pixels` is set.
 struct CapturedFrame {
-  std::vector<std::uint8_t> png;                 // an encoded file, as for Measure (a spool folder's)
-  std::optional<core::PixelFrame> pixels;        // decoded pixels (the simulator, a GenICam camera)
+  std::vector<std::uint8_t> png;  // an encoded file, as for Measure (a spool folder's)
+  // Decoded pixels (the simulator, a GenICam camera): a view of memory that `pixel_owner` keeps
+  // alive as long as any copy of this frame lives. That is a PixelFrame the camera made, or a
+  // GenICam camera's own acquisition buffer, lent to the frame instead of copied out of it (9 MB,
+  // 1.5 ms) and handed back to the camera's stream when the last copy of the frame is gone.
+  std::optional<core::PixelView> pixels;
+  std::shared_ptr<const void> pixel_owner;
   std::optional<core::Acquisition> acquisition;  // how a GenICam camera took it
   bool simulated = false;
   std::string source;  // for the log: the scene, the spool file taken, the camera
+
+  // Sets `pixels` to a frame this one then owns.
+  void OwnPixels(core::PixelFrame frame);
 };
 
 // What the camera is (rivetctl camera info / settings).

@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <mutex>
+#include <span>
 #include <sstream>
 
 #include "core/util/clock.h"
@@ -99,16 +101,59 @@ std::string GenicamOptions::Check() const {
   if (packet_size_bytes < 0 || packet_size_bytes > 65'535)
     return "--camera-packet-size must be within 0..65535";
   if (buffer_count < 1 || buffer_count > 64) return "camera buffer count must be within 1..64";
+  if (queued_buffers_kept < 1 || queued_buffers_kept > 64)
+    return "camera buffers kept queued must be within 1..64";
   if (max_retries < 0 || max_retries > 100) return "--camera-retries must be within 0..100";
   if (!(read_back_tolerance >= 0.0 && read_back_tolerance < 1.0))
     return "read-back tolerance must be within [0, 1)";
   return {};
 }
 
+namespace {
+
+// A connection's buffers that frames hold instead of a copy of their pixels. A lent buffer is
+// ours (popped from the stream) until its frame is dropped, on whatever thread: then it goes back
+// to the stream, or is freed when the connection was closed in between (the stream frees only the
+// buffers queued in it).
+struct LentBuffers {
+  std::mutex mutex;
+  ArvStream* stream = nullptr;  // null once the connection closes
+  int lent = 0;
+
+  // A frame's pixels in `buffer`, kept until the last copy of the frame is gone.
+  static std::shared_ptr<const void> Lend(const std::shared_ptr<LentBuffers>& self, ArvBuffer* buffer) {
+    {
+      const std::lock_guard lock(self->mutex);
+      ++self->lent;
+    }
+    return std::shared_ptr<const void>(buffer, [self](const void* lent_buffer) {
+      auto* returned = static_cast<ArvBuffer*>(const_cast<void*>(lent_buffer));
+      const std::lock_guard lock(self->mutex);
+      --self->lent;
+      if (self->stream != nullptr) {
+        arv_stream_push_buffer(self->stream, returned);
+      } else {
+        g_object_unref(returned);
+      }
+    });
+  }
+  int Lent() {
+    const std::lock_guard lock(mutex);
+    return lent;
+  }
+  void Close() {
+    const std::lock_guard lock(mutex);
+    stream = nullptr;
+  }
+};
+
+}  // namespace
+
 struct GenicamCamera::Connection {
   ArvCamera* camera = nullptr;
   ArvStream* stream = nullptr;
   std::vector<ArvBuffer*> buffers;  // owned by the stream while queued in it
+  std::shared_ptr<LentBuffers> lent_buffers = std::make_shared<LentBuffers>();
   gulong control_lost_handler = 0;
   std::atomic<bool> control_lost{false};
   core::PixelFormat pixel_format = core::PixelFormat::kRgb8;
@@ -120,6 +165,7 @@ struct GenicamCamera::Connection {
   bool acquiring = false;
 
   ~Connection() {
+    lent_buffers->Close();  // buffers still lent are freed by their frames from now on
     if (camera != nullptr && control_lost_handler != 0) {
       g_signal_handler_disconnect(arv_camera_get_device(camera), control_lost_handler);
     }
@@ -389,6 +435,7 @@ GenicamCamera::Connection& GenicamCamera::Connected() {
   if (connection->stream == nullptr) {
     settings.Throw(error, "cannot open a stream");
   }
+  connection->lent_buffers->stream = connection->stream;
   for (int i = 0; i < options_.buffer_count; ++i) {
     ArvBuffer* buffer = arv_buffer_new_allocate(connection->payload_bytes);
     connection->buffers.push_back(buffer);
@@ -466,8 +513,8 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
       continue;
     }
     CapturedFrame frame;
-    frame.pixels = core::PixelFrame{connection->pixel_format, connection->width_px, connection->height_px,
-                                    std::vector<std::uint8_t>(data, data + connection->frame_bytes)};
+    const core::PixelView pixels{connection->pixel_format, connection->width_px, connection->height_px,
+                                 std::span<const std::uint8_t>(data, connection->frame_bytes)};
     core::Acquisition& acquisition = frame.acquisition.emplace(connection->identity);
     acquisition.pixel_format = core::PixelFormatName(connection->pixel_format);
     acquisition.camera_timestamp_ns = arv_buffer_get_timestamp(buffer);
@@ -476,7 +523,16 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
         received_ns != 0 ? static_cast<std::int64_t>(received_ns / 1000) : core::NowUs();
     acquisition.frame_id = arv_buffer_get_frame_id(buffer);
     acquisition.discarded_buffers = discarded;
-    arv_stream_push_buffer(connection->stream, buffer);
+    // Lent while enough buffers stay queued for the frames after it (measurements in flight at
+    // once each hold one); otherwise copied out and given back at once.
+    if (options_.buffer_count - connection->lent_buffers->Lent() - 1 >= options_.queued_buffers_kept) {
+      frame.pixels = pixels;
+      frame.pixel_owner = LentBuffers::Lend(connection->lent_buffers, buffer);
+    } else {
+      frame.OwnPixels(core::PixelFrame{pixels.format, pixels.width_px, pixels.height_px,
+                                       std::vector<std::uint8_t>(pixels.bytes.begin(), pixels.bytes.end())});
+      arv_stream_push_buffer(connection->stream, buffer);
+    }
     frame.source = "camera " + options_.camera_id + " frame " + std::to_string(acquisition.frame_id);
     return frame;
   }

@@ -5,11 +5,18 @@
 // then kept. Opening applies every setting of GenicamOptions and reads each one back; a camera
 // that reports another value or refuses one gets CameraSettingsError naming the setting, and
 // no frame is taken until it holds them (each Capture tries again). Buffers (buffer_count of the
-// camera's payload size) are allocated once per connection and handed back to the stream after
-// each frame is copied out; acquisition runs continuously, triggered per frame.
+// camera's payload size) are allocated once per connection and reused; acquisition runs
+// continuously, triggered per frame.
+//
+// No copy: a frame's pixels are its buffer, lent to the CapturedFrame and handed back to the
+// stream when the frame is dropped (after its measurement), as long as queued_buffers_kept
+// others stay queued for the frames after it; past that, with more measurements in flight than
+// spare buffers, the frame is copied out and its buffer requeued at once. A buffer still lent when
+// its connection closes is freed by its frame.
 //
 // One acquisition at a time: Capture holds the camera for its whole exchange (drain stale
-// frames, trigger, wait, copy), so concurrent Captures queue here and never see each other's frame.
+// frames, trigger, wait, lend or copy), so concurrent Captures queue here and never see each
+// other's frame.
 //
 // Failures: a camera that stops answering (unplugged, powered off, a GVCP timeout, the heartbeat's
 // control lost) gives CameraUnavailableError saying what happened, and the connection is dropped;

@@ -13,6 +13,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <set>
 
 #include "core/image/frame.h"
 #include "core/sim/renderer.h"
@@ -91,7 +93,8 @@ TEST(GenicamCamera, HandsOverTheFakeCamerasPixelsWithTheirAcquisition) {
   EXPECT_EQ(first.pixels->format, core::PixelFormat::kRgb8);
   EXPECT_EQ(first.pixels->width_px, 2048);
   EXPECT_EQ(first.pixels->height_px, 1500);
-  EXPECT_TRUE(first.pixels->bytes == SharedScene().pixels.bytes) << "the frame is the one the camera filled";
+  EXPECT_TRUE(std::ranges::equal(first.pixels->bytes, SharedScene().pixels.bytes))
+      << "the frame is the one the camera filled";
   ASSERT_TRUE(first.acquisition);
   const core::Acquisition& a = *first.acquisition;
   EXPECT_EQ(a.camera_vendor, "Aravis");
@@ -108,6 +111,78 @@ TEST(GenicamCamera, HandsOverTheFakeCamerasPixelsWithTheirAcquisition) {
   EXPECT_NE(second.acquisition->frame_id, a.frame_id);
   EXPECT_GE(frames.filled(), 2);
   EXPECT_THROW(camera.Capture("nominal"), std::invalid_argument);
+}
+
+// Fills each buffer with one byte value, a new one per frame, and remembers every buffer's
+// memory: a frame whose pixels lie in one of them was lent, not copied.
+struct NumberedFrames {
+  std::mutex mutex;
+  std::set<const std::uint8_t*> buffers;
+  std::uint8_t next_value = 1;
+
+  static void Fill(ArvBuffer* buffer, void* self_pointer, guint32, guint32, ArvPixelFormat) {
+    auto* self = static_cast<NumberedFrames*>(self_pointer);
+    // RGB8; the buffer's own size reads 0 in a fill callback (Aravis 0.8.26, see genicam_camera.h).
+    const size_t bytes = static_cast<size_t>(arv_buffer_get_image_width(buffer)) *
+                         static_cast<size_t>(arv_buffer_get_image_height(buffer)) * 3;
+    auto* data = static_cast<std::uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+    const std::lock_guard lock(self->mutex);
+    std::memset(data, self->next_value, bytes);
+    self->next_value = static_cast<std::uint8_t>(self->next_value % 250 + 1);
+    self->buffers.insert(data);
+  }
+  bool IsBuffer(const std::uint8_t* data) {
+    const std::lock_guard lock(mutex);
+    return buffers.contains(data);
+  }
+};
+
+bool AllBytesAre(const CapturedFrame& frame, std::uint8_t value) {
+  return std::ranges::all_of(frame.pixels->bytes, [value](std::uint8_t b) { return b == value; });
+}
+
+TEST(GenicamCamera, LendsItsBufferToAFrameWhileOthersStayQueuedAndCopiesPastThat) {
+  NumberedFrames numbered;
+  GenicamOptions options = FakeOptions(nullptr);
+  options.buffer_count = 3;
+  options.queued_buffers_kept = 2;
+  options.on_connect = [&numbered](ArvCamera* camera) {
+    ArvFakeCamera* fake = arv_fake_device_get_fake_camera(ARV_FAKE_DEVICE(arv_camera_get_device(camera)));
+    arv_fake_camera_set_trigger_frequency(fake, 100.0);
+    arv_fake_camera_set_fill_pattern(fake, &NumberedFrames::Fill, &numbered);
+  };
+  auto camera = std::make_unique<GenicamCamera>(options);
+  // Five frames held at once, more than the camera has buffers: the first is lent (two stay
+  // queued), the others copied; each keeps its own pixels while the camera goes on filling.
+  std::vector<CapturedFrame> held;
+  std::vector<std::uint8_t> values;
+  for (int i = 0; i < 5; ++i) {
+    held.push_back(camera->Capture(""));
+    values.push_back(held.back().pixels->bytes.front());
+    ASSERT_TRUE(AllBytesAre(held.back(), values.back())) << "frame " << i << " is one whole fill";
+  }
+  EXPECT_TRUE(numbered.IsBuffer(held[0].pixels->bytes.data())) << "the first frame is the camera's buffer";
+  for (int i = 1; i < 5; ++i) {
+    EXPECT_FALSE(numbered.IsBuffer(held[i].pixels->bytes.data())) << "frame " << i << " is a copy";
+  }
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_TRUE(AllBytesAre(held[i], values[i])) << "frame " << i << " was overwritten while held";
+    if (i > 0) {
+      EXPECT_NE(values[i], values[i - 1]) << "frame " << i << " is a newer fill";
+    }
+  }
+  // Dropped, the lent buffer goes back to the stream: frame after frame is lent again, and the
+  // camera never runs out of buffers.
+  held.clear();
+  for (int i = 0; i < 8; ++i) {
+    const CapturedFrame frame = camera->Capture("");
+    EXPECT_TRUE(numbered.IsBuffer(frame.pixels->bytes.data())) << "capture " << i << " after the drop";
+  }
+  // A frame outlives its camera: the buffer it holds is freed when the frame goes, not before.
+  CapturedFrame survivor = camera->Capture("");
+  const std::uint8_t value = survivor.pixels->bytes.front();
+  camera.reset();
+  EXPECT_TRUE(AllBytesAre(survivor, value));
 }
 
 TEST(GenicamCamera, RefusesSettingsTheCameraDoesNotHoldNamingThem) {

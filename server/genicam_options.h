@@ -38,6 +38,10 @@ struct GenicamOptions {
   int packet_size_bytes = 0;
   // Buffers allocated at connection and reused for every frame of it.
   int buffer_count = 3;
+  // A frame's buffer is lent to its measurement rather than copied out (9 MB, about 1.5 ms) while
+  // at least this many others stay queued in the stream for the next frames; past that (more
+  // measurements in flight than buffers to spare) the frame is copied and its buffer requeued.
+  int queued_buffers_kept = 2;
   // Incomplete or corrupt buffers retried (with a new trigger) within one Capture before it is
   // refused; none of them is ever measured.
   int max_retries = 3;

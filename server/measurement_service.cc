@@ -306,7 +306,7 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     spdlog::debug("captured source={} bytes={}", captured.source,
                   captured.pixels ? captured.pixels->bytes.size() : captured.png.size());
     frame.png = std::move(captured.png);
-    if (captured.pixels) frame.pixels = captured.pixels->view();
+    frame.pixels = captured.pixels;  // `captured` keeps them alive (a lent camera buffer) till the end
     frame.acquisition = std::move(captured.acquisition);
     frame.simulated = captured.simulated;
     frame.source = storage::FrameSource::kCamera;
@@ -420,7 +420,7 @@ grpc::Status MeasurementService::GrabFrame(grpc::ServerContext* context,
     if (!captured.pixels) {
       throw StatusError(grpc::StatusCode::INTERNAL, "the camera gave a file, not pixels");
     }
-    const core::PixelFrame& pixels = *captured.pixels;
+    const core::PixelView& pixels = *captured.pixels;
     rivet::v1::RawFrame* raw = response->mutable_raw_frame();
     raw->set_pixel_format(ToProto(pixels.format));
     raw->set_width_px(static_cast<std::uint32_t>(pixels.width_px));

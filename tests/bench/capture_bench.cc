@@ -51,8 +51,9 @@ class PngRoundTripCamera final : public server::Camera {
   explicit PngRoundTripCamera(server::Camera& camera) : camera_(camera) {}
   server::CapturedFrame Capture(const std::string& scene) override {
     server::CapturedFrame frame = camera_.Capture(scene);
-    frame.png = core::EncodePng(core::PixelsToImage(frame.pixels->view()));
+    frame.png = core::EncodePng(core::PixelsToImage(*frame.pixels));
     frame.pixels.reset();
+    frame.pixel_owner.reset();
     return frame;
   }
   server::CameraDescription Describe() override { return camera_.Describe(); }
