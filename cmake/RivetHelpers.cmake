@@ -1,6 +1,6 @@
 # rivet_add_library(NAME SRCS ... DEPS ...): a first-party static library.
 # rivet_add_executable(NAME SRCS ... DEPS ...): a first-party binary.
-# rivet_add_test(NAME SRCS ... DEPS ... [LABELS ...] [PREFIX p] [PROPERTIES k v ...]): a GoogleTest
+# rivet_add_test(NAME SRCS ... DEPS ... [LABELS ...] [PREFIX p] [PROPERTIES k v ...] [DEFINES ...]): a GoogleTest
 #   binary with the project's test main (fixed random seeds), registered with ctest test by test
 #   (named "<p>Suite.Test" with a PREFIX, so that `ctest -R <p>` selects one module's tests);
 #   PROPERTIES are more ctest properties of every test (e.g. FIXTURES_REQUIRED, ENVIRONMENT).
@@ -27,9 +27,10 @@ function(rivet_add_test name)
   if(NOT RIVET_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "TIMEOUT;PREFIX" "SRCS;DEPS;LABELS;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;PREFIX" "SRCS;DEPS;LABELS;PROPERTIES;DEFINES" ${ARGN})
   add_executable(${name} ${ARG_SRCS})
   target_link_libraries(${name} PRIVATE rivet_build_options rivet_test_main ${ARG_DEPS})
+  target_compile_definitions(${name} PRIVATE ${ARG_DEFINES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)

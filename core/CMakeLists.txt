@@ -75,11 +75,11 @@ rivet_add_library(rivet_core_stats
   SRCS stats/distributions.cc stats/gauge_rr.cc stats/type1.cc stats/control_chart.cc
   DEPS rivet_core_util PRIVATE_DEPS Boost::headers)
 target_link_libraries(rivet_core INTERFACE rivet_core_stats)
+# The published worked examples the tests check against (tests/data/stats, sources named there).
 rivet_add_test(core_stats_test
   SRCS stats/gauge_rr_test.cc stats/type1_test.cc stats/control_chart_test.cc
-  DEPS rivet_core_stats)
-# The published worked examples the tests check against (tests/data/stats, sources named there).
-target_compile_definitions(core_stats_test PRIVATE RIVET_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+  DEPS rivet_core_stats
+  DEFINES RIVET_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 # Interim checks of a head on a reference artefact (ISO 10360 / ISO 14253-1 rule).
 rivet_add_library(rivet_core_verify
