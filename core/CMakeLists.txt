@@ -15,12 +15,18 @@ target_link_libraries(rivet_core INTERFACE rivet_core_image rivet_core_util)
 
 add_subdirectory(sim)
 
-rivet_add_test(core_util_test SRCS util/error_test.cc util/sha256_test.cc DEPS rivet_core_util)
+rivet_add_test(core_util_test SRCS util/error_test.cc util/sha256_test.cc util/json_reader_test.cc DEPS rivet_core_util)
 rivet_add_test(core_image_test SRCS image/frame_test.cc image/pixels_test.cc DEPS rivet_core_image)
 
+# The calibration record and its JSON (what a calibration file and a stored one read through),
+# apart from the procedure that makes one: the calibration parsers' fuzz targets need only this.
+rivet_add_library(rivet_core_calibration_record
+  SRCS calibration/calibration.cc
+  DEPS rivet_core_image rivet_core_util nlohmann_json::nlohmann_json)
+
 rivet_add_library(rivet_core_calibration
-  SRCS calibration/calibration.cc calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc
-  DEPS rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
+  SRCS calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc
+  DEPS rivet_core_calibration_record rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_link_libraries(rivet_core INTERFACE rivet_core_calibration)
 
 rivet_add_library(rivet_core_crossings

@@ -91,13 +91,21 @@ json ParseJson(std::string_view text) {
     const std::size_t why = what.find(": ");
     throw PolicyError("policy file: " + LineAndColumn(text, error.byte) +
                       ": not valid JSON: " + (why == std::string::npos ? what : what.substr(why + 2)));
+  } catch (const json::exception& error) {
+    // The rest of nlohmann's refusals, e.g. out_of_range 406 for a number too large for a double
+    // ("number overflow parsing '1e999'"): found by policy_fuzz, which escaped as a crash.
+    const std::string what = error.what();
+    const std::size_t why = what.find("] ");
+    throw PolicyError("policy file: not valid JSON: " + (why == std::string::npos ? what : what.substr(why + 2)));
   }
 }
 
 // Every key of `object` must be one of `allowed`.
 void RequireKnownKeys(const json& object, const std::string& field,
                       std::initializer_list<const char*> allowed) {
-  for (const auto& [key, value] : object.items()) {
+  for (const auto& item : object.items()) {
+    // Not a structured binding: clang 14 (the fuzz preset) cannot capture one in a lambda.
+    const std::string& key = item.key();
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* name) { return key == name; })) {
       std::string names;
       for (const char* name : allowed) names += (names.empty() ? "" : ", ") + std::string(name);

@@ -91,6 +91,11 @@ INSTANTIATE_TEST_SUITE_P(
                   "{\"version\": 1,\n\"default_role\": \"none\",\n\"identities\": [],\n}",
                   {"line 4, column 1"}},
         BadPolicy{"not an object", "[1, 2]", {"top level", "must be an object"}},
+        // Found by policy_fuzz under libFuzzer (tests/fuzz/regressions/policy_fuzz): nlohmann's
+        // out_of_range for a number no double holds escaped ParsePolicy.
+        BadPolicy{"number too large for a double",
+                  R"({"version": 1e999, "default_role": "none", "identities": []})",
+                  {"policy file", "not valid JSON", "number overflow", "1e999"}},
         BadPolicy{"unknown top-level key",
                   R"({"version": 1, "default_role": "none", "identities": [], "defaultRole": "reader"})",
                   {"'defaultRole'", "unknown key", "default_role"}},

@@ -187,21 +187,10 @@ json TargetSpecToJson(const TargetSpec& spec) {
           {"cols", spec.cols}};
 }
 
-namespace {
-json ParseFile(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw InvalidInputError(std::string("cannot open ") + what + " file '" + path + "'");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& error) {
-    throw InvalidInputError(std::string(what) + " file '" + path + "' is not valid JSON: " + error.what());
-  }
-}
-}  // namespace
 
 TargetSpec LoadTargetSpec(const std::string& path) {
   try {
-    return TargetSpecFromJson(ParseFile(path, "target spec"));
+    return TargetSpecFromJson(ReadJsonFile(path, "target spec"));
   } catch (const InvalidInputError& error) {
     throw InvalidInputError(std::string(error.what()) + " (in '" + path + "')");
   }
@@ -274,7 +263,7 @@ Calibration CalibrationFromJson(const json& j) {
 
 Calibration LoadCalibration(const std::string& path) {
   try {
-    return CalibrationFromJson(ParseFile(path, "calibration"));
+    return CalibrationFromJson(ReadJsonFile(path, "calibration"));
   } catch (const InvalidInputError& error) {
     throw InvalidInputError(std::string(error.what()) + " (in '" + path + "')");
   }

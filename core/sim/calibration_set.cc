@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/util/error.h"
+#include "core/util/json_reader.h"
 
 namespace rivet::sim {
 
@@ -48,15 +49,7 @@ CalibrationSetSpec CalibrationSetFromJson(const nlohmann::json& json) {
 }
 
 CalibrationSetSpec LoadCalibrationSet(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw core::InvalidInputError("cannot open calibration set file '" + path + "'");
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw core::InvalidInputError("calibration set file '" + path + "' is not valid JSON: " + error.what());
-  }
-  return CalibrationSetFromJson(json);
+  return CalibrationSetFromJson(core::ReadJsonFile(path, "calibration set"));
 }
 
 Scene PillarScene(const CalibrationSetSpec& spec) {

@@ -367,18 +367,6 @@ json SceneToJson(const Scene& scene) {
   };
 }
 
-Scene LoadScene(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw InvalidInputError("cannot open scene file '" + path + "'");
-  }
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::parse_error& error) {
-    throw InvalidInputError("scene file '" + path + "' is not valid JSON: " + error.what());
-  }
-  return SceneFromJson(j);
-}
+Scene LoadScene(const std::string& path) { return SceneFromJson(core::ReadJsonFile(path, "scene")); }
 
 }  // namespace rivet::sim

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <fstream>
 #include <limits>
 #include <set>
 #include <string>
@@ -88,5 +89,19 @@ class JsonObjectReader {
   std::string path_;
   std::set<std::string> seen_;
 };
+
+// A JSON file as nlohmann::json; InvalidInputError "cannot open <what> file '<path>'" or
+// "<what> file '<path>' is not valid JSON: ..." otherwise. Every nlohmann refusal counts, not only
+// syntax: a number too large for a double ("1e999") is its out_of_range, and must not escape
+// as something else than the caller's mistake.
+inline nlohmann::json ReadJsonFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw InvalidInputError("cannot open " + what + " file '" + path + "'");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& error) {
+    throw InvalidInputError(what + " file '" + path + "' is not valid JSON: " + error.what());
+  }
+}
 
 }  // namespace rivet::core
