@@ -5,7 +5,7 @@ BUILD_DIR := build/$(PRESET)
 JOBS ?= $(shell nproc)
 export JOBS
 
-.PHONY: all deps build test demo run bench fuzz image image-test format lint clean
+.PHONY: all deps build test demo run bench fuzz fuzz-short image image-test format lint clean
 
 all: build
 
@@ -15,8 +15,11 @@ deps:
 build: deps
 	@docker/build.sh $(PRESET)
 
+# The suite, then every libFuzzer target for FUZZ_SHORT_SECONDS on the seeds this build wrote
+# (fuzz-short: its own clang build of the parsers alone, build/fuzz).
 test: build
 	ctest --preset $(PRESET)
+	@$(MAKE) --no-print-directory fuzz-short
 
 demo: build
 	@docker/demo.sh $(BUILD_DIR)
@@ -31,6 +34,13 @@ bench: build
 fuzz: deps
 	@docker/build.sh fuzz
 	@tests/fuzz/run.sh build/fuzz
+
+# The same briefly, as make test runs them: the targets alone (no seed writer: the seeds come
+# from $(BUILD_DIR)), each for FUZZ_SHORT_SECONDS, JOBS at a time.
+FUZZ_SHORT_SECONDS ?= 20
+fuzz-short: deps
+	@docker/build.sh fuzz fuzz-targets
+	@FUZZ_SECONDS=$(FUZZ_SHORT_SECONDS) FUZZ_JOBS=$(JOBS) FUZZ_SEEDS=$(BUILD_DIR)/fuzz/seeds tests/fuzz/run.sh build/fuzz
 
 # The runtime and test images (docker/image.sh; podman where no Docker daemon answers), and the
 # containers run as an operator would (docker/image-test.sh). Not part of test: tens of minutes.

@@ -1,14 +1,20 @@
 # Storage: the repository interface and its two implementations, SQLite (one host) and
 # PostgreSQL (many hosts on one database server), side by side; it uses the core's record types
 # (calibration, measurement result) and never sees gRPC.
+# The two byte formats a client or a stored row brings in (points, page tokens), apart from the
+# databases: their fuzz targets need only this.
+rivet_add_library(rivet_storage_codec
+  SRCS point_codec.cc page_token.cc
+  DEPS rivet_core_measurement rivet_core_util)
+
 rivet_add_library(rivet_storage
-  SRCS sqlite.cc schema.cc point_codec.cc page_token.cc measurement_columns.cc session.cc checkpointer.cc
+  SRCS sqlite.cc schema.cc measurement_columns.cc session.cc checkpointer.cc
        sqlite_repository.cc calibration_store.cc measurement_store.cc part_statistics.cc
        study_store.cc quality_statistics.cc device_check_store.cc
        repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
        postgres_migration.cc row_digest.cc
-  DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_stats rivet_core_calibration
-       rivet_core_util nlohmann_json::nlohmann_json)
+  DEPS rivet_storage_codec SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_stats
+       rivet_core_calibration rivet_core_util nlohmann_json::nlohmann_json)
 
 # Records with every field set, for the tests, the benchmark and the fuzz targets' seeds.
 if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS OR RIVET_FUZZ)

@@ -18,7 +18,7 @@
 #include <span>
 #include <vector>
 
-#include "core/pipeline.h"
+#include "core/measurement.h"
 
 namespace rivet::storage {
 

@@ -6,7 +6,11 @@
 #   the contracts checked in make test with the release compiler. A crash file found by fuzzing
 #   goes into tests/fuzz/regressions/<target>/, which the replay runs too, until it is fixed;
 #   then it becomes a unit test beside its parser.
+# rivet_fuzz_targets: the targets alone (what make test's short fuzzing builds: it takes the seed
+# corpora the release build wrote); rivet_fuzzers: the targets and their seeds (make fuzz).
+add_custom_target(rivet_fuzz_targets)
 add_custom_target(rivet_fuzzers ALL)
+add_dependencies(rivet_fuzzers rivet_fuzz_targets)
 if(NOT RIVET_FUZZ)
   add_library(rivet_fuzz_replay_main STATIC replay_main.cc)
   target_link_libraries(rivet_fuzz_replay_main PRIVATE rivet_build_options)
@@ -20,7 +24,7 @@ function(rivet_add_fuzzer name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE rivet_build_options ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
-  add_dependencies(rivet_fuzzers ${name})
+  add_dependencies(rivet_fuzz_targets ${name})
   if(RIVET_FUZZ)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     return()
@@ -37,12 +41,12 @@ function(rivet_add_fuzzer name)
 endfunction()
 
 rivet_add_fuzzer(frame_fuzz DEPS rivet_core_image)
-rivet_add_fuzzer(calibration_json_fuzz DEPS rivet_core_calibration)
-rivet_add_fuzzer(target_json_fuzz DEPS rivet_core_calibration)
+rivet_add_fuzzer(calibration_json_fuzz DEPS rivet_core_calibration_record)
+rivet_add_fuzzer(target_json_fuzz DEPS rivet_core_calibration_record)
 rivet_add_fuzzer(scene_json_fuzz DEPS rivet_sim)
 rivet_add_fuzzer(calibration_set_json_fuzz DEPS rivet_sim)
-rivet_add_fuzzer(page_token_fuzz DEPS rivet_storage)
-rivet_add_fuzzer(point_codec_fuzz DEPS rivet_storage)
+rivet_add_fuzzer(page_token_fuzz DEPS rivet_storage_codec)
+rivet_add_fuzzer(point_codec_fuzz DEPS rivet_storage_codec)
 rivet_add_fuzzer(policy_fuzz DEPS rivet_policy)
 
 # The seed corpora, written from the tests' own records at build time (fuzz/seeds/<target>/).
