@@ -57,6 +57,9 @@ struct ProjectorOutcome {
   bool lattice_fitted = false;
   double pattern_offset_across_px = 0.0;
   int saturated_crossing_count = 0;  // crossings clipped by the sensor: flagged, not measured
+  // Crossings off the skin that lay off their node across the azimuth (where a countersink's rim
+  // cuts a line): given no height, so not measured (core/grid/grid.h).
+  int mislocated_crossing_count = 0;
 };
 
 struct StageTimes {

@@ -218,6 +218,7 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     outcome.usable = work->usable;
     outcome.problem = work->problem;
     outcome.saturated_crossing_count = work->saturated;
+    outcome.mislocated_crossing_count = work->grid.mislocated_count;
     outcome.lattice_fitted = work->linked && work->grid.lattice.fitted;
     outcome.pattern_offset_across_px = outcome.lattice_fitted ? work->grid.lattice.offset_across_px : 0.0;
     if (!work->usable) continue;

@@ -65,6 +65,9 @@ TEST(RimCrossings, GaugeStudyFramesWithDisplacedRimCrossingsPass) {
           << ", " << point.v_px << ")";
     }
     EXPECT_GT(verified, 500) << "job " << f.job;
+    // The crossings dropped for it are in the result, per projector, not only left out.
+    EXPECT_GT(result.red.mislocated_crossing_count + result.blue.mislocated_crossing_count, 0)
+        << "job " << f.job;
   }
 }
 

@@ -25,6 +25,7 @@ void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector project
   m->set_pattern_offset_across_px(outcome.pattern_offset_across_px);
   if (pixel_pitch_um) m->set_pattern_offset_across_um(outcome.pattern_offset_across_px * *pixel_pitch_um);
   m->set_saturated_crossing_count(outcome.saturated_crossing_count);
+  m->set_mislocated_crossing_count(outcome.mislocated_crossing_count);
 }
 
 using RawFormat = rivet::v1::RawFrame;

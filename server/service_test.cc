@@ -548,6 +548,8 @@ TEST_F(ServiceTest, GridUseAndProjectorFieldsArriveOverLoopback) {
   EXPECT_NE(red.pattern_offset_across_px(), 0.0);
   EXPECT_EQ(red.saturated_crossing_count(), 7);
   EXPECT_EQ(blue.saturated_crossing_count(), 3);
+  EXPECT_EQ(red.mislocated_crossing_count(), 2);
+  EXPECT_EQ(blue.mislocated_crossing_count(), 1);
   EXPECT_FALSE(red.has_pattern_offset_across_um());  // the server leaves um to whoever has the pitch
 
   // R1 on both grids, R2 on red alone; R2 re-measured on both is no longer a degraded rivet.

@@ -232,6 +232,7 @@ const std::vector<TableColumn<core::ProjectorOutcome, S>>& AllProjectorColumns()
       Bool<P, S>("lattice_fitted", RIVET_FIELD(lattice_fitted)),
       Real<P, S>("pattern_offset_across_px", RIVET_FIELD(pattern_offset_across_px)),
       Integer<P, S>("saturated_crossing_count", RIVET_FIELD(saturated_crossing_count)),
+      Integer<P, S>("mislocated_crossing_count", RIVET_FIELD(mislocated_crossing_count)),
   };
   return columns;
 }

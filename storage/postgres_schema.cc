@@ -268,6 +268,11 @@ CREATE TRIGGER device_checks_immutable BEFORE UPDATE OR DELETE OR TRUNCATE ON de
 -- asked for it: true. Kept and listed, never counted in statistics. Rows stored before: false.
 ALTER TABLE measurements ADD COLUMN unverified boolean NOT NULL DEFAULT false;
 )sql"},
+    Migration{9, "per projector: crossings dropped as off their node (mislocated)", R"sql(
+-- As SQLite's migration 9.
+ALTER TABLE projector_results ADD COLUMN mislocated_crossing_count integer NOT NULL DEFAULT 0
+  CHECK (mislocated_crossing_count >= 0);
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

@@ -78,6 +78,7 @@ void ExpectSameProjector(const core::ProjectorOutcome& a, const core::ProjectorO
   EXPECT_EQ(a.lattice_fitted, b.lattice_fitted);
   EXPECT_EQ(a.pattern_offset_across_px, b.pattern_offset_across_px);
   EXPECT_EQ(a.saturated_crossing_count, b.saturated_crossing_count);
+  EXPECT_EQ(a.mislocated_crossing_count, b.mislocated_crossing_count);
 }
 
 // Every field equal; points to float precision (the blob stores float32).

@@ -303,6 +303,13 @@ BEGIN SELECT RAISE(ABORT, 'device checks are immutable: run a new check'); END;
 -- control charts). Rows stored before this version were made without checks: 0.
 ALTER TABLE measurements ADD COLUMN unverified INTEGER NOT NULL DEFAULT 0 CHECK (unverified IN (0, 1));
 )sql"},
+    Migration{9, "per projector: crossings dropped as off their node (mislocated)", R"sql(
+-- Crossings off the skin that lay off their node across the projector azimuth and were given no
+-- height (core/grid/grid.h). Rows stored before this version were not counted: 0, as the
+-- DEFAULT ADD COLUMN ... NOT NULL needs; every insert names the column.
+ALTER TABLE projector_results ADD COLUMN mislocated_crossing_count INTEGER NOT NULL DEFAULT 0
+  CHECK (mislocated_crossing_count >= 0);
+)sql"},
 };
 
 }  // namespace

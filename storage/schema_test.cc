@@ -74,11 +74,13 @@ TEST(Schema, VersionOneDatabaseKeepsItsDevicesAndIsMigrated) {
 }
 
 // Columns added after version 2, which the released version-2 software did not write: migration
-// 3's, migration 5's frame source, migration 6's gauge-study tags and migration 8's unverified flag.
+// 3's, migration 5's frame source, migration 6's gauge-study tags, migration 8's unverified flag and
+// migration 9's mislocated crossing count.
 bool AddedAfterVersion2(std::string_view column) {
   return column == "grids" || column == "lattice_fitted" || column == "pattern_offset_across_px" ||
          column == "saturated_crossing_count" || column == "frame_source" || column == "study_id" ||
-         column == "appraiser" || column == "trial" || column == "unverified";
+         column == "appraiser" || column == "trial" || column == "unverified" ||
+         column == "mislocated_crossing_count";
 }
 
 // One row into `table` as the version-2 software wrote it: `key` (the leading columns and their
@@ -180,6 +182,7 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
       EXPECT_FALSE(outcome->lattice_fitted);
       EXPECT_EQ(outcome->pattern_offset_across_px, 0.0);
       EXPECT_EQ(outcome->saturated_crossing_count, 0);
+      EXPECT_EQ(outcome->mislocated_crossing_count, 0) << "migration 9: older rows were not counted";
     }
   }
   MeasurementFilter part;

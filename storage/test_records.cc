@@ -113,8 +113,10 @@ MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& resul
   m.red.lattice_fitted = true;
   m.red.pattern_offset_across_px = draw(-0.5, 0.5);
   m.red.saturated_crossing_count = 7;
+  m.red.mislocated_crossing_count = 2;
   m.blue.pattern_offset_across_px = draw(-0.5, 0.5);
   m.blue.saturated_crossing_count = 3;
+  m.blue.mislocated_crossing_count = 1;
   m.red_blue_difference_um = draw(-5.0, 5.0);
   m.times = {draw(1, 3), draw(10, 30), draw(5, 10), draw(1, 5), draw(20, 50)};
   core::Acquisition& a = r.acquisition.emplace();

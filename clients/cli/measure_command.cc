@@ -117,11 +117,11 @@ void RunMeasure(const MeasureFlags& flags, int& exit_code) {
                 core::MethodName(result.method));
     std::printf("  %s\n", GridUseText(message).c_str());
     for (const rivet::v1::ProjectorResult& projector : message.projectors()) {
-      std::printf("  %s: %s, pattern offset across %s, saturated crossings %d%s%s\n",
+      std::printf("  %s: %s, pattern offset across %s, saturated crossings %d, mislocated %d%s%s\n",
                   projector.projector() == rivet::v1::RED ? "red" : "blue",
                   projector.usable() ? "usable" : "not usable", PatternOffsetText(projector).c_str(),
-                  projector.saturated_crossing_count(), projector.problem().empty() ? "" : " - ",
-                  projector.problem().c_str());
+                  projector.saturated_crossing_count(), projector.mislocated_crossing_count(),
+                  projector.problem().empty() ? "" : " - ", projector.problem().c_str());
     }
   }
   exit_code = kExitOk;
