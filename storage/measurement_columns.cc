@@ -382,12 +382,17 @@ void BindProjector(S& statement, std::int64_t measurement_id, int projector,
   for (const auto& column : AllProjectorColumns<S>()) column.bind(statement, index++, outcome);
 }
 
+// The acquisition comes in the same row (NULL columns for a frame no camera of ours took): one
+// query a page, not one more per record, which on PostgreSQL was a round trip each (a page of 50
+// took 50 ms instead of 7).
 std::string SelectMeasurementSql() {
   return "SELECT m.measurement_id, " + NameList(MeasurementColumns(), "m.") + ", " +
          NameList(ProjectorColumns(), "red.") + ", " + NameList(ProjectorColumns(), "blue.") +
+         ", a.measurement_id, " + NameList(AcquisitionColumns(), "a.") +
          " FROM measurements m"
          " JOIN projector_results red ON red.measurement_id = m.measurement_id AND red.projector = 0"
-         " JOIN projector_results blue ON blue.measurement_id = m.measurement_id AND blue.projector = 1";
+         " JOIN projector_results blue ON blue.measurement_id = m.measurement_id AND blue.projector = 1"
+         " LEFT JOIN measurement_acquisitions a ON a.measurement_id = m.measurement_id";
 }
 
 template <typename S>
@@ -400,6 +405,11 @@ MeasurementRow ReadMeasurementRow(const S& statement) {
     for (const auto& field : AllProjectorColumns<S>()) field.read(statement, column++, row.record.result.red);
     for (const auto& field : AllProjectorColumns<S>())
       field.read(statement, column++, row.record.result.blue);
+  });
+  if (statement.ColumnIsNull(column++)) return row;  // no acquisition row
+  ReadStored("acquisition of measurement " + std::to_string(row.measurement_id), [&] {
+    core::Acquisition& acquisition = row.record.acquisition.emplace();
+    for (const auto& field : AllAcquisitionColumns<S>()) field.read(statement, column++, acquisition);
   });
   return row;
 }
@@ -416,19 +426,6 @@ void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acqu
   statement.Bind(1, measurement_id);
   int index = 2;
   for (const auto& column : AllAcquisitionColumns<S>()) column.bind(statement, index++, acquisition);
-}
-
-std::string SelectAcquisitionSql() {
-  return "SELECT " + NameList(AcquisitionColumns(), "") +
-         " FROM measurement_acquisitions WHERE measurement_id = ?1";
-}
-
-template <typename S>
-core::Acquisition ReadAcquisitionRow(const S& statement) {
-  core::Acquisition acquisition;
-  int column = 0;
-  for (const auto& field : AllAcquisitionColumns<S>()) field.read(statement, column++, acquisition);
-  return acquisition;
 }
 
 std::string SelectSummarySql() {
@@ -538,7 +535,6 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
   template MeasurementRow ReadMeasurementRow<S>(const S&);                              \
   template MeasurementSummary ReadSummaryRow<S>(const S&);                              \
   template void BindAcquisition<S>(S&, std::int64_t, const core::Acquisition&);         \
-  template core::Acquisition ReadAcquisitionRow<S>(const S&);                           \
   template void BindFilter<S>(S&, const MeasurementFilter&, const std::optional<PageKey>&);
 RIVET_MEASUREMENT_COLUMNS_FOR(Statement)
 RIVET_MEASUREMENT_COLUMNS_FOR(PgStatement)

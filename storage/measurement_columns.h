@@ -51,8 +51,9 @@ template <typename S>
 void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int point_encoding,
                              std::span<const std::uint8_t> points_blob);
 
-// "SELECT <measurement_id, every column, red's and blue's columns> FROM measurements m JOIN ..."
-// without WHERE; ReadMeasurementRow reads its row (points are read separately).
+// "SELECT <measurement_id, every column, red's and blue's columns, the acquisition's> FROM
+// measurements m JOIN ..." without WHERE; ReadMeasurementRow reads its row (points are read
+// separately).
 std::string SelectMeasurementSql();
 struct MeasurementRow {
   std::int64_t measurement_id = 0;
@@ -71,16 +72,13 @@ template <typename S>
 void ReadStudyTags(const S& statement, int first, std::string& study_id, std::string& appraiser,
                    std::optional<int>& trial);
 
-// measurement_acquisitions: INSERT with ?1 measurement_id then the fields, and the SELECT of one
-// measurement's row (?1 measurement_id) that ReadAcquisitionRow reads.
+// measurement_acquisitions: INSERT with ?1 measurement_id then the fields (SelectMeasurementSql
+// reads them back, joined).
 // Both for SQLite's Statement and PgStatement; the one list of its columns is AcquisitionColumns().
 std::span<const AcquisitionColumn> AcquisitionColumns();
 std::string InsertAcquisitionSql();
 template <typename S>
 void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);
-std::string SelectAcquisitionSql();
-template <typename S>
-core::Acquisition ReadAcquisitionRow(const S& statement);
 
 // The one rule of which stored measurements count in statistics (part statistics, control
 // charts): not those made unverified (a device whose interim check had failed or was overdue,

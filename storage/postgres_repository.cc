@@ -75,7 +75,6 @@ PostgresSession::PostgresSession(const std::string& uri, int lock_timeout_ms)
           " ON CONFLICT (sha256) DO NOTHING"),
       insert_measurement(connection, InsertMeasurementWithRowsSql()),
       select_points(connection, "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
-      select_acquisition(connection, SelectAcquisitionSql()),
       select_image(connection, "SELECT data FROM archived_images WHERE sha256 = ?1"),
       // One pass: distinct rivets as distinct (serial, rivet id) rows, never a concatenation.
       list_parts(

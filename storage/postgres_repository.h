@@ -57,7 +57,6 @@ class PostgresSession {
   PgStatement insert_image;
   PgStatement insert_measurement;  // with its rows; RETURNING measurement_id, none when the id is taken
   PgStatement select_points;
-  PgStatement select_acquisition;
   PgStatement select_image;
   PgStatement list_parts;
 

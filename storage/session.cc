@@ -47,7 +47,6 @@ Session::Session(const std::string& path, const ConnectionOptions& options)
       select_points(connection.handle(),
                     "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
       insert_acquisition(connection.handle(), InsertAcquisitionSql()),
-      select_acquisition(connection.handle(), SelectAcquisitionSql()),
       select_image(connection.handle(), "SELECT data FROM archived_images WHERE sha256 = ?1"),
       // Distinct rivets counted by a sub-query: concatenating serial and rivet id could merge two.
       list_parts(connection.handle(),

@@ -42,7 +42,6 @@ class Session {
   Statement insert_points;
   Statement select_points;
   Statement insert_acquisition;
-  Statement select_acquisition;
   Statement select_image;
   Statement list_parts;
 

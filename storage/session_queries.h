@@ -42,17 +42,6 @@ std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measu
                     [&] { return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob); });
 }
 
-// The acquisition row of a measurement whose frame the server's camera took; nullopt for others.
-template <typename Session>
-std::optional<core::Acquisition> ReadAcquisition(Session& session, std::int64_t measurement_id) {
-  auto& statement = session.select_acquisition;
-  const ResetGuard<decltype(statement)> reset(statement);
-  statement.Bind(1, measurement_id);
-  if (!statement.Step()) return std::nullopt;
-  return ReadStored("acquisition of measurement " + std::to_string(measurement_id),
-                    [&] { return ReadAcquisitionRow(statement); });
-}
-
 // By request id or result id (`statement` is one of the session's two lookups).
 template <typename Session, typename S>
 std::optional<MeasurementRecord> FindMeasurement(Session& session, S& statement, const std::string& key,
@@ -64,7 +53,6 @@ std::optional<MeasurementRecord> FindMeasurement(Session& session, S& statement,
     if (statement.Step()) row = ReadMeasurementRow(statement);
   }
   if (!row) return std::nullopt;
-  row->record.acquisition = ReadAcquisition(session, row->measurement_id);
   if (with_points) row->record.result.points = ReadPoints(session, row->measurement_id);
   return std::move(row->record);
 }
@@ -97,7 +85,6 @@ RecordPage ReadPageRows(Session& session, const MeasurementFilter& filter, int p
   }
   page.records.reserve(rows.size());
   for (MeasurementRow& row : rows) {
-    row.record.acquisition = ReadAcquisition(session, row.measurement_id);
     if (with_points) row.record.result.points = ReadPoints(session, row.measurement_id);
     page.records.push_back(std::move(row.record));
   }
