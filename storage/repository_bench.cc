@@ -108,6 +108,11 @@ struct Filled {
     for (const storage::MeasurementRecord& record : MakeRecords(kStoredResults, kParts)) {
       repository->AddMeasurement(record, nullptr);
     }
+    // A PostgreSQL database in service has its planner statistics: autovacuum analyses a table
+    // about a minute after a bulk load like this one. Without them the newest-first page of 50
+    // was planned as a scan and sort of every row (47 ms instead of 1.4). SQLite is left as
+    // rivetd runs it, without ANALYZE.
+    if (storage::IsPostgresUri(database->location())) database->Execute("ANALYZE");
   }
 };
 
