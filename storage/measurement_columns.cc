@@ -3,6 +3,7 @@
 #include <array>
 #include <stdexcept>
 
+#include "storage/point_codec.h"
 #include "storage/postgres.h"
 #include "storage/row_digest.h"
 
@@ -285,6 +286,7 @@ enum FilterBit : unsigned {
   kCreatedFrom = 1u << 6,
   kCreatedTo = 1u << 7,
   kCursor = 1u << 8,
+  kWithPoints = 1u << 9,  // not a filter: the page's points come joined in its rows
 };
 
 struct FilterTerm {
@@ -385,18 +387,20 @@ void BindProjector(S& statement, std::int64_t measurement_id, int projector,
 // The acquisition comes in the same row (NULL columns for a frame no camera of ours took): one
 // query a page, not one more per record, which on PostgreSQL was a round trip each (a page of 50
 // took 50 ms instead of 7).
-std::string SelectMeasurementSql() {
+std::string SelectMeasurementSql(bool with_points) {
   return "SELECT m.measurement_id, " + NameList(MeasurementColumns(), "m.") + ", " +
          NameList(ProjectorColumns(), "red.") + ", " + NameList(ProjectorColumns(), "blue.") +
          ", a.measurement_id, " + NameList(AcquisitionColumns(), "a.") +
+         (with_points ? ", p.encoding, p.points" : "") +
          " FROM measurements m"
          " JOIN projector_results red ON red.measurement_id = m.measurement_id AND red.projector = 0"
          " JOIN projector_results blue ON blue.measurement_id = m.measurement_id AND blue.projector = 1"
-         " LEFT JOIN measurement_acquisitions a ON a.measurement_id = m.measurement_id";
+         " LEFT JOIN measurement_acquisitions a ON a.measurement_id = m.measurement_id" +
+         (with_points ? " LEFT JOIN measurement_points p ON p.measurement_id = m.measurement_id" : "");
 }
 
 template <typename S>
-MeasurementRow ReadMeasurementRow(const S& statement) {
+MeasurementRow ReadMeasurementRow(const S& statement, bool with_points) {
   MeasurementRow row;
   int column = 0;
   row.measurement_id = statement.ColumnInt64(column++);
@@ -406,11 +410,20 @@ MeasurementRow ReadMeasurementRow(const S& statement) {
     for (const auto& field : AllProjectorColumns<S>())
       field.read(statement, column++, row.record.result.blue);
   });
-  if (statement.ColumnIsNull(column++)) return row;  // no acquisition row
-  ReadStored("acquisition of measurement " + std::to_string(row.measurement_id), [&] {
-    core::Acquisition& acquisition = row.record.acquisition.emplace();
-    for (const auto& field : AllAcquisitionColumns<S>()) field.read(statement, column++, acquisition);
-  });
+  if (!statement.ColumnIsNull(column)) {  // else no acquisition row
+    ReadStored("acquisition of measurement " + std::to_string(row.measurement_id), [&] {
+      core::Acquisition& acquisition = row.record.acquisition.emplace();
+      int field_column = column + 1;
+      for (const auto& field : AllAcquisitionColumns<S>()) field.read(statement, field_column++, acquisition);
+    });
+  }
+  column += 1 + static_cast<int>(AllAcquisitionColumns<S>().size());
+  if (with_points && !statement.ColumnIsNull(column)) {  // else a measurement without a points row
+    const std::vector<std::uint8_t> blob = statement.ColumnBlob(column + 1);
+    row.record.result.points = ReadStored("points of measurement " + std::to_string(row.measurement_id), [&] {
+      return DecodePoints(static_cast<int>(statement.ColumnInt64(column)), blob);
+    });
+  }
   return row;
 }
 
@@ -471,8 +484,8 @@ MeasurementSummary ReadSummaryRow(const S& s) {
   return ReadStored("measurement " + s.ColumnText(0), [&] { return SummaryFromRow(s); });
 }
 
-unsigned FilterShape(const MeasurementFilter& filter, bool with_cursor) {
-  unsigned shape = 0;
+unsigned FilterShape(const MeasurementFilter& filter, bool with_cursor, bool with_points) {
+  unsigned shape = with_points ? kWithPoints : 0u;
   if (!filter.part_number.empty()) shape |= kPartNumber;
   if (!filter.aircraft_serial.empty()) shape |= kAircraftSerial;
   if (!filter.rivet_id.empty()) shape |= kRivetId;
@@ -494,7 +507,7 @@ std::string FilterWhereSql(unsigned shape) {
 }
 
 std::string ListMeasurementsSql(unsigned shape) {
-  return SelectMeasurementSql() + FilterWhereSql(shape) +
+  return SelectMeasurementSql((shape & kWithPoints) != 0) + FilterWhereSql(shape) +
          " ORDER BY m.created_at_us DESC, m.measurement_id DESC LIMIT ?" + std::to_string(kPageSizeParameter);
 }
 
@@ -532,7 +545,7 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
   template void BindProjector<S>(S&, std::int64_t, int, const core::ProjectorOutcome&); \
   template void BindMeasurementWithRows<S>(S&, const MeasurementRecord&, int,           \
                                            std::span<const std::uint8_t>);              \
-  template MeasurementRow ReadMeasurementRow<S>(const S&);                              \
+  template MeasurementRow ReadMeasurementRow<S>(const S&, bool);                        \
   template MeasurementSummary ReadSummaryRow<S>(const S&);                              \
   template void BindAcquisition<S>(S&, std::int64_t, const core::Acquisition&);         \
   template void BindFilter<S>(S&, const MeasurementFilter&, const std::optional<PageKey>&);

@@ -51,16 +51,17 @@ template <typename S>
 void BindMeasurementWithRows(S& statement, const MeasurementRecord& record, int point_encoding,
                              std::span<const std::uint8_t> points_blob);
 
-// "SELECT <measurement_id, every column, red's and blue's columns, the acquisition's> FROM
-// measurements m JOIN ..." without WHERE; ReadMeasurementRow reads its row (points are read
-// separately).
-std::string SelectMeasurementSql();
+// "SELECT <measurement_id, every column, red's and blue's columns, the acquisition's[, the points']>
+// FROM measurements m JOIN ..." without WHERE; ReadMeasurementRow reads its row, with the same
+// `with_points`. Joined, so that a page is one query, not one more per record (a round trip
+// each on PostgreSQL).
+std::string SelectMeasurementSql(bool with_points = false);
 struct MeasurementRow {
   std::int64_t measurement_id = 0;
   MeasurementRecord record;
 };
 template <typename S>
-MeasurementRow ReadMeasurementRow(const S& statement);
+MeasurementRow ReadMeasurementRow(const S& statement, bool with_points = false);
 
 // The gauge-study columns (study_id, appraiser, trial; storage/study_store.cc), NULL when unset,
 // appended to MeasurementColumns(); ReadStudyTags reads them from three columns from `first`.
@@ -98,7 +99,8 @@ MeasurementSummary ReadSummaryRow(const S& statement);
 // ?1 part, ?2 serial, ?3 rivet, ?4 device, ?5 calibration version, ?6 verdict, ?7 from, ?8 to,
 // ?9 and ?10 the page cursor, ?11 the page size.
 inline constexpr int kPageSizeParameter = 11;
-unsigned FilterShape(const MeasurementFilter& filter, bool with_cursor);
+// `with_points`: the page's rows carry their points (ListMeasurementsSql joins them).
+unsigned FilterShape(const MeasurementFilter& filter, bool with_cursor, bool with_points = false);
 // " WHERE ..." (or "") for a shape.
 std::string FilterWhereSql(unsigned shape);
 // The whole query of one shape: a newest-first page of measurements (SelectMeasurementSql), and

@@ -812,6 +812,28 @@ TEST_P(ListingTest, PagesReadWithPointsAndNewRowsDoNotShiftThem) {
   EXPECT_EQ(repository_->ListMeasurements({}, 1, "", false).records.front().result_id, "res-new");
 }
 
+TEST_P(ListingTest, PageRowsCarryEachRecordWholeAsGetReadsIt) {
+  // A page is one query: the acquisition and (when asked) the points come joined in its rows.
+  MeasurementRecord bare = MakeMeasurement(rng_, "res-bare", "RH-0001", 1, 600, 0);
+  bare.acquisition.reset();
+  bare.created_at_us = 3'000'000;  // the newest: first on the page
+  repository_->AddMeasurement(bare, nullptr);
+  for (const bool with_points : {false, true}) {
+    const MeasurementPage page = repository_->ListMeasurements({}, 20, "", with_points);
+    ASSERT_EQ(page.records.size(), 20u);
+    EXPECT_EQ(page.records.front().result_id, "res-bare");
+    EXPECT_FALSE(page.records.front().acquisition.has_value());
+    EXPECT_TRUE(page.records.front().result.points.empty());
+    for (std::size_t i = 1; i < page.records.size(); ++i) {
+      EXPECT_TRUE(page.records[i].acquisition.has_value()) << page.records[i].result_id;
+      EXPECT_EQ(page.records[i].result.points.size(), with_points ? 5u : 0u) << page.records[i].result_id;
+    }
+    for (const MeasurementRecord& record : page.records) {
+      ExpectSameRecord(record, repository_->GetMeasurement(record.result_id, with_points), with_points);
+    }
+  }
+}
+
 TEST_P(ListingTest, BadPageArgumentsAreInvalid) {
   EXPECT_THROW(repository_->ListMeasurements({}, 0, "", false), std::invalid_argument);
   EXPECT_THROW(repository_->ListMeasurements({}, 1001, "", false), std::invalid_argument);

@@ -71,12 +71,12 @@ RecordPage ReadPageRows(Session& session, const MeasurementFilter& filter, int p
                         const std::optional<PageKey>& after, bool with_points) {
   std::vector<MeasurementRow> rows;
   {
-    auto& statement = session.ListStatement(FilterShape(filter, after.has_value()));
+    auto& statement = session.ListStatement(FilterShape(filter, after.has_value(), with_points));
     const ResetGuard<decltype(statement)> reset(statement);
     BindFilter(statement, filter, after);
     // One row more than asked: whether it exists says whether there is a next page.
     statement.Bind(kPageSizeParameter, static_cast<std::int64_t>(page_size) + 1);
-    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement));
+    while (statement.Step()) rows.push_back(ReadMeasurementRow(statement, with_points));
   }
   RecordPage page;
   if (rows.size() > static_cast<std::size_t>(page_size)) {
@@ -85,7 +85,6 @@ RecordPage ReadPageRows(Session& session, const MeasurementFilter& filter, int p
   }
   page.records.reserve(rows.size());
   for (MeasurementRow& row : rows) {
-    if (with_points) row.record.result.points = ReadPoints(session, row.measurement_id);
     page.records.push_back(std::move(row.record));
   }
   return page;
