@@ -309,8 +309,11 @@ TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
   auto camera = FakeCamera::Stock(100);
   ASSERT_TRUE(camera->ready());
   ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8",
-                        "--camera-width", "512", "--camera-height", "512", "--camera-timeout-ms", "1500",
-                        "--camera-retries", "2"});
+                        "--camera-width", "512", "--camera-height", "512",
+                        // An incomplete frame is given up only once Aravis stops waiting for its
+                        // missing packets: under load (two CPU hogs) that took over 1.5 s once in
+                        // six runs, and the Capture then said "no frame within", not "incomplete".
+                        "--camera-timeout-ms", "5000", "--camera-retries", "2"});
   CommandResult info;
   for (int attempt = 0; attempt < 20; ++attempt) {  // the stock camera says nothing once it is up
     info = Ctl(server.address(), {"camera", "info"});
