@@ -21,7 +21,8 @@ target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
 
 rivet_add_test(server_test SRCS server_test.cc DEPS rivet_server)
-rivet_add_test(server_service_test SRCS service_test.cc DEPS rivet_server rivet_sim_support rivet_storage_test_records)
+rivet_add_test(server_service_test SRCS service_test.cc
+  DEPS rivet_server rivet_sim_support rivet_service_support rivet_storage_test_records)
 rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
 rivet_add_test(server_policy_test SRCS policy_test.cc DEPS rivet_policy)
 rivet_add_test(server_auth_test SRCS auth_test.cc DEPS rivet_server)
@@ -30,5 +31,6 @@ rivet_add_test(server_device_gate_test SRCS device_gate_test.cc DEPS rivet_serve
 
 # GenICam capture on Aravis's in-process fake camera (no hardware, nothing broadcast).
 rivet_add_test(server_genicam_test SRCS genicam_camera_test.cc
-  DEPS rivet_server rivet_sim_support rivet_fake_camera_support PkgConfig::ARAVIS TIMEOUT 300)
+  DEPS rivet_server rivet_sim_support rivet_service_support rivet_fake_camera_support PkgConfig::ARAVIS
+  TIMEOUT 300)
 rivet_add_test(server_metrics_test SRCS metrics_test.cc DEPS rivet_server)

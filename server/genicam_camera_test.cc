@@ -25,6 +25,7 @@
 #include "server/conversion.h"
 #include "server/server.h"
 #include "tests/fake_camera_support.h"
+#include "tests/service_support.h"
 #include "tests/sim_support.h"
 #include "tests/test_util.h"
 
@@ -310,14 +311,7 @@ class GenicamServiceTest : public ::testing::Test {
     return request;
   }
 
-  int StoredCount() {
-    grpc::ClientContext context;
-    v1::ListMeasurementsRequest request;
-    request.set_page_size(1000);
-    v1::ListMeasurementsResponse response;
-    EXPECT_TRUE(measurements_->ListMeasurements(&context, request, &response).ok());
-    return response.records_size();
-  }
+  int StoredCount() { return testing::StoredCount(*measurements_); }
 
   testing::TempDir dir_;
   std::unique_ptr<testing::FakeCameraFrames> frames_;

@@ -18,6 +18,7 @@
 #include "storage/repository.h"
 #include "storage/sqlite.h"
 #include "storage/test_records.h"
+#include "tests/service_support.h"
 #include "tests/sim_support.h"
 #include "tests/test_util.h"
 
@@ -100,14 +101,7 @@ class ServiceTest : public ::testing::Test {
     return response.status();
   }
 
-  int StoredCount() {
-    grpc::ClientContext context;
-    v1::ListMeasurementsRequest request;
-    request.set_page_size(1000);
-    v1::ListMeasurementsResponse response;
-    EXPECT_TRUE(measurements_->ListMeasurements(&context, request, &response).ok());
-    return response.records_size();
-  }
+  int StoredCount() { return testing::StoredCount(*measurements_); }
 
   testing::TempDir dir_;
   std::unique_ptr<RivetServer> server_;

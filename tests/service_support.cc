@@ -160,6 +160,16 @@ bool ResetPeakResident(pid_t pid) {
   return static_cast<bool>(clear_refs);
 }
 
+int StoredCount(v1::MeasurementService::Stub& measurements) {
+  grpc::ClientContext context;
+  v1::ListMeasurementsRequest request;
+  request.set_page_size(1000);
+  v1::ListMeasurementsResponse response;
+  const grpc::Status status = measurements.ListMeasurements(&context, request, &response);
+  if (!status.ok()) throw std::runtime_error("ListMeasurements failed: " + status.error_message());
+  return response.records_size();
+}
+
 std::string StatusCodeName(grpc::StatusCode code) {
   static constexpr std::array<const char*, 17> kNames = {
       "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",

@@ -13,6 +13,7 @@
 #include <grpcpp/support/status.h>
 
 #include "rivet/v1/calibration.pb.h"
+#include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/measurement_service.pb.h"
 
 namespace rivet::testing {
@@ -55,6 +56,10 @@ double ResidentMib(pid_t pid);
 // Resets the peak to the current resident set (writes 5 to /proc/PID/clear_refs), so that the
 // next PeakResidentMib is the peak of what follows. False when the kernel refused.
 bool ResetPeakResident(pid_t pid);
+
+// How many measurements the server lists (one page of up to 1000): what a failed request must
+// leave unchanged. Throws std::runtime_error when ListMeasurements fails.
+int StoredCount(v1::MeasurementService::Stub& measurements);
 
 // "INVALID_ARGUMENT", "RESOURCE_EXHAUSTED", ...: the code's name in the gRPC documentation.
 std::string StatusCodeName(grpc::StatusCode code);
