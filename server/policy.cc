@@ -96,7 +96,8 @@ json ParseJson(std::string_view text) {
     // ("number overflow parsing '1e999'"): found by policy_fuzz, which escaped as a crash.
     const std::string what = error.what();
     const std::size_t why = what.find("] ");
-    throw PolicyError("policy file: not valid JSON: " + (why == std::string::npos ? what : what.substr(why + 2)));
+    throw PolicyError("policy file: not valid JSON: " +
+                      (why == std::string::npos ? what : what.substr(why + 2)));
   }
 }
 

@@ -510,6 +510,11 @@ MigrationReport MigrateSqliteToPostgres(const std::string& sqlite_path, const st
   for (TableTally& tally : CopyMeasurements(station_db, *station, central_db, *central, progress))
     report.tables.push_back(std::move(tally));
   report.tables.push_back(CopyImages(station_db, *station, central_db, *central, images_before));
+  // The planner's statistics now, not when autovacuum next looks (about a minute): a central
+  // database filled by this copy had none, and then planned the newest-first page of 50 of 10,000
+  // results as a scan and sort of every row (47 ms instead of 1.5; storage_bench, docs/service.md).
+  central_db.Execute("ANALYZE");
+  if (progress) progress("statistics updated");
   return report;
 }
 

@@ -113,6 +113,10 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
   EXPECT_EQ(Table(first, "archived_images").station_rows, 4);
   EXPECT_EQ(Table(first, "device_check_settings").station_rows, 3);
   EXPECT_EQ(Table(first, "device_checks").station_rows, 3);
+  // Analysed at the end of the copy: the planner knows the 12 rows (0 or -1 from before the copy,
+  // until autovacuum would come by).
+  EXPECT_EQ(central_->Row("SELECT reltuples::bigint FROM pg_class WHERE relname = 'measurements'").at(0),
+            "12");
 
   const MigrationReport second = MigrateSqliteToPostgres(station_->location(), central_->location());
   EXPECT_TRUE(second.Verified());
