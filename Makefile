@@ -36,11 +36,13 @@ fuzz: deps
 	@tests/fuzz/run.sh build/fuzz
 
 # The same briefly, as make test runs them: the targets alone (no seed writer: the seeds come
-# from $(BUILD_DIR)), each for FUZZ_SHORT_SECONDS, JOBS at a time.
+# from $(BUILD_DIR)), each for FUZZ_SHORT_SECONDS, JOBS at a time, from a fresh corpus (as CI's
+# fresh clone has), so that the time stays what it was.
 FUZZ_SHORT_SECONDS ?= 20
 fuzz-short: deps
 	@docker/build.sh fuzz fuzz-targets
-	@FUZZ_SECONDS=$(FUZZ_SHORT_SECONDS) FUZZ_JOBS=$(JOBS) FUZZ_SEEDS=$(BUILD_DIR)/fuzz/seeds tests/fuzz/run.sh build/fuzz
+	@FUZZ_SECONDS=$(FUZZ_SHORT_SECONDS) FUZZ_JOBS=$(JOBS) FUZZ_SEEDS=$(BUILD_DIR)/fuzz/seeds FUZZ_FRESH_CORPUS=1 \
+	  tests/fuzz/run.sh build/fuzz
 
 # The runtime and test images (docker/image.sh; podman where no Docker daemon answers), and the
 # containers run as an operator would (docker/image-test.sh). Not part of test: tens of minutes.

@@ -190,7 +190,9 @@ int RemoveMislocatedCandidates(ProjectorGrid& grid, const GridOptions& options) 
     if (grid.points[static_cast<std::size_t>(i)].component != grid.skin_component)
       components[grid.points[static_cast<std::size_t>(i)].component].push_back(i);
   int removed = 0;
-  for (const auto& [component, members] : components) {
+  for (const auto& [component_id, members] : components) {
+    // A copy, not the binding: clang 14 (the fuzz preset) cannot capture a structured binding.
+    const int component = component_id;
     if (static_cast<int>(members.size()) < options.min_walk_points) continue;
     Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
     for (const int i : members) {

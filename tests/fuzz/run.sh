@@ -3,8 +3,11 @@
 # them at a time (default 1: one core), and prints per target the inputs executed, executions per
 # second, coverage and what it found (crash, timeout, out-of-memory or leak files).
 #   make fuzz   FUZZ_SECONDS=60, one at a time, the fuzz build's own seeds
-#   make test   FUZZ_SECONDS=20, two at a time, the seeds the release build wrote (FUZZ_SEEDS)
-# The corpus found so far is kept in BUILD/fuzz/corpus/<target> and grows from run to run; the
+#   make test   FUZZ_SECONDS=20, two at a time, the seeds the release build wrote (FUZZ_SEEDS),
+#               and a fresh corpus each time (FUZZ_FRESH_CORPUS=1)
+# The corpus found so far is kept in BUILD/fuzz/corpus/<target> and grows from run to run (libFuzzer
+# first runs every input of it, which max_total_time does not bound: 2,000 scene inputs took 48 s,
+# hence the fresh one, BUILD/fuzz/corpus-short/<target>, for the short runs); the
 # seeds are FUZZ_SEEDS/<target> (default BUILD/fuzz/seeds; tests/fuzz/fuzz_seeds.cc writes them),
 # and the kept crash files of tests/fuzz/regressions/<target> are run too. Exits 1 when any
 # target found anything: reproduce with `BUILD/fuzz/<target> FILE`, then make the file a unit
@@ -14,6 +17,11 @@ build_dir=${1:-build/fuzz}
 seconds=${FUZZ_SECONDS:-60}
 jobs=${FUZZ_JOBS:-1}
 seeds_dir=${FUZZ_SEEDS:-$build_dir/fuzz/seeds}
+corpus_root="$build_dir/fuzz/corpus"
+if [ "${FUZZ_FRESH_CORPUS:-0}" = 1 ]; then
+  corpus_root="$build_dir/fuzz/corpus-short"
+  rm -rf "$corpus_root"
+fi
 regressions_dir="$(cd "$(dirname "$0")" && pwd)/regressions"
 shopt -s nullglob
 targets=("$build_dir"/fuzz/*_fuzz)
@@ -33,7 +41,7 @@ mkdir -p "$summaries"
 run_one() {
   local target=$1 name corpus artifacts log start status elapsed executions per_second coverage summary
   name=$(basename "$target")
-  corpus="$build_dir/fuzz/corpus/$name"
+  corpus="$corpus_root/$name"
   artifacts="$build_dir/fuzz/artifacts/$name"
   log="$build_dir/fuzz/logs/$name.log"
   mkdir -p "$corpus" "$artifacts" "$(dirname "$log")"
