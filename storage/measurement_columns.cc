@@ -385,8 +385,8 @@ void BindProjector(S& statement, std::int64_t measurement_id, int projector,
 }
 
 // The acquisition comes in the same row (NULL columns for a frame no camera of ours took): one
-// query a page, not one more per record, which on PostgreSQL was a round trip each (a page of 50
-// took 50 ms instead of 7).
+// query a page, not one more per record, which on PostgreSQL was a round trip each (a page of 500
+// of one part took 31 ms instead of 7.5).
 std::string SelectMeasurementSql(bool with_points) {
   return "SELECT m.measurement_id, " + NameList(MeasurementColumns(), "m.") + ", " +
          NameList(ProjectorColumns(), "red.") + ", " + NameList(ProjectorColumns(), "blue.") +
@@ -419,10 +419,8 @@ MeasurementRow ReadMeasurementRow(const S& statement, bool with_points) {
   }
   column += 1 + static_cast<int>(AllAcquisitionColumns<S>().size());
   if (with_points && !statement.ColumnIsNull(column)) {  // else a measurement without a points row
-    const std::vector<std::uint8_t> blob = statement.ColumnBlob(column + 1);
-    row.record.result.points = ReadStored("points of measurement " + std::to_string(row.measurement_id), [&] {
-      return DecodePoints(static_cast<int>(statement.ColumnInt64(column)), blob);
-    });
+    row.record.result.points = DecodeStoredPoints(
+        row.measurement_id, static_cast<int>(statement.ColumnInt64(column)), statement.ColumnBlob(column + 1));
   }
   return row;
 }
@@ -439,6 +437,12 @@ void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acqu
   statement.Bind(1, measurement_id);
   int index = 2;
   for (const auto& column : AllAcquisitionColumns<S>()) column.bind(statement, index++, acquisition);
+}
+
+std::vector<core::MeasuredPoint> DecodeStoredPoints(std::int64_t measurement_id, int encoding,
+                                                    std::span<const std::uint8_t> blob) {
+  return ReadStored("points of measurement " + std::to_string(measurement_id),
+                    [&] { return DecodePoints(encoding, blob); });
 }
 
 std::string SelectSummarySql() {

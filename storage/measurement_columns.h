@@ -62,6 +62,10 @@ struct MeasurementRow {
 };
 template <typename S>
 MeasurementRow ReadMeasurementRow(const S& statement, bool with_points = false);
+// A stored points blob (measurement_points.encoding, .points) decoded; a blob that does not
+// decode is a stored row gone bad (ReadStored's error), naming the measurement.
+std::vector<core::MeasuredPoint> DecodeStoredPoints(std::int64_t measurement_id, int encoding,
+                                                    std::span<const std::uint8_t> blob);
 
 // The gauge-study columns (study_id, appraiser, trial; storage/study_store.cc), NULL when unset,
 // appended to MeasurementColumns(); ReadStudyTags reads them from three columns from `first`.

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "storage/measurement_columns.h"
-#include "storage/point_codec.h"
 #include "storage/postgres.h"
 #include "storage/repository_rules.h"
 #include "storage/sqlite.h"
@@ -37,9 +36,8 @@ std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measu
   const ResetGuard<decltype(statement)> reset(statement);
   statement.Bind(1, measurement_id);
   if (!statement.Step()) return {};
-  const std::vector<std::uint8_t> blob = statement.ColumnBlob(1);
-  return ReadStored("points of measurement " + std::to_string(measurement_id),
-                    [&] { return DecodePoints(static_cast<int>(statement.ColumnInt64(0)), blob); });
+  return DecodeStoredPoints(measurement_id, static_cast<int>(statement.ColumnInt64(0)),
+                            statement.ColumnBlob(1));
 }
 
 // By request id or result id (`statement` is one of the session's two lookups).
