@@ -46,7 +46,7 @@ rivet_add_library(rivet_core_measurement
 target_link_libraries(rivet_core INTERFACE rivet_core_measurement)
 
 rivet_add_library(rivet_core_height
-  SRCS height/heights.cc height/fusion.cc height/verification.cc height/uncertainty.cc height/verdict.cc
+  SRCS height/heights.cc height/head_fit.cc height/fusion.cc height/verification.cc height/uncertainty.cc height/verdict.cc
   DEPS rivet_core_grid rivet_core_measurement rivet_opencv Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_height)
 
@@ -69,6 +69,10 @@ rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline
 # gives the same mean height. Fails until the core fits the lattice per frame (expected).
 rivet_add_test(core_invariance_test SRCS invariance_test.cc DEPS rivet_core_pipeline rivet_sim_support Threads::Threads
   TIMEOUT 120)
+
+# Issue 22: the head's mean moves by less than its stated U when half the head is hidden.
+rivet_add_test(core_head_coverage_test SRCS head_coverage_test.cc DEPS rivet_core_pipeline rivet_sim_support
+  Threads::Threads TIMEOUT 120)
 
 # The gauge study's frames whose rim crossings the countersink ring displaced across the azimuth
 # (read whole periods off and confirmed by their neighbours: false FAILs before the fix).

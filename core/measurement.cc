@@ -22,6 +22,23 @@ const char* GridUseName(GridUse grids) {
   return "none";
 }
 
+const char* HeadModelName(HeadModel model) {
+  switch (model) {
+    case HeadModel::kPlane: return "plane";
+    case HeadModel::kPlaneDome: return "plane+dome";
+    case HeadModel::kQuadratic: return "quadratic";
+    case HeadModel::kNone: break;
+  }
+  return "none";
+}
+
+HeadModel ParseHeadModel(const std::string& text) {
+  for (const HeadModel model :
+       {HeadModel::kNone, HeadModel::kPlane, HeadModel::kPlaneDome, HeadModel::kQuadratic})
+    if (text == HeadModelName(model)) return model;
+  throw InvalidInputError("head model " + Quoted(text) + " must be none, plane, plane+dome or quadratic");
+}
+
 GridUse ParseGridUse(const std::string& text) {
   for (const GridUse grids : {GridUse::kNone, GridUse::kBoth, GridUse::kRedOnly, GridUse::kBlueOnly})
     if (text == GridUseName(grids)) return grids;

@@ -13,7 +13,15 @@ enum class Verdict { kPass, kFail, kInconclusive };
 // the other could not be used (its reason in that ProjectorOutcome's `problem`): a degraded result.
 enum class GridUse { kNone, kBoth, kRedOnly, kBlueOnly };
 
+// The model the default method fits over the head disc for its figures (core/height/height.h,
+// FitHead); kNone for the paper's mean of the points or when no head was fitted. kQuadratic is
+// only read back: records stored before the head model was (storage migration 10) by the default
+// method of then, a free quadratic.
+enum class HeadModel { kNone, kPlane, kPlaneDome, kQuadratic };
+
 const char* MethodName(Method method);
+const char* HeadModelName(HeadModel model);         // "none", "plane", "plane+dome", "quadratic"
+HeadModel ParseHeadModel(const std::string& text);  // throws InvalidInputError otherwise
 const char* DecisionRuleName(DecisionRule rule);
 const char* VerdictName(Verdict verdict);
 const char* GridUseName(GridUse grids);  // "none", "both", "red_only", "blue_only"
@@ -78,6 +86,15 @@ struct MeasurementResult {
   double max_uncertainty_um = 0.0;   // expanded, k = 2, of the worst point
   bool head_found = false;
   double head_centre_u_px = 0.0, head_centre_v_px = 0.0, head_diameter_px = 0.0;
+  // How the head's figures were drawn: the model fitted over the head disc, and the fraction of
+  // the disc's equal-area cells holding a point (1: covered all over; a shadow or a hidden sector
+  // lowers it, and the stated uncertainty grows with the gap instead of the mean moving).
+  HeadModel head_model = HeadModel::kNone;
+  double head_coverage = 0.0;
+  // The fitted head's largest |height| over its disc (um; 0 without a head fit). A PASS needs it
+  // inside the tolerance by U as well as every point: a shadow or a hidden stretch that takes the
+  // head's highest part must not pass the rivet on the points that remain.
+  double head_model_max_abs_um = 0.0;
   ProjectorOutcome red, blue;
   double red_blue_difference_um = 0.0;  // red head mean minus blue's
   std::vector<MeasuredPoint> points;

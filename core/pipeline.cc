@@ -151,7 +151,8 @@ std::string MeasureOptions::Check() const {
   for (const auto& [stage, problem] :
        {std::pair{"levels", levels.Check()}, std::pair{"detector", detector.Check()},
         std::pair{"refinement", refinement.Check()}, std::pair{"saturation", saturation.Check()},
-        std::pair{"grid", grid.Check()}, std::pair{"fusion", fusion.Check()}}) {
+        std::pair{"grid", grid.Check()}, std::pair{"fusion", fusion.Check()},
+        std::pair{"head fit", head_fit.Check()}}) {
     if (!problem.empty()) return std::string(stage) + ": " + problem;
   }
   return {};
@@ -236,24 +237,33 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     result.head_diameter_px = 2.0 * head_source->grid.head.radius_px;
   }
   double head_sigma_um = -1.0;  // scatter about the head's fitted surface (default method)
+  double head_mean_std_um = -1.0;
   if (options.method == Method::kDefault && result.head_found) {
     // The default reports the area mean over the head (the paper: the mean of its points).
-    const Eigen::Vector2d centre(result.head_centre_u_px, result.head_centre_v_px);
-    const double radius = 0.5 * result.head_diameter_px;
-    double mean = 0.0;
-    if (DiscMean(accepted, centre, radius, mean, &head_sigma_um)) result.statistics.mean_height_um = mean;
+    const HeadCircle& circle = head_source->grid.head;
+    if (const HeadFit head = FitHead(accepted, circle, options.head_fit); head.ok()) {
+      result.statistics.mean_height_um = head.mean_um;
+      result.head_model = head.model;
+      result.head_coverage = head.coverage;
+      result.head_model_max_abs_um = head.max_abs_um;
+      head_sigma_um = head.sigma_um;
+      head_mean_std_um = head.mean_std_um;
+    }
     for (int k = 0; k < 2; ++k) {
       ProjectorOutcome& outcome = k == 0 ? result.red : result.blue;
-      if (outcome.usable && DiscMean(per_projector[k], centre, radius, mean)) outcome.statistics.mean_height_um = mean;
+      if (!outcome.usable) continue;
+      if (const HeadFit head = FitHead(per_projector[k], circle, options.head_fit); head.ok())
+        outcome.statistics.mean_height_um = head.mean_um;
     }
   }
   result.red_blue_difference_um = result.red.statistics.mean_height_um - result.blue.statistics.mean_height_um;
 
-  // Uncertainty: the head points' scatter about their surface (the default's quadratic, the
-  // paper's plane), the skin reference under the head centre (the more precise grid's), and the
+  // Uncertainty: the head figure's own (the default's head fit: coverage, scatter, model, centre;
+  // the paper's plane), the skin reference under the head centre (the more precise grid's), and the
   // height scale of the grids whose points were used (the larger of the two when both were).
   UncertaintyInputs inputs;
   inputs.point_count = static_cast<int>(accepted.size());
+  inputs.mean_std_um = head_mean_std_um;
   if (head_sigma_um >= 0.0) {
     inputs.point_sigma_um = head_sigma_um;
   } else if (const Plane plane = FitPlane(accepted, true); plane.ok) {

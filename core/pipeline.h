@@ -57,7 +57,8 @@ struct MeasureOptions {
   // Skin crossings within this many lattice steps (the longer) of the head's circle are left
   // out of the skin reference: the countersink ring and the cast shadow reach into them.
   double reference_head_margin_steps = 1.0;
-  FusionOptions fusion;             // default: blue's wrap by the shadow, red from blue
+  FusionOptions fusion;                      // default: blue's wrap by the shadow, red from blue
+  HeadFitOptions head_fit;                   // default: the head's figures from a plane or a domed plane
   double max_neighbour_deviation_um = 20.0;  // default: a point this far from its neighbours' median is false
   std::string Check() const;
 };

@@ -99,6 +99,11 @@ struct HeadCircle {
   double centre_u_px = 0.0;
   double centre_v_px = 0.0;
   double radius_px = 0.0;
+  // The centre's covariance (px^2) from the rim points' scatter about the circle: each sector's
+  // outermost crossing lies inside the rim by a different part of a lattice step, so where
+  // sectors are missing (a shadow, a hidden stretch) the centre is less certain. A tilted head's
+  // area mean moves with its centre, so the head figure's uncertainty takes this in.
+  Eigen::Matrix2d centre_covariance_px2 = Eigen::Matrix2d::Zero();
 };
 
 struct ProjectorGrid {

@@ -23,6 +23,7 @@
 #include "core/calibration/calibration.h"
 #include "core/grid/grid.h"
 #include "core/grid/skin_reference.h"
+#include "core/measurement.h"
 
 namespace rivet::core {
 
@@ -97,16 +98,67 @@ struct Plane {
 };
 Plane FitPlane(const std::vector<Eigen::Vector3d>& points, bool robust);
 
-// Robust quadratic over the head disc, its area mean (holes left by shadows and rejected
-// points would bias a plain mean on a tilted head) and the points' scatter about it.
-bool DiscMean(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2d& centre, double radius_px,
-              double& mean_um, double* sigma_um = nullptr);
+// The head's surface and its area mean (the default method's head figure).
+//
+// Points go missing unevenly (a cast shadow, motion blur, a glint, a rim crossing off its node),
+// so the head's figure must not depend on where they fall. A free quadratic over the disc does:
+// where half the head is empty its saddle terms (x y, x^2 - y^2) extrapolate without bound and
+// the mean follows them. The fit is therefore done in the head's own frame (coordinates about the
+// head circle's centre, in units of its radius R) with one of two models whose extrapolation is
+// bounded by the head's physics, a flat head that may be tilted and may be domed about its axis:
+//   plane         h = a + b x + c y
+//   plane + dome  h = a + b x + c y + d (x^2 + y^2)      (d < 0: the centre stands d above the rim)
+// both robust (Tukey). The dome is kept only when the data demand it (|d| at least
+// `dome_min_t` of its standard error), else the plane. The figure is the model's mean over the
+// disc, a + d / 2 (the mean of x^2 + y^2 over the unit disc is 1/2), whatever the points' spread.
+//
+// Its standard uncertainty comes from the fit's covariance, u^2 = s^2 g^T (X^T W X)^-1 g with g
+// the functional's gradient ((1, 0, 0) or (1, 0, 0, 1/2)), so it grows as the coverage shrinks or
+// becomes one-sided. The scatter s of neighbouring crossings is not independent (each one's error
+// shares the lattice's phase and the reference's residual with its neighbours), so s^2 is
+// multiplied by `correlated_points`, the number of crossings that share one error. When the
+// plane is chosen, the dome it left out is a model uncertainty of its own: the difference between
+// the two models' means (a type B term, rectangular: / sqrt 3). The centre's covariance (from the
+// head circle's rim fit) times the plane's slope is the third term. A frame with half its head hidden
+// thus states a larger U instead of a different mean (eval_coverage).
+struct HeadFitOptions {
+  int min_points = 12;             // fewer give no head figure (the points' mean is reported)
+  double dome_min_t = 3.0;         // the dome is kept at |d| >= this many standard errors
+  int robust_passes = 6;           // Tukey passes (1: ordinary least squares)
+  double min_sigma_um = 1e-3;      // floor of the robust scale (noise-free synthetic data)
+  double correlated_points = 4.0;  // crossings sharing one error (variance factor)
+  int coverage_rings = 3;          // the disc's equal-area cells for the coverage: rings x sectors
+  int coverage_sectors = 12;
+  std::string Check() const;
+};
+
+struct HeadFit {
+  HeadModel model = HeadModel::kNone;
+  double mean_um = 0.0;      // area mean of the model over the head disc
+  double mean_std_um = 0.0;  // its standard uncertainty: covariance (coverage, scatter) and model
+  double sigma_um = 0.0;     // robust scatter of the points about the model
+  double dome_um = 0.0;      // centre above the rim (0 for the plane)
+  double coverage = 0.0;     // fraction of the disc's equal-area cells holding a point, 0..1
+  // The model's largest |h| over the disc (at its rim, or a dome's apex): where the points that
+  // would have shown a tilted head's high side are missing, the verdict still sees it.
+  double max_abs_um = 0.0;
+  bool ok() const { return model != HeadModel::kNone; }
+};
+
+// Fits the head over its circle from the accepted rivet points (u, v, h); the circle's centre
+// covariance adds the centre's share to the figure's uncertainty (a tilted head's mean moves
+// with it).
+HeadFit FitHead(const std::vector<Eigen::Vector3d>& points, const HeadCircle& circle,
+                const HeadFitOptions& options);
 
 struct UncertaintyInputs {
   double point_sigma_um = 0.0;      // scatter of the head points about the head surface
   int point_count = 0;              // accepted rivet points
   double reference_std_um = 0.0;    // skin reference's standard uncertainty under the head
   double relative_scale_std = 0.0;  // of the height scale p / tan(theta), relative
+  // The head figure's standard uncertainty from its fit (HeadFit::mean_std_um); negative when
+  // there is none (the paper's mean of the points: point_sigma_um / sqrt(point_count)).
+  double mean_std_um = -1.0;
 };
 
 // The height scale's relative standard uncertainty of one projector: u(p)/p and theta's term.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "core/measurement.h"
 
@@ -50,7 +51,8 @@ TEST(Heights, EachRivetPointTakesTheCandidateNearestItsTargetAndSkinItsResidual)
   heights.reference = &reference;
   AssignHeights(heights, kPitchUm, 45.0, [](const GridPoint&) { return 130.0; });
   EXPECT_NEAR(heights.um_per_px, kPitchUm, 1e-9);
-  // Candidates at (4 - 0.1 + 13.58 m) px: m = 1 gives 17.48 px = 172.3 um, m = 0 38.4 um; 130 is nearer m = 1.
+  // Candidates at (4 - 0.1 + 13.58 m) px: m = 1 gives 17.48 px = 172.3 um, m = 0 38.4 um; 130 is nearer m
+  // = 1.
   EXPECT_NEAR(heights.height_um[0], (4.0 - 0.1 + 13.58) * kPitchUm, 1e-9);
   EXPECT_NEAR(heights.height_um.back(), (0.3 - 0.1) * kPitchUm, 1e-9) << "skin: its residual";
 }
@@ -141,17 +143,74 @@ TEST(Uncertainty, CombinesScatterReferenceAndTheScaleOfTheGridsThatGaveThePoints
   EXPECT_NEAR(result.max_uncertainty_um, 2.0 * std::sqrt(4.0 + 0.09 + std::pow(200 * blue_scale, 2)), 1e-12);
 }
 
-TEST(DiscMean, IsTheAreaMeanOfAQuadraticOverTheHead) {
-  // h = 10 + 0.02 x + 0.0001 (x^2 + y^2) over a disc of radius 100 px: area mean 10 + 0.0001 R^2 / 2.
+HeadCircle Circle(double u_px, double v_px, double radius_px) {
+  HeadCircle circle;
+  circle.found = true;
+  circle.centre_u_px = u_px;
+  circle.centre_v_px = v_px;
+  circle.radius_px = radius_px;
+  return circle;
+}
+
+TEST(FitHead, IsTheAreaMeanOfADomedPlaneOverTheHeadWhateverItsHoles) {
+  // h = 10 + 0.02 x - 5 (x^2 + y^2) / R^2 over a disc of radius R = 100 px (the centre 5 um above
+  // the rim): area mean 10 - 5 / 2, with a hole on one side as a shadow leaves.
   std::vector<Eigen::Vector3d> points;
   for (int x = -90; x <= 90; x += 10)
     for (int y = -90; y <= 90; y += 10)
-      if (x * x + y * y < 90 * 90 && x > -40)  // a hole on one side, as a shadow leaves
-        points.emplace_back(500.0 + x, 400.0 + y, 10.0 + 0.02 * x + 1e-4 * (x * x + y * y));
-  double mean = 0.0, sigma = 0.0;
-  ASSERT_TRUE(DiscMean(points, Eigen::Vector2d(500.0, 400.0), 100.0, mean, &sigma));
-  EXPECT_NEAR(mean, 10.0 + 1e-4 * 100.0 * 100.0 / 2.0, 1e-9);
-  EXPECT_FALSE(DiscMean({}, Eigen::Vector2d(0, 0), 1.0, mean));
+      if (x * x + y * y < 90 * 90 && x > -40)
+        points.emplace_back(500.0 + x, 400.0 + y, 10.0 + 0.02 * x - 5e-4 * (x * x + y * y));
+  const HeadFit head = FitHead(points, Circle(500.0, 400.0, 100.0), HeadFitOptions{});
+  ASSERT_TRUE(head.ok());
+  EXPECT_EQ(head.model, HeadModel::kPlaneDome);
+  EXPECT_NEAR(head.mean_um, 10.0 - 2.5, 1e-9);
+  EXPECT_NEAR(head.dome_um, 5.0, 1e-9);
+  EXPECT_LT(head.coverage, 0.9) << "a third of the disc is empty";
+  EXPECT_FALSE(FitHead({}, Circle(0, 0, 1.0), HeadFitOptions{}).ok());
+}
+
+TEST(FitHead, HalfAHeadHiddenWidensTheUncertaintyNotTheMean) {
+  // A tilted flat head with 1 um of noise: the plane is chosen, and hiding half the disc moves the
+  // mean by less than its (larger) stated uncertainty.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<Eigen::Vector3d> whole, half;
+  for (int x = -290; x <= 290; x += 19)
+    for (int y = -290; y <= 290; y += 27)
+      if (x * x + y * y < 290 * 290) {
+        const Eigen::Vector3d p(1000.0 + x, 700.0 + y, 40.0 + 0.17 * x - 0.05 * y + noise(rng));
+        whole.push_back(p);
+        if (x + y > 0) half.push_back(p);
+      }
+  const HeadFit all = FitHead(whole, Circle(1000.0, 700.0, 300.0), HeadFitOptions{});
+  const HeadFit part = FitHead(half, Circle(1000.0, 700.0, 300.0), HeadFitOptions{});
+  ASSERT_TRUE(all.ok() && part.ok());
+  EXPECT_EQ(all.model, HeadModel::kPlane);
+  EXPECT_EQ(part.model, HeadModel::kPlane);
+  EXPECT_GT(part.mean_std_um, 1.5 * all.mean_std_um) << "the one-sided half extrapolates to the centre";
+  EXPECT_LT(std::abs(part.mean_um - all.mean_um), 2.0 * part.mean_std_um);
+  EXPECT_LT(std::abs(all.mean_um - 40.0), 2.0 * all.mean_std_um);
+  EXPECT_NEAR(part.coverage, 0.5, 0.1);
+  EXPECT_GT(all.coverage, 0.95);
+}
+
+TEST(FitHead, AnUncertainCentreOfATiltedHeadWidensTheUncertainty) {
+  std::vector<Eigen::Vector3d> points;
+  for (int x = -90; x <= 90; x += 10)
+    for (int y = -90; y <= 90; y += 10)
+      if (x * x + y * y < 90 * 90) points.emplace_back(500.0 + x, 400.0 + y, 10.0 + 0.2 * x);
+  HeadCircle circle = Circle(500.0, 400.0, 100.0);
+  const double known = FitHead(points, circle, HeadFitOptions{}).mean_std_um;
+  circle.centre_covariance_px2 = Eigen::Vector2d(9.0, 1.0).asDiagonal();  // 3 px along u, 1 px along v
+  const double uncertain = FitHead(points, circle, HeadFitOptions{}).mean_std_um;
+  EXPECT_NEAR(uncertain * uncertain - known * known, 0.2 * 0.2 * 9.0, 1e-6) << "slope 0.2 um/px along u";
+}
+
+TEST(FitHead, OptionsAreChecked) {
+  HeadFitOptions options;
+  EXPECT_EQ(options.Check(), "");
+  options.correlated_points = 0.5;
+  EXPECT_NE(options.Check(), "");
 }
 
 MeasurementResult Measured(bool red, bool blue, double max_um, double red_mean, double blue_mean) {
@@ -198,6 +257,19 @@ TEST(Verdict, IsoRuleGridsUsedAndDisagreement) {
   Decide(options, DecisionRule::kIso14253, disagree);
   EXPECT_EQ(disagree.verdict, Verdict::kInconclusive);
   EXPECT_NE(disagree.reason.find("disagree"), std::string::npos);
+  // Every point well inside, but the fitted head reaches the tolerance where no point was measured
+  // (a shadow over its high side): not a PASS, under either rule.
+  MeasurementResult hidden_high_side = Measured(true, true, 60.0, 40.0, 41.0);
+  hidden_high_side.head_model_max_abs_um = 101.0;
+  Decide(options, DecisionRule::kIso14253, hidden_high_side);
+  EXPECT_EQ(hidden_high_side.verdict, Verdict::kInconclusive);
+  EXPECT_NE(hidden_high_side.reason.find("fitted head reaches 101.0 um"), std::string::npos)
+      << hidden_high_side.reason;
+  Decide(options, DecisionRule::kSimple, hidden_high_side);
+  EXPECT_EQ(hidden_high_side.verdict, Verdict::kInconclusive);
+  hidden_high_side.head_model_max_abs_um = 61.0;  // the model's rim a little above the last points
+  Decide(options, DecisionRule::kIso14253, hidden_high_side);
+  EXPECT_EQ(hidden_high_side.verdict, Verdict::kPass);
   MeasurementResult none = Measured(false, false, 0.0, 0.0, 0.0);
   Decide(options, DecisionRule::kIso14253, none);
   EXPECT_EQ(none.grids, GridUse::kNone);

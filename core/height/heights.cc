@@ -56,23 +56,4 @@ Plane FitPlane(const std::vector<Eigen::Vector3d>& points, bool robust) {
   return plane;
 }
 
-// The mean of a quadratic over a disc of radius R about (u0, v0) is its value there plus
-// (a_uu + a_vv) R^2 / 4.
-bool DiscMean(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2d& centre, double radius_px,
-              double& mean_um, double* sigma_um) {
-  if (points.size() < 12) return false;
-  const long n = static_cast<long>(points.size());
-  Eigen::MatrixXd design(n, 6);
-  Eigen::VectorXd observed(n);
-  for (long k = 0; k < n; ++k) {
-    const double x = (points[k].x() - centre.x()) / radius_px, y = (points[k].y() - centre.y()) / radius_px;
-    design.row(k) << 1.0, x, y, x * x, x * y, y * y;
-    observed(k) = points[k].z();
-  }
-  const RobustFit fit = FitTukey(design, observed, 6, 1e-3);
-  if (sigma_um != nullptr) *sigma_um = fit.sigma;
-  mean_um = fit.solution(0) + 0.25 * (fit.solution(3) + fit.solution(5));  // in units of R: R^2 = 1
-  return true;
-}
-
 }  // namespace rivet::core

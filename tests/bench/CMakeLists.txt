@@ -62,3 +62,9 @@ add_executable(eval_outliers eval_outliers.cc)
 target_link_libraries(eval_outliers PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support
   rivet_sim_devices)
 set_target_properties(eval_outliers PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+# Head figures against coverage: rivets on tilted skins measured whole and with a sector of the
+# head hidden; the mean must not move by more than its stated U (issue 22).
+add_executable(eval_coverage eval_coverage.cc)
+target_link_libraries(eval_coverage PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support)
+set_target_properties(eval_coverage PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
