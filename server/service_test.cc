@@ -513,6 +513,10 @@ TEST_F(ServiceTest, GridUseAndProjectorFieldsArriveOverLoopback) {
   ASSERT_TRUE(measurements->Measure(&red_only_context, Request(BlueDarkPng(), "R2"), &red_only).ok());
   EXPECT_EQ(both.record().result().grids(), v1::MeasurementResult::BOTH_GRIDS);
   EXPECT_FALSE(both.record().result().degraded());
+  // The head's figures: the nominal head is flat, covered all over, its model inside the tolerance.
+  EXPECT_EQ(both.record().result().head_model(), "plane");
+  EXPECT_GT(both.record().result().head_coverage(), 0.9);
+  EXPECT_GT(both.record().result().head_model_max_abs_um(), 0.0);
   const v1::MeasurementResult& degraded = red_only.record().result();
   EXPECT_EQ(degraded.grids(), v1::MeasurementResult::RED_ONLY) << degraded.reason();
   EXPECT_TRUE(degraded.degraded());
@@ -544,6 +548,9 @@ TEST_F(ServiceTest, GridUseAndProjectorFieldsArriveOverLoopback) {
   EXPECT_EQ(blue.saturated_crossing_count(), 3);
   EXPECT_EQ(red.mislocated_crossing_count(), 2);
   EXPECT_EQ(blue.mislocated_crossing_count(), 1);
+  EXPECT_EQ(read.result().head_model(), "plane+dome");
+  EXPECT_EQ(read.result().head_coverage(), record.result.head_coverage);
+  EXPECT_EQ(read.result().head_model_max_abs_um(), record.result.head_model_max_abs_um);
   EXPECT_FALSE(red.has_pattern_offset_across_um());  // the server leaves um to whoever has the pitch
 
   // R1 on both grids, R2 on red alone; R2 re-measured on both is no longer a degraded rivet.

@@ -142,6 +142,17 @@ TableColumn<MeasurementRecord, S> DecisionRuleColumn() {
 }
 
 template <typename S>
+TableColumn<MeasurementRecord, S> HeadModelColumn() {
+  return {"head_model",
+          [](S& s, int i, const MeasurementRecord& r) {
+            s.Bind(i, std::string_view(core::HeadModelName(r.result.head_model)));
+          },
+          [](const S& s, int c, MeasurementRecord& r) {
+            r.result.head_model = core::ParseHeadModel(s.ColumnText(c));
+          }};
+}
+
+template <typename S>
 TableColumn<MeasurementRecord, S> GridsColumn() {
   return {
       "grids",
@@ -206,6 +217,9 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
       GridsColumn<S>(),
       FrameSourceColumn<S>(),
       Bool<M, S>("unverified", RIVET_FIELD(unverified)),
+      HeadModelColumn<S>(),
+      Real<M, S>("head_coverage", RIVET_FIELD(result.head_coverage)),
+      Real<M, S>("head_model_max_abs_um", RIVET_FIELD(result.head_model_max_abs_um)),
   };
   static const std::vector<TableColumn<MeasurementRecord, S>> with_study = [] {
     std::vector<TableColumn<MeasurementRecord, S>> all = columns;

@@ -273,6 +273,18 @@ ALTER TABLE measurements ADD COLUMN unverified boolean NOT NULL DEFAULT false;
 ALTER TABLE projector_results ADD COLUMN mislocated_crossing_count integer NOT NULL DEFAULT 0
   CHECK (mislocated_crossing_count >= 0);
 )sql"},
+    Migration{10, "the head's model, coverage and model maximum", R"sql(
+-- As SQLite's migration 10.
+ALTER TABLE measurements ADD COLUMN head_model text NOT NULL DEFAULT 'none'
+  CHECK (head_model IN ('none', 'plane', 'plane+dome', 'quadratic'));
+ALTER TABLE measurements ADD COLUMN head_coverage double precision NOT NULL DEFAULT 0
+  CHECK (head_coverage >= 0 AND head_coverage <= 1);
+ALTER TABLE measurements ADD COLUMN head_model_max_abs_um double precision NOT NULL DEFAULT 0
+  CHECK (head_model_max_abs_um >= 0);
+ALTER TABLE measurements DISABLE TRIGGER measurements_immutable;
+UPDATE measurements SET head_model = 'quadratic' WHERE method = 'default' AND head_found;
+ALTER TABLE measurements ENABLE TRIGGER measurements_immutable;
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

@@ -310,6 +310,23 @@ ALTER TABLE measurements ADD COLUMN unverified INTEGER NOT NULL DEFAULT 0 CHECK 
 ALTER TABLE projector_results ADD COLUMN mislocated_crossing_count INTEGER NOT NULL DEFAULT 0
   CHECK (mislocated_crossing_count >= 0);
 )sql"},
+    Migration{10, "the head's model, coverage and model maximum", R"sql(
+-- How the head's figures were drawn (core/height/height.h, FitHead): the model, the fraction of
+-- the head disc its points cover and the model's largest |h|. Rows stored before this version by
+-- the default method with a head used a free quadratic: 'quadratic'; the others 'none'. Their
+-- coverage and model maximum were not computed: 0.
+ALTER TABLE measurements ADD COLUMN head_model TEXT NOT NULL DEFAULT 'none'
+  CHECK (head_model IN ('none', 'plane', 'plane+dome', 'quadratic'));
+ALTER TABLE measurements ADD COLUMN head_coverage REAL NOT NULL DEFAULT 0
+  CHECK (head_coverage >= 0 AND head_coverage <= 1);
+ALTER TABLE measurements ADD COLUMN head_model_max_abs_um REAL NOT NULL DEFAULT 0 CHECK (head_model_max_abs_um >= 0);
+-- The one write to stored rows, as in migration 3: the trigger is lifted within the migration's
+-- transaction for this statement and restored as it was.
+DROP TRIGGER measurements_immutable_update;
+UPDATE measurements SET head_model = 'quadratic' WHERE method = 'default' AND head_found = 1;
+CREATE TRIGGER measurements_immutable_update BEFORE UPDATE ON measurements
+BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
+)sql"},
 };
 
 }  // namespace

@@ -74,13 +74,14 @@ TEST(Schema, VersionOneDatabaseKeepsItsDevicesAndIsMigrated) {
 }
 
 // Columns added after version 2, which the released version-2 software did not write: migration
-// 3's, migration 5's frame source, migration 6's gauge-study tags, migration 8's unverified flag and
-// migration 9's mislocated crossing count.
+// 3's, migration 5's frame source, migration 6's gauge-study tags, migration 8's unverified flag,
+// migration 9's mislocated crossing count and migration 10's head model, coverage and maximum.
 bool AddedAfterVersion2(std::string_view column) {
   return column == "grids" || column == "lattice_fitted" || column == "pattern_offset_across_px" ||
          column == "saturated_crossing_count" || column == "frame_source" || column == "study_id" ||
          column == "appraiser" || column == "trial" || column == "unverified" ||
-         column == "mislocated_crossing_count";
+         column == "mislocated_crossing_count" || column == "head_model" || column == "head_coverage" ||
+         column == "head_model_max_abs_um";
 }
 
 // One row into `table` as the version-2 software wrote it: `key` (the leading columns and their
@@ -161,6 +162,7 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
           testing::MakeMeasurement(rng, "res-" + std::to_string(i), "RH-0001", 1, static_cast<int>(i), 0);
       record.result.red.usable = std::get<0>(cases[i]);
       record.result.blue.usable = std::get<1>(cases[i]);
+      record.result.method = i % 2 == 0 ? core::Method::kDefault : core::Method::kPaper;
       InsertMeasurementAsVersion2(connection, record);
       stored.push_back(record);
     }
@@ -177,6 +179,11 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
     EXPECT_EQ(read.frame_source, FrameSource::kUnknown) << "migration 5 guesses no frame source";
     EXPECT_FALSE(read.unverified) << "migration 8: rows made before interim checks are not unverified";
     EXPECT_TRUE(read.context.study_id.empty());  // migration 6: old rows belong to no study
+    // Migration 10: the default method of then fitted a free quadratic wherever it found a head.
+    const bool quadratic = read.result.method == core::Method::kDefault && read.result.head_found;
+    EXPECT_EQ(read.result.head_model, quadratic ? core::HeadModel::kQuadratic : core::HeadModel::kNone) << i;
+    EXPECT_EQ(read.result.head_coverage, 0.0);
+    EXPECT_EQ(read.result.head_model_max_abs_um, 0.0);
     EXPECT_FALSE(read.context.trial);
     for (const core::ProjectorOutcome* outcome : {&read.result.red, &read.result.blue}) {
       EXPECT_FALSE(outcome->lattice_fitted);
