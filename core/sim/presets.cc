@@ -79,6 +79,19 @@ const std::map<std::string, Edit>& Presets() {
          s.appearance.glitter_density = 0.02;
          s.appearance.raw_speckle_sigma = 0.4;
        }},
+      // Bare brushed sheet as the camera sees it (issue 22): streaks 1 mm long and 30 um wide at
+      // contrast 0.35, glitter on 1 % of the photosites at 5 x.
+      {"brushed_sheet",
+       [](Scene& s) {
+         s.rivet.height_um = 45.0;
+         s.appearance.skin_finish = Finish::kRaw;
+         s.appearance.brushed_contrast = 0.35;
+         s.appearance.brushed_angle_deg = 30.0;
+         s.appearance.brushed_streak_length_um = 1000.0;
+         s.appearance.brushed_streak_width_um = 30.0;
+         s.appearance.glitter_density = 0.01;
+         s.appearance.glitter_gain = 5.0;
+       }},
       {"dusty",
        [](Scene& s) {
          s.rivet.height_um = 25.0;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/sim/brushing.h"
 #include "core/sim/surface.h"
 #include "core/util/error.h"
 
@@ -129,6 +130,10 @@ class FrameRenderer {
     const double width = scene.device.width_px * pitch_, height = scene.device.height_px * pitch_;
     paint_texture_ = NoiseTexture(width, height, 50.0, scene.seed, 36);
     mark_texture_ = NoiseTexture(width, height, 30.0, scene.seed, 21);
+    if (look.brushed_streak_length_um > 0.0) {
+      brush_streaks_ = BrushStreakField(look, 2 * scene.device.height_px, 2 * scene.device.width_px,
+                                        raw_pitch_, scene.seed);
+    }
   }
 
   RenderedFrame Render() {
@@ -306,12 +311,18 @@ class FrameRenderer {
                         HashUnit(i, j, scene_.seed, 33) + HashUnit(i, j, scene_.seed, 34) - 2.0) *
                        std::sqrt(3.0);
       albedo *= std::exp(look.raw_speckle_sigma * g - 0.5 * look.raw_speckle_sigma * look.raw_speckle_sigma);
-      const double across = (-brush_sin_ * x + brush_cos_ * y) / 4.0;  // streaks ~4 um apart
-      albedo *= 1.0 + look.brushed_contrast * ValueNoise1(across, scene_.seed, 35);
+      albedo *= 1.0 + look.brushed_contrast * Brushing(x, y, i, j);
     } else {
       albedo *= 1.0 + 0.02 * paint_texture_(x, y);
     }
     return std::max(0.0, albedo);
+  }
+
+  // The brushing texture at photosite (i, j), centred on 0.
+  double Brushing(double x, double y, int i, int j) const {
+    if (!brush_streaks_.empty()) return brush_streaks_(i, j);        // unit standard deviation
+    const double across = (-brush_sin_ * x + brush_cos_ * y) / 4.0;  // streaks ~4 um apart
+    return ValueNoise1(across, scene_.seed, 35);
   }
 
   double Glint(bool raw_finish, int i, int j, std::uint64_t projector_salt) const {
@@ -414,6 +425,7 @@ class FrameRenderer {
   double pitch_, raw_pitch_, centre_x_, centre_y_;
   Projector red_, blue_;
   NoiseTexture paint_texture_, mark_texture_;
+  cv::Mat1f brush_streaks_;  // the streak model's field per photosite; empty: value noise
   // Whether the last Shadowed() call's ray could reach a caster (per thread: set and read in
   // the same LitFraction call).
   static thread_local bool may_be_shadowed_;

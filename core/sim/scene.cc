@@ -1,5 +1,6 @@
 #include "core/sim/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -151,6 +152,9 @@ std::string Scene::Check() const {
            Range("appearance.raw_speckle_sigma", appearance.raw_speckle_sigma, 0.0, 2.0),
            Range("appearance.glitter_gain", appearance.glitter_gain, 1.0, 100.0),
            Range("appearance.brushed_contrast", appearance.brushed_contrast, 0.0, 1.0),
+           Range("appearance.brushed_streak_length_um", appearance.brushed_streak_length_um, 0.0, 20000.0),
+           Range("appearance.brushed_streak_width_um", appearance.brushed_streak_width_um, 1.0, 1000.0),
+           Range("appearance.brushed_streak_coverage", appearance.brushed_streak_coverage, 0.5, 50.0),
            Range("appearance.dust_radius_px", appearance.dust_radius_px, 0.5, 100.0),
            Range("sensor.ambient", sensor.ambient, 0.0, 1.0),
            // The head and the target stay in the frame (half of 20.2 x 14.8 mm, nominal).
@@ -166,6 +170,12 @@ std::string Scene::Check() const {
            Range("pillars.height_um", pillars.height_um, 1.0, 0.3 * pillars.pitch_um),
        }) {
     if (!problem.empty()) return problem;
+  }
+  // A streak is at least as long as it is wide (and the field's streak count stays bounded).
+  if (appearance.brushed_streak_length_um > 0.0 &&
+      appearance.brushed_streak_length_um < std::max(50.0, appearance.brushed_streak_width_um)) {
+    return "appearance.brushed_streak_length_um must be 0 (value-noise brushing) or at least 50 um and "
+           "brushed_streak_width_um";
   }
   if (sensor.colour_bits != 8 && sensor.colour_bits != 16) {
     return "sensor.colour_bits = " + std::to_string(sensor.colour_bits) + " must be 8 or 16";
@@ -273,6 +283,9 @@ Scene SceneFromJson(const json& j) {
   look.Read("glitter_gain", a.glitter_gain);
   look.Read("brushed_contrast", a.brushed_contrast);
   look.Read("brushed_angle_deg", a.brushed_angle_deg);
+  look.Read("brushed_streak_length_um", a.brushed_streak_length_um);
+  look.Read("brushed_streak_width_um", a.brushed_streak_width_um);
+  look.Read("brushed_streak_coverage", a.brushed_streak_coverage);
   look.Read("dust_count", a.dust_count);
   look.Read("dust_radius_px", a.dust_radius_px);
   look.Read("dust_attenuation", a.dust_attenuation);
@@ -354,6 +367,9 @@ json SceneToJson(const Scene& scene) {
         {"glitter_gain", a.glitter_gain},
         {"brushed_contrast", a.brushed_contrast},
         {"brushed_angle_deg", a.brushed_angle_deg},
+        {"brushed_streak_length_um", a.brushed_streak_length_um},
+        {"brushed_streak_width_um", a.brushed_streak_width_um},
+        {"brushed_streak_coverage", a.brushed_streak_coverage},
         {"dust_count", a.dust_count},
         {"dust_radius_px", a.dust_radius_px},
         {"dust_attenuation", a.dust_attenuation}}},

@@ -109,8 +109,15 @@ struct Appearance {
   double raw_speckle_sigma = 0.25;
   double glitter_density = 0.004;  // fraction of raw-surface micro-facets that glint
   double glitter_gain = 6.0;       // brightness of a glint relative to a diffuse point
-  double brushed_contrast = 0.2;   // relative amplitude of the brushing streaks
-  double brushed_angle_deg = 20.0;
+  // Brushing. With brushed_streak_length_um = 0, value noise across the brushing direction with
+  // streaks ~4 um apart (below the optics' resolution) and brushed_contrast its amplitude; with
+  // a length, the streak model of core/sim/brushing.h (streaks of that mean length and width,
+  // brushed_contrast their relative standard deviation).
+  double brushed_contrast = 0.2;
+  double brushed_angle_deg = 20.0;        // direction the streaks run in, from +u towards +v
+  double brushed_streak_length_um = 0.0;  // mean streak length; 0: the value-noise model
+  double brushed_streak_width_um = 30.0;  // full width at half maximum of a streak's cross-profile
+  double brushed_streak_coverage = 4.0;   // streaks over a point on average
   // Dust on the sensor: small dark blobs fixed in the image.
   int dust_count = 0;
   double dust_radius_px = 6.0;    // mean radius in colour pixels

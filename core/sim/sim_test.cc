@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/image/frame.h"
+#include "core/sim/brushing.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
@@ -229,6 +230,95 @@ TEST(Simulator, NuisancesShowInTheFrame) {
   const cv::Rect window(420, 320, 1200, 860);
   const std::vector<double> profile = Profile(green, window, 0);
   EXPECT_GT(std::abs(Dft(profile, 1.0 / 27.172)), 10.0 * std::abs(Dft(profile, 1.0 / 23.0)));
+}
+
+// Correlation of `field` with itself shifted by `lag_um` along the unit direction (dx, dy).
+double Autocorrelation(const cv::Mat1f& field, double pitch_um, double dx, double dy, double lag_um) {
+  const int su = static_cast<int>(std::lround(lag_um * dx / pitch_um));
+  const int sv = static_cast<int>(std::lround(lag_um * dy / pitch_um));
+  double sum_ab = 0.0, sum_a = 0.0, sum_b = 0.0, sum_aa = 0.0, sum_bb = 0.0, n = 0.0;
+  for (int v = std::max(0, -sv); v < std::min(field.rows, field.rows - sv); v += 2) {
+    for (int u = std::max(0, -su); u < std::min(field.cols, field.cols - su); u += 2) {
+      const double a = field(v, u), b = field(v + sv, u + su);
+      sum_ab += a * b;
+      sum_a += a;
+      sum_b += b;
+      sum_aa += a * a;
+      sum_bb += b * b;
+      n += 1.0;
+    }
+  }
+  const double cov = sum_ab / n - sum_a / n * sum_b / n;
+  return cov / std::sqrt((sum_aa / n - sum_a / n * sum_a / n) * (sum_bb / n - sum_b / n * sum_b / n));
+}
+
+// The streak model: long along the brushing direction, a streak's width across it, finite
+// length (the old value noise is correlated without end along it), zero mean, unit variance,
+// and reproducible from the seed alone.
+TEST(SimulatorBrushing, StreaksAreLongAlongShortAcrossAndOfFiniteLength) {
+  Appearance look;
+  look.brushed_angle_deg = 30.0;
+  look.brushed_streak_length_um = 1000.0;
+  look.brushed_streak_width_um = 30.0;
+  const double pitch_um = 9.857 / 2.0;
+  const cv::Mat1f field = BrushStreakField(look, 1200, 1600, pitch_um, 7);
+  cv::Scalar mean, sigma;
+  cv::meanStdDev(field, mean, sigma);
+  EXPECT_NEAR(mean[0], 0.0, 1e-3);
+  EXPECT_NEAR(sigma[0], 1.0, 1e-3);
+  const double dx = std::cos(kPi / 6.0), dy = std::sin(kPi / 6.0);
+  // Along: a quarter of the mean length apart, most pairs lie on the same streak.
+  EXPECT_GT(Autocorrelation(field, pitch_um, dx, dy, 250.0), 0.5);
+  // Twice the longest streak apart, none do.
+  EXPECT_LT(std::abs(Autocorrelation(field, pitch_um, dx, dy, 3000.0)), 0.05);
+  // Across: two widths apart, the Gaussian cross-profiles hardly overlap (exp(-5.5)).
+  EXPECT_LT(std::abs(Autocorrelation(field, pitch_um, -dy, dx, 60.0)), 0.05);
+  // Half a width across, they still do (exp(-0.35)).
+  EXPECT_GT(Autocorrelation(field, pitch_um, -dy, dx, 15.0), 0.55);
+  EXPECT_EQ(cv::norm(field, BrushStreakField(look, 1200, 1600, pitch_um, 7), cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(field, BrushStreakField(look, 1200, 1600, pitch_um, 8), cv::NORM_L1), 0.0);
+}
+
+// Through the renderer: the albedo of the raw skin varies by brushed_contrast (relative standard
+// deviation), seen as the ratio of the irradiance with and without brushing inside the lines.
+TEST(SimulatorBrushing, RenderedContrastIsTheSceneKey) {
+  Scene plain;
+  plain.device.width_px = 320;
+  plain.device.height_px = 240;
+  plain.rivet.present = false;
+  plain.appearance.skin_finish = Finish::kRaw;
+  plain.appearance.raw_speckle_sigma = 0.0;
+  plain.appearance.glitter_density = 0.0;
+  plain.appearance.brushed_contrast = 0.0;
+  plain.appearance.brushed_streak_length_um = 600.0;
+  Scene brushed = plain;
+  brushed.appearance.brushed_contrast = 0.3;
+  RenderOptions options;
+  options.keep_raw = true;
+  const cv::Mat1f flat = Render(plain, options).irradiance_red,
+                  streaked = Render(brushed, options).irradiance_red;
+  double max_level = 0.0;
+  cv::minMaxLoc(flat, nullptr, &max_level);
+  double sum = 0.0, sum_sq = 0.0, n = 0.0;
+  for (int v = 0; v < flat.rows; ++v) {
+    for (int u = 0; u < flat.cols; ++u) {
+      if (flat(v, u) < 0.95 * max_level) continue;  // inside a line
+      const double ratio = streaked(v, u) / flat(v, u);
+      sum += ratio;
+      sum_sq += ratio * ratio;
+      n += 1.0;
+    }
+  }
+  ASSERT_GT(n, 10000.0);
+  const double mean = sum / n;
+  EXPECT_NEAR(mean, 1.0, 0.05);
+  EXPECT_NEAR(std::sqrt(sum_sq / n - mean * mean), 0.3, 0.04);
+  // The scene keys survive JSON, and the old model stays the default.
+  EXPECT_EQ(SceneFromJson(SceneToJson(brushed)).appearance.brushed_streak_length_um, 600.0);
+  EXPECT_EQ(Appearance{}.brushed_streak_length_um, 0.0);
+  Scene too_short = brushed;
+  too_short.appearance.brushed_streak_length_um = 20.0;
+  EXPECT_NE(too_short.Check().find("brushed_streak_length_um"), std::string::npos);
 }
 
 TEST(SimulatorTruth, TableOneFiguresOfSimpleHeads) {
