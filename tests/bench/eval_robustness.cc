@@ -1,6 +1,6 @@
 // Robustness of the measurement to what changes between a head's calibration and a measurement
 // in a factory (issue 10), both methods side by side.
-//   build/release/bench/eval_robustness [--markdown] [--quick]
+//   build/release/bench/eval_robustness [--markdown] [--quick] [--group NAME]...
 //
 // One rivet (preset `nominal`, +40 um, seed 1) measured with the calibration of the nominal
 // device, while one thing at a time differs from the calibration flat:
@@ -14,7 +14,15 @@
 //                projectors would show it (the same image shift for both grids);
 //   exposure     both LEDs' power from 0.4 to 1.6 (ageing, temperature, a changed setting);
 //   reflectance  a darker paint (down to 0.3 of the calibration plate's albedo) and a paint /
-//                raw boundary whose far side has 0.3 to 0.35 of the near side's reflectance.
+//                raw boundary whose far side has 0.3 to 0.35 of the near side's reflectance;
+//   finish       bare brushed aluminium everywhere (issue 22), drawn with the simulator's streak
+//                model: brushing contrast 0.15 to 0.35, streaks 50 and 140 px long at 0, 30 and
+//                90 deg from u, glitter 0.2 to 1 % at 2 and 5 x, speckle 0.25. Its point shares
+//                are of the painted frame's (the `unchanged` row), as the issue asks. Only run when
+//                named (`--group finish`, or `--group all`): its goals are not yet met, and the
+//                other groups' GOAL lines stay comparable from run to run.
+// --group NAME (repeatable) runs only the named groups; without it, every group but `finish`.
+// The `unchanged` row is measured first in any case: it is every share's reference.
 // Per row and method: verdict, the grids the result used, mean height and its error against the
 // truth, rivet points per grid and their share of the undisturbed frame's, and per projector the
 // per-frame pattern offset across the azimuth the core reports. Then the goals, as PASS / FAIL
@@ -60,6 +68,7 @@ struct Outcome {
   int red_points = 0, blue_points = 0;
   double red_share_pct = 0.0, blue_share_pct = 0.0;  // of the undisturbed frame's, same method
   double red_offset_px = NAN, blue_offset_px = NAN;  // pattern_offset_across_px; NaN: not fitted
+  std::string problem;  // why a grid was not usable ("red: ..."), empty when both were
 };
 
 constexpr const char* kMethodNames[2] = {"paper", "default"};
@@ -223,6 +232,51 @@ std::vector<Row> ReflectanceRows(bool quick) {
   return rows;
 }
 
+// Raw skin everywhere, brushed with the streak model (issue 22's bare sheet); speckle 0.25.
+void BareBrushed(sim::Scene& s, double contrast, double length_px, double angle_deg, double glitter_density,
+                 double glitter_gain) {
+  s.appearance.skin_finish = sim::Finish::kRaw;
+  s.appearance.raw_speckle_sigma = 0.25;
+  s.appearance.brushed_contrast = contrast;
+  s.appearance.brushed_streak_length_um = length_px * s.device.pixel_pitch_um;
+  s.appearance.brushed_angle_deg = angle_deg;
+  s.appearance.glitter_density = glitter_density;
+  s.appearance.glitter_gain = glitter_gain;
+}
+
+std::string FinishName(double contrast, double length_px, double angle_deg, double density, double gain) {
+  char text[128];
+  std::snprintf(text, sizeof text, "brushed %.2f, %.0f px at %.0f deg, glitter %.1f %% x %.0f", contrast,
+                length_px, angle_deg, 100.0 * density, gain);
+  return text;
+}
+
+// The brushing sweep at light glitter (0.2 % at 2 x), the glitter sweep on mid brushing, and the
+// issue's target (0.35, 50 and 140 px, glitter 1 % at 5 x) at the three angles.
+std::vector<Row> FinishRows(bool quick) {
+  std::vector<Row> rows;
+  const auto add = [&rows](double contrast, double length_px, double angle_deg, double density, double gain) {
+    rows.push_back(
+        SceneRow("finish", FinishName(contrast, length_px, angle_deg, density, gain),
+                 [=](sim::Scene& s) { BareBrushed(s, contrast, length_px, angle_deg, density, gain); }));
+  };
+  if (quick) {
+    add(0.15, 50.0, 30.0, 0.002, 2.0);
+    add(0.35, 140.0, 0.0, 0.002, 2.0);
+    add(0.35, 50.0, 30.0, 0.01, 5.0);
+    add(0.35, 140.0, 90.0, 0.01, 5.0);
+    return rows;
+  }
+  for (const double contrast : {0.15, 0.25, 0.35})
+    for (const double length_px : {50.0, 140.0})
+      for (const double angle_deg : {0.0, 30.0, 90.0}) add(contrast, length_px, angle_deg, 0.002, 2.0);
+  for (const double density : {0.002, 0.005, 0.01})
+    for (const double gain : {2.0, 5.0}) add(0.25, 100.0, 30.0, density, gain);
+  for (const double length_px : {50.0, 140.0})
+    for (const double angle_deg : {0.0, 30.0, 90.0}) add(0.35, length_px, angle_deg, 0.01, 5.0);
+  return rows;
+}
+
 // `scene`: the truth at each point, for the point RMS (null for a frame edited after rendering,
 // whose truth has moved with it).
 Outcome Measure(const core::ColourFrame& frame, const core::Calibration& calibration, core::Method method,
@@ -252,6 +306,10 @@ Outcome Measure(const core::ColourFrame& frame, const core::Calibration& calibra
     }
     o.point_rms_um = std::sqrt(sum_sq / (o.red_points + o.blue_points));
   }
+  for (const core::ProjectorOutcome* grid : {&r.red, &r.blue}) {
+    if (!grid->usable) o.problem += (o.problem.empty() ? "" : "; ") + grid->problem;
+  }
+  if (o.problem.empty() && r.verdict == core::Verdict::kInconclusive) o.problem = r.reason;
   if (r.red.lattice_fitted) o.red_offset_px = r.red.pattern_offset_across_px;
   if (r.blue.lattice_fitted) o.blue_offset_px = r.blue.pattern_offset_across_px;
   return o;
@@ -277,9 +335,11 @@ void PrintHeader(bool markdown, const std::string& group) {
   if (markdown) {
     std::printf("\n#### %s\n\n", group.c_str());
     std::printf(
-        "| row | truth | paper: verdict | grids | mean | err | point RMS | points r / b | %% r / b | default: "
-        "verdict | grids | mean | err | point RMS | points r / b | %% r / b | offset across r / b px |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "| row | truth | paper: verdict | grids | mean | err | point RMS | points r / b | %% r / b | "
+        "default: "
+        "verdict | grids | mean | err | point RMS | points r / b | %% r / b | offset across r / b px | "
+        "default: why not |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
     std::printf("\n== %s\n%-50s %6s | %-64s | %-64s | %s\n", group.c_str(), "row", "truth",
                 "paper: verdict grids mean err rms points r/b % r/b",
@@ -307,11 +367,13 @@ void PrintRow(bool markdown, const Row& row, double truth_mean_um, const Outcome
   const std::string offsets =
       Number(o[1].red_offset_px, "%+.2f") + " / " + Number(o[1].blue_offset_px, "%+.2f");
   if (markdown) {
-    std::printf("| %s | %.1f | %s | %s | %s |\n", row.name.c_str(), truth_mean_um, Cells(o[0], true).c_str(),
-                Cells(o[1], true).c_str(), offsets.c_str());
+    std::printf("| %s | %.1f | %s | %s | %s | %s |\n", row.name.c_str(), truth_mean_um,
+                Cells(o[0], true).c_str(), Cells(o[1], true).c_str(), offsets.c_str(),
+                o[1].problem.empty() ? "-" : o[1].problem.c_str());
   } else {
-    std::printf("%-50s %6.1f | %-64s | %-64s | %s\n", row.name.c_str(), truth_mean_um,
-                Cells(o[0], false).c_str(), Cells(o[1], false).c_str(), offsets.c_str());
+    std::printf("%-50s %6.1f | %-64s | %-64s | %s%s%s\n", row.name.c_str(), truth_mean_um,
+                Cells(o[0], false).c_str(), Cells(o[1], false).c_str(), offsets.c_str(),
+                o[1].problem.empty() ? "" : " | ", o[1].problem.c_str());
   }
   std::fflush(stdout);
 }
@@ -370,14 +432,23 @@ void PrintGoals(const std::vector<Measured>& measured) {
 
 int main(int argc, char** argv) {
   bool markdown = false, quick = false;
+  std::vector<std::string> groups;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+    if (std::strcmp(argv[i], "--group") == 0 && i + 1 < argc) groups.push_back(argv[++i]);
   }
+  const auto wanted = [&groups](const std::string& group) {
+    if (groups.empty()) return group != "finish";
+    return std::find(groups.begin(), groups.end(), group) != groups.end() ||
+           std::find(groups.begin(), groups.end(), "all") != groups.end();
+  };
   const core::Calibration calibration = testing::CalibrateSimulatedDevice({});  // the nominal device
-  std::vector<Row> rows = TableRows();
-  for (const std::vector<Row>& more : {DriftRows(quick), ExposureRows(quick), ReflectanceRows(quick)}) {
-    rows.insert(rows.end(), more.begin(), more.end());
+  std::vector<Row> rows;
+  for (const std::vector<Row>& more :
+       {TableRows(), DriftRows(quick), ExposureRows(quick), ReflectanceRows(quick), FinishRows(quick)}) {
+    for (const Row& row : more)
+      if (wanted(row.group) || rows.empty()) rows.push_back(row);  // the first row: the shares' reference
   }
   std::printf(
       "Robustness of the measurement: preset 'nominal' (+40 um), calibration of the nominal device; %zu "
