@@ -44,6 +44,8 @@ cv::Mat1f BlockMeans(const cv::Mat1f& channel, int block, int rows, int cols) {
 std::string LevelOptions::Check() const {
   if (!(binarisation_fraction > 0.0 && binarisation_fraction < 1.0))
     return "binarisation fraction must be within (0, 1)";
+  if (!(seed_fraction > 0.0 && seed_fraction < 1.0)) return "seed fraction must be within (0, 1)";
+  if (!(clipped_lit_level > 0.0)) return "clipped lit level must be > 0";
   if (!(window_periods >= 0.5 && window_periods <= 10.0)) return "level window must be within [0.5, 10] periods";
   if (block_px < 2 || block_px > 64 || block_px % 2 != 0)
     return "level block size must be even and within [2, 64] px (the seeds work at half resolution)";
@@ -105,8 +107,16 @@ LocalLevels EstimateLocalLevels(const cv::Mat1f& channel, const ProjectorCalibra
   // widen every line's bright plateau there (merging seeds, and costing the seed search time).
   cv::erode(levels.lit_, levels.threshold_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k_u, k_v)),
             cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  cv::max(levels.threshold_, levels.lit_ * options.min_relative_threshold, levels.threshold_);
-  levels.threshold_ *= options.binarisation_fraction;
+  cv::Mat clipped;
+  cv::compare(levels.lit_, options.clipped_lit_level, clipped, cv::CMP_GE);
+  cv::Mat1f fraction(levels.lit_.size(), static_cast<float>(options.seed_fraction));
+  fraction.setTo(options.binarisation_fraction, clipped);
+  levels.threshold_ = levels.threshold_.mul(fraction);
+  // Near a darker neighbour the floor stays the paper's fraction of min_relative_threshold of
+  // the local level, whatever seed_fraction is: on a bright head next to dark paint a lower
+  // threshold lets in the rim's crossings that the ring cuts, and their refined centres lie off.
+  cv::max(levels.threshold_, levels.lit_ * (options.min_relative_threshold * options.binarisation_fraction),
+          levels.threshold_);
   return levels;
 }
 

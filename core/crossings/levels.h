@@ -17,8 +17,8 @@
 // glints average out in the mean (a percentile or maximum would be pulled up by them), shadows
 // and the dark countersink ring pull L down, which only makes the test more lenient there; a
 // floor keeps fully dark places (outside the grid, cast shadows) from binarising their noise.
-// The threshold is `binarisation_fraction` of the lowest L within a window's reach (the paper's
-// 75 % of the lit level, on the darker side of a reflectance boundary).
+// The threshold is `seed_fraction` of the lowest L within a window's reach (on the darker side of
+// a reflectance boundary).
 //
 // The paper's method keeps its fixed threshold (it is the reference): Uniform() gives it.
 #include <opencv2/core.hpp>
@@ -31,17 +31,31 @@
 namespace rivet::core {
 
 struct LevelOptions {
-  double binarisation_fraction = 0.75;  // threshold / lit level (the paper's 75 %)
-  double window_periods = 1.0;          // averaging window, in lattice periods each way
-  int block_px = 4;                     // resolution of the level map, colour pixels
+  // The paper's threshold / lit level (its 75 %): converts the calibration's fixed threshold
+  // into the lit level it stands for.
+  double binarisation_fraction = 0.75;
+  // The seeds' threshold / local lit level, away from darker neighbours (near one the floor of
+  // min_relative_threshold x binarisation_fraction holds). On bare brushed metal (streaks a few
+  // pixels wide along or across a line, relative contrast 0.35) a sixth of a line's pixels fall
+  // below 0.75 of the local level and the seeds' cross test (90 % of its bars bright) loses most
+  // of blue's crossings; below 0.5 of it fall 7 %, in thin streaks that a bar crosses
+  // (docs/measurement.md, "Bare brushed aluminium", measures both).
+  double seed_fraction = 0.75;
+  // Where the lit level reaches `clipped_lit_level` of the full scale, the lines are clipped flat
+  // (no texture darkens them) and their blurred edges bloom: there the seeds keep the paper's
+  // binarisation_fraction whatever seed_fraction says (at 0.5, half of the red crossings of a
+  // frame at 4 x the nominal power merged in pairs).
+  double clipped_lit_level = 0.9;
+  double window_periods = 1.0;  // averaging window, in lattice periods each way
+  int block_px = 4;             // resolution of the level map, colour pixels
   // Lit levels below this fraction of the frame's bright level (its 95th percentile) are
   // raised to it: a cast shadow's noise must not become bright.
   double floor_fraction = 0.12;
   // Near a darker region the threshold follows its level, but not below this fraction of the
-  // local one. At a boundary of contrast r the window's level on the dark side is (1 + r) / 2 of
-  // the bright side's, so its threshold is 0.75 max(r, (1 + r) / 4) and its lines (r) stay
-  // above it for r > 0.23; next to the ring or a shadow the threshold stays near the lines'
-  // own level.
+  // local one, times binarisation_fraction. At a boundary of contrast r the window's level on
+  // the dark side is (1 + r) / 2 of the bright side's, so its threshold is
+  // max(seed_fraction r, 0.75 (1 + r) / 4) and its lines (r) stay above it for r > 0.23; next to
+  // the ring or a shadow the threshold stays near the lines' own level.
   double min_relative_threshold = 0.5;
   std::string Check() const;
 };

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace rivet::core {
@@ -37,6 +38,9 @@ cv::Mat1f Pattern(const ProjectorCalibration& p, double lit, double du, double d
   return image;
 }
 
+// The seeds' threshold relative to the local lit level.
+const double kSeed = LevelOptions{}.seed_fraction;
+
 TEST(LocalLevels, LitLevelFollowsExposureWhateverThePatternsPhase) {
   const ProjectorCalibration p = RedLike();
   for (const double lit : {0.3, 0.6, 0.95}) {
@@ -44,7 +48,9 @@ TEST(LocalLevels, LitLevelFollowsExposureWhateverThePatternsPhase) {
       const LocalLevels levels = EstimateLocalLevels(Pattern(p, lit, shift, 0.6 * shift), p);
       for (const auto& [u, v] : {std::pair{100, 100}, std::pair{200, 150}, std::pair{300, 220}}) {
         EXPECT_NEAR(levels.LitAt(u, v), lit, 0.05 * lit) << "lit " << lit << " shift " << shift;
-        EXPECT_NEAR(levels.ThresholdAt(u, v), 0.75 * levels.LitAt(u, v), 0.05 * 0.75 * lit);
+        // Clipped lines keep the paper's fraction.
+        const double fraction = levels.LitAt(u, v) >= LevelOptions{}.clipped_lit_level ? 0.75 : kSeed;
+        EXPECT_NEAR(levels.ThresholdAt(u, v), fraction * levels.LitAt(u, v), 0.05 * fraction * lit);
       }
     }
   }
@@ -56,9 +62,11 @@ TEST(LocalLevels, ADarkerRegionAcrossABoundaryGetsItsOwnLevel) {
   EXPECT_NEAR(levels.LitAt(80, 150), 0.8, 0.05);
   EXPECT_NEAR(levels.LitAt(330, 150), 0.28, 0.03);
   EXPECT_NEAR(levels.bright_level(), 0.8, 0.05);
-  // Just inside the bright side the threshold is already the dark side's.
-  EXPECT_NEAR(levels.ThresholdAt(206, 150), 0.75 * 0.28, 0.03);
-  EXPECT_NEAR(levels.ThresholdAt(150, 150), 0.75 * 0.8, 0.04);
+  // Just inside the bright side the threshold is already the dark side's, but not below the
+  // floor near a darker neighbour (0.5 x 0.75 of the local level).
+  EXPECT_NEAR(levels.ThresholdAt(206, 150), std::max(kSeed * 0.28, 0.375 * levels.LitAt(206, 150)), 0.03);
+  EXPECT_LT(levels.ThresholdAt(206, 150), 0.75 * 0.8 * 0.5);
+  EXPECT_NEAR(levels.ThresholdAt(150, 150), kSeed * 0.8, 0.04);
 }
 
 TEST(LocalLevels, DarknessIsFlooredAndUniformLevelsAreTheCalibrations) {

@@ -71,6 +71,36 @@ bool PathIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector
   return it.count > 0 && dark <= max_dark * it.count;
 }
 
+// The default method's rule: the same count of dark steps, but each step of the path is the mean
+// across the line's middle (`half_band_px` each side, along the path's normal), not one pixel.
+// On bare metal the light a line returns is modulated by the sheet, not by the pattern: brushing
+// streaks a few pixels wide and speckle darken single pixels of a line far below its level
+// (contrast 0.35 puts a sixth of them below 0.75 of it), glints brighten others. The mean across
+// the line averages the streaks that cross it; the countersink ring, a cast shadow or a line
+// moved sideways by a height step darken the whole band.
+bool PathBandIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Vector2d& a,
+                      const Eigen::Vector2d& b, int half_band_px, double max_dark) {
+  const Eigen::Vector2d d = b - a;
+  const double length = d.norm();
+  if (!(length > 0.0)) return false;
+  const Eigen::Vector2d normal(-d.y() / length, d.x() / length);
+  const int steps = static_cast<int>(std::ceil(std::max(std::abs(d.x()), std::abs(d.y())))) + 1;
+  const float sum_threshold = threshold * static_cast<float>(2 * half_band_px + 1);
+  int dark = 0;
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector2d x = a + d * (static_cast<double>(k) / (steps - 1));
+    float sum = 0.0f;
+    for (int m = -half_band_px; m <= half_band_px; ++m) {
+      const int u = static_cast<int>(std::floor(x.x() + m * normal.x()));
+      const int v = static_cast<int>(std::floor(x.y() + m * normal.y()));
+      if (u < 0 || v < 0 || u >= channel.cols || v >= channel.rows) return false;
+      sum += channel(v, u);
+    }
+    dark += sum > sum_threshold ? 0 : 1;
+  }
+  return dark <= max_dark * steps;
+}
+
 // Breadth first over the links from `seed` among the points `member` accepts, each link one
 // step along A or B (the calibrated shape, `to_indices` its inverse): every reached point gets
 // the indices of its node relative to the seed's. Returns the reached points, the seed first.
@@ -331,6 +361,10 @@ std::string GridOptions::Check() const {
     return "maximum dark fraction must be within [0, 1)";
   if (!(link_threshold_fraction > 0.0 && link_threshold_fraction < 1.0))
     return "link threshold fraction must be within (0, 1)";
+  if (link_band_half_width_px < 0 || link_band_half_width_px > 10)
+    return "link band half width must be within [0, 10] px";
+  if (!(link_band_threshold_fraction > 0.0 && link_band_threshold_fraction < 1.0))
+    return "link band threshold fraction must be within (0, 1)";
   if (!(across_tolerance_px > 0.0)) return "across-azimuth tolerance must be > 0 px";
   if (!(max_displacement_px > 0.0)) return "maximum displacement must be > 0 px";
   if (!(max_head_radius_px > 0.0)) return "maximum head radius must be > 0 px";
@@ -464,12 +498,18 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       if (j < 0) continue;
       const Eigen::Vector2d y(crossings[static_cast<std::size_t>(j)].u_px,
                               crossings[static_cast<std::size_t>(j)].v_px);
-      const double level = std::min(LitLevel(crossings[static_cast<std::size_t>(i)]),
-                                    LitLevel(crossings[static_cast<std::size_t>(j)]));
-      if (!PathIsBright(channel, static_cast<float>(options.link_threshold_fraction * level),
-                        x + Eigen::Vector2d(phase, phase), y + Eigen::Vector2d(phase, phase),
-                        options.max_dark_fraction))
-        continue;
+      const Crossing &from = crossings[static_cast<std::size_t>(i)],
+                     &to = crossings[static_cast<std::size_t>(j)];
+      const double level = std::min(LitLevel(from), LitLevel(to));
+      const Eigen::Vector2d pa = x + Eigen::Vector2d(phase, phase), pb = y + Eigen::Vector2d(phase, phase);
+      // Refined crossings carry their level: the default method's band rule; the paper's, its own.
+      const bool bright =
+          from.level > 0.0 && to.level > 0.0 && options.link_band_half_width_px > 0
+              ? PathBandIsBright(channel, static_cast<float>(options.link_band_threshold_fraction * level),
+                                 pa, pb, options.link_band_half_width_px, options.max_dark_fraction)
+              : PathIsBright(channel, static_cast<float>(options.link_threshold_fraction * level), pa, pb,
+                             options.max_dark_fraction);
+      if (!bright) continue;
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);
       grid.points[static_cast<std::size_t>(j)].neighbours.push_back(i);
       parent[static_cast<std::size_t>(Find(parent, i))] = Find(parent, j);

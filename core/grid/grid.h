@@ -52,9 +52,18 @@ struct GridOptions {
   double link_tolerance_px = 3.0;         // |offset - lattice step| for a link
   double max_dark_fraction = 0.10;        // the paper's Bresenham rule
   double link_threshold_fraction = 0.75;  // of the dimmer end's lit level (the paper's 75 %)
-  double across_tolerance_px = 0.35;      // of a candidate node, across the azimuth
-  double max_displacement_px = 150.0;     // stand-off plus rivet height, in pixels along the azimuth
-  double centre_search_px = 400.0;        // the head's centre lies this close to the frame centre
+  // The default method's crossings (those that carry their level) are linked by the band rule:
+  // each step of the path is the mean across the line's middle, this many pixels each side
+  // (0: the paper's one-pixel rule for them too), dark below this fraction of the dimmer end's
+  // level. Bare brushed metal darkens single pixels of a line far below 0.75 of its level; the
+  // band's mean averages the streaks that cross it. The fraction must keep the countersink ring
+  // dark on the darkest skin: at 0.3 of the calibration plate's paint the ring reflects half of
+  // the skin, and at 0.5 links crossed it (the head merged into red's skin).
+  int link_band_half_width_px = 3;
+  double link_band_threshold_fraction = 0.65;
+  double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
+  double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
+  double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
   // A head component reaches at most this far from its centroid: an 8 mm head (DEVICE.md) is
   // 406 px in radius at 9.86 um/px. A larger one is a piece of skin cut off by broken links.
   double max_head_radius_px = 500.0;

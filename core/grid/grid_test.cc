@@ -128,6 +128,47 @@ TEST(Grid, LinksFollowTheTenPercentBresenhamRule) {
   EXPECT_TRUE(linked(a, c)) << "the path across is untouched";
 }
 
+// The default method's crossings carry their level and are linked by the band rule: a thin dark
+// streak along a line (brushing: 2 px at 0.3 of the level, over the path's own pixels) leaves
+// the mean across the line bright, where the paper's one-pixel rule sees a dark path; a dark band
+// across the whole line (the countersink ring on the darkest skin, half its level) over 18 % of
+// the path still breaks the link.
+TEST(Grid, DefaultCrossingsAreLinkedByTheLinesBandNotOnePixel) {
+  const ProjectorCalibration p = RedLikeProjector();
+  SyntheticGrid g = MakeGrid(p, [](double, double) { return 0.0; });
+  auto find = [&](double u, double v) {
+    for (std::size_t i = 0; i < g.crossings.size(); ++i)
+      if (std::abs(g.crossings[i].u_px - u) < 1.0 && std::abs(g.crossings[i].v_px - v) < 1.0)
+        return static_cast<int>(i);
+    return -1;
+  };
+  const double phase = BayerPhasePx(p.channel);
+  const double u0 = p.origin_px[0] - phase + 2 * p.lattice_a_px[0],
+               v0 = p.origin_px[1] - phase + 2 * p.lattice_b_px[1];
+  const double v1 = v0 + p.lattice_b_px[1];
+  const int a = find(u0, v0), b = find(u0 + p.lattice_a_px[0], v0);
+  const int c = find(u0, v1), d = find(u0 + p.lattice_a_px[0], v1);
+  ASSERT_TRUE(a >= 0 && b >= 0 && c >= 0 && d >= 0);
+  const int from_u = static_cast<int>(u0 + phase), length = static_cast<int>(p.lattice_a_px[0]);
+  g.channel(cv::Rect(from_u, static_cast<int>(std::floor(v0 + phase)), length, 2)) = 0.3f;
+  const int mid_u = static_cast<int>(u0 + phase + 0.5 * p.lattice_a_px[0]);
+  g.channel(cv::Rect(mid_u, static_cast<int>(std::floor(v1 + phase)) - 4, 5, 9)) = 0.5f;
+  const auto linked = [](const ProjectorGrid& grid, int x, int y) {
+    const auto& n = grid.points[static_cast<std::size_t>(x)].neighbours;
+    return std::find(n.begin(), n.end(), y) != n.end();
+  };
+  const ProjectorGrid paper = BuildGrid(g.channel, p, g.crossings, kWidth, kHeight);
+  EXPECT_FALSE(linked(paper, a, b)) << "one pixel: the streak darkens the whole path";
+  for (Crossing& crossing : g.crossings) crossing.level = 1.0;
+  const ProjectorGrid band = BuildGrid(g.channel, p, g.crossings, kWidth, kHeight);
+  EXPECT_TRUE(linked(band, a, b)) << "the band's mean stays above 0.65 of the level";
+  EXPECT_FALSE(linked(band, c, d)) << "a band dark across the whole line breaks it";
+  EXPECT_TRUE(linked(band, a, c)) << "the path across is untouched";
+  GridOptions one_pixel;
+  one_pixel.link_band_half_width_px = 0;
+  EXPECT_FALSE(linked(BuildGrid(g.channel, p, g.crossings, kWidth, kHeight, one_pixel), a, b));
+}
+
 // The pattern drifted since calibration (across the azimuth by 7.3 px, a third of a row, and
 // along it by 5 px): the frame's lattice is fitted on the skin, the drift is reported, and every
 // point still has its true displacement among its candidates.

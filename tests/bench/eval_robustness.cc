@@ -1,6 +1,6 @@
 // Robustness of the measurement to what changes between a head's calibration and a measurement
 // in a factory (issue 10), both methods side by side.
-//   build/release/bench/eval_robustness [--markdown] [--quick] [--group NAME]...
+//   build/release/bench/eval_robustness [--markdown] [--quick] [--group NAME]... [--seed-fraction F]
 //
 // One rivet (preset `nominal`, +40 um, seed 1) measured with the calibration of the nominal
 // device, while one thing at a time differs from the calibration flat:
@@ -34,6 +34,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -277,12 +278,18 @@ std::vector<Row> FinishRows(bool quick) {
   return rows;
 }
 
+// --seed-fraction F: the default method's LevelOptions::seed_fraction for every row (0: the
+// default), to see what a lower seed threshold does (docs/measurement.md, "Bare brushed
+// aluminium").
+double g_seed_fraction = 0.0;
+
 // `scene`: the truth at each point, for the point RMS (null for a frame edited after rendering,
 // whose truth has moved with it).
 Outcome Measure(const core::ColourFrame& frame, const core::Calibration& calibration, core::Method method,
                 double truth_mean_um, const sim::Scene* scene) {
   core::MeasureOptions options;
   options.method = method;
+  if (g_seed_fraction > 0.0) options.levels.seed_fraction = g_seed_fraction;
   const core::MeasurementResult r = core::Measure(frame, calibration, options);
   Outcome o;
   o.verdict = core::VerdictName(r.verdict);
@@ -437,6 +444,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
     if (std::strcmp(argv[i], "--group") == 0 && i + 1 < argc) groups.push_back(argv[++i]);
+    if (std::strcmp(argv[i], "--seed-fraction") == 0 && i + 1 < argc) g_seed_fraction = std::atof(argv[++i]);
   }
   const auto wanted = [&groups](const std::string& group) {
     if (groups.empty()) return group != "finish";
