@@ -83,22 +83,38 @@ bool PathBandIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Ve
   const Eigen::Vector2d d = b - a;
   const double length = d.norm();
   if (!(length > 0.0)) return false;
-  const Eigen::Vector2d normal(-d.y() / length, d.x() / length);
+  // The band's samples as whole-pixel offsets from each step's pixel, and the path's box with
+  // them checked once: the rule runs on every candidate link of both grids.
+  const double nu = -d.y() / length, nv = d.x() / length;
+  const int half = half_band_px;
+  int offsets[21];
+  int reach_u = 0, reach_v = 0;
+  const int stride = static_cast<int>(channel.step1());
+  for (int m = -half; m <= half; ++m) {
+    const int du = static_cast<int>(std::lround(m * nu)), dv = static_cast<int>(std::lround(m * nv));
+    offsets[m + half] = dv * stride + du;
+    reach_u = std::max(reach_u, std::abs(du));
+    reach_v = std::max(reach_v, std::abs(dv));
+  }
+  const int u_low = static_cast<int>(std::floor(std::min(a.x(), b.x()))) - reach_u,
+            u_high = static_cast<int>(std::floor(std::max(a.x(), b.x()))) + reach_u;
+  const int v_low = static_cast<int>(std::floor(std::min(a.y(), b.y()))) - reach_v,
+            v_high = static_cast<int>(std::floor(std::max(a.y(), b.y()))) + reach_v;
+  if (u_low < 0 || v_low < 0 || u_high >= channel.cols || v_high >= channel.rows) return false;
   const int steps = static_cast<int>(std::ceil(std::max(std::abs(d.x()), std::abs(d.y())))) + 1;
-  const float sum_threshold = threshold * static_cast<float>(2 * half_band_px + 1);
+  const int allowed = static_cast<int>(max_dark * steps);
+  const float sum_threshold = threshold * static_cast<float>(2 * half + 1);
+  const float* pixels = channel.ptr<float>(0);
+  const double step_u = d.x() / (steps - 1), step_v = d.y() / (steps - 1);
   int dark = 0;
   for (int k = 0; k < steps; ++k) {
-    const Eigen::Vector2d x = a + d * (static_cast<double>(k) / (steps - 1));
+    const int u = static_cast<int>(a.x() + k * step_u), v = static_cast<int>(a.y() + k * step_v);  // >= 0
+    const float* centre = pixels + static_cast<std::ptrdiff_t>(v) * stride + u;
     float sum = 0.0f;
-    for (int m = -half_band_px; m <= half_band_px; ++m) {
-      const int u = static_cast<int>(std::floor(x.x() + m * normal.x()));
-      const int v = static_cast<int>(std::floor(x.y() + m * normal.y()));
-      if (u < 0 || v < 0 || u >= channel.cols || v >= channel.rows) return false;
-      sum += channel(v, u);
-    }
-    dark += sum > sum_threshold ? 0 : 1;
+    for (int m = 0; m <= 2 * half; ++m) sum += centre[offsets[m]];
+    if (sum <= sum_threshold && ++dark > allowed) return false;
   }
-  return dark <= max_dark * steps;
+  return true;
 }
 
 // Breadth first over the links from `seed` among the points `member` accepts, each link one
