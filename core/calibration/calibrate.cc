@@ -210,7 +210,7 @@ std::string DescribeUsable(const ChannelPillars& channel) {
 }
 
 // The pixel pitch from the channels' pillar lattices, inverse-variance weighted. Throws when
-// too few pillars remain to meet options.max_pixel_pitch_uncertainty_pct, saying how many each
+// too few pillars remain to meet options.MaxRelativePitchUncertainty(), saying how many each
 // channel had, how many are needed and why.
 Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const TargetSpec& target,
                             const PillarOptions& options) {
@@ -229,7 +229,11 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
     usable += channel.fit->pillars;
     per_channel.push_back(p);
   }
-  const std::string limit = Percent(options.max_pixel_pitch_uncertainty_pct / 100.0);
+  const double max_relative = options.MaxRelativePitchUncertainty();
+  char need[96];
+  std::snprintf(need, sizeof need, " (%.3g um of height at %.0f um, k = 1)",
+                options.max_pitch_height_error_um, options.full_scale_height_um);
+  const std::string limit = Percent(max_relative) + need;
   if (weight_sum == 0.0) {
     throw InvalidInputError(
         "too few pillars to calibrate the pixel pitch (" + counts + "): the pillar lattice of a channel needs at least " +
@@ -258,9 +262,9 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
     }
   }
   const double relative = pitch.uncertainty / pitch.value;
-  if (relative > options.max_pixel_pitch_uncertainty_pct / 100.0) {
+  if (relative > max_relative) {
     // The uncertainty of a lattice fit falls about as 1 / sqrt(number of pillars).
-    const double ratio = relative / (options.max_pixel_pitch_uncertainty_pct / 100.0);
+    const double ratio = relative / max_relative;
     const int needed = static_cast<int>(std::ceil(usable * ratio * ratio));
     const int all = target.rows * target.cols;
     const std::string how_many = needed <= all ? "about " + std::to_string(needed) + " usable pillars"

@@ -243,13 +243,15 @@ TEST_F(CalibrationTest, UsesThePillarsItCanSeeOfAShiftedRotatedTarget) {
 
   // The same frame against a stricter uncertainty than it can meet: refused, saying why.
   CalibrationOptions strict;
-  strict.pillars.max_pixel_pitch_uncertainty_pct = 1e-5;
+  strict.pillars.max_pitch_height_error_um = 3e-5;  // 1e-5 % at 300 um
   const std::string error = ErrorOf([&] { Calibrate(pillars, *flat_, TargetSpec{}, strict); });
   EXPECT_NE(error.find("too few pillars for the pixel pitch's uncertainty (red: " +
                        std::to_string(c.red.pillars_used.size()) + " usable of "),
             std::string::npos)
       << error;
-  EXPECT_NE(error.find("more than the 1e-05 % required"), std::string::npos) << error;
+  EXPECT_NE(error.find("more than the 1e-05 % (3e-05 um of height at 300 um, k = 1) required"),
+            std::string::npos)
+      << error;
   EXPECT_NE(error.find("would be needed at this scatter"), std::string::npos) << error;
 }
 

@@ -120,8 +120,10 @@ std::string PillarOptions::Check() const {
   if (!(max_target_rotation_deg > 0.0 && max_target_rotation_deg < 45.0))
     return "max target rotation must be within (0, 45) deg: a quarter turn maps the lattice onto itself";
   if (min_pillars_per_channel < 4)
-    return "min pillars per channel must be at least 4 (the lattice fit has 3 unknowns and needs its scatter)";
-  if (!(max_pixel_pitch_uncertainty_pct > 0.0)) return "max pixel pitch uncertainty must be > 0";
+    return "min pillars per channel must be at least 4 (the lattice fit has 3 unknowns and needs its "
+           "scatter)";
+  if (!(full_scale_height_um > 0.0)) return "full-scale height must be > 0 um";
+  if (!(max_pitch_height_error_um > 0.0)) return "largest height error from the pixel pitch must be > 0 um";
   return {};
 }
 

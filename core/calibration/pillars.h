@@ -61,9 +61,16 @@ struct PillarOptions {
   // A channel's lattice fit has three unknowns (the origin along the azimuth and the two
   // components of the pitch vector); one more pillar gives its scatter, hence its uncertainty.
   int min_pillars_per_channel = 4;
-  // Largest standard uncertainty (k = 1) of the pixel pitch from the channels together: 0.025 %
-  // keeps the expanded uncertainty (k = 2) within the 0.05 % goal of docs/calibration.md.
-  double max_pixel_pitch_uncertainty_pct = 0.025;
+  // What the measurement needs of the pixel pitch: every height is shift x p / tan(theta), so a
+  // relative error of p is the same relative error of every height, largest at the largest
+  // height measured. The calibration is refused only when the pitch's standard uncertainty (k = 1)
+  // would cause more than `max_pitch_height_error_um` at `full_scale_height_um`: 0.25 um at
+  // 300 um (DEVICE.md: heads from -300 to +300 um) is 0.083 %, so that at k = 2 the pitch takes
+  // at most half of the 1 um accuracy goal of a head's mean (docs/calibration.md).
+  double full_scale_height_um = 300.0;
+  double max_pitch_height_error_um = 0.25;
+  // The largest relative standard uncertainty of p accepted, from the two above.
+  double MaxRelativePitchUncertainty() const { return max_pitch_height_error_um / full_scale_height_um; }
   // Empty when valid.
   std::string Check() const;
 };

@@ -87,11 +87,11 @@ void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, d
   period_b = lattice.col(1).norm();
 }
 
-
-// The devices of the placement sweep: the nominal one, and two with beta of both signs, phi off
-// nominal and theta between 44 and 46 deg, different per projector.
+// The devices of the placement sweep: the nominal one, two with beta of both signs, phi off
+// nominal and theta between 44 and 46 deg, different per projector, and a head like the second
+// one of issue 22's independent renderings (beta 2 and -3 deg, p 9.863 um).
 std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
-  std::vector<rivet::sim::CalibrationSetSpec> devices(3);
+  std::vector<rivet::sim::CalibrationSetSpec> devices(4);
   devices[0].name = "nominal";
   devices[0].device = rivet::sim::DeviceTruth{};
   const auto set_angles = [](rivet::sim::ProjectorTruth& projector, double theta, double phi, double beta) {
@@ -106,6 +106,10 @@ std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
   devices[2].device.pixel_pitch_um = 9.83;
   set_angles(devices[2].device.red, 45.6, -1.2, -2.0);
   set_angles(devices[2].device.blue, 44.4, 178.8, 1.2);
+  devices[3].name = "second";
+  devices[3].device.pixel_pitch_um = 9.863;
+  set_angles(devices[3].device.red, 44.2, 1.5, 2.0);
+  set_angles(devices[3].device.blue, 45.9, 178.7, -3.0);
   for (std::size_t k = 0; k < devices.size(); ++k) {
     rivet::sim::CalibrationSetSpec& spec = devices[k];
     spec.device.device_id = spec.name;
@@ -146,6 +150,7 @@ struct SweepSummary {
   double phi = 0.0, theta = 0.0, beta = 0.0, pitch_pct = 0.0;  // worst absolute errors
   int fewest_red = 1 << 30, fewest_blue = 1 << 30;             // pillars used
   double worst_u_pct = 0.0;                                    // largest stated uncertainty of p
+  int within_2u = 0;  // placements whose p error is within twice its stated uncertainty
   std::vector<std::string> failures;
 };
 
@@ -180,6 +185,8 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
     summary.pitch_pct = std::max(summary.pitch_pct, std::abs(pitch_pct));
     summary.worst_u_pct =
         std::max(summary.worst_u_pct, 100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value);
+    summary.within_2u +=
+        std::abs(c.pixel_pitch_um.value - truth.pixel_pitch_um) <= 2.0 * c.pixel_pitch_um.uncertainty ? 1 : 0;
     double phi = 0.0, theta = 0.0, beta = 0.0;
     for (const auto& [t, e] : {std::pair{&truth.red, &c.red}, std::pair{&truth.blue, &c.blue}}) {
       phi = std::max(phi, std::abs(e->phi_deg.value - t->phi_deg));
@@ -206,28 +213,32 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
 // Prints the sweep table; returns the number of devices outside a goal or with a failure.
 int PrintSweep(const std::vector<SweepSummary>& summaries, bool markdown) {
   constexpr double kAngleLimitDeg = 0.1, kBetaLimitDeg = 0.05, kPitchLimitPct = 0.05;
+  constexpr double kMinWithin2u = 0.95;  // a stated u(p) that is honest covers 95 % at k = 2
   if (markdown) {
     std::printf(
         "\n| device | calibrated | worst phi err (deg) | worst theta err (deg) | worst beta err (deg) | worst p err "
-        "(%%) | largest u(p) (%%) | fewest pillars used red / blue | ok |\n|---|---|---|---|---|---|---|---|---|\n");
+        "(%%) | largest u(p) (%%) | p within 2 u(p) | fewest pillars used red / blue | ok |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
     std::printf("\nplacement sweep: device, calibrated, worst |error| of phi, theta, beta (deg) and p (%%), largest "
-                "stated u(p) (%%), fewest pillars used red / blue, ok\n");
+                "stated u(p) (%%), p within 2 u(p), fewest pillars used red / blue, ok\n");
   }
   int bad = 0;
   for (const SweepSummary& s : summaries) {
+    const bool covered = s.within_2u >= kMinWithin2u * s.calibrated;
     const bool ok = s.calibrated == s.placements && s.phi <= kAngleLimitDeg && s.theta <= kAngleLimitDeg &&
-                    s.beta <= kBetaLimitDeg && s.pitch_pct <= kPitchLimitPct;
+                    s.beta <= kBetaLimitDeg && s.pitch_pct <= kPitchLimitPct && covered;
     bad += ok ? 0 : 1;
     const int red = s.calibrated > 0 ? s.fewest_red : 0, blue = s.calibrated > 0 ? s.fewest_blue : 0;
-    std::printf(markdown ? "| %s | %d / %d | %.4f | %.4f | %.4f | %.4f | %.4f | %d / %d | %s |\n"
-                         : "%-9s %3d / %-3d %-8.4f %-8.4f %-8.4f %-8.4f %-8.4f %2d / %-2d %s\n",
-                s.device.c_str(), s.calibrated, s.placements, s.phi, s.theta, s.beta, s.pitch_pct, s.worst_u_pct,
-                red, blue, ok ? "yes" : "NO");
+    std::printf(markdown ? "| %s | %d / %d | %.4f | %.4f | %.4f | %.4f | %.4f | %d / %d | %d / %d | %s |\n"
+                         : "%-9s %3d / %-3d %-8.4f %-8.4f %-8.4f %-8.4f %-8.4f %3d / %-3d %2d / %-2d %s\n",
+                s.device.c_str(), s.calibrated, s.placements, s.phi, s.theta, s.beta, s.pitch_pct,
+                s.worst_u_pct, s.within_2u, s.calibrated, red, blue, ok ? "yes" : "NO");
   }
-  std::printf("%sgoals: phi and theta within %.2f deg, beta within %.2f deg, p within %.2f %%; every placement "
-              "calibrated\n",
-              markdown ? "\n" : "", kAngleLimitDeg, kBetaLimitDeg, kPitchLimitPct);
+  std::printf(
+      "%sgoals: phi and theta within %.2f deg, beta within %.2f deg, p within %.2f %% and within 2 u(p) in "
+      "95 %% of placements; every placement calibrated\n",
+      markdown ? "\n" : "", kAngleLimitDeg, kBetaLimitDeg, kPitchLimitPct);
   for (const SweepSummary& s : summaries)
     for (const std::string& failure : s.failures) std::printf("%sfailed: %s\n", markdown ? "- " : "", failure.c_str());
   return bad;
@@ -287,35 +298,36 @@ int main(int argc, char** argv) {
   }
   int failures = 0;
   if (devices > 0) {
-  const char* header =
-      markdown
-          ? "| device | value | truth | estimate | error | limit | ok |\n|---|---|---|---|---|---|---|\n"
-          : "device     value                          truth        estimate     error        limit    ok\n";
-  std::printf("%s", header);
-  for (const Row& row : rows) {
-    const double error =
-        row.relative ? 100.0 * (row.estimate - row.truth) / row.truth : row.estimate - row.truth;
-    const bool ok = row.limit < 0 || std::abs(error) <= row.limit;
-    failures += ok ? 0 : 1;
-    const std::string limit = row.limit < 0 ? "-"
-                                            : (row.relative ? std::to_string(row.limit).substr(0, 4) + "%"
-                                                            : std::to_string(row.limit).substr(0, 4));
-    const char* verdict = row.limit < 0 ? "(info)" : ok ? "yes" : "NO";
-    if (markdown) {
-      std::printf("| %s | %s | %.5f | %.5f | %+.5f%s | %s | %s |\n", row.device.c_str(), row.value.c_str(),
-                  row.truth, row.estimate, error, row.relative ? " %" : "", limit.c_str(), verdict);
-    } else {
-      std::printf("%-10s %-30s %-12.5f %-12.5f %+-12.5f %-8s %s\n", row.device.c_str(), row.value.c_str(),
-                  row.truth, row.estimate, error, limit.c_str(), verdict);
+    const char* header =
+        markdown
+            ? "| device | value | truth | estimate | error | limit | ok |\n|---|---|---|---|---|---|---|\n"
+            : "device     value                          truth        estimate     error        limit    "
+              "ok\n";
+    std::printf("%s", header);
+    for (const Row& row : rows) {
+      const double error =
+          row.relative ? 100.0 * (row.estimate - row.truth) / row.truth : row.estimate - row.truth;
+      const bool ok = row.limit < 0 || std::abs(error) <= row.limit;
+      failures += ok ? 0 : 1;
+      const std::string limit = row.limit < 0 ? "-"
+                                              : (row.relative ? std::to_string(row.limit).substr(0, 4) + "%"
+                                                              : std::to_string(row.limit).substr(0, 4));
+      const char* verdict = row.limit < 0 ? "(info)" : ok ? "yes" : "NO";
+      if (markdown) {
+        std::printf("| %s | %s | %.5f | %.5f | %+.5f%s | %s | %s |\n", row.device.c_str(), row.value.c_str(),
+                    row.truth, row.estimate, error, row.relative ? " %" : "", limit.c_str(), verdict);
+      } else {
+        std::printf("%-10s %-30s %-12.5f %-12.5f %+-12.5f %-8s %s\n", row.device.c_str(), row.value.c_str(),
+                    row.truth, row.estimate, error, limit.c_str(), verdict);
+      }
     }
-  }
-  int checked = 0;
-  for (const Row& row : rows) checked += row.limit < 0 ? 0 : 1;
-  std::printf(
-      "\n%d devices (%d failed to calibrate), %d values checked against limits, %d outside; "
-      "calibration %.2f s per device\n",
-      devices, calibration_failures, checked, failures,
-      seconds / std::max(1, devices - calibration_failures));
+    int checked = 0;
+    for (const Row& row : rows) checked += row.limit < 0 ? 0 : 1;
+    std::printf(
+        "\n%d devices (%d failed to calibrate), %d values checked against limits, %d outside; "
+        "calibration %.2f s per device\n",
+        devices, calibration_failures, checked, failures,
+        seconds / std::max(1, devices - calibration_failures));
   }
   int sweep_bad = 0;
   if (random_placements >= 0) {
