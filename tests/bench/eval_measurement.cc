@@ -232,13 +232,40 @@ std::vector<EvalScene> DeviceScenes(const std::string& group, const sim::DeviceT
   return set;
 }
 
+// Strong LED crosstalk (issue 22): up to 0.3 of one LED in the other's channel, each on its own
+// calibrated device, and once with the nominal device's calibration (an LED replaced after it).
+std::vector<EvalScene> CrosstalkScenes(std::uint64_t& seed) {
+  struct Leak {
+    const char* name;
+    double red[3], blue[3];
+    bool own_device;
+  };
+  const std::vector<Leak> leaks = {
+      {"crosstalk-independent", {1.0, 0.20, 0.08}, {0.10, 0.30, 1.0}, true},
+      {"crosstalk-red-into-b-0.30", {1.0, 0.10, 0.30}, {0.05, 0.10, 1.0}, true},
+      {"crosstalk-blue-into-r-0.30", {1.0, 0.10, 0.05}, {0.30, 0.10, 1.0}, true},
+      {"crosstalk-both-0.30", {1.0, 0.15, 0.30}, {0.30, 0.15, 1.0}, true},
+      {"crosstalk-after-calibration", {1.0, 0.20, 0.08}, {0.10, 0.30, 1.0}, false},
+  };
+  std::vector<EvalScene> set;
+  for (const Leak& leak : leaks) {
+    sim::Scene s = Base(leak.name, CycledHeightUm(set.size() + 1), ++seed);
+    for (int c = 0; c < 3; ++c) {
+      s.device.red_led_rgb[c] = leak.red[c];
+      s.device.blue_led_rgb[c] = leak.blue[c];
+    }
+    set.push_back({s, false, leak.own_device, "crosstalk"});
+  }
+  return set;
+}
+
 std::vector<EvalScene> EvaluationSet(bool quick) {
   std::vector<EvalScene> set = OldScenes();
   std::uint64_t seed = 1000;  // the old scenes keep their seeds (101 ...)
   for (const std::vector<EvalScene>& group :
        {DriftScenes(seed), ExposureScenes(seed), ReflectanceScenes(seed),
         DeviceScenes("device 2", testing::SecondDevice(), 2, seed),
-        DeviceScenes("device 3", testing::ThirdDevice(), 3, seed)}) {
+        DeviceScenes("device 3", testing::ThirdDevice(), 3, seed), CrosstalkScenes(seed)}) {
     set.insert(set.end(), group.begin(), group.end());
   }
   if (!quick) return set;
