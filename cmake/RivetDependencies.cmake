@@ -13,6 +13,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 2.1 CONFIG REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)  # 1.0.1 (no version file): rivetd's /metrics
+find_package(ICU 72 REQUIRED COMPONENTS uc)  # Unicode character classes: identifiers refused (server/status.h)
 find_package(Boost 1.74 REQUIRED)       # header-only Boost.Math: F and t distributions (core/stats)
 # Debian ships pkg-config files only for these two.
 find_package(PkgConfig REQUIRED)

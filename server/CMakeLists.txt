@@ -15,7 +15,7 @@ rivet_add_library(rivet_server
        server.cc statistics_service.cc status.cc system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage rivet_policy gRPC::grpc++_reflection CLI11::CLI11
        spdlog::spdlog OpenSSL::SSL prometheus-cpp::pull
-  PRIVATE_DEPS PkgConfig::ARAVIS)
+  PRIVATE_DEPS PkgConfig::ARAVIS ICU::uc)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)

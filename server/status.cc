@@ -1,8 +1,11 @@
 #include "server/status.h"
 
 #include <spdlog/spdlog.h>
+#include <unicode/uchar.h>
+#include <unicode/utf8.h>
 
 #include <algorithm>
+#include <cstdio>
 
 #include "core/util/error.h"
 #include "server/auth.h"
@@ -78,6 +81,33 @@ void LimitText(const std::string& value, const char* field, std::size_t max_leng
                       std::string(field) + " " + core::Quoted(value) + " contains the control character " +
                           core::Quoted(std::string_view(&*control, 1)) + " at byte " +
                           std::to_string(control - value.begin()) + "; identifiers are printable text");
+  }
+  // Beyond ASCII, the characters that split or disguise a line in the readers that honour them:
+  // Unicode's controls (Cc: NEL U+0085 among the C1 ones), formats (Cf: the bidi overrides such as
+  // U+202E, zero-width characters) and line and paragraph separators (Zl U+2028, Zp U+2029). The
+  // protobuf runtime has refused invalid UTF-8 in every string field before this is reached.
+  const auto size = static_cast<std::int32_t>(value.size());
+  for (std::int32_t next = 0; next < size;) {
+    const std::int32_t at = next;
+    UChar32 c = 0;
+    U8_NEXT(value.data(), next, size, c);
+    if (c < 0) {
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, std::string(field) + " " + core::Quoted(value) +
+                                                                " is not valid UTF-8 at byte " + std::to_string(at));
+    }
+    const auto type = static_cast<UCharCategory>(u_charType(c));
+    const char* what = type == U_CONTROL_CHAR         ? "a control character, Unicode class Cc"
+                       : type == U_FORMAT_CHAR        ? "a format character, Unicode class Cf"
+                       : type == U_LINE_SEPARATOR     ? "a line separator, Unicode class Zl"
+                       : type == U_PARAGRAPH_SEPARATOR ? "a paragraph separator, Unicode class Zp"
+                                                       : nullptr;
+    if (what != nullptr) {
+      char code[16];
+      std::snprintf(code, sizeof(code), "U+%04X", static_cast<unsigned>(c));
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, std::string(field) + " " + core::Quoted(value) +
+                                                                " contains " + code + " (" + what + ") at byte " +
+                                                                std::to_string(at) + "; identifiers are printable text");
+    }
   }
 }
 

@@ -38,7 +38,10 @@ constexpr std::size_t kMaxDeviceIdBytes = 64;
 
 // INVALID_ARGUMENT "<field> is required" when `value` is empty; otherwise as LimitText.
 void RequireText(const std::string& value, const char* field, std::size_t max_length = kMaxTextBytes);
-// INVALID_ARGUMENT when `value` is longer than `max_length` bytes or holds a control character.
+// INVALID_ARGUMENT when `value` is longer than `max_length` bytes or holds a character that could
+// split or disguise a log line: an ASCII control, or beyond ASCII a Unicode control, format or
+// line / paragraph separator (classes Cc, Cf, Zl, Zp: NEL, U+2028, U+2029, bidi overrides), naming
+// the character and its byte.
 void LimitText(const std::string& value, const char* field, std::size_t max_length = kMaxTextBytes);
 
 // DEADLINE_EXCEEDED / CANCELLED when the client has given up, so nothing is stored for it.

@@ -11,6 +11,9 @@ TEST(Quoted, ControlCharactersAreEscapedSoNoLineCanBeForged) {
   EXPECT_EQ(Quoted("R1\r\n2026 INFO forged\x1b[2J"), "'R1\\x0d\\x0a2026 INFO forged\\x1b[2J'");
   EXPECT_EQ(Quoted("a\\b"), "'a\\x5cb'") << "a backslash is escaped, so an escape cannot be faked";
   EXPECT_EQ(Quoted(std::string_view("a\0b", 3)), "'a\\x00b'");
+  // Beyond ASCII every byte is escaped: NEL, U+2028 and U+2029 split a line in many log readers.
+  EXPECT_EQ(Quoted("R1\xc2\x85" "forged"), "'R1\\xc2\\x85forged'");
+  EXPECT_EQ(Quoted("P\xe2\x80\xa8" "2"), "'P\\xe2\\x80\\xa82'");
 }
 
 TEST(Quoted, LongValuesAreCutWithTheirLengthSaid) {
