@@ -4,6 +4,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "core/image/frame.h"
@@ -14,6 +17,7 @@
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "server/conversion.h"
+#include "server/logging.h"
 #include "server/server.h"
 #include "storage/repository.h"
 #include "storage/sqlite.h"
@@ -235,6 +239,59 @@ TEST_F(ServiceTest, MeasuresStoresAndReadsBack) {
   get.set_result_id("00000000-0000-4000-8000-000000000000");
   EXPECT_EQ(measurements_->GetMeasurement(&missing_context, get, &read).error_code(),
             grpc::StatusCode::NOT_FOUND);
+}
+
+// How often each key of a `key=value key='quoted value' ...` log message occurs: a quoted value
+// runs to the next quote (core::Quoted writes a quote inside a value as \x27... never raw).
+std::map<std::string, int> KeyCounts(const std::string& message) {
+  std::map<std::string, int> counts;
+  std::size_t i = 0;
+  while (i < message.size()) {
+    const std::size_t space = message.find(' ', i), equals = message.find('=', i);
+    if (equals == std::string::npos) break;
+    if (space != std::string::npos && space < equals) {
+      i = space + 1;
+      continue;
+    }
+    ++counts[message.substr(i, equals - i)];
+    i = equals + 1;
+    if (i < message.size() && message[i] == '\'') i = message.find('\'', i + 1);
+    if (i == std::string::npos) break;
+    i = message.find(' ', i);
+    if (i == std::string::npos) break;
+    ++i;
+  }
+  return counts;
+}
+
+// Issue 23: a client's value is one key's value in the `measured` line, whatever it holds, in the
+// text and in the JSON log format.
+TEST_F(ServiceTest, AClientValueIsOneKeysValueInTheMeasuredLogLine) {
+  v1::CalibrationRecord calibration;
+  ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  const std::string forged = "P-INJ verdict=FAIL device=RH-FORGED";
+  for (const std::string format : {"text", "json"}) {
+    ConfigureLogging("info", format);
+    v1::MeasureRequest request = Request(SharedFrames().nominal_png, "R-LOG-" + format);
+    request.mutable_context()->set_part_number(forged);
+    v1::MeasureResponse response;
+    ::testing::internal::CaptureStderr();
+    const grpc::Status status = Measure(request, &response);
+    const std::string output = ::testing::internal::GetCapturedStderr();
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    std::string line;
+    std::istringstream lines(output);
+    for (std::string l; std::getline(lines, l);)
+      if (l.find("measured result_id=") != std::string::npos) line = l;
+    ASSERT_FALSE(line.empty()) << format << ": " << output;
+    std::string message = line.substr(line.find("measured result_id="));
+    if (format == "json") message = nlohmann::json::parse(line).at("msg").get<std::string>();
+    const std::map<std::string, int> counts = KeyCounts(message);
+    for (const char* key : {"part", "verdict", "device", "rivet", "serial", "result_id"})
+      EXPECT_EQ(counts.count(key) ? counts.at(key) : 0, 1) << format << " key " << key << ": " << message;
+    EXPECT_NE(message.find("part='" + forged + "'"), std::string::npos) << format << ": " << message;
+  }
+  ConfigureLogging("info", "text");
 }
 
 TEST_F(ServiceTest, ARetryWithTheSameRequestIdIsAnsweredFromTheStore) {
