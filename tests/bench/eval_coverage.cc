@@ -63,6 +63,8 @@ int main(int argc, char** argv) {
       markdown = true;
     } else if (flag == "--quick") {
       quick = true;
+    } else if (flag.rfind("--benchmark", 0) == 0) {
+      // make bench (tests/bench/run.sh) gives every program Google Benchmark's flags.
     } else {
       std::fprintf(stderr, "usage: eval_coverage [--markdown] [--quick]\n");
       return 2;
