@@ -65,6 +65,13 @@ template <typename Record, typename S, typename Access>
 TableColumn<Record, S> OptionalReal(const char* name, Access) {
   return {name, Codec<Record, Access, S>::BindOptionalReal, Codec<Record, Access, S>::ReadOptionalReal};
 }
+// A field stored as its name: bound as Name(value), read back by Parse (which refuses a name it
+// does not know).
+template <typename Record, typename S, auto Name, auto Parse, typename Access>
+TableColumn<Record, S> Named(const char* name, Access) {
+  return {name, [](S& s, int i, const Record& r) { s.Bind(i, std::string_view(Name(Access{}(r)))); },
+          [](const S& s, int c, Record& r) { Access{}(r) = Parse(s.ColumnText(c)); }};
+}
 
 core::Verdict ParseVerdict(const std::string& text) {
   if (text == "PASS") return core::Verdict::kPass;
@@ -101,67 +108,6 @@ TableColumn<MeasurementRecord, S> ArchivedImageColumn() {
           [](const S& s, int c, MeasurementRecord& r) { r.image_archived = !s.ColumnIsNull(c); }};
 }
 
-template <typename S>
-TableColumn<MeasurementRecord, S> FrameSourceColumn() {
-  return {
-      "frame_source",
-      [](S& s, int i, const MeasurementRecord& r) {
-        s.Bind(i, std::string_view(FrameSourceName(r.frame_source)));
-      },
-      [](const S& s, int c, MeasurementRecord& r) { r.frame_source = ParseFrameSource(s.ColumnText(c)); }};
-}
-
-template <typename S>
-TableColumn<MeasurementRecord, S> VerdictColumn() {
-  return {"verdict",
-          [](S& s, int i, const MeasurementRecord& r) {
-            s.Bind(i, std::string_view(core::VerdictName(r.result.verdict)));
-          },
-          [](const S& s, int c, MeasurementRecord& r) { r.result.verdict = ParseVerdict(s.ColumnText(c)); }};
-}
-
-template <typename S>
-TableColumn<MeasurementRecord, S> MethodColumn() {
-  return {
-      "method",
-      [](S& s, int i, const MeasurementRecord& r) {
-        s.Bind(i, std::string_view(core::MethodName(r.result.method)));
-      },
-      [](const S& s, int c, MeasurementRecord& r) { r.result.method = core::ParseMethod(s.ColumnText(c)); }};
-}
-
-template <typename S>
-TableColumn<MeasurementRecord, S> DecisionRuleColumn() {
-  return {"decision_rule",
-          [](S& s, int i, const MeasurementRecord& r) {
-            s.Bind(i, std::string_view(core::DecisionRuleName(r.result.decision_rule)));
-          },
-          [](const S& s, int c, MeasurementRecord& r) {
-            r.result.decision_rule = core::ParseDecisionRule(s.ColumnText(c));
-          }};
-}
-
-template <typename S>
-TableColumn<MeasurementRecord, S> HeadModelColumn() {
-  return {"head_model",
-          [](S& s, int i, const MeasurementRecord& r) {
-            s.Bind(i, std::string_view(core::HeadModelName(r.result.head_model)));
-          },
-          [](const S& s, int c, MeasurementRecord& r) {
-            r.result.head_model = core::ParseHeadModel(s.ColumnText(c));
-          }};
-}
-
-template <typename S>
-TableColumn<MeasurementRecord, S> GridsColumn() {
-  return {
-      "grids",
-      [](S& s, int i, const MeasurementRecord& r) {
-        s.Bind(i, std::string_view(core::GridUseName(r.result.grids)));
-      },
-      [](const S& s, int c, MeasurementRecord& r) { r.result.grids = core::ParseGridUse(s.ColumnText(c)); }};
-}
-
 // A field's accessor, for a const record when binding and a mutable one when reading.
 #define RIVET_FIELD(path) ([](auto& r) -> auto& { return r.path; })  // NOLINT(bugprone-macro-parentheses)
 
@@ -190,10 +136,11 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
       ArchivedImageColumn<S>(),
       Real<M, S>("acquisition_ms", RIVET_FIELD(acquisition_ms)),
       Real<M, S>("processing_ms", RIVET_FIELD(processing_ms)),
-      VerdictColumn<S>(),
+      Named<M, S, core::VerdictName, ParseVerdict>("verdict", RIVET_FIELD(result.verdict)),
       Text<M, S>("reason", RIVET_FIELD(result.reason)),
-      MethodColumn<S>(),
-      DecisionRuleColumn<S>(),
+      Named<M, S, core::MethodName, core::ParseMethod>("method", RIVET_FIELD(result.method)),
+      Named<M, S, core::DecisionRuleName, core::ParseDecisionRule>("decision_rule",
+                                                                   RIVET_FIELD(result.decision_rule)),
       Real<M, S>("tolerance_um", RIVET_FIELD(result.tolerance_um)),
       Real<M, S>("mean_height_um", RIVET_FIELD(result.statistics.mean_height_um)),
       Real<M, S>("max_abs_height_um", RIVET_FIELD(result.statistics.max_abs_height_um)),
@@ -214,10 +161,10 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
       Real<M, S>("grid_ms", RIVET_FIELD(result.times.grid_ms)),
       Real<M, S>("heights_ms", RIVET_FIELD(result.times.heights_ms)),
       Real<M, S>("total_ms", RIVET_FIELD(result.times.total_ms)),
-      GridsColumn<S>(),
-      FrameSourceColumn<S>(),
+      Named<M, S, core::GridUseName, core::ParseGridUse>("grids", RIVET_FIELD(result.grids)),
+      Named<M, S, FrameSourceName, ParseFrameSource>("frame_source", RIVET_FIELD(frame_source)),
       Bool<M, S>("unverified", RIVET_FIELD(unverified)),
-      HeadModelColumn<S>(),
+      Named<M, S, core::HeadModelName, core::ParseHeadModel>("head_model", RIVET_FIELD(result.head_model)),
       Real<M, S>("head_coverage", RIVET_FIELD(result.head_coverage)),
       Real<M, S>("head_model_max_abs_um", RIVET_FIELD(result.head_model_max_abs_um)),
   };
