@@ -126,11 +126,10 @@ HeadFit FitHead(const std::vector<Eigen::Vector3d>& points, const HeadCircle& ci
   if (dome.ok && dome.dome_t >= options.dome_min_t) {
     head.model = HeadModel::kPlaneDome;
     head.mean_um = dome.mean_um;
-    head.mean_std_um = dome.mean_std_um;
+    head.mean_std_um = std::hypot(dome.mean_std_um, CentreTermUm(dome, circle));
     head.sigma_um = dome.sigma_um;
     head.dome_um = dome.dome_um;
     head.max_abs_um = dome.max_abs_um;
-    head.mean_std_um = std::hypot(head.mean_std_um, CentreTermUm(dome, circle));
     return head;
   }
   head.model = HeadModel::kPlane;

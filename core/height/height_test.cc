@@ -51,8 +51,7 @@ TEST(Heights, EachRivetPointTakesTheCandidateNearestItsTargetAndSkinItsResidual)
   heights.reference = &reference;
   AssignHeights(heights, kPitchUm, 45.0, [](const GridPoint&) { return 130.0; });
   EXPECT_NEAR(heights.um_per_px, kPitchUm, 1e-9);
-  // Candidates at (4 - 0.1 + 13.58 m) px: m = 1 gives 17.48 px = 172.3 um, m = 0 38.4 um; 130 is nearer m
-  // = 1.
+  // Candidates at (4 - 0.1 + 13.58 m) px: m = 1 gives 17.48 px = 172.3 um, m = 0 38.4 um; 130 is nearer m = 1.
   EXPECT_NEAR(heights.height_um[0], (4.0 - 0.1 + 13.58) * kPitchUm, 1e-9);
   EXPECT_NEAR(heights.height_um.back(), (0.3 - 0.1) * kPitchUm, 1e-9) << "skin: its residual";
 }

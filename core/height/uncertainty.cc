@@ -19,7 +19,7 @@ void ExpandUncertainty(const UncertaintyInputs& inputs, MeasurementResult& resul
   const double mean_scale = std::abs(result.statistics.mean_height_um) * inputs.relative_scale_std;
   const double max_scale = result.statistics.max_abs_height_um * inputs.relative_scale_std;
   const double s = inputs.point_sigma_um, r = inputs.reference_std_um;
-  // The head figure's own uncertainty where its fit gives one (coverage, scatter, model), else
+  // The head figure's own uncertainty where its fit gives one (coverage, scatter, model, centre), else
   // the scatter of a plain mean of the points.
   const double m = inputs.mean_std_um >= 0.0 ? inputs.mean_std_um : s / std::sqrt(n);
   result.mean_uncertainty_um = 2.0 * std::sqrt(m * m + r * r + mean_scale * mean_scale);

@@ -45,15 +45,18 @@ void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult&
                  " um, blue " + std::to_string(result.blue.statistics.mean_height_um) + " um");
   } else {
     const double worst = s.max_abs_height_um;
+    // The points would pass, the fitted head's extreme (where no point was measured) would not.
+    const auto unmeasured_extreme = [&](const char* points_inside) {
+      char text[200];
+      std::snprintf(text, sizeof(text),
+                    "not decidable: every point is %s, but the fitted head reaches %.1f um where no point "
+                    "was measured",
+                    points_inside, result.head_model_max_abs_um);
+      inconclusive(text);
+    };
     if (rule == DecisionRule::kSimple && worst <= options.tolerance_um &&
         result.head_model_max_abs_um > options.tolerance_um) {
-      char text[200];
-      std::snprintf(
-          text, sizeof(text),
-          "not decidable: every point is within the tolerance, but the fitted head reaches %.1f um where "
-          "no point was measured",
-          result.head_model_max_abs_um);
-      inconclusive(text);
+      unmeasured_extreme("within the tolerance");
     } else if (rule == DecisionRule::kSimple) {
       result.verdict = worst > options.tolerance_um ? Verdict::kFail : Verdict::kPass;
       result.reason = worst > options.tolerance_um ? "a verified point is out of tolerance" : "all points within tolerance";
@@ -62,12 +65,7 @@ void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult&
       result.reason = "a verified point is out of tolerance by more than U";
     } else if (worst < options.tolerance_um - result.max_uncertainty_um &&
                result.head_model_max_abs_um >= options.tolerance_um - result.max_uncertainty_um) {
-      char text[200];
-      std::snprintf(text, sizeof(text),
-                    "not decidable: every point is inside the tolerance by more than U, but the fitted head "
-                    "reaches %.1f um where no point was measured",
-                    result.head_model_max_abs_um);
-      inconclusive(text);
+      unmeasured_extreme("inside the tolerance by more than U");
     } else if (worst < options.tolerance_um - result.max_uncertainty_um) {
       result.verdict = Verdict::kPass;
       result.reason = "all points inside the tolerance by more than U";

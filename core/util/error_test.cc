@@ -12,8 +12,8 @@ TEST(Quoted, ControlCharactersAreEscapedSoNoLineCanBeForged) {
   EXPECT_EQ(Quoted("a\\b"), "'a\\x5cb'") << "a backslash is escaped, so an escape cannot be faked";
   EXPECT_EQ(Quoted(std::string_view("a\0b", 3)), "'a\\x00b'");
   // Beyond ASCII every byte is escaped: NEL, U+2028 and U+2029 split a line in many log readers.
-  EXPECT_EQ(Quoted("R1\xc2\x85" "forged"), "'R1\\xc2\\x85forged'");
-  EXPECT_EQ(Quoted("P\xe2\x80\xa8" "2"), "'P\\xe2\\x80\\xa82'");
+  EXPECT_EQ(Quoted("R1\xc2\x85-forged"), "'R1\\xc2\\x85-forged'");
+  EXPECT_EQ(Quoted("P\xe2\x80\xa8-2"), "'P\\xe2\\x80\\xa8-2'");
 }
 
 TEST(Quoted, LongValuesAreCutWithTheirLengthSaid) {
