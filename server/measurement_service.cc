@@ -227,10 +227,9 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
       "measured result_id={} part={} serial={} rivet={} device={} calibration_version={} verdict={} "
       "mean_height_um={:.2f} acquisition_ms={:.1f} processing_ms={:.1f} replayed={} unverified={}",
       outcome.record.result_id, core::Quoted(mc.part_number), core::Quoted(mc.aircraft_serial),
-      core::Quoted(mc.rivet_id), core::Quoted(mc.device_id),
-      calibration.version, core::VerdictName(outcome.record.result.verdict),
-      outcome.record.result.statistics.mean_height_um, acquisition_ms, result.times.total_ms,
-      outcome.replayed, outcome.record.unverified);
+      core::Quoted(mc.rivet_id), core::Quoted(mc.device_id), calibration.version,
+      core::VerdictName(outcome.record.result.verdict), outcome.record.result.statistics.mean_height_um,
+      acquisition_ms, result.times.total_ms, outcome.replayed, outcome.record.unverified);
 }
 
 grpc::Status MeasurementService::Measure(grpc::ServerContext* context,

@@ -93,20 +93,21 @@ void LimitText(const std::string& value, const char* field, std::size_t max_leng
     U8_NEXT(value.data(), next, size, c);
     if (c < 0) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, std::string(field) + " " + core::Quoted(value) +
-                                                                " is not valid UTF-8 at byte " + std::to_string(at));
+                                                                " is not valid UTF-8 at byte " +
+                                                                std::to_string(at));
     }
     const auto type = static_cast<UCharCategory>(u_charType(c));
-    const char* what = type == U_CONTROL_CHAR         ? "a control character, Unicode class Cc"
-                       : type == U_FORMAT_CHAR        ? "a format character, Unicode class Cf"
-                       : type == U_LINE_SEPARATOR     ? "a line separator, Unicode class Zl"
+    const char* what = type == U_CONTROL_CHAR          ? "a control character, Unicode class Cc"
+                       : type == U_FORMAT_CHAR         ? "a format character, Unicode class Cf"
+                       : type == U_LINE_SEPARATOR      ? "a line separator, Unicode class Zl"
                        : type == U_PARAGRAPH_SEPARATOR ? "a paragraph separator, Unicode class Zp"
                                                        : nullptr;
     if (what != nullptr) {
       char code[16];
       std::snprintf(code, sizeof(code), "U+%04X", static_cast<unsigned>(c));
-      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, std::string(field) + " " + core::Quoted(value) +
-                                                                " contains " + code + " (" + what + ") at byte " +
-                                                                std::to_string(at) + "; identifiers are printable text");
+      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                        std::string(field) + " " + core::Quoted(value) + " contains " + code + " (" + what +
+                            ") at byte " + std::to_string(at) + "; identifiers are printable text");
     }
   }
 }
