@@ -99,9 +99,54 @@ void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int
   }
 }
 
+// The edge reading of one line family: its half width and the refinement's edge settings.
+struct EdgeSpec {
+  bool use = false;
+  double half_width_px = 0.0;  // the calibrated line width / 2, across the line
+  double top_from_px = 0.0, top_to_px = 0.0, level_fraction = 0.0, max_edge_move_px = 0.0;
+};
+
+// The midpoint (profile index) of the line's two edges around `centre_index`. Bare metal
+// multiplies the pattern by its albedo: a streak inside a line weights one side of the
+// centroid, but leaves the edges where they are, and each edge's own top level cancels the
+// albedo there. False when an edge is not found where the line's width puts it.
+bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double half_width, const EdgeSpec& spec,
+                  double low, double& midpoint) {
+  const int count = static_cast<int>(sum.size());
+  double edge[2] = {0.0, 0.0};
+  for (const int side : {0, 1}) {
+    const double s = side == 0 ? -1.0 : 1.0;
+    const double expected = centre_index + s * half_width;
+    // The top next to this edge: the mean over [top_from, top_to] inside it.
+    const double a = expected - s * spec.top_to_px, b = expected - s * spec.top_from_px;
+    const int top_first = std::max(0, static_cast<int>(std::ceil(std::min(a, b))));
+    const int top_last = std::min(count - 1, static_cast<int>(std::floor(std::max(a, b))));
+    if (top_last < top_first) return false;
+    double top = 0.0;
+    for (int i = top_first; i <= top_last; ++i) top += sum[static_cast<std::size_t>(i)];
+    top /= (top_last - top_first + 1);
+    if (top <= low) return false;
+    const double threshold = low + spec.level_fraction * (top - low);
+    // Walk outward from the top's outer end to the first sample below the threshold.
+    int j = side == 0 ? top_first : top_last;
+    const int step = side == 0 ? -1 : 1;
+    if (sum[static_cast<std::size_t>(j)] < threshold) return false;
+    while (j + step >= 0 && j + step < count && sum[static_cast<std::size_t>(j + step)] >= threshold)
+      j += step;
+    if (j + step < 0 || j + step >= count) return false;
+    const double inside = sum[static_cast<std::size_t>(j)], outside = sum[static_cast<std::size_t>(j + step)];
+    edge[side] = j + step * (inside - threshold) / (inside - outside);
+    if (std::abs(edge[side] - expected) > spec.max_edge_move_px) return false;
+  }
+  midpoint = 0.5 * (edge[0] + edge[1]);
+  return true;
+}
+
 // Centre of the line of normal `normal` through `centre`, from its profile averaged along the
-// arms (|t| in [arm_from, arm_to] along the line). Returns the offset along the normal and the
-// profile's contrast; false when the profile leaves the image.
+// arms (|t| in [arm_from, arm_to] along the line): the centroid of the profile above its low
+// level, then with `edges.use` the midpoint of the line's edges around it (EdgeMidpoint).
+// Returns the offset along the normal and the profile's contrast; false when the profile leaves
+// the image or an edge is not where the line's width puts it.
 //
 // Each arm sample's profile runs parallel to the other family's lines (direction `other`), one
 // pixel per step along the image axis p closer to the normal (u for a nearly vertical line, v
@@ -113,8 +158,8 @@ void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int
 // transposed patch, so that the sampling always reads along rows.
 RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre,
                                  const Eigen::Vector2d& normal, const Eigen::Vector2d& other,
-                                 double half_window, double arm_from, double arm_to, ProfileBuffers& buffers,
-                                 double& offset, double& contrast, double& level) {
+                                 double half_window, double arm_from, double arm_to, const EdgeSpec& edges,
+                                 ProfileBuffers& buffers, double& offset, double& contrast, double& level) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
   const bool vertical = std::abs(normal.x()) >= std::abs(normal.y());
   const int p_axis = vertical ? 0 : 1, q_axis = 1 - p_axis;
@@ -200,7 +245,13 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
     moment += w * (i - samples);
   }
   if (weight <= 0.0) return false;
-  offset = moment / weight * normal_step;
+  double centre_index = samples + moment / weight;
+  if (edges.use) {
+    if (!EdgeMidpoint(sum, centre_index, edges.half_width_px / std::abs(normal_step), edges, low,
+                      centre_index))
+      return false;
+  }
+  offset = (centre_index - samples) * normal_step;
   contrast = high - low;
   level = high;
   return true;
@@ -334,6 +385,11 @@ std::string RefineOptions::Check() const {
   if (!(min_line_contrast >= 0.0 && min_line_contrast < 1.0))
     return "minimum line contrast must be within [0, 1)";
   if (!(max_shift_px > 0.0)) return "maximum refinement shift must be > 0";
+  if (!(edge_top_from_px >= 0.0 && edge_top_to_px >= edge_top_from_px + 1.0))
+    return "an edge's top must span at least 1 px, from >= 0 px inside it";
+  if (!(edge_level_fraction > 0.0 && edge_level_fraction < 1.0))
+    return "edge level fraction must be within (0, 1)";
+  if (!(max_edge_move_px > 0.0)) return "maximum edge move must be > 0";
   return {};
 }
 
@@ -567,6 +623,15 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
   // Each family's line direction: the other family's profiles run along it.
   const Eigen::Vector2d along_a(-geometry.normal_a.y(), geometry.normal_a.x());
   const Eigen::Vector2d along_b(-geometry.normal_b.y(), geometry.normal_b.x());
+  const bool use_edges = options.line_centre == LineCentreEstimator::kEdges;
+  const EdgeSpec edges_a{use_edges,
+                         0.5 * geometry.width_a,
+                         options.edge_top_from_px,
+                         options.edge_top_to_px,
+                         options.edge_level_fraction,
+                         options.max_edge_move_px};
+  EdgeSpec edges_b = edges_a;
+  edges_b.half_width_px = 0.5 * geometry.width_b;
   std::vector<Crossing> refined;
   refined.reserve(seeds.size());
   ProfileBuffers buffers;
@@ -577,10 +642,10 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     double contrast_a = 0.0, contrast_b = 0.0, level_a = 0.0, level_b = 0.0;
     for (int iteration = 0; iteration < 2 && ok; ++iteration) {
       double offset_a = 0.0, offset_b = 0.0;
-      ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to, buffers,
-                      offset_a, contrast_a, level_a) &&
-           LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to, buffers,
-                      offset_b, contrast_b, level_b);
+      ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to, edges_a,
+                      buffers, offset_a, contrast_a, level_a) &&
+           LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to, edges_b,
+                      buffers, offset_b, contrast_b, level_b);
       if (ok) x += inverse * Eigen::Vector2d(offset_a, offset_b);
     }
     if (!ok || (x - start).norm() > options.max_shift_px) continue;

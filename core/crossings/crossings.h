@@ -8,13 +8,15 @@
 //     a few tenths of a pixel, i.e. a few micrometres of height;
 //   - the refinement of the default method: around each detected crossing, the profile across
 //     each of the two lines, averaged along the line's arms (the crossing's centre, where both
-//     lines overlap, left out), gives the line's centre to a small fraction of a pixel; the
-//     crossing is where the two centre lines meet. Each profile is sampled (bilinearly, one
-//     pixel apart along the image axis nearer the line's normal) parallel to the other family's
-//     lines: the other line's blurred edge, just before the arms start, then lifts the whole
-//     profile evenly instead of tilting it, which would pull the centre when the lattice is
-//     rotated (beta != 0). A crossing whose averaged profile has too little contrast, or whose
-//     refinement moves it too far, is dropped rather than guessed.
+//     lines overlap, left out), gives the line's centre to a small fraction of a pixel, as the
+//     profile's centroid or the midpoint of its two edges (RefineOptions::line_centre: bare
+//     metal's streaks move a centroid, not the edges); the crossing is where the centre lines
+//     meet. Each profile is sampled (bilinearly, one pixel apart along the image axis nearer the
+//     line's normal) parallel to the other family's lines: the other line's blurred edge, just
+//     before the arms start, then lifts the whole profile evenly instead of tilting it, which
+//     would pull the centre when the lattice is rotated (beta != 0). A crossing whose averaged
+//     profile has too little contrast, or whose refinement moves it too far, is dropped rather
+//     than guessed.
 // Positions are continuous colour-pixel coordinates (pixel (u, v) spans [u, u+1) x [v, v+1)),
 // corrected for the Bayer phase of the channel (the red photosite samples the top-left quarter
 // of each colour pixel, the blue one the bottom-right).
@@ -46,9 +48,30 @@ struct PaperDetectorOptions {
   std::string Check() const;
 };
 
+enum class LineCentreEstimator { kCentroid, kEdges };
+
 struct RefineOptions {
   double min_line_contrast = 0.25;  // weaker line's contrast, relative to the lit level
   double max_shift_px = 3.0;        // a refinement moving further is a different crossing
+  // How each line's centre is read from its profile averaged along the arms: the centroid of the
+  // profile above its low level (default), or the midpoint of its two edges. Bare brushed metal
+  // multiplies the lines by its albedo; a streak within a line pulls the centroid towards its
+  // brighter side, while the edges, each judged against the top next to it, stay. Not yet the
+  // default: with it (and seed_fraction 0.5) one half-hidden tilted head of core_head_coverage_test
+  // moves by 1.9 um against a stated U of 1.4 um (docs/measurement.md, "Bare brushed aluminium").
+  LineCentreEstimator line_centre = LineCentreEstimator::kCentroid;
+  // An edge is where the profile crosses `edge_level_fraction` of the way from its low level
+  // to the line's top next to that edge: the mean of the profile from `edge_top_from_px` to
+  // `edge_top_to_px` inside it (beyond the blur's reach, and close enough that a streak at the
+  // edge lies on both). Closer (1 to 2 px) and lower (0.35) cut the error under streaks parallel
+  // to a line by a third (0.30 -> 0.21 px) but double it on paint (0.012 -> 0.025 px), where the
+  // top's one or two samples lock to the pixel grid (core_crossings_test, brushed and flat plates).
+  double edge_top_from_px = 1.5;
+  double edge_top_to_px = 3.0;
+  double edge_level_fraction = 0.5;
+  // An edge further than this from where the calibrated width puts it is a streak's, not the
+  // line's: the crossing is dropped rather than measured on it.
+  double max_edge_move_px = 2.0;
   std::string Check() const;
 };
 

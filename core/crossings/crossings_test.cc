@@ -142,5 +142,46 @@ TEST(Crossings, LocalLevelsFindEveryCrossingFromDimToClippedAndFlagSaturation) {
   }
 }
 
+// Bare brushed sheet multiplies the pattern by its albedo: streaks a few pixels wide, along or
+// across the lines, weight one side of a line's profile. Its centroid moves with them; the
+// midpoint of its two edges, each read against the line's top next to it, does not.
+TEST(Crossings, EdgeMidpointsLocateLinesOnBrushedSheetWhereCentroidsDoNot) {
+  sim::CalibrationSetSpec spec;
+  const Calibration calibration = rivet::testing::CalibrateSimulatedDevice(spec);
+  for (const double angle_deg : {0.0, 30.0, 90.0}) {
+    sim::Scene plate = sim::FlatScene(spec);
+    plate.seed = 93;
+    plate.appearance.skin_finish = sim::Finish::kRaw;
+    plate.appearance.raw_speckle_sigma = 0.25;
+    plate.appearance.brushed_contrast = 0.35;
+    plate.appearance.brushed_streak_length_um = 1000.0;
+    plate.appearance.brushed_angle_deg = angle_deg;
+    const ColourFrame frame = DecodeFrame(EncodePng(sim::Render(plate).colour));
+    const ProjectorChannels channels = SeparateProjectors(frame, calibration);
+    for (const bool red : {true, false}) {
+      const ProjectorCalibration& projector = red ? calibration.red : calibration.blue;
+      const cv::Mat1f& channel = red ? channels.red : channels.blue;
+      const std::vector<sim::TrueCrossing> truth = sim::TrueSkinCrossings(plate, red);
+      // The same seeds (the simulator's truth) for both estimators: only the line centre differs.
+      std::vector<Crossing> seeds;
+      for (const sim::TrueCrossing& t : truth) seeds.push_back({t.u_px, t.v_px, 1.0, 0.0});
+      const LocalLevels levels = EstimateLocalLevels(channel, projector);
+      RefineOptions centroid, edges;
+      centroid.line_centre = LineCentreEstimator::kCentroid;
+      edges.line_centre = LineCentreEstimator::kEdges;
+      const Localisation by_centroid =
+          Compare(RefineCrossings(channel, projector, seeds, levels, centroid), truth);
+      const Localisation by_edges = Compare(RefineCrossings(channel, projector, seeds, levels, edges), truth);
+      std::printf(
+          "brushed at %.0f deg, %s: %zu true; centroid %d matched rms %.4f px; edges %d matched rms %.4f "
+          "px\n",
+          angle_deg, projector.name.c_str(), truth.size(), by_centroid.matched, by_centroid.rms_px,
+          by_edges.matched, by_edges.rms_px);
+      EXPECT_GT(by_edges.matched, 0.85 * truth.size()) << angle_deg << " deg, " << projector.name;
+      EXPECT_LT(by_edges.rms_px, 0.7 * by_centroid.rms_px) << angle_deg << " deg, " << projector.name;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rivet::core

@@ -39,7 +39,8 @@ struct LevelOptions {
   // pixels wide along or across a line, relative contrast 0.35) a sixth of a line's pixels fall
   // below 0.75 of the local level and the seeds' cross test (90 % of its bars bright) loses most
   // of blue's crossings; below 0.5 of it fall 7 %, in thin streaks that a bar crosses
-  // (docs/measurement.md, "Bare brushed aluminium", measures both).
+  // (docs/measurement.md, "Bare brushed aluminium", measures both, and with the lines' centres
+  // read from their edges, RefineOptions::line_centre).
   double seed_fraction = 0.75;
   // Where the lit level reaches `clipped_lit_level` of the full scale, the lines are clipped flat
   // (no texture darkens them) and their blurred edges bloom: there the seeds keep the paper's

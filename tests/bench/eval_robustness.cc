@@ -22,6 +22,8 @@
 //                named (`--group finish`, or `--group all`): its goals are not yet met, and the
 //                other groups' GOAL lines stay comparable from run to run.
 // --group NAME (repeatable) runs only the named groups; without it, every group but `finish`.
+// --seed-fraction F and --edges run the default method with LevelOptions::seed_fraction F and
+// the lines' centres read from their edges (docs/measurement.md, "Bare brushed aluminium").
 // The `unchanged` row is measured first in any case: it is every share's reference.
 // Per row and method: verdict, the grids the result used, mean height and its error against the
 // truth, rivet points per grid and their share of the undisturbed frame's, and per projector the
@@ -282,6 +284,8 @@ std::vector<Row> FinishRows(bool quick) {
 // default), to see what a lower seed threshold does (docs/measurement.md, "Bare brushed
 // aluminium").
 double g_seed_fraction = 0.0;
+// --edges: the default method reads each line's centre from its edges (RefineOptions::line_centre).
+bool g_edges = false;
 
 // `scene`: the truth at each point, for the point RMS (null for a frame edited after rendering,
 // whose truth has moved with it).
@@ -290,6 +294,7 @@ Outcome Measure(const core::ColourFrame& frame, const core::Calibration& calibra
   core::MeasureOptions options;
   options.method = method;
   if (g_seed_fraction > 0.0) options.levels.seed_fraction = g_seed_fraction;
+  if (g_edges) options.refinement.line_centre = core::LineCentreEstimator::kEdges;
   const core::MeasurementResult r = core::Measure(frame, calibration, options);
   Outcome o;
   o.verdict = core::VerdictName(r.verdict);
@@ -445,6 +450,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
     if (std::strcmp(argv[i], "--group") == 0 && i + 1 < argc) groups.push_back(argv[++i]);
     if (std::strcmp(argv[i], "--seed-fraction") == 0 && i + 1 < argc) g_seed_fraction = std::atof(argv[++i]);
+    if (std::strcmp(argv[i], "--edges") == 0) g_edges = true;
   }
   const auto wanted = [&groups](const std::string& group) {
     if (groups.empty()) return group != "finish";
