@@ -13,8 +13,8 @@ rivet_add_library(rivet_storage
        study_store.cc quality_statistics.cc device_check_store.cc
        repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
        postgres_migration.cc row_digest.cc
-  DEPS rivet_storage_codec SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_pipeline rivet_core_stats
-       rivet_core_calibration rivet_core_util nlohmann_json::nlohmann_json)
+  DEPS rivet_storage_codec SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_measurement rivet_core_stats
+       rivet_core_calibration_record rivet_core_image rivet_core_util nlohmann_json::nlohmann_json)
 
 # Records with every field set, for the tests, the benchmark and the fuzz targets' seeds.
 if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS OR RIVET_FUZZ)

@@ -23,7 +23,7 @@
 
 #include "core/calibration/calibration.h"
 #include "core/image/acquisition.h"
-#include "core/pipeline.h"
+#include "core/measurement.h"
 #include "storage/errors.h"
 
 namespace rivet::storage {
