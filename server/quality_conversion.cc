@@ -9,12 +9,12 @@ namespace {
 
 namespace v1 = rivet::v1;
 
-v1::ExclusionReason ToProto(storage::ExclusionReason reason) {
+v1::ExclusionReason ToProto(core::ExclusionReason reason) {
   switch (reason) {
-    case storage::ExclusionReason::kDegraded: return v1::DEGRADED;
-    case storage::ExclusionReason::kNoHeight: return v1::NO_HEIGHT;
-    case storage::ExclusionReason::kSuperseded: return v1::SUPERSEDED;
-    case storage::ExclusionReason::kUnverified: return v1::UNVERIFIED;
+    case core::ExclusionReason::kDegraded: return v1::DEGRADED;
+    case core::ExclusionReason::kNoHeight: return v1::NO_HEIGHT;
+    case core::ExclusionReason::kSuperseded: return v1::SUPERSEDED;
+    case core::ExclusionReason::kUnverified: return v1::UNVERIFIED;
   }
   return v1::EXCLUSION_REASON_UNSPECIFIED;
 }
@@ -72,7 +72,7 @@ void CheckStudyTags(const storage::MeasurementContext& c) {
   }
 }
 
-void ToProto(const storage::StudyReading& r, v1::StudyReading* m) {
+void ToProto(const core::StudyReading& r, v1::StudyReading* m) {
   m->set_result_id(r.measurement.result_id);
   *m->mutable_measured_at() = ToTimestamp(r.measurement.created_at_us);
   m->set_part(r.part);
@@ -83,7 +83,7 @@ void ToProto(const storage::StudyReading& r, v1::StudyReading* m) {
   m->set_calibration_version(r.measurement.calibration_version);
 }
 
-void ToProto(const storage::ExcludedMeasurement& e, v1::ExcludedResult* m) {
+void ToProto(const core::ExcludedMeasurement& e, v1::ExcludedResult* m) {
   m->set_result_id(e.measurement.result_id);
   m->set_reason(ToProto(e.reason));
   m->set_rivet_id(e.measurement.rivet_id);

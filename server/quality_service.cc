@@ -1,6 +1,6 @@
 // StatisticsService's quality statistics: gauge R&R and type 1 studies of the results tagged with
 // a study id, and I-MR control charts of a rivet position or a device. A thin translation: the
-// repository reads the rows, storage/quality_statistics.h decides which count and how a study's
+// repository reads the rows, core/stats/quality_statistics.h decides which count and how a study's
 // readings are numbered, core/stats computes. The request's own mistakes are INVALID_ARGUMENT;
 // stored results that do not (yet) make an analysable study or chart are FAILED_PRECONDITION,
 // with the core's message naming what is missing and the count of results left out.
@@ -22,10 +22,10 @@ constexpr int kDefaultBaselineCount = 20;
 constexpr int kMaxBaselineCount = 10000;
 
 // "; 2 results were left out (1 degraded, 1 superseded)", or "".
-std::string ExcludedNote(const std::vector<storage::ExcludedMeasurement>& excluded) {
+std::string ExcludedNote(const std::vector<core::ExcludedMeasurement>& excluded) {
   if (excluded.empty()) return {};
   std::map<std::string, int> by_reason;
-  for (const auto& e : excluded) ++by_reason[storage::ExclusionReasonName(e.reason)];
+  for (const auto& e : excluded) ++by_reason[core::ExclusionReasonName(e.reason)];
   std::string note = "; " + std::to_string(excluded.size()) + " result(s) were left out (";
   bool first = true;
   for (const auto& [reason, count] : by_reason) {
@@ -38,7 +38,7 @@ std::string ExcludedNote(const std::vector<storage::ExcludedMeasurement>& exclud
 // Runs the analysis; what the core refuses about the stored data is the data's state, not the
 // request's fault: FAILED_PRECONDITION, with what is wrong and what was left out.
 template <typename Analysis>
-auto Analysed(const std::string& what, const std::vector<storage::ExcludedMeasurement>& excluded,
+auto Analysed(const std::string& what, const std::vector<core::ExcludedMeasurement>& excluded,
               Analysis analysis) {
   try {
     return analysis();
@@ -57,7 +57,7 @@ double PositiveOption(bool has, double value, const char* field, double fallback
 }
 
 // The tolerance width: the request's, or twice the counted results' common tolerance.
-double ToleranceWidth(const storage::StudyReadings& study, const std::string& study_id, bool has_width,
+double ToleranceWidth(const core::StudyReadings& study, const std::string& study_id, bool has_width,
                       double width_um) {
   if (has_width) return width_um;
   if (!study.common_tolerance_um) {
@@ -70,7 +70,7 @@ double ToleranceWidth(const storage::StudyReadings& study, const std::string& st
 }
 
 struct Study {
-  storage::StudyReadings readings;
+  core::StudyReadings readings;
   double tolerance_width_um = 0.0;
 };
 
@@ -94,21 +94,21 @@ Study ReadStudy(storage::Repository& repository, const Request& request, const O
   }
   Study study;
   study.readings =
-      Analysed("study '" + study_id + "'", {}, [&] { return storage::AssembleStudyReadings(rows); });
+      Analysed("study '" + study_id + "'", {}, [&] { return core::AssembleStudyReadings(rows); });
   study.tolerance_width_um = ToleranceWidth(study.readings, study_id, request.has_tolerance_width_um(),
                                             request.tolerance_width_um());
   return study;
 }
 
 template <typename Message>
-void AddReadings(const storage::StudyReadings& study, Message* response) {
-  for (const storage::StudyReading& reading : study.readings) ToProto(reading, response->add_readings());
-  for (const storage::ExcludedMeasurement& excluded : study.excluded)
+void AddReadings(const core::StudyReadings& study, Message* response) {
+  for (const core::StudyReading& reading : study.readings) ToProto(reading, response->add_readings());
+  for (const core::ExcludedMeasurement& excluded : study.excluded)
     ToProto(excluded, response->add_excluded());
 }
 
 // The series a chart request names, as a filter, and which kind it is.
-std::pair<storage::MeasurementFilter, storage::ChartSeriesKind> ChartFilter(
+std::pair<storage::MeasurementFilter, core::ChartSeriesKind> ChartFilter(
     const v1::GetControlChartRequest& r) {
   storage::MeasurementFilter filter;
   filter.part_number = r.part_number();
@@ -127,14 +127,14 @@ std::pair<storage::MeasurementFilter, storage::ChartSeriesKind> ChartFilter(
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
                         "a rivet position's chart needs part_number with rivet_id");
     }
-    return {filter, storage::ChartSeriesKind::kRivetPosition};
+    return {filter, core::ChartSeriesKind::kRivetPosition};
   }
   if (filter.device_id.empty()) {
     throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
                       "name the series: part_number and rivet_id (a rivet position across aircraft), or "
                       "device_id (a head over time)");
   }
-  return {filter, storage::ChartSeriesKind::kDevice};
+  return {filter, core::ChartSeriesKind::kDevice};
 }
 
 core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
@@ -207,12 +207,12 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* context,
     options.sigma_multiplier = PositiveOption(request->has_sigma_multiplier(), request->sigma_multiplier(),
                                               "sigma_multiplier", options.sigma_multiplier);
     const Study input = ReadStudy(repository_, *request, options);
-    const storage::StudyReadings& study = input.readings;
+    const core::StudyReadings& study = input.readings;
     const std::string& study_id = request->study_id();
     const double width_um = input.tolerance_width_um;
     std::vector<double> readings;
-    for (const storage::StudyReading& reading : study.readings) {
-      const storage::StudyReading& first = study.readings.front();
+    for (const core::StudyReading& reading : study.readings) {
+      const core::StudyReading& first = study.readings.front();
       if (reading.part != first.part || reading.appraiser != first.appraiser) {
         throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
                           "a type 1 study is one reference rivet measured by one appraiser; study '" +
@@ -244,13 +244,13 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
     const auto [filter, kind] = ChartFilter(*request);
     const core::ControlChartOptions options = ChartOptions(*request);
     const std::vector<storage::MeasurementSummary> rows = repository_.Summaries(filter);
-    const std::string series = kind == storage::ChartSeriesKind::kRivetPosition
+    const std::string series = kind == core::ChartSeriesKind::kRivetPosition
                                    ? "rivet " + filter.rivet_id + " of part " + filter.part_number
                                    : "device " + filter.device_id;
     if (rows.empty()) {
       throw StatusError(grpc::StatusCode::NOT_FOUND, "no measurement of " + series + " matches");
     }
-    const storage::ChartSeries chart_series = storage::AssembleChartSeries(rows, kind);
+    const core::ChartSeries chart_series = core::AssembleChartSeries(rows, kind);
     std::vector<double> values;
     for (const storage::MeasurementSummary& point : chart_series.points)
       values.push_back(point.mean_height_um);
@@ -259,7 +259,7 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
     });
     ToProto(chart, chart_series.points, response);
     response->set_frozen(options.frozen.has_value());
-    for (const storage::ExcludedMeasurement& excluded : chart_series.excluded) {
+    for (const core::ExcludedMeasurement& excluded : chart_series.excluded) {
       ToProto(excluded, response->add_excluded());
     }
   });

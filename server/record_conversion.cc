@@ -28,13 +28,13 @@ void ToProto(const core::ProjectorCalibration& p, rivet::v1::ProjectorCalibratio
   ToProto(p.period_b_px, m->mutable_period_b_px());
 }
 
-void ToProto(const storage::VerdictCounts& counts, rivet::v1::VerdictCounts* m) {
+void ToProto(const core::VerdictCounts& counts, rivet::v1::VerdictCounts* m) {
   m->set_pass(counts.pass);
   m->set_fail(counts.fail);
   m->set_inconclusive(counts.inconclusive);
 }
 
-void ToProto(const storage::HeightSummary& s, rivet::v1::HeightSummary* m) {
+void ToProto(const core::HeightSummary& s, rivet::v1::HeightSummary* m) {
   m->set_count(s.count);
   m->set_mean_um(s.mean_um);
   m->set_stddev_um(s.stddev_um);
@@ -63,10 +63,10 @@ void ToProto(const storage::MeasurementSummary& s, rivet::v1::RivetStatus* m) {
   if (s.part_y_mm) m->set_part_y_mm(*s.part_y_mm);
   m->set_grids(ToProtoGridUse(s.grids));
   m->set_degraded(core::IsDegraded(s.grids));  // the rule the counts use
-  m->set_has_height(storage::HasHeight(s));    // likewise
+  m->set_has_height(core::HasHeight(s));       // likewise
 }
 
-void ToProto(const storage::Breakdown& b, rivet::v1::Breakdown* m) {
+void ToProto(const core::Breakdown& b, rivet::v1::Breakdown* m) {
   m->set_key(b.key);
   ToProto(b.measurements, m->mutable_measurements());
   ToProto(b.mean_height, m->mutable_mean_height());
@@ -212,7 +212,7 @@ void ToProto(const storage::CalibrationRecord& r, rivet::v1::CalibrationRecord* 
   if (r.activated_at_us > 0) *m->mutable_activated_at() = ToTimestamp(r.activated_at_us);
 }
 
-void ToProto(const storage::PartStatistics& s, rivet::v1::PartStatistics* m) {
+void ToProto(const core::PartStatistics& s, rivet::v1::PartStatistics* m) {
   m->set_part_number(s.part_number);
   m->set_tolerance_um(s.tolerance_um);
   m->set_rivets_measured(s.rivets_measured);

@@ -6,10 +6,10 @@
 
 #include <google/protobuf/timestamp.pb.h>
 
+#include "core/stats/part_statistics.h"
 #include "rivet/v1/calibration.pb.h"
 #include "rivet/v1/measurement_service.pb.h"
 #include "rivet/v1/statistics.pb.h"
-#include "storage/part_statistics.h"
 #include "storage/repository.h"
 
 namespace rivet::server {
@@ -31,7 +31,7 @@ storage::MeasurementFilter FromProto(const rivet::v1::MeasurementFilter& message
 
 void ToProto(const storage::CalibrationRecord& record, rivet::v1::CalibrationRecord* message);
 
-void ToProto(const storage::PartStatistics& statistics, rivet::v1::PartStatistics* message);
+void ToProto(const core::PartStatistics& statistics, rivet::v1::PartStatistics* message);
 void ToProto(const storage::PartListing& listing, rivet::v1::PartListing* message);
 
 }  // namespace rivet::server

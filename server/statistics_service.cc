@@ -20,7 +20,7 @@ grpc::Status StatisticsService::GetPartStatistics(grpc::ServerContext* context,
     if (request->has_created_to()) *filter_message.mutable_created_to() = request->created_to();
     const storage::MeasurementFilter filter = FromProto(filter_message);
 
-    storage::PartStatisticsOptions options;
+    core::PartStatisticsOptions options;
     if (request->has_tolerance_um()) options.tolerance_um = request->tolerance_um();
     if (request->histogram_bins() != 0) options.histogram_bins = request->histogram_bins();
     if (request->has_worst_count()) options.worst_count = request->worst_count();
@@ -35,7 +35,7 @@ grpc::Status StatisticsService::GetPartStatistics(grpc::ServerContext* context,
       throw StatusError(grpc::StatusCode::NOT_FOUND,
                         "no measurement of part '" + request->part_number() + "' matches the filter");
     }
-    ToProto(storage::ComputePartStatistics(request->part_number(), rows, options), response);
+    ToProto(core::ComputePartStatistics(request->part_number(), rows, options), response);
   });
 }
 

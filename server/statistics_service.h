@@ -1,7 +1,7 @@
 #pragma once
 // rivet.v1.StatisticsService: tolerance statistics per aircraft part, computed on each call
-// from the stored measurements (storage/part_statistics.h says how), and the measuring system's
-// gauge studies and control charts (storage/quality_statistics.h, core/stats).
+// from the stored measurements (core/stats/part_statistics.h says how), and the measuring system's
+// gauge studies and control charts (core/stats).
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "server/auth.h"
 #include "storage/repository.h"

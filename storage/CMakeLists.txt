@@ -9,11 +9,10 @@ rivet_add_library(rivet_storage_codec
 
 rivet_add_library(rivet_storage
   SRCS sqlite.cc schema.cc measurement_columns.cc session.cc checkpointer.cc
-       sqlite_repository.cc calibration_store.cc measurement_store.cc part_statistics.cc
-       study_store.cc quality_statistics.cc device_check_store.cc
+       sqlite_repository.cc calibration_store.cc measurement_store.cc study_store.cc device_check_store.cc
        repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
        postgres_migration.cc row_digest.cc
-  DEPS rivet_storage_codec SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_measurement rivet_core_stats
+  DEPS rivet_storage_codec SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_measurement
        rivet_core_calibration_record rivet_core_image rivet_core_util nlohmann_json::nlohmann_json)
 
 # Records with every field set, for the tests, the benchmark and the fuzz targets' seeds.
@@ -39,12 +38,12 @@ if(RIVET_BUILD_TESTS)
 endif()
 
 rivet_add_test(storage_test
-  SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc part_statistics_test.cc
-       study_store_test.cc quality_statistics_test.cc postgres_test.cc postgres_migration_test.cc
+  SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc study_store_test.cc
+       postgres_test.cc postgres_migration_test.cc
        device_check_store_test.cc
-  DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases
+  DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases rivet_core_stats
   PREFIX storage.
   PROPERTIES FIXTURES_REQUIRED postgres ENVIRONMENT RIVET_TEST_POSTGRES_STATE=${RIVET_POSTGRES_TEST_STATE})
 
 rivet_add_benchmark(storage_bench SRCS repository_bench.cc
-  DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases)
+  DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases rivet_core_stats)

@@ -4,8 +4,8 @@
 // unverified measurements kept and listed but left out of every statistics query.
 #include <gtest/gtest.h>
 
+#include "core/stats/quality_statistics.h"
 #include "storage/backend_test.h"
-#include "storage/quality_statistics.h"
 #include "storage/test_records.h"
 #include "tests/test_util.h"
 
@@ -150,7 +150,8 @@ TEST_P(DeviceCheckStoreTest, UnverifiedMeasurementsAreListedButNotCounted) {
     const bool is_unverified = row.result_id == "r-unverified";
     EXPECT_EQ(row.unverified, is_unverified) << row.result_id;
     // (The verified record may be left out for another reason: MakeMeasurement draws its grids.)
-    EXPECT_EQ(QualityExclusion(row) == ExclusionReason::kUnverified, is_unverified) << row.result_id;
+    EXPECT_EQ(core::QualityExclusion(row) == core::ExclusionReason::kUnverified, is_unverified)
+        << row.result_id;
   }
 }
 

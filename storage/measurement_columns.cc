@@ -483,7 +483,7 @@ std::string PartMeasurementsSql(unsigned shape) {
 }
 
 // Every result of the study, unverified ones too: a study lists them as excluded, and why
-// (storage/quality_statistics.h, QualityExclusion), so that the engineer sees what to measure again.
+// (core/stats/quality_statistics.h, QualityExclusion), so that the engineer sees what to measure again.
 std::string StudyMeasurementsSql() {
   return SelectSummarySql() + " WHERE m.study_id = ?1 ORDER BY m.created_at_us, m.measurement_id";
 }

@@ -24,6 +24,7 @@
 #include "core/calibration/calibration.h"
 #include "core/image/acquisition.h"
 #include "core/measurement.h"
+#include "core/stats/measurement_summary.h"
 #include "storage/errors.h"
 
 namespace rivet::storage {
@@ -58,7 +59,7 @@ struct MeasurementContext {
   std::string request_id;           // idempotency key; empty = none
   std::optional<double> part_x_mm;  // rivet position on the part, mm, part coordinates
   std::optional<double> part_y_mm;
-  // Gauge study tags (storage/quality_statistics.h): empty / unset = none.
+  // Gauge study tags (core/stats/quality_statistics.h): empty / unset = none.
   std::string study_id;
   std::string appraiser;     // empty: the device id
   std::optional<int> trial;  // >= 1; unset: the order of measurement
@@ -125,29 +126,9 @@ struct MeasurementPage {
   std::string next_page_token;             // empty on the last page
 };
 
-// One measurement as part statistics need it (no points).
-struct MeasurementSummary {
-  std::string result_id;
-  std::int64_t created_at_us = 0;
-  std::string aircraft_serial;
-  std::string rivet_id;
-  std::string device_id;
-  int calibration_version = 0;
-  std::optional<double> part_x_mm, part_y_mm;
-  core::Verdict verdict = core::Verdict::kInconclusive;
-  std::string reason;
-  double tolerance_um = 0.0;
-  double mean_height_um = 0.0;
-  double max_abs_height_um = 0.0;
-  double mean_uncertainty_um = 0.0;
-  double out_of_tolerance_pct = 0.0;
-  int rivet_point_count = 0;
-  core::GridUse grids = core::GridUse::kNone;  // kRedOnly / kBlueOnly: degraded
-  std::string part_number;
-  std::string study_id, appraiser;  // the gauge study tags, empty when none
-  std::optional<int> trial;
-  bool unverified = false;  // MeasurementRecord::unverified: never counted
-};
+// One measurement as part statistics need it (no points): core/stats/measurement_summary.h, the
+// record the statistics compute on; the repository selects its rows.
+using MeasurementSummary = core::MeasurementSummary;
 
 struct PartListing {
   std::string part_number;

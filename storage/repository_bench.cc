@@ -9,7 +9,7 @@
 #include <cstring>
 #include <random>
 
-#include "storage/part_statistics.h"
+#include "core/stats/part_statistics.h"
 #include "storage/repository.h"
 #include "storage/test_databases.h"
 #include "storage/test_records.h"
@@ -153,7 +153,7 @@ void BM_PartMeasurements(benchmark::State& state) {
   for (auto _ : state) {
     const std::vector<storage::MeasurementSummary> summaries = repository.PartMeasurements(filter);
     rows = summaries.size();
-    if (state.range(0) != 0) benchmark::DoNotOptimize(storage::ComputePartStatistics("P-3", summaries, {}));
+    if (state.range(0) != 0) benchmark::DoNotOptimize(core::ComputePartStatistics("P-3", summaries, {}));
   }
   state.counters["rows"] = static_cast<double>(rows);
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(rows));

@@ -212,7 +212,7 @@ ALTER TABLE measurements ADD COLUMN frame_source TEXT NOT NULL DEFAULT 'unknown'
 )sql"},
     Migration{6, "gauge study tags of a measurement: study id, appraiser, trial",
               R"sql(
--- A measurement may be a reading of a gauge study (storage/quality_statistics.h): the study's
+-- A measurement may be a reading of a gauge study (core/stats/quality_statistics.h): the study's
 -- id, its appraiser (NULL: the device id) and its trial number (NULL: the order of measurement).
 -- NULL, never '', when not set; appraiser and trial only with a study id. Rows stored before
 -- this version belong to no study: NULL is what they need, so nothing is written to them.

@@ -1,4 +1,4 @@
-// The rows the quality statistics read (storage/quality_statistics.h computes from them): a
+// The rows the quality statistics read (core/stats/quality_statistics.h computes from them): a
 // study's measurements by its tag, and the measurements of a control chart's series. Both read
 // the summary columns only (no points, no projector rows), through an index: a study by
 // measurements_by_study (migration 6), a chart by the part or device index.

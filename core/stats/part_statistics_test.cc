@@ -1,13 +1,13 @@
 // ComputePartStatistics against values worked out by hand from a small part: seven measurements
 // of five rivets on two aircraft, one rivet re-measured after rework, one without a head.
-#include "storage/part_statistics.h"
+#include "core/stats/part_statistics.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
 
-namespace rivet::storage {
+namespace rivet::core {
 namespace {
 
 using core::Verdict;
@@ -243,4 +243,4 @@ TEST(PartStatistics, BadOptionsAreInvalid) {
 }
 
 }  // namespace
-}  // namespace rivet::storage
+}  // namespace rivet::core

@@ -1,13 +1,13 @@
 // Which stored results make a gauge study's readings and a control chart's points: constructed
 // rows where each rule (exclusion, naming, trial numbering, superseding, one point per aircraft)
 // must apply, and the cases it must not.
-#include "storage/quality_statistics.h"
+#include "core/stats/quality_statistics.h"
 
 #include <gtest/gtest.h>
 
 #include "core/util/error.h"
 
-namespace rivet::storage {
+namespace rivet::core {
 namespace {
 
 MeasurementSummary Row(const std::string& id, const std::string& rivet, const std::string& device,
@@ -146,4 +146,4 @@ TEST(ChartSeries, ARivetPositionHasOnePointPerAircraftItsLatestCountedResult) {
 }
 
 }  // namespace
-}  // namespace rivet::storage
+}  // namespace rivet::core

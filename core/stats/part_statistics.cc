@@ -1,4 +1,4 @@
-#include "storage/part_statistics.h"
+#include "core/stats/part_statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <tuple>
 
-namespace rivet::storage {
+namespace rivet::core {
 
 bool HasHeight(const MeasurementSummary& m) {
   return !(m.verdict == core::Verdict::kInconclusive && m.rivet_point_count == 0);
@@ -194,4 +194,4 @@ PartStatistics ComputePartStatistics(const std::string& part_number,
   return stats;
 }
 
-}  // namespace rivet::storage
+}  // namespace rivet::core

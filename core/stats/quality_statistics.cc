@@ -1,14 +1,14 @@
-#include "storage/quality_statistics.h"
+#include "core/stats/quality_statistics.h"
 
 #include <algorithm>
 #include <map>
 #include <set>
 #include <tuple>
 
+#include "core/stats/part_statistics.h"
 #include "core/util/error.h"
-#include "storage/part_statistics.h"
 
-namespace rivet::storage {
+namespace rivet::core {
 namespace {
 
 // The study's part names: the rivet id, unless the rivet ids alone could merge two rivets.
@@ -159,4 +159,4 @@ ChartSeries AssembleChartSeries(const std::vector<MeasurementSummary>& measureme
   return series;
 }
 
-}  // namespace rivet::storage
+}  // namespace rivet::core

@@ -30,9 +30,9 @@
 #include <vector>
 
 #include "core/stats/gauge_rr.h"
-#include "storage/repository.h"
+#include "core/stats/measurement_summary.h"
 
-namespace rivet::storage {
+namespace rivet::core {
 
 enum class ExclusionReason { kDegraded, kNoHeight, kSuperseded, kUnverified };
 const char* ExclusionReasonName(ExclusionReason reason);  // "degraded", "no height", "superseded", "unverified"
@@ -75,4 +75,4 @@ struct ChartSeries {
 // `measurements`: the series' rows (one rivet position, or one device), oldest first.
 ChartSeries AssembleChartSeries(const std::vector<MeasurementSummary>& measurements, ChartSeriesKind kind);
 
-}  // namespace rivet::storage
+}  // namespace rivet::core

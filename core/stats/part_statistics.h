@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "storage/repository.h"
+#include "core/stats/measurement_summary.h"
 
-namespace rivet::storage {
+namespace rivet::core {
 
 // A rivet whose frame showed no head has no height to speak of; it still counts as measured.
 bool HasHeight(const MeasurementSummary& m);
@@ -89,4 +89,4 @@ PartStatistics ComputePartStatistics(const std::string& part_number,
                                      const std::vector<MeasurementSummary>& measurements,
                                      const PartStatisticsOptions& options);
 
-}  // namespace rivet::storage
+}  // namespace rivet::core
