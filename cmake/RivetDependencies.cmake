@@ -6,7 +6,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(PNG 1.6 REQUIRED)           # libpng: frames read header first, strictly (core/image)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SQLite3 3.40 REQUIRED)
-find_package(PostgreSQL 15 REQUIRED)     # libpq: the PostgreSQL repository (storage/postgres.h)
+find_package(PostgreSQL 15 REQUIRED)     # libpq: the PostgreSQL repository (storage/postgres/postgres.h)
 find_package(ZLIB 1.2 REQUIRED)           # the tests' hand-made PNGs (tests/service_support.h)
 find_package(OpenSSL REQUIRED)            # libcrypto: SHA-256 of frames and source images
 find_package(nlohmann_json 3.11 REQUIRED)

@@ -6,7 +6,7 @@
 
 #include "core/util/clock.h"
 #include "server/status.h"
-#include "storage/test_records.h"
+#include "storage/testing/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::server {

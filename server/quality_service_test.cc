@@ -9,7 +9,7 @@
 #include "core/stats/type1.h"
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "server/server.h"
-#include "storage/test_records.h"
+#include "storage/testing/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::server {

@@ -4,28 +4,28 @@
 # The two byte formats a client or a stored row brings in (points, page tokens), apart from the
 # databases: their fuzz targets need only this.
 rivet_add_library(rivet_storage_codec
-  SRCS point_codec.cc page_token.cc
+  SRCS rows/point_codec.cc rows/page_token.cc
   DEPS rivet_core_measurement rivet_core_util)
 
 rivet_add_library(rivet_storage
-  SRCS sqlite.cc schema.cc measurement_columns.cc session.cc checkpointer.cc
-       sqlite_repository.cc calibration_store.cc measurement_store.cc study_store.cc device_check_store.cc
-       repository_rules.cc postgres.cc postgres_schema.cc postgres_repository.cc
-       postgres_migration.cc row_digest.cc
+  SRCS sqlite/sqlite.cc sqlite/schema.cc rows/measurement_columns.cc sqlite/session.cc sqlite/checkpointer.cc
+       sqlite/sqlite_repository.cc sqlite/calibration_store.cc sqlite/measurement_store.cc sqlite/study_store.cc sqlite/device_check_store.cc
+       repository_rules.cc postgres/postgres.cc postgres/postgres_schema.cc postgres/postgres_repository.cc
+       postgres/postgres_migration.cc rows/row_digest.cc
   DEPS rivet_storage_codec SQLite::SQLite3 PostgreSQL::PostgreSQL rivet_core_measurement
        rivet_core_calibration_record rivet_core_image rivet_core_util nlohmann_json::nlohmann_json)
 
 # Records with every field set, for the tests, the benchmark and the fuzz targets' seeds.
 if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS OR RIVET_FUZZ)
-  rivet_add_library(rivet_storage_test_records SRCS test_records.cc DEPS rivet_storage)
+  rivet_add_library(rivet_storage_test_records SRCS testing/test_records.cc DEPS rivet_storage)
 endif()
 
-# The repository suite runs against both backends (storage/test_databases.h): the PostgreSQL
+# The repository suite runs against both backends (storage/testing/test_databases.h): the PostgreSQL
 # cases on a throw-away server that the fixture "postgres" starts before them and stops after
 # them, whatever their outcome (tests/postgres/test_server.sh); without the server's binaries
 # they skip, saying so.
 if(RIVET_BUILD_TESTS OR RIVET_BUILD_BENCHMARKS)
-  rivet_add_library(rivet_storage_test_databases SRCS test_databases.cc DEPS rivet_storage rivet_test_util)
+  rivet_add_library(rivet_storage_test_databases SRCS testing/test_databases.cc DEPS rivet_storage rivet_test_util)
 endif()
 if(RIVET_BUILD_TESTS)
   set(RIVET_POSTGRES_TEST_STATE ${PROJECT_BINARY_DIR}/postgres-test)
@@ -38,8 +38,8 @@ if(RIVET_BUILD_TESTS)
 endif()
 
 rivet_add_test(storage_test
-  SRCS sqlite_test.cc schema_test.cc codec_test.cc repository_test.cc study_store_test.cc
-       postgres_test.cc postgres_migration_test.cc
+  SRCS sqlite/sqlite_test.cc sqlite/schema_test.cc rows/codec_test.cc repository_test.cc study_store_test.cc
+       postgres/postgres_test.cc postgres/postgres_migration_test.cc
        device_check_store_test.cc
   DEPS rivet_storage rivet_storage_test_records rivet_storage_test_databases rivet_core_stats
   PREFIX storage.

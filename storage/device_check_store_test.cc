@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "core/stats/quality_statistics.h"
-#include "storage/backend_test.h"
-#include "storage/test_records.h"
+#include "storage/testing/backend_test.h"
+#include "storage/testing/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::storage {

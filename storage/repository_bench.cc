@@ -1,7 +1,7 @@
 // Speed of the storage path alone: AddMeasurement with 300 points (the goal: above 2,000
 // results/s), a ListMeasurements page and PartMeasurements over 10,000 stored results, on a real
 // SQLite file in a temporary folder, or with --backend=postgresql on a fresh database of the
-// PostgreSQL server that RIVET_TEST_POSTGRES_URI names (storage/test_databases.h; e.g. one that
+// PostgreSQL server that RIVET_TEST_POSTGRES_URI names (storage/testing/test_databases.h; e.g. one that
 // tests/postgres/test_server.sh started, with RIVET_PG_DURABLE=1 for fsync on every commit).
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -11,8 +11,8 @@
 
 #include "core/stats/part_statistics.h"
 #include "storage/repository.h"
-#include "storage/test_databases.h"
-#include "storage/test_records.h"
+#include "storage/testing/test_databases.h"
+#include "storage/testing/test_records.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include "core/image/pixels.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
-#include "storage/point_codec.h"
+#include "storage/rows/point_codec.h"
 
 namespace rivet::storage {
 namespace {

@@ -1,7 +1,7 @@
 #pragma once
 // What every Repository implementation checks and answers alike, whatever the database behind
-// it (storage/sqlite_repository.h, storage/postgres_repository.h): the checks on a record before
-// it is stored, the messages of the errors, and the preparation of what is stored, written once.
+// it (storage/sqlite/sqlite_repository.h, storage/postgres/postgres_repository.h): the checks on a record
+// before it is stored, the messages of the errors, and the preparation of what is stored, written once.
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "core/util/clock.h"
-#include "storage/page_token.h"
 #include "storage/repository.h"
+#include "storage/rows/page_token.h"
 
 namespace rivet::storage {
 

@@ -1,4 +1,4 @@
-// The repository suite, run unchanged against both backends (storage/test_databases.h): SQLite
+// The repository suite, run unchanged against both backends (storage/testing/test_databases.h): SQLite
 // on real files in temporary folders, PostgreSQL on a real server (the ctest fixture's throw-away
 // one), no mocks: round trips, immutability, filters and pages, export, the image archive,
 // idempotency under concurrency, also across processes.
@@ -19,10 +19,10 @@
 
 #include "core/image/pixels.h"
 #include "core/util/sha256.h"
-#include "storage/backend_test.h"
-#include "storage/sqlite.h"
-#include "storage/test_databases.h"
-#include "storage/test_records.h"
+#include "storage/sqlite/sqlite.h"
+#include "storage/testing/backend_test.h"
+#include "storage/testing/test_databases.h"
+#include "storage/testing/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::storage {
@@ -463,7 +463,7 @@ TEST_P(RepositoryTest, ArchivesAPixelFrameUnderThePixelsIdentity) {
   EXPECT_EQ(Count("measurements"), 1);
 }
 
-// SQLite only: its checkpointer (storage/checkpointer.h); PostgreSQL's server does its own.
+// SQLite only: its checkpointer (storage/sqlite/checkpointer.h); PostgreSQL's server does its own.
 TEST(SqliteRepository, CommitsReachTheDatabaseFileWithinAboutASecond) {
   const rivet::testing::TempDir dir;
   const std::string path = (dir.path() / "rivet.db").string();

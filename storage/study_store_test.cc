@@ -1,12 +1,12 @@
 // The gauge-study tags on both backends (a real SQLite file, a real PostgreSQL database;
-// storage/test_databases.h): stored and read back (NULL when unset, never ''), refused by the
+// storage/testing/test_databases.h): stored and read back (NULL when unset, never ''), refused by the
 // schema when inconsistent, a study's rows read by its tag in measurement order (through the
 // study index: checked on SQLite's plan), and a device's rows across parts.
 #include <gtest/gtest.h>
 
-#include "storage/sqlite.h"
-#include "storage/test_databases.h"
-#include "storage/test_records.h"
+#include "storage/sqlite/sqlite.h"
+#include "storage/testing/test_databases.h"
+#include "storage/testing/test_records.h"
 #include "tests/test_util.h"
 
 namespace rivet::storage {

@@ -10,7 +10,7 @@
 
 #include "clients/cli/client.h"
 #include "server/conversion.h"
-#include "storage/sqlite.h"
+#include "storage/sqlite/sqlite.h"
 #include "tests/sim_support.h"
 
 namespace rivet::testing {

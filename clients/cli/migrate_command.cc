@@ -7,7 +7,7 @@
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/table.h"
 #include "storage/errors.h"
-#include "storage/postgres_migration.h"
+#include "storage/postgres/postgres_migration.h"
 #include "storage/repository.h"
 
 namespace rivet::client {

@@ -1,6 +1,6 @@
 #pragma once
 // rivetctl migrate: copy a station's SQLite history into the central PostgreSQL database
-// (storage/postgres_migration.h), then print, per table, the station's rows, the central rows of
+// (storage/postgres/postgres_migration.h), then print, per table, the station's rows, the central rows of
 // the station's keys, the rows this run copied and whether the two checksums agree.
 //   rivetctl migrate --from var/rivet.db --to postgresql://USER@/DATABASE?host=DIR
 // Idempotent: run it again (say, once more after stopping the station's rivetd) and it copies

@@ -40,8 +40,8 @@
 #include <vector>
 
 #include "rivet/v1/measurement_service.grpc.pb.h"
-#include "storage/postgres.h"
-#include "storage/sqlite.h"
+#include "storage/postgres/postgres.h"
+#include "storage/sqlite/sqlite.h"
 #include "tests/integration/server_process.h"
 #include "tests/service_support.h"
 #include "tests/sim_support.h"

@@ -21,9 +21,9 @@
 #include "core/sim/calibration_set.h"
 #include "core/sim/scene.h"
 #include "server/policy_examples.h"
-#include "storage/page_token.h"
-#include "storage/point_codec.h"
-#include "storage/test_records.h"
+#include "storage/rows/page_token.h"
+#include "storage/rows/point_codec.h"
+#include "storage/testing/test_records.h"
 
 namespace {
 

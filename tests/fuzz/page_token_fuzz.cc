@@ -1,4 +1,4 @@
-// libFuzzer target: ListMeasurements' page token, DecodePageToken (storage/page_token.h), which
+// libFuzzer target: ListMeasurements' page token, DecodePageToken (storage/rows/page_token.h), which
 // any client sends. Contract: refused with std::invalid_argument, or decoded to a key that
 // encodes back to the very token (the encoding is one-to-one).
 #include <cstddef>
@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "storage/page_token.h"
+#include "storage/rows/page_token.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string token(reinterpret_cast<const char*>(data), size);

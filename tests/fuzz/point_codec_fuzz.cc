@@ -1,4 +1,4 @@
-// libFuzzer target: the point codec's decoder, DecodePoints (storage/point_codec.h), which reads
+// libFuzzer target: the point codec's decoder, DecodePoints (storage/rows/point_codec.h), which reads
 // every stored measurement's points blob (a damaged file is outside input too). The first byte
 // is the encoding number, the rest the blob. Contract: refused with std::runtime_error, or
 // decoded to points that encode back to the same bytes (a NaN may come back quieted).
@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "storage/point_codec.h"
+#include "storage/rows/point_codec.h"
 
 namespace {
 

@@ -2,7 +2,7 @@
 // machine: each on its own loopback port), driven by the built rivetctl: a calibration stored
 // through one is served by the other, the same request id sent to both is stored once (the
 // second answers "(replayed)"), and history and statistics read through either agree. The
-// database is a fresh one on the ctest fixture's throw-away server (storage/test_databases.h);
+// database is a fresh one on the ctest fixture's throw-away server (storage/testing/test_databases.h);
 // without a PostgreSQL server the test skips, saying why.
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/sim/calibration_set.h"
-#include "storage/test_databases.h"
+#include "storage/testing/test_databases.h"
 #include "tests/integration/server_process.h"
 #include "tests/sim_support.h"
 

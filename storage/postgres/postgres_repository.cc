@@ -1,0 +1,355 @@
+#include "storage/postgres/postgres_repository.h"
+
+#include "storage/postgres/postgres_schema.h"
+#include "storage/rows/device_check_queries.h"
+#include "storage/rows/measurement_columns.h"
+#include "storage/rows/point_codec.h"
+#include "storage/rows/session_queries.h"
+
+namespace rivet::storage {
+namespace {
+
+const RepositoryOptions& Checked(const RepositoryOptions& options) {
+  if (const std::string problem = options.Check(); !problem.empty()) {
+    throw std::invalid_argument("repository options: " + problem);
+  }
+  return options;
+}
+
+// Numbering a device's versions and ordering its activations: one writer per device at a time,
+// whichever host it is on. The row exists (AddCalibration inserts it first) or the device is
+// unknown, and then nothing is locked and the caller finds nothing.
+void LockDevice(PostgresSession& session, const std::string& device_id) {
+  const PgStatementReset reset(session.lock_device);
+  session.lock_device.Bind(1, std::string_view(device_id));
+  session.lock_device.Step();
+}
+
+// The measurement with its rows; std::nullopt (and nothing written) when its request id is taken.
+std::optional<std::int64_t> InsertMeasurementRows(PostgresSession& session, const MeasurementRecord& record,
+                                                  const std::vector<std::uint8_t>& points_blob) {
+  PgStatement& statement = session.insert_measurement;
+  const PgStatementReset reset(statement);
+  BindMeasurementWithRows(statement, record, kPointEncoding, points_blob);
+  if (!statement.Step()) return std::nullopt;
+  return statement.ColumnInt64(0);
+}
+
+}  // namespace
+
+PostgresSession::PostgresSession(const std::string& uri, int lock_timeout_ms)
+    : connection(uri),
+      insert_device(connection,
+                    "INSERT INTO devices (device_id, created_at_us) VALUES (?1, ?2) ON CONFLICT (device_id) "
+                    "DO NOTHING"),
+      lock_device(connection, "SELECT 1 FROM devices WHERE device_id = ?1 FOR UPDATE"),
+      next_calibration_version(connection,
+                               "SELECT COALESCE(MAX(version), 0) + 1 FROM calibrations WHERE device_id = ?1"),
+      insert_calibration(
+          connection,
+          "INSERT INTO calibrations (device_id, version, created_at_us, calibrated_at, software_version,"
+          " pillars_sha256, flat_sha256, calibration_json, created_by) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+          "?8, ?9)"),
+      select_calibration(connection,
+                         std::string(kSelectCalibrationSql) + " WHERE c.device_id = ?1 AND c.version = ?2"),
+      list_calibrations(connection,
+                        std::string(kSelectCalibrationSql) +
+                            " WHERE ?1::text IS NULL OR c.device_id = ?1 ORDER BY c.device_id, c.version"),
+      active_calibration_version(connection,
+                                 "SELECT version FROM calibration_activations WHERE device_id = ?1"
+                                 " ORDER BY activation_id DESC LIMIT 1"),
+      insert_activation(
+          connection,
+          "INSERT INTO calibration_activations (device_id, version, activated_at_us, activated_by)"
+          " VALUES (?1, ?2, ?3, ?4)"),
+      device_exists(connection, "SELECT 1 FROM devices WHERE device_id = ?1"),
+      insert_checks(connection,
+                    "SELECT EXISTS (SELECT 1 FROM measurements WHERE request_id = ?1),"
+                    " EXISTS (SELECT 1 FROM measurements WHERE result_id = ?2),"
+                    " EXISTS (SELECT 1 FROM calibrations WHERE device_id = ?3 AND version = ?4)"),
+      measurement_by_request_id(connection, SelectMeasurementSql() + " WHERE m.request_id = ?1"),
+      measurement_by_result_id(connection, SelectMeasurementSql() + " WHERE m.result_id = ?1"),
+      insert_image(
+          connection,
+          "INSERT INTO archived_images (sha256, size_bytes, stored_at_us, data) VALUES (?1, ?2, ?3, ?4)"
+          " ON CONFLICT (sha256) DO NOTHING"),
+      insert_measurement(connection, InsertMeasurementWithRowsSql()),
+      select_points(connection, "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
+      select_image(connection, "SELECT data FROM archived_images WHERE sha256 = ?1"),
+      // One pass: distinct rivets as distinct (serial, rivet id) rows, never a concatenation.
+      list_parts(
+          connection,
+          "SELECT part_number, COUNT(DISTINCT aircraft_serial), COUNT(DISTINCT (aircraft_serial, rivet_id)),"
+          " COUNT(*), MAX(created_at_us) FROM measurements GROUP BY part_number ORDER BY part_number") {
+  // A lock held by another writer past the busy timeout is a BusyError (55P03), as in SQLite.
+  connection.Execute("SET lock_timeout = " + std::to_string(lock_timeout_ms));
+}
+
+PgStatement& PostgresSession::ListStatement(unsigned shape) {
+  std::unique_ptr<PgStatement>& statement = list_statements_[shape];
+  if (!statement) statement = std::make_unique<PgStatement>(connection, ListMeasurementsSql(shape));
+  return *statement;
+}
+
+PgStatement& PostgresSession::PartStatement(unsigned shape) {
+  std::unique_ptr<PgStatement>& statement = part_statements_[shape];
+  if (!statement) statement = std::make_unique<PgStatement>(connection, PartMeasurementsSql(shape));
+  return *statement;
+}
+
+PgStatement& PostgresSession::Prepared(const std::string& sql) {
+  std::unique_ptr<PgStatement>& statement = prepared_[sql];
+  if (!statement) statement = std::make_unique<PgStatement>(connection, sql);
+  return *statement;
+}
+
+PostgresRepository::PostgresRepository(const std::string& uri, const RepositoryOptions& options)
+    : pool_(
+          Checked(options).max_connections,
+          [uri, timeout = options.busy_timeout_ms] {
+            return std::make_unique<PostgresSession>(uri, timeout);
+          },
+          [](PostgresSession& session) { return session.connection.Reusable(); }) {
+  {
+    // Migrate on a connection of its own: the sessions' statements name the newest tables.
+    PgConnection connection(uri);
+    MigratePostgres(connection);
+  }
+  // Open one session now, so that a database that cannot be used fails here and not at first use.
+  const Pool::Lease session = pool_.Acquire();
+}
+
+// --- calibrations ---
+
+CalibrationRecord PostgresRepository::AddCalibration(const core::Calibration& calibration, bool activate,
+                                                     const std::string& actor) {
+  CalibrationToStore prepared = PrepareCalibration(calibration, actor);
+  CalibrationRecord& record = prepared.record;
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  InsertDevice(*session, record);
+  LockDevice(*session, record.device_id);
+  record.version = NextCalibrationVersion(*session, record.device_id);
+  InsertCalibration(*session, calibration, prepared);
+  record.active = activate || !ActiveVersion(*session, record.device_id).has_value();
+  if (record.active) InsertActivation(*session, record, actor);
+  transaction.Commit();
+  return std::move(record);
+}
+
+CalibrationRecord PostgresRepository::GetCalibration(const std::string& device_id, int version) {
+  Pool::Lease session = pool_.Acquire();
+  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
+  if (!record) throw CalibrationNotFound(*session, device_id, version);
+  return std::move(*record);
+}
+
+std::optional<CalibrationRecord> PostgresRepository::GetActiveCalibration(const std::string& device_id) {
+  Pool::Lease session = pool_.Acquire();
+  // One snapshot, so the version and its record are read as of the same moment.
+  const PgTransaction snapshot(session->connection, true);
+  std::optional<CalibrationRecord> record;
+  if (const std::optional<int> version = ActiveVersion(*session, device_id)) {
+    record = FindCalibration(*session, device_id, *version);
+  }
+  return record;
+}
+
+std::vector<CalibrationRecord> PostgresRepository::ListCalibrations(const std::string& device_id) {
+  Pool::Lease session = pool_.Acquire();
+  return ReadCalibrations(*session, device_id);
+}
+
+CalibrationRecord PostgresRepository::ActivateCalibration(const std::string& device_id, int version,
+                                                          const std::string& actor) {
+  RequireActor(actor, "activating a calibration");
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  LockDevice(*session, device_id);
+  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
+  if (!record) throw CalibrationNotFound(*session, device_id, version);
+  // Appended even when the version is already active: the activations are the audit trail.
+  InsertActivation(*session, *record, actor);
+  transaction.Commit();
+  record->active = true;
+  return std::move(*record);
+}
+
+// --- measurements ---
+
+InsertOutcome PostgresRepository::AddMeasurement(const MeasurementRecord& input,
+                                                 const std::vector<std::uint8_t>* archived_image) {
+  MeasurementToStore prepared = PrepareMeasurement(input, archived_image);
+  const MeasurementRecord& record = prepared.record;
+  const std::string& request_id = record.context.request_id;
+  Pool::Lease session = pool_.Acquire();
+  bool request_stored = false, result_id_taken = false, calibrated = false;
+  {
+    PgStatement& checks = session->insert_checks;
+    const PgStatementReset reset(checks);
+    if (!request_id.empty()) checks.Bind(1, std::string_view(request_id));  // NULL matches nothing
+    checks.Bind(2, std::string_view(record.result_id));
+    checks.Bind(3, std::string_view(record.context.device_id));
+    checks.Bind(4, static_cast<std::int64_t>(record.calibration_version));
+    checks.Step();
+    request_stored = checks.ColumnInt64(0) != 0;
+    result_id_taken = checks.ColumnInt64(1) != 0;
+    calibrated = checks.ColumnInt64(2) != 0;
+  }
+  // A retry of a stored request is answered without writing (the common retry, and the cheap one).
+  if (request_stored) {
+    if (std::optional<MeasurementRecord> stored =
+            FindMeasurement(*session, session->measurement_by_request_id, request_id, true)) {
+      return AnswerRetry(std::move(*stored), record);
+    }
+  }
+  if (result_id_taken) throw ResultIdTaken(record.result_id);
+  // Calibrations are never deleted: one checked here is still there at the insert.
+  if (!calibrated) throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
+  if (archived_image == nullptr) {
+    // One statement: its own transaction.
+    if (InsertMeasurementRows(*session, record, prepared.points_blob))
+      return {std::move(prepared.record), false};
+  } else {
+    PgTransaction transaction(session->connection);
+    InsertImage(*session, record.image_sha256, *archived_image);
+    if (InsertMeasurementRows(*session, record, prepared.points_blob)) {
+      transaction.Commit();
+      return {std::move(prepared.record), false};
+    }
+  }  // the request id was claimed meanwhile by a transaction that committed: rolled back
+  std::optional<MeasurementRecord> stored =
+      FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
+  if (!stored) throw BusyError("request id '" + request_id + "' was being stored concurrently; retry");
+  return AnswerRetry(std::move(*stored), record);
+}
+
+std::optional<MeasurementRecord> PostgresRepository::FindByRequestId(const std::string& request_id) {
+  if (request_id.empty()) return std::nullopt;  // "no request id" names no measurement
+  Pool::Lease session = pool_.Acquire();
+  const PgTransaction snapshot(session->connection, true);
+  return FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
+}
+
+MeasurementRecord PostgresRepository::GetMeasurement(const std::string& result_id, bool with_points) {
+  Pool::Lease session = pool_.Acquire();
+  const PgTransaction snapshot(session->connection, true);
+  std::optional<MeasurementRecord> record =
+      FindMeasurement(*session, session->measurement_by_result_id, result_id, with_points);
+  if (!record) throw NotFoundError("no measurement has result id '" + result_id + "'");
+  return std::move(*record);
+}
+
+RecordPage PostgresRepository::ReadPage(const MeasurementFilter& filter, int page_size,
+                                        const std::optional<PageKey>& after, bool with_points) {
+  Pool::Lease session = pool_.Acquire();
+  const PgTransaction snapshot(session->connection, true);
+  return ReadPageRows(*session, filter, page_size, after, with_points);
+}
+
+MeasurementPage PostgresRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
+                                                     const std::string& page_token, bool with_points) {
+  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
+    return ReadPage(filter, size, after, with_points);
+  });
+}
+
+void PostgresRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
+                                            const std::function<bool(const MeasurementRecord&)>& sink) {
+  ExportInPages(
+      [&](const std::optional<PageKey>& after) {
+        return ReadPage(filter, kExportPageSize, after, with_points);
+      },
+      sink);
+}
+
+std::optional<std::vector<std::uint8_t>> PostgresRepository::GetArchivedImage(const std::string& sha256) {
+  Pool::Lease session = pool_.Acquire();
+  return ReadArchivedImage(*session, sha256);
+}
+
+// --- statistics ---
+
+std::vector<MeasurementSummary> PostgresRepository::PartMeasurements(const MeasurementFilter& filter) {
+  if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
+  return Summaries(filter);
+}
+
+std::vector<MeasurementSummary> PostgresRepository::Summaries(const MeasurementFilter& filter) {
+  CheckSeriesFilter(filter);
+  Pool::Lease session = pool_.Acquire();
+  return ReadSeries(*session, filter);
+}
+
+std::vector<MeasurementSummary> PostgresRepository::StudyMeasurements(const std::string& study_id) {
+  CheckStudyId(study_id);
+  Pool::Lease session = pool_.Acquire();
+  return ReadStudy(*session, study_id);
+}
+
+std::vector<PartListing> PostgresRepository::ListParts() {
+  Pool::Lease session = pool_.Acquire();
+  return ReadPartListings(*session);
+}
+
+// --- interim checks of devices ---
+// The queries are storage/rows/device_check_queries.h's, shared with SQLite. Under the device's row
+// lock, as its calibrations: a device's settings and checks are numbered in the order they
+// commit, so the latest by id is the latest stored, whichever host stored it.
+
+DeviceCheckSetting PostgresRepository::AddDeviceCheckSetting(const DeviceCheckSetting& setting) {
+  DeviceCheckSetting stored = SettingToStore(setting);
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  LockDevice(*session, stored.device_id);
+  stored = InsertDeviceCheckSetting(*session, std::move(stored));
+  transaction.Commit();
+  return stored;
+}
+
+std::optional<DeviceCheckSetting> PostgresRepository::GetDeviceCheckSetting(const std::string& device_id) {
+  Pool::Lease session = pool_.Acquire();
+  return ReadDeviceCheckSettingInForce(*session, device_id);
+}
+
+DeviceCheckRecord PostgresRepository::AddDeviceCheck(const DeviceCheckRecord& check) {
+  DeviceCheckRecord stored = CheckToStore(check);
+  Pool::Lease session = pool_.Acquire();
+  PgTransaction transaction(session->connection);
+  LockDevice(*session, stored.device_id);
+  stored = InsertDeviceCheck(*session, std::move(stored));
+  transaction.Commit();
+  return stored;
+}
+
+std::optional<DeviceCheckRecord> PostgresRepository::GetLatestDeviceCheck(const std::string& device_id) {
+  std::vector<DeviceCheckRecord> latest = ListDeviceChecks(device_id, 1);
+  if (latest.empty()) return std::nullopt;
+  return std::move(latest.front());
+}
+
+std::vector<DeviceCheckRecord> PostgresRepository::ListDeviceChecks(const std::string& device_id, int limit) {
+  Pool::Lease session = pool_.Acquire();
+  return ReadDeviceChecks(*session, device_id, limit);
+}
+
+std::string PostgresRepository::HealthProblem() {
+  try {
+    Pool::Lease session = pool_.Acquire();
+    return SchemaVersionProblem(PostgresSchemaVersion(session->connection),
+                                PostgresMigrations().back().version);
+  } catch (const std::exception& error) {
+    return std::string("the database cannot be read: ") + error.what();
+  }
+}
+
+std::unique_ptr<Repository> OpenPostgresRepository(const std::string& uri, const RepositoryOptions& options) {
+  return std::make_unique<PostgresRepository>(uri, options);
+}
+
+std::unique_ptr<Repository> OpenRepository(const std::string& database, const RepositoryOptions& options) {
+  if (IsPostgresUri(database)) return OpenPostgresRepository(database, options);
+  return OpenSqliteRepository(database, options);
+}
+
+}  // namespace rivet::storage

@@ -1,0 +1,156 @@
+// Measurements: one write transaction per measurement (its row, its two projector rows, its
+// points blob and, when given, its frame), idempotent by request id; reads by id, by request
+// id, and newest-first pages by keyset.
+#include "core/util/error.h"
+#include "storage/repository_rules.h"
+#include "storage/rows/measurement_columns.h"
+#include "storage/rows/point_codec.h"
+#include "storage/rows/session_queries.h"
+#include "storage/sqlite/sqlite_repository.h"
+
+namespace rivet::storage {
+namespace {
+
+std::int64_t InsertMeasurementRows(Session& session, const MeasurementRecord& record,
+                                   const std::vector<std::uint8_t>& points_blob) {
+  {
+    const StatementReset reset(session.insert_measurement);
+    BindMeasurement(session.insert_measurement, record);
+    session.insert_measurement.Step();
+  }
+  const std::int64_t measurement_id = sqlite3_last_insert_rowid(session.connection.handle());
+  for (const int projector : {0, 1}) {
+    const StatementReset reset(session.insert_projector);
+    BindProjector(session.insert_projector, measurement_id, projector,
+                  projector == 0 ? record.result.red : record.result.blue);
+    session.insert_projector.Step();
+  }
+  {
+    Statement& statement = session.insert_points;
+    const StatementReset reset(statement);
+    statement.Bind(1, measurement_id);
+    statement.Bind(2, static_cast<std::int64_t>(kPointEncoding));
+    statement.Bind(3, static_cast<std::int64_t>(record.result.points.size()));
+    statement.BindBlob(4, points_blob);
+    statement.Step();
+  }
+  if (record.acquisition) {
+    Statement& statement = session.insert_acquisition;
+    const StatementReset reset(statement);
+    BindAcquisition(statement, measurement_id, *record.acquisition);
+    statement.Step();
+  }
+  return measurement_id;
+}
+
+}  // namespace
+
+InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
+                                               const std::vector<std::uint8_t>* archived_image) {
+  // Everything that needs no lock is done before taking it: encoding, hashing, checks.
+  MeasurementToStore prepared = PrepareMeasurement(input, archived_image);
+  InsertOutcome outcome{std::move(prepared.record), false};
+  const MeasurementRecord& record = outcome.record;
+  const std::vector<std::uint8_t>& points_blob = prepared.points_blob;
+
+  const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
+  SessionPool::Lease session = pool_.Acquire();
+  // The request-id lookup and the insert are in one BEGIN IMMEDIATE transaction: no other
+  // writer, thread or process, can store the same request id in between.
+  Transaction transaction(session->connection);
+  if (!record.context.request_id.empty()) {
+    if (std::optional<MeasurementRecord> stored =
+            FindMeasurement(*session, session->measurement_by_request_id, record.context.request_id, true)) {
+      return AnswerRetry(std::move(*stored), record);  // the transaction rolls back: nothing is written
+    }
+  }
+  if (Exists(session->result_id_exists, record.result_id)) {
+    throw ResultIdTaken(record.result_id);
+  }
+  if (!Exists(session->calibration_exists, record.context.device_id, record.calibration_version)) {
+    throw NoCalibrationVersion(record.context.device_id, record.calibration_version);
+  }
+  if (archived_image != nullptr) InsertImage(*session, record.image_sha256, *archived_image);
+  InsertMeasurementRows(*session, record, points_blob);
+  transaction.Commit();
+  return outcome;
+}
+
+std::optional<MeasurementRecord> SqliteRepository::FindByRequestId(const std::string& request_id) {
+  if (request_id.empty()) return std::nullopt;  // "no request id" names no measurement
+  SessionPool::Lease session = pool_.Acquire();
+  const ReadTransaction snapshot(session->connection);
+  return FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
+}
+
+MeasurementRecord SqliteRepository::GetMeasurement(const std::string& result_id, bool with_points) {
+  SessionPool::Lease session = pool_.Acquire();
+  const ReadTransaction snapshot(session->connection);
+  std::optional<MeasurementRecord> record =
+      FindMeasurement(*session, session->measurement_by_result_id, result_id, with_points);
+  if (!record) throw NotFoundError("no measurement has result id '" + result_id + "'");
+  return std::move(*record);
+}
+
+RecordPage SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
+                                      const std::optional<PageKey>& after, bool with_points) {
+  SessionPool::Lease session = pool_.Acquire();
+  const ReadTransaction snapshot(session->connection);
+  return ReadPageRows(*session, filter, page_size, after, with_points);
+}
+
+MeasurementPage SqliteRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
+                                                   const std::string& page_token, bool with_points) {
+  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
+    return ReadPage(filter, size, after, with_points);
+  });
+}
+
+void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
+                                          const std::function<bool(const MeasurementRecord&)>& sink) {
+  // The session goes back to the pool before `sink` runs, so a sink may call the repository.
+  ExportInPages(
+      [&](const std::optional<PageKey>& after) {
+        return ReadPage(filter, kExportPageSize, after, with_points);
+      },
+      sink);
+}
+
+std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(const std::string& sha256) {
+  SessionPool::Lease session = pool_.Acquire();
+  return ReadArchivedImage(*session, sha256);
+}
+
+const char* FrameSourceName(FrameSource source) {
+  switch (source) {
+    case FrameSource::kRequest: return "request";
+    case FrameSource::kCamera: return "camera";
+    case FrameSource::kUnknown: break;
+  }
+  return "unknown";
+}
+
+FrameSource ParseFrameSource(const std::string& text) {
+  for (const FrameSource source : {FrameSource::kUnknown, FrameSource::kRequest, FrameSource::kCamera}) {
+    if (text == FrameSourceName(source)) return source;
+  }
+  throw std::invalid_argument("frame source " + core::Quoted(text) + " must be unknown, request or camera");
+}
+
+std::string ReplayMismatch(const MeasurementRecord& stored, const MeasurementRecord& retry) {
+  const auto differs = [](const char* field, const std::string& a, const std::string& b) {
+    return a == b ? std::string() : std::string(field) + " " + core::Quoted(a) + " vs " + core::Quoted(b);
+  };
+  const bool same_frame_needed = retry.frame_source == FrameSource::kRequest;
+  for (const std::string& difference :
+       {same_frame_needed ? differs("image_sha256", stored.image_sha256, retry.image_sha256) : std::string(),
+        differs("part_number", stored.context.part_number, retry.context.part_number),
+        differs("aircraft_serial", stored.context.aircraft_serial, retry.context.aircraft_serial),
+        differs("rivet_id", stored.context.rivet_id, retry.context.rivet_id),
+        differs("device_id", stored.context.device_id, retry.context.device_id)}) {
+    if (!difference.empty()) return difference;
+  }
+  return {};
+}
+
+}  // namespace rivet::storage
