@@ -22,7 +22,7 @@ target_link_libraries(rivet_server_process PUBLIC rivet_build_options rivet_clie
 # device, Measure requests, hostile frames, the server's memory, the database as SQLite reads it.
 add_library(rivet_service_support STATIC service_support.cc)
 target_link_libraries(rivet_service_support PUBLIC rivet_build_options rivet_client rivet_conversion
-  rivet_sim_support rivet_storage ZLIB::ZLIB)
+  rivet_sim_support rivet_storage_sqlite ZLIB::ZLIB)
 
 if(RIVET_BUILD_TESTS)
   add_library(rivet_test_main STATIC test_main.cc)

@@ -76,31 +76,6 @@ std::string Renumber(std::string_view sql, std::vector<int>& slot_of) {
 
 }  // namespace
 
-bool IsPostgresUri(const std::string& database) {
-  return database.starts_with("postgresql://") || database.starts_with("postgres://");
-}
-
-std::string RedactedPostgresUri(const std::string& uri) {
-  if (!IsPostgresUri(uri)) return uri;
-  std::string redacted = uri;
-  // scheme://user:password@host...: the password of the authority.
-  const std::size_t authority = redacted.find("://") + 3;
-  const std::size_t at = redacted.find('@', authority);
-  const std::size_t end = redacted.find_first_of("/?", authority);
-  if (at != std::string::npos && (end == std::string::npos || at < end)) {
-    const std::size_t colon = redacted.find(':', authority);
-    if (colon != std::string::npos && colon < at) redacted.replace(colon + 1, at - colon - 1, "***");
-  }
-  // ...?password=...: the parameter.
-  for (std::size_t key = redacted.find("password="); key != std::string::npos;
-       key = redacted.find("password=", key + 1)) {
-    const std::size_t value = key + 9;
-    const std::size_t stop = std::min(redacted.find('&', value), redacted.size());
-    redacted.replace(value, stop - value, "***");
-  }
-  return redacted;
-}
-
 PgConnection::PgConnection(const std::string& uri) {
   conn_ = PQconnectdb(uri.c_str());
   if (conn_ == nullptr) throw BusyError("cannot connect to PostgreSQL: out of memory");

@@ -57,8 +57,11 @@ class PgConnection {
   int statements_ = 0;
 };
 
+class PgStatementReset;
+
 class PgStatement {
  public:
+  using ResetScope = PgStatementReset;  // its scope guard (storage/rows/session_queries.h's ResetGuard)
   PgStatement(PgConnection& connection, std::string_view sql);
   ~PgStatement();  // deallocates the prepared statement
   PgStatement(const PgStatement&) = delete;

@@ -347,9 +347,4 @@ std::unique_ptr<Repository> OpenPostgresRepository(const std::string& uri, const
   return std::make_unique<PostgresRepository>(uri, options);
 }
 
-std::unique_ptr<Repository> OpenRepository(const std::string& database, const RepositoryOptions& options) {
-  if (IsPostgresUri(database)) return OpenPostgresRepository(database, options);
-  return OpenSqliteRepository(database, options);
-}
-
 }  // namespace rivet::storage

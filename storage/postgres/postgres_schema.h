@@ -11,7 +11,7 @@
 #include <span>
 
 #include "storage/postgres/postgres.h"
-#include "storage/sqlite/sqlite.h"  // Migration
+#include "storage/rows/migration.h"
 
 namespace rivet::storage {
 

@@ -9,30 +9,23 @@
 
 #include "storage/repository.h"
 #include "storage/rows/page_token.h"
-#include "storage/sqlite/sqlite.h"
 
 namespace rivet::storage {
 
-// `S` is the statement type of the database: SQLite's Statement or PgStatement
-// (storage/postgres/postgres.h), which take the same calls; the functions below that bind or read are
-// instantiated for both, so the two databases store a field in the same column.
-template <typename Record, typename S = Statement>
+// `S` is the statement type of the database: SQLite's Statement (storage/sqlite/sqlite.h) or
+// PgStatement (storage/postgres/postgres.h), which take the same calls; the functions below that
+// bind or read are defined once (storage/rows/column_lists.h) and instantiated by each backend's
+// library for its own, so the two databases store a field in the same column.
+template <typename Record, typename S>
 struct TableColumn {
   const char* name;
   void (*bind)(S& statement, int index, const Record& record);
   void (*read)(const S& statement, int column, Record& record);
 };
-using MeasurementColumn = TableColumn<MeasurementRecord>;
-using ProjectorColumn = TableColumn<core::ProjectorOutcome>;
-using AcquisitionColumn = TableColumn<core::Acquisition>;
 
-// The measurements columns but measurement_id; the projector_results columns but the key.
-std::span<const MeasurementColumn> MeasurementColumns();
-std::span<const ProjectorColumn> ProjectorColumns();
-
-// INSERT INTO measurements: ?1.. in MeasurementColumns() order.
+// INSERT INTO measurements: ?1.. in the order of the measurements columns (but measurement_id).
 std::string InsertMeasurementSql();
-// INSERT INTO projector_results: ?1 measurement_id, ?2 projector, then ProjectorColumns().
+// INSERT INTO projector_results: ?1 measurement_id, ?2 projector, then the projector columns.
 std::string InsertProjectorSql();
 template <typename S>
 void BindMeasurement(S& statement, const MeasurementRecord& record);
@@ -67,20 +60,18 @@ MeasurementRow ReadMeasurementRow(const S& statement, bool with_points = false);
 std::vector<core::MeasuredPoint> DecodeStoredPoints(std::int64_t measurement_id, int encoding,
                                                     std::span<const std::uint8_t> blob);
 
-// The gauge-study columns (study_id, appraiser, trial; storage/sqlite/study_store.cc), NULL when unset,
-// appended to MeasurementColumns(); ReadStudyTags reads them from three columns from `first`.
+// The gauge-study columns (study_id, appraiser, trial; storage/rows/column_lists.h), NULL when unset,
+// appended to the measurements columns; ReadStudyTags reads them from three columns from `first`.
 // Both for SQLite's Statement and PgStatement.
 template <typename S>
 std::span<const TableColumn<MeasurementRecord, S>> StudyColumnsOf();
-inline std::span<const MeasurementColumn> StudyColumns() { return StudyColumnsOf<Statement>(); }
 template <typename S>
 void ReadStudyTags(const S& statement, int first, std::string& study_id, std::string& appraiser,
                    std::optional<int>& trial);
 
 // measurement_acquisitions: INSERT with ?1 measurement_id then the fields (SelectMeasurementSql
 // reads them back, joined).
-// Both for SQLite's Statement and PgStatement; the one list of its columns is AcquisitionColumns().
-std::span<const AcquisitionColumn> AcquisitionColumns();
+// Both for SQLite's Statement and PgStatement, from the one list of its columns.
 std::string InsertAcquisitionSql();
 template <typename S>
 void BindAcquisition(S& statement, std::int64_t measurement_id, const core::Acquisition& acquisition);

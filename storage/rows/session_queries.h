@@ -7,28 +7,17 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
-#include "storage/postgres/postgres.h"
 #include "storage/repository_rules.h"
 #include "storage/rows/measurement_columns.h"
-#include "storage/sqlite/sqlite.h"
 
 namespace rivet::storage {
 
-// The scope guard that resets a statement of the type.
+// The scope guard that resets a statement of the type (Statement::ResetScope, PgStatement::ResetScope).
 template <typename S>
-struct ResetOf;
-template <>
-struct ResetOf<Statement> {
-  using type = StatementReset;
-};
-template <>
-struct ResetOf<PgStatement> {
-  using type = PgStatementReset;
-};
-template <typename S>
-using ResetGuard = typename ResetOf<std::remove_reference_t<S>>::type;
+using ResetGuard = typename std::remove_reference_t<S>::ResetScope;
 
 template <typename Session>
 std::vector<core::MeasuredPoint> ReadPoints(Session& session, std::int64_t measurement_id) {

@@ -121,36 +121,4 @@ std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(cons
   return ReadArchivedImage(*session, sha256);
 }
 
-const char* FrameSourceName(FrameSource source) {
-  switch (source) {
-    case FrameSource::kRequest: return "request";
-    case FrameSource::kCamera: return "camera";
-    case FrameSource::kUnknown: break;
-  }
-  return "unknown";
-}
-
-FrameSource ParseFrameSource(const std::string& text) {
-  for (const FrameSource source : {FrameSource::kUnknown, FrameSource::kRequest, FrameSource::kCamera}) {
-    if (text == FrameSourceName(source)) return source;
-  }
-  throw std::invalid_argument("frame source " + core::Quoted(text) + " must be unknown, request or camera");
-}
-
-std::string ReplayMismatch(const MeasurementRecord& stored, const MeasurementRecord& retry) {
-  const auto differs = [](const char* field, const std::string& a, const std::string& b) {
-    return a == b ? std::string() : std::string(field) + " " + core::Quoted(a) + " vs " + core::Quoted(b);
-  };
-  const bool same_frame_needed = retry.frame_source == FrameSource::kRequest;
-  for (const std::string& difference :
-       {same_frame_needed ? differs("image_sha256", stored.image_sha256, retry.image_sha256) : std::string(),
-        differs("part_number", stored.context.part_number, retry.context.part_number),
-        differs("aircraft_serial", stored.context.aircraft_serial, retry.context.aircraft_serial),
-        differs("rivet_id", stored.context.rivet_id, retry.context.rivet_id),
-        differs("device_id", stored.context.device_id, retry.context.device_id)}) {
-    if (!difference.empty()) return difference;
-  }
-  return {};
-}
-
 }  // namespace rivet::storage

@@ -11,7 +11,7 @@
 #include <tuple>
 
 #include "storage/repository.h"
-#include "storage/rows/measurement_columns.h"
+#include "storage/sqlite/statement_columns.h"
 #include "storage/testing/test_records.h"
 #include "tests/test_util.h"
 

@@ -17,6 +17,8 @@
 #include <string_view>
 #include <vector>
 
+#include "storage/rows/migration.h"
+
 namespace rivet::storage {
 
 class SqliteError : public std::runtime_error {
@@ -58,8 +60,11 @@ class Connection {
   std::string path_;
 };
 
+class StatementReset;
+
 class Statement {
  public:
+  using ResetScope = StatementReset;  // its scope guard (storage/rows/session_queries.h's ResetGuard)
   Statement(sqlite3* db, std::string_view sql);
   ~Statement();
   Statement(const Statement&) = delete;
@@ -126,14 +131,6 @@ class ReadTransaction {
 
  private:
   Connection& connection_;
-};
-
-// One numbered schema step. Migrations are applied in order; `PRAGMA user_version` records the
-// last one applied, and each is applied in its own transaction together with that pragma.
-struct Migration {
-  int version;
-  const char* description;
-  const char* sql;
 };
 
 // Applies the migrations whose version exceeds the database's user_version; returns the version

@@ -22,12 +22,6 @@ const RepositoryOptions& Checked(const RepositoryOptions& options) {
 
 }  // namespace
 
-std::string RepositoryOptions::Check() const {
-  if (busy_timeout_ms < 0) return "busy_timeout_ms must be >= 0";
-  if (max_connections < 1 || max_connections > 64) return "max_connections must be within 1..64";
-  return {};
-}
-
 SqliteRepository::SqliteRepository(const std::string& path, const RepositoryOptions& options)
     : checkpointer_(path, ConnectionOptionsOf(Checked(options))),
       pool_(path, ConnectionOptionsOf(options), options.max_connections,

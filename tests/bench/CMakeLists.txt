@@ -24,7 +24,8 @@ add_dependencies(load_bench rivetd)
 # kill -9 under load, then every acknowledged result checked in the database: 20 cycles as the
 # benchmark, 3 as an integration test, on SQLite and on PostgreSQL.
 add_executable(crash_bench crash_bench.cc)
-target_link_libraries(crash_bench PRIVATE rivet_build_options rivet_server_process rivet_service_support)
+target_link_libraries(crash_bench PRIVATE rivet_build_options rivet_server_process rivet_service_support
+  rivet_storage_postgres)
 set_target_properties(crash_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(crash_bench rivetd)
 if(RIVET_BUILD_TESTS)
