@@ -16,15 +16,6 @@ const RepositoryOptions& Checked(const RepositoryOptions& options) {
   return options;
 }
 
-// Numbering a device's versions and ordering its activations: one writer per device at a time,
-// whichever host it is on. The row exists (AddCalibration inserts it first) or the device is
-// unknown, and then nothing is locked and the caller finds nothing.
-void LockDevice(PostgresSession& session, const std::string& device_id) {
-  const PgStatementReset reset(session.lock_device);
-  session.lock_device.Bind(1, std::string_view(device_id));
-  session.lock_device.Step();
-}
-
 // The measurement with its rows; std::nullopt (and nothing written) when its request id is taken.
 std::optional<std::int64_t> InsertMeasurementRows(PostgresSession& session, const MeasurementRecord& record,
                                                   const std::vector<std::uint8_t>& points_blob) {
@@ -119,63 +110,14 @@ PostgresRepository::PostgresRepository(const std::string& uri, const RepositoryO
   const Pool::Lease session = pool_.Acquire();
 }
 
-// --- calibrations ---
-
-CalibrationRecord PostgresRepository::AddCalibration(const core::Calibration& calibration, bool activate,
-                                                     const std::string& actor) {
-  CalibrationToStore prepared = PrepareCalibration(calibration, actor);
-  CalibrationRecord& record = prepared.record;
-  Pool::Lease session = pool_.Acquire();
-  PgTransaction transaction(session->connection);
-  InsertDevice(*session, record);
-  LockDevice(*session, record.device_id);
-  record.version = NextCalibrationVersion(*session, record.device_id);
-  InsertCalibration(*session, calibration, prepared);
-  record.active = activate || !ActiveVersion(*session, record.device_id).has_value();
-  if (record.active) InsertActivation(*session, record, actor);
-  transaction.Commit();
-  return std::move(record);
+// Numbering a device's versions and ordering its activations: one writer per device at a time,
+// whichever host it is on. The row exists (AddCalibration inserts it first) or the device is
+// unknown, and then nothing is locked and the caller finds nothing.
+void PostgresRepository::LockDevice(PostgresSession& session, const std::string& device_id) {
+  const PgStatementReset reset(session.lock_device);
+  session.lock_device.Bind(1, std::string_view(device_id));
+  session.lock_device.Step();
 }
-
-CalibrationRecord PostgresRepository::GetCalibration(const std::string& device_id, int version) {
-  Pool::Lease session = pool_.Acquire();
-  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
-  if (!record) throw CalibrationNotFound(*session, device_id, version);
-  return std::move(*record);
-}
-
-std::optional<CalibrationRecord> PostgresRepository::GetActiveCalibration(const std::string& device_id) {
-  Pool::Lease session = pool_.Acquire();
-  // One snapshot, so the version and its record are read as of the same moment.
-  const PgTransaction snapshot(session->connection, true);
-  std::optional<CalibrationRecord> record;
-  if (const std::optional<int> version = ActiveVersion(*session, device_id)) {
-    record = FindCalibration(*session, device_id, *version);
-  }
-  return record;
-}
-
-std::vector<CalibrationRecord> PostgresRepository::ListCalibrations(const std::string& device_id) {
-  Pool::Lease session = pool_.Acquire();
-  return ReadCalibrations(*session, device_id);
-}
-
-CalibrationRecord PostgresRepository::ActivateCalibration(const std::string& device_id, int version,
-                                                          const std::string& actor) {
-  RequireActor(actor, "activating a calibration");
-  Pool::Lease session = pool_.Acquire();
-  PgTransaction transaction(session->connection);
-  LockDevice(*session, device_id);
-  std::optional<CalibrationRecord> record = FindCalibration(*session, device_id, version);
-  if (!record) throw CalibrationNotFound(*session, device_id, version);
-  // Appended even when the version is already active: the activations are the audit trail.
-  InsertActivation(*session, *record, actor);
-  transaction.Commit();
-  record->active = true;
-  return std::move(*record);
-}
-
-// --- measurements ---
 
 InsertOutcome PostgresRepository::AddMeasurement(const MeasurementRecord& input,
                                                  const std::vector<std::uint8_t>* archived_image) {
@@ -222,115 +164,6 @@ InsertOutcome PostgresRepository::AddMeasurement(const MeasurementRecord& input,
       FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
   if (!stored) throw BusyError("request id '" + request_id + "' was being stored concurrently; retry");
   return AnswerRetry(std::move(*stored), record);
-}
-
-std::optional<MeasurementRecord> PostgresRepository::FindByRequestId(const std::string& request_id) {
-  if (request_id.empty()) return std::nullopt;  // "no request id" names no measurement
-  Pool::Lease session = pool_.Acquire();
-  const PgTransaction snapshot(session->connection, true);
-  return FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
-}
-
-MeasurementRecord PostgresRepository::GetMeasurement(const std::string& result_id, bool with_points) {
-  Pool::Lease session = pool_.Acquire();
-  const PgTransaction snapshot(session->connection, true);
-  std::optional<MeasurementRecord> record =
-      FindMeasurement(*session, session->measurement_by_result_id, result_id, with_points);
-  if (!record) throw NotFoundError("no measurement has result id '" + result_id + "'");
-  return std::move(*record);
-}
-
-RecordPage PostgresRepository::ReadPage(const MeasurementFilter& filter, int page_size,
-                                        const std::optional<PageKey>& after, bool with_points) {
-  Pool::Lease session = pool_.Acquire();
-  const PgTransaction snapshot(session->connection, true);
-  return ReadPageRows(*session, filter, page_size, after, with_points);
-}
-
-MeasurementPage PostgresRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
-                                                     const std::string& page_token, bool with_points) {
-  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
-    return ReadPage(filter, size, after, with_points);
-  });
-}
-
-void PostgresRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
-                                            const std::function<bool(const MeasurementRecord&)>& sink) {
-  ExportInPages(
-      [&](const std::optional<PageKey>& after) {
-        return ReadPage(filter, kExportPageSize, after, with_points);
-      },
-      sink);
-}
-
-std::optional<std::vector<std::uint8_t>> PostgresRepository::GetArchivedImage(const std::string& sha256) {
-  Pool::Lease session = pool_.Acquire();
-  return ReadArchivedImage(*session, sha256);
-}
-
-// --- statistics ---
-
-std::vector<MeasurementSummary> PostgresRepository::PartMeasurements(const MeasurementFilter& filter) {
-  if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
-  return Summaries(filter);
-}
-
-std::vector<MeasurementSummary> PostgresRepository::Summaries(const MeasurementFilter& filter) {
-  CheckSeriesFilter(filter);
-  Pool::Lease session = pool_.Acquire();
-  return ReadSeries(*session, filter);
-}
-
-std::vector<MeasurementSummary> PostgresRepository::StudyMeasurements(const std::string& study_id) {
-  CheckStudyId(study_id);
-  Pool::Lease session = pool_.Acquire();
-  return ReadStudy(*session, study_id);
-}
-
-std::vector<PartListing> PostgresRepository::ListParts() {
-  Pool::Lease session = pool_.Acquire();
-  return ReadPartListings(*session);
-}
-
-// --- interim checks of devices ---
-// The queries are storage/rows/device_check_queries.h's, shared with SQLite. Under the device's row
-// lock, as its calibrations: a device's settings and checks are numbered in the order they
-// commit, so the latest by id is the latest stored, whichever host stored it.
-
-DeviceCheckSetting PostgresRepository::AddDeviceCheckSetting(const DeviceCheckSetting& setting) {
-  DeviceCheckSetting stored = SettingToStore(setting);
-  Pool::Lease session = pool_.Acquire();
-  PgTransaction transaction(session->connection);
-  LockDevice(*session, stored.device_id);
-  stored = InsertDeviceCheckSetting(*session, std::move(stored));
-  transaction.Commit();
-  return stored;
-}
-
-std::optional<DeviceCheckSetting> PostgresRepository::GetDeviceCheckSetting(const std::string& device_id) {
-  Pool::Lease session = pool_.Acquire();
-  return ReadDeviceCheckSettingInForce(*session, device_id);
-}
-
-DeviceCheckRecord PostgresRepository::AddDeviceCheck(const DeviceCheckRecord& check) {
-  DeviceCheckRecord stored = CheckToStore(check);
-  Pool::Lease session = pool_.Acquire();
-  PgTransaction transaction(session->connection);
-  LockDevice(*session, stored.device_id);
-  stored = InsertDeviceCheck(*session, std::move(stored));
-  transaction.Commit();
-  return stored;
-}
-
-std::optional<DeviceCheckRecord> PostgresRepository::GetLatestDeviceCheck(const std::string& device_id) {
-  std::vector<DeviceCheckRecord> latest = ListDeviceChecks(device_id, 1);
-  if (latest.empty()) return std::nullopt;
-  return std::move(latest.front());
-}
-
-std::vector<DeviceCheckRecord> PostgresRepository::ListDeviceChecks(const std::string& device_id, int limit) {
-  Pool::Lease session = pool_.Acquire();
-  return ReadDeviceChecks(*session, device_id, limit);
 }
 
 std::string PostgresRepository::HealthProblem() {

@@ -28,6 +28,7 @@
 #include "storage/postgres/postgres.h"
 #include "storage/repository.h"
 #include "storage/repository_rules.h"
+#include "storage/sql_repository.h"
 
 namespace rivet::storage {
 
@@ -72,45 +73,37 @@ class PostgresSession {
   std::map<std::string, std::unique_ptr<PgStatement>> prepared_;
 };
 
-class PostgresRepository final : public Repository {
+class PostgresRepository final : public SqlRepository<PostgresRepository, PostgresSession> {
  public:
   PostgresRepository(const std::string& uri, const RepositoryOptions& options);
 
-  CalibrationRecord AddCalibration(const core::Calibration& calibration, bool activate,
-                                   const std::string& actor) override;
-  CalibrationRecord GetCalibration(const std::string& device_id, int version) override;
-  std::optional<CalibrationRecord> GetActiveCalibration(const std::string& device_id) override;
-  std::vector<CalibrationRecord> ListCalibrations(const std::string& device_id) override;
-  CalibrationRecord ActivateCalibration(const std::string& device_id, int version,
-                                        const std::string& actor) override;
-
   InsertOutcome AddMeasurement(const MeasurementRecord& record,
                                const std::vector<std::uint8_t>* archived_image) override;
-  std::optional<MeasurementRecord> FindByRequestId(const std::string& request_id) override;
-  MeasurementRecord GetMeasurement(const std::string& result_id, bool with_points) override;
-  MeasurementPage ListMeasurements(const MeasurementFilter& filter, int page_size,
-                                   const std::string& page_token, bool with_points) override;
-  void ExportMeasurements(const MeasurementFilter& filter, bool with_points,
-                          const std::function<bool(const MeasurementRecord&)>& sink) override;
-  std::optional<std::vector<std::uint8_t>> GetArchivedImage(const std::string& sha256) override;
-
-  std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) override;
-  std::vector<PartListing> ListParts() override;
-  std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) override;
-  std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) override;
-
-  DeviceCheckSetting AddDeviceCheckSetting(const DeviceCheckSetting& setting) override;
-  std::optional<DeviceCheckSetting> GetDeviceCheckSetting(const std::string& device_id) override;
-  DeviceCheckRecord AddDeviceCheck(const DeviceCheckRecord& check) override;
-  std::optional<DeviceCheckRecord> GetLatestDeviceCheck(const std::string& device_id) override;
-  std::vector<DeviceCheckRecord> ListDeviceChecks(const std::string& device_id, int limit) override;
-
   std::string HealthProblem() override;
 
  private:
+  friend class SqlRepository<PostgresRepository, PostgresSession>;
   using Pool = LeasePool<PostgresSession>;
-  RecordPage ReadPage(const MeasurementFilter& filter, int page_size, const std::optional<PageKey>& after,
-                      bool with_points);
+
+  // What SqlRepository asks of a backend (storage/sql_repository.h).
+  template <typename F>
+  auto Snapshot(F f) {
+    Pool::Lease session = pool_.Acquire();
+    const PgTransaction snapshot(session->connection, true);
+    return f(*session);
+  }
+  // READ COMMITTED: writers run side by side and meet at the locks they take (LockDevice) and at
+  // the constraints.
+  template <typename F>
+  void Write(F f) {
+    Pool::Lease session = pool_.Acquire();
+    PgTransaction transaction(session->connection);
+    f(*session);
+    transaction.Commit();
+  }
+  // Numbering a device's versions, activations, settings and checks: one writer per device at a
+  // time, whichever host it is on (postgres_repository.cc).
+  static void LockDevice(PostgresSession& session, const std::string& device_id);
 
   Pool pool_;
 };

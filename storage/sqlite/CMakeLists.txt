@@ -2,7 +2,7 @@
 # time, numbered migrations by PRAGMA user_version.
 rivet_add_library(rivet_storage_sqlite
   SRCS sqlite.cc schema.cc session.cc checkpointer.cc statement_columns.cc sqlite_repository.cc
-       calibration_store.cc measurement_store.cc study_store.cc device_check_store.cc
+       measurement_store.cc
   DEPS rivet_storage SQLite::SQLite3)
 
 rivet_add_test(storage_sqlite_test

@@ -1,6 +1,6 @@
-// Measurements: one write transaction per measurement (its row, its two projector rows, its
-// points blob and, when given, its frame), idempotent by request id; reads by id, by request
-// id, and newest-first pages by keyset.
+// Storing a measurement on SQLite: one write transaction per measurement (its row, its two
+// projector rows, its points blob and, when given, its frame), idempotent by request id. (Its
+// reads are storage/sql_repository.h's.)
 #include "core/util/error.h"
 #include "storage/repository_rules.h"
 #include "storage/rows/measurement_columns.h"
@@ -74,51 +74,6 @@ InsertOutcome SqliteRepository::AddMeasurement(const MeasurementRecord& input,
   InsertMeasurementRows(*session, record, points_blob);
   transaction.Commit();
   return outcome;
-}
-
-std::optional<MeasurementRecord> SqliteRepository::FindByRequestId(const std::string& request_id) {
-  if (request_id.empty()) return std::nullopt;  // "no request id" names no measurement
-  SessionPool::Lease session = pool_.Acquire();
-  const ReadTransaction snapshot(session->connection);
-  return FindMeasurement(*session, session->measurement_by_request_id, request_id, true);
-}
-
-MeasurementRecord SqliteRepository::GetMeasurement(const std::string& result_id, bool with_points) {
-  SessionPool::Lease session = pool_.Acquire();
-  const ReadTransaction snapshot(session->connection);
-  std::optional<MeasurementRecord> record =
-      FindMeasurement(*session, session->measurement_by_result_id, result_id, with_points);
-  if (!record) throw NotFoundError("no measurement has result id '" + result_id + "'");
-  return std::move(*record);
-}
-
-RecordPage SqliteRepository::ReadPage(const MeasurementFilter& filter, int page_size,
-                                      const std::optional<PageKey>& after, bool with_points) {
-  SessionPool::Lease session = pool_.Acquire();
-  const ReadTransaction snapshot(session->connection);
-  return ReadPageRows(*session, filter, page_size, after, with_points);
-}
-
-MeasurementPage SqliteRepository::ListMeasurements(const MeasurementFilter& filter, int page_size,
-                                                   const std::string& page_token, bool with_points) {
-  return ListInPages(page_size, page_token, [&](int size, const std::optional<PageKey>& after) {
-    return ReadPage(filter, size, after, with_points);
-  });
-}
-
-void SqliteRepository::ExportMeasurements(const MeasurementFilter& filter, bool with_points,
-                                          const std::function<bool(const MeasurementRecord&)>& sink) {
-  // The session goes back to the pool before `sink` runs, so a sink may call the repository.
-  ExportInPages(
-      [&](const std::optional<PageKey>& after) {
-        return ReadPage(filter, kExportPageSize, after, with_points);
-      },
-      sink);
-}
-
-std::optional<std::vector<std::uint8_t>> SqliteRepository::GetArchivedImage(const std::string& sha256) {
-  SessionPool::Lease session = pool_.Acquire();
-  return ReadArchivedImage(*session, sha256);
 }
 
 }  // namespace rivet::storage

@@ -35,11 +35,6 @@ SqliteRepository::SqliteRepository(const std::string& path, const RepositoryOpti
   const SessionPool::Lease session = pool_.Acquire();
 }
 
-std::vector<MeasurementSummary> SqliteRepository::PartMeasurements(const MeasurementFilter& filter) {
-  if (filter.part_number.empty()) throw std::invalid_argument("part statistics need a part number");
-  return Summaries(filter);
-}
-
 std::string SqliteRepository::HealthProblem() {
   try {
     SessionPool::Lease session = pool_.Acquire();
@@ -47,11 +42,6 @@ std::string SqliteRepository::HealthProblem() {
   } catch (const std::exception& error) {
     return std::string("the database cannot be read: ") + error.what();
   }
-}
-
-std::vector<PartListing> SqliteRepository::ListParts() {
-  SessionPool::Lease session = pool_.Acquire();
-  return ReadPartListings(*session);
 }
 
 std::unique_ptr<Repository> OpenSqliteRepository(const std::string& path, const RepositoryOptions& options) {

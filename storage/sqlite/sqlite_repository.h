@@ -1,55 +1,48 @@
 #pragma once
 // The SQLite implementation of Repository (private to the storage module; OpenSqliteRepository
-// is the way in). Calibrations are in calibration_store.cc, measurements in
-// measurement_store.cc, statistics rows in sqlite_repository.cc and study_store.cc.
+// is the way in): the methods both backends share are storage/sql_repository.h's, around the
+// session, transaction and lock this fills in; what is SQLite's own is the insert of a
+// measurement (measurement_store.cc), the schema's health and the pool (sqlite_repository.cc).
 #include <mutex>
 
 #include "storage/repository.h"
 #include "storage/repository_rules.h"
 #include "storage/rows/page_token.h"
+#include "storage/sql_repository.h"
 #include "storage/sqlite/checkpointer.h"
 #include "storage/sqlite/session.h"
 
 namespace rivet::storage {
 
-class SqliteRepository final : public Repository {
+class SqliteRepository final : public SqlRepository<SqliteRepository, Session> {
  public:
   SqliteRepository(const std::string& path, const RepositoryOptions& options);
 
-  CalibrationRecord AddCalibration(const core::Calibration& calibration, bool activate,
-                                   const std::string& actor) override;
-  CalibrationRecord GetCalibration(const std::string& device_id, int version) override;
-  std::optional<CalibrationRecord> GetActiveCalibration(const std::string& device_id) override;
-  std::vector<CalibrationRecord> ListCalibrations(const std::string& device_id) override;
-  CalibrationRecord ActivateCalibration(const std::string& device_id, int version,
-                                        const std::string& actor) override;
-
   InsertOutcome AddMeasurement(const MeasurementRecord& record,
                                const std::vector<std::uint8_t>* archived_image) override;
-  std::optional<MeasurementRecord> FindByRequestId(const std::string& request_id) override;
-  MeasurementRecord GetMeasurement(const std::string& result_id, bool with_points) override;
-  MeasurementPage ListMeasurements(const MeasurementFilter& filter, int page_size,
-                                   const std::string& page_token, bool with_points) override;
-  void ExportMeasurements(const MeasurementFilter& filter, bool with_points,
-                          const std::function<bool(const MeasurementRecord&)>& sink) override;
-  std::optional<std::vector<std::uint8_t>> GetArchivedImage(const std::string& sha256) override;
-
-  std::vector<MeasurementSummary> PartMeasurements(const MeasurementFilter& filter) override;
-  std::vector<PartListing> ListParts() override;
-  std::vector<MeasurementSummary> Summaries(const MeasurementFilter& filter) override;
-  std::vector<MeasurementSummary> StudyMeasurements(const std::string& study_id) override;
-
-  DeviceCheckSetting AddDeviceCheckSetting(const DeviceCheckSetting& setting) override;
-  std::optional<DeviceCheckSetting> GetDeviceCheckSetting(const std::string& device_id) override;
-  DeviceCheckRecord AddDeviceCheck(const DeviceCheckRecord& check) override;
-  std::optional<DeviceCheckRecord> GetLatestDeviceCheck(const std::string& device_id) override;
-  std::vector<DeviceCheckRecord> ListDeviceChecks(const std::string& device_id, int limit) override;
-
   std::string HealthProblem() override;
 
  private:
-  RecordPage ReadPage(const MeasurementFilter& filter, int page_size, const std::optional<PageKey>& after,
-                      bool with_points);
+  friend class SqlRepository<SqliteRepository, Session>;
+
+  // What SqlRepository asks of a backend (storage/sql_repository.h).
+  template <typename F>
+  auto Snapshot(F f) {
+    SessionPool::Lease session = pool_.Acquire();
+    const ReadTransaction snapshot(session->connection);
+    return f(*session);
+  }
+  // BEGIN IMMEDIATE: one writer at a time, whichever process it is in.
+  template <typename F>
+  void Write(F f) {
+    const std::lock_guard write_lock(write_mutex_);  // first: waiting writers hold no session
+    SessionPool::Lease session = pool_.Acquire();
+    Transaction transaction(session->connection);
+    f(*session);
+    transaction.Commit();
+  }
+  // The write transaction already holds the database's only write lock.
+  static void LockDevice(Session&, const std::string&) {}
 
   Checkpointer checkpointer_;  // before the pool: outlives the sessions whose commits it watches
   SessionPool pool_;
