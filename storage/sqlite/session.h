@@ -48,7 +48,7 @@ class Session {
   // One statement per filter shape (measurement_columns.h), prepared on first use.
   Statement& ListStatement(unsigned shape);
   Statement& PartStatement(unsigned shape);
-  // Any other query by its text, prepared on first use (storage/sqlite/study_store.cc's).
+  // Any other query by its text, prepared on first use (the study and device-check queries of rows/).
   Statement& Prepared(const std::string& sql);
 
  private:
