@@ -12,7 +12,7 @@ rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 rivet_add_library(rivet_server
   SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc device_check_service.cc device_gate.cc genicam_camera.cc interceptors.cc logging.cc
        measurement_service.cc metrics.cc quality_conversion.cc quality_service.cc record_conversion.cc request_id.cc
-       server.cc statistics_service.cc status.cc system_service.cc
+       server.cc statistics_service.cc status.cc stream_gate.cc system_service.cc
   DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage rivet_policy gRPC::grpc++_reflection CLI11::CLI11
        spdlog::spdlog OpenSSL::SSL prometheus-cpp::pull
   PRIVATE_DEPS PkgConfig::ARAVIS ICU::uc)

@@ -286,7 +286,7 @@ void LogPolicy(const std::string& path, const Policy& policy) {
                admins, RoleName(policy.default_role));
 }
 
-Caller AccessControl::Authorize(const char* rpc, const grpc::ServerContext& context) const {
+Caller AccessControl::Authorize(const char* rpc, const grpc::ServerContextBase& context) const {
   if (!RequiredRole(rpc)) {
     throw StatusError(grpc::StatusCode::INTERNAL,
                       std::string(rpc) + " has no required role in server/auth.cc; refused until it has one");
@@ -298,7 +298,7 @@ Caller AccessControl::Authorize(const char* rpc, const grpc::ServerContext& cont
   return caller;
 }
 
-Peer PeerOf(const grpc::ServerContext& context) {
+Peer PeerOf(const grpc::ServerContextBase& context) {
   Peer peer;
   peer.address = context.peer();
   const std::shared_ptr<const grpc::AuthContext> auth = context.auth_context();

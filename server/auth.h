@@ -90,7 +90,7 @@ class AccessControl {
 
   // The caller of `context` when it may call `rpc`; otherwise throws StatusError with
   // PERMISSION_DENIED (or INTERNAL for an RPC missing from the table).
-  Caller Authorize(const char* rpc, const grpc::ServerContext& context) const;
+  Caller Authorize(const char* rpc, const grpc::ServerContextBase& context) const;
   std::shared_ptr<const AccessSettings> settings() const;
   // The policy from now on (the TLS settings stay as they are).
   void ReplacePolicy(Policy policy);
@@ -104,6 +104,6 @@ class AccessControl {
 void LogPolicy(const std::string& path, const Policy& policy);
 
 // The peer address and, when verified, the client certificate's names of a call.
-Peer PeerOf(const grpc::ServerContext& context);
+Peer PeerOf(const grpc::ServerContextBase& context);
 
 }  // namespace rivet::server

@@ -52,6 +52,20 @@ void AddGenicamOptions(CLI::App& app, GenicamOptions& genicam) {
 
 }  // namespace
 
+std::string ConnectionOptions::Check() const {
+  for (const auto& [value, flag] : {std::pair{keepalive_time_ms, "--keepalive-ms"},
+                                    {keepalive_timeout_ms, "--keepalive-timeout-ms"},
+                                    {max_idle_ms, "--max-connection-idle-ms"},
+                                    {max_age_ms, "--max-connection-age-ms"},
+                                    {max_age_grace_ms, "--max-connection-age-grace-ms"}}) {
+    if (value < 1000 || value > 604800000) {
+      return std::string(flag) + " " + std::to_string(value) +
+             " must be between 1000 (1 s) and 604800000 (7 days)";
+    }
+  }
+  return {};
+}
+
 std::string ServerConfig::Check() const {
   if (listen_address.empty() || listen_address.find(':') == std::string::npos) {
     return "--listen '" + listen_address + "' must be host:port, e.g. 127.0.0.1:50051";
@@ -60,8 +74,8 @@ std::string ServerConfig::Check() const {
     return "--database must name a SQLite file, e.g. var/rivet.db, or a PostgreSQL URI, e.g. "
            "postgresql://rivet@db.plant.example/rivet";
   }
-  if (const std::string problem = admission.Check(); !problem.empty()) {
-    return problem;
+  for (const std::string& problem : {admission.Check(), streams.Check(), connections.Check()}) {
+    if (!problem.empty()) return problem;
   }
   if (max_message_mib < 1 || max_message_mib > 1024) {
     return "--max-message-mib " + std::to_string(max_message_mib) + " must be between 1 and 1024";
@@ -139,6 +153,42 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
   app.add_option("--queue-wait-ms", config.admission.max_queue_wait_ms,
                  "longest wait in the queue before RESOURCE_EXHAUSTED, ms")
       ->envname("RIVETD_QUEUE_WAIT_MS")
+      ->capture_default_str();
+  app.add_option("--max-streams-per-caller", config.streams.max_streams_per_caller,
+                 "ExportMeasurements streams one caller may hold open at once")
+      ->envname("RIVETD_MAX_STREAMS_PER_CALLER")
+      ->capture_default_str();
+  app.add_option("--max-streams", config.streams.max_streams_total,
+                 "ExportMeasurements streams open at once, in all")
+      ->envname("RIVETD_MAX_STREAMS")
+      ->capture_default_str();
+  app.add_option(
+         "--stream-write-wait-ms", config.streams.max_write_wait_ms,
+         "longest a streamed record may wait for its client to read it before the stream is cancelled, ms")
+      ->envname("RIVETD_STREAM_WRITE_WAIT_MS")
+      ->capture_default_str();
+  app.add_option("--max-stream-ms", config.streams.max_stream_ms, "longest one stream may last, ms")
+      ->envname("RIVETD_MAX_STREAM_MS")
+      ->capture_default_str();
+  app.add_option("--keepalive-ms", config.connections.keepalive_time_ms,
+                 "ping a connection silent this long, ms")
+      ->envname("RIVETD_KEEPALIVE_MS")
+      ->capture_default_str();
+  app.add_option("--keepalive-timeout-ms", config.connections.keepalive_timeout_ms,
+                 "close a connection whose ping is unanswered this long, ms")
+      ->envname("RIVETD_KEEPALIVE_TIMEOUT_MS")
+      ->capture_default_str();
+  app.add_option("--max-connection-idle-ms", config.connections.max_idle_ms,
+                 "close a connection without calls this long, ms")
+      ->envname("RIVETD_MAX_CONNECTION_IDLE_MS")
+      ->capture_default_str();
+  app.add_option("--max-connection-age-ms", config.connections.max_age_ms,
+                 "ask a connection this old to go (GOAWAY), ms")
+      ->envname("RIVETD_MAX_CONNECTION_AGE_MS")
+      ->capture_default_str();
+  app.add_option("--max-connection-age-grace-ms", config.connections.max_age_grace_ms,
+                 "then cut its remaining calls after this long, ms")
+      ->envname("RIVETD_MAX_CONNECTION_AGE_GRACE_MS")
       ->capture_default_str();
   app.add_option("--max-message-mib", config.max_message_mib, "largest message in MiB")
       ->envname("RIVETD_MAX_MESSAGE_MIB")

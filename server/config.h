@@ -6,12 +6,32 @@
 
 #include "server/admission.h"
 #include "server/camera.h"
+#include "server/stream_gate.h"
 
 namespace CLI {
 class App;
 }
 
 namespace rivet::server {
+
+// How the server reclaims the connections of peers that are gone (gRPC's channel arguments).
+struct ConnectionOptions {
+  // A ping on a connection silent this long, ms, and the connection closed when the ping is not
+  // answered within keepalive_timeout_ms: a peer that vanished (cable pulled, host crashed)
+  // without closing its TCP connection.
+  int keepalive_time_ms = 60000;
+  int keepalive_timeout_ms = 20000;
+  // A connection without a call for this long is closed, ms (its client reconnects when it calls).
+  int max_idle_ms = 600000;
+  // A connection older than this is asked to go (GOAWAY), ms; calls still running on it are cut
+  // max_age_grace_ms later. No connection holds the server's resources for ever; the grace is
+  // the longest stream (StreamOptions::max_stream_ms) so that none is cut by it.
+  int max_age_ms = 3600000;
+  int max_age_grace_ms = 600000;
+
+  // Empty when usable, otherwise what is wrong.
+  std::string Check() const;
+};
 
 struct ServerConfig {
   // host:port to listen on. Default loopback: exposing the service is a deliberate choice.
@@ -23,6 +43,11 @@ struct ServerConfig {
   // Calibrate, GetOverlay; 0 = one per hardware core), calls waiting beyond those (-1 = twice
   // the threads), and the longest wait before RESOURCE_EXHAUSTED, ms.
   AdmissionOptions admission;
+  // Server-streaming calls (ExportMeasurements): streams per caller and in all, how long a record
+  // may wait unread and how long a stream may last (server/stream_gate.h).
+  StreamOptions streams;
+  // Keepalive and connection age (see ConnectionOptions).
+  ConnectionOptions connections;
   // Largest request or response message, in MiB (a raw Bayer frame PNG is up to ~25 MiB).
   int max_message_mib = 64;
   // TLS: server certificate chain and private key (PEM). Both empty = plaintext.

@@ -2,8 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <string>
+#include <string_view>
 
 #include "core/util/error.h"
 #include "server/logging.h"
@@ -14,13 +16,28 @@ namespace rivet::server {
 namespace {
 
 using Hook = grpc::experimental::InterceptionHookPoints;
+using Clock = std::chrono::steady_clock;
+
+// gRPC's message when its synchronous server has no thread for a call (src/cpp/server/server_cc.cc).
+constexpr std::string_view kThreadpoolExhausted = "Server Threadpool Exhausted";
+// Weight of the latest call in the mean call time.
+constexpr double kCallTimeWeight = 0.1;
 
 class CallInterceptor final : public grpc::experimental::Interceptor {
  public:
-  CallInterceptor(const char* method, ServerMetrics& metrics)
+  CallInterceptor(const char* method, ServerMetrics& metrics, ThreadLoad& load)
       : method_(method != nullptr ? method : "?"),
         metrics_(metrics),
-        start_(std::chrono::steady_clock::now()) {}
+        load_(load),
+        holds_thread_(load.HoldsThread(method_)),
+        start_(std::chrono::steady_clock::now()) {
+    if (holds_thread_) load_.Enter();
+  }
+  ~CallInterceptor() override {
+    if (holds_thread_) load_.Leave(Clock::now() - start_);
+  }
+  CallInterceptor(const CallInterceptor&) = delete;
+  CallInterceptor& operator=(const CallInterceptor&) = delete;
 
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(Hook::POST_RECV_INITIAL_METADATA)) {
@@ -31,7 +48,7 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
       methods->GetSendInitialMetadata()->emplace(kRequestIdMetadataKey, request_id_);
     }
     if (methods->QueryInterceptionHookPoint(Hook::PRE_SEND_STATUS)) {
-      methods->ModifySendStatus(FinalStatus(methods->GetSendStatus()));
+      methods->ModifySendStatus(FinalStatus(methods->GetSendStatus(), *methods->GetSendTrailingMetadata()));
       methods->GetSendTrailingMetadata()->emplace(kRequestIdMetadataKey, request_id_);
     }
     methods->Proceed();
@@ -57,11 +74,18 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
     }
   }
 
-  grpc::Status FinalStatus(const grpc::Status& sent) {
+  grpc::Status FinalStatus(const grpc::Status& sent, std::multimap<std::string, std::string>& trailers) {
     const ScopedRequestId scope(request_id_);
     grpc::StatusCode code = sent.error_code();
     std::string message = sent.error_message();
-    if (code == grpc::StatusCode::INTERNAL && message.empty()) {
+    if (code == grpc::StatusCode::RESOURCE_EXHAUSTED && message == kThreadpoolExhausted) {
+      const int retry_after_ms = load_.RetryAfterMs();
+      message = method_ + " refused: every one of the server's " + std::to_string(load_.max_threads()) +
+                " call threads is busy; nothing was done; retry after about " +
+                std::to_string(retry_after_ms) + " ms";
+      trailers.emplace("retry-after-ms", std::to_string(retry_after_ms));
+      spdlog::warn("rpc={} code={} rejected={}", method_, static_cast<int>(code), message);
+    } else if (code == grpc::StatusCode::INTERNAL && message.empty()) {
       code = grpc::StatusCode::INVALID_ARGUMENT;
       message = "the request to " + method_ +
                 " is not a valid protobuf message of its request type; build it with the rivet.v1 protos";
@@ -75,28 +99,74 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
 
   const std::string method_;
   ServerMetrics& metrics_;
+  ThreadLoad& load_;
+  const bool holds_thread_;
   const std::chrono::steady_clock::time_point start_;
   std::string request_id_;
 };
 
 class CallInterceptorFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
-  explicit CallInterceptorFactory(ServerMetrics& metrics) : metrics_(metrics) {}
+  CallInterceptorFactory(ServerMetrics& metrics, ThreadLoad& load) : metrics_(metrics), load_(load) {}
 
   grpc::experimental::Interceptor* CreateServerInterceptor(grpc::experimental::ServerRpcInfo* info) override {
-    return new CallInterceptor(info->method(), metrics_);
+    return new CallInterceptor(info->method(), metrics_, load_);
   }
 
  private:
   ServerMetrics& metrics_;
+  ThreadLoad& load_;
 };
 
 }  // namespace
 
+ThreadLoad::ThreadLoad(int max_threads, std::set<std::string> callback_methods,
+                       std::function<void()> on_change)
+    : max_threads_(max_threads),
+      callback_methods_(std::move(callback_methods)),
+      on_change_(std::move(on_change)) {}
+
+void ThreadLoad::Enter() {
+  bool changed = false;
+  {
+    const std::lock_guard lock(mutex_);
+    ++in_use_;
+    changed = in_use_ == max_threads_ - 1;
+  }
+  if (changed && on_change_) on_change_();
+}
+
+void ThreadLoad::Leave(Clock::duration held) {
+  bool changed = false;
+  {
+    const std::lock_guard lock(mutex_);
+    changed = in_use_ == max_threads_ - 1;
+    --in_use_;
+    mean_call_ms_ +=
+        kCallTimeWeight * (std::chrono::duration<double, std::milli>(held).count() - mean_call_ms_);
+  }
+  if (changed && on_change_) on_change_();
+}
+
+bool ThreadLoad::exhausted() const {
+  const std::lock_guard lock(mutex_);
+  return in_use_ >= max_threads_ - 1;
+}
+
+int ThreadLoad::in_use() const {
+  const std::lock_guard lock(mutex_);
+  return in_use_;
+}
+
+int ThreadLoad::RetryAfterMs() const {
+  const std::lock_guard lock(mutex_);
+  return std::max(1, static_cast<int>(mean_call_ms_));
+}
+
 std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> MakeInterceptors(
-    ServerMetrics& metrics) {
+    ServerMetrics& metrics, ThreadLoad& load) {
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> factories;
-  factories.push_back(std::make_unique<CallInterceptorFactory>(metrics));
+  factories.push_back(std::make_unique<CallInterceptorFactory>(metrics, load));
   return factories;
 }
 

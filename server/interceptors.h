@@ -11,17 +11,53 @@
 //   Exactly that answer (INTERNAL with no message, which no service method gives: GuardedCall
 //   always says what failed) becomes INVALID_ARGUMENT naming the method.
 // - its outcome and latency, in `metrics` (server/metrics.h), with the final status code.
+// - the synchronous server's threads it holds (ThreadLoad below), and gRPC's own refusal when
+//   there are none left ("Server Threadpool Exhausted", no hint) made one of ours: what happened,
+//   and `retry-after-ms`.
 #include <grpcpp/support/server_interceptor.h>
 
+#include <chrono>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <set>
+#include <string>
 #include <vector>
 
 namespace rivet::server {
 
 class ServerMetrics;
 
-// `metrics` must outlive the server the interceptors are installed on.
+// The threads of gRPC's synchronous server in use: each call of a synchronous method holds one
+// from its start to its end (the callback-API methods, `callback_methods`, hold none). gRPC
+// refuses a call when it cannot start a thread to keep polling; that is when the threads in use
+// reach the quota less one. `on_change` is called (outside any lock of this class) each time
+// that state is entered or left, so that health follows it.
+class ThreadLoad {
+ public:
+  ThreadLoad(int max_threads, std::set<std::string> callback_methods, std::function<void()> on_change);
+
+  bool HoldsThread(const std::string& method) const { return callback_methods_.count(method) == 0; }
+  void Enter();
+  void Leave(std::chrono::steady_clock::duration held);
+  // No thread left for another synchronous call.
+  bool exhausted() const;
+  int in_use() const;
+  int max_threads() const { return max_threads_; }
+  // The time the calls now holding threads should take to end, from the recent mean, ms.
+  int RetryAfterMs() const;
+
+ private:
+  const int max_threads_;
+  const std::set<std::string> callback_methods_;
+  const std::function<void()> on_change_;
+  mutable std::mutex mutex_;
+  int in_use_ = 0;
+  double mean_call_ms_ = 10.0;  // exponentially weighted, seeded with a typical read
+};
+
+// `metrics` and `load` must outlive the server the interceptors are installed on.
 std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> MakeInterceptors(
-    ServerMetrics& metrics);
+    ServerMetrics& metrics, ThreadLoad& load);
 
 }  // namespace rivet::server

@@ -17,6 +17,7 @@
 #include "core/util/sha256.h"
 #include "server/conversion.h"
 #include "server/device_gate.h"
+#include "server/logging.h"
 #include "server/metrics.h"
 #include "server/quality_conversion.h"
 #include "server/record_conversion.h"
@@ -136,6 +137,90 @@ void ToProto(const CameraDescription& d, rivet::v1::CameraInfo* m) {
   out->set_payload_bytes(g.payload_bytes);
 }
 
+// A stream refused before its first record: finishes with the refusal.
+class RefusedStream final : public grpc::ServerWriteReactor<rivet::v1::MeasurementRecord> {
+ public:
+  explicit RefusedStream(const grpc::Status& status) { Finish(status); }
+  void OnDone() override { delete this; }
+};
+
+// ExportMeasurements on the callback API: one page of records read from the database at a time
+// (keyset pages, newest first, as ListMeasurements), one record written at a time, the next one
+// only once gRPC has taken the last. A client that does not read leaves its stream waiting in
+// gRPC's buffers, holding no thread, until the StreamGate's bounds cancel it.
+class ExportReactor final : public grpc::ServerWriteReactor<rivet::v1::MeasurementRecord> {
+ public:
+  ExportReactor(storage::Repository& repository, storage::MeasurementFilter filter, bool with_points,
+                int page_records, std::shared_ptr<StreamGate::Stream> stream, std::string request_id)
+      : repository_(repository),
+        filter_(std::move(filter)),
+        with_points_(with_points),
+        page_records_(page_records),
+        stream_(std::move(stream)),
+        request_id_(std::move(request_id)) {}
+
+  void Start() { WriteNext(); }
+
+  void OnWriteDone(bool ok) override {
+    stream_->WriteDone();
+    if (!ok) {
+      const ScopedRequestId scope(request_id_);
+      const std::string message = "the client stopped reading after " + std::to_string(written_) + " records";
+      spdlog::info("rpc=ExportMeasurements code={} rejected={}",
+                   static_cast<int>(grpc::StatusCode::CANCELLED), message);
+      Finish({grpc::StatusCode::CANCELLED, message});
+      return;
+    }
+    ++written_;
+    WriteNext();
+  }
+
+  void OnDone() override {
+    stream_->Close();
+    delete this;
+  }
+
+ private:
+  // Writes the next record, reading the next page first when this one is done; finishes at the end.
+  void WriteNext() {
+    const ScopedRequestId scope(request_id_);
+    bool more = false;
+    const grpc::Status status = Mapped("ExportMeasurements", [&] { more = NextRecord(); });
+    if (!status.ok() || !more) {
+      Finish(status);
+      return;
+    }
+    stream_->WriteStarted();
+    StartWrite(&message_);
+  }
+
+  // Fills message_ with the next record; false when there is none.
+  bool NextRecord() {
+    if (next_ == page_.records.size()) {
+      if (last_page_) return false;
+      page_ = repository_.ListMeasurements(filter_, page_records_, page_.next_page_token, with_points_);
+      next_ = 0;
+      last_page_ = page_.next_page_token.empty();
+      if (page_.records.empty()) return false;
+    }
+    message_.Clear();
+    server::ToProto(page_.records[next_++], &message_);
+    return true;
+  }
+
+  storage::Repository& repository_;
+  const storage::MeasurementFilter filter_;
+  const bool with_points_;
+  const int page_records_;
+  const std::shared_ptr<StreamGate::Stream> stream_;
+  const std::string request_id_;
+  storage::MeasurementPage page_;
+  std::size_t next_ = 0;
+  bool last_page_ = false;
+  int written_ = 0;
+  rivet::v1::MeasurementRecord message_;
+};
+
 }  // namespace
 
 // One frame to measure: an encoded file or pixels (a request's raw frame, a camera's frame),
@@ -153,11 +238,13 @@ struct MeasurementService::Frame {
 
 MeasurementService::MeasurementService(storage::Repository& repository, Camera& camera,
                                        const AccessControl& access, AdmissionController& admission,
-                                       const MeasurementServiceOptions& options, ServerMetrics& metrics)
+                                       StreamGate& streams, const MeasurementServiceOptions& options,
+                                       ServerMetrics& metrics)
     : repository_(repository),
       camera_(camera),
       access_(access),
       admission_(admission),
+      streams_(streams),
       options_(options),
       metrics_(metrics) {}
 
@@ -342,32 +429,20 @@ grpc::Status MeasurementService::ListMeasurements(grpc::ServerContext* context,
   });
 }
 
-grpc::Status MeasurementService::ExportMeasurements(
-    grpc::ServerContext* context, const rivet::v1::ExportMeasurementsRequest* request,
-    grpc::ServerWriter<rivet::v1::MeasurementRecord>* writer) {
-  return GuardedCall("ExportMeasurements", context, access_, [&](const Caller&) {
-    int written = 0;
-    bool client_gone = false;
-    repository_.ExportMeasurements(FromProto(request->filter()), request->include_points(),
-                                   [&](const storage::MeasurementRecord& record) {
-                                     if (context->IsCancelled()) {
-                                       client_gone = true;
-                                       return false;
-                                     }
-                                     rivet::v1::MeasurementRecord message;
-                                     ToProto(record, &message);
-                                     if (!writer->Write(message)) {
-                                       client_gone = true;
-                                       return false;
-                                     }
-                                     ++written;
-                                     return true;
-                                   });
-    if (client_gone) {
-      throw StatusError(grpc::StatusCode::CANCELLED,
-                        "the client stopped reading after " + std::to_string(written) + " records");
-    }
+grpc::ServerWriteReactor<rivet::v1::MeasurementRecord>* MeasurementService::ExportMeasurements(
+    grpc::CallbackServerContext* context, const rivet::v1::ExportMeasurementsRequest* request) {
+  std::unique_ptr<ExportReactor> reactor;
+  const grpc::Status status = GuardedCall("ExportMeasurements", context, access_, [&](const Caller& caller) {
+    storage::MeasurementFilter filter = FromProto(request->filter());
+    std::shared_ptr<StreamGate::Stream> stream =
+        streams_.Open(context, caller.identity, "ExportMeasurements");
+    reactor = std::make_unique<ExportReactor>(repository_, std::move(filter), request->include_points(),
+                                              streams_.options().page_records, std::move(stream),
+                                              RequestIdOf(*context));
   });
+  if (!status.ok()) return new RefusedStream(status);
+  reactor->Start();
+  return reactor.release();
 }
 
 grpc::Status MeasurementService::GetOverlay(grpc::ServerContext* context,

@@ -21,6 +21,7 @@
 #include "server/auth.h"
 #include "server/camera.h"
 #include "server/metrics.h"
+#include "server/stream_gate.h"
 #include "storage/repository.h"
 
 namespace rivet::server {
@@ -31,11 +32,14 @@ struct MeasurementServiceOptions {
   bool require_device_checks = false;   // the interim-check gate for every device (device_gate.h)
 };
 
-class MeasurementService final : public rivet::v1::MeasurementService::Service {
+// ExportMeasurements runs on gRPC's callback API (server/stream_gate.h): a client that does not
+// read holds no thread; every other method is synchronous.
+class MeasurementService final : public rivet::v1::MeasurementService::WithCallbackMethod_ExportMeasurements<
+                                     rivet::v1::MeasurementService::Service> {
  public:
   MeasurementService(storage::Repository& repository, Camera& camera, const AccessControl& access,
-                     AdmissionController& admission, const MeasurementServiceOptions& options,
-                     ServerMetrics& metrics);
+                     AdmissionController& admission, StreamGate& streams,
+                     const MeasurementServiceOptions& options, ServerMetrics& metrics);
 
   grpc::Status Measure(grpc::ServerContext* context, const rivet::v1::MeasureRequest* request,
                        rivet::v1::MeasureResponse* response) override;
@@ -46,9 +50,8 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
   grpc::Status ListMeasurements(grpc::ServerContext* context,
                                 const rivet::v1::ListMeasurementsRequest* request,
                                 rivet::v1::ListMeasurementsResponse* response) override;
-  grpc::Status ExportMeasurements(grpc::ServerContext* context,
-                                  const rivet::v1::ExportMeasurementsRequest* request,
-                                  grpc::ServerWriter<rivet::v1::MeasurementRecord>* writer) override;
+  grpc::ServerWriteReactor<rivet::v1::MeasurementRecord>* ExportMeasurements(
+      grpc::CallbackServerContext* context, const rivet::v1::ExportMeasurementsRequest* request) override;
   grpc::Status GetOverlay(grpc::ServerContext* context, const rivet::v1::GetOverlayRequest* request,
                           rivet::v1::GetOverlayResponse* response) override;
   grpc::Status GetCamera(grpc::ServerContext* context, const rivet::v1::GetCameraRequest* request,
@@ -68,6 +71,7 @@ class MeasurementService final : public rivet::v1::MeasurementService::Service {
   Camera& camera_;
   const AccessControl& access_;
   AdmissionController& admission_;
+  StreamGate& streams_;
   MeasurementServiceOptions options_;
   ServerMetrics& metrics_;  // decode, analysis and write times, verdicts, pattern offsets
 };

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -22,6 +23,7 @@
 #include "server/measurement_service.h"
 #include "server/metrics.h"
 #include "server/statistics_service.h"
+#include "server/stream_gate.h"
 #include "server/system_service.h"
 
 namespace rivet::server {
@@ -29,6 +31,20 @@ namespace {
 
 // gRPC threads beyond the admitted and queued frames (see the quota below).
 constexpr int kThreadsBesideFrames = 8;
+
+// The methods served on gRPC's callback API, which hold no thread of the synchronous server:
+// ExportMeasurements (server/stream_gate.h) and gRPC's default health service.
+const std::set<std::string> kCallbackMethods = {"/rivet.v1.MeasurementService/ExportMeasurements",
+                                                "/grpc.health.v1.Health/Check",
+                                                "/grpc.health.v1.Health/Watch"};
+
+void AddConnectionArguments(grpc::ServerBuilder& builder, const ConnectionOptions& options) {
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, options.keepalive_time_ms);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, options.keepalive_timeout_ms);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, options.max_idle_ms);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, options.max_age_ms);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, options.max_age_grace_ms);
+}
 
 std::string ReadTextFile(const std::string& path) {
   std::ifstream in(path);
@@ -152,8 +168,9 @@ RivetServer::RivetServer(const ServerConfig& config) {
   measurement_options.default_tolerance_um = config.default_tolerance_um;
   measurement_options.archive_images = config.archive_images;
   measurement_options.require_device_checks = config.require_device_checks;
+  streams_ = std::make_unique<StreamGate>(config.streams);
   measurement_service_ = std::make_unique<MeasurementService>(*repository_, *camera_, *access_, *admission_,
-                                                              measurement_options, *metrics_);
+                                                              *streams_, measurement_options, *metrics_);
   calibration_service_ = std::make_unique<CalibrationService>(*repository_, *access_, *admission_, *metrics_);
   statistics_service_ = std::make_unique<StatisticsService>(*repository_, *access_);
   device_check_service_ =
@@ -168,13 +185,16 @@ RivetServer::RivetServer(const ServerConfig& config) {
   builder.AddListeningPort(config.listen_address, MakeCredentials(config), &port_);
   builder.SetMaxReceiveMessageSize(config.max_message_mib * 1024 * 1024);
   builder.SetMaxSendMessageSize(config.max_message_mib * 1024 * 1024);
+  AddConnectionArguments(builder, config.connections);
   // Threads for every call: the admitted and queued frames, and room beside them for reads,
   // health checks and the refusals of admission control, which must never wait for a frame.
   const AdmissionOptions& admission = admission_->options();
+  const int max_threads = admission.max_in_flight + admission.max_queued + kThreadsBesideFrames;
   grpc::ResourceQuota quota("rivetd");
-  quota.SetMaxThreads(admission.max_in_flight + admission.max_queued + kThreadsBesideFrames);
+  quota.SetMaxThreads(max_threads);
   builder.SetResourceQuota(quota);
-  builder.experimental().SetInterceptorCreators(MakeInterceptors(*metrics_));
+  thread_load_ = std::make_unique<ThreadLoad>(max_threads, kCallbackMethods, [this] { ThreadLoadChanged(); });
+  builder.experimental().SetInterceptorCreators(MakeInterceptors(*metrics_, *thread_load_));
   builder.RegisterService(system_service_.get());
   builder.RegisterService(measurement_service_.get());
   builder.RegisterService(calibration_service_.get());
@@ -196,15 +216,27 @@ RivetServer::RivetServer(const ServerConfig& config) {
 RivetServer::~RivetServer() {
   Shutdown(0);
   if (health_thread_.joinable()) health_thread_.join();
+  server_.reset();  // its calls done before the services, the stream gate and the thread count go
 }
 
 void RivetServer::UpdateHealth() {
   const std::string problem = repository_->HealthProblem();
   const std::lock_guard lock(health_mutex_);
+  database_problem_ = problem;
+  PublishHealthLocked();
+}
+
+void RivetServer::PublishHealthLocked() {
   if (stopping_) return;
+  std::string problem = database_problem_;
+  if (thread_load_->exhausted()) {
+    problem += std::string(problem.empty() ? "" : "; ") + "every one of the " +
+               std::to_string(thread_load_->max_threads()) +
+               " call threads is busy: the next call would be refused";
+  }
   if (problem != health_problem_) {
     if (problem.empty()) {
-      spdlog::info("health SERVING: the database serves again");
+      spdlog::info("health SERVING: the database serves and call threads are free again");
     } else {
       spdlog::error("health NOT_SERVING: {}", problem);
     }
@@ -213,14 +245,29 @@ void RivetServer::UpdateHealth() {
   server_->GetHealthCheckService()->SetServingStatus(problem.empty());
 }
 
+void RivetServer::ThreadLoadChanged() {
+  {
+    const std::lock_guard lock(health_mutex_);
+    thread_load_changed_ = true;
+  }
+  health_changed_.notify_all();
+}
+
 void RivetServer::WatchHealth() {
   std::unique_lock lock(health_mutex_);
+  auto next_check = std::chrono::steady_clock::now() + kHealthCheckInterval;
   while (!stopping_) {
-    health_changed_.wait_for(lock, kHealthCheckInterval);
+    health_changed_.wait_until(lock, next_check, [this] { return stopping_ || thread_load_changed_; });
     if (stopping_) break;
+    if (thread_load_changed_) {  // published now, without waiting for the database's check
+      thread_load_changed_ = false;
+      PublishHealthLocked();
+    }
+    if (std::chrono::steady_clock::now() < next_check) continue;
     lock.unlock();
     UpdateHealth();
     lock.lock();
+    next_check = std::chrono::steady_clock::now() + kHealthCheckInterval;
   }
 }
 

@@ -24,6 +24,8 @@ class Camera;
 class AdmissionController;
 class AccessControl;
 class ServerMetrics;
+class StreamGate;
+class ThreadLoad;
 
 class RivetServer {
  public:
@@ -51,6 +53,9 @@ class RivetServer {
  private:
   void UpdateHealth();
   void WatchHealth();
+  // Sets health from the last database check and the threads in use (health_mutex_ held).
+  void PublishHealthLocked();
+  void ThreadLoadChanged();
 
   std::unique_ptr<ServerMetrics> metrics_;  // first: the services and interceptors report to it
   std::unique_ptr<storage::Repository> repository_;
@@ -63,14 +68,19 @@ class RivetServer {
   std::unique_ptr<CalibrationService> calibration_service_;
   std::unique_ptr<StatisticsService> statistics_service_;
   std::unique_ptr<DeviceCheckService> device_check_service_;
-  std::unique_ptr<grpc::Server> server_;
-  int port_ = 0;
+  std::unique_ptr<StreamGate> streams_;
+  std::unique_ptr<ThreadLoad> thread_load_;
 
   std::mutex health_mutex_;
   std::condition_variable health_changed_;
   bool stopping_ = false;
-  std::string health_problem_;
+  bool thread_load_changed_ = false;
+  std::string database_problem_;  // from the last check, every kHealthCheckInterval
+  std::string health_problem_;    // in force: the database's and the threads'
   std::thread health_thread_;
+
+  std::unique_ptr<grpc::Server> server_;  // last: its calls use everything above
+  int port_ = 0;
 };
 
 }  // namespace rivet::server

@@ -37,12 +37,16 @@ grpc::Status Logged(const char* rpc, grpc::StatusCode code, std::string message)
 
 }  // namespace
 
-grpc::Status GuardedCall(const char* rpc, grpc::ServerContext* context, const AccessControl& access,
+grpc::Status GuardedCall(const char* rpc, grpc::ServerContextBase* context, const AccessControl& access,
                          const std::function<void(const Caller&)>& body) {
   // Every line logged for this call, here and in the body, carries its request id.
   const ScopedRequestId request_id(RequestIdOf(*context));
+  return Mapped(rpc, [&] { body(access.Authorize(rpc, *context)); });
+}
+
+grpc::Status Mapped(const char* rpc, const std::function<void()>& body) {
   try {
-    body(access.Authorize(rpc, *context));
+    body();
     return grpc::Status::OK;
   } catch (const StatusError& error) {
     return Logged(rpc, error.code(), error.what());

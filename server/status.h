@@ -28,8 +28,12 @@ class StatusError : public std::runtime_error {
 // storage::ConflictError to ALREADY_EXISTS, storage::BusyError to UNAVAILABLE,
 // storage::CorruptRecordError to DATA_LOSS, StatusError to its code, anything else to INTERNAL.
 // Messages are cut at 2 KiB. The body's log lines carry the call's request id (server/logging.h).
-grpc::Status GuardedCall(const char* rpc, grpc::ServerContext* context, const AccessControl& access,
+// `context` is a sync call's (grpc::ServerContext) or a callback-API call's.
+grpc::Status GuardedCall(const char* rpc, grpc::ServerContextBase* context, const AccessControl& access,
                          const std::function<void(const Caller&)>& body);
+// GuardedCall's mapping of what `body` throws, alone: for the later steps of a callback-API call
+// that GuardedCall authorized (its log lines need their own ScopedRequestId).
+grpc::Status Mapped(const char* rpc, const std::function<void()>& body);
 
 // Longest identifier the API takes, in bytes; a device id is shorter (it names files and
 // labels of a measuring head), and the same in every call that takes one.

@@ -94,7 +94,8 @@ PathResult RunPath(const std::string& path, const core::Calibration& calibration
   server::AdmissionController admission({});
   const server::AccessControl access({});  // plaintext on loopback: full access
   server::ServerMetrics metrics;           // observed but not served: the benchmark times the calls itself
-  server::MeasurementService service(*repository, camera, access, admission, {}, metrics);
+  server::StreamGate streams({});
+  server::MeasurementService service(*repository, camera, access, admission, streams, {}, metrics);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
