@@ -15,6 +15,13 @@ rivet_add_test(integration_bad_input_test
   LABELS integration)
 add_dependencies(integration_bad_input_test rivetd)
 
+# Hostile readers: unread export streams, every call thread held (issue 23 item 1).
+rivet_add_test(integration_stream_bounds_test
+  SRCS stream_bounds_test.cc
+  DEPS rivet_integration_support rivet_service_support
+  LABELS integration)
+add_dependencies(integration_stream_bounds_test rivetd)
+
 rivet_add_test(integration_simulate_test
   SRCS simulate_command_test.cc
   DEPS rivet_integration_support nlohmann_json::nlohmann_json
