@@ -9,6 +9,14 @@
 // latency and memory to every call (16 clients on 2 cores: p50 3.0 s, RSS 1.3 GiB before this).
 // A waiting call gives up when its deadline passes or the client cancels: nothing is stored.
 //
+// How long an admitted call may wait is bounded by a target measured on the service itself:
+// `max_wait_service_times` x the recent mean service time. A call that would wait longer (the
+// calls ahead of it, spread over the slots, times that mean) is refused at once, and one that has
+// waited that long in the queue leaves it refused: under overload an admitted call's latency
+// stays near one service time plus the target, and the rest learn at once when to come back.
+// A freed slot is handed to the call that waited longest (first come, first served), so no
+// slot stays free while a call waits.
+//
 // The retry hint is the time the queue ahead of a refused call should take to drain, from the
 // mean service time of the recent calls; it is sent as trailing metadata `retry-after-ms` and in
 // the message.
@@ -16,6 +24,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <mutex>
 #include <string>
 
@@ -26,8 +35,13 @@ struct AdmissionOptions {
   int max_in_flight = 0;
   // Calls waiting for a slot beyond those; -1 = twice max_in_flight.
   int max_queued = -1;
-  // Longest a call waits in the queue before it is refused (its deadline may end it earlier), ms.
+  // Longest a call waits in the queue before it is refused (its deadline may end it earlier), ms:
+  // the hard bound, whatever the service times.
   int max_queue_wait_ms = 10000;
+  // Longest an admitted call may wait for a slot, in recent mean service times (see above): two,
+  // so that a call admitted under overload takes at most about three service times, against one
+  // unloaded. 0 = no such bound (only max_queue_wait_ms and max_queued).
+  double max_wait_service_times = 2.0;
 
   // Empty when usable, otherwise what is wrong.
   std::string Check() const;
@@ -66,14 +80,27 @@ class AdmissionController {
   const AdmissionOptions& options() const { return options_; }
 
  private:
+  // A call waiting for a slot; Release hands it one by setting `granted`.
+  struct Waiter {
+    std::condition_variable slot_given;
+    bool granted = false;
+  };
+
   void Release(std::chrono::steady_clock::duration service_time);
+  Ticket Wait(grpc::ServerContext* context, const char* rpc, double wait_target_ms,
+              std::unique_lock<std::mutex>& lock);
+  [[noreturn]] void RefuseLocked(grpc::ServerContext* context, const char* rpc, const std::string& why) const;
+  // The longest an admitted call may wait now, ms.
+  double WaitTargetMsLocked() const;
+  // How long a call queued now would wait for a slot, ms.
+  double ExpectedWaitMsLocked() const;
   int RetryAfterMsLocked() const;
+  std::string LoadLocked() const;
 
   const AdmissionOptions options_;
   mutable std::mutex mutex_;
-  std::condition_variable slot_freed_;
   int in_flight_ = 0;
-  int queued_ = 0;
+  std::deque<Waiter*> waiting_;     // oldest first
   double mean_service_ms_ = 100.0;  // exponentially weighted, seeded with a typical measurement
 };
 

@@ -154,6 +154,12 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
                  "longest wait in the queue before RESOURCE_EXHAUSTED, ms")
       ->envname("RIVETD_QUEUE_WAIT_MS")
       ->capture_default_str();
+  app.add_option(
+         "--max-wait-service-times", config.admission.max_wait_service_times,
+         "longest an admitted call may wait for a slot, in recent mean service times; a call that would "
+         "wait longer is refused at once (0 = only --queue-wait-ms)")
+      ->envname("RIVETD_MAX_WAIT_SERVICE_TIMES")
+      ->capture_default_str();
   app.add_option("--max-streams-per-caller", config.streams.max_streams_per_caller,
                  "ExportMeasurements streams one caller may hold open at once")
       ->envname("RIVETD_MAX_STREAMS_PER_CALLER")
