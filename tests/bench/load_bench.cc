@@ -10,13 +10,19 @@
 // PNG whose header declares 16000 x 16000 RGB pixels (768 MB decoded) for the calibrated
 // device: what the server answers, how fast, and how much memory it takes to say so.
 //
+// With 1 client and more in the same run (e.g. --clients 1,16), it ends with the overload summary
+// of issue 23: the most clients' admitted p99 against the one-client p99 (goal: at most 2x),
+// their refusals by code and how fast a refusal came (p50, p99), and the peak RSS.
+// --rivetd-args "ARGS" passes space-separated arguments to every rivetd (e.g.
+// "--max-wait-service-times 0" for admission without its wait target, as before issue 23).
+//
 // --database DB serves DB (a SQLite file's path or a postgresql:// URI, e.g. a fresh database on
 // the server tests/postgres/test_server.sh starts) instead of a fresh SQLite file; --servers N
 // starts N rivetd on it (stations on one machine, each on its own loopback port), the clients
 // spread over them in turn; the peak RSS is then the largest of the N.
 //
 //   build/release/bench/load_bench [--seconds 10] [--clients 1,2,4] [--bomb-clients 1,4]
-//                                  [--database DB] [--servers 1]
+//                                  [--database DB] [--servers 1] [--rivetd-args "ARGS"]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -114,6 +120,38 @@ PhaseResult RunPhase(const Servers& servers, int clients, double seconds,
   return result;
 }
 
+std::vector<std::string> SplitWords(const std::string& text) {
+  std::vector<std::string> words;
+  std::size_t pos = 0;
+  while ((pos = text.find_first_not_of(' ', pos)) != std::string::npos) {
+    const std::size_t end = std::min(text.find(' ', pos), text.size());
+    words.push_back(text.substr(pos, end - pos));
+    pos = end;
+  }
+  return words;
+}
+
+// The one-client phase against the phase with the most clients, measured in the same run.
+void PrintOverloadSummary(const std::vector<PhaseResult>& phases) {
+  const auto alone =
+      std::find_if(phases.begin(), phases.end(), [](const PhaseResult& r) { return r.clients == 1; });
+  const auto most =
+      std::max_element(phases.begin(), phases.end(),
+                       [](const PhaseResult& a, const PhaseResult& b) { return a.clients < b.clients; });
+  if (alone == phases.end() || most == phases.end() || most->clients == 1 || alone->admitted_ms.empty())
+    return;
+  const double alone_p99 = testing::Percentile(alone->admitted_ms, 99);
+  const double most_p99 = testing::Percentile(most->admitted_ms, 99);
+  std::printf(
+      "\noverload: %d clients, admitted %zu: p50 %.1f ms, p99 %.1f ms = %.2f x the one-client p99 %.1f ms "
+      "(goal <= 2x: %s); refused %zu (%s), answered in p50 %.1f ms / p99 %.1f ms; rivetd peak RSS %.0f MiB\n",
+      most->clients, most->admitted_ms.size(), testing::Percentile(most->admitted_ms, 50), most_p99,
+      most_p99 / alone_p99, alone_p99, most_p99 <= 2.0 * alone_p99 ? "met" : "NOT met",
+      most->refused_ms.size(), CodeCounts(most->refused_by_code).c_str(),
+      testing::Percentile(most->refused_ms, 50), testing::Percentile(most->refused_ms, 99),
+      most->peak_rss_mib);
+}
+
 std::vector<int> ParseList(const std::string& list) {
   std::vector<int> values;
   for (std::size_t pos = 0; !list.empty() && pos <= list.size();) {
@@ -127,32 +165,30 @@ std::vector<int> ParseList(const std::string& list) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, std::string> flags = {{"--seconds", "10"},
-                                              {"--clients", "1,2,4"},
-                                              {"--bomb-clients", ""},
-                                              {"--database", ""},
-                                              {"--servers", "1"}};
+  std::map<std::string, std::string> flags = {{"--seconds", "10"},    {"--clients", "1,2,4"},
+                                              {"--bomb-clients", ""}, {"--database", ""},
+                                              {"--servers", "1"},     {"--rivetd-args", ""}};
   if (!testing::ParseBenchmarkFlags(argc, argv, flags)) {
     std::fprintf(stderr,
                  "usage: load_bench [--seconds S] [--clients 1,2,4] [--bomb-clients 1,4] [--database DB] "
-                 "[--servers N]\n");
+                 "[--servers N] [--rivetd-args \"ARGS\"]\n");
     return 2;
   }
   const double seconds = std::stod(flags["--seconds"]);
   const std::vector<int> client_counts = ParseList(flags["--clients"]);
   const std::vector<int> bomb_client_counts = ParseList(flags["--bomb-clients"]);
+  const std::vector<std::string> rivetd_args = SplitWords(flags["--rivetd-args"]);
   Servers servers;
-  servers.push_back(
-      std::make_unique<testing::ServerProcess>(std::vector<std::string>{}, flags["--database"]));
+  servers.push_back(std::make_unique<testing::ServerProcess>(rivetd_args, flags["--database"]));
   const testing::ServerProcess& server = *servers.front();
   if (server.external()) {
     std::fprintf(stderr, "load_bench measures its own rivetd: unset RIVET_TEST_ADDRESS\n");
     return 2;
   }
   for (int i = 1; i < std::max(1, std::stoi(flags["--servers"])); ++i)
-    servers.push_back(
-        std::make_unique<testing::ServerProcess>(std::vector<std::string>{}, server.database_path()));
+    servers.push_back(std::make_unique<testing::ServerProcess>(rivetd_args, server.database_path()));
   for (const auto& s : servers) std::printf("rivetd %s, pid %d\n", s->address().c_str(), s->pid());
+  if (!rivetd_args.empty()) std::printf("rivetd arguments: %s\n", flags["--rivetd-args"].c_str());
   std::printf("database %s; calibrating and rendering frames...\n",
               flags["--database"].empty() ? "a fresh SQLite file" : flags["--database"].c_str());
   testing::CalibrateSimulatedDevice(server.address(), kDevice);
@@ -168,6 +204,7 @@ int main(int argc, char** argv) {
         "| rivetd peak RSS MiB |\n");
     std::printf("|---:|---:|---:|---|---:|---:|---:|---:|---:|\n");
   }
+  std::vector<PhaseResult> phases;
   for (int clients : client_counts) {
     const std::string part = std::string("P-LOAD-") + std::to_string(clients);
     const std::string run = std::to_string(::getpid()) + "-" + std::to_string(clients);
@@ -182,7 +219,9 @@ int main(int argc, char** argv) {
                 testing::Percentile(r.admitted_ms, 99), testing::Percentile(r.admitted_ms, 100),
                 r.peak_rss_mib, r.peak_since_phase ? "" : " (since start)");
     std::fflush(stdout);
+    phases.push_back(r);
   }
+  PrintOverloadSummary(phases);
 
   if (bomb_client_counts.empty()) return 0;
   const std::vector<std::uint8_t> bomb = testing::ZeroPng(16000, 16000, 3, 8);
