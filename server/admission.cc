@@ -20,7 +20,7 @@ constexpr double kServiceTimeWeight = 0.2;
 
 std::string AdmissionOptions::Check() const {
   if (max_in_flight < 0 || max_in_flight > 256) {
-    return "--threads " + std::to_string(max_in_flight) + " must be between 0 (one per core) and 256";
+    return "--threads " + std::to_string(max_in_flight) + " must be between 0 (one per two cores) and 256";
   }
   if (max_queued < -1 || max_queued > 4096) {
     return "--queue " + std::to_string(max_queued) + " must be between 0 and 4096, or -1 for twice --threads";
@@ -38,7 +38,7 @@ std::string AdmissionOptions::Check() const {
 AdmissionOptions AdmissionOptions::Resolved() const {
   AdmissionOptions resolved = *this;
   if (resolved.max_in_flight == 0) {
-    resolved.max_in_flight = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    resolved.max_in_flight = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 2);
   }
   if (resolved.max_queued < 0) resolved.max_queued = 2 * resolved.max_in_flight;
   return resolved;
@@ -64,6 +64,17 @@ AdmissionController::Ticket AdmissionController::Admit(grpc::ServerContext* cont
     ++in_flight_;
     return Ticket(this);
   }
+  const double target_ms = CheckRoomLocked(context, rpc);
+  return Wait(context, rpc, target_ms, lock);
+}
+
+void AdmissionController::RefuseIfFull(grpc::ServerContext* context, const char* rpc) const {
+  const std::lock_guard lock(mutex_);
+  if (in_flight_ < options_.max_in_flight && waiting_.empty()) return;
+  CheckRoomLocked(context, rpc);
+}
+
+double AdmissionController::CheckRoomLocked(grpc::ServerContext* context, const char* rpc) const {
   if (static_cast<int>(waiting_.size()) >= options_.max_queued) {
     RefuseLocked(context, rpc,
                  "the server is at capacity (" + LoadLocked() + ", the most that may wait: --queue)");
@@ -75,7 +86,7 @@ AdmissionController::Ticket AdmissionController::Admit(grpc::ServerContext* cont
                      std::to_string(static_cast<int>(std::ceil(expected_ms))) + " ms, longer than the " +
                      std::to_string(static_cast<int>(target_ms)) + " ms an admitted call may wait");
   }
-  return Wait(context, rpc, target_ms, lock);
+  return target_ms;
 }
 
 AdmissionController::Ticket AdmissionController::Wait(grpc::ServerContext* context, const char* rpc,

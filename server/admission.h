@@ -5,7 +5,8 @@
 // every caller waiting longer and the process holding more frames in memory.
 //
 // Why a bound and not "as many threads as gRPC has": a measurement holds about 100-200 MiB of
-// planes and takes one core for 20-70 ms; beyond one per core, more in flight only adds
+// planes and takes two cores (its red and blue grids on two threads, core/pipeline.h
+// parallel_grids) for 20-70 ms; beyond one per two cores, more in flight only adds
 // latency and memory to every call (16 clients on 2 cores: p50 3.0 s, RSS 1.3 GiB before this).
 // A waiting call gives up when its deadline passes or the client cancels: nothing is stored.
 //
@@ -31,7 +32,9 @@
 namespace rivet::server {
 
 struct AdmissionOptions {
-  // Calls analysed at once; 0 = one per hardware core.
+  // Calls analysed at once; 0 = one per two hardware cores (at least one): a frame's analysis runs
+  // its two grids on two threads, so one per core made two frames share each core, which kept the
+  // throughput and doubled every admitted call's service time (load_bench, docs/service.md).
   int max_in_flight = 0;
   // Calls waiting for a slot beyond those; -1 = twice max_in_flight.
   int max_queued = -1;
@@ -74,6 +77,11 @@ class AdmissionController {
   // `context`), DEADLINE_EXCEEDED or CANCELLED (the caller gave up while waiting). `context`
   // may be null (no deadline).
   Ticket Admit(grpc::ServerContext* context, const char* rpc);
+  // Throws what Admit would throw at once if it were called now (the queue full, or a wait past
+  // the target expected), and admits nothing. For the start of a call whose checks before Admit
+  // cost time (Measure hashes its frame to look up a replay): under overload the refusal then
+  // costs no more than it must, and the CPU goes to the admitted calls.
+  void RefuseIfFull(grpc::ServerContext* context, const char* rpc) const;
 
   int in_flight() const;
   int queued() const;
@@ -89,6 +97,8 @@ class AdmissionController {
   void Release(std::chrono::steady_clock::duration service_time);
   Ticket Wait(grpc::ServerContext* context, const char* rpc, double wait_target_ms,
               std::unique_lock<std::mutex>& lock);
+  // Throws the refusal when a call arriving now may not wait (RefuseIfFull); returns the target.
+  double CheckRoomLocked(grpc::ServerContext* context, const char* rpc) const;
   [[noreturn]] void RefuseLocked(grpc::ServerContext* context, const char* rpc, const std::string& why) const;
   // The longest an admitted call may wait now, ms.
   double WaitTargetMsLocked() const;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <mutex>
 #include <optional>
@@ -39,9 +40,9 @@ grpc::StatusCode RefusalCode(AdmissionController& admission) {
   }
 }
 
-TEST(AdmissionOptions, DefaultsResolveToOnePerCoreAndTwiceThatWaiting) {
+TEST(AdmissionOptions, DefaultsResolveToOnePerTwoCoresAndTwiceThatWaiting) {
   const AdmissionOptions resolved = AdmissionOptions{}.Resolved();
-  EXPECT_GE(resolved.max_in_flight, 1);
+  EXPECT_EQ(resolved.max_in_flight, std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 2));
   EXPECT_EQ(resolved.max_queued, 2 * resolved.max_in_flight);
   EXPECT_EQ(AdmissionOptions{}.Check(), "");
   EXPECT_NE(Options(-1, 0).Check().find("--threads"), std::string::npos);
@@ -161,6 +162,15 @@ TEST(AdmissionController, AFreedSlotGoesToTheOldestWaitingCallNeverStaysFree) {
   for (std::thread& t : waiting) t.join();
   EXPECT_EQ(order, (std::vector<int>{0, 1, 2}));
   EXPECT_EQ(admission.in_flight(), 0);
+}
+
+TEST(AdmissionController, RefuseIfFullRefusesWhatAdmitWouldAndAdmitsNothing) {
+  AdmissionController admission(Options(1, 0));
+  admission.RefuseIfFull(nullptr, "Measure");  // a free slot: no refusal
+  EXPECT_EQ(admission.in_flight(), 0) << "RefuseIfFull admitted a call";
+  const AdmissionController::Ticket held = admission.Admit(nullptr, "Measure");
+  EXPECT_THROW(admission.RefuseIfFull(nullptr, "Measure"), StatusError);
+  EXPECT_EQ(admission.in_flight(), 1);
 }
 
 TEST(AdmissionController, NoQueueRefusesEverythingPastTheSlots) {

@@ -143,7 +143,7 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
       ->envname("RIVETD_DATABASE")
       ->capture_default_str();
   app.add_option("--threads", config.admission.max_in_flight,
-                 "frames analysed at once (Measure, Capture, Calibrate, GetOverlay), 0 = one per core")
+                 "frames analysed at once (Measure, Capture, Calibrate, GetOverlay), 0 = one per two cores")
       ->envname("RIVETD_THREADS")
       ->capture_default_str();
   app.add_option("--queue", config.admission.max_queued,

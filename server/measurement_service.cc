@@ -323,6 +323,8 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
                                          const rivet::v1::MeasureRequest* request,
                                          rivet::v1::MeasureResponse* response) {
   return GuardedCall("Measure", context, access_, [&](const Caller&) {
+    // Under overload, refused before the frame is copied and hashed for the replay lookup.
+    admission_.RefuseIfFull(context, "Measure");
     Frame frame;
     frame.acquisition_start = Clock::now();
     const storage::MeasurementContext mc = FromProto(request->context());
