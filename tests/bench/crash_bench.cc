@@ -29,6 +29,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <memory>
@@ -89,10 +90,20 @@ std::unique_ptr<v1::MeasurementService::Stub> NewStub(const std::string& address
 }
 
 bool Retryable(grpc::StatusCode code) {
-  // What a kill or a restart looks like to a client; anything else is the server's answer.
+  // What a kill or a restart looks like to a client, and admission control's refusal (sent again
+  // after its retry-after-ms); anything else is the server's answer.
   return code == grpc::StatusCode::UNAVAILABLE || code == grpc::StatusCode::UNKNOWN ||
          code == grpc::StatusCode::INTERNAL || code == grpc::StatusCode::CANCELLED ||
-         code == grpc::StatusCode::DEADLINE_EXCEEDED;
+         code == grpc::StatusCode::DEADLINE_EXCEEDED || code == grpc::StatusCode::RESOURCE_EXHAUSTED;
+}
+
+// The server's retry-after-ms hint of a refusal, at most 5 s; 0 when none was sent.
+std::chrono::milliseconds RetryAfter(const grpc::ClientContext& context) {
+  const auto& trailers = context.GetServerTrailingMetadata();
+  const auto hint = trailers.find("retry-after-ms");
+  if (hint == trailers.end()) return std::chrono::milliseconds(0);
+  const long ms = std::strtol(std::string(hint->second.data(), hint->second.size()).c_str(), nullptr, 10);
+  return std::chrono::milliseconds(std::clamp(ms, 0L, 5000L));
 }
 
 void RunClient(int client, const std::string& address, const std::string& run,
@@ -113,6 +124,8 @@ void RunClient(int client, const std::string& address, const std::string& run,
       ++load.in_flight;
       const grpc::Status status = stub->Measure(&context, request, &response);
       --load.in_flight;
+      if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED)
+        std::this_thread::sleep_for(RetryAfter(context));
       std::lock_guard lock(load.mutex);
       if (status.ok()) {
         load.acks.push_back({job.request_id, response.record().result_id(), response.replayed(), attempt});
