@@ -77,6 +77,9 @@ std::string ServerConfig::Check() const {
   for (const std::string& problem : {admission.Check(), streams.Check(), connections.Check()}) {
     if (!problem.empty()) return problem;
   }
+  if (max_reflection_streams < 0 || max_reflection_streams > 64) {
+    return "--max-reflection-streams " + std::to_string(max_reflection_streams) + " must be between 0 and 64";
+  }
   if (max_message_mib < 1 || max_message_mib > 1024) {
     return "--max-message-mib " + std::to_string(max_message_mib) + " must be between 1 and 1024";
   }
@@ -175,6 +178,10 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
       ->capture_default_str();
   app.add_option("--max-stream-ms", config.streams.max_stream_ms, "longest one stream may last, ms")
       ->envname("RIVETD_MAX_STREAM_MS")
+      ->capture_default_str();
+  app.add_option("--max-reflection-streams", config.max_reflection_streams,
+                 "server reflection streams served at once (each holds a call thread while open)")
+      ->envname("RIVETD_MAX_REFLECTION_STREAMS")
       ->capture_default_str();
   app.add_option("--keepalive-ms", config.connections.keepalive_time_ms,
                  "ping a connection silent this long, ms")

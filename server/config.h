@@ -48,6 +48,10 @@ struct ServerConfig {
   StreamOptions streams;
   // Keepalive and connection age (see ConnectionOptions).
   ConnectionOptions connections;
+  // Server reflection streams served at once (grpc_cli needs one per session): each holds one
+  // of the server's call threads while its client sends nothing (server/interceptors.h), so a
+  // few, never so many that they could take the threads Measure and Capture need.
+  int max_reflection_streams = 2;
   // Largest request or response message, in MiB (a raw Bayer frame PNG is up to ~25 MiB).
   int max_message_mib = 64;
   // TLS: server certificate chain and private key (PEM). Both empty = plaintext.

@@ -20,21 +20,29 @@ using Clock = std::chrono::steady_clock;
 
 // gRPC's message when its synchronous server has no thread for a call (src/cpp/server/server_cc.cc).
 constexpr std::string_view kThreadpoolExhausted = "Server Threadpool Exhausted";
+// gRPC's reflection stream (grpcpp/ext/proto_server_reflection_plugin.h), bounded by ThreadLoad.
+constexpr std::string_view kReflectionMethod =
+    "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo";
 // Weight of the latest call in the mean call time.
 constexpr double kCallTimeWeight = 0.1;
 
 class CallInterceptor final : public grpc::experimental::Interceptor {
  public:
-  CallInterceptor(const char* method, ServerMetrics& metrics, ThreadLoad& load)
+  CallInterceptor(const char* method, grpc::ServerContextBase* context, ServerMetrics& metrics,
+                  ThreadLoad& load)
       : method_(method != nullptr ? method : "?"),
+        context_(context),
         metrics_(metrics),
         load_(load),
         holds_thread_(load.HoldsThread(method_)),
+        reflection_(method_ == kReflectionMethod),
+        reflection_admitted_(reflection_ && load.TryEnterReflection()),
         start_(std::chrono::steady_clock::now()) {
     if (holds_thread_) load_.Enter();
   }
   ~CallInterceptor() override {
     if (holds_thread_) load_.Leave(Clock::now() - start_);
+    if (reflection_admitted_) load_.LeaveReflection();
   }
   CallInterceptor(const CallInterceptor&) = delete;
   CallInterceptor& operator=(const CallInterceptor&) = delete;
@@ -42,6 +50,7 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(Hook::POST_RECV_INITIAL_METADATA)) {
       ResolveRequestId(*methods->GetRecvInitialMetadata());
+      if (reflection_ && !reflection_admitted_) CancelReflection();
     }
     if (request_id_.empty()) request_id_ = NewUuid();  // no initial metadata came (never seen)
     if (methods->QueryInterceptionHookPoint(Hook::PRE_SEND_INITIAL_METADATA)) {
@@ -74,6 +83,16 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
     }
   }
 
+  // A reflection stream past ThreadLoad's bound: cancelled before its handler waits for a request.
+  void CancelReflection() {
+    const ScopedRequestId scope(request_id_);
+    spdlog::warn(
+        "rpc={} cancelled at its start: as many reflection streams are open as are served at once "
+        "(--max-reflection-streams); each holds a call thread while its client sends nothing",
+        method_);
+    if (context_ != nullptr) context_->TryCancel();
+  }
+
   grpc::Status FinalStatus(const grpc::Status& sent, std::multimap<std::string, std::string>& trailers) {
     const ScopedRequestId scope(request_id_);
     grpc::StatusCode code = sent.error_code();
@@ -98,9 +117,12 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
   }
 
   const std::string method_;
+  grpc::ServerContextBase* const context_;
   ServerMetrics& metrics_;
   ThreadLoad& load_;
   const bool holds_thread_;
+  const bool reflection_;
+  const bool reflection_admitted_;
   const std::chrono::steady_clock::time_point start_;
   std::string request_id_;
 };
@@ -110,7 +132,7 @@ class CallInterceptorFactory final : public grpc::experimental::ServerIntercepto
   CallInterceptorFactory(ServerMetrics& metrics, ThreadLoad& load) : metrics_(metrics), load_(load) {}
 
   grpc::experimental::Interceptor* CreateServerInterceptor(grpc::experimental::ServerRpcInfo* info) override {
-    return new CallInterceptor(info->method(), metrics_, load_);
+    return new CallInterceptor(info->method(), info->server_context(), metrics_, load_);
   }
 
  private:
@@ -120,9 +142,10 @@ class CallInterceptorFactory final : public grpc::experimental::ServerIntercepto
 
 }  // namespace
 
-ThreadLoad::ThreadLoad(int max_threads, std::set<std::string> callback_methods,
+ThreadLoad::ThreadLoad(int max_threads, int max_reflection_streams, std::set<std::string> callback_methods,
                        std::function<void()> on_change)
     : max_threads_(max_threads),
+      max_reflection_streams_(max_reflection_streams),
       callback_methods_(std::move(callback_methods)),
       on_change_(std::move(on_change)) {}
 
@@ -146,6 +169,18 @@ void ThreadLoad::Leave(Clock::duration held) {
         kCallTimeWeight * (std::chrono::duration<double, std::milli>(held).count() - mean_call_ms_);
   }
   if (changed && on_change_) on_change_();
+}
+
+bool ThreadLoad::TryEnterReflection() {
+  const std::lock_guard lock(mutex_);
+  if (reflection_streams_ >= max_reflection_streams_) return false;
+  ++reflection_streams_;
+  return true;
+}
+
+void ThreadLoad::LeaveReflection() {
+  const std::lock_guard lock(mutex_);
+  --reflection_streams_;
 }
 
 bool ThreadLoad::exhausted() const {

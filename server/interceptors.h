@@ -33,13 +33,22 @@ class ServerMetrics;
 // refuses a call when it cannot start a thread to keep polling; that is when the threads in use
 // reach the quota less one. `on_change` is called (outside any lock of this class) each time
 // that state is entered or left, so that health follows it.
+//
+// gRPC's server reflection stream is synchronous and holds its thread while its client sends
+// nothing: at most `max_reflection_streams` are served at once, a stream beyond them is cancelled
+// at its start (the client sees CANCELLED; reflection's handler is gRPC's, so no status of ours
+// can be sent), so that no caller can take the threads of Measure and Capture that way.
 class ThreadLoad {
  public:
-  ThreadLoad(int max_threads, std::set<std::string> callback_methods, std::function<void()> on_change);
+  ThreadLoad(int max_threads, int max_reflection_streams, std::set<std::string> callback_methods,
+             std::function<void()> on_change);
 
   bool HoldsThread(const std::string& method) const { return callback_methods_.count(method) == 0; }
   void Enter();
   void Leave(std::chrono::steady_clock::duration held);
+  // A reflection stream may start (and is counted until LeaveReflection), or not.
+  bool TryEnterReflection();
+  void LeaveReflection();
   // No thread left for another synchronous call.
   bool exhausted() const;
   int in_use() const;
@@ -49,10 +58,12 @@ class ThreadLoad {
 
  private:
   const int max_threads_;
+  const int max_reflection_streams_;
   const std::set<std::string> callback_methods_;
   const std::function<void()> on_change_;
   mutable std::mutex mutex_;
   int in_use_ = 0;
+  int reflection_streams_ = 0;
   double mean_call_ms_ = 10.0;  // exponentially weighted, seeded with a typical read
 };
 

@@ -193,7 +193,8 @@ RivetServer::RivetServer(const ServerConfig& config) {
   grpc::ResourceQuota quota("rivetd");
   quota.SetMaxThreads(max_threads);
   builder.SetResourceQuota(quota);
-  thread_load_ = std::make_unique<ThreadLoad>(max_threads, kCallbackMethods, [this] { ThreadLoadChanged(); });
+  thread_load_ = std::make_unique<ThreadLoad>(max_threads, config.max_reflection_streams, kCallbackMethods,
+                                              [this] { ThreadLoadChanged(); });
   builder.experimental().SetInterceptorCreators(MakeInterceptors(*metrics_, *thread_load_));
   builder.RegisterService(system_service_.get());
   builder.RegisterService(measurement_service_.get());

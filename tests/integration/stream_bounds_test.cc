@@ -223,8 +223,9 @@ TEST(StreamBoundsTest, UnreadStreamsAreBoundedPerCallerAndCancelledAfterTheWrite
 // Calls that hold every thread of the synchronous server: server reflection's bidirectional
 // stream holds one while its client sends nothing (gRPC's own service, open to every caller).
 // With --threads 1 --queue 0 the server has 1 + 0 + 8 = 9 threads; 8 held streams leave none
-// for another call. Health must then say NOT_SERVING, a Measure get rivetd's refusal with a
-// retry hint, and both come back once the streams end.
+// for another call, once --max-reflection-streams lets that many be served (the default, 2,
+// does not: the last test). Health must then say NOT_SERVING, a Measure get rivetd's refusal
+// with a retry hint, and both come back once the streams end.
 class HeldReflectionStreams {
  public:
   HeldReflectionStreams(const std::string& address, int count) : channel_(Channel(address)), stub_(channel_) {
@@ -238,6 +239,22 @@ class HeldReflectionStreams {
     for (int i = 0; i < count; ++i) Next();  // every call started
   }
   ~HeldReflectionStreams() { End(); }
+
+  // Reads on every stream and counts those the server ended (a read that fails), waiting up to
+  // `limit` for `expected` of them.
+  int EndedByServer(int expected, std::chrono::seconds limit) {
+    responses_.resize(calls_.size());
+    for (std::size_t i = 0; i < calls_.size(); ++i) calls_[i]->Read(&responses_[i], Tag(static_cast<int>(i)));
+    int ended = 0;
+    const auto give_up = std::chrono::system_clock::now() + limit;
+    while (ended < expected) {
+      void* tag = nullptr;
+      bool ok = false;
+      if (cq_.AsyncNext(&tag, &ok, give_up) != grpc::CompletionQueue::GOT_EVENT) break;
+      ended += !ok;
+    }
+    return ended;
+  }
 
   void End() {
     if (contexts_.empty()) return;
@@ -267,10 +284,11 @@ class HeldReflectionStreams {
   grpc::CompletionQueue cq_;
   std::vector<std::unique_ptr<grpc::ClientContext>> contexts_;
   std::vector<std::unique_ptr<grpc::GenericClientAsyncReaderWriter>> calls_;
+  std::vector<grpc::ByteBuffer> responses_;
 };
 
 TEST(StreamBoundsTest, NoThreadLeftTurnsHealthNotServingAndRefusalsAreOurs) {
-  StoredServer stored({"--threads", "1", "--queue", "0"});
+  StoredServer stored({"--threads", "1", "--queue", "0", "--max-reflection-streams", "16"});
   const std::string& address = stored.server.address();
   EXPECT_EQ(Health(address), grpc::health::v1::HealthCheckResponse::SERVING);
   {
@@ -291,6 +309,20 @@ TEST(StreamBoundsTest, NoThreadLeftTurnsHealthNotServingAndRefusalsAreOurs) {
   grpc::ClientContext context;
   const grpc::Status measured = stored.Measure(&context);
   EXPECT_TRUE(measured.ok()) << measured.error_message();
+}
+
+// The same 8 held streams with the default bound: the server cancels each past the second at its
+// start, so the threads stay free, health SERVING, and the operator's Measure is answered.
+TEST(StreamBoundsTest, HeldReflectionStreamsPastTheBoundAreCancelledAndMeasureIsServed) {
+  StoredServer stored({"--threads", "1", "--queue", "0"});
+  const std::string& address = stored.server.address();
+  HeldReflectionStreams held(address, 8);
+  EXPECT_EQ(held.EndedByServer(6, 60s), 6) << "the server did not end the 6 streams past its bound of 2";
+  EXPECT_EQ(Health(address), grpc::health::v1::HealthCheckResponse::SERVING);
+  grpc::ClientContext context;
+  const grpc::Status measured = stored.Measure(&context);
+  EXPECT_TRUE(measured.ok()) << measured.error_message();
+  EXPECT_EQ(Health(address), grpc::health::v1::HealthCheckResponse::SERVING);
 }
 
 }  // namespace
