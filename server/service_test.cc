@@ -295,6 +295,12 @@ TEST_F(ServiceTest, AClientValueIsOneKeysValueInTheMeasuredLogLine) {
 }
 
 TEST_F(ServiceTest, ARetryWithTheSameRequestIdIsAnsweredFromTheStore) {
+  // Room for the four concurrent retries below to be admitted on any machine (the default on two
+  // cores is one slot and two waiting, and a third waiting call would wait past the target).
+  ServerConfig config;
+  config.admission.max_in_flight = 2;
+  config.admission.max_queued = 4;
+  Start(config);
   v1::CalibrationRecord calibration;
   ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
   v1::MeasureResponse first, retry, concurrent[4];
