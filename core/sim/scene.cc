@@ -168,6 +168,7 @@ std::string Scene::Check() const {
                  0.5 * device.height_px * device.pixel_pitch_um),
            // Shadow rays are searched for the nearest pillars only: they must be shorter than the pitch.
            Range("pillars.height_um", pillars.height_um, 1.0, 0.3 * pillars.pitch_um),
+           Range("pillars.position_error_um", pillars.position_error_um, 0.0, 0.05 * pillars.pitch_um),
        }) {
     if (!problem.empty()) return problem;
   }
@@ -258,6 +259,8 @@ Scene SceneFromJson(const json& j) {
   pillars.Read("offset_u_um", t.offset_u_um);
   pillars.Read("offset_v_um", t.offset_v_um);
   pillars.Read("rotation_deg", t.rotation_deg);
+  pillars.Read("position_error_um", t.position_error_um);
+  pillars.Read("serial", t.serial);
   pillars.Finish();
   if (t.present && !rivet.Has("present")) {
     r.present = false;  // a calibration target carries no rivet unless asked
@@ -317,7 +320,9 @@ json PillarTargetToJson(const PillarTarget& t) {
           {"diameter_um", t.diameter_um},
           {"offset_u_um", t.offset_u_um},
           {"offset_v_um", t.offset_v_um},
-          {"rotation_deg", t.rotation_deg}};
+          {"rotation_deg", t.rotation_deg},
+          {"position_error_um", t.position_error_um},
+          {"serial", t.serial}};
 }
 
 json SceneToJson(const Scene& scene) {

@@ -89,6 +89,10 @@ struct PillarTarget {
   double offset_u_um = 0.0;  // target centre relative to the frame centre
   double offset_v_um = 0.0;
   double rotation_deg = 0.0;  // in-plane rotation
+  // A machined target's pillars are not exactly on the lattice: each pillar's centre is off by a
+  // normal draw of this RMS per axis, the same for every placement of one target (`serial`).
+  double position_error_um = 0.0;
+  std::uint64_t serial = 1;
 };
 
 enum class Finish { kPaint, kRaw };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 namespace rivet::sim {
 namespace {
@@ -117,10 +118,16 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
     target_y_ = centre_y_ + target.offset_v_um;
     target_cos_ = std::cos(target.rotation_deg * kDegToRad);
     target_sin_ = std::sin(target.rotation_deg * kDegToRad);
+    std::mt19937_64 target_errors(target.serial);
+    std::normal_distribution<double> unit_normal;
     for (int row = 0; row < target.rows; ++row) {
       for (int col = 0; col < target.cols; ++col) {
-        const double tu = (col - 0.5 * (target.cols - 1)) * target.pitch_um;
-        const double tv = (row - 0.5 * (target.rows - 1)) * target.pitch_um;
+        double tu = (col - 0.5 * (target.cols - 1)) * target.pitch_um;
+        double tv = (row - 0.5 * (target.rows - 1)) * target.pitch_um;
+        if (target.position_error_um > 0.0) {
+          tu += target.position_error_um * unit_normal(target_errors);
+          tv += target.position_error_um * unit_normal(target_errors);
+        }
         pillar_centres_.emplace_back(target_x_ + target_cos_ * tu - target_sin_ * tv,
                                      target_y_ + target_sin_ * tu + target_cos_ * tv);
       }
@@ -224,8 +231,11 @@ bool SurfaceModel::PillarOffset(double x, double y, double& du, double& dv) cons
   TargetCoordinates(x, y, tu, tv);
   const double col = std::floor(tu + 0.5), row = std::floor(tv + 0.5);
   if (col < 0 || col >= scene_.pillars.cols || row < 0 || row >= scene_.pillars.rows) return false;
-  du = (tu - col) * scene_.pillars.pitch_um;
-  dv = (tv - row) * scene_.pillars.pitch_um;
+  // From the pillar's own centre (off the lattice by the target's position errors), in the
+  // target's axes.
+  const auto [cx, cy] = pillar_centres_[static_cast<std::size_t>(row * scene_.pillars.cols + col)];
+  du = target_cos_ * (x - cx) + target_sin_ * (y - cy);
+  dv = -target_sin_ * (x - cx) + target_cos_ * (y - cy);
   return true;
 }
 
