@@ -4,10 +4,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
-#include <cstdio>
-#include <tuple>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
+#include <map>
+#include <tuple>
 
 #include "core/calibration/lattice.h"
 #include "core/calibration/pillars.h"
@@ -201,12 +202,29 @@ struct ChannelPillars {
   const PillarLatticeFit* fit;
 };
 
-// "red: 9 usable of 20 seen (11 cut by the grid's edge or out of shape)".
+// "red: 9 usable of 20 seen (8 cut by the grid's edge, 1 not fitted, 1 out of shape, 1 off the
+// lattice)": each pillar seen but not used, by the latest stage one of its shadows reached.
 std::string DescribeUsable(const ChannelPillars& channel) {
-  const int seen = PillarsSeen(*channel.shadows);
-  return channel.name + ": " + std::to_string(channel.fit->pillars) + " usable of " + std::to_string(seen) +
-         " seen (" + std::to_string(seen - channel.fit->pillars) +
-         " with a shadow cut by the grid's edge, out of shape or off the lattice)";
+  std::map<PillarIndex, int> stage;  // ShadowRejection, or one past the last for "off the lattice"
+  constexpr int kOffLattice = static_cast<int>(ShadowRejection::kDuplicate) + 1;
+  for (const PillarShadow& shadow : *channel.shadows) {
+    if (!shadow.identified) continue;
+    const int reached = shadow.measurable ? kOffLattice : static_cast<int>(shadow.rejection);
+    stage[shadow.index] = std::max(stage[shadow.index], reached);
+  }
+  for (const PillarIndex& used : channel.fit->used) stage.erase(used);
+  std::vector<int> counts(kOffLattice + 1, 0);
+  for (const auto& [index, reached] : stage) ++counts[static_cast<std::size_t>(reached)];
+  static const char* const kReasons[] = {
+      "", "cut by the grid's edge", "not fitted", "out of shape", "duplicate", "off the lattice",
+  };
+  std::string reasons;
+  for (int r = 1; r <= kOffLattice; ++r)
+    if (counts[static_cast<std::size_t>(r)] > 0)
+      reasons += (reasons.empty() ? " (" : ", ") + std::to_string(counts[static_cast<std::size_t>(r)]) + " " +
+                 kReasons[r];
+  return channel.name + ": " + std::to_string(channel.fit->pillars) + " usable of " +
+         std::to_string(PillarsSeen(*channel.shadows)) + " seen" + (reasons.empty() ? "" : reasons + ")");
 }
 
 // The pixel pitch from the channels' pillar lattices, inverse-variance weighted. Throws when
@@ -280,6 +298,27 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
   return pitch;
 }
 
+// The grid as the pillar frame shows it: the flat frame's line families and widths, with the
+// phases of the pillar frame (its plate need not lie at the flat plate's height; the pillars
+// cover a few per cent of the window and barely move them).
+ProjectedGrid PillarFrameGrid(const cv::Mat1f& pillar_channel, const cv::Mat1f& flat_channel,
+                              const LineFamilies& flat_families) {
+  ProjectedGrid grid;
+  LineWidthsPx(flat_channel, flat_families, grid.width_a_px, grid.width_b_px);
+  grid.families = RefineLineFamilies(pillar_channel, flat_families.window, flat_families);
+  return grid;
+}
+
+// The shadow vector d = -H tan(theta) / p (cos phi, sin phi) the flat frame's angles predict
+// at the nominal pixel pitch (within its tolerance of a per cent or so): the model fit's start.
+Eigen::Vector2d ShadowGuessPx(const GridAngles& angles, const TargetSpec& target,
+                              double nominal_pixel_pitch_um) {
+  const double length_px =
+      target.pillar_height_um * std::tan(angles.theta_deg * kDegToRad) / nominal_pixel_pitch_um;
+  return -length_px *
+         Eigen::Vector2d(std::cos(angles.phi_deg * kDegToRad), std::sin(angles.phi_deg * kDegToRad));
+}
+
 }  // namespace
 
 std::string CalibrationOptions::Check() const {
@@ -327,9 +366,11 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   const auto analyse_red = [&] {
     flat_red = flat.red - red_from_blue * flat.blue;
     red_grid = AnalyseFlatGrid(flat_red, options.nominal_red_phi_deg, "red channel of the flat frame");
-    red_shadows = FindPillarShadows(pillars.red - red_from_blue * pillars.blue, flat_red, red_grid.families,
+    const cv::Mat1f red = pillars.red - red_from_blue * pillars.blue;
+    red_shadows = FindPillarShadows(red, flat_red, PillarFrameGrid(red, flat_red, red_grid.families),
                                     LatticeCell(red_grid.families), radius_guess_px, shadow_area_guess,
-                                    options.nominal_red_phi_deg, "red channel");
+                                    ShadowGuessPx(red_grid.angles, target, options.nominal_pixel_pitch_um),
+                                    options.pillars, "red channel");
   };
   analyse_red();
   // The flat frame's leak reads R at blue's fundamentals, where the red grid's own finite
@@ -343,8 +384,10 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
     analyse_red();
   }
   PillarChannelShadows blue_shadows =
-      FindPillarShadows(pillars.blue, flat.blue, blue_grid.families, LatticeCell(blue_grid.families),
-                        radius_guess_px, shadow_area_guess, options.nominal_blue_phi_deg, "blue channel");
+      FindPillarShadows(pillars.blue, flat.blue, PillarFrameGrid(pillars.blue, flat.blue, blue_grid.families),
+                        LatticeCell(blue_grid.families), radius_guess_px, shadow_area_guess,
+                        ShadowGuessPx(blue_grid.angles, target, options.nominal_pixel_pitch_um),
+                        options.pillars, "blue channel");
   SelectMeasurable(red_shadows.shadows);
   SelectMeasurable(blue_shadows.shadows);
   // Both channels see the same pillars: identify them together, so that their indices agree

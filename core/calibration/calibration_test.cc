@@ -230,12 +230,11 @@ TEST_F(CalibrationTest, UsesThePillarsItCanSeeOfAShiftedRotatedTarget) {
       EXPECT_FALSE(edge->contains(pillar)) << name << " used (" << pillar.row << ", " << pillar.col << ")";
     }
     EXPECT_TRUE(std::is_sorted(used->begin(), used->end()));
-    // Most of the pillars well inside (by a line period) are used: all but a few in red; in blue,
-    // whose shadows are crossed by few rows of its lines, the fit of a shadow's ends fails on
-    // about a third (13 of 20 here when written).
+    // The pillars well inside (by a line period) are used, all but a few, in both channels (in
+    // blue, before its shadows were measured by their model fit, only half of them).
     const bool red = std::string(name) == "red";
     const std::size_t well_inside = PillarsInside(scene, red, red ? 190.0 : 380.0).size();
-    EXPECT_GE(used->size(), red ? well_inside - 2 : well_inside / 2) << name;
+    EXPECT_GE(used->size(), well_inside - 2) << name;
   }
   EXPECT_LE(c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, 0.00025);
   // The record says which pillars were used, through its JSON.
@@ -255,18 +254,21 @@ TEST_F(CalibrationTest, UsesThePillarsItCanSeeOfAShiftedRotatedTarget) {
   EXPECT_NE(error.find("would be needed at this scatter"), std::string::npos) << error;
 }
 
-// A target mostly outside the grids (its centre near the frame's corner): too few pillars remain.
+// A target mostly outside the grids (its centre beyond the frame's corner): too few pillars
+// remain. (With 8 pillars inside each grid, as this test had until the shadows were measured by
+// their model fit, the pitch now meets its uncertainty: only fewer than 4 per channel refuse.)
 TEST_F(CalibrationTest, FailsWhenTooFewPillarsRemainAndSaysHowMany) {
   sim::CalibrationSetSpec outside = *spec_;
-  outside.target.offset_u_um = 5000.0;
-  outside.target.offset_v_um = 7000.0;
+  outside.target.offset_u_um = 9500.0;
+  outside.target.offset_v_um = 7300.0;
   outside.target.rotation_deg = 1.0;
   const sim::Scene scene = sim::PillarScene(outside);
-  // The premise: at most a third of the target's pillars lie inside either grid.
+  // The premise: fewer pillars inside either grid than a channel's lattice fit needs.
   const std::size_t red_inside = PillarsInside(scene, true, 0.0).size();
   const std::size_t blue_inside = PillarsInside(scene, false, 0.0).size();
-  ASSERT_LE(red_inside, 8u);
-  ASSERT_LE(blue_inside, 8u);
+  ASSERT_LT(red_inside, 4u) << red_inside;
+  ASSERT_LT(blue_inside, 4u) << blue_inside;
+  ASSERT_GT(red_inside + blue_inside, 0u);
   const std::vector<std::uint8_t> pillars = EncodePng(sim::Render(scene).colour);
   const std::string error = ErrorOf([&] { Calibrate(pillars, *flat_, TargetSpec{}, {}); });
   EXPECT_NE(error.find("too few pillars"), std::string::npos) << error;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -36,84 +37,182 @@ cv::Mat1f CellMean(const cv::Mat1f& channel, const cv::Size& cell_px, double& li
   return mean;
 }
 
-// The pillar under a shadow, from the shadow's ends along the lines that run along the
-// azimuth (family b): on those rows the grid is bright everywhere but in the shadow, so each
-// row's dark run has two sharp ends, unaffected by where the other lines fall. The end next to
-// the pillar lies on the pillar's rim, u = c_u - s sqrt(r^2 - (v - c_v)^2) (s = +1 when the
-// shadow runs towards -u), the far end on the same rim moved by the shadow vector d = -L az.
-// Fits (c_u, c_v, d_u, d_v) by Gauss-Newton; false when too few rows cross the shadow.
-bool FitPillarFromRows(const cv::Mat1f& channel, const LineFamilies& families, const cv::Rect& hole,
-                       double sign, double radius_px, Eigen::Vector4d& fit) {
-  struct End {
-    double v, near, far;
-  };
-  std::vector<End> ends;
-  const auto wrap = [](double t) { return t - std::floor(t + 0.5); };
-  const double centre_u = hole.x + 0.5 * hole.width;
-  const int margin = static_cast<int>(radius_px);
-  for (int v = hole.y - margin / 2; v < hole.y + hole.height + margin / 2; ++v) {
-    if (v < 0 || v >= channel.rows) continue;
-    // Only the core of a family-b line (within 8 % of a period of its centre: inside the line
-    // for both grids' widths, a quarter and a half of the period).
-    const double psi = wrap(families.k_b.dot(Eigen::Vector2d(centre_u, v + 0.5)) - families.phase_b);
-    if (std::abs(psi) > 0.08) continue;
-    const int u0 = std::max(0, hole.x - margin),
-              u1 = std::min(channel.cols - 1, hole.x + hole.width + margin);
-    const float* row = channel.ptr<float>(v);
-    std::vector<float> values(row + u0, row + u1 + 1);
-    std::sort(values.begin(), values.end());
-    const double bright = values[static_cast<std::size_t>(0.9 * static_cast<double>(values.size() - 1))];
-    int darkest = hole.x;
-    for (int u = hole.x; u < hole.x + hole.width; ++u)
-      if (row[u] < row[darkest]) darkest = u;
-    const double dark = row[darkest];
-    if (bright - dark < 0.3 * bright) continue;  // this row does not cross the shadow
-    const double half = 0.5 * (bright + dark);
-    const auto crossing = [&](int direction) {
-      int u = darkest;
-      while (u + direction >= u0 && u + direction <= u1 && row[u + direction] < half) u += direction;
-      if (u + direction < u0 || u + direction > u1) return std::nan("");
-      const double inside = row[u], outside = row[u + direction];
-      return u + 0.5 + direction * (half - inside) / std::max(outside - inside, 1e-9);
-    };
-    const double left = crossing(-1), right = crossing(+1);
-    if (std::isnan(left) || std::isnan(right)) continue;
-    ends.push_back({v + 0.5, sign > 0 ? right : left, sign > 0 ? left : right});
+// A smooth step from 0 (z << 0) to 1 (z >> 0), z in edge widths: the logistic close to the
+// normal distribution's integral.
+double Step(double z) { return 1.0 / (1.0 + std::exp(-1.702 * z)); }
+
+// Distance of x to the segment from a to b.
+double SegmentDistance(const Eigen::Vector2d& x, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double t = ab.squaredNorm() > 0.0 ? std::clamp((x - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+  return (x - a - t * ab).norm();
+}
+
+// The pixels of a pillar's model fit and their values; `weight` 0 drops a pixel.
+struct FitWindow {
+  std::vector<Eigen::Vector2d> x;
+  std::vector<double> value, weight;
+};
+
+// The pillar frame near one pillar: outside the swept disc the plate shows the grid, in the
+// shadow (the disc swept along d, less the disc) no light falls, and the pillar top shows the
+// grid shifted by d (a point at the top's height is lit as the plate point d away from it):
+//   I(x) = a G(x) (1 - swept(x)) + t G(x + d) disc(x) + b,
+// with the gains a (plate) and t (top: its finish may differ) and the dark level b solved
+// linearly. `params` = (c_u, c_v, d_u, d_v); returns the weighted sum of squared residuals
+// and, when asked, the residuals.
+double ShadowModelCost(const FitWindow& window, const ProjectedGrid& grid, const Eigen::Vector4d& params,
+                       double radius_px, double sigma_px, int stride, std::vector<double>* residuals) {
+  const Eigen::Vector2d centre = params.head<2>(), d = params.tail<2>();
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> basis(window.x.size());
+  for (std::size_t k = 0; k < window.x.size(); k += static_cast<std::size_t>(stride)) {
+    const Eigen::Vector2d& x = window.x[k];
+    const double disc = Step((radius_px - (x - centre).norm()) / sigma_px);
+    const double swept = Step((radius_px - SegmentDistance(x, centre, centre + d)) / sigma_px);
+    basis[k] = Eigen::Vector3d(grid.Brightness(x, sigma_px) * (1.0 - swept),
+                               grid.Brightness(x + d, sigma_px) * disc, 1.0);
+    normal += window.weight[k] * basis[k] * basis[k].transpose();
+    rhs += window.weight[k] * window.value[k] * basis[k];
   }
-  if (ends.size() < 4) return false;
-  double mean_near = 0.0, mean_run = 0.0;
-  for (const End& e : ends) {
-    mean_near += e.near / static_cast<double>(ends.size());
-    mean_run += std::abs(e.far - e.near) / static_cast<double>(ends.size());
+  const Eigen::Vector3d gains = normal.ldlt().solve(rhs);
+  double cost = 0.0;
+  if (residuals) residuals->assign(window.x.size(), 0.0);
+  for (std::size_t k = 0; k < window.x.size(); k += static_cast<std::size_t>(stride)) {
+    const double r = window.value[k] - basis[k].dot(gains);
+    cost += window.weight[k] * r * r;
+    if (residuals) (*residuals)[k] = r;
   }
-  fit =
-      Eigen::Vector4d(mean_near + sign * 0.8 * radius_px, hole.y + 0.5 * hole.height, -sign * mean_run, 0.0);
-  const auto rim = [&](double dy, double& h, double& dh) {
-    h = std::sqrt(std::max(radius_px * radius_px - dy * dy, 1.0));
-    dh = dy / h;  // d h / d (centre v)
-  };
-  for (int iteration = 0; iteration < 15; ++iteration) {
-    Eigen::MatrixXd jacobian(2 * ends.size(), 4);
-    Eigen::VectorXd residual(2 * ends.size());
-    for (std::size_t k = 0; k < ends.size(); ++k) {
-      double h = 0.0, dh = 0.0, h_far = 0.0, dh_far = 0.0;
-      rim(ends[k].v - fit(1), h, dh);
-      rim(ends[k].v - fit(1) - fit(3), h_far, dh_far);
-      residual(2 * k) = ends[k].near - (fit(0) - sign * h);
-      residual(2 * k + 1) = ends[k].far - (fit(0) + fit(2) - sign * h_far);
-      jacobian.row(2 * k) << 1.0, -sign * dh, 0.0, 0.0;
-      jacobian.row(2 * k + 1) << 1.0, -sign * dh_far, 1.0, -sign * dh_far;
+  return cost;
+}
+
+// Gauss-Newton on the pillar centre and the shadow vector, with forward-difference derivatives
+// (the linear gains are solved again at every evaluation), until a step is below a hundredth of
+// a pixel: far below the centres' scatter (0.1 px and more).
+Eigen::Vector4d RefineShadowModel(const FitWindow& window, const ProjectedGrid& grid, Eigen::Vector4d params,
+                                  double radius_px, double sigma_px) {
+  constexpr double kDeltaPx = 0.05, kConvergedPx = 0.01, kLongestStepPx = 2.0;
+  constexpr int kIterations = 10;
+  std::vector<double> residual, moved;
+  for (int iteration = 0; iteration < kIterations; ++iteration) {
+    ShadowModelCost(window, grid, params, radius_px, sigma_px, 1, &residual);
+    std::vector<Eigen::Vector4d> jacobian(residual.size(), Eigen::Vector4d::Zero());
+    for (int j = 0; j < 4; ++j) {
+      Eigen::Vector4d step = Eigen::Vector4d::Zero();
+      step(j) = kDeltaPx;
+      ShadowModelCost(window, grid, params + step, radius_px, sigma_px, 1, &moved);
+      // The residual is I - M: the model's derivative is minus the residual's.
+      for (std::size_t k = 0; k < residual.size(); ++k) jacobian[k](j) = (residual[k] - moved[k]) / kDeltaPx;
     }
-    const Eigen::Vector4d step = jacobian.colPivHouseholderQr().solve(residual);
-    fit += step;
-    fit(1) = std::clamp(fit(1), hole.y - radius_px, hole.y + hole.height + radius_px);
-    fit(3) = std::clamp(fit(3), -radius_px, radius_px);
-    if (step.norm() < 1e-4) break;
+    Eigen::Matrix4d jtj = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d jtr = Eigen::Vector4d::Zero();
+    for (std::size_t k = 0; k < residual.size(); ++k) {
+      jtj += window.weight[k] * jacobian[k] * jacobian[k].transpose();
+      jtr += window.weight[k] * jacobian[k] * residual[k];
+    }
+    Eigen::Vector4d update = jtj.ldlt().solve(jtr);
+    // A step longer than two edge widths leaves the linearisation: shorten it.
+    if (update.norm() > kLongestStepPx) update *= kLongestStepPx / update.norm();
+    params += update;
+    if (update.norm() < kConvergedPx) break;
+  }
+  return params;
+}
+
+// Drops the pixels the model does not explain (dust, glitter, a paint boundary): beyond 4
+// robust sigmas of the residuals.
+void DropOutliers(FitWindow& window, const std::vector<double>& residuals) {
+  std::vector<float> magnitudes;
+  for (std::size_t k = 0; k < residuals.size(); ++k)
+    if (window.weight[k] > 0.0) magnitudes.push_back(static_cast<float>(std::abs(residuals[k])));
+  if (magnitudes.empty()) return;
+  std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<long>(magnitudes.size() / 2),
+                   magnitudes.end());
+  const double limit = 4.0 * 1.4826 * magnitudes[magnitudes.size() / 2];
+  for (std::size_t k = 0; k < residuals.size(); ++k)
+    if (std::abs(residuals[k]) > limit) window.weight[k] = 0.0;
+}
+
+// The pillar under a shadow and its shadow vector, from the model of ShadowModelCost fitted to
+// every pixel around it: the edges of the shadow, of the lit top and of the top against the plate
+// wherever a line of either family crosses them. Starts from `centre_px` (the hole's centre
+// less the guessed shadow) and `shadow_px`; first a coarse search of the centre, then
+// Gauss-Newton, then again without the pixels the model does not explain. Pixels outside the
+// grid's support are not fitted. False when the window leaves the frame.
+bool FitShadowModel(const cv::Mat1f& channel, const cv::Mat1b& support, const ProjectedGrid& grid,
+                    const Eigen::Vector2d& centre_px, const Eigen::Vector2d& shadow_px, double radius_px,
+                    const PillarOptions& options, Eigen::Vector4d& fit) {
+  const double reach = radius_px + options.shadow_search_px + 3.0 * options.shadow_edge_sigma_px + 2.0;
+  const Eigen::Vector2d low = centre_px.cwiseMin(centre_px + shadow_px) - Eigen::Vector2d::Constant(reach);
+  const Eigen::Vector2d high = centre_px.cwiseMax(centre_px + shadow_px) + Eigen::Vector2d::Constant(reach);
+  const cv::Rect box(static_cast<int>(std::floor(low.x())), static_cast<int>(std::floor(low.y())),
+                     static_cast<int>(std::ceil(high.x() - low.x())),
+                     static_cast<int>(std::ceil(high.y() - low.y())));
+  if ((box & cv::Rect(0, 0, channel.cols, channel.rows)) != box) return false;
+  FitWindow window;
+  for (int v = box.y; v < box.y + box.height; ++v) {
+    for (int u = box.x; u < box.x + box.width; ++u) {
+      if (!support(v, u)) continue;
+      window.x.emplace_back(u + 0.5, v + 0.5);
+      window.value.push_back(channel(v, u));
+      window.weight.push_back(1.0);
+    }
+  }
+  if (window.x.size() < 100) return false;
+  // Coarse search of the centre (every third pixel, edges twice as soft: a smoother cost).
+  const double sigma = options.shadow_edge_sigma_px, step = options.shadow_search_step_px;
+  const int steps = static_cast<int>(options.shadow_search_px / step);
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector4d start(centre_px.x(), centre_px.y(), shadow_px.x(), shadow_px.y());
+  fit = start;
+  for (int i = -steps; i <= steps; ++i) {
+    for (int j = -steps; j <= steps; ++j) {
+      const Eigen::Vector4d trial = start + Eigen::Vector4d(i * step, j * step, 0.0, 0.0);
+      const double cost = ShadowModelCost(window, grid, trial, radius_px, 2.0 * sigma, 3, nullptr);
+      if (cost < best) {
+        best = cost;
+        fit = trial;
+      }
+    }
+  }
+  fit = RefineShadowModel(window, grid, fit, radius_px, 2.0 * sigma);
+  fit = RefineShadowModel(window, grid, fit, radius_px, sigma);
+  std::vector<double> residuals;
+  ShadowModelCost(window, grid, fit, radius_px, sigma, 1, &residuals);
+  DropOutliers(window, residuals);
+  fit = RefineShadowModel(window, grid, fit, radius_px, sigma);
+  return fit.allFinite();
+}
+
+// Whether the swept disc of a fitted pillar, and a margin of `margin_px` about it, lies inside
+// the grid's support and the frame: a shadow cut by the grid's end is not measured.
+bool InsideSupport(const cv::Mat1b& support, const Eigen::Vector4d& fit, double radius_px, double margin_px) {
+  const Eigen::Vector2d centre = fit.head<2>(), d = fit.tail<2>();
+  const double reach = radius_px + margin_px;
+  const Eigen::Vector2d low = centre.cwiseMin(centre + d) - Eigen::Vector2d::Constant(reach);
+  const Eigen::Vector2d high = centre.cwiseMax(centre + d) + Eigen::Vector2d::Constant(reach);
+  for (int v = static_cast<int>(std::floor(low.y())); v <= static_cast<int>(std::ceil(high.y())); ++v) {
+    for (int u = static_cast<int>(std::floor(low.x())); u <= static_cast<int>(std::ceil(high.x())); ++u) {
+      if (SegmentDistance(Eigen::Vector2d(u + 0.5, v + 0.5), centre, centre + d) > reach) continue;
+      if (u < 0 || v < 0 || u >= support.cols || v >= support.rows || !support(v, u)) return false;
+    }
   }
   return true;
 }
 
 }  // namespace
+
+double ProjectedGrid::Brightness(const Eigen::Vector2d& x_px, double sigma_px) const {
+  const auto on_line = [&](const Eigen::Vector2d& k, double phase, double width_px) {
+    const double psi = k.dot(x_px) - phase;
+    const double across_px = std::abs(psi - std::floor(psi + 0.5)) / k.norm();
+    return Step((0.5 * width_px - across_px) / sigma_px);
+  };
+  const double a = on_line(families.k_a, families.phase_a, width_a_px);
+  const double b = on_line(families.k_b, families.phase_b, width_b_px);
+  return 1.0 - (1.0 - a) * (1.0 - b);  // the reticle transmits either family's lines
+}
 
 std::string PillarOptions::Check() const {
   if (!(max_target_offset_um > 0.0)) return "max target offset must be > 0";
@@ -124,13 +223,21 @@ std::string PillarOptions::Check() const {
            "scatter)";
   if (!(full_scale_height_um > 0.0)) return "full-scale height must be > 0 um";
   if (!(max_pitch_height_error_um > 0.0)) return "largest height error from the pixel pitch must be > 0 um";
+  if (!(shadow_edge_sigma_px > 0.0)) return "shadow edge sigma must be > 0 px";
+  if (!(shadow_search_step_px > 0.0 && shadow_search_px >= 0.0))
+    return "shadow search range must be >= 0 px and its step > 0 px";
   return {};
 }
 
 PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                       const LineFamilies& families, const cv::Size& cell_px, double radius_px,
-                                       double shadow_area_guess_px2, double phi_hint_deg,
-                                       const std::string& what) {
+                                       const ProjectedGrid& grid, const cv::Size& cell_px, double radius_px,
+                                       double shadow_area_guess_px2, const Eigen::Vector2d& shadow_guess_px,
+                                       const PillarOptions& options, const std::string& what) {
+  // The shadow's centroid lies beyond the pillar centre by half the shadow and the mean half
+  // chord of the disc across the shadow (pi / 4 of its radius).
+  constexpr double kMeanHalfChord = kPi / 4.0;
+  // A fitted shadow this close to the grid's end (a few edge widths) is cut by it.
+  constexpr double kSupportMarginPx = 3.0;
   PillarChannelShadows result;
   // Where the grid falls on the plate, from the flat frame (no pillars, so a mean is fine).
   double flat_lit_level = 0.0;
@@ -172,6 +279,7 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
     // A shadow at the grid's end (or the frame's) is counted as a pillar seen, not measured.
     if ((box & cv::Rect(0, 0, channel.cols, channel.rows)) != box ||
         cv::countNonZero(support(box)) < box.area()) {
+      shadow.rejection = ShadowRejection::kCutByGridEdge;
       result.shadows.push_back(shadow);
       continue;
     }
@@ -197,18 +305,20 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
     }
     if (shadow.weight_sum < 0.1 * eroded_area_guess) continue;
     shadow.centroid_px = first / shadow.weight_sum;
-    // The pillar itself, from the shadow's ends on the family-b rows; a shadow whose rows
-    // cannot be fitted is seen but not measured.
-    const cv::Rect hole(stats.at<int>(label, cv::CC_STAT_LEFT), stats.at<int>(label, cv::CC_STAT_TOP),
-                        stats.at<int>(label, cv::CC_STAT_WIDTH), stats.at<int>(label, cv::CC_STAT_HEIGHT));
+    // The pillar itself, from the model fit around it; a shadow whose fit fails or wanders
+    // off the hole (more than the search reach: a fit that locked onto the wrong edges), or
+    // whose fitted shadow is cut by the grid's end, is seen but not measured.
+    const Eigen::Vector2d start = shadow.centroid_px - 0.5 * shadow_guess_px -
+                                  kMeanHalfChord * radius_px * shadow_guess_px.normalized();
     Eigen::Vector4d pillar;
-    const double sign = std::cos(phi_hint_deg / kRadToDeg) >= 0.0 ? 1.0 : -1.0;
-    // The near ends lie on the pillar's rim, so its centre is within a radius of the hole: a
-    // fit that wandered further (a piece of a shadow split by the lit pillar top) failed.
-    const cv::Rect2d reach(hole.x - radius_px, hole.y - radius_px, hole.width + 2.0 * radius_px,
-                           hole.height + 2.0 * radius_px);
-    if (!FitPillarFromRows(channel, families, hole, sign, radius_px, pillar) ||
-        !reach.contains(cv::Point2d(pillar(0), pillar(1)))) {
+    if (!FitShadowModel(channel, support, grid, start, shadow_guess_px, radius_px, options, pillar) ||
+        (pillar.head<2>() - start).norm() > options.shadow_search_px + radius_px) {
+      shadow.rejection = ShadowRejection::kNotFitted;
+      result.shadows.push_back(shadow);
+      continue;
+    }
+    if (!InsideSupport(support, pillar, radius_px, kSupportMarginPx)) {
+      shadow.rejection = ShadowRejection::kCutByGridEdge;
       result.shadows.push_back(shadow);
       continue;
     }
@@ -239,6 +349,7 @@ void SelectMeasurable(std::vector<PillarShadow>& shadows) {
     shadow.measurable = shadow.complete &&
                         std::abs(shadow.weight_sum - typical_size) <= kSameSize * typical_size &&
                         (shadow.vector_px - typical_vector).norm() <= kSameVector * typical_vector.norm();
+    if (shadow.complete && !shadow.measurable) shadow.rejection = ShadowRejection::kOutOfShape;
   }
 }
 
@@ -279,9 +390,11 @@ void KeepLargestPerPillar(std::vector<PillarShadow>& shadows) {
       largest[shadow.index] = s;
     } else if (shadows[it->second].weight_sum < shadow.weight_sum) {
       shadows[it->second].measurable = false;
+      shadows[it->second].rejection = ShadowRejection::kDuplicate;
       it->second = s;
     } else {
       shadow.measurable = false;
+      shadow.rejection = ShadowRejection::kDuplicate;
     }
   }
 }

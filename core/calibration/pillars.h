@@ -16,11 +16,17 @@
 //          (from the flat frame);
 //        - a shadow is complete when it and a margin around it lie inside that support and the
 //          frame: a shadow cut by the grid's edge is seen (it names a pillar) but not measured;
-//        - measuring a complete one: on the rows of the family-b lines the grid is bright
-//          everywhere but in the shadow, so each row's dark run has two sharp ends, which do
-//          not depend on where the other lines fall. The near ends lie on the pillar's rim, the
-//          far ends on that rim moved by the shadow vector d = -L azimuth; a fit of both arcs
-//          gives the pillar centre and d.
+//        - measuring a complete one: a model of the frame about the pillar, fitted to every
+//          pixel there: the plate shows the grid (its line families and widths known), the
+//          shadow (the disc swept along the shadow vector d = -L azimuth, less the disc) is dark
+//          and the pillar top shows the grid moved by d; the gains of plate and top and the dark
+//          level are solved linearly, the pillar centre and d by a coarse search and
+//          Gauss-Newton. Every edge that any line of either family crosses informs the fit.
+//          (Until issue 22 the centre came from the shadow's ends on the rows of the family-b
+//          lines only: one or two lines cross a blue shadow, about 6 rows, which left the centre
+//          across the azimuth and hence along it ill-determined; 9 to 16 of 23 blue pillars then
+//          failed that fit or gave a wrong d and were dropped as out of shape.) A fitted shadow
+//          that, with a margin, leaves the grid's support is cut by its edge, not measured.
 //   2. SelectMeasurable, per channel: every pillar of a channel casts the same shadow, so a
 //      complete one whose size is off (a fragment, a shadow crossed by dust or the paint
 //      boundary, a dust blob) is not measured.
@@ -69,10 +75,38 @@ struct PillarOptions {
   // at most half of the 1 um accuracy goal of a head's mean (docs/calibration.md).
   double full_scale_height_um = 300.0;
   double max_pitch_height_error_um = 0.25;
+  // The model fit of a pillar's shadow (FitShadowModel): the width of the soft edges of the
+  // model's shadow, disc and lines, about the optics' blur (DEVICE.md: about 1 px) combined with
+  // the pixel's own width; and how far from its first guess (from the unlit hole, whose extent
+  // across the azimuth depends on where the lines fall, by up to about half a line gap) the
+  // pillar centre is searched, on a coarse grid of `shadow_search_step_px`, before the fit.
+  double shadow_edge_sigma_px = 1.0;
+  double shadow_search_px = 15.0;
+  double shadow_search_step_px = 3.0;
   // The largest relative standard uncertainty of p accepted, from the two above.
   double MaxRelativePitchUncertainty() const { return max_pitch_height_error_um / full_scale_height_um; }
   // Empty when valid.
   std::string Check() const;
+};
+
+// The grid of one projector as it falls on the plate of the pillar frame: the line families
+// (their phases measured on the pillar frame itself: the pillar plate need not lie where the
+// flat plate did) and the widths of the lines across them, from the flat frame.
+struct ProjectedGrid {
+  LineFamilies families;
+  double width_a_px = 0.0;
+  double width_b_px = 0.0;
+  // 1 on a line (either family), 0 between them, with edges of `sigma_px`.
+  double Brightness(const Eigen::Vector2d& x_px, double sigma_px) const;
+};
+
+// Why a shadow is not measured, in the order of the stages (a later stage is a later reason).
+enum class ShadowRejection {
+  kNone = 0,
+  kCutByGridEdge,  // it, or a margin about it, leaves the grid's support or the frame
+  kNotFitted,      // the model fit failed or wandered off the hole
+  kOutOfShape,     // its shadow vector or size is off the channel's typical one
+  kDuplicate,      // a larger measurable shadow lies at the same pillar
 };
 
 struct PillarShadow {
@@ -84,22 +118,24 @@ struct PillarShadow {
   bool complete = false;    // wholly inside the grid and the frame, and its ends fitted
   bool measurable = false;  // complete, of the channel's typical size, the largest at its pillar
   bool identified = false;  // `index` names a pillar of the target (IdentifyPillars)
+  ShadowRejection rejection = ShadowRejection::kNone;  // why it is not measurable
   PillarIndex index;
 };
 
 // Stage 1: the shadows of one single-projector (crosstalk-corrected) channel, and the shadow
 // weight map (for crosstalk estimation and inspection). `cell_px` is the lattice cell (from the
 // flat frame): its height sets the max window and its size the box that finds the grid's support
-// on `flat_channel` (the same channel of the flat frame); `phi_hint_deg` resolves the shadow
-// axis' half-turn ambiguity. Throws InvalidInputError when the channel shows no grid.
+// on `flat_channel` (the same channel of the flat frame); `shadow_guess_px` is the shadow vector
+// the flat frame's angles and the nominal pixel pitch predict, the model fit's start. Throws
+// InvalidInputError when the channel shows no grid.
 struct PillarChannelShadows {
   std::vector<PillarShadow> shadows;
   cv::Mat1f weight;
 };
 PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f& flat_channel,
-                                       const LineFamilies& families, const cv::Size& cell_px, double radius_px,
-                                       double shadow_area_guess_px2, double phi_hint_deg,
-                                       const std::string& what);
+                                       const ProjectedGrid& grid, const cv::Size& cell_px, double radius_px,
+                                       double shadow_area_guess_px2, const Eigen::Vector2d& shadow_guess_px,
+                                       const PillarOptions& options, const std::string& what);
 
 // Stage 2: marks the complete shadows of a channel that are measured (of the typical size).
 void SelectMeasurable(std::vector<PillarShadow>& shadows);
