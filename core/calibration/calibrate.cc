@@ -260,9 +260,14 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
         "scatter to show that the pitch meets its " +
         limit + " uncertainty); centre the target under the grids");
   }
-  Estimate pitch{pitch_sum / weight_sum, std::sqrt(1.0 / weight_sum)};
-  // Each channel's uncertainty comes from the scatter of its own 9 or 10 pillars (7 degrees of
-  // freedom): often too small, and then that channel takes all the weight. Where the channels
+  // Both channels measure the same pillars: a machined target's position errors move both fits
+  // alike, so the channels' errors may be fully correlated. The weighted mean's uncertainty is
+  // then the weighted sum of theirs (correlation 1), not the independent sqrt(1 / weight_sum).
+  Estimate pitch{pitch_sum / weight_sum, 0.0};
+  for (const Estimate& p : per_channel)
+    pitch.uncertainty += p.uncertainty / (p.uncertainty * p.uncertainty * weight_sum);
+  // Each channel's uncertainty comes from the scatter of its own pillars (9 to 20): it can be
+  // too small, and then that channel takes all the weight. Where the channels
   // disagree by more than their uncertainties say, the combined uncertainty is scaled by the
   // Birge ratio (sqrt of chi^2 per degree of freedom; the scale factor of the Particle Data
   // Group's averages), so that the stated uncertainty covers the channels' disagreement.

@@ -555,9 +555,23 @@ PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, doub
   fit.pitch_vector_px = pitch;
   fit.pitch_px = pitch.norm();
   const Eigen::Vector2d direction = pitch / fit.pitch_px;
-  fit.pitch_px_uncertainty = std::sqrt(direction.transpose() * covariance.block<2, 2>(1, 1) * direction);
+  fit.degrees_of_freedom = fit.pillars - 3;
+  fit.pitch_px_uncertainty = StudentFactor(fit.degrees_of_freedom) *
+                             std::sqrt(direction.transpose() * covariance.block<2, 2>(1, 1) * direction);
   fit.residual_px = residual_rms;
   return fit;
+}
+
+double StudentFactor(int degrees_of_freedom) {
+  // t_0.975 for 1 to 10 degrees of freedom; beyond, its Cornish-Fisher expansion (within 0.2 %).
+  static const double kT975[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228};
+  constexpr double kZ = 1.959964;
+  if (degrees_of_freedom < 1) return std::numeric_limits<double>::infinity();
+  if (degrees_of_freedom <= 10) return kT975[degrees_of_freedom - 1] / kZ;
+  const double nu = degrees_of_freedom;
+  const double t = kZ + (kZ * kZ * kZ + kZ) / (4.0 * nu) +
+                   (5.0 * std::pow(kZ, 5) + 16.0 * std::pow(kZ, 3) + 3.0 * kZ) / (96.0 * nu * nu);
+  return t / kZ;
 }
 
 int PillarsSeen(const std::vector<PillarShadow>& shadows) {

@@ -170,7 +170,11 @@ struct PillarLatticeFit {
   Eigen::Vector2d origin_px = Eigen::Vector2d::Zero();        // fitted centre of pillar (0, 0)
   Eigen::Vector2d pitch_vector_px = Eigen::Vector2d::Zero();  // step of one column
   double pitch_px = 0.0;                                      // |pitch vector|
+  // The standard uncertainty of pitch_px: from the fit's scatter (with `degrees_of_freedom`,
+  // pillars less 3), widened by the Student factor t_0.975(dof) / 1.96 so that, as for a known
+  // sigma, twice it covers 95 %: with 7 degrees of freedom the scatter alone covered 91 %.
   double pitch_px_uncertainty = 0.0;
+  int degrees_of_freedom = 0;
   double residual_px = 0.0;  // RMS residual along the azimuth
 };
 // `min_pillars` (>= 4) is the fewest pillars the fit accepts; `phi_hint_deg` is the direction
@@ -185,6 +189,10 @@ struct ShadowAngleEstimates {
 };
 ShadowAngleEstimates ShadowAngles(const std::vector<PillarShadow>& shadows, const TargetSpec& target,
                                   double pixel_pitch_um, double phi_hint_deg);
+
+// t_0.975(dof) / z_0.975: how much wider than the scatter a standard uncertainty from
+// `degrees_of_freedom` must be for twice it to cover 95 % (infinite below 1).
+double StudentFactor(int degrees_of_freedom);
 
 // Distinct pillars a channel shows a shadow of, complete or not.
 int PillarsSeen(const std::vector<PillarShadow>& shadows);
