@@ -7,8 +7,10 @@
 //      pseudo-random placements inside it; per device the success rate and the worst errors.
 // Exits 1 when any limit is exceeded or any calibration fails.
 //   build/release/bench/eval_calibration [--devices N] [--first K] [--placements N] [--verbose]
-//                                        [--markdown]
-// --devices 0 skips part 1, --placements -1 skips part 2; --verbose prints every placement.
+//                                        [--device NAME] [--placement K] [--markdown]
+// --devices 0 skips part 1, --placements -1 skips part 2; --verbose prints every placement;
+// --device NAME sweeps that device only (nominal, tilted-a, tilted-b, second, second-target),
+// --placement K the K-th placement only (0 to 7 the corners, then the drawn ones).
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -89,9 +91,10 @@ void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, d
 
 // The devices of the placement sweep: the nominal one, two with beta of both signs, phi off
 // nominal and theta between 44 and 46 deg, different per projector, and a head like the second
-// one of issue 22's independent renderings (beta 2 and -3 deg, p 9.863 um).
+// one of issue 22's independent renderings (beta 2 and -3 deg, p 9.863 um), alone and with a
+// target whose pillars are off the lattice by 1.5 um RMS.
 std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
-  std::vector<rivet::sim::CalibrationSetSpec> devices(4);
+  std::vector<rivet::sim::CalibrationSetSpec> devices(5);
   devices[0].name = "nominal";
   devices[0].device = rivet::sim::DeviceTruth{};
   const auto set_angles = [](rivet::sim::ProjectorTruth& projector, double theta, double phi, double beta) {
@@ -110,6 +113,12 @@ std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
   devices[3].device.pixel_pitch_um = 9.863;
   set_angles(devices[3].device.red, 44.2, 1.5, 2.0);
   set_angles(devices[3].device.blue, 45.9, 178.7, -3.0);
+  // The second head again, with a real target: a machined target's pillars lie off the lattice
+  // by a micrometre or two. The calibration reads the nominal lattice of the spec, so these
+  // errors, common to both channels, are what its stated u(p) must also cover.
+  devices[4] = devices[3];
+  devices[4].name = "second-target";
+  devices[4].target.position_error_um = 1.5;
   for (std::size_t k = 0; k < devices.size(); ++k) {
     rivet::sim::CalibrationSetSpec& spec = devices[k];
     spec.device.device_id = spec.name;
@@ -200,10 +209,11 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
     summary.fewest_red = std::min(summary.fewest_red, red);
     summary.fewest_blue = std::min(summary.fewest_blue, blue);
     if (verbose) {
-      std::printf("%-9s %s: pillars used red %2d blue %2d; p %+.4f %% (u %.4f %%), worst phi %.4f theta %.4f "
-                  "beta %.4f deg\n",
-                  base.name.c_str(), where, red, blue, pitch_pct,
-                  100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, phi, theta, beta);
+      std::printf(
+          "%-9s %s: pillars used red %2d of %2d blue %2d of %2d; p %+.4f %% (u %.4f %%), worst phi %.4f "
+          "theta %.4f beta %.4f deg\n",
+          base.name.c_str(), where, red, c.red.shadows_found, blue, c.blue.shadows_found, pitch_pct,
+          100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, phi, theta, beta);
     }
     std::fflush(stdout);
   }
@@ -250,11 +260,15 @@ int main(int argc, char** argv) {
   int devices = 8;
   int random_placements = 16;  // plus the 8 corners of the envelope
   bool markdown = false, verbose = false;
+  std::string only_device;  // --device NAME: the sweep of that device only
+  int only_placement = -1;  // --placement K: the K-th placement of the sweep only (corners first)
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--devices") == 0 && i + 1 < argc) devices = std::atoi(argv[++i]);
     if (std::strcmp(argv[i], "--placements") == 0 && i + 1 < argc) random_placements = std::atoi(argv[++i]);
     if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
     if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
+    if (std::strcmp(argv[i], "--device") == 0 && i + 1 < argc) only_device = argv[++i];
+    if (std::strcmp(argv[i], "--placement") == 0 && i + 1 < argc) only_placement = std::atoi(argv[++i]);
   }
   std::vector<Row> rows;
   double seconds = 0.0;
@@ -331,10 +345,13 @@ int main(int argc, char** argv) {
   }
   int sweep_bad = 0;
   if (random_placements >= 0) {
-    const std::vector<Placement> placements = SweepPlacements(random_placements);
+    std::vector<Placement> placements = SweepPlacements(random_placements);
+    if (only_placement >= 0 && only_placement < static_cast<int>(placements.size()))
+      placements = {placements[static_cast<std::size_t>(only_placement)]};
     std::vector<SweepSummary> summaries;
     for (const rivet::sim::CalibrationSetSpec& device : SweepDevices())
-      summaries.push_back(SweepDevice(device, placements, verbose));
+      if (only_device.empty() || device.name == only_device)
+        summaries.push_back(SweepDevice(device, placements, verbose));
     sweep_bad = PrintSweep(summaries, markdown);
   }
   return failures == 0 && calibration_failures == 0 && sweep_bad == 0 ? 0 : 1;
