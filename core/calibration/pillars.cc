@@ -120,16 +120,16 @@ Eigen::Vector4d RefineShadowModel(const FitWindow& window, const ProjectedGrid& 
   return params;
 }
 
-// Drops the pixels the model does not explain (dust, glitter, a paint boundary): beyond 4
-// robust sigmas of the residuals.
-void DropOutliers(FitWindow& window, const std::vector<double>& residuals) {
+// Drops the pixels the model does not explain (dust, glitter, a paint boundary): beyond
+// `sigmas` robust sigmas of the residuals.
+void DropOutliers(FitWindow& window, const std::vector<double>& residuals, double sigmas) {
   std::vector<float> magnitudes;
   for (std::size_t k = 0; k < residuals.size(); ++k)
     if (window.weight[k] > 0.0) magnitudes.push_back(static_cast<float>(std::abs(residuals[k])));
   if (magnitudes.empty()) return;
   std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<long>(magnitudes.size() / 2),
                    magnitudes.end());
-  const double limit = 4.0 * 1.4826 * magnitudes[magnitudes.size() / 2];
+  const double limit = sigmas * 1.4826 * magnitudes[magnitudes.size() / 2];
   for (std::size_t k = 0; k < residuals.size(); ++k)
     if (std::abs(residuals[k]) > limit) window.weight[k] = 0.0;
 }
@@ -180,7 +180,7 @@ bool FitShadowModel(const cv::Mat1f& channel, const cv::Mat1b& support, const Pr
   fit = RefineShadowModel(window, grid, fit, radius_px, sigma);
   std::vector<double> residuals;
   ShadowModelCost(window, grid, fit, radius_px, sigma, 1, &residuals);
-  DropOutliers(window, residuals);
+  DropOutliers(window, residuals, options.shadow_outlier_sigmas);
   fit = RefineShadowModel(window, grid, fit, radius_px, sigma);
   return fit.allFinite();
 }
@@ -224,6 +224,8 @@ std::string PillarOptions::Check() const {
   if (!(full_scale_height_um > 0.0)) return "full-scale height must be > 0 um";
   if (!(max_pitch_height_error_um > 0.0)) return "largest height error from the pixel pitch must be > 0 um";
   if (!(shadow_edge_sigma_px > 0.0)) return "shadow edge sigma must be > 0 px";
+  if (!(shadow_outlier_sigmas > 0.0)) return "shadow outlier sigmas must be > 0";
+  if (!(shadow_support_margin_px >= 0.0)) return "shadow support margin must be >= 0 px";
   if (!(shadow_search_step_px > 0.0 && shadow_search_px >= 0.0))
     return "shadow search range must be >= 0 px and its step > 0 px";
   return {};
@@ -236,8 +238,6 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
   // The shadow's centroid lies beyond the pillar centre by half the shadow and the mean half
   // chord of the disc across the shadow (pi / 4 of its radius).
   constexpr double kMeanHalfChord = kPi / 4.0;
-  // A fitted shadow this close to the grid's end (a few edge widths) is cut by it.
-  constexpr double kSupportMarginPx = 3.0;
   PillarChannelShadows result;
   // Where the grid falls on the plate, from the flat frame (no pillars, so a mean is fine).
   double flat_lit_level = 0.0;
@@ -317,7 +317,7 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
       result.shadows.push_back(shadow);
       continue;
     }
-    if (!InsideSupport(support, pillar, radius_px, kSupportMarginPx)) {
+    if (!InsideSupport(support, pillar, radius_px, options.shadow_support_margin_px)) {
       shadow.rejection = ShadowRejection::kCutByGridEdge;
       result.shadows.push_back(shadow);
       continue;

@@ -83,6 +83,11 @@ struct PillarOptions {
   double shadow_edge_sigma_px = 1.0;
   double shadow_search_px = 15.0;
   double shadow_search_step_px = 3.0;
+  // Pixels the model does not explain (dust, glitter, a paint boundary) are dropped beyond this
+  // many robust sigmas of the fit's residuals, and the fit repeated without them.
+  double shadow_outlier_sigmas = 4.0;
+  // A fitted shadow within this of the grid's end (a few edge widths) is cut by it.
+  double shadow_support_margin_px = 3.0;
   // The largest relative standard uncertainty of p accepted, from the two above.
   double MaxRelativePitchUncertainty() const { return max_pitch_height_error_um / full_scale_height_um; }
   // Empty when valid.
