@@ -43,7 +43,8 @@
 //      erosion depends on where the lines fall beside the shadow), robust to outliers; the
 //      pixel pitch is p = pitch / |P|, its uncertainty from the fit's covariance.
 //   5. ShadowAngles: d gives phi and theta = atan(|d| p / H), the paper's baseline, reported
-//      beside the flat-frame estimate (few rows cross each blue shadow, so blue's is weaker).
+//      beside the flat-frame estimate (which is the one used: it does not depend on the
+//      pillar height's tolerance).
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
