@@ -99,26 +99,21 @@ void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int
   }
 }
 
-// The edge reading of one line family: its half width and the refinement's edge settings.
-struct EdgeSpec {
-  bool use = false;
-  double half_width_px = 0.0;  // the calibrated line width / 2, across the line
-  double top_from_px = 0.0, top_to_px = 0.0, level_fraction = 0.0, max_edge_move_px = 0.0;
-};
-
 // The midpoint (profile index) of the line's two edges around `centre_index`. Bare metal
 // multiplies the pattern by its albedo: a streak inside a line weights one side of the
 // centroid, but leaves the edges where they are, and each edge's own top level cancels the
-// albedo there. False when an edge is not found where the line's width puts it.
-bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double half_width, const EdgeSpec& spec,
-                  double low, double& midpoint) {
+// albedo there. False when an edge is not found where the line's width puts it. `half_width`
+// is in profile samples; the options' distances are taken as samples too (a sample is
+// about 1 / cos of the line's tilt from the image axis: 1.004 px at 5 deg).
+bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double half_width,
+                  const RefineOptions& options, double low, double& midpoint) {
   const int count = static_cast<int>(sum.size());
   double edge[2] = {0.0, 0.0};
   for (const int side : {0, 1}) {
     const double s = side == 0 ? -1.0 : 1.0;
     const double expected = centre_index + s * half_width;
     // The top next to this edge: the mean over [top_from, top_to] inside it.
-    const double a = expected - s * spec.top_to_px, b = expected - s * spec.top_from_px;
+    const double a = expected - s * options.edge_top_to_px, b = expected - s * options.edge_top_from_px;
     const int top_first = std::max(0, static_cast<int>(std::ceil(std::min(a, b))));
     const int top_last = std::min(count - 1, static_cast<int>(std::floor(std::max(a, b))));
     if (top_last < top_first) return false;
@@ -126,7 +121,7 @@ bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double hal
     for (int i = top_first; i <= top_last; ++i) top += sum[static_cast<std::size_t>(i)];
     top /= (top_last - top_first + 1);
     if (top <= low) return false;
-    const double threshold = low + spec.level_fraction * (top - low);
+    const double threshold = low + options.edge_level_fraction * (top - low);
     // Walk outward from the top's outer end to the first sample below the threshold.
     int j = side == 0 ? top_first : top_last;
     const int step = side == 0 ? -1 : 1;
@@ -136,7 +131,7 @@ bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double hal
     if (j + step < 0 || j + step >= count) return false;
     const double inside = sum[static_cast<std::size_t>(j)], outside = sum[static_cast<std::size_t>(j + step)];
     edge[side] = j + step * (inside - threshold) / (inside - outside);
-    if (std::abs(edge[side] - expected) > spec.max_edge_move_px) return false;
+    if (std::abs(edge[side] - expected) > options.max_edge_move_px) return false;
   }
   midpoint = 0.5 * (edge[0] + edge[1]);
   return true;
@@ -144,7 +139,8 @@ bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double hal
 
 // Centre of the line of normal `normal` through `centre`, from its profile averaged along the
 // arms (|t| in [arm_from, arm_to] along the line): the centroid of the profile above its low
-// level, then with `edges.use` the midpoint of the line's edges around it (EdgeMidpoint).
+// level, then with RefineOptions::line_centre kEdges the midpoint of the line's edges around it
+// (EdgeMidpoint, `line_half_width` the calibrated width / 2).
 // Returns the offset along the normal and the profile's contrast; false when the profile leaves
 // the image or an edge is not where the line's width puts it.
 //
@@ -158,8 +154,9 @@ bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double hal
 // transposed patch, so that the sampling always reads along rows.
 RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& centre,
                                  const Eigen::Vector2d& normal, const Eigen::Vector2d& other,
-                                 double half_window, double arm_from, double arm_to, const EdgeSpec& edges,
-                                 ProfileBuffers& buffers, double& offset, double& contrast, double& level) {
+                                 double half_window, double arm_from, double arm_to, double line_half_width,
+                                 const RefineOptions& options, ProfileBuffers& buffers, double& offset,
+                                 double& contrast, double& level) {
   const Eigen::Vector2d along(-normal.y(), normal.x());
   const bool vertical = std::abs(normal.x()) >= std::abs(normal.y());
   const int p_axis = vertical ? 0 : 1, q_axis = 1 - p_axis;
@@ -246,11 +243,9 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
   }
   if (weight <= 0.0) return false;
   double centre_index = samples + moment / weight;
-  if (edges.use) {
-    if (!EdgeMidpoint(sum, centre_index, edges.half_width_px / std::abs(normal_step), edges, low,
-                      centre_index))
-      return false;
-  }
+  if (options.line_centre == LineCentreEstimator::kEdges &&
+      !EdgeMidpoint(sum, centre_index, line_half_width / std::abs(normal_step), options, low, centre_index))
+    return false;
   offset = (centre_index - samples) * normal_step;
   contrast = high - low;
   level = high;
@@ -623,15 +618,6 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
   // Each family's line direction: the other family's profiles run along it.
   const Eigen::Vector2d along_a(-geometry.normal_a.y(), geometry.normal_a.x());
   const Eigen::Vector2d along_b(-geometry.normal_b.y(), geometry.normal_b.x());
-  const bool use_edges = options.line_centre == LineCentreEstimator::kEdges;
-  const EdgeSpec edges_a{use_edges,
-                         0.5 * geometry.width_a,
-                         options.edge_top_from_px,
-                         options.edge_top_to_px,
-                         options.edge_level_fraction,
-                         options.max_edge_move_px};
-  EdgeSpec edges_b = edges_a;
-  edges_b.half_width_px = 0.5 * geometry.width_b;
   std::vector<Crossing> refined;
   refined.reserve(seeds.size());
   ProfileBuffers buffers;
@@ -642,10 +628,10 @@ std::vector<Crossing> RefineCrossings(const cv::Mat1f& channel, const ProjectorC
     double contrast_a = 0.0, contrast_b = 0.0, level_a = 0.0, level_b = 0.0;
     for (int iteration = 0; iteration < 2 && ok; ++iteration) {
       double offset_a = 0.0, offset_b = 0.0;
-      ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to, edges_a,
-                      buffers, offset_a, contrast_a, level_a) &&
-           LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to, edges_b,
-                      buffers, offset_b, contrast_b, level_b);
+      ok = LineCentre(channel, x, geometry.normal_a, along_b, window_a, arm_a_from, arm_a_to,
+                      0.5 * geometry.width_a, options, buffers, offset_a, contrast_a, level_a) &&
+           LineCentre(channel, x, geometry.normal_b, along_a, window_b, arm_b_from, arm_b_to,
+                      0.5 * geometry.width_b, options, buffers, offset_b, contrast_b, level_b);
       if (ok) x += inverse * Eigen::Vector2d(offset_a, offset_b);
     }
     if (!ok || (x - start).norm() > options.max_shift_px) continue;
