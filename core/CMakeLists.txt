@@ -35,7 +35,7 @@ rivet_add_library(rivet_core_crossings
 target_link_libraries(rivet_core INTERFACE rivet_core_crossings)
 
 rivet_add_library(rivet_core_grid
-  SRCS grid/grid.cc grid/skin_reference.cc
+  SRCS grid/grid.cc grid/head_rim.cc grid/skin_reference.cc
   DEPS rivet_core_crossings Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_grid)
 
@@ -62,6 +62,7 @@ target_link_libraries(rivet_core INTERFACE rivet_core_overlay)
 rivet_add_test(core_calibration_test SRCS calibration/calibration_test.cc DEPS rivet_core_calibration rivet_sim)
 rivet_add_test(core_crossings_test SRCS crossings/crossings_test.cc DEPS rivet_core_crossings rivet_sim_support)
 rivet_add_test(core_grid_test SRCS grid/grid_test.cc DEPS rivet_core_grid rivet_opencv)
+rivet_add_test(core_head_rim_test SRCS grid/head_rim_test.cc DEPS rivet_core_grid rivet_opencv)
 rivet_add_test(core_levels_test SRCS crossings/levels_test.cc DEPS rivet_core_crossings rivet_sim_support)
 rivet_add_test(core_height_test SRCS height/height_test.cc DEPS rivet_core_height)
 rivet_add_test(core_pipeline_test SRCS pipeline_test.cc DEPS rivet_core_pipeline rivet_sim_support TIMEOUT 600)

@@ -86,6 +86,10 @@ struct MeasurementResult {
   double max_uncertainty_um = 0.0;   // expanded, k = 2, of the worst point
   bool head_found = false;
   double head_centre_u_px = 0.0, head_centre_v_px = 0.0, head_diameter_px = 0.0;
+  // The head's circle was found on its rim in the image (core/grid/head_rim.h); false: drawn
+  // through the outermost head crossings only (no ring seen), so that the head's figures depend
+  // more on where the points fall, and a hidden part of the head moves them more.
+  bool head_circle_from_rim = false;
   // How the head's figures were drawn: the model fitted over the head disc, and the fraction of
   // the disc's equal-area cells holding a point (1: covered all over; a shadow or a hidden sector
   // lowers it, and the stated uncertainty grows with the gap instead of the mean moving).

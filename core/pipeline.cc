@@ -191,8 +191,17 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     DetectAndLink(channels.red, frame.red, calibration.red, options, w, h, red, result.times);
     DetectAndLink(channels.blue, frame.blue, calibration.blue, options, w, h, blue, result.times);
   }
-  // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides).
-  if (options.method == Method::kDefault && red.linked && blue.linked) FuseHeadCircle({&red.grid, &blue.grid});
+  // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides),
+  // refined from the rim in both channels.
+  if (options.method == Method::kDefault && (red.linked || blue.linked)) {
+    std::vector<ProjectorGrid*> grids;
+    for (ProjectorWork* work : {&red, &blue})
+      if (work->linked) grids.push_back(&work->grid);
+    FuseHeadCircle(grids,
+                   {{&channels.red, BayerPhasePx(calibration.red.channel)},
+                    {&channels.blue, BayerPhasePx(calibration.blue.channel)}},
+                   options.grid.rim);
+  }
   FitReference(options, red, result.times);
   FitReference(options, blue, result.times);
 
@@ -235,6 +244,7 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     result.head_centre_u_px = head_source->grid.head.centre_u_px;
     result.head_centre_v_px = head_source->grid.head.centre_v_px;
     result.head_diameter_px = 2.0 * head_source->grid.head.radius_px;
+    result.head_circle_from_rim = head_source->grid.head.from_rim;
   }
   double head_sigma_um = -1.0;  // scatter about the head's fitted surface (default method)
   double head_mean_std_um = -1.0;

@@ -115,6 +115,7 @@ void ToProto(const core::MeasurementResult& r, rivet::v1::MeasurementResult* m,
   m->set_red_blue_difference_um(r.red_blue_difference_um);
   m->set_head_model(core::HeadModelName(r.head_model));
   m->set_head_coverage(r.head_coverage);
+  m->set_head_circle_from_rim(r.head_circle_from_rim);
   m->set_head_model_max_abs_um(r.head_model_max_abs_um);
   ToProto(r.red, rivet::v1::RED, pixel_pitch_um, m->add_projectors());
   ToProto(r.blue, rivet::v1::BLUE, pixel_pitch_um, m->add_projectors());

@@ -141,6 +141,7 @@ void ExpectSameRecord(const MeasurementRecord& a, const MeasurementRecord& b, bo
   EXPECT_EQ(x.red_blue_difference_um, y.red_blue_difference_um);
   EXPECT_EQ(x.head_model, y.head_model);
   EXPECT_EQ(x.head_coverage, y.head_coverage);
+  EXPECT_EQ(x.head_circle_from_rim, y.head_circle_from_rim);
   EXPECT_EQ(x.head_model_max_abs_um, y.head_model_max_abs_um);
   EXPECT_EQ(x.times.channels_ms, y.times.channels_ms);
   EXPECT_EQ(x.times.crossings_ms, y.times.crossings_ms);

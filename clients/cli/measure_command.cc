@@ -116,9 +116,10 @@ void RunMeasure(const MeasureFlags& flags, int& exit_code) {
                 result.blue.statistics.mean_height_um, result.times.total_ms,
                 core::MethodName(result.method));
     std::printf("  %s\n", GridUseText(message).c_str());
-    std::printf("  head model %s over %.0f %% of the head disc, its largest |h| %.2f um\n",
-                message.head_model().c_str(), 100.0 * message.head_coverage(),
-                message.head_model_max_abs_um());
+    std::printf(
+        "  head model %s over %.0f %% of the head disc, its largest |h| %.2f um; circle %s\n",
+        message.head_model().c_str(), 100.0 * message.head_coverage(), message.head_model_max_abs_um(),
+        message.head_circle_from_rim() ? "on the rim" : "through the outermost crossings (no rim seen)");
     for (const rivet::v1::ProjectorResult& projector : message.projectors()) {
       std::printf("  %s: %s, pattern offset across %s, saturated crossings %d, mislocated %d%s%s\n",
                   projector.projector() == rivet::v1::RED ? "red" : "blue",

@@ -322,7 +322,8 @@ Eigen::Matrix2d CircleCentreCovariance(const std::vector<Eigen::Vector2d>& point
 
 }  // namespace
 
-void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
+void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids, const std::vector<RimChannel>& channels,
+                    const RimOptions& rim) {
   std::vector<Eigen::Vector2d> head_points;
   double step = 1e9;
   for (const ProjectorGrid* grid : grids) {
@@ -369,6 +370,7 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids) {
       // 0.4 of a step: its arms must fit on the head) and the gap to the next node.
       head.radius_px = radius + 0.6 * step;
       head.centre_covariance_px2 = CircleCentreCovariance(rim_points, centre, radius);
+      RefineHeadCircleFromRim(channels, step, rim, head);
     }
   }
   for (ProjectorGrid* grid : grids) {
@@ -411,7 +413,7 @@ std::string GridOptions::Check() const {
     return "maximum lattice correction must be within [0, 0.2)";
   if (lattice_fit_passes < 1) return "lattice fit passes must be at least 1";
   if (min_walk_points < 2) return "minimum walk points must be at least 2";
-  return {};
+  return rim.Check();
 }
 
 // The calibration flat's lattice, in crossing coordinates (the channel's Bayer phase removed).

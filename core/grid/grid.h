@@ -43,6 +43,7 @@
 
 #include "core/calibration/calibration.h"
 #include "core/crossings/crossings.h"
+#include "core/grid/head_rim.h"
 
 namespace rivet::core {
 
@@ -77,6 +78,7 @@ struct GridOptions {
   // that lie off their node across the azimuth; smaller pieces keep every candidate (their
   // points must pass the verification against their few neighbours).
   int min_walk_points = 6;
+  RimOptions rim;  // the head's circle from its rim in the image (core/grid/head_rim.h)
   std::string Check() const;
 };
 
@@ -113,6 +115,10 @@ struct HeadCircle {
   // sectors are missing (a shadow, a hidden stretch) the centre is less certain. A tilted head's
   // area mean moves with its centre, so the head figure's uncertainty takes this in.
   Eigen::Matrix2d centre_covariance_px2 = Eigen::Matrix2d::Zero();
+  // From the rim in the image (core/grid/head_rim.h), on this many rays; false: from the
+  // crossings alone (no ring found: filled by paint or sealant, or as dark as the skin).
+  bool from_rim = false;
+  int rim_edge_count = 0;
 };
 
 struct ProjectorGrid {
@@ -130,8 +136,10 @@ struct ProjectorGrid {
 
 // One head circle for several grids of the same frame: through the outermost head crossing of
 // each sector over all grids (a shadow that hides one grid's crossings near the rim rarely
-// hides the other's), robustly refitted. Sets it on every grid and classifies their points again.
-void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids);
+// hides the other's), robustly refitted, then refined from the rim in `channels` (none: not
+// refined). Sets it on every grid and classifies their points again.
+void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids, const std::vector<RimChannel>& channels = {},
+                    const RimOptions& rim = {});
 
 // Links, classifies, fits the frame's lattice and lists candidate displacements. The Bresenham
 // rule reads `channel`.

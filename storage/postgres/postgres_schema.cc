@@ -285,6 +285,10 @@ ALTER TABLE measurements DISABLE TRIGGER measurements_immutable;
 UPDATE measurements SET head_model = 'quadratic' WHERE method = 'default' AND head_found;
 ALTER TABLE measurements ENABLE TRIGGER measurements_immutable;
 )sql"},
+    Migration{11, "the head's circle found on its rim", R"sql(
+-- As SQLite's migration 11.
+ALTER TABLE measurements ADD COLUMN head_circle_from_rim boolean NOT NULL DEFAULT false;
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

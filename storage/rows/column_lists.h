@@ -208,6 +208,7 @@ const std::vector<TableColumn<MeasurementRecord, S>>& AllMeasurementColumns() {
       Named<M, S, core::HeadModelName, core::ParseHeadModel>("head_model", RIVET_FIELD(result.head_model)),
       Real<M, S>("head_coverage", RIVET_FIELD(result.head_coverage)),
       Real<M, S>("head_model_max_abs_um", RIVET_FIELD(result.head_model_max_abs_um)),
+      Bool<M, S>("head_circle_from_rim", RIVET_FIELD(result.head_circle_from_rim)),
   };
   static const std::vector<TableColumn<MeasurementRecord, S>> with_study = [] {
     std::vector<TableColumn<MeasurementRecord, S>> all = columns;

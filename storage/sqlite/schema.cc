@@ -327,6 +327,13 @@ UPDATE measurements SET head_model = 'quadratic' WHERE method = 'default' AND he
 CREATE TRIGGER measurements_immutable_update BEFORE UPDATE ON measurements
 BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
 )sql"},
+    Migration{11, "the head's circle found on its rim", R"sql(
+-- Whether the head's circle was found on its rim in the image (core/grid/head_rim.h) or drawn
+-- through the outermost head crossings. Rows stored before this version drew it through the
+-- crossings: 0.
+ALTER TABLE measurements ADD COLUMN head_circle_from_rim INTEGER NOT NULL DEFAULT 0
+  CHECK (head_circle_from_rim IN (0, 1));
+)sql"},
 };
 
 }  // namespace

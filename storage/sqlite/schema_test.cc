@@ -75,13 +75,14 @@ TEST(Schema, VersionOneDatabaseKeepsItsDevicesAndIsMigrated) {
 
 // Columns added after version 2, which the released version-2 software did not write: migration
 // 3's, migration 5's frame source, migration 6's gauge-study tags, migration 8's unverified flag,
-// migration 9's mislocated crossing count and migration 10's head model, coverage and maximum.
+// migration 9's mislocated crossing count, migration 10's head model, coverage and maximum and
+// migration 11's rim flag.
 bool AddedAfterVersion2(std::string_view column) {
   return column == "grids" || column == "lattice_fitted" || column == "pattern_offset_across_px" ||
          column == "saturated_crossing_count" || column == "frame_source" || column == "study_id" ||
          column == "appraiser" || column == "trial" || column == "unverified" ||
          column == "mislocated_crossing_count" || column == "head_model" || column == "head_coverage" ||
-         column == "head_model_max_abs_um";
+         column == "head_model_max_abs_um" || column == "head_circle_from_rim";
 }
 
 // One row into `table` as the version-2 software wrote it: `key` (the leading columns and their
@@ -184,6 +185,7 @@ TEST(Schema, VersionTwoMeasurementsGetTheirGridUseFromTheUsableFlags) {
     EXPECT_EQ(read.result.head_model, quadratic ? core::HeadModel::kQuadratic : core::HeadModel::kNone) << i;
     EXPECT_EQ(read.result.head_coverage, 0.0);
     EXPECT_EQ(read.result.head_model_max_abs_um, 0.0);
+    EXPECT_FALSE(read.result.head_circle_from_rim) << "migration 11: old circles came from the crossings";
     EXPECT_FALSE(read.context.trial);
     for (const core::ProjectorOutcome* outcome : {&read.result.red, &read.result.blue}) {
       EXPECT_FALSE(outcome->lattice_fitted);

@@ -120,6 +120,7 @@ MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& resul
   m.red_blue_difference_um = draw(-5.0, 5.0);
   m.head_model = core::HeadModel::kPlaneDome;
   m.head_coverage = draw(0.5, 1.0);
+  m.head_circle_from_rim = true;
   m.head_model_max_abs_um = draw(0, 150);
   m.times = {draw(1, 3), draw(10, 30), draw(5, 10), draw(1, 5), draw(20, 50)};
   core::Acquisition& a = r.acquisition.emplace();

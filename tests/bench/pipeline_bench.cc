@@ -69,10 +69,19 @@ const Fixture& Data() {
   return fixture;
 }
 
-void BM_Measure(benchmark::State& state, core::Method method, bool parallel, bool decode) {
+// The settings whose cost issue 22 asks about, each optional: `before_issue22` measures with the
+// crossings' circle alone (no rim), line centres as centroids and seeds at 0.75, as the default
+// was before, so that one run gives the ratio on one machine.
+void BM_Measure(benchmark::State& state, core::Method method, bool parallel, bool decode,
+                bool before_issue22 = false) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
   core::MeasureOptions options;
+  if (before_issue22) {
+    options.grid.rim.enabled = false;
+    options.refinement.line_centre = core::LineCentreEstimator::kCentroid;
+    options.levels.seed_fraction = 0.75;
+  }
   options.method = method;
   options.parallel_grids = parallel;
   core::StageTimes sum;
@@ -236,6 +245,9 @@ void BM_DefaultCrossingsBothChannels(benchmark::State& state) {
 }
 
 BENCHMARK_CAPTURE(BM_Measure, default_one_thread, core::Method::kDefault, false, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Measure, default_one_thread_as_before_issue22, core::Method::kDefault, false, false,
+                  true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Measure, default_two_grid_threads, core::Method::kDefault, true, false)
     ->Unit(benchmark::kMillisecond)

@@ -1,0 +1,276 @@
+#include "core/grid/head_rim.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/grid/grid.h"
+
+namespace rivet::core {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr int kSpreadSectors = 12;  // RimOptions::min_sectors counts these
+
+// Bilinear sample at crossing coordinates (x, y); NaN outside the image.
+double Sample(const RimChannel& channel, double x, double y) {
+  const cv::Mat1f& image = *channel.image;
+  const double fx = x - 0.5 + channel.phase_px, fy = y - 0.5 + channel.phase_px;
+  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= image.cols || y0 + 1 >= image.rows) return std::nan("");
+  const double ax = fx - x0, ay = fy - y0;
+  const float* row0 = image.ptr<float>(y0);
+  const float* row1 = image.ptr<float>(y0 + 1);
+  return (1.0 - ay) * ((1.0 - ax) * row0[x0] + ax * row0[x0 + 1]) +
+         ay * ((1.0 - ax) * row1[x0] + ax * row1[x0 + 1]);
+}
+
+double Quantile(std::vector<double>& values, double q) {
+  if (values.empty()) return std::nan("");
+  const auto k = static_cast<std::ptrdiff_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[static_cast<std::size_t>(k)];
+}
+
+// One ray's profile in one channel: at each radius, the arc percentile of its samples.
+struct RayWindow {
+  double centre_u_px, centre_v_px, first_radius_px;
+  int samples;
+};
+
+std::vector<double> ArcProfile(const RimChannel& channel, const RayWindow& window, double angle_rad,
+                               const RimOptions& options, std::vector<double>& arc) {
+  std::vector<double> profile(static_cast<std::size_t>(window.samples), std::nan(""));
+  for (int j = 0; j < window.samples; ++j) {
+    const double r = window.first_radius_px + j * options.radial_step_px;
+    const double half_angle = options.arc_half_length_px / std::max(r, 1.0);
+    const int arc_samples = std::max(3, static_cast<int>(std::ceil(options.arc_half_length_px)));
+    arc.clear();
+    for (int m = -arc_samples; m <= arc_samples; ++m) {
+      const double a = angle_rad + half_angle * m / arc_samples;
+      const double value =
+          Sample(channel, window.centre_u_px + r * std::cos(a), window.centre_v_px + r * std::sin(a));
+      if (!std::isnan(value)) arc.push_back(value);
+    }
+    if (arc.size() > static_cast<std::size_t>(arc_samples))
+      profile[static_cast<std::size_t>(j)] = Quantile(arc, options.arc_percentile);
+  }
+  return profile;
+}
+
+// The level of the head inside the ring along one profile: the median of the stretch
+// `level_reach_px` long that ends `level_gap_px` inside index `floor`.
+double InsideLevel(const std::vector<double>& profile, int floor, const RimOptions& options) {
+  const int gap = static_cast<int>(std::lround(options.level_gap_px / options.radial_step_px));
+  const int reach = static_cast<int>(std::lround(options.level_reach_px / options.radial_step_px));
+  std::vector<double> stretch;
+  for (int j = std::max(0, floor - gap - reach); j <= floor - gap; ++j)
+    if (!std::isnan(profile[static_cast<std::size_t>(j)]))
+      stretch.push_back(profile[static_cast<std::size_t>(j)]);
+  return stretch.size() * 2 > static_cast<std::size_t>(reach) ? Quantile(stretch, 0.5) : std::nan("");
+}
+
+// The rim's radius on a profile combined over the channels (each relative to its own level), or
+// NaN where no ring is seen: the deepest point of the search window must lie below the head's
+// level by min_contrast of it; the edge is where the profile, coming out from the head, falls
+// edge_level_fraction of the way down to that floor.
+double EdgeOnProfile(const std::vector<double>& profile, int search_from, const RayWindow& window,
+                     const RimOptions& options) {
+  int floor = -1;
+  for (int j = search_from; j < window.samples; ++j)
+    if (!std::isnan(profile[static_cast<std::size_t>(j)]) &&
+        (floor < 0 || profile[static_cast<std::size_t>(j)] < profile[static_cast<std::size_t>(floor)]))
+      floor = j;
+  if (floor < 0) return std::nan("");
+  const double low = profile[static_cast<std::size_t>(floor)];
+  const double inside = InsideLevel(profile, floor, options);
+  if (!(inside - low >= options.min_contrast * inside) || !(inside > 0.0)) return std::nan("");
+  const double level = low + options.edge_level_fraction * (inside - low);
+  const int gap = static_cast<int>(std::lround(options.level_gap_px / options.radial_step_px));
+  const int reach = static_cast<int>(std::lround(options.level_reach_px / options.radial_step_px));
+  for (int j = floor; j > floor - gap - reach && j > 0; --j) {
+    const double outer = profile[static_cast<std::size_t>(j)],
+                 inner = profile[static_cast<std::size_t>(j - 1)];
+    if (std::isnan(outer) || std::isnan(inner)) return std::nan("");
+    if (inner >= level && outer < level) {
+      const double t = (inner - level) / (inner - outer);
+      return window.first_radius_px + (j - 1 + t) * options.radial_step_px;
+    }
+  }
+  return std::nan("");
+}
+
+struct CircleFit {
+  bool ok = false;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double radius_px = 0.0;
+  double rms_px = 0.0;
+  int inliers = 0;
+  int sectors = 0;
+  Eigen::Matrix2d centre_covariance_px2 = Eigen::Matrix2d::Zero();
+};
+
+// Geometric circle fit (Gauss-Newton on |x - c| - r) with Tukey weights, from `centre`, `radius`.
+CircleFit FitRimCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector2d centre, double radius,
+                       int passes) {
+  CircleFit fit;
+  if (points.size() < 6) return fit;
+  std::vector<double> weight(points.size(), 1.0);
+  for (int pass = 0; pass < passes; ++pass) {
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const Eigen::Vector2d d = points[k] - centre;
+      const double distance = d.norm();
+      if (!(distance > 0.0) || weight[k] <= 0.0) continue;
+      const Eigen::Vector3d jacobian(-d.x() / distance, -d.y() / distance, -1.0);
+      normal += weight[k] * jacobian * jacobian.transpose();
+      gradient += weight[k] * jacobian * (distance - radius);
+    }
+    Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
+    if (!lu.isInvertible()) return fit;
+    const Eigen::Vector3d delta = -lu.solve(gradient);
+    centre += delta.head<2>();
+    radius += delta(2);
+    // Tukey's biweight at 4.685 robust sigmas (MAD), the sigma no less than 0.2 px (the edges'
+    // own noise: a perfect ring must not reject its good edges).
+    std::vector<double> residual(points.size());
+    for (std::size_t k = 0; k < points.size(); ++k)
+      residual[k] = std::abs((points[k] - centre).norm() - radius);
+    std::vector<double> sorted = residual;
+    const double sigma = std::max(0.2, 1.4826 * Quantile(sorted, 0.5));
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const double u = residual[k] / (4.685 * sigma);
+      weight[k] = u < 1.0 ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
+    }
+  }
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  double weighted_squares = 0.0, weights = 0.0;
+  std::vector<bool> sector_held(kSpreadSectors, false);
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    if (weight[k] <= 0.0) continue;
+    const Eigen::Vector2d d = points[k] - centre;
+    const double distance = d.norm();
+    const Eigen::Vector3d jacobian(-d.x() / distance, -d.y() / distance, -1.0);
+    normal += weight[k] * jacobian * jacobian.transpose();
+    weighted_squares += weight[k] * (distance - radius) * (distance - radius);
+    weights += weight[k];
+    ++fit.inliers;
+    const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + kPi) / (2.0 * kPi) * kSpreadSectors);
+    sector_held[static_cast<std::size_t>(std::clamp(sector, 0, kSpreadSectors - 1))] = true;
+  }
+  if (fit.inliers < 6 || !(weights > 3.0)) return fit;
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
+  if (!lu.isInvertible()) return fit;
+  fit.ok = true;
+  fit.centre = centre;
+  fit.radius_px = radius;
+  fit.rms_px = std::sqrt(weighted_squares / weights);
+  fit.sectors = static_cast<int>(std::count(sector_held.begin(), sector_held.end(), true));
+  fit.centre_covariance_px2 = weighted_squares / (weights - 3.0) * lu.inverse().topLeftCorner<2, 2>();
+  return fit;
+}
+
+}  // namespace
+
+std::string RimOptions::Check() const {
+  if (rays < 12 || rays > 3600) return "rim rays must be within [12, 3600]";
+  if (!(arc_half_length_px >= 1.0 && arc_half_length_px <= 100.0))
+    return "rim arc half length must be within [1, 100] px";
+  if (!(arc_percentile > 0.5 && arc_percentile < 1.0)) return "rim arc percentile must be within (0.5, 1)";
+  if (!(radial_step_px >= 0.1 && radial_step_px <= 2.0)) return "rim radial step must be within [0.1, 2] px";
+  if (!(search_half_width_steps > 0.0 && search_half_width_steps <= 3.0))
+    return "rim search half width must be within (0, 3] lattice steps";
+  if (!(level_reach_px >= 2.0 * radial_step_px)) return "rim level reach must be at least two radial steps";
+  if (!(level_gap_px >= 0.0)) return "rim level gap must be >= 0 px";
+  if (!(min_contrast > 0.0 && min_contrast < 1.0)) return "rim minimum contrast must be within (0, 1)";
+  if (!(edge_level_fraction > 0.0 && edge_level_fraction < 1.0))
+    return "rim edge level fraction must be within (0, 1)";
+  if (!(min_ray_fraction > 0.0 && min_ray_fraction <= 1.0))
+    return "rim minimum ray fraction must be within (0, 1]";
+  if (min_sectors < 1 || min_sectors > kSpreadSectors) return "rim minimum sectors must be within [1, 12]";
+  if (!(max_rms_px > 0.0)) return "rim maximum RMS must be > 0 px";
+  if (!(max_centre_move_steps > 0.0)) return "rim maximum centre move must be > 0 lattice steps";
+  if (fit_passes < 1) return "rim fit passes must be at least 1";
+  if (resample_rounds < 0 || resample_rounds > 5) return "rim resample rounds must be within [0, 5]";
+  return {};
+}
+
+std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, double centre_u_px,
+                                  double centre_v_px, double radius_px, double step_px,
+                                  const RimOptions& options) {
+  const double half_width_px = options.search_half_width_steps * step_px;
+  RayWindow window;
+  window.centre_u_px = centre_u_px;
+  window.centre_v_px = centre_v_px;
+  window.first_radius_px =
+      std::max(1.0, radius_px - half_width_px - options.level_gap_px - options.level_reach_px);
+  window.samples =
+      static_cast<int>((radius_px + half_width_px - window.first_radius_px) / options.radial_step_px) + 1;
+  const int search_from = std::max(
+      0, static_cast<int>((radius_px - half_width_px - window.first_radius_px) / options.radial_step_px));
+  // Every ray's profile per channel, then each channel's level on the head: a high quantile
+  // of the rays' inside levels (a hidden or shadowed part of the head is dark in its rays).
+  std::vector<std::vector<std::vector<double>>> profiles(channels.size());
+  std::vector<double> levels(channels.size(), std::nan(""));
+  std::vector<double> arc;
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    std::vector<double> inside;
+    for (int k = 0; k < options.rays; ++k) {
+      const double angle = 2.0 * kPi * k / options.rays;
+      profiles[c].push_back(ArcProfile(channels[c], window, angle, options, arc));
+      const double level = InsideLevel(profiles[c].back(), search_from, options);
+      if (!std::isnan(level)) inside.push_back(level);
+    }
+    levels[c] = Quantile(inside, 0.75);
+  }
+  std::vector<RimEdge> edges;
+  std::vector<double> combined(static_cast<std::size_t>(window.samples));
+  for (int k = 0; k < options.rays; ++k) {
+    for (int j = 0; j < window.samples; ++j) {
+      double value = std::nan("");
+      for (std::size_t c = 0; c < channels.size(); ++c) {
+        const double v = profiles[c][static_cast<std::size_t>(k)][static_cast<std::size_t>(j)] / levels[c];
+        if (levels[c] > 0.0 && !std::isnan(v)) value = std::isnan(value) ? v : std::max(value, v);
+      }
+      combined[static_cast<std::size_t>(j)] = value;
+    }
+    const double radius = EdgeOnProfile(combined, search_from, window, options);
+    if (!std::isnan(radius)) edges.push_back({2.0 * kPi * k / options.rays, radius});
+  }
+  return edges;
+}
+
+void RefineHeadCircleFromRim(const std::vector<RimChannel>& channels, double step_px,
+                             const RimOptions& options, HeadCircle& head) {
+  if (!options.enabled || !head.found || channels.empty() || !(step_px > 0.0)) return;
+  const Eigen::Vector2d start(head.centre_u_px, head.centre_v_px);
+  Eigen::Vector2d centre = start;
+  double radius = head.radius_px;
+  CircleFit fit;
+  for (int round = 0; round <= options.resample_rounds; ++round) {
+    const std::vector<RimEdge> edges =
+        FindRimEdges(channels, centre.x(), centre.y(), radius, step_px, options);
+    std::vector<Eigen::Vector2d> points;
+    for (const RimEdge& e : edges)
+      points.push_back(centre + e.radius_px * Eigen::Vector2d(std::cos(e.angle_rad), std::sin(e.angle_rad)));
+    fit = FitRimCircle(points, centre, radius, options.fit_passes);
+    if (!fit.ok || (fit.centre - start).norm() > options.max_centre_move_steps * step_px ||
+        std::abs(fit.radius_px - head.radius_px) > options.search_half_width_steps * step_px)
+      return;
+    centre = fit.centre;
+    radius = fit.radius_px;
+  }
+  if (fit.inliers < options.min_ray_fraction * options.rays || fit.sectors < options.min_sectors ||
+      fit.rms_px > options.max_rms_px)
+    return;
+  head.centre_u_px = fit.centre.x();
+  head.centre_v_px = fit.centre.y();
+  head.radius_px = fit.radius_px;
+  head.centre_covariance_px2 = fit.centre_covariance_px2;
+  head.from_rim = true;
+  head.rim_edge_count = fit.inliers;
+}
+
+}  // namespace rivet::core
