@@ -39,6 +39,7 @@ TEST(RimCrossings, GaugeStudyFramesWithDisplacedRimCrossingsPass) {
   const std::vector<sim::RivetHead> rivets = testing::StudyRivets(10);
   MeasureOptions options;
   options.tolerance_um = testing::kStudyToleranceUm;
+  int mislocated = 0;
   // Jobs 23, 24 (rivet -20 um), 34 (-8 um), 76 (+58 um) and 87 (+76 um) of the study.
   for (const StudyFrame& f : {StudyFrame{23, 2, 1}, StudyFrame{24, 2, 1}, StudyFrame{34, 3, 2},
                               StudyFrame{76, 8, 1}, StudyFrame{87, 9, 1}}) {
@@ -65,10 +66,12 @@ TEST(RimCrossings, GaugeStudyFramesWithDisplacedRimCrossingsPass) {
           << ", " << point.v_px << ")";
     }
     EXPECT_GT(verified, 500) << "job " << f.job;
-    // The crossings dropped for it are in the result, per projector, not only left out.
-    EXPECT_GT(result.red.mislocated_crossing_count + result.blue.mislocated_crossing_count, 0)
-        << "job " << f.job;
+    mislocated += result.red.mislocated_crossing_count + result.blue.mislocated_crossing_count;
   }
+  // The crossings dropped for being off their node are in the results, per projector, not only
+  // left out. Lines read from their edges are displaced by the ring less often than centroids
+  // were: in some of these frames none is.
+  EXPECT_GT(mislocated, 0);
 }
 
 }  // namespace

@@ -54,12 +54,12 @@ struct RefineOptions {
   double min_line_contrast = 0.25;  // weaker line's contrast, relative to the lit level
   double max_shift_px = 3.0;        // a refinement moving further is a different crossing
   // How each line's centre is read from its profile averaged along the arms: the centroid of the
-  // profile above its low level (default), or the midpoint of its two edges. Bare brushed metal
+  // profile above its low level, or the midpoint of its two edges (default). Bare brushed metal
   // multiplies the lines by its albedo; a streak within a line pulls the centroid towards its
-  // brighter side, while the edges, each judged against the top next to it, stay. Not yet the
-  // default: with it (and seed_fraction 0.5) one half-hidden tilted head of core_head_coverage_test
-  // moves by 1.9 um against a stated U of 1.4 um (docs/measurement.md, "Bare brushed aluminium").
-  LineCentreEstimator line_centre = LineCentreEstimator::kCentroid;
+  // brighter side, while the edges, each judged against the top next to it, stay
+  // (docs/measurement.md, "Lines read from their edges": on brushed sheet 28 of 30 rows measured
+  // against 7 with centroids; on painted frames the pooled point RMS 0.45 against 1.07 um).
+  LineCentreEstimator line_centre = LineCentreEstimator::kEdges;
   // An edge is where the profile crosses `edge_level_fraction` of the way from its low level
   // to the line's top next to that edge: the mean of the profile from `edge_top_from_px` to
   // `edge_top_to_px` inside it (beyond the blur's reach, and close enough that a streak at the

@@ -41,7 +41,7 @@ struct LevelOptions {
   // of blue's crossings; below 0.5 of it fall 7 %, in thin streaks that a bar crosses
   // (docs/measurement.md, "Bare brushed aluminium", measures both, and with the lines' centres
   // read from their edges, RefineOptions::line_centre).
-  double seed_fraction = 0.75;
+  double seed_fraction = 0.5;
   // Where the lit level reaches `clipped_lit_level` of the full scale, the lines are clipped flat
   // (no texture darkens them) and their blurred edges bloom: there the seeds keep the paper's
   // binarisation_fraction whatever seed_fraction says (at 0.5, half of the red crossings of a
