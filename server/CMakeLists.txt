@@ -3,7 +3,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/server/version.h @ON
 
 # core <-> API translation, shared by rivetd and rivetctl.
 rivet_add_library(rivet_conversion
-  SRCS conversion.cc chart_conversion.cc
+  SRCS conversion.cc chart_conversion.cc capability_conversion.cc
   DEPS rivet_proto rivet_core)
 
 # The policy file's parser: pure C++ on nlohmann-json, so that it is tested and fuzzed alone.

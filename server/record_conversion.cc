@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/calibration/calibration.h"
+#include "server/capability_conversion.h"
 #include "server/conversion.h"
 
 namespace rivet::server {
@@ -220,9 +221,11 @@ void ToProto(const core::PartStatistics& s, rivet::v1::PartStatistics* m) {
   ToProto(s.all, m->mutable_all_measurements());
   ToProto(s.mean_height, m->mutable_mean_height());
   m->set_out_of_tolerance_points_pct(s.out_of_tolerance_points_pct);
-  if (s.capability_defined) {
-    m->set_cp(s.cp);
-    m->set_cpk(s.cpk);
+  ToProto(s.capability, m->mutable_capability());
+  for (const core::PositionCapability& p : s.by_rivet_position) {
+    rivet::v1::PositionCapability* position = m->add_by_rivet_position();
+    position->set_rivet_id(p.rivet_id);
+    ToProto(p.capability, position->mutable_capability());
   }
   rivet::v1::Histogram* histogram = m->mutable_histogram();
   for (double edge : s.histogram.edges_um) histogram->add_edges_um(edge);
@@ -232,7 +235,11 @@ void ToProto(const core::PartStatistics& s, rivet::v1::PartStatistics* m) {
   for (const auto& rivet : s.rivets) ToProto(rivet, m->add_rivets());
   for (const auto& rivet : s.worst) ToProto(rivet, m->add_worst_rivets());
   for (const auto& b : s.by_calibration) ToProto(b, m->add_by_calibration());
-  for (const auto& b : s.by_device) ToProto(b, m->add_by_device());
+  for (const auto& b : s.by_device) {
+    rivet::v1::Breakdown* device = m->add_by_device();
+    ToProto(b, device);
+    ToProto(b.capability, device->mutable_capability());  // devices only: see statistics.proto
+  }
   m->set_degraded_rivets(s.degraded_rivets);
   m->set_degraded_measurements(s.degraded_measurements);
 }

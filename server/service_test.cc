@@ -538,6 +538,18 @@ TEST_F(ServiceTest, PartStatisticsCountRivetsByTheirLatestMeasurement) {
   EXPECT_DOUBLE_EQ(statistics.tolerance_um(), 100.0);
   ASSERT_GE(statistics.worst_rivets_size(), 1);
   EXPECT_EQ(statistics.worst_rivets(0).rivet_id(), "R2");
+  // Capability of the three current rivets (one aircraft: moving range), n stated.
+  EXPECT_EQ(statistics.capability().sample_size(), 3);
+  EXPECT_EQ(statistics.capability().within_method(), v1::Capability::MOVING_RANGE);
+  EXPECT_TRUE(statistics.capability().has_pp());
+  EXPECT_FALSE(statistics.capability().meaningful());  // 3 values: normality not tested
+  // A confidence level outside (0, 1) is refused at the boundary, with the reason.
+  grpc::ClientContext bad_context;
+  request.set_confidence_level(1.0);
+  const grpc::Status bad = statistics_->GetPartStatistics(&bad_context, request, &statistics);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(bad.error_message().find("confidence_level"), std::string::npos) << bad.error_message();
+  request.clear_confidence_level();
 
   grpc::ClientContext unknown_context;
   request.set_part_number("P-999");

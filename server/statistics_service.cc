@@ -24,6 +24,7 @@ grpc::Status StatisticsService::GetPartStatistics(grpc::ServerContext* context,
     if (request->has_tolerance_um()) options.tolerance_um = request->tolerance_um();
     if (request->histogram_bins() != 0) options.histogram_bins = request->histogram_bins();
     if (request->has_worst_count()) options.worst_count = request->worst_count();
+    if (request->has_confidence_level()) options.capability.confidence_level = request->confidence_level();
     if (request->has_tolerance_um() && !(request->tolerance_um() > 0.0)) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "tolerance_um must be > 0 um when given");
     }

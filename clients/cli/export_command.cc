@@ -133,23 +133,78 @@ std::string ResultsCsv(const std::vector<qif::Rivet>& rivets) {
   return text;
 }
 
+namespace {
+
+// The capability columns of one scope: n, the four indices with their intervals, both sigmas,
+// the normality test.
+std::vector<std::string> CapabilityHeader() {
+  std::vector<std::string> header = {"capability_n", "confidence_level"};
+  for (const char* index : {"pp", "ppk", "cp", "cpk"}) {
+    for (const char* part : {"", "_lower", "_upper"}) header.push_back(std::string(index) + part);
+  }
+  for (const char* column :
+       {"overall_sigma_um", "within_sigma_um", "within_method", "within_df", "anderson_darling_a2",
+        "anderson_darling_p", "normality_rejected", "meaningful", "note"})
+    header.push_back(column);
+  return header;
+}
+
+std::vector<std::string> CapabilityCells(const v1::Capability& c) {
+  std::vector<std::string> cells = {std::to_string(c.sample_size()), Number(c.confidence_level())};
+  for (const auto& [defined, index] : {std::pair{c.has_pp(), &c.pp()},
+                                       {c.has_ppk(), &c.ppk()},
+                                       {c.has_cp(), &c.cp()},
+                                       {c.has_cpk(), &c.cpk()}}) {
+    for (const double value : {index->value(), index->lower(), index->upper()})
+      cells.push_back(defined ? Number(value) : "");  // undefined is empty, never 0
+  }
+  cells.insert(cells.end(),
+               {Number(c.overall_sigma_um()), Number(c.within_sigma_um()),
+                v1::Capability::WithinMethod_Name(c.within_method()), Number(c.within_degrees_of_freedom()),
+                c.has_normality() ? Number(c.normality().a_squared()) : "",
+                c.has_normality() ? Number(c.normality().p_value()) : "",
+                c.normality_rejected() ? "true" : "false", c.meaningful() ? "true" : "false", c.note()});
+  return cells;
+}
+
+std::vector<std::string> Concatenated(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+}  // namespace
+
+// One row for the part, then one per rivet position (across aircraft) and per device: the
+// part's counts and height summary on the part's row only.
 std::string StatisticsCsv(const v1::PartStatistics& s) {
   int out_of_tolerance = 0;  // the QIF document's NumberOutOfTolerance: mean heights beyond +-T
   for (const v1::RivetStatus& rivet : s.rivets()) {
     if (rivet.has_height() && std::abs(rivet.mean_height_um()) > s.tolerance_um()) ++out_of_tolerance;
   }
   const v1::HeightSummary& h = s.mean_height();
-  return Table::CsvLine({"part", "tolerance_um", "rivets_measured", "heights", "mean_um", "stddev_um",
-                         "min_um", "max_um", "number_out_of_tolerance", "fail", "inconclusive", "cp",
-                         "cpk"}) +
-         "\n" +
-         Table::CsvLine({s.part_number(), Number(s.tolerance_um()), std::to_string(s.rivets_measured()),
-                         std::to_string(h.count()), Number(h.mean_um()),
-                         h.count() >= 2 ? Number(h.stddev_um()) : "", Number(h.min_um()), Number(h.max_um()),
-                         std::to_string(out_of_tolerance), std::to_string(s.current().fail()),
-                         std::to_string(s.current().inconclusive()), s.has_cp() ? Number(s.cp()) : "",
-                         s.has_cpk() ? Number(s.cpk()) : ""}) +
-         "\n";
+  const std::vector<std::string> part_header = {
+      "scope",       "key",       "part",   "tolerance_um", "rivets_measured",         "heights",
+      "mean_um",     "stddev_um", "min_um", "max_um",       "number_out_of_tolerance", "fail",
+      "inconclusive"};
+  std::string text = Table::CsvLine(Concatenated(part_header, CapabilityHeader())) + "\n";
+  text += Table::CsvLine(
+              Concatenated({"part", s.part_number(), s.part_number(), Number(s.tolerance_um()),
+                            std::to_string(s.rivets_measured()), std::to_string(h.count()),
+                            Number(h.mean_um()), h.count() >= 2 ? Number(h.stddev_um()) : "",
+                            Number(h.min_um()), Number(h.max_um()), std::to_string(out_of_tolerance),
+                            std::to_string(s.current().fail()), std::to_string(s.current().inconclusive())},
+                           CapabilityCells(s.capability()))) +
+          "\n";
+  const std::vector<std::string> blank(part_header.size() - 4, "");
+  auto row = [&](const char* scope, const std::string& key, const v1::Capability& c) {
+    return Table::CsvLine(
+               Concatenated(Concatenated({scope, key, s.part_number(), Number(s.tolerance_um())}, blank),
+                            CapabilityCells(c))) +
+           "\n";
+  };
+  for (const auto& p : s.by_rivet_position()) text += row("rivet", p.rivet_id(), p.capability());
+  for (const auto& d : s.by_device()) text += row("device", d.key(), d.capability());
+  return text;
 }
 
 void AddExportCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
@@ -162,7 +217,7 @@ void AddExportCommand(CLI::App& app, const ClientOptions& connection, int& exit_
   command->add_option("--part", flags->part, "part number");
   command->add_option("--serial", flags->serial, "aircraft serial (MSN)");
   command->add_option("--tolerance-um", flags->tolerance_um,
-                      "statistics: band for Cp / Cpk (default: the latest's)");
+                      "band +-T of the statistics' capability indices (default: the latest's)");
   command->add_option("-o,--output", flags->output, "file to write, - for standard output")
       ->capture_default_str();
   command->callback([flags, &connection, &exit_code] {

@@ -263,6 +263,45 @@ void AddHistory(CLI::App& app, const ClientOptions& connection, int& exit_code) 
 
 std::string Percent(int part, int whole) { return whole > 0 ? Fixed(100.0 * part / whole, 1) : "n/a"; }
 
+// "1.23 [1.15, 1.31]", or "n/a" for an index that could not be computed.
+std::string IndexText(bool defined, const v1::CapabilityIndex& index) {
+  if (!defined) return "n/a";
+  return Fixed(index.value(), 2) + " [" + Fixed(index.lower(), 2) + ", " + Fixed(index.upper(), 2) + "]";
+}
+
+std::string WithinText(const v1::Capability& c) {
+  if (c.within_method() == v1::Capability::POOLED_SUBGROUPS) {
+    return "pooled within " + std::to_string(c.subgroup_count()) + " aircraft, " +
+           Fixed(c.within_degrees_of_freedom(), 0) + " df";
+  }
+  return "moving range, " + Fixed(c.within_degrees_of_freedom(), 0) + " df";
+}
+
+std::string NormalityText(const v1::Capability& c) {
+  if (!c.has_normality()) return "not tested";
+  return "A2 " + Fixed(c.normality().a_squared(), 3) + " p " + Fixed(c.normality().p_value(), 3) +
+         (c.normality_rejected() ? " rejected" : "");
+}
+
+void PrintCapability(const v1::Capability& c) {
+  std::printf("  capability of mean heights in [%.1f, %.1f] um, n %d, %.0f %% intervals%s\n",
+              c.lower_limit_um(), c.upper_limit_um(), c.sample_size(), 100.0 * c.confidence_level(),
+              c.meaningful() ? "" : "  (NOT MEANINGFUL)");
+  std::printf("    Pp  %-22s Ppk %-22s overall sigma %.3f um\n", IndexText(c.has_pp(), c.pp()).c_str(),
+              IndexText(c.has_ppk(), c.ppk()).c_str(), c.overall_sigma_um());
+  std::printf("    Cp  %-22s Cpk %-22s within sigma %.3f um (%s)\n", IndexText(c.has_cp(), c.cp()).c_str(),
+              IndexText(c.has_cpk(), c.cpk()).c_str(), c.within_sigma_um(), WithinText(c).c_str());
+  std::printf("    normality (Anderson-Darling): %s%s%s\n", NormalityText(c).c_str(),
+              c.note().empty() ? "" : "; ", c.note().c_str());
+}
+
+// One row per rivet position or device: the four indices, n and the normality test.
+void AddCapabilityRow(Table& table, const char* by, const std::string& key, const v1::Capability& c) {
+  table.Add({by, key, std::to_string(c.sample_size()), IndexText(c.has_pp(), c.pp()),
+             IndexText(c.has_ppk(), c.ppk()), IndexText(c.has_cp(), c.cp()), IndexText(c.has_cpk(), c.cpk()),
+             NormalityText(c), c.meaningful() ? "yes" : "no"});
+}
+
 void PrintStatistics(const v1::PartStatistics& s) {
   const v1::VerdictCounts& c = s.current();
   const int total = c.pass() + c.fail() + c.inconclusive();
@@ -279,8 +318,8 @@ void PrintStatistics(const v1::PartStatistics& s) {
       h.count(), h.mean_um(), h.stddev_um(), h.min_um(), h.p05_um(), h.p50_um(), h.p95_um(), h.max_um());
   std::printf("  degraded (one grid only)  %d rivet(s) now, %d measurement(s) in all\n", s.degraded_rivets(),
               s.degraded_measurements());
-  std::printf("  points beyond tolerance %.2f %%   Cp %s   Cpk %s\n", s.out_of_tolerance_points_pct(),
-              s.has_cp() ? Fixed(s.cp(), 2).c_str() : "n/a", s.has_cpk() ? Fixed(s.cpk(), 2).c_str() : "n/a");
+  std::printf("  points beyond tolerance %.2f %%\n", s.out_of_tolerance_points_pct());
+  PrintCapability(s.capability());
   Table worst({"serial", "rivet", "verdict", "mean_um", "max_abs_um", "measured_at", "result_id", "grids"});
   for (const auto& r : s.worst_rivets()) {
     worst.Add({r.aircraft_serial(), r.rivet_id(), VerdictText(r.verdict()), Fixed(r.mean_height_um(), 2),
@@ -299,6 +338,12 @@ void PrintStatistics(const v1::PartStatistics& s) {
     }
   }
   std::printf("\n%s", breakdown.Text().c_str());
+  Table capability({"by", "key", "n", "Pp", "Ppk", "Cp", "Cpk", "normality", "meaningful"});
+  for (const auto& p : s.by_rivet_position())
+    AddCapabilityRow(capability, "rivet", p.rivet_id(), p.capability());
+  for (const auto& d : s.by_device()) AddCapabilityRow(capability, "device", d.key(), d.capability());
+  std::printf("\ncapability per rivet position (across aircraft) and per device\n%s",
+              capability.Text().c_str());
 }
 
 void AddStats(CLI::App& app, const ClientOptions& connection, int& exit_code) {
@@ -315,7 +360,7 @@ void AddStats(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   command->add_option("--serial", flags->serial, "one aircraft serial only");
   command->add_option("--device", flags->device, "one measuring head only");
   command->add_option("--tolerance-um", flags->tolerance_um,
-                      "band for Cp / Cpk (default: the measurements')");
+                      "band +-T for the capability indices (default: the measurements')");
   command->add_flag("--json", flags->json, "print rivet.v1.PartStatistics as JSON");
   AddChartFlags(*command, flags->chart);
   command->callback([flags, &connection, &exit_code] {

@@ -108,6 +108,7 @@ class ResultsLayout {
  public:
   explicit ResultsLayout(const std::vector<Rivet>& rivets) : rivets_(rivets) {
     standard_id = Next();
+    capability_standard_id = Next();
     for (const Rivet& r : rivets) {
       const RivetStatus& s = r.status;
       if (devices.try_emplace({s.device_id(), s.calibration_version()}, 0).second) {
@@ -134,6 +135,7 @@ class ResultsLayout {
   };
   int id_max = 0;
   int standard_id = 0;
+  int capability_standard_id = 0;  // ISO 22514-2, that the capability indices follow
   std::map<std::pair<std::string, int>, int> devices;                 // (device, version) -> id
   std::map<double, std::pair<int, int>> definitions;                  // tolerance -> (definition, nominal)
   std::map<std::tuple<std::string, std::string, double>, int> items;  // (part, rivet, tolerance)
@@ -148,7 +150,18 @@ class ResultsLayout {
   const std::vector<Rivet>& rivets_;
 };
 
-void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, int standard_id) {
+void WriteStandard(Xml& xml, int id, const char* designator, const char* year, const char* description) {
+  xml.Open("Standard", Attr("id", std::to_string(id)));
+  xml.Open("Organization");
+  xml.Leaf("StandardsOrganizationEnum", "ISO");
+  xml.Close();
+  xml.Leaf("Designator", designator);
+  xml.Leaf("Year", year);
+  xml.Leaf("Description", description);
+  xml.Close();
+}
+
+void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, const ResultsLayout& layout) {
   xml.Open("Header");
   xml.Open("Application");
   xml.Leaf("Name", info.application);
@@ -156,17 +169,14 @@ void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, int 
   xml.Leaf("Description", description);
   xml.Leaf("Scope", info.scope);
   xml.Close();
-  xml.Open("StandardsDefinitions", Count(1));
-  xml.Open("Standard", Attr("id", std::to_string(standard_id)));
-  xml.Open("Organization");
-  xml.Leaf("StandardsOrganizationEnum", "ISO");
-  xml.Close();
-  xml.Leaf("Designator", "14253-1");
-  xml.Leaf("Year", "2017");
-  xml.Leaf("Description",
-           "decision rules for verifying conformity with specifications; the tolerance is on the absolute "
-           "height of every verified rivet head point relative to the skin");
-  xml.Close();
+  xml.Open("StandardsDefinitions", Count(2));
+  WriteStandard(
+      xml, layout.standard_id, "14253-1", "2017",
+      "decision rules for verifying conformity with specifications; the tolerance is on the absolute "
+      "height of every verified rivet head point relative to the skin");
+  WriteStandard(xml, layout.capability_standard_id, "22514-2", "2017",
+                "process capability and performance: Pp and Ppk from the overall standard deviation, Cp and "
+                "Cpk from the within standard deviation (as AIAG SPC, 2nd ed.)");
   xml.Close();
   xml.Open("FileUnits");
   xml.Open("PrimaryUnits");
@@ -340,6 +350,42 @@ void ValueStat(Xml& xml, const char* tag, const std::string& value) {
   xml.Close();
 }
 
+// <Pp>, <Ppk>, <Cp>, <Cpk>, each under its own element, citing the standard that defines it.
+void IndexStat(Xml& xml, const char* tag, bool defined, const rivet::v1::CapabilityIndex& index,
+               int standard_id) {
+  if (!defined) return;
+  xml.Open(tag);
+  xml.Leaf("StandardId", std::to_string(standard_id));
+  xml.Leaf("Value", ExactNumber(index.value()));
+  xml.Close();
+}
+
+// What QIF has no element for: the intervals, the sigmas and the normality test behind the
+// indices, as attributes of the ValueStats that holds them.
+void CapabilityAttributes(Attributes& attributes, const rivet::v1::Capability& c) {
+  attributes.Integer("capability_sample_size", c.sample_size());
+  attributes.Double("confidence_level", c.confidence_level());
+  for (const auto& [name, defined, index] : {std::tuple{"pp", c.has_pp(), &c.pp()},
+                                             {"ppk", c.has_ppk(), &c.ppk()},
+                                             {"cp", c.has_cp(), &c.cp()},
+                                             {"cpk", c.has_cpk(), &c.cpk()}}) {
+    if (!defined) continue;
+    attributes.Double((std::string(name) + "_lower").c_str(), index->lower());
+    attributes.Double((std::string(name) + "_upper").c_str(), index->upper());
+  }
+  attributes.Double("overall_sigma_um", c.overall_sigma_um());
+  attributes.Double("within_sigma_um", c.within_sigma_um());
+  attributes.Str("within_sigma_method", rivet::v1::Capability::WithinMethod_Name(c.within_method()));
+  attributes.Double("within_degrees_of_freedom", c.within_degrees_of_freedom());
+  if (c.has_normality()) {
+    attributes.Double("anderson_darling_a_squared", c.normality().a_squared());
+    attributes.Double("anderson_darling_p_value", c.normality().p_value());
+  }
+  attributes.Bool("normality_rejected", c.normality_rejected());
+  attributes.Bool("capability_meaningful", c.meaningful());
+  if (!c.note().empty()) attributes.Str("capability_note", c.note());
+}
+
 void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& rivets,
                      const rivet::v1::PartStatistics& statistics) {
   std::vector<int> results_ids, measured_ids;
@@ -380,13 +426,19 @@ void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& 
   xml.Leaf("StatsEvalStatusEnum", "INFORMATIONAL");
   xml.Close();
   xml.Open("ValueStats");
+  Attributes capability_attributes;
+  CapabilityAttributes(capability_attributes, statistics.capability());
+  capability_attributes.Write(xml);
   ValueStat(xml, "Average", ExactNumber(height.mean_um()));
   if (height.count() >= 2) ValueStat(xml, "StandardDeviation", ExactNumber(height.stddev_um()));
   ValueStat(xml, "Minimum", ExactNumber(height.min_um()));
   ValueStat(xml, "Maximum", ExactNumber(height.max_um()));
   ValueStat(xml, "NumberOutOfTolerance", std::to_string(out_of_tolerance));
-  if (statistics.has_cp()) ValueStat(xml, "Cp", ExactNumber(statistics.cp()));
-  if (statistics.has_cpk()) ValueStat(xml, "Cpk", ExactNumber(statistics.cpk()));
+  const rivet::v1::Capability& c = statistics.capability();
+  IndexStat(xml, "Cp", c.has_cp(), c.cp(), layout.capability_standard_id);
+  IndexStat(xml, "Cpk", c.has_cpk(), c.cpk(), layout.capability_standard_id);
+  IndexStat(xml, "Pp", c.has_pp(), c.pp(), layout.capability_standard_id);
+  IndexStat(xml, "Ppk", c.has_ppk(), c.ppk(), layout.capability_standard_id);
   xml.Close();
   xml.Close();
   xml.Close();
@@ -402,7 +454,7 @@ std::string Build(const DocumentInfo& info, const std::vector<Rivet>& rivets,
   ResultsLayout layout(rivets);
   Xml xml;
   WriteHead(xml, info, statistics ? "rivet head height statistics of one part" : "rivet head height results",
-            layout.standard_id);
+            layout);
   WriteDevices(xml, layout);
   WriteCharacteristics(xml, layout);
   WriteResults(xml, layout, info);

@@ -63,8 +63,19 @@ rivet::v1::PartStatistics Part() {
   h.set_stddev_um(57.3);
   h.set_min_um(-0.1);
   h.set_max_um(104.25);
-  p.set_cp(0.58);
-  p.set_cpk(0.39);
+  rivet::v1::Capability& c = *p.mutable_capability();
+  c.set_sample_size(3);
+  c.set_confidence_level(0.95);
+  c.mutable_pp()->set_value(0.58);
+  c.mutable_pp()->set_lower(0.3);
+  c.mutable_pp()->set_upper(0.9);
+  c.mutable_ppk()->set_value(0.39);
+  c.mutable_cp()->set_value(0.75);
+  c.mutable_cpk()->set_value(0.51);
+  c.set_overall_sigma_um(57.3);
+  c.set_within_sigma_um(44.4);
+  c.set_within_method(rivet::v1::Capability::MOVING_RANGE);
+  c.set_note("normality not tested");
   return p;
 }
 
@@ -138,8 +149,19 @@ TEST(QifExport, StatisticsDocumentValidatesWithTheStatisticsValues) {
   EXPECT_EQ(Match(stats, "<Minimum>\\s*<Value>([^<]*)<"), "-0.1");
   EXPECT_EQ(Match(stats, "<Maximum>\\s*<Value>([^<]*)<"), "104.25");
   EXPECT_EQ(Match(stats, "<NumberOutOfTolerance>\\s*<Value>([^<]*)<"), "1");  // 104.25 beyond 100
-  EXPECT_EQ(Match(stats, "<Cp>\\s*<Value>([^<]*)<"), "0.58");
-  EXPECT_EQ(Match(stats, "<Cpk>\\s*<Value>([^<]*)<"), "0.39");
+  // Each index under its own element, citing ISO 22514-2; the intervals as attributes.
+  const std::string standard = Match(document,
+                                     "<Standard id=\"([0-9]+)\">\\s*<Organization>\\s*"
+                                     "<StandardsOrganizationEnum>ISO</StandardsOrganizationEnum>\\s*"
+                                     "</Organization>\\s*<Designator>22514-2<");
+  ASSERT_FALSE(standard.empty());
+  EXPECT_EQ(Match(stats, "<Pp>\\s*<StandardId>" + standard + "</StandardId>\\s*<Value>([^<]*)<"), "0.58");
+  EXPECT_EQ(Match(stats, "<Ppk>\\s*<StandardId>" + standard + "</StandardId>\\s*<Value>([^<]*)<"), "0.39");
+  EXPECT_EQ(Match(stats, "<Cp>\\s*<StandardId>" + standard + "</StandardId>\\s*<Value>([^<]*)<"), "0.75");
+  EXPECT_EQ(Match(stats, "<Cpk>\\s*<StandardId>" + standard + "</StandardId>\\s*<Value>([^<]*)<"), "0.51");
+  EXPECT_EQ(Match(stats, "name=\"pp_lower\" value=\"([^\"]*)\""), "0.3");
+  EXPECT_EQ(Match(stats, "name=\"within_sigma_method\" value=\"([^\"]*)\""), "MOVING_RANGE");
+  EXPECT_EQ(Match(stats, "name=\"capability_meaningful\" value=\"([^\"]*)\""), "false");
   EXPECT_EQ(Match(document, "<NumberOfSamples>([^<]*)<"), "3");
   // The rivets with a height, by the ids of their characteristic measurements.
   EXPECT_EQ(Match(document, "<MeasuredIds>\\s*<Ids n=\"([0-9]+)\""), "3");

@@ -122,9 +122,12 @@ std::string RenderSummary(const PartStatistics& statistics) {
     return height.count() >= needed ? SummaryCell(field, label, Number(value_um, 2) + " um", Raw(value_um))
                                     : SummaryCell(field, label, "n/a");
   };
-  // Unset Cp / Cpk (fewer than 2 heights, or no spread) is "n/a", never a number.
-  auto capability_cell = [](const char* field, const char* label, bool set, double value) {
-    return set ? SummaryCell(field, label, Number(value, 2), Raw(value)) : SummaryCell(field, label, "n/a");
+  // An unset index (fewer than 2 heights, or no spread) is "n/a", never a number.
+  const rivet::v1::Capability& capability = statistics.capability();
+  auto capability_cell = [](const char* field, const char* label, bool set,
+                            const rivet::v1::CapabilityIndex& index) {
+    return set ? SummaryCell(field, label, Number(index.value(), 2), Raw(index.value()))
+               : SummaryCell(field, label, "n/a");
   };
   const std::vector<std::string> counts = {
       CountCell("rivets_measured", "Rivets measured", rivets),
@@ -153,8 +156,10 @@ std::string RenderSummary(const PartStatistics& statistics) {
       height_cell("p50_um", "Median", height.p50_um()),
       height_cell("p95_um", "95th percentile", height.p95_um()),
       height_cell("max_um", "Maximum", height.max_um()),
-      capability_cell("cp", "Cp", statistics.has_cp(), statistics.cp()),
-      capability_cell("cpk", "Cpk", statistics.has_cpk(), statistics.cpk()),
+      capability_cell("pp", "Pp (overall sigma)", capability.has_pp(), capability.pp()),
+      capability_cell("ppk", "Ppk (overall sigma)", capability.has_ppk(), capability.ppk()),
+      capability_cell("cp", "Cp (within sigma)", capability.has_cp(), capability.cp()),
+      capability_cell("cpk", "Cpk (within sigma)", capability.has_cpk(), capability.cpk()),
   };
   std::string html = "<table id=\"summary\">\n";
   for (std::size_t row = 0; row < std::max(counts.size(), heights.size()); ++row) {
@@ -389,6 +394,53 @@ std::string NumberCell(double value, int decimals) {
   return "<td class=\"number\">" + Number(value, decimals) + "</td>";
 }
 
+// "1.23 [1.15, 1.31]" in a cell with data-field and data-value, or "n/a".
+std::string IndexCell(const char* field, bool set, const rivet::v1::CapabilityIndex& index) {
+  if (!set) return "<td" + Attr("data-field", field) + ">n/a</td>";
+  return "<td class=\"number\"" + Attr("data-field", field) + Attr("data-value", Raw(index.value())) + ">" +
+         Number(index.value(), 2) + " [" + Number(index.lower(), 2) + ", " + Number(index.upper(), 2) +
+         "]</td>";
+}
+
+std::string CapabilityRow(const char* scope, const std::string& key, const rivet::v1::Capability& c) {
+  const std::string within = c.within_method() == rivet::v1::Capability::POOLED_SUBGROUPS
+                                 ? "pooled, " + std::to_string(c.subgroup_count()) + " aircraft"
+                                 : "moving range";
+  const std::string normality = c.has_normality() ? "A\u00b2 " + Number(c.normality().a_squared(), 3) +
+                                                        ", p " + Number(c.normality().p_value(), 3)
+                                                  : "not tested";
+  return "<tr class=\"capability\"" + Attr("data-scope", scope) + Attr("data-key", key) +
+         Attr("data-meaningful", c.meaningful() ? "true" : "false") + "><td>" + EscapeHtml(scope) +
+         "</td><td>" + EscapeHtml(key) + "</td><td class=\"number\">" + std::to_string(c.sample_size()) +
+         "</td>" + IndexCell("pp", c.has_pp(), c.pp()) + IndexCell("ppk", c.has_ppk(), c.ppk()) +
+         IndexCell("cp", c.has_cp(), c.cp()) + IndexCell("cpk", c.has_cpk(), c.cpk()) +
+         NumberCell(c.overall_sigma_um(), 3) + NumberCell(c.within_sigma_um(), 3) + "<td>" +
+         EscapeHtml(within) + "</td><td>" + EscapeHtml(normality) + "</td><td>" +
+         EscapeHtml(c.meaningful() ? "yes" : "no: " + c.note()) + "</td></tr>\n";
+}
+
+// Pp / Ppk (overall sigma) beside Cp / Cpk (within sigma) for the part, each rivet position across
+// aircraft and each device: Cp well above Pp says the process shifts or drifts.
+std::string RenderCapability(const PartStatistics& statistics) {
+  const rivet::v1::Capability& part = statistics.capability();
+  std::string html =
+      "<p class=\"meta\">Mean heights against [" + Number(part.lower_limit_um(), 1) + ", " +
+      Number(part.upper_limit_um(), 1) + "] um; " + Number(100.0 * part.confidence_level(), 0) +
+      " % confidence intervals (chi-square for Pp and Cp, Bissell for Ppk and Cpk); normality by "
+      "Anderson-Darling. Pp / Ppk use the overall sigma, Cp / Cpk the within sigma (AIAG SPC, "
+      "ISO 22514-2).</p>\n";
+  html +=
+      "<table "
+      "id=\"capability\">\n<thead><tr><th>Scope</th><th>Key</th><th>n</th><th>Pp</th><th>Ppk</th><th>Cp</th>"
+      "<th>Cpk</th><th>Overall sigma (um)</th><th>Within sigma (um)</th><th>Within by</th><th>Normality</th>"
+      "<th>Meaningful</th></tr></thead>\n<tbody>\n";
+  html += CapabilityRow("part", statistics.part_number(), part);
+  for (const auto& p : statistics.by_rivet_position())
+    html += CapabilityRow("rivet", p.rivet_id(), p.capability());
+  for (const auto& d : statistics.by_device()) html += CapabilityRow("device", d.key(), d.capability());
+  return html + "</tbody>\n</table>\n";
+}
+
 std::string RenderWorstRivets(const PartReportInput& input) {
   const PartStatistics& statistics = input.statistics;
   if (statistics.worst_rivets_size() == 0) {
@@ -606,6 +658,8 @@ std::string RenderPartReport(const PartReportInput& input) {
           "; tolerance \u00b1" + Number(statistics.tolerance_um(), 1) + " um.</p>\n</header>\n";
   html += "<section id=\"statistics\">\n<h2>Tolerance statistics</h2>\n" + RenderSummary(statistics) +
           "</section>\n";
+  html += "<section id=\"capability-section\">\n<h2>Capability and performance</h2>\n" +
+          RenderCapability(statistics) + "</section>\n";
   html +=
       "<section>\n<h2>Histogram of rivet mean heights</h2>\n" + RenderHistogram(statistics) + "</section>\n";
   html += "<section>\n<h2>Run chart</h2>\n" + RenderRunChart(input) + "</section>\n";

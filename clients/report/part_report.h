@@ -5,7 +5,9 @@
 // The renderer is pure: it takes the API's messages, as rivetctl fetched them, and returns the
 // page. The charts carry semantic hooks that tests (and a browser test) can count:
 //   <table id="summary">        <td data-field="rivets_measured|pass|fail|inconclusive|pass_rate|
-//                                mean_um|stddev_um|cp|cpk|...">
+//                                mean_um|stddev_um|pp|ppk|cp|cpk|...">
+//   <table id="capability">     one <tr class="capability" data-scope="part|rivet|device" data-key
+//                               data-meaningful> each, cells data-field="pp|ppk|cp|cpk"
 //   <svg id="histogram">        one <rect class="bin" data-count="N"> per bin, <rect class="band">
 //                               and two <line class="tolerance-limit" data-um="-T|T">
 //   <svg id="run-chart">        one <circle class="point" data-verdict="PASS|FAIL|INCONCLUSIVE">

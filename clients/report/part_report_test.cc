@@ -50,20 +50,28 @@ TEST(PartReport, SummaryShowsTheStatisticsCounts) {
   EXPECT_EQ(FieldText(html, "mean_um"), expected);
   std::snprintf(expected, sizeof(expected), "%.2f um", statistics.mean_height().stddev_um());
   EXPECT_EQ(FieldText(html, "stddev_um"), expected);
-  ASSERT_TRUE(statistics.has_cp());
-  std::snprintf(expected, sizeof(expected), "%.2f", statistics.cp());
-  EXPECT_EQ(FieldText(html, "cp"), expected);
-  std::snprintf(expected, sizeof(expected), "%.2f", statistics.cpk());
-  EXPECT_EQ(FieldText(html, "cpk"), expected);
+  const rivet::v1::Capability& capability = statistics.capability();
+  ASSERT_TRUE(capability.has_pp() && capability.has_cp());
+  for (const auto& [field, index] : {std::pair{"pp", &capability.pp()},
+                                     {"ppk", &capability.ppk()},
+                                     {"cp", &capability.cp()},
+                                     {"cpk", &capability.cpk()}}) {
+    std::snprintf(expected, sizeof(expected), "%.2f", index->value());
+    EXPECT_EQ(FieldText(html, field), expected) << field;
+  }
+  // The two sigmas differ, so the page shows two different pairs, not one pair twice.
+  EXPECT_NE(capability.pp().value(), capability.cp().value());
+  EXPECT_NE(html.find("<table id=\"capability\">"), std::string::npos);
+  EXPECT_NE(html.find("data-scope=\"part\""), std::string::npos);
   EXPECT_NE(html.find("id=\"part-number\">D5347001-200<"), std::string::npos);
 }
 
 TEST(PartReport, UnsetCapabilityAndNoRivetsAreNotApplicableNotZero) {
   PartReportInput input = SamplePartReport();
-  input.statistics.clear_cp();
-  input.statistics.clear_cpk();
+  input.statistics.mutable_capability()->clear_pp();
+  input.statistics.mutable_capability()->clear_cpk();
   std::string html = RenderPartReport(input);
-  EXPECT_EQ(FieldText(html, "cp"), "n/a");
+  EXPECT_EQ(FieldText(html, "pp"), "n/a");
   EXPECT_EQ(FieldText(html, "cpk"), "n/a");
 
   // Nothing measured at all: the page still renders, says so, and invents no chart.

@@ -9,7 +9,9 @@
 #include <optional>
 #include <vector>
 
+#include "core/stats/capability.h"
 #include "core/stats/control_chart.h"
+#include "server/capability_conversion.h"
 #include "server/chart_conversion.h"
 
 namespace rivet::report {
@@ -228,12 +230,9 @@ rivet::v1::PartStatistics StatisticsOf(const std::vector<MeasurementRecord>& rec
     if (HasHead(record->result())) heights_um.push_back(record->result().mean_height_um());
   }
   Summarise(heights_um, statistics.mutable_mean_height());
-  const double s = statistics.mean_height().stddev_um();
-  const double m = statistics.mean_height().mean_um();
-  if (heights_um.size() >= 2 && s > 0.0) {
-    statistics.set_cp(2.0 * kToleranceUm / (6.0 * s));
-    statistics.set_cpk(std::min(kToleranceUm - m, m + kToleranceUm) / (3.0 * s));
-  }
+  // One serial: the moving range of the rivets, here in rivet id order (the synthetic part's).
+  server::ToProto(core::AnalyseCapability(heights_um, {-kToleranceUm, kToleranceUm}),
+                  statistics.mutable_capability());
   FillHistogram(heights_um, statistics.mutable_histogram());
   std::vector<rivet::v1::RivetStatus> worst(statistics.rivets().begin(), statistics.rivets().end());
   std::stable_sort(worst.begin(), worst.end(), [](const auto& a, const auto& b) {

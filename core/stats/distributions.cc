@@ -1,6 +1,8 @@
 #include "core/stats/distributions.h"
 
+#include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/fisher_f.hpp>
+#include <boost/math/distributions/normal.hpp>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 #include <limits>
@@ -19,6 +21,22 @@ double StudentTTwoSidedProbability(double t, int df) {
   if (std::isinf(t)) return 0.0;
   const boost::math::students_t distribution(df);
   return 2.0 * boost::math::cdf(boost::math::complement(distribution, std::fabs(t)));
+}
+
+double ChiSquareQuantile(double p, double df) {
+  if (!(df > 0.0) || !(p > 0.0 && p < 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  return boost::math::quantile(boost::math::chi_squared(df), p);
+}
+
+double StandardNormalCdf(double z) {
+  if (std::isnan(z)) return z;
+  if (std::isinf(z)) return z > 0.0 ? 1.0 : 0.0;
+  return boost::math::cdf(boost::math::normal(), z);
+}
+
+double StandardNormalQuantile(double p) {
+  if (!(p > 0.0 && p < 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  return boost::math::quantile(boost::math::normal(), p);
 }
 
 }  // namespace rivet::core

@@ -12,4 +12,12 @@ double FUpperTailProbability(double f, int df1, int df2);
 // P(|T| >= |t|) for T ~ t(df): the p-value of a two-sided t test; df >= 1 (NaN otherwise).
 double StudentTTwoSidedProbability(double t, int df);
 
+// The p quantile of the chi-square distribution with df degrees of freedom (df > 0, 0 < p < 1;
+// NaN otherwise): the bounds of the confidence interval of a standard deviation, hence of Cp, Pp.
+double ChiSquareQuantile(double p, double df);
+
+// The standard normal distribution: P(Z <= z), and the p quantile (0 < p < 1; NaN otherwise).
+double StandardNormalCdf(double z);
+double StandardNormalQuantile(double p);
+
 }  // namespace rivet::core

@@ -102,7 +102,7 @@ std::vector<Breakdown> BreakDown(const std::vector<MeasurementSummary>& measurem
   std::vector<std::pair<const Group*, Breakdown>> rows;
   rows.reserve(groups.size());
   for (auto& [name, group] : groups) {
-    rows.push_back({&group, Breakdown{name, group.counts, Summarise(group.heights), group.degraded}});
+    rows.push_back({&group, Breakdown{name, group.counts, Summarise(group.heights), group.degraded, {}}});
   }
   std::sort(rows.begin(), rows.end(),
             [&](const auto& a, const auto& b) { return order(*a.first->first, *b.first->first); });
@@ -110,6 +110,63 @@ std::vector<Breakdown> BreakDown(const std::vector<MeasurementSummary>& measurem
   breakdowns.reserve(rows.size());
   for (auto& row : rows) breakdowns.push_back(std::move(row.second));
   return breakdowns;
+}
+
+SpecificationLimits Band(double tolerance_um) { return {-tolerance_um, tolerance_um}; }
+
+// Mean heights of the measurements with one, oldest first: the production order.
+std::vector<double> HeightsInOrder(std::vector<const MeasurementSummary*> measurements) {
+  std::stable_sort(measurements.begin(), measurements.end(),
+                   [](const MeasurementSummary* a, const MeasurementSummary* b) { return IsLater(*b, *a); });
+  std::vector<double> heights;
+  for (const MeasurementSummary* m : measurements) {
+    if (HasHeight(*m)) heights.push_back(m->mean_height_um);
+  }
+  return heights;
+}
+
+// The part: each aircraft's current rivets a subgroup, aircraft in the order their first rivet
+// was measured.
+Capability PartCapability(const std::vector<MeasurementSummary>& rivets, double tolerance_um,
+                          const CapabilityOptions& options) {
+  std::map<std::string, std::vector<const MeasurementSummary*>> by_serial;
+  for (const MeasurementSummary& m : rivets) by_serial[m.aircraft_serial].push_back(&m);
+  std::vector<std::pair<const MeasurementSummary*, std::vector<double>>> subgroups;  // (first, heights)
+  for (auto& [serial, members] : by_serial) {
+    const auto first = std::min_element(members.begin(), members.end(),
+                                        [](const auto* a, const auto* b) { return IsLater(*b, *a); });
+    subgroups.push_back({*first, HeightsInOrder(members)});
+  }
+  std::stable_sort(subgroups.begin(), subgroups.end(),
+                   [](const auto& a, const auto& b) { return IsLater(*b.first, *a.first); });
+  std::vector<std::vector<double>> heights;
+  for (auto& subgroup : subgroups) heights.push_back(std::move(subgroup.second));
+  return AnalyseCapabilityInSubgroups(heights, Band(tolerance_um), options);
+}
+
+// Each rivet id on two or more aircraft: its current result per aircraft, in order.
+std::vector<PositionCapability> PositionCapabilities(const std::vector<MeasurementSummary>& rivets,
+                                                     double tolerance_um, const CapabilityOptions& options) {
+  std::map<std::string, std::vector<const MeasurementSummary*>> by_rivet;
+  for (const MeasurementSummary& m : rivets) by_rivet[m.rivet_id].push_back(&m);
+  std::vector<PositionCapability> positions;
+  for (const auto& [rivet_id, members] : by_rivet) {
+    if (members.size() < 2) continue;
+    positions.push_back({rivet_id, AnalyseCapability(HeightsInOrder(members), Band(tolerance_um), options)});
+  }
+  return positions;
+}
+
+void AddDeviceCapabilities(std::vector<Breakdown>& devices,
+                           const std::vector<MeasurementSummary>& measurements, double tolerance_um,
+                           const CapabilityOptions& options) {
+  for (Breakdown& device : devices) {
+    std::vector<const MeasurementSummary*> members;
+    for (const MeasurementSummary& m : measurements) {
+      if (m.device_id == device.key) members.push_back(&m);
+    }
+    device.capability = AnalyseCapability(HeightsInOrder(members), Band(tolerance_um), options);
+  }
 }
 
 std::string CalibrationKey(const MeasurementSummary& m) {
@@ -128,7 +185,7 @@ std::string PartStatisticsOptions::Check() const {
   if (worst_count < 0 || worst_count > kMaxWorstCount) {
     return "worst_count " + std::to_string(worst_count) + " must be within 0.." + std::to_string(kMaxWorstCount);
   }
-  return {};
+  return capability.Check();
 }
 
 PartStatistics ComputePartStatistics(const std::string& part_number,
@@ -168,12 +225,9 @@ PartStatistics ComputePartStatistics(const std::string& part_number,
   stats.out_of_tolerance_points_pct = points > 0.0 ? 100.0 * out_of_tolerance_points / points : 0.0;
 
   stats.mean_height = Summarise(heights);
-  const double s = stats.mean_height.stddev_um, mean = stats.mean_height.mean_um, t = stats.tolerance_um;
-  stats.capability_defined = stats.mean_height.count >= 2 && s > 0.0 && t > 0.0;
-  if (stats.capability_defined) {
-    stats.cp = 2.0 * t / (6.0 * s);
-    stats.cpk = std::min(t - mean, mean + t) / (3.0 * s);
-  }
+  const double t = stats.tolerance_um;
+  stats.capability = PartCapability(stats.rivets, t, options.capability);
+  stats.by_rivet_position = PositionCapabilities(stats.rivets, t, options.capability);
   stats.histogram = MakeHistogram(heights, t, options.histogram_bins);
 
   // Worst first by |max height|; rivets without a head have no height and are not ranked.
@@ -191,6 +245,7 @@ PartStatistics ComputePartStatistics(const std::string& part_number,
   });
   stats.by_device = BreakDown(measurements, DeviceKey,
                               [](const auto& a, const auto& b) { return a.device_id < b.device_id; });
+  AddDeviceCapabilities(stats.by_device, measurements, t, options.capability);
   return stats;
 }
 

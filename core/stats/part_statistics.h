@@ -6,9 +6,17 @@
 // measurement: a rivet re-measured after rework counts once, with the new result. The
 // "current" figures are over rivets; the "all" counts are over every measurement.
 //
-// Process capability uses the rivets' current mean heights against the two-sided band
-// [-tolerance, +tolerance]: Cp = 2 T / (6 s), Cpk = min(T - m, m + T) / (3 s), with m and s
-// the mean and sample standard deviation of those heights. Rivets whose verdict is
+// Process capability (core/stats/capability.h: Pp / Ppk from the overall sigma, Cp / Cpk from the
+// within sigma, intervals, Anderson-Darling) is of mean heights against the two-sided band
+// [-tolerance, +tolerance], in production order (time of measurement):
+//   part            the rivets' current mean heights; subgroups are the aircraft serials (one
+//                   part of one aircraft, riveted together), so the within sigma is pooled
+//                   within aircraft when two or more have two or more rivets, else the moving
+//                   range of all rivets in the order measured
+//   rivet position  one rivet id across aircraft: each serial's current mean height, in the
+//                   order measured, moving range (positions on two or more aircraft)
+//   device          every measurement of the head on the part, in order, moving range
+// Rivets whose verdict is
 // INCONCLUSIVE for lack of a head (no rivet points) are counted, but their heights are not
 // used in the height figures. Percentiles interpolate linearly between order statistics
 // (type 7 of Hyndman & Fan, the default of R and NumPy).
@@ -19,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "core/stats/capability.h"
 #include "core/stats/measurement_summary.h"
 
 namespace rivet::core {
@@ -38,6 +47,7 @@ struct PartStatisticsOptions {
   static constexpr int kMaxWorstCount = 1000;
   int histogram_bins = 20;  // over [-1.5 T, +1.5 T], plus an under- and an overflow count; 1..200
   int worst_count = 10;     // rivets with the largest |max height| first; 0..1000
+  CapabilityOptions capability;
   std::string Check() const;
 };
 
@@ -63,6 +73,12 @@ struct Breakdown {  // one calibration version or one device
   VerdictCounts measurements;
   HeightSummary mean_height;  // over its measurements' mean heights
   int degraded_measurements = 0;
+  Capability capability;  // of its measurements' mean heights (device breakdowns only)
+};
+
+struct PositionCapability {  // one rivet position across aircraft
+  std::string rivet_id;
+  Capability capability;
 };
 
 struct PartStatistics {
@@ -75,13 +91,13 @@ struct PartStatistics {
   int degraded_measurements = 0;             // every degraded measurement
   HeightSummary mean_height;                 // of the rivets' current mean heights
   double out_of_tolerance_points_pct = 0.0;  // current rivets' points beyond tolerance, % of their points
-  bool capability_defined = false;           // false with fewer than 2 heights or s == 0
-  double cp = 0.0, cpk = 0.0;
+  Capability capability;                     // of the rivets' current mean heights
   Histogram histogram;
   std::vector<MeasurementSummary> rivets;  // current status per rivet, by serial then rivet id
   std::vector<MeasurementSummary> worst;   // up to worst_count of `rivets`
   std::vector<Breakdown> by_calibration;   // sorted by device, then version (v2 before v10)
-  std::vector<Breakdown> by_device;        // sorted by key
+  std::vector<Breakdown> by_device;        // sorted by key, each with its capability
+  std::vector<PositionCapability> by_rivet_position;  // rivet ids on >= 2 aircraft, by rivet id
 };
 
 // `measurements`: one part's rows, any order. Throws std::invalid_argument for bad options.

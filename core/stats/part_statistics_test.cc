@@ -80,10 +80,25 @@ TEST(PartStatistics, HeightSummaryAndCapabilityByHand) {
   EXPECT_DOUBLE_EQ(h.p05_um, -62.5);
   EXPECT_DOUBLE_EQ(h.p50_um, -5.0);
   EXPECT_DOUBLE_EQ(h.p95_um, 27.0);
-  ASSERT_TRUE(stats.capability_defined);
-  EXPECT_DOUBLE_EQ(stats.cp, 200.0 / (6.0 * kStddev));
-  EXPECT_DOUBLE_EQ(stats.cpk, 87.5 / (3.0 * kStddev));  // min(100 + 12.5, 100 - 12.5) = 87.5
-  EXPECT_NEAR(stats.cp, 0.7664, 1e-4);
+  // Pp / Ppk from the overall s; Cp / Cpk from the sigma pooled within aircraft: MSN-1 has -20,
+  // 10 (squares 450 about -5), MSN-2 -70, 30 (5000 about -20); d = 2, c4(3) = 0.886227.
+  const Capability& c = stats.capability;
+  ASSERT_TRUE(c.pp.defined && c.cp.defined);
+  EXPECT_EQ(c.sample_size, 4);
+  EXPECT_DOUBLE_EQ(c.pp.value, 200.0 / (6.0 * kStddev));
+  EXPECT_DOUBLE_EQ(c.ppk.value, 87.5 / (3.0 * kStddev));  // min(100 + 12.5, 100 - 12.5) = 87.5
+  EXPECT_NEAR(c.pp.value, 0.7664, 1e-4);
+  EXPECT_EQ(c.within_method, WithinSigmaMethod::kPooledSubgroups);
+  EXPECT_NEAR(c.within_sigma_um, std::sqrt(5450.0 / 2.0) / 0.886227, 1e-4);
+  EXPECT_NEAR(c.cpk.value, 87.5 / (3.0 * c.within_sigma_um), 1e-12);
+  // are on both aircraft: MSN-2's R-2 (-70) was measured before MSN-1's (-20).
+  ASSERT_EQ(stats.by_rivet_position.size(), 2u);
+  EXPECT_EQ(stats.by_rivet_position[1].rivet_id, "R-2");
+  EXPECT_NEAR(stats.by_rivet_position[1].capability.within_sigma_um, 50.0 / 1.128, 1e-12);
+  // RH-B: m4 has no head, m5 alone has a height: one value, nothing to say.
+  ASSERT_EQ(stats.by_device.size(), 2u);
+  EXPECT_EQ(stats.by_device[1].capability.sample_size, 1);
+  EXPECT_FALSE(stats.by_device[1].capability.pp.defined);
   // Points beyond tolerance of the current rivets: 0 of 40, 5 of 50, 5 of 25, 30 of 75.
   EXPECT_DOUBLE_EQ(stats.out_of_tolerance_points_pct, 100.0 * 40.0 / 190.0);
 }
@@ -113,8 +128,8 @@ TEST(PartStatistics, HistogramOverOneAndAHalfTolerances) {
   EXPECT_EQ(narrow.histogram.counts, (std::vector<int>{1, 0, 1, 1}));
   EXPECT_EQ(narrow.histogram.underflow, 1);
   EXPECT_EQ(narrow.histogram.overflow, 0);
-  EXPECT_DOUBLE_EQ(narrow.cp, 40.0 / (6.0 * kStddev));
-  EXPECT_DOUBLE_EQ(narrow.cpk, 7.5 / (3.0 * kStddev));  // min(20 + 12.5, 20 - 12.5)
+  EXPECT_DOUBLE_EQ(narrow.capability.pp.value, 40.0 / (6.0 * kStddev));
+  EXPECT_DOUBLE_EQ(narrow.capability.ppk.value, 7.5 / (3.0 * kStddev));  // min(20 + 12.5, 20 - 12.5)
 
   // T = 10: [-15, 15]; 30 above, -20 and -70 below, 10 in [7.5, 15].
   options.tolerance_um = 10.0;
@@ -122,7 +137,8 @@ TEST(PartStatistics, HistogramOverOneAndAHalfTolerances) {
   EXPECT_EQ(tight.histogram.counts, (std::vector<int>{0, 0, 0, 1}));
   EXPECT_EQ(tight.histogram.underflow, 2);
   EXPECT_EQ(tight.histogram.overflow, 1);
-  EXPECT_LT(tight.cpk, 0.0);  // the mean is outside the band
+  EXPECT_LT(tight.capability.ppk.value, 0.0);  // the mean is outside the band
+  EXPECT_LT(tight.capability.cpk.value, 0.0);
 }
 
 TEST(PartStatistics, WorstRivetsHaveTheLargestMaxHeight) {
@@ -213,21 +229,23 @@ TEST(PartStatistics, TooFewHeightsLeaveCapabilityUndefined) {
   const PartStatistics empty = ComputePartStatistics("P-9", {}, {});
   EXPECT_EQ(empty.rivets_measured, 0);
   EXPECT_EQ(empty.mean_height.count, 0);
-  EXPECT_FALSE(empty.capability_defined);
+  EXPECT_FALSE(empty.capability.pp.defined);
+  EXPECT_FALSE(empty.capability.cp.defined);
   EXPECT_TRUE(empty.histogram.counts.empty());  // no tolerance to bin against
   EXPECT_EQ(empty.out_of_tolerance_points_pct, 0.0);
 
   const std::vector<MeasurementSummary> one = {
       Row("a", "S", "R-1", 1, "D", 1, Verdict::kPass, 5.0, 9.0, 0, 30)};
   const PartStatistics single = ComputePartStatistics("P-9", one, {});
-  EXPECT_FALSE(single.capability_defined);
+  EXPECT_FALSE(single.capability.pp.defined);
+  EXPECT_FALSE(single.capability.cpk.defined);
   EXPECT_EQ(single.mean_height.p05_um, 5.0);
   EXPECT_EQ(single.mean_height.p95_um, 5.0);
   EXPECT_EQ(single.histogram.counts.size(), 20u);
 
   std::vector<MeasurementSummary> equal = one;
   equal.push_back(Row("b", "S", "R-2", 2, "D", 1, Verdict::kPass, 5.0, 9.0, 0, 30));
-  EXPECT_FALSE(ComputePartStatistics("P-9", equal, {}).capability_defined);  // s == 0
+  EXPECT_FALSE(ComputePartStatistics("P-9", equal, {}).capability.pp.defined);  // s == 0
 }
 
 TEST(PartStatistics, BadOptionsAreInvalid) {

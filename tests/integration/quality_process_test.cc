@@ -368,7 +368,20 @@ void CheckQifExport() {
             height["minUm"].get<double>());
   EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Maximum>\\s*<Value>([^<]*)<")),
             height["maxUm"].get<double>());
-  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Cpk>\\s*<Value>([^<]*)<")), stats["cpk"].get<double>());
+  // Each index under its own element, the number rivetctl stats prints; an index the server
+  // could not compute is absent from both.
+  const json& capability = stats["capability"];
+  ASSERT_TRUE(capability.contains("pp")) << capability.dump();
+  for (const auto& [element, field] : {std::pair{"Pp", "pp"}, {"Ppk", "ppk"}, {"Cp", "cp"}, {"Cpk", "cpk"}}) {
+    const std::string exported =
+        qif::FirstMatch(value_stats, std::string("<") + element + ">[\\s\\S]*?<Value>([^<]*)<");
+    if (capability.contains(field)) {
+      ASSERT_FALSE(exported.empty()) << element;
+      EXPECT_EQ(std::stod(exported), capability[field]["value"].get<double>()) << element;
+    } else {
+      EXPECT_TRUE(exported.empty()) << element;
+    }
+  }
 
   const CommandResult csv = Q::Ctl({"export", "--format", "csv", "--part", Q::Part()}, false);
   ASSERT_EQ(csv.exit_code, 0) << csv.output;
