@@ -56,6 +56,8 @@ void ToProto(const storage::MeasurementSummary& s, rivet::v1::RivetStatus* m) {
   m->set_mean_height_um(s.mean_height_um);
   m->set_max_abs_height_um(s.max_abs_height_um);
   m->set_mean_uncertainty_um(s.mean_uncertainty_um);
+  m->set_max_uncertainty_um(s.max_uncertainty_um);
+  m->set_decision_rule(core::DecisionRuleName(s.decision_rule));
   m->set_out_of_tolerance_pct(s.out_of_tolerance_pct);
   m->set_tolerance_um(s.tolerance_um);
   m->set_device_id(s.device_id);

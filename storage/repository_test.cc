@@ -903,6 +903,8 @@ TEST_P(ListingTest, PartMeasurementsAreOldestFirstAndPartsAreListed) {
     EXPECT_EQ(summaries[i].mean_height_um, r.result.statistics.mean_height_um);
     EXPECT_EQ(summaries[i].max_abs_height_um, r.result.statistics.max_abs_height_um);
     EXPECT_EQ(summaries[i].mean_uncertainty_um, r.result.mean_uncertainty_um);
+    EXPECT_EQ(summaries[i].max_uncertainty_um, r.result.max_uncertainty_um);
+    EXPECT_EQ(summaries[i].decision_rule, r.result.decision_rule);
     EXPECT_EQ(summaries[i].out_of_tolerance_pct, r.result.statistics.out_of_tolerance_pct);
     EXPECT_EQ(summaries[i].rivet_point_count, r.result.statistics.rivet_point_count);
     EXPECT_EQ(summaries[i].grids, r.result.grids);

@@ -115,19 +115,25 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
 }  // namespace
 
 std::string ResultsCsv(const std::vector<qif::Rivet>& rivets) {
+  // The two characteristics of the QIF export, with the statuses of the same rule
+  // (qif::JudgeRivet): max |h| against 0 .. T with U_max, the mean height against +-T with U_mean.
   std::string text = Table::CsvLine({"serial", "part", "rivet", "result_id", "measured_at", "verdict",
                                      "mean_height_um", "max_abs_height_um", "U_mean_um", "tolerance_um",
-                                     "device", "calibration_version", "grids", "degraded", "has_height"}) +
+                                     "device", "calibration_version", "grids", "degraded", "has_height",
+                                     "U_max_um", "decision_rule", "max_abs_status", "mean_status"}) +
                      "\n";
   for (const qif::Rivet& r : rivets) {
     const v1::RivetStatus& s = r.status;
+    const qif::RivetCharacteristics judged = qif::JudgeRivet(s);
     text += Table::CsvLine({s.aircraft_serial(), r.part_number, s.rivet_id(), s.result_id(),
                             TimeUtil::ToString(s.measured_at()),
                             v1::MeasurementResult::Verdict_Name(s.verdict()), Number(s.mean_height_um()),
                             Number(s.max_abs_height_um()), Number(s.mean_uncertainty_um()),
                             Number(s.tolerance_um()), s.device_id(), std::to_string(s.calibration_version()),
                             v1::MeasurementResult::GridUse_Name(s.grids()), s.degraded() ? "true" : "false",
-                            s.has_height() ? "true" : "false"}) +
+                            s.has_height() ? "true" : "false", Number(s.max_uncertainty_um()),
+                            core::DecisionRuleName(judged.rule), core::ConformityName(judged.worst.status),
+                            core::ConformityName(judged.mean.status)}) +
             "\n";
   }
   return text;
@@ -177,9 +183,9 @@ std::vector<std::string> Concatenated(std::vector<std::string> a, const std::vec
 // One row for the part, then one per rivet position (across aircraft) and per device: the
 // part's counts and height summary on the part's row only.
 std::string StatisticsCsv(const v1::PartStatistics& s) {
-  int out_of_tolerance = 0;  // the QIF document's NumberOutOfTolerance: mean heights beyond +-T
+  int out_of_tolerance = 0;  // the QIF document's NumberOutOfTolerance of the mean height: its FAIL statuses
   for (const v1::RivetStatus& rivet : s.rivets()) {
-    if (rivet.has_height() && std::abs(rivet.mean_height_um()) > s.tolerance_um()) ++out_of_tolerance;
+    if (qif::JudgeRivet(rivet).mean.status == core::Conformity::kFail) ++out_of_tolerance;
   }
   const v1::HeightSummary& h = s.mean_height();
   const std::vector<std::string> part_header = {

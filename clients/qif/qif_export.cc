@@ -2,10 +2,13 @@
 
 #include <google/protobuf/util/time_util.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
+#include <set>
 #include <stdexcept>
 #include <tuple>
 
@@ -62,14 +65,8 @@ std::string Time(const google::protobuf::Timestamp& time) {
   return google::protobuf::util::TimeUtil::ToString(time);
 }
 
-const char* CharacteristicStatus(MeasurementResult::Verdict verdict) {
-  switch (verdict) {
-    case MeasurementResult::PASS: return "PASS";
-    case MeasurementResult::FAIL: return "FAIL";
-    case MeasurementResult::INCONCLUSIVE: return "INDETERMINATE";
-    default: return "UNDEFINED";
-  }
-}
+// QIF's CharacteristicStatusEnum has PASS, FAIL, INDETERMINATE: core::ConformityName's words.
+const char* CharacteristicStatus(core::Conformity conformity) { return core::ConformityName(conformity); }
 
 // An attribute list: <Attributes n="..."> with one AttributeStr / AttributeD1 / AttributeI1 /
 // AttributeBool each.
@@ -114,17 +111,18 @@ class ResultsLayout {
       if (devices.try_emplace({s.device_id(), s.calibration_version()}, 0).second) {
         devices[{s.device_id(), s.calibration_version()}] = Next();
       }
+      if (parts.count(r.part_number) == 0) parts[r.part_number] = Next();
       if (definitions.count(s.tolerance_um()) == 0) {
-        const int definition = Next();
-        definitions[s.tolerance_um()] = {definition, Next()};
+        Definitions& d = definitions[s.tolerance_um()];
+        d.worst = {Next(), Next()};
+        d.mean = {Next(), Next()};
       }
-      if (items.try_emplace({r.part_number, s.rivet_id(), s.tolerance_um()}, 0).second) {
-        items[{r.part_number, s.rivet_id(), s.tolerance_um()}] = Next();
-      }
+      const std::tuple<std::string, std::string, double> item{r.part_number, s.rivet_id(), s.tolerance_um()};
+      if (items.count(item) == 0) items[item] = {Next(), Next()};
       if (serials.count(s.aircraft_serial()) == 0) serials[s.aircraft_serial()] = {Next(), Next(), {}};
       serials[s.aircraft_serial()].rivets.push_back(&r);
     }
-    for (std::size_t i = 0; i < rivets.size(); ++i) measurement_ids.push_back(Next());
+    for (std::size_t i = 0; i < rivets.size(); ++i) measurement_ids.push_back({Next(), Next()});
   }
 
   int Next() { return ++id_max; }
@@ -133,16 +131,25 @@ class ResultsLayout {
     int results_id = 0, component_id = 0;
     std::vector<const Rivet*> rivets;
   };
+  // Each rivet has two characteristics: the judged one (max |h| against 0 .. T) and its mean
+  // height (against -T .. +T); each of these ids comes in that pair.
+  struct Pair {
+    int worst = 0, mean = 0;
+  };
+  struct Definitions {
+    std::pair<int, int> worst, mean;  // (definition, nominal)
+  };
   int id_max = 0;
   int standard_id = 0;
   int capability_standard_id = 0;  // ISO 22514-2, that the capability indices follow
   std::map<std::pair<std::string, int>, int> devices;                 // (device, version) -> id
-  std::map<double, std::pair<int, int>> definitions;                  // tolerance -> (definition, nominal)
-  std::map<std::tuple<std::string, std::string, double>, int> items;  // (part, rivet, tolerance)
+  std::map<std::string, int> parts;                                   // part number -> Product Part id
+  std::map<double, Definitions> definitions;                          // by tolerance
+  std::map<std::tuple<std::string, std::string, double>, Pair> items;  // (part, rivet, tolerance)
   std::map<std::string, Serial> serials;
-  std::vector<int> measurement_ids;  // of rivets_[i]
+  std::vector<Pair> measurement_ids;  // of rivets_[i]
 
-  int MeasurementId(const Rivet* rivet) const {
+  const Pair& MeasurementId(const Rivet* rivet) const {
     return measurement_ids[static_cast<std::size_t>(rivet - &rivets_[0])];
   }
 
@@ -210,57 +217,117 @@ void WriteDevices(Xml& xml, const ResultsLayout& layout) {
   xml.Close();
 }
 
-void WriteCharacteristics(Xml& xml, const ResultsLayout& layout) {
-  xml.Open("Characteristics");
-  xml.Leaf("FormalStandardId", std::to_string(layout.standard_id));
-  xml.Open("CharacteristicDefinitions", Count(layout.definitions.size()));
-  for (const auto& [tolerance_um, ids] : layout.definitions) {
-    xml.Open("UserDefinedLinearCharacteristicDefinition", Attr("id", std::to_string(ids.first)));
-    xml.Leaf("Name", "rivet head height, tolerance +-" + ExactNumber(tolerance_um) + " um");
-    xml.Open("Tolerance");
-    xml.Leaf("MaxValue", ExactNumber(tolerance_um));
-    xml.Leaf("MinValue", ExactNumber(-tolerance_um));
-    xml.Leaf("DefinedAsLimit", "true");
-    xml.Close();
-    xml.Leaf("WhatToMeasure",
-             "height of the rivet head relative to the skin surface continued under it, + proud; every "
-             "verified head point within the tolerance");
-    xml.Close();
-  }
-  xml.Close();
-  xml.Open("CharacteristicNominals", Count(layout.definitions.size()));
-  for (const auto& [tolerance_um, ids] : layout.definitions) {
-    xml.Open("UserDefinedLinearCharacteristicNominal", Attr("id", std::to_string(ids.second)));
-    xml.Leaf("CharacteristicDefinitionId", std::to_string(ids.first));
-    xml.Leaf("TargetValue", "0");
-    xml.Close();
-  }
-  xml.Close();
-  xml.Open("CharacteristicItems", Count(layout.items.size()));
-  for (const auto& [key, id] : layout.items) {
-    const auto& [part, rivet, tolerance_um] = key;
-    xml.Open("UserDefinedLinearCharacteristicItem", Attr("id", std::to_string(id)));
-    Attributes attributes;
-    attributes.Str("part_number", part);
-    attributes.Write(xml);
-    xml.Leaf("Name", rivet);
-    xml.Open("CharacteristicDesignator");
-    xml.Leaf("Designator", part + "/" + rivet);
-    xml.Close();
-    xml.Leaf("CharacteristicNominalId", std::to_string(layout.definitions.at(tolerance_um).second));
+void WriteProduct(Xml& xml, const ResultsLayout& layout) {
+  xml.Open("Product");
+  xml.Open("PartSet", Count(layout.parts.size()));
+  for (const auto& [part_number, id] : layout.parts) {
+    xml.Open("Part", Attr("id", std::to_string(id)));
+    xml.Leaf("ModelNumber", part_number);  // the aircraft part number, e.g. D5347001-200
     xml.Close();
   }
   xml.Close();
   xml.Close();
 }
 
+void WriteDefinition(Xml& xml, int id, const std::string& name, const std::optional<double>& min_um,
+                     double max_um, const char* what) {
+  xml.Open("UserDefinedLinearCharacteristicDefinition", Attr("id", std::to_string(id)));
+  xml.Leaf("Name", name);
+  xml.Open("Tolerance");
+  xml.Leaf("MaxValue", ExactNumber(max_um));
+  if (min_um) xml.Leaf("MinValue", ExactNumber(*min_um));
+  xml.Leaf("DefinedAsLimit", "true");
+  xml.Close();
+  xml.Leaf("WhatToMeasure", what);
+  xml.Close();
+}
+
+void WriteNominal(Xml& xml, const std::pair<int, int>& ids) {
+  xml.Open("UserDefinedLinearCharacteristicNominal", Attr("id", std::to_string(ids.second)));
+  xml.Leaf("CharacteristicDefinitionId", std::to_string(ids.first));
+  xml.Leaf("TargetValue", "0");
+  xml.Close();
+}
+
+void WriteItem(Xml& xml, int id, const std::string& part, const std::string& rivet,
+               const char* characteristic, int nominal_id) {
+  xml.Open("UserDefinedLinearCharacteristicItem", Attr("id", std::to_string(id)));
+  Attributes attributes;
+  attributes.Str("part_number", part);
+  attributes.Str("characteristic", characteristic);
+  attributes.Write(xml);
+  xml.Leaf("Name", rivet);
+  xml.Open("CharacteristicDesignator");
+  xml.Leaf("Designator", part + "/" + rivet + "/" + characteristic);
+  xml.Close();
+  xml.Leaf("CharacteristicNominalId", std::to_string(nominal_id));
+  xml.Close();
+}
+
+void WriteCharacteristics(Xml& xml, const ResultsLayout& layout) {
+  xml.Open("Characteristics");
+  xml.Leaf("FormalStandardId", std::to_string(layout.standard_id));
+  xml.Open("CharacteristicDefinitions", Count(2 * layout.definitions.size()));
+  for (const auto& [tolerance_um, ids] : layout.definitions) {
+    const CharacteristicLimits limits = LimitsOf(tolerance_um);
+    WriteDefinition(xml, ids.worst.first,
+                    "rivet head max |h|, tolerance 0 .. " + ExactNumber(tolerance_um) + " um",
+                    limits.worst.lower_um, limits.worst.upper_um,
+                    "the largest absolute height of a verified rivet head point relative to the skin surface "
+                    "continued under it: the value the verdict judges; one-sided, |h| ends at 0");
+    WriteDefinition(
+        xml, ids.mean.first, "rivet head mean height, tolerance +-" + ExactNumber(tolerance_um) + " um",
+        limits.mean.lower_um, limits.mean.upper_um,
+        "area-mean height of the rivet head relative to the skin surface continued under it, + proud");
+  }
+  xml.Close();
+  xml.Open("CharacteristicNominals", Count(2 * layout.definitions.size()));
+  for (const auto& [tolerance_um, ids] : layout.definitions) {
+    WriteNominal(xml, ids.worst);
+    WriteNominal(xml, ids.mean);
+  }
+  xml.Close();
+  xml.Open("CharacteristicItems", Count(2 * layout.items.size()));
+  for (const auto& [key, ids] : layout.items) {
+    const auto& [part, rivet, tolerance_um] = key;
+    const ResultsLayout::Definitions& definitions = layout.definitions.at(tolerance_um);
+    WriteItem(xml, ids.worst, part, rivet, "max_abs_height", definitions.worst.second);
+    WriteItem(xml, ids.mean, part, rivet, "mean_height", definitions.mean.second);
+  }
+  xml.Close();
+  xml.Close();
+}
+
+// One characteristic measurement: its status, and its value with the standard uncertainty
+// (U / 2: U is expanded with k = 2) when it has one.
+void WriteCharacteristicMeasurement(Xml& xml, int id, const Attributes& attributes, const JudgedValue& judged,
+                                    int item_id, const RivetStatus& s, int component_id, int device_id) {
+  xml.Open("UserDefinedLinearCharacteristicMeasurement", Attr("id", std::to_string(id)));
+  attributes.Write(xml);
+  xml.Open("Status");
+  xml.Leaf("CharacteristicStatusEnum", CharacteristicStatus(judged.status));
+  xml.Close();
+  xml.Leaf("CharacteristicItemId", std::to_string(item_id));
+  xml.Leaf("TimeStamp", Time(s.measured_at()));
+  xml.Leaf("ActualComponentId", std::to_string(component_id));
+  IdList(xml, "MeasurementDeviceIds", {device_id});
+  if (judged.value_um) {
+    xml.Leaf("Value", ExactNumber(*judged.value_um),
+             Attr("combinedUncertainty", ExactNumber(judged.expanded_uncertainty_um / 2.0)));
+  }
+  xml.Close();
+}
+
 void WriteMeasurement(Xml& xml, const ResultsLayout& layout, const Rivet& rivet, int component_id) {
   const RivetStatus& s = rivet.status;
-  xml.Open("UserDefinedLinearCharacteristicMeasurement",
-           Attr("id", std::to_string(layout.MeasurementId(&rivet))));
+  const RivetCharacteristics judged = JudgeRivet(s);
   Attributes attributes;
   attributes.Str("result_id", s.result_id());
+  attributes.Str("verdict", MeasurementResult::Verdict_Name(s.verdict()));
+  attributes.Str("decision_rule", core::DecisionRuleName(judged.rule));
   attributes.Double("max_abs_height_um", s.max_abs_height_um());
+  attributes.Double("expanded_uncertainty_max_um", s.max_uncertainty_um());
+  attributes.Double("mean_height_um", s.mean_height_um());
   attributes.Double("expanded_uncertainty_um", s.mean_uncertainty_um());
   attributes.Double("tolerance_um", s.tolerance_um());
   attributes.Double("out_of_tolerance_pct", s.out_of_tolerance_pct());
@@ -270,30 +337,42 @@ void WriteMeasurement(Xml& xml, const ResultsLayout& layout, const Rivet& rivet,
   attributes.Bool("degraded", s.degraded());
   attributes.Bool("has_height", s.has_height());
   if (s.verdict() != MeasurementResult::PASS && !s.reason().empty()) attributes.Str("reason", s.reason());
-  attributes.Write(xml);
-  xml.Open("Status");
-  xml.Leaf("CharacteristicStatusEnum", CharacteristicStatus(s.verdict()));
-  xml.Close();
-  xml.Leaf("CharacteristicItemId",
-           std::to_string(layout.items.at({rivet.part_number, s.rivet_id(), s.tolerance_um()})));
-  xml.Leaf("TimeStamp", Time(s.measured_at()));
-  xml.Leaf("ActualComponentId", std::to_string(component_id));
-  IdList(xml, "MeasurementDeviceIds", {layout.devices.at({s.device_id(), s.calibration_version()})});
-  if (s.has_height()) {
-    // The standard uncertainty: the stored U is expanded with k = 2.
-    xml.Leaf("Value", ExactNumber(s.mean_height_um()),
-             Attr("combinedUncertainty", ExactNumber(s.mean_uncertainty_um() / 2.0)));
-  }
-  xml.Close();
+  const ResultsLayout::Pair& ids = layout.MeasurementId(&rivet);
+  const ResultsLayout::Pair& items = layout.items.at({rivet.part_number, s.rivet_id(), s.tolerance_um()});
+  const int device_id = layout.devices.at({s.device_id(), s.calibration_version()});
+  Attributes worst = attributes;
+  worst.Str("characteristic", "max_abs_height");
+  // Not decided by the value alone (e.g. the fitted head reaches beyond the measured points):
+  // no value is given, and the status says the rivet's verdict.
+  if (!judged.worst.value_um && s.has_height()) worst.Bool("value_decides_verdict", false);
+  WriteCharacteristicMeasurement(xml, ids.worst, worst, judged.worst, items.worst, s, component_id,
+                                 device_id);
+  Attributes mean = attributes;
+  mean.Str("characteristic", "mean_height");
+  WriteCharacteristicMeasurement(xml, ids.mean, mean, judged.mean, items.mean, s, component_id, device_id);
 }
 
+// From the judged characteristics' statuses (the same as the verdicts: JudgeRivet).
 const char* InspectionStatus(const std::vector<const Rivet*>& rivets) {
-  bool inconclusive = false;
+  bool indeterminate = false;
   for (const Rivet* r : rivets) {
-    if (r->status.verdict() == MeasurementResult::FAIL) return "FAIL";
-    if (r->status.verdict() != MeasurementResult::PASS) inconclusive = true;
+    const core::Conformity status = JudgeRivet(r->status).worst.status;
+    if (status == core::Conformity::kFail) return "FAIL";
+    if (status == core::Conformity::kIndeterminate) indeterminate = true;
   }
-  return inconclusive ? "UNKNOWN" : "PASS";
+  return indeterminate ? "UNKNOWN" : "PASS";
+}
+
+// The name-based id of one aircraft's results (part, rivet, result id and verdict of each): the
+// same rivets give the same ThisResultsInstanceQPId in a Results and a Statistics document, so
+// that a consumer can tie them together; a new measurement gives a new one.
+std::string ResultsInstanceQpid(const std::string& serial, const std::vector<const Rivet*>& rivets) {
+  std::string content = "rivetd measurement results of aircraft " + serial + "\n";
+  for (const Rivet* r : rivets) {
+    content += r->part_number + "/" + r->status.rivet_id() + " " + r->status.result_id() + " " +
+               MeasurementResult::Verdict_Name(r->status.verdict()) + "\n";
+  }
+  return QpidOf(content);
 }
 
 void WriteResults(Xml& xml, const ResultsLayout& layout, const DocumentInfo& info) {
@@ -317,8 +396,9 @@ void WriteResults(Xml& xml, const ResultsLayout& layout, const DocumentInfo& inf
     xml.Leaf("InspectionEnd", Time(last));
     xml.Leaf("ReportPreparationDate", Time(info.generated_at));
     xml.Close();
+    xml.Leaf("ThisResultsInstanceQPId", ResultsInstanceQpid(serial, group.rivets));
     xml.Open("MeasuredCharacteristics");
-    xml.Open("CharacteristicMeasurements", Count(group.rivets.size()));
+    xml.Open("CharacteristicMeasurements", Count(2 * group.rivets.size()));
     for (const Rivet* r : group.rivets) WriteMeasurement(xml, layout, *r, group.component_id);
     xml.Close();
     xml.Close();
@@ -333,6 +413,17 @@ void WriteResults(Xml& xml, const ResultsLayout& layout, const DocumentInfo& inf
   xml.Open("ActualComponentSet", Count(layout.serials.size()));
   for (const auto& [serial, group] : layout.serials) {
     xml.Open("ActualComponent", Attr("id", std::to_string(group.component_id)));
+    Attributes attributes;
+    std::set<std::string> part_numbers;
+    for (const Rivet* r : group.rivets) part_numbers.insert(r->part_number);
+    std::string parts;
+    for (const std::string& part : part_numbers) {
+      if (!parts.empty()) parts += ' ';
+      parts += part;
+    }
+    attributes.Str("aircraft_serial", serial);
+    attributes.Str("part_numbers", parts);  // the Product's parts measured on this aircraft
+    attributes.Write(xml);
     xml.Leaf("SerialNumber", serial);
     xml.Open("Status");
     xml.Leaf("InspectionStatusEnum", InspectionStatus(group.rivets));
@@ -386,38 +477,17 @@ void CapabilityAttributes(Attributes& attributes, const rivet::v1::Capability& c
   if (!c.note().empty()) attributes.Str("capability_note", c.note());
 }
 
-void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& rivets,
-                     const rivet::v1::PartStatistics& statistics) {
-  std::vector<int> results_ids, measured_ids;
-  for (const auto& [serial, group] : layout.serials) results_ids.push_back(group.results_id);
-  int out_of_tolerance = 0;
-  for (const Rivet& r : rivets) {
-    if (!r.status.has_height()) continue;
-    measured_ids.push_back(layout.MeasurementId(&r));
-    if (std::abs(r.status.mean_height_um()) > statistics.tolerance_um()) ++out_of_tolerance;
+// Statuses of one characteristic over the rivets, counted from the same JudgeRivet that set them.
+struct StatusCounts {
+  int pass = 0, fail = 0, indeterminate = 0;
+  void Add(core::Conformity status) {
+    (status == core::Conformity::kPass   ? pass
+     : status == core::Conformity::kFail ? fail
+                                         : indeterminate) += 1;
   }
-  const rivet::v1::HeightSummary& height = statistics.mean_height();
-  xml.Open("Statistics");
-  xml.Open("StatisticalStudiesResults", Count(1));
-  xml.Open("SimpleStudyResults", Attr("id", std::to_string(layout.Next())));
-  Attributes attributes;
-  attributes.Str("part_number", statistics.part_number());
-  attributes.Double("tolerance_um", statistics.tolerance_um());
-  attributes.Integer("rivets_measured", statistics.rivets_measured());
-  attributes.Integer("fail_rivets", statistics.current().fail());
-  attributes.Integer("inconclusive_rivets", statistics.current().inconclusive());
-  attributes.Integer("degraded_rivets", statistics.degraded_rivets());
-  attributes.Write(xml);
-  xml.Open("Status");
-  xml.Leaf("StatsEvalStatusEnum", "INFORMATIONAL");
-  xml.Close();
-  xml.Leaf("Name", "part " + statistics.part_number());
-  xml.Leaf("Description",
-           "mean head heights of the part's rivets at their current status (latest measurement), "
-           "against +-" +
-               ExactNumber(statistics.tolerance_um()) + " um");
-  IdList(xml, "ResultsIds", results_ids);
-  xml.Open("CharacteristicsStats", Count(1));
+};
+
+void StatsHead(Xml& xml, const std::vector<int>& measured_ids) {
   xml.Open("UserDefinedLinearCharacteristicStats");
   xml.Open("MeasuredIds");
   IdList(xml, "Ids", measured_ids);
@@ -425,15 +495,56 @@ void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& 
   xml.Open("Status");
   xml.Leaf("StatsEvalStatusEnum", "INFORMATIONAL");
   xml.Close();
+}
+
+void CountAttributes(Attributes& attributes, const char* characteristic, const StatusCounts& counts) {
+  attributes.Str("characteristic", characteristic);
+  attributes.Integer("pass", counts.pass);
+  attributes.Integer("fail", counts.fail);
+  attributes.Integer("indeterminate", counts.indeterminate);
+}
+
+// The judged characteristic over the rivets with a judged value: its summary (computed here, on
+// the exported values) and NumberOutOfTolerance, the FAIL statuses.
+void WriteWorstStats(Xml& xml, const std::vector<int>& ids, const std::vector<double>& values_um,
+                     const StatusCounts& counts) {
+  StatsHead(xml, ids);
   xml.Open("ValueStats");
-  Attributes capability_attributes;
-  CapabilityAttributes(capability_attributes, statistics.capability());
-  capability_attributes.Write(xml);
+  Attributes attributes;
+  CountAttributes(attributes, "max_abs_height", counts);
+  attributes.Write(xml);
+  if (!values_um.empty()) {
+    double sum = 0.0, squares = 0.0;
+    for (const double v : values_um) sum += v;
+    const double mean = sum / static_cast<double>(values_um.size());
+    for (const double v : values_um) squares += (v - mean) * (v - mean);
+    ValueStat(xml, "Average", ExactNumber(mean));
+    if (values_um.size() >= 2)
+      ValueStat(xml, "StandardDeviation", ExactNumber(std::sqrt(squares / (values_um.size() - 1.0))));
+    ValueStat(xml, "Minimum", ExactNumber(*std::min_element(values_um.begin(), values_um.end())));
+    ValueStat(xml, "Maximum", ExactNumber(*std::max_element(values_um.begin(), values_um.end())));
+  }
+  ValueStat(xml, "NumberOutOfTolerance", std::to_string(counts.fail));
+  xml.Close();
+  xml.Close();
+}
+
+// The mean height over the rivets with a head: rivetctl stats' summary and capability, and
+// NumberOutOfTolerance, the FAIL statuses of the mean-height characteristic.
+void WriteMeanStats(Xml& xml, const ResultsLayout& layout, const std::vector<int>& ids,
+                    const StatusCounts& counts, const rivet::v1::PartStatistics& statistics) {
+  const rivet::v1::HeightSummary& height = statistics.mean_height();
+  StatsHead(xml, ids);
+  xml.Open("ValueStats");
+  Attributes attributes;
+  CountAttributes(attributes, "mean_height", counts);
+  CapabilityAttributes(attributes, statistics.capability());
+  attributes.Write(xml);
   ValueStat(xml, "Average", ExactNumber(height.mean_um()));
   if (height.count() >= 2) ValueStat(xml, "StandardDeviation", ExactNumber(height.stddev_um()));
   ValueStat(xml, "Minimum", ExactNumber(height.min_um()));
   ValueStat(xml, "Maximum", ExactNumber(height.max_um()));
-  ValueStat(xml, "NumberOutOfTolerance", std::to_string(out_of_tolerance));
+  ValueStat(xml, "NumberOutOfTolerance", std::to_string(counts.fail));
   const rivet::v1::Capability& c = statistics.capability();
   IndexStat(xml, "Cp", c.has_cp(), c.cp(), layout.capability_standard_id);
   IndexStat(xml, "Cpk", c.has_cpk(), c.cpk(), layout.capability_standard_id);
@@ -441,8 +552,55 @@ void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& 
   IndexStat(xml, "Ppk", c.has_ppk(), c.ppk(), layout.capability_standard_id);
   xml.Close();
   xml.Close();
+}
+
+void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& rivets,
+                     const rivet::v1::PartStatistics& statistics) {
+  std::vector<int> results_ids, worst_ids, mean_ids;
+  std::string results_qpids;
+  for (const auto& [serial, group] : layout.serials) {
+    results_ids.push_back(group.results_id);
+    if (!results_qpids.empty()) results_qpids += ' ';
+    results_qpids += ResultsInstanceQpid(serial, group.rivets);
+  }
+  StatusCounts worst_counts, mean_counts;
+  std::vector<double> worst_values_um;
+  for (const Rivet& r : rivets) {
+    const RivetCharacteristics judged = JudgeRivet(r.status);
+    worst_counts.Add(judged.worst.status);
+    mean_counts.Add(judged.mean.status);
+    if (judged.worst.value_um) {
+      worst_ids.push_back(layout.MeasurementId(&r).worst);
+      worst_values_um.push_back(*judged.worst.value_um);
+    }
+    if (judged.mean.value_um) mean_ids.push_back(layout.MeasurementId(&r).mean);
+  }
+  xml.Open("Statistics");
+  xml.Open("StatisticalStudiesResults", Count(1));
+  xml.Open("SimpleStudyResults", Attr("id", std::to_string(layout.Next())));
+  Attributes attributes;
+  attributes.Str("part_number", statistics.part_number());
+  attributes.Double("tolerance_um", statistics.tolerance_um());
+  attributes.Integer("rivets_measured", statistics.rivets_measured());
+  attributes.Integer("fail_rivets", worst_counts.fail);  // the judged characteristic's FAIL statuses
+  attributes.Integer("inconclusive_rivets", worst_counts.indeterminate);
+  attributes.Integer("degraded_rivets", statistics.degraded_rivets());
+  attributes.Str("results_qpids", results_qpids);  // ThisResultsInstanceQPId of each MeasurementResults
+  attributes.Write(xml);
+  xml.Open("Status");
+  xml.Leaf("StatsEvalStatusEnum", "INFORMATIONAL");
   xml.Close();
-  xml.Leaf("NumberOfSamples", std::to_string(height.count()));
+  xml.Leaf("Name", "part " + statistics.part_number());
+  xml.Leaf("Description",
+           "the part's rivets at their current status (latest measurement): max |h| against 0 .. " +
+               ExactNumber(statistics.tolerance_um()) + " um (judged) and the mean height against +-" +
+               ExactNumber(statistics.tolerance_um()) + " um");
+  IdList(xml, "ResultsIds", results_ids);
+  xml.Open("CharacteristicsStats", Count(2));
+  WriteWorstStats(xml, worst_ids, worst_values_um, worst_counts);
+  WriteMeanStats(xml, layout, mean_ids, mean_counts, statistics);
+  xml.Close();
+  xml.Leaf("NumberOfSamples", std::to_string(statistics.rivets_measured()));
   xml.Close();
   xml.Close();
   xml.Close();
@@ -456,6 +614,7 @@ std::string Build(const DocumentInfo& info, const std::vector<Rivet>& rivets,
   WriteHead(xml, info, statistics ? "rivet head height statistics of one part" : "rivet head height results",
             layout);
   WriteDevices(xml, layout);
+  WriteProduct(xml, layout);
   WriteCharacteristics(xml, layout);
   WriteResults(xml, layout, info);
   if (statistics != nullptr) WriteStatistics(xml, layout, rivets, *statistics);
@@ -493,6 +652,33 @@ std::string QpidOf(const std::string& content) {
   hex[16] = "89ab"[std::stoi(hex.substr(16, 1), nullptr, 16) & 3];  // the RFC variant
   return hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" +
          hex.substr(20, 12);
+}
+
+CharacteristicLimits LimitsOf(double tolerance_um) {
+  return {{std::nullopt, tolerance_um}, {-tolerance_um, tolerance_um}};
+}
+
+RivetCharacteristics JudgeRivet(const RivetStatus& s) {
+  RivetCharacteristics judged;
+  judged.rule =
+      s.decision_rule().empty() ? core::DecisionRule::kIso14253 : core::ParseDecisionRule(s.decision_rule());
+  const CharacteristicLimits limits = LimitsOf(s.tolerance_um());
+  const core::Verdict verdict = s.verdict() == MeasurementResult::PASS   ? core::Verdict::kPass
+                                : s.verdict() == MeasurementResult::FAIL ? core::Verdict::kFail
+                                                                         : core::Verdict::kInconclusive;
+  judged.worst.expanded_uncertainty_um = s.max_uncertainty_um();
+  judged.worst.status = core::VerdictConformity(verdict);
+  if (s.has_height() && core::ValueDecidesVerdict(verdict, s.max_abs_height_um(), s.tolerance_um(),
+                                                  s.max_uncertainty_um(), judged.rule)) {
+    judged.worst.value_um = s.max_abs_height_um();
+  }
+  judged.mean.expanded_uncertainty_um = s.mean_uncertainty_um();
+  judged.mean.status = core::Conformity::kIndeterminate;  // no head: nothing to judge
+  if (s.has_height()) {
+    judged.mean.value_um = s.mean_height_um();
+    judged.mean.status = core::Judge(s.mean_height_um(), limits.mean, s.mean_uncertainty_um(), judged.rule);
+  }
+  return judged;
 }
 
 std::string QifResultsDocument(const DocumentInfo& info, const std::vector<Rivet>& rivets) {

@@ -29,6 +29,8 @@ rivet::v1::RivetStatus Status(const std::string& serial, const std::string& rive
   s.set_mean_height_um(mean_um);
   s.set_max_abs_height_um(max_abs_um);
   s.set_mean_uncertainty_um(1.25);
+  s.set_max_uncertainty_um(3.0);
+  s.set_decision_rule("iso14253");
   s.set_out_of_tolerance_pct(verdict == MeasurementResult::FAIL ? 12.5 : 0.0);
   s.set_tolerance_um(100.0);
   s.set_device_id(device);
@@ -79,6 +81,29 @@ rivet::v1::PartStatistics Part() {
   return p;
 }
 
+// Part() and the cases where the two characteristics part ways: a FAIL whose mean height (95 um)
+// is inside +-100 (the issue's rivet), an INCONCLUSIVE within U of the limit (decided by the
+// value), one INCONCLUSIVE for another reason (its worst point alone would pass), and one judged
+// by the simple rule.
+rivet::v1::PartStatistics PartWithEdgeCases() {
+  rivet::v1::PartStatistics p = Part();
+  *p.add_rivets() = Status("MSN0422", "R05", MeasurementResult::FAIL, 95.0, 130.0, "RH-0002", 1);
+  *p.add_rivets() = Status("MSN0422", "R06", MeasurementResult::INCONCLUSIVE, 50.0, 99.0, "RH-0002", 1);
+  rivet::v1::RivetStatus& unmeasured = *p.add_rivets();
+  unmeasured = Status("MSN0422", "R07", MeasurementResult::INCONCLUSIVE, 20.0, 40.0, "RH-0002", 1);
+  unmeasured.set_reason(
+      "not decidable: every point is inside the tolerance by more than U, but the fitted head "
+      "reaches 99.0 um where no point was measured");
+  rivet::v1::RivetStatus& simple = *p.add_rivets();
+  simple = Status("MSN0422", "R08", MeasurementResult::PASS, 98.0, 100.0, "RH-0002", 1);
+  simple.set_decision_rule("simple");
+  p.set_rivets_measured(8);
+  p.mutable_current()->set_pass(3);
+  p.mutable_current()->set_fail(2);
+  p.mutable_current()->set_inconclusive(3);
+  return p;
+}
+
 DocumentInfo Info() {
   DocumentInfo info;
   info.generated_at.set_seconds(1'796'100'000);
@@ -99,6 +124,10 @@ std::string MeasurementOf(const std::string& document, const std::string& result
 
 std::string Match(const std::string& text, const std::string& pattern) { return FirstMatch(text, pattern); }
 
+std::string MeanHeightStats(const std::string& document) {
+  return FirstMatch(document, kMeanHeightStatsPattern);
+}
+
 TEST(QifExport, ResultsDocumentValidatesAndCarriesEachRivet) {
   const rivet::v1::PartStatistics part = Part();
   const std::string document = QifResultsDocument(Info(), Rivets(part));
@@ -111,14 +140,20 @@ TEST(QifExport, ResultsDocumentValidatesAndCarriesEachRivet) {
     EXPECT_EQ(Match(block, "name=\"max_abs_height_um\" value=\"([^\"]*)\""),
               ExactNumber(status.max_abs_height_um()));
     EXPECT_EQ(Match(block, "name=\"expanded_uncertainty_um\" value=\"([^\"]*)\""), "1.25");
+    EXPECT_EQ(Match(block, "name=\"decision_rule\" value=\"([^\"]*)\""), "iso14253");
     EXPECT_EQ(Match(block, "name=\"device_id\" value=\"([^\"]*)\""), status.device_id());
     EXPECT_EQ(Match(block, "name=\"calibration_version\" value=\"([^\"]*)\""),
               std::to_string(status.calibration_version()));
+    // The judged characteristic: max |h| with the worst point's U / 2; the mean height its own.
+    const std::string mean = CharacteristicMeasurementOf(document, status.result_id(), "mean_height");
     if (status.has_height()) {
-      EXPECT_EQ(Match(block, "<Value combinedUncertainty=\"0.625\">([^<]*)</Value>"),
+      EXPECT_EQ(Match(block, "<Value combinedUncertainty=\"1.5\">([^<]*)</Value>"),
+                ExactNumber(status.max_abs_height_um()));
+      EXPECT_EQ(Match(mean, "<Value combinedUncertainty=\"0.625\">([^<]*)</Value>"),
                 ExactNumber(status.mean_height_um()));
     } else {
       EXPECT_EQ(block.find("<Value"), std::string::npos) << "a rivet without a head has no value";
+      EXPECT_EQ(mean.find("<Value"), std::string::npos);
     }
   }
   EXPECT_NE(MeasurementOf(document, "result-MSN0421-R02").find("<CharacteristicStatusEnum>FAIL<"),
@@ -143,7 +178,13 @@ TEST(QifExport, StatisticsDocumentValidatesWithTheStatisticsValues) {
   const std::string document = QifStatisticsDocument(Info(), part);
   const Validation validation = ValidateQif(document);
   ASSERT_TRUE(validation.valid) << validation.output << "\n" << document;
-  const std::string stats = Match(document, "(<ValueStats>[\\s\\S]*</ValueStats>)");
+  const std::string stats = MeanHeightStats(document);
+  // The judged characteristic's summary is of the exported max |h|: 30, 150, 8.
+  const std::string worst = Match(document,
+                                  "(<ValueStats>\\s*<Attributes n=\"[0-9]+\">\\s*<AttributeStr "
+                                  "name=\"characteristic\" value=\"max_abs_height\"[\\s\\S]*?</ValueStats>)");
+  EXPECT_EQ(Match(worst, "<Maximum>\\s*<Value>([^<]*)<"), "150");
+  EXPECT_EQ(Match(worst, "<NumberOutOfTolerance>\\s*<Value>([^<]*)<"), "1");
   EXPECT_EQ(Match(stats, "<Average>\\s*<Value>([^<]*)<"), ExactNumber(part.mean_height().mean_um()));
   EXPECT_EQ(Match(stats, "<StandardDeviation>\\s*<Value>([^<]*)<"), "57.3");
   EXPECT_EQ(Match(stats, "<Minimum>\\s*<Value>([^<]*)<"), "-0.1");
@@ -162,10 +203,68 @@ TEST(QifExport, StatisticsDocumentValidatesWithTheStatisticsValues) {
   EXPECT_EQ(Match(stats, "name=\"pp_lower\" value=\"([^\"]*)\""), "0.3");
   EXPECT_EQ(Match(stats, "name=\"within_sigma_method\" value=\"([^\"]*)\""), "MOVING_RANGE");
   EXPECT_EQ(Match(stats, "name=\"capability_meaningful\" value=\"([^\"]*)\""), "false");
-  EXPECT_EQ(Match(document, "<NumberOfSamples>([^<]*)<"), "3");
-  // The rivets with a height, by the ids of their characteristic measurements.
+  EXPECT_EQ(Match(document, "<NumberOfSamples>([^<]*)<"), "4");  // rivets, the headless one included
+  // The rivets with a value, by the ids of their characteristic measurements: both stats.
   EXPECT_EQ(Match(document, "<MeasuredIds>\\s*<Ids n=\"([0-9]+)\""), "3");
   EXPECT_EQ(Match(document, "name=\"fail_rivets\" value=\"([^\"]*)\""), "1");
+}
+
+// A consumer's re-check: every exported value judged again by its rule against its limits gives
+// its status, and the counts are those statuses; both documents stay schema-valid.
+TEST(QifExport, EveryStatusAgreesWithItsValueLimitsAndDecisionRule) {
+  const rivet::v1::PartStatistics part = PartWithEdgeCases();
+  for (const std::string& document :
+       {QifResultsDocument(Info(), Rivets(part)), QifStatisticsDocument(Info(), part)}) {
+    const Validation validation = ValidateQif(document);
+    ASSERT_TRUE(validation.valid) << validation.output;
+    const Rejudged rejudged = RejudgeDocument(document);
+    EXPECT_TRUE(rejudged.problems.empty()) << ::testing::PrintToString(rejudged.problems);
+    EXPECT_EQ(rejudged.measurements, 16);   // two characteristics of 8 rivets
+    EXPECT_EQ(rejudged.with_value, 6 + 7);  // no worst value: headless, R07; no mean: headless
+    // The judged characteristic's statuses are the verdicts.
+    EXPECT_EQ(rejudged.statuses.at("max_abs_height").at("PASS"), part.current().pass());
+    EXPECT_EQ(rejudged.statuses.at("max_abs_height").at("FAIL"), part.current().fail());
+    EXPECT_EQ(rejudged.statuses.at("max_abs_height").at("INDETERMINATE"), part.current().inconclusive());
+  }
+  const std::string results = QifResultsDocument(Info(), Rivets(part));
+  // The issue's rivet: FAIL on its worst point, its mean height 95 um inside +-100 PASS.
+  EXPECT_NE(CharacteristicMeasurementOf(results, "result-MSN0422-R05").find(">FAIL<"), std::string::npos);
+  EXPECT_NE(CharacteristicMeasurementOf(results, "result-MSN0422-R05", "mean_height").find(">PASS<"),
+            std::string::npos);
+  const std::string unmeasured = CharacteristicMeasurementOf(results, "result-MSN0422-R07");
+  EXPECT_EQ(unmeasured.find("<Value"), std::string::npos) << "not decided by its value: none given";
+  EXPECT_NE(unmeasured.find("name=\"value_decides_verdict\" value=\"false\""), std::string::npos);
+  // A status edited against its value is caught: the re-check can fail.
+  std::string edited = results;
+  const std::string pass = "<CharacteristicStatusEnum>PASS<";
+  edited.replace(edited.find(pass), pass.size(), "<CharacteristicStatusEnum>FAIL<");
+  EXPECT_FALSE(RejudgeDocument(edited).problems.empty());
+}
+
+// The part, the aircraft and the results instances tie the documents together.
+TEST(QifExport, PartSerialAndResultsQpidsTieTheDocuments) {
+  const rivet::v1::PartStatistics part = Part();
+  const std::string results = QifResultsDocument(Info(), Rivets(part));
+  DocumentInfo later = Info();
+  later.generated_at.set_seconds(later.generated_at.seconds() + 60);
+  const std::string statistics = QifStatisticsDocument(later, part);
+  EXPECT_EQ(Match(results, "<PartSet n=\"1\">\\s*<Part id=\"[0-9]+\">\\s*<ModelNumber>([^<]*)<"),
+            "D5347001-200");
+  const std::regex instance("<ThisResultsInstanceQPId>([^<]*)</ThisResultsInstanceQPId>");
+  std::vector<std::string> in_results, in_statistics;
+  for (auto it = std::sregex_iterator(results.begin(), results.end(), instance); it != std::sregex_iterator();
+       ++it)
+    in_results.push_back((*it)[1]);
+  for (auto it = std::sregex_iterator(statistics.begin(), statistics.end(), instance);
+       it != std::sregex_iterator(); ++it)
+    in_statistics.push_back((*it)[1]);
+  ASSERT_EQ(in_results.size(), 2u);  // one per aircraft
+  EXPECT_NE(in_results[0], in_results[1]);
+  EXPECT_EQ(in_results, in_statistics) << "same rivets, same results instances, whenever written";
+  EXPECT_EQ(Match(statistics, "name=\"results_qpids\" value=\"([^\"]*)\""),
+            in_results[0] + " " + in_results[1]);
+  EXPECT_NE(Match(results, "<QPId>([^<]*)</QPId>"), Match(statistics, "<QPId>([^<]*)</QPId>"));
+  EXPECT_NE(results.find("name=\"aircraft_serial\" value=\"MSN0421\""), std::string::npos);
 }
 
 TEST(QifExport, ABrokenReferenceFailsTheValidation) {

@@ -23,7 +23,9 @@ struct MeasurementSummary {
   double tolerance_um = 0.0;
   double mean_height_um = 0.0;
   double max_abs_height_um = 0.0;
-  double mean_uncertainty_um = 0.0;
+  double mean_uncertainty_um = 0.0;  // expanded, k = 2, of the mean height
+  double max_uncertainty_um = 0.0;   // expanded, k = 2, of the worst point (what the verdict used)
+  DecisionRule decision_rule = DecisionRule::kIso14253;
   double out_of_tolerance_pct = 0.0;
   int rivet_point_count = 0;
   GridUse grids = GridUse::kNone;  // kRedOnly / kBlueOnly: degraded

@@ -282,6 +282,8 @@ MeasurementSummary SummaryFromRow(const S& s) {
   summary.part_number = s.ColumnText(17);
   ReadStudyTags(s, 18, summary.study_id, summary.appraiser, summary.trial);
   summary.unverified = s.ColumnInt64(21) != 0;
+  summary.max_uncertainty_um = s.ColumnDouble(22);
+  summary.decision_rule = core::ParseDecisionRule(s.ColumnText(23));
   return summary;
 }
 #undef RIVET_FIELD

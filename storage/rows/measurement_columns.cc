@@ -137,7 +137,8 @@ std::string SelectSummarySql() {
   return "SELECT m.result_id, m.created_at_us, m.aircraft_serial, m.rivet_id, m.device_id, "
          "m.calibration_version, m.part_x_mm, m.part_y_mm, m.verdict, m.reason, m.tolerance_um, "
          "m.mean_height_um, m.max_abs_height_um, m.mean_uncertainty_um, m.out_of_tolerance_pct, "
-         "m.rivet_point_count, m.grids, m.part_number, m.study_id, m.appraiser, m.trial, m.unverified "
+         "m.rivet_point_count, m.grids, m.part_number, m.study_id, m.appraiser, m.trial, m.unverified, "
+         "m.max_uncertainty_um, m.decision_rule "
          "FROM measurements m";
 }
 

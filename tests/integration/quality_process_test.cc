@@ -324,15 +324,26 @@ void CheckQifExport() {
     const std::string block = qif::CharacteristicMeasurementOf(document, id);
     ASSERT_FALSE(block.empty()) << id;
     const json& stored = history.at(id)["result"];
-    EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"[^\"]*\">([^<]*)<")),
+    // The mean height is its own characteristic; the judged one carries max |h| with the worst
+    // point's U (when the value decided the verdict).
+    const std::string mean = qif::CharacteristicMeasurementOf(document, id, "mean_height");
+    EXPECT_EQ(std::stod(qif::FirstMatch(mean, "<Value combinedUncertainty=\"[^\"]*\">([^<]*)<")),
               stored["meanHeightUm"].get<double>())
         << id;
+    EXPECT_EQ(std::stod(qif::FirstMatch(mean, "<Value combinedUncertainty=\"([^\"]*)\"")),
+              stored["meanUncertaintyUm"].get<double>() / 2.0);
+    if (block.find("<Value") != std::string::npos) {
+      EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"[^\"]*\">([^<]*)<")),
+                stored["maxAbsHeightUm"].get<double>());
+      EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"([^\"]*)\"")),
+                stored["maxUncertaintyUm"].get<double>() / 2.0);
+    }
+    EXPECT_EQ(qif::FirstMatch(block, "name=\"decision_rule\" value=\"([^\"]*)\""),
+              stored["decisionRule"].get<std::string>());
     EXPECT_EQ(std::stod(qif::FirstMatch(block, "name=\"max_abs_height_um\" value=\"([^\"]*)\"")),
               stored["maxAbsHeightUm"].get<double>());
     EXPECT_EQ(std::stod(qif::FirstMatch(block, "name=\"expanded_uncertainty_um\" value=\"([^\"]*)\"")),
               stored["meanUncertaintyUm"].get<double>());
-    EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"([^\"]*)\"")),
-              stored["meanUncertaintyUm"].get<double>() / 2.0);
     const std::string verdict = stored["verdict"];
     EXPECT_EQ(qif::FirstMatch(block, "<CharacteristicStatusEnum>([^<]*)<"),
               verdict == "INCONCLUSIVE" ? "INDETERMINATE" : verdict);
@@ -341,13 +352,27 @@ void CheckQifExport() {
               std::to_string(history.at(id)["calibrationVersion"].get<int>()));
   }
 
+  // A consumer's re-check of every value by its rule and limits agrees with every status, and
+  // the judged statuses count as rivetctl stats does.
+  const qif::Rejudged rejudged = qif::RejudgeDocument(document);
+  EXPECT_TRUE(rejudged.problems.empty()) << ::testing::PrintToString(rejudged.problems);
+  EXPECT_EQ(rejudged.measurements, 2 * static_cast<int>(stats["rivets"].size()));
+  const json& current = stats["current"];
+  for (const auto& [status, field] :
+       {std::pair{"PASS", "pass"}, {"FAIL", "fail"}, {"INDETERMINATE", "inconclusive"}}) {
+    const auto& counts = rejudged.statuses.at("max_abs_height");
+    EXPECT_EQ(counts.count(status) ? counts.at(status) : 0, current.value(field, 0)) << status;
+  }
+
   const std::filesystem::path aircraft = dir.path() / "aircraft.qif";
   ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--serial", "MSN-QIF-1", "-o", aircraft.string()}).exit_code,
             0);
   const std::string aircraft_document = read(aircraft);
   EXPECT_TRUE(qif::ValidateQif(aircraft_document).valid);
   EXPECT_EQ(qif::FirstMatch(aircraft_document, "<MeasurementResultsSet n=\"([0-9]+)\""), "1");
-  EXPECT_EQ(qif::FirstMatch(aircraft_document, "<CharacteristicMeasurements n=\"([0-9]+)\""), "2");
+  // Two rivets, two characteristics each (max |h| and the mean height).
+  EXPECT_EQ(qif::FirstMatch(aircraft_document, "<CharacteristicMeasurements n=\"([0-9]+)\""), "4");
+  EXPECT_TRUE(qif::RejudgeDocument(aircraft_document).problems.empty());
 
   const std::filesystem::path statistics = dir.path() / "statistics.qif";
   ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--document", "statistics", "--part", Q::Part(), "-o",
@@ -357,8 +382,9 @@ void CheckQifExport() {
   const std::string statistics_document = read(statistics);
   const qif::Validation statistics_validation = qif::ValidateQif(statistics_document);
   EXPECT_TRUE(statistics_validation.valid) << statistics_validation.output;
-  const std::string value_stats =
-      qif::FirstMatch(statistics_document, "(<ValueStats>[\\s\\S]*</ValueStats>)");
+  const qif::Rejudged statistics_rejudged = qif::RejudgeDocument(statistics_document);
+  EXPECT_TRUE(statistics_rejudged.problems.empty()) << ::testing::PrintToString(statistics_rejudged.problems);
+  const std::string value_stats = qif::FirstMatch(statistics_document, qif::kMeanHeightStatsPattern);
   const json& height = stats["meanHeight"];
   EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Average>\\s*<Value>([^<]*)<")),
             height["meanUm"].get<double>());
