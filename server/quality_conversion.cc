@@ -108,6 +108,7 @@ void ToProto(const core::GaugeStudyResult& r, v1::GaugeStudy* m) {
   ToProto(r.part, m->mutable_part());
   ToProto(r.total, m->mutable_total());
   m->set_distinct_categories(r.distinct_categories);
+  m->set_distinct_categories_note(r.distinct_categories_note);
   m->set_verdict(ToProto(r.verdict));
   if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
 }

@@ -1,6 +1,6 @@
 #pragma once
 // rivetctl stats --chart: the individuals / moving-range control chart of a running rivetd
-// (StatisticsService.GetControlChart), with the Western Electric / Nelson rules 1-4:
+// (StatisticsService.GetControlChart), with Nelson's tests 1-4:
 //   rivetctl stats PART --chart --rivet R [--device D]      a rivet position across aircraft
 //   rivetctl stats --chart --device D [PART]                a head over time
 //   [--baseline N | --frozen-centre-um C --frozen-sigma-um S] [--json]

@@ -16,10 +16,18 @@ namespace v1 = rivet::v1;
 
 std::string Optional(bool has, double value, int decimals) { return has ? Fixed(value, decimals) : "-"; }
 
+// Sums of squares and variance components span many decades (an AV of 0.006 um^2 beside a PV of
+// thousands): four significant digits, so that a small component never prints as 0.0000.
+std::string Significant(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.4g", value);
+  return text;
+}
+
 std::string AnovaText(const v1::AnovaTable& table) {
   Table text({"source", "df", "SS_um2", "MS_um2", "F", "p"});
   const auto add = [&](const char* name, const v1::AnovaRow& row) {
-    text.Add({name, std::to_string(row.df()), Fixed(row.ss_um2(), 4), Fixed(row.ms_um2(), 4),
+    text.Add({name, std::to_string(row.df()), Significant(row.ss_um2()), Significant(row.ms_um2()),
               Optional(row.has_f(), row.f(), 3), Optional(row.has_p(), row.p(), 4)});
   };
   add("part", table.part());
@@ -36,12 +44,15 @@ std::string ComponentsText(const v1::GaugeStudy& s) {
   Table text(
       {"component", "variance_um2", "sd_um", "study_var_um", "%study_var", "%contribution", "%tolerance"});
   const auto add = [&](const char* name, const v1::GaugeComponent& c) {
-    text.Add({name, Fixed(c.variance_um2(), 4), Fixed(c.sd_um(), 4), Fixed(c.study_variation_um(), 3),
-              Fixed(c.percent_total_variation(), 2), Fixed(c.percent_contribution(), 2),
+    text.Add({name, Significant(c.variance_um2()), Significant(c.sd_um()),
+              Significant(c.study_variation_um()), Fixed(c.percent_total_variation(), 2),
+              Fixed(c.percent_contribution(), 2),
               Optional(c.has_percent_tolerance(), c.percent_tolerance(), 2)});
   };
   add("repeatability (EV)", s.repeatability());
-  add("reproducibility (AV)", s.reproducibility());
+  add(s.interaction_pooled() ? "reproducibility (AV, appraiser)"
+                             : "reproducibility (AV, appraiser + interaction)",
+      s.reproducibility());
   add("  appraiser", s.appraiser());
   add("  part x appraiser", s.interaction());
   add("gauge R&R (GRR)", s.grr());
@@ -84,7 +95,8 @@ std::string Line(const char* format, auto... values) {
 
 struct StudyFlags {
   std::string study_id;
-  std::optional<double> tolerance_width_um, pool_alpha, study_variation, reference_um;
+  std::optional<double> tolerance_width_um, pool_alpha, study_variation, reference_um, k_percent,
+      l_multiplier;
   bool type1 = false, readings = false, json = false;
 };
 
@@ -109,6 +121,8 @@ int RunType1Study(RivetClient& client, const StudyFlags& flags) {
   request.set_study_id(flags.study_id);
   request.set_reference_um(*flags.reference_um);
   if (flags.tolerance_width_um) request.set_tolerance_width_um(*flags.tolerance_width_um);
+  if (flags.k_percent) request.set_percent_of_tolerance(*flags.k_percent);  // the server checks both
+  if (flags.l_multiplier) request.set_sigma_multiplier(*flags.l_multiplier);
   v1::Type1Study study;
   const grpc::Status status = client.statistics().GetType1Study(client.NewContext().get(), request, &study);
   if (!status.ok()) return ReportStatus(status, "study --type1");
@@ -128,25 +142,34 @@ std::string GaugeStudyText(const v1::GaugeStudy& s, bool with_readings) {
   text += AnovaText(s.with_interaction());
   const v1::AnovaRow& interaction = s.with_interaction().interaction();
   if (s.interaction_pooled()) {
-    text += Line("interaction p = %.4f > %.2f: pooled into the repeatability\n\nANOVA without interaction\n",
-                 interaction.p(), s.interaction_pool_alpha());
+    // AIAG pools at 0.25; Minitab 19 and later at 0.05 (--pool-alpha): say which was used.
+    text += Line(
+        "interaction p = %.4f > %.2f: pooled into the repeatability (AIAG's level 0.25; Minitab "
+        "uses 0.05, --pool-alpha)\n\nANOVA without interaction\n",
+        interaction.p(), s.interaction_pool_alpha());
     text += AnovaText(s.without_interaction());
   } else {
     text += Line("interaction p = %.4f <= %.2f: kept\n", interaction.p(), s.interaction_pool_alpha());
   }
   text += Line("\nvariance components (study variation = %.2f sd)\n", s.study_variation_multiplier());
   text += ComponentsText(s);
-  text += Line("\n%%EV %.2f %%  %%AV %.2f %%  %%GRR %.2f %%  %%PV %.2f %% of the total variation\n",
-               s.repeatability().percent_total_variation(), s.reproducibility().percent_total_variation(),
-               s.grr().percent_total_variation(), s.part().percent_total_variation());
+  text += Line(
+      s.interaction_pooled()
+          ? "\n%%EV %.2f %%  %%AV %.2f %% (appraiser; interaction pooled)  %%GRR %.2f %%  %%PV %.2f %% of "
+            "the total variation\n"
+          : "\n%%EV %.2f %%  %%AV %.2f %% (appraiser + part x appraiser)  %%GRR %.2f %%  %%PV %.2f %% "
+            "of the total variation\n",
+      s.repeatability().percent_total_variation(), s.reproducibility().percent_total_variation(),
+      s.grr().percent_total_variation(), s.part().percent_total_variation());
   text += Line("%%GRR %.2f %% of the total variation: %s\n", s.grr().percent_total_variation(),
                VerdictText(s.verdict()).c_str());
   if (s.grr().has_percent_tolerance()) {
     text += Line("%%GRR %.2f %% of the tolerance (%.1f um): %s\n", s.grr().percent_tolerance(),
                  s.tolerance_width_um(), VerdictText(s.verdict_tolerance()).c_str());
   }
-  text += Line("number of distinct categories ndc %d%s\n", s.distinct_categories(),
-               s.distinct_categories() >= 5 ? "" : " (AIAG asks for at least 5)");
+  text += Line("number of distinct categories ndc %d%s%s%s\n", s.distinct_categories(),
+               s.distinct_categories() >= 5 ? "" : " (AIAG asks for at least 5)",
+               s.distinct_categories_note().empty() ? "" : "; ", s.distinct_categories_note().c_str());
   if (with_readings) text += "\nreadings\n" + ReadingsText(s.readings());
   return text + "\n" + ExcludedText(s.excluded());
 }
@@ -177,6 +200,10 @@ void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_c
   command->add_option("--study-variation", flags->study_variation, "sd multiplier (default 6)");
   command->add_flag("--type1", flags->type1, "a type 1 study (Cg, Cgk) of one reference rivet");
   command->add_option("--reference-um", flags->reference_um, "type 1: the reference rivet's height, um");
+  command->add_option("--k-percent", flags->k_percent,
+                      "type 1: K, % of the tolerance the spread is judged against (default 20)");
+  command->add_option("--l-multiplier", flags->l_multiplier,
+                      "type 1: L, the spread as this many standard deviations (default 6)");
   command->add_flag("--readings", flags->readings, "also list the readings");
   command->add_flag("--json", flags->json, "print rivet.v1.GaugeStudy (or Type1Study) as JSON");
   command->callback([flags, &connection, &exit_code] {

@@ -1,7 +1,7 @@
 #pragma once
 // The part report's control charts (part_report.h): each an individuals chart drawn as inline
 // SVG with its centre line, control limits and points in chart order, the points that break a
-// Western Electric / Nelson rule drawn large and red, and a table of the violations with the
+// Nelson test drawn large and red, and a table of the violations with the
 // result ids. The limits, rules and flags are the server's (GetControlChart): drawn, not computed.
 #include <string>
 

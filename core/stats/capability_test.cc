@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "core/stats/distributions.h"
@@ -102,6 +103,13 @@ TEST(Capability, DriftMakesPerformanceWorseThanCapability) {
   EXPECT_LT(drifting.pp.upper, drifting.cp.lower);  // not an accident of the sample
   EXPECT_LT(drifting.ppk.upper, drifting.cpk.lower);
 
+  std::printf(
+      "drift 2 um/aircraft: n %d, sigma overall %.2f within %.2f um; Pp %.2f [%.2f, %.2f] "
+      "Ppk %.2f [%.2f, %.2f] Cp %.2f [%.2f, %.2f] Cpk %.2f [%.2f, %.2f]; AD p %.4f\n",
+      drifting.sample_size, drifting.overall_sigma_um, drifting.within_sigma_um, drifting.pp.value,
+      drifting.pp.lower, drifting.pp.upper, drifting.ppk.value, drifting.ppk.lower, drifting.ppk.upper,
+      drifting.cp.value, drifting.cp.lower, drifting.cp.upper, drifting.cpk.value, drifting.cpk.lower,
+      drifting.cpk.upper, drifting.normality.p_value);
   const Capability steady = AnalyseCapabilityInSubgroups(Production(0.0), band);
   EXPECT_NEAR(steady.pp.value / steady.cp.value, 1.0, 0.1);
   EXPECT_LT(steady.pp.lower, steady.cp.value);

@@ -1,7 +1,8 @@
 #pragma once
-// Individuals and moving-range (I-MR) control chart, and the Western Electric / Nelson run
-// rules 1 to 4 (Western Electric, Statistical Quality Control Handbook, 1956; Nelson, "The
-// Shewhart control chart - tests for special causes", J. Quality Technology 16(4), 1984;
+// Individuals and moving-range (I-MR) control chart, and Nelson's tests 1 to 4 (Nelson, "The
+// Shewhart control chart - tests for special causes", J. Quality Technology 16(4), 1984; not the
+// Western Electric rules of the Statistical Quality Control Handbook, 1956, whose rules 2-4 are
+// zone rules: 2 of 3 beyond 2 sigma, 4 of 5 beyond 1 sigma, 8 on one side;
 // Montgomery, Introduction to Statistical Quality Control, section "Control charts for
 // individual measurements").
 //

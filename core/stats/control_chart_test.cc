@@ -58,13 +58,13 @@ void ExpectOnly(const std::vector<RuleViolation>& found, int rule, const std::ve
   EXPECT_EQ(found[0].indices, indices);
 }
 
-TEST(WesternElectricRules, Rule1OnePointBeyondThreeSigma) {
+TEST(NelsonTests, Rule1OnePointBeyondThreeSigma) {
   ExpectOnly(Violations({0.5, -0.4, 3.2, 0.1, -0.3}), 1, {2});
   ExpectOnly(Violations({0.5, -0.4, -3.01, 0.1, -0.3}), 1, {2});
   EXPECT_TRUE(Violations({0.5, -0.4, 3.0, 0.1, -0.3}).empty());  // on the limit is not beyond
 }
 
-TEST(WesternElectricRules, Rule2NineOnOneSide) {
+TEST(NelsonTests, Rule2NineOnOneSide) {
   // Nine above the centre, zig-zagging so that no other rule sees a run.
   const std::vector<double> above = {-0.5, 0.4, 0.8, 0.4, 0.8, 0.4, 0.8, 0.4, 0.8, 0.4, -0.5};
   ExpectOnly(Violations(above), 2, Range(1, 9));
@@ -79,14 +79,14 @@ TEST(WesternElectricRules, Rule2NineOnOneSide) {
   ExpectOnly(Violations(twelve), 2, Range(0, 11));
 }
 
-TEST(WesternElectricRules, Rule3SixSteadilyIncreasingOrDecreasing) {
+TEST(NelsonTests, Rule3SixSteadilyIncreasingOrDecreasing) {
   ExpectOnly(Violations({0.5, -1.0, -0.6, -0.2, 0.2, 0.6, 1.0, 0.1}), 3, Range(1, 6));
   ExpectOnly(Violations({-0.5, 1.0, 0.6, 0.2, -0.2, -0.6, -1.0, 0.1}), 3, Range(1, 6));
   EXPECT_TRUE(Violations({0.5, -1.0, -0.6, -0.2, 0.2, 0.6, 0.1}).empty());        // five points
   EXPECT_TRUE(Violations({0.5, -1.0, -0.6, -0.2, -0.2, 0.6, 1.0, 0.1}).empty());  // a tie breaks it
 }
 
-TEST(WesternElectricRules, Rule4FourteenAlternating) {
+TEST(NelsonTests, Rule4FourteenAlternating) {
   std::vector<double> zigzag;
   for (int i = 0; i < 14; ++i) zigzag.push_back(i % 2 == 0 ? -0.5 - 0.01 * i : 0.5 + 0.01 * i);
   ExpectOnly(Violations(zigzag), 4, Range(0, 13));
@@ -94,7 +94,7 @@ TEST(WesternElectricRules, Rule4FourteenAlternating) {
   EXPECT_TRUE(Violations(zigzag).empty());
 }
 
-TEST(WesternElectricRules, RunLengthsAreOptions) {
+TEST(NelsonTests, RunLengthsAreOptions) {
   ControlChartOptions options = Frozen();
   options.rule2_run = 4;
   const IndividualsChart chart = BuildIndividualsChart({-0.5, 0.4, 0.8, 0.4, 0.8, -0.5}, options);

@@ -246,8 +246,16 @@ GaugeStudyResult AnalyseGaugeStudy(const std::vector<GaugeMeasurement>& measurem
   result.part = Component(var_p, tv, options);
   result.total = Component(var_grr + var_p, tv, options);
 
-  result.distinct_categories =
-      static_cast<int>(std::floor(options.ndc_factor * result.part.sd / result.grr.sd));
+  // AIAG truncates; below 1 (no part variation at all, or less than the gauge's) the gauge still
+  // sorts the parts into one category, which is what Minitab reports: 1, with the reason.
+  const int ndc = static_cast<int>(std::floor(options.ndc_factor * result.part.sd / result.grr.sd));
+  result.distinct_categories = std::max(ndc, 1);
+  if (!(result.part.variance > 0.0)) {
+    result.distinct_categories_note =
+        "no part variation (PV = 0): the parts cannot be told apart; ndc reported as 1, its minimum";
+  } else if (ndc < 1) {
+    result.distinct_categories_note = "1.41 PV / GRR below 1: ndc reported as 1, its minimum";
+  }
   result.verdict = GaugeVerdictFor(result.grr.percent_total_variation, options);
   if (result.grr.percent_tolerance)
     result.verdict_tolerance = GaugeVerdictFor(*result.grr.percent_tolerance, options);

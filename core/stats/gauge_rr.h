@@ -34,9 +34,10 @@
 // default as AIAG 4th ed. and Minitab, 5.15 in older editions), % of total variation (sd / TV,
 // the AIAG %EV, %AV, %GRR, %PV), % contribution (variance / TV^2) and % of the tolerance
 // (study variation / tolerance width, when a width is given). The number of distinct categories
-// is ndc = floor(1.41 PV / GRR) (AIAG: truncated, not rounded). The verdict on %GRR (of the total
-// variation, and separately of the tolerance): below 10 % acceptable, 10 % to 30 % conditionally
-// acceptable, above 30 % unacceptable (AIAG 4th ed., ch. II section D).
+// is ndc = floor(1.41 PV / GRR) (AIAG: truncated, not rounded), at least 1 (as Minitab: with no
+// part variation the parts fall in one category; distinct_categories_note says so). The verdict
+// on %GRR (of the total variation, and separately of the tolerance): below 10 % acceptable, 10 %
+// to 30 % conditionally acceptable, above 30 % unacceptable (AIAG 4th ed., ch. II section D).
 //
 // Trade-offs: the ANOVA method needs a balanced design, which is why a missing or duplicated
 // cell is refused rather than estimated (REML would take unbalanced data but is not what AIAG
@@ -122,7 +123,8 @@ struct GaugeStudyResult {
   GaugeComponent part;             // PV
   GaugeComponent total;            // TV
 
-  int distinct_categories = 0;                         // ndc
+  int distinct_categories = 0;                         // ndc, at least 1
+  std::string distinct_categories_note;                // why ndc is 1 when it was raised to 1; else empty
   GaugeVerdict verdict = GaugeVerdict::kUnacceptable;  // on %GRR of the total variation
   std::optional<GaugeVerdict> verdict_tolerance;       // on %GRR of the tolerance, when given
 };

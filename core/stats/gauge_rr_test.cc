@@ -206,6 +206,23 @@ TEST(GaugeStudy, RefusesReadingsWithoutRepeatability) {
   EXPECT_NE(ErrorOf(readings).find("no repeatability is visible"), std::string::npos);
 }
 
+// Every part alike (one reference rivet read as three parts): PV = 0, so 1.41 PV / GRR = 0, yet
+// the gauge puts the parts in one category; ndc is 1, as Minitab reports it, and says why.
+TEST(GaugeStudy, NoPartVariationGivesOneCategoryWithTheReason) {
+  std::vector<GaugeMeasurement> readings;
+  const double noise[2][2] = {{0.1, -0.1}, {0.05, -0.05}};
+  for (int p = 0; p < 3; ++p)
+    for (int a = 0; a < 2; ++a)
+      for (int t = 1; t <= 2; ++t)
+        readings.push_back({Name("P", p), Name("A", a), t, 40.0 + noise[a][t - 1]});
+  const GaugeStudyResult result = AnalyseGaugeStudy(readings, {});
+  EXPECT_EQ(result.part.variance, 0.0);
+  EXPECT_EQ(result.distinct_categories, 1);
+  EXPECT_NE(result.distinct_categories_note.find("no part variation"), std::string::npos);
+  // With part variation the note is empty (AIAG's example: ndc 4).
+  EXPECT_TRUE(AnalyseGaugeStudy(AiagStudy(), {}).distinct_categories_note.empty());
+}
+
 TEST(GaugeStudy, RefusesBadOptions) {
   GaugeStudyOptions options;
   options.interaction_pool_alpha = 1.5;

@@ -176,6 +176,9 @@ void CheckGaugeStudy() {
                                "number of distinct categories", "results left out: none"}) {
     EXPECT_NE(text.output.find(expected), std::string::npos) << expected << "\n" << text.output;
   }
+  // %AV says what it holds, and a small component is not printed as 0.0000.
+  EXPECT_NE(text.output.find("reproducibility (AV, appraiser"), std::string::npos) << text.output;
+  EXPECT_EQ(text.output.find("0.0000 "), std::string::npos) << text.output;
   std::printf("%s", text.output.c_str());
 
   const json s = Q::CtlJson({"study", study, "--json"});
@@ -244,6 +247,17 @@ void CheckType1Study() {
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("Cg "), std::string::npos) << text.output;
   std::printf("%s", text.output.substr(0, text.output.find("\nreadings")).c_str());
+  // K and L from the command line: Cg = (K/100 T) / (L s) scales with K / L.
+  const json kl = Q::CtlJson({"study", study, "--type1", "--reference-um", "40", "--k-percent", "15",
+                              "--l-multiplier", "5.15", "--json"});
+  EXPECT_EQ(kl["percentOfTolerance"].get<double>(), 15.0);
+  EXPECT_EQ(kl["sigmaMultiplier"].get<double>(), 5.15);
+  EXPECT_NEAR(kl["cg"].get<double>(), s["cg"].get<double>() * (15.0 / 20.0) * (6.0 / 5.15),
+              1e-9 * s["cg"].get<double>());
+  const CommandResult bad_k =
+      Q::Ctl({"study", study, "--type1", "--reference-um", "40", "--k-percent", "150"});
+  EXPECT_EQ(bad_k.exit_code, 2) << bad_k.output;  // INVALID_ARGUMENT from rivetd
+  EXPECT_NE(bad_k.output.find("percent_of_tolerance"), std::string::npos) << bad_k.output;
   // One rivet by one appraiser is no crossed study.
   const CommandResult crossed = Q::Ctl({"study", study});
   EXPECT_EQ(crossed.exit_code, 4) << crossed.output;
