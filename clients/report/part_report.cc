@@ -416,7 +416,10 @@ std::string CapabilityRow(const char* scope, const std::string& key, const rivet
          IndexCell("cp", c.has_cp(), c.cp()) + IndexCell("cpk", c.has_cpk(), c.cpk()) +
          NumberCell(c.overall_sigma_um(), 3) + NumberCell(c.within_sigma_um(), 3) + "<td>" +
          EscapeHtml(within) + "</td><td>" + EscapeHtml(normality) + "</td><td>" +
-         EscapeHtml(c.meaningful() ? "yes" : "no: " + c.note()) + "</td></tr>\n";
+         EscapeHtml(c.meaningful()     ? "yes"
+                    : c.note().empty() ? "no"
+                                       : "no: " + c.note()) +
+         "</td></tr>\n";
 }
 
 // Pp / Ppk (overall sigma) beside Cp / Cpk (within sigma) for the part, each rivet position across

@@ -320,6 +320,13 @@ void CheckQifExport() {
   TempDir dir;
   const json stats = Q::CtlJson({"stats", Q::Part(), "--json"});
   const std::map<std::string, json> history = Q::History();
+  // rivetctl stats prints both pairs, the sigmas behind them and the normality test.
+  const CommandResult stats_text = Q::Ctl({"stats", Q::Part()});
+  ASSERT_EQ(stats_text.exit_code, 0) << stats_text.output;
+  for (const char* expected : {"    Pp  ", " Ppk ", "    Cp  ", " Cpk ", "overall sigma", "within sigma",
+                               "normality (Anderson-Darling)", "capability per rivet position"}) {
+    EXPECT_NE(stats_text.output.find(expected), std::string::npos) << expected << "\n" << stats_text.output;
+  }
   const auto read = [](const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), {});
