@@ -176,6 +176,9 @@ void CheckGaugeStudy() {
                                "number of distinct categories", "results left out: none"}) {
     EXPECT_NE(text.output.find(expected), std::string::npos) << expected << "\n" << text.output;
   }
+  // %AV says what it holds, and a small component is not printed as 0.0000.
+  EXPECT_NE(text.output.find("reproducibility (AV, appraiser"), std::string::npos) << text.output;
+  EXPECT_EQ(text.output.find("0.0000 "), std::string::npos) << text.output;
   std::printf("%s", text.output.c_str());
 
   const json s = Q::CtlJson({"study", study, "--json"});
@@ -244,6 +247,17 @@ void CheckType1Study() {
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("Cg "), std::string::npos) << text.output;
   std::printf("%s", text.output.substr(0, text.output.find("\nreadings")).c_str());
+  // K and L from the command line: Cg = (K/100 T) / (L s) scales with K / L.
+  const json kl = Q::CtlJson({"study", study, "--type1", "--reference-um", "40", "--k-percent", "15",
+                              "--l-multiplier", "5.15", "--json"});
+  EXPECT_EQ(kl["percentOfTolerance"].get<double>(), 15.0);
+  EXPECT_EQ(kl["sigmaMultiplier"].get<double>(), 5.15);
+  EXPECT_NEAR(kl["cg"].get<double>(), s["cg"].get<double>() * (15.0 / 20.0) * (6.0 / 5.15),
+              1e-9 * s["cg"].get<double>());
+  const CommandResult bad_k =
+      Q::Ctl({"study", study, "--type1", "--reference-um", "40", "--k-percent", "150"});
+  EXPECT_EQ(bad_k.exit_code, 2) << bad_k.output;  // INVALID_ARGUMENT from rivetd
+  EXPECT_NE(bad_k.output.find("percent_of_tolerance"), std::string::npos) << bad_k.output;
   // One rivet by one appraiser is no crossed study.
   const CommandResult crossed = Q::Ctl({"study", study});
   EXPECT_EQ(crossed.exit_code, 4) << crossed.output;
@@ -306,6 +320,13 @@ void CheckQifExport() {
   TempDir dir;
   const json stats = Q::CtlJson({"stats", Q::Part(), "--json"});
   const std::map<std::string, json> history = Q::History();
+  // rivetctl stats prints both pairs, the sigmas behind them and the normality test.
+  const CommandResult stats_text = Q::Ctl({"stats", Q::Part()});
+  ASSERT_EQ(stats_text.exit_code, 0) << stats_text.output;
+  for (const char* expected : {"    Pp  ", " Ppk ", "    Cp  ", " Cpk ", "overall sigma", "within sigma",
+                               "normality (Anderson-Darling)", "capability per rivet position"}) {
+    EXPECT_NE(stats_text.output.find(expected), std::string::npos) << expected << "\n" << stats_text.output;
+  }
   const auto read = [](const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), {});
@@ -324,15 +345,26 @@ void CheckQifExport() {
     const std::string block = qif::CharacteristicMeasurementOf(document, id);
     ASSERT_FALSE(block.empty()) << id;
     const json& stored = history.at(id)["result"];
-    EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"[^\"]*\">([^<]*)<")),
+    // The mean height is its own characteristic; the judged one carries max |h| with the worst
+    // point's U (when the value decided the verdict).
+    const std::string mean = qif::CharacteristicMeasurementOf(document, id, "mean_height");
+    EXPECT_EQ(std::stod(qif::FirstMatch(mean, "<Value combinedUncertainty=\"[^\"]*\">([^<]*)<")),
               stored["meanHeightUm"].get<double>())
         << id;
+    EXPECT_EQ(std::stod(qif::FirstMatch(mean, "<Value combinedUncertainty=\"([^\"]*)\"")),
+              stored["meanUncertaintyUm"].get<double>() / 2.0);
+    if (block.find("<Value") != std::string::npos) {
+      EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"[^\"]*\">([^<]*)<")),
+                stored["maxAbsHeightUm"].get<double>());
+      EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"([^\"]*)\"")),
+                stored["maxUncertaintyUm"].get<double>() / 2.0);
+    }
+    EXPECT_EQ(qif::FirstMatch(block, "name=\"decision_rule\" value=\"([^\"]*)\""),
+              stored["decisionRule"].get<std::string>());
     EXPECT_EQ(std::stod(qif::FirstMatch(block, "name=\"max_abs_height_um\" value=\"([^\"]*)\"")),
               stored["maxAbsHeightUm"].get<double>());
     EXPECT_EQ(std::stod(qif::FirstMatch(block, "name=\"expanded_uncertainty_um\" value=\"([^\"]*)\"")),
               stored["meanUncertaintyUm"].get<double>());
-    EXPECT_EQ(std::stod(qif::FirstMatch(block, "<Value combinedUncertainty=\"([^\"]*)\"")),
-              stored["meanUncertaintyUm"].get<double>() / 2.0);
     const std::string verdict = stored["verdict"];
     EXPECT_EQ(qif::FirstMatch(block, "<CharacteristicStatusEnum>([^<]*)<"),
               verdict == "INCONCLUSIVE" ? "INDETERMINATE" : verdict);
@@ -341,13 +373,27 @@ void CheckQifExport() {
               std::to_string(history.at(id)["calibrationVersion"].get<int>()));
   }
 
+  // A consumer's re-check of every value by its rule and limits agrees with every status, and
+  // the judged statuses count as rivetctl stats does.
+  const qif::Rejudged rejudged = qif::RejudgeDocument(document);
+  EXPECT_TRUE(rejudged.problems.empty()) << ::testing::PrintToString(rejudged.problems);
+  EXPECT_EQ(rejudged.measurements, 2 * static_cast<int>(stats["rivets"].size()));
+  const json& current = stats["current"];
+  for (const auto& [status, field] :
+       {std::pair{"PASS", "pass"}, {"FAIL", "fail"}, {"INDETERMINATE", "inconclusive"}}) {
+    const auto& counts = rejudged.statuses.at("max_abs_height");
+    EXPECT_EQ(counts.count(status) ? counts.at(status) : 0, current.value(field, 0)) << status;
+  }
+
   const std::filesystem::path aircraft = dir.path() / "aircraft.qif";
   ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--serial", "MSN-QIF-1", "-o", aircraft.string()}).exit_code,
             0);
   const std::string aircraft_document = read(aircraft);
   EXPECT_TRUE(qif::ValidateQif(aircraft_document).valid);
   EXPECT_EQ(qif::FirstMatch(aircraft_document, "<MeasurementResultsSet n=\"([0-9]+)\""), "1");
-  EXPECT_EQ(qif::FirstMatch(aircraft_document, "<CharacteristicMeasurements n=\"([0-9]+)\""), "2");
+  // Two rivets, two characteristics each (max |h| and the mean height).
+  EXPECT_EQ(qif::FirstMatch(aircraft_document, "<CharacteristicMeasurements n=\"([0-9]+)\""), "4");
+  EXPECT_TRUE(qif::RejudgeDocument(aircraft_document).problems.empty());
 
   const std::filesystem::path statistics = dir.path() / "statistics.qif";
   ASSERT_EQ(Q::Ctl({"export", "--format", "qif", "--document", "statistics", "--part", Q::Part(), "-o",
@@ -357,8 +403,9 @@ void CheckQifExport() {
   const std::string statistics_document = read(statistics);
   const qif::Validation statistics_validation = qif::ValidateQif(statistics_document);
   EXPECT_TRUE(statistics_validation.valid) << statistics_validation.output;
-  const std::string value_stats =
-      qif::FirstMatch(statistics_document, "(<ValueStats>[\\s\\S]*</ValueStats>)");
+  const qif::Rejudged statistics_rejudged = qif::RejudgeDocument(statistics_document);
+  EXPECT_TRUE(statistics_rejudged.problems.empty()) << ::testing::PrintToString(statistics_rejudged.problems);
+  const std::string value_stats = qif::FirstMatch(statistics_document, qif::kMeanHeightStatsPattern);
   const json& height = stats["meanHeight"];
   EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Average>\\s*<Value>([^<]*)<")),
             height["meanUm"].get<double>());
@@ -368,7 +415,20 @@ void CheckQifExport() {
             height["minUm"].get<double>());
   EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Maximum>\\s*<Value>([^<]*)<")),
             height["maxUm"].get<double>());
-  EXPECT_EQ(std::stod(qif::FirstMatch(value_stats, "<Cpk>\\s*<Value>([^<]*)<")), stats["cpk"].get<double>());
+  // Each index under its own element, the number rivetctl stats prints; an index the server
+  // could not compute is absent from both.
+  const json& capability = stats["capability"];
+  ASSERT_TRUE(capability.contains("pp")) << capability.dump();
+  for (const auto& [element, field] : {std::pair{"Pp", "pp"}, {"Ppk", "ppk"}, {"Cp", "cp"}, {"Cpk", "cpk"}}) {
+    const std::string exported =
+        qif::FirstMatch(value_stats, std::string("<") + element + ">[\\s\\S]*?<Value>([^<]*)<");
+    if (capability.contains(field)) {
+      ASSERT_FALSE(exported.empty()) << element;
+      EXPECT_EQ(std::stod(exported), capability[field]["value"].get<double>()) << element;
+    } else {
+      EXPECT_TRUE(exported.empty()) << element;
+    }
+  }
 
   const CommandResult csv = Q::Ctl({"export", "--format", "csv", "--part", Q::Part()}, false);
   ASSERT_EQ(csv.exit_code, 0) << csv.output;
