@@ -1,12 +1,20 @@
 #include "server/logging.h"
 
+#include <grpc/support/log.h>
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <pthread.h>
+#include <signal.h>
+
 #include <algorithm>
+#include <mutex>
 #include <stdexcept>
 #include <string_view>
+#include <thread>
+
+#include "core/util/error.h"
 
 namespace rivet::server {
 namespace {
@@ -88,7 +96,138 @@ class RequestIdField final : public spdlog::custom_flag_formatter {
   bool json_;
 };
 
+// Of each gRPC source line, this many lines a window are written, the rest counted: a few show
+// what happens, and 200 failed handshakes in 0.1 s write 5 lines and one count.
+constexpr int kGrpcLinesPerWindow = 5;
+constexpr std::chrono::seconds kGrpcWindow{10};
+// Longest gRPC message quoted, bytes: its text may carry what a peer sent.
+constexpr std::size_t kMaxGrpcMessageBytes = 512;
+
+spdlog::level::level_enum LevelOf(gpr_log_severity severity) {
+  switch (severity) {
+    case GPR_LOG_SEVERITY_DEBUG: return spdlog::level::debug;
+    case GPR_LOG_SEVERITY_INFO: return spdlog::level::info;
+    case GPR_LOG_SEVERITY_ERROR: return spdlog::level::err;
+  }
+  return spdlog::level::err;
+}
+
+// "ssl_transport_security.cc:1501" of gRPC's __FILE__ and __LINE__.
+std::string SourceOf(const char* file, int line) {
+  const std::string_view path = file != nullptr ? file : "?";
+  const std::size_t slash = path.rfind('/');
+  return std::string(slash == std::string_view::npos ? path : path.substr(slash + 1)) + ":" +
+         std::to_string(line);
+}
+
+// " peer=ipv4:1.2.3.4:5 " where gRPC's message names a peer address (gRPC's URI form); empty
+// when it names none, as its failed-handshake line in 1.51.
+std::string PeerField(std::string_view message) {
+  for (const std::string_view scheme : {"ipv4:", "ipv6:", "unix:"}) {
+    const std::size_t at = message.find(scheme);
+    if (at == std::string_view::npos) continue;
+    const std::size_t end = message.find_first_of(" ,;\"'()", at);
+    return " peer=" + core::Quoted(message.substr(at, end - at));
+  }
+  return " ";
+}
+
+// gRPC's lines, collapsed (LineCollapser), written through the rivetd logger. One per process,
+// never destroyed: gRPC's threads may log while the process exits.
+class GrpcLogRouter {
+ public:
+  static GrpcLogRouter& Instance() {
+    static auto* router = new GrpcLogRouter();
+    return *router;
+  }
+
+  void Write(const gpr_log_func_args& args) {
+    const std::string source = SourceOf(args.file, args.line);
+    const std::string_view message = args.message != nullptr ? args.message : "";
+    const std::lock_guard lock(mutex_);
+    const LineCollapser::Clock::time_point now = LineCollapser::Clock::now();
+    WriteSummaries(collapser_.TakeEnded(now));
+    if (!collapser_.Admit(source, message, now)) return;
+    spdlog::log(LevelOf(args.severity), "grpc source={}{}message={}", source, PeerField(message),
+                core::Quoted(message, kMaxGrpcMessageBytes));
+  }
+
+  void Flush(LineCollapser::Clock::time_point now) {
+    const std::lock_guard lock(mutex_);
+    WriteSummaries(collapser_.TakeEnded(now));
+  }
+
+ private:
+  // The summaries are written by a thread of their own once a window ends: a flood that stops
+  // writes no further line of its own to carry them. It starts with every signal blocked, as
+  // it may start before rivetd blocks SIGTERM for its signal thread (main.cc), and a SIGTERM
+  // delivered to it would end the process without its shutdown.
+  GrpcLogRouter() {
+    sigset_t all, previous;
+    sigfillset(&all);
+    pthread_sigmask(SIG_SETMASK, &all, &previous);
+    std::thread([this] {
+      for (;;) {
+        std::this_thread::sleep_for(kGrpcWindow / 2);
+        Flush(LineCollapser::Clock::now());
+      }
+    }).detach();
+    pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  }
+
+  void WriteSummaries(const std::vector<LineCollapser::Summary>& summaries) {
+    for (const LineCollapser::Summary& summary : summaries) {
+      spdlog::warn(
+          "grpc source={} repeated={} window_s={} last_message={} (of each gRPC source line, "
+          "{} lines a window are written, the others counted)",
+          summary.source, summary.left_out, kGrpcWindow.count(),
+          core::Quoted(summary.last_message, kMaxGrpcMessageBytes), kGrpcLinesPerWindow);
+    }
+  }
+
+  std::mutex mutex_;
+  LineCollapser collapser_{kGrpcLinesPerWindow, kGrpcWindow};
+};
+
+void ForwardGrpcLine(gpr_log_func_args* args) {
+  if (args != nullptr) GrpcLogRouter::Instance().Write(*args);
+}
+
 }  // namespace
+
+bool LineCollapser::Admit(const std::string& source, std::string_view message, Clock::time_point now) {
+  Window& window = windows_.try_emplace(source, Window{now, 0, Summary{source, 0, {}}}).first->second;
+  if (now - window.start >= window_ && window.summary.left_out == 0) window = Window{now, 0, {source, 0, {}}};
+  if (window.written < lines_per_window_) {
+    ++window.written;
+    return true;
+  }
+  ++window.summary.left_out;
+  window.summary.last_message = message;
+  return false;
+}
+
+std::vector<LineCollapser::Summary> LineCollapser::TakeEnded(Clock::time_point now) {
+  std::vector<Summary> ended;
+  for (auto it = windows_.begin(); it != windows_.end();) {
+    const bool over = now == Clock::time_point::max() || now - it->second.start >= window_;
+    if (!over) {
+      ++it;
+      continue;
+    }
+    if (it->second.summary.left_out > 0) ended.push_back(std::move(it->second.summary));
+    it = windows_.erase(it);
+  }
+  return ended;
+}
+
+void RouteGrpcLogs() {
+  GrpcLogRouter::Instance();
+  // Stored atomically by gRPC and called without a lock, from any of its threads.
+  gpr_set_log_function(ForwardGrpcLine);
+}
+
+void FlushGrpcLogSummaries() { GrpcLogRouter::Instance().Flush(LineCollapser::Clock::time_point::max()); }
 
 ScopedRequestId::ScopedRequestId(std::string_view request_id) : previous_(std::move(current_request_id)) {
   current_request_id = request_id;
@@ -120,6 +259,7 @@ void ConfigureLogging(const std::string& level, const std::string& format) {
   logger->set_level(parsed);
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);
+  RouteGrpcLogs();
 }
 
 }  // namespace rivet::server

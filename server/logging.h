@@ -1,8 +1,11 @@
 #pragma once
 // Process-wide logging for rivetd: spdlog to stderr, as text or as one JSON object per line
 // (for log collectors on the line). Log with spdlog::info("event key={}", value).
+#include <chrono>
+#include <map>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace rivet::server {
 
@@ -27,6 +30,50 @@ class ScopedRequestId {
 
  private:
   std::string previous_;
+};
+
+// gRPC core's own lines (gpr_log) through this logger, in its format (JSON under --log-format
+// json), as `grpc source=FILE:LINE [peer=ADDRESS] message='...'`, collapsed per source line by a
+// LineCollapser: any client that opens a socket makes gRPC write a line (one per failed TLS
+// handshake, without the peer's address in gRPC 1.51), so a flood of handshakes must not become
+// a flood of lines. Called by ConfigureLogging; gRPC calls the routed function on any of its
+// threads, at once, so everything it touches is locked or thread-safe (spdlog's _mt logger).
+void RouteGrpcLogs();
+// Writes the counts of the gRPC lines collapsed so far (rivetd calls it as it stops, so that no
+// count is lost; a thread of the router writes them each window otherwise).
+void FlushGrpcLogSummaries();
+
+// Repeated log lines collapsed with a count: of each source (gRPC's file:line), the first
+// `lines_per_window` lines of a window are written, the rest only counted; once the window has
+// ended, one summary line says how many were left out and the last of them. Not thread-safe
+// (the gRPC router locks it); time is passed in, so the rule is tested without a clock.
+class LineCollapser {
+ public:
+  using Clock = std::chrono::steady_clock;
+  struct Summary {
+    std::string source;
+    int left_out = 0;          // lines counted, not written
+    std::string last_message;  // the last of them
+  };
+
+  LineCollapser(int lines_per_window, Clock::duration window)
+      : lines_per_window_(lines_per_window), window_(window) {}
+  // Whether to write this line of `source` now; otherwise it is counted.
+  bool Admit(const std::string& source, std::string_view message, Clock::time_point now);
+  // The summaries of the windows ended by `now` (all when `now` is Clock::time_point::max()),
+  // forgotten once taken.
+  std::vector<Summary> TakeEnded(Clock::time_point now);
+  Clock::duration window() const { return window_; }
+
+ private:
+  struct Window {
+    Clock::time_point start;
+    int written = 0;
+    Summary summary;
+  };
+  int lines_per_window_;
+  Clock::duration window_;
+  std::map<std::string, Window> windows_;
 };
 
 }  // namespace rivet::server

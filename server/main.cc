@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
     });
     server.Wait();
     stopper.join();
+    rivet::server::FlushGrpcLogSummaries();  // the counts of gRPC lines left out, not yet written
     spdlog::info("rivetd stopped");
   } catch (const std::exception& error) {
     spdlog::error("rivetd cannot start: {}", error.what());

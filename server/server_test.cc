@@ -74,6 +74,27 @@ TEST(Logging, ControlCharactersAreEscapedAndLongMessagesCut) {
   ConfigureLogging("info", "text");
 }
 
+// Issue 23 item 3: of each source, 5 lines a window are written, the rest counted; a window
+// ends with one summary of what it left out, and the next one writes again.
+TEST(LineCollapser, WritesTheFirstLinesOfASourceAndCountsTheRest) {
+  using Clock = LineCollapser::Clock;
+  LineCollapser collapser(5, std::chrono::seconds(10));
+  const Clock::time_point start{};
+  int written = 0;
+  for (int i = 0; i < 200; ++i)
+    written += collapser.Admit("tls.cc:1", "failed " + std::to_string(i), start) ? 1 : 0;
+  EXPECT_EQ(written, 5);
+  EXPECT_TRUE(collapser.Admit("other.cc:2", "another source", start));        // counted apart
+  EXPECT_TRUE(collapser.TakeEnded(start + std::chrono::seconds(9)).empty());  // the window runs on
+  const std::vector<LineCollapser::Summary> ended = collapser.TakeEnded(start + std::chrono::seconds(10));
+  ASSERT_EQ(ended.size(), 1u);  // other.cc:2 left nothing out
+  EXPECT_EQ(ended[0].source, "tls.cc:1");
+  EXPECT_EQ(ended[0].left_out, 195);
+  EXPECT_EQ(ended[0].last_message, "failed 199");
+  EXPECT_TRUE(collapser.Admit("tls.cc:1", "a new window", start + std::chrono::seconds(11)));
+  EXPECT_TRUE(collapser.TakeEnded(Clock::time_point::max()).empty());  // nothing left out since
+}
+
 TEST(RivetServer, AMalformedRequestIsInvalidArgumentNamingTheMethod) {
   const rivet::testing::TempDir dir;
   RivetServer server(TestConfig(dir));
