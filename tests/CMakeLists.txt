@@ -18,6 +18,9 @@ target_compile_definitions(rivet_test_util PRIVATE RIVET_DEFAULT_BIN_DIR="${PROJ
 # The built rivetd as a child process (integration tests, load_bench, crash_bench).
 add_library(rivet_server_process STATIC integration/server_process.cc)
 target_link_libraries(rivet_server_process PUBLIC rivet_build_options rivet_client rivet_test_util)
+# Throw-away CAs and certificates made by openssl, for the tests over real TLS.
+add_library(rivet_test_certificates STATIC integration/test_certificates.cc)
+target_link_libraries(rivet_test_certificates PUBLIC rivet_build_options rivet_server_process GTest::gtest)
 # What a client of the real rivetd needs in the tests and benchmarks: a calibrated simulated
 # device, Measure requests, hostile frames, the server's memory, the database as SQLite reads it.
 add_library(rivet_service_support STATIC service_support.cc)

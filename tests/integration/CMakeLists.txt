@@ -1,6 +1,6 @@
 # Integration tests: real binaries, real sockets on loopback, real SQLite files.
 add_library(rivet_integration_support INTERFACE)
-target_link_libraries(rivet_integration_support INTERFACE rivet_server_process rivet_test_main)
+target_link_libraries(rivet_integration_support INTERFACE rivet_server_process rivet_test_certificates rivet_test_main)
 
 rivet_add_test(integration_rivetd_test
   SRCS rivetd_process_test.cc
@@ -11,7 +11,7 @@ add_dependencies(integration_rivetd_test rivetd rivetctl)
 # The bad-input corpus through the real RPCs: codes, messages, server up, database unchanged.
 rivet_add_test(integration_bad_input_test
   SRCS bad_input_test.cc
-  DEPS rivet_integration_support rivet_service_support rivet_opencv
+  DEPS rivet_integration_support rivet_service_support rivet_opencv nlohmann_json::nlohmann_json
   LABELS integration)
 add_dependencies(integration_bad_input_test rivetd)
 

@@ -17,6 +17,7 @@
 #include "clients/cli/client.h"
 #include "server/conversion.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/test_certificates.h"
 #include "tests/sim_support.h"
 
 namespace rivet::testing {
@@ -30,56 +31,19 @@ bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-// The openssl program, found on PATH (RunCommand runs a path, not a shell).
-std::string OpenSslPath() {
-  const char* path = std::getenv("PATH");
-  std::string folders = path != nullptr ? path : "/usr/bin:/bin";
-  for (std::size_t start = 0; start <= folders.size();) {
-    const std::size_t end = std::min(folders.find(':', start), folders.size());
-    const std::filesystem::path candidate =
-        std::filesystem::path(folders.substr(start, end - start)) / "openssl";
-    if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
-    start = end + 1;
-  }
-  return "openssl";
-}
-
-void OpenSsl(std::vector<std::string> args) {
-  args.insert(args.begin(), OpenSslPath());
-  const CommandResult result = RunCommand(args);
-  ASSERT_EQ(result.exit_code, 0) << result.output;
-}
-
 // A CA, a server certificate for 127.0.0.1 and client certificates signed by it, in `dir`:
 // NAME.pem and NAME.key each.
-void MakeCertificates(const std::filesystem::path& dir) {
-  const std::vector<std::string> key = {"-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
-                                        "-nodes"};
-  const auto path = [&](const std::string& name) { return (dir / name).string(); };
-  std::vector<std::string> ca = {"req", "-x509"};
-  ca.insert(ca.end(), key.begin(), key.end());
-  ca.insert(ca.end(),
-            {"-keyout", path("ca.key"), "-out", path("ca.pem"), "-days", "2", "-subj", "/CN=rivet-test-ca"});
-  OpenSsl(ca);
-  // name, subject, extensions
-  const std::vector<std::array<std::string, 3>> certificates = {
-      {"server", "/CN=rivetd", "subjectAltName=IP:127.0.0.1\nextendedKeyUsage=serverAuth\n"},
-      {"admin", "/CN=qa-lead-laptop",
-       std::string("subjectAltName=email:") + kAdminEmail + "\nextendedKeyUsage=clientAuth\n"},
-      {"operator", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
-      {"reader", "/CN=quality-dashboard", "extendedKeyUsage=clientAuth\n"},
-      {"visitor", "/CN=visitor", "extendedKeyUsage=clientAuth\n"},
-  };
-  for (const auto& [name, subject, extensions] : certificates) {
-    std::ofstream(path(name + ".ext")) << extensions;
-    std::vector<std::string> request = {"req"};
-    request.insert(request.end(), key.begin(), key.end());
-    request.insert(request.end(),
-                   {"-keyout", path(name + ".key"), "-out", path(name + ".csr"), "-subj", subject});
-    OpenSsl(request);
-    OpenSsl({"x509", "-req", "-in", path(name + ".csr"), "-CA", path("ca.pem"), "-CAkey", path("ca.key"),
-             "-CAcreateserial", "-out", path(name + ".pem"), "-days", "2", "-extfile", path(name + ".ext")});
-  }
+void MakeTestCertificates(const std::filesystem::path& dir) {
+  MakeCa(dir, "ca", "rivet-test-ca");
+  MakeCertificates(
+      dir, {
+               LoopbackServerCertificate(),
+               {"admin", "/CN=qa-lead-laptop",
+                std::string("subjectAltName=email:") + kAdminEmail + "\nextendedKeyUsage=clientAuth\n"},
+               {"operator", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
+               {"reader", "/CN=quality-dashboard", "extendedKeyUsage=clientAuth\n"},
+               {"visitor", "/CN=visitor", "extendedKeyUsage=clientAuth\n"},
+           });
 }
 
 constexpr const char* kPolicy = R"({
@@ -98,7 +62,7 @@ class AccessControlTest : public ::testing::Test {
     if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0')
       return;
     dir_ = std::make_unique<TempDir>();
-    MakeCertificates(dir_->path());
+    MakeTestCertificates(dir_->path());
     if (HasFailure()) return;
     std::ofstream(Path("policy.json")) << kPolicy;
     server_ = std::make_unique<ServerProcess>(
@@ -360,7 +324,7 @@ TEST(AccessSettings, RivetdRefusesAPolicyWithoutClientCertificatesAndABadPolicy)
   EXPECT_EQ(plaintext.exit_code, 2) << plaintext.output;
   EXPECT_TRUE(Contains(plaintext.output, "--policy needs mutual TLS")) << plaintext.output;
 
-  MakeCertificates(dir.path());
+  MakeTestCertificates(dir.path());
   ASSERT_FALSE(HasFailure());
   const auto path = [&](const char* name) { return (dir.path() / name).string(); };
   const CommandResult bad =

@@ -11,23 +11,31 @@
 // device_id length): they run too, and must leave the server up and the file sound, but what
 // they answer is printed rather than checked. Once the fix says what they must answer, a line
 // moves from PendingCases() to Cases() with its code and message.
+#include <arpa/inet.h>
 #include <google/protobuf/util/time_util.h>
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <regex>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "rivet/v1/calibration.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/test_certificates.h"
 #include "tests/service_support.h"
 #include "tests/sim_support.h"
 
@@ -551,6 +559,92 @@ TEST_F(BadInputTest, EveryCaseGetsItsAnswerAndChangesNothing) {
     EXPECT_EQ(after.integrity, "ok") << c.name;
     EXPECT_NE(status.error_code(), StatusCode::UNKNOWN) << c.name << ": an exception escaped the service";
     fixture->client = std::make_unique<Connection>(fixture->server.address());  // a clean connection
+  }
+}
+
+// Issue 23 item 3: `count` connections to a TLS port at once, each sending an HTTP request in
+// plaintext, each waited for until the server closes it (so every handshake has failed, and
+// gRPC has written its line, before this returns). Returns the connections the server closed.
+int FloodWithPlaintextHandshakes(const std::string& address, int count) {
+  const std::size_t colon = address.rfind(':');
+  sockaddr_in server{};
+  server.sin_family = AF_INET;
+  server.sin_port = htons(static_cast<std::uint16_t>(std::stoi(address.substr(colon + 1))));
+  inet_pton(AF_INET, address.substr(0, colon).c_str(), &server.sin_addr);
+  std::vector<int> sockets;
+  constexpr std::string_view kRequest = "GET / HTTP/1.1\r\nHost: rivetd\r\n\r\n";
+  for (int i = 0; i < count; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (::connect(fd, reinterpret_cast<const sockaddr*>(&server), sizeof(server)) != 0 ||
+        ::send(fd, kRequest.data(), kRequest.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(kRequest.size())) {
+      ::close(fd);
+      continue;
+    }
+    sockets.push_back(fd);
+  }
+  int closed = 0;
+  for (const int fd : sockets) {
+    const timeval wait{30, 0};  // a server that never closes fails the count, not the run
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof(wait));
+    char ignored[256];
+    ssize_t got = 0;
+    while ((got = ::recv(fd, ignored, sizeof(ignored), 0)) > 0) {
+    }
+    closed += got == 0 ? 1 : 0;
+    ::close(fd);
+  }
+  return closed;
+}
+
+std::vector<std::string> Lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// Issue 23 item 3: 200 failed TLS handshakes at once write gRPC's line a few times and then one
+// count, through rivetd's logger: every handshake is accounted for (lines written + counts =
+// handshakes), and under --log-format json every line of the log is a JSON object.
+TEST(HandshakeFlood, WritesAFewLinesAndACountInEitherLogFormat) {
+  if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0')
+    GTEST_SKIP() << "reads the log of its own rivetd";
+  constexpr int kHandshakes = 200;
+  const TempDir dir;
+  MakeCa(dir.path(), "ca", "rivet-test-ca");
+  MakeCertificates(dir.path(), {LoopbackServerCertificate()});
+  ASSERT_FALSE(HasFailure());
+  client::ClientOptions health;
+  health.tls_ca_path = (dir.path() / "ca.pem").string();
+  for (const std::string format : {"text", "json"}) {
+    const std::string log = (dir.path() / ("rivetd-" + format + ".log")).string();
+    ServerProcess server({"--tls-cert", (dir.path() / "server.pem").string(), "--tls-key",
+                          (dir.path() / "server.key").string(), "--log-format", format},
+                         "", health, log);
+    EXPECT_EQ(FloodWithPlaintextHandshakes(server.address(), kHandshakes), kHandshakes) << format;
+    EXPECT_EQ(server.Stop(), 0) << format;  // its last lines: the counts not yet written
+    int written = 0, counted = 0, summaries = 0;
+    const std::regex repeated("repeated=([0-9]+)");
+    for (const std::string& line : Lines(log)) {
+      if (format == "json") {
+        const nlohmann::json parsed = nlohmann::json::parse(line, nullptr, false);
+        ASSERT_TRUE(parsed.is_object() && parsed.contains("msg")) << "not a JSON log line: " << line;
+      }
+      if (line.find("grpc source=ssl_transport_security.cc") == std::string::npos) continue;
+      std::smatch match;
+      if (std::regex_search(line, match, repeated)) {
+        counted += std::stoi(match[1]);
+        ++summaries;
+      } else {
+        EXPECT_NE(line.find("Handshake failed"), std::string::npos) << line;
+        ++written;
+      }
+    }
+    EXPECT_EQ(written + counted, kHandshakes) << format;
+    EXPECT_GE(summaries, 1) << format;
+    // At most 5 lines written a window of 10 s, and each window that left some out has its count.
+    EXPECT_LE(written, 5 * (summaries + 1))
+        << format << ": " << written << " lines, " << summaries << " counts";
   }
 }
 
