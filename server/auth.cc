@@ -1,6 +1,8 @@
 #include "server/auth.h"
 
 #include <grpc/grpc_security_constants.h>
+#include <openssl/pem.h>
+#include <openssl/x509.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -132,6 +134,25 @@ Caller CertificateCaller(const AccessSettings& settings, const CertificateNames&
                   " (or another of its names) in the --policy file with "
                   "the role required";
   return caller;
+}
+
+// Every CN of the subject of a PEM certificate, as UTF-8, in order; empty when it cannot be read.
+std::vector<std::string> SubjectCommonNames(const std::string& pem) {
+  const std::unique_ptr<BIO, decltype(&BIO_free)> bio(
+      BIO_new_mem_buf(pem.data(), static_cast<int>(pem.size())), BIO_free);
+  const std::unique_ptr<X509, decltype(&X509_free)> certificate(
+      bio ? PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr) : nullptr, X509_free);
+  std::vector<std::string> names;
+  if (!certificate) return names;
+  const X509_NAME* subject = X509_get_subject_name(certificate.get());
+  for (int at = X509_NAME_get_index_by_NID(subject, NID_commonName, -1); at >= 0;
+       at = X509_NAME_get_index_by_NID(subject, NID_commonName, at)) {
+    unsigned char* utf8 = nullptr;
+    const int length = ASN1_STRING_to_UTF8(&utf8, X509_NAME_ENTRY_get_data(X509_NAME_get_entry(subject, at)));
+    names.emplace_back(length > 0 ? std::string(reinterpret_cast<char*>(utf8), length) : std::string());
+    OPENSSL_free(utf8);
+  }
+  return names;
 }
 
 // "127.0.0.1", "[::1]", "unix:/run/rivet.sock" of a gRPC peer string (scheme and port dropped).
@@ -286,12 +307,28 @@ void LogPolicy(const std::string& path, const Policy& policy) {
                admins, RoleName(policy.default_role));
 }
 
+std::string AmbiguousIdentity(const CertificateNames& names) {
+  if (names.common_names.size() < 2) return {};
+  std::string listed;
+  for (const std::string& name : names.common_names) listed += (listed.empty() ? "" : ", ") + Printable(name);
+  return "the client certificate's subject has " + std::to_string(names.common_names.size()) + " CNs (" +
+         listed +
+         "): rivetd takes a certificate's identity from its one CN or its subject alternative names, and "
+         "cannot tell which CN is meant; issue the certificate with a single CN (several DNS, URI or email "
+         "SANs are fine)";
+}
+
 Caller AccessControl::Authorize(const char* rpc, const grpc::ServerContextBase& context) const {
   if (!RequiredRole(rpc)) {
     throw StatusError(grpc::StatusCode::INTERNAL,
                       std::string(rpc) + " has no required role in server/auth.cc; refused until it has one");
   }
-  Caller caller = IdentifyCaller(*settings(), PeerOf(context));
+  const Peer peer = PeerOf(context);
+  if (peer.certificate) {
+    if (std::string ambiguity = AmbiguousIdentity(*peer.certificate); !ambiguity.empty())
+      throw StatusError(grpc::StatusCode::UNAUTHENTICATED, ambiguity);
+  }
+  Caller caller = IdentifyCaller(*settings(), peer);
   if (std::string refusal = Refusal(rpc, caller); !refusal.empty()) {
     throw StatusError(grpc::StatusCode::PERMISSION_DENIED, refusal);
   }
@@ -320,6 +357,8 @@ Peer PeerOf(const grpc::ServerContextBase& context) {
   CertificateNames names;
   if (const std::vector<std::string> cn = values(GRPC_X509_CN_PROPERTY_NAME); !cn.empty())
     names.common_name = cn.front();
+  if (const std::vector<std::string> pem = values(GRPC_X509_PEM_CERT_PROPERTY_NAME); !pem.empty())
+    names.common_names = SubjectCommonNames(pem.front());
   names.dns = values(GRPC_PEER_DNS_PROPERTY_NAME);
   names.uris = values(GRPC_PEER_URI_PROPERTY_NAME);
   names.emails = values(GRPC_PEER_EMAIL_PROPERTY_NAME);

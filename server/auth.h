@@ -39,6 +39,9 @@ std::vector<std::string_view> RpcsWithRoles();
 struct CertificateNames {
   std::string common_name;                     // subject CN; empty when none
   std::vector<std::string> dns, uris, emails;  // subject alternative names
+  // Every CN of the subject, in order: gRPC tells only the first (common_name), so the server
+  // reads them from the certificate itself, to refuse a subject with several (AmbiguousIdentity).
+  std::vector<std::string> common_names;
 };
 
 // The peer address of a call through the in-process transport (RivetServer::InProcessChannel).
@@ -67,6 +70,13 @@ struct Caller {
 };
 
 Caller IdentifyCaller(const AccessSettings& settings, const Peer& peer);
+
+// Empty when the certificate names one identity; otherwise the UNAUTHENTICATED message. A subject
+// with two CNs ("/CN=qa-lead/CN=visitor") is refused: which of them the certificate stands for
+// is the issuer's guess, and gRPC would judge it by the first without saying so. Several SANs
+// are not ambiguous (each is a name the CA vouched for; the policy gives the highest role any
+// of them has).
+std::string AmbiguousIdentity(const CertificateNames& names);
 
 // A peer on this host: loopback address, Unix socket, or in-process.
 bool IsLocalPeer(std::string_view peer_address);

@@ -119,6 +119,23 @@ AccessSettings MutualTls(std::optional<Policy> policy = std::nullopt) {
   return {true, true, std::move(policy), false};
 }
 
+// Issue 23 item 4: two CNs are refused naming both; one CN with several SANs is one identity.
+TEST(AmbiguousIdentity, TwoCnsAreRefusedOneCnWithSansIsNot) {
+  CertificateNames two;
+  two.common_name = "quality-dashboard";
+  two.common_names = {"quality-dashboard", "line3-mes"};
+  const std::string refusal = AmbiguousIdentity(two);
+  EXPECT_NE(refusal.find("2 CNs (quality-dashboard, line3-mes)"), std::string::npos) << refusal;
+  EXPECT_NE(refusal.find("issue the certificate with a single CN"), std::string::npos) << refusal;
+  CertificateNames one;
+  one.common_name = "line3-mes";
+  one.common_names = {"line3-mes"};
+  one.dns = {"mes-a.plant.example", "mes-b.plant.example"};
+  one.emails = {"mes@plant.example"};
+  EXPECT_EQ(AmbiguousIdentity(one), "");
+  EXPECT_EQ(AmbiguousIdentity(CertificateNames{}), "");  // SANs only, or none
+}
+
 TEST(IdentifyCaller, WithoutTlsLoopbackCallersHaveFullAccess) {
   const Caller v4 = IdentifyCaller(Plaintext(), Anonymous("ipv4:127.0.0.1:41234"));
   EXPECT_EQ(v4.identity, "anonymous@127.0.0.1");
@@ -159,14 +176,14 @@ TEST(IdentifyCaller, TlsWithoutClientCertificatesLetsRemoteCallersMeasureButNotC
 
 TEST(IdentifyCaller, ACertificateCountsOnlyWhereClientCertificatesAreVerified) {
   const Caller caller =
-      IdentifyCaller(TlsOnly(), WithCertificate("ipv4:10.0.0.5:1", {"qa-lead", {}, {}, {}}));
+      IdentifyCaller(TlsOnly(), WithCertificate("ipv4:10.0.0.5:1", {"qa-lead", {}, {}, {}, {}}));
   EXPECT_EQ(caller.identity, "anonymous@10.0.0.5");
   EXPECT_EQ(caller.role, Role::kOperator);
 }
 
 TEST(IdentifyCaller, MutualTlsWithoutPolicyLetsCertificatesMeasureAndSaysHowToCalibrate) {
   const Caller caller =
-      IdentifyCaller(MutualTls(), WithCertificate("ipv4:127.0.0.1:1", {"line3-mes", {}, {}, {}}));
+      IdentifyCaller(MutualTls(), WithCertificate("ipv4:127.0.0.1:1", {"line3-mes", {}, {}, {}, {}}));
   EXPECT_EQ(caller.identity, "cn:line3-mes");
   EXPECT_EQ(caller.role, Role::kOperator);
   EXPECT_EQ(Refusal("Capture", caller), "");
@@ -176,9 +193,10 @@ TEST(IdentifyCaller, MutualTlsWithoutPolicyLetsCertificatesMeasureAndSaysHowToCa
       << message;
   EXPECT_TRUE(Contains(message, "--policy")) << message;
   // A certificate without a CN goes by its first SAN.
-  EXPECT_EQ(IdentifyCaller(MutualTls(), WithCertificate("ipv4:127.0.0.1:1", {"", {}, {"spiffe://p/x"}, {}}))
-                .identity,
-            "uri:spiffe://p/x");
+  EXPECT_EQ(
+      IdentifyCaller(MutualTls(), WithCertificate("ipv4:127.0.0.1:1", {"", {}, {"spiffe://p/x"}, {}, {}}))
+          .identity,
+      "uri:spiffe://p/x");
 }
 
 TEST(IdentifyCaller, PolicyGivesTheHighestRoleOfTheCertificatesNames) {
@@ -189,17 +207,18 @@ TEST(IdentifyCaller, PolicyGivesTheHighestRoleOfTheCertificatesNames) {
   const AccessSettings settings = MutualTls(policy);
 
   const Caller admin = IdentifyCaller(
-      settings, WithCertificate("ipv4:10.0.0.9:1", {"j.doe", {}, {}, {"j.doe@plant.example"}}));
+      settings, WithCertificate("ipv4:10.0.0.9:1", {"j.doe", {}, {}, {"j.doe@plant.example"}, {}}));
   EXPECT_EQ(admin.identity, "email:j.doe@plant.example");
   EXPECT_EQ(admin.role, Role::kAdmin);
   EXPECT_EQ(Refusal("ActivateCalibration", admin), "");
 
-  const Caller mes =
-      IdentifyCaller(settings, WithCertificate("ipv4:10.0.0.9:1", {"mes", {"MES.Plant.Example"}, {}, {}}));
+  const Caller mes = IdentifyCaller(
+      settings, WithCertificate("ipv4:10.0.0.9:1", {"mes", {"MES.Plant.Example"}, {}, {}, {}}));
   EXPECT_EQ(mes.identity, "dns:mes.plant.example");
   EXPECT_EQ(mes.role, Role::kOperator);
 
-  const Caller reader = IdentifyCaller(settings, WithCertificate("ipv4:10.0.0.9:1", {"j.doe", {}, {}, {}}));
+  const Caller reader =
+      IdentifyCaller(settings, WithCertificate("ipv4:10.0.0.9:1", {"j.doe", {}, {}, {}, {}}));
   EXPECT_EQ(reader.role, Role::kReader);
   const std::string message = Refusal("Measure", reader);
   EXPECT_TRUE(Contains(message, "Measure requires the operator role; cn:j.doe has the reader role"))
@@ -207,7 +226,7 @@ TEST(IdentifyCaller, PolicyGivesTheHighestRoleOfTheCertificatesNames) {
   EXPECT_TRUE(Contains(message, "listed as reader")) << message;
 
   const Caller stranger =
-      IdentifyCaller(settings, WithCertificate("ipv4:10.0.0.9:1", {"visitor", {}, {}, {}}));
+      IdentifyCaller(settings, WithCertificate("ipv4:10.0.0.9:1", {"visitor", {}, {}, {}, {}}));
   EXPECT_EQ(stranger.identity, "cn:visitor");
   EXPECT_EQ(stranger.role, Role::kReader);
   EXPECT_TRUE(Contains(Refusal("Calibrate", stranger), "default_role is reader"));
@@ -217,10 +236,10 @@ TEST(IdentifyCaller, NamesAreMatchedExactlyAndEscapedWhenRecorded) {
   const Policy policy = ParsePolicy(R"({"version": 1, "default_role": "none", "identities": [
       {"cn": "qa-lead", "role": "admin"}]})");
   const Caller other_case =
-      IdentifyCaller(MutualTls(policy), WithCertificate("ipv4:10.0.0.9:1", {"QA-Lead", {}, {}, {}}));
+      IdentifyCaller(MutualTls(policy), WithCertificate("ipv4:10.0.0.9:1", {"QA-Lead", {}, {}, {}, {}}));
   EXPECT_EQ(other_case.role, Role::kNone);
   const Caller forged = IdentifyCaller(
-      MutualTls(policy), WithCertificate("ipv4:10.0.0.9:1", {"qa-lead\nrpc=Calibrate", {}, {}, {}}));
+      MutualTls(policy), WithCertificate("ipv4:10.0.0.9:1", {"qa-lead\nrpc=Calibrate", {}, {}, {}, {}}));
   EXPECT_EQ(forged.role, Role::kNone);
   EXPECT_EQ(forged.identity, "cn:qa-lead\\x0arpc=Calibrate");
 }
