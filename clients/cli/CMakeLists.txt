@@ -5,8 +5,8 @@ rivet_add_library(rivet_client
 
 # What the server commands share (connection options, gRPC status -> exit code).
 rivet_add_library(rivet_cli_server_commands
-  SRCS server_commands.cc
-  DEPS rivet_client CLI11::CLI11)
+  SRCS server_commands.cc transport_probe.cc
+  DEPS rivet_client CLI11::CLI11 OpenSSL::SSL)
 
 # Output helpers of rivetctl's commands (tables, CSV, progress, context flags).
 rivet_add_library(rivet_cli_support

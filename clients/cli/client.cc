@@ -20,7 +20,7 @@ std::string ReadTextFile(const std::string& path) {
 }
 
 std::shared_ptr<grpc::ChannelCredentials> MakeCredentials(const ClientOptions& options) {
-  if (!options.tls && options.tls_ca_path.empty() && options.tls_cert_path.empty()) {
+  if (!UsesTls(options)) {
     return grpc::InsecureChannelCredentials();
   }
   grpc::SslCredentialsOptions ssl;
@@ -35,6 +35,10 @@ std::shared_ptr<grpc::ChannelCredentials> MakeCredentials(const ClientOptions& o
 }
 
 }  // namespace
+
+bool UsesTls(const ClientOptions& options) {
+  return options.tls || !options.tls_ca_path.empty() || !options.tls_cert_path.empty();
+}
 
 std::string ClientOptions::Check() const {
   if (address.empty()) {

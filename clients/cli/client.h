@@ -31,6 +31,9 @@ struct ClientOptions {
   std::string Check() const;
 };
 
+// Whether the client speaks TLS: --tls, a CA or a client certificate given.
+bool UsesTls(const ClientOptions& options);
+
 class RivetClient {
  public:
   explicit RivetClient(const ClientOptions& options);

@@ -21,8 +21,11 @@
 int main(int argc, char** argv) {
   CLI::App app{"rivetctl: client of rivetd and offline tools of the rivet-inspection head"};
   app.footer(
-      "Exit codes: 0 done; 1 negative answer (not serving, FAIL); 2 bad flags or input; "
-      "3 server unreachable or timed out; 4 server refused or failed the call.");
+      "Exit codes: 0 done; 1 negative answer (not serving, FAIL); 2 bad flags or input (TLS flags "
+      "that do not fit the server included); 3 server unreachable, timed out or at capacity (retry "
+      "later); 4 server refused or failed the call; 5 refused by policy (the caller's role or "
+      "identity: PERMISSION_DENIED, UNAUTHENTICATED, or a client certificate the TLS handshake "
+      "refused).");
   app.require_subcommand(1);
   rivet::client::ClientOptions connection;
   rivet::client::AddConnectionOptions(app, connection);

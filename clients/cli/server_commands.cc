@@ -3,10 +3,39 @@
 #include <cstdio>
 
 #include "clients/cli/exit_codes.h"
+#include "clients/cli/transport_probe.h"
 
 namespace rivet::client {
+namespace {
+
+// The connection of this process's commands (AddConnectionOptions), for the diagnosis of a
+// failed connection; null in programs that report statuses without it (the tests).
+const ClientOptions* connection_options = nullptr;
+
+// The longest each step of the diagnosis may take (connect, handshake, first read).
+constexpr std::chrono::milliseconds kProbeLimit{2000};
+
+// After an UNAVAILABLE: whether TLS is why (transport_probe.h), said on stderr, with the exit
+// code it calls for; `exit_code` when the probe finds no TLS problem.
+int ExplainUnavailable(const char* what, int exit_code) {
+  if (connection_options == nullptr) return exit_code;
+  const TransportDiagnosis diagnosis = ProbeTransport(*connection_options, kProbeLimit);
+  if (const std::string explanation = ExplainTransport(diagnosis); !explanation.empty())
+    std::fprintf(stderr, "rivetctl %s: %s\n", what, explanation.c_str());
+  switch (diagnosis.problem) {
+    case TransportProblem::kClientCertificateNeeded:
+    case TransportProblem::kClientCertificateRefused: return kExitRefused;
+    case TransportProblem::kServerSpeaksTls:
+    case TransportProblem::kServerSpeaksPlaintext:
+    case TransportProblem::kServerNotTrusted: return kExitBadInput;
+    default: return exit_code;
+  }
+}
+
+}  // namespace
 
 void AddConnectionOptions(CLI::App& app, ClientOptions& options) {
+  connection_options = &options;
   app.add_option("--address", options.address, "rivetd address host:port")
       ->envname("RIVET_ADDRESS")
       ->capture_default_str();
@@ -25,18 +54,13 @@ void AddConnectionOptions(CLI::App& app, ClientOptions& options) {
 int ReportStatus(const grpc::Status& status, const char* what) {
   std::fprintf(stderr, "rivetctl %s: %s (gRPC %d)\n", what, status.error_message().c_str(),
                static_cast<int>(status.error_code()));
-  if (status.error_code() == grpc::StatusCode::UNAVAILABLE && status.error_message() == "Socket closed") {
-    // What a plaintext client sees of a TLS server (and a TLS client of a plaintext one).
-    std::fprintf(stderr,
-                 "rivetctl %s: the server closed the connection at once: if rivetd listens with TLS, pass "
-                 "--tls-ca (and --tls-cert and --tls-key for mutual TLS); if it does not, leave them out\n",
-                 what);
-  }
   switch (status.error_code()) {
-    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::UNAVAILABLE: return ExplainUnavailable(what, kExitUnavailable);
     case grpc::StatusCode::RESOURCE_EXHAUSTED:
     case grpc::StatusCode::DEADLINE_EXCEEDED: return kExitUnavailable;
     case grpc::StatusCode::INVALID_ARGUMENT: return kExitBadInput;
+    case grpc::StatusCode::PERMISSION_DENIED:
+    case grpc::StatusCode::UNAUTHENTICATED: return kExitRefused;
     default: return kExitServerError;
   }
 }

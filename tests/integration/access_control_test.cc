@@ -33,8 +33,11 @@ bool Contains(const std::string& text, const std::string& part) {
 
 // A CA, a server certificate for 127.0.0.1 and client certificates signed by it, in `dir`:
 // NAME.pem and NAME.key each.
+// Also (issue 23 item 4) a certificate with two CNs, each listed in the policy with another
+// role, and one of another CA.
 void MakeTestCertificates(const std::filesystem::path& dir) {
   MakeCa(dir, "ca", "rivet-test-ca");
+  MakeCa(dir, "other-ca", "other-ca");
   MakeCertificates(
       dir, {
                LoopbackServerCertificate(),
@@ -43,6 +46,8 @@ void MakeTestCertificates(const std::filesystem::path& dir) {
                {"operator", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
                {"reader", "/CN=quality-dashboard", "extendedKeyUsage=clientAuth\n"},
                {"visitor", "/CN=visitor", "extendedKeyUsage=clientAuth\n"},
+               {"two-cns", "/CN=quality-dashboard/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
+               {"stranger", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n", "other-ca"},
            });
 }
 
@@ -289,11 +294,62 @@ TEST_F(AccessControlTest, RivetctlShowsWhoCalibratedAndReportsARefusal) {
   EXPECT_TRUE(Contains(list.output, "created_by")) << list.output;
   EXPECT_TRUE(Contains(list.output, std::string("email:") + kAdminEmail)) << list.output;
   const CommandResult refused = Rivetctl("reader", {"calibrations", "activate", device, "1"});
-  EXPECT_EQ(refused.exit_code, 4) << refused.output;
+  EXPECT_EQ(refused.exit_code, 5) << refused.output;  // refused by policy
   EXPECT_TRUE(Contains(refused.output, "ActivateCalibration requires the admin role")) << refused.output;
   const CommandResult activated = Rivetctl("admin", {"calibrations", "activate", device, "1"});
   EXPECT_EQ(activated.exit_code, 0) << activated.output;
   EXPECT_TRUE(Contains(activated.output, std::string("by email:") + kAdminEmail)) << activated.output;
+}
+
+// Issue 23 item 4: a subject with two CNs is refused before anything is read, naming both,
+// although the policy lists each of them (as reader and as operator).
+TEST_F(AccessControlTest, ACertificateWithTwoCnsIsRefusedNamingThem) {
+  v1::CalibrationRecord ignored;
+  const grpc::Status refused = Get("two-cns", "RH-ACL-NONE", 1, &ignored);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::UNAUTHENTICATED) << refused.error_message();
+  EXPECT_TRUE(Contains(refused.error_message(), "2 CNs (quality-dashboard, line3-mes)"))
+      << refused.error_message();
+  const CommandResult cli = Rivetctl("two-cns", {"calibrations", "list"});
+  EXPECT_EQ(cli.exit_code, 5) << cli.output;
+  EXPECT_TRUE(Contains(cli.output, "issue the certificate with a single CN")) << cli.output;
+}
+
+// Issue 23 item 4: what gRPC reports as "UNAVAILABLE: Socket closed" (exit 3, retry later)
+// rivetctl explains from a handshake of its own, with the exit code of the cause: 2 for TLS
+// flags that do not fit the server, 5 for a certificate the server requires or refuses.
+TEST_F(AccessControlTest, RivetctlExplainsEachTlsFailureWithItsExitCode) {
+  struct Probe {
+    std::string name;
+    std::vector<std::string> tls_flags;
+    int exit_code;
+    std::string words;
+  };
+  const std::vector<Probe> probes = {
+      {"plaintext to the TLS port", {}, 2, "the server speaks TLS and this client spoke plaintext"},
+      {"no client certificate", {"--tls-ca", Path("ca.pem")}, 5, "the server requires a client certificate"},
+      {"a certificate of another CA",
+       {"--tls-ca", Path("ca.pem"), "--tls-cert", Path("stranger.pem"), "--tls-key", Path("stranger.key")},
+       5,
+       "it is issued by /CN=other-ca; the server accepts certificates of /CN=rivet-test-ca"},
+      {"a --tls-ca that did not sign the server's certificate",
+       {"--tls-ca", Path("other-ca.pem"), "--tls-cert", Path("reader.pem"), "--tls-key", Path("reader.key")},
+       2,
+       "the server's certificate does not verify against --tls-ca"},
+  };
+  for (const Probe& probe : probes) {
+    std::vector<std::string> args = {(BinaryDir() / "rivetctl").string(), "--address", server_->address()};
+    args.insert(args.end(), probe.tls_flags.begin(), probe.tls_flags.end());
+    args.push_back("health");
+    const CommandResult result = RunCommand(args);
+    EXPECT_EQ(result.exit_code, probe.exit_code) << probe.name << ": " << result.output;
+    EXPECT_TRUE(Contains(result.output, probe.words)) << probe.name << ": " << result.output;
+  }
+  const ServerProcess plaintext;  // TLS to a plaintext port
+  const CommandResult result = RunCommand({(BinaryDir() / "rivetctl").string(), "--address",
+                                           plaintext.address(), "--tls-ca", Path("ca.pem"), "health"});
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_TRUE(Contains(result.output, "the server speaks plaintext (no TLS) and this client spoke TLS"))
+      << result.output;
 }
 
 // rivetd's own checks of the access settings, before it serves anything.
