@@ -129,7 +129,7 @@ v1::MeasureRequest MeasureRequestFor(const Job& job, const std::vector<std::uint
 }
 
 std::vector<std::uint8_t> ZeroPng(std::uint32_t width_px, std::uint32_t height_px, int channels,
-                                  int bit_depth, long long idat_limit_bytes) {
+                                  int bit_depth, long long idat_limit_bytes, std::uint32_t stream_rows) {
   if (bit_depth != 8 && bit_depth != 16) throw std::invalid_argument("ZeroPng: bit depth must be 8 or 16");
   std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   std::vector<std::uint8_t> header;
@@ -142,7 +142,8 @@ std::vector<std::uint8_t> ZeroPng(std::uint32_t width_px, std::uint32_t height_p
   const std::size_t row_bytes = 1 + static_cast<std::size_t>(width_px) * channels * (bit_depth / 8);
   const std::size_t limit_bytes = idat_limit_bytes >= 0 ? static_cast<std::size_t>(idat_limit_bytes)
                                                         : std::numeric_limits<std::size_t>::max();
-  std::vector<std::uint8_t> data = DeflateZeroRows(height_px, row_bytes, limit_bytes);
+  std::vector<std::uint8_t> data =
+      DeflateZeroRows(stream_rows > 0 ? stream_rows : height_px, row_bytes, limit_bytes);
   if (data.size() > limit_bytes) data.resize(limit_bytes);
   AppendChunk(png, "IDAT", data);
   AppendChunk(png, "IEND", {});

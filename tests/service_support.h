@@ -45,9 +45,11 @@ v1::MeasureRequest MeasureRequestFor(const Job& job, const std::vector<std::uint
 // 3 RGB, 4 RGBA; 8 or 16 bits per channel) with a valid IHDR, one IDAT and IEND. The pixel rows
 // are deflated as they are generated, never held: a 16000 x 16000 RGB frame (768 MB decoded)
 // is a 0.75 MB file. `idat_limit_bytes` >= 0 keeps only that many bytes of the compressed data
-// (a header that promises a huge frame followed by almost nothing).
+// (a header that promises a huge frame followed by almost nothing). `stream_rows` > 0 deflates
+// that many rows instead of the header's height (more image data than the header declares).
 std::vector<std::uint8_t> ZeroPng(std::uint32_t width_px, std::uint32_t height_px, int channels,
-                                  int bit_depth, long long idat_limit_bytes = -1);
+                                  int bit_depth, long long idat_limit_bytes = -1,
+                                  std::uint32_t stream_rows = 0);
 
 // The peak resident set of a process (VmHWM of /proc/PID/status), MiB; 0 when unreadable.
 double PeakResidentMib(pid_t pid);

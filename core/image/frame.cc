@@ -23,6 +23,11 @@ namespace {
 constexpr std::array<std::uint8_t, 8> kPngSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
 constexpr std::array<std::uint8_t, 4> kIhdr = {'I', 'H', 'D', 'R'};
 constexpr std::array<std::uint8_t, 4> kIdat = {'I', 'D', 'A', 'T'};
+constexpr std::array<std::uint8_t, 4> kIend = {'I', 'E', 'N', 'D'};
+// Compressed image data a valid stream may hold besides its last row's: the end of its last
+// deflate block, stored-block headers and the Adler-32, a few bytes; more is data the header
+// has no rows for.
+constexpr std::size_t kStreamEndSlackBytes = 1024;
 
 int BitsPerSample(const cv::Mat& image) {
   return image.depth() == CV_8U ? 8 : image.depth() == CV_16U ? 16 : 0;
@@ -123,6 +128,23 @@ std::uint32_t BigEndianU32(std::span<const std::uint8_t> bytes, std::size_t at) 
          static_cast<std::uint32_t>(bytes[at + 2]) << 8 | static_cast<std::uint32_t>(bytes[at + 3]);
 }
 
+// How many bytes of IDAT data lie beyond `offset` (what libpng has read so far), by the chunks'
+// own lengths, up to IEND or the end of the bytes.
+std::size_t UnreadImageDataBytes(std::span<const std::uint8_t> png, std::size_t offset) {
+  std::size_t unread = 0;
+  for (std::size_t at = kPngSignature.size(); png.size() >= 12 && at <= png.size() - 12;) {
+    const std::size_t data_start = at + 8;
+    const std::size_t data_end =
+        data_start + std::min<std::size_t>(BigEndianU32(png, at), png.size() - data_start);
+    const auto type = png.subspan(at + 4, 4);
+    if (std::equal(kIdat.begin(), kIdat.end(), type.begin()) && data_end > std::max(data_start, offset))
+      unread += data_end - std::max(data_start, offset);
+    if (std::equal(kIend.begin(), kIend.end(), type.begin()) || data_end > png.size() - 4) break;
+    at = data_end + 4;  // past the CRC
+  }
+  return unread;
+}
+
 std::optional<PngHeader> ReadIhdr(std::span<const std::uint8_t> png) {
   if (png.size() < 33 || BigEndianU32(png, 8) != 13 ||
       !std::equal(kIhdr.begin(), kIhdr.end(), png.begin() + 12)) {
@@ -175,11 +197,14 @@ std::size_t PrepareRows(png_structp png, png_infop info) {
   return png_get_rowbytes(png, info);
 }
 
-// Reads every row (de-interlacing where needed) up to the end of the image's zlib stream and
-// the IDAT chunk it ends in.
-bool ReadPngImage(png_structp png, png_bytepp rows) {
+// Reads the calls [first_call, end_call) of png_read_image's loop: one a row of each pass
+// (de-interlacing where needed), row `call % height_px`. The last call ends the image's zlib
+// stream and the IDAT chunk it ends in: libpng then inflates whatever follows the last row.
+bool ReadPngRows(png_structp png, png_bytepp rows, std::size_t first_call, std::size_t end_call,
+                 png_uint_32 height_px) {
   if (setjmp(png_jmpbuf(png))) return false;
-  png_read_image(png, rows);
+  for (std::size_t call = first_call; call < end_call; ++call)
+    png_read_row(png, rows[call % height_px], nullptr);
   return true;
 }
 
@@ -271,7 +296,24 @@ cv::Mat ReadPngPixels(std::span<const std::uint8_t> png, const PngHeader& header
   }
   std::vector<png_bytep> rows(height_px);
   for (int v = 0; v < image.rows; ++v) rows[v] = image.ptr(v);
-  if (!ReadPngImage(reader.png(), rows.data())) throw InvalidInputError(CorruptPng(source));
+  const std::size_t passes =
+      png_get_interlace_type(reader.png(), reader.info()) == PNG_INTERLACE_ADAM7 ? 7 : 1;
+  const std::size_t calls = passes * height_px;
+  if (!ReadPngRows(reader.png(), rows.data(), 0, calls - 1, height_px))
+    throw InvalidInputError(CorruptPng(source));
+  // libpng would inflate what follows the last row, all of it, before it says "too much image
+  // data": deflated zeros are a gigabyte per megabyte (a 0.9 MB file took 2.1 s of CPU). What
+  // is left is counted by the chunks' lengths instead: one row and a stream's end at most.
+  if (const std::size_t unread = UnreadImageDataBytes(png, source.offset);
+      unread > row_bytes + kStreamEndSlackBytes) {
+    throw InvalidInputError(
+        "frame is a corrupt PNG (" + std::to_string(png.size()) + " bytes): " + std::to_string(unread) +
+        " bytes of compressed image data are left for the last of the " + std::to_string(height_px) +
+        " rows its header declares, which needs at most " + std::to_string(row_bytes + kStreamEndSlackBytes) +
+        " (refused before inflating them); send a PNG whose header states the image's true size");
+  }
+  if (!ReadPngRows(reader.png(), rows.data(), calls - 1, calls, height_px))
+    throw InvalidInputError(CorruptPng(source));
   // libpng skips a further IDAT chunk after the stream's end unread; it is refused here, as
   // more image data than the header declares.
   if (const std::size_t next = source.offset;

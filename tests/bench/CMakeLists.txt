@@ -41,7 +41,7 @@ endif()
 
 # A decompression bomb against the frame intake: refusal, time and peak RSS (issue 11).
 add_executable(eval_frame_intake eval_frame_intake.cc)
-target_link_libraries(eval_frame_intake PRIVATE rivet_build_options rivet_core_image PNG::PNG)
+target_link_libraries(eval_frame_intake PRIVATE rivet_build_options rivet_core_image PNG::PNG ZLIB::ZLIB)
 set_target_properties(eval_frame_intake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
 # A gauge R&R study (10 rivets x 3 simulated heads x 3 trials) and a type 1 study through
