@@ -34,7 +34,7 @@ foreach(proto ${python_protos})
   list(APPEND python_outputs ${outs})
 endforeach()
 
-set(client_modules rivet_mes.py mes_work_order.py mes_retry.py)
+set(client_modules rivet_mes.py mes_work_order.py mes_retry.py mes_transport.py)
 foreach(module ${client_modules})
   add_custom_command(
     OUTPUT ${RIVET_PYTHON_DIR}/${module}

@@ -17,7 +17,15 @@ on a FAIL (one result), an order is judged as a whole, as the MES needs to know:
   3  the server could not be reached, or kept timing out, after the retries: the rivets not
      yet sent are listed as NOT SENT; re-run the same order with the same --order-id
   4  the server refused or failed a call (e.g. FAILED_PRECONDITION: no calibration)
-When several apply, the first of 3, 4, 2, 1 in that order is the exit code. Ctrl-C: 130.
+  5  refused by policy: the certificate's role does not allow the call (PERMISSION_DENIED), the
+     server does not accept its identity (UNAUTHENTICATED), or the TLS handshake refused the
+     client certificate (none given where one is required, another CA, expired); retrying
+     will not help
+When several apply, the first of 3, 5, 4, 2, 1 in that order is the exit code. Ctrl-C: 130.
+Before anything is sent, one probe connection (mes_transport.py) checks that the TLS flags fit
+the server: plaintext to a TLS port, TLS to a plaintext one or a --tls-ca that did not sign the
+server's certificate exit 2, a client certificate the server requires or refuses exits 5, each
+with what to pass instead; an unreachable server is left to the retries.
 
 The generated stubs (rivet/v1/*_pb2*.py) are built by CMake into build/<preset>/python/, next
 to a copy of this file: run build/release/python/rivet_mes.py, or put that folder on PYTHONPATH.
@@ -43,6 +51,7 @@ except ImportError as import_error:  # pragma: no cover - depends on the install
     )
     sys.exit(2)
 
+import mes_transport
 from mes_retry import CallOutcome, RetryPolicy, call_with_retry
 from mes_work_order import Rivet, WorkOrderError, read_work_order
 
@@ -51,9 +60,18 @@ EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_UNAVAILABLE = 3
 EXIT_SERVER_ERROR = 4
+EXIT_REFUSED = 5
 EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
 # Which exit code wins when rivets end differently: the one that most needs someone to act.
-EXIT_PRECEDENCE = (EXIT_UNAVAILABLE, EXIT_SERVER_ERROR, EXIT_BAD_INPUT, EXIT_FAILED)
+EXIT_PRECEDENCE = (EXIT_UNAVAILABLE, EXIT_REFUSED, EXIT_SERVER_ERROR, EXIT_BAD_INPUT, EXIT_FAILED)
+# The exit code of each TLS problem the probe can tell (mes_transport.py).
+TRANSPORT_EXIT_CODES = {
+    mes_transport.SERVER_SPEAKS_TLS: EXIT_BAD_INPUT,
+    mes_transport.SERVER_SPEAKS_PLAINTEXT: EXIT_BAD_INPUT,
+    mes_transport.SERVER_NOT_TRUSTED: EXIT_BAD_INPUT,
+    mes_transport.CLIENT_CERTIFICATE_NEEDED: EXIT_REFUSED,
+    mes_transport.CLIENT_CERTIFICATE_REFUSED: EXIT_REFUSED,
+}
 
 # A raw Bayer PNG is ~25 MiB; gRPC's default limit is 4 MiB (rivetctl allows the same 256 MiB).
 MAX_MESSAGE_BYTES = 256 * 1024 * 1024
@@ -109,6 +127,8 @@ def exit_code_for_status(code: Optional[grpc.StatusCode]) -> int:
         return EXIT_UNAVAILABLE
     if code == grpc.StatusCode.INVALID_ARGUMENT:
         return EXIT_BAD_INPUT
+    if code in (grpc.StatusCode.PERMISSION_DENIED, grpc.StatusCode.UNAUTHENTICATED):
+        return EXIT_REFUSED
     return EXIT_SERVER_ERROR
 
 
@@ -197,8 +217,12 @@ def policy_of(args: argparse.Namespace) -> RetryPolicy:
                        max_delay_s=max(RetryPolicy.max_delay_s, args.backoff_s))
 
 
+def uses_tls(args: argparse.Namespace) -> bool:
+    return bool(args.tls or args.tls_ca or args.tls_cert)
+
+
 def make_channel(args: argparse.Namespace) -> grpc.Channel:
-    if not (args.tls or args.tls_ca or args.tls_cert):
+    if not uses_tls(args):
         return grpc.insecure_channel(args.address, options=CHANNEL_OPTIONS)
 
     def read(path):
@@ -426,6 +450,10 @@ def main(argv: Optional[List[str]] = None, out: TextIO = sys.stdout, log: TextIO
     except WorkOrderError as error:
         log.write(f"rivet_mes: {args.work_order}: {error}\n")
         return EXIT_BAD_INPUT
+    problem, detail = mes_transport.probe(args.address, uses_tls(args), args.tls_ca, args.tls_cert, args.tls_key)
+    if problem in TRANSPORT_EXIT_CODES:
+        log.write(f"rivet_mes: {args.address}: {mes_transport.explain(problem, detail)}; nothing was sent\n")
+        return TRANSPORT_EXIT_CODES[problem]
     try:
         channel = make_channel(args)
     except OSError as error:

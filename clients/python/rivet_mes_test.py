@@ -218,6 +218,11 @@ class ExitCodeTest(unittest.TestCase):
             (["none"], 4),
             ([grpc.StatusCode.INTERNAL, grpc.StatusCode.DEADLINE_EXCEEDED], 3),
             (["fail", "unsent"], 3),
+            # Issue 23 item 4: refused by policy has a code of its own, above a server error.
+            ([grpc.StatusCode.PERMISSION_DENIED], 5),
+            ([grpc.StatusCode.UNAUTHENTICATED, "fail"], 5),
+            ([grpc.StatusCode.INTERNAL, grpc.StatusCode.PERMISSION_DENIED], 5),
+            ([grpc.StatusCode.PERMISSION_DENIED, "unsent"], 3),
         ]
         for kinds, expected in cases:
             self.assertEqual(rivet_mes.order_exit_code([outcome(k) for k in kinds]), expected, kinds)

@@ -427,13 +427,23 @@ class MesClientTlsTest(LiveServerCase):
         self.assertEqual(done.returncode, 0, done.report)
         self.assertEqual(self.table(done)["R1"][3], "PASS", done.report)
 
-    def test_without_client_certificate_or_tls_the_server_is_unreachable(self):
-        for flags in (["--tls-ca", self.certs["ca.pem"]], []):
-            done = self.rivet_mes(self.order(), f"WO-TLS-NO-{self.run_id}", "--mode", "measure", *flags, "--attempts", "2",
-                                  "--backoff-s", "0.05")
-            self.assertEqual(done.returncode, 3, done.report)
-            self.assertIn("UNAVAILABLE", self.table(done)["R1"], done.report)
-
+    def test_tls_failures_are_explained_with_their_exit_codes_and_nothing_is_sent(self):
+        """Issue 23 item 4: what gRPC reports as UNAVAILABLE "Socket closed" (exit 3 after the retries,
+        before) the client's probe tells apart: 5 for a client certificate required, 2 for TLS
+        flags that do not fit the server; each says what to pass, and no rivet is sent."""
+        ca = self.certs["ca.pem"]
+        cases = (
+            (["--tls-ca", ca], 5, "the server requires a client certificate (mutual TLS)"),
+            ([], 2, "the server speaks TLS and this client spoke plaintext"),
+            (["--tls-ca", self.certs["client.pem"], "--tls-cert", self.certs["client.pem"], "--tls-key",
+              self.certs["client.key"]], 2, "the server's certificate does not verify against --tls-ca"),
+        )
+        for flags, code, words in cases:
+            done = self.rivet_mes(self.order(), f"WO-TLS-NO-{self.run_id}", "--mode", "measure", *flags)
+            self.assertEqual(done.returncode, code, done.report)
+            self.assertIn(words, done.stderr, done.report)
+            self.assertIn("nothing was sent", done.stderr, done.report)
+            self.assertEqual(done.stdout, "", done.report)
 
 if __name__ == "__main__":
     unittest.main()
