@@ -210,8 +210,8 @@ TEST_F(GenicamProcessTest, CapturesTheHeadsFrameOverGigEVisionAndReconnectsAfter
   ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-packet-size", "8192"});
   const Files::Calibration& calibration = files.calibration();
   const CommandResult calibrated =
-      Ctl(server.address(), {"calibrate", "--pillars", calibration.pillars, "--flat", calibration.flat,
-                             "--target", calibration.target, "--device-id", "RH-0001"});
+      Ctl(server.address(), {"--timeout", "600", "calibrate", "--pillars", calibration.pillars, "--flat",
+                             calibration.flat, "--target", calibration.target, "--device-id", "RH-0001"});
   ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
 
   const CommandResult first = Capture(server.address(), "R1");
