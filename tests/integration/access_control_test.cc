@@ -17,6 +17,7 @@
 #include "clients/cli/client.h"
 #include "server/conversion.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/test_certificates.h"
 #include "tests/sim_support.h"
 
 namespace rivet::testing {
@@ -30,56 +31,24 @@ bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-// The openssl program, found on PATH (RunCommand runs a path, not a shell).
-std::string OpenSslPath() {
-  const char* path = std::getenv("PATH");
-  std::string folders = path != nullptr ? path : "/usr/bin:/bin";
-  for (std::size_t start = 0; start <= folders.size();) {
-    const std::size_t end = std::min(folders.find(':', start), folders.size());
-    const std::filesystem::path candidate =
-        std::filesystem::path(folders.substr(start, end - start)) / "openssl";
-    if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
-    start = end + 1;
-  }
-  return "openssl";
-}
-
-void OpenSsl(std::vector<std::string> args) {
-  args.insert(args.begin(), OpenSslPath());
-  const CommandResult result = RunCommand(args);
-  ASSERT_EQ(result.exit_code, 0) << result.output;
-}
-
 // A CA, a server certificate for 127.0.0.1 and client certificates signed by it, in `dir`:
 // NAME.pem and NAME.key each.
-void MakeCertificates(const std::filesystem::path& dir) {
-  const std::vector<std::string> key = {"-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
-                                        "-nodes"};
-  const auto path = [&](const std::string& name) { return (dir / name).string(); };
-  std::vector<std::string> ca = {"req", "-x509"};
-  ca.insert(ca.end(), key.begin(), key.end());
-  ca.insert(ca.end(),
-            {"-keyout", path("ca.key"), "-out", path("ca.pem"), "-days", "2", "-subj", "/CN=rivet-test-ca"});
-  OpenSsl(ca);
-  // name, subject, extensions
-  const std::vector<std::array<std::string, 3>> certificates = {
-      {"server", "/CN=rivetd", "subjectAltName=IP:127.0.0.1\nextendedKeyUsage=serverAuth\n"},
-      {"admin", "/CN=qa-lead-laptop",
-       std::string("subjectAltName=email:") + kAdminEmail + "\nextendedKeyUsage=clientAuth\n"},
-      {"operator", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
-      {"reader", "/CN=quality-dashboard", "extendedKeyUsage=clientAuth\n"},
-      {"visitor", "/CN=visitor", "extendedKeyUsage=clientAuth\n"},
-  };
-  for (const auto& [name, subject, extensions] : certificates) {
-    std::ofstream(path(name + ".ext")) << extensions;
-    std::vector<std::string> request = {"req"};
-    request.insert(request.end(), key.begin(), key.end());
-    request.insert(request.end(),
-                   {"-keyout", path(name + ".key"), "-out", path(name + ".csr"), "-subj", subject});
-    OpenSsl(request);
-    OpenSsl({"x509", "-req", "-in", path(name + ".csr"), "-CA", path("ca.pem"), "-CAkey", path("ca.key"),
-             "-CAcreateserial", "-out", path(name + ".pem"), "-days", "2", "-extfile", path(name + ".ext")});
-  }
+// Also (issue 23 item 4) a certificate with two CNs, each listed in the policy with another
+// role, and one of another CA.
+void MakeTestCertificates(const std::filesystem::path& dir) {
+  MakeCa(dir, "ca", "rivet-test-ca");
+  MakeCa(dir, "other-ca", "other-ca");
+  MakeCertificates(
+      dir, {
+               LoopbackServerCertificate(),
+               {"admin", "/CN=qa-lead-laptop",
+                std::string("subjectAltName=email:") + kAdminEmail + "\nextendedKeyUsage=clientAuth\n"},
+               {"operator", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
+               {"reader", "/CN=quality-dashboard", "extendedKeyUsage=clientAuth\n"},
+               {"visitor", "/CN=visitor", "extendedKeyUsage=clientAuth\n"},
+               {"two-cns", "/CN=quality-dashboard/CN=line3-mes", "extendedKeyUsage=clientAuth\n"},
+               {"stranger", "/CN=line3-mes", "extendedKeyUsage=clientAuth\n", "other-ca"},
+           });
 }
 
 constexpr const char* kPolicy = R"({
@@ -98,7 +67,7 @@ class AccessControlTest : public ::testing::Test {
     if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0')
       return;
     dir_ = std::make_unique<TempDir>();
-    MakeCertificates(dir_->path());
+    MakeTestCertificates(dir_->path());
     if (HasFailure()) return;
     std::ofstream(Path("policy.json")) << kPolicy;
     server_ = std::make_unique<ServerProcess>(
@@ -325,11 +294,62 @@ TEST_F(AccessControlTest, RivetctlShowsWhoCalibratedAndReportsARefusal) {
   EXPECT_TRUE(Contains(list.output, "created_by")) << list.output;
   EXPECT_TRUE(Contains(list.output, std::string("email:") + kAdminEmail)) << list.output;
   const CommandResult refused = Rivetctl("reader", {"calibrations", "activate", device, "1"});
-  EXPECT_EQ(refused.exit_code, 4) << refused.output;
+  EXPECT_EQ(refused.exit_code, 5) << refused.output;  // refused by policy
   EXPECT_TRUE(Contains(refused.output, "ActivateCalibration requires the admin role")) << refused.output;
   const CommandResult activated = Rivetctl("admin", {"calibrations", "activate", device, "1"});
   EXPECT_EQ(activated.exit_code, 0) << activated.output;
   EXPECT_TRUE(Contains(activated.output, std::string("by email:") + kAdminEmail)) << activated.output;
+}
+
+// Issue 23 item 4: a subject with two CNs is refused before anything is read, naming both,
+// although the policy lists each of them (as reader and as operator).
+TEST_F(AccessControlTest, ACertificateWithTwoCnsIsRefusedNamingThem) {
+  v1::CalibrationRecord ignored;
+  const grpc::Status refused = Get("two-cns", "RH-ACL-NONE", 1, &ignored);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::UNAUTHENTICATED) << refused.error_message();
+  EXPECT_TRUE(Contains(refused.error_message(), "2 CNs (quality-dashboard, line3-mes)"))
+      << refused.error_message();
+  const CommandResult cli = Rivetctl("two-cns", {"calibrations", "list"});
+  EXPECT_EQ(cli.exit_code, 5) << cli.output;
+  EXPECT_TRUE(Contains(cli.output, "issue the certificate with a single CN")) << cli.output;
+}
+
+// Issue 23 item 4: what gRPC reports as "UNAVAILABLE: Socket closed" (exit 3, retry later)
+// rivetctl explains from a handshake of its own, with the exit code of the cause: 2 for TLS
+// flags that do not fit the server, 5 for a certificate the server requires or refuses.
+TEST_F(AccessControlTest, RivetctlExplainsEachTlsFailureWithItsExitCode) {
+  struct Probe {
+    std::string name;
+    std::vector<std::string> tls_flags;
+    int exit_code;
+    std::string words;
+  };
+  const std::vector<Probe> probes = {
+      {"plaintext to the TLS port", {}, 2, "the server speaks TLS and this client spoke plaintext"},
+      {"no client certificate", {"--tls-ca", Path("ca.pem")}, 5, "the server requires a client certificate"},
+      {"a certificate of another CA",
+       {"--tls-ca", Path("ca.pem"), "--tls-cert", Path("stranger.pem"), "--tls-key", Path("stranger.key")},
+       5,
+       "it is issued by /CN=other-ca; the server accepts certificates of /CN=rivet-test-ca"},
+      {"a --tls-ca that did not sign the server's certificate",
+       {"--tls-ca", Path("other-ca.pem"), "--tls-cert", Path("reader.pem"), "--tls-key", Path("reader.key")},
+       2,
+       "the server's certificate does not verify against --tls-ca"},
+  };
+  for (const Probe& probe : probes) {
+    std::vector<std::string> args = {(BinaryDir() / "rivetctl").string(), "--address", server_->address()};
+    args.insert(args.end(), probe.tls_flags.begin(), probe.tls_flags.end());
+    args.push_back("health");
+    const CommandResult result = RunCommand(args);
+    EXPECT_EQ(result.exit_code, probe.exit_code) << probe.name << ": " << result.output;
+    EXPECT_TRUE(Contains(result.output, probe.words)) << probe.name << ": " << result.output;
+  }
+  const ServerProcess plaintext;  // TLS to a plaintext port
+  const CommandResult result = RunCommand({(BinaryDir() / "rivetctl").string(), "--address",
+                                           plaintext.address(), "--tls-ca", Path("ca.pem"), "health"});
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_TRUE(Contains(result.output, "the server speaks plaintext (no TLS) and this client spoke TLS"))
+      << result.output;
 }
 
 // rivetd's own checks of the access settings, before it serves anything.
@@ -360,7 +380,7 @@ TEST(AccessSettings, RivetdRefusesAPolicyWithoutClientCertificatesAndABadPolicy)
   EXPECT_EQ(plaintext.exit_code, 2) << plaintext.output;
   EXPECT_TRUE(Contains(plaintext.output, "--policy needs mutual TLS")) << plaintext.output;
 
-  MakeCertificates(dir.path());
+  MakeTestCertificates(dir.path());
   ASSERT_FALSE(HasFailure());
   const auto path = [&](const char* name) { return (dir.path() / name).string(); };
   const CommandResult bad =
