@@ -51,12 +51,12 @@
 
 #include <google/protobuf/timestamp.pb.h>
 
-#include "core/stats/conformity.h"
+#include "core/conformity/conformity.h"
 #include "rivet/v1/statistics.pb.h"
 
 namespace rivet::qif {
 
-// The two characteristics each rivet exports, judged by core::Judge (core/stats/conformity.h),
+// The two characteristics each rivet exports, judged by core::Judge (core/conformity/conformity.h),
 // the one decision rule behind every status and count of the documents:
 //   worst  max |h| against 0 .. T (one-sided), U the worst point's: the value the verdict judged,
 //          with the verdict as its status; no value where the value alone did not decide the

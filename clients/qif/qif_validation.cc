@@ -8,7 +8,7 @@
 #include <fstream>
 #include <regex>
 
-#include "core/stats/conformity.h"
+#include "core/conformity/conformity.h"
 
 namespace rivet::qif {
 namespace {

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <string>
 
+#include "core/conformity/conformity.h"
 #include "core/height/height.h"
 #include "core/measurement.h"
 
@@ -44,31 +45,29 @@ void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult&
     inconclusive("grids disagree: red head mean " + std::to_string(result.red.statistics.mean_height_um) +
                  " um, blue " + std::to_string(result.blue.statistics.mean_height_um) + " um");
   } else {
-    const double worst = s.max_abs_height_um;
-    // The points would pass, the fitted head's extreme (where no point was measured) would not.
-    const auto unmeasured_extreme = [&](const char* points_inside) {
+    // The rule itself is core/conformity's Judge, as every exported status is: the worst point,
+    // and the fitted head's extreme where no point was measured, against 0 .. tolerance.
+    const bool simple = rule == DecisionRule::kSimple;
+    const Limits band{std::nullopt, options.tolerance_um};
+    const Conformity points = Judge(s.max_abs_height_um, band, result.max_uncertainty_um, rule);
+    const Conformity model = Judge(result.head_model_max_abs_um, band, result.max_uncertainty_um, rule);
+    if (points == Conformity::kFail) {
+      result.verdict = Verdict::kFail;
+      result.reason = simple ? "a verified point is out of tolerance"
+                             : "a verified point is out of tolerance by more than U";
+    } else if (points == Conformity::kPass && model != Conformity::kPass) {
+      // The points would pass, the fitted head's extreme (where no point was measured) would not.
       char text[200];
       std::snprintf(text, sizeof(text),
                     "not decidable: every point is %s, but the fitted head reaches %.1f um where no point "
                     "was measured",
-                    points_inside, result.head_model_max_abs_um);
+                    simple ? "within the tolerance" : "inside the tolerance by more than U",
+                    result.head_model_max_abs_um);
       inconclusive(text);
-    };
-    if (rule == DecisionRule::kSimple && worst <= options.tolerance_um &&
-        result.head_model_max_abs_um > options.tolerance_um) {
-      unmeasured_extreme("within the tolerance");
-    } else if (rule == DecisionRule::kSimple) {
-      result.verdict = worst > options.tolerance_um ? Verdict::kFail : Verdict::kPass;
-      result.reason = worst > options.tolerance_um ? "a verified point is out of tolerance" : "all points within tolerance";
-    } else if (worst > options.tolerance_um + result.max_uncertainty_um) {
-      result.verdict = Verdict::kFail;
-      result.reason = "a verified point is out of tolerance by more than U";
-    } else if (worst < options.tolerance_um - result.max_uncertainty_um &&
-               result.head_model_max_abs_um >= options.tolerance_um - result.max_uncertainty_um) {
-      unmeasured_extreme("inside the tolerance by more than U");
-    } else if (worst < options.tolerance_um - result.max_uncertainty_um) {
+    } else if (points == Conformity::kPass) {
       result.verdict = Verdict::kPass;
-      result.reason = "all points inside the tolerance by more than U";
+      result.reason =
+          simple ? "all points within tolerance" : "all points inside the tolerance by more than U";
     } else {
       inconclusive("not decidable: the worst point is within U of the tolerance (ISO 14253-1)");
     }

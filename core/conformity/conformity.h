@@ -11,7 +11,7 @@
 //   simple    PASS when lower <= value <= upper, otherwise FAIL (U is not considered)
 //
 // The measuring head judges each rivet on its worst verified point, max |h|, against the
-// one-sided band 0 .. T (core/height/verdict.cc, the same rule and the same strict inequalities);
+// one-sided band 0 .. T (core/height/verdict.cc decides its verdict with Judge below);
 // a rivet can also be INCONCLUSIVE for what no single value shows (one grid, too few points, the
 // grids disagreeing, the fitted head reaching beyond where a point was measured): its exported
 // characteristic then carries no judged value (ValueDecidesVerdict below is false).

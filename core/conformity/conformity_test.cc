@@ -1,5 +1,5 @@
 // The decision rule at and around its boundaries, worked by hand: T = 100 um, U = 5 um.
-#include "core/stats/conformity.h"
+#include "core/conformity/conformity.h"
 
 #include <gtest/gtest.h>
 

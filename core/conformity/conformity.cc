@@ -1,4 +1,4 @@
-#include "core/stats/conformity.h"
+#include "core/conformity/conformity.h"
 
 namespace rivet::core {
 
