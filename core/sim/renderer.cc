@@ -170,8 +170,10 @@ class FrameRenderer {
   }
 
  private:
+  // Each sensor position sees the object point the lens's distortion maps onto it.
   void Photosite(int i, int j, double& l_red, double& l_blue) const {
-    const double x = (j + 0.5) * raw_pitch_, y = (i + 0.5) * raw_pitch_;
+    double x = (j + 0.5) * raw_pitch_, y = (i + 0.5) * raw_pitch_;
+    surface_.ObjectOfImage(x, y);
     if (!surface_.NearEdge(x, y, 0.75 * raw_pitch_)) {
       Sample(x, y, raw_pitch_, i, j, l_red, l_blue);
       return;
@@ -181,7 +183,9 @@ class FrameRenderer {
     for (int sy = 0; sy < n; ++sy) {
       for (int sx = 0; sx < n; ++sx) {
         double r = 0.0, b = 0.0;
-        Sample(j * raw_pitch_ + (sx + 0.5) * sub, i * raw_pitch_ + (sy + 0.5) * sub, sub, i, j, r, b);
+        double sample_x = j * raw_pitch_ + (sx + 0.5) * sub, sample_y = i * raw_pitch_ + (sy + 0.5) * sub;
+        surface_.ObjectOfImage(sample_x, sample_y);
+        Sample(sample_x, sample_y, sub, i, j, r, b);
         l_red += r;
         l_blue += b;
       }

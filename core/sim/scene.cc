@@ -81,6 +81,7 @@ void ReadDevice(JsonObjectReader reader, DeviceTruth& d) {
   ReadProjector(reader.Child("blue"), d.blue);
   ReadRgb(reader, "red_led_rgb", d.red_led_rgb);
   ReadRgb(reader, "blue_led_rgb", d.blue_led_rgb);
+  reader.Read("distortion_corner_pct", d.distortion_corner_pct);
   reader.Finish();
 }
 
@@ -107,6 +108,7 @@ std::string DeviceTruth::Check() const {
   for (const std::string& problem :
        {Range("device.pixel_pitch_um", pixel_pitch_um, 0.5, 100.0),
         Range("device.width_px", width_px, 64, 8192), Range("device.height_px", height_px, 64, 8192),
+        Range("device.distortion_corner_pct", distortion_corner_pct, -1.0, 1.0),
         red.Check("device.red"), blue.Check("device.blue")}) {
     if (!problem.empty()) return problem;
   }
@@ -202,7 +204,8 @@ json DeviceTruthToJson(const DeviceTruth& d) {
           {"red", ProjectorToJson(d.red)},
           {"blue", ProjectorToJson(d.blue)},
           {"red_led_rgb", {d.red_led_rgb[0], d.red_led_rgb[1], d.red_led_rgb[2]}},
-          {"blue_led_rgb", {d.blue_led_rgb[0], d.blue_led_rgb[1], d.blue_led_rgb[2]}}};
+          {"blue_led_rgb", {d.blue_led_rgb[0], d.blue_led_rgb[1], d.blue_led_rgb[2]}},
+          {"distortion_corner_pct", d.distortion_corner_pct}};
 }
 
 Scene SceneFromJson(const json& j) {

@@ -50,6 +50,10 @@ struct DeviceTruth {
   // Camera response (R, G, B channel) to each LED: the crosstalk of DEVICE.md section 6.
   double red_led_rgb[3] = {1.0, 0.04, 0.02};
   double blue_led_rgb[3] = {0.03, 0.06, 1.0};
+  // Radial lens distortion about the frame centre: the image of an object point at the frame's
+  // corner lies this percentage of its radius further out (+, pincushion) or in (-, barrel),
+  // r_image = r_object (1 + k r_object^2). Bi-telecentric lenses: 0.02-0.1 % (issue 22).
+  double distortion_corner_pct = 0.0;
   DeviceTruth();
   std::string Check() const;
 };

@@ -12,6 +12,7 @@
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
+#include "core/sim/surface.h"
 #include "core/sim/truth.h"
 #include "core/util/error.h"
 
@@ -71,6 +72,35 @@ double MeasureShift(const std::vector<double>& reference, const std::vector<doub
 Scene FlatPlate() {
   Scene scene = PresetScene("flat_plate");
   return scene;
+}
+
+// The lens's radial distortion (DeviceTruth::distortion_corner_pct): the frame's corner point is
+// imaged that percentage of its radius further out, the centre stays, and the inverse map used
+// by the renderer and the truth undoes the forward one.
+TEST(Simulator, LensDistortionMovesTheCornerByItsPercentageAndInverts) {
+  Scene scene = PresetScene("nominal");
+  scene.device.distortion_corner_pct = 0.1;
+  const SurfaceModel surface(scene);
+  const double p = scene.device.pixel_pitch_um;
+  const double cx = 0.5 * scene.device.width_px * p, cy = 0.5 * scene.device.height_px * p;
+  double x = 0.0, y = 0.0;  // the frame's corner, object side
+  surface.ImageOfObject(x, y);
+  EXPECT_NEAR(std::hypot(x - cx, y - cy) / std::hypot(cx, cy), 1.001, 1e-9);
+  double centre_x = cx, centre_y = cy;
+  surface.ImageOfObject(centre_x, centre_y);
+  EXPECT_DOUBLE_EQ(centre_x, cx);
+  EXPECT_DOUBLE_EQ(centre_y, cy);
+  for (const auto& [u_px, v_px] :
+       {std::pair{3.0, 5.0}, std::pair{1500.0, 200.0}, std::pair{2040.0, 1490.0}}) {
+    double ox = u_px * p, oy = v_px * p;
+    surface.ObjectOfImage(ox, oy);
+    EXPECT_GT(std::hypot(u_px * p - ox, v_px * p - oy), 0.0);  // moved towards the centre
+    surface.ImageOfObject(ox, oy);
+    EXPECT_NEAR(ox, u_px * p, 1e-4) << u_px;
+    EXPECT_NEAR(oy, v_px * p, 1e-4) << v_px;
+  }
+  scene.device.distortion_corner_pct = 1.5;
+  EXPECT_NE(scene.device.Check().find("distortion_corner_pct"), std::string::npos);
 }
 
 TEST(Simulator, LatticePeriodsOnFlatFrameMatchDeviceMd) {

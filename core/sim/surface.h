@@ -55,6 +55,11 @@ class SurfaceModel {
   bool MayBeShadowed(double x_um, double y_um, double dx, double dy, double length_um) const;
   // True within `margin_um` of a height discontinuity (head rim, ring edge, pillar edge).
   bool NearEdge(double x_um, double y_um, double margin_um) const;
+  // The lens's radial distortion (DeviceTruth::distortion_corner_pct) between object and image
+  // positions, both in object micrometres from the frame's origin: where an object point is
+  // seen, and (by fixed-point iteration) which object point a sensor position sees.
+  void ImageOfObject(double& x_um, double& y_um) const;
+  void ObjectOfImage(double& x_um, double& y_um) const;
 
   // Head geometry in object micrometres (valid when the scene has a rivet).
   bool has_head() const { return has_head_; }
@@ -79,6 +84,7 @@ class SurfaceModel {
 
   Scene scene_;
   double centre_x_ = 0.0, centre_y_ = 0.0;  // frame centre
+  double distortion_per_um2_ = 0.0;         // k of r_image = r_object (1 + k r_object^2)
   double skin_slope_x_ = 0.0, skin_slope_y_ = 0.0;
   double axis_cos_ = 1.0, axis_sin_ = 0.0;
   bool cylinder_ = false;

@@ -16,8 +16,10 @@ RivetTruth ComputeRivetTruth(const Scene& scene, double step_um) {
   truth.has_rivet = true;
   const double p = scene.device.pixel_pitch_um;
   const double radius = surface.head_radius_um();
-  truth.head_centre_u_px = surface.head_x_um() / p;
-  truth.head_centre_v_px = surface.head_y_um() / p;
+  double head_x = surface.head_x_um(), head_y = surface.head_y_um();
+  surface.ImageOfObject(head_x, head_y);  // where the lens shows the head's centre
+  truth.head_centre_u_px = head_x / p;
+  truth.head_centre_v_px = head_y / p;
   truth.head_diameter_px = 2.0 * radius / p;
   double sum = 0.0, max_abs = 0.0;
   long count = 0, beyond = 0;
@@ -41,11 +43,15 @@ RivetTruth ComputeRivetTruth(const Scene& scene, double step_um) {
 }
 
 double TrueHeightUm(const SurfaceModel& surface, double pixel_pitch_um, double u_px, double v_px) {
-  return surface.At(u_px * pixel_pitch_um, v_px * pixel_pitch_um).height_rel_um;
+  double x = u_px * pixel_pitch_um, y = v_px * pixel_pitch_um;
+  surface.ObjectOfImage(x, y);
+  return surface.At(x, y).height_rel_um;
 }
 
 Region TrueRegion(const SurfaceModel& surface, double pixel_pitch_um, double u_px, double v_px) {
-  return surface.At(u_px * pixel_pitch_um, v_px * pixel_pitch_um).region;
+  double x = u_px * pixel_pitch_um, y = v_px * pixel_pitch_um;
+  surface.ObjectOfImage(x, y);
+  return surface.At(x, y).region;
 }
 
 cv::Mat1b RegionMask(const Scene& scene) {

@@ -1,5 +1,6 @@
 // Accuracy of the measurement over a simulated evaluation set, both methods side by side.
-//   build/release/bench/eval_measurement [--markdown] [--quick]
+//   build/release/bench/eval_measurement [--markdown] [--quick] [--group NAME]
+// (--group: that group's scenes only, without the repeatability study)
 // Per scene: error of the mean height, per-point height error (RMS and max, against the truth
 // at each reported point), rivet / skin classification precision and recall, verdict against
 // the expected one, points per grid. Then the repeatability study (the same rivet after five
@@ -14,7 +15,10 @@
 //   reflectance  darker paint or raw skin (down to 0.3 of the calibration plate) and paint /
 //                raw boundaries with 0.3 to 0.35 contrast;
 //   device 2, 3  other assemblies of the head (tests/sim_devices.h), each with its own
-//                calibration, calibrated once.
+//                calibration, calibrated once;
+//   crosstalk    strong LED crosstalk, up to 0.3 into a neighbouring channel;
+//   distortion   a lens with radial distortion of +-0.1 % at the frame's corner (pincushion,
+//                barrel), calibrated with it, the head at the centre and up to 3 mm off it.
 // Every scene of the groups after "old" changes something the calibration flat did not show;
 // none is made to suit the core.
 #include <opencv2/imgcodecs.hpp>
@@ -259,13 +263,40 @@ std::vector<EvalScene> CrosstalkScenes(std::uint64_t& seed) {
   return set;
 }
 
+// Radial lens distortion (issue 22: 0.02-0.1 % at the corner for a bi-telecentric lens): a device
+// with it, calibrated with it (its flat and pillars seen through the same lens), the head at the
+// centre and 3 mm off it along u, v and a diagonal, on flat and tilted skin.
+std::vector<EvalScene> DistortionScenes(std::uint64_t& seed) {
+  std::vector<EvalScene> set;
+  for (const double corner_pct : {0.1, -0.1}) {
+    const std::string key = "distortion" + Fixed(corner_pct, 2);
+    struct Place {
+      const char* where;
+      double u_mm, v_mm, tilt_deg;
+    };
+    for (const Place& place :
+         {Place{"centre", 0.0, 0.0, 0.0}, Place{"u+3mm", 3.0, 0.0, 0.0}, Place{"v-3mm", 0.0, -3.0, 2.0},
+          Place{"diag-3mm", -2.12, 2.12, 2.5}, Place{"u-3mm", -3.0, 0.0, 0.0}}) {
+      sim::Scene s = Base(key + "-" + place.where, CycledHeightUm(set.size() + 3), ++seed);
+      s.device.distortion_corner_pct = corner_pct;
+      s.rivet.centre_u_mm = place.u_mm;
+      s.rivet.centre_v_mm = place.v_mm;
+      s.skin.tilt_deg = place.tilt_deg;
+      s.skin.tilt_azimuth_deg = 35.0;
+      set.push_back({s, false, true, "distortion", key, 40 + set.size()});
+    }
+  }
+  return set;
+}
+
 std::vector<EvalScene> EvaluationSet(bool quick) {
   std::vector<EvalScene> set = OldScenes();
   std::uint64_t seed = 1000;  // the old scenes keep their seeds (101 ...)
   for (const std::vector<EvalScene>& group :
        {DriftScenes(seed), ExposureScenes(seed), ReflectanceScenes(seed),
         DeviceScenes("device 2", testing::SecondDevice(), 2, seed),
-        DeviceScenes("device 3", testing::ThirdDevice(), 3, seed), CrosstalkScenes(seed)}) {
+        DeviceScenes("device 3", testing::ThirdDevice(), 3, seed), CrosstalkScenes(seed),
+        DistortionScenes(seed)}) {
     set.insert(set.end(), group.begin(), group.end());
   }
   if (!quick) return set;
@@ -509,12 +540,21 @@ std::array<double, 2> Repeatability(const core::Calibration& calibration) {
 
 int main(int argc, char** argv) {
   bool markdown = false, quick = false;
+  std::string only_group;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--markdown") == 0) markdown = true;
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+    if (std::strcmp(argv[i], "--group") == 0 && i + 1 < argc) only_group = argv[++i];
   }
   Calibrations calibrations;
-  const std::vector<EvalScene> set = EvaluationSet(quick);
+  std::vector<EvalScene> set = EvaluationSet(quick);
+  if (!only_group.empty()) {
+    std::erase_if(set, [&](const EvalScene& e) { return e.group != only_group; });
+    if (set.empty()) {
+      std::fprintf(stderr, "eval_measurement: no group '%s'\n", only_group.c_str());
+      return 2;
+    }
+  }
   std::vector<std::array<Score, 2>> scores;  // per scene, per method
   std::vector<std::string> groups;
   for (const EvalScene& e : set) {
@@ -536,7 +576,8 @@ int main(int argc, char** argv) {
     scores.push_back({s[0], s[1]});
     PrintSceneRow(markdown, e, truth_mean, s);
   }
-  const std::array<double, 2> spread = Repeatability(calibrations.nominal());
+  const std::array<double, 2> spread =
+      only_group.empty() ? Repeatability(calibrations.nominal()) : std::array<double, 2>{-1.0, -1.0};
 
   auto select = [&](const std::string& group, int m, std::vector<const Score*>& picked,
                     std::vector<const EvalScene*>& picked_scenes) {
@@ -575,8 +616,12 @@ int main(int argc, char** argv) {
   }
   std::printf("\nGoals of the default method:\n");
   PrintGoals("all", all[1]);
-  std::printf("GOAL %-12s %-36s %s (%.3f um)\n", "all", "repeatability spread < 0.5 um",
-              spread[1] < 0.5 ? "PASS" : "FAIL", spread[1]);
+  if (only_group.empty()) {
+    std::printf("GOAL %-12s %-36s %s (%.3f um)\n", "all", "repeatability spread < 0.5 um",
+                spread[1] < 0.5 ? "PASS" : "FAIL", spread[1]);
+  } else {
+    std::printf("GOAL %-12s %-36s not run (--group)\n", "all", "repeatability spread < 0.5 um");
+  }
   for (std::size_t g = 0; g < groups.size(); ++g) PrintGoals(groups[g], by_group[g]);
   return 0;
 }
