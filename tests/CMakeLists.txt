@@ -18,9 +18,6 @@ target_compile_definitions(rivet_test_util PRIVATE RIVET_DEFAULT_BIN_DIR="${PROJ
 # The built rivetd as a child process (integration tests, load_bench, crash_bench).
 add_library(rivet_server_process STATIC integration/server_process.cc)
 target_link_libraries(rivet_server_process PUBLIC rivet_build_options rivet_client rivet_test_util)
-# Throw-away CAs and certificates made by openssl, for the tests over real TLS.
-add_library(rivet_test_certificates STATIC integration/test_certificates.cc)
-target_link_libraries(rivet_test_certificates PUBLIC rivet_build_options rivet_server_process GTest::gtest)
 # What a client of the real rivetd needs in the tests and benchmarks: a calibrated simulated
 # device, Measure requests, hostile frames, the server's memory, the database as SQLite reads it.
 add_library(rivet_service_support STATIC service_support.cc)
@@ -28,6 +25,10 @@ target_link_libraries(rivet_service_support PUBLIC rivet_build_options rivet_cli
   rivet_sim_support rivet_storage_sqlite ZLIB::ZLIB)
 
 if(RIVET_BUILD_TESTS)
+  # Throw-away CAs and certificates made by openssl, for the tests over real TLS (GoogleTest's
+  # assertions: only where the tests are built, not in the fuzz preset).
+  add_library(rivet_test_certificates STATIC integration/test_certificates.cc)
+  target_link_libraries(rivet_test_certificates PUBLIC rivet_build_options rivet_server_process GTest::gtest)
   add_library(rivet_test_main STATIC test_main.cc)
   target_link_libraries(rivet_test_main PUBLIC rivet_build_options rivet_test_util GTest::gtest GTest::gmock
     rivet_opencv)
