@@ -194,6 +194,7 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides),
   // refined from the rim in both channels.
   if (options.method == Method::kDefault && (red.linked || blue.linked)) {
+    stage = Clock::now();
     std::vector<ProjectorGrid*> grids;
     for (ProjectorWork* work : {&red, &blue})
       if (work->linked) grids.push_back(&work->grid);
@@ -201,6 +202,7 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
                    {{&channels.red, BayerPhasePx(calibration.red.channel)},
                     {&channels.blue, BayerPhasePx(calibration.blue.channel)}},
                    options.grid.rim);
+    result.times.grid_ms += Ms(stage);  // the head circle and its rim are the grid stage's
   }
   FitReference(options, red, result.times);
   FitReference(options, blue, result.times);

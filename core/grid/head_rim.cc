@@ -39,21 +39,33 @@ struct RayWindow {
   int samples;
 };
 
-std::vector<double> ArcProfile(const RimChannel& channel, const RayWindow& window, double angle_rad,
-                               const RimOptions& options, std::vector<double>& arc) {
+// The arc's sample directions about one ray, spaced `arc_sample_spacing_px` apart on the circle
+// of the window's middle radius (computed once per ray: the trigonometry would cost more than
+// the samples).
+std::vector<Eigen::Vector2d> ArcDirections(double angle_rad, double radius_px, const RimOptions& options) {
+  const int half_count =
+      std::max(2, static_cast<int>(std::ceil(options.arc_half_length_px / options.arc_sample_spacing_px)));
+  const double half_angle = options.arc_half_length_px / std::max(radius_px, 1.0);
+  std::vector<Eigen::Vector2d> directions;
+  for (int m = -half_count; m <= half_count; ++m) {
+    const double a = angle_rad + half_angle * m / half_count;
+    directions.emplace_back(std::cos(a), std::sin(a));
+  }
+  return directions;
+}
+
+std::vector<double> ArcProfile(const RimChannel& channel, const RayWindow& window,
+                               const std::vector<Eigen::Vector2d>& directions, const RimOptions& options,
+                               std::vector<double>& arc) {
   std::vector<double> profile(static_cast<std::size_t>(window.samples), std::nan(""));
   for (int j = 0; j < window.samples; ++j) {
     const double r = window.first_radius_px + j * options.radial_step_px;
-    const double half_angle = options.arc_half_length_px / std::max(r, 1.0);
-    const int arc_samples = std::max(3, static_cast<int>(std::ceil(options.arc_half_length_px)));
     arc.clear();
-    for (int m = -arc_samples; m <= arc_samples; ++m) {
-      const double a = angle_rad + half_angle * m / arc_samples;
-      const double value =
-          Sample(channel, window.centre_u_px + r * std::cos(a), window.centre_v_px + r * std::sin(a));
+    for (const Eigen::Vector2d& d : directions) {
+      const double value = Sample(channel, window.centre_u_px + r * d.x(), window.centre_v_px + r * d.y());
       if (!std::isnan(value)) arc.push_back(value);
     }
-    if (arc.size() > static_cast<std::size_t>(arc_samples))
+    if (2 * arc.size() > directions.size())
       profile[static_cast<std::size_t>(j)] = Quantile(arc, options.arc_percentile);
   }
   return profile;
@@ -176,6 +188,8 @@ CircleFit FitRimCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector
 
 std::string RimOptions::Check() const {
   if (rays < 12 || rays > 3600) return "rim rays must be within [12, 3600]";
+  if (!(arc_sample_spacing_px >= 0.5 && arc_sample_spacing_px <= arc_half_length_px))
+    return "rim arc sample spacing must be within [0.5 px, the arc's half length]";
   if (!(arc_half_length_px >= 1.0 && arc_half_length_px <= 100.0))
     return "rim arc half length must be within [1, 100] px";
   if (!(arc_percentile > 0.5 && arc_percentile < 1.0)) return "rim arc percentile must be within (0.5, 1)";
@@ -194,13 +208,13 @@ std::string RimOptions::Check() const {
   if (!(max_centre_move_steps > 0.0)) return "rim maximum centre move must be > 0 lattice steps";
   if (fit_passes < 1) return "rim fit passes must be at least 1";
   if (resample_rounds < 0 || resample_rounds > 5) return "rim resample rounds must be within [0, 5]";
+  if (!(refine_half_width_px >= 1.0)) return "rim refine half width must be >= 1 px";
   return {};
 }
 
 std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, double centre_u_px,
-                                  double centre_v_px, double radius_px, double step_px,
+                                  double centre_v_px, double radius_px, double half_width_px,
                                   const RimOptions& options) {
-  const double half_width_px = options.search_half_width_steps * step_px;
   RayWindow window;
   window.centre_u_px = centre_u_px;
   window.centre_v_px = centre_v_px;
@@ -212,14 +226,17 @@ std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, doubl
       0, static_cast<int>((radius_px - half_width_px - window.first_radius_px) / options.radial_step_px));
   // Every ray's profile per channel, then each channel's level on the head: a high quantile
   // of the rays' inside levels (a hidden or shadowed part of the head is dark in its rays).
+  std::vector<std::vector<Eigen::Vector2d>> directions;
+  for (int k = 0; k < options.rays; ++k)
+    directions.push_back(ArcDirections(2.0 * kPi * k / options.rays, radius_px, options));
   std::vector<std::vector<std::vector<double>>> profiles(channels.size());
   std::vector<double> levels(channels.size(), std::nan(""));
   std::vector<double> arc;
   for (std::size_t c = 0; c < channels.size(); ++c) {
     std::vector<double> inside;
     for (int k = 0; k < options.rays; ++k) {
-      const double angle = 2.0 * kPi * k / options.rays;
-      profiles[c].push_back(ArcProfile(channels[c], window, angle, options, arc));
+      profiles[c].push_back(
+          ArcProfile(channels[c], window, directions[static_cast<std::size_t>(k)], options, arc));
       const double level = InsideLevel(profiles[c].back(), search_from, options);
       if (!std::isnan(level)) inside.push_back(level);
     }
@@ -250,8 +267,9 @@ void RefineHeadCircleFromRim(const std::vector<RimChannel>& channels, double ste
   double radius = head.radius_px;
   CircleFit fit;
   for (int round = 0; round <= options.resample_rounds; ++round) {
-    const std::vector<RimEdge> edges =
-        FindRimEdges(channels, centre.x(), centre.y(), radius, step_px, options);
+    const std::vector<RimEdge> edges = FindRimEdges(
+        channels, centre.x(), centre.y(), radius,
+        round == 0 ? options.search_half_width_steps * step_px : options.refine_half_width_px, options);
     std::vector<Eigen::Vector2d> points;
     for (const RimEdge& e : edges)
       points.push_back(centre + e.radius_px * Eigen::Vector2d(std::cos(e.angle_rad), std::sin(e.angle_rad)));

@@ -37,12 +37,13 @@ struct RimChannel {
 
 struct RimOptions {
   bool enabled = true;
-  int rays = 180;                        // around the head, evenly
+  int rays = 72;                         // around the head, evenly (5 deg apart)
   double arc_half_length_px = 16.0;      // each ray's arc along the circle (a pattern period in all)
+  double arc_sample_spacing_px = 3.0;    // along it (a pattern feature is 7 px or more)
   double arc_percentile = 0.8;           // of the arc's samples: the pattern covers less than 0.5
-  double radial_step_px = 0.5;           // of the profile
+  double radial_step_px = 1.0;           // of the profile (the edge is interpolated between)
   double search_half_width_steps = 1.0;  // radial window about the crossings' circle, lattice steps
-  double level_reach_px = 20.0;          // inside the ring's floor, where the head's level is read
+  double level_reach_px = 12.0;          // inside the ring's floor, where the head's level is read
   // Of that stretch from the floor: the widest ring (150 um, DEVICE.md) and a pixel of blur,
   // wherever in the ring its floor lies.
   double level_gap_px = 16.0;
@@ -53,7 +54,8 @@ struct RimOptions {
   double max_rms_px = 1.0;             // of the fitted edges about the circle
   double max_centre_move_steps = 1.0;  // from the crossings' circle: beyond it, another ring
   int fit_passes = 6;                  // robust (Tukey) passes of the circle fit
-  int resample_rounds = 2;             // rays again about the refined centre
+  int resample_rounds = 1;             // rays again about the refined centre, within:
+  double refine_half_width_px = 4.0;   // of its radius (the first window is a lattice step each way)
   std::string Check() const;
 };
 
@@ -64,9 +66,9 @@ struct RimEdge {
 };
 
 // The rim edges along `options.rays` rays from (centre_u_px, centre_v_px), looked for within
-// the window about `radius_px`. `channels`: the projectors' channels (colour-pixel grids).
+// `half_width_px` of `radius_px`. `channels`: the projectors' channels (colour-pixel grids).
 std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, double centre_u_px,
-                                  double centre_v_px, double radius_px, double step_px,
+                                  double centre_v_px, double radius_px, double half_width_px,
                                   const RimOptions& options);
 
 // Replaces `head`'s centre, radius and centre covariance by the rim's when the rim is found

@@ -72,7 +72,7 @@ TEST(HeadRim, FindsTheRimFromACircleSeveralPixelsOff) {
   EXPECT_NEAR(head.centre_u_px, kCentreU, 0.15);
   EXPECT_NEAR(head.centre_v_px, kCentreV, 0.15);
   EXPECT_NEAR(head.radius_px, kRadius, 0.3);
-  EXPECT_GT(head.rim_edge_count, 150);
+  EXPECT_GT(head.rim_edge_count, 60);
   EXPECT_LT(head.centre_covariance_px2.trace(), 0.01);
 }
 
