@@ -32,8 +32,9 @@ struct ProjectorWork {
 };
 
 // Levels, crossings (clipped ones removed) and the grid of one projector.
-void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane, const ProjectorCalibration& calibration,
-                   const MeasureOptions& options, int width, int height, ProjectorWork& work, StageTimes& times) {
+void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane,
+                   const ProjectorCalibration& calibration, const MeasureOptions& options, int width,
+                   int height, ProjectorWork& work, StageTimes& times) {
   work.calibration = &calibration;
   auto start = Clock::now();
   const bool paper = options.method == Method::kPaper;
@@ -44,14 +45,16 @@ void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane, cons
     crossings = DetectCrossingsPaper(channel, calibration, options.detector);
   } else {
     const LocalLevels levels = EstimateLocalLevels(channel, calibration, options.levels);
-    crossings = RefineCrossings(channel, calibration, DetectCrossingSeeds(channel, calibration, levels, options.detector),
-                                levels, options.refinement);
+    crossings = RefineCrossings(channel, calibration,
+                                DetectCrossingSeeds(channel, calibration, levels, options.detector), levels,
+                                options.refinement);
   }
   work.saturated = RemoveSaturatedCrossings(source_plane, calibration, options.saturation, crossings);
   times.crossings_ms += Ms(start);
   if (static_cast<int>(crossings.size()) < options.min_crossings) {
     work.problem = "no grid in the " + calibration.name + " channel (" + std::to_string(crossings.size()) +
-                   " crossings" + (work.saturated > 0 ? ", " + std::to_string(work.saturated) + " clipped" : "") + ")";
+                   " crossings" +
+                   (work.saturated > 0 ? ", " + std::to_string(work.saturated) + " clipped" : "") + ")";
     return;
   }
   start = Clock::now();
@@ -72,7 +75,8 @@ void FitReference(const MeasureOptions& options, ProjectorWork& work, StageTimes
                         options.reference_head_margin_steps * step_px)) {
     work.problem = work.calibration->name + ": " + why;
     if (work.saturated > 0)
-      work.problem += " (" + std::to_string(work.saturated) + " crossings clipped by the sensor: lower the exposure)";
+      work.problem +=
+          " (" + std::to_string(work.saturated) + " crossings clipped by the sensor: lower the exposure)";
   } else {
     work.usable = true;
     work.heights.projector = work.index;
@@ -83,8 +87,8 @@ void FitReference(const MeasureOptions& options, ProjectorWork& work, StageTimes
 }
 
 // Heights and fusion: blue first (it resolves red's wrap), then red.
-void ResolveHeights(const MeasureOptions& options, const Calibration& calibration, const cv::Mat1f& blue_channel,
-                    ProjectorWork& red, ProjectorWork& blue) {
+void ResolveHeights(const MeasureOptions& options, const Calibration& calibration,
+                    const cv::Mat1f& blue_channel, ProjectorWork& red, ProjectorWork& blue) {
   const double p = calibration.pixel_pitch_um.value;
   const auto nearest_zero = [](const GridPoint&) { return 0.0; };
   if (options.method == Method::kPaper) {
@@ -99,9 +103,11 @@ void ResolveHeights(const MeasureOptions& options, const Calibration& calibratio
     shadow.blue_channel = &blue_channel;
     // The red grid's denser crossings give the better rim.
     shadow.head = red.usable && red.grid.head.found ? red.grid.head : blue.grid.head;
-    shadow.blue_across_period_px = std::hypot(calibration.blue.lattice_b_px[0], calibration.blue.lattice_b_px[1]);
+    shadow.blue_across_period_px =
+        std::hypot(calibration.blue.lattice_b_px[0], calibration.blue.lattice_b_px[1]);
     shadow.blue_fallback_lit_level = calibration.blue.threshold / options.levels.binarisation_fraction;
-    ResolveBlueHeights(blue.heights, p, theta, wrap_um, blue.grid.head.found ? &shadow : nullptr, options.fusion);
+    ResolveBlueHeights(blue.heights, p, theta, wrap_um, blue.grid.head.found ? &shadow : nullptr,
+                       options.fusion);
   }
   if (red.usable)
     ResolveRedHeights(red.heights, blue.usable ? &blue.heights : nullptr, p, calibration.red.theta_deg.value);
@@ -131,8 +137,9 @@ HeadStatistics Statistics(const std::vector<Eigen::Vector3d>& rivet, int skin_co
 
 void CheckFrame(const ColourFrame& frame, const Calibration& calibration) {
   if (frame.width_px() != calibration.width_px || frame.height_px() != calibration.height_px) {
-    throw InvalidInputError("frame is " + std::to_string(frame.width_px()) + " x " + std::to_string(frame.height_px()) +
-                            " px but the calibration is for " + std::to_string(calibration.width_px) + " x " +
+    throw InvalidInputError("frame is " + std::to_string(frame.width_px()) + " x " +
+                            std::to_string(frame.height_px()) + " px but the calibration is for " +
+                            std::to_string(calibration.width_px) + " x " +
                             std::to_string(calibration.height_px));
   }
 }
@@ -158,7 +165,8 @@ std::string MeasureOptions::Check() const {
   return {};
 }
 
-MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration, const MeasureOptions& options) {
+MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibration,
+                          const MeasureOptions& options) {
   if (const std::string problem = options.Check(); !problem.empty())
     throw InvalidInputError("measure options: " + problem);
   CheckFrame(frame, calibration);
@@ -234,7 +242,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
     outcome.lattice_fitted = work->linked && work->grid.lattice.fitted;
     outcome.pattern_offset_across_px = outcome.lattice_fitted ? work->grid.lattice.offset_across_px : 0.0;
     if (!work->usable) continue;
-    outcome.statistics = Statistics(per_projector[work->index], work->grid.skin_count, options.tolerance_um, p);
+    outcome.statistics =
+        Statistics(per_projector[work->index], work->grid.skin_count, options.tolerance_um, p);
     outcome.reference_sigma_um = work->reference.sigma_px * work->heights.um_per_px;
   }
   result.statistics = Statistics(accepted, skin_count, options.tolerance_um, p);
@@ -268,7 +277,8 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
         outcome.statistics.mean_height_um = head.mean_um;
     }
   }
-  result.red_blue_difference_um = result.red.statistics.mean_height_um - result.blue.statistics.mean_height_um;
+  result.red_blue_difference_um =
+      result.red.statistics.mean_height_um - result.blue.statistics.mean_height_um;
 
   // Uncertainty: the head figure's own (the default's head fit: coverage, scatter, model, centre;
   // the paper's plane), the skin reference under the head centre (the more precise grid's), and the
@@ -283,8 +293,9 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   }
   const ProjectorWork* reference_source = red.usable ? &red : blue.usable ? &blue : nullptr;
   if (reference_source != nullptr && result.head_found)
-    inputs.reference_std_um = reference_source->reference.StdAt(result.head_centre_u_px, result.head_centre_v_px) *
-                              reference_source->heights.um_per_px;
+    inputs.reference_std_um =
+        reference_source->reference.StdAt(result.head_centre_u_px, result.head_centre_v_px) *
+        reference_source->heights.um_per_px;
   for (ProjectorWork* work : {&red, &blue})
     if (work->usable && !per_projector[work->index].empty())
       inputs.relative_scale_std =

@@ -46,11 +46,11 @@ struct MeasureOptions {
   int min_crossings = 50;                  // per grid, to call it a grid
 
   // The stages' settings.
-  LevelOptions levels;              // default: the frame's local lit levels
-  PaperDetectorOptions detector;    // paper: the binary match; default: its seeds
-  RefineOptions refinement;         // default: sub-pixel line centres
-  SaturationOptions saturation;     // both: clipped crossings
-  GridOptions grid;                 // links, classes, the frame's lattice, candidates
+  LevelOptions levels;            // default: the frame's local lit levels
+  PaperDetectorOptions detector;  // paper: the binary match; default: its seeds
+  RefineOptions refinement;       // default: sub-pixel line centres
+  SaturationOptions saturation;   // both: clipped crossings
+  GridOptions grid;               // links, classes, the frame's lattice, candidates
   // The paper takes the nearest node along phi: its barycentres (~0.5 px) cannot use beta's
   // across-azimuth test, which the refined crossings (~0.02 px) can.
   double paper_across_tolerance_px = 1.5;

@@ -26,7 +26,8 @@ class QualityServiceTest : public ::testing::Test {
     server_ = std::make_unique<RivetServer>(config);
     statistics_ = v1::StatisticsService::NewStub(server_->InProcessChannel());
     repository_ = storage::OpenSqliteRepository(config.database_path);
-    repository_->AddCalibration(storage::testing::MakeCalibration("RH-1"), true, storage::testing::kTestActor);
+    repository_->AddCalibration(storage::testing::MakeCalibration("RH-1"), true,
+                                storage::testing::kTestActor);
   }
 
   // A counted result (both grids, a head) of `rivet` on `serial`, stored now.

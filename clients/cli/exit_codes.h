@@ -1,8 +1,8 @@
 #pragma once
 // rivetctl's exit codes, documented in `rivetctl --help` and the README.
 namespace rivet::client {
-inline constexpr int kExitOk = 0;           // done (a measurement was produced, whatever its verdict)
-inline constexpr int kExitFailed = 1;       // the work ran but its answer is negative (not serving, FAIL)
+inline constexpr int kExitOk = 0;      // done (a measurement was produced, whatever its verdict)
+inline constexpr int kExitFailed = 1;  // the work ran but its answer is negative (not serving, FAIL)
 // Bad flags or input files, TLS flags that do not fit the server included (plaintext to a TLS
 // port, TLS to a plaintext one, a --tls-ca that did not sign the server's certificate); the
 // message says what to fix.

@@ -141,10 +141,10 @@ class ResultsLayout {
   };
   int id_max = 0;
   int standard_id = 0;
-  int capability_standard_id = 0;  // ISO 22514-2, that the capability indices follow
-  std::map<std::pair<std::string, int>, int> devices;                 // (device, version) -> id
-  std::map<std::string, int> parts;                                   // part number -> Product Part id
-  std::map<double, Definitions> definitions;                          // by tolerance
+  int capability_standard_id = 0;                      // ISO 22514-2, that the capability indices follow
+  std::map<std::pair<std::string, int>, int> devices;  // (device, version) -> id
+  std::map<std::string, int> parts;                    // part number -> Product Part id
+  std::map<double, Definitions> definitions;           // by tolerance
   std::map<std::tuple<std::string, std::string, double>, Pair> items;  // (part, rivet, tolerance)
   std::map<std::string, Serial> serials;
   std::vector<Pair> measurement_ids;  // of rivets_[i]

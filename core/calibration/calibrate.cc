@@ -253,12 +253,13 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
                 options.max_pitch_height_error_um, options.full_scale_height_um);
   const std::string limit = Percent(max_relative) + need;
   if (weight_sum == 0.0) {
-    throw InvalidInputError(
-        "too few pillars to calibrate the pixel pitch (" + counts + "): the pillar lattice of a channel needs at least " +
-        std::to_string(options.min_pillars_per_channel) +
-        " pillars with complete shadows, not all on one line (the fit has 3 unknowns and must measure its own "
-        "scatter to show that the pitch meets its " +
-        limit + " uncertainty); centre the target under the grids");
+    throw InvalidInputError("too few pillars to calibrate the pixel pitch (" + counts +
+                            "): the pillar lattice of a channel needs at least " +
+                            std::to_string(options.min_pillars_per_channel) +
+                            " pillars with complete shadows, not all on one line (the fit has 3 unknowns and "
+                            "must measure its own "
+                            "scatter to show that the pitch meets its " +
+                            limit + " uncertainty); centre the target under the grids");
   }
   // Both channels measure the same pillars: a machined target's position errors move both fits
   // alike, so the channels' errors may be fully correlated. The weighted mean's uncertainty is
@@ -290,15 +291,16 @@ Estimate CombinedPixelPitch(const std::vector<ChannelPillars>& channels, const T
     const double ratio = relative / max_relative;
     const int needed = static_cast<int>(std::ceil(usable * ratio * ratio));
     const int all = target.rows * target.cols;
-    const std::string how_many = needed <= all ? "about " + std::to_string(needed) + " usable pillars"
-                                               : "more usable pillars than the target's " + std::to_string(all);
-    throw InvalidInputError("too few pillars for the pixel pitch's uncertainty (" + counts +
-                            "): from these the pixel pitch is uncertain by " + Percent(relative) +
-                            " (k = 1)" + disagreement + ", more than the " + limit + " required; " + how_many +
-                            " would be needed at this scatter (the uncertainty falls about as 1 / sqrt(pillars)); " +
-                            (disagreement.empty() ? std::string()
-                                                  : "acquire the pillar frame again at another placement, or ") +
-                            "centre the target under the grids");
+    const std::string how_many = needed <= all
+                                     ? "about " + std::to_string(needed) + " usable pillars"
+                                     : "more usable pillars than the target's " + std::to_string(all);
+    throw InvalidInputError(
+        "too few pillars for the pixel pitch's uncertainty (" + counts +
+        "): from these the pixel pitch is uncertain by " + Percent(relative) + " (k = 1)" + disagreement +
+        ", more than the " + limit + " required; " + how_many +
+        " would be needed at this scatter (the uncertainty falls about as 1 / sqrt(pillars)); " +
+        (disagreement.empty() ? std::string() : "acquire the pillar frame again at another placement, or ") +
+        "centre the target under the grids");
   }
   return pitch;
 }
@@ -398,10 +400,12 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   // Both channels see the same pillars: identify them together, so that their indices agree
   // and a channel showing few pillars is still placed.
   const Eigen::Vector2d frame_centre(0.5 * pillars.width_px(), 0.5 * pillars.height_px());
-  const TargetPlacement placement = IdentifyPillars({&red_shadows.shadows, &blue_shadows.shadows}, target,
-                                                    frame_centre, pitch_guess_px, options.nominal_pixel_pitch_um);
+  const TargetPlacement placement =
+      IdentifyPillars({&red_shadows.shadows, &blue_shadows.shadows}, target, frame_centre, pitch_guess_px,
+                      options.nominal_pixel_pitch_um);
   const int min_pillars = options.pillars.min_pillars_per_channel;
-  const PillarLatticeFit red_fit = FitPillarLattice(red_shadows.shadows, options.nominal_red_phi_deg, min_pillars);
+  const PillarLatticeFit red_fit =
+      FitPillarLattice(red_shadows.shadows, options.nominal_red_phi_deg, min_pillars);
   const PillarLatticeFit blue_fit =
       FitPillarLattice(blue_shadows.shadows, options.nominal_blue_phi_deg, min_pillars);
   Calibration calibration;
@@ -431,8 +435,7 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   // Crosstalk. Blue LED: in R from the red shadows of the pillar frame (the flat frame's estimate
   // where there are none), in G from the flat frame. Red LED: in the blue shadows.
   calibration.blue_led_rgb = {shadow_leak.uncertainty >= 0.0 ? shadow_leak : Estimate{red_from_blue, -1.0},
-                              Estimate{green_from_blue, -1.0},
-                              Estimate{1.0, 0.0}};
+                              Estimate{green_from_blue, -1.0}, Estimate{1.0, 0.0}};
   cv::Mat1b blue_shadow = blue_shadows.weight > 0.9f;
   calibration.red_led_rgb = {Estimate{1.0, 0.0}, Slope(pillars.green, pillars.red, blue_shadow),
                              Slope(pillars.blue, pillars.red, blue_shadow)};

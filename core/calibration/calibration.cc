@@ -63,28 +63,28 @@ std::vector<PillarIndex> ReadPillars(const json& j, const std::string& path, con
 
 json ProjectorToJson(const ProjectorCalibration& p, int schema_version) {
   json j = {{"name", p.name},
-          {"channel", p.channel},
-          {"thetaDeg", EstimateToJson(p.theta_deg)},
-          {"phiDeg", EstimateToJson(p.phi_deg)},
-          {"betaDeg", EstimateToJson(p.beta_deg)},
-          {"latticeAPx", p.lattice_a_px},
-          {"latticeBPx", p.lattice_b_px},
-          {"periodAPx", EstimateToJson(p.period_a_px)},
-          {"periodBPx", EstimateToJson(p.period_b_px)},
-          {"originPx", p.origin_px},
-          {"periodUm", EstimateToJson(p.period_um)},
-          {"lineWidthAUm", EstimateToJson(p.line_width_a_um)},
-          {"lineWidthBUm", EstimateToJson(p.line_width_b_um)},
-          {"lineWidthAPx", p.line_width_a_px},
-          {"lineWidthBPx", p.line_width_b_px},
-          {"threshold", p.threshold},
-          {"crossPattern",
-           {{"halfWidthPx", p.cross_pattern.half_width_px},
-            {"halfHeightPx", p.cross_pattern.half_height_px},
-            {"rows", p.cross_pattern.rows}}},
-          {"shadowThetaDeg", EstimateToJson(p.shadow_theta_deg)},
-          {"shadowPhiDeg", EstimateToJson(p.shadow_phi_deg)},
-          {"shadowsFound", p.shadows_found}};
+            {"channel", p.channel},
+            {"thetaDeg", EstimateToJson(p.theta_deg)},
+            {"phiDeg", EstimateToJson(p.phi_deg)},
+            {"betaDeg", EstimateToJson(p.beta_deg)},
+            {"latticeAPx", p.lattice_a_px},
+            {"latticeBPx", p.lattice_b_px},
+            {"periodAPx", EstimateToJson(p.period_a_px)},
+            {"periodBPx", EstimateToJson(p.period_b_px)},
+            {"originPx", p.origin_px},
+            {"periodUm", EstimateToJson(p.period_um)},
+            {"lineWidthAUm", EstimateToJson(p.line_width_a_um)},
+            {"lineWidthBUm", EstimateToJson(p.line_width_b_um)},
+            {"lineWidthAPx", p.line_width_a_px},
+            {"lineWidthBPx", p.line_width_b_px},
+            {"threshold", p.threshold},
+            {"crossPattern",
+             {{"halfWidthPx", p.cross_pattern.half_width_px},
+              {"halfHeightPx", p.cross_pattern.half_height_px},
+              {"rows", p.cross_pattern.rows}}},
+            {"shadowThetaDeg", EstimateToJson(p.shadow_theta_deg)},
+            {"shadowPhiDeg", EstimateToJson(p.shadow_phi_deg)},
+            {"shadowsFound", p.shadows_found}};
   if (schema_version >= 2) j["pillarsUsed"] = PillarsToJson(p.pillars_used);
   return j;
 }
@@ -186,7 +186,6 @@ json TargetSpecToJson(const TargetSpec& spec) {
           {"rows", spec.rows},
           {"cols", spec.cols}};
 }
-
 
 TargetSpec LoadTargetSpec(const std::string& path) {
   try {

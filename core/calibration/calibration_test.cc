@@ -101,10 +101,12 @@ TEST_F(CalibrationTest, RecoversTheDeviceTruth) {
   // Near the frame centre the red grid misses the outer columns: each channel uses only
   // pillars whose shadows lie wholly inside its grid, and enough for the stated uncertainty.
   const sim::Scene scene = sim::PillarScene(*spec_);
-  for (const auto& [used, red] : {std::pair{&c.red.pillars_used, true}, std::pair{&c.blue.pillars_used, false}}) {
+  for (const auto& [used, red] :
+       {std::pair{&c.red.pillars_used, true}, std::pair{&c.blue.pillars_used, false}}) {
     const std::set<PillarIndex> inside = PillarsInside(scene, red, 0.0);
     EXPECT_GE(used->size(), 4u);
-    for (const PillarIndex& pillar : *used) EXPECT_TRUE(inside.contains(pillar)) << pillar.row << ", " << pillar.col;
+    for (const PillarIndex& pillar : *used)
+      EXPECT_TRUE(inside.contains(pillar)) << pillar.row << ", " << pillar.col;
   }
   EXPECT_LE(c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, 0.00025);
 }
@@ -143,9 +145,9 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
             std::string::npos);
   nlohmann::json beyond = json;
   beyond["red"]["pillarsUsed"].push_back({4, 0});
-  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(beyond); }).find("calibration.red.pillarsUsed[" +
-                                                                 std::to_string(c.red.pillars_used.size()) +
-                                                                 "] is outside the target's 4 rows x 6 cols"),
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(beyond); })
+                .find("calibration.red.pillarsUsed[" + std::to_string(c.red.pillars_used.size()) +
+                      "] is outside the target's 4 rows x 6 cols"),
             std::string::npos);
   nlohmann::json twice = json;
   twice["red"]["pillarsUsed"].push_back(twice["red"]["pillarsUsed"][0]);
@@ -192,8 +194,9 @@ TEST_F(CalibrationTest, BadFramesAreRefusedWithWhichAndWhy) {
   // A spec with two rows fewer: the frame shows pillars beyond it.
   TargetSpec smaller;
   smaller.rows = 2;
-  EXPECT_NE(ErrorOf([&] { Calibrate(*pillars_, *flat_, smaller, {}); }).find("outside the target spec's 2 rows"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { Calibrate(*pillars_, *flat_, smaller, {}); }).find("outside the target spec's 2 rows"),
+      std::string::npos);
 }
 
 // A hand-placed target: shifted so that its last column is outside the red grid, rotated by the

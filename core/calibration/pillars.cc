@@ -401,9 +401,9 @@ void KeepLargestPerPillar(std::vector<PillarShadow>& shadows) {
 
 }  // namespace
 
-TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels, const TargetSpec& target,
-                                const Eigen::Vector2d& frame_centre_px, double pitch_guess_px,
-                                double nominal_pixel_pitch_um) {
+TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels,
+                                const TargetSpec& target, const Eigen::Vector2d& frame_centre_px,
+                                double pitch_guess_px, double nominal_pixel_pitch_um) {
   std::vector<Eigen::Vector2d> anchors;
   std::size_t seen = 0;
   for (const std::vector<PillarShadow>* shadows : channels) {
@@ -412,10 +412,11 @@ TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& c
       if (shadow.measurable) anchors.push_back(shadow.centroid_px);
   }
   if (anchors.empty()) {
-    throw InvalidInputError("pillars not found: no complete pillar shadow in either channel of the pillar frame (" +
-                            std::to_string(seen) +
-                            " incomplete ones); check that the pillar target is under the grids and that the "
-                            "frame is the pillar frame, not the flat one");
+    throw InvalidInputError(
+        "pillars not found: no complete pillar shadow in either channel of the pillar frame (" +
+        std::to_string(seen) +
+        " incomplete ones); check that the pillar target is under the grids and that the "
+        "frame is the pillar frame, not the flat one");
   }
   // Target coordinates (col, row) of a point: the nominal lattice about the frame centre,
   // rotated by the target's rotation; pillars sit at integers when the offset is zero.
@@ -456,27 +457,30 @@ TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& c
   return placement;
 }
 
-void CheckPlacement(const TargetPlacement& placement, const std::vector<const std::vector<PillarShadow>*>& channels,
-                    const TargetSpec& target, const PillarOptions& options) {
-  const std::string found = "the target's centre is found at (" + Signed(placement.offset_u_um / 1000.0) + ", " +
-                            Signed(placement.offset_v_um / 1000.0) + ") mm from the frame centre, rotated " +
-                            Signed(placement.rotation_deg) + " deg";
+void CheckPlacement(const TargetPlacement& placement,
+                    const std::vector<const std::vector<PillarShadow>*>& channels, const TargetSpec& target,
+                    const PillarOptions& options) {
+  const std::string found = "the target's centre is found at (" + Signed(placement.offset_u_um / 1000.0) +
+                            ", " + Signed(placement.offset_v_um / 1000.0) +
+                            ") mm from the frame centre, rotated " + Signed(placement.rotation_deg) + " deg";
   if (std::abs(placement.offset_u_um) > options.max_target_offset_um ||
       std::abs(placement.offset_v_um) > options.max_target_offset_um ||
       std::abs(placement.rotation_deg) > options.max_target_rotation_deg) {
-    throw InvalidInputError("pillar target placement: " + found + ", beyond the +-" +
-                            Signed(options.max_target_offset_um / 1000.0).substr(1) + " mm and +-" +
-                            Signed(options.max_target_rotation_deg).substr(1) +
-                            " deg within which its pillars can be told apart; centre the target under the grids "
-                            "(or check that the target spec's rows and cols are the target's)");
+    throw InvalidInputError(
+        "pillar target placement: " + found + ", beyond the +-" +
+        Signed(options.max_target_offset_um / 1000.0).substr(1) + " mm and +-" +
+        Signed(options.max_target_rotation_deg).substr(1) +
+        " deg within which its pillars can be told apart; centre the target under the grids "
+        "(or check that the target spec's rows and cols are the target's)");
   }
   for (const std::vector<PillarShadow>* shadows : channels) {
     for (const PillarShadow& shadow : *shadows) {
       if (shadow.identified || !shadow.measurable) continue;
-      throw InvalidInputError("pillar target: a pillar shadow lies at row " + std::to_string(shadow.index.row) +
-                              ", col " + std::to_string(shadow.index.col) + ", outside the target spec's " +
-                              std::to_string(target.rows) + " rows x " + std::to_string(target.cols) + " cols (" +
-                              found + "); check the target spec's rows and cols");
+      throw InvalidInputError("pillar target: a pillar shadow lies at row " +
+                              std::to_string(shadow.index.row) + ", col " + std::to_string(shadow.index.col) +
+                              ", outside the target spec's " + std::to_string(target.rows) + " rows x " +
+                              std::to_string(target.cols) + " cols (" + found +
+                              "); check the target spec's rows and cols");
     }
   }
 }
@@ -546,8 +550,9 @@ PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, doub
   Eigen::Vector2d origin_mean = Eigen::Vector2d::Zero();
   for (std::size_t s = 0; s < shadows.size(); ++s) {
     if (!used[s]) continue;
-    origin_mean += (shadows[s].centroid_px - shadows[s].index.col * pitch - shadows[s].index.row * pitch_across) /
-                   static_cast<double>(fit.pillars);
+    origin_mean +=
+        (shadows[s].centroid_px - shadows[s].index.col * pitch - shadows[s].index.row * pitch_across) /
+        static_cast<double>(fit.pillars);
   }
   const Eigen::Vector2d across(-along.y(), along.x());
   fit.fitted = true;

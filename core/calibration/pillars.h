@@ -157,23 +157,24 @@ struct TargetPlacement {
   double offset_v_um = 0.0;
   double rotation_deg = 0.0;
 };
-TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels, const TargetSpec& target,
-                                const Eigen::Vector2d& frame_centre_px, double pitch_guess_px,
-                                double nominal_pixel_pitch_um);
+TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& channels,
+                                const TargetSpec& target, const Eigen::Vector2d& frame_centre_px,
+                                double pitch_guess_px, double nominal_pixel_pitch_um);
 
 // Refuses (InvalidInputError, naming the placement found) a placement beyond the limits of
 // `options`, where a pillar's index could be off by a whole pitch, and a measurable shadow
 // outside the target (a spec with too few rows or columns). Called once the pixel pitch is
 // known to be measurable, so that a target mostly outside the grids is told so first.
-void CheckPlacement(const TargetPlacement& placement, const std::vector<const std::vector<PillarShadow>*>& channels,
-                    const TargetSpec& target, const PillarOptions& options);
+void CheckPlacement(const TargetPlacement& placement,
+                    const std::vector<const std::vector<PillarShadow>*>& channels, const TargetSpec& target,
+                    const PillarOptions& options);
 
 // Stage 4: the pillar lattice of one channel from its measurable shadows (their indices set).
 struct PillarLatticeFit {
-  bool fitted = false;  // false when too few pillars or all on one line
-  int pillars = 0;      // pillars in the final fit (after dropping outliers)
-  std::vector<PillarIndex> used;                              // sorted
-  Eigen::Vector2d origin_px = Eigen::Vector2d::Zero();        // fitted centre of pillar (0, 0)
+  bool fitted = false;                                  // false when too few pillars or all on one line
+  int pillars = 0;                                      // pillars in the final fit (after dropping outliers)
+  std::vector<PillarIndex> used;                        // sorted
+  Eigen::Vector2d origin_px = Eigen::Vector2d::Zero();  // fitted centre of pillar (0, 0)
   Eigen::Vector2d pitch_vector_px = Eigen::Vector2d::Zero();  // step of one column
   double pitch_px = 0.0;                                      // |pitch vector|
   // The standard uncertainty of pitch_px: from the fit's scatter (with `degrees_of_freedom`,

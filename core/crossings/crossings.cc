@@ -333,7 +333,8 @@ class RowLabeller {
 
 // 1 where the 2 x 2 block's sum exceeds four times the local threshold, at half resolution.
 RIVET_AVX2_CLONE void HalfResolutionRow(const float* __restrict r0, const float* __restrict r1,
-                                        const float* __restrict limit, int cols, std::uint8_t* __restrict out) {
+                                        const float* __restrict limit, int cols,
+                                        std::uint8_t* __restrict out) {
   for (int u = 0; u < cols; ++u)
     out[u] = (r0[2 * u] + r0[2 * u + 1]) + (r1[2 * u] + r1[2 * u + 1]) > limit[u] ? 1 : 0;
 }
@@ -665,7 +666,8 @@ int RemoveSaturatedCrossings(const cv::Mat1f& source, const ProjectorCalibration
     const Eigen::Vector2d along(-normal.y(), normal.x());
     for (const double t : {0.5 * other_width + 2.0, 0.5 * other_width + 4.0})
       for (const double side : {-1.0, 1.0})
-        for (const double edge : {-0.5 * width, 0.5 * width}) edges.push_back(side * t * along + edge * normal);
+        for (const double edge : {-0.5 * width, 0.5 * width})
+          edges.push_back(side * t * along + edge * normal);
   }
   const float clip = static_cast<float>(1.0 - options.clip_margin);
   const double phase = BayerPhasePx(projector.channel);

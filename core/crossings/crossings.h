@@ -97,7 +97,8 @@ std::vector<Crossing> DetectCrossingsPaper(const cv::Mat1f& channel, const Proje
 // `levels` gives the threshold per place (the default method's local levels); without it, the
 // calibration's fixed threshold everywhere.
 std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
-                                          const LocalLevels& levels, const PaperDetectorOptions& options = {});
+                                          const LocalLevels& levels,
+                                          const PaperDetectorOptions& options = {});
 std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                                           const PaperDetectorOptions& options = {});
 

@@ -46,7 +46,8 @@ std::string LevelOptions::Check() const {
     return "binarisation fraction must be within (0, 1)";
   if (!(seed_fraction > 0.0 && seed_fraction < 1.0)) return "seed fraction must be within (0, 1)";
   if (!(clipped_lit_level > 0.0)) return "clipped lit level must be > 0";
-  if (!(window_periods >= 0.5 && window_periods <= 10.0)) return "level window must be within [0.5, 10] periods";
+  if (!(window_periods >= 0.5 && window_periods <= 10.0))
+    return "level window must be within [0.5, 10] periods";
   if (block_px < 2 || block_px > 64 || block_px % 2 != 0)
     return "level block size must be even and within [2, 64] px (the seeds work at half resolution)";
   if (!(floor_fraction >= 0.0 && floor_fraction < 1.0)) return "level floor fraction must be within [0, 1)";
@@ -70,9 +71,11 @@ LocalLevels EstimateLocalLevels(const cv::Mat1f& channel, const ProjectorCalibra
     throw InvalidInputError("local levels: " + problem);
   const LineGeometry geometry(projector);
   const double lit_fraction = geometry.LitAreaFraction();
-  if (!(lit_fraction > 0.0)) throw InvalidInputError("calibration of " + projector.name + " has no line widths");
+  if (!(lit_fraction > 0.0))
+    throw InvalidInputError("calibration of " + projector.name + " has no line widths");
   const int block = options.block_px;
-  if (channel.cols < block || channel.rows < block) throw InvalidInputError("channel smaller than a level block");
+  if (channel.cols < block || channel.rows < block)
+    throw InvalidInputError("channel smaller than a level block");
   const int rows = channel.rows / block, cols = channel.cols / block;
   const cv::Mat1f means = BlockMeans(channel, block, rows, cols);
   // A window of about one lattice period along u and along v (the larger of the two lattice

@@ -40,7 +40,8 @@ bool FitSkinReference(ProjectorGrid& grid, int order, int min_points, SkinRefere
   for (int i = 0; i < static_cast<int>(grid.points.size()); ++i) {
     const GridPoint& p = grid.points[static_cast<std::size_t>(i)];
     if (p.cls != PointClass::kSkin || !p.indexed) continue;
-    if (head.found && std::hypot(p.crossing.u_px - head.centre_u_px, p.crossing.v_px - head.centre_v_px) < keep_out_px)
+    if (head.found &&
+        std::hypot(p.crossing.u_px - head.centre_u_px, p.crossing.v_px - head.centre_v_px) < keep_out_px)
       continue;
     unwrapped.push_back(i);
   }

@@ -40,12 +40,13 @@ bool ShadowSaysProud(const ShadowEvidence& shadow, const Eigen::Vector2d& azimut
                      double ring_px, const FusionOptions& options) {
   cv::Mat1f lit;
   cv::dilate(*shadow.blue_channel, lit,
-             cv::getStructuringElement(cv::MORPH_RECT,
-                                       cv::Size(1, static_cast<int>(0.8 * shadow.blue_across_period_px) | 1)));
+             cv::getStructuringElement(
+                 cv::MORPH_RECT, cv::Size(1, static_cast<int>(0.8 * shadow.blue_across_period_px) | 1)));
   const HeadCircle& head = shadow.head;
   std::vector<float> reference;  // lit skin just beyond the shadows' reach, all round
   for (int k = 0; k < 72; ++k) {
-    const double angle = k * 5.0 * M_PI / 180.0, r = head.radius_px + depth_px + options.lit_reference_margin_px;
+    const double angle = k * 5.0 * M_PI / 180.0,
+                 r = head.radius_px + depth_px + options.lit_reference_margin_px;
     const int u = static_cast<int>(head.centre_u_px + r * std::cos(angle)),
               v = static_cast<int>(head.centre_v_px + r * std::sin(angle));
     if (u >= 0 && v >= 0 && u < lit.cols && v < lit.rows) reference.push_back(lit(v, u));

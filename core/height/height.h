@@ -49,8 +49,9 @@ void AssignHeights(GridHeights& heights, double pixel_pitch_um, double theta_deg
 struct FusionOptions {
   // Blue's mean head height beyond this fraction of its wrap is checked against the shadow.
   double shadow_check_fraction = 0.35;
-  double countersink_ring_um = 150.0;  // the widest countersink ring (DEVICE.md): the proud band starts beyond it
-  double sunk_band_start_px = 4.0;     // the sunk head's shadow band starts this far inside the rim
+  double countersink_ring_um =
+      150.0;  // the widest countersink ring (DEVICE.md): the proud band starts beyond it
+  double sunk_band_start_px = 4.0;        // the sunk head's shadow band starts this far inside the rim
   double lit_reference_margin_px = 30.0;  // lit skin sampled this far beyond the shadows' reach
   std::string Check() const;
 };
@@ -87,8 +88,8 @@ struct VerificationOptions {
 
 // The points of one grid, verified, appended to `points`; the accepted rivet points' (u, v, h)
 // appended to `accepted`. Returns the number of skin points appended.
-int VerifyPoints(const GridHeights& heights, const VerificationOptions& options, std::vector<MeasuredPoint>& points,
-                 std::vector<Eigen::Vector3d>& accepted);
+int VerifyPoints(const GridHeights& heights, const VerificationOptions& options,
+                 std::vector<MeasuredPoint>& points, std::vector<Eigen::Vector3d>& accepted);
 
 // Least-squares plane h = a + b (u - u0) + c (v - v0) through (u, v, h), robust (Tukey) or not.
 struct Plane {

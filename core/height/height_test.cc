@@ -51,7 +51,8 @@ TEST(Heights, EachRivetPointTakesTheCandidateNearestItsTargetAndSkinItsResidual)
   heights.reference = &reference;
   AssignHeights(heights, kPitchUm, 45.0, [](const GridPoint&) { return 130.0; });
   EXPECT_NEAR(heights.um_per_px, kPitchUm, 1e-9);
-  // Candidates at (4 - 0.1 + 13.58 m) px: m = 1 gives 17.48 px = 172.3 um, m = 0 38.4 um; 130 is nearer m = 1.
+  // Candidates at (4 - 0.1 + 13.58 m) px: m = 1 gives 17.48 px = 172.3 um, m = 0 38.4 um; 130 is nearer m
+  // = 1.
   EXPECT_NEAR(heights.height_um[0], (4.0 - 0.1 + 13.58) * kPitchUm, 1e-9);
   EXPECT_NEAR(heights.height_um.back(), (0.3 - 0.1) * kPitchUm, 1e-9) << "skin: its residual";
 }
@@ -83,13 +84,15 @@ TEST(Fusion, BluesCircularMeanKeepsOneHeadHeightAcrossHalfItsWrap) {
   // Blue points just either side of half its wrap (133.9 um): the smallest |h| per point would
   // split the head into +130 and -137 um; the circular mean keeps them together.
   const double wrap_px = 27.17;
-  const ProjectorGrid grid = RivetRow(10, wrap_px, [&](int k) { return (k % 2 == 0 ? 0.49 : 0.51) * wrap_px; });
+  const ProjectorGrid grid =
+      RivetRow(10, wrap_px, [&](int k) { return (k % 2 == 0 ? 0.49 : 0.51) * wrap_px; });
   const SkinReference reference = FlatReference(0.0);
   GridHeights blue;
   blue.grid = &grid;
   blue.reference = &reference;
   ResolveBlueHeights(blue, kPitchUm, 45.0, wrap_px * kPitchUm, nullptr, FusionOptions{});
-  for (std::size_t k = 1; k < 10; ++k) EXPECT_NEAR(blue.height_um[k], blue.height_um[0], 0.03 * wrap_px * kPitchUm);
+  for (std::size_t k = 1; k < 10; ++k)
+    EXPECT_NEAR(blue.height_um[k], blue.height_um[0], 0.03 * wrap_px * kPitchUm);
 }
 
 TEST(Verification, AnOutOfToleranceOrOutlyingPointNeedsItsNeighbours) {
@@ -138,7 +141,8 @@ TEST(Uncertainty, CombinesScatterReferenceAndTheScaleOfTheGridsThatGaveThePoints
   result.statistics.max_abs_height_um = 200.0;
   UncertaintyInputs inputs{2.0, 400, 0.3, blue_scale};
   ExpandUncertainty(inputs, result);
-  EXPECT_NEAR(result.mean_uncertainty_um, 2.0 * std::sqrt(4.0 / 400 + 0.09 + std::pow(100 * blue_scale, 2)), 1e-12);
+  EXPECT_NEAR(result.mean_uncertainty_um, 2.0 * std::sqrt(4.0 / 400 + 0.09 + std::pow(100 * blue_scale, 2)),
+              1e-12);
   EXPECT_NEAR(result.max_uncertainty_um, 2.0 * std::sqrt(4.0 + 0.09 + std::pow(200 * blue_scale, 2)), 1e-12);
 }
 

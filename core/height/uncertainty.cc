@@ -10,7 +10,8 @@ double HeightScaleRelativeStd(const Calibration& calibration, const ProjectorCal
   // h = shift p / tan(theta): u(h) / h = hypot(u(p) / p, u(theta) / (sin theta cos theta)).
   const double theta = projector.theta_deg.value * M_PI / 180.0;
   const double u_theta = std::max(0.0, projector.theta_deg.uncertainty) * M_PI / 180.0;
-  const double u_pitch = std::max(0.0, calibration.pixel_pitch_um.uncertainty) / calibration.pixel_pitch_um.value;
+  const double u_pitch =
+      std::max(0.0, calibration.pixel_pitch_um.uncertainty) / calibration.pixel_pitch_um.value;
   return std::hypot(u_pitch, u_theta / (std::sin(theta) * std::cos(theta)));
 }
 

@@ -29,9 +29,10 @@ void Decide(const VerdictOptions& options, DecisionRule rule, MeasurementResult&
     inconclusive(result.red.problem + "; " + result.blue.problem);
   } else if (result.grids == GridUse::kRedOnly) {
     char text[160];
-    std::snprintf(text, sizeof(text),
-                  "red grid only: its heights repeat every %.1f um and blue, which resolves that, is unusable: ",
-                  options.red_wrap_um);
+    std::snprintf(
+        text, sizeof(text),
+        "red grid only: its heights repeat every %.1f um and blue, which resolves that, is unusable: ",
+        options.red_wrap_um);
     inconclusive(text + result.blue.problem);
   } else if (!result.head_found) {
     inconclusive("no rivet head found in the frame");

@@ -12,8 +12,8 @@ std::string VerificationOptions::Check() const {
   return {};
 }
 
-int VerifyPoints(const GridHeights& heights, const VerificationOptions& options, std::vector<MeasuredPoint>& points,
-                 std::vector<Eigen::Vector3d>& accepted) {
+int VerifyPoints(const GridHeights& heights, const VerificationOptions& options,
+                 std::vector<MeasuredPoint>& points, std::vector<Eigen::Vector3d>& accepted) {
   const ProjectorGrid& grid = *heights.grid;
   int skin_count = 0;
   for (std::size_t i = 0; i < grid.points.size(); ++i) {
@@ -47,7 +47,8 @@ int VerifyPoints(const GridHeights& heights, const VerificationOptions& options,
     }
     if (options.reject_far_from_neighbours && !around.empty() && !point.rejected) {
       std::nth_element(around.begin(), around.begin() + static_cast<long>(around.size() / 2), around.end());
-      point.rejected = std::abs(point.height_um - around[around.size() / 2]) > options.max_neighbour_deviation_um;
+      point.rejected =
+          std::abs(point.height_um - around[around.size() / 2]) > options.max_neighbour_deviation_um;
     }
     point.out_of_tolerance = beyond && !point.rejected;
     if (!point.rejected) accepted.emplace_back(point.u_px, point.v_px, point.height_um);

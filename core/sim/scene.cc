@@ -108,8 +108,8 @@ std::string DeviceTruth::Check() const {
   for (const std::string& problem :
        {Range("device.pixel_pitch_um", pixel_pitch_um, 0.5, 100.0),
         Range("device.width_px", width_px, 64, 8192), Range("device.height_px", height_px, 64, 8192),
-        Range("device.distortion_corner_pct", distortion_corner_pct, -1.0, 1.0),
-        red.Check("device.red"), blue.Check("device.blue")}) {
+        Range("device.distortion_corner_pct", distortion_corner_pct, -1.0, 1.0), red.Check("device.red"),
+        blue.Check("device.blue")}) {
     if (!problem.empty()) return problem;
   }
   for (int c = 0; c < 3; ++c) {

@@ -137,7 +137,8 @@ std::vector<PillarVisibility> TruePillarVisibility(const Scene& scene, bool red)
   const double p = scene.device.pixel_pitch_um;
   const double width = scene.device.width_px * p, height = scene.device.height_px * p;
   const double cx = 0.5 * width, cy = 0.5 * height;
-  const double half_extent = 0.5 * (projector.line_count - 1) * projector.period_um + 0.5 * projector.line_width_um;
+  const double half_extent =
+      0.5 * (projector.line_count - 1) * projector.period_um + 0.5 * projector.line_width_um;
   const double shadow_length = scene.pillars.height_um * std::tan(theta);
   const double radius = surface.pillar_radius_um();
   const auto& centres = surface.pillar_centres_um();

@@ -183,7 +183,8 @@ std::string PartStatisticsOptions::Check() const {
            std::to_string(kMaxHistogramBins);
   }
   if (worst_count < 0 || worst_count > kMaxWorstCount) {
-    return "worst_count " + std::to_string(worst_count) + " must be within 0.." + std::to_string(kMaxWorstCount);
+    return "worst_count " + std::to_string(worst_count) + " must be within 0.." +
+           std::to_string(kMaxWorstCount);
   }
   return capability.Check();
 }

@@ -93,10 +93,10 @@ struct PartStatistics {
   double out_of_tolerance_points_pct = 0.0;  // current rivets' points beyond tolerance, % of their points
   Capability capability;                     // of the rivets' current mean heights
   Histogram histogram;
-  std::vector<MeasurementSummary> rivets;  // current status per rivet, by serial then rivet id
-  std::vector<MeasurementSummary> worst;   // up to worst_count of `rivets`
-  std::vector<Breakdown> by_calibration;   // sorted by device, then version (v2 before v10)
-  std::vector<Breakdown> by_device;        // sorted by key, each with its capability
+  std::vector<MeasurementSummary> rivets;             // current status per rivet, by serial then rivet id
+  std::vector<MeasurementSummary> worst;              // up to worst_count of `rivets`
+  std::vector<Breakdown> by_calibration;              // sorted by device, then version (v2 before v10)
+  std::vector<Breakdown> by_device;                   // sorted by key, each with its capability
   std::vector<PositionCapability> by_rivet_position;  // rivet ids on >= 2 aircraft, by rivet id
 };
 

@@ -35,7 +35,8 @@
 namespace rivet::core {
 
 enum class ExclusionReason { kDegraded, kNoHeight, kSuperseded, kUnverified };
-const char* ExclusionReasonName(ExclusionReason reason);  // "degraded", "no height", "superseded", "unverified"
+const char* ExclusionReasonName(
+    ExclusionReason reason);  // "degraded", "no height", "superseded", "unverified"
 
 // Empty when the result counts in a study or chart; otherwise why not (unverified, no height,
 // or degraded, in that order).

@@ -220,8 +220,9 @@ CREATE TABLE measurement_acquisitions (
 CREATE TRIGGER measurement_acquisitions_immutable BEFORE UPDATE OR DELETE OR TRUNCATE ON measurement_acquisitions
   FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('measurements are immutable: store a new measurement');
 )sql"},
-    Migration{8, "interim checks of each device on a reference artefact, their settings, unverified measurements",
-              R"sql(
+    Migration{
+        8, "interim checks of each device on a reference artefact, their settings, unverified measurements",
+        R"sql(
 -- As SQLite's migration 8. The check settings of a device, append-only: the latest row is in force.
 CREATE TABLE device_check_settings (
   setting_id               bigint GENERATED ALWAYS AS IDENTITY PRIMARY KEY,

@@ -248,8 +248,9 @@ BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement')
 CREATE TRIGGER measurement_acquisitions_immutable_delete BEFORE DELETE ON measurement_acquisitions
 BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement'); END;
 )sql"},
-    Migration{8, "interim checks of each device on a reference artefact, their settings, unverified measurements",
-              R"sql(
+    Migration{
+        8, "interim checks of each device on a reference artefact, their settings, unverified measurements",
+        R"sql(
 -- The check settings of a device, append-only: the latest row is in force; a change is a new row
 -- by an admin, so who set which interval and MPE, and when, is never lost. No row: the device
 -- has no interim checks (the gate applies to it only when rivetd runs --require-device-checks).

@@ -169,7 +169,8 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
   summary.device = base.name;
   // The flat frame does not depend on the target: one per device.
   const auto flat = rivet::core::EncodePng(rivet::sim::Render(rivet::sim::FlatScene(base)).colour);
-  const rivet::core::TargetSpec target = rivet::core::TargetSpecFromJson(rivet::sim::TargetSpecJson(base.target));
+  const rivet::core::TargetSpec target =
+      rivet::core::TargetSpecFromJson(rivet::sim::TargetSpecJson(base.target));
   for (const Placement& placement : placements) {
     rivet::sim::CalibrationSetSpec spec = base;
     spec.target.offset_u_um = placement.offset_u_um;
@@ -178,8 +179,8 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
     const auto pillars = rivet::core::EncodePng(rivet::sim::Render(rivet::sim::PillarScene(spec)).colour);
     ++summary.placements;
     char where[96];
-    std::snprintf(where, sizeof(where), "offset (%+6.0f, %+6.0f) um, rotation %+5.2f deg", placement.offset_u_um,
-                  placement.offset_v_um, placement.rotation_deg);
+    std::snprintf(where, sizeof(where), "offset (%+6.0f, %+6.0f) um, rotation %+5.2f deg",
+                  placement.offset_u_um, placement.offset_v_um, placement.rotation_deg);
     rivet::core::Calibration c;
     try {
       c = rivet::core::Calibrate(pillars, flat, target, {});
@@ -205,7 +206,8 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
     summary.phi = std::max(summary.phi, phi);
     summary.theta = std::max(summary.theta, theta);
     summary.beta = std::max(summary.beta, beta);
-    const int red = static_cast<int>(c.red.pillars_used.size()), blue = static_cast<int>(c.blue.pillars_used.size());
+    const int red = static_cast<int>(c.red.pillars_used.size()),
+              blue = static_cast<int>(c.blue.pillars_used.size());
     summary.fewest_red = std::min(summary.fewest_red, red);
     summary.fewest_blue = std::min(summary.fewest_blue, blue);
     if (verbose) {
@@ -226,12 +228,14 @@ int PrintSweep(const std::vector<SweepSummary>& summaries, bool markdown) {
   constexpr double kMinWithin2u = 0.95;  // a stated u(p) that is honest covers 95 % at k = 2
   if (markdown) {
     std::printf(
-        "\n| device | calibrated | worst phi err (deg) | worst theta err (deg) | worst beta err (deg) | worst p err "
+        "\n| device | calibrated | worst phi err (deg) | worst theta err (deg) | worst beta err (deg) | "
+        "worst p err "
         "(%%) | largest u(p) (%%) | p within 2 u(p) | fewest pillars used red / blue | ok |\n"
         "|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
-    std::printf("\nplacement sweep: device, calibrated, worst |error| of phi, theta, beta (deg) and p (%%), largest "
-                "stated u(p) (%%), p within 2 u(p), fewest pillars used red / blue, ok\n");
+    std::printf(
+        "\nplacement sweep: device, calibrated, worst |error| of phi, theta, beta (deg) and p (%%), largest "
+        "stated u(p) (%%), p within 2 u(p), fewest pillars used red / blue, ok\n");
   }
   int bad = 0;
   for (const SweepSummary& s : summaries) {
@@ -250,7 +254,8 @@ int PrintSweep(const std::vector<SweepSummary>& summaries, bool markdown) {
       "95 %% of placements; every placement calibrated\n",
       markdown ? "\n" : "", kAngleLimitDeg, kBetaLimitDeg, kPitchLimitPct);
   for (const SweepSummary& s : summaries)
-    for (const std::string& failure : s.failures) std::printf("%sfailed: %s\n", markdown ? "- " : "", failure.c_str());
+    for (const std::string& failure : s.failures)
+      std::printf("%sfailed: %s\n", markdown ? "- " : "", failure.c_str());
   return bad;
 }
 

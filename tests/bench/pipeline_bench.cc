@@ -53,8 +53,7 @@ struct Fixture {
       data.levels = core::EstimateLocalLevels(channel, projector);
       data.seeds = core::DetectCrossingSeeds(channel, projector, data.levels);
       data.refined = core::RefineCrossings(channel, projector, data.seeds, data.levels);
-      data.grid =
-          core::BuildGrid(channel, projector, data.refined, frame.width_px(), frame.height_px());
+      data.grid = core::BuildGrid(channel, projector, data.refined, frame.width_px(), frame.height_px());
     }
   }
   const cv::Mat1f& Channel(bool is_red) const { return is_red ? channels.red : channels.blue; }
@@ -128,7 +127,8 @@ void BM_Levels(benchmark::State& state, bool is_red) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
   for (auto _ : state)
-    benchmark::DoNotOptimize(core::EstimateLocalLevels(f.Channel(is_red), f.Projector(is_red)).bright_level());
+    benchmark::DoNotOptimize(
+        core::EstimateLocalLevels(f.Channel(is_red), f.Projector(is_red)).bright_level());
 }
 
 void BM_Seeds(benchmark::State& state, bool is_red) {
@@ -144,9 +144,9 @@ void BM_Refine(benchmark::State& state, bool is_red) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
   for (auto _ : state)
-    benchmark::DoNotOptimize(
-        core::RefineCrossings(f.Channel(is_red), f.Projector(is_red), f.Grid(is_red).seeds, f.Grid(is_red).levels)
-            .size());
+    benchmark::DoNotOptimize(core::RefineCrossings(f.Channel(is_red), f.Projector(is_red),
+                                                   f.Grid(is_red).seeds, f.Grid(is_red).levels)
+                                 .size());
   state.counters["crossings"] = static_cast<double>(f.Grid(is_red).refined.size());
 }
 
@@ -157,8 +157,8 @@ void BM_Saturation(benchmark::State& state, bool is_red) {
     state.PauseTiming();
     std::vector<core::Crossing> crossings = f.Grid(is_red).refined;
     state.ResumeTiming();
-    benchmark::DoNotOptimize(core::RemoveSaturatedCrossings(is_red ? f.frame.red : f.frame.blue, f.Projector(is_red),
-                                                            core::SaturationOptions{}, crossings));
+    benchmark::DoNotOptimize(core::RemoveSaturatedCrossings(
+        is_red ? f.frame.red : f.frame.blue, f.Projector(is_red), core::SaturationOptions{}, crossings));
   }
 }
 
@@ -234,9 +234,9 @@ void BM_DefaultCrossingsBothChannels(benchmark::State& state) {
     found = 0;
     for (const bool is_red : {true, false}) {
       const core::LocalLevels levels = core::EstimateLocalLevels(f.Channel(is_red), f.Projector(is_red));
-      found += core::RefineCrossings(f.Channel(is_red), f.Projector(is_red),
-                                     core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red), levels),
-                                     levels)
+      found += core::RefineCrossings(
+                   f.Channel(is_red), f.Projector(is_red),
+                   core::DetectCrossingSeeds(f.Channel(is_red), f.Projector(is_red), levels), levels)
                    .size();
     }
     benchmark::DoNotOptimize(found);
