@@ -82,6 +82,9 @@ void ReadDevice(JsonObjectReader reader, DeviceTruth& d) {
   ReadRgb(reader, "red_led_rgb", d.red_led_rgb);
   ReadRgb(reader, "blue_led_rgb", d.blue_led_rgb);
   reader.Read("distortion_corner_pct", d.distortion_corner_pct);
+  reader.Read("distortion_centre_u_px", d.distortion_centre_u_px);
+  reader.Read("distortion_centre_v_px", d.distortion_centre_v_px);
+  reader.Read("distortion_k2_corner_pct", d.distortion_k2_corner_pct);
   reader.Finish();
 }
 
@@ -108,8 +111,11 @@ std::string DeviceTruth::Check() const {
   for (const std::string& problem :
        {Range("device.pixel_pitch_um", pixel_pitch_um, 0.5, 100.0),
         Range("device.width_px", width_px, 64, 8192), Range("device.height_px", height_px, 64, 8192),
-        Range("device.distortion_corner_pct", distortion_corner_pct, -1.0, 1.0), red.Check("device.red"),
-        blue.Check("device.blue")}) {
+        Range("device.distortion_corner_pct", distortion_corner_pct, -1.0, 1.0),
+        Range("device.distortion_centre_u_px", distortion_centre_u_px, -200.0, 200.0),
+        Range("device.distortion_centre_v_px", distortion_centre_v_px, -200.0, 200.0),
+        Range("device.distortion_k2_corner_pct", distortion_k2_corner_pct, -0.5, 0.5),
+        red.Check("device.red"), blue.Check("device.blue")}) {
     if (!problem.empty()) return problem;
   }
   for (int c = 0; c < 3; ++c) {
@@ -205,7 +211,10 @@ json DeviceTruthToJson(const DeviceTruth& d) {
           {"blue", ProjectorToJson(d.blue)},
           {"red_led_rgb", {d.red_led_rgb[0], d.red_led_rgb[1], d.red_led_rgb[2]}},
           {"blue_led_rgb", {d.blue_led_rgb[0], d.blue_led_rgb[1], d.blue_led_rgb[2]}},
-          {"distortion_corner_pct", d.distortion_corner_pct}};
+          {"distortion_corner_pct", d.distortion_corner_pct},
+          {"distortion_centre_u_px", d.distortion_centre_u_px},
+          {"distortion_centre_v_px", d.distortion_centre_v_px},
+          {"distortion_k2_corner_pct", d.distortion_k2_corner_pct}};
 }
 
 Scene SceneFromJson(const json& j) {

@@ -54,6 +54,12 @@ struct DeviceTruth {
   // corner lies this percentage of its radius further out (+, pincushion) or in (-, barrel),
   // r_image = r_object (1 + k r_object^2). Bi-telecentric lenses: 0.02-0.1 % (issue 22).
   double distortion_corner_pct = 0.0;
+  // What a real lens adds to that model (the core's model has neither): its axis off the frame
+  // centre by this many colour pixels, and a fifth-order term, r_image = r_object (1 + k r^2 +
+  // k2 r^4), given as its share at the corner in per cent.
+  double distortion_centre_u_px = 0.0;
+  double distortion_centre_v_px = 0.0;
+  double distortion_k2_corner_pct = 0.0;
   DeviceTruth();
   std::string Check() const;
 };

@@ -103,6 +103,33 @@ TEST(Simulator, LensDistortionMovesTheCornerByItsPercentageAndInverts) {
   EXPECT_NE(scene.device.Check().find("distortion_corner_pct"), std::string::npos);
 }
 
+// What a real lens adds to the one-term model: its axis off the frame centre (the axis stays
+// put, not the frame centre) and a fifth-order term (its share adds at the corner).
+TEST(Simulator, LensDistortionAxisAndFifthOrderTermAreTheLenss) {
+  Scene scene = PresetScene("nominal");
+  scene.device.distortion_corner_pct = 0.1;
+  scene.device.distortion_k2_corner_pct = 0.03;
+  scene.device.distortion_centre_u_px = 60.0;
+  scene.device.distortion_centre_v_px = -40.0;
+  ASSERT_EQ(scene.device.Check(), "");
+  const SurfaceModel surface(scene);
+  const double p = scene.device.pixel_pitch_um;
+  const double ax = (0.5 * scene.device.width_px + 60.0) * p, ay = (0.5 * scene.device.height_px - 40.0) * p;
+  double x = ax, y = ay;
+  surface.ImageOfObject(x, y);
+  EXPECT_DOUBLE_EQ(x, ax);
+  EXPECT_DOUBLE_EQ(y, ay);
+  const double corner = std::hypot(0.5 * scene.device.width_px * p, 0.5 * scene.device.height_px * p);
+  x = ax + corner;  // a corner's distance from the axis, along u
+  y = ay;
+  surface.ImageOfObject(x, y);
+  EXPECT_NEAR((x - ax) / corner, 1.0013, 1e-9);
+  surface.ObjectOfImage(x, y);
+  EXPECT_NEAR(x, ax + corner, 1e-4);
+  scene.device.distortion_centre_u_px = 250.0;
+  EXPECT_NE(scene.device.Check().find("distortion_centre_u_px"), std::string::npos);
+}
+
 TEST(Simulator, LatticePeriodsOnFlatFrameMatchDeviceMd) {
   const Scene scene = FlatPlate();
   const RenderedFrame frame = Render(scene);

@@ -69,26 +69,31 @@ double NoiseTexture::operator()(double x_um, double y_um) const {
   return (top[0] * (1 - tx) + top[1] * tx) * (1 - ty) + (bottom[0] * (1 - tx) + bottom[1] * tx) * ty;
 }
 
+double SurfaceModel::DistortionScale(double dx, double dy) const {
+  const double r2 = dx * dx + dy * dy;
+  return 1.0 + distortion_per_um2_ * r2 + distortion_k2_per_um4_ * r2 * r2;
+}
+
 void SurfaceModel::ImageOfObject(double& x_um, double& y_um) const {
-  if (distortion_per_um2_ == 0.0) return;
-  const double dx = x_um - centre_x_, dy = y_um - centre_y_;
-  const double scale = 1.0 + distortion_per_um2_ * (dx * dx + dy * dy);
-  x_um = centre_x_ + dx * scale;
-  y_um = centre_y_ + dy * scale;
+  if (distortion_per_um2_ == 0.0 && distortion_k2_per_um4_ == 0.0) return;
+  const double dx = x_um - axis_x_, dy = y_um - axis_y_;
+  const double scale = DistortionScale(dx, dy);
+  x_um = axis_x_ + dx * scale;
+  y_um = axis_y_ + dy * scale;
 }
 
 void SurfaceModel::ObjectOfImage(double& x_um, double& y_um) const {
-  if (distortion_per_um2_ == 0.0) return;
-  const double ix = x_um - centre_x_, iy = y_um - centre_y_;
+  if (distortion_per_um2_ == 0.0 && distortion_k2_per_um4_ == 0.0) return;
+  const double ix = x_um - axis_x_, iy = y_um - axis_y_;
   double dx = ix, dy = iy;
-  // r_o = r_i / (1 + k r_o^2): three iterations leave an error of order (k r^2)^4 r.
-  for (int iteration = 0; iteration < 3; ++iteration) {
-    const double scale = 1.0 + distortion_per_um2_ * (dx * dx + dy * dy);
+  // r_o = r_i / scale(r_o): four iterations leave an error of order (k r^2)^5 r.
+  for (int iteration = 0; iteration < 4; ++iteration) {
+    const double scale = DistortionScale(dx, dy);
     dx = ix / scale;
     dy = iy / scale;
   }
-  x_um = centre_x_ + dx;
-  y_um = centre_y_ + dy;
+  x_um = axis_x_ + dx;
+  y_um = axis_y_ + dy;
 }
 
 SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
@@ -98,6 +103,9 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
   centre_y_ = 0.5 * device.height_px * p;
   const double corner_um2 = centre_x_ * centre_x_ + centre_y_ * centre_y_;
   distortion_per_um2_ = 0.01 * device.distortion_corner_pct / corner_um2;
+  distortion_k2_per_um4_ = 0.01 * device.distortion_k2_corner_pct / (corner_um2 * corner_um2);
+  axis_x_ = centre_x_ + device.distortion_centre_u_px * p;
+  axis_y_ = centre_y_ + device.distortion_centre_v_px * p;
   const double tilt = std::tan(scene.skin.tilt_deg * kDegToRad);
   skin_slope_x_ = tilt * std::cos(scene.skin.tilt_azimuth_deg * kDegToRad);
   skin_slope_y_ = tilt * std::sin(scene.skin.tilt_azimuth_deg * kDegToRad);

@@ -84,7 +84,10 @@ class SurfaceModel {
 
   Scene scene_;
   double centre_x_ = 0.0, centre_y_ = 0.0;  // frame centre
-  double distortion_per_um2_ = 0.0;         // k of r_image = r_object (1 + k r_object^2)
+  double distortion_per_um2_ = 0.0;         // k of r_image = r_object (1 + k r_object^2 + k2 r_object^4)
+  double distortion_k2_per_um4_ = 0.0;
+  double axis_x_ = 0.0, axis_y_ = 0.0;  // the lens's axis (the frame centre unless offset)
+  double DistortionScale(double dx, double dy) const;
   double skin_slope_x_ = 0.0, skin_slope_y_ = 0.0;
   double axis_cos_ = 1.0, axis_sin_ = 0.0;
   bool cylinder_ = false;
