@@ -21,17 +21,18 @@ rivet_add_test(core_image_test SRCS image/frame_test.cc image/pixels_test.cc DEP
 # The calibration record and its JSON (what a calibration file and a stored one read through),
 # apart from the procedure that makes one: the calibration parsers' fuzz targets need only this.
 rivet_add_library(rivet_core_calibration_record
-  SRCS calibration/calibration.cc
-  DEPS rivet_core_image rivet_core_util nlohmann_json::nlohmann_json)
+  SRCS calibration/calibration.cc calibration/lens.cc
+  DEPS rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_core_calibration
-  SRCS calibration/lattice.cc calibration/pillars.cc calibration/calibrate.cc
-  DEPS rivet_core_calibration_record rivet_core_image rivet_core_util Eigen3::Eigen nlohmann_json::nlohmann_json)
+  SRCS calibration/lattice.cc calibration/pillars.cc calibration/lens_estimate.cc calibration/calibrate.cc
+  DEPS rivet_core_calibration_record rivet_core_grid rivet_core_crossings rivet_core_image rivet_core_util
+       Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_link_libraries(rivet_core INTERFACE rivet_core_calibration)
 
 rivet_add_library(rivet_core_crossings
   SRCS crossings/crossings.cc crossings/levels.cc
-  DEPS rivet_core_calibration rivet_core_image Eigen3::Eigen)
+  DEPS rivet_core_calibration_record rivet_core_image Eigen3::Eigen)
 target_link_libraries(rivet_core INTERFACE rivet_core_crossings)
 
 rivet_add_library(rivet_core_grid

@@ -33,8 +33,9 @@ struct ProjectorWork {
 
 // Levels, crossings (clipped ones removed) and the grid of one projector.
 void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane,
-                   const ProjectorCalibration& calibration, const MeasureOptions& options, int width,
-                   int height, ProjectorWork& work, StageTimes& times) {
+                   const ProjectorCalibration& calibration, const LensDistortion& lens,
+                   const MeasureOptions& options, int width, int height, ProjectorWork& work,
+                   StageTimes& times) {
   work.calibration = &calibration;
   auto start = Clock::now();
   const bool paper = options.method == Method::kPaper;
@@ -60,7 +61,7 @@ void DetectAndLink(const cv::Mat1f& channel, const cv::Mat1f& source_plane,
   start = Clock::now();
   GridOptions grid_options = options.grid;
   if (paper) grid_options.across_tolerance_px = options.paper_across_tolerance_px;
-  work.grid = BuildGrid(channel, calibration, crossings, width, height, grid_options);
+  work.grid = BuildGrid(channel, calibration, crossings, width, height, grid_options, lens);
   work.linked = true;
   times.grid_ms += Ms(start);
 }
@@ -189,15 +190,19 @@ MeasurementResult Measure(const ColourFrame& frame, const Calibration& calibrati
   if (options.parallel_grids) {
     StageTimes red_times, blue_times;
     auto red_done = std::async(std::launch::async, [&] {
-      DetectAndLink(channels.red, frame.red, calibration.red, options, w, h, red, red_times);
+      DetectAndLink(channels.red, frame.red, calibration.red, calibration.lens, options, w, h, red,
+                    red_times);
     });
-    DetectAndLink(channels.blue, frame.blue, calibration.blue, options, w, h, blue, blue_times);
+    DetectAndLink(channels.blue, frame.blue, calibration.blue, calibration.lens, options, w, h, blue,
+                  blue_times);
     red_done.get();
     result.times.crossings_ms += std::max(red_times.crossings_ms, blue_times.crossings_ms);
     result.times.grid_ms += std::max(red_times.grid_ms, blue_times.grid_ms);
   } else {
-    DetectAndLink(channels.red, frame.red, calibration.red, options, w, h, red, result.times);
-    DetectAndLink(channels.blue, frame.blue, calibration.blue, options, w, h, blue, result.times);
+    DetectAndLink(channels.red, frame.red, calibration.red, calibration.lens, options, w, h, red,
+                  result.times);
+    DetectAndLink(channels.blue, frame.blue, calibration.blue, calibration.lens, options, w, h, blue,
+                  result.times);
   }
   // Default: one head circle from both grids' crossings (a shadow hides them on opposite sides),
   // refined from the rim in both channels.

@@ -207,6 +207,7 @@ void ToProto(const storage::CalibrationRecord& r, rivet::v1::CalibrationRecord* 
   m->set_width_px(c.width_px);
   m->set_height_px(c.height_px);
   ToProto(c.pixel_pitch_um, m->mutable_pixel_pitch_um());
+  ToProto(core::LensCornerDistortionPct(c), m->mutable_lens_distortion_corner_pct());
   ToProto(c.red, m->mutable_red());
   ToProto(c.blue, m->mutable_blue());
   m->set_calibration_json(core::CalibrationToJson(c).dump(2));

@@ -45,10 +45,11 @@ void RunCalibrateOnServer(const CalibrateFlags& flags, const ClientOptions& conn
   }
   std::printf(
       "stored device %s calibration v%d%s (p %.5f um; red theta %.3f phi %.3f deg; blue theta %.3f phi %.3f "
-      "deg) by %s\n",
+      "deg; lens %+.4f %% at the corner) by %s\n",
       record.device_id().c_str(), record.version(), record.active() ? ", active" : "",
       record.pixel_pitch_um().value(), record.red().theta_deg().value(), record.red().phi_deg().value(),
-      record.blue().theta_deg().value(), record.blue().phi_deg().value(), record.created_by().c_str());
+      record.blue().theta_deg().value(), record.blue().phi_deg().value(),
+      record.lens_distortion_corner_pct().value(), record.created_by().c_str());
   exit_code = kExitOk;
 }
 
@@ -70,10 +71,11 @@ void RunCalibrate(const CalibrateFlags& flags, int& exit_code) {
   }
   std::printf(
       "wrote %s (device %s: p %.5f um; red theta %.3f phi %.3f beta %.3f deg; blue theta %.3f phi %.3f "
-      "beta %.3f deg)\n",
+      "beta %.3f deg; lens %+.4f %% at the corner)\n",
       flags.output.c_str(), calibration.device_id.c_str(), calibration.pixel_pitch_um.value,
       calibration.red.theta_deg.value, calibration.red.phi_deg.value, calibration.red.beta_deg.value,
-      calibration.blue.theta_deg.value, calibration.blue.phi_deg.value, calibration.blue.beta_deg.value);
+      calibration.blue.theta_deg.value, calibration.blue.phi_deg.value, calibration.blue.beta_deg.value,
+      core::LensCornerDistortionPct(calibration).value);
   exit_code = kExitOk;
 }
 

@@ -78,7 +78,7 @@ void AddCapture(CLI::App& app, const ClientOptions& connection, int& exit_code) 
 void PrintCalibrations(const std::vector<v1::CalibrationRecord>& records) {
   Table table({"device", "version", "active", "created_at", "created_by", "activated_at", "activated_by",
                "pixel_pitch_um", "red_theta_deg", "red_phi_deg", "blue_theta_deg", "blue_phi_deg",
-               "software"});
+               "lens_corner_pct", "software"});
   for (const auto& r : records) {
     // Never activated: "-", not an empty cell that could read as "by nobody known".
     const bool activated = r.has_activated_at();
@@ -87,7 +87,7 @@ void PrintCalibrations(const std::vector<v1::CalibrationRecord>& records) {
                activated ? r.activated_by() : "-", Fixed(r.pixel_pitch_um().value(), 5),
                Fixed(r.red().theta_deg().value(), 3), Fixed(r.red().phi_deg().value(), 3),
                Fixed(r.blue().theta_deg().value(), 3), Fixed(r.blue().phi_deg().value(), 3),
-               r.software_version()});
+               Fixed(r.lens_distortion_corner_pct().value(), 4), r.software_version()});
   }
   std::printf("%s", table.Text().c_str());
 }

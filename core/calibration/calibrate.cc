@@ -326,6 +326,26 @@ Eigen::Vector2d ShadowGuessPx(const GridAngles& angles, const TargetSpec& target
          Eigen::Vector2d(std::cos(angles.phi_deg * kDegToRad), std::sin(angles.phi_deg * kDegToRad));
 }
 
+// The lens's distortion from the flat frame as the sensor shows it: a provisional flat analysis
+// (blue, then red less blue's leak, at the nominal pixel pitch) gives the projector records that
+// find and index its crossings.
+LensDistortion EstimateLens(const ColourFrame& flat, const CalibrationOptions& options) {
+  const int width = flat.width_px(), height = flat.height_px();
+  if (!options.lens.estimate) return NoDistortion(width, height);
+  const FlatGrid blue =
+      AnalyseFlatGrid(flat.blue, options.nominal_blue_phi_deg, "blue channel of the flat frame");
+  const cv::Mat1f red_channel = flat.red - LeakRatio(flat.red, flat.blue, blue.families) * flat.blue;
+  const FlatGrid red =
+      AnalyseFlatGrid(red_channel, options.nominal_red_phi_deg, "red channel of the flat frame");
+  const double pitch = options.nominal_pixel_pitch_um;
+  return FitLensDistortion(
+      {IndexFlatCrossings(red_channel, DescribeProjector("red", 0, red, red_channel, flat.red, pitch), width,
+                          height),
+       IndexFlatCrossings(flat.blue, DescribeProjector("blue", 2, blue, flat.blue, flat.blue, pitch), width,
+                          height)},
+      width, height, options.lens);
+}
+
 }  // namespace
 
 std::string CalibrationOptions::Check() const {
@@ -334,6 +354,7 @@ std::string CalibrationOptions::Check() const {
   if (!(nominal_theta_deg > 10.0 && nominal_theta_deg < 80.0))
     return "nominal theta must be within (10, 80) deg";
   if (const std::string problem = pillars.Check(); !problem.empty()) return problem;
+  if (const std::string problem = lens.Check(); !problem.empty()) return problem;
   return frame_format.Check();
 }
 
@@ -350,8 +371,12 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
                             std::to_string(options.pillars.max_target_offset_um) +
                             " um) must be below half the target's pillar pitch");
   }
-  const ColourFrame flat = DecodeNamed(flat_png, options.frame_format, "flat frame");
-  const ColourFrame pillars = DecodeNamed(pillars_png, options.frame_format, "pillar frame");
+  const ColourFrame sensor_flat = DecodeNamed(flat_png, options.frame_format, "flat frame");
+  const ColourFrame sensor_pillars = DecodeNamed(pillars_png, options.frame_format, "pillar frame");
+  // The lens first; everything else on the frames as a distortion-free lens would show them.
+  const LensDistortion lens = EstimateLens(sensor_flat, options);
+  const ColourFrame flat = UndistortFrame(sensor_flat, lens);
+  const ColourFrame pillars = UndistortFrame(sensor_pillars, lens);
 
   // Flat frame: blue first (its fundamental is clean of red), then red corrected for blue's leak.
   const FlatGrid blue_grid =
@@ -420,6 +445,7 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   calibration.software_version = options.software_version;
   calibration.width_px = flat.width_px();
   calibration.height_px = flat.height_px();
+  calibration.lens = lens;
   calibration.red = DescribeProjector("red", 0, red_grid, flat_red, flat.red, pixel_pitch);
   calibration.blue = DescribeProjector("blue", 2, blue_grid, flat.blue, flat.blue, pixel_pitch);
   for (const auto& [projector, shadows, fit, phi_hint] :

@@ -21,6 +21,11 @@
 //     falls (red's fundamental coincides with blue's second harmonic, so the flat frame
 //     cannot separate it). The red channel is corrected for the blue leak before its lattice
 //     is estimated, since that leak would otherwise bias it.
+//   - the camera lens's radial distortion, first, from the flat frame's crossings across the
+//     azimuth (core/calibration/lens_estimate.h); both frames are then resampled as a
+//     distortion-free lens would show them, and everything above is estimated on those ideal
+//     images, the pixel pitch included (a distortion stretches the pillar lattice by its mean
+//     over the lattice, 0.03 % at 0.1 % at the corner).
 // The flat plate is assumed perpendicular to the camera axis: a tilt m along the azimuth
 // changes the apparent cos(theta) by m sin(theta).
 #include <cstdint>
@@ -28,6 +33,7 @@
 #include <string>
 
 #include "core/calibration/calibration.h"
+#include "core/calibration/lens_estimate.h"
 #include "core/calibration/pillars.h"
 #include "core/image/frame.h"
 
@@ -45,6 +51,8 @@ struct CalibrationOptions {
   double nominal_theta_deg = 45.0;
   // The target's placement envelope and how many pillars the pixel pitch needs.
   PillarOptions pillars;
+  // The lens's distortion from the flat frame.
+  LensOptions lens;
   // Empty when valid.
   std::string Check() const;
 };

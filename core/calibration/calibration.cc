@@ -1,6 +1,7 @@
 #include "core/calibration/calibration.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -201,20 +202,59 @@ int CrossPattern::ones() const {
   return count;
 }
 
+namespace {
+
+json LensToJson(const LensDistortion& lens) {
+  return {{"kPerPx2", EstimateToJson({lens.k_per_px2, lens.k_uncertainty_per_px2})},
+          {"centreUPx", lens.centre_u_px},
+          {"centreVPx", lens.centre_v_px},
+          {"flatCrossings", lens.flat_crossings},
+          {"residualAcrossPx", lens.residual_across_px}};
+}
+
+LensDistortion ReadLens(JsonObjectReader reader) {
+  LensDistortion lens;
+  const Estimate k = ReadEstimate(reader.Child("kPerPx2"));
+  lens.k_per_px2 = k.value;
+  lens.k_uncertainty_per_px2 = k.uncertainty;
+  Require(reader, "centreUPx", lens.centre_u_px);
+  Require(reader, "centreVPx", lens.centre_v_px);
+  reader.Read("flatCrossings", lens.flat_crossings);
+  reader.Read("residualAcrossPx", lens.residual_across_px);
+  reader.Finish();
+  // 5e-8 per px^2 moves the corner of a 2048 x 1500 frame by 8 % of its radius: no telecentric
+  // lens does that, and the fixed-point inversion converges well within it.
+  if (!std::isfinite(lens.k_per_px2) || std::abs(lens.k_per_px2) >= 5e-8) {
+    throw InvalidInputError(reader.path() + ".kPerPx2.value must be finite and below 5e-8 in magnitude");
+  }
+  return lens;
+}
+
+}  // namespace
+
+Estimate LensCornerDistortionPct(const Calibration& c) {
+  const double corner_px2 = std::pow(std::max(c.lens.centre_u_px, c.width_px - c.lens.centre_u_px), 2) +
+                            std::pow(std::max(c.lens.centre_v_px, c.height_px - c.lens.centre_v_px), 2);
+  return {100.0 * c.lens.k_per_px2 * corner_px2,
+          c.lens.k_uncertainty_per_px2 < 0.0 ? -1.0 : 100.0 * c.lens.k_uncertainty_per_px2 * corner_px2};
+}
+
 json CalibrationToJson(const Calibration& c) {
-  return {{"schemaVersion", c.schema_version},
-          {"deviceId", c.device_id},
-          {"createdAt", c.created_at},
-          {"softwareVersion", c.software_version},
-          {"widthPx", c.width_px},
-          {"heightPx", c.height_px},
-          {"pixelPitchUm", EstimateToJson(c.pixel_pitch_um)},
-          {"red", ProjectorToJson(c.red, c.schema_version)},
-          {"blue", ProjectorToJson(c.blue, c.schema_version)},
-          {"redLedRgb", RgbToJson(c.red_led_rgb)},
-          {"blueLedRgb", RgbToJson(c.blue_led_rgb)},
-          {"target", TargetSpecToJson(c.target)},
-          {"sourceImages", {{"pillarsSha256", c.pillars_sha256}, {"flatSha256", c.flat_sha256}}}};
+  json j = {{"schemaVersion", c.schema_version},
+            {"deviceId", c.device_id},
+            {"createdAt", c.created_at},
+            {"softwareVersion", c.software_version},
+            {"widthPx", c.width_px},
+            {"heightPx", c.height_px},
+            {"pixelPitchUm", EstimateToJson(c.pixel_pitch_um)},
+            {"red", ProjectorToJson(c.red, c.schema_version)},
+            {"blue", ProjectorToJson(c.blue, c.schema_version)},
+            {"redLedRgb", RgbToJson(c.red_led_rgb)},
+            {"blueLedRgb", RgbToJson(c.blue_led_rgb)},
+            {"target", TargetSpecToJson(c.target)},
+            {"sourceImages", {{"pillarsSha256", c.pillars_sha256}, {"flatSha256", c.flat_sha256}}}};
+  if (c.schema_version >= 3) j["lens"] = LensToJson(c.lens);
+  return j;
 }
 
 Calibration CalibrationFromJson(const json& j) {
@@ -237,6 +277,8 @@ Calibration CalibrationFromJson(const json& j) {
   Require(reader, "widthPx", c.width_px);
   Require(reader, "heightPx", c.height_px);
   c.pixel_pitch_um = ReadEstimate(reader.Child("pixelPitchUm"));
+  c.lens = NoDistortion(c.width_px, c.height_px);
+  if (c.schema_version >= 3) c.lens = ReadLens(reader.Child("lens"));
   c.red = ReadProjector(reader.Child("red"), j.value("red", json::object()), c.schema_version, c.target);
   c.blue = ReadProjector(reader.Child("blue"), j.value("blue", json::object()), c.schema_version, c.target);
   reader.Skip("redLedRgb");

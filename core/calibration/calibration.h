@@ -13,11 +13,14 @@
 #include <string>
 #include <vector>
 
+#include "core/calibration/lens.h"
+
 namespace rivet::core {
 
-// Version 2 added each projector's pillarsUsed. Version 1 records are still read (their
-// pillars_used stays empty and their schema_version 1, so they are written back unchanged).
-inline constexpr int kCalibrationSchemaVersion = 2;
+// Version 2 added each projector's pillarsUsed, version 3 the lens's distortion. Older records
+// are still read (their pillars_used stays empty, their lens distortion-free, as they were
+// measured, and their schema_version as it was, so they are written back unchanged).
+inline constexpr int kCalibrationSchemaVersion = 3;
 inline constexpr int kOldestCalibrationSchemaVersion = 1;
 
 // The pillar target as its maker specifies it (JSON keys in camelCase, as supplied).
@@ -101,6 +104,9 @@ struct Calibration {
   int width_px = 0;
   int height_px = 0;
   Estimate pixel_pitch_um;
+  // The camera lens's radial distortion (core/calibration/lens.h): every other pixel quantity
+  // here (the pitch, the lattices, the angles) is of the ideal, undistorted image.
+  LensDistortion lens;
   ProjectorCalibration red;
   ProjectorCalibration blue;
   // Camera channel response (R, G, B) to each LED relative to its own channel's response;
@@ -111,6 +117,10 @@ struct Calibration {
   std::string pillars_sha256;
   std::string flat_sha256;
 };
+
+// The lens's radial shift at the frame's corner, in per cent of the corner's distance from the
+// distortion's centre (positive: pincushion), with its standard uncertainty (k = 1).
+Estimate LensCornerDistortionPct(const Calibration& calibration);
 
 nlohmann::json CalibrationToJson(const Calibration& calibration);
 // Strict: throws InvalidInputError naming the field for a missing or malformed one, and for a

@@ -6,10 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <tuple>
 
 #include "core/calibration/calibration.h"
+#include "core/calibration/lens_estimate.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
 #include "core/sim/truth.h"
@@ -136,8 +138,25 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
                       "at most 8192 x 8192 px"),
       std::string::npos)
       << huge_error;
-  // Version 2 names the pillars used, strictly.
-  ASSERT_EQ(json["schemaVersion"], 2);
+  // Version 3 carries the lens's distortion, strictly; version 2 names the pillars used.
+  ASSERT_EQ(json["schemaVersion"], 3);
+  nlohmann::json no_lens = json;
+  no_lens.erase("lens");
+  EXPECT_NE(ErrorOf([&] { CalibrationFromJson(no_lens); }).find("calibration.lens.kPerPx2.value is missing"),
+            std::string::npos);
+  nlohmann::json wild_lens = json;
+  wild_lens["lens"]["kPerPx2"]["value"] = 1e-6;
+  EXPECT_NE(
+      ErrorOf([&] { CalibrationFromJson(wild_lens); }).find("calibration.lens.kPerPx2.value must be finite"),
+      std::string::npos);
+  // A version 2 record (before the lens) is read as distortion-free, and written back as it was.
+  nlohmann::json v2 = json;
+  v2["schemaVersion"] = 2;
+  v2.erase("lens");
+  const Calibration read_v2 = CalibrationFromJson(v2);
+  EXPECT_TRUE(read_v2.lens.identity());
+  EXPECT_EQ(read_v2.lens.centre_u_px, 0.5 * c.width_px);
+  EXPECT_EQ(CalibrationToJson(read_v2), v2);
   EXPECT_EQ(json["red"]["pillarsUsed"].size(), c.red.pillars_used.size());
   nlohmann::json unnamed = json;
   unnamed["blue"].erase("pillarsUsed");
@@ -153,7 +172,7 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
   twice["red"]["pillarsUsed"].push_back(twice["red"]["pillarsUsed"][0]);
   EXPECT_NE(ErrorOf([&] { CalibrationFromJson(twice); }).find("names a pillar twice"), std::string::npos);
   // A version 1 record (before pillarsUsed) is still read, and written back as it was.
-  nlohmann::json old = json;
+  nlohmann::json old = v2;
   old["schemaVersion"] = 1;
   old["red"].erase("pillarsUsed");
   old["blue"].erase("pillarsUsed");
@@ -164,6 +183,97 @@ TEST_F(CalibrationTest, RecordRoundTripsThroughJsonAndIsReadStrictly) {
   nlohmann::json old_with_new_key = old;
   old_with_new_key["red"]["pillarsUsed"] = nlohmann::json::array();
   EXPECT_NE(ErrorOf([&] { CalibrationFromJson(old_with_new_key); }).find("unknown key 'pillarsUsed'"),
+            std::string::npos);
+}
+
+// The lens of the simulated device is distortion-free: the estimate says so within its
+// uncertainty, and the shift it would cause at the corner is far below a pixel's hundredth.
+TEST_F(CalibrationTest, FindsNoDistortionInADistortionFreeLens) {
+  const Calibration c = Calibrate(*pillars_, *flat_, TargetSpec{}, {});
+  const double corner_px = std::hypot(0.5 * c.width_px, 0.5 * c.height_px);
+  EXPECT_GT(c.lens.flat_crossings, 1000);
+  EXPECT_GT(c.lens.k_uncertainty_per_px2, 0.0);
+  EXPECT_LT(std::abs(c.lens.k_per_px2), 3.0 * c.lens.k_uncertainty_per_px2 + 1e-15);
+  EXPECT_LT(std::abs(c.lens.RadialFraction(corner_px)) * corner_px, 0.01);
+  EXPECT_LT(c.lens.residual_across_px, 0.05);
+}
+
+// Issue 22: a lens of 0.1 % radial distortion at the corner (pincushion) and one of -0.05 %
+// (barrel): the flat frame gives it, and the pixel pitch and angles are those of the ideal image.
+TEST(LensCalibration, EstimatesTheLensDistortionFromTheFlatFrame) {
+  for (const double corner_pct : {0.1, -0.05}) {
+    sim::CalibrationSetSpec spec;
+    spec.device.distortion_corner_pct = corner_pct;
+    const std::vector<std::uint8_t> pillars = EncodePng(sim::Render(sim::PillarScene(spec)).colour);
+    const std::vector<std::uint8_t> flat = EncodePng(sim::Render(sim::FlatScene(spec)).colour);
+    const Calibration c = Calibrate(pillars, flat, TargetSpec{}, {});
+    const double corner_px = std::hypot(0.5 * c.width_px, 0.5 * c.height_px);
+    const double corner_fraction = c.lens.RadialFraction(corner_px);
+    // Within 0.003 % of the corner's radius (0.04 px at the corner), and within 3 u.
+    EXPECT_NEAR(100.0 * corner_fraction, corner_pct, 0.003) << corner_pct;
+    EXPECT_LT(std::abs(corner_fraction - 0.01 * corner_pct),
+              3.0 * c.lens.k_uncertainty_per_px2 * corner_px * corner_px)
+        << corner_pct;
+    EXPECT_NEAR(c.pixel_pitch_um.value, spec.device.pixel_pitch_um, 0.0002 * spec.device.pixel_pitch_um)
+        << corner_pct;
+    EXPECT_NEAR(c.red.theta_deg.value, spec.device.red.theta_deg, 0.01) << corner_pct;
+    EXPECT_NEAR(c.blue.theta_deg.value, spec.device.blue.theta_deg, 0.01) << corner_pct;
+    // The lens maps its own estimate back: an ideal point seen and undistorted again.
+    const Eigen::Vector2d ideal(100.0, 1400.0);
+    EXPECT_LT((c.lens.Ideal(c.lens.Sensor(ideal)) - ideal).norm(), 1e-6);
+  }
+}
+
+// The fit alone, on two lattices of known distortion: a plate that is not flat (its bow moves
+// crossings along the azimuth only) and crossings far off their node do not change it.
+TEST(LensCalibration, FitUsesOnlyTheAcrossComponentsAndIgnoresOutliers) {
+  const int width = 2048, height = 1500;
+  LensDistortion truth = NoDistortion(width, height);
+  const double corner_px2 = 0.25 * (width * width + height * height);
+  truth.k_per_px2 = 0.0008 / corner_px2;  // 0.08 % at the corner
+  std::vector<IndexedCrossings> grids(2);
+  const Eigen::Vector2d steps[2][2] = {{{27.17, 0.9}, {-0.6, 19.21}}, {{-54.3, -1.8}, {1.2, -38.4}}};
+  const Eigen::Vector2d azimuth[2] = {{1.0, 0.0}, {-1.0, 0.0}};
+  std::uint64_t state = 12345;
+  const auto noise = [&state] {  // uniform in [-0.5, 0.5) px, then scaled
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  };
+  for (int g = 0; g < 2; ++g) {
+    grids[static_cast<std::size_t>(g)].across = Eigen::Vector2d(-azimuth[g].y(), azimuth[g].x());
+    for (int i = -40; i <= 40; ++i) {
+      for (int j = -40; j <= 40; ++j) {
+        Eigen::Vector2d ideal = Eigen::Vector2d(1000.0, 760.0) + i * steps[g][0] + j * steps[g][1];
+        if (ideal.x() < 40 || ideal.y() < 40 || ideal.x() > width - 40 || ideal.y() > height - 40) continue;
+        // A plate bowed by 3 um at its centre, read as a shift along the azimuth (0.3 px).
+        const double r2 = (ideal - Eigen::Vector2d(1024.0, 750.0)).squaredNorm() / corner_px2;
+        ideal += 0.3 * (1.0 - r2) * azimuth[g];
+        Eigen::Vector2d seen = truth.Sensor(ideal) + 0.03 * Eigen::Vector2d(noise(), noise());
+        if ((i * 7 + j * 3) % 53 == 0) seen += Eigen::Vector2d(0.0, 2.5);  // a mislocated crossing
+        grids[static_cast<std::size_t>(g)].sensor_px.push_back(seen);
+        grids[static_cast<std::size_t>(g)].index.emplace_back(i, j);
+      }
+    }
+  }
+  const LensDistortion fitted = FitLensDistortion(grids, width, height, LensOptions{});
+  EXPECT_NEAR(fitted.k_per_px2 * corner_px2, 0.0008, 0.00002);
+  EXPECT_LT(std::abs(fitted.k_per_px2 - truth.k_per_px2), 4.0 * fitted.k_uncertainty_per_px2);
+  EXPECT_LT(fitted.residual_across_px, 0.03);
+  // Too few crossings, and a distortion no telecentric lens has, are refused with the reason.
+  std::vector<IndexedCrossings> few = grids;
+  few[0].sensor_px.resize(50);
+  few[0].index.resize(50);
+  few[1].sensor_px.resize(50);
+  few[1].index.resize(50);
+  EXPECT_NE(ErrorOf([&] { FitLensDistortion(few, width, height, LensOptions{}); })
+                .find("too few crossings on the flat frame to estimate the lens's distortion (100 indexed, "
+                      "need 200)"),
+            std::string::npos);
+  LensOptions strict;
+  strict.max_corner_fraction = 0.0005;
+  EXPECT_NE(ErrorOf([&] {
+              FitLensDistortion(grids, width, height, strict);
+            }).find("% at the frame's corner, more than the 0.05 % a bi-telecentric lens has"),
             std::string::npos);
 }
 

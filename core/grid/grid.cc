@@ -505,7 +505,7 @@ FrameLattice FitFrameLattice(ProjectorGrid& grid, const ProjectorCalibration& pr
 
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                         const std::vector<Crossing>& crossings, int width_px, int height_px,
-                        const GridOptions& options) {
+                        const GridOptions& options, const LensDistortion& lens) {
   if (const std::string problem = options.Check(); !problem.empty())
     throw InvalidInputError("grid options: " + problem);
   ProjectorGrid grid;
@@ -553,6 +553,15 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
       grid.points[static_cast<std::size_t>(i)].neighbours.push_back(j);
       grid.points[static_cast<std::size_t>(j)].neighbours.push_back(i);
       parent[static_cast<std::size_t>(Find(parent, i))] = Find(parent, j);
+    }
+  }
+  // The links read the image where the lens shows the crossings; from here on, where a
+  // distortion-free lens would (the calibration's lattices and pitch are of that image).
+  if (!lens.identity()) {
+    for (GridPoint& p : grid.points) {
+      const Eigen::Vector2d ideal = lens.Ideal(Eigen::Vector2d(p.crossing.u_px, p.crossing.v_px));
+      p.crossing.u_px = ideal.x();
+      p.crossing.v_px = ideal.y();
     }
   }
   // Per component (a component is named by its root, an index into the points): size,

@@ -142,10 +142,12 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids, const std::vector<
                     const RimOptions& rim = {});
 
 // Links, classifies, fits the frame's lattice and lists candidate displacements. The Bresenham
-// rule reads `channel`.
+// rule reads `channel` where the crossings are seen; then every crossing is taken to where a
+// distortion-free lens would show it (`lens`, the calibration's: core/calibration/lens.h), and
+// the grid's points, its head circle and its lattice are of that ideal image.
 ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& projector,
                         const std::vector<Crossing>& crossings, int width_px, int height_px,
-                        const GridOptions& options = {});
+                        const GridOptions& options = {}, const LensDistortion& lens = {});
 
 // The stage of BuildGrid that fits the frame's lattice on the classified skin crossings (and
 // sets their indices and displacements). Exposed for tests.

@@ -9,7 +9,8 @@
 //   build/release/bench/eval_calibration [--devices N] [--first K] [--placements N] [--verbose]
 //                                        [--device NAME] [--placement K] [--markdown]
 // --devices 0 skips part 1, --placements -1 skips part 2; --verbose prints every placement;
-// --device NAME sweeps that device only (nominal, tilted-a, tilted-b, second, second-target),
+// --device NAME sweeps that device only (nominal, tilted-a, tilted-b, second, second-target,
+// second-lens),
 // --placement K the K-th placement only (0 to 7 the corners, then the drawn ones).
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
@@ -94,7 +95,7 @@ void TrueLattice(const rivet::sim::ProjectorTruth& projector, double pitch_um, d
 // one of issue 22's independent renderings (beta 2 and -3 deg, p 9.863 um), alone and with a
 // target whose pillars are off the lattice by 1.5 um RMS.
 std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
-  std::vector<rivet::sim::CalibrationSetSpec> devices(5);
+  std::vector<rivet::sim::CalibrationSetSpec> devices(6);
   devices[0].name = "nominal";
   devices[0].device = rivet::sim::DeviceTruth{};
   const auto set_angles = [](rivet::sim::ProjectorTruth& projector, double theta, double phi, double beta) {
@@ -119,6 +120,14 @@ std::vector<rivet::sim::CalibrationSetSpec> SweepDevices() {
   devices[4] = devices[3];
   devices[4].name = "second-target";
   devices[4].target.position_error_um = 1.5;
+  // The second head with a lens of 0.1 % radial distortion at the corner that is not the core's
+  // model: its axis 72 px off the frame centre and a fifth-order term of 0.03 % (issue 22).
+  devices[5] = devices[3];
+  devices[5].name = "second-lens";
+  devices[5].device.distortion_corner_pct = 0.1;
+  devices[5].device.distortion_centre_u_px = 60.0;
+  devices[5].device.distortion_centre_v_px = -40.0;
+  devices[5].device.distortion_k2_corner_pct = 0.03;
   for (std::size_t k = 0; k < devices.size(); ++k) {
     rivet::sim::CalibrationSetSpec& spec = devices[k];
     spec.device.device_id = spec.name;
@@ -160,6 +169,8 @@ struct SweepSummary {
   int fewest_red = 1 << 30, fewest_blue = 1 << 30;             // pillars used
   double worst_u_pct = 0.0;                                    // largest stated uncertainty of p
   int within_2u = 0;  // placements whose p error is within twice its stated uncertainty
+  // The lens's estimated shift at the corner (% of its radius): its range over the placements.
+  double lens_min_pct = 1e9, lens_max_pct = -1e9;
   std::vector<std::string> failures;
 };
 
@@ -203,6 +214,9 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
       theta = std::max(theta, std::abs(e->theta_deg.value - t->theta_deg));
       beta = std::max(beta, std::abs(e->beta_deg.value - t->beta_deg));
     }
+    const double lens_pct = rivet::core::LensCornerDistortionPct(c).value;
+    summary.lens_min_pct = std::min(summary.lens_min_pct, lens_pct);
+    summary.lens_max_pct = std::max(summary.lens_max_pct, lens_pct);
     summary.phi = std::max(summary.phi, phi);
     summary.theta = std::max(summary.theta, theta);
     summary.beta = std::max(summary.beta, beta);
@@ -213,9 +227,10 @@ SweepSummary SweepDevice(const rivet::sim::CalibrationSetSpec& base, const std::
     if (verbose) {
       std::printf(
           "%-9s %s: pillars used red %2d of %2d blue %2d of %2d; p %+.4f %% (u %.4f %%), worst phi %.4f "
-          "theta %.4f beta %.4f deg\n",
+          "theta %.4f beta %.4f deg; lens %+.4f %% at the corner (truth %+.4f %% + %+.4f %% fifth order)\n",
           base.name.c_str(), where, red, c.red.shadows_found, blue, c.blue.shadows_found, pitch_pct,
-          100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, phi, theta, beta);
+          100.0 * c.pixel_pitch_um.uncertainty / c.pixel_pitch_um.value, phi, theta, beta, lens_pct,
+          truth.distortion_corner_pct, truth.distortion_k2_corner_pct);
     }
     std::fflush(stdout);
   }
@@ -230,12 +245,15 @@ int PrintSweep(const std::vector<SweepSummary>& summaries, bool markdown) {
     std::printf(
         "\n| device | calibrated | worst phi err (deg) | worst theta err (deg) | worst beta err (deg) | "
         "worst p err "
-        "(%%) | largest u(p) (%%) | p within 2 u(p) | fewest pillars used red / blue | ok |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n");
+        "(%%) | largest u(p) (%%) | p within 2 u(p) | fewest pillars used red / blue | lens at the corner "
+        "(%%) "
+        "| ok |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
     std::printf(
         "\nplacement sweep: device, calibrated, worst |error| of phi, theta, beta (deg) and p (%%), largest "
-        "stated u(p) (%%), p within 2 u(p), fewest pillars used red / blue, ok\n");
+        "stated u(p) (%%), p within 2 u(p), fewest pillars used red / blue, lens at the corner (%%, range), "
+        "ok\n");
   }
   int bad = 0;
   for (const SweepSummary& s : summaries) {
@@ -244,10 +262,13 @@ int PrintSweep(const std::vector<SweepSummary>& summaries, bool markdown) {
                     s.beta <= kBetaLimitDeg && s.pitch_pct <= kPitchLimitPct && covered;
     bad += ok ? 0 : 1;
     const int red = s.calibrated > 0 ? s.fewest_red : 0, blue = s.calibrated > 0 ? s.fewest_blue : 0;
-    std::printf(markdown ? "| %s | %d / %d | %.4f | %.4f | %.4f | %.4f | %.4f | %d / %d | %d / %d | %s |\n"
-                         : "%-9s %3d / %-3d %-8.4f %-8.4f %-8.4f %-8.4f %-8.4f %3d / %-3d %2d / %-2d %s\n",
+    char lens[64] = "-";
+    if (s.calibrated > 0) std::snprintf(lens, sizeof lens, "%+.4f to %+.4f", s.lens_min_pct, s.lens_max_pct);
+    std::printf(markdown
+                    ? "| %s | %d / %d | %.4f | %.4f | %.4f | %.4f | %.4f | %d / %d | %d / %d | %s | %s |\n"
+                    : "%-9s %3d / %-3d %-8.4f %-8.4f %-8.4f %-8.4f %-8.4f %3d / %-3d %2d / %-2d %s %s\n",
                 s.device.c_str(), s.calibrated, s.placements, s.phi, s.theta, s.beta, s.pitch_pct,
-                s.worst_u_pct, s.within_2u, s.calibrated, red, blue, ok ? "yes" : "NO");
+                s.worst_u_pct, s.within_2u, s.calibrated, red, blue, lens, ok ? "yes" : "NO");
   }
   std::printf(
       "%sgoals: phi and theta within %.2f deg, beta within %.2f deg, p within %.2f %% and within 2 u(p) in "

@@ -266,10 +266,18 @@ std::vector<EvalScene> CrosstalkScenes(std::uint64_t& seed) {
 // Radial lens distortion (issue 22: 0.02-0.1 % at the corner for a bi-telecentric lens): a device
 // with it, calibrated with it (its flat and pillars seen through the same lens), the head at the
 // centre and 3 mm off it along u, v and a diagonal, on flat and tilted skin.
+// The third lens is not the core's model: its axis 60 / -40 px off the frame centre and a
+// fifth-order term of 0.03 % at the corner.
 std::vector<EvalScene> DistortionScenes(std::uint64_t& seed) {
   std::vector<EvalScene> set;
-  for (const double corner_pct : {0.1, -0.1}) {
-    const std::string key = "distortion" + Fixed(corner_pct, 2);
+  struct Lens {
+    double corner_pct, axis_u_px, axis_v_px, k2_corner_pct;
+  };
+  for (const Lens& lens :
+       {Lens{0.1, 0.0, 0.0, 0.0}, Lens{-0.1, 0.0, 0.0, 0.0}, Lens{0.1, 60.0, -40.0, 0.03}}) {
+    const double corner_pct = lens.corner_pct;
+    const std::string key = "distortion" + Fixed(corner_pct, 2) +
+                            (lens.k2_corner_pct != 0.0 || lens.axis_u_px != 0.0 ? "-axis" : "");
     struct Place {
       const char* where;
       double u_mm, v_mm, tilt_deg;
@@ -279,6 +287,9 @@ std::vector<EvalScene> DistortionScenes(std::uint64_t& seed) {
           Place{"diag-3mm", -2.12, 2.12, 2.5}, Place{"u-3mm", -3.0, 0.0, 0.0}}) {
       sim::Scene s = Base(key + "-" + place.where, CycledHeightUm(set.size() + 3), ++seed);
       s.device.distortion_corner_pct = corner_pct;
+      s.device.distortion_centre_u_px = lens.axis_u_px;
+      s.device.distortion_centre_v_px = lens.axis_v_px;
+      s.device.distortion_k2_corner_pct = lens.k2_corner_pct;
       s.rivet.centre_u_mm = place.u_mm;
       s.rivet.centre_v_mm = place.v_mm;
       s.skin.tilt_deg = place.tilt_deg;
