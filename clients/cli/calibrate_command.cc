@@ -38,7 +38,11 @@ void RunCalibrateOnServer(const CalibrateFlags& flags, const ClientOptions& conn
   request.set_activate(flags.activate);
   RivetClient client(connection);
   rivet::v1::CalibrationRecord record;
-  const grpc::Status status = client.calibrations().Calibrate(client.NewContext().get(), request, &record);
+  // A calibration is seconds of CPU on the server (the lens, two frames' grids, every pillar's
+  // model fit), a minute where the server is loaded: the per-call timeout of 30 s would cut it.
+  constexpr double kCalibrationTimeoutS = 600.0;
+  const grpc::Status status =
+      client.calibrations().Calibrate(client.NewContext(kCalibrationTimeoutS).get(), request, &record);
   if (!status.ok()) {
     exit_code = ReportStatus(status, "calibrate");
     return;

@@ -1,5 +1,6 @@
 #include "clients/cli/client.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -78,6 +79,14 @@ RivetClient::RivetClient(const ClientOptions& options) : options_(options) {
 std::unique_ptr<grpc::ClientContext> RivetClient::NewContext() const {
   auto context = std::make_unique<grpc::ClientContext>();
   SetDeadline(*context);
+  return context;
+}
+
+std::unique_ptr<grpc::ClientContext> RivetClient::NewContext(double min_timeout_s) const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(
+      std::chrono::system_clock::now() +
+      std::chrono::microseconds(static_cast<std::int64_t>(std::max(options_.timeout_s, min_timeout_s) * 1e6)));
   return context;
 }
 

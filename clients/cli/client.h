@@ -49,6 +49,9 @@ class RivetClient {
   rivet::v1::StatisticsService::Stub& statistics() { return *statistics_; }
   rivet::v1::DeviceCheckService::Stub& device_checks() { return *device_checks_; }
   std::unique_ptr<grpc::ClientContext> NewContext() const;
+  // A call that is known to take long (a calibration: seconds of CPU on the server, a minute on
+  // a loaded one): the configured deadline, but at least `min_timeout_s`.
+  std::unique_ptr<grpc::ClientContext> NewContext(double min_timeout_s) const;
   // Deadline of a long streaming call (an export), which the per-call timeout would cut short.
   std::unique_ptr<grpc::ClientContext> NewStreamingContext() const;
   const ClientOptions& options() const { return options_; }
