@@ -11,6 +11,7 @@
 #include <queue>
 #include <unordered_map>
 
+#include "core/util/circle_fit.h"
 #include "core/util/error.h"
 #include "core/util/robust_fit.h"
 
@@ -299,27 +300,6 @@ bool FitCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector2d& cent
   return true;
 }
 
-// Covariance of a circle's centre fitted to `points`: Gauss-Newton's (J^T J)^-1 s^2 with the
-// geometric residuals |x - c| - r and s^2 their mean square over n - 3 degrees of freedom.
-Eigen::Matrix2d CircleCentreCovariance(const std::vector<Eigen::Vector2d>& points,
-                                       const Eigen::Vector2d& centre, double radius) {
-  if (points.size() < 4) return Eigen::Matrix2d::Zero();
-  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-  double sum_squares = 0.0;
-  for (const Eigen::Vector2d& x : points) {
-    const Eigen::Vector2d d = x - centre;
-    const double distance = d.norm();
-    if (!(distance > 0.0)) continue;
-    const Eigen::Vector3d jacobian(-d.x() / distance, -d.y() / distance, -1.0);
-    normal += jacobian * jacobian.transpose();
-    sum_squares += (distance - radius) * (distance - radius);
-  }
-  Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
-  if (!lu.isInvertible()) return Eigen::Matrix2d::Zero();
-  const double variance = sum_squares / static_cast<double>(points.size() - 3);
-  return variance * lu.inverse().topLeftCorner<2, 2>();
-}
-
 }  // namespace
 
 void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids, const std::vector<RimChannel>& channels,
@@ -369,7 +349,8 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids, const std::vector<
       // The outermost detected crossings lie inside the rim by the cross pattern's reach (about
       // 0.4 of a step: its arms must fit on the head) and the gap to the next node.
       head.radius_px = radius + 0.6 * step;
-      head.centre_covariance_px2 = CircleCentreCovariance(rim_points, centre, radius);
+      head.centre_covariance_px2 =
+          CircleCentreCovariance(rim_points, {}, centre, radius).value_or(Eigen::Matrix2d::Zero());
       RefineHeadCircleFromRim(channels, step, rim, head);
     }
   }

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "core/grid/grid.h"
+#include "core/util/circle_fit.h"
 
 namespace rivet::core {
 namespace {
@@ -157,15 +158,12 @@ CircleFit FitRimCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector
       weight[k] = u < 1.0 ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
     }
   }
-  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
   double weighted_squares = 0.0, weights = 0.0;
   std::vector<bool> sector_held(kSpreadSectors, false);
   for (std::size_t k = 0; k < points.size(); ++k) {
     if (weight[k] <= 0.0) continue;
     const Eigen::Vector2d d = points[k] - centre;
     const double distance = d.norm();
-    const Eigen::Vector3d jacobian(-d.x() / distance, -d.y() / distance, -1.0);
-    normal += weight[k] * jacobian * jacobian.transpose();
     weighted_squares += weight[k] * (distance - radius) * (distance - radius);
     weights += weight[k];
     ++fit.inliers;
@@ -173,14 +171,14 @@ CircleFit FitRimCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector
     sector_held[static_cast<std::size_t>(std::clamp(sector, 0, kSpreadSectors - 1))] = true;
   }
   if (fit.inliers < 6 || !(weights > 3.0)) return fit;
-  Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
-  if (!lu.isInvertible()) return fit;
+  const std::optional<Eigen::Matrix2d> covariance = CircleCentreCovariance(points, weight, centre, radius);
+  if (!covariance) return fit;  // undetermined: the crossings' circle stays
+  fit.centre_covariance_px2 = *covariance;
   fit.ok = true;
   fit.centre = centre;
   fit.radius_px = radius;
   fit.rms_px = std::sqrt(weighted_squares / weights);
   fit.sectors = static_cast<int>(std::count(sector_held.begin(), sector_held.end(), true));
-  fit.centre_covariance_px2 = weighted_squares / (weights - 3.0) * lu.inverse().topLeftCorner<2, 2>();
   return fit;
 }
 
