@@ -11,6 +11,7 @@
 #include <mutex>
 #include <span>
 #include <sstream>
+#include <thread>
 
 #include "core/util/clock.h"
 #include "core/util/error.h"
@@ -252,6 +253,47 @@ void OnControlLost(ArvDevice* /*device*/, gpointer flag) {
   static_cast<std::atomic<bool>*>(flag)->store(true);
 }
 
+// A stream that has read nothing yet. The camera sends nothing before AcquisitionStart, so a
+// datagram a new GigE Vision stream read before it came from elsewhere, and Aravis may have taken
+// its bytes for a frame's: its packet socket (Aravis 0.8.26 and its master since, where rivetd
+// may open one: root or CAP_NET_RAW) reads every packet of the interface from its ring's mapping
+// until the filter for the stream port is attached, tens of ms later. A TCP SYN caught there
+// reads as an extended-id GVSP packet whose frame id (0x...ffd7 on loopback, from its MSS
+// option) becomes the stream's last one, and every frame up to 99 below it is then discarded as
+// late: Aravis's fake camera counts from 65401, so each Capture waited out its timeout
+// (GenicamProcessTest under load, issue 23 item 6). Such a stream is closed and another opened;
+// after kPacketSocketStreams of them the stream reads a UDP socket bound to its port instead
+// (what rivetd without CAP_NET_RAW always does; it drops more of an unpaced burst on loopback).
+ArvStream* OpenStream(ArvCamera* camera, bool gige, const std::string& name, SettingsApplier& settings) {
+  constexpr int kPacketSocketStreams = 3;
+  constexpr int kStreams = kPacketSocketStreams + 2;
+  // The ring hands its first block over after 5 ms (tp_retire_blk_tov); the thread then reads it.
+  constexpr auto kSettle = std::chrono::milliseconds(50);
+  guint64 foreign = 0;
+  for (int opened = 1; opened <= kStreams; ++opened) {
+    if (gige && opened > kPacketSocketStreams) {
+      arv_gv_device_set_stream_options(ARV_GV_DEVICE(arv_camera_get_device(camera)),
+                                       ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
+    }
+    Error error;
+    ArvStream* stream = arv_camera_create_stream(camera, nullptr, nullptr, error.out());
+    if (stream == nullptr) settings.Throw(error, "cannot open a stream");
+    if (!gige) return stream;
+    std::this_thread::sleep_for(kSettle);
+    foreign = arv_stream_get_info_uint64_by_name(stream, "n_received_packets");
+    if (foreign == 0) return stream;
+    spdlog::warn(
+        "camera genicam id={}: stream {} read {} datagrams before the camera was asked to send (not the "
+        "camera's: a packet socket reads its whole interface until its filter is attached); opening "
+        "another{}",
+        name, opened, foreign, opened >= kPacketSocketStreams ? " on a UDP socket" : "");
+    g_object_unref(stream);
+  }
+  throw CameraUnavailableError("camera " + name + ": each of " + std::to_string(kStreams) +
+                               " streams opened read datagrams before the camera was asked to send (" +
+                               std::to_string(foreign) + " the last); is another program sending to it?");
+}
+
 }  // namespace
 
 GenicamCamera::GenicamCamera(GenicamOptions options) : options_(std::move(options)) {
@@ -431,10 +473,7 @@ GenicamCamera::Connection& GenicamCamera::Connected() {
 
   connection->control_lost_handler = g_signal_connect(arv_camera_get_device(camera), "control-lost",
                                                       G_CALLBACK(OnControlLost), &connection->control_lost);
-  connection->stream = arv_camera_create_stream(camera, nullptr, nullptr, error.out());
-  if (connection->stream == nullptr) {
-    settings.Throw(error, "cannot open a stream");
-  }
+  connection->stream = OpenStream(camera, gige, name, settings);
   connection->lent_buffers->stream = connection->stream;
   for (int i = 0; i < options_.buffer_count; ++i) {
     ArvBuffer* buffer = arv_buffer_new_allocate(connection->payload_bytes);

@@ -6,15 +6,20 @@
 //
 // GVCP's port is fixed (UDP 3956 on 127.0.0.1), so these tests hold a file lock while their
 // camera runs: two runs at once on one machine take turns instead of answering each other.
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
@@ -155,6 +160,56 @@ class FakeCamera {
  private:
   int pid_ = -1;
   bool ready_ = false;
+};
+
+// TCP SYNs on loopback, a few thousand a second, as a host where other programs connect to each
+// other sends: non-blocking connects to a listener whose accept queue is full (so the kernel drops
+// each SYN and nothing else is sent), each socket closed at once. A GigE Vision stream of Aravis's
+// packet socket reads such SYNs until its filter is attached, and a SYN read first made Aravis
+// discard the fake camera's frames as late (issue 23 item 6).
+class LoopbackSyns {
+ public:
+  LoopbackSyns() {
+    listener_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t length = sizeof(address);
+    if (listener_ < 0 || ::bind(listener_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0 ||
+        ::listen(listener_, 0) != 0 ||
+        ::getsockname(listener_, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+      throw std::runtime_error("cannot listen on loopback");
+    }
+    // The one connection the queue holds; the SYNs after it are dropped.
+    filler_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    ::connect(filler_, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+    thread_ = std::thread([this, address] {
+      while (!stop_.load()) {
+        const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+        if (s >= 0) {
+          if (::connect(s, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0)
+            sent_.fetch_add(1);
+          ::close(s);
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    });
+  }
+  ~LoopbackSyns() {
+    stop_.store(true);
+    thread_.join();
+    ::close(filler_);
+    ::close(listener_);
+  }
+  LoopbackSyns(const LoopbackSyns&) = delete;
+  LoopbackSyns& operator=(const LoopbackSyns&) = delete;
+  int sent() const { return sent_.load(); }
+
+ private:
+  int listener_ = -1, filler_ = -1;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> sent_{0};
+  std::thread thread_;
 };
 
 class GenicamProcessTest : public ::testing::Test {
@@ -304,16 +359,22 @@ TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAga
 
 // Aravis's own fake camera losing 10 % of its GVSP packets: every frame of its 512 x 512 test
 // pattern (about 560 packets) arrives incomplete, so each is retried and none is handed over.
+// Loopback carries TCP SYNs all along (LoopbackSyns): as root (Aravis's packet socket) each of
+// rivetd's first streams reads some of them before its filter is attached; rivetd closes such a
+// stream and opens another (GenicamCamera's OpenStream), the last one on a UDP socket. Before,
+// a SYN read first made the grab wait out --camera-timeout-ms ("no frame from camera within"):
+// 8 of 8 runs with the SYNs, 1 of 12 under two CPU hogs with other loopback traffic.
 TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
   const GvcpPortLock lock;
+  const LoopbackSyns syns;
   auto camera = FakeCamera::Stock(100);
   ASSERT_TRUE(camera->ready());
-  ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8",
-                        "--camera-width", "512", "--camera-height", "512",
-                        // An incomplete frame is given up only once Aravis stops waiting for its
-                        // missing packets: under load (two CPU hogs) that took over 1.5 s once in
-                        // six runs, and the Capture then said "no frame within", not "incomplete".
-                        "--camera-timeout-ms", "5000", "--camera-retries", "2"});
+  const TempDir logs;
+  const std::string log = (logs.path() / "rivetd.log").string();
+  ServerProcess server(
+      {"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8", "--camera-width",
+       "512", "--camera-height", "512", "--camera-timeout-ms", "5000", "--camera-retries", "2"},
+      "", {}, log);
   CommandResult info;
   for (int attempt = 0; attempt < 20; ++attempt) {  // the stock camera says nothing once it is up
     info = Ctl(server.address(), {"camera", "info"});
@@ -326,6 +387,19 @@ TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
   EXPECT_EQ(grab.exit_code, 3) << grab.output;
   EXPECT_NE(grab.output.find("sent 3 incomplete or corrupt frames in a row"), std::string::npos)
       << grab.output;
+  std::ifstream in(log);
+  const std::string logged((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t replaced = 0;
+  for (std::size_t at = logged.find("datagrams before"); at != std::string::npos;
+       at = logged.find("datagrams before", at + 1)) {
+    ++replaced;
+  }
+  std::printf("%d SYNs sent on loopback during the test; rivetd replaced %zu streams that had read some\n",
+              syns.sent(), replaced);
+  EXPECT_GT(syns.sent(), 100);
+  if (::geteuid() == 0) {  // only root gets Aravis's packet socket, and only it reads the SYNs
+    EXPECT_NE(logged.find("datagrams before the camera was asked to send"), std::string::npos) << logged;
+  }
 }
 
 }  // namespace
