@@ -1,7 +1,9 @@
 // rivetctl: the command-line client of rivetd, and the offline tools of the measurement core.
+#include <grpc/support/log.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 
 #include "clients/cli/calibrate_command.h"
@@ -18,7 +20,27 @@
 #include "clients/cli/verify_command.h"
 #include "core/util/error.h"
 
+namespace {
+
+// gRPC core's own lines ("E1224 00:12:34.567 ssl_transport_security.cc:1420] Handshake failed
+// ...") are not rivetctl's to print: the message rivetctl prints says what failed and what to do
+// (a handshake failure is explained by a probe of its own), and a script reading stderr should
+// find that alone. GRPC_VERBOSITY or GRPC_TRACE in the environment keep gRPC's lines, for
+// whoever debugs the transport.
+void DropGrpcLine(gpr_log_func_args* /*args*/) {}
+
+void SilenceGrpcUnlessAsked() {
+  const char* verbosity = std::getenv("GRPC_VERBOSITY");
+  const char* trace = std::getenv("GRPC_TRACE");
+  if ((verbosity == nullptr || *verbosity == '\0') && (trace == nullptr || *trace == '\0')) {
+    gpr_set_log_function(DropGrpcLine);
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  SilenceGrpcUnlessAsked();
   CLI::App app{"rivetctl: client of rivetd and offline tools of the rivet-inspection head"};
   app.footer(
       "Exit codes: 0 done; 1 negative answer (not serving, FAIL); 2 bad flags or input (TLS flags "

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <regex>
 
 #include "clients/cli/client.h"
 #include "server/conversion.h"
@@ -336,6 +337,13 @@ TEST_F(AccessControlTest, RivetctlExplainsEachTlsFailureWithItsExitCode) {
        2,
        "the server's certificate does not verify against --tls-ca"},
   };
+  // Issue 23: rivetctl's stderr carries its own message alone, none of gRPC core's lines
+  // ("E1224 00:12:34.567890123 4711 ssl_transport_security.cc:1420] Handshake failed ...").
+  const std::regex grpc_line(R"((^|\n)[EWID][0-9]{4} [0-9:.]+ +[0-9]+ [^ \n]+:[0-9]+\])");
+  const auto expect_ours_alone = [&](const std::string& name, const std::string& output) {
+    EXPECT_FALSE(std::regex_search(output, grpc_line)) << name << ": a gRPC core line in\n" << output;
+    EXPECT_FALSE(Contains(output, "ssl_transport_security")) << name << ": " << output;
+  };
   for (const Probe& probe : probes) {
     std::vector<std::string> args = {(BinaryDir() / "rivetctl").string(), "--address", server_->address()};
     args.insert(args.end(), probe.tls_flags.begin(), probe.tls_flags.end());
@@ -343,6 +351,7 @@ TEST_F(AccessControlTest, RivetctlExplainsEachTlsFailureWithItsExitCode) {
     const CommandResult result = RunCommand(args);
     EXPECT_EQ(result.exit_code, probe.exit_code) << probe.name << ": " << result.output;
     EXPECT_TRUE(Contains(result.output, probe.words)) << probe.name << ": " << result.output;
+    expect_ours_alone(probe.name, result.output);
   }
   const ServerProcess plaintext;  // TLS to a plaintext port
   const CommandResult result = RunCommand({(BinaryDir() / "rivetctl").string(), "--address",
@@ -350,6 +359,7 @@ TEST_F(AccessControlTest, RivetctlExplainsEachTlsFailureWithItsExitCode) {
   EXPECT_EQ(result.exit_code, 2) << result.output;
   EXPECT_TRUE(Contains(result.output, "the server speaks plaintext (no TLS) and this client spoke TLS"))
       << result.output;
+  expect_ours_alone("TLS to a plaintext port", result.output);
 }
 
 // rivetd's own checks of the access settings, before it serves anything.
