@@ -2,12 +2,14 @@
 // own GigE fake camera (GVCP on UDP port 3956 of the interface, GVSP to the client's port), with
 // its buffers filled from a frame file (tests/fake_camera_support.h) instead of its test pattern.
 //   fake_gige_camera --frame FRAME.png [--serial S] [--interface 127.0.0.1] [--genicam XML]
-//                    [--frequency-hz 50]
+//                    [--frequency-hz 50] [--report-triggers]
 // The frame: an 8/16-bit colour PNG (served as RGB8 / RGB16) or a 16-bit raw Bayer PNG
 // (BayerRG12 or BayerRG16). The camera's sensor is the frame's size, and a pixel format Aravis's
 // fake camera does not list (BayerRG12, BayerRG16, RGB16) is added to its GenICam XML (a copy of
 // Aravis's own, written next to the frame), so that rivetd can ask for it by name.
-// Prints "ready" on stdout once it answers, then serves until SIGTERM or SIGINT. Exit 1 when it
+// Prints "ready" on stdout once it answers, then serves until SIGTERM or SIGINT; with
+// --report-triggers also "triggered" each time its TriggerSoftware register is set (the client's
+// trigger taken; the camera clears it when it sends the frame). Exit 1 when it
 // cannot start (a port already taken, an unknown interface).
 #include <arv.h>
 #include <signal.h>
@@ -15,11 +17,14 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <thread>
 
 #include "core/image/pixels.h"
 #include "tests/fake_camera_support.h"
@@ -50,11 +55,13 @@ int main(int argc, char** argv) {
   CLI::App app("Aravis's GigE Vision fake camera serving one frame file");
   std::string frame_path, serial = "RIVET-GV1", interface = "127.0.0.1", genicam;
   double frequency_hz = 50.0;
+  bool report_triggers = false;
   app.add_option("--frame", frame_path, "the frame to serve (PNG)")->required();
   app.add_option("--serial", serial, "the camera's serial number");
   app.add_option("--interface", interface, "network interface, by name or address");
   app.add_option("--genicam", genicam, "a GenICam XML of its own instead of Aravis's");
   app.add_option("--frequency-hz", frequency_hz, "how often it checks for a trigger and sends a frame");
+  app.add_flag("--report-triggers", report_triggers, "print \"triggered\" when a software trigger is taken");
   CLI11_PARSE(app, argc, argv);
 
   const cv::Mat image = cv::imread(frame_path, cv::IMREAD_UNCHANGED);
@@ -93,9 +100,28 @@ int main(int argc, char** argv) {
   frames.Serve(fake);
   std::printf("ready\n");
   std::fflush(stdout);
+  std::atomic<bool> stopping{false};
+  std::thread reporter;
+  if (report_triggers) {
+    reporter = std::thread([&] {
+      guint32 last = 0;
+      while (!stopping.load()) {
+        guint32 value = 0;
+        arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, &value);
+        if (value != 0 && last == 0) {
+          std::printf("triggered\n");
+          std::fflush(stdout);
+        }
+        last = value;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
+  }
 
   int signal_number = 0;
   sigwait(&stop, &signal_number);
+  stopping.store(true);
+  if (reporter.joinable()) reporter.join();
   g_object_unref(camera);
   std::fprintf(stderr, "fake_gige_camera: served %d frames\n", frames.filled());
   return 0;

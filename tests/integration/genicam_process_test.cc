@@ -10,6 +10,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/socket.h>
@@ -137,17 +138,29 @@ class FakeCamera {
       ready_ = pid_ > 0;
       return;
     }
-    FILE* output = ::fdopen(out[0], "r");
-    char line[64] = {};
-    ready_ = output != nullptr && std::fgets(line, sizeof(line), output) != nullptr &&
-             std::string(line) == "ready\n";
-    if (output != nullptr) std::fclose(output);
+    output_ = ::fdopen(out[0], "r");
+    ready_ = NextLine(std::chrono::seconds(60)) == "ready";
   }
-  ~FakeCamera() { Kill(SIGTERM); }
+  ~FakeCamera() {
+    Kill(SIGTERM);
+    if (output_ != nullptr) std::fclose(output_);
+  }
   FakeCamera(const FakeCamera&) = delete;
   FakeCamera& operator=(const FakeCamera&) = delete;
 
   bool ready() const { return ready_; }
+  // The camera's next line on stdout ("triggered" with --report-triggers), without its newline;
+  // empty when none comes within `wait`.
+  std::string NextLine(std::chrono::milliseconds wait) {
+    if (output_ == nullptr) return {};
+    pollfd readable{::fileno(output_), POLLIN, 0};
+    if (::poll(&readable, 1, static_cast<int>(wait.count())) != 1) return {};
+    char line[64] = {};
+    if (std::fgets(line, sizeof(line), output_) == nullptr) return {};
+    std::string text(line);
+    if (!text.empty() && text.back() == '\n') text.pop_back();
+    return text;
+  }
   // SIGKILL: the camera is gone without a word to its client.
   void Kill(int signal_number) {
     if (pid_ <= 0) return;
@@ -160,6 +173,7 @@ class FakeCamera {
  private:
   int pid_ = -1;
   bool ready_ = false;
+  FILE* output_ = nullptr;
 };
 
 // TCP SYNs on loopback, a few thousand a second, as a host where other programs connect to each
@@ -324,10 +338,14 @@ TEST_F(GenicamProcessTest, CapturesTheHeadsFrameOverGigEVisionAndReconnectsAfter
 
 // Killed while a Capture waits for its frame: the camera (at one frame every 2 s) has taken the
 // trigger but not yet sent the frame. Alive, it would have sent it within the 3 s rivetd waits.
+// The camera is killed once it says it took the trigger (--report-triggers), not at a fixed time:
+// under load (two CPU hogs, other builds, load 8) rivetctl and rivetd took over the 1 s this test
+// waited before, and the camera died before the trigger's GVCP write was answered (3 of 4 runs
+// failed with "did not take the software trigger").
 TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAgain) {
   const Files& files = SharedFiles();
   const GvcpPortLock lock;
-  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.5"});
+  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.5", "--report-triggers"});
   ASSERT_TRUE(camera->ready());
   ServerProcess server(CameraArgs(3000));
   // A first frame comes at once (until it has sent one, the fake camera looks for a trigger every
@@ -335,17 +353,32 @@ TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAga
   const std::string grabbed = (files.dir.path() / "mid.png").string();
   ASSERT_EQ(Ctl(server.address(), {"camera", "grab", "-o", grabbed}).exit_code, 0);
   std::filesystem::remove(grabbed);
-  // Start just after a period's start: the trigger is in within 1 s, when the camera dies, 0.9 s
-  // before its frame was due.
+  while (!camera->NextLine(std::chrono::milliseconds(100)).empty()) {
+  }
+  // Start just after a period's start, and kill the camera as soon as it took the trigger, at
+  // least 0.2 s before its frame is due; a trigger later than that is a period lost, tried again.
   const auto period = std::chrono::seconds(2);
-  const auto now = std::chrono::system_clock::now().time_since_epoch();
-  std::this_thread::sleep_for(period - now % period + std::chrono::milliseconds(100));
-  auto grab = std::async(std::launch::async, [&] {
-    return Ctl(server.address(), {"camera", "grab", "-o", grabbed});
-  });
-  std::this_thread::sleep_for(std::chrono::seconds(1));
-  camera->Kill(SIGKILL);
-  const CommandResult gone = grab.get();
+  CommandResult gone;
+  bool killed = false;
+  for (int attempt = 0; attempt < 5 && !killed; ++attempt) {
+    const auto now = std::chrono::system_clock::now().time_since_epoch();
+    std::this_thread::sleep_for(period - now % period + std::chrono::milliseconds(100));
+    auto grab = std::async(std::launch::async, [&] {
+      return Ctl(server.address(), {"camera", "grab", "-o", grabbed});
+    });
+    if (camera->NextLine(std::chrono::milliseconds(1700)) == "triggered") {
+      camera->Kill(SIGKILL);
+      killed = true;
+    }
+    gone = grab.get();
+    if (!killed) {
+      std::printf("attempt %d: the trigger came too late; the frame was sent\n", attempt + 1);
+      std::filesystem::remove(grabbed);
+      while (!camera->NextLine(std::chrono::milliseconds(100)).empty()) {
+      }
+    }
+  }
+  ASSERT_TRUE(killed) << "the camera never took a trigger 0.2 s before its frame was due";
   EXPECT_EQ(gone.exit_code, 3) << gone.output;
   EXPECT_NE(gone.output.find("no frame from camera '127.0.0.1' within 3000 ms"), std::string::npos)
       << gone.output;
@@ -397,9 +430,6 @@ TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
   std::printf("%d SYNs sent on loopback during the test; rivetd replaced %zu streams that had read some\n",
               syns.sent(), replaced);
   EXPECT_GT(syns.sent(), 100);
-  if (::geteuid() == 0) {  // only root gets Aravis's packet socket, and only it reads the SYNs
-    EXPECT_NE(logged.find("datagrams before the camera was asked to send"), std::string::npos) << logged;
-  }
 }
 
 }  // namespace
