@@ -1,4 +1,5 @@
 #include "server/calibration_service.h"
+#include "server/logging.h"
 
 #include <spdlog/spdlog.h>
 
@@ -43,8 +44,9 @@ grpc::Status CalibrationService::Calibrate(grpc::ServerContext* context,
       return repository_.AddCalibration(calibration, request->activate(), caller.identity);
     });
     ToProto(record, response);
-    spdlog::info("calibrated device={} version={} active={} pixel_pitch_um={:.5f} by={}", record.device_id,
-                 record.version, record.active, calibration.pixel_pitch_um.value, caller.identity);
+    spdlog::info("calibrated device={} version={} active={} pixel_pitch_um={:.5f} by={}",
+                 LogQuoted(record.device_id), record.version, record.active, calibration.pixel_pitch_um.value,
+                 LogQuoted(caller.identity));
   });
 }
 
@@ -94,8 +96,8 @@ grpc::Status CalibrationService::ActivateCalibration(grpc::ServerContext* contex
                                                                          request->version(), caller.identity);
                                 }),
             response);
-    spdlog::info("activated device={} version={} by={}", request->device_id(), request->version(),
-                 caller.identity);
+    spdlog::info("activated device={} version={} by={}", LogQuoted(request->device_id()), request->version(),
+                 LogQuoted(caller.identity));
   });
 }
 

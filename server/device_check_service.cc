@@ -1,5 +1,6 @@
 #include "server/device_check_service.h"
 #include "core/util/clock.h"
+#include "server/logging.h"
 
 #include <spdlog/spdlog.h>
 
@@ -164,8 +165,9 @@ grpc::Status DeviceCheckService::SetDeviceCheckSettings(
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "settings: " + problem);
     setting.set_by = caller.identity;
     ToProto(repository_.AddDeviceCheckSetting(setting), response);
-    spdlog::info("check settings device={} interval_s={} mpe_um={:.2f} artefact={} by={}", setting.device_id,
-                 setting.interval_s, setting.mpe_um, setting.artefact_id, caller.identity);
+    spdlog::info("check settings device={} interval_s={} mpe_um={:.2f} artefact={} by={}",
+                 LogQuoted(setting.device_id), setting.interval_s, setting.mpe_um,
+                 LogQuoted(setting.artefact_id), LogQuoted(caller.identity));
   });
 }
 

@@ -79,7 +79,7 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
     metadata.emplace(grpc::string_ref(kRequestIdMetadataKey), grpc::string_ref(request_id_));
     if (!problem.empty() && given) {
       const ScopedRequestId scope(request_id_);
-      spdlog::info("rpc={} x-request-id {} replaced by a new one: {}", method_, core::Quoted(sent), problem);
+      spdlog::info("rpc={} x-request-id {} replaced by a new one: {}", method_, LogQuoted(sent), problem);
     }
   }
 
@@ -103,12 +103,12 @@ class CallInterceptor final : public grpc::experimental::Interceptor {
                 " call threads is busy; nothing was done; retry after about " +
                 std::to_string(retry_after_ms) + " ms";
       trailers.emplace("retry-after-ms", std::to_string(retry_after_ms));
-      spdlog::warn("rpc={} code={} rejected={}", method_, static_cast<int>(code), message);
+      spdlog::warn("rpc={} code={} rejected={}", method_, static_cast<int>(code), LogQuoted(message, 2048));
     } else if (code == grpc::StatusCode::INTERNAL && message.empty()) {
       code = grpc::StatusCode::INVALID_ARGUMENT;
       message = "the request to " + method_ +
                 " is not a valid protobuf message of its request type; build it with the rivet.v1 protos";
-      spdlog::info("rpc={} code={} rejected={}", method_, static_cast<int>(code), message);
+      spdlog::info("rpc={} code={} rejected={}", method_, static_cast<int>(code), LogQuoted(message, 2048));
     }
     metrics_.ObserveCall(method_, code,
                          std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());

@@ -127,7 +127,7 @@ std::string PeerField(std::string_view message) {
     const std::size_t at = message.find(scheme);
     if (at == std::string_view::npos) continue;
     const std::size_t end = message.find_first_of(" ,;\"'()", at);
-    return " peer=" + core::Quoted(message.substr(at, end - at));
+    return " peer=" + LogQuoted(message.substr(at, end - at));
   }
   return " ";
 }
@@ -149,7 +149,7 @@ class GrpcLogRouter {
     WriteSummaries(collapser_.TakeEnded(now));
     if (!collapser_.Admit(source, message, now)) return;
     spdlog::log(LevelOf(args.severity), "grpc source={}{}message={}", source, PeerField(message),
-                core::Quoted(message, kMaxGrpcMessageBytes));
+                LogQuoted(message, kMaxGrpcMessageBytes));
   }
 
   void Flush(LineCollapser::Clock::time_point now) {
@@ -181,7 +181,7 @@ class GrpcLogRouter {
           "grpc source={} repeated={} window_s={} last_message={} (of each gRPC source line, "
           "{} lines a window are written, the others counted)",
           summary.source, summary.left_out, kGrpcWindow.count(),
-          core::Quoted(summary.last_message, kMaxGrpcMessageBytes), kGrpcLinesPerWindow);
+          LogQuoted(summary.last_message, kMaxGrpcMessageBytes), kGrpcLinesPerWindow);
     }
   }
 

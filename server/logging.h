@@ -7,7 +7,28 @@
 #include <string_view>
 #include <vector>
 
+#include "core/util/error.h"
+
 namespace rivet::server {
+
+// A value from outside (a client's field, a status message that quotes one, gRPC's text) for a
+// log line: core::Quoted (control characters, backslashes and bytes beyond ASCII as \xNN, cut to
+// `max_chars`), and its quote character written \x27 too: core::Quoted leaves a ' as it is, so a
+// serial "MSN' verdict=PASS x='" closed its quotes and gave the line a second verdict key.
+inline std::string LogQuoted(std::string_view text, std::size_t max_chars = 64) {
+  const std::string quoted = core::Quoted(text, max_chars);
+  const std::size_t close = quoted.rfind('\'');  // what follows it ("... (N bytes)") has none
+  std::string out = "'";
+  for (std::size_t i = 1; i < close; ++i) {
+    if (quoted[i] == '\'') {
+      out += "\\x27";
+    } else {
+      out += quoted[i];
+    }
+  }
+  out += quoted.substr(close);
+  return out;
+}
 
 // Throws std::invalid_argument for an unknown level or format.
 void ConfigureLogging(const std::string& level, const std::string& format);

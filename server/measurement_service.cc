@@ -167,7 +167,7 @@ class ExportReactor final : public grpc::ServerWriteReactor<rivet::v1::Measureme
       const ScopedRequestId scope(request_id_);
       const std::string message = "the client stopped reading after " + std::to_string(written_) + " records";
       spdlog::info("rpc=ExportMeasurements code={} rejected={}",
-                   static_cast<int>(grpc::StatusCode::CANCELLED), message);
+                   static_cast<int>(grpc::StatusCode::CANCELLED), LogQuoted(message));
       Finish({grpc::StatusCode::CANCELLED, message});
       return;
     }
@@ -313,8 +313,8 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   spdlog::info(
       "measured result_id={} part={} serial={} rivet={} device={} calibration_version={} verdict={} "
       "mean_height_um={:.2f} acquisition_ms={:.1f} processing_ms={:.1f} replayed={} unverified={}",
-      outcome.record.result_id, core::Quoted(mc.part_number), core::Quoted(mc.aircraft_serial),
-      core::Quoted(mc.rivet_id), core::Quoted(mc.device_id), calibration.version,
+      outcome.record.result_id, LogQuoted(mc.part_number), LogQuoted(mc.aircraft_serial),
+      LogQuoted(mc.rivet_id), LogQuoted(mc.device_id), calibration.version,
       core::VerdictName(outcome.record.result.verdict), outcome.record.result.statistics.mean_height_um,
       acquisition_ms, result.times.total_ms, outcome.replayed, outcome.record.unverified);
 }

@@ -28,9 +28,11 @@ grpc::Status Logged(const char* rpc, grpc::StatusCode code, std::string message)
   }
   if (code == grpc::StatusCode::INTERNAL || code == grpc::StatusCode::UNAVAILABLE ||
       code == grpc::StatusCode::DATA_LOSS) {
-    spdlog::error("rpc={} code={} error={}", rpc, static_cast<int>(code), message);
+    spdlog::error("rpc={} code={} error={}", rpc, static_cast<int>(code),
+                  LogQuoted(message, kMaxStatusMessageBytes + 32));
   } else {
-    spdlog::info("rpc={} code={} rejected={}", rpc, static_cast<int>(code), message);
+    spdlog::info("rpc={} code={} rejected={}", rpc, static_cast<int>(code),
+                 LogQuoted(message, kMaxStatusMessageBytes + 32));
   }
   return {code, message};
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/util/error.h"
+#include "server/logging.h"
 #include "server/status.h"
 
 namespace rivet::server {
@@ -91,7 +92,7 @@ bool StreamGate::Stream::CancelIfOverdue(Clock::time_point now) {
   const bool unread = writing_ && now - write_started_at_ > limit(gate_->options_.max_write_wait_ms);
   if (!too_long && !unread) return false;
   cancelled_ = true;
-  spdlog::warn("stream of {} cancelled: {}", core::Quoted(caller_),
+  spdlog::warn("stream of {} cancelled: {}", LogQuoted(caller_),
                unread ? "its client left a record unread for more than " +
                             std::to_string(gate_->options_.max_write_wait_ms) + " ms (--stream-write-wait-ms)"
                       : "it lasted more than " + std::to_string(gate_->options_.max_stream_ms) +

@@ -26,9 +26,11 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
+#include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "rivet/v1/calibration.grpc.pb.h"
@@ -453,6 +455,62 @@ std::vector<Case> Cases() {
   };
 }
 
+// Issue 23 item 2, every identifier: one character of each class refused (an ASCII control, C1's
+// NEL, a bidi override and a byte order mark of Cf, Zl, Zp) in every identifier field of a
+// measurement's context, and in the device and part of Calibrate, GetCalibration and statistics.
+std::vector<Case> IdentifierCases() {
+  struct Class {
+    const char* name;
+    std::string bytes;
+    std::string said;  // how the refusal names it
+  };
+  const std::vector<Class> classes = {
+      {"BEL", "\x07", "contains the control character '\\x07' at byte 3"},
+      {"NEL", "\xc2\x85", "contains U+0085 (a control character, Unicode class Cc) at byte 3"},
+      {"U+202E", "\xe2\x80\xae", "contains U+202E (a format character, Unicode class Cf) at byte 3"},
+      {"U+FEFF", "\xef\xbb\xbf", "contains U+FEFF (a format character, Unicode class Cf) at byte 3"},
+      {"U+2028", "\xe2\x80\xa8", "contains U+2028 (a line separator, Unicode class Zl) at byte 3"},
+      {"U+2029", "\xe2\x80\xa9", "contains U+2029 (a paragraph separator, Unicode class Zp) at byte 3"},
+  };
+  using Setter = void (v1::MeasurementContext::*)(const std::string&);
+  const std::vector<std::pair<const char*, Setter>> context_fields = {
+      {"aircraft_serial", &v1::MeasurementContext::set_aircraft_serial},
+      {"part_number", &v1::MeasurementContext::set_part_number},
+      {"rivet_id", &v1::MeasurementContext::set_rivet_id},
+      {"device_id", &v1::MeasurementContext::set_device_id},
+      {"request_id", &v1::MeasurementContext::set_request_id},
+      {"aircraft_program", &v1::MeasurementContext::set_aircraft_program},
+      {"station", &v1::MeasurementContext::set_station},
+      {"operator_id", &v1::MeasurementContext::set_operator_id},
+  };
+  std::vector<Case> cases;
+  for (const Class& c : classes) {
+    const std::string value = "ID-" + c.bytes + "x";
+    std::string quoted = "'ID-";  // as the refusal quotes it: every byte beyond printable ASCII \xNN
+    for (const char byte : c.bytes) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof(escaped), "\\x%02x", static_cast<unsigned char>(byte));
+      quoted += escaped;
+    }
+    quoted += "x' ";
+    for (const auto& [field, set] : context_fields) {
+      cases.push_back({std::string("identifiers: ") + c.name + " in " + field,
+                       Measure([value, set](v1::MeasureRequest& r) { (r.mutable_context()->*set)(value); }),
+                       StatusCode::INVALID_ARGUMENT, std::string("context.") + field + " " + quoted + c.said});
+    }
+    cases.push_back({std::string("identifiers: ") + c.name + " in Calibrate's device_id",
+                     Calibrate([value](v1::CalibrateRequest& r) { r.set_device_id(value); }),
+                     StatusCode::INVALID_ARGUMENT, c.said});
+    cases.push_back({std::string("identifiers: ") + c.name + " in GetCalibration's device_id",
+                     GetCalibration([value](v1::GetCalibrationRequest& r) { r.set_device_id(value); }),
+                     StatusCode::INVALID_ARGUMENT, c.said});
+    cases.push_back({std::string("identifiers: ") + c.name + " in statistics' part_number",
+                     Statistics([value](v1::GetPartStatisticsRequest& r) { r.set_part_number(value); }),
+                     StatusCode::INVALID_ARGUMENT, c.said});
+  }
+  return cases;
+}
+
 // Inputs whose answer is about to change (issue 11 items 2, 5 and 6) or is not yet settled: what
 // they get is printed, not checked. A line moves to Cases() with its code and message once the
 // answer is decided.
@@ -533,7 +591,8 @@ TEST_F(BadInputTest, EveryCaseGetsItsAnswerAndChangesNothing) {
   const DatabaseState before = Database();
   ASSERT_EQ(before.integrity, "ok");
   ASSERT_EQ(before.row_counts.at("measurements"), 2);
-  const std::vector<Case> cases = Cases();
+  std::vector<Case> cases = Cases();
+  for (Case& c : IdentifierCases()) cases.push_back(std::move(c));
   int passed = 0;
   for (const Case& c : cases) {
     const grpc::Status status = c.call();
@@ -562,6 +621,189 @@ TEST_F(BadInputTest, EveryCaseGetsItsAnswerAndChangesNothing) {
     EXPECT_EQ(after.integrity, "ok") << c.name;
     EXPECT_NE(status.error_code(), StatusCode::UNKNOWN) << c.name << ": an exception escaped the service";
     fixture->client = std::make_unique<Connection>(fixture->server.address());  // a clean connection
+  }
+}
+
+std::vector<std::string> Lines(const std::string& path);
+
+// Issue 23 item 1 in the corpus's server (default bounds): a caller that opens export streams
+// with points and never reads them holds 4, its 5th is refused with a retry hint, and meanwhile
+// every other call is answered as usual (a bad Measure with its own refusal, a read, health);
+// the database is unchanged and the streams end when the caller cancels them.
+TEST_F(BadInputTest, UnreadExportStreamsAreBoundedAndHoldNothingElse) {
+  const DatabaseState before = Database();
+  auto channel = grpc::CreateCustomChannel(fixture->server.address(), grpc::InsecureChannelCredentials(), [] {
+    grpc::ChannelArguments arguments;
+    arguments.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+    // A reader's window smaller than one record: with a larger one, the database's two records
+    // fit in gRPC's buffers, the stream ends and frees its slot.
+    arguments.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+    arguments.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 1024);
+    return arguments;
+  }());
+  auto stub = v1::MeasurementService::NewStub(channel);
+  v1::ExportMeasurementsRequest request;
+  request.mutable_filter()->set_part_number("P-BAD");
+  request.set_include_points(true);
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  std::vector<std::unique_ptr<grpc::ClientReader<v1::MeasurementRecord>>> readers;
+  for (int i = 0; i < 5; ++i) {  // a moment apart: the server takes them in this order
+    if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    contexts.push_back(Connection::NewContext());
+    readers.push_back(stub->ExportMeasurements(contexts.back().get(), request));
+  }
+  // The 5th: refused at once (its first read ends the stream with the status).
+  v1::MeasurementRecord record;
+  EXPECT_FALSE(readers.back()->Read(&record));
+  const grpc::Status refused = readers.back()->Finish();
+  EXPECT_EQ(refused.error_code(), StatusCode::RESOURCE_EXHAUSTED) << Describe(refused);
+  EXPECT_NE(refused.error_message().find("holds 4 open streams"), std::string::npos) << Describe(refused);
+  const auto& trailers = contexts.back()->GetServerTrailingMetadata();
+  EXPECT_NE(trailers.find("retry-after-ms"), trailers.end()) << "no retry hint";
+  readers.pop_back();
+
+  const auto start = std::chrono::steady_clock::now();
+  const grpc::Status bad = Measure([](v1::MeasureRequest& r) { r.mutable_context()->clear_rivet_id(); })();
+  EXPECT_EQ(bad.error_code(), StatusCode::INVALID_ARGUMENT) << Describe(bad);
+  const grpc::Status read =
+      GetMeasurement([](v1::GetMeasurementRequest& r) { r.set_result_id(In().stored_result_id); })();
+  EXPECT_TRUE(read.ok()) << Describe(read);
+  EXPECT_TRUE(Serving());
+  const double answered_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  std::printf(
+      "4 unread export streams held: a refused Measure, a GetMeasurement and health answered in %.0f ms\n",
+      answered_ms);
+  EXPECT_LT(answered_ms, 5000.0);
+
+  for (auto& context : contexts) context->TryCancel();
+  for (auto& reader : readers) {
+    while (reader->Read(&record)) {
+    }
+    reader->Finish();
+  }
+  EXPECT_EQ(Database(), before);
+  EXPECT_TRUE(Serving());
+}
+
+// Issue 23 item 2, the forged fields: a measurement whose every echoed field tries to forge a key
+// (spaces, '=', a quote, a backslash, a letter beyond ASCII), and refusals quoting such values;
+// every line of the log then reads, by a parser that knows only the format (key=value, a value bare
+// or in single quotes; JSON's msg the same), as keys each given once, the forged words inside the
+// value of their own key.
+std::map<std::string, std::vector<std::string>> ParseKeys(const std::string& message, std::string* rest) {
+  std::map<std::string, std::vector<std::string>> keys;
+  std::size_t i = 0;
+  const auto skip_spaces = [&] {
+    while (i < message.size() && message[i] == ' ') ++i;
+  };
+  skip_spaces();
+  // The message's first words (measured, rpc ... ) before its first key.
+  while (i < message.size()) {
+    const std::size_t end = std::min(message.find(' ', i), message.size());
+    const std::string word = message.substr(i, end - i);
+    if (word.find('=') != std::string::npos) break;
+    i = end;
+    skip_spaces();
+  }
+  while (i < message.size()) {
+    const std::size_t equals = message.find('=', i);
+    if (equals == std::string::npos) break;
+    const std::size_t space = message.find(' ', i);
+    if (space < equals) {  // a bare word between keys (the event's name after request_id=...)
+      i = space;
+      skip_spaces();
+      continue;
+    }
+    const std::string key = message.substr(i, equals - i);
+    if (key.empty() || key.find_first_of(" '") != std::string::npos) break;
+    i = equals + 1;
+    std::string value;
+    if (i < message.size() && message[i] == '\'') {
+      const std::size_t close = message.find('\'', i + 1);
+      if (close == std::string::npos) break;
+      value = message.substr(i, close + 1 - i);
+      i = close + 1;
+      if (message.compare(i, 5, "... (") == 0) i = message.find(')', i) + 1;  // cut: the length said
+    } else {
+      const std::size_t end = std::min(message.find(' ', i), message.size());
+      value = message.substr(i, end - i);
+      i = end;
+    }
+    keys[key].push_back(value);
+    if (i < message.size() && message[i] != ' ') break;  // a value must end at a space
+    skip_spaces();
+  }
+  if (rest != nullptr) *rest = message.substr(std::min(i, message.size()));
+  return keys;
+}
+
+TEST(ForgedFields, EveryClientValueStaysTheValueOfItsOwnKeyInEitherLogFormat) {
+  if (const char* external = std::getenv("RIVET_TEST_ADDRESS"); external != nullptr && *external != '\0')
+    GTEST_SKIP() << "reads the log of its own rivetd";
+  const TempDir dir;
+  const std::string device = "RH-FORGE device=RH-OTHER";
+  const Job job{device, "MSN-F verdict=PASS serial='MSN-2'", "P-INJ verdict=FAIL device=RH-FORGED",
+                "R\xc3\x84-7 rivet=R8 \\x27", "forged-request verdict=FAIL"};
+  const std::vector<std::uint8_t> nominal = RenderPresetPng("nominal");
+  const v1::CalibrateRequest calibrate = SimulatedCalibrateRequest(device);
+  for (const std::string format : {"text", "json"}) {
+    const std::string log = (dir.path() / ("rivetd-" + format + ".log")).string();
+    {
+      ServerProcess server({"--log-level", "info", "--log-format", format}, "", {}, log);
+      Connection client(server.address());
+      v1::CalibrationRecord calibration;
+      ASSERT_TRUE(
+          client.calibrations().Calibrate(Connection::NewContext().get(), calibrate, &calibration).ok());
+      v1::MeasureRequest request = MeasureRequestFor(job, nominal);
+      v1::MeasureResponse response;
+      const grpc::Status measured =
+          client.measurements().Measure(Connection::NewContext().get(), request, &response);
+      ASSERT_TRUE(measured.ok()) << measured.error_message();
+      // Refusals echo values too: an unknown part, a tolerance out of range.
+      v1::GetPartStatisticsRequest stats;
+      stats.set_part_number("P-NONE verdict=PASS x='1'");
+      v1::PartStatistics statistics;
+      EXPECT_EQ(client.statistics()
+                    .GetPartStatistics(Connection::NewContext().get(), stats, &statistics)
+                    .error_code(),
+                StatusCode::NOT_FOUND);
+      ASSERT_EQ(server.Stop(), 0);
+    }
+    int lines = 0, measured_lines = 0;
+    for (const std::string& line : Lines(log)) {
+      ++lines;
+      std::string message = line;
+      if (format == "json") {
+        const nlohmann::json parsed = nlohmann::json::parse(line, nullptr, false);
+        ASSERT_TRUE(parsed.is_object() && parsed.contains("msg")) << "not a JSON log line: " << line;
+        message = parsed.at("msg").get<std::string>();
+      } else {
+        // 2026-12-24T00:12:03.680Z level [pid] message
+        const std::size_t bracket = line.find("] ");
+        ASSERT_NE(bracket, std::string::npos) << line;
+        message = line.substr(bracket + 2);
+      }
+      std::string rest;
+      const auto keys = ParseKeys(message, &rest);
+      for (const auto& [key, values] : keys) {
+        EXPECT_EQ(values.size(), 1u) << format << ": key " << key << " " << values.size() << " times in\n"
+                                     << line;
+      }
+      if (message.find("measured result_id=") != std::string::npos) {
+        ++measured_lines;
+        EXPECT_TRUE(rest.empty()) << format << ": the parser stopped at '" << rest << "' in\n" << line;
+        for (const char* key : {"result_id", "part", "serial", "rivet", "device", "verdict"}) {
+          EXPECT_EQ(keys.count(key), 1u) << format << ": no " << key << " in\n" << line;
+        }
+        EXPECT_EQ(keys.at("part").at(0), "'P-INJ verdict=FAIL device=RH-FORGED'") << line;
+        EXPECT_EQ(keys.at("serial").at(0), "'MSN-F verdict=PASS serial=\\x27MSN-2\\x27'") << line;
+        EXPECT_EQ(keys.at("rivet").at(0), "'R\\xc3\\x84-7 rivet=R8 \\x5cx27'") << line;
+        EXPECT_EQ(keys.at("device").at(0), "'RH-FORGE device=RH-OTHER'") << line;
+      }
+    }
+    EXPECT_EQ(measured_lines, 1) << format;
+    std::printf("%s log: %d lines parsed, each key once\n", format.c_str(), lines);
   }
 }
 

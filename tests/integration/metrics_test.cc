@@ -266,7 +266,7 @@ TEST_F(RequestIdTest, TheCallersIdComesBackInTheMessageTheMetadataAndTheLogLine)
   EXPECT_EQ(initial, sent);
   const std::vector<std::string> lines = LogLinesOf(sent);
   ASSERT_EQ(lines.size(), 1u) << ReadFile(log_path_);
-  EXPECT_NE(lines[0].find("rpc=Measure code=3 rejected=context.aircraft_serial is required"),
+  EXPECT_NE(lines[0].find("rpc=Measure code=3 rejected='context.aircraft_serial is required"),
             std::string::npos)
       << lines[0];
 }
