@@ -13,6 +13,14 @@
 // With 1 client and more in the same run (e.g. --clients 1,16), it ends with the overload summary
 // of issue 23: the most clients' admitted p99 against the one-client p99 (goal: at most 2x),
 // their refusals by code and how fast a refusal came (p50, p99), and the peak RSS.
+// --hostile adds, to every phase of more than one client, the other cases of issue 23 at once:
+// a reader holding its 4 export streams with points (the most one caller may) unread for the
+// whole phase, and a 5th refused; a client sending, without pause, Measure requests whose
+// identifiers carry one character of each refused class (an ASCII control, NEL, U+2028,
+// U+2029, U+202E, U+200B); a client opening connection after connection that sends an HTTP/1
+// request instead of HTTP/2's preface (the plaintext port's handshake flood); and the clients'
+// part numbers forged ("P-LOAD-16 verdict=FAIL device=RH-FORGED"). The summary then says what
+// the hostile clients got, by code, and how fast.
 // --rivetd-args "ARGS" passes space-separated arguments to every rivetd (e.g.
 // "--max-wait-service-times 0" for admission without its wait target, as before issue 23).
 //
@@ -22,7 +30,12 @@
 // spread over them in turn; the peak RSS is then the largest of the N.
 //
 //   build/release/bench/load_bench [--seconds 10] [--clients 1,2,4] [--bomb-clients 1,4]
-//                                  [--database DB] [--servers 1] [--rivetd-args "ARGS"]
+//                                  [--database DB] [--servers 1] [--rivetd-args "ARGS"] [--hostile]
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -49,6 +62,16 @@ constexpr const char* kDevice = "RH-LOAD";
 // would measure its own loop, not the server.
 constexpr auto kRefusedPause = std::chrono::milliseconds(50);
 
+// What the hostile clients of --hostile got in a phase.
+struct HostileResult {
+  bool ran = false;
+  int streams_held = 0;      // unread exports open for the whole phase
+  std::string fifth_stream;  // the code of the stream past the caller's bound
+  std::vector<double> identifier_ms;
+  std::map<std::string, int> identifier_by_code;
+  int connections = 0, connections_closed = 0;
+};
+
 struct PhaseResult {
   int clients = 0;
   int sent = 0;
@@ -58,6 +81,7 @@ struct PhaseResult {
   std::map<std::string, int> refused_by_code;
   double peak_rss_mib = 0.0;
   bool peak_since_phase = true;  // false: the kernel refused the reset, the peak is since start
+  HostileResult hostile;
 };
 
 std::string CodeCounts(const std::map<std::string, int>& counts) {
@@ -72,10 +96,107 @@ std::string CodeCounts(const std::map<std::string, int>& counts) {
 // `clients` threads send requests made by `request_for(sequence number)` until `seconds` pass.
 using Servers = std::vector<std::unique_ptr<testing::ServerProcess>>;
 
+// A connection to `address` that sends an HTTP/1 request where gRPC expects HTTP/2's preface,
+// waited for until the server closes it. True when it did.
+bool GarbagePreface(const std::string& address) {
+  const std::size_t colon = address.rfind(':');
+  sockaddr_in server{};
+  server.sin_family = AF_INET;
+  server.sin_port = htons(static_cast<std::uint16_t>(std::stoi(address.substr(colon + 1))));
+  inet_pton(AF_INET, address.substr(0, colon).c_str(), &server.sin_addr);
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  constexpr std::string_view kRequest = "GET / HTTP/1.1\r\nHost: rivetd\r\n\r\n";
+  bool closed = false;
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&server), sizeof(server)) == 0 &&
+      ::send(fd, kRequest.data(), kRequest.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(kRequest.size())) {
+    const timeval wait{10, 0};
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof(wait));
+    char ignored[512];
+    ssize_t got = 0;
+    while ((got = ::recv(fd, ignored, sizeof(ignored), 0)) > 0) {
+    }
+    closed = got == 0;
+  }
+  ::close(fd);
+  return closed;
+}
+
+// The hostile clients of --hostile against `address` until `end`.
+void RunHostile(const std::string& address, Clock::time_point end, HostileResult& result) {
+  result.ran = true;
+  std::mutex mutex;
+  std::vector<std::thread> threads;
+  // The reader: its 4 streams, opened and never read, and a 5th.
+  threads.emplace_back([&] {
+    client::ClientOptions options;
+    options.address = address;
+    client::RivetClient reader(options);
+    v1::ExportMeasurementsRequest request;
+    request.mutable_filter()->set_part_number("P-LOAD-1");
+    request.set_include_points(true);
+    std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+    std::vector<std::unique_ptr<grpc::ClientReader<v1::MeasurementRecord>>> streams;
+    for (int i = 0; i < 5; ++i) {
+      contexts.push_back(reader.NewStreamingContext());
+      streams.push_back(reader.measurements().ExportMeasurements(contexts.back().get(), request));
+    }
+    v1::MeasurementRecord record;
+    streams.back()->Read(&record);  // the 5th: refused at once
+    const grpc::Status fifth = streams.back()->Finish();
+    streams.pop_back();
+    contexts.pop_back();
+    {
+      std::lock_guard lock(mutex);
+      result.fifth_stream = testing::StatusCodeName(fifth.error_code());
+      result.streams_held = static_cast<int>(streams.size());
+    }
+    std::this_thread::sleep_until(end);
+    for (auto& context : contexts) context->TryCancel();
+    for (auto& stream : streams) {
+      while (stream->Read(&record)) {
+      }
+      stream->Finish();
+    }
+  });
+  // Identifiers with a character of each refused class, one request after another.
+  threads.emplace_back([&] {
+    client::ClientOptions options;
+    options.address = address;
+    options.timeout_s = 60;
+    client::RivetClient client(options);
+    const std::vector<std::string> characters = {"\x07",         "\xc2\x85",     "\xe2\x80\xa8",
+                                                 "\xe2\x80\xa9", "\xe2\x80\xae", "\xe2\x80\x8b"};
+    for (int n = 0; Clock::now() < end; ++n) {
+      v1::MeasureRequest request = testing::MeasureRequestFor(
+          {kDevice, "MSN-HOSTILE", "P-HOSTILE", "R" + characters[n % characters.size()] + "level=error", ""},
+          {});
+      v1::MeasureResponse response;
+      const Clock::time_point sent = Clock::now();
+      const grpc::Status status =
+          client.measurements().Measure(client.NewContext().get(), request, &response);
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
+      std::lock_guard lock(mutex);
+      result.identifier_ms.push_back(ms);
+      ++result.identifier_by_code[testing::StatusCodeName(status.error_code())];
+    }
+  });
+  // The handshake flood of a plaintext port: connection after connection of HTTP/1.
+  threads.emplace_back([&] {
+    while (Clock::now() < end) {
+      const bool closed = GarbagePreface(address);
+      std::lock_guard lock(mutex);
+      ++result.connections;
+      result.connections_closed += closed ? 1 : 0;
+    }
+  });
+  for (auto& thread : threads) thread.join();
+}
+
 // `clients` threads, client c on server c mod N, send requests made by `request_for(sequence
-// number)` until `seconds` pass.
+// number)` until `seconds` pass; with `hostile`, the hostile clients too (on the first server).
 PhaseResult RunPhase(const Servers& servers, int clients, double seconds,
-                     const std::function<v1::MeasureRequest(int)>& request_for) {
+                     const std::function<v1::MeasureRequest(int)>& request_for, bool hostile = false) {
   PhaseResult result;
   result.clients = clients;
   for (const auto& server : servers)
@@ -86,6 +207,7 @@ PhaseResult RunPhase(const Servers& servers, int clients, double seconds,
   const Clock::time_point end =
       start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   std::vector<std::thread> threads;
+  if (hostile) threads.emplace_back([&] { RunHostile(servers.front()->address(), end, result.hostile); });
   for (int c = 0; c < clients; ++c) {
     threads.emplace_back([&, c] {
       client::ClientOptions options;
@@ -150,6 +272,15 @@ void PrintOverloadSummary(const std::vector<PhaseResult>& phases) {
       most->refused_ms.size(), CodeCounts(most->refused_by_code).c_str(),
       testing::Percentile(most->refused_ms, 50), testing::Percentile(most->refused_ms, 99),
       most->peak_rss_mib);
+  const HostileResult& h = most->hostile;
+  if (!h.ran) return;
+  std::printf(
+      "hostile, beside those %d clients: %d unread export streams held the whole phase, the 5th %s; "
+      "%zu Measure with refused identifiers (%s), answered in p50 %.1f ms / p99 %.1f ms; %d HTTP/1 "
+      "connections to the gRPC port, %d closed by the server; the clients' part numbers forged\n",
+      most->clients, h.streams_held, h.fifth_stream.c_str(), h.identifier_ms.size(),
+      CodeCounts(h.identifier_by_code).c_str(), testing::Percentile(h.identifier_ms, 50),
+      testing::Percentile(h.identifier_ms, 99), h.connections, h.connections_closed);
 }
 
 std::vector<int> ParseList(const std::string& list) {
@@ -165,19 +296,20 @@ std::vector<int> ParseList(const std::string& list) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, std::string> flags = {{"--seconds", "10"},    {"--clients", "1,2,4"},
-                                              {"--bomb-clients", ""}, {"--database", ""},
-                                              {"--servers", "1"},     {"--rivetd-args", ""}};
+  std::map<std::string, std::string> flags = {
+      {"--seconds", "10"}, {"--clients", "1,2,4"}, {"--bomb-clients", ""}, {"--database", ""},
+      {"--servers", "1"},  {"--rivetd-args", ""},  {"--hostile", "no"}};
   if (!testing::ParseBenchmarkFlags(argc, argv, flags)) {
     std::fprintf(stderr,
                  "usage: load_bench [--seconds S] [--clients 1,2,4] [--bomb-clients 1,4] [--database DB] "
-                 "[--servers N] [--rivetd-args \"ARGS\"]\n");
+                 "[--servers N] [--rivetd-args \"ARGS\"] [--hostile yes]\n");
     return 2;
   }
   const double seconds = std::stod(flags["--seconds"]);
   const std::vector<int> client_counts = ParseList(flags["--clients"]);
   const std::vector<int> bomb_client_counts = ParseList(flags["--bomb-clients"]);
   const std::vector<std::string> rivetd_args = SplitWords(flags["--rivetd-args"]);
+  const bool hostile = flags["--hostile"] == "yes";
   Servers servers;
   servers.push_back(std::make_unique<testing::ServerProcess>(rivetd_args, flags["--database"]));
   const testing::ServerProcess& server = *servers.front();
@@ -206,13 +338,18 @@ int main(int argc, char** argv) {
   }
   std::vector<PhaseResult> phases;
   for (int clients : client_counts) {
-    const std::string part = std::string("P-LOAD-") + std::to_string(clients);
+    const bool hostile_phase = hostile && clients > 1;
+    const std::string part = std::string("P-LOAD-") + std::to_string(clients) +
+                             (hostile_phase ? " verdict=FAIL device=RH-FORGED" : "");
     const std::string run = std::to_string(::getpid()) + "-" + std::to_string(clients);
-    const PhaseResult r = RunPhase(servers, clients, seconds, [&](int n) {
-      const std::string rivet = std::string("R") + std::to_string(n);
-      return testing::MeasureRequestFor({kDevice, "MSN-LOAD", part, rivet, "load-" + run + "-" + rivet},
-                                        frames[static_cast<std::size_t>(n) % frames.size()]);
-    });
+    const PhaseResult r = RunPhase(
+        servers, clients, seconds,
+        [&](int n) {
+          const std::string rivet = std::string("R") + std::to_string(n);
+          return testing::MeasureRequestFor({kDevice, "MSN-LOAD", part, rivet, "load-" + run + "-" + rivet},
+                                            frames[static_cast<std::size_t>(n) % frames.size()]);
+        },
+        hostile_phase);
     std::printf("| %d | %d | %zu | %zu (%s) | %.1f | %.1f | %.1f | %.1f | %.0f%s |\n", r.clients, r.sent,
                 r.admitted_ms.size(), r.refused_ms.size(), CodeCounts(r.refused_by_code).c_str(),
                 static_cast<double>(r.admitted_ms.size()) / r.seconds, testing::Percentile(r.admitted_ms, 50),
