@@ -6,15 +6,21 @@
 //
 // GVCP's port is fixed (UDP 3956 on 127.0.0.1), so these tests hold a file lock while their
 // camera runs: two runs at once on one machine take turns instead of answering each other.
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
@@ -132,17 +138,29 @@ class FakeCamera {
       ready_ = pid_ > 0;
       return;
     }
-    FILE* output = ::fdopen(out[0], "r");
-    char line[64] = {};
-    ready_ = output != nullptr && std::fgets(line, sizeof(line), output) != nullptr &&
-             std::string(line) == "ready\n";
-    if (output != nullptr) std::fclose(output);
+    output_ = ::fdopen(out[0], "r");
+    ready_ = NextLine(std::chrono::seconds(60)) == "ready";
   }
-  ~FakeCamera() { Kill(SIGTERM); }
+  ~FakeCamera() {
+    Kill(SIGTERM);
+    if (output_ != nullptr) std::fclose(output_);
+  }
   FakeCamera(const FakeCamera&) = delete;
   FakeCamera& operator=(const FakeCamera&) = delete;
 
   bool ready() const { return ready_; }
+  // The camera's next line on stdout ("triggered" with --report-triggers), without its newline;
+  // empty when none comes within `wait`.
+  std::string NextLine(std::chrono::milliseconds wait) {
+    if (output_ == nullptr) return {};
+    pollfd readable{::fileno(output_), POLLIN, 0};
+    if (::poll(&readable, 1, static_cast<int>(wait.count())) != 1) return {};
+    char line[64] = {};
+    if (std::fgets(line, sizeof(line), output_) == nullptr) return {};
+    std::string text(line);
+    if (!text.empty() && text.back() == '\n') text.pop_back();
+    return text;
+  }
   // SIGKILL: the camera is gone without a word to its client.
   void Kill(int signal_number) {
     if (pid_ <= 0) return;
@@ -155,6 +173,57 @@ class FakeCamera {
  private:
   int pid_ = -1;
   bool ready_ = false;
+  FILE* output_ = nullptr;
+};
+
+// TCP SYNs on loopback, a few thousand a second, as a host where other programs connect to each
+// other sends: non-blocking connects to a listener whose accept queue is full (so the kernel drops
+// each SYN and nothing else is sent), each socket closed at once. A GigE Vision stream of Aravis's
+// packet socket reads such SYNs until its filter is attached, and a SYN read first made Aravis
+// discard the fake camera's frames as late (issue 23 item 6).
+class LoopbackSyns {
+ public:
+  LoopbackSyns() {
+    listener_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t length = sizeof(address);
+    if (listener_ < 0 || ::bind(listener_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0 ||
+        ::listen(listener_, 0) != 0 ||
+        ::getsockname(listener_, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+      throw std::runtime_error("cannot listen on loopback");
+    }
+    // The one connection the queue holds; the SYNs after it are dropped.
+    filler_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    ::connect(filler_, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+    thread_ = std::thread([this, address] {
+      while (!stop_.load()) {
+        const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+        if (s >= 0) {
+          if (::connect(s, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0)
+            sent_.fetch_add(1);
+          ::close(s);
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    });
+  }
+  ~LoopbackSyns() {
+    stop_.store(true);
+    thread_.join();
+    ::close(filler_);
+    ::close(listener_);
+  }
+  LoopbackSyns(const LoopbackSyns&) = delete;
+  LoopbackSyns& operator=(const LoopbackSyns&) = delete;
+  int sent() const { return sent_.load(); }
+
+ private:
+  int listener_ = -1, filler_ = -1;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> sent_{0};
+  std::thread thread_;
 };
 
 class GenicamProcessTest : public ::testing::Test {
@@ -269,10 +338,14 @@ TEST_F(GenicamProcessTest, CapturesTheHeadsFrameOverGigEVisionAndReconnectsAfter
 
 // Killed while a Capture waits for its frame: the camera (at one frame every 2 s) has taken the
 // trigger but not yet sent the frame. Alive, it would have sent it within the 3 s rivetd waits.
+// The camera is killed once it says it took the trigger (--report-triggers), not at a fixed time:
+// under load (two CPU hogs, other builds, load 8) rivetctl and rivetd took over the 1 s this test
+// waited before, and the camera died before the trigger's GVCP write was answered (3 of 4 runs
+// failed with "did not take the software trigger").
 TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAgain) {
   const Files& files = SharedFiles();
   const GvcpPortLock lock;
-  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.5"});
+  auto camera = FakeCamera::Serving(files.nominal, {"--frequency-hz", "0.5", "--report-triggers"});
   ASSERT_TRUE(camera->ready());
   ServerProcess server(CameraArgs(3000));
   // A first frame comes at once (until it has sent one, the fake camera looks for a trigger every
@@ -280,17 +353,32 @@ TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAga
   const std::string grabbed = (files.dir.path() / "mid.png").string();
   ASSERT_EQ(Ctl(server.address(), {"camera", "grab", "-o", grabbed}).exit_code, 0);
   std::filesystem::remove(grabbed);
-  // Start just after a period's start: the trigger is in within 1 s, when the camera dies, 0.9 s
-  // before its frame was due.
+  while (!camera->NextLine(std::chrono::milliseconds(100)).empty()) {
+  }
+  // Start just after a period's start, and kill the camera as soon as it took the trigger, at
+  // least 0.2 s before its frame is due; a trigger later than that is a period lost, tried again.
   const auto period = std::chrono::seconds(2);
-  const auto now = std::chrono::system_clock::now().time_since_epoch();
-  std::this_thread::sleep_for(period - now % period + std::chrono::milliseconds(100));
-  auto grab = std::async(std::launch::async, [&] {
-    return Ctl(server.address(), {"camera", "grab", "-o", grabbed});
-  });
-  std::this_thread::sleep_for(std::chrono::seconds(1));
-  camera->Kill(SIGKILL);
-  const CommandResult gone = grab.get();
+  CommandResult gone;
+  bool killed = false;
+  for (int attempt = 0; attempt < 5 && !killed; ++attempt) {
+    const auto now = std::chrono::system_clock::now().time_since_epoch();
+    std::this_thread::sleep_for(period - now % period + std::chrono::milliseconds(100));
+    auto grab = std::async(std::launch::async, [&] {
+      return Ctl(server.address(), {"camera", "grab", "-o", grabbed});
+    });
+    if (camera->NextLine(std::chrono::milliseconds(1700)) == "triggered") {
+      camera->Kill(SIGKILL);
+      killed = true;
+    }
+    gone = grab.get();
+    if (!killed) {
+      std::printf("attempt %d: the trigger came too late; the frame was sent\n", attempt + 1);
+      std::filesystem::remove(grabbed);
+      while (!camera->NextLine(std::chrono::milliseconds(100)).empty()) {
+      }
+    }
+  }
+  ASSERT_TRUE(killed) << "the camera never took a trigger 0.2 s before its frame was due";
   EXPECT_EQ(gone.exit_code, 3) << gone.output;
   EXPECT_NE(gone.output.find("no frame from camera '127.0.0.1' within 3000 ms"), std::string::npos)
       << gone.output;
@@ -304,16 +392,22 @@ TEST_F(GenicamProcessTest, ACameraKilledMidAcquisitionIsUnavailableThenServesAga
 
 // Aravis's own fake camera losing 10 % of its GVSP packets: every frame of its 512 x 512 test
 // pattern (about 560 packets) arrives incomplete, so each is retried and none is handed over.
+// Loopback carries TCP SYNs all along (LoopbackSyns): as root (Aravis's packet socket) each of
+// rivetd's first streams reads some of them before its filter is attached; rivetd closes such a
+// stream and opens another (GenicamCamera's OpenStream), the last one on a UDP socket. Before,
+// a SYN read first made the grab wait out --camera-timeout-ms ("no frame from camera within"):
+// 8 of 8 runs with the SYNs, 1 of 12 under two CPU hogs with other loopback traffic.
 TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
   const GvcpPortLock lock;
+  const LoopbackSyns syns;
   auto camera = FakeCamera::Stock(100);
   ASSERT_TRUE(camera->ready());
-  ServerProcess server({"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8",
-                        "--camera-width", "512", "--camera-height", "512",
-                        // An incomplete frame is given up only once Aravis stops waiting for its
-                        // missing packets: under load (two CPU hogs) that took over 1.5 s once in
-                        // six runs, and the Capture then said "no frame within", not "incomplete".
-                        "--camera-timeout-ms", "5000", "--camera-retries", "2"});
+  const TempDir logs;
+  const std::string log = (logs.path() / "rivetd.log").string();
+  ServerProcess server(
+      {"--camera", "genicam", "--camera-id", "127.0.0.1", "--camera-pixel-format", "RGB8", "--camera-width",
+       "512", "--camera-height", "512", "--camera-timeout-ms", "5000", "--camera-retries", "2"},
+      "", {}, log);
   CommandResult info;
   for (int attempt = 0; attempt < 20; ++attempt) {  // the stock camera says nothing once it is up
     info = Ctl(server.address(), {"camera", "info"});
@@ -326,6 +420,16 @@ TEST_F(GenicamProcessTest, FramesLosingPacketsAreRetriedThenRefused) {
   EXPECT_EQ(grab.exit_code, 3) << grab.output;
   EXPECT_NE(grab.output.find("sent 3 incomplete or corrupt frames in a row"), std::string::npos)
       << grab.output;
+  std::ifstream in(log);
+  const std::string logged((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t replaced = 0;
+  for (std::size_t at = logged.find("datagrams before"); at != std::string::npos;
+       at = logged.find("datagrams before", at + 1)) {
+    ++replaced;
+  }
+  std::printf("%d SYNs sent on loopback during the test; rivetd replaced %zu streams that had read some\n",
+              syns.sent(), replaced);
+  EXPECT_GT(syns.sent(), 100);
 }
 
 }  // namespace
