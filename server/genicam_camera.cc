@@ -286,6 +286,209 @@ void GenicamCamera::DropLostConnection() {
   closing_ = std::thread([lost = std::move(connection_)]() mutable { lost.reset(); });
 }
 
+namespace {
+
+// The camera's identity, for every frame's record.
+core::Acquisition ReadIdentity(ArvCamera* camera, SettingsApplier& settings) {
+  core::Acquisition identity;
+  identity.camera_vendor =
+      Text(settings.Read("its vendor", [&](GError** e) { return arv_camera_get_vendor_name(camera, e); }));
+  identity.camera_model =
+      Text(settings.Read("its model", [&](GError** e) { return arv_camera_get_model_name(camera, e); }));
+  identity.camera_serial = Text(settings.Read(
+      "its serial", [&](GError** e) { return arv_camera_get_device_serial_number(camera, e); }));
+  return identity;
+}
+
+void ApplyPixelFormat(ArvCamera* camera, const GenicamOptions& options, SettingsApplier& settings,
+                      const std::string& name) {
+  guint format_count = 0;
+  const char** formats = settings.Read("its pixel formats", [&](GError** e) {
+    return arv_camera_dup_available_pixel_formats_as_strings(camera, &format_count, e);
+  });
+  const std::vector<std::string> offered = Strings(formats, format_count);
+  if (std::find(offered.begin(), offered.end(), options.pixel_format) == offered.end()) {
+    throw CameraSettingsError("camera " + name + " offers the pixel formats " + Join(offered) +
+                              "; --camera-pixel-format " + options.pixel_format + " is not one of them");
+  }
+  settings.Apply("PixelFormat " + options.pixel_format, [&](GError** e) {
+    arv_camera_set_pixel_format_from_string(camera, options.pixel_format.c_str(), e);
+  });
+}
+
+struct Region {
+  int width_px = 0, height_px = 0;
+};
+
+// The region asked for (the whole sensor where a size is 0), within the camera's bounds.
+Region ApplyRegion(ArvCamera* camera, const GenicamOptions& options, SettingsApplier& settings,
+                   const std::string& name) {
+  int min_width = 0, max_width = 0, min_height = 0, max_height = 0;
+  settings.Apply("its width bounds",
+                 [&](GError** e) { arv_camera_get_width_bounds(camera, &min_width, &max_width, e); });
+  settings.Apply("its height bounds",
+                 [&](GError** e) { arv_camera_get_height_bounds(camera, &min_height, &max_height, e); });
+  const int width = options.width_px > 0 ? options.width_px : max_width;
+  const int height = options.height_px > 0 ? options.height_px : max_height;
+  if (width < min_width || width > max_width || height < min_height || height > max_height) {
+    throw CameraSettingsError("camera " + name + " takes frames of " + std::to_string(min_width) + ".." +
+                              std::to_string(max_width) + " x " + std::to_string(min_height) + ".." +
+                              std::to_string(max_height) + " px; --camera-width / --camera-height ask for " +
+                              std::to_string(width) + " x " + std::to_string(height));
+  }
+  settings.Apply("the region " + std::to_string(width) + " x " + std::to_string(height),
+                 [&](GError** e) { arv_camera_set_region(camera, 0, 0, width, height, e); });
+  return {width, height};
+}
+
+// Exposure, gain, trigger and packet size as asked; returns the gain's feature name.
+std::string ApplyExposureGainTrigger(ArvCamera* camera, const GenicamOptions& options,
+                                     SettingsApplier& settings) {
+  if (options.exposure_us) {
+    if (arv_camera_is_exposure_auto_available(camera, nullptr)) {
+      settings.Apply("ExposureAuto Off",
+                     [&](GError** e) { arv_camera_set_exposure_time_auto(camera, ARV_AUTO_OFF, e); });
+    }
+    settings.Apply("ExposureTime " + std::to_string(*options.exposure_us) + " us",
+                   [&](GError** e) { arv_camera_set_exposure_time(camera, *options.exposure_us, e); });
+  }
+  std::string gain_feature = arv_camera_is_feature_available(camera, "Gain", nullptr) ? "Gain" : "GainRaw";
+  if (options.gain) {
+    if (arv_camera_is_gain_auto_available(camera, nullptr)) {
+      settings.Apply("GainAuto Off", [&](GError** e) { arv_camera_set_gain_auto(camera, ARV_AUTO_OFF, e); });
+    }
+    settings.Apply(gain_feature + " " + std::to_string(*options.gain),
+                   [&](GError** e) { arv_camera_set_gain(camera, *options.gain, e); });
+  }
+  if (options.trigger == "software") {
+    settings.Apply("TriggerMode On / TriggerSource Software",
+                   [&](GError** e) { arv_camera_set_trigger(camera, "Software", e); });
+  } else {
+    settings.Apply("TriggerMode Off", [&](GError** e) { arv_camera_clear_triggers(camera, e); });
+  }
+  if (arv_camera_is_gv_device(camera) && options.packet_size_bytes > 0) {
+    settings.Apply("GevSCPSPacketSize " + std::to_string(options.packet_size_bytes),
+                   [&](GError** e) { arv_camera_gv_set_packet_size(camera, options.packet_size_bytes, e); });
+  }
+  return gain_feature;
+}
+
+// The trigger and, on GigE Vision, the packet size read back.
+void ReadBackTrigger(ArvCamera* camera, const GenicamOptions& options, SettingsApplier& settings) {
+  const std::string trigger_mode = Text(settings.Read(
+      "TriggerMode", [&](GError** e) { return arv_camera_get_string(camera, "TriggerMode", e); }));
+  settings.ExpectEqual("TriggerMode", "--camera-trigger", options.trigger == "software" ? "On" : "Off",
+                       trigger_mode);
+  if (options.trigger == "software") {
+    const std::string source = Text(
+        settings.Read("TriggerSource", [&](GError** e) { return arv_camera_get_trigger_source(camera, e); }));
+    settings.ExpectEqual("TriggerSource", "--camera-trigger", "Software", source);
+  }
+  if (arv_camera_is_gv_device(camera) && options.packet_size_bytes > 0) {
+    const auto packet_size = static_cast<int>(settings.Read(
+        "its packet size", [&](GError** e) { return arv_camera_gv_get_packet_size(camera, e); }));
+    settings.ExpectEqual("GevSCPSPacketSize", "--camera-packet-size",
+                         std::to_string(options.packet_size_bytes), std::to_string(packet_size));
+  }
+}
+
+// The pixel format and region read back (checked against those asked for).
+struct ReadBack {
+  std::string format;
+  Region region;
+};
+
+// Every setting read back: the camera's word, not what was sent, decides. The exposure and gain
+// it reports go into `identity`.
+ReadBack ReadBackSettings(ArvCamera* camera, const GenicamOptions& options, SettingsApplier& settings,
+                          const Region& asked, core::Acquisition& identity) {
+  ReadBack read;
+  read.format = Text(settings.Read(
+      "its pixel format", [&](GError** e) { return arv_camera_get_pixel_format_as_string(camera, e); }));
+  settings.ExpectEqual("PixelFormat", "--camera-pixel-format", options.pixel_format, read.format);
+  int x = 0, y = 0;
+  Region& region = read.region;
+  settings.Apply("its region", [&](GError** e) {
+    arv_camera_get_region(camera, &x, &y, &region.width_px, &region.height_px, e);
+  });
+  settings.ExpectEqual("Width x Height", "--camera-width / --camera-height",
+                       std::to_string(asked.width_px) + " x " + std::to_string(asked.height_px),
+                       std::to_string(region.width_px) + " x " + std::to_string(region.height_px));
+  identity.exposure_us =
+      arv_camera_is_exposure_time_available(camera, nullptr)
+          ? settings.Read("its exposure time",
+                          [&](GError** e) { return arv_camera_get_exposure_time(camera, e); })
+          : 0.0;
+  if (options.exposure_us) {
+    settings.ExpectNear("ExposureTime", "--camera-exposure-us", *options.exposure_us, identity.exposure_us,
+                        " us");
+  }
+  identity.gain = arv_camera_is_gain_available(camera, nullptr)
+                      ? settings.Read("its gain", [&](GError** e) { return arv_camera_get_gain(camera, e); })
+                      : 0.0;
+  if (options.gain)
+    settings.ExpectNear(identity.gain_feature.c_str(), "--camera-gain", *options.gain, identity.gain, "");
+  ReadBackTrigger(camera, options, settings);
+  return read;
+}
+
+// What a buffer must hold to be measured: the format and size the connection set.
+struct FrameShape {
+  core::PixelFormat format = core::PixelFormat::kRgb8;
+  int width_px = 0, height_px = 0;
+  std::uint64_t bytes = 0;
+};
+
+// Why a popped buffer cannot be measured; empty when it can.
+std::string BufferProblem(ArvBuffer* buffer, const FrameShape& shape) {
+  const ArvBufferStatus status = arv_buffer_get_status(buffer);
+  if (status != ARV_BUFFER_STATUS_SUCCESS) return std::string("status ") + BufferStatusName(status);
+  if (arv_buffer_get_payload_type(buffer) != ARV_BUFFER_PAYLOAD_TYPE_IMAGE)
+    return "a payload that is not an image";
+  if (core::PixelFormatFromCode(arv_buffer_get_image_pixel_format(buffer)) != shape.format ||
+      arv_buffer_get_image_width(buffer) != shape.width_px ||
+      arv_buffer_get_image_height(buffer) != shape.height_px) {
+    return "a frame of another format or size than set";
+  }
+  size_t reported_bytes = 0;
+  arv_buffer_get_image_data(buffer, &reported_bytes);
+  if (reported_bytes != 0 && reported_bytes != shape.bytes) {
+    // 0: Aravis 0.8.26's fake camera with a fill callback never sets it (see the header).
+    return std::to_string(reported_bytes) + " bytes instead of " + std::to_string(shape.bytes);
+  }
+  return {};
+}
+
+// A good buffer's frame: its pixels lent (back to `stream` when the last copy of the frame is
+// dropped) when `lend`, else copied out and the buffer given back at once.
+CapturedFrame FrameOf(ArvBuffer* buffer, const FrameShape& shape, const core::Acquisition& identity,
+                      int discarded, ArvStream* stream, const std::shared_ptr<LentBuffers>& lent_buffers,
+                      bool lend) {
+  CapturedFrame frame;
+  const auto* data = static_cast<const std::uint8_t*>(arv_buffer_get_image_data(buffer, nullptr));
+  const core::PixelView pixels{shape.format, shape.width_px, shape.height_px,
+                               std::span<const std::uint8_t>(data, shape.bytes)};
+  core::Acquisition& acquisition = frame.acquisition.emplace(identity);
+  acquisition.pixel_format = core::PixelFormatName(shape.format);
+  acquisition.camera_timestamp_ns = arv_buffer_get_timestamp(buffer);
+  const guint64 received_ns = arv_buffer_get_system_timestamp(buffer);
+  acquisition.received_at_us =
+      received_ns != 0 ? static_cast<std::int64_t>(received_ns / 1000) : core::NowUs();
+  acquisition.frame_id = arv_buffer_get_frame_id(buffer);
+  acquisition.discarded_buffers = discarded;
+  if (lend) {
+    frame.pixels = pixels;
+    frame.pixel_owner = LentBuffers::Lend(lent_buffers, buffer);
+  } else {
+    frame.OwnPixels(core::PixelFrame{pixels.format, pixels.width_px, pixels.height_px,
+                                     std::vector<std::uint8_t>(pixels.bytes.begin(), pixels.bytes.end())});
+    arv_stream_push_buffer(stream, buffer);
+  }
+  return frame;
+}
+
+}  // namespace
+
 GenicamCamera::Connection& GenicamCamera::Connected() {
   if (connection_ && !connection_->control_lost.load()) return *connection_;
   if (connection_) {
@@ -302,133 +505,30 @@ GenicamCamera::Connection& GenicamCamera::Connected() {
   }
   ArvCamera* camera = connection->camera;
   SettingsApplier settings(options_, name);
-
-  core::Acquisition& identity = connection->identity;
-  identity.camera_vendor =
-      Text(settings.Read("its vendor", [&](GError** e) { return arv_camera_get_vendor_name(camera, e); }));
-  identity.camera_model =
-      Text(settings.Read("its model", [&](GError** e) { return arv_camera_get_model_name(camera, e); }));
-  identity.camera_serial = Text(settings.Read(
-      "its serial", [&](GError** e) { return arv_camera_get_device_serial_number(camera, e); }));
-
+  connection->identity = ReadIdentity(camera, settings);
   // Settings are applied with acquisition stopped: cameras lock the image format while streaming.
   settings.Apply("AcquisitionStop", [&](GError** e) { arv_camera_stop_acquisition(camera, e); });
   settings.Apply("AcquisitionMode Continuous", [&](GError** e) {
     arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, e);
   });
-
-  guint format_count = 0;
-  const char** formats = settings.Read("its pixel formats", [&](GError** e) {
-    return arv_camera_dup_available_pixel_formats_as_strings(camera, &format_count, e);
-  });
-  const std::vector<std::string> offered = Strings(formats, format_count);
-  if (std::find(offered.begin(), offered.end(), options_.pixel_format) == offered.end()) {
-    throw CameraSettingsError("camera " + name + " offers the pixel formats " + Join(offered) +
-                              "; --camera-pixel-format " + options_.pixel_format + " is not one of them");
-  }
-  settings.Apply("PixelFormat " + options_.pixel_format, [&](GError** e) {
-    arv_camera_set_pixel_format_from_string(camera, options_.pixel_format.c_str(), e);
-  });
-
-  int min_width = 0, max_width = 0, min_height = 0, max_height = 0;
-  settings.Apply("its width bounds",
-                 [&](GError** e) { arv_camera_get_width_bounds(camera, &min_width, &max_width, e); });
-  settings.Apply("its height bounds",
-                 [&](GError** e) { arv_camera_get_height_bounds(camera, &min_height, &max_height, e); });
-  const int width = options_.width_px > 0 ? options_.width_px : max_width;
-  const int height = options_.height_px > 0 ? options_.height_px : max_height;
-  if (width < min_width || width > max_width || height < min_height || height > max_height) {
-    throw CameraSettingsError("camera " + name + " takes frames of " + std::to_string(min_width) + ".." +
-                              std::to_string(max_width) + " x " + std::to_string(min_height) + ".." +
-                              std::to_string(max_height) + " px; --camera-width / --camera-height ask for " +
-                              std::to_string(width) + " x " + std::to_string(height));
-  }
-  settings.Apply("the region " + std::to_string(width) + " x " + std::to_string(height),
-                 [&](GError** e) { arv_camera_set_region(camera, 0, 0, width, height, e); });
-
-  if (options_.exposure_us) {
-    if (arv_camera_is_exposure_auto_available(camera, nullptr)) {
-      settings.Apply("ExposureAuto Off",
-                     [&](GError** e) { arv_camera_set_exposure_time_auto(camera, ARV_AUTO_OFF, e); });
-    }
-    settings.Apply("ExposureTime " + std::to_string(*options_.exposure_us) + " us",
-                   [&](GError** e) { arv_camera_set_exposure_time(camera, *options_.exposure_us, e); });
-  }
-  identity.gain_feature = arv_camera_is_feature_available(camera, "Gain", nullptr) ? "Gain" : "GainRaw";
-  if (options_.gain) {
-    if (arv_camera_is_gain_auto_available(camera, nullptr)) {
-      settings.Apply("GainAuto Off", [&](GError** e) { arv_camera_set_gain_auto(camera, ARV_AUTO_OFF, e); });
-    }
-    settings.Apply(identity.gain_feature + " " + std::to_string(*options_.gain),
-                   [&](GError** e) { arv_camera_set_gain(camera, *options_.gain, e); });
-  }
-  if (options_.trigger == "software") {
-    settings.Apply("TriggerMode On / TriggerSource Software",
-                   [&](GError** e) { arv_camera_set_trigger(camera, "Software", e); });
-  } else {
-    settings.Apply("TriggerMode Off", [&](GError** e) { arv_camera_clear_triggers(camera, e); });
-  }
-  const bool gige = arv_camera_is_gv_device(camera);
-  if (gige && options_.packet_size_bytes > 0) {
-    settings.Apply("GevSCPSPacketSize " + std::to_string(options_.packet_size_bytes),
-                   [&](GError** e) { arv_camera_gv_set_packet_size(camera, options_.packet_size_bytes, e); });
-  }
-
-  // Read every setting back: the camera's word, not what was sent, decides.
-  const std::string format = Text(settings.Read(
-      "its pixel format", [&](GError** e) { return arv_camera_get_pixel_format_as_string(camera, e); }));
-  settings.ExpectEqual("PixelFormat", "--camera-pixel-format", options_.pixel_format, format);
-  int x = 0, y = 0, read_width = 0, read_height = 0;
-  settings.Apply("its region",
-                 [&](GError** e) { arv_camera_get_region(camera, &x, &y, &read_width, &read_height, e); });
-  settings.ExpectEqual("Width x Height", "--camera-width / --camera-height",
-                       std::to_string(width) + " x " + std::to_string(height),
-                       std::to_string(read_width) + " x " + std::to_string(read_height));
-  identity.exposure_us =
-      arv_camera_is_exposure_time_available(camera, nullptr)
-          ? settings.Read("its exposure time",
-                          [&](GError** e) { return arv_camera_get_exposure_time(camera, e); })
-          : 0.0;
-  if (options_.exposure_us) {
-    settings.ExpectNear("ExposureTime", "--camera-exposure-us", *options_.exposure_us, identity.exposure_us,
-                        " us");
-  }
-  identity.gain = arv_camera_is_gain_available(camera, nullptr)
-                      ? settings.Read("its gain", [&](GError** e) { return arv_camera_get_gain(camera, e); })
-                      : 0.0;
-  if (options_.gain)
-    settings.ExpectNear(identity.gain_feature.c_str(), "--camera-gain", *options_.gain, identity.gain, "");
-  const std::string trigger_mode = Text(settings.Read(
-      "TriggerMode", [&](GError** e) { return arv_camera_get_string(camera, "TriggerMode", e); }));
-  settings.ExpectEqual("TriggerMode", "--camera-trigger", options_.trigger == "software" ? "On" : "Off",
-                       trigger_mode);
-  if (options_.trigger == "software") {
-    const std::string source = Text(
-        settings.Read("TriggerSource", [&](GError** e) { return arv_camera_get_trigger_source(camera, e); }));
-    settings.ExpectEqual("TriggerSource", "--camera-trigger", "Software", source);
-  }
-  if (gige && options_.packet_size_bytes > 0) {
-    const auto packet_size = static_cast<int>(settings.Read(
-        "its packet size", [&](GError** e) { return arv_camera_gv_get_packet_size(camera, e); }));
-    settings.ExpectEqual("GevSCPSPacketSize", "--camera-packet-size",
-                         std::to_string(options_.packet_size_bytes), std::to_string(packet_size));
-  }
-  const std::optional<core::PixelFormat> pixel_format = core::ParsePixelFormat(format);
-  connection->pixel_format = *pixel_format;  // the read-back check above made it the asked one
-  connection->width_px = read_width;
-  connection->height_px = read_height;
-  connection->frame_bytes = core::PixelBytes(*pixel_format, read_width, read_height);
+  ApplyPixelFormat(camera, options_, settings, name);
+  const Region region = ApplyRegion(camera, options_, settings, name);
+  connection->identity.gain_feature = ApplyExposureGainTrigger(camera, options_, settings);
+  const ReadBack read = ReadBackSettings(camera, options_, settings, region, connection->identity);
+  const std::optional<core::PixelFormat> pixel_format = core::ParsePixelFormat(read.format);
+  connection->pixel_format = *pixel_format;  // the read-back check made it the asked one
+  connection->width_px = read.region.width_px;
+  connection->height_px = read.region.height_px;
+  connection->frame_bytes = core::PixelBytes(*pixel_format, read.region.width_px, read.region.height_px);
   connection->payload_bytes =
       settings.Read("its payload size", [&](GError** e) { return arv_camera_get_payload(camera, e); });
   if (connection->payload_bytes < connection->frame_bytes) {
     throw CameraSettingsError(
         "camera " + name + " reports a payload of " + std::to_string(connection->payload_bytes) +
-        " bytes, less than a " + format + " frame of " + std::to_string(read_width) + " x " +
-        std::to_string(read_height) + " needs (" + std::to_string(connection->frame_bytes) + ")");
+        " bytes, less than a " + read.format + " frame of " + std::to_string(read.region.width_px) + " x " +
+        std::to_string(read.region.height_px) + " needs (" + std::to_string(connection->frame_bytes) + ")");
   }
-
   if (options_.on_connect) options_.on_connect(camera);
-
   connection->control_lost_handler = g_signal_connect(arv_camera_get_device(camera), "control-lost",
                                                       G_CALLBACK(OnControlLost), &connection->control_lost);
   connection->stream = arv_camera_create_stream(camera, nullptr, nullptr, error.out());
@@ -461,6 +561,8 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
   while (ArvBuffer* stale = arv_stream_try_pop_buffer(connection->stream)) {
     arv_stream_push_buffer(connection->stream, stale);
   }
+  const FrameShape shape{connection->pixel_format, connection->width_px, connection->height_px,
+                         connection->frame_bytes};
   int discarded = 0;
   std::string last_problem;
   for (int attempt = 0; attempt <= options_.max_retries; ++attempt) {
@@ -483,57 +585,20 @@ CapturedFrame GenicamCamera::Capture(const std::string& simulated_scene) {
                                    (lost ? " (control of the camera lost: unplugged or powered off?)" : "") +
                                    "; the next Capture reconnects");
     }
-    const ArvBufferStatus status = arv_buffer_get_status(buffer);
-    std::string problem;
-    size_t reported_bytes = 0;
-    const auto* data = static_cast<const std::uint8_t*>(
-        status == ARV_BUFFER_STATUS_SUCCESS ? arv_buffer_get_image_data(buffer, &reported_bytes) : nullptr);
-    const std::optional<core::PixelFormat> format =
-        status == ARV_BUFFER_STATUS_SUCCESS
-            ? core::PixelFormatFromCode(arv_buffer_get_image_pixel_format(buffer))
-            : std::nullopt;
-    if (status != ARV_BUFFER_STATUS_SUCCESS) {
-      problem = std::string("status ") + BufferStatusName(status);
-    } else if (arv_buffer_get_payload_type(buffer) != ARV_BUFFER_PAYLOAD_TYPE_IMAGE) {
-      problem = "a payload that is not an image";
-    } else if (format != connection->pixel_format ||
-               arv_buffer_get_image_width(buffer) != connection->width_px ||
-               arv_buffer_get_image_height(buffer) != connection->height_px) {
-      problem = "a frame of another format or size than set";
-    } else if (reported_bytes != 0 && reported_bytes != connection->frame_bytes) {
-      // 0: Aravis 0.8.26's fake camera with a fill callback never sets it (see the header).
-      problem =
-          std::to_string(reported_bytes) + " bytes instead of " + std::to_string(connection->frame_bytes);
-    }
-    if (!problem.empty()) {
+    if (std::string problem = BufferProblem(buffer, shape); !problem.empty()) {
       ++discarded;
-      last_problem = problem;
       spdlog::warn("camera genicam id={} discarded a buffer: {}", options_.camera_id, problem);
+      last_problem = std::move(problem);
       arv_stream_push_buffer(connection->stream, buffer);
       continue;
     }
-    CapturedFrame frame;
-    const core::PixelView pixels{connection->pixel_format, connection->width_px, connection->height_px,
-                                 std::span<const std::uint8_t>(data, connection->frame_bytes)};
-    core::Acquisition& acquisition = frame.acquisition.emplace(connection->identity);
-    acquisition.pixel_format = core::PixelFormatName(connection->pixel_format);
-    acquisition.camera_timestamp_ns = arv_buffer_get_timestamp(buffer);
-    const guint64 received_ns = arv_buffer_get_system_timestamp(buffer);
-    acquisition.received_at_us =
-        received_ns != 0 ? static_cast<std::int64_t>(received_ns / 1000) : core::NowUs();
-    acquisition.frame_id = arv_buffer_get_frame_id(buffer);
-    acquisition.discarded_buffers = discarded;
     // Lent while enough buffers stay queued for the frames after it (measurements in flight at
     // once each hold one); otherwise copied out and given back at once.
-    if (options_.buffer_count - connection->lent_buffers->Lent() - 1 >= options_.queued_buffers_kept) {
-      frame.pixels = pixels;
-      frame.pixel_owner = LentBuffers::Lend(connection->lent_buffers, buffer);
-    } else {
-      frame.OwnPixels(core::PixelFrame{pixels.format, pixels.width_px, pixels.height_px,
-                                       std::vector<std::uint8_t>(pixels.bytes.begin(), pixels.bytes.end())});
-      arv_stream_push_buffer(connection->stream, buffer);
-    }
-    frame.source = "camera " + options_.camera_id + " frame " + std::to_string(acquisition.frame_id);
+    const bool lend =
+        options_.buffer_count - connection->lent_buffers->Lent() - 1 >= options_.queued_buffers_kept;
+    CapturedFrame frame = FrameOf(buffer, shape, connection->identity, discarded, connection->stream,
+                                  connection->lent_buffers, lend);
+    frame.source = "camera " + options_.camera_id + " frame " + std::to_string(frame.acquisition->frame_id);
     return frame;
   }
   throw CameraUnavailableError("camera " + name + " sent " + std::to_string(discarded) +
