@@ -2,7 +2,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <filesystem>
+#include <string>
+#include <type_traits>
 
 #include "core/pipeline.h"
 #include "server/auth.h"
@@ -16,38 +19,40 @@ bool ReadableFile(const std::string& path) {
   return std::filesystem::is_regular_file(path, error);
 }
 
+// A setting's flag and its environment variable: RIVETD_ and the flag's name in capitals
+// (--queue-wait-ms: RIVETD_QUEUE_WAIT_MS), the one naming rule of every setting.
+template <typename T>
+CLI::Option* AddFlag(CLI::App& app, const std::string& flag, T& value, const std::string& help) {
+  std::string env = "RIVETD_" + flag.substr(2);
+  for (char& c : env) c = c == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if constexpr (std::is_same_v<T, bool>) {
+    return app.add_flag(flag, value, help)->envname(env);
+  } else {
+    return app.add_option(flag, value, help)->envname(env);
+  }
+}
+
 // --camera genicam's settings (server/genicam_options.h says what each does).
 void AddGenicamOptions(CLI::App& app, GenicamOptions& genicam) {
-  app.add_option(
-         "--camera-id", genicam.camera_id,
-         "genicam camera: an Aravis device id, a serial number or an IP address (Fake_1: Aravis's fake)")
-      ->envname("RIVETD_CAMERA_ID");
-  app.add_option("--camera-pixel-format", genicam.pixel_format,
-                 "genicam camera: BayerRG8, BayerRG12, BayerRG12p, BayerRG16, RGB8 or RGB16")
-      ->envname("RIVETD_CAMERA_PIXEL_FORMAT");
-  app.add_option("--camera-width", genicam.width_px, "genicam camera: frame width, px (0: the whole sensor)")
-      ->envname("RIVETD_CAMERA_WIDTH");
-  app.add_option("--camera-height", genicam.height_px,
-                 "genicam camera: frame height, px (0: the whole sensor)")
-      ->envname("RIVETD_CAMERA_HEIGHT");
-  app.add_option("--camera-exposure-us", genicam.exposure_us,
-                 "genicam camera: exposure time, us (unset: the camera's)")
-      ->envname("RIVETD_CAMERA_EXPOSURE_US");
-  app.add_option("--camera-gain", genicam.gain,
-                 "genicam camera: gain, dB (steps on cameras with only GainRaw; unset: the camera's)")
-      ->envname("RIVETD_CAMERA_GAIN");
-  app.add_option("--camera-trigger", genicam.trigger,
-                 "genicam camera: software (one trigger per Capture) or free-run (the next frame)")
-      ->envname("RIVETD_CAMERA_TRIGGER");
-  app.add_option("--camera-timeout-ms", genicam.frame_timeout_ms,
-                 "genicam camera: longest wait for a frame, ms")
-      ->envname("RIVETD_CAMERA_TIMEOUT_MS");
-  app.add_option("--camera-packet-size", genicam.packet_size_bytes,
-                 "genicam camera, GigE Vision: stream packet size, bytes (0: the camera's)")
-      ->envname("RIVETD_CAMERA_PACKET_SIZE");
-  app.add_option("--camera-retries", genicam.max_retries,
-                 "genicam camera: incomplete frames retried per Capture before it fails")
-      ->envname("RIVETD_CAMERA_RETRIES");
+  AddFlag(app, "--camera-id", genicam.camera_id,
+          "genicam camera: an Aravis device id, a serial number or an IP address (Fake_1: Aravis's fake)");
+  AddFlag(app, "--camera-pixel-format", genicam.pixel_format,
+          "genicam camera: BayerRG8, BayerRG12, BayerRG12p, BayerRG16, RGB8 or RGB16");
+  AddFlag(app, "--camera-width", genicam.width_px, "genicam camera: frame width, px (0: the whole sensor)");
+  AddFlag(app, "--camera-height", genicam.height_px,
+          "genicam camera: frame height, px (0: the whole sensor)");
+  AddFlag(app, "--camera-exposure-us", genicam.exposure_us,
+          "genicam camera: exposure time, us (unset: the camera's)");
+  AddFlag(app, "--camera-gain", genicam.gain,
+          "genicam camera: gain, dB (steps on cameras with only GainRaw; unset: the camera's)");
+  AddFlag(app, "--camera-trigger", genicam.trigger,
+          "genicam camera: software (one trigger per Capture) or free-run (the next frame)");
+  AddFlag(app, "--camera-timeout-ms", genicam.frame_timeout_ms,
+          "genicam camera: longest wait for a frame, ms");
+  AddFlag(app, "--camera-packet-size", genicam.packet_size_bytes,
+          "genicam camera, GigE Vision: stream packet size, bytes (0: the camera's)");
+  AddFlag(app, "--camera-retries", genicam.max_retries,
+          "genicam camera: incomplete frames retried per Capture before it fails");
 }
 
 }  // namespace
@@ -94,7 +99,7 @@ std::string ServerConfig::Check() const {
   if (!tls_client_ca_path.empty() && tls_cert_path.empty()) {
     return "--tls-client-ca (mutual TLS) needs --tls-cert and --tls-key";
   }
-  if (const std::string problem = CheckAccess(); !problem.empty()) {
+  if (std::string problem = CheckAccess(); !problem.empty()) {
     return problem;
   }
   if (log_format != "text" && log_format != "json") {
@@ -106,10 +111,10 @@ std::string ServerConfig::Check() const {
   if (const std::string problem = measure_options.Check(); !problem.empty()) {
     return "--default-tolerance-um " + std::to_string(default_tolerance_um) + ": " + problem;
   }
-  if (const std::string problem = camera.Check(); !problem.empty()) {
+  if (std::string problem = camera.Check(); !problem.empty()) {
     return problem;
   }
-  if (const std::string problem = CheckMetricsListen(metrics_listen); !problem.empty()) {
+  if (std::string problem = CheckMetricsListen(metrics_listen); !problem.empty()) {
     return problem;
   }
   return {};
@@ -138,116 +143,78 @@ std::string ServerConfig::CheckAccess() const {
 }
 
 void AddConfigOptions(CLI::App& app, ServerConfig& config) {
-  app.add_option("--listen", config.listen_address, "host:port to listen on")
-      ->envname("RIVETD_LISTEN")
+  AddFlag(app, "--listen", config.listen_address, "host:port to listen on")->capture_default_str();
+  AddFlag(app, "--database", config.database_path,
+          "SQLite database file, or a PostgreSQL URI (postgresql://user@host/database, libpq syntax)")
       ->capture_default_str();
-  app.add_option("--database", config.database_path,
-                 "SQLite database file, or a PostgreSQL URI (postgresql://user@host/database, libpq syntax)")
-      ->envname("RIVETD_DATABASE")
+  AddFlag(app, "--threads", config.admission.max_in_flight,
+          "frames analysed at once (Measure, Capture, Calibrate, GetOverlay), 0 = one per two cores")
       ->capture_default_str();
-  app.add_option("--threads", config.admission.max_in_flight,
-                 "frames analysed at once (Measure, Capture, Calibrate, GetOverlay), 0 = one per two cores")
-      ->envname("RIVETD_THREADS")
+  AddFlag(app, "--queue", config.admission.max_queued,
+          "calls waiting beyond --threads before RESOURCE_EXHAUSTED, -1 = twice --threads")
       ->capture_default_str();
-  app.add_option("--queue", config.admission.max_queued,
-                 "calls waiting beyond --threads before RESOURCE_EXHAUSTED, -1 = twice --threads")
-      ->envname("RIVETD_QUEUE")
+  AddFlag(app, "--queue-wait-ms", config.admission.max_queue_wait_ms,
+          "longest wait in the queue before RESOURCE_EXHAUSTED, ms")
       ->capture_default_str();
-  app.add_option("--queue-wait-ms", config.admission.max_queue_wait_ms,
-                 "longest wait in the queue before RESOURCE_EXHAUSTED, ms")
-      ->envname("RIVETD_QUEUE_WAIT_MS")
+  AddFlag(app, "--max-wait-service-times", config.admission.max_wait_service_times,
+          "longest an admitted call may wait for a slot, in recent mean service times; a call that would "
+          "wait longer is refused at once (0 = only --queue-wait-ms)")
       ->capture_default_str();
-  app.add_option(
-         "--max-wait-service-times", config.admission.max_wait_service_times,
-         "longest an admitted call may wait for a slot, in recent mean service times; a call that would "
-         "wait longer is refused at once (0 = only --queue-wait-ms)")
-      ->envname("RIVETD_MAX_WAIT_SERVICE_TIMES")
+  AddFlag(app, "--max-streams-per-caller", config.streams.max_streams_per_caller,
+          "ExportMeasurements streams one caller may hold open at once")
       ->capture_default_str();
-  app.add_option("--max-streams-per-caller", config.streams.max_streams_per_caller,
-                 "ExportMeasurements streams one caller may hold open at once")
-      ->envname("RIVETD_MAX_STREAMS_PER_CALLER")
+  AddFlag(app, "--max-streams", config.streams.max_streams_total,
+          "ExportMeasurements streams open at once, in all")
       ->capture_default_str();
-  app.add_option("--max-streams", config.streams.max_streams_total,
-                 "ExportMeasurements streams open at once, in all")
-      ->envname("RIVETD_MAX_STREAMS")
+  AddFlag(app, "--stream-write-wait-ms", config.streams.max_write_wait_ms,
+          "longest a streamed record may wait for its client to read it before the stream is cancelled, ms")
       ->capture_default_str();
-  app.add_option(
-         "--stream-write-wait-ms", config.streams.max_write_wait_ms,
-         "longest a streamed record may wait for its client to read it before the stream is cancelled, ms")
-      ->envname("RIVETD_STREAM_WRITE_WAIT_MS")
+  AddFlag(app, "--max-stream-ms", config.streams.max_stream_ms, "longest one stream may last, ms")
       ->capture_default_str();
-  app.add_option("--max-stream-ms", config.streams.max_stream_ms, "longest one stream may last, ms")
-      ->envname("RIVETD_MAX_STREAM_MS")
+  AddFlag(app, "--max-reflection-streams", config.max_reflection_streams,
+          "server reflection streams served at once (each holds a call thread while open)")
       ->capture_default_str();
-  app.add_option("--max-reflection-streams", config.max_reflection_streams,
-                 "server reflection streams served at once (each holds a call thread while open)")
-      ->envname("RIVETD_MAX_REFLECTION_STREAMS")
+  AddFlag(app, "--keepalive-ms", config.connections.keepalive_time_ms,
+          "ping a connection silent this long, ms")
       ->capture_default_str();
-  app.add_option("--keepalive-ms", config.connections.keepalive_time_ms,
-                 "ping a connection silent this long, ms")
-      ->envname("RIVETD_KEEPALIVE_MS")
+  AddFlag(app, "--keepalive-timeout-ms", config.connections.keepalive_timeout_ms,
+          "close a connection whose ping is unanswered this long, ms")
       ->capture_default_str();
-  app.add_option("--keepalive-timeout-ms", config.connections.keepalive_timeout_ms,
-                 "close a connection whose ping is unanswered this long, ms")
-      ->envname("RIVETD_KEEPALIVE_TIMEOUT_MS")
+  AddFlag(app, "--max-connection-idle-ms", config.connections.max_idle_ms,
+          "close a connection without calls this long, ms")
       ->capture_default_str();
-  app.add_option("--max-connection-idle-ms", config.connections.max_idle_ms,
-                 "close a connection without calls this long, ms")
-      ->envname("RIVETD_MAX_CONNECTION_IDLE_MS")
+  AddFlag(app, "--max-connection-age-ms", config.connections.max_age_ms,
+          "ask a connection this old to go (GOAWAY), ms")
       ->capture_default_str();
-  app.add_option("--max-connection-age-ms", config.connections.max_age_ms,
-                 "ask a connection this old to go (GOAWAY), ms")
-      ->envname("RIVETD_MAX_CONNECTION_AGE_MS")
+  AddFlag(app, "--max-connection-age-grace-ms", config.connections.max_age_grace_ms,
+          "then cut its remaining calls after this long, ms")
       ->capture_default_str();
-  app.add_option("--max-connection-age-grace-ms", config.connections.max_age_grace_ms,
-                 "then cut its remaining calls after this long, ms")
-      ->envname("RIVETD_MAX_CONNECTION_AGE_GRACE_MS")
+  AddFlag(app, "--max-message-mib", config.max_message_mib, "largest message in MiB")->capture_default_str();
+  AddFlag(app, "--tls-cert", config.tls_cert_path, "server certificate chain (PEM)");
+  AddFlag(app, "--tls-key", config.tls_key_path, "server private key (PEM)");
+  AddFlag(app, "--tls-client-ca", config.tls_client_ca_path,
+          "CA bundle for client certificates (mutual TLS)");
+  AddFlag(app, "--policy", config.policy_path,
+          "access policy (JSON): the role of each client certificate; needs --tls-client-ca");
+  AddFlag(app, "--allow-insecure-remote", config.allow_insecure_remote,
+          "DANGEROUS: serve plaintext beyond loopback, everyone reaching the port with full access");
+  AddFlag(app, "--log-level", config.log_level, "trace, debug, info, warn or error")->capture_default_str();
+  AddFlag(app, "--log-format", config.log_format, "text or json")->capture_default_str();
+  AddFlag(app, "--default-tolerance-um", config.default_tolerance_um,
+          "tolerance on the head height when a request gives none, um")
       ->capture_default_str();
-  app.add_option("--max-message-mib", config.max_message_mib, "largest message in MiB")
-      ->envname("RIVETD_MAX_MESSAGE_MIB")
+  AddFlag(app, "--archive-images", config.archive_images, "keep measured frames for re-analysis");
+  AddFlag(app, "--require-device-checks", config.require_device_checks,
+          "refuse Measure and Capture for every device without a passed, current interim check "
+          "(without it, only devices with check settings are gated)");
+  AddFlag(app, "--camera", config.camera.kind, "Capture's camera: none, simulated, directory or genicam")
       ->capture_default_str();
-  app.add_option("--tls-cert", config.tls_cert_path, "server certificate chain (PEM)")
-      ->envname("RIVETD_TLS_CERT");
-  app.add_option("--tls-key", config.tls_key_path, "server private key (PEM)")->envname("RIVETD_TLS_KEY");
-  app.add_option("--tls-client-ca", config.tls_client_ca_path,
-                 "CA bundle for client certificates (mutual TLS)")
-      ->envname("RIVETD_TLS_CLIENT_CA");
-  app.add_option("--policy", config.policy_path,
-                 "access policy (JSON): the role of each client certificate; needs --tls-client-ca")
-      ->envname("RIVETD_POLICY");
-  app.add_flag("--allow-insecure-remote", config.allow_insecure_remote,
-               "DANGEROUS: serve plaintext beyond loopback, everyone reaching the port with full access")
-      ->envname("RIVETD_ALLOW_INSECURE_REMOTE");
-  app.add_option("--log-level", config.log_level, "trace, debug, info, warn or error")
-      ->envname("RIVETD_LOG_LEVEL")
+  AddFlag(app, "--camera-scene", config.camera.scene, "simulated camera: a preset name or a scene JSON file")
       ->capture_default_str();
-  app.add_option("--log-format", config.log_format, "text or json")
-      ->envname("RIVETD_LOG_FORMAT")
-      ->capture_default_str();
-  app.add_option("--default-tolerance-um", config.default_tolerance_um,
-                 "tolerance on the head height when a request gives none, um")
-      ->envname("RIVETD_DEFAULT_TOLERANCE_UM")
-      ->capture_default_str();
-  app.add_flag("--archive-images", config.archive_images, "keep measured frames for re-analysis")
-      ->envname("RIVETD_ARCHIVE_IMAGES");
-  app.add_flag("--require-device-checks", config.require_device_checks,
-               "refuse Measure and Capture for every device without a passed, current interim check "
-               "(without it, only devices with check settings are gated)")
-      ->envname("RIVETD_REQUIRE_DEVICE_CHECKS");
-  app.add_option("--camera", config.camera.kind, "Capture's camera: none, simulated, directory or genicam")
-      ->envname("RIVETD_CAMERA")
-      ->capture_default_str();
-  app.add_option("--camera-scene", config.camera.scene,
-                 "simulated camera: a preset name or a scene JSON file")
-      ->envname("RIVETD_CAMERA_SCENE")
-      ->capture_default_str();
-  app.add_option("--spool-dir", config.camera.spool_dir, "directory camera: the folder frames arrive in")
-      ->envname("RIVETD_SPOOL_DIR");
+  AddFlag(app, "--spool-dir", config.camera.spool_dir, "directory camera: the folder frames arrive in");
   AddGenicamOptions(app, config.camera.genicam);
-  app.add_option(
-         "--metrics-listen", config.metrics_listen,
-         "IP:PORT to serve Prometheus metrics on (/metrics, plain HTTP), e.g. 127.0.0.1:9464; off if empty")
-      ->envname("RIVETD_METRICS_LISTEN");
+  AddFlag(app, "--metrics-listen", config.metrics_listen,
+          "IP:PORT to serve Prometheus metrics on (/metrics, plain HTTP), e.g. 127.0.0.1:9464; off if empty");
 }
 
 }  // namespace rivet::server
