@@ -216,6 +216,7 @@ std::optional<Role> RequiredRole(std::string_view rpc) {
 
 std::vector<std::string_view> RpcsWithRoles() {
   std::vector<std::string_view> names;
+  names.reserve(std::size(kRequiredRoles));
   for (const auto& [name, role] : kRequiredRoles) names.push_back(name);
   return names;
 }

@@ -7,7 +7,8 @@
 #include <string>
 #include <vector>
 
-typedef struct _ArvCamera ArvCamera;  // Aravis's camera object (arvcamera.h)
+// Aravis's camera object (arvcamera.h), declared under Aravis's own (reserved) name to keep arv.h out.
+typedef struct _ArvCamera ArvCamera;  // NOLINT(bugprone-reserved-identifier)
 
 namespace rivet::server {
 

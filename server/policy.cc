@@ -109,7 +109,7 @@ void RequireKnownKeys(const json& object, const std::string& field,
     const std::string& key = item.key();
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* name) { return key == name; })) {
       std::string names;
-      for (const char* name : allowed) names += (names.empty() ? "" : ", ") + std::string(name);
+      for (const char* name : allowed) names.append(names.empty() ? "" : ", ").append(name);
       Fail(field.empty() ? "'" + key + "'" : field + "." + key, "unknown key; the keys are " + names);
     }
   }

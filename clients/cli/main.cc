@@ -18,7 +18,10 @@
 #include "clients/cli/verify_command.h"
 #include "core/util/error.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+// rivetctl itself; main adds the last guard.
+int Run(int argc, char** argv) {
   CLI::App app{"rivetctl: client of rivetd and offline tools of the rivet-inspection head"};
   app.footer(
       "Exit codes: 0 done; 1 negative answer (not serving, FAIL); 2 bad flags or input (TLS flags "
@@ -57,4 +60,15 @@ int main(int argc, char** argv) {
     return rivet::client::kExitServerError;
   }
   return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (...) {  // what Run does not map: the commands' set-up (CLI11's construction errors)
+    std::fprintf(stderr, "rivetctl: internal error while setting up the commands\n");
+    return rivet::client::kExitServerError;
+  }
 }

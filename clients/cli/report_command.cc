@@ -72,8 +72,7 @@ constexpr std::size_t kMaxPositionCharts = 8;
 // older server). Other errors fail the report.
 grpc::Status AddControlChart(RivetClient& client, const rivet::v1::GetControlChartRequest& request,
                              report::ControlChartPanel panel, report::PartReportInput* input) {
-  const grpc::Status status =
-      client.statistics().GetControlChart(client.NewContext().get(), request, &panel.chart);
+  grpc::Status status = client.statistics().GetControlChart(client.NewContext().get(), request, &panel.chart);
   if (status.ok()) {
     input->control_charts.push_back(std::move(panel));
   } else if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION ||
@@ -134,7 +133,7 @@ grpc::Status FetchDeviceChecks(RivetClient& client, report::PartReportInput* inp
     rivet::v1::GetDeviceCheckStatusRequest request;
     request.set_device_id(device.key());
     rivet::v1::DeviceCheckStatus status;
-    const grpc::Status answer =
+    grpc::Status answer =
         client.device_checks().GetDeviceCheckStatus(client.NewContext().get(), request, &status);
     if (answer.error_code() == grpc::StatusCode::UNIMPLEMENTED) return grpc::Status::OK;
     if (!answer.ok()) return answer;

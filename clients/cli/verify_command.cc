@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/time_util.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -56,15 +57,37 @@ std::string DeviceCheckStatusText(const v1::DeviceCheckStatus& s) {
   return text;
 }
 
-void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit_code) {
-  struct VerifyFlags {
-    std::string device;
-    std::vector<std::string> frames;
-    bool simulated = false;
-    int frame_count = 3;
-    std::uint64_t seed = 1;
-    bool json = false;
-  };
+namespace {
+
+struct VerifyFlags {
+  std::string device;
+  std::vector<std::string> frames;
+  bool simulated = false;
+  int frame_count = 3;
+  std::uint64_t seed = 1;
+  bool json = false;
+};
+
+// The artefact's frames into `request`: rendered (--simulated) or read from the files given.
+void AddArtefactFrames(const VerifyFlags& flags, v1::VerifyDeviceRequest& request) {
+  if (flags.simulated) {
+    const sim::StepArtefact artefact;
+    for (int i = 0; i < flags.frame_count; ++i) {
+      const sim::Scene scene =
+          sim::StepArtefactScene(artefact, kPlacementsMm[i][0], kPlacementsMm[i][1], flags.seed + i);
+      const std::vector<std::uint8_t> png = core::EncodePng(sim::Render(scene).colour);
+      request.add_images(png.data(), png.size());
+    }
+    return;
+  }
+  for (const std::string& path : flags.frames) {
+    const std::vector<std::uint8_t> png = core::ReadFileBytes(path);
+    request.add_images(png.data(), png.size());
+  }
+}
+
+// rivetctl verify: measure the artefact, store and print the check.
+void AddVerify(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   auto flags = std::make_shared<VerifyFlags>();
   CLI::App* verify = app.add_subcommand(
       "verify", "interim check of a head: measure its reference artefact, store and print the check");
@@ -88,20 +111,7 @@ void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit
     request.set_device_id(flags->device);
     request.set_simulated(flags->simulated);
     try {
-      if (flags->simulated) {
-        const sim::StepArtefact artefact;
-        for (int i = 0; i < flags->frame_count; ++i) {
-          const sim::Scene scene =
-              sim::StepArtefactScene(artefact, kPlacementsMm[i][0], kPlacementsMm[i][1], flags->seed + i);
-          const std::vector<std::uint8_t> png = core::EncodePng(sim::Render(scene).colour);
-          request.add_images(png.data(), png.size());
-        }
-      } else {
-        for (const std::string& path : flags->frames) {
-          const std::vector<std::uint8_t> png = core::ReadFileBytes(path);
-          request.add_images(png.data(), png.size());
-        }
-      }
+      AddArtefactFrames(*flags, request);
     } catch (const std::exception& error) {
       std::fprintf(stderr, "rivetctl verify: %s\n", error.what());
       exit_code = kExitBadInput;
@@ -118,7 +128,10 @@ void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit
     std::printf("%s\n", DeviceCheckText(check).c_str());
     exit_code = check.passed() ? kExitOk : kExitFailed;
   });
+}
 
+// rivetctl verify-settings: a head's interim-check settings (admin).
+void AddVerifySettings(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   struct SettingsFlags {
     std::string device, artefact;
     double interval_h = 0.0, mpe_um = 0.0, certified_um = 0.0, uncertainty_um = -1.0,
@@ -144,7 +157,7 @@ void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit
     v1::SetDeviceCheckSettingsRequest request;
     v1::DeviceCheckSettings* s = request.mutable_settings();
     s->set_device_id(settings->device);
-    s->set_interval_s(static_cast<std::int64_t>(settings->interval_h * 3600.0 + 0.5));
+    s->set_interval_s(std::llround(settings->interval_h * 3600.0));
     s->set_mpe_um(settings->mpe_um);
     s->set_max_repeatability_um(settings->max_repeatability_um);
     s->set_artefact_id(settings->artefact);
@@ -165,7 +178,10 @@ void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit
         stored.set_by().c_str());
     exit_code = kExitOk;
   });
+}
 
+// rivetctl verify-status: whether a head may measure.
+void AddVerifyStatus(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   auto status_device = std::make_shared<std::string>();
   CLI::App* show =
       app.add_subcommand("verify-status", "whether a head may measure: its interim-check status");
@@ -184,6 +200,14 @@ void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit
     std::printf("%s\n", DeviceCheckStatusText(response).c_str());
     exit_code = response.verified() ? kExitOk : kExitFailed;
   });
+}
+
+}  // namespace
+
+void AddVerifyCommands(CLI::App& app, const ClientOptions& connection, int& exit_code) {
+  AddVerify(app, connection, exit_code);
+  AddVerifySettings(app, connection, exit_code);
+  AddVerifyStatus(app, connection, exit_code);
 }
 
 }  // namespace rivet::client

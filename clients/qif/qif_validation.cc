@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <regex>
+#include <utility>
 
 #include "core/conformity/conformity.h"
 
@@ -94,8 +95,9 @@ void RecountStatistics(const std::string& document, Rejudged& result) {
     const std::string characteristic = FirstMatch(block, "name=\"characteristic\" value=\"([^\"]*)\"");
     const std::string fails = FirstMatch(block, "<NumberOutOfTolerance>\\s*<Value>([^<]*)<");
     if (fails != std::to_string(result.statuses[characteristic]["FAIL"])) {
-      result.problems.push_back(characteristic + ": NumberOutOfTolerance " + fails + ", FAIL statuses " +
-                                std::to_string(result.statuses[characteristic]["FAIL"]));
+      std::string problem = characteristic + ": NumberOutOfTolerance " + fails;
+      problem += ", FAIL statuses " + std::to_string(result.statuses[characteristic]["FAIL"]);
+      result.problems.push_back(std::move(problem));
     }
   }
   if (document.find("name=\"fail_rivets\"") == std::string::npos) return;

@@ -48,8 +48,8 @@ struct CrossPattern {
   std::vector<std::string> rows;  // '1' where P is set, top row first
   int ones() const;
   bool at(int du, int dv) const {
-    return rows[static_cast<std::size_t>(dv + half_height_px)]
-               [static_cast<std::size_t>(du + half_width_px)] == '1';
+    return rows[static_cast<std::size_t>(dv) + static_cast<std::size_t>(half_height_px)]
+               [static_cast<std::size_t>(du) + static_cast<std::size_t>(half_width_px)] == '1';
   }
 };
 

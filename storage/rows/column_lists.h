@@ -401,7 +401,8 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
 }
 
 // Everything above that binds and reads, for one statement type `S`: in the one file of the
-// library that links S's database.
+// library that links S's database. (S is a type: (S) would not compile.)
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define RIVET_MEASUREMENT_COLUMNS_FOR(S)                                                          \
   template std::span<const TableColumn<MeasurementRecord, S>> StudyColumnsOf<S>();                \
   template void ReadStudyTags<S>(const S&, int, std::string&, std::string&, std::optional<int>&); \
@@ -413,5 +414,6 @@ void BindFilter(S& statement, const MeasurementFilter& filter, const std::option
   template MeasurementSummary ReadSummaryRow<S>(const S&);                                        \
   template void BindAcquisition<S>(S&, std::int64_t, const core::Acquisition&);                   \
   template void BindFilter<S>(S&, const MeasurementFilter&, const std::optional<PageKey>&);
+// NOLINTEND(bugprone-macro-parentheses)
 
 }  // namespace rivet::storage

@@ -59,7 +59,7 @@ std::string PostgresServerUri(std::string& skip) {
         "RIVET_TEST_POSTGRES_URI=postgresql://USER@/postgres?host=SOCKET_DIR";
     return {};
   }
-  const std::string uri = ReadFile(std::string(state) + "/uri");
+  std::string uri = ReadFile(std::string(state) + "/uri");
   if (uri.empty()) {
     skip = ReadFile(std::string(state) + "/skip");
     if (skip.empty())

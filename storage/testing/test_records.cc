@@ -56,6 +56,29 @@ std::vector<std::uint8_t> MakeFrame(int frame, std::size_t size_bytes) {
   return bytes;
 }
 
+namespace {
+
+// A measurement's points, drawn from `rng` after the rest of its record.
+std::vector<core::MeasuredPoint> MakePoints(std::mt19937_64& rng, int point_count) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const auto draw = [&](double low, double high) { return low + (high - low) * unit(rng); };
+  std::vector<core::MeasuredPoint> points(static_cast<std::size_t>(point_count));
+  for (core::MeasuredPoint& p : points) {
+    p.u_px = draw(0.0, 1280.0);
+    p.v_px = draw(0.0, 1024.0);
+    p.theoretical_u_px = p.u_px + draw(-3.0, 3.0);
+    p.theoretical_v_px = p.v_px + draw(-3.0, 3.0);
+    p.height_um = draw(-300.0, 300.0);
+    p.on_rivet = unit(rng) < 0.4;
+    p.out_of_tolerance = unit(rng) < 0.2;
+    p.rejected = unit(rng) < 0.05;
+    p.projector = unit(rng) < 0.5 ? 0 : 1;
+  }
+  return points;
+}
+
+}  // namespace
+
 MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& result_id,
                                   const std::string& device_id, int calibration_version, int frame,
                                   int point_count) {
@@ -135,18 +158,7 @@ MeasurementRecord MakeMeasurement(std::mt19937_64& rng, const std::string& resul
        r.created_at_us - 40'000,
        static_cast<std::uint64_t>(frame),
        2};
-  m.points.resize(static_cast<std::size_t>(point_count));
-  for (core::MeasuredPoint& p : m.points) {
-    p.u_px = draw(0.0, 1280.0);
-    p.v_px = draw(0.0, 1024.0);
-    p.theoretical_u_px = p.u_px + draw(-3.0, 3.0);
-    p.theoretical_v_px = p.v_px + draw(-3.0, 3.0);
-    p.height_um = draw(-300.0, 300.0);
-    p.on_rivet = unit(rng) < 0.4;
-    p.out_of_tolerance = unit(rng) < 0.2;
-    p.rejected = unit(rng) < 0.05;
-    p.projector = unit(rng) < 0.5 ? 0 : 1;
-  }
+  m.points = MakePoints(rng, point_count);
   return r;
 }
 
