@@ -57,9 +57,27 @@ SOURCES = $(shell git ls-files '*.h' '*.cc')
 format:
 	clang-format -i $(SOURCES)
 
+# make lint, which CI runs after make test (.ci/run): clang-format over every file (2 s), then
+# clang-tidy (.clang-tidy: every finding an error, our headers included, functions over 80 lines)
+# over TIDY_SOURCES, JOBS at a time. Measured on the CI machine (2 cores): 4.6-6.8 s a file on one
+# core (load 2), so all 205 sources take about 10 min at -j2 on a quiet machine, which does not fit beside make
+# test's 11.5 min in CI's 15; the 72 sources outside core/ that are not tests took 19 min at -j2
+# while two other builds shared the cores (load 4-8), about 3.5 min quiet, still too close to 15.
+# So CI checks the 51 sources of the API translation, the server and the clients (api/, server/,
+# clients/, tests excluded), about 2.5 min quiet: the code this check was written for. storage/'s
+# sources passed in that 72-source run (after the fixes it asked for) but are left out for time;
+# `make lint TIDY=all` checks every source (core/ and the tests are not clean yet: core/'s long
+# functions are the measurement core's part of issue 25, still open).
+TIDY ?= ci
+TIDY_ALL := $(filter %.cc,$(SOURCES))
+TIDY_CI := $(filter-out %_test.cc,$(filter api/% server/% clients/%,$(TIDY_ALL)))
+TIDY_SOURCES = $(if $(filter all,$(TIDY)),$(TIDY_ALL),$(TIDY_CI))
+
 lint: build
 	clang-format --dry-run --Werror $(SOURCES)
-	clang-tidy -p $(BUILD_DIR) --quiet $(filter %.cc,$(SOURCES))
+	run-clang-tidy -p $(BUILD_DIR) -j $(JOBS) -quiet $(addprefix ^$(CURDIR)/,$(TIDY_SOURCES)) >$(BUILD_DIR)/clang-tidy.log 2>&1 || \
+	  { grep -v '^clang-tidy\|warnings generated' $(BUILD_DIR)/clang-tidy.log; exit 1; }
+	@echo "lint: clang-format clean ($(words $(SOURCES)) files), clang-tidy clean ($(words $(TIDY_SOURCES)) sources)"
 
 clean:
 	rm -rf build
