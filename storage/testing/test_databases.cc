@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
+#include <string_view>
 
 #include "storage/postgres/postgres.h"
 #include "storage/sqlite/sqlite.h"
@@ -68,6 +70,11 @@ std::string PostgresServerUri(std::string& skip) {
   return uri;
 }
 
+bool PostgresRequired() {
+  const char* required = std::getenv("RIVET_REQUIRE_POSTGRES");
+  return required != nullptr && std::string_view(required) == "1";
+}
+
 class PostgresTestDatabase final : public TestDatabase {
  public:
   explicit PostgresTestDatabase(std::string server_uri) : server_uri_(std::move(server_uri)) {
@@ -107,6 +114,7 @@ const char* BackendName(Backend backend) { return backend == Backend::kSqlite ? 
 std::unique_ptr<TestDatabase> MakeTestDatabase(Backend backend, std::string& skip) {
   if (backend == Backend::kSqlite) return std::make_unique<SqliteTestDatabase>();
   const std::string uri = PostgresServerUri(skip);
+  if (uri.empty() && PostgresRequired()) throw std::runtime_error("RIVET_REQUIRE_POSTGRES=1, and " + skip);
   if (uri.empty()) return nullptr;
   return std::make_unique<PostgresTestDatabase>(uri);
 }

@@ -37,7 +37,9 @@ class TestDatabase {
 };
 
 // A new, empty database; nullptr with `skip` saying why when the backend cannot be had here
-// (no PostgreSQL server: the test skips with that message, it never passes silently).
+// (no PostgreSQL server: the test skips with that message, it never passes silently). Where
+// RIVET_REQUIRE_POSTGRES=1 (CI, .ci/run) a missing server is a failure instead: std::runtime_error
+// with that message, so that a machine which lost PostgreSQL does not go green on SQLite alone.
 std::unique_ptr<TestDatabase> MakeTestDatabase(Backend backend, std::string& skip);
 
 }  // namespace rivet::storage::testing
