@@ -27,10 +27,12 @@ logs=build/image
 mkdir -p "$logs"
 failures=0
 
+# The images it runs: built here when missing (docker/image.sh, tens of minutes the first time).
 for image in "$runtime_image" "$test_image"; do
   if ! "$engine" image inspect "$image" >/dev/null 2>&1; then
-    echo "image-test: no image $image; run make image first" >&2
-    exit 2
+    echo "image-test: no image $image; building the images (docker/image.sh)"
+    docker/image.sh
+    break
   fi
 done
 if [ ! -x "$rivetctl" ]; then
