@@ -109,7 +109,8 @@ void RequireKnownKeys(const json& object, const std::string& field,
     const std::string& key = item.key();
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* name) { return key == name; })) {
       std::string names;
-      for (const char* name : allowed) names.append(names.empty() ? "" : ", ").append(name);
+      for (const char* name : allowed) names += (names.empty() ? "" : ", ") + std::string(name);
+      // NOLINTNEXTLINE(performance-inefficient-string-concatenation): Fail throws, so this runs once
       Fail(field.empty() ? "'" + key + "'" : field + "." + key, "unknown key; the keys are " + names);
     }
   }

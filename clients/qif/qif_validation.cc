@@ -95,8 +95,10 @@ void RecountStatistics(const std::string& document, Rejudged& result) {
     const std::string characteristic = FirstMatch(block, "name=\"characteristic\" value=\"([^\"]*)\"");
     const std::string fails = FirstMatch(block, "<NumberOutOfTolerance>\\s*<Value>([^<]*)<");
     if (fails != std::to_string(result.statuses[characteristic]["FAIL"])) {
-      std::string problem = characteristic + ": NumberOutOfTolerance " + fails;
-      problem += ", FAIL statuses " + std::to_string(result.statuses[characteristic]["FAIL"]);
+      std::string problem = characteristic + ": NumberOutOfTolerance ";
+      problem.append(fails)
+          .append(", FAIL statuses ")
+          .append(std::to_string(result.statuses[characteristic]["FAIL"]));
       result.problems.push_back(std::move(problem));
     }
   }
