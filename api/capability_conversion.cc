@@ -1,6 +1,6 @@
-#include "server/capability_conversion.h"
+#include "api/capability_conversion.h"
 
-namespace rivet::server {
+namespace rivet::api {
 namespace {
 
 void ToProto(const core::IndexEstimate& index, rivet::v1::CapabilityIndex* m) {
@@ -39,4 +39,4 @@ void ToProto(const core::Capability& c, rivet::v1::Capability* m) {
   m->set_note(c.note);
 }
 
-}  // namespace rivet::server
+}  // namespace rivet::api

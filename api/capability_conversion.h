@@ -4,9 +4,9 @@
 #include "core/stats/capability.h"
 #include "rivet/v1/statistics.pb.h"
 
-namespace rivet::server {
+namespace rivet::api {
 
 // An index that cannot be computed is left unset, never sent as 0.
 void ToProto(const core::Capability& capability, rivet::v1::Capability* message);
 
-}  // namespace rivet::server
+}  // namespace rivet::api

@@ -1,10 +1,10 @@
-#include "server/chart_conversion.h"
+#include "api/chart_conversion.h"
 
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 
-namespace rivet::server {
+namespace rivet::api {
 
 void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* m) {
   if (static_cast<std::size_t>(m->points_size()) != chart.moving_ranges.size() + 1) {
@@ -41,4 +41,4 @@ void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* m) {
   }
 }
 
-}  // namespace rivet::server
+}  // namespace rivet::api

@@ -5,11 +5,11 @@
 #include "core/stats/control_chart.h"
 #include "rivet/v1/quality.pb.h"
 
-namespace rivet::server {
+namespace rivet::api {
 
 // Sets the limits and, for message->points() (one per chart value, in order), their moving
 // ranges, baseline flags and rules, and the violations by the points' result ids.
 // std::invalid_argument when the message does not hold one point per moving range + 1.
 void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* message);
 
-}  // namespace rivet::server
+}  // namespace rivet::api

@@ -1,4 +1,4 @@
-#include "server/conversion.h"
+#include "api/conversion.h"
 
 #include <google/protobuf/util/json_util.h>
 
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
-namespace rivet::server {
+namespace rivet::api {
 namespace {
 
 void ToProto(const core::ProjectorOutcome& outcome, rivet::v1::Projector projector,
@@ -169,4 +169,4 @@ std::string ToJson(const google::protobuf::Message& message, bool pretty) {
   return json;
 }
 
-}  // namespace rivet::server
+}  // namespace rivet::api

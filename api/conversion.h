@@ -9,7 +9,7 @@
 #include "rivet/v1/measurement.pb.h"
 #include "rivet/v1/measurement_service.pb.h"
 
-namespace rivet::server {
+namespace rivet::api {
 
 rivet::v1::MeasurementResult::Verdict ToProtoVerdict(core::Verdict verdict);
 
@@ -33,4 +33,4 @@ rivet::v1::RawFrame::PixelFormat ToProto(core::PixelFormat format);
 // The protobuf JSON mapping of a message, on one line or indented.
 std::string ToJson(const google::protobuf::Message& message, bool pretty);
 
-}  // namespace rivet::server
+}  // namespace rivet::api

@@ -1,10 +1,9 @@
-#include "server/quality_conversion.h"
+#include "api/quality_conversion.h"
 
-#include "server/chart_conversion.h"
-#include "server/record_conversion.h"
-#include "server/status.h"
+#include "api/chart_conversion.h"
+#include "api/record_conversion.h"
 
-namespace rivet::server {
+namespace rivet::api {
 namespace {
 
 namespace v1 = rivet::v1;
@@ -55,22 +54,6 @@ void ToProto(const core::GaugeComponent& c, v1::GaugeComponent* m) {
 }
 
 }  // namespace
-
-void CheckStudyTags(const storage::MeasurementContext& c) {
-  LimitText(c.study_id, "context.study_id");
-  LimitText(c.appraiser, "context.appraiser");
-  if (c.study_id.empty() && (!c.appraiser.empty() || c.trial)) {
-    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
-                      std::string("context.") + (c.appraiser.empty() ? "trial" : "appraiser") +
-                          " belongs to a gauge study: set context.study_id too, or leave it unset");
-  }
-  if (c.trial && *c.trial < 1) {
-    throw StatusError(
-        grpc::StatusCode::INVALID_ARGUMENT,
-        "context.trial " + std::to_string(*c.trial) +
-            " must be >= 1 (trials count from 1), or unset to number them in measurement order");
-  }
-}
 
 void ToProto(const core::StudyReading& r, v1::StudyReading* m) {
   m->set_result_id(r.measurement.result_id);
@@ -146,4 +129,4 @@ void ToProto(const core::IndividualsChart& chart, const std::vector<storage::Mea
   ToProto(chart, m);
 }
 
-}  // namespace rivet::server
+}  // namespace rivet::api

@@ -1,6 +1,6 @@
 #pragma once
 // Translation between the quality statistics (core/stats: quality_statistics.h and the studies) and the
-// API's messages (rivet/v1/quality.proto), and the check of a measurement's study tags.
+// API's messages (rivet/v1/quality.proto).
 #include "core/stats/control_chart.h"
 #include "core/stats/gauge_rr.h"
 #include "core/stats/quality_statistics.h"
@@ -8,12 +8,7 @@
 #include "rivet/v1/quality.pb.h"
 #include "storage/repository.h"
 
-namespace rivet::server {
-
-// INVALID_ARGUMENT unless the gauge-study tags of a measurement's context are consistent:
-// study_id and appraiser printable and at most 256 bytes, appraiser and trial only with a
-// study_id, trial >= 1. (The schema backs this; this says what to fix.)
-void CheckStudyTags(const storage::MeasurementContext& context);
+namespace rivet::api {
 
 void ToProto(const core::StudyReading& reading, rivet::v1::StudyReading* message);
 void ToProto(const core::ExcludedMeasurement& excluded, rivet::v1::ExcludedResult* message);
@@ -23,4 +18,4 @@ void ToProto(const core::Type1StudyResult& result, rivet::v1::Type1Study* messag
 void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,
              rivet::v1::ControlChart* message);
 
-}  // namespace rivet::server
+}  // namespace rivet::api

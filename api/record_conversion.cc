@@ -1,4 +1,4 @@
-#include "server/record_conversion.h"
+#include "api/record_conversion.h"
 
 #include <google/protobuf/util/time_util.h>
 #include <nlohmann/json.hpp>
@@ -6,11 +6,11 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "api/capability_conversion.h"
+#include "api/conversion.h"
 #include "core/calibration/calibration.h"
-#include "server/capability_conversion.h"
-#include "server/conversion.h"
 
-namespace rivet::server {
+namespace rivet::api {
 namespace {
 
 using google::protobuf::util::TimeUtil;
@@ -254,4 +254,47 @@ void ToProto(const storage::PartListing& p, rivet::v1::PartListing* m) {
   *m->mutable_last_measured_at() = ToTimestamp(p.last_measured_at_us);
 }
 
-}  // namespace rivet::server
+storage::DeviceCheckSetting FromProto(const rivet::v1::DeviceCheckSettings& m) {
+  storage::DeviceCheckSetting setting;
+  setting.device_id = m.device_id();
+  setting.interval_s = m.interval_s();
+  setting.mpe_um = m.mpe_um();
+  setting.max_repeatability_um = m.max_repeatability_um();
+  setting.artefact_id = m.artefact_id();
+  setting.certified_height_um = m.certified_height_um();
+  setting.certified_uncertainty_um = m.certified_uncertainty_um();
+  return setting;
+}
+
+void ToProto(const storage::DeviceCheckSetting& s, rivet::v1::DeviceCheckSettings* m) {
+  m->set_device_id(s.device_id);
+  m->set_interval_s(s.interval_s);
+  m->set_mpe_um(s.mpe_um);
+  m->set_max_repeatability_um(s.max_repeatability_um);
+  m->set_artefact_id(s.artefact_id);
+  m->set_certified_height_um(s.certified_height_um);
+  m->set_certified_uncertainty_um(s.certified_uncertainty_um);
+  m->set_set_by(s.set_by);
+  *m->mutable_set_at() = ToTimestamp(s.set_at_us);
+}
+
+void ToProto(const storage::DeviceCheckRecord& c, rivet::v1::DeviceCheck* m) {
+  m->set_check_id(c.check_id);
+  m->set_device_id(c.device_id);
+  m->set_calibration_version(c.calibration_version);
+  m->set_artefact_id(c.artefact_id);
+  m->set_certified_height_um(c.certified_height_um);
+  m->set_certified_uncertainty_um(c.certified_uncertainty_um);
+  m->set_frame_count(c.frame_count);
+  m->set_measured_height_um(c.measured_height_um);
+  m->set_bias_um(c.bias_um);
+  m->set_repeatability_um(c.repeatability_um);
+  m->set_max_abs_error_um(c.max_abs_error_um);
+  m->set_mpe_um(c.mpe_um);
+  m->set_passed(c.passed);
+  m->set_reason(c.reason);
+  m->set_checked_by(c.checked_by);
+  *m->mutable_checked_at() = ToTimestamp(c.checked_at_us);
+}
+
+}  // namespace rivet::api

@@ -1,6 +1,6 @@
 #pragma once
 // Translation between the stored records (storage/) and the API's messages. With
-// server/conversion.h (core <-> API) it is the only code that knows both sides.
+// api/conversion.h (core <-> API) it is the only code that knows both sides.
 #include <cstdint>
 #include <string>
 
@@ -8,11 +8,12 @@
 
 #include "core/stats/part_statistics.h"
 #include "rivet/v1/calibration.pb.h"
+#include "rivet/v1/device_check.pb.h"
 #include "rivet/v1/measurement_service.pb.h"
 #include "rivet/v1/statistics.pb.h"
 #include "storage/repository.h"
 
-namespace rivet::server {
+namespace rivet::api {
 
 google::protobuf::Timestamp ToTimestamp(std::int64_t time_us);
 // Microseconds since the epoch; std::invalid_argument naming `field` when the Timestamp is out of
@@ -34,4 +35,9 @@ void ToProto(const storage::CalibrationRecord& record, rivet::v1::CalibrationRec
 void ToProto(const core::PartStatistics& statistics, rivet::v1::PartStatistics* message);
 void ToProto(const storage::PartListing& listing, rivet::v1::PartListing* message);
 
-}  // namespace rivet::server
+// A device's interim-check settings and checks (rivet/v1/device_check.proto).
+storage::DeviceCheckSetting FromProto(const rivet::v1::DeviceCheckSettings& message);
+void ToProto(const storage::DeviceCheckSetting& setting, rivet::v1::DeviceCheckSettings* message);
+void ToProto(const storage::DeviceCheckRecord& check, rivet::v1::DeviceCheck* message);
+
+}  // namespace rivet::api

@@ -1,19 +1,14 @@
-# The service: a thin translation between the API (rivet_proto) and the core and storage.
+# The service: a thin translation between the API (rivet_proto, translated by api/) and the core and storage.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/server/version.h @ONLY)
-
-# core <-> API translation, shared by rivetd and rivetctl.
-rivet_add_library(rivet_conversion
-  SRCS conversion.cc chart_conversion.cc capability_conversion.cc
-  DEPS rivet_proto rivet_core)
 
 # The policy file's parser: pure C++ on nlohmann-json, so that it is tested and fuzzed alone.
 rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_server
   SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc device_check_service.cc device_gate.cc genicam_camera.cc interceptors.cc logging.cc
-       measurement_service.cc metrics.cc quality_conversion.cc quality_service.cc record_conversion.cc request_id.cc
+       measurement_service.cc metrics.cc quality_service.cc request_id.cc
        server.cc statistics_service.cc status.cc stream_gate.cc system_service.cc
-  DEPS rivet_proto rivet_conversion rivet_core rivet_sim rivet_storage_open rivet_policy gRPC::grpc++_reflection CLI11::CLI11
+  DEPS rivet_proto rivet_api rivet_core rivet_sim rivet_storage_open rivet_policy gRPC::grpc++_reflection CLI11::CLI11
        spdlog::spdlog OpenSSL::SSL prometheus-cpp::pull
   PRIVATE_DEPS PkgConfig::ARAVIS ICU::uc)
 target_include_directories(rivet_server PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)

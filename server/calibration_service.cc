@@ -2,10 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include "api/conversion.h"
+#include "api/record_conversion.h"
 #include "core/calibration/calibrate.h"
 #include "server/auth.h"
-#include "server/conversion.h"
-#include "server/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"
 
@@ -27,7 +27,7 @@ grpc::Status CalibrationService::Calibrate(grpc::ServerContext* context,
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
                         "pillars_image and flat_image are both required (PNG bytes of the two frames)");
     }
-    const core::TargetSpec target = FromProto(request->target());
+    const core::TargetSpec target = api::FromProto(request->target());
     if (const std::string problem = target.Check(); !problem.empty()) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "target: " + problem);
     }
@@ -42,7 +42,7 @@ grpc::Status CalibrationService::Calibrate(grpc::ServerContext* context,
     const storage::CalibrationRecord record = metrics_.TimedWrite("add_calibration", [&] {
       return repository_.AddCalibration(calibration, request->activate(), caller.identity);
     });
-    ToProto(record, response);
+    api::ToProto(record, response);
     spdlog::info("calibrated device={} version={} active={} pixel_pitch_um={:.5f} by={}", record.device_id,
                  record.version, record.active, calibration.pixel_pitch_um.value, caller.identity);
   });
@@ -57,7 +57,7 @@ grpc::Status CalibrationService::GetCalibration(grpc::ServerContext* context,
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "version must be >= 1, or 0 for the active one");
     }
     if (request->version() > 0) {
-      ToProto(repository_.GetCalibration(request->device_id(), request->version()), response);
+      api::ToProto(repository_.GetCalibration(request->device_id(), request->version()), response);
       return;
     }
     const auto active = repository_.GetActiveCalibration(request->device_id());
@@ -65,7 +65,7 @@ grpc::Status CalibrationService::GetCalibration(grpc::ServerContext* context,
       throw StatusError(grpc::StatusCode::NOT_FOUND,
                         "device '" + request->device_id() + "' has no active calibration");
     }
-    ToProto(*active, response);
+    api::ToProto(*active, response);
   });
 }
 
@@ -75,7 +75,7 @@ grpc::Status CalibrationService::ListCalibrations(grpc::ServerContext* context,
   return GuardedCall("ListCalibrations", context, access_, [&](const Caller&) {
     LimitText(request->device_id(), "device_id", kMaxDeviceIdBytes);
     for (const storage::CalibrationRecord& record : repository_.ListCalibrations(request->device_id())) {
-      ToProto(record, response->add_calibrations());
+      api::ToProto(record, response->add_calibrations());
     }
   });
 }
@@ -88,12 +88,12 @@ grpc::Status CalibrationService::ActivateCalibration(grpc::ServerContext* contex
     if (request->version() < 1) {
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "version must be >= 1");
     }
-    ToProto(metrics_.TimedWrite("activate_calibration",
-                                [&] {
-                                  return repository_.ActivateCalibration(request->device_id(),
-                                                                         request->version(), caller.identity);
-                                }),
-            response);
+    api::ToProto(metrics_.TimedWrite("activate_calibration",
+                                     [&] {
+                                       return repository_.ActivateCalibration(
+                                           request->device_id(), request->version(), caller.identity);
+                                     }),
+                 response);
     spdlog::info("activated device={} version={} by={}", request->device_id(), request->version(),
                  caller.identity);
   });

@@ -6,11 +6,11 @@
 #include <chrono>
 #include <cmath>
 
+#include "api/record_conversion.h"
 #include "core/image/frame.h"
 #include "core/pipeline.h"
 #include "core/verify/device_check.h"
 #include "server/device_gate.h"
-#include "server/record_conversion.h"
 #include "server/status.h"
 
 namespace rivet::server {
@@ -21,18 +21,6 @@ constexpr double kMaxCertifiedHeightUm = 250.0;  // within the blue grid's unamb
 
 void Require(bool ok, const std::string& message) {
   if (!ok) throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, message);
-}
-
-storage::DeviceCheckSetting FromProto(const rivet::v1::DeviceCheckSettings& m) {
-  storage::DeviceCheckSetting setting;
-  setting.device_id = m.device_id();
-  setting.interval_s = m.interval_s();
-  setting.mpe_um = m.mpe_um();
-  setting.max_repeatability_um = m.max_repeatability_um();
-  setting.artefact_id = m.artefact_id();
-  setting.certified_height_um = m.certified_height_um();
-  setting.certified_uncertainty_um = m.certified_uncertainty_um();
-  return setting;
 }
 
 // The core's options from a setting: the one place the setting's values are judged
@@ -55,37 +43,6 @@ core::MeasureOptions ArtefactMeasureOptions(const storage::DeviceCheckSetting& s
 }
 
 }  // namespace
-
-void ToProto(const storage::DeviceCheckSetting& s, rivet::v1::DeviceCheckSettings* m) {
-  m->set_device_id(s.device_id);
-  m->set_interval_s(s.interval_s);
-  m->set_mpe_um(s.mpe_um);
-  m->set_max_repeatability_um(s.max_repeatability_um);
-  m->set_artefact_id(s.artefact_id);
-  m->set_certified_height_um(s.certified_height_um);
-  m->set_certified_uncertainty_um(s.certified_uncertainty_um);
-  m->set_set_by(s.set_by);
-  *m->mutable_set_at() = ToTimestamp(s.set_at_us);
-}
-
-void ToProto(const storage::DeviceCheckRecord& c, rivet::v1::DeviceCheck* m) {
-  m->set_check_id(c.check_id);
-  m->set_device_id(c.device_id);
-  m->set_calibration_version(c.calibration_version);
-  m->set_artefact_id(c.artefact_id);
-  m->set_certified_height_um(c.certified_height_um);
-  m->set_certified_uncertainty_um(c.certified_uncertainty_um);
-  m->set_frame_count(c.frame_count);
-  m->set_measured_height_um(c.measured_height_um);
-  m->set_bias_um(c.bias_um);
-  m->set_repeatability_um(c.repeatability_um);
-  m->set_max_abs_error_um(c.max_abs_error_um);
-  m->set_mpe_um(c.mpe_um);
-  m->set_passed(c.passed);
-  m->set_reason(c.reason);
-  m->set_checked_by(c.checked_by);
-  *m->mutable_checked_at() = ToTimestamp(c.checked_at_us);
-}
 
 grpc::Status DeviceCheckService::VerifyDevice(grpc::ServerContext* context,
                                               const rivet::v1::VerifyDeviceRequest* request,
@@ -141,7 +98,7 @@ grpc::Status DeviceCheckService::VerifyDevice(grpc::ServerContext* context,
     check.reason = result.reason;
     check.checked_by = caller.identity;
     const storage::DeviceCheckRecord stored = repository_.AddDeviceCheck(check);
-    ToProto(stored, response);
+    api::ToProto(stored, response);
     spdlog::info(
         "verified device={} check_id={} calibration_version={} passed={} bias_um={:.2f} "
         "repeatability_um={:.2f} frames={} by={}",
@@ -154,7 +111,7 @@ grpc::Status DeviceCheckService::SetDeviceCheckSettings(
     grpc::ServerContext* context, const rivet::v1::SetDeviceCheckSettingsRequest* request,
     rivet::v1::DeviceCheckSettings* response) {
   return GuardedCall("SetDeviceCheckSettings", context, access_, [&](const Caller& caller) {
-    storage::DeviceCheckSetting setting = FromProto(request->settings());
+    storage::DeviceCheckSetting setting = api::FromProto(request->settings());
     RequireText(setting.device_id, "settings.device_id", kMaxDeviceIdBytes);
     RequireText(setting.artefact_id, "settings.artefact_id");
     Require(setting.interval_s >= 1, "settings.interval_s must be at least 1 s");
@@ -163,7 +120,7 @@ grpc::Status DeviceCheckService::SetDeviceCheckSettings(
     if (const std::string problem = CheckOptions(setting).Check(); !problem.empty())
       throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "settings: " + problem);
     setting.set_by = caller.identity;
-    ToProto(repository_.AddDeviceCheckSetting(setting), response);
+    api::ToProto(repository_.AddDeviceCheckSetting(setting), response);
     spdlog::info("check settings device={} interval_s={} mpe_um={:.2f} artefact={} by={}", setting.device_id,
                  setting.interval_s, setting.mpe_um, setting.artefact_id, caller.identity);
   });
@@ -178,9 +135,9 @@ grpc::Status DeviceCheckService::GetDeviceCheckStatus(grpc::ServerContext* conte
                                                      require_device_checks_, core::NowUs());
     response->set_device_id(request->device_id());
     response->set_checks_required(state.checks_required);
-    if (state.setting) ToProto(*state.setting, response->mutable_settings());
-    if (state.latest) ToProto(*state.latest, response->mutable_latest_check());
-    if (state.due_at_us) *response->mutable_due_at() = ToTimestamp(*state.due_at_us);
+    if (state.setting) api::ToProto(*state.setting, response->mutable_settings());
+    if (state.latest) api::ToProto(*state.latest, response->mutable_latest_check());
+    if (state.due_at_us) *response->mutable_due_at() = api::ToTimestamp(*state.due_at_us);
     response->set_verified(state.verified);
     response->set_problem(state.problem);
   });

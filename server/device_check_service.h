@@ -33,8 +33,4 @@ class DeviceCheckService final : public rivet::v1::DeviceCheckService::Service {
   bool require_device_checks_;
 };
 
-// Also used by rivetctl to print what the server answers.
-void ToProto(const storage::DeviceCheckSetting& setting, rivet::v1::DeviceCheckSettings* message);
-void ToProto(const storage::DeviceCheckRecord& check, rivet::v1::DeviceCheck* message);
-
 }  // namespace rivet::server

@@ -1,8 +1,8 @@
 #include "server/device_gate.h"
 
+#include "api/record_conversion.h"
 #include "core/util/clock.h"
 #include "core/util/error.h"
-#include "server/record_conversion.h"
 #include "server/status.h"
 
 namespace rivet::server {
@@ -11,7 +11,7 @@ namespace {
 std::string Summary(const storage::DeviceCheckRecord& check) {
   return "interim check " + std::to_string(check.check_id) + " (artefact " + core::Quoted(check.artefact_id) +
          ", calibration version " + std::to_string(check.calibration_version) + ") " +
-         (check.passed ? "passed" : "FAILED") + " at " + Rfc3339Utc(check.checked_at_us) + ": " +
+         (check.passed ? "passed" : "FAILED") + " at " + api::Rfc3339Utc(check.checked_at_us) + ": " +
          check.reason;
 }
 
@@ -42,10 +42,10 @@ DeviceGateState EvaluateDeviceGate(storage::Repository& repository, const std::s
         "verifies the device (rivetctl verify)";
   } else if (!state.latest) {
     state.problem = device + " has had no interim check since its check settings were set at " +
-                    Rfc3339Utc(state.setting->set_at_us) + ": verify it first (rivetctl verify)";
+                    api::Rfc3339Utc(state.setting->set_at_us) + ": verify it first (rivetctl verify)";
   } else if (!state.latest->passed) {
     state.problem = device + " is not verified: its last " + Summary(*state.latest) + "; failed since " +
-                    Rfc3339Utc(state.latest->checked_at_us) +
+                    api::Rfc3339Utc(state.latest->checked_at_us) +
                     "; recalibrate or fix the head, then verify it again";
   } else if (state.calibration_version != state.latest->calibration_version) {
     state.problem =
@@ -55,8 +55,8 @@ DeviceGateState EvaluateDeviceGate(storage::Repository& repository, const std::s
         "; a check verifies one calibration: activate the version and verify it again";
   } else if (now_us >= *state.due_at_us) {
     state.problem = device + " is not verified: its last " + Summary(*state.latest) + "; overdue since " +
-                    Rfc3339Utc(*state.due_at_us) + " (interval " + std::to_string(state.setting->interval_s) +
-                    " s); verify it again";
+                    api::Rfc3339Utc(*state.due_at_us) + " (interval " +
+                    std::to_string(state.setting->interval_s) + " s); verify it again";
   }
   state.verified = state.problem.empty();
   return state;

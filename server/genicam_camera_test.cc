@@ -16,13 +16,13 @@
 #include <mutex>
 #include <set>
 
+#include "api/conversion.h"
 #include "core/image/frame.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
 #include "core/sim/truth.h"
 #include "rivet/v1/calibration.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
-#include "server/conversion.h"
 #include "server/server.h"
 #include "tests/fake_camera_support.h"
 #include "tests/service_support.h"
@@ -272,7 +272,7 @@ class GenicamServiceTest : public ::testing::Test {
     request.set_device_id("RH-0001");
     request.set_pillars_image(std::string(frames.pillars_png.begin(), frames.pillars_png.end()));
     request.set_flat_image(std::string(frames.flat_png.begin(), frames.flat_png.end()));
-    ToProto(frames.target, request.mutable_target());
+    api::ToProto(frames.target, request.mutable_target());
     grpc::ClientContext context;
     v1::CalibrationRecord record;
     const grpc::Status status = calibrations_->Calibrate(&context, request, &record);
@@ -304,7 +304,7 @@ class GenicamServiceTest : public ::testing::Test {
     v1::MeasureRequest request;
     *request.mutable_context() = Context(rivet_id);
     v1::RawFrame* raw = request.mutable_raw_frame();
-    raw->set_pixel_format(ToProto(pixels.format));
+    raw->set_pixel_format(api::ToProto(pixels.format));
     raw->set_width_px(static_cast<std::uint32_t>(pixels.width_px));
     raw->set_height_px(static_cast<std::uint32_t>(pixels.height_px));
     raw->set_pixels(std::string(pixels.bytes.begin(), pixels.bytes.end()));

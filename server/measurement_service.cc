@@ -8,6 +8,9 @@
 #include <future>
 #include <random>
 
+#include "api/conversion.h"
+#include "api/quality_conversion.h"
+#include "api/record_conversion.h"
 #include "core/image/frame.h"
 #include "core/image/pixels.h"
 #include "core/overlay/overlay.h"
@@ -15,12 +18,9 @@
 #include "core/util/clock.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
-#include "server/conversion.h"
 #include "server/device_gate.h"
 #include "server/logging.h"
 #include "server/metrics.h"
-#include "server/quality_conversion.h"
-#include "server/record_conversion.h"
 #include "server/request_id.h"
 #include "server/status.h"
 #include "server/version.h"
@@ -32,6 +32,25 @@ using Clock = std::chrono::steady_clock;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// INVALID_ARGUMENT unless the gauge-study tags of a measurement's context are consistent:
+// study_id and appraiser printable and at most 256 bytes, appraiser and trial only with a
+// study_id, trial >= 1. (The schema backs this; this says what to fix.)
+void CheckStudyTags(const storage::MeasurementContext& c) {
+  LimitText(c.study_id, "context.study_id");
+  LimitText(c.appraiser, "context.appraiser");
+  if (c.study_id.empty() && (!c.appraiser.empty() || c.trial)) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                      std::string("context.") + (c.appraiser.empty() ? "trial" : "appraiser") +
+                          " belongs to a gauge study: set context.study_id too, or leave it unset");
+  }
+  if (c.trial && *c.trial < 1) {
+    throw StatusError(
+        grpc::StatusCode::INVALID_ARGUMENT,
+        "context.trial " + std::to_string(*c.trial) +
+            " must be >= 1 (trials count from 1), or unset to number them in measurement order");
+  }
 }
 
 void CheckContext(const storage::MeasurementContext& c) {
@@ -204,7 +223,7 @@ class ExportReactor final : public grpc::ServerWriteReactor<rivet::v1::Measureme
       if (page_.records.empty()) return false;
     }
     message_.Clear();
-    server::ToProto(page_.records[next_++], &message_);
+    api::ToProto(page_.records[next_++], &message_);
     return true;
   }
 
@@ -304,7 +323,7 @@ void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storag
   const storage::InsertOutcome outcome =
       metrics_.TimedWrite("add_measurement", [&] { return repository_.AddMeasurement(record, archived); });
 
-  ToProto(outcome.record, response->mutable_record());
+  api::ToProto(outcome.record, response->mutable_record());
   response->set_replayed(outcome.replayed);
   if (return_overlay && !outcome.replayed) {
     const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, result));
@@ -327,14 +346,14 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     admission_.RefuseIfFull(context, "Measure");
     Frame frame;
     frame.acquisition_start = Clock::now();
-    const storage::MeasurementContext mc = FromProto(request->context());
+    const storage::MeasurementContext mc = api::FromProto(request->context());
     CheckContext(mc);
     if (request->has_raw_frame()) {
       if (!request->image().empty()) {
         throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
                           "send the frame either as image (a PNG file) or as raw_frame (pixels), not both");
       }
-      frame.pixels = FromProto(request->raw_frame());
+      frame.pixels = api::FromProto(request->raw_frame());
     } else {
       frame.png.assign(request->image().begin(), request->image().end());
     }
@@ -345,7 +364,7 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     retry.frame_source = frame.source;
     if (!mc.request_id.empty()) retry.image_sha256 = frame.Sha256();
     if (const auto stored = FindReplay(repository_, retry)) {
-      ToProto(*stored, response->mutable_record());
+      api::ToProto(*stored, response->mutable_record());
       response->set_replayed(true);
       return;
     }
@@ -372,13 +391,13 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
   return GuardedCall("Capture", context, access_, [&](const Caller&) {
     Frame frame;
     frame.acquisition_start = Clock::now();
-    const storage::MeasurementContext mc = FromProto(request->context());
+    const storage::MeasurementContext mc = api::FromProto(request->context());
     CheckContext(mc);
     storage::MeasurementRecord retry;
     retry.context = mc;
     retry.frame_source = storage::FrameSource::kCamera;  // no frame yet: the rule needs none
     if (const auto stored = FindReplay(repository_, retry)) {
-      ToProto(*stored, response->mutable_record());
+      api::ToProto(*stored, response->mutable_record());
       response->set_replayed(true);
       return;
     }
@@ -409,7 +428,7 @@ grpc::Status MeasurementService::GetMeasurement(grpc::ServerContext* context,
                                                 rivet::v1::MeasurementRecord* response) {
   return GuardedCall("GetMeasurement", context, access_, [&](const Caller&) {
     RequireText(request->result_id(), "result_id");
-    ToProto(repository_.GetMeasurement(request->result_id(), request->include_points()), response);
+    api::ToProto(repository_.GetMeasurement(request->result_id(), request->include_points()), response);
   });
 }
 
@@ -423,9 +442,9 @@ grpc::Status MeasurementService::ListMeasurements(grpc::ServerContext* context,
                         "page_size " + std::to_string(request->page_size()) + " must be between 1 and 1000");
     }
     const storage::MeasurementPage page = repository_.ListMeasurements(
-        FromProto(request->filter()), page_size, request->page_token(), request->include_points());
+        api::FromProto(request->filter()), page_size, request->page_token(), request->include_points());
     for (const storage::MeasurementRecord& record : page.records) {
-      ToProto(record, response->add_records());
+      api::ToProto(record, response->add_records());
     }
     response->set_next_page_token(page.next_page_token);
   });
@@ -435,7 +454,7 @@ grpc::ServerWriteReactor<rivet::v1::MeasurementRecord>* MeasurementService::Expo
     grpc::CallbackServerContext* context, const rivet::v1::ExportMeasurementsRequest* request) {
   std::unique_ptr<ExportReactor> reactor;
   const grpc::Status status = GuardedCall("ExportMeasurements", context, access_, [&](const Caller& caller) {
-    storage::MeasurementFilter filter = FromProto(request->filter());
+    storage::MeasurementFilter filter = api::FromProto(request->filter());
     std::shared_ptr<StreamGate::Stream> stream =
         streams_.Open(context, caller.identity, "ExportMeasurements");
     reactor = std::make_unique<ExportReactor>(repository_, std::move(filter), request->include_points(),
@@ -499,11 +518,11 @@ grpc::Status MeasurementService::GrabFrame(grpc::ServerContext* context,
     }
     const core::PixelView& pixels = *captured.pixels;
     rivet::v1::RawFrame* raw = response->mutable_raw_frame();
-    raw->set_pixel_format(ToProto(pixels.format));
+    raw->set_pixel_format(api::ToProto(pixels.format));
     raw->set_width_px(static_cast<std::uint32_t>(pixels.width_px));
     raw->set_height_px(static_cast<std::uint32_t>(pixels.height_px));
     raw->set_pixels(pixels.bytes.data(), pixels.bytes.size());
-    if (captured.acquisition) ToProto(*captured.acquisition, response->mutable_acquisition());
+    if (captured.acquisition) api::ToProto(*captured.acquisition, response->mutable_acquisition());
     spdlog::info("grabbed source={} pixel_format={} width_px={} height_px={}", captured.source,
                  core::PixelFormatName(pixels.format), pixels.width_px, pixels.height_px);
   });

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <map>
 
+#include "api/quality_conversion.h"
+#include "api/record_conversion.h"
 #include "core/util/error.h"
-#include "server/quality_conversion.h"
-#include "server/record_conversion.h"
 #include "server/statistics_service.h"
 #include "server/status.h"
 
@@ -102,9 +102,9 @@ Study ReadStudy(storage::Repository& repository, const Request& request, const O
 
 template <typename Message>
 void AddReadings(const core::StudyReadings& study, Message* response) {
-  for (const core::StudyReading& reading : study.readings) ToProto(reading, response->add_readings());
+  for (const core::StudyReading& reading : study.readings) api::ToProto(reading, response->add_readings());
   for (const core::ExcludedMeasurement& excluded : study.excluded)
-    ToProto(excluded, response->add_excluded());
+    api::ToProto(excluded, response->add_excluded());
 }
 
 // The series a chart request names, as a filter, and which kind it is.
@@ -117,8 +117,8 @@ std::pair<storage::MeasurementFilter, core::ChartSeriesKind> ChartFilter(
   LimitText(filter.part_number, "part_number");
   LimitText(filter.rivet_id, "rivet_id");
   LimitText(filter.device_id, "device_id", kMaxDeviceIdBytes);
-  if (r.has_created_from()) filter.created_from_us = FromTimestamp(r.created_from(), "created_from");
-  if (r.has_created_to()) filter.created_to_us = FromTimestamp(r.created_to(), "created_to");
+  if (r.has_created_from()) filter.created_from_us = api::FromTimestamp(r.created_from(), "created_from");
+  if (r.has_created_to()) filter.created_to_us = api::FromTimestamp(r.created_to(), "created_to");
   if (filter.created_from_us && filter.created_to_us && *filter.created_from_us > *filter.created_to_us) {
     throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "created_from is after created_to");
   }
@@ -185,7 +185,7 @@ grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* context,
     const core::GaugeStudyResult result = Analysed("study '" + study_id + "'", study.readings.excluded, [&] {
       return core::AnalyseGaugeStudy(study.readings.GaugeMeasurements(), options);
     });
-    ToProto(result, response);
+    api::ToProto(result, response);
     response->set_study_id(study_id);
     response->set_tolerance_width_um(options.tolerance_width);
     response->set_interaction_pool_alpha(options.interaction_pool_alpha);
@@ -225,7 +225,7 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* context,
     const core::Type1StudyResult result = Analysed("type 1 study '" + study_id + "'", study.excluded, [&] {
       return core::AnalyseType1Study(readings, request->reference_um(), width_um, options);
     });
-    ToProto(result, response);
+    api::ToProto(result, response);
     response->set_study_id(study_id);
     if (!study.readings.empty()) {
       response->set_part(study.readings.front().part);
@@ -257,10 +257,10 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
     const core::IndividualsChart chart = Analysed("the chart of " + series, chart_series.excluded, [&] {
       return core::BuildIndividualsChart(values, options);
     });
-    ToProto(chart, chart_series.points, response);
+    api::ToProto(chart, chart_series.points, response);
     response->set_frozen(options.frozen.has_value());
     for (const core::ExcludedMeasurement& excluded : chart_series.excluded) {
-      ToProto(excluded, response->add_excluded());
+      api::ToProto(excluded, response->add_excluded());
     }
   });
 }

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "api/conversion.h"
 #include "core/image/frame.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
@@ -16,7 +17,6 @@
 #include "rivet/v1/calibration.grpc.pb.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "rivet/v1/statistics.grpc.pb.h"
-#include "server/conversion.h"
 #include "server/logging.h"
 #include "server/server.h"
 #include "storage/repository.h"
@@ -72,7 +72,7 @@ class ServiceTest : public ::testing::Test {
     request.set_device_id(device_id);
     request.set_pillars_image(AsString(frames.calibration.pillars_png));
     request.set_flat_image(AsString(frames.calibration.flat_png));
-    ToProto(frames.calibration.target, request.mutable_target());
+    api::ToProto(frames.calibration.target, request.mutable_target());
     request.set_activate(activate);
     grpc::ClientContext context;
     return calibrations_->Calibrate(&context, request, record);

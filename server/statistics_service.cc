@@ -1,6 +1,6 @@
 #include "server/statistics_service.h"
 
-#include "server/record_conversion.h"
+#include "api/record_conversion.h"
 #include "server/status.h"
 
 namespace rivet::server {
@@ -18,7 +18,7 @@ grpc::Status StatisticsService::GetPartStatistics(grpc::ServerContext* context,
       filter_message.set_calibration_version(request->calibration_version());
     if (request->has_created_from()) *filter_message.mutable_created_from() = request->created_from();
     if (request->has_created_to()) *filter_message.mutable_created_to() = request->created_to();
-    const storage::MeasurementFilter filter = FromProto(filter_message);
+    const storage::MeasurementFilter filter = api::FromProto(filter_message);
 
     core::PartStatisticsOptions options;
     if (request->has_tolerance_um()) options.tolerance_um = request->tolerance_um();
@@ -36,7 +36,7 @@ grpc::Status StatisticsService::GetPartStatistics(grpc::ServerContext* context,
       throw StatusError(grpc::StatusCode::NOT_FOUND,
                         "no measurement of part '" + request->part_number() + "' matches the filter");
     }
-    ToProto(core::ComputePartStatistics(request->part_number(), rows, options), response);
+    api::ToProto(core::ComputePartStatistics(request->part_number(), rows, options), response);
   });
 }
 
@@ -45,7 +45,7 @@ grpc::Status StatisticsService::ListParts(grpc::ServerContext* context,
                                           rivet::v1::ListPartsResponse* response) {
   return GuardedCall("ListParts", context, access_, [&](const Caller&) {
     for (const storage::PartListing& listing : repository_.ListParts()) {
-      ToProto(listing, response->add_parts());
+      api::ToProto(listing, response->add_parts());
     }
   });
 }

@@ -2,7 +2,7 @@
 
 #include <unistd.h>
 
-#include "server/record_conversion.h"
+#include "api/record_conversion.h"
 #include "server/status.h"
 #include "server/version.h"
 
@@ -20,7 +20,7 @@ grpc::Status SystemService::GetServerInfo(grpc::ServerContext* context,
   return GuardedCall("GetServerInfo", context, access_, [&](const Caller& caller) {
     response->set_software_version(kSoftwareVersion);
     response->set_api_version("rivet.v1");
-    response->set_started_at(Rfc3339Utc(
+    response->set_started_at(api::Rfc3339Utc(
         std::chrono::duration_cast<std::chrono::microseconds>(started_at_.time_since_epoch()).count()));
     response->set_uptime_s(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started_steady_).count());

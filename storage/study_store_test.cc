@@ -65,7 +65,7 @@ TEST_P(StudyStoreTest, TagsRoundTripAndUnsetTagsAreNull) {
 }
 
 TEST_P(StudyStoreTest, SchemaRefusesInconsistentTags) {
-  // The server validates first (server/quality_conversion.cc); the schema backs it.
+  // The server validates first (server/measurement_service.cc, CheckStudyTags); the schema backs it.
   const auto attempt = [&](const std::string& study, const std::string& appraiser, std::optional<int> trial) {
     MeasurementRecord record = MakeMeasurement(rng_, "bad", "RH-0001", 1, 99, 0);
     record.context.request_id.clear();

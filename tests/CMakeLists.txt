@@ -21,7 +21,7 @@ target_link_libraries(rivet_server_process PUBLIC rivet_build_options rivet_clie
 # What a client of the real rivetd needs in the tests and benchmarks: a calibrated simulated
 # device, Measure requests, hostile frames, the server's memory, the database as SQLite reads it.
 add_library(rivet_service_support STATIC service_support.cc)
-target_link_libraries(rivet_service_support PUBLIC rivet_build_options rivet_client rivet_conversion
+target_link_libraries(rivet_service_support PUBLIC rivet_build_options rivet_client rivet_api
   rivet_sim_support rivet_storage_sqlite ZLIB::ZLIB)
 
 if(RIVET_BUILD_TESTS)

@@ -8,8 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "api/conversion.h"
 #include "clients/cli/client.h"
-#include "server/conversion.h"
 #include "storage/sqlite/sqlite.h"
 #include "tests/sim_support.h"
 
@@ -89,7 +89,7 @@ v1::CalibrateRequest SimulatedCalibrateRequest(const std::string& device_id) {
   request.set_device_id(device_id);
   request.set_pillars_image(frames.pillars_png.data(), frames.pillars_png.size());
   request.set_flat_image(frames.flat_png.data(), frames.flat_png.size());
-  server::ToProto(frames.target, request.mutable_target());
+  api::ToProto(frames.target, request.mutable_target());
   return request;
 }
 

@@ -5,12 +5,12 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "core/calibration/calibrate.h"
 #include "core/image/frame.h"
 #include "core/util/error.h"
-#include "server/conversion.h"
 #include "server/version.h"
 
 namespace rivet::client {
@@ -34,7 +34,7 @@ void RunCalibrateOnServer(const CalibrateFlags& flags, const ClientOptions& conn
   request.set_device_id(flags.device_id);
   request.set_pillars_image(pillars.data(), pillars.size());
   request.set_flat_image(flat.data(), flat.size());
-  server::ToProto(target, request.mutable_target());
+  api::ToProto(target, request.mutable_target());
   request.set_activate(flags.activate);
   RivetClient client(connection);
   rivet::v1::CalibrationRecord record;

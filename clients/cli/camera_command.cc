@@ -5,12 +5,12 @@
 #include <memory>
 #include <optional>
 
+#include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
 #include "core/image/frame.h"
 #include "core/image/pixels.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 namespace {
@@ -92,7 +92,7 @@ void AddCameraCommand(CLI::App& app, const ClientOptions& connection, int& exit_
   settings->callback([&connection, &exit_code, json] {
     if (auto info = GetCamera(connection, exit_code)) {
       if (*json) {
-        std::printf("%s\n", server::ToJson(*info, true).c_str());
+        std::printf("%s\n", api::ToJson(*info, true).c_str());
       } else {
         PrintSettings(*info);
       }
@@ -118,7 +118,7 @@ void AddCameraCommand(CLI::App& app, const ClientOptions& connection, int& exit_
       exit_code = ReportStatus(status, "camera grab");
       return;
     }
-    const core::PixelView pixels = server::FromProto(response.raw_frame());
+    const core::PixelView pixels = api::FromProto(response.raw_frame());
     const std::vector<std::uint8_t> png = core::EncodePng(core::PixelsToImage(pixels));
     std::ofstream out(flags->output, std::ios::binary);
     out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));

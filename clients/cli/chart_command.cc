@@ -4,10 +4,10 @@
 
 #include <cstdio>
 
+#include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 
@@ -88,7 +88,7 @@ int RunChart(RivetClient& client, const std::string& part_number, const std::str
                           : "rivet " + flags.rivet + " of part " + part_number +
                                 (device_id.empty() ? "" : " by device " + device_id);
   std::printf("%s",
-              json ? (server::ToJson(chart, true) + "\n").c_str() : ControlChartText(chart, title).c_str());
+              json ? (api::ToJson(chart, true) + "\n").c_str() : ControlChartText(chart, title).c_str());
   return kExitOk;
 }
 

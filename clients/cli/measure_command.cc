@@ -7,6 +7,7 @@
 #include <fstream>
 #include <memory>
 
+#include "api/conversion.h"
 #include "clients/cli/context_flags.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/progress.h"
@@ -16,7 +17,6 @@
 #include "core/overlay/overlay.h"
 #include "core/pipeline.h"
 #include "core/util/error.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 namespace {
@@ -71,7 +71,7 @@ void RunMeasureOnServer(MeasureFlags& flags, const ClientOptions& connection, in
     }
     if (!flags.overlay.empty() && !response.overlay_png().empty())
       WriteFile(flags.overlay, response.overlay_png());
-    progress.Print(flags.json ? server::ToJson(response, false)
+    progress.Print(flags.json ? api::ToJson(response, false)
                               : image + ": " + RecordLine(response.record(), response.replayed()));
   }
 }
@@ -100,9 +100,9 @@ void RunMeasure(const MeasureFlags& flags, int& exit_code) {
   // The proto message for both outputs, so that the text shows what the JSON says; offline the
   // calibration is at hand, so the pattern offsets come in um too.
   rivet::v1::MeasurementResult message;
-  server::ToProto(result, &message, calibration.pixel_pitch_um.value);
+  api::ToProto(result, &message, calibration.pixel_pitch_um.value);
   if (flags.json) {
-    std::printf("%s\n", server::ToJson(message, false).c_str());
+    std::printf("%s\n", api::ToJson(message, false).c_str());
   } else {
     std::printf("%s: %s (%s)\n", flags.image.c_str(), core::VerdictName(result.verdict),
                 result.reason.c_str());

@@ -5,13 +5,13 @@
 #include <cstdio>
 #include <memory>
 
+#include "api/conversion.h"
 #include "clients/cli/chart_command.h"
 #include "clients/cli/context_flags.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/progress.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 namespace {
@@ -69,7 +69,7 @@ void AddCapture(CLI::App& app, const ClientOptions& connection, int& exit_code) 
       exit_code = ReportStatus(status, "capture");
       return;
     }
-    std::printf("%s\n", flags->json ? server::ToJson(response, false).c_str()
+    std::printf("%s\n", flags->json ? api::ToJson(response, false).c_str()
                                     : RecordLine(response.record(), response.replayed()).c_str());
     exit_code = kExitOk;
   });
@@ -135,7 +135,7 @@ void AddCalibrations(CLI::App& app, const ClientOptions& connection, int& exit_c
       exit_code = ReportStatus(status, "calibrations show");
       return;
     }
-    std::printf("%s\n", server::ToJson(record, true).c_str());
+    std::printf("%s\n", api::ToJson(record, true).c_str());
     exit_code = kExitOk;
   });
 
@@ -222,7 +222,7 @@ void RunHistory(const HistoryFlags& flags, const ClientOptions& connection, int&
     ++count;
     progress.Step();
     if (format == TableFormat::kJson) {
-      progress.Print(server::ToJson(record, false));
+      progress.Print(api::ToJson(record, false));
     } else if (format == TableFormat::kCsv) {
       progress.Print(Table::CsvLine(HistoryRow(record)));
     } else {
@@ -383,7 +383,7 @@ void AddStats(CLI::App& app, const ClientOptions& connection, int& exit_code) {
       return;
     }
     if (flags->json) {
-      std::printf("%s\n", server::ToJson(statistics, true).c_str());
+      std::printf("%s\n", api::ToJson(statistics, true).c_str());
     } else {
       PrintStatistics(statistics);
     }

@@ -11,11 +11,11 @@
 #include <memory>
 #include <set>
 
+#include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "core/image/frame.h"
 #include "core/util/error.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 namespace {
@@ -246,7 +246,7 @@ std::filesystem::path WritePartReport(const report::PartReportInput& input, cons
   }
   std::filesystem::path page = dir / "index.html";
   WriteFile(page, report::RenderPartReport(input));
-  WriteFile(dir / "report.json", server::ToJson(input.statistics, true) + "\n");
+  WriteFile(dir / "report.json", api::ToJson(input.statistics, true) + "\n");
   return page;
 }
 

@@ -2,8 +2,8 @@
 // flag, and the pattern offsets in px, with um where the conversion had the calibration's pitch.
 #include <gtest/gtest.h>
 
+#include "api/conversion.h"
 #include "clients/cli/context_flags.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 namespace {
@@ -22,7 +22,7 @@ core::MeasurementResult BlueOnly() {
 
 TEST(ResultText, ADegradedResultIsFlaggedAndOffsetsComeInUmWithThePitch) {
   rivet::v1::MeasurementRecord record;
-  server::ToProto(BlueOnly(), record.mutable_result(), 9.8);
+  api::ToProto(BlueOnly(), record.mutable_result(), 9.8);
   const rivet::v1::MeasurementResult& result = record.result();
   EXPECT_EQ(result.grids(), rivet::v1::MeasurementResult::BLUE_ONLY);
   EXPECT_TRUE(result.degraded());
@@ -45,7 +45,7 @@ TEST(ResultText, WithoutThePitchOffsetsArePxOnlyAndBothGridsAreNotDegraded) {
   both.grids = core::GridUse::kBoth;
   both.red.usable = true;
   rivet::v1::MeasurementResult result;
-  server::ToProto(both, &result);
+  api::ToProto(both, &result);
   EXPECT_FALSE(result.degraded());
   EXPECT_FALSE(result.projectors(1).has_pattern_offset_across_um());
   EXPECT_EQ(GridUseText(result), "grids both");
@@ -53,7 +53,7 @@ TEST(ResultText, WithoutThePitchOffsetsArePxOnlyAndBothGridsAreNotDegraded) {
   for (const core::GridUse grids : {core::GridUse::kRedOnly, core::GridUse::kNone}) {
     both.grids = grids;
     rivet::v1::MeasurementResult other;
-    server::ToProto(both, &other);
+    api::ToProto(both, &other);
     EXPECT_EQ(other.degraded(), grids == core::GridUse::kRedOnly) << core::GridUseName(grids);
   }
 }

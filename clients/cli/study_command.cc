@@ -4,10 +4,10 @@
 #include <memory>
 #include <optional>
 
+#include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
-#include "server/conversion.h"
 
 namespace rivet::client {
 namespace {
@@ -109,7 +109,7 @@ int RunGaugeStudy(RivetClient& client, const StudyFlags& flags) {
   v1::GaugeStudy study;
   const grpc::Status status = client.statistics().GetGaugeStudy(client.NewContext().get(), request, &study);
   if (!status.ok()) return ReportStatus(status, "study");
-  std::printf("%s", flags.json ? (server::ToJson(study, true) + "\n").c_str()
+  std::printf("%s", flags.json ? (api::ToJson(study, true) + "\n").c_str()
                                : GaugeStudyText(study, flags.readings).c_str());
   return kExitOk;
 }
@@ -126,8 +126,7 @@ int RunType1Study(RivetClient& client, const StudyFlags& flags) {
   v1::Type1Study study;
   const grpc::Status status = client.statistics().GetType1Study(client.NewContext().get(), request, &study);
   if (!status.ok()) return ReportStatus(status, "study --type1");
-  std::printf("%s",
-              flags.json ? (server::ToJson(study, true) + "\n").c_str() : Type1StudyText(study).c_str());
+  std::printf("%s", flags.json ? (api::ToJson(study, true) + "\n").c_str() : Type1StudyText(study).c_str());
   return kExitOk;
 }
 

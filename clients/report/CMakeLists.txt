@@ -8,6 +8,6 @@ if(RIVET_BUILD_TESTS)
   # A synthetic part and a reader of the page, shared by the unit and the browser tests.
   rivet_add_library(rivet_report_testing
     SRCS sample_report.cc page_probe.cc
-    DEPS rivet_report rivet_conversion rivet_opencv)
+    DEPS rivet_report rivet_api rivet_opencv)
   rivet_add_test(report_test SRCS part_report_test.cc DEPS rivet_report_testing)
 endif()

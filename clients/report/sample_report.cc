@@ -9,10 +9,10 @@
 #include <optional>
 #include <vector>
 
+#include "api/capability_conversion.h"
+#include "api/chart_conversion.h"
 #include "core/stats/capability.h"
 #include "core/stats/control_chart.h"
-#include "server/capability_conversion.h"
-#include "server/chart_conversion.h"
 
 namespace rivet::report {
 namespace {
@@ -231,8 +231,8 @@ rivet::v1::PartStatistics StatisticsOf(const std::vector<MeasurementRecord>& rec
   }
   Summarise(heights_um, statistics.mutable_mean_height());
   // One serial: the moving range of the rivets, here in rivet id order (the synthetic part's).
-  server::ToProto(core::AnalyseCapability(heights_um, {-kToleranceUm, kToleranceUm}),
-                  statistics.mutable_capability());
+  api::ToProto(core::AnalyseCapability(heights_um, {-kToleranceUm, kToleranceUm}),
+               statistics.mutable_capability());
   FillHistogram(heights_um, statistics.mutable_histogram());
   std::vector<rivet::v1::RivetStatus> worst(statistics.rivets().begin(), statistics.rivets().end());
   std::stable_sort(worst.begin(), worst.end(), [](const auto& a, const auto& b) {
@@ -280,7 +280,7 @@ ControlChartPanel Chart(const std::string& title, const std::string& series,
   }
   core::ControlChartOptions options;
   options.baseline_count = baseline_count;
-  server::ToProto(core::BuildIndividualsChart(values, options), &panel.chart);
+  api::ToProto(core::BuildIndividualsChart(values, options), &panel.chart);
   return panel;
 }
 

@@ -47,7 +47,7 @@ set_target_properties(eval_frame_intake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PR
 # A gauge R&R study (10 rivets x 3 simulated heads x 3 trials) and a type 1 study through
 # rivetd in process and the built rivetctl (issue 13).
 add_executable(eval_gauge_study eval_gauge_study.cc)
-target_link_libraries(eval_gauge_study PRIVATE rivet_build_options rivet_server rivet_client rivet_conversion
+target_link_libraries(eval_gauge_study PRIVATE rivet_build_options rivet_server rivet_client rivet_api
   rivet_sim_support rivet_sim_devices)
 set_target_properties(eval_gauge_study PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(eval_gauge_study rivetctl)

@@ -29,12 +29,12 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include "api/conversion.h"
 #include "clients/cli/client.h"
 #include "core/image/frame.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
 #include "core/sim/truth.h"
-#include "server/conversion.h"
 #include "server/server.h"
 #include "tests/bench/gauge_study_scenes.h"
 #include "tests/sim_devices.h"
@@ -79,7 +79,7 @@ void Calibrate(client::RivetClient& client, const sim::DeviceTruth& device) {
   request.set_device_id(device.device_id);
   request.set_pillars_image(std::string(frames.pillars_png.begin(), frames.pillars_png.end()));
   request.set_flat_image(std::string(frames.flat_png.begin(), frames.flat_png.end()));
-  server::ToProto(frames.target, request.mutable_target());
+  api::ToProto(frames.target, request.mutable_target());
   request.set_activate(true);
   v1::CalibrationRecord record;
   const grpc::Status status = client.calibrations().Calibrate(client.NewContext().get(), request, &record);

@@ -50,7 +50,7 @@ add_dependencies(integration_postgres_test rivetd rivetctl)
 
 rivet_add_test(integration_access_control_test
   SRCS access_control_test.cc
-  DEPS rivet_integration_support rivet_sim_support rivet_conversion
+  DEPS rivet_integration_support rivet_sim_support rivet_api
   LABELS integration)
 add_dependencies(integration_access_control_test rivetd rivetctl)
 
@@ -77,14 +77,14 @@ rivet_add_test(integration_report_browser_test
 
 rivet_add_test(integration_report_test
   SRCS report_service_test.cc
-  DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support rivet_conversion
+  DEPS rivet_integration_support rivet_browser_support rivet_report_testing rivet_sim_support rivet_api
   LABELS integration)
 add_dependencies(integration_report_test rivetd rivetctl)
 
 # Gauge studies, control charts and the QIF export through the built rivetd and rivetctl.
 rivet_add_test(integration_quality_test
   SRCS quality_process_test.cc
-  DEPS rivet_integration_support rivet_sim_support rivet_qif_testing rivet_conversion nlohmann_json::nlohmann_json
+  DEPS rivet_integration_support rivet_sim_support rivet_qif_testing rivet_api nlohmann_json::nlohmann_json
   LABELS integration)
 add_dependencies(integration_quality_test rivetd rivetctl)
 
@@ -111,6 +111,6 @@ add_dependencies(integration_metrics_test rivetd rivetctl)
 # The interim-check gate through the built rivetd (--require-device-checks) and rivetctl verify.
 rivet_add_test(integration_device_check_test
   SRCS device_check_process_test.cc
-  DEPS rivet_integration_support rivet_sim_support rivet_conversion nlohmann_json::nlohmann_json
+  DEPS rivet_integration_support rivet_sim_support rivet_api nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 300)
 add_dependencies(integration_device_check_test rivetd rivetctl)

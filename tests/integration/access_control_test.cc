@@ -14,8 +14,8 @@
 #include <fstream>
 #include <memory>
 
+#include "api/conversion.h"
 #include "clients/cli/client.h"
-#include "server/conversion.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/test_certificates.h"
 #include "tests/sim_support.h"
@@ -106,7 +106,7 @@ class AccessControlTest : public ::testing::Test {
     request.set_device_id(device);
     request.set_pillars_image(std::string(frames_->pillars_png.begin(), frames_->pillars_png.end()));
     request.set_flat_image(std::string(frames_->flat_png.begin(), frames_->flat_png.end()));
-    server::ToProto(frames_->target, request.mutable_target());
+    api::ToProto(frames_->target, request.mutable_target());
     request.set_activate(activate);
     return client.calibrations().Calibrate(client.NewContext().get(), request, record);
   }

@@ -19,9 +19,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "api/conversion.h"
 #include "clients/cli/client.h"
 #include "core/sim/calibration_set.h"
-#include "server/conversion.h"
 #include "tests/integration/server_process.h"
 #include "tests/sim_support.h"
 
@@ -55,7 +55,7 @@ class DeviceCheckProcessTest : public ::testing::Test {
     request.set_flat_image(std::string(frames.flat_png.begin(), frames.flat_png.end()));
     core::TargetSpec target = frames.target;
     target.pillar_pitch_um *= pitch_factor;
-    server::ToProto(target, request.mutable_target());
+    api::ToProto(target, request.mutable_target());
     request.set_activate(true);
     rivet::v1::CalibrationRecord record;
     const grpc::Status status =

@@ -20,10 +20,10 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "api/conversion.h"
 #include "clients/cli/client.h"
 #include "clients/qif/qif_validation.h"
 #include "core/sim/calibration_set.h"
-#include "server/conversion.h"
 #include "tests/integration/server_process.h"
 #include "tests/sim_support.h"
 
@@ -79,7 +79,7 @@ class QualityProcessTest : public ::testing::Test {
     request.set_device_id(Device());
     request.set_pillars_image(std::string(calibration.pillars_png.begin(), calibration.pillars_png.end()));
     request.set_flat_image(std::string(calibration.flat_png.begin(), calibration.flat_png.end()));
-    server::ToProto(calibration.target, request.mutable_target());
+    api::ToProto(calibration.target, request.mutable_target());
     request.set_activate(true);
     rivet::v1::CalibrationRecord record;
     const grpc::Status status =

@@ -12,10 +12,10 @@
 #include <chrono>
 #include <map>
 
+#include "api/conversion.h"
 #include "clients/cli/client.h"
 #include "clients/report/page_probe.h"
 #include "core/sim/calibration_set.h"
-#include "server/conversion.h"
 #include "tests/integration/chromium.h"
 #include "tests/integration/server_process.h"
 #include "tests/sim_support.h"
@@ -75,7 +75,7 @@ void Calibrate(client::RivetClient& client) {
   request.set_device_id(Device());
   request.set_pillars_image(std::string(frames.pillars_png.begin(), frames.pillars_png.end()));
   request.set_flat_image(std::string(frames.flat_png.begin(), frames.flat_png.end()));
-  server::ToProto(frames.target, request.mutable_target());
+  api::ToProto(frames.target, request.mutable_target());
   request.set_activate(true);
   rivet::v1::CalibrationRecord record;
   const grpc::Status status = client.calibrations().Calibrate(client.NewContext().get(), request, &record);
