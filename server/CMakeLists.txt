@@ -6,7 +6,7 @@ rivet_add_library(rivet_policy SRCS policy.cc DEPS nlohmann_json::nlohmann_json)
 
 rivet_add_library(rivet_server
   SRCS admission.cc auth.cc calibration_service.cc camera.cc config.cc device_check_service.cc device_gate.cc genicam_camera.cc interceptors.cc logging.cc
-       measurement_service.cc metrics.cc quality_service.cc request_id.cc
+       measure_use_case.cc measurement_service.cc metrics.cc quality_service.cc request_id.cc
        server.cc statistics_service.cc status.cc stream_gate.cc system_service.cc
   DEPS rivet_proto rivet_api rivet_core rivet_sim rivet_storage_open rivet_policy gRPC::grpc++_reflection CLI11::CLI11
        spdlog::spdlog OpenSSL::SSL prometheus-cpp::pull
@@ -18,6 +18,9 @@ rivet_add_executable(rivetd SRCS main.cc DEPS rivet_server)
 rivet_add_test(server_test SRCS server_test.cc DEPS rivet_server)
 rivet_add_test(server_service_test SRCS service_test.cc
   DEPS rivet_server rivet_sim_support rivet_service_support rivet_storage_test_records)
+# The measure use case without a server: real SQLite, a simulated device.
+rivet_add_test(server_measure_use_case_test SRCS measure_use_case_test.cc
+  DEPS rivet_server rivet_sim_support rivet_test_util)
 rivet_add_test(server_admission_test SRCS admission_test.cc DEPS rivet_server)
 rivet_add_test(server_policy_test SRCS policy_test.cc DEPS rivet_policy)
 rivet_add_test(server_auth_test SRCS auth_test.cc DEPS rivet_server)

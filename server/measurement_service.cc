@@ -5,113 +5,64 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <future>
-#include <random>
+#include <variant>
 
 #include "api/conversion.h"
-#include "api/quality_conversion.h"
 #include "api/record_conversion.h"
 #include "core/image/frame.h"
 #include "core/image/pixels.h"
 #include "core/overlay/overlay.h"
 #include "core/pipeline.h"
-#include "core/util/clock.h"
 #include "core/util/error.h"
-#include "core/util/sha256.h"
-#include "server/device_gate.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/request_id.h"
 #include "server/status.h"
-#include "server/version.h"
 
 namespace rivet::server {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+// The request's options as the use case takes them (measure_use_case.h).
+RequestedOptions Requested(const rivet::v1::MeasureOptions& m) {
+  RequestedOptions requested;
+  if (m.has_tolerance_um()) requested.tolerance_um = m.tolerance_um();
+  requested.method = m.method();
+  requested.decision_rule = m.decision_rule();
+  if (m.has_calibration_version()) requested.calibration_version = m.calibration_version();
+  requested.measure_unverified = m.measure_unverified();
+  return requested;
 }
 
-// INVALID_ARGUMENT unless the gauge-study tags of a measurement's context are consistent:
-// study_id and appraiser printable and at most 256 bytes, appraiser and trial only with a
-// study_id, trial >= 1. (The schema backs this; this says what to fix.)
-void CheckStudyTags(const storage::MeasurementContext& c) {
-  LimitText(c.study_id, "context.study_id");
-  LimitText(c.appraiser, "context.appraiser");
-  if (c.study_id.empty() && (!c.appraiser.empty() || c.trial)) {
-    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
-                      std::string("context.") + (c.appraiser.empty() ? "trial" : "appraiser") +
-                          " belongs to a gauge study: set context.study_id too, or leave it unset");
-  }
-  if (c.trial && *c.trial < 1) {
-    throw StatusError(
-        grpc::StatusCode::INVALID_ARGUMENT,
-        "context.trial " + std::to_string(*c.trial) +
-            " must be >= 1 (trials count from 1), or unset to number them in measurement order");
-  }
+// Prepare's last step: a slot of `admission`, held by what it returns.
+Admit AdmitWith(AdmissionController& admission, grpc::ServerContext* context, const char* rpc) {
+  return [&admission, context, rpc] {
+    return std::make_shared<AdmissionController::Ticket>(admission.Admit(context, rpc));
+  };
 }
 
-void CheckContext(const storage::MeasurementContext& c) {
-  RequireText(c.aircraft_serial, "context.aircraft_serial");
-  RequireText(c.part_number, "context.part_number");
-  RequireText(c.rivet_id, "context.rivet_id");
-  RequireText(c.device_id, "context.device_id", kMaxDeviceIdBytes);
-  LimitText(c.aircraft_program, "context.aircraft_program");
-  LimitText(c.station, "context.station");
-  LimitText(c.operator_id, "context.operator_id");
-  LimitText(c.request_id, "context.request_id", 128);
-  CheckStudyTags(c);
-  for (const auto& [value, name] :
-       {std::pair{c.part_x_mm, "context.part_x_mm"}, {c.part_y_mm, "context.part_y_mm"}}) {
-    if (value && !std::isfinite(*value)) {
-      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
-                        std::string(name) + " must be a finite number of mm");
-    }
-  }
+// Answers a replay (true); false when there is a frame to measure.
+bool AnsweredReplay(const std::variant<storage::MeasurementRecord, Prepared>& prepared,
+                    rivet::v1::MeasureResponse* response) {
+  const auto* stored = std::get_if<storage::MeasurementRecord>(&prepared);
+  if (stored == nullptr) return false;
+  api::ToProto(*stored, response->mutable_record());
+  response->set_replayed(true);
+  return true;
 }
 
-core::MeasureOptions CoreOptions(const rivet::v1::MeasureOptions& m, double default_tolerance_um) {
-  core::MeasureOptions options;
-  options.tolerance_um = m.has_tolerance_um() ? m.tolerance_um() : default_tolerance_um;
-  if (!m.method().empty()) options.method = core::ParseMethod(m.method());
-  if (!m.decision_rule().empty()) options.decision_rule = core::ParseDecisionRule(m.decision_rule());
-  if (const std::string problem = options.Check(); !problem.empty()) {
-    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, "options: " + problem);
+// MeasureFrame, and the answer: the stored record, and the overlay when asked for one.
+void MeasureAndAnswer(const MeasureDeps& deps, grpc::ServerContext* context,
+                      const storage::MeasurementContext& mc, const Prepared& prepared, const Frame& frame,
+                      bool return_overlay, rivet::v1::MeasureResponse* response) {
+  ThrowIfCallEnded(context, "before its frame was decoded");
+  const Measured measured = MeasureFrame(deps, mc, prepared, frame);
+  api::ToProto(measured.outcome.record, response->mutable_record());
+  response->set_replayed(measured.outcome.replayed);
+  if (return_overlay && !measured.outcome.replayed) {
+    const std::vector<std::uint8_t> overlay =
+        core::EncodePng(core::DrawOverlay(measured.colour, measured.outcome.record.result));
+    response->set_overlay_png(overlay.data(), overlay.size());
   }
-  return options;
-}
-
-// The earlier result under the request id when `retry` repeats it (storage::ReplayMismatch, the
-// one replay rule); ALREADY_EXISTS when the id was used for another measurement.
-std::optional<storage::MeasurementRecord> FindReplay(storage::Repository& repository,
-                                                     const storage::MeasurementRecord& retry) {
-  if (retry.context.request_id.empty()) return std::nullopt;
-  std::optional<storage::MeasurementRecord> stored = repository.FindByRequestId(retry.context.request_id);
-  if (!stored) return std::nullopt;
-  if (const std::string mismatch = storage::ReplayMismatch(*stored, retry); !mismatch.empty()) {
-    throw StatusError(grpc::StatusCode::ALREADY_EXISTS,
-                      "request_id " + core::Quoted(retry.context.request_id) +
-                          " was already used for result " + stored->result_id + " of another measurement (" +
-                          mismatch + "); use a new request_id for a new measurement");
-  }
-  return stored;
-}
-
-storage::CalibrationRecord ResolveCalibration(storage::Repository& repository, const std::string& device_id,
-                                              const rivet::v1::MeasureOptions& options) {
-  if (options.has_calibration_version()) {
-    return repository.GetCalibration(device_id, options.calibration_version());
-  }
-  std::optional<storage::CalibrationRecord> active = repository.GetActiveCalibration(device_id);
-  if (!active) {
-    throw StatusError(grpc::StatusCode::FAILED_PRECONDITION,
-                      "device '" + device_id +
-                          "' has no active calibration; calibrate it first (Calibrate) or "
-                          "activate a version (ActivateCalibration)");
-  }
-  return *std::move(active);
 }
 
 // What the camera says of itself or of a frame, in the API's codes: UNAVAILABLE for a camera that
@@ -242,19 +193,6 @@ class ExportReactor final : public grpc::ServerWriteReactor<rivet::v1::Measureme
 
 }  // namespace
 
-// One frame to measure: an encoded file or pixels (a request's raw frame, a camera's frame),
-// never both. The pixels are a view: of the request, or of `captured`.
-struct MeasurementService::Frame {
-  std::vector<std::uint8_t> png;
-  std::optional<core::PixelView> pixels;
-  std::optional<core::Acquisition> acquisition;
-  bool simulated = false;
-  storage::FrameSource source = storage::FrameSource::kRequest;
-  Clock::time_point acquisition_start;
-
-  std::string Sha256() const { return pixels ? core::PixelSha256Hex(*pixels) : core::Sha256Hex(png); }
-};
-
 MeasurementService::MeasurementService(storage::Repository& repository, Camera& camera,
                                        const AccessControl& access, AdmissionController& admission,
                                        StreamGate& streams, const MeasurementServiceOptions& options,
@@ -265,78 +203,8 @@ MeasurementService::MeasurementService(storage::Repository& repository, Camera& 
       admission_(admission),
       streams_(streams),
       options_(options),
-      metrics_(metrics) {}
-
-void MeasurementService::MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& mc,
-                                      const core::MeasureOptions& options, bool return_overlay,
-                                      const storage::CalibrationRecord& calibration, bool unverified,
-                                      const Frame& frame, rivet::v1::MeasureResponse* response) {
-  ThrowIfCallEnded(context, "before its frame was decoded");
-  core::FrameFormat format;
-  format.colour_width_px = calibration.calibration.width_px;
-  format.colour_height_px = calibration.calibration.height_px;
-  // Pixels go straight to the core; only a PNG file is decoded.
-  const Clock::time_point decode_start = Clock::now();
-  const core::ColourFrame colour =
-      frame.pixels ? core::FrameFromPixels(*frame.pixels, format) : core::DecodeFrame(frame.png, format);
-  metrics_.ObserveDecode(MillisecondsSince(decode_start) / 1000.0);
-  const double acquisition_ms = MillisecondsSince(frame.acquisition_start);
-  // The frame's identity and, when archiving, its compressed pixels are only needed to store the
-  // result: another thread makes them while the core measures (SHA-256 of a 9 MB frame alone is
-  // 5 ms). Should Measure throw, the future's destructor waits for that thread.
-  struct StoredFrame {
-    std::string sha256;
-    std::vector<std::uint8_t> archived_pixels;  // pixels archived compressed (core/image/pixels.h)
-  };
-  std::future<StoredFrame> stored_frame = std::async(std::launch::async, [&] {
-    StoredFrame stored{frame.Sha256(), {}};
-    if (options_.archive_images && frame.pixels)
-      stored.archived_pixels = core::EncodePixelArchive(*frame.pixels);
-    return stored;
-  });
-  const core::MeasurementResult result = core::Measure(colour, calibration.calibration, options);
-  const StoredFrame stored = stored_frame.get();
-  metrics_.ObserveMeasurement(mc.device_id, result);
-  // From here on the result is stored whether or not the caller still waits (the store rule).
-
-  storage::MeasurementRecord record;
-  record.result_id = NewUuid();  // unique across processes sharing a database
-  record.created_at_us = core::NowUs();
-  record.context = mc;
-  record.calibration_version = calibration.version;
-  record.software_version = kSoftwareVersion;
-  record.image_sha256 = stored.sha256;
-  record.image_width_px = colour.red.cols;
-  record.image_height_px = colour.red.rows;
-  record.simulated = frame.simulated;
-  record.image_archived = options_.archive_images;
-  record.frame_source = frame.source;
-  record.acquisition_ms = acquisition_ms;
-  record.processing_ms = result.times.total_ms;
-  record.result = result;
-  record.acquisition = frame.acquisition;
-  record.unverified = unverified;
-  // A PNG file is archived as it came.
-  const std::vector<std::uint8_t>* archived = !options_.archive_images ? nullptr
-                                              : frame.pixels           ? &stored.archived_pixels
-                                                                       : &frame.png;
-  const storage::InsertOutcome outcome =
-      metrics_.TimedWrite("add_measurement", [&] { return repository_.AddMeasurement(record, archived); });
-
-  api::ToProto(outcome.record, response->mutable_record());
-  response->set_replayed(outcome.replayed);
-  if (return_overlay && !outcome.replayed) {
-    const std::vector<std::uint8_t> overlay = core::EncodePng(core::DrawOverlay(colour, result));
-    response->set_overlay_png(overlay.data(), overlay.size());
-  }
-  spdlog::info(
-      "measured result_id={} part={} serial={} rivet={} device={} calibration_version={} verdict={} "
-      "mean_height_um={:.2f} acquisition_ms={:.1f} processing_ms={:.1f} replayed={} unverified={}",
-      outcome.record.result_id, core::Quoted(mc.part_number), core::Quoted(mc.aircraft_serial),
-      core::Quoted(mc.rivet_id), core::Quoted(mc.device_id), calibration.version,
-      core::VerdictName(outcome.record.result.verdict), outcome.record.result.statistics.mean_height_um,
-      acquisition_ms, result.times.total_ms, outcome.replayed, outcome.record.unverified);
-}
+      metrics_(metrics),
+      deps_{repository_, metrics_, options_} {}
 
 grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
                                          const rivet::v1::MeasureRequest* request,
@@ -345,7 +213,7 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     // Under overload, refused before the frame is copied and hashed for the replay lookup.
     admission_.RefuseIfFull(context, "Measure");
     Frame frame;
-    frame.acquisition_start = Clock::now();
+    frame.acquisition_start = std::chrono::steady_clock::now();
     const storage::MeasurementContext mc = api::FromProto(request->context());
     CheckContext(mc);
     if (request->has_raw_frame()) {
@@ -359,29 +227,11 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
     }
     frame.simulated = request->simulated();
     frame.source = storage::FrameSource::kRequest;
-    storage::MeasurementRecord retry;
-    retry.context = mc;
-    retry.frame_source = frame.source;
-    if (!mc.request_id.empty()) retry.image_sha256 = frame.Sha256();
-    if (const auto stored = FindReplay(repository_, retry)) {
-      api::ToProto(*stored, response->mutable_record());
-      response->set_replayed(true);
-      return;
-    }
-    // The caller's mistakes first (INVALID_ARGUMENT), then the device's state.
-    if (frame.png.empty() && !frame.pixels) {
-      throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
-                        "image is empty; send the frame's PNG bytes, or its pixels as raw_frame");
-    }
-    const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
-    const storage::CalibrationRecord calibration =
-        ResolveCalibration(repository_, mc.device_id, request->options());
-    const bool unverified =
-        AdmitDevice(repository_, mc.device_id, calibration.version, options_.require_device_checks,
-                    request->options().measure_unverified());
-    const AdmissionController::Ticket ticket = admission_.Admit(context, "Measure");
-    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, unverified, frame,
-                 response);
+    const auto prepared = Prepare(deps_, mc, Requested(request->options()), frame.source, &frame,
+                                  AdmitWith(admission_, context, "Measure"));
+    if (AnsweredReplay(prepared, response)) return;
+    MeasureAndAnswer(deps_, context, mc, std::get<Prepared>(prepared), frame,
+                     request->options().return_overlay(), response);
   });
 }
 
@@ -390,26 +240,13 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
                                          rivet::v1::MeasureResponse* response) {
   return GuardedCall("Capture", context, access_, [&](const Caller&) {
     Frame frame;
-    frame.acquisition_start = Clock::now();
+    frame.acquisition_start = std::chrono::steady_clock::now();
     const storage::MeasurementContext mc = api::FromProto(request->context());
     CheckContext(mc);
-    storage::MeasurementRecord retry;
-    retry.context = mc;
-    retry.frame_source = storage::FrameSource::kCamera;  // no frame yet: the rule needs none
-    if (const auto stored = FindReplay(repository_, retry)) {
-      api::ToProto(*stored, response->mutable_record());
-      response->set_replayed(true);
-      return;
-    }
-    // Refuse bad options and an uncalibrated device before the camera spends time on a frame.
-    const core::MeasureOptions options = CoreOptions(request->options(), options_.default_tolerance_um);
-    const storage::CalibrationRecord calibration =
-        ResolveCalibration(repository_, mc.device_id, request->options());
-    // An unverified device is refused before the camera is triggered.
-    const bool unverified =
-        AdmitDevice(repository_, mc.device_id, calibration.version, options_.require_device_checks,
-                    request->options().measure_unverified());
-    const AdmissionController::Ticket ticket = admission_.Admit(context, "Capture");
+    // Everything is checked, and a slot admitted, before the camera spends time on a frame.
+    const auto prepared = Prepare(deps_, mc, Requested(request->options()), storage::FrameSource::kCamera,
+                                  nullptr, AdmitWith(admission_, context, "Capture"));
+    if (AnsweredReplay(prepared, response)) return;
     CapturedFrame captured = AskCamera([&] { return camera_.Capture(request->simulated_scene()); });
     spdlog::debug("captured source={} bytes={}", captured.source,
                   captured.pixels ? captured.pixels->bytes.size() : captured.png.size());
@@ -418,8 +255,8 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     frame.acquisition = std::move(captured.acquisition);
     frame.simulated = captured.simulated;
     frame.source = storage::FrameSource::kCamera;
-    MeasureFrame(context, mc, options, request->options().return_overlay(), calibration, unverified, frame,
-                 response);
+    MeasureAndAnswer(deps_, context, mc, std::get<Prepared>(prepared), frame,
+                     request->options().return_overlay(), response);
   });
 }
 

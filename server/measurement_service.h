@@ -1,11 +1,10 @@
 #pragma once
 // rivet.v1.MeasurementService: one frame in (sent or captured), one stored result out.
 //
-// Follow one frame: validate the context and options -> look up an earlier result under the
-// request id -> resolve the calibration (the named version or the device's active one) ->
-// admission (server/admission.h) -> decode (a PNG) or convert (pixels: a raw_frame, a camera's
-// frame; core/image/pixels.h) -> core::Measure, while another thread hashes the frame (and
-// compresses it when archiving) -> store in one transaction (with the frame when archiving, and
+// Follow one frame: validate the context -> Prepare (server/measure_use_case.h: an earlier
+// result under the request id, the options, the calibration, the device gate, admission) ->
+// Capture only: take the camera's frame -> MeasureFrame (decode or convert, core::Measure while
+// another thread hashes the frame, store in one transaction, with the frame when archiving and
 // how a GenICam camera took it) -> answer.
 //
 // The store rule, one for every outcome: a result is stored if and only if the core finished
@@ -20,17 +19,12 @@
 #include "server/admission.h"
 #include "server/auth.h"
 #include "server/camera.h"
+#include "server/measure_use_case.h"
 #include "server/metrics.h"
 #include "server/stream_gate.h"
 #include "storage/repository.h"
 
 namespace rivet::server {
-
-struct MeasurementServiceOptions {
-  double default_tolerance_um = 100.0;  // when the request gives none
-  bool archive_images = false;          // keep every frame, content-addressed, for re-analysis
-  bool require_device_checks = false;   // the interim-check gate for every device (device_gate.h)
-};
 
 // ExportMeasurements runs on gRPC's callback API (server/stream_gate.h): a client that does not
 // read holds no thread; every other method is synchronous.
@@ -60,13 +54,6 @@ class MeasurementService final : public rivet::v1::MeasurementService::WithCallb
                          rivet::v1::GrabFrameResponse* response) override;
 
  private:
-  struct Frame;
-  // `options` and `calibration` already checked and resolved by the caller.
-  void MeasureFrame(grpc::ServerContext* context, const storage::MeasurementContext& measurement_context,
-                    const core::MeasureOptions& options, bool return_overlay,
-                    const storage::CalibrationRecord& calibration, bool unverified, const Frame& frame,
-                    rivet::v1::MeasureResponse* response);
-
   storage::Repository& repository_;
   Camera& camera_;
   const AccessControl& access_;
@@ -74,6 +61,7 @@ class MeasurementService final : public rivet::v1::MeasurementService::WithCallb
   StreamGate& streams_;
   MeasurementServiceOptions options_;
   ServerMetrics& metrics_;  // decode, analysis and write times, verdicts, pattern offsets
+  const MeasureDeps deps_;  // Measure's and Capture's use case (measure_use_case.h)
 };
 
 }  // namespace rivet::server
