@@ -32,3 +32,5 @@ rivet_add_test(server_genicam_test SRCS genicam_camera_test.cc
   DEPS rivet_server rivet_sim_support rivet_service_support rivet_fake_camera_support PkgConfig::ARAVIS
   TIMEOUT 300)
 rivet_add_test(server_metrics_test SRCS metrics_test.cc DEPS rivet_server)
+rivet_add_test(server_request_id_test SRCS request_id_test.cc DEPS rivet_server)
+rivet_add_test(server_logging_test SRCS logging_test.cc DEPS rivet_server)

@@ -1,13 +1,8 @@
 #include "server/metrics.h"
 
 #include <gtest/gtest.h>
-#include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <string>
-
-#include "server/logging.h"
-#include "server/request_id.h"
 
 namespace rivet::server {
 namespace {
@@ -54,38 +49,6 @@ TEST(ServerMetrics, CallsAreCountedByServiceMethodAndCodeName) {
                       R"(grpc_service="rivet.v1.MeasurementService"} 1)"),
             std::string::npos)
       << text;
-}
-
-TEST(RequestId, PrintableAndBounded) {
-  EXPECT_EQ(RequestIdProblem("order-77/R12:a.b_c+d=e@f"), "");
-  EXPECT_EQ(RequestIdProblem(std::string(kMaxRequestIdBytes, 'x')), "");
-  EXPECT_NE(RequestIdProblem(""), "");
-  EXPECT_NE(RequestIdProblem(std::string(kMaxRequestIdBytes + 1, 'x')).find("129 bytes"), std::string::npos);
-  EXPECT_NE(RequestIdProblem("two words").find("byte 3"), std::string::npos);
-  EXPECT_NE(RequestIdProblem("line\nbreak"), "");
-  EXPECT_NE(RequestIdProblem("caf\xc3\xa9"), "");
-  EXPECT_NE(NewUuid(), NewUuid());
-  EXPECT_EQ(RequestIdProblem(NewUuid()), "");
-}
-
-TEST(Logging, TheCallsRequestIdIsAFieldOfEachLineWhileItsScopeLasts) {
-  for (const std::string format : {"text", "json"}) {
-    ConfigureLogging("info", format);
-    ::testing::internal::CaptureStderr();
-    {
-      const ScopedRequestId scope("order-77\"x");
-      spdlog::info("rpc=Measure in call");
-    }
-    spdlog::info("outside");
-    const std::string lines = ::testing::internal::GetCapturedStderr();
-    const std::string expected = format == "json"
-                                     ? R"("request_id":"order-77\"x","msg":"rpc=Measure in call")"
-                                     : "request_id=order-77\"x rpc=Measure in call";
-    EXPECT_NE(lines.find(expected), std::string::npos) << format << ": " << lines;
-    EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 2) << lines;
-    EXPECT_EQ(lines.find("request_id", lines.find("outside") - 40), std::string::npos) << lines;
-  }
-  ConfigureLogging("info", "text");
 }
 
 }  // namespace
