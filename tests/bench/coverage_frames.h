@@ -7,6 +7,7 @@
 // and sector) and core_head_coverage_test (a subset), so both measure the same frames.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -76,7 +77,7 @@ inline void HideHeadSector(core::ColourFrame& frame, double centre_u_px, double 
       for (int u = 0; u < channel->cols; ++u) {
         const double du = u + 0.5 - centre_u_px, dv = v + 0.5 - centre_v_px;
         if (du * du + dv * dv > radius_px * radius_px) continue;
-        double angle = std::atan2(dv, du) * 180.0 / M_PI - cut.start_deg;
+        double angle = std::atan2(dv, du) * 180.0 / std::numbers::pi - cut.start_deg;
         angle -= 360.0 * std::floor(angle / 360.0);
         if (angle < cut.extent_deg) (*channel)(v, u) = 0.0f;
       }

@@ -29,6 +29,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -84,7 +85,8 @@ std::vector<EvalScene> OldScenes() {
     sim::Scene s = Base(std::string("table1-") + t.label, t.mean_um, ++seed);
     s.rivet.impact_roughness_um = 0.5;
     const double radius_um = 0.5 * s.rivet.diameter_mm * 1000.0;
-    s.rivet.tilt_deg = std::atan(std::max(0.0, t.max_um - std::abs(t.mean_um)) / radius_um) * 180.0 / M_PI;
+    s.rivet.tilt_deg =
+        std::atan(std::max(0.0, t.max_um - std::abs(t.mean_um)) / radius_um) * 180.0 / std::numbers::pi;
     s.rivet.tilt_azimuth_deg = static_cast<double>(seed % 12) * 30.0;
     set.push_back({s});
   }
