@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
+#include <string_view>
 
 #include "storage/postgres/postgres.h"
 #include "storage/sqlite/sqlite.h"
@@ -59,13 +61,18 @@ std::string PostgresServerUri(std::string& skip) {
         "RIVET_TEST_POSTGRES_URI=postgresql://USER@/postgres?host=SOCKET_DIR";
     return {};
   }
-  const std::string uri = ReadFile(std::string(state) + "/uri");
+  std::string uri = ReadFile(std::string(state) + "/uri");
   if (uri.empty()) {
     skip = ReadFile(std::string(state) + "/skip");
     if (skip.empty())
       skip = "the ctest fixture 'postgres' left neither uri nor skip in " + std::string(state);
   }
   return uri;
+}
+
+bool PostgresRequired() {
+  const char* required = std::getenv("RIVET_REQUIRE_POSTGRES");
+  return required != nullptr && std::string_view(required) == "1";
 }
 
 class PostgresTestDatabase final : public TestDatabase {
@@ -107,6 +114,7 @@ const char* BackendName(Backend backend) { return backend == Backend::kSqlite ? 
 std::unique_ptr<TestDatabase> MakeTestDatabase(Backend backend, std::string& skip) {
   if (backend == Backend::kSqlite) return std::make_unique<SqliteTestDatabase>();
   const std::string uri = PostgresServerUri(skip);
+  if (uri.empty() && PostgresRequired()) throw std::runtime_error("RIVET_REQUIRE_POSTGRES=1, and " + skip);
   if (uri.empty()) return nullptr;
   return std::make_unique<PostgresTestDatabase>(uri);
 }
