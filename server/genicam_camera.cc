@@ -573,7 +573,7 @@ GenicamCamera::Connection& GenicamCamera::Connected() {
   if (options_.on_connect) options_.on_connect(camera);
   connection->control_lost_handler = g_signal_connect(arv_camera_get_device(camera), "control-lost",
                                                       G_CALLBACK(OnControlLost), &connection->control_lost);
-  connection->stream = OpenStream(camera, gige, name, settings);
+  connection->stream = OpenStream(camera, arv_camera_is_gv_device(camera), name, settings);
   connection->lent_buffers->stream = connection->stream;
   for (int i = 0; i < options_.buffer_count; ++i) {
     ArvBuffer* buffer = arv_buffer_new_allocate(connection->payload_bytes);
