@@ -37,6 +37,51 @@ void FindRuns(int count, int run, int first_point_offset, int rule, const std::f
   close(count);
 }
 
+// Rules 5 and 6: every group of `points` consecutive beyond-points (beyond[i]) whose span is at
+// most `window` points; groups that share a point merge into one violation, first to last point.
+void FindGroupsInWindow(const std::vector<bool>& beyond, int points, int window, int rule,
+                        std::vector<RuleViolation>& out) {
+  std::vector<int> at;
+  for (int i = 0; i < static_cast<int>(beyond.size()); ++i)
+    if (beyond[i]) at.push_back(i);
+  int first = -1, last = -1;
+  const auto close = [&] {
+    if (first < 0) return;
+    RuleViolation v;
+    v.rule = rule;
+    for (int i = first; i <= last; ++i) v.indices.push_back(i);
+    out.push_back(std::move(v));
+  };
+  for (int j = points - 1; j < static_cast<int>(at.size()); ++j) {
+    const int group_first = at[j - points + 1], group_last = at[j];
+    if (group_last - group_first + 1 > window) continue;
+    if (first >= 0 && group_first <= last) {
+      last = group_last;
+      continue;
+    }
+    close();
+    first = group_first;
+    last = group_last;
+  }
+  close();
+}
+
+// Rules 5 and 6 on each side of the centre: points strictly beyond centre +- sigmas x sigma.
+void FindZoneGroups(const std::vector<double>& values, const ControlLimits& limits, double sigmas, int points,
+                    int window, int rule, std::vector<RuleViolation>& out) {
+  for (const int side : {1, -1}) {
+    std::vector<bool> beyond;
+    for (const double x : values) beyond.push_back(side * (x - limits.centre) > sigmas * limits.sigma);
+    FindGroupsInWindow(beyond, points, window, rule, out);
+  }
+}
+
+bool WithinOneSigma(double x, const ControlLimits& limits) {
+  return std::fabs(x - limits.centre) <= limits.sigma;
+}
+
+bool Enabled(const ControlChartOptions& options, int rule) { return options.enabled_rules.count(rule) == 1; }
+
 }  // namespace
 
 std::string ControlChartOptions::Check() const {
@@ -47,6 +92,12 @@ std::string ControlChartOptions::Check() const {
   if (!(d2 > 0.0) || !(d4 > 0.0)) return "d2 and d4 must be > 0 (1.128 and 3.267 for a span of 2)";
   if (rule2_run < 2 || rule3_run < 3 || rule4_run < 3)
     return "run lengths must be >= 2 (rule 2) and >= 3 (rules 3 and 4)";
+  if (rule5_points < 1 || rule5_window < rule5_points || rule6_points < 1 || rule6_window < rule6_points)
+    return "rules 5 and 6 need 1 <= points <= window (2 of 3 and 4 of 5 by default)";
+  if (rule7_run < 2 || rule8_run < 2) return "run lengths must be >= 2 (rules 7 and 8)";
+  for (const int rule : enabled_rules)
+    if (rule < 1 || rule > kNelsonRuleCount)
+      return "enabled rule " + std::to_string(rule) + " is not one of Nelson's tests 1 .. 8";
   return {};
 }
 
@@ -54,21 +105,36 @@ std::vector<RuleViolation> FindRuleViolations(const std::vector<double>& values,
                                               const ControlChartOptions& options) {
   std::vector<RuleViolation> found;
   const int m = static_cast<int>(values.size());
-  for (int i = 0; i < m; ++i)
-    if (values[i] > limits.ucl || values[i] < limits.lcl) found.push_back({1, {i}});
+  if (Enabled(options, 1))
+    for (int i = 0; i < m; ++i)
+      if (values[i] > limits.ucl || values[i] < limits.lcl) found.push_back({1, {i}});
   // Rule 2: the side of each point; rule 3: the direction of each step; rule 4: a step whose
   // direction is opposite to the previous step's, keyed so that alternation reads as "equal".
-  FindRuns(
-      m, options.rule2_run, 0, 2, [&](int i) { return Sign(values[i] - limits.centre); }, found);
-  FindRuns(
-      m, options.rule3_run, 1, 3, [&](int i) { return Sign(values[i] - values[i - 1]); }, found);
-  FindRuns(
-      m, options.rule4_run, 1, 4,
-      [&](int i) {
-        const int step = Sign(values[i] - values[i - 1]);
-        return (i % 2 == 0) ? step : -step;  // alternating steps map to one constant key
-      },
-      found);
+  if (Enabled(options, 2))
+    FindRuns(
+        m, options.rule2_run, 0, 2, [&](int i) { return Sign(values[i] - limits.centre); }, found);
+  if (Enabled(options, 3))
+    FindRuns(
+        m, options.rule3_run, 1, 3, [&](int i) { return Sign(values[i] - values[i - 1]); }, found);
+  if (Enabled(options, 4))
+    FindRuns(
+        m, options.rule4_run, 1, 4,
+        [&](int i) {
+          const int step = Sign(values[i] - values[i - 1]);
+          return (i % 2 == 0) ? step : -step;  // alternating steps map to one constant key
+        },
+        found);
+  if (Enabled(options, 5))
+    FindZoneGroups(values, limits, 2.0, options.rule5_points, options.rule5_window, 5, found);
+  if (Enabled(options, 6))
+    FindZoneGroups(values, limits, 1.0, options.rule6_points, options.rule6_window, 6, found);
+  // Rules 7 and 8: a run of points within (beyond) 1 sigma, whichever side; 0 breaks a run.
+  if (Enabled(options, 7))
+    FindRuns(
+        m, options.rule7_run, 0, 7, [&](int i) { return WithinOneSigma(values[i], limits) ? 1 : 0; }, found);
+  if (Enabled(options, 8))
+    FindRuns(
+        m, options.rule8_run, 0, 8, [&](int i) { return WithinOneSigma(values[i], limits) ? 0 : 1; }, found);
   std::stable_sort(found.begin(), found.end(), [](const RuleViolation& a, const RuleViolation& b) {
     return a.indices.front() != b.indices.front() ? a.indices.front() < b.indices.front() : a.rule < b.rule;
   });

@@ -18,19 +18,37 @@
 // MRbar = d2 sigma. Sigma from the moving range rather than the sample standard deviation
 // because a trend or a shift inflates s but hardly the point-to-point ranges (Nelson 1982).
 //
-// The rules, tested on every point (not only after the baseline), each against the centre line:
+// The rules (Nelson's tests 1 to 8), tested on every point (not only after the baseline), each
+// against the centre line and sigma; "beyond k sigma" is strictly beyond, "within 1 sigma" is
+// |x - centre| <= sigma, so that 7 and 8 are complementary:
 //   1  one point beyond centre +- 3 sigma                 (strictly beyond)
 //   2  nine points in a row on the same side of the centre (a point on the centre breaks it)
 //   3  six points in a row steadily increasing or decreasing (six points, five steps; a tie
 //      breaks the run)
 //   4  fourteen points in a row alternating up and down    (fourteen points, thirteen steps)
+//   5  two of three points in a row beyond 2 sigma, on the same side
+//   6  four of five points in a row beyond 1 sigma, on the same side
+//   7  fifteen points in a row within 1 sigma (either side: stratification, or limits too wide)
+//   8  eight points in a row beyond 1 sigma, either side (none within 1 sigma: a mixture)
 // The run lengths are options. A violation is reported once per maximal run that reaches the
 // length, with the indices (0-based, into the caller's series) of every point of the run, so
 // that a run of 12 on one side is one rule-2 violation of 12 points, not four overlapping ones;
-// a rule-1 violation is the one point. The caller maps indices to result ids.
+// a rule-1 violation is the one point. For 5 and 6 a run is every group of 2 (4) points beyond
+// the zone on one side that lie within 3 (5) consecutive points; groups that share a point make
+// one violation, from its first such point to its last, every point between included.
+// The caller maps indices to result ids. The rules' names are in nelson_rules.h.
+//
+// Which rules run is an option, `enabled_rules`: 1 to 4 by default, the set many plants use and
+// the one rivetd has always answered; 5 to 8 are there to be switched on (AIAG and Minitab leave
+// all eight available). Each rule added raises the false-alarm rate of a process in control, and
+// 7 fires when the variation has dropped (or the limits are too wide), a reason to recompute the
+// limits rather than a defect.
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
+
+#include "core/stats/nelson_rules.h"
 
 namespace rivet::core {
 
@@ -49,11 +67,16 @@ struct ControlChartOptions {
   int rule2_run = 9;                     // points on one side
   int rule3_run = 6;                     // points steadily increasing or decreasing
   int rule4_run = 14;                    // points alternating up and down
+  int rule5_points = 2, rule5_window = 3;  // points beyond 2 sigma on one side, within a window
+  int rule6_points = 4, rule6_window = 5;  // points beyond 1 sigma on one side, within a window
+  int rule7_run = 15;                    // points within 1 sigma
+  int rule8_run = 8;                     // points beyond 1 sigma, either side
+  std::set<int> enabled_rules = {1, 2, 3, 4};  // the rules tested, each 1 .. 8
   std::string Check() const;
 };
 
 struct RuleViolation {
-  int rule = 0;              // 1 .. 4
+  int rule = 0;              // 1 .. 8
   std::vector<int> indices;  // the points that make it, ascending
 };
 
@@ -79,7 +102,7 @@ struct IndividualsChart {
 IndividualsChart BuildIndividualsChart(const std::vector<double>& values,
                                        const ControlChartOptions& options = {});
 
-// Rules 1 to 4 alone, against given limits (sigma > 0).
+// The enabled rules alone, against given limits (sigma > 0).
 std::vector<RuleViolation> FindRuleViolations(const std::vector<double>& values, const ControlLimits& limits,
                                               const ControlChartOptions& options = {});
 

@@ -108,6 +108,72 @@ TEST(NelsonTests, RunLengthsAreOptions) {
   EXPECT_EQ(steps.violations[0].indices, Range(1, 3));
 }
 
+// Rules 5 to 8 are off by default; these series run all eight, so that each must break its own
+// rule and no other.
+std::vector<RuleViolation> AllRuleViolations(const std::vector<double>& values) {
+  ControlChartOptions options = Frozen();
+  options.enabled_rules = {1, 2, 3, 4, 5, 6, 7, 8};
+  return BuildIndividualsChart(values, options).violations;
+}
+
+void ExpectOnlyOfAll(const std::vector<double>& values, int rule, const std::vector<int>& indices) {
+  ExpectOnly(AllRuleViolations(values), rule, indices);
+}
+
+TEST(NelsonTests, Rule5TwoOfThreeBeyondTwoSigmaOnOneSide) {
+  ExpectOnlyOfAll({0.5, -0.4, 2.5, 0.3, 2.4, -0.5, 0.2}, 5, Range(2, 4));
+  ExpectOnlyOfAll({0.5, -0.4, -2.5, -2.1, 0.5}, 5, Range(2, 3));
+  // Groups that share a point (0 and 2, 2 and 4) are one violation.
+  ExpectOnlyOfAll({2.5, 0.1, 2.5, 0.1, 2.5, -0.5}, 5, Range(0, 4));
+  EXPECT_TRUE(AllRuleViolations({0.5, -0.4, 2.5, 0.3, -2.4, -0.5, 0.2}).empty());  // opposite sides
+  EXPECT_TRUE(AllRuleViolations({0.5, 2.5, 0.3, -0.2, 2.4, -0.5}).empty());        // 2 of 4
+  EXPECT_TRUE(AllRuleViolations({0.5, -0.4, 2.0, 0.3, 2.4, -0.5}).empty());        // 2 sigma is not beyond
+  EXPECT_TRUE(Violations({0.5, -0.4, 2.5, 0.3, 2.4, -0.5, 0.2}).empty());          // off by default
+}
+
+TEST(NelsonTests, Rule6FourOfFiveBeyondOneSigmaOnOneSide) {
+  ExpectOnlyOfAll({-0.3, 1.5, 1.2, 0.4, 1.6, 1.3, -0.2, 0.5}, 6, Range(1, 5));
+  ExpectOnlyOfAll({0.3, -1.5, -1.2, -0.4, -1.6, -1.3, 0.2, -0.5}, 6, Range(1, 5));
+  EXPECT_TRUE(AllRuleViolations({-0.3, 1.5, 1.2, 0.4, -1.6, 1.3, -0.2, 0.5}).empty());  // one opposite
+  EXPECT_TRUE(AllRuleViolations({-0.3, 1.5, 1.2, 0.4, 0.6, 1.3, -0.2}).empty());        // 3 of 5
+  EXPECT_TRUE(AllRuleViolations({-0.3, 1.5, 1.2, 0.4, 0.3, 1.6, 1.3, -0.2}).empty());   // 4 of 6
+}
+
+// 0.5, 0.6, -0.5, -0.6, ...: within 1 sigma, at most two on a side, two steps one way, three
+// points alternating, so that only rule 7 can see a run.
+std::vector<double> WithinOneSigma(int count) {
+  const double cycle[] = {0.5, 0.6, -0.5, -0.6};
+  std::vector<double> values;
+  for (int i = 0; i < count; ++i) values.push_back(cycle[i % 4]);
+  return values;
+}
+
+TEST(NelsonTests, Rule7FifteenWithinOneSigma) {
+  std::vector<double> fifteen = WithinOneSigma(15);
+  fifteen.insert(fifteen.begin(), 1.5);
+  fifteen.push_back(1.5);
+  ExpectOnlyOfAll(fifteen, 7, Range(1, 15));
+  std::vector<double> fourteen = WithinOneSigma(14);
+  fourteen.insert(fourteen.begin(), 1.5);
+  fourteen.push_back(1.5);
+  EXPECT_TRUE(AllRuleViolations(fourteen).empty());
+}
+
+TEST(NelsonTests, Rule8EightBeyondOneSigmaEitherSide) {
+  const std::vector<double> eight = {0.2, 1.5, 1.4, -1.5, -1.4, 1.5, 1.4, -1.5, -1.4, 0.2};
+  ExpectOnlyOfAll(eight, 8, Range(1, 8));
+  std::vector<double> broken = eight;
+  broken[4] = -0.9;  // within 1 sigma: 3 and 4 beyond
+  EXPECT_TRUE(AllRuleViolations(broken).empty());
+  broken[4] = -1.0;  // on 1 sigma is within
+  EXPECT_TRUE(AllRuleViolations(broken).empty());
+}
+
+TEST(NelsonTests, EveryRuleHasAName) {
+  for (int rule = 1; rule <= kNelsonRuleCount; ++rule) EXPECT_NE(NelsonRuleName(rule), "unknown rule") << rule;
+  EXPECT_EQ(NelsonRuleName(9), "unknown rule");
+}
+
 TEST(IndividualsChart, LimitsFromTheFirstPointsAndAShiftAfterThem) {
   // A baseline of 10 points (moving ranges all 0.2), then a shift of +2 sigma held for 9 points.
   std::vector<double> values;
@@ -169,6 +235,15 @@ TEST(IndividualsChart, Refusals) {
   bad = {};
   bad.rule3_run = 2;
   EXPECT_NE(bad.Check(), "");
+  bad = {};
+  bad.rule5_points = 4;  // 4 of 3
+  EXPECT_NE(bad.Check(), "");
+  bad = {};
+  bad.rule7_run = 1;
+  EXPECT_NE(bad.Check(), "");
+  bad = {};
+  bad.enabled_rules = {1, 9};
+  EXPECT_NE(bad.Check().find("enabled rule 9"), std::string::npos);
   EXPECT_EQ(ControlChartOptions{}.Check(), "");
 }
 
