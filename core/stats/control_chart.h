@@ -59,18 +59,18 @@ struct FrozenBaseline {
 };
 
 struct ControlChartOptions {
-  int baseline_count = 20;               // the first N points set the limits (>= 2)
-  std::optional<FrozenBaseline> frozen;  // when set, the limits come from it, not the data
-  double sigma_multiplier = 3.0;         // limits at centre +- this x sigma (rule 1)
-  double d2 = 1.128;                     // E[range of 2 normal values] / sigma
-  double d4 = 3.267;                     // MR chart UCL = d4 MRbar
-  int rule2_run = 9;                     // points on one side
-  int rule3_run = 6;                     // points steadily increasing or decreasing
-  int rule4_run = 14;                    // points alternating up and down
-  int rule5_points = 2, rule5_window = 3;  // points beyond 2 sigma on one side, within a window
-  int rule6_points = 4, rule6_window = 5;  // points beyond 1 sigma on one side, within a window
-  int rule7_run = 15;                    // points within 1 sigma
-  int rule8_run = 8;                     // points beyond 1 sigma, either side
+  int baseline_count = 20;                     // the first N points set the limits (>= 2)
+  std::optional<FrozenBaseline> frozen;        // when set, the limits come from it, not the data
+  double sigma_multiplier = 3.0;               // limits at centre +- this x sigma (rule 1)
+  double d2 = 1.128;                           // E[range of 2 normal values] / sigma
+  double d4 = 3.267;                           // MR chart UCL = d4 MRbar
+  int rule2_run = 9;                           // points on one side
+  int rule3_run = 6;                           // points steadily increasing or decreasing
+  int rule4_run = 14;                          // points alternating up and down
+  int rule5_points = 2, rule5_window = 3;      // points beyond 2 sigma on one side, within a window
+  int rule6_points = 4, rule6_window = 5;      // points beyond 1 sigma on one side, within a window
+  int rule7_run = 15;                          // points within 1 sigma
+  int rule8_run = 8;                           // points beyond 1 sigma, either side
   std::set<int> enabled_rules = {1, 2, 3, 4};  // the rules tested, each 1 .. 8
   std::string Check() const;
 };

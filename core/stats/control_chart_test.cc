@@ -170,7 +170,8 @@ TEST(NelsonTests, Rule8EightBeyondOneSigmaEitherSide) {
 }
 
 TEST(NelsonTests, EveryRuleHasAName) {
-  for (int rule = 1; rule <= kNelsonRuleCount; ++rule) EXPECT_NE(NelsonRuleName(rule), "unknown rule") << rule;
+  for (int rule = 1; rule <= kNelsonRuleCount; ++rule)
+    EXPECT_NE(NelsonRuleName(rule), "unknown rule") << rule;
   EXPECT_EQ(NelsonRuleName(9), "unknown rule");
 }
 
