@@ -3,10 +3,12 @@
 #include <google/protobuf/util/time_util.h>
 
 #include <cstdio>
+#include <set>
 
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
+#include "core/stats/nelson_rules.h"
 #include "server/conversion.h"
 
 namespace rivet::client {
@@ -26,6 +28,20 @@ void AddChartFlags(CLI::App& command, ChartFlags& flags) {
   command.add_option("--frozen-sigma-um", flags.frozen_sigma_um, "a frozen baseline's sigma, um")
       ->group(group);
 }
+
+namespace {
+
+// The name of each rule the violations name, once, in rule order.
+std::string RuleNames(const v1::ControlChart& c) {
+  std::set<int> rules;
+  for (const v1::RuleViolation& v : c.violations()) rules.insert(v.rule());
+  std::string text;
+  for (const int rule : rules)
+    text += "  rule " + std::to_string(rule) + ": " + std::string(core::NelsonRuleName(rule)) + "\n";
+  return text;
+}
+
+}  // namespace
 
 std::string ControlChartText(const v1::ControlChart& c, const std::string& title) {
   char line[512];
@@ -63,6 +79,7 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
     text += "  rule " + std::to_string(v.rule()) + " (" + std::to_string(v.result_ids_size()) +
             " points): " + ids + "\n";
   }
+  text += RuleNames(c);
   text += "results left out: " + std::to_string(c.excluded_size()) + "\n";
   for (const v1::ExcludedResult& e : c.excluded()) {
     text += "  " + e.result_id() + " " + v1::ExclusionReason_Name(e.reason()) + " (" + e.aircraft_serial() +

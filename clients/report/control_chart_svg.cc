@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "clients/report/svg.h"
+#include "core/stats/nelson_rules.h"
 
 namespace rivet::report {
 namespace {
@@ -18,16 +19,6 @@ constexpr double kChartHeight = 260.0;
 constexpr double kBottomMargin = 40.0;  // less than the other charts: no date axis
 constexpr const char* kFlagged = "#c62828";
 constexpr const char* kPoint = "#37474f";
-
-const char* RuleText(int rule) {
-  switch (rule) {
-    case 1: return "beyond 3 sigma";
-    case 2: return "nine in a row on one side of the centre";
-    case 3: return "six in a row steadily rising or falling";
-    case 4: return "fourteen in a row alternating up and down";
-    default: return "rule";
-  }
-}
 
 std::string Rules(const ChartPoint& point) {
   std::string rules;
@@ -102,8 +93,9 @@ std::string RenderViolations(const ControlChart& c) {
     for (const std::string& id : v.result_ids()) ids += (ids.empty() ? "" : " ") + id;
     html += "<tr class=\"violation\"" + Attr("data-rule", std::to_string(v.rule())) +
             Attr("data-points", std::to_string(v.result_ids_size())) + "><td>" + std::to_string(v.rule()) +
-            ": " + RuleText(v.rule()) + "</td><td>" + std::to_string(v.result_ids_size()) +
-            "</td><td class=\"ids\">" + EscapeHtml(ids) + "</td></tr>\n";
+            ": " + std::string(core::NelsonRuleName(v.rule())) + "</td><td>" +
+            std::to_string(v.result_ids_size()) + "</td><td class=\"ids\">" + EscapeHtml(ids) +
+            "</td></tr>\n";
   }
   return html + "</tbody>\n</table>\n";
 }

@@ -14,6 +14,7 @@
 
 #include "clients/report/page_probe.h"
 #include "clients/report/sample_report.h"
+#include "core/stats/nelson_rules.h"
 
 namespace rivet::report {
 namespace {
@@ -324,6 +325,28 @@ TEST(PartReport, DevicesShowTheirInterimCheckStatus) {
   EXPECT_EQ(AttrOf(Tags(TableOf(RenderPartReport(input), "devices"), "<td class=\"device-check\"").at(0),
                    "data-check"),
             "not-gated");
+}
+
+// Each violation row names its rule by the one list of names, for all eight of Nelson's tests.
+TEST(PartReport, ViolationRowsNameTheirRule) {
+  PartReportInput input = SamplePartReport();
+  ASSERT_FALSE(input.control_charts.empty());
+  rivet::v1::ControlChart& chart = input.control_charts[0].chart;
+  ASSERT_GT(chart.points_size(), 0);
+  chart.clear_violations();
+  for (int rule = 1; rule <= core::kNelsonRuleCount; ++rule) {
+    rivet::v1::RuleViolation* v = chart.add_violations();
+    v->set_rule(rule);
+    v->add_result_ids(chart.points(0).result_id());
+  }
+  const std::string html = RenderPartReport(input);
+  for (int rule = 1; rule <= core::kNelsonRuleCount; ++rule) {
+    EXPECT_NE(
+        html.find("<td>" + std::to_string(rule) + ": " + std::string(core::NelsonRuleName(rule)) + "</td>"),
+        std::string::npos)
+        << rule;
+  }
+  EXPECT_NE(html.find("<td>7: fifteen in a row within 1 sigma of the centre</td>"), std::string::npos);
 }
 
 TEST(PartReport, EscapesEveryUserText) {
