@@ -387,6 +387,8 @@ std::string GridOptions::Check() const {
   if (!(link_band_threshold_fraction > 0.0 && link_band_threshold_fraction < 1.0))
     return "link band threshold fraction must be within (0, 1)";
   if (!(across_tolerance_px > 0.0)) return "across-azimuth tolerance must be > 0 px";
+  if (!(across_tolerance_sigmas >= 0.0 && across_tolerance_sigmas <= 10.0))
+    return "across-azimuth tolerance in skin sigmas must be within [0, 10]";
   if (!(max_displacement_px > 0.0)) return "maximum displacement must be > 0 px";
   if (!(max_head_radius_px > 0.0)) return "maximum head radius must be > 0 px";
   if (min_lattice_points < 3) return "minimum lattice points must be at least 3";
@@ -581,8 +583,12 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   FuseHeadCircle({&grid});
 
   grid.lattice = FitFrameLattice(grid, projector, options);
-  ListCandidates(grid, options);
-  grid.mislocated_count = RemoveMislocatedCandidates(grid, options);
+  GridOptions candidates = options;
+  if (grid.lattice.fitted)
+    candidates.across_tolerance_px =
+        std::max(options.across_tolerance_px, options.across_tolerance_sigmas * grid.lattice.sigma_across_px);
+  ListCandidates(grid, candidates);
+  grid.mislocated_count = RemoveMislocatedCandidates(grid, candidates);
   return grid;
 }
 

@@ -63,6 +63,11 @@ struct GridOptions {
   int link_band_half_width_px = 3;
   double link_band_threshold_fraction = 0.65;
   double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
+  // ... or this many times the skin crossings' own robust scatter across the azimuth about the
+  // frame's lattice, where that is larger: bare brushed metal moves a line's edges by 0.2 to
+  // 0.3 px (streaks along the line), and a fixed 0.35 px then refuses a quarter of the crossings
+  // that lie on their node. On paint the scatter is 0.02 to 0.05 px and the fixed value holds.
+  double across_tolerance_sigmas = 3.0;
   double max_displacement_px = 150.0;  // stand-off plus rivet height, in pixels along the azimuth
   double centre_search_px = 400.0;     // the head's centre lies this close to the frame centre
   // A head component reaches at most this far from its centroid: an 8 mm head (DEVICE.md) is
