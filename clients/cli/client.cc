@@ -84,9 +84,9 @@ std::unique_ptr<grpc::ClientContext> RivetClient::NewContext() const {
 
 std::unique_ptr<grpc::ClientContext> RivetClient::NewContext(double min_timeout_s) const {
   auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(
-      std::chrono::system_clock::now() +
-      std::chrono::microseconds(static_cast<std::int64_t>(std::max(options_.timeout_s, min_timeout_s) * 1e6)));
+  context->set_deadline(std::chrono::system_clock::now() +
+                        std::chrono::microseconds(
+                            static_cast<std::int64_t>(std::max(options_.timeout_s, min_timeout_s) * 1e6)));
   return context;
 }
 

@@ -62,7 +62,7 @@ struct GridOptions {
   // the skin, and at 0.5 links crossed it (the head merged into red's skin).
   int link_band_half_width_px = 3;
   double link_band_threshold_fraction = 0.65;
-  double across_tolerance_px = 0.35;   // of a candidate node, across the azimuth
+  double across_tolerance_px = 0.35;  // of a candidate node, across the azimuth
   // ... or this many times the skin crossings' own robust scatter across the azimuth about the
   // frame's lattice, where that is larger: bare brushed metal moves a line's edges by 0.2 to
   // 0.3 px (streaks along the line), and a fixed 0.35 px then refuses a quarter of the crossings
