@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdio>
 #include <exception>
 #include <thread>
 
@@ -15,7 +16,10 @@
 #include "server/server.h"
 #include "server/version.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+// rivetd itself; main adds the last guard.
+int Run(int argc, char** argv) {
   rivet::core::KeepFreedMemoryForReuse();
   rivet::server::ServerConfig config;
   CLI::App app{"rivetd: measures rivet heads from grid-projection frames and stores the results"};
@@ -60,4 +64,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (...) {  // what Run does not map: the options' set-up (CLI11's construction errors)
+    std::fprintf(stderr, "rivetd: internal error while setting up\n");
+    return 1;
+  }
 }
