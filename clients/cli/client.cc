@@ -76,11 +76,7 @@ RivetClient::RivetClient(const ClientOptions& options) : options_(options) {
   device_checks_ = rivet::v1::DeviceCheckService::NewStub(channel_);
 }
 
-std::unique_ptr<grpc::ClientContext> RivetClient::NewContext() const {
-  auto context = std::make_unique<grpc::ClientContext>();
-  SetDeadline(*context);
-  return context;
-}
+std::unique_ptr<grpc::ClientContext> RivetClient::NewContext() const { return NewContext(0.0); }
 
 std::unique_ptr<grpc::ClientContext> RivetClient::NewContext(double min_timeout_s) const {
   auto context = std::make_unique<grpc::ClientContext>();
