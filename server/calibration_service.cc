@@ -6,7 +6,7 @@
 #include "api/conversion.h"
 #include "api/record_conversion.h"
 #include "core/calibration/calibrate.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "server/status.h"
 #include "server/version.h"
 

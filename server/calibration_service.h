@@ -2,7 +2,7 @@
 // rivet.v1.CalibrationService: immutable, versioned device calibrations; one active per device.
 #include "rivet/v1/calibration.grpc.pb.h"
 #include "server/admission.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "server/metrics.h"
 #include "storage/repository.h"
 

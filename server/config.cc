@@ -8,7 +8,7 @@
 #include <type_traits>
 
 #include "core/pipeline.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "server/metrics.h"
 
 namespace rivet::server {
@@ -32,7 +32,7 @@ CLI::Option* AddFlag(CLI::App& app, const std::string& flag, T& value, const std
   }
 }
 
-// --camera genicam's settings (server/genicam_options.h says what each does).
+// --camera genicam's settings (server/cameras/genicam_options.h says what each does).
 void AddGenicamOptions(CLI::App& app, GenicamOptions& genicam) {
   AddFlag(app, "--camera-id", genicam.camera_id,
           "genicam camera: an Aravis device id, a serial number or an IP address (Fake_1: Aravis's fake)");

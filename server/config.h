@@ -5,7 +5,7 @@
 #include <string>
 
 #include "server/admission.h"
-#include "server/camera.h"
+#include "server/cameras/camera.h"
 #include "server/stream_gate.h"
 
 namespace CLI {
@@ -59,8 +59,8 @@ struct ServerConfig {
   std::string tls_key_path;
   // Mutual TLS: CA bundle (PEM) that client certificates must chain to; requires TLS.
   std::string tls_client_ca_path;
-  // Access control (server/auth.h): the policy file giving client-certificate identities their
-  // roles (server/policy.h); requires mutual TLS. Empty: certificates may read and measure.
+  // Access control (server/auth/auth.h): the policy file giving client-certificate identities their
+  // roles (server/auth/policy.h); requires mutual TLS. Empty: certificates may read and measure.
   std::string policy_path;
   // Serve plaintext on an address other hosts can reach, everyone there with full access.
   // Dangerous: without it rivetd refuses to listen beyond loopback without TLS.

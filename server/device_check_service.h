@@ -3,7 +3,7 @@
 // (core/verify/device_check.h), their settings, and the gate's view of a device (device_gate.h).
 #include "rivet/v1/device_check.grpc.pb.h"
 #include "server/admission.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "storage/repository.h"
 
 namespace rivet::server {

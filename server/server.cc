@@ -15,9 +15,9 @@
 #include <stdexcept>
 
 #include "server/admission.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "server/calibration_service.h"
-#include "server/camera.h"
+#include "server/cameras/camera.h"
 #include "server/device_check_service.h"
 #include "server/interceptors.h"
 #include "server/measurement_service.h"

@@ -3,7 +3,7 @@
 // from the stored measurements (core/stats/part_statistics.h says how), and the measuring system's
 // gauge studies and control charts (core/stats).
 #include "rivet/v1/statistics.grpc.pb.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "storage/repository.h"
 
 namespace rivet::server {

@@ -8,7 +8,7 @@
 #include <cstdio>
 
 #include "core/util/error.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 #include "server/logging.h"
 #include "server/request_id.h"
 #include "storage/errors.h"

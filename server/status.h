@@ -23,7 +23,7 @@ class StatusError : public std::runtime_error {
 };
 
 // Runs `body` with the caller of `context` once `access` allows it `rpc` (PERMISSION_DENIED
-// otherwise: server/auth.h holds the role table); maps core::InvalidInputError and
+// otherwise: server/auth/auth.h holds the role table); maps core::InvalidInputError and
 // std::invalid_argument to INVALID_ARGUMENT, storage::NotFoundError to NOT_FOUND,
 // storage::ConflictError to ALREADY_EXISTS, storage::BusyError to UNAVAILABLE,
 // storage::CorruptRecordError to DATA_LOSS, StatusError to its code, anything else to INTERNAL.

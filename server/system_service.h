@@ -4,7 +4,7 @@
 #include <string>
 
 #include "rivet/v1/system.grpc.pb.h"
-#include "server/auth.h"
+#include "server/auth/auth.h"
 
 namespace rivet::server {
 

@@ -183,7 +183,7 @@ class Repository {
   virtual ~Repository() = default;
 
   // --- calibrations ---
-  // `actor` is who asks (the caller's identity, server/auth.h), stored with what it changes;
+  // `actor` is who asks (the caller's identity, server/auth/auth.h), stored with what it changes;
   // std::invalid_argument when empty: a change to a calibration is never anonymous in storage.
   //
   // Stores a new version for calibration.device_id (registering the device when new) and

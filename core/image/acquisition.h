@@ -1,7 +1,7 @@
 #pragma once
 // How a camera took a frame: what a traceable measurement records beside the pixels (which camera,
 // with which settings, when, which frame of its stream). Filled by a GenICam camera
-// (server/genicam_camera.h), stored with the result, returned with every record.
+// (server/cameras/genicam_camera.h), stored with the result, returned with every record.
 #include <cstdint>
 #include <string>
 

@@ -35,7 +35,7 @@
 #include "core/util/memory_policy.h"
 #include "rivet/v1/measurement_service.grpc.pb.h"
 #include "server/admission.h"
-#include "server/genicam_camera.h"
+#include "server/cameras/genicam_camera.h"
 #include "server/measurement_service.h"
 #include "server/metrics.h"
 #include "storage/repository.h"

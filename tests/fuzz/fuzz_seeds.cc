@@ -20,7 +20,7 @@
 #include "core/image/frame.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/scene.h"
-#include "server/policy_examples.h"
+#include "server/auth/policy_examples.h"
 #include "storage/rows/page_token.h"
 #include "storage/rows/point_codec.h"
 #include "storage/testing/test_records.h"

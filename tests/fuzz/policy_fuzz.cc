@@ -1,4 +1,4 @@
-// libFuzzer target: the access policy file, ParsePolicy (server/policy.h), which rivetd reads at
+// libFuzzer target: the access policy file, ParsePolicy (server/auth/policy.h), which rivetd reads at
 // start (--policy). Contract: refused with PolicyError only (a message rivetd prints and exits
 // 2 on; any other exception would be an unexplained crash at start), or a policy whose default
 // role is not admin (an unlisted certificate never administers) and whose every entry has a
@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "server/policy.h"
+#include "server/auth/policy.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using rivet::server::Role;

@@ -1,4 +1,4 @@
-#include "server/policy.h"
+#include "server/auth/policy.h"
 
 #include <nlohmann/json.hpp>
 

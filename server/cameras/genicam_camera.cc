@@ -1,4 +1,4 @@
-#include "server/genicam_camera.h"
+#include "server/cameras/genicam_camera.h"
 
 #include <arpa/inet.h>
 #include <arv.h>

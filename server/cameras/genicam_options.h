@@ -1,6 +1,6 @@
 #pragma once
 // The settings of a GenICam camera (rivetd --camera genicam), apart from the camera itself
-// (server/genicam_camera.h) so that the configuration needs no Aravis header.
+// (server/cameras/genicam_camera.h) so that the configuration needs no Aravis header.
 #include <cstdint>
 #include <functional>
 #include <optional>

@@ -1,7 +1,7 @@
 #pragma once
 // Access control of rivetd, in one place: the role each RPC requires, who the caller is, and
 // the check that GuardedCall (server/status.h) makes before every RPC body. The roles and the
-// policy file are described in server/policy.h; docs/service.md "Access control" for operators.
+// policy file are described in server/auth/policy.h; docs/service.md "Access control" for operators.
 //
 // Who the caller is, and the role it gets:
 //   - a verified client certificate (mutual TLS, --tls-client-ca): its identity is the name the
@@ -25,7 +25,7 @@
 #include <string_view>
 #include <vector>
 
-#include "server/policy.h"
+#include "server/auth/policy.h"
 
 namespace rivet::server {
 

@@ -1,7 +1,7 @@
 // Access control without a network: the role table against the API's descriptors, who a caller
 // is and which role it gets in each configuration, and what a refusal says. The same decisions
 // over real mutual TLS: tests/integration/access_control_test.cc.
-#include "server/auth.h"
+#include "server/auth/auth.h"
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/descriptor_database.h>
@@ -51,7 +51,8 @@ std::vector<std::string> ApiMethods() {
         methods.push_back(file->service(s)->method(m)->name());
     }
   }
-  EXPECT_EQ(services, linked) << "a new service: name it here, and give its RPCs roles in server/auth.cc";
+  EXPECT_EQ(services, linked)
+      << "a new service: name it here, and give its RPCs roles in server/auth/auth.cc";
   return methods;
 }
 

@@ -34,8 +34,8 @@
 #include <thread>
 #include <vector>
 
-#include "server/camera.h"
-#include "server/genicam_options.h"
+#include "server/cameras/camera.h"
+#include "server/cameras/genicam_options.h"
 
 namespace rivet::server {
 

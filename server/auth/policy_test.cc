@@ -1,7 +1,7 @@
 // The policy file parser: good files and what they give, bad files and the message each gets.
-#include "server/policy.h"
+#include "server/auth/policy.h"
 
-#include "server/policy_examples.h"
+#include "server/auth/policy_examples.h"
 
 #include <gtest/gtest.h>
 

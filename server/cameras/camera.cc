@@ -1,4 +1,4 @@
-#include "server/camera.h"
+#include "server/cameras/camera.h"
 
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
@@ -13,7 +13,7 @@
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
 #include "core/util/error.h"
-#include "server/genicam_camera.h"
+#include "server/cameras/genicam_camera.h"
 
 namespace rivet::server {
 namespace fs = std::filesystem;

@@ -1,5 +1,5 @@
 #pragma once
-// Policy files the tests and the fuzz seeds share (server/policy_test.cc, tests/fuzz/fuzz_seeds.cc):
+// Policy files the tests and the fuzz seeds share (server/auth/policy_test.cc, tests/fuzz/fuzz_seeds.cc):
 // every kind of identity in one file, and the smallest file there is.
 namespace rivet::server::examples {
 

@@ -2,7 +2,7 @@
 // with the GigE Vision and USB3 Vision interfaces disabled, so nothing is broadcast), showing a
 // rivet the simulator rendered. The camera alone, then the whole service: a real RivetServer on a
 // temporary SQLite file, called through the generated stubs.
-#include "server/genicam_camera.h"
+#include "server/cameras/genicam_camera.h"
 
 #include <gtest/gtest.h>
 

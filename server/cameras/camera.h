@@ -1,7 +1,7 @@
 #pragma once
 // Where Capture gets its frame. One interface, several cameras: the simulator (a scene from
 // the configuration or the request, a new noise draw each time), a spool folder that another
-// program fills with frame files, and a GenICam camera (server/genicam_camera.h). Cameras hand
+// program fills with frame files, and a GenICam camera (server/cameras/genicam_camera.h). Cameras hand
 // over decoded pixels where they have them (the simulator, GenICam), so that the frame the
 // server's own camera took is never encoded to PNG and decoded again; a spool folder holds files.
 #include <cstdint>
@@ -13,7 +13,7 @@
 
 #include "core/image/acquisition.h"
 #include "core/image/pixels.h"
-#include "server/genicam_options.h"
+#include "server/cameras/genicam_options.h"
 
 namespace rivet::server {
 

@@ -1,4 +1,4 @@
-#include "server/auth.h"
+#include "server/auth/auth.h"
 
 #include <grpc/grpc_security_constants.h>
 #include <openssl/pem.h>
@@ -321,8 +321,9 @@ std::string AmbiguousIdentity(const CertificateNames& names) {
 
 Caller AccessControl::Authorize(const char* rpc, const grpc::ServerContextBase& context) const {
   if (!RequiredRole(rpc)) {
-    throw StatusError(grpc::StatusCode::INTERNAL,
-                      std::string(rpc) + " has no required role in server/auth.cc; refused until it has one");
+    throw StatusError(
+        grpc::StatusCode::INTERNAL,
+        std::string(rpc) + " has no required role in server/auth/auth.cc; refused until it has one");
   }
   const Peer peer = PeerOf(context);
   if (peer.certificate) {
