@@ -8,6 +8,7 @@
 #include <future>
 
 #include "core/grid/skin_reference.h"
+#include "core/util/angles.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
@@ -130,8 +131,8 @@ HeadStatistics Statistics(const std::vector<Eigen::Vector3d>& rivet, int skin_co
   const Plane plane = FitPlane(rivet, false);
   if (plane.ok) {
     const double slope = std::hypot(plane.b, plane.c) / pixel_pitch_um;  // um per um
-    s.head_tilt_deg = std::atan(slope) * 180.0 / M_PI;
-    s.head_tilt_direction_deg = std::atan2(plane.c, plane.b) * 180.0 / M_PI;
+    s.head_tilt_deg = core::DegreesFromRadians(std::atan(slope));
+    s.head_tilt_direction_deg = core::DegreesFromRadians(std::atan2(plane.c, plane.b));
   }
   return s;
 }

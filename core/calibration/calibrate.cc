@@ -12,14 +12,12 @@
 
 #include "core/calibration/lattice.h"
 #include "core/calibration/pillars.h"
+#include "core/util/angles.h"
 #include "core/util/error.h"
 #include "core/util/sha256.h"
 
 namespace rivet::core {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
 
 ColourFrame DecodeNamed(std::span<const std::uint8_t> png, const FrameFormat& format,
                         const std::string& name) {
@@ -321,9 +319,9 @@ ProjectedGrid PillarFrameGrid(const cv::Mat1f& pillar_channel, const cv::Mat1f& 
 Eigen::Vector2d ShadowGuessPx(const GridAngles& angles, const TargetSpec& target,
                               double nominal_pixel_pitch_um) {
   const double length_px =
-      target.pillar_height_um * std::tan(angles.theta_deg * kDegToRad) / nominal_pixel_pitch_um;
-  return -length_px *
-         Eigen::Vector2d(std::cos(angles.phi_deg * kDegToRad), std::sin(angles.phi_deg * kDegToRad));
+      target.pillar_height_um * std::tan(core::RadiansFromDegrees(angles.theta_deg)) / nominal_pixel_pitch_um;
+  return -length_px * Eigen::Vector2d(std::cos(core::RadiansFromDegrees(angles.phi_deg)),
+                                      std::sin(core::RadiansFromDegrees(angles.phi_deg)));
 }
 
 // The lens's distortion from the flat frame as the sensor shows it: a provisional flat analysis
@@ -388,7 +386,7 @@ Calibration Calibrate(std::span<const std::uint8_t> pillars_png, std::span<const
   const double pitch_guess_px = target.pillar_pitch_um / options.nominal_pixel_pitch_um;
   const double shadow_area_guess =
       (target.pillar_diameter_um / options.nominal_pixel_pitch_um) *
-      (target.pillar_height_um * std::tan(options.nominal_theta_deg * kDegToRad) /
+      (target.pillar_height_um * std::tan(core::RadiansFromDegrees(options.nominal_theta_deg)) /
        options.nominal_pixel_pitch_um);
   const double radius_guess_px = 0.5 * target.pillar_diameter_um / options.nominal_pixel_pitch_um;
   // The red grid and its pillar shadows, from R corrected for blue's leak.

@@ -6,15 +6,14 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <numbers>
 #include <vector>
 
+#include "core/util/angles.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToDeg = 180.0 / kPi;
 
 // The Hann-windowed, mean-free channel inside a window: what every DFT below transforms.
 struct WindowedSignal {
@@ -34,7 +33,7 @@ struct WindowedSignal {
     const int cols = values.cols, rows = values.rows;
     std::vector<float> cos_x(static_cast<std::size_t>(cols)), sin_x(static_cast<std::size_t>(cols));
     for (int x = 0; x < cols; ++x) {
-      const double angle = -2.0 * kPi * k.x() * (x0 + x + 0.5);
+      const double angle = -2.0 * std::numbers::pi * k.x() * (x0 + x + 0.5);
       cos_x[static_cast<std::size_t>(x)] = static_cast<float>(std::cos(angle));
       sin_x[static_cast<std::size_t>(x)] = static_cast<float>(std::sin(angle));
     }
@@ -46,7 +45,8 @@ struct WindowedSignal {
         re += g[x] * cos_x[static_cast<std::size_t>(x)];
         im += g[x] * sin_x[static_cast<std::size_t>(x)];
       }
-      total += std::complex<double>(re, im) * std::polar(1.0, -2.0 * kPi * k.y() * (y0 + y + 0.5));
+      total +=
+          std::complex<double>(re, im) * std::polar(1.0, -2.0 * std::numbers::pi * k.y() * (y0 + y + 0.5));
     }
     return total;
   }
@@ -84,7 +84,7 @@ Eigen::Vector2d RefinePeak(const WindowedSignal& signal, Eigen::Vector2d k) {
 }
 
 double PhaseOf(const WindowedSignal& signal, const Eigen::Vector2d& k) {
-  return -std::arg(signal.At(k)) / (2.0 * kPi);
+  return -std::arg(signal.At(k)) / (2.0 * std::numbers::pi);
 }
 
 struct Peak {
@@ -133,7 +133,7 @@ void CoarsePeaks(const cv::Mat1f& channel, const cv::Rect& window, Peak& first, 
   second = {Eigen::Vector2d::Zero(), -1.0};
   for (const Peak& peak : candidates) {
     const double cosine = std::abs(peak.k.normalized().dot(first.k.normalized()));
-    if (cosine < std::cos(30.0 / kRadToDeg) && peak.magnitude > second.magnitude) second = peak;
+    if (cosine < std::cos(core::RadiansFromDegrees(30.0)) && peak.magnitude > second.magnitude) second = peak;
   }
 }
 
@@ -213,7 +213,8 @@ LineFamilies EstimateLineFamilies(const cv::Mat1f& channel, const cv::Rect& wind
         "no grid in the " + what + ": no two line families in its spectrum (peak / floor " +
         std::to_string(first.magnitude / floor) + ", " + std::to_string(second.magnitude / floor) + ")");
   }
-  const Eigen::Vector2d azimuth(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
+  const Eigen::Vector2d azimuth(std::cos(core::RadiansFromDegrees(phi_hint_deg)),
+                                std::sin(core::RadiansFromDegrees(phi_hint_deg)));
   const Eigen::Vector2d across(-azimuth.y(), azimuth.x());
   LineFamilies start;
   const bool first_is_a =
@@ -234,20 +235,21 @@ GridAngles AnglesFromFamilies(const LineFamilies& families, double phi_hint_deg)
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(k.transpose() * k);
   const double lambda_min = solver.eigenvalues()(0), lambda_max = solver.eigenvalues()(1);
   Eigen::Vector2d azimuth = solver.eigenvectors().col(0);
-  const Eigen::Vector2d hint(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
+  const Eigen::Vector2d hint(std::cos(core::RadiansFromDegrees(phi_hint_deg)),
+                             std::sin(core::RadiansFromDegrees(phi_hint_deg)));
   if (azimuth.dot(hint) < 0.0) azimuth = -azimuth;
   GridAngles angles;
   const double cos_theta = std::sqrt(lambda_min / lambda_max);
-  angles.theta_deg = std::acos(cos_theta) * kRadToDeg;
+  angles.theta_deg = core::DegreesFromRadians(std::acos(cos_theta));
   // Reported within half a turn of the hint, so that 180 deg does not come out as -180.
-  const double phi = std::atan2(azimuth.y(), azimuth.x()) * kRadToDeg;
+  const double phi = core::DegreesFromRadians(std::atan2(azimuth.y(), azimuth.x()));
   angles.phi_deg = phi_hint_deg + std::remainder(phi - phi_hint_deg, 360.0);
   angles.pitch_over_period = std::sqrt(lambda_max);
   Eigen::Matrix2d rotation_phi;
   rotation_phi << azimuth.x(), -azimuth.y(), azimuth.y(), azimuth.x();
   const Eigen::Matrix2d rotation_beta =
       k * rotation_phi * Eigen::Vector2d(1.0 / cos_theta, 1.0).asDiagonal() / angles.pitch_over_period;
-  angles.beta_deg = std::atan2(rotation_beta(0, 1), rotation_beta(0, 0)) * kRadToDeg;
+  angles.beta_deg = core::DegreesFromRadians(std::atan2(rotation_beta(0, 1), rotation_beta(0, 0)));
   return angles;
 }
 

@@ -8,16 +8,16 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <set>
 
 #include "core/calibration/lattice.h"
+#include "core/util/angles.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToDeg = 180.0 / kPi;
 constexpr double kSmoothSigmaPx = 2.0;
 
 double Median(std::vector<float> values) {
@@ -237,7 +237,7 @@ PillarChannelShadows FindPillarShadows(const cv::Mat1f& channel, const cv::Mat1f
                                        const PillarOptions& options, const std::string& what) {
   // The shadow's centroid lies beyond the pillar centre by half the shadow and the mean half
   // chord of the disc across the shadow (pi / 4 of its radius).
-  constexpr double kMeanHalfChord = kPi / 4.0;
+  constexpr double kMeanHalfChord = std::numbers::pi / 4.0;
   PillarChannelShadows result;
   // Where the grid falls on the plate, from the flat frame (no pillars, so a mean is fine).
   double flat_lit_level = 0.0;
@@ -433,18 +433,19 @@ TargetPlacement IdentifyPillars(const std::vector<std::vector<PillarShadow>*>& c
   for (const Eigen::Vector2d& x : anchors) {
     const Eigen::Vector2d t = coordinates(x);
     for (int axis = 0; axis < 2; ++axis) {
-      sin_sum(axis) += std::sin(2.0 * kPi * t(axis));
-      cos_sum(axis) += std::cos(2.0 * kPi * t(axis));
+      sin_sum(axis) += std::sin(2.0 * std::numbers::pi * t(axis));
+      cos_sum(axis) += std::cos(2.0 * std::numbers::pi * t(axis));
     }
   }
   Eigen::Vector2d shift;
-  for (int axis = 0; axis < 2; ++axis) shift(axis) = std::atan2(sin_sum(axis), cos_sum(axis)) / (2.0 * kPi);
+  for (int axis = 0; axis < 2; ++axis)
+    shift(axis) = std::atan2(sin_sum(axis), cos_sum(axis)) / (2.0 * std::numbers::pi);
   TargetPlacement placement;
   const Eigen::Vector2d offset_um =
       Eigen::Rotation2Dd(rotation) * shift * pitch_guess_px * nominal_pixel_pitch_um;
   placement.offset_u_um = offset_um.x();
   placement.offset_v_um = offset_um.y();
-  placement.rotation_deg = rotation * kRadToDeg;
+  placement.rotation_deg = core::DegreesFromRadians(rotation);
   for (std::vector<PillarShadow>* shadows : channels) {
     for (PillarShadow& shadow : *shadows) {
       const Eigen::Vector2d t = coordinates(shadow.centroid_px) - shift;
@@ -494,7 +495,8 @@ PillarLatticeFit FitPillarLattice(const std::vector<PillarShadow>& shadows, doub
   // sigmas (and 0.2 px: a centre is not known better than that), is dropped and the fit repeated.
   constexpr double kOutlierSigmas = 3.5, kOutlierFloorPx = 0.2;
   PillarLatticeFit fit;
-  const Eigen::Vector2d along(std::cos(phi_hint_deg / kRadToDeg), std::sin(phi_hint_deg / kRadToDeg));
+  const Eigen::Vector2d along(std::cos(core::RadiansFromDegrees(phi_hint_deg)),
+                              std::sin(core::RadiansFromDegrees(phi_hint_deg)));
   std::vector<bool> used(shadows.size());
   for (std::size_t s = 0; s < shadows.size(); ++s) used[s] = shadows[s].measurable && shadows[s].identified;
   Eigen::Vector3d solution = Eigen::Vector3d::Zero();
@@ -592,10 +594,10 @@ ShadowAngleEstimates ShadowAngles(const std::vector<PillarShadow>& shadows, cons
   for (const PillarShadow& shadow : shadows) {
     if (!shadow.measurable) continue;
     // The shadow runs along -azimuth: the azimuth is the direction of -d, |d| = H tan(theta) / p.
-    const double azimuth = std::atan2(-shadow.vector_px.y(), -shadow.vector_px.x()) * kRadToDeg;
+    const double azimuth = core::DegreesFromRadians(std::atan2(-shadow.vector_px.y(), -shadow.vector_px.x()));
     phis.push_back(phi_hint_deg + std::remainder(azimuth - phi_hint_deg, 360.0));
-    thetas.push_back(std::atan(shadow.vector_px.norm() * pixel_pitch_um / target.pillar_height_um) *
-                     kRadToDeg);
+    thetas.push_back(core::DegreesFromRadians(
+        std::atan(shadow.vector_px.norm() * pixel_pitch_um / target.pillar_height_um)));
   }
   const auto mean_and_error = [](const std::vector<double>& v) {
     Estimate estimate;

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "core/crossings/line_geometry.h"
+#include "core/util/angles.h"
 #include "core/util/error.h"
 
 #if defined(__SSE__)
@@ -525,7 +526,7 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
                                           const LocalLevels& levels, const PaperDetectorOptions& options) {
   const LineGeometry geometry(projector);
   // Family a must run (nearly) vertically, family b horizontally.
-  const double cos15 = std::cos(15.0 * 3.14159265358979323846 / 180.0);
+  const double cos15 = std::cos(core::RadiansFromDegrees(15.0));
   if (std::abs(geometry.normal_a.x()) < cos15 || std::abs(geometry.normal_b.y()) < cos15) {
     return DetectCrossingsPaper(channel, projector, options);
   }

@@ -7,18 +7,18 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <numbers>
 #include <numeric>
 #include <queue>
 #include <unordered_map>
 
+#include "core/util/angles.h"
 #include "core/util/circle_fit.h"
 #include "core/util/error.h"
 #include "core/util/robust_fit.h"
 
 namespace rivet::core {
 namespace {
-
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 // Uniform-grid acceleration structure over the crossings (the paper's), cell = one lattice step.
 class SpatialIndex {
@@ -321,8 +321,9 @@ void FuseHeadCircle(const std::vector<ProjectorGrid*>& grids, const std::vector<
     std::vector<Eigen::Vector2d> outermost(kSectors, c0);
     for (const Eigen::Vector2d& x : head_points) {
       const Eigen::Vector2d d = x - c0;
-      const int sector =
-          static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2 * M_PI) * kSectors) % kSectors;
+      const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + std::numbers::pi) /
+                                          (2 * std::numbers::pi) * kSectors) %
+                         kSectors;
       if (d.norm() > (outermost[static_cast<std::size_t>(sector)] - c0).norm())
         outermost[static_cast<std::size_t>(sector)] = x;
     }
@@ -496,7 +497,7 @@ ProjectorGrid BuildGrid(const cv::Mat1f& channel, const ProjectorCalibration& pr
   grid.points.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i)
     grid.points[static_cast<std::size_t>(i)].crossing = crossings[static_cast<std::size_t>(i)];
-  const double phi = projector.phi_deg.value * kDegToRad;
+  const double phi = core::RadiansFromDegrees(projector.phi_deg.value);
   grid.azimuth = Eigen::Vector2d(std::cos(phi), std::sin(phi));
   grid.lattice = CalibratedLattice(projector);  // until the frame's is fitted
   const Eigen::Vector2d step_a = grid.lattice.step_a, step_b = grid.lattice.step_b;

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <functional>
+#include <numbers>
 
 #include "core/grid/skin_reference.h"
 
@@ -216,7 +217,7 @@ TEST(Grid, ALatticeOfAnotherShapeAsksForARecalibration) {
 // height one period off. The walk over the head's links finds it off its node.
 TEST(Grid, HeadCrossingsOffTheirNodeAcrossTheAzimuthGetNoCandidates) {
   ProjectorCalibration p = RedLikeProjector();
-  const double beta = 1.5 * M_PI / 180.0;
+  const double beta = 1.5 * std::numbers::pi / 180.0;
   p.lattice_a_px = {27.172 * std::cos(beta), 27.172 * std::sin(beta)};
   p.lattice_b_px = {-19.214 * std::sin(beta), 19.214 * std::cos(beta)};
   const Eigen::Vector2d a(p.lattice_a_px[0], p.lattice_a_px[1]), b(p.lattice_b_px[0], p.lattice_b_px[1]);

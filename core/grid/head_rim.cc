@@ -11,7 +11,6 @@
 namespace rivet::core {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 constexpr int kSpreadSectors = 12;  // RimOptions::min_sectors counts these
 
 // Bilinear sample at crossing coordinates (x, y); NaN outside the image.
@@ -167,7 +166,8 @@ CircleFit FitRimCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector
     weighted_squares += weight[k] * (distance - radius) * (distance - radius);
     weights += weight[k];
     ++fit.inliers;
-    const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + kPi) / (2.0 * kPi) * kSpreadSectors);
+    const int sector = static_cast<int>((std::atan2(d.y(), d.x()) + std::numbers::pi) /
+                                        (2.0 * std::numbers::pi) * kSpreadSectors);
     sector_held[static_cast<std::size_t>(std::clamp(sector, 0, kSpreadSectors - 1))] = true;
   }
   if (fit.inliers < 6 || !(weights > 3.0)) return fit;
@@ -226,7 +226,7 @@ std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, doubl
   // of the rays' inside levels (a hidden or shadowed part of the head is dark in its rays).
   std::vector<std::vector<Eigen::Vector2d>> directions;
   for (int k = 0; k < options.rays; ++k)
-    directions.push_back(ArcDirections(2.0 * kPi * k / options.rays, radius_px, options));
+    directions.push_back(ArcDirections(2.0 * std::numbers::pi * k / options.rays, radius_px, options));
   std::vector<std::vector<std::vector<double>>> profiles(channels.size());
   std::vector<double> levels(channels.size(), std::nan(""));
   std::vector<double> arc;
@@ -252,7 +252,7 @@ std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, doubl
       combined[static_cast<std::size_t>(j)] = value;
     }
     const double radius = EdgeOnProfile(combined, search_from, window, options);
-    if (!std::isnan(radius)) edges.push_back({2.0 * kPi * k / options.rays, radius});
+    if (!std::isnan(radius)) edges.push_back({2.0 * std::numbers::pi * k / options.rays, radius});
   }
   return edges;
 }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 
 #include "core/grid/grid.h"
@@ -58,7 +59,7 @@ void HideHalf(cv::Mat1f& image, double start_deg) {
     for (int u = 0; u < image.cols; ++u) {
       const double du = u + 0.5 - kCentreU, dv = v + 0.5 - kCentreV;
       if (std::hypot(du, dv) > kRadius + 12.0) continue;
-      double angle = std::atan2(dv, du) * 180.0 / M_PI - start_deg;
+      double angle = std::atan2(dv, du) * 180.0 / std::numbers::pi - start_deg;
       angle -= 360.0 * std::floor(angle / 360.0);
       if (angle < 180.0) image(v, u) = 0.0f;
     }

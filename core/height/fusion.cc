@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "core/height/height.h"
+#include "core/util/angles.h"
 
 namespace rivet::core {
 namespace {
@@ -45,7 +47,7 @@ bool ShadowSaysProud(const ShadowEvidence& shadow, const Eigen::Vector2d& azimut
   const HeadCircle& head = shadow.head;
   std::vector<float> reference;  // lit skin just beyond the shadows' reach, all round
   for (int k = 0; k < 72; ++k) {
-    const double angle = k * 5.0 * M_PI / 180.0,
+    const double angle = core::RadiansFromDegrees(k * 5.0),
                  r = head.radius_px + depth_px + options.lit_reference_margin_px;
     const int u = static_cast<int>(head.centre_u_px + r * std::cos(angle)),
               v = static_cast<int>(head.centre_v_px + r * std::sin(angle));
@@ -70,12 +72,12 @@ double CircularMean(const GridHeights& heights, double wrap_um, int& count) {
   for (std::size_t i = 0; i < heights.grid->points.size(); ++i) {
     const GridPoint& p = heights.grid->points[i];
     if (p.cls != PointClass::kRivet || p.candidates_px.empty()) continue;
-    const double phase = 2.0 * M_PI * heights.height_um[i] / wrap_um;
+    const double phase = 2.0 * std::numbers::pi * heights.height_um[i] / wrap_um;
     sin_sum += std::sin(phase);
     cos_sum += std::cos(phase);
     ++count;
   }
-  return std::atan2(sin_sum, cos_sum) / (2.0 * M_PI) * wrap_um;
+  return std::atan2(sin_sum, cos_sum) / (2.0 * std::numbers::pi) * wrap_um;
 }
 
 }  // namespace
@@ -90,10 +92,11 @@ std::string FusionOptions::Check() const {
 }
 
 double WrapHeightUm(const ProjectorCalibration& projector, double pixel_pitch_um) {
-  const double phi = projector.phi_deg.value * M_PI / 180.0;
+  const double phi = core::RadiansFromDegrees(projector.phi_deg.value);
   const Eigen::Vector2d azimuth(std::cos(phi), std::sin(phi));
   const Eigen::Vector2d step_a(projector.lattice_a_px[0], projector.lattice_a_px[1]);
-  return std::abs(azimuth.dot(step_a)) * pixel_pitch_um / std::tan(projector.theta_deg.value * M_PI / 180.0);
+  return std::abs(azimuth.dot(step_a)) * pixel_pitch_um /
+         std::tan(core::RadiansFromDegrees(projector.theta_deg.value));
 }
 
 void ResolveBlueHeights(GridHeights& blue, double pixel_pitch_um, double theta_deg, double wrap_um,

@@ -1,10 +1,12 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
 #include "core/height/height.h"
+#include "core/util/angles.h"
 #include "core/util/robust_fit.h"
 
 namespace rivet::core {
@@ -25,7 +27,7 @@ double MaxAbsOverDisc(const Eigen::VectorXd& solution) {
   const double a = solution(0), b = solution(1), c = solution(2), d = solution.size() > 3 ? solution(3) : 0.0;
   double worst = 0.0;
   for (int k = 0; k < 360; ++k) {
-    const double t = k * M_PI / 180.0;
+    const double t = core::RadiansFromDegrees(k);
     worst = std::max(worst, std::abs(a + b * std::cos(t) + c * std::sin(t) + d));
   }
   if (d != 0.0) {
@@ -84,7 +86,7 @@ double Coverage(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2
     const double r2 = x * x + y * y;
     if (r2 >= 1.0) continue;
     const int ring = std::min(options.coverage_rings - 1, static_cast<int>(r2 * options.coverage_rings));
-    const double turn = (std::atan2(y, x) + M_PI) / (2.0 * M_PI);
+    const double turn = (std::atan2(y, x) + std::numbers::pi) / (2.0 * std::numbers::pi);
     const int sector =
         std::min(options.coverage_sectors - 1, static_cast<int>(turn * options.coverage_sectors));
     held[static_cast<std::size_t>(ring * options.coverage_sectors + sector)] = true;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "core/measurement.h"
@@ -135,7 +136,7 @@ TEST(Uncertainty, CombinesScatterReferenceAndTheScaleOfTheGridsThatGaveThePoints
   calibration.blue.theta_deg = {45.0, 0.01};  // only blue's theta is uncertain
   EXPECT_DOUBLE_EQ(HeightScaleRelativeStd(calibration, calibration.red), 0.0);
   const double blue_scale = HeightScaleRelativeStd(calibration, calibration.blue);
-  EXPECT_NEAR(blue_scale, 0.01 * M_PI / 180.0 / 0.5, 1e-12);  // u(theta) / (sin cos)
+  EXPECT_NEAR(blue_scale, 0.01 * std::numbers::pi / 180.0 / 0.5, 1e-12);  // u(theta) / (sin cos)
   MeasurementResult result;
   result.statistics.mean_height_um = 100.0;
   result.statistics.max_abs_height_um = 200.0;

@@ -4,13 +4,14 @@
 #include <cmath>
 
 #include "core/height/height.h"
+#include "core/util/angles.h"
 #include "core/util/robust_fit.h"
 
 namespace rivet::core {
 
 void AssignHeights(GridHeights& heights, double pixel_pitch_um, double theta_deg,
                    const std::function<double(const GridPoint&)>& target_um) {
-  heights.um_per_px = pixel_pitch_um / std::tan(theta_deg * M_PI / 180.0);
+  heights.um_per_px = pixel_pitch_um / std::tan(core::RadiansFromDegrees(theta_deg));
   const ProjectorGrid& grid = *heights.grid;
   heights.height_um.assign(grid.points.size(), 0.0);
   for (std::size_t i = 0; i < grid.points.size(); ++i) {

@@ -3,13 +3,14 @@
 
 #include "core/height/height.h"
 #include "core/measurement.h"
+#include "core/util/angles.h"
 
 namespace rivet::core {
 
 double HeightScaleRelativeStd(const Calibration& calibration, const ProjectorCalibration& projector) {
   // h = shift p / tan(theta): u(h) / h = hypot(u(p) / p, u(theta) / (sin theta cos theta)).
-  const double theta = projector.theta_deg.value * M_PI / 180.0;
-  const double u_theta = std::max(0.0, projector.theta_deg.uncertainty) * M_PI / 180.0;
+  const double theta = core::RadiansFromDegrees(projector.theta_deg.value);
+  const double u_theta = core::RadiansFromDegrees(std::max(0.0, projector.theta_deg.uncertainty));
   const double u_pitch =
       std::max(0.0, calibration.pixel_pitch_um.uncertainty) / calibration.pixel_pitch_um.value;
   return std::hypot(u_pitch, u_theta / (std::sin(theta) * std::cos(theta)));

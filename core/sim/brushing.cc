@@ -2,14 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "core/sim/surface.h"
+#include "core/util/angles.h"
 
 namespace rivet::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Salts of the streak draws (the other textures use 11 to 44).
 constexpr std::uint64_t kSaltCentreX = 51, kSaltCentreY = 52, kSaltLength = 53, kSaltAmplitude1 = 54,
                         kSaltAmplitude2 = 55;
@@ -31,7 +32,7 @@ struct Streak {
 double Normal(std::int64_t k, std::uint64_t seed) {
   const double u1 = std::max(HashUnit(k, 0, seed, kSaltAmplitude1), 1e-12);
   const double u2 = HashUnit(k, 0, seed, kSaltAmplitude2);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
 std::vector<Streak> DrawStreaks(const Appearance& look, double width_um, double height_um, std::uint64_t seed,
@@ -94,7 +95,8 @@ void AddStreak(const Streak& s, double dx, double dy, double sigma_um, double ta
       const double x = (j + 0.5) * pitch_um - s.cx;
       const double along = std::abs(x * dx + y * dy), across = -x * dy + y * dx;
       if (along >= s.half_length || std::abs(across) >= reach_um) continue;
-      const double end = along <= flat ? 1.0 : 0.5 + 0.5 * std::cos(kPi * (along - flat) / taper_um);
+      const double end =
+          along <= flat ? 1.0 : 0.5 + 0.5 * std::cos(std::numbers::pi * (along - flat) / taper_um);
       row[j] += static_cast<float>(s.amplitude * end * std::exp(-across * across * inv_two_var));
     }
   }
@@ -117,7 +119,7 @@ void Normalise(cv::Mat1f& field) {
 }  // namespace
 
 cv::Mat1f BrushStreakField(const Appearance& look, int rows, int cols, double pitch_um, std::uint64_t seed) {
-  const double angle = look.brushed_angle_deg * kPi / 180.0;
+  const double angle = core::RadiansFromDegrees(look.brushed_angle_deg);
   const double dx = std::cos(angle), dy = std::sin(angle);
   const double sigma_um = look.brushed_streak_width_um / kFwhmSigmas;
   const double reach_um = kProfileReachSigmas * sigma_um;

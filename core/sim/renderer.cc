@@ -8,12 +8,12 @@
 
 #include "core/sim/brushing.h"
 #include "core/sim/surface.h"
+#include "core/util/angles.h"
 #include "core/util/error.h"
 
 namespace rivet::sim {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 constexpr int kRawMax = 4095;
 
 // One projector's geometry, precomputed from its truth.
@@ -30,8 +30,9 @@ struct Projector {
   double power;
 
   Projector(const ProjectorTruth& truth, double centre_x, double centre_y) {
-    const double theta = truth.theta_deg * kDegToRad, phi = truth.phi_deg * kDegToRad;
-    const double beta = truth.beta_deg * kDegToRad;
+    const double theta = core::RadiansFromDegrees(truth.theta_deg),
+                 phi = core::RadiansFromDegrees(truth.phi_deg);
+    const double beta = core::RadiansFromDegrees(truth.beta_deg);
     e1[0] = std::cos(theta) * std::cos(phi);
     e1[1] = std::cos(theta) * std::sin(phi);
     e1[2] = -std::sin(theta);
@@ -123,10 +124,10 @@ class FrameRenderer {
         red_(scene.device.red, centre_x_, centre_y_),
         blue_(scene.device.blue, centre_x_, centre_y_) {
     const Appearance& look = scene.appearance;
-    boundary_cos_ = std::cos(look.boundary_angle_deg * kDegToRad);
-    boundary_sin_ = std::sin(look.boundary_angle_deg * kDegToRad);
-    brush_cos_ = std::cos(look.brushed_angle_deg * kDegToRad);
-    brush_sin_ = std::sin(look.brushed_angle_deg * kDegToRad);
+    boundary_cos_ = std::cos(core::RadiansFromDegrees(look.boundary_angle_deg));
+    boundary_sin_ = std::sin(core::RadiansFromDegrees(look.boundary_angle_deg));
+    brush_cos_ = std::cos(core::RadiansFromDegrees(look.brushed_angle_deg));
+    brush_sin_ = std::sin(core::RadiansFromDegrees(look.brushed_angle_deg));
     const double width = scene.device.width_px * pitch_, height = scene.device.height_px * pitch_;
     paint_texture_ = NoiseTexture(width, height, 50.0, scene.seed, 36);
     mark_texture_ = NoiseTexture(width, height, 30.0, scene.seed, 21);

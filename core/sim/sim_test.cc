@@ -6,6 +6,7 @@
 #include <cmath>
 #include <complex>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "core/image/frame.h"
 #include "core/sim/brushing.h"
@@ -18,8 +19,6 @@
 
 namespace rivet::sim {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Channel c (0 R, 1 G, 2 B) of a BGR colour frame as floats.
 cv::Mat1f Channel(const cv::Mat& bgr, int c) {
@@ -43,8 +42,9 @@ std::complex<double> Dft(const std::vector<double>& x, double frequency) {
   double mean = 0.0;
   for (const double value : x) mean += value / n;
   for (std::size_t k = 0; k < x.size(); ++k) {
-    const double hann = 0.5 - 0.5 * std::cos(2.0 * kPi * (k + 0.5) / n);
-    sum += hann * (x[k] - mean) * std::polar(1.0, -2.0 * kPi * frequency * static_cast<double>(k));
+    const double hann = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * (k + 0.5) / n);
+    sum +=
+        hann * (x[k] - mean) * std::polar(1.0, -2.0 * std::numbers::pi * frequency * static_cast<double>(k));
   }
   return sum;
 }
@@ -66,7 +66,7 @@ double MeasurePeriod(const std::vector<double>& x, double expected) {
 double MeasureShift(const std::vector<double>& reference, const std::vector<double>& moved, double period) {
   const double f = 1.0 / period;
   const double phase = std::arg(Dft(moved, f) / Dft(reference, f));
-  return -phase / (2.0 * kPi * f);
+  return -phase / (2.0 * std::numbers::pi * f);
 }
 
 Scene FlatPlate() {
@@ -323,7 +323,7 @@ TEST(SimulatorBrushing, StreaksAreLongAlongShortAcrossAndOfFiniteLength) {
   cv::meanStdDev(field, mean, sigma);
   EXPECT_NEAR(mean[0], 0.0, 1e-3);
   EXPECT_NEAR(sigma[0], 1.0, 1e-3);
-  const double dx = std::cos(kPi / 6.0), dy = std::sin(kPi / 6.0);
+  const double dx = std::cos(std::numbers::pi / 6.0), dy = std::sin(std::numbers::pi / 6.0);
   // Along: a quarter of the mean length apart, most pairs lie on the same streak.
   EXPECT_GT(Autocorrelation(field, pitch_um, dx, dy, 250.0), 0.5);
   // Twice the longest streak apart, none do.
@@ -387,7 +387,7 @@ TEST(SimulatorTruth, TableOneFiguresOfSimpleHeads) {
 
   const RivetTruth tilted = ComputeRivetTruth(PresetScene("tilted_head"));
   EXPECT_NEAR(tilted.mean_height_um, 50.0, 0.2);
-  EXPECT_NEAR(tilted.max_abs_height_um, 50.0 + std::tan(1.5 * kPi / 180.0) * 3000.0, 2.5);
+  EXPECT_NEAR(tilted.max_abs_height_um, 50.0 + std::tan(1.5 * std::numbers::pi / 180.0) * 3000.0, 2.5);
   EXPECT_EQ(tilted.expected_verdict, "FAIL");
   EXPECT_GT(tilted.out_of_tolerance_pct, 0.0);
   EXPECT_LT(tilted.out_of_tolerance_pct, 20.0);

@@ -1,4 +1,5 @@
 #include "core/sim/surface.h"
+#include "core/util/angles.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +7,6 @@
 
 namespace rivet::sim {
 namespace {
-
-constexpr double kDegToRad = M_PI / 180.0;
 
 std::uint64_t SplitMix(std::uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;
@@ -106,13 +105,13 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
   distortion_k2_per_um4_ = 0.01 * device.distortion_k2_corner_pct / (corner_um2 * corner_um2);
   axis_x_ = centre_x_ + device.distortion_centre_u_px * p;
   axis_y_ = centre_y_ + device.distortion_centre_v_px * p;
-  const double tilt = std::tan(scene.skin.tilt_deg * kDegToRad);
-  skin_slope_x_ = tilt * std::cos(scene.skin.tilt_azimuth_deg * kDegToRad);
-  skin_slope_y_ = tilt * std::sin(scene.skin.tilt_azimuth_deg * kDegToRad);
+  const double tilt = std::tan(core::RadiansFromDegrees(scene.skin.tilt_deg));
+  skin_slope_x_ = tilt * std::cos(core::RadiansFromDegrees(scene.skin.tilt_azimuth_deg));
+  skin_slope_y_ = tilt * std::sin(core::RadiansFromDegrees(scene.skin.tilt_azimuth_deg));
   cylinder_ = scene.skin.shape == SkinSurface::Shape::kCylinder;
   radius_um_ = scene.skin.cylinder_radius_mm * 1000.0;
-  axis_cos_ = std::cos(scene.skin.cylinder_axis_deg * kDegToRad);
-  axis_sin_ = std::sin(scene.skin.cylinder_axis_deg * kDegToRad);
+  axis_cos_ = std::cos(core::RadiansFromDegrees(scene.skin.cylinder_axis_deg));
+  axis_sin_ = std::sin(core::RadiansFromDegrees(scene.skin.cylinder_axis_deg));
   const double half_diagonal = 0.5 * std::hypot(device.width_px * p, device.height_px * p);
   max_skin_slope_ =
       tilt +
@@ -127,10 +126,10 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
     ring_outer_ = head_radius_ + rivet.ring_width_um;
     double skin_z = 0, skin_gx = 0, skin_gy = 0;
     SkinAt(head_x_, head_y_, skin_z, skin_gx, skin_gy);
-    const double head_tilt = std::tan(rivet.tilt_deg * kDegToRad);
+    const double head_tilt = std::tan(core::RadiansFromDegrees(rivet.tilt_deg));
     head_z0_ = skin_z + rivet.height_um;
-    head_gx_ = skin_gx + head_tilt * std::cos(rivet.tilt_azimuth_deg * kDegToRad);
-    head_gy_ = skin_gy + head_tilt * std::sin(rivet.tilt_azimuth_deg * kDegToRad);
+    head_gx_ = skin_gx + head_tilt * std::cos(core::RadiansFromDegrees(rivet.tilt_azimuth_deg));
+    head_gy_ = skin_gy + head_tilt * std::sin(core::RadiansFromDegrees(rivet.tilt_azimuth_deg));
     dome_um_ = rivet.dome_um;
     mark_radius_ = 0.5 * rivet.impact_mark_diameter_mm * 1000.0;
     roughness_um_ = rivet.impact_roughness_um;
@@ -148,8 +147,8 @@ SurfaceModel::SurfaceModel(const Scene& scene) : scene_(scene) {
     pillar_height_ = target.height_um;
     target_x_ = centre_x_ + target.offset_u_um;
     target_y_ = centre_y_ + target.offset_v_um;
-    target_cos_ = std::cos(target.rotation_deg * kDegToRad);
-    target_sin_ = std::sin(target.rotation_deg * kDegToRad);
+    target_cos_ = std::cos(core::RadiansFromDegrees(target.rotation_deg));
+    target_sin_ = std::sin(core::RadiansFromDegrees(target.rotation_deg));
     std::mt19937_64 target_errors(target.serial);
     std::normal_distribution<double> unit_normal;
     for (int row = 0; row < target.rows; ++row) {

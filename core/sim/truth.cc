@@ -1,8 +1,10 @@
 #include "core/sim/truth.h"
+#include "core/util/angles.h"
 
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 namespace rivet::sim {
 
@@ -91,8 +93,9 @@ std::vector<TrueCrossing> TrueSkinCrossings(const Scene& scene, bool red) {
   const ProjectorTruth& projector = red ? scene.device.red : scene.device.blue;
   const double p = scene.device.pixel_pitch_um;
   const double centre_x = 0.5 * scene.device.width_px * p, centre_y = 0.5 * scene.device.height_px * p;
-  const double theta = projector.theta_deg * M_PI / 180.0, phi = projector.phi_deg * M_PI / 180.0;
-  const double beta = projector.beta_deg * M_PI / 180.0;
+  const double theta = core::RadiansFromDegrees(projector.theta_deg),
+               phi = core::RadiansFromDegrees(projector.phi_deg);
+  const double beta = core::RadiansFromDegrees(projector.beta_deg);
   // a = (X - C) . e1, b = (X - C) . e2 (DEVICE.md section 2); reticle (ar, br) = R(-beta)(a, b) - offset.
   const double e1x = std::cos(theta) * std::cos(phi), e1y = std::cos(theta) * std::sin(phi),
                e1z = -std::sin(theta);
@@ -127,9 +130,9 @@ std::vector<PillarVisibility> TruePillarVisibility(const Scene& scene, bool red)
   if (!scene.pillars.present) return result;
   const SurfaceModel surface(scene);
   const ProjectorTruth& projector = red ? scene.device.red : scene.device.blue;
-  constexpr double kDegToRad = M_PI / 180.0;
-  const double theta = projector.theta_deg * kDegToRad, phi = projector.phi_deg * kDegToRad,
-               beta = projector.beta_deg * kDegToRad;
+  const double theta = core::RadiansFromDegrees(projector.theta_deg),
+               phi = core::RadiansFromDegrees(projector.phi_deg),
+               beta = core::RadiansFromDegrees(projector.beta_deg);
   // DEVICE.md section 2, as the renderer: (a, b) = (X . e1, X . e2) about the frame centre,
   // rotated by beta, less the reticle's offset.
   const double e1[3] = {std::cos(theta) * std::cos(phi), std::cos(theta) * std::sin(phi), -std::sin(theta)};
@@ -151,7 +154,7 @@ std::vector<PillarVisibility> TruePillarVisibility(const Scene& scene, bool red)
     const auto [px, py] = centres[k];
     const double base = surface.SkinZ(px, py);
     for (int sample = 0; sample < kRimSamples; ++sample) {
-      const double angle = 2.0 * M_PI * sample / kRimSamples;
+      const double angle = 2.0 * std::numbers::pi * sample / kRimSamples;
       const double x = px + radius * std::cos(angle), y = py + radius * std::sin(angle);
       for (const double z : {base, base + scene.pillars.height_um}) {
         const double a = (x - cx) * e1[0] + (y - cy) * e1[1] + z * e1[2];
