@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/image/png_reader.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
@@ -90,18 +91,6 @@ ColourFrame ConvertFrame(const cv::Mat& image, FrameEncoding encoding) {
 
 // --- PNG reading with libpng (the PNG specification, 3rd edition, sections 5 and 11) ---
 
-// Samples per pixel as stored, by IHDR colour type; a palette image stores one index.
-int PngChannels(int colour_type) {
-  switch (colour_type) {
-    case PNG_COLOR_TYPE_GRAY: return 1;
-    case PNG_COLOR_TYPE_RGB: return 3;
-    case PNG_COLOR_TYPE_PALETTE: return 1;
-    case PNG_COLOR_TYPE_GRAY_ALPHA: return 2;
-    case PNG_COLOR_TYPE_RGB_ALPHA: return 4;
-  }
-  return 0;
-}
-
 const char* PngColourTypeName(int colour_type) {
   switch (colour_type) {
     case PNG_COLOR_TYPE_GRAY: return "greyscale";
@@ -112,16 +101,6 @@ const char* PngColourTypeName(int colour_type) {
   }
   return "unknown colour type";
 }
-
-// What the IHDR chunk declares. The PNG specification puts it first, at byte 8, with 13 bytes
-// of data; it is read here by hand because libpng's png_read_info reads (and so can fail on)
-// every chunk up to the first IDAT before it tells the size.
-struct PngHeader {
-  std::uint32_t width_px = 0;
-  std::uint32_t height_px = 0;
-  int bits = 0;
-  int colour_type = 0;
-};
 
 std::uint32_t BigEndianU32(std::span<const std::uint8_t> bytes, std::size_t at) {
   return static_cast<std::uint32_t>(bytes[at]) << 24 | static_cast<std::uint32_t>(bytes[at + 1]) << 16 |
@@ -143,14 +122,6 @@ std::size_t UnreadImageDataBytes(std::span<const std::uint8_t> png, std::size_t 
     at = data_end + 4;  // past the CRC
   }
   return unread;
-}
-
-std::optional<PngHeader> ReadIhdr(std::span<const std::uint8_t> png) {
-  if (png.size() < 33 || BigEndianU32(png, 8) != 13 ||
-      !std::equal(kIhdr.begin(), kIhdr.end(), png.begin() + 12)) {
-    return std::nullopt;
-  }
-  return PngHeader{BigEndianU32(png, 16), BigEndianU32(png, 20), png[24], png[25]};
 }
 
 // libpng's input (the caller's bytes) and its error text. libpng reports an error by calling
@@ -245,21 +216,25 @@ std::string CorruptPng(const PngSource& source) {
          " bytes, failed at byte " + std::to_string(source.offset) + ": " + source.error + ")";
 }
 
-// The header's check, before anything else is read: what it declares against the format.
+// The header's check, before anything else is read: the format itself, then what the header
+// declares against it.
 std::pair<PngHeader, FrameEncoding> CheckPngHeader(std::span<const std::uint8_t> png,
                                                    const FrameFormat& format) {
+  if (const std::string problem = format.Check(); !problem.empty()) {
+    throw InvalidInputError(problem);
+  }
   if (png.size() < kPngSignature.size() ||
       !std::equal(kPngSignature.begin(), kPngSignature.end(), png.begin())) {
     throw InvalidInputError("frame is not a PNG file (" + std::to_string(png.size()) +
                             " bytes, no PNG signature); " + ExpectedFormats(format));
   }
-  const std::optional<PngHeader> header = ReadIhdr(png);
+  const std::optional<PngHeader> header = ReadPngHeader(png);
   if (!header) {
     throw InvalidInputError("frame is a truncated or corrupt PNG (" + std::to_string(png.size()) +
                             " bytes, no IHDR chunk after the signature)");
   }
-  const std::optional<FrameEncoding> encoding = MatchFrameFormat(
-      header->width_px, header->height_px, PngChannels(header->colour_type), header->bits, format);
+  const std::optional<FrameEncoding> encoding =
+      MatchFrameFormat(header->width_px, header->height_px, header->Channels(), header->bits, format);
   if (!encoding) {
     throw InvalidInputError("frame's PNG header declares " + std::to_string(header->width_px) + " x " +
                             std::to_string(header->height_px) + " px, " +
@@ -285,7 +260,7 @@ cv::Mat ReadPngPixels(std::span<const std::uint8_t> png, const PngHeader& header
     throw InvalidInputError(CorruptPng(source));
   }
   cv::Mat image(static_cast<int>(height_px), static_cast<int>(width_px),
-                CV_MAKETYPE(bits == 8 ? CV_8U : CV_16U, PngChannels(colour_type)));
+                CV_MAKETYPE(bits == 8 ? CV_8U : CV_16U, header.Channels()));
   const std::size_t row_bytes = PrepareRows(reader.png(), reader.info());
   if (row_bytes == 0) throw InvalidInputError(CorruptPng(source));
   // libpng writes whole rows into the image: they must be the image's rows, byte for byte.
@@ -330,6 +305,70 @@ cv::Mat ReadPngPixels(std::span<const std::uint8_t> png, const PngHeader& header
                             std::to_string(source.offset) + "); send the PNG file alone");
   }
   return image;
+}
+
+// --- The frame from png_reader.h's rows, converted as each row is unfiltered ---
+
+std::uint16_t BigEndianU16(const std::uint8_t* bytes) {
+  return static_cast<std::uint16_t>(bytes[0] << 8 | bytes[1]);
+}
+
+// A colour frame of `Bytes` bytes per sample (1 or 2), RGB order as stored: each row goes into
+// the three float planes at once, the same floats ConvertFrame makes (sample x float(1 / full
+// scale)).
+template <int Bytes>
+ColourFrame ReadColourRows(std::span<const std::uint8_t> png, const PngHeader& header,
+                           FrameEncoding encoding) {
+  ColourFrame frame;
+  frame.encoding = encoding;
+  frame.full_scale = Bytes == 1 ? 255.0 : 65535.0;
+  const int width = static_cast<int>(header.width_px), height = static_cast<int>(header.height_px);
+  frame.red.create(height, width);
+  frame.green.create(height, width);
+  frame.blue.create(height, width);
+  const float scale = static_cast<float>(1.0 / frame.full_scale);
+  ReadPngRows(png, header, [&](int v, const std::uint8_t* row) {
+    float* red = frame.red.ptr<float>(v);
+    float* green = frame.green.ptr<float>(v);
+    float* blue = frame.blue.ptr<float>(v);
+    for (int u = 0; u < width; ++u, row += 3 * Bytes) {
+      if constexpr (Bytes == 1) {
+        red[u] = static_cast<float>(row[0]) * scale;
+        green[u] = static_cast<float>(row[1]) * scale;
+        blue[u] = static_cast<float>(row[2]) * scale;
+      } else {
+        red[u] = static_cast<float>(BigEndianU16(row)) * scale;
+        green[u] = static_cast<float>(BigEndianU16(row + 2)) * scale;
+        blue[u] = static_cast<float>(BigEndianU16(row + 4)) * scale;
+      }
+    }
+  });
+  return frame;
+}
+
+// The raw frame: its counts in host order, then binned (its full scale needs the largest count).
+ColourFrame ReadBayerRows(std::span<const std::uint8_t> png, const PngHeader& header) {
+  cv::Mat raw(static_cast<int>(header.height_px), static_cast<int>(header.width_px), CV_16UC1);
+  std::uint16_t max_count = 0;
+  ReadPngRows(png, header, [&](int v, const std::uint8_t* row) {
+    auto* out = raw.ptr<std::uint16_t>(v);
+    for (int u = 0; u < raw.cols; ++u, row += 2) {
+      out[u] = BigEndianU16(row);
+      max_count = std::max(max_count, out[u]);
+    }
+  });
+  // The sensor is 12-bit; a raw file whose counts exceed 4095 was scaled to 16 bits (ConvertFrame).
+  return BinBayerRggb(raw, max_count <= 4095 ? 4095.0 : 65535.0);
+}
+
+ColourFrame ReadFrameRows(std::span<const std::uint8_t> png, const PngHeader& header,
+                          FrameEncoding encoding) {
+  switch (encoding) {
+    case FrameEncoding::kRgb8: return ReadColourRows<1>(png, header, encoding);
+    case FrameEncoding::kRgb16: return ReadColourRows<2>(png, header, encoding);
+    case FrameEncoding::kBayerRggb16: break;
+  }
+  return ReadBayerRows(png, header);
 }
 
 }  // namespace
@@ -395,9 +434,13 @@ ColourFrame FrameFromImage(const cv::Mat& image, const FrameFormat& format) {
 }
 
 ColourFrame DecodeFrame(std::span<const std::uint8_t> png_bytes, const FrameFormat& format) {
-  if (const std::string problem = format.Check(); !problem.empty()) {
-    throw InvalidInputError(problem);
-  }
+  const auto [header, encoding] = CheckPngHeader(png_bytes, format);
+  // Adam7 (which no camera here writes) through libpng; every other file through the fast reader.
+  if (header.interlace_method == 1) return ConvertFrame(ReadPngPixels(png_bytes, header), encoding);
+  return ReadFrameRows(png_bytes, header, encoding);
+}
+
+ColourFrame DecodeFrameWithLibpng(std::span<const std::uint8_t> png_bytes, const FrameFormat& format) {
   const auto [header, encoding] = CheckPngHeader(png_bytes, format);
   return ConvertFrame(ReadPngPixels(png_bytes, header), encoding);
 }

@@ -9,13 +9,16 @@
 //
 // Memory per frame is bounded by the header: DecodeFrame reads the PNG's IHDR chunk (width,
 // height, bit depth, colour type; the first chunk, at byte 8) and checks it against the
-// FrameFormat before libpng reads anything else, so a small file declaring 16000 x 16000 px
-// costs nothing. Only RGB (colour type 2) and 16-bit greyscale (the raw frame) pass; a palette,
-// alpha or 8-bit grey PNG is refused by its header. The pixel data is then read by libpng,
-// strictly: a truncated or corrupt stream, more image data than the header declares (in the
-// stream or in an IDAT chunk after it), a bad CRC or bytes after the end chunk are refused,
-// never decoded partly. Ancillary chunks (text, colour profiles, ...) are skipped unread:
-// nothing here uses them, and they are where a decompression bomb hides besides the image.
+// FrameFormat before anything else is read, so a small file declaring 16000 x 16000 px costs
+// nothing. Only RGB (colour type 2) and 16-bit greyscale (the raw frame) pass; a palette, alpha
+// or 8-bit grey PNG is refused by its header. The pixel data is then read strictly by
+// png_reader.h (libdeflate into the header's size, rows unfiltered and converted one by one; an
+// Adam7-interlaced file by libpng): a truncated or corrupt stream, more image data than the
+// header declares (in the stream or in an IDAT chunk after it), a bad CRC or bytes after the end
+// chunk are refused, never decoded partly. Ancillary chunks (text, colour profiles, ...) are
+// skipped unread: nothing here uses them, and they are where a decompression bomb hides besides
+// the image. DecodeFrameWithLibpng reads every file through libpng alone: the reference the fast
+// reader is tested against (frame_test.cc compares every pixel of a corpus).
 #include <opencv2/core.hpp>
 
 #include <cstdint>
@@ -60,6 +63,8 @@ struct ColourFrame {
 // Decodes a PNG byte buffer and validates it against `format`, the header before the data.
 // Throws InvalidInputError.
 ColourFrame DecodeFrame(std::span<const std::uint8_t> png_bytes, const FrameFormat& format = {});
+// The same through libpng alone (the same checks, the same frame, about twice the time).
+ColourFrame DecodeFrameWithLibpng(std::span<const std::uint8_t> png_bytes, const FrameFormat& format = {});
 
 // Validates an already decoded image (OpenCV channel order BGR for colour, or one channel raw).
 ColourFrame FrameFromImage(const cv::Mat& image, const FrameFormat& format = {});

@@ -309,22 +309,146 @@ void AppendToVector(png_structp png, png_bytep data, std::size_t length) {
   out->insert(out->end(), data, data + length);
 }
 
-// An Adam7-interlaced PNG of a BGR 8-bit image, written by libpng (OpenCV writes none).
-Bytes InterlacedPng(const cv::Mat& bgr) {
+// A PNG of `image` (BGR colour or one channel; 8 or 16 bits) written by libpng with the row
+// filters `filters` (PNG_FILTER_NONE ... PNG_ALL_FILTERS: libpng picks per row among those) and
+// `interlace` (PNG_INTERLACE_NONE or PNG_INTERLACE_ADAM7, which OpenCV never writes).
+Bytes LibpngPng(const cv::Mat& image, int filters, int interlace = PNG_INTERLACE_NONE) {
   Bytes bytes;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png_create_info_struct(png);
   png_set_write_fn(png, &bytes, AppendToVector, nullptr);
-  png_set_IHDR(png, info, bgr.cols, bgr.rows, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_ADAM7,
+  const int bits = image.depth() == CV_16U ? 16 : 8;
+  png_set_IHDR(png, info, image.cols, image.rows, bits,
+               image.channels() == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, interlace,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_bgr(png);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, filters);
+  if (image.channels() == 3) png_set_bgr(png);
   png_write_info(png, info);
-  std::vector<png_bytep> rows(bgr.rows);
-  for (int v = 0; v < bgr.rows; ++v) rows[v] = const_cast<png_bytep>(bgr.ptr(v));
+  if (bits == 16) png_set_swap(png);  // the image's samples are in host (little-endian) order
+  std::vector<png_bytep> rows(image.rows);
+  for (int v = 0; v < image.rows; ++v) rows[v] = const_cast<png_bytep>(image.ptr(v));
   png_write_image(png, rows.data());
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   return bytes;
+}
+
+Bytes InterlacedPng(const cv::Mat& bgr) { return LibpngPng(bgr, PNG_ALL_FILTERS, PNG_INTERLACE_ADAM7); }
+
+// Every pixel of both frames, and how they were read.
+void ExpectSameFrame(const ColourFrame& fast, const ColourFrame& reference, const std::string& what) {
+  EXPECT_EQ(fast.encoding, reference.encoding) << what;
+  EXPECT_EQ(fast.full_scale, reference.full_scale) << what;
+  ASSERT_EQ(fast.red.size(), reference.red.size()) << what;
+  EXPECT_EQ(cv::norm(fast.red, reference.red, cv::NORM_INF), 0.0) << what;
+  EXPECT_EQ(cv::norm(fast.green, reference.green, cv::NORM_INF), 0.0) << what;
+  EXPECT_EQ(cv::norm(fast.blue, reference.blue, cv::NORM_INF), 0.0) << what;
+}
+
+// The images of the corpus: each encoding the head delivers, noise (every byte value in every
+// filter's arithmetic, carries and wraps included) and a smooth ramp with edges (where the
+// predictors differ most), 12-bit raw counts and raw counts scaled to 16 bits.
+std::vector<std::pair<std::string, cv::Mat>> ReferenceCorpus() {
+  const int w = kSmall.colour_width_px, h = kSmall.colour_height_px;
+  cv::RNG rng(20261224);
+  std::vector<std::pair<std::string, cv::Mat>> corpus;
+  const auto noise = [&](int rows, int cols, int type, double high) {
+    cv::Mat image(rows, cols, type);
+    rng.fill(image, cv::RNG::UNIFORM, 0, high);
+    return image;
+  };
+  const auto ramp = [&](int rows, int cols, int type, double scale) {
+    cv::Mat image(rows, cols, type);
+    for (int v = 0; v < rows; ++v) {
+      for (int u = 0; u < cols; ++u) {
+        const int value = static_cast<int>(((u * 7 + v * 3) % 97 + (u > cols / 2 ? 120 : 0)) * scale);
+        if (type == CV_8UC3) {
+          image.at<cv::Vec3b>(v, u) = {cv::saturate_cast<std::uint8_t>(value),
+                                       cv::saturate_cast<std::uint8_t>(255 - value),
+                                       static_cast<std::uint8_t>((u * v) % 256)};
+        } else if (type == CV_16UC3) {
+          image.at<cv::Vec3w>(v, u) = {cv::saturate_cast<std::uint16_t>(value),
+                                       cv::saturate_cast<std::uint16_t>(65535 - value),
+                                       static_cast<std::uint16_t>((u * v * 37) % 65536)};
+        } else {
+          image.at<std::uint16_t>(v, u) = cv::saturate_cast<std::uint16_t>(value);
+        }
+      }
+    }
+    return image;
+  };
+  corpus.emplace_back("rgb8 noise", noise(h, w, CV_8UC3, 256));
+  corpus.emplace_back("rgb8 ramp", ramp(h, w, CV_8UC3, 1.0));
+  corpus.emplace_back("rgb16 noise", noise(h, w, CV_16UC3, 65536));
+  corpus.emplace_back("rgb16 ramp", ramp(h, w, CV_16UC3, 250.0));
+  corpus.emplace_back("bayer 12-bit noise", noise(2 * h, 2 * w, CV_16UC1, 4096));
+  corpus.emplace_back("bayer 12-bit ramp", ramp(2 * h, 2 * w, CV_16UC1, 18.0));
+  corpus.emplace_back("bayer 16-bit noise", noise(2 * h, 2 * w, CV_16UC1, 65536));
+  return corpus;
+}
+
+TEST(DecodeFrame, TheFastReaderReadsEveryPixelAsLibpngDoes) {
+  const std::vector<std::pair<int, std::string>> filters = {
+      {PNG_FILTER_NONE, "none"},   {PNG_FILTER_SUB, "sub"},     {PNG_FILTER_UP, "up"},
+      {PNG_FILTER_AVG, "average"}, {PNG_FILTER_PAETH, "paeth"}, {PNG_ALL_FILTERS, "adaptive"}};
+  int compared = 0;
+  for (const auto& [name, image] : ReferenceCorpus()) {
+    for (const auto& [filter, filter_name] : filters) {
+      const Bytes png = LibpngPng(image, filter);
+      ExpectSameFrame(DecodeFrame(png, kSmall), DecodeFrameWithLibpng(png, kSmall),
+                      name + ", " + filter_name);
+      ++compared;
+    }
+    // And as OpenCV writes it (what the simulator and the tools send).
+    const Bytes opencv = EncodePng(image);
+    ExpectSameFrame(DecodeFrame(opencv, kSmall), DecodeFrameWithLibpng(opencv, kSmall), name + ", OpenCV");
+    ++compared;
+  }
+  EXPECT_EQ(compared, 7 * 7);
+}
+
+TEST(DecodeFrame, BothReadersRefuseTheSameDamagedFiles) {
+  // Each byte of a small file flipped in turn, its chunk's CRC repaired so that the damage
+  // reaches the image data and the chunk structure: whatever one reader refuses, so does the
+  // other, and whatever both accept is the same frame.
+  cv::Mat noise(kSmall.colour_height_px, kSmall.colour_width_px, CV_8UC3);
+  cv::randu(noise, 0, 255);
+  const Bytes png = LibpngPng(noise, PNG_ALL_FILTERS);
+  int refused = 0, accepted = 0;
+  for (std::size_t at = 8; at < png.size(); at += 1 + at / 64) {
+    Bytes damaged = png;
+    damaged[at] ^= 0x5A;
+    for (const ChunkAt& chunk : Chunks(png)) {  // where the chunks were before the damage
+      const std::size_t end = chunk.offset + 8 + chunk.data.size();
+      if (at < chunk.offset + 4 || at >= end || end + 4 > damaged.size()) continue;
+      const std::uint32_t crc = static_cast<std::uint32_t>(
+          crc32(0, damaged.data() + chunk.offset + 4, static_cast<uInt>(chunk.data.size() + 4)));
+      PutU32(damaged, end, crc);
+    }
+    std::string fast_error, reference_error;
+    ColourFrame fast, reference;
+    try {
+      fast = DecodeFrame(damaged, kSmall);
+    } catch (const InvalidInputError& error) {
+      fast_error = error.what();
+    }
+    try {
+      reference = DecodeFrameWithLibpng(damaged, kSmall);
+    } catch (const InvalidInputError& error) {
+      reference_error = error.what();
+    }
+    EXPECT_EQ(fast_error.empty(), reference_error.empty())
+        << "byte " << at << ": fast '" << fast_error << "', libpng '" << reference_error << "'";
+    if (fast_error.empty() && reference_error.empty()) {
+      ExpectSameFrame(fast, reference, "byte " + std::to_string(at));
+      ++accepted;
+    } else {
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 0);
+  RecordProperty("refused", refused);
+  RecordProperty("accepted", accepted);
 }
 
 TEST(DecodeFrame, InterlacedPngIsTheSameFrame) {

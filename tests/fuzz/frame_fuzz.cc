@@ -6,8 +6,12 @@
 //
 // Each input is decoded as it is, then (where it differs) with every chunk's CRC recomputed:
 // a mutated chunk almost always fails its CRC, so without the repair the mutations would never
-// reach the header check's edge cases or libpng's inflating and filtering of the rows.
+// reach the header check's edge cases or the inflating and filtering of the rows.
+//
+// The repaired input is also read by libpng (DecodeFrameWithLibpng, the reference): both
+// readers must refuse it or both give the same frame, pixel for pixel.
 #include <zlib.h>
+#include <opencv2/core.hpp>
 
 #include <cstddef>
 #include <cstdint>
@@ -20,15 +24,39 @@
 
 namespace {
 
-void Decode(std::span<const std::uint8_t> png) {
-  const rivet::core::FrameFormat format{.colour_width_px = 64, .colour_height_px = 64};
+const rivet::core::FrameFormat kFormat{.colour_width_px = 64, .colour_height_px = 64};
+
+// The frame, or an empty one when refused; aborts on anything else.
+template <typename Reader>
+rivet::core::ColourFrame Decode(std::span<const std::uint8_t> png, Reader read) {
   try {
-    const rivet::core::ColourFrame frame = rivet::core::DecodeFrame(png, format);
+    rivet::core::ColourFrame frame = read(png, kFormat);
     if (frame.width_px() != 64 || frame.height_px() != 64 || frame.green.size() != frame.red.size() ||
         frame.blue.size() != frame.red.size()) {
       std::abort();
     }
+    return frame;
   } catch (const rivet::core::InvalidInputError&) {
+  }
+  return {};
+}
+
+rivet::core::ColourFrame Fast(std::span<const std::uint8_t> png) {
+  return Decode(png, [](auto bytes, const auto& format) { return rivet::core::DecodeFrame(bytes, format); });
+}
+
+// The fast reader against libpng on one input.
+void Compare(std::span<const std::uint8_t> png) {
+  const rivet::core::ColourFrame fast = Fast(png);
+  const rivet::core::ColourFrame reference = Decode(
+      png, [](auto bytes, const auto& format) { return rivet::core::DecodeFrameWithLibpng(bytes, format); });
+  if (fast.red.empty() != reference.red.empty()) std::abort();
+  if (fast.red.empty()) return;
+  if (fast.encoding != reference.encoding || fast.full_scale != reference.full_scale ||
+      cv::norm(fast.red, reference.red, cv::NORM_INF) != 0.0 ||
+      cv::norm(fast.green, reference.green, cv::NORM_INF) != 0.0 ||
+      cv::norm(fast.blue, reference.blue, cv::NORM_INF) != 0.0) {
+    std::abort();
   }
 }
 
@@ -54,8 +82,7 @@ std::vector<std::uint8_t> WithRepairedCrcs(std::span<const std::uint8_t> png) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::span<const std::uint8_t> input(data, size);
-  Decode(input);
-  const std::vector<std::uint8_t> repaired = WithRepairedCrcs(input);
-  if (!std::equal(repaired.begin(), repaired.end(), input.begin())) Decode(repaired);
+  Fast(input);
+  Compare(WithRepairedCrcs(input));
   return 0;
 }

@@ -1,0 +1,274 @@
+#include "core/image/png_reader.h"
+
+#include <libdeflate.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/util/error.h"
+
+namespace rivet::core {
+namespace {
+
+constexpr std::size_t kSignatureBytes = 8;
+// Length, type and CRC around each chunk's data.
+constexpr std::size_t kChunkOverheadBytes = 12;
+// The largest chunk length the specification allows (2^31 - 1).
+constexpr std::uint32_t kMaxChunkBytes = 0x7FFFFFFFu;
+
+std::uint32_t BigEndianU32(const std::uint8_t* bytes) {
+  return static_cast<std::uint32_t>(bytes[0]) << 24 | static_cast<std::uint32_t>(bytes[1]) << 16 |
+         static_cast<std::uint32_t>(bytes[2]) << 8 | static_cast<std::uint32_t>(bytes[3]);
+}
+
+// One chunk of the file, by its offset.
+struct Chunk {
+  std::size_t offset = 0;  // of its length field
+  std::uint32_t length = 0;
+  std::array<char, 4> type = {};
+
+  std::size_t data_offset() const { return offset + 8; }
+  std::size_t end() const { return offset + kChunkOverheadBytes + length; }
+  bool Is(const char* name) const { return std::memcmp(type.data(), name, 4) == 0; }
+  // Ancillary chunks have a lowercase first letter (bit 5 of the type's first byte).
+  bool Ancillary() const { return (type[0] & 0x20) != 0; }
+  std::string Name() const { return std::string(type.data(), type.size()); }
+};
+
+[[noreturn]] void Refuse(std::span<const std::uint8_t> png, std::size_t at, const std::string& why) {
+  throw InvalidInputError("frame is a truncated or corrupt PNG (" + std::to_string(png.size()) +
+                          " bytes, failed at byte " + std::to_string(at) + ": " + why + ")");
+}
+
+// The chunk at `at`, its length and CRC checked.
+Chunk ReadChunk(std::span<const std::uint8_t> png, std::size_t at) {
+  if (png.size() - at < kChunkOverheadBytes) Refuse(png, at, "the file ends before the image does");
+  Chunk chunk{.offset = at, .length = BigEndianU32(png.data() + at)};
+  std::memcpy(chunk.type.data(), png.data() + at + 4, 4);
+  if (chunk.length > kMaxChunkBytes) Refuse(png, at, "a chunk length above 2^31 - 1");
+  for (const char c : chunk.type) {
+    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z')))
+      Refuse(png, at + 4, "a chunk type that is not 4 letters");
+  }
+  if (png.size() - at - kChunkOverheadBytes < chunk.length)
+    Refuse(png, at, "the file ends before the image does");
+  // The CRC covers the type and the data.
+  const std::uint32_t crc =
+      static_cast<std::uint32_t>(libdeflate_crc32(0, png.data() + at + 4, 4 + chunk.length));
+  if (crc != BigEndianU32(png.data() + chunk.end() - 4)) Refuse(png, at, chunk.Name() + ": CRC error");
+  return chunk;
+}
+
+// The image data: the IDAT chunks' data in order, and where each began in the file.
+struct ImageData {
+  std::vector<std::uint8_t> stream;
+  std::vector<std::pair<std::size_t, std::size_t>> chunks;  // (file offset, stream offset) of each IDAT
+  std::size_t iend_end = 0;
+};
+
+// Walks the chunks after IHDR up to IEND: the order the specification sets, every CRC, and the
+// IDAT data gathered (libdeflate inflates one buffer).
+ImageData GatherImageData(std::span<const std::uint8_t> png) {
+  ImageData data;
+  const Chunk ihdr = ReadChunk(png, kSignatureBytes);
+  bool idat_seen = false, idat_ended = false;
+  for (std::size_t at = ihdr.end();;) {
+    const Chunk chunk = ReadChunk(png, at);
+    if (chunk.Is("IEND")) {
+      if (!idat_seen) Refuse(png, at, "IEND before any image data (IDAT)");
+      data.iend_end = chunk.end();
+      return data;
+    }
+    if (chunk.Is("IDAT")) {
+      if (idat_ended) Refuse(png, at, "an IDAT chunk after other chunks that followed the image data");
+      idat_seen = true;
+      data.chunks.emplace_back(at, data.stream.size());
+      const std::uint8_t* begin = png.data() + chunk.data_offset();
+      data.stream.insert(data.stream.end(), begin, begin + chunk.length);
+    } else if (chunk.Is("IHDR")) {
+      Refuse(png, at, "a second IHDR chunk");
+    } else if (!chunk.Ancillary() && !chunk.Is("PLTE")) {
+      Refuse(png, at, "unknown critical chunk " + chunk.Name());
+    } else {
+      idat_ended = idat_seen;  // an ancillary chunk (or PLTE) after the image data ends it
+    }
+    at = chunk.end();
+  }
+}
+
+// The file offset of a byte of the gathered stream.
+std::size_t FileOffset(const ImageData& data, std::size_t stream_offset) {
+  auto chunk = std::upper_bound(data.chunks.begin(), data.chunks.end(), stream_offset,
+                                [](std::size_t offset, const auto& c) { return offset < c.second; });
+  if (chunk == data.chunks.begin()) return data.chunks.front().first + 8;
+  --chunk;
+  return chunk->first + 8 + (stream_offset - chunk->second);
+}
+
+struct DecompressorDeleter {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+// Inflates the zlib stream into exactly `filtered.size()` bytes; anything else is refused.
+void Inflate(std::span<const std::uint8_t> png, const ImageData& data, std::span<std::uint8_t> filtered) {
+  const std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> decompressor(
+      libdeflate_alloc_decompressor());
+  if (!decompressor) throw std::bad_alloc();
+  std::size_t in_bytes = 0, out_bytes = 0;
+  const libdeflate_result result =
+      libdeflate_zlib_decompress_ex(decompressor.get(), data.stream.data(), data.stream.size(),
+                                    filtered.data(), filtered.size(), &in_bytes, &out_bytes);
+  const std::size_t first = data.chunks.front().first + 8;
+  // With the output's size asked for, a stream that ends early is a success of fewer bytes.
+  if (result == LIBDEFLATE_SUCCESS && out_bytes != filtered.size()) {
+    Refuse(png, first,
+           "the image data ends after " + std::to_string(out_bytes) + " of the " +
+               std::to_string(filtered.size()) + " bytes its header's rows need");
+  }
+  if (result == LIBDEFLATE_INSUFFICIENT_SPACE) {
+    Refuse(png, first,
+           "more image data than the " + std::to_string(filtered.size()) +
+               " bytes its header's rows hold (refused when the rows were full)");
+  }
+  if (result != LIBDEFLATE_SUCCESS) Refuse(png, first, "the image data is not a valid zlib stream");
+  if (in_bytes != data.stream.size()) {
+    const std::size_t after = FileOffset(data, in_bytes);
+    const auto next = std::find_if(data.chunks.begin(), data.chunks.end(),
+                                   [&](const auto& c) { return c.second == in_bytes; });
+    if (next != data.chunks.end()) {
+      throw InvalidInputError("frame is a corrupt PNG (" + std::to_string(png.size()) +
+                              " bytes): an IDAT chunk at byte " + std::to_string(next->first) +
+                              " follows the end of the image data");
+    }
+    Refuse(png, after,
+           std::to_string(data.stream.size() - in_bytes) +
+               " bytes of image data follow the end of its zlib stream");
+  }
+}
+
+// The PNG filters (specification section 9.2), undone in place on `row` with `prior` the row
+// above it unfiltered (zeros for the first). `Bpp` is the bytes per complete pixel, a compile
+// time constant so that the loops are unrolled for it.
+template <int Bpp>
+void UndoSub(std::uint8_t* row, std::size_t n) {
+  for (std::size_t i = Bpp; i < n; ++i) row[i] = static_cast<std::uint8_t>(row[i] + row[i - Bpp]);
+}
+
+void UndoUp(std::uint8_t* row, const std::uint8_t* prior, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) row[i] = static_cast<std::uint8_t>(row[i] + prior[i]);
+}
+
+template <int Bpp>
+void UndoAverage(std::uint8_t* row, const std::uint8_t* prior, std::size_t n) {
+  for (std::size_t i = 0; i < Bpp; ++i) row[i] = static_cast<std::uint8_t>(row[i] + (prior[i] >> 1));
+  for (std::size_t i = Bpp; i < n; ++i)
+    row[i] = static_cast<std::uint8_t>(row[i] + ((static_cast<unsigned>(row[i - Bpp]) + prior[i]) >> 1));
+}
+
+// Paeth's predictor without branches: the one of a (left), b (above), c (upper left) nearest to
+// a + b - c, ties in that order.
+inline std::uint8_t Paeth(int a, int b, int c) {
+  const int pa = std::abs(b - c), pb = std::abs(a - c), pc = std::abs(a + b - 2 * c);
+  const int ab = pb < pa ? b : a;
+  const int pab = pb < pa ? pb : pa;
+  return static_cast<std::uint8_t>(pc < pab ? c : ab);
+}
+
+template <int Bpp>
+void UndoPaeth(std::uint8_t* row, const std::uint8_t* prior, std::size_t n) {
+  for (std::size_t i = 0; i < Bpp; ++i) row[i] = static_cast<std::uint8_t>(row[i] + prior[i]);
+  for (std::size_t i = Bpp; i < n; ++i)
+    row[i] = static_cast<std::uint8_t>(row[i] + Paeth(row[i - Bpp], prior[i], prior[i - Bpp]));
+}
+
+template <int Bpp>
+void Unfilter(int type, std::uint8_t* row, const std::uint8_t* prior, std::size_t n) {
+  switch (type) {
+    case 0: return;
+    case 1: UndoSub<Bpp>(row, n); return;
+    case 2: UndoUp(row, prior, n); return;
+    case 3: UndoAverage<Bpp>(row, prior, n); return;
+    case 4: UndoPaeth<Bpp>(row, prior, n); return;
+  }
+}
+
+// Unfilters every row in place (each filter byte followed by its row) and hands each over.
+template <int Bpp>
+void UnfilterRows(std::span<std::uint8_t> filtered, std::size_t row_bytes, int height_px,
+                  const std::function<void(int v, const std::uint8_t* row)>& row) {
+  const std::vector<std::uint8_t> zeros(row_bytes, 0);
+  const std::uint8_t* prior = zeros.data();
+  for (int v = 0; v < height_px; ++v) {
+    std::uint8_t* line = filtered.data() + static_cast<std::size_t>(v) * (row_bytes + 1);
+    Unfilter<Bpp>(line[0], line + 1, prior, row_bytes);
+    row(v, line + 1);
+    prior = line + 1;
+  }
+}
+
+}  // namespace
+
+int PngHeader::Channels() const {
+  switch (colour_type) {
+    case 0: return 1;  // greyscale
+    case 2: return 3;  // RGB
+    case 3: return 1;  // palette index
+    case 4: return 2;  // greyscale + alpha
+    case 6: return 4;  // RGBA
+  }
+  return 0;
+}
+
+std::size_t PngHeader::RowBytes() const {
+  return (static_cast<std::size_t>(width_px) * Channels() * bits + 7) / 8;
+}
+
+std::optional<PngHeader> ReadPngHeader(std::span<const std::uint8_t> png) {
+  if (png.size() < 33 || BigEndianU32(png.data() + 8) != 13 || std::memcmp(png.data() + 12, "IHDR", 4) != 0) {
+    return std::nullopt;
+  }
+  return PngHeader{.width_px = BigEndianU32(png.data() + 16),
+                   .height_px = BigEndianU32(png.data() + 20),
+                   .bits = png[24],
+                   .colour_type = png[25],
+                   .compression_method = png[26],
+                   .filter_method = png[27],
+                   .interlace_method = png[28]};
+}
+
+void ReadPngRows(std::span<const std::uint8_t> png, const PngHeader& header,
+                 const std::function<void(int v, const std::uint8_t* row)>& row) {
+  if (header.compression_method != 0 || header.filter_method != 0 || header.interlace_method != 0) {
+    Refuse(png, 26, "compression, filter and interlace methods must be 0 (deflate, adaptive, none)");
+  }
+  const int bpp = std::max(1, header.Channels() * header.bits / 8);
+  if (bpp != 2 && bpp != 3 && bpp != 6) Refuse(png, 24, "a pixel of neither 2, 3 nor 6 bytes");
+  const ImageData data = GatherImageData(png);
+  if (data.iend_end != png.size()) {
+    throw InvalidInputError("frame has " + std::to_string(png.size() - data.iend_end) +
+                            " bytes after the PNG's end chunk (IEND, ending at byte " +
+                            std::to_string(data.iend_end) + "); send the PNG file alone");
+  }
+  const std::size_t row_bytes = header.RowBytes();
+  std::vector<std::uint8_t> filtered((row_bytes + 1) * header.height_px);
+  Inflate(png, data, filtered);
+  const int height_px = static_cast<int>(header.height_px);
+  for (int v = 0; v < height_px; ++v) {
+    if (const std::uint8_t type = filtered[static_cast<std::size_t>(v) * (row_bytes + 1)]; type > 4) {
+      Refuse(png, data.chunks.front().first + 8,
+             "row " + std::to_string(v) + " has the undefined filter type " + std::to_string(type));
+    }
+  }
+  switch (bpp) {
+    case 2: UnfilterRows<2>(filtered, row_bytes, height_px, row); break;
+    case 3: UnfilterRows<3>(filtered, row_bytes, height_px, row); break;
+    default: UnfilterRows<6>(filtered, row_bytes, height_px, row); break;
+  }
+}
+
+}  // namespace rivet::core
