@@ -9,90 +9,17 @@
 #include <tuple>
 
 #include "core/stats/distributions.h"
+#include "core/stats/gauge_study_cells.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
 namespace {
 
-// The readings as a dense p x k x n array, indices in the order of first appearance.
-struct StudyCells {
-  std::vector<std::string> parts, appraisers;
-  std::vector<int> trials;    // sorted trial labels
-  std::vector<double> value;  // [(i * k + j) * n + t]
-  double at(int i, int j, int t) const {
-    return value[(static_cast<std::size_t>(i) * appraisers.size() + j) * trials.size() + t];
-  }
-};
-
-int IndexOf(std::vector<std::string>& names, std::map<std::string, int>& index, const std::string& name) {
-  const auto [it, inserted] = index.emplace(name, static_cast<int>(names.size()));
-  if (inserted) names.push_back(name);
-  return it->second;
-}
-
-StudyCells ArrangeCells(const std::vector<GaugeMeasurement>& measurements) {
-  StudyCells cells;
-  std::map<std::string, int> part_index, appraiser_index;
-  std::set<int> trial_labels;
-  std::map<std::tuple<int, int, int>, double> readings;
-  for (std::size_t r = 0; r < measurements.size(); ++r) {
-    const GaugeMeasurement& m = measurements[r];
-    if (m.part.empty() || m.appraiser.empty())
-      throw InvalidInputError("reading " + std::to_string(r + 1) + " has an empty part or appraiser name");
-    if (!std::isfinite(m.value))
-      throw InvalidInputError("reading of part '" + m.part + "', appraiser '" + m.appraiser + "', trial " +
-                              std::to_string(m.trial) + " is not a finite number");
-    const int i = IndexOf(cells.parts, part_index, m.part);
-    const int j = IndexOf(cells.appraisers, appraiser_index, m.appraiser);
-    trial_labels.insert(m.trial);
-    if (!readings.emplace(std::make_tuple(i, j, m.trial), m.value).second)
-      throw InvalidInputError("part '" + m.part + "', appraiser '" + m.appraiser + "', trial " +
-                              std::to_string(m.trial) +
-                              " is read twice: each cell of the study takes one reading");
-  }
-  cells.trials.assign(trial_labels.begin(), trial_labels.end());
-  const auto need = [](std::size_t have, const char* what) {
-    if (have < 2)
-      throw InvalidInputError(std::string("a crossed gauge study needs at least 2 ") + what +
-                              ", this one has " + std::to_string(have));
-  };
-  need(cells.parts.size(), "parts");
-  need(cells.appraisers.size(), "appraisers");
-  need(cells.trials.size(), "trials");
-
-  const std::size_t expected = cells.parts.size() * cells.appraisers.size() * cells.trials.size();
-  if (readings.size() != expected) {
-    // Name the first missing cell and how many there are: the design must be balanced.
-    for (std::size_t i = 0; i < cells.parts.size(); ++i)
-      for (std::size_t j = 0; j < cells.appraisers.size(); ++j)
-        for (const int t : cells.trials)
-          if (!readings.count(std::make_tuple(static_cast<int>(i), static_cast<int>(j), t))) {
-            std::ostringstream message;
-            message << "part '" << cells.parts[i] << "', appraiser '" << cells.appraisers[j] << "', trial "
-                    << t << " is missing (" << expected - readings.size() << " of " << expected
-                    << " cells missing): the ANOVA method needs every part read by every appraiser in every "
-                       "trial ("
-                    << cells.parts.size() << " parts x " << cells.appraisers.size() << " appraisers x "
-                    << cells.trials.size() << " trials)";
-            throw InvalidInputError(message.str());
-          }
-  }
-  cells.value.resize(expected);
-  for (const auto& [key, value] : readings) {
-    const auto [i, j, trial] = key;
-    const int t = static_cast<int>(std::lower_bound(cells.trials.begin(), cells.trials.end(), trial) -
-                                   cells.trials.begin());
-    cells.value[(static_cast<std::size_t>(i) * cells.appraisers.size() + j) * cells.trials.size() + t] =
-        value;
-  }
-  return cells;
-}
-
 struct SumsOfSquares {
   double part = 0.0, appraiser = 0.0, interaction = 0.0, error = 0.0, total = 0.0, grand_mean = 0.0;
 };
 
-SumsOfSquares ComputeSums(const StudyCells& cells) {
+SumsOfSquares ComputeSums(const internal::StudyCells& cells) {
   const int p = static_cast<int>(cells.parts.size()), k = static_cast<int>(cells.appraisers.size()),
             n = static_cast<int>(cells.trials.size());
   double sum = 0.0;
@@ -160,18 +87,6 @@ AnovaTable PooledTable(const AnovaTable& full) {
   return table;
 }
 
-GaugeComponent Component(double variance, double tv, const GaugeStudyOptions& options) {
-  GaugeComponent c;
-  c.variance = variance;
-  c.sd = std::sqrt(variance);
-  c.study_variation = options.study_variation_multiplier * c.sd;
-  c.percent_total_variation = 100.0 * c.sd / tv;
-  c.percent_contribution = 100.0 * variance / (tv * tv);
-  if (options.tolerance_width > 0.0)
-    c.percent_tolerance = 100.0 * c.study_variation / options.tolerance_width;
-  return c;
-}
-
 }  // namespace
 
 std::string GaugeStudyOptions::Check() const {
@@ -204,7 +119,7 @@ GaugeStudyResult AnalyseGaugeStudy(const std::vector<GaugeMeasurement>& measurem
                                    const GaugeStudyOptions& options) {
   if (const std::string problem = options.Check(); !problem.empty())
     throw InvalidInputError("gauge study options: " + problem);
-  const StudyCells cells = ArrangeCells(measurements);
+  const internal::StudyCells cells = internal::ArrangeCells(measurements);
   const int p = static_cast<int>(cells.parts.size()), k = static_cast<int>(cells.appraisers.size()),
             n = static_cast<int>(cells.trials.size());
   const SumsOfSquares sums = ComputeSums(cells);
@@ -238,24 +153,18 @@ GaugeStudyResult AnalyseGaugeStudy(const std::vector<GaugeMeasurement>& measurem
   const double var_grr = var_e + var_a + var_pa;
   const double tv = std::sqrt(var_grr + var_p);
 
-  result.repeatability = Component(var_e, tv, options);
-  result.appraiser = Component(var_a, tv, options);
-  result.interaction = Component(var_pa, tv, options);
-  result.reproducibility = Component(var_a + var_pa, tv, options);
-  result.grr = Component(var_grr, tv, options);
-  result.part = Component(var_p, tv, options);
-  result.total = Component(var_grr + var_p, tv, options);
+  result.repeatability = internal::ComponentOf(var_e, tv, options);
+  result.appraiser = internal::ComponentOf(var_a, tv, options);
+  result.interaction = internal::ComponentOf(var_pa, tv, options);
+  result.reproducibility = internal::ComponentOf(var_a + var_pa, tv, options);
+  result.grr = internal::ComponentOf(var_grr, tv, options);
+  result.part = internal::ComponentOf(var_p, tv, options);
+  result.total = internal::ComponentOf(var_grr + var_p, tv, options);
 
-  // AIAG truncates; below 1 (no part variation at all, or less than the gauge's) the gauge still
-  // sorts the parts into one category, which is what Minitab reports: 1, with the reason.
-  const int ndc = static_cast<int>(std::floor(options.ndc_factor * result.part.sd / result.grr.sd));
-  result.distinct_categories = std::max(ndc, 1);
-  if (!(result.part.variance > 0.0)) {
-    result.distinct_categories_note =
-        "no part variation (PV = 0): the parts cannot be told apart; ndc reported as 1, its minimum";
-  } else if (ndc < 1) {
-    result.distinct_categories_note = "1.41 PV / GRR below 1: ndc reported as 1, its minimum";
-  }
+  const internal::DistinctCategories ndc =
+      internal::DistinctCategoriesOf(result.part.sd, result.grr.sd, options);
+  result.distinct_categories = ndc.ndc;
+  result.distinct_categories_note = ndc.note;
   result.verdict = GaugeVerdictFor(result.grr.percent_total_variation, options);
   if (result.grr.percent_tolerance)
     result.verdict_tolerance = GaugeVerdictFor(*result.grr.percent_tolerance, options);
