@@ -96,6 +96,28 @@ void ToProto(const core::GaugeStudyResult& r, v1::GaugeStudy* m) {
   if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
 }
 
+void ToProto(const core::GaugeRangeMethodResult& r, v1::GaugeRangeMethod* m) {
+  m->set_average_range_um(r.statistics.average_range);
+  m->set_appraiser_average_difference_um(r.statistics.appraiser_average_difference);
+  m->set_part_average_range_um(r.statistics.part_average_range);
+  for (const double average : r.appraiser_averages) m->add_appraiser_averages_um(average);
+  for (const double average : r.part_averages) m->add_part_averages_um(average);
+  m->set_k1(r.k1);
+  m->set_k2(r.k2);
+  m->set_k3(r.k3);
+  m->set_range_upper_limit_um(r.range_upper_limit);
+  m->set_ranges_above_limit(r.ranges_above_limit);
+  ToProto(r.repeatability, m->mutable_repeatability());
+  ToProto(r.reproducibility, m->mutable_reproducibility());
+  ToProto(r.grr, m->mutable_grr());
+  ToProto(r.part, m->mutable_part());
+  ToProto(r.total, m->mutable_total());
+  m->set_distinct_categories(r.distinct_categories);
+  m->set_distinct_categories_note(r.distinct_categories_note);
+  m->set_verdict(ToProto(r.verdict));
+  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+}
+
 void ToProto(const core::Type1StudyResult& r, v1::Type1Study* m) {
   m->set_count(r.readings.count);
   m->set_mean_um(r.readings.mean);

@@ -4,6 +4,7 @@
 // readings are numbered, core/stats computes. The request's own mistakes are INVALID_ARGUMENT;
 // stored results that do not (yet) make an analysable study or chart are FAILED_PRECONDITION,
 // with the core's message naming what is missing and the count of results left out.
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -186,6 +187,14 @@ grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* context,
       return core::AnalyseGaugeStudy(study.readings.GaugeMeasurements(), options);
     });
     api::ToProto(result, response);
+    // Beside the ANOVA, the AIAG average-and-range method on the same readings, where its range
+    // constants reach (the same balanced design, so it refuses nothing the ANOVA accepted).
+    if (std::max({result.parts, result.appraisers, result.trials}) <= core::kMaxRangeSampleSize) {
+      const core::GaugeRangeMethodResult ranges = Analysed(
+          "study '" + study_id + "'", study.readings.excluded,
+          [&] { return core::AnalyseGaugeStudyRangeMethod(study.readings.GaugeMeasurements(), options); });
+      api::ToProto(ranges, response->mutable_range_method());
+    }
     response->set_study_id(study_id);
     response->set_tolerance_width_um(options.tolerance_width);
     response->set_interaction_pool_alpha(options.interaction_pool_alpha);

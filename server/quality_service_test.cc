@@ -127,6 +127,18 @@ TEST_F(QualityServiceTest, GaugeStudyRequestsAreCheckedAndIncompleteStudiesNamed
   EXPECT_NEAR(study.grand_mean_um(), sum / 8.0, 1e-12);
   EXPECT_TRUE(study.grr().has_percent_tolerance());
   EXPECT_EQ(study.interaction_pool_alpha(), 0.25);
+  // Beside the ANOVA, the AIAG average-and-range method on the same readings: the cell ranges
+  // 0.4, 0.7, 0.5, 0.6 average 0.55; appraiser averages 20.025 (A) and 20.375 (B); part averages
+  // 10.375 and 30.025; EV = 0.55 K1(2 trials) = 0.55 x 0.8862.
+  ASSERT_TRUE(study.has_range_method());
+  const v1::GaugeRangeMethod& ranges = study.range_method();
+  EXPECT_NEAR(ranges.average_range_um(), 0.55, 1e-12);
+  EXPECT_NEAR(ranges.appraiser_average_difference_um(), 0.35, 1e-12);
+  EXPECT_NEAR(ranges.part_average_range_um(), 19.65, 1e-12);
+  EXPECT_EQ(ranges.k1(), 0.8862);
+  EXPECT_NEAR(ranges.repeatability().sd_um(), 0.55 * 0.8862, 1e-12);
+  EXPECT_TRUE(ranges.grr().has_percent_tolerance());
+  EXPECT_NE(ranges.verdict(), v1::GAUGE_VERDICT_UNSPECIFIED);
 
   // Another result judged against another tolerance: the width must then be given.
   Store("R1", 10.1, "S", "A", "MSN-1", core::GridUse::kBoth, 80.0);

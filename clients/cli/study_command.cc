@@ -40,15 +40,20 @@ std::string AnovaText(const v1::AnovaTable& table) {
 
 std::string VerdictText(v1::GaugeVerdict verdict) { return v1::GaugeVerdict_Name(verdict); }
 
-std::string ComponentsText(const v1::GaugeStudy& s) {
-  Table text(
+void AddComponent(Table& text, const char* name, const v1::GaugeComponent& c) {
+  text.Add({name, Significant(c.variance_um2()), Significant(c.sd_um()), Significant(c.study_variation_um()),
+            Fixed(c.percent_total_variation(), 2), Fixed(c.percent_contribution(), 2),
+            Optional(c.has_percent_tolerance(), c.percent_tolerance(), 2)});
+}
+
+Table ComponentTable() {
+  return Table(
       {"component", "variance_um2", "sd_um", "study_var_um", "%study_var", "%contribution", "%tolerance"});
-  const auto add = [&](const char* name, const v1::GaugeComponent& c) {
-    text.Add({name, Significant(c.variance_um2()), Significant(c.sd_um()),
-              Significant(c.study_variation_um()), Fixed(c.percent_total_variation(), 2),
-              Fixed(c.percent_contribution(), 2),
-              Optional(c.has_percent_tolerance(), c.percent_tolerance(), 2)});
-  };
+}
+
+std::string ComponentsText(const v1::GaugeStudy& s) {
+  Table text = ComponentTable();
+  const auto add = [&](const char* name, const v1::GaugeComponent& c) { AddComponent(text, name, c); };
   add("repeatability (EV)", s.repeatability());
   add(s.interaction_pooled() ? "reproducibility (AV, appraiser)"
                              : "reproducibility (AV, appraiser + interaction)",
@@ -91,6 +96,34 @@ std::string Line(const char* format, auto... values) {
   char line[512];
   std::snprintf(line, sizeof(line), format, values...);
   return line;
+}
+
+// The AIAG average-and-range method's data sheet and report, as the manual's GRR form lays it out.
+std::string RangeMethodText(const v1::GaugeStudy& s) {
+  const v1::GaugeRangeMethod& r = s.range_method();
+  std::string text = Line(
+      "\nAIAG average-and-range method (no interaction term; K1 %.4f, K2 %.4f, K3 %.4f)\n"
+      "Rbar %s um  Xdiff %s um  Rp %s um  range UCL (D4 Rbar) %s um: %d cell range(s) above it%s\n",
+      r.k1(), r.k2(), r.k3(), Significant(r.average_range_um()).c_str(),
+      Significant(r.appraiser_average_difference_um()).c_str(),
+      Significant(r.part_average_range_um()).c_str(), Significant(r.range_upper_limit_um()).c_str(),
+      r.ranges_above_limit(),
+      r.ranges_above_limit() > 0 ? " (AIAG: re-measure those cells before the study counts)" : "");
+  Table table = ComponentTable();
+  AddComponent(table, "repeatability (EV)", r.repeatability());
+  AddComponent(table, "reproducibility (AV)", r.reproducibility());
+  AddComponent(table, "gauge R&R (GRR)", r.grr());
+  AddComponent(table, "part (PV)", r.part());
+  AddComponent(table, "total (TV)", r.total());
+  text += table.Text();
+  text += Line("%%GRR %.2f %% of the total variation: %s", r.grr().percent_total_variation(),
+               v1::GaugeVerdict_Name(r.verdict()).c_str());
+  if (r.grr().has_percent_tolerance())
+    text += Line("; %.2f %% of the tolerance: %s", r.grr().percent_tolerance(),
+                 v1::GaugeVerdict_Name(r.verdict_tolerance()).c_str());
+  text += Line("; ndc %d%s%s\n", r.distinct_categories(), r.distinct_categories_note().empty() ? "" : "; ",
+               r.distinct_categories_note().c_str());
+  return text;
 }
 
 struct StudyFlags {
@@ -169,6 +202,7 @@ std::string GaugeStudyText(const v1::GaugeStudy& s, bool with_readings) {
   text += Line("number of distinct categories ndc %d%s%s%s\n", s.distinct_categories(),
                s.distinct_categories() >= 5 ? "" : " (AIAG asks for at least 5)",
                s.distinct_categories_note().empty() ? "" : "; ", s.distinct_categories_note().c_str());
+  if (s.has_range_method()) text += RangeMethodText(s);
   if (with_readings) text += "\nreadings\n" + ReadingsText(s.readings());
   return text + "\n" + ExcludedText(s.excluded());
 }
@@ -189,7 +223,8 @@ std::string Type1StudyText(const v1::Type1Study& s) {
 void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
   auto flags = std::make_shared<StudyFlags>();
   CLI::App* command = app.add_subcommand(
-      "study", "gauge R&R (ANOVA) or type 1 study of the results measured with --study ID");
+      "study",
+      "gauge R&R (ANOVA and AIAG average-and-range) or type 1 study of the results measured with --study ID");
   command->add_option("study_id", flags->study_id, "the study id the measurements were tagged with")
       ->required();
   command->add_option("--tolerance-width-um", flags->tolerance_width_um,
