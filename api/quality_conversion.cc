@@ -133,6 +133,8 @@ void ToProto(const core::Type1StudyResult& r, v1::Type1Study* m) {
   m->set_percent_var_repeatability(r.percent_var_repeatability);
   m->set_percent_var_repeatability_and_bias(r.percent_var_repeatability_and_bias);
   m->set_capable(r.capable);
+  if (r.percent_resolution) m->set_percent_resolution(*r.percent_resolution);
+  if (r.resolution_adequate) m->set_resolution_adequate(*r.resolution_adequate);
 }
 
 void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,

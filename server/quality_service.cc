@@ -215,6 +215,10 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* context,
     if (request->has_percent_of_tolerance()) options.percent_of_tolerance = request->percent_of_tolerance();
     options.sigma_multiplier = PositiveOption(request->has_sigma_multiplier(), request->sigma_multiplier(),
                                               "sigma_multiplier", options.sigma_multiplier);
+    options.resolution =
+        PositiveOption(request->has_resolution_um(), request->resolution_um(), "resolution_um", 0.0);
+    if (request->has_max_resolution_percent())
+      options.max_resolution_percent = request->max_resolution_percent();
     const Study input = ReadStudy(repository_, *request, options);
     const core::StudyReadings& study = input.readings;
     const std::string& study_id = request->study_id();
@@ -242,6 +246,8 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* context,
     }
     response->set_percent_of_tolerance(options.percent_of_tolerance);
     response->set_sigma_multiplier(options.sigma_multiplier);
+    if (request->has_resolution_um()) response->set_resolution_um(options.resolution);
+    response->set_max_resolution_percent(options.max_resolution_percent);
     AddReadings(study, response);
   });
 }

@@ -165,6 +165,24 @@ TEST_F(QualityServiceTest, Type1StudyIsTheCoresOnTheStoredValues) {
   EXPECT_DOUBLE_EQ(study.bias_um(), expected.bias);
   EXPECT_EQ(study.part(), "REF");
   EXPECT_EQ(study.appraiser(), "RH-1");
+  EXPECT_FALSE(study.has_percent_resolution());  // no resolution stated: not checked
+  // The resolution check: 1 um of a 200 um tolerance width is 0.5 %, adequate; 12 um is 6 %, not.
+  request.set_resolution_um(1.0);
+  ASSERT_TRUE(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study).ok());
+  EXPECT_DOUBLE_EQ(study.percent_resolution(), 0.5);
+  EXPECT_TRUE(study.resolution_adequate());
+  request.set_resolution_um(12.0);
+  ASSERT_TRUE(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study).ok());
+  EXPECT_FALSE(study.resolution_adequate());
+  EXPECT_EQ(study.max_resolution_percent(), 5.0);
+  request.set_resolution_um(-1.0);
+  ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
+               grpc::StatusCode::INVALID_ARGUMENT, "resolution_um must be a positive");
+  request.set_resolution_um(1.0);
+  request.set_max_resolution_percent(0.0);
+  ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
+               grpc::StatusCode::INVALID_ARGUMENT, "max_resolution_percent");
+  request.clear_max_resolution_percent();
   Store("OTHER", 40.0, "T1");
   ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
                grpc::StatusCode::FAILED_PRECONDITION, "one reference rivet measured by one appraiser");

@@ -129,7 +129,7 @@ std::string RangeMethodText(const v1::GaugeStudy& s) {
 struct StudyFlags {
   std::string study_id;
   std::optional<double> tolerance_width_um, pool_alpha, study_variation, reference_um, k_percent,
-      l_multiplier;
+      l_multiplier, resolution_um;
   bool type1 = false, readings = false, json = false;
 };
 
@@ -156,6 +156,7 @@ int RunType1Study(RivetClient& client, const StudyFlags& flags) {
   if (flags.tolerance_width_um) request.set_tolerance_width_um(*flags.tolerance_width_um);
   if (flags.k_percent) request.set_percent_of_tolerance(*flags.k_percent);  // the server checks both
   if (flags.l_multiplier) request.set_sigma_multiplier(*flags.l_multiplier);
+  if (flags.resolution_um) request.set_resolution_um(*flags.resolution_um);
   v1::Type1Study study;
   const grpc::Status status = client.statistics().GetType1Study(client.NewContext().get(), request, &study);
   if (!status.ok()) return ReportStatus(status, "study --type1");
@@ -217,6 +218,13 @@ std::string Type1StudyText(const v1::Type1Study& s) {
   text += Line("Cg %.2f  Cgk %.2f  %%Var(repeatability) %.2f %%  %%Var(repeatability and bias) %.2f %%\n",
                s.cg(), s.cgk(), s.percent_var_repeatability(), s.percent_var_repeatability_and_bias());
   text += std::string(s.capable() ? "capable (Cg and Cgk >= 1.33)\n" : "NOT capable (Cg or Cgk < 1.33)\n");
+  if (s.has_percent_resolution()) {
+    text += Line("resolution %s um = %.2f %% of the tolerance: %s (VDA 5: at most %.1f %%)\n",
+                 Significant(s.resolution_um()).c_str(), s.percent_resolution(),
+                 s.resolution_adequate() ? "adequate" : "NOT adequate", s.max_resolution_percent());
+  } else {
+    text += "resolution not given (--resolution-um): not checked against 5 % of the tolerance\n";
+  }
   return text + "\nreadings\n" + ReadingsText(s.readings()) + "\n" + ExcludedText(s.excluded());
 }
 
@@ -238,6 +246,8 @@ void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_c
                       "type 1: K, % of the tolerance the spread is judged against (default 20)");
   command->add_option("--l-multiplier", flags->l_multiplier,
                       "type 1: L, the spread as this many standard deviations (default 6)");
+  command->add_option("--resolution-um", flags->resolution_um,
+                      "type 1: the gauge's resolution in um, checked against 5 % of the tolerance (VDA 5)");
   command->add_flag("--readings", flags->readings, "also list the readings");
   command->add_flag("--json", flags->json, "print rivet.v1.GaugeStudy (or Type1Study) as JSON");
   command->callback([flags, &connection, &exit_code] {

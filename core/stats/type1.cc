@@ -14,6 +14,9 @@ std::string Type1StudyOptions::Check() const {
   if (!(capable_index > 0.0)) return "capable_index must be > 0 (default 1.33)";
   if (!(bias_alpha > 0.0 && bias_alpha < 1.0)) return "bias_alpha must be in (0, 1) (default 0.05)";
   if (minimum_readings < 2) return "minimum_readings must be >= 2 (a standard deviation needs two readings)";
+  if (!std::isfinite(resolution)) return "resolution must be a finite number (<= 0: not checked)";
+  if (!(max_resolution_percent > 0.0 && max_resolution_percent <= 100.0))
+    return "max_resolution_percent must be in (0, 100] (default 5, VDA 5)";
   return {};
 }
 
@@ -49,6 +52,10 @@ Type1StudyResult AnalyseType1Moments(const Type1Moments& moments, double referen
   r.percent_var_repeatability = k / r.cg;
   r.percent_var_repeatability_and_bias = k / r.cgk;
   r.capable = r.cg >= options.capable_index && r.cgk >= options.capable_index;
+  if (options.resolution > 0.0) {
+    r.percent_resolution = 100.0 * options.resolution / tolerance_width;
+    r.resolution_adequate = *r.percent_resolution <= options.max_resolution_percent;
+  }
   return r;
 }
 

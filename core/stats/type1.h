@@ -15,6 +15,16 @@
 //
 // Cgk goes negative when the bias exceeds K/200 T; it is reported as computed. A study whose
 // readings are all equal (s = 0) is refused: the resolution is too coarse for the study.
+//
+// Resolution: the gauge's resolution (the smallest step its readings can show) against the
+// tolerance, %RE = 100 resolution / T, adequate when at most 5 % (VDA 5, 2nd ed., 2011, and
+// Bosch booklet 10: "resolution <= 5 % of T"; AIAG MSA 4th ed., ch. I section E, asks for a tenth
+// of the tolerance or of the process variation, which 5 % of T satisfies). VDA 5 makes it a
+// precondition of the study, so the result reports it beside Cg / Cgk; `capable` stays the
+// verdict on Cg and Cgk alone. The resolution is the caller's to state (a digital gauge's display
+// step; for this optical head, the step its reported heights are rounded to): unset, it is not
+// checked, and the result says so rather than guess it from the readings.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +36,8 @@ struct Type1StudyOptions {
   double capable_index = 1.33;         // Cg and Cgk at least this: capable
   double bias_alpha = 0.05;            // bias significant when its p-value is below this
   int minimum_readings = 25;           // fewer readings are refused (Bosch booklet 10: >= 25)
+  double resolution = 0.0;             // the gauge's resolution, unit of the readings; <= 0: not checked
+  double max_resolution_percent = 5.0;  // resolution at most this % of T: adequate (VDA 5)
   std::string Check() const;
 };
 
@@ -49,6 +61,8 @@ struct Type1StudyResult {
   double percent_var_repeatability = 0.0;           // K / Cg
   double percent_var_repeatability_and_bias = 0.0;  // K / Cgk
   bool capable = false;                             // Cg and Cgk >= capable_index
+  std::optional<double> percent_resolution;         // 100 resolution / T; unset: no resolution given
+  std::optional<bool> resolution_adequate;          // percent_resolution <= max_resolution_percent
 };
 
 // The study from its readings (in the unit of `reference` and `tolerance_width`). Throws

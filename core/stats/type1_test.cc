@@ -109,5 +109,28 @@ TEST(Type1Study, Refusals) {
   EXPECT_EQ(Type1StudyOptions{}.Check(), "");
 }
 
+// The resolution check (VDA 5: resolution <= 5 % of T): a 0.001 mm gauge on the 0.05 mm
+// tolerance of Minitab's shaft is 2 %, adequate; a 0.005 mm one is 10 %, not; the bound itself
+// (0.0025 mm, exactly 5 %) passes. Unset, the check is not made and nothing is claimed.
+TEST(Type1Study, ResolutionAgainstFivePercentOfTheTolerance) {
+  const Type1Moments shaft{50, 12.30269, 0.003624};
+  const auto percent = [&](double resolution) {
+    Type1StudyOptions options;
+    options.resolution = resolution;
+    return AnalyseType1Moments(shaft, 12.305, 0.05, options);
+  };
+  const Type1StudyResult fine = percent(0.001);
+  ASSERT_TRUE(fine.percent_resolution.has_value());
+  EXPECT_NEAR(*fine.percent_resolution, 2.0, 1e-9);
+  EXPECT_TRUE(*fine.resolution_adequate);
+  EXPECT_FALSE(*percent(0.005).resolution_adequate);
+  EXPECT_NEAR(*percent(0.005).percent_resolution, 10.0, 1e-9);
+  EXPECT_TRUE(*percent(0.0025).resolution_adequate);
+  EXPECT_FALSE(AnalyseType1Moments(shaft, 12.305, 0.05).percent_resolution.has_value());
+  Type1StudyOptions bad;
+  bad.max_resolution_percent = 0.0;
+  EXPECT_NE(bad.Check(), "");
+}
+
 }  // namespace
 }  // namespace rivet::core
