@@ -28,6 +28,12 @@ double ChiSquareQuantile(double p, double df) {
   return boost::math::quantile(boost::math::chi_squared(df), p);
 }
 
+double FQuantile(double p, double df1, double df2) {
+  if (!(df1 > 0.0) || !(df2 > 0.0) || !(p > 0.0 && p < 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  if (std::isinf(df2)) return boost::math::quantile(boost::math::chi_squared(df1), p) / df1;
+  return boost::math::quantile(boost::math::fisher_f(df1, df2), p);
+}
+
 double StandardNormalCdf(double z) {
   if (std::isnan(z)) return z;
   if (std::isinf(z)) return z > 0.0 ? 1.0 : 0.0;

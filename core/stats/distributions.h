@@ -16,6 +16,11 @@ double StudentTTwoSidedProbability(double t, int df);
 // NaN otherwise): the bounds of the confidence interval of a standard deviation, hence of Cp, Pp.
 double ChiSquareQuantile(double p, double df);
 
+// The p quantile of the F distribution with df1, df2 degrees of freedom (df1, df2 > 0, 0 < p < 1;
+// NaN otherwise); df2 = +infinity gives that of chi-square(df1) / df1, as the MLS intervals of
+// the gauge study use it.
+double FQuantile(double p, double df1, double df2);
+
 // The standard normal distribution: P(Z <= z), and the p quantile (0 < p < 1; NaN otherwise).
 double StandardNormalCdf(double z);
 double StandardNormalQuantile(double p);

@@ -97,6 +97,8 @@ std::string GaugeStudyOptions::Check() const {
   if (!(acceptable_percent > 0.0 && unacceptable_percent >= acceptable_percent))
     return "the %GRR thresholds must satisfy 0 < acceptable_percent <= unacceptable_percent";
   if (!(ndc_factor > 0.0)) return "ndc_factor must be > 0 (AIAG: 1.41)";
+  if (!(confidence_level > 0.0 && confidence_level < 1.0))
+    return "confidence_level must be in (0, 1) (default 0.95)";
   return {};
 }
 
@@ -168,6 +170,7 @@ GaugeStudyResult AnalyseGaugeStudy(const std::vector<GaugeMeasurement>& measurem
   result.verdict = GaugeVerdictFor(result.grr.percent_total_variation, options);
   if (result.grr.percent_tolerance)
     result.verdict_tolerance = GaugeVerdictFor(*result.grr.percent_tolerance, options);
+  result.intervals = MlsIntervals(result, options.confidence_level, options.ndc_factor);
   return result;
 }
 

@@ -39,6 +39,23 @@
 // on %GRR (of the total variation, and separately of the tolerance): below 10 % acceptable, 10 %
 // to 30 % conditionally acceptable, above 30 % unacceptable (AIAG 4th ed., ch. II section D).
 //
+// Confidence intervals (two-sided, `confidence_level`, 95 % by default) by the modified
+// large-sample (MLS) method of Burdick, Borror and Montgomery, Design and Analysis of Gauge R&R
+// Studies (ASA-SIAM, 2005), ch. 3 (and their review, J. Quality Technology 35 (2003) 342-354),
+// from the final table's mean squares S_P, S_A, S_T (the term the parts are tested against: the
+// interaction, or the pooled error), S_E and their degrees of freedom n_P, n_A, n_T, n_E. With
+// G_i = 1 - 1 / F(1 - a/2; n_i, inf) and H_i = 1 / F(a/2; n_i, inf) - 1 (F(q; ., .) the q quantile):
+//   s2_E exactly: [(1 - G_E) S_E, (1 + H_E) S_E]          (with interaction; pooled, S_E is S_T)
+//   a sum of mean squares, gamma = sum c_i S_i (c_i > 0): GRR^2 = (S_A + c_T S_T + c_E S_E) / (p n)
+//   and TV^2, the Graybill-Wang bounds gamma -/+ sqrt(sum (G_i | H_i)^2 c_i^2 S_i^2)
+//   PV^2 = (S_P - S_T) / (k n), a difference: the bounds with the cross terms G_PT, H_PT
+//   PV^2 / GRR^2, a ratio: L = p (1 - G_P)(S_P - F1 S_T) / (k (1 - G_P) F3 S_A + k c_T S_T + k c_E S_E),
+//   U likewise with 1 + H_P, F2, F4 (F1, F2 = F(1 - a/2 | a/2; n_P, n_T), F3, F4 = F(.; n_P, n_A))
+// where c_T = p - 1, c_E = p (n - 1) with the interaction and c_T = p n - 1, c_E = 0 pooled.
+// %GRR = 100 sqrt(1 / (1 + PV^2 / GRR^2)) and 1.41 PV / GRR are monotone in that ratio, so its
+// bounds give theirs. Lower bounds below zero are reported as zero. The intervals are of the
+// model's parameters; the pooling decision is not accounted for (as in the book).
+//
 // Trade-offs: the ANOVA method needs a balanced design, which is why a missing or duplicated
 // cell is refused rather than estimated (REML would take unbalanced data but is not what AIAG
 // or the quality engineer's spreadsheet computes). The total variation comes from the parts in
@@ -67,6 +84,7 @@ struct GaugeStudyOptions {
   double acceptable_percent = 10.0;         // %GRR below this: acceptable
   double unacceptable_percent = 30.0;       // %GRR above this: unacceptable
   double ndc_factor = 1.41;                 // ndc = floor(ndc_factor PV / GRR), AIAG's sqrt(2)
+  double confidence_level = 0.95;           // of the MLS intervals, in (0, 1)
   std::string Check() const;
 };
 
@@ -102,6 +120,24 @@ struct GaugeComponent {
   std::optional<double> percent_tolerance;  // 100 study_variation / tolerance width
 };
 
+// A two-sided confidence interval and the point estimate it is about.
+struct ConfidenceInterval {
+  double estimate = 0.0;
+  double lower = 0.0;
+  double upper = 0.0;
+};
+
+// The MLS intervals of a study (variances in the unit of the values squared).
+struct GaugeStudyIntervals {
+  double confidence_level = 0.0;
+  ConfidenceInterval repeatability_variance;  // EV^2 (exact, chi-square)
+  ConfidenceInterval part_variance;           // PV^2
+  ConfidenceInterval grr_variance;            // GRR^2
+  ConfidenceInterval total_variance;          // TV^2
+  ConfidenceInterval percent_grr;             // %GRR of the total variation, 100 GRR / TV
+  ConfidenceInterval ndc_ratio;               // ndc_factor PV / GRR before truncation
+};
+
 struct GaugeStudyResult {
   int parts = 0, appraisers = 0, trials = 0;
   std::vector<std::string> part_names;       // in the order of their first reading
@@ -127,6 +163,7 @@ struct GaugeStudyResult {
   std::string distinct_categories_note;                // why ndc is 1 when it was raised to 1; else empty
   GaugeVerdict verdict = GaugeVerdict::kUnacceptable;  // on %GRR of the total variation
   std::optional<GaugeVerdict> verdict_tolerance;       // on %GRR of the tolerance, when given
+  GaugeStudyIntervals intervals;                       // MLS, at options.confidence_level
 };
 
 // The study from its readings. Throws InvalidInputError (core/util/error.h) naming what to fix:
@@ -135,5 +172,9 @@ struct GaugeStudyResult {
 // variation (every trial of every cell equal: the gauge's resolution is too coarse for a study).
 GaugeStudyResult AnalyseGaugeStudy(const std::vector<GaugeMeasurement>& measurements,
                                    const GaugeStudyOptions& options = {});
+
+// The MLS intervals of a study's final table (see above); AnalyseGaugeStudy fills
+// result.intervals with them. `confidence_level` in (0, 1).
+GaugeStudyIntervals MlsIntervals(const GaugeStudyResult& study, double confidence_level, double ndc_factor);
 
 }  // namespace rivet::core
