@@ -53,6 +53,22 @@ void ToProto(const core::GaugeComponent& c, v1::GaugeComponent* m) {
   if (c.percent_tolerance) m->set_percent_tolerance(*c.percent_tolerance);
 }
 
+void ToProto(const core::ConfidenceInterval& i, v1::EstimateInterval* m) {
+  m->set_estimate(i.estimate);
+  m->set_lower(i.lower);
+  m->set_upper(i.upper);
+}
+
+void ToProto(const core::GaugeStudyIntervals& i, v1::GaugeIntervals* m) {
+  m->set_confidence_level(i.confidence_level);
+  ToProto(i.repeatability_variance, m->mutable_repeatability_variance_um2());
+  ToProto(i.part_variance, m->mutable_part_variance_um2());
+  ToProto(i.grr_variance, m->mutable_grr_variance_um2());
+  ToProto(i.total_variance, m->mutable_total_variance_um2());
+  ToProto(i.percent_grr, m->mutable_percent_grr());
+  ToProto(i.ndc_ratio, m->mutable_ndc_ratio());
+}
+
 }  // namespace
 
 void ToProto(const core::StudyReading& r, v1::StudyReading* m) {
@@ -94,6 +110,7 @@ void ToProto(const core::GaugeStudyResult& r, v1::GaugeStudy* m) {
   m->set_distinct_categories_note(r.distinct_categories_note);
   m->set_verdict(ToProto(r.verdict));
   if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+  ToProto(r.intervals, m->mutable_intervals());
 }
 
 void ToProto(const core::GaugeRangeMethodResult& r, v1::GaugeRangeMethod* m) {

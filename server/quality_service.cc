@@ -177,6 +177,7 @@ grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* context,
     core::GaugeStudyOptions options;
     if (request->has_interaction_pool_alpha())
       options.interaction_pool_alpha = request->interaction_pool_alpha();
+    if (request->has_confidence_level()) options.confidence_level = request->confidence_level();
     options.study_variation_multiplier =
         PositiveOption(request->has_study_variation_multiplier(), request->study_variation_multiplier(),
                        "study_variation_multiplier", options.study_variation_multiplier);

@@ -139,6 +139,15 @@ TEST_F(QualityServiceTest, GaugeStudyRequestsAreCheckedAndIncompleteStudiesNamed
   EXPECT_NEAR(ranges.repeatability().sd_um(), 0.55 * 0.8862, 1e-12);
   EXPECT_TRUE(ranges.grr().has_percent_tolerance());
   EXPECT_NE(ranges.verdict(), v1::GAUGE_VERDICT_UNSPECIFIED);
+  // The MLS intervals at the default 95 %, around the components they are of.
+  EXPECT_EQ(study.intervals().confidence_level(), 0.95);
+  EXPECT_EQ(study.intervals().repeatability_variance_um2().estimate(), study.repeatability().variance_um2());
+  EXPECT_LT(study.intervals().repeatability_variance_um2().lower(), study.repeatability().variance_um2());
+  EXPECT_GT(study.intervals().percent_grr().upper(), study.grr().percent_total_variation());
+  request.set_confidence_level(1.5);
+  ExpectStatus(Study(request, &study), grpc::StatusCode::INVALID_ARGUMENT, "confidence_level");
+  request.clear_confidence_level();
+  ASSERT_TRUE(Study(request, &study).ok());
 
   // Another result judged against another tolerance: the width must then be given.
   Store("R1", 10.1, "S", "A", "MSN-1", core::GridUse::kBoth, 80.0);

@@ -1,5 +1,6 @@
 #include "clients/cli/study_command.h"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -98,6 +99,26 @@ std::string Line(const char* format, auto... values) {
   return line;
 }
 
+// The MLS confidence intervals, the variances also as standard deviations.
+std::string IntervalsText(const v1::GaugeIntervals& i) {
+  Table table({"quantity", "estimate", "lower", "upper"});
+  const auto variance = [&](const char* name, const v1::EstimateInterval& v) {
+    table.Add({name, Significant(std::sqrt(v.estimate())), Significant(std::sqrt(v.lower())),
+               Significant(std::sqrt(v.upper()))});
+  };
+  variance("EV sd_um", i.repeatability_variance_um2());
+  variance("PV sd_um", i.part_variance_um2());
+  variance("GRR sd_um", i.grr_variance_um2());
+  variance("TV sd_um", i.total_variance_um2());
+  table.Add({"%GRR", Fixed(i.percent_grr().estimate(), 2), Fixed(i.percent_grr().lower(), 2),
+             Fixed(i.percent_grr().upper(), 2)});
+  table.Add({"1.41 PV/GRR (ndc before truncation)", Fixed(i.ndc_ratio().estimate(), 2),
+             Fixed(i.ndc_ratio().lower(), 2), Fixed(i.ndc_ratio().upper(), 2)});
+  return Line("\n%.0f %% confidence intervals (MLS, Burdick, Borror & Montgomery 2005)\n",
+              100.0 * i.confidence_level()) +
+         table.Text();
+}
+
 // The AIAG average-and-range method's data sheet and report, as the manual's GRR form lays it out.
 std::string RangeMethodText(const v1::GaugeStudy& s) {
   const v1::GaugeRangeMethod& r = s.range_method();
@@ -129,7 +150,7 @@ std::string RangeMethodText(const v1::GaugeStudy& s) {
 struct StudyFlags {
   std::string study_id;
   std::optional<double> tolerance_width_um, pool_alpha, study_variation, reference_um, k_percent,
-      l_multiplier, resolution_um;
+      l_multiplier, resolution_um, confidence;
   bool type1 = false, readings = false, json = false;
 };
 
@@ -138,6 +159,7 @@ int RunGaugeStudy(RivetClient& client, const StudyFlags& flags) {
   request.set_study_id(flags.study_id);
   if (flags.tolerance_width_um) request.set_tolerance_width_um(*flags.tolerance_width_um);
   if (flags.pool_alpha) request.set_interaction_pool_alpha(*flags.pool_alpha);
+  if (flags.confidence) request.set_confidence_level(*flags.confidence);
   if (flags.study_variation) request.set_study_variation_multiplier(*flags.study_variation);
   v1::GaugeStudy study;
   const grpc::Status status = client.statistics().GetGaugeStudy(client.NewContext().get(), request, &study);
@@ -203,6 +225,7 @@ std::string GaugeStudyText(const v1::GaugeStudy& s, bool with_readings) {
   text += Line("number of distinct categories ndc %d%s%s%s\n", s.distinct_categories(),
                s.distinct_categories() >= 5 ? "" : " (AIAG asks for at least 5)",
                s.distinct_categories_note().empty() ? "" : "; ", s.distinct_categories_note().c_str());
+  if (s.has_intervals()) text += IntervalsText(s.intervals());
   if (s.has_range_method()) text += RangeMethodText(s);
   if (with_readings) text += "\nreadings\n" + ReadingsText(s.readings());
   return text + "\n" + ExcludedText(s.excluded());
@@ -237,6 +260,8 @@ void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_c
       ->required();
   command->add_option("--tolerance-width-um", flags->tolerance_width_um,
                       "USL - LSL in um (default: twice the measurements' tolerance)");
+  command->add_option("--confidence", flags->confidence,
+                      "two-sided level of the MLS confidence intervals, in (0, 1) (default 0.95)");
   command->add_option("--pool-alpha", flags->pool_alpha,
                       "pool the interaction when its p-value is above this (default 0.25)");
   command->add_option("--study-variation", flags->study_variation, "sd multiplier (default 6)");
