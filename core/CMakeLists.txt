@@ -94,13 +94,13 @@ rivet_add_test(core_rim_crossings_test SRCS rim_crossings_test.cc
 # and a chart's series (computed on the measurements' summaries; storage only selects the rows).
 # Pure computation; Boost.Math (header-only) for the F and t tails.
 rivet_add_library(rivet_core_stats
-  SRCS stats/distributions.cc stats/gauge_study_cells.cc stats/gauge_rr.cc stats/gauge_rr_intervals.cc stats/gauge_rr_range.cc stats/type1.cc stats/control_chart.cc stats/capability.cc stats/part_statistics.cc
+  SRCS stats/distributions.cc stats/gauge_study_cells.cc stats/gauge_rr.cc stats/gauge_rr_intervals.cc stats/gauge_rr_range.cc stats/linearity.cc stats/type1.cc stats/control_chart.cc stats/capability.cc stats/part_statistics.cc
        stats/quality_statistics.cc
   DEPS rivet_core_conformity rivet_core_measurement rivet_core_util PRIVATE_DEPS Boost::headers)
 target_link_libraries(rivet_core INTERFACE rivet_core_stats)
 # The published worked examples the tests check against (tests/data/stats, sources named there).
 rivet_add_test(core_stats_test
-  SRCS stats/gauge_rr_test.cc stats/gauge_rr_intervals_test.cc stats/gauge_rr_range_test.cc stats/type1_test.cc stats/control_chart_test.cc stats/capability_test.cc stats/part_statistics_test.cc
+  SRCS stats/gauge_rr_test.cc stats/gauge_rr_intervals_test.cc stats/gauge_rr_range_test.cc stats/linearity_test.cc stats/type1_test.cc stats/control_chart_test.cc stats/capability_test.cc stats/part_statistics_test.cc
        stats/quality_statistics_test.cc
   DEPS rivet_core_stats
   DEFINES RIVET_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")

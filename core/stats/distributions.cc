@@ -34,6 +34,11 @@ double FQuantile(double p, double df1, double df2) {
   return boost::math::quantile(boost::math::fisher_f(df1, df2), p);
 }
 
+double StudentTQuantile(double p, double df) {
+  if (!(df > 0.0) || !(p > 0.0 && p < 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  return boost::math::quantile(boost::math::students_t(df), p);
+}
+
 double StandardNormalCdf(double z) {
   if (std::isnan(z)) return z;
   if (std::isinf(z)) return z > 0.0 ? 1.0 : 0.0;

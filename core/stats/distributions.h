@@ -21,6 +21,9 @@ double ChiSquareQuantile(double p, double df);
 // the gauge study use it.
 double FQuantile(double p, double df1, double df2);
 
+// The p quantile of Student's t with df degrees of freedom (df > 0, 0 < p < 1; NaN otherwise).
+double StudentTQuantile(double p, double df);
+
 // The standard normal distribution: P(Z <= z), and the p quantile (0 < p < 1; NaN otherwise).
 double StandardNormalCdf(double z);
 double StandardNormalQuantile(double p);
