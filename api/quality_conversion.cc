@@ -53,6 +53,20 @@ void ToProto(const core::GaugeComponent& c, v1::GaugeComponent* m) {
   if (c.percent_tolerance) m->set_percent_tolerance(*c.percent_tolerance);
 }
 
+// EV, AV, GRR, PV, TV, ndc and the verdicts: the same fields in both methods' results and messages.
+template <typename Result, typename Message>
+void ComponentsToProto(const Result& r, Message* m) {
+  ToProto(r.repeatability, m->mutable_repeatability());
+  ToProto(r.reproducibility, m->mutable_reproducibility());
+  ToProto(r.grr, m->mutable_grr());
+  ToProto(r.part, m->mutable_part());
+  ToProto(r.total, m->mutable_total());
+  m->set_distinct_categories(r.distinct_categories);
+  m->set_distinct_categories_note(r.distinct_categories_note);
+  m->set_verdict(ToProto(r.verdict));
+  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+}
+
 void ToProto(const core::ConfidenceInterval& i, v1::EstimateInterval* m) {
   m->set_estimate(i.estimate);
   m->set_lower(i.lower);
@@ -99,17 +113,9 @@ void ToProto(const core::GaugeStudyResult& r, v1::GaugeStudy* m) {
   ToProto(r.with_interaction, m->mutable_with_interaction());
   if (r.without_interaction) ToProto(*r.without_interaction, m->mutable_without_interaction());
   m->set_interaction_pooled(r.interaction_pooled);
-  ToProto(r.repeatability, m->mutable_repeatability());
   ToProto(r.appraiser, m->mutable_appraiser());
   ToProto(r.interaction, m->mutable_interaction());
-  ToProto(r.reproducibility, m->mutable_reproducibility());
-  ToProto(r.grr, m->mutable_grr());
-  ToProto(r.part, m->mutable_part());
-  ToProto(r.total, m->mutable_total());
-  m->set_distinct_categories(r.distinct_categories);
-  m->set_distinct_categories_note(r.distinct_categories_note);
-  m->set_verdict(ToProto(r.verdict));
-  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+  ComponentsToProto(r, m);
   ToProto(r.intervals, m->mutable_intervals());
 }
 
@@ -124,15 +130,7 @@ void ToProto(const core::GaugeRangeMethodResult& r, v1::GaugeRangeMethod* m) {
   m->set_k3(r.k3);
   m->set_range_upper_limit_um(r.range_upper_limit);
   m->set_ranges_above_limit(r.ranges_above_limit);
-  ToProto(r.repeatability, m->mutable_repeatability());
-  ToProto(r.reproducibility, m->mutable_reproducibility());
-  ToProto(r.grr, m->mutable_grr());
-  ToProto(r.part, m->mutable_part());
-  ToProto(r.total, m->mutable_total());
-  m->set_distinct_categories(r.distinct_categories);
-  m->set_distinct_categories_note(r.distinct_categories_note);
-  m->set_verdict(ToProto(r.verdict));
-  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+  ComponentsToProto(r, m);
 }
 
 void ToProto(const core::Type1StudyResult& r, v1::Type1Study* m) {

@@ -163,13 +163,7 @@ GaugeStudyResult AnalyseGaugeStudy(const std::vector<GaugeMeasurement>& measurem
   result.part = internal::ComponentOf(var_p, tv, options);
   result.total = internal::ComponentOf(var_grr + var_p, tv, options);
 
-  const internal::DistinctCategories ndc =
-      internal::DistinctCategoriesOf(result.part.sd, result.grr.sd, options);
-  result.distinct_categories = ndc.ndc;
-  result.distinct_categories_note = ndc.note;
-  result.verdict = GaugeVerdictFor(result.grr.percent_total_variation, options);
-  if (result.grr.percent_tolerance)
-    result.verdict_tolerance = GaugeVerdictFor(*result.grr.percent_tolerance, options);
+  internal::ApplyJudgement(result, options);
   result.intervals = MlsIntervals(result, options.confidence_level, options.ndc_factor);
   return result;
 }

@@ -97,13 +97,7 @@ GaugeRangeMethodResult AnalyseGaugeRanges(const GaugeRangeStatistics& s, const G
   result.grr = internal::ComponentOf(grr2, tv, options);
   result.part = internal::ComponentOf(pv * pv, tv, options);
   result.total = internal::ComponentOf(grr2 + pv * pv, tv, options);
-  const internal::DistinctCategories ndc =
-      internal::DistinctCategoriesOf(result.part.sd, result.grr.sd, options);
-  result.distinct_categories = ndc.ndc;
-  result.distinct_categories_note = ndc.note;
-  result.verdict = GaugeVerdictFor(result.grr.percent_total_variation, options);
-  if (result.grr.percent_tolerance)
-    result.verdict_tolerance = GaugeVerdictFor(*result.grr.percent_tolerance, options);
+  internal::ApplyJudgement(result, options);
   return result;
 }
 

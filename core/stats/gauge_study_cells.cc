@@ -90,19 +90,22 @@ GaugeComponent ComponentOf(double variance, double tv, const GaugeStudyOptions& 
   return c;
 }
 
-DistinctCategories DistinctCategoriesOf(double part_sd, double grr_sd, const GaugeStudyOptions& options) {
+GaugeJudgement JudgeGauge(const GaugeComponent& grr, const GaugeComponent& part,
+                          const GaugeStudyOptions& options) {
   // AIAG truncates; below 1 (no part variation at all, or less than the gauge's) the gauge still
   // sorts the parts into one category, which is what Minitab reports: 1, with the reason.
-  const int ndc = static_cast<int>(std::floor(options.ndc_factor * part_sd / grr_sd));
-  DistinctCategories result;
-  result.ndc = std::max(ndc, 1);
-  if (!(part_sd > 0.0)) {
-    result.note =
+  const int ndc = static_cast<int>(std::floor(options.ndc_factor * part.sd / grr.sd));
+  GaugeJudgement judgement;
+  judgement.ndc = std::max(ndc, 1);
+  if (!(part.sd > 0.0)) {
+    judgement.ndc_note =
         "no part variation (PV = 0): the parts cannot be told apart; ndc reported as 1, its minimum";
   } else if (ndc < 1) {
-    result.note = "1.41 PV / GRR below 1: ndc reported as 1, its minimum";
+    judgement.ndc_note = "1.41 PV / GRR below 1: ndc reported as 1, its minimum";
   }
-  return result;
+  judgement.verdict = GaugeVerdictFor(grr.percent_total_variation, options);
+  if (grr.percent_tolerance) judgement.verdict_tolerance = GaugeVerdictFor(*grr.percent_tolerance, options);
+  return judgement;
 }
 
 }  // namespace rivet::core::internal

@@ -4,7 +4,9 @@
 // number of distinct categories. The ANOVA method (gauge_rr.h) and the AIAG average-and-range
 // method (gauge_rr_range.h) both refuse the same unbalanced or malformed studies with the same
 // words, and report ndc by the same rule.
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/stats/gauge_rr.h"
@@ -29,12 +31,26 @@ StudyCells ArrangeCells(const std::vector<GaugeMeasurement>& measurements);
 // deviation) and of the tolerance width in `options`.
 GaugeComponent ComponentOf(double variance, double tv, const GaugeStudyOptions& options);
 
-struct DistinctCategories {
+// What both methods conclude from GRR and PV: ndc = floor(ndc_factor PV / GRR), at least 1 (AIAG
+// truncates; Minitab reports 1 when the parts fall in one category, with the reason), and the
+// AIAG verdicts on %GRR of the total variation and of the tolerance.
+struct GaugeJudgement {
   int ndc = 1;
-  std::string note;  // why ndc was raised to 1; empty otherwise
+  std::string ndc_note;  // why ndc was raised to 1; empty otherwise
+  GaugeVerdict verdict = GaugeVerdict::kUnacceptable;
+  std::optional<GaugeVerdict> verdict_tolerance;
 };
-// ndc = floor(ndc_factor PV / GRR), at least 1 (AIAG truncates; Minitab reports 1 when the
-// parts fall in one category), from the standard deviations PV and GRR (> 0).
-DistinctCategories DistinctCategoriesOf(double part_sd, double grr_sd, const GaugeStudyOptions& options);
+GaugeJudgement JudgeGauge(const GaugeComponent& grr, const GaugeComponent& part,
+                          const GaugeStudyOptions& options);
+
+// Fills the judgement's fields of a result of either method.
+template <typename Result>
+void ApplyJudgement(Result& result, const GaugeStudyOptions& options) {
+  GaugeJudgement judgement = JudgeGauge(result.grr, result.part, options);
+  result.distinct_categories = judgement.ndc;
+  result.distinct_categories_note = std::move(judgement.ndc_note);
+  result.verdict = judgement.verdict;
+  result.verdict_tolerance = judgement.verdict_tolerance;
+}
 
 }  // namespace rivet::core::internal
