@@ -1,7 +1,7 @@
 #pragma once
 // Gauge repeatability and reproducibility, crossed design, the AIAG average-and-range (Xbar/R)
 // method (AIAG, Measurement Systems Analysis Reference Manual, 4th ed., 2010, ch. III section B,
-// "Average and Range Method", the GRR data sheet and report of Figures III-B 15/16). The same
+// "Average and Range Method", its GRR data collection sheet and report of the worked example). The same
 // study and input as the ANOVA method (gauge_rr.h), reported beside it because it is what a
 // quality engineer's spreadsheet and most supplier PPAP forms compute; it cannot separate the
 // part x appraiser interaction (it is absorbed in EV and AV) and it wastes information, which is

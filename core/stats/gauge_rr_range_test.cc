@@ -12,7 +12,7 @@ namespace rivet::core {
 namespace {
 
 // AIAG, Measurement Systems Analysis Reference Manual, 4th ed. (2010): the K constants printed
-// under the GRR report (Figure III-B 16), 4 decimals.
+// under its GRR report form, 4 decimals.
 TEST(GaugeRangeConstants, RoundToTheAiagTable) {
   EXPECT_DOUBLE_EQ(AiagK1(2), 0.8862);
   EXPECT_DOUBLE_EQ(AiagK1(3), 0.5908);
@@ -50,7 +50,7 @@ TEST(GaugeRangeConstants, MatchTheControlChartTables) {
 }
 
 // AIAG MSA 4th ed., ch. III section B, the average and range method on the data of Table III-B 6
-// (tests/data/stats/gauge_rr_aiag_msa4.csv), Figures III-B 15 (data sheet) and III-B 16 (report):
+// (tests/data/stats/gauge_rr_aiag_msa4.csv), its GRR data collection sheet and report:
 // Rbar 0.3417, Xbar_A 0.1903, Xbar_B 0.0683, Xbar_C -0.2543, Xdiff 0.4446 (of the rounded
 // averages), Rp 3.511; EV 0.20188, AV 0.22963, GRR 0.30575, PV 1.10456, TV 1.14610; %AV 20.04,
 // %GRR 26.68, %PV 96.38; ndc 5. The manual computes the report from the data sheet's rounded

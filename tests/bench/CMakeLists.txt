@@ -69,3 +69,10 @@ set_target_properties(eval_outliers PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJEC
 add_executable(eval_coverage eval_coverage.cc)
 target_link_libraries(eval_coverage PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support)
 set_target_properties(eval_coverage PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+# The linearity and bias study of the simulated head on five reference heights, -150 .. +150 um,
+# through the measurement core (issue 24).
+add_executable(eval_linearity eval_linearity.cc)
+target_link_libraries(eval_linearity PRIVATE rivet_build_options rivet_core_pipeline rivet_core_stats
+  rivet_sim_support)
+set_target_properties(eval_linearity PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
