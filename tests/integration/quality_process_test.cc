@@ -171,9 +171,10 @@ void CheckGaugeStudy() {
   }
   const CommandResult text = Q::Ctl({"study", study});
   ASSERT_EQ(text.exit_code, 0) << text.output;
-  for (const char* expected : {"2 parts x 2 appraisers x 2 trials, tolerance width 200.0 um",
-                               "ANOVA with interaction", "gauge R&R (GRR)", "% of the tolerance (200.0 um): ",
-                               "number of distinct categories", "results left out: none"}) {
+  for (const char* expected :
+       {"2 parts x 2 appraisers x 2 trials, tolerance width 200.0 um", "ANOVA with interaction",
+        "gauge R&R (GRR)", "% of the tolerance (200.0 um): ", "number of distinct categories",
+        "results left out: none", "95 % confidence intervals (MLS", "AIAG average-and-range method"}) {
     EXPECT_NE(text.output.find(expected), std::string::npos) << expected << "\n" << text.output;
   }
   // %AV says what it holds, and a small component is not printed as 0.0000.
@@ -183,6 +184,11 @@ void CheckGaugeStudy() {
 
   const json s = Q::CtlJson({"study", study, "--json"});
   ASSERT_EQ(s["readings"].size(), 8u);
+  // The range method beside the ANOVA (AIAG's K1 for 2 trials), the MLS intervals at 95 %.
+  EXPECT_EQ(s["rangeMethod"]["k1"].get<double>(), 0.8862);
+  EXPECT_EQ(s["intervals"]["confidenceLevel"].get<double>(), 0.95);
+  EXPECT_LE(s["intervals"]["percentGrr"]["lower"].get<double>(),
+            s["grr"]["percentTotalVariation"].get<double>());
   EXPECT_EQ(s["partNames"], json::array({"R1", "R2"}));
   EXPECT_EQ(s["appraiserNames"], json::array({"pos-A", "pos-B"}));
   // The readings are the stored mean heights: the total sum of squares from `history`'s numbers.
@@ -246,6 +252,12 @@ void CheckType1Study() {
   const CommandResult text = Q::Ctl({"study", study, "--type1", "--reference-um", "40"});
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("Cg "), std::string::npos) << text.output;
+  EXPECT_NE(text.output.find("resolution not given"), std::string::npos) << text.output;
+  // The resolution check: 1 um of the 200 um band is 0.50 %, adequate (VDA 5: at most 5 %).
+  const CommandResult resolved =
+      Q::Ctl({"study", study, "--type1", "--reference-um", "40", "--resolution-um", "1"});
+  EXPECT_NE(resolved.output.find("resolution 1 um = 0.50 % of the tolerance: adequate"), std::string::npos)
+      << resolved.output;
   std::printf("%s", text.output.substr(0, text.output.find("\nreadings")).c_str());
   // K and L from the command line: Cg = (K/100 T) / (L s) scales with K / L.
   const json kl = Q::CtlJson({"study", study, "--type1", "--reference-um", "40", "--k-percent", "15",
