@@ -58,16 +58,6 @@ grpc::Status AircraftRivets(RivetClient& client, const ExportFlags& flags, std::
   return grpc::Status::OK;
 }
 
-void Write(const std::string& output, const std::string& text) {
-  if (output == "-") {
-    std::fwrite(text.data(), 1, text.size(), stdout);
-    return;
-  }
-  std::ofstream out(output, std::ios::binary);
-  out << text;
-  if (!out.flush()) throw core::InvalidInputError("cannot write '" + output + "'");
-}
-
 int RunExport(RivetClient& client, const ExportFlags& flags) {
   if (flags.format != "qif" && flags.format != "csv") {
     throw std::invalid_argument("--format '" + flags.format + "' must be qif or csv");
@@ -79,16 +69,12 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
     throw std::invalid_argument(flags.document == "statistics" ? "--document statistics needs --part"
                                                                : "export needs --part or --serial");
   }
-  v1::ServerInfo info;
-  if (const grpc::Status status = client.GetServerInfo(&info); !status.ok())
-    return ReportStatus(status, "export");
   qif::DocumentInfo document;
-  document.generated_at = TimeUtil::GetCurrentTime();
-  document.application =
-      std::string("rivetctl ") + server::kSoftwareVersion + " (rivetd " + info.software_version() + ")";
-  document.scope = (flags.part.empty() ? std::string() : "part " + flags.part) +
-                   (flags.part.empty() || flags.serial.empty() ? "" : ", ") +
-                   (flags.serial.empty() ? std::string() : "aircraft serial " + flags.serial);
+  const std::string scope = (flags.part.empty() ? std::string() : "part " + flags.part) +
+                            (flags.part.empty() || flags.serial.empty() ? "" : ", ") +
+                            (flags.serial.empty() ? std::string() : "aircraft serial " + flags.serial);
+  if (const grpc::Status status = QifDocumentInfo(client, scope, &document); !status.ok())
+    return ReportStatus(status, "export");
 
   std::vector<qif::Rivet> rivets;
   v1::PartStatistics statistics;
@@ -104,7 +90,7 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
   } else {
     text = flags.format == "qif" ? qif::QifResultsDocument(document, rivets) : ResultsCsv(rivets);
   }
-  Write(flags.output, text);
+  WriteExport(flags.output, text);
   if (flags.output != "-") {
     std::fprintf(stderr, "%s: %s %s of %zu rivet(s), %s\n", flags.output.c_str(), flags.format.c_str(),
                  flags.document.c_str(), rivets.size(), document.scope.c_str());
@@ -113,6 +99,26 @@ int RunExport(RivetClient& client, const ExportFlags& flags) {
 }
 
 }  // namespace
+
+grpc::Status QifDocumentInfo(RivetClient& client, const std::string& scope, qif::DocumentInfo* document) {
+  v1::ServerInfo info;
+  if (grpc::Status status = client.GetServerInfo(&info); !status.ok()) return status;
+  document->generated_at = TimeUtil::GetCurrentTime();
+  document->application =
+      std::string("rivetctl ") + server::kSoftwareVersion + " (rivetd " + info.software_version() + ")";
+  document->scope = scope;
+  return grpc::Status::OK;
+}
+
+void WriteExport(const std::string& output, const std::string& text) {
+  if (output == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    return;
+  }
+  std::ofstream out(output, std::ios::binary);
+  out << text;
+  if (!out.flush()) throw core::InvalidInputError("cannot write '" + output + "'");
+}
 
 std::string ResultsCsv(const std::vector<qif::Rivet>& rivets) {
   // The two characteristics of the QIF export, with the statuses of the same rule

@@ -24,6 +24,13 @@ std::string ResultsCsv(const std::vector<qif::Rivet>& rivets);
 // A header line and one line: the part's statistics as the QIF Statistics document gives them.
 std::string StatisticsCsv(const rivet::v1::PartStatistics& statistics);
 
+// The header of a QIF document this rivetctl writes from that rivetd (its software version, now):
+// not OK when the server cannot be asked.
+grpc::Status QifDocumentInfo(RivetClient& client, const std::string& scope, qif::DocumentInfo* info);
+// `text` to the file `output` ("-": standard output); throws core::InvalidInputError when the
+// file cannot be written.
+void WriteExport(const std::string& output, const std::string& text);
+
 void AddExportCommand(CLI::App& app, const ClientOptions& connection, int& exit_code);
 
 }  // namespace rivet::client

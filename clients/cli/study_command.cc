@@ -7,6 +7,7 @@
 
 #include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
+#include "clients/cli/export_command.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
 
@@ -148,7 +149,7 @@ std::string RangeMethodText(const v1::GaugeStudy& s) {
 }
 
 struct StudyFlags {
-  std::string study_id;
+  std::string study_id, qif;
   std::optional<double> tolerance_width_um, pool_alpha, study_variation, reference_um, k_percent,
       l_multiplier, resolution_um, confidence;
   bool type1 = false, readings = false, json = false;
@@ -166,6 +167,15 @@ int RunGaugeStudy(RivetClient& client, const StudyFlags& flags) {
   if (!status.ok()) return ReportStatus(status, "study");
   std::printf("%s", flags.json ? (api::ToJson(study, true) + "\n").c_str()
                                : GaugeStudyText(study, flags.readings).c_str());
+  if (!flags.qif.empty()) {
+    qif::DocumentInfo document;
+    if (const grpc::Status info = QifDocumentInfo(client, "gauge R&R study " + flags.study_id, &document);
+        !info.ok())
+      return ReportStatus(info, "study --qif");
+    WriteExport(flags.qif, qif::QifGaugeStudyDocument(document, study));
+    std::fprintf(stderr, "%s: QIF 3.0 GageRandRStudyResults of study %s\n", flags.qif.c_str(),
+                 flags.study_id.c_str());
+  }
   return kExitOk;
 }
 
@@ -273,6 +283,9 @@ void AddStudyCommand(CLI::App& app, const ClientOptions& connection, int& exit_c
                       "type 1: L, the spread as this many standard deviations (default 6)");
   command->add_option("--resolution-um", flags->resolution_um,
                       "type 1: the gauge's resolution in um, checked against 5 % of the tolerance (VDA 5)");
+  command->add_option(
+      "--qif", flags->qif,
+      "also write the gauge R&R study as a QIF 3.0 GageRandRStudyResults document to this file");
   command->add_flag("--readings", flags->readings, "also list the readings");
   command->add_flag("--json", flags->json, "print rivet.v1.GaugeStudy (or Type1Study) as JSON");
   command->callback([flags, &connection, &exit_code] {

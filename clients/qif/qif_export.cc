@@ -168,7 +168,7 @@ void WriteStandard(Xml& xml, int id, const char* designator, const char* year, c
   xml.Close();
 }
 
-void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, const ResultsLayout& layout) {
+void WriteHeader(Xml& xml, const DocumentInfo& info, const std::string& description) {
   xml.Open("Header");
   xml.Open("Application");
   xml.Leaf("Name", info.application);
@@ -176,15 +176,10 @@ void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, cons
   xml.Leaf("Description", description);
   xml.Leaf("Scope", info.scope);
   xml.Close();
-  xml.Open("StandardsDefinitions", Count(2));
-  WriteStandard(
-      xml, layout.standard_id, "14253-1", "2017",
-      "decision rules for verifying conformity with specifications; the tolerance is on the absolute "
-      "height of every verified rivet head point relative to the skin");
-  WriteStandard(xml, layout.capability_standard_id, "22514-2", "2017",
-                "process capability and performance: Pp and Ppk from the overall standard deviation, Cp and "
-                "Cpk from the within standard deviation (as AIAG SPC, 2nd ed.)");
-  xml.Close();
+}
+
+// Every value of these documents is in um.
+void WriteFileUnits(Xml& xml) {
   xml.Open("FileUnits");
   xml.Open("PrimaryUnits");
   xml.Open("LinearUnit");
@@ -196,6 +191,20 @@ void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, cons
   xml.Close();
   xml.Close();
   xml.Close();
+}
+
+void WriteHead(Xml& xml, const DocumentInfo& info, const char* description, const ResultsLayout& layout) {
+  WriteHeader(xml, info, description);
+  xml.Open("StandardsDefinitions", Count(2));
+  WriteStandard(
+      xml, layout.standard_id, "14253-1", "2017",
+      "decision rules for verifying conformity with specifications; the tolerance is on the absolute "
+      "height of every verified rivet head point relative to the skin");
+  WriteStandard(xml, layout.capability_standard_id, "22514-2", "2017",
+                "process capability and performance: Pp and Ppk from the overall standard deviation, Cp and "
+                "Cpk from the within standard deviation (as AIAG SPC, 2nd ed.)");
+  xml.Close();
+  WriteFileUnits(xml);
 }
 
 void WriteDevices(Xml& xml, const ResultsLayout& layout) {
@@ -606,6 +615,24 @@ void WriteStatistics(Xml& xml, ResultsLayout& layout, const std::vector<Rivet>& 
   xml.Close();
 }
 
+// The body's elements are children of QIFDocument: one level deeper. Its QPId, first, is the
+// hash of the rest.
+std::string Document(const Xml& xml, int id_max) {
+  std::string indented;
+  const std::string& text = xml.text();
+  for (std::size_t start = 0; start < text.size();) {
+    const std::size_t end = text.find('\n', start);
+    indented += "  " + text.substr(start, end - start + 1);
+    start = end + 1;
+  }
+  return std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n") + "<QIFDocument" +
+         Attr("xmlns", "http://qifstandards.org/xsd/qif3") +
+         Attr("xmlns:xsi", "http://www.w3.org/2001/XMLSchema-instance") + Attr("versionQIF", "3.0.0") +
+         Attr("idMax", std::to_string(id_max)) +
+         Attr("xsi:schemaLocation", "http://qifstandards.org/xsd/qif3 ../QIFApplications/QIFDocument.xsd") +
+         ">\n  <QPId>" + QpidOf(indented) + "</QPId>\n" + indented + "</QIFDocument>\n";
+}
+
 std::string Build(const DocumentInfo& info, const std::vector<Rivet>& rivets,
                   const rivet::v1::PartStatistics* statistics) {
   if (rivets.empty()) throw std::invalid_argument("a QIF results document needs at least one rivet");
@@ -618,21 +645,79 @@ std::string Build(const DocumentInfo& info, const std::vector<Rivet>& rivets,
   WriteCharacteristics(xml, layout);
   WriteResults(xml, layout, info);
   if (statistics != nullptr) WriteStatistics(xml, layout, rivets, *statistics);
-  // The body's elements are children of QIFDocument: one level deeper. Its QPId, first, is
-  // the hash of the rest.
-  std::string indented;
-  const std::string& text = xml.text();
-  for (std::size_t start = 0; start < text.size();) {
-    const std::size_t end = text.find('\n', start);
-    indented += "  " + text.substr(start, end - start + 1);
-    start = end + 1;
+  return Document(xml, layout.id_max);
+}
+
+// A study's component as QIF's StatsMeasuredDecimalType: its standard deviation, um.
+void ComponentStat(Xml& xml, const char* tag, const rivet::v1::GaugeComponent& component) {
+  ValueStat(xml, tag, ExactNumber(component.sd_um()));
+}
+
+// What QIF has no element for, as attributes: the shares, ndc, the verdicts, the MLS intervals
+// and the AIAG average-and-range method's figures beside the ANOVA's.
+void GaugeAttributes(Attributes& a, const rivet::v1::GaugeStudy& s) {
+  a.Str("method", "ANOVA (AIAG MSA 4th ed.)");
+  a.Double("study_variation_multiplier", s.study_variation_multiplier());
+  a.Double("percent_ev", s.repeatability().percent_total_variation());
+  a.Double("percent_av", s.reproducibility().percent_total_variation());
+  a.Double("percent_grr", s.grr().percent_total_variation());
+  a.Double("percent_pv", s.part().percent_total_variation());
+  if (s.grr().has_percent_tolerance()) a.Double("percent_grr_tolerance", s.grr().percent_tolerance());
+  a.Integer("ndc", s.distinct_categories());
+  a.Str("verdict", rivet::v1::GaugeVerdict_Name(s.verdict()));
+  if (s.grr().has_percent_tolerance())
+    a.Str("verdict_tolerance", rivet::v1::GaugeVerdict_Name(s.verdict_tolerance()));
+  if (s.has_intervals()) {
+    const rivet::v1::GaugeIntervals& i = s.intervals();
+    a.Double("confidence_level", i.confidence_level());
+    a.Double("grr_sd_lower_um", std::sqrt(i.grr_variance_um2().lower()));
+    a.Double("grr_sd_upper_um", std::sqrt(i.grr_variance_um2().upper()));
+    a.Double("percent_grr_lower", i.percent_grr().lower());
+    a.Double("percent_grr_upper", i.percent_grr().upper());
+    a.Double("ndc_ratio_lower", i.ndc_ratio().lower());
+    a.Double("ndc_ratio_upper", i.ndc_ratio().upper());
   }
-  return std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n") + "<QIFDocument" +
-         Attr("xmlns", "http://qifstandards.org/xsd/qif3") +
-         Attr("xmlns:xsi", "http://www.w3.org/2001/XMLSchema-instance") + Attr("versionQIF", "3.0.0") +
-         Attr("idMax", std::to_string(layout.id_max)) +
-         Attr("xsi:schemaLocation", "http://qifstandards.org/xsd/qif3 ../QIFApplications/QIFDocument.xsd") +
-         ">\n  <QPId>" + QpidOf(indented) + "</QPId>\n" + indented + "</QIFDocument>\n";
+  if (s.has_range_method()) {
+    const rivet::v1::GaugeRangeMethod& r = s.range_method();
+    a.Double("range_method_ev_um", r.repeatability().sd_um());
+    a.Double("range_method_av_um", r.reproducibility().sd_um());
+    a.Double("range_method_grr_um", r.grr().sd_um());
+    a.Double("range_method_pv_um", r.part().sd_um());
+    a.Double("range_method_percent_grr", r.grr().percent_total_variation());
+    a.Integer("range_method_ndc", r.distinct_categories());
+  }
+}
+
+// QIF's status of the study: the AIAG verdict on %GRR of the total variation, CONDITIONAL (10 to
+// 30 %, a matter of the application) as INFORMATIONAL.
+const char* GaugeStatus(rivet::v1::GaugeVerdict verdict) {
+  switch (verdict) {
+    case rivet::v1::ACCEPTABLE: return "PASS";
+    case rivet::v1::UNACCEPTABLE: return "FAIL";
+    default: return "INFORMATIONAL";
+  }
+}
+
+void WriteGaugeStats(Xml& xml, const rivet::v1::GaugeStudy& s) {
+  xml.Open("CharacteristicsStats", Count(1));
+  xml.Open("UserDefinedLinearCharacteristicStats");
+  xml.Open("Status");
+  xml.Leaf("StatsEvalStatusEnum", GaugeStatus(s.verdict()));
+  xml.Close();
+  xml.Open("ValueStats");
+  Attributes attributes;
+  attributes.Str("characteristic", "mean_height");
+  GaugeAttributes(attributes, s);
+  attributes.Write(xml);
+  ComponentStat(xml, "EquipmentVariation", s.repeatability());
+  ComponentStat(xml, "AppraiserVariation", s.reproducibility());
+  if (!s.interaction_pooled()) ComponentStat(xml, "Interaction", s.interaction());
+  ComponentStat(xml, "GageRandR", s.grr());
+  ComponentStat(xml, "PartVariation", s.part());
+  ComponentStat(xml, "TotalVariation", s.total());
+  xml.Close();
+  xml.Close();
+  xml.Close();
 }
 
 }  // namespace
@@ -689,6 +774,36 @@ std::string QifStatisticsDocument(const DocumentInfo& info, const rivet::v1::Par
   std::vector<Rivet> rivets;
   for (const RivetStatus& status : statistics.rivets()) rivets.push_back({statistics.part_number(), status});
   return Build(info, rivets, &statistics);
+}
+
+std::string QifGaugeStudyDocument(const DocumentInfo& info, const rivet::v1::GaugeStudy& study) {
+  Xml xml;
+  WriteHeader(xml, info, "gauge R&R study of the rivet head's mean height");
+  WriteFileUnits(xml);
+  xml.Open("Statistics");
+  xml.Open("StatisticalStudiesResults", Count(1));
+  xml.Open("GageRandRStudyResults", Attr("id", "1"));
+  Attributes attributes;
+  attributes.Str("study_id", study.study_id());
+  attributes.Double("tolerance_width_um", study.tolerance_width_um());
+  attributes.Double("interaction_pool_alpha", study.interaction_pool_alpha());
+  attributes.Bool("interaction_pooled", study.interaction_pooled());
+  attributes.Write(xml);
+  xml.Open("Status");
+  xml.Leaf("StatsEvalStatusEnum", GaugeStatus(study.verdict()));
+  xml.Close();
+  xml.Leaf("Name", "gauge R&R study " + study.study_id());
+  xml.Leaf("Description",
+           "crossed study, each value the standard deviation of its component in um (AIAG EV, AV, "
+           "GRR, PV, TV); AV includes the part x appraiser interaction when it is kept");
+  WriteGaugeStats(xml, study);
+  xml.Leaf("NumberOfAppraisers", std::to_string(study.appraisers()));
+  xml.Leaf("NumberOfParts", std::to_string(study.parts()));
+  xml.Leaf("NumberOfTrials", std::to_string(study.trials()));
+  xml.Close();
+  xml.Close();
+  xml.Close();
+  return Document(xml, 1);
 }
 
 }  // namespace rivet::qif

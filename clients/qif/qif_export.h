@@ -52,6 +52,7 @@
 #include <google/protobuf/timestamp.pb.h>
 
 #include "core/conformity/conformity.h"
+#include "rivet/v1/quality.pb.h"
 #include "rivet/v1/statistics.pb.h"
 
 namespace rivet::qif {
@@ -95,6 +96,15 @@ std::string QpidOf(const std::string& content);
 
 std::string QifResultsDocument(const DocumentInfo& info, const std::vector<Rivet>& rivets);
 std::string QifStatisticsDocument(const DocumentInfo& info, const rivet::v1::PartStatistics& statistics);
+
+// A gauge R&R study (rivetctl study --qif) as a Statistics document: one GageRandRStudyResults
+// (NumberOfAppraisers, NumberOfParts, NumberOfTrials; Status PASS / FAIL / INFORMATIONAL from the
+// AIAG verdict ACCEPTABLE / UNACCEPTABLE / CONDITIONAL on %GRR of the total variation) with one
+// UserDefinedLinearCharacteristicStats of the mean height whose ValueStats hold EquipmentVariation,
+// AppraiserVariation, Interaction (when kept), GageRandR, PartVariation and TotalVariation, each
+// the component's standard deviation in um; the shares, ndc, verdicts, MLS intervals and the
+// average-and-range method's figures as attributes.
+std::string QifGaugeStudyDocument(const DocumentInfo& info, const rivet::v1::GaugeStudy& study);
 
 // The shortest text in fixed notation (xs:decimal has no exponent) that reads back to `value`:
 // "12.5", "0.1", "-0.00003". `value` must be finite.

@@ -301,5 +301,58 @@ TEST(QifExport, TheDocumentIdIsTheHashOfItsContent) {
                        std::regex("[0-9a-f]{8}-[0-9a-f]{4}-8[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")));
 }
 
+rivet::v1::GaugeStudy GaugeStudy(bool pooled, rivet::v1::GaugeVerdict verdict) {
+  rivet::v1::GaugeStudy s;
+  s.set_study_id("GRR-7 <rivets & heads>");
+  s.set_parts(10);
+  s.set_appraisers(3);
+  s.set_trials(3);
+  s.set_tolerance_width_um(200.0);
+  s.set_interaction_pool_alpha(0.25);
+  s.set_study_variation_multiplier(6.0);
+  s.set_interaction_pooled(pooled);
+  const double sd_um[] = {0.2, 0.25, 0.125, 0.32, 1.1, 1.15};  // EV, AV, interaction, GRR, PV, TV
+  rivet::v1::GaugeComponent* components[] = {s.mutable_repeatability(), s.mutable_reproducibility(),
+                                             s.mutable_interaction(),   s.mutable_grr(),
+                                             s.mutable_part(),          s.mutable_total()};
+  for (int i = 0; i < 6; ++i) {
+    components[i]->set_sd_um(sd_um[i]);
+    components[i]->set_variance_um2(sd_um[i] * sd_um[i]);
+    components[i]->set_percent_total_variation(100.0 * sd_um[i] / 1.15);
+    components[i]->set_percent_tolerance(100.0 * 6.0 * sd_um[i] / 200.0);
+  }
+  s.set_distinct_categories(4);
+  s.set_verdict(verdict);
+  s.set_verdict_tolerance(rivet::v1::ACCEPTABLE);
+  s.mutable_intervals()->set_confidence_level(0.95);
+  s.mutable_range_method()->mutable_grr()->set_sd_um(0.31);
+  return s;
+}
+
+// The study as QIF 3.0 GageRandRStudyResults: schema-valid (xmllint, as every document here),
+// each component's standard deviation under its own element, the counts and the status.
+TEST(QifExport, GaugeStudyDocumentValidatesWithTheComponents) {
+  const std::string document = QifGaugeStudyDocument(Info(), GaugeStudy(false, rivet::v1::CONDITIONAL));
+  const Validation validation = ValidateQif(document);
+  ASSERT_TRUE(validation.valid) << validation.output << "\n" << document;
+  EXPECT_EQ(Match(document, "<EquipmentVariation>\\s*<Value>([^<]*)<"), "0.2");
+  EXPECT_EQ(Match(document, "<AppraiserVariation>\\s*<Value>([^<]*)<"), "0.25");
+  EXPECT_EQ(Match(document, "<Interaction>\\s*<Value>([^<]*)<"), "0.125");
+  EXPECT_EQ(Match(document, "<GageRandR>\\s*<Value>([^<]*)<"), "0.32");
+  EXPECT_EQ(Match(document, "<PartVariation>\\s*<Value>([^<]*)<"), "1.1");
+  EXPECT_EQ(Match(document, "<TotalVariation>\\s*<Value>([^<]*)<"), "1.15");
+  EXPECT_EQ(Match(document, "<NumberOfParts>([^<]*)<"), "10");
+  EXPECT_EQ(Match(document, "<NumberOfAppraisers>([^<]*)<"), "3");
+  EXPECT_EQ(Match(document, "<NumberOfTrials>([^<]*)<"), "3");
+  EXPECT_EQ(Match(document, "name=\"range_method_grr_um\" value=\"([^\"]*)\""), "0.31");
+  EXPECT_EQ(Match(document, "<StatsEvalStatusEnum>([A-Z]*)<"), "INFORMATIONAL");  // CONDITIONAL
+  EXPECT_NE(document.find("GRR-7 &lt;rivets &amp; heads&gt;"), std::string::npos);
+  // Pooled, there is no interaction term to export; an unacceptable study is FAIL.
+  const std::string pooled = QifGaugeStudyDocument(Info(), GaugeStudy(true, rivet::v1::UNACCEPTABLE));
+  ASSERT_TRUE(ValidateQif(pooled).valid) << pooled;
+  EXPECT_EQ(pooled.find("<Interaction>"), std::string::npos);
+  EXPECT_EQ(Match(pooled, "<StatsEvalStatusEnum>([A-Z]*)<"), "FAIL");
+}
+
 }  // namespace
 }  // namespace rivet::qif

@@ -189,6 +189,17 @@ void CheckGaugeStudy() {
   EXPECT_EQ(s["intervals"]["confidenceLevel"].get<double>(), 0.95);
   EXPECT_LE(s["intervals"]["percentGrr"]["lower"].get<double>(),
             s["grr"]["percentTotalVariation"].get<double>());
+  // The study as QIF 3.0 GageRandRStudyResults: schema-valid, with its GageRandR and counts.
+  TempDir dir;
+  const std::filesystem::path qif_path = dir.path() / "study.qif";
+  const CommandResult qif_written = Q::Ctl({"study", study, "--qif", qif_path.string()});
+  ASSERT_EQ(qif_written.exit_code, 0) << qif_written.output;
+  std::ifstream qif_in(qif_path, std::ios::binary);
+  const std::string qif_document((std::istreambuf_iterator<char>(qif_in)), {});
+  const qif::Validation qif_validation = qif::ValidateQif(qif_document);
+  EXPECT_TRUE(qif_validation.valid) << qif_validation.output;
+  EXPECT_NE(qif_document.find("<GageRandR>\n"), std::string::npos) << qif_document;
+  EXPECT_NE(qif_document.find("<NumberOfParts>2</NumberOfParts>"), std::string::npos) << qif_document;
   EXPECT_EQ(s["partNames"], json::array({"R1", "R2"}));
   EXPECT_EQ(s["appraiserNames"], json::array({"pos-A", "pos-B"}));
   // The readings are the stored mean heights: the total sum of squares from `history`'s numbers.
