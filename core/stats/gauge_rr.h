@@ -54,7 +54,10 @@
 // where c_T = p - 1, c_E = p (n - 1) with the interaction and c_T = p n - 1, c_E = 0 pooled.
 // %GRR = 100 sqrt(1 / (1 + PV^2 / GRR^2)) and 1.41 PV / GRR are monotone in that ratio, so its
 // bounds give theirs. Lower bounds below zero are reported as zero. The intervals are of the
-// model's parameters; the pooling decision is not accounted for (as in the book).
+// model's parameters; the data-dependent pooling decision is not accounted for. The pooled case
+// uses the same formulas with the pooled error as S_T (the no-interaction model's mean squares);
+// those constants were checked by the coverage test (gauge_rr_intervals_test.cc), not against a
+// printed no-interaction table.
 //
 // Trade-offs: the ANOVA method needs a balanced design, which is why a missing or duplicated
 // cell is refused rather than estimated (REML would take unbalanced data but is not what AIAG
