@@ -53,6 +53,36 @@ void ToProto(const core::GaugeComponent& c, v1::GaugeComponent* m) {
   if (c.percent_tolerance) m->set_percent_tolerance(*c.percent_tolerance);
 }
 
+// EV, AV, GRR, PV, TV, ndc and the verdicts: the same fields in both methods' results and messages.
+template <typename Result, typename Message>
+void ComponentsToProto(const Result& r, Message* m) {
+  ToProto(r.repeatability, m->mutable_repeatability());
+  ToProto(r.reproducibility, m->mutable_reproducibility());
+  ToProto(r.grr, m->mutable_grr());
+  ToProto(r.part, m->mutable_part());
+  ToProto(r.total, m->mutable_total());
+  m->set_distinct_categories(r.distinct_categories);
+  m->set_distinct_categories_note(r.distinct_categories_note);
+  m->set_verdict(ToProto(r.verdict));
+  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+}
+
+void ToProto(const core::ConfidenceInterval& i, v1::EstimateInterval* m) {
+  m->set_estimate(i.estimate);
+  m->set_lower(i.lower);
+  m->set_upper(i.upper);
+}
+
+void ToProto(const core::GaugeStudyIntervals& i, v1::GaugeIntervals* m) {
+  m->set_confidence_level(i.confidence_level);
+  ToProto(i.repeatability_variance, m->mutable_repeatability_variance_um2());
+  ToProto(i.part_variance, m->mutable_part_variance_um2());
+  ToProto(i.grr_variance, m->mutable_grr_variance_um2());
+  ToProto(i.total_variance, m->mutable_total_variance_um2());
+  ToProto(i.percent_grr, m->mutable_percent_grr());
+  ToProto(i.ndc_ratio, m->mutable_ndc_ratio());
+}
+
 }  // namespace
 
 void ToProto(const core::StudyReading& r, v1::StudyReading* m) {
@@ -83,17 +113,24 @@ void ToProto(const core::GaugeStudyResult& r, v1::GaugeStudy* m) {
   ToProto(r.with_interaction, m->mutable_with_interaction());
   if (r.without_interaction) ToProto(*r.without_interaction, m->mutable_without_interaction());
   m->set_interaction_pooled(r.interaction_pooled);
-  ToProto(r.repeatability, m->mutable_repeatability());
   ToProto(r.appraiser, m->mutable_appraiser());
   ToProto(r.interaction, m->mutable_interaction());
-  ToProto(r.reproducibility, m->mutable_reproducibility());
-  ToProto(r.grr, m->mutable_grr());
-  ToProto(r.part, m->mutable_part());
-  ToProto(r.total, m->mutable_total());
-  m->set_distinct_categories(r.distinct_categories);
-  m->set_distinct_categories_note(r.distinct_categories_note);
-  m->set_verdict(ToProto(r.verdict));
-  if (r.verdict_tolerance) m->set_verdict_tolerance(ToProto(*r.verdict_tolerance));
+  ComponentsToProto(r, m);
+  ToProto(r.intervals, m->mutable_intervals());
+}
+
+void ToProto(const core::GaugeRangeMethodResult& r, v1::GaugeRangeMethod* m) {
+  m->set_average_range_um(r.statistics.average_range);
+  m->set_appraiser_average_difference_um(r.statistics.appraiser_average_difference);
+  m->set_part_average_range_um(r.statistics.part_average_range);
+  for (const double average : r.appraiser_averages) m->add_appraiser_averages_um(average);
+  for (const double average : r.part_averages) m->add_part_averages_um(average);
+  m->set_k1(r.k1);
+  m->set_k2(r.k2);
+  m->set_k3(r.k3);
+  m->set_range_upper_limit_um(r.range_upper_limit);
+  m->set_ranges_above_limit(r.ranges_above_limit);
+  ComponentsToProto(r, m);
 }
 
 void ToProto(const core::Type1StudyResult& r, v1::Type1Study* m) {
@@ -111,6 +148,8 @@ void ToProto(const core::Type1StudyResult& r, v1::Type1Study* m) {
   m->set_percent_var_repeatability(r.percent_var_repeatability);
   m->set_percent_var_repeatability_and_bias(r.percent_var_repeatability_and_bias);
   m->set_capable(r.capable);
+  if (r.percent_resolution) m->set_percent_resolution(*r.percent_resolution);
+  if (r.resolution_adequate) m->set_resolution_adequate(*r.resolution_adequate);
 }
 
 void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,

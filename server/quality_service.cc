@@ -4,6 +4,7 @@
 // readings are numbered, core/stats computes. The request's own mistakes are INVALID_ARGUMENT;
 // stored results that do not (yet) make an analysable study or chart are FAILED_PRECONDITION,
 // with the core's message naming what is missing and the count of results left out.
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -176,6 +177,7 @@ grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* context,
     core::GaugeStudyOptions options;
     if (request->has_interaction_pool_alpha())
       options.interaction_pool_alpha = request->interaction_pool_alpha();
+    if (request->has_confidence_level()) options.confidence_level = request->confidence_level();
     options.study_variation_multiplier =
         PositiveOption(request->has_study_variation_multiplier(), request->study_variation_multiplier(),
                        "study_variation_multiplier", options.study_variation_multiplier);
@@ -186,6 +188,14 @@ grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* context,
       return core::AnalyseGaugeStudy(study.readings.GaugeMeasurements(), options);
     });
     api::ToProto(result, response);
+    // Beside the ANOVA, the AIAG average-and-range method on the same readings, where its range
+    // constants reach (the same balanced design, so it refuses nothing the ANOVA accepted).
+    if (std::max({result.parts, result.appraisers, result.trials}) <= core::kMaxRangeSampleSize) {
+      const core::GaugeRangeMethodResult ranges = Analysed(
+          "study '" + study_id + "'", study.readings.excluded,
+          [&] { return core::AnalyseGaugeStudyRangeMethod(study.readings.GaugeMeasurements(), options); });
+      api::ToProto(ranges, response->mutable_range_method());
+    }
     response->set_study_id(study_id);
     response->set_tolerance_width_um(options.tolerance_width);
     response->set_interaction_pool_alpha(options.interaction_pool_alpha);
@@ -206,6 +216,10 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* context,
     if (request->has_percent_of_tolerance()) options.percent_of_tolerance = request->percent_of_tolerance();
     options.sigma_multiplier = PositiveOption(request->has_sigma_multiplier(), request->sigma_multiplier(),
                                               "sigma_multiplier", options.sigma_multiplier);
+    options.resolution =
+        PositiveOption(request->has_resolution_um(), request->resolution_um(), "resolution_um", 0.0);
+    if (request->has_max_resolution_percent())
+      options.max_resolution_percent = request->max_resolution_percent();
     const Study input = ReadStudy(repository_, *request, options);
     const core::StudyReadings& study = input.readings;
     const std::string& study_id = request->study_id();
@@ -233,6 +247,8 @@ grpc::Status StatisticsService::GetType1Study(grpc::ServerContext* context,
     }
     response->set_percent_of_tolerance(options.percent_of_tolerance);
     response->set_sigma_multiplier(options.sigma_multiplier);
+    if (request->has_resolution_um()) response->set_resolution_um(options.resolution);
+    response->set_max_resolution_percent(options.max_resolution_percent);
     AddReadings(study, response);
   });
 }

@@ -127,6 +127,27 @@ TEST_F(QualityServiceTest, GaugeStudyRequestsAreCheckedAndIncompleteStudiesNamed
   EXPECT_NEAR(study.grand_mean_um(), sum / 8.0, 1e-12);
   EXPECT_TRUE(study.grr().has_percent_tolerance());
   EXPECT_EQ(study.interaction_pool_alpha(), 0.25);
+  // Beside the ANOVA, the AIAG average-and-range method on the same readings: the cell ranges
+  // 0.4, 0.7, 0.5, 0.6 average 0.55; appraiser averages 20.025 (A) and 20.375 (B); part averages
+  // 10.375 and 30.025; EV = 0.55 K1(2 trials) = 0.55 x 0.8862.
+  ASSERT_TRUE(study.has_range_method());
+  const v1::GaugeRangeMethod& ranges = study.range_method();
+  EXPECT_NEAR(ranges.average_range_um(), 0.55, 1e-12);
+  EXPECT_NEAR(ranges.appraiser_average_difference_um(), 0.35, 1e-12);
+  EXPECT_NEAR(ranges.part_average_range_um(), 19.65, 1e-12);
+  EXPECT_EQ(ranges.k1(), 0.8862);
+  EXPECT_NEAR(ranges.repeatability().sd_um(), 0.55 * 0.8862, 1e-12);
+  EXPECT_TRUE(ranges.grr().has_percent_tolerance());
+  EXPECT_NE(ranges.verdict(), v1::GAUGE_VERDICT_UNSPECIFIED);
+  // The MLS intervals at the default 95 %, around the components they are of.
+  EXPECT_EQ(study.intervals().confidence_level(), 0.95);
+  EXPECT_EQ(study.intervals().repeatability_variance_um2().estimate(), study.repeatability().variance_um2());
+  EXPECT_LT(study.intervals().repeatability_variance_um2().lower(), study.repeatability().variance_um2());
+  EXPECT_GT(study.intervals().percent_grr().upper(), study.grr().percent_total_variation());
+  request.set_confidence_level(1.5);
+  ExpectStatus(Study(request, &study), grpc::StatusCode::INVALID_ARGUMENT, "confidence_level");
+  request.clear_confidence_level();
+  ASSERT_TRUE(Study(request, &study).ok());
 
   // Another result judged against another tolerance: the width must then be given.
   Store("R1", 10.1, "S", "A", "MSN-1", core::GridUse::kBoth, 80.0);
@@ -153,6 +174,24 @@ TEST_F(QualityServiceTest, Type1StudyIsTheCoresOnTheStoredValues) {
   EXPECT_DOUBLE_EQ(study.bias_um(), expected.bias);
   EXPECT_EQ(study.part(), "REF");
   EXPECT_EQ(study.appraiser(), "RH-1");
+  EXPECT_FALSE(study.has_percent_resolution());  // no resolution stated: not checked
+  // The resolution check: 1 um of a 200 um tolerance width is 0.5 %, adequate; 12 um is 6 %, not.
+  request.set_resolution_um(1.0);
+  ASSERT_TRUE(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study).ok());
+  EXPECT_DOUBLE_EQ(study.percent_resolution(), 0.5);
+  EXPECT_TRUE(study.resolution_adequate());
+  request.set_resolution_um(12.0);
+  ASSERT_TRUE(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study).ok());
+  EXPECT_FALSE(study.resolution_adequate());
+  EXPECT_EQ(study.max_resolution_percent(), 5.0);
+  request.set_resolution_um(-1.0);
+  ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
+               grpc::StatusCode::INVALID_ARGUMENT, "resolution_um must be a positive");
+  request.set_resolution_um(1.0);
+  request.set_max_resolution_percent(0.0);
+  ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
+               grpc::StatusCode::INVALID_ARGUMENT, "max_resolution_percent");
+  request.clear_max_resolution_percent();
   Store("OTHER", 40.0, "T1");
   ExpectStatus(Ask(&v1::StatisticsService::Stub::GetType1Study, request, &study),
                grpc::StatusCode::FAILED_PRECONDITION, "one reference rivet measured by one appraiser");
