@@ -424,7 +424,7 @@ std::vector<Case> Cases() {
     {"item 2: header 60000 x 60000 RGB, 64 bytes of IDAT", Measure([](M& r) { r.set_image(Text(ZeroPng(60000, 60000, 3, 8, 64))); }), StatusCode::INVALID_ARGUMENT, "frame's PNG header declares 60000 x 60000 px, RGB, 8-bit (refused before decoding)"},
     // Issue 23 item 7: the head's header over 150,000 rows of deflated zeros (0.9 MB): refused
     // before libpng inflates the 1.4 GB after the image (2.1 s of CPU before).
-    {"issue 23: header 2048 x 1500 RGB, IDAT of 150000 rows", Measure([](M& r) { r.set_image(Text(ZeroPng(2048, 1500, 3, 8, -1, 150000))); }), StatusCode::INVALID_ARGUMENT, "bytes of compressed image data are left for the last of the 1500 rows its header declares"},
+    {"issue 23: header 2048 x 1500 RGB, IDAT of 150000 rows", Measure([](M& r) { r.set_image(Text(ZeroPng(2048, 1500, 3, 8, -1, 150000))); }), StatusCode::INVALID_ARGUMENT, "more image data than the 9217500 bytes its header's rows hold"},
     // Issue 11 items 5 and 6: echoed values cut, control characters refused, malformed protobuf,
     // Timestamps checked.
     {"item 5: 1 MiB page token", List([mib](v1::ListMeasurementsRequest& r) { r.set_page_token(mib); }), StatusCode::INVALID_ARGUMENT, "... (1048576 bytes) is malformed"},
