@@ -1,6 +1,7 @@
 #include "api/chart_conversion.h"
 
 #include <algorithm>
+#include <set>
 #include <stdexcept>
 #include <string>
 
@@ -39,6 +40,51 @@ void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* m) {
   for (rivet::v1::ChartPoint& point : *m->mutable_points()) {
     std::sort(point.mutable_rules()->begin(), point.mutable_rules()->end());
   }
+}
+
+namespace {
+
+// The run-length fields of NelsonRules and of the options, paired once for both directions.
+template <typename Visit>
+void ForEachRunLength(core::ControlChartOptions& o, Visit visit) {
+  using M = rivet::v1::NelsonRules;
+  visit(o.rule2_run, &M::has_rule2_run, &M::rule2_run, &M::set_rule2_run);
+  visit(o.rule3_run, &M::has_rule3_run, &M::rule3_run, &M::set_rule3_run);
+  visit(o.rule4_run, &M::has_rule4_run, &M::rule4_run, &M::set_rule4_run);
+  visit(o.rule5_points, &M::has_rule5_points, &M::rule5_points, &M::set_rule5_points);
+  visit(o.rule5_window, &M::has_rule5_window, &M::rule5_window, &M::set_rule5_window);
+  visit(o.rule6_points, &M::has_rule6_points, &M::rule6_points, &M::set_rule6_points);
+  visit(o.rule6_window, &M::has_rule6_window, &M::rule6_window, &M::set_rule6_window);
+  visit(o.rule7_run, &M::has_rule7_run, &M::rule7_run, &M::set_rule7_run);
+  visit(o.rule8_run, &M::has_rule8_run, &M::rule8_run, &M::set_rule8_run);
+}
+
+}  // namespace
+
+void FromProto(const rivet::v1::NelsonRules& m, core::ControlChartOptions* options) {
+  if (m.enabled_size() > 0) {
+    std::set<int> enabled;  // its range is the core's check, below
+    for (const int rule : m.enabled()) {
+      if (!enabled.insert(rule).second) {
+        throw std::invalid_argument("rules.enabled names rule " + std::to_string(rule) + " twice");
+      }
+    }
+    options->enabled_rules = enabled;
+  }
+  ForEachRunLength(*options, [&](int& value, auto has, auto get, auto) {
+    if ((m.*has)()) value = (m.*get)();
+  });
+  // The bounds are the core's (one place); its message names the field as NelsonRules does.
+  if (const std::string problem = options->CheckRules(); !problem.empty()) {
+    throw std::invalid_argument("rules." + problem);
+  }
+}
+
+void ToProto(const core::ControlChartOptions& options, rivet::v1::NelsonRules* m) {
+  m->Clear();
+  for (const int rule : options.enabled_rules) m->add_enabled(rule);
+  core::ControlChartOptions copy = options;
+  ForEachRunLength(copy, [&](int& value, auto, auto, auto set) { (m->*set)(value); });
 }
 
 }  // namespace rivet::api

@@ -12,4 +12,11 @@ namespace rivet::api {
 // std::invalid_argument when the message does not hold one point per moving range + 1.
 void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* message);
 
+// A request's choice of Nelson's tests over `options`: its set fields replace those of `options`
+// (an empty `enabled` keeps options' rules). std::invalid_argument naming the field, e.g.
+// "rules.rule2_run 1 must be >= 2 (...)", "rules.enabled names rule 5 twice".
+void FromProto(const rivet::v1::NelsonRules& message, core::ControlChartOptions* options);
+// The tests and run lengths `options` applies, every field set.
+void ToProto(const core::ControlChartOptions& options, rivet::v1::NelsonRules* message);
+
 }  // namespace rivet::api

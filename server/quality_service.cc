@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 
+#include "api/chart_conversion.h"
 #include "api/quality_conversion.h"
 #include "api/record_conversion.h"
 #include "core/util/error.h"
@@ -161,6 +162,7 @@ core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
     options.frozen = core::FrozenBaseline{r.frozen_centre_um(),
                                           PositiveOption(true, r.frozen_sigma_um(), "frozen_sigma_um", 0.0)};
   }
+  if (r.has_rules()) api::FromProto(r.rules(), &options);
   if (const std::string problem = options.Check(); !problem.empty()) {
     throw StatusError(grpc::StatusCode::INVALID_ARGUMENT, problem);
   }
@@ -259,6 +261,7 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
     });
     api::ToProto(chart, chart_series.points, response);
     response->set_frozen(options.frozen.has_value());
+    api::ToProto(options, response->mutable_rules());
     for (const core::ExcludedMeasurement& excluded : chart_series.excluded) {
       api::ToProto(excluded, response->add_excluded());
     }

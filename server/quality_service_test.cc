@@ -5,6 +5,8 @@
 // core/stats computes from the stored values, degraded results left out by id.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "core/stats/control_chart.h"
 #include "core/stats/type1.h"
 #include "rivet/v1/statistics.grpc.pb.h"
@@ -212,6 +214,78 @@ TEST_F(QualityServiceTest, ControlChartRequestsAreCheckedAndViolationsNameTheirR
   request.set_baseline_count(1);
   ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT,
                "baseline_count 1 must be within 2..");
+}
+
+// The rules to run and their run lengths come from the request, are checked there (each field
+// named), and the chart states what it applied.
+TEST_F(QualityServiceTest, ControlChartRunsTheRulesAndRunLengthsAskedForAndSaysWhich) {
+  // Against a frozen centre 0 and sigma 1, so that each run below can be read off the values.
+  const std::vector<double> heights = {0.2, -0.3, 1.5, -1.6, 1.7, -1.4, 0.1, 2.5, 2.6, 0.0, 0.5, -0.5};
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    ids.push_back(Store("R7", heights[i], "", "", "MSN-" + std::to_string(i + 1)));
+  }
+  v1::GetControlChartRequest request;
+  request.set_part_number("P-1");
+  request.set_rivet_id("R7");
+  request.set_frozen_centre_um(0.0);
+  request.set_frozen_sigma_um(1.0);
+  v1::ControlChart chart;
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  // Unasked: Nelson's 1-4 at Nelson's lengths, stated; none of them fires here.
+  EXPECT_EQ(std::vector<int>(chart.rules().enabled().begin(), chart.rules().enabled().end()),
+            (std::vector<int>{1, 2, 3, 4}));
+  EXPECT_EQ(chart.rules().rule2_run(), 9);
+  EXPECT_EQ(chart.rules().rule5_window(), 3);
+  EXPECT_EQ(chart.rules().rule8_run(), 8);
+  EXPECT_EQ(chart.violations_size(), 0);
+
+  // 5-8 at Nelson's lengths: only the two points beyond 2 sigma (rule 5).
+  for (const int rule : {5, 6, 7, 8}) request.mutable_rules()->add_enabled(rule);
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  ASSERT_EQ(chart.violations_size(), 1);
+  EXPECT_EQ(chart.violations(0).rule(), 5);
+  EXPECT_EQ(std::vector<std::string>(chart.violations(0).result_ids().begin(),
+                                     chart.violations(0).result_ids().end()),
+            (std::vector<std::string>{ids[7], ids[8]}));
+
+  // Shorter runs: 2 of 3 beyond 1 sigma (6), 3 within (7), 4 beyond either side (8).
+  request.mutable_rules()->set_rule6_points(2);
+  request.mutable_rules()->set_rule6_window(3);
+  request.mutable_rules()->set_rule7_run(3);
+  request.mutable_rules()->set_rule8_run(4);
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  const std::vector<std::pair<int, std::vector<int>>> expected = {
+      {6, {2, 3, 4}}, {8, {2, 3, 4, 5}}, {6, {3, 4, 5}}, {5, {7, 8}}, {6, {7, 8}}, {7, {9, 10, 11}}};
+  ASSERT_EQ(chart.violations_size(), static_cast<int>(expected.size()));
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const v1::RuleViolation& v = chart.violations(static_cast<int>(i));
+    EXPECT_EQ(v.rule(), expected[i].first) << i;
+    std::vector<std::string> want;
+    for (const int index : expected[i].second) want.push_back(ids[static_cast<std::size_t>(index)]);
+    EXPECT_EQ(std::vector<std::string>(v.result_ids().begin(), v.result_ids().end()), want) << i;
+  }
+  EXPECT_EQ(chart.rules().rule6_points(), 2);
+  EXPECT_EQ(chart.rules().rule6_window(), 3);
+  EXPECT_EQ(chart.rules().rule7_run(), 3);
+  EXPECT_EQ(chart.rules().rule8_run(), 4);
+  EXPECT_EQ(chart.rules().rule2_run(), 9);  // not asked: Nelson's
+  EXPECT_EQ(std::vector<int>(chart.points(4).rules().begin(), chart.points(4).rules().end()),
+            (std::vector<int>{6, 8}));
+
+  // Each bad field is INVALID_ARGUMENT naming it.
+  const auto refused = [&](const std::function<void(v1::NelsonRules&)>& change, const std::string& message) {
+    v1::GetControlChartRequest bad = request;
+    change(*bad.mutable_rules());
+    ExpectStatus(Chart(bad, &chart), grpc::StatusCode::INVALID_ARGUMENT, message);
+  };
+  refused([](v1::NelsonRules& r) { r.set_rule2_run(1); }, "rules.rule2_run 1 must be >= 2");
+  refused([](v1::NelsonRules& r) { r.set_rule3_run(2); }, "rules.rule3_run 2 must be >= 3");
+  refused([](v1::NelsonRules& r) { r.set_rule6_window(1); }, "rules.rule6_window 1 must be >= 2");
+  refused([](v1::NelsonRules& r) { r.set_rule8_run(-4); }, "rules.rule8_run -4 must be >= 2");
+  refused([](v1::NelsonRules& r) { r.add_enabled(9); }, "rules.enabled rule 9 is not one of Nelson's tests");
+  refused([](v1::NelsonRules& r) { r.add_enabled(0); }, "rules.enabled rule 0 is not one of Nelson's tests");
+  refused([](v1::NelsonRules& r) { r.add_enabled(5); }, "rules.enabled names rule 5 twice");
 }
 
 }  // namespace

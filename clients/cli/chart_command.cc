@@ -3,17 +3,47 @@
 #include <google/protobuf/util/time_util.h>
 
 #include <cstdio>
-#include <set>
 
 #include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/server_commands.h"
 #include "clients/cli/table.h"
-#include "core/stats/nelson_rules.h"
+#include "clients/report/control_chart_svg.h"
 
 namespace rivet::client {
 
 namespace v1 = rivet::v1;
+
+namespace {
+
+// One flag per run length of NelsonRules (--rule2-run for rule2_run, ...), set only when given.
+void AddRunLengthFlags(CLI::App& command, v1::NelsonRules& rules, const char* group) {
+  using M = v1::NelsonRules;
+  struct Length {
+    const char* flag;
+    void (M::*set)(std::int32_t);
+    const char* help;
+  };
+  static constexpr Length kLengths[] = {
+      {"--rule2-run", &M::set_rule2_run, "rule 2: points in a row on one side (default 9)"},
+      {"--rule3-run", &M::set_rule3_run, "rule 3: points steadily rising or falling (default 6)"},
+      {"--rule4-run", &M::set_rule4_run, "rule 4: points alternating up and down (default 14)"},
+      {"--rule5-points", &M::set_rule5_points, "rule 5: points beyond 2 sigma on one side (default 2)"},
+      {"--rule5-window", &M::set_rule5_window, "rule 5: ... of this many in a row (default 3)"},
+      {"--rule6-points", &M::set_rule6_points, "rule 6: points beyond 1 sigma on one side (default 4)"},
+      {"--rule6-window", &M::set_rule6_window, "rule 6: ... of this many in a row (default 5)"},
+      {"--rule7-run", &M::set_rule7_run, "rule 7: points in a row within 1 sigma (default 15)"},
+      {"--rule8-run", &M::set_rule8_run, "rule 8: points in a row beyond 1 sigma (default 8)"},
+  };
+  for (const Length& length : kLengths) {
+    command
+        .add_option_function<std::int32_t>(
+            length.flag, [&rules, set = length.set](std::int32_t value) { (rules.*set)(value); }, length.help)
+        ->group(group);
+  }
+}
+
+}  // namespace
 
 void AddChartFlags(CLI::App& command, ChartFlags& flags) {
   const char* group = "Control chart (--chart)";
@@ -27,17 +57,19 @@ void AddChartFlags(CLI::App& command, ChartFlags& flags) {
       ->group(group);
   command.add_option("--frozen-sigma-um", flags.frozen_sigma_um, "a frozen baseline's sigma, um")
       ->group(group);
+  command.add_option("--rules", flags.rules, "Nelson's tests to run, e.g. 1,2,5,6 (default 1,2,3,4)")
+      ->delimiter(',')
+      ->group(group);
+  AddRunLengthFlags(command, flags.run_lengths, group);
 }
 
 namespace {
 
-// The name of each rule the violations name, once, in rule order.
+// The tests applied, each with its name at the run lengths applied.
 std::string RuleNames(const v1::ControlChart& c) {
-  std::set<int> rules;
-  for (const v1::RuleViolation& v : c.violations()) rules.insert(v.rule());
-  std::string text;
-  for (const int rule : rules)
-    text += "  rule " + std::to_string(rule) + ": " + std::string(core::NelsonRuleName(rule)) + "\n";
+  std::string text = "Nelson tests applied:\n";
+  for (const int rule : report::AppliedRules(c))
+    text += "  rule " + std::to_string(rule) + ": " + report::AppliedRuleName(c, rule) + "\n";
   return text;
 }
 
@@ -59,6 +91,7 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
                   c.baseline_complete() ? "" : " (fewer than the baseline asks for: provisional)");
     text += line;
   }
+  text += RuleNames(c);
   Table points(
       {"#", "measured_at", "serial", "part", "rivet", "device", "value_um", "MR_um", "rules", "result_id"});
   int index = 0;
@@ -79,7 +112,6 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
     text += "  rule " + std::to_string(v.rule()) + " (" + std::to_string(v.result_ids_size()) +
             " points): " + ids + "\n";
   }
-  text += RuleNames(c);
   text += "results left out: " + std::to_string(c.excluded_size()) + "\n";
   for (const v1::ExcludedResult& e : c.excluded()) {
     text += "  " + e.result_id() + " " + v1::ExclusionReason_Name(e.reason()) + " (" + e.aircraft_serial() +
@@ -97,6 +129,10 @@ int RunChart(RivetClient& client, const std::string& part_number, const std::str
   request.set_baseline_count(flags.baseline_count);
   if (flags.frozen_centre_um) request.set_frozen_centre_um(*flags.frozen_centre_um);
   if (flags.frozen_sigma_um) request.set_frozen_sigma_um(*flags.frozen_sigma_um);
+  if (!flags.rules.empty() || flags.run_lengths.ByteSizeLong() > 0) {
+    *request.mutable_rules() = flags.run_lengths;
+    for (const int rule : flags.rules) request.mutable_rules()->add_enabled(rule);
+  }
   v1::ControlChart chart;
   const grpc::Status status = client.statistics().GetControlChart(client.NewContext().get(), request, &chart);
   if (!status.ok()) return ReportStatus(status, "stats --chart");

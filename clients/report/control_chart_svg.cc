@@ -93,7 +93,7 @@ std::string RenderViolations(const ControlChart& c) {
     for (const std::string& id : v.result_ids()) ids += (ids.empty() ? "" : " ") + id;
     html += "<tr class=\"violation\"" + Attr("data-rule", std::to_string(v.rule())) +
             Attr("data-points", std::to_string(v.result_ids_size())) + "><td>" + std::to_string(v.rule()) +
-            ": " + std::string(core::NelsonRuleName(v.rule())) + "</td><td>" +
+            ": " + EscapeHtml(AppliedRuleName(c, v.rule())) + "</td><td>" +
             std::to_string(v.result_ids_size()) + "</td><td class=\"ids\">" + EscapeHtml(ids) +
             "</td></tr>\n";
   }
@@ -113,7 +113,46 @@ std::string Caption(const ControlChartPanel& panel) {
          " result(s) left out (degraded, no height or superseded).</figcaption>\n";
 }
 
+// "Nelson tests applied: 1 (one point beyond 3 sigma), 2 (9 in a row ...)."
+std::string AppliedRulesNote(const ControlChart& c) {
+  std::string text;
+  for (const int rule : AppliedRules(c)) {
+    if (!text.empty()) text += ", ";
+    text.append(std::to_string(rule)).append(" (").append(AppliedRuleName(c, rule)).append(")");
+  }
+  return "<p class=\"note rules-applied\">Nelson tests applied: " + EscapeHtml(text) + ".</p>\n";
+}
+
+std::string RulesAttribute(const ControlChart& c) {
+  std::string rules;
+  for (const int rule : AppliedRules(c)) {
+    if (!rules.empty()) rules += ',';
+    rules += std::to_string(rule);
+  }
+  return rules;
+}
+
 }  // namespace
+
+std::vector<int> AppliedRules(const ControlChart& c) {
+  if (!c.has_rules() || c.rules().enabled_size() == 0) return {1, 2, 3, 4};
+  return {c.rules().enabled().begin(), c.rules().enabled().end()};
+}
+
+std::string AppliedRuleName(const ControlChart& c, int rule) {
+  if (!c.has_rules()) return std::string(core::NelsonRuleName(rule));
+  const rivet::v1::NelsonRules& r = c.rules();
+  switch (rule) {
+    case 2: return core::NelsonRuleName(2, r.rule2_run(), 0);
+    case 3: return core::NelsonRuleName(3, r.rule3_run(), 0);
+    case 4: return core::NelsonRuleName(4, r.rule4_run(), 0);
+    case 5: return core::NelsonRuleName(5, r.rule5_points(), r.rule5_window());
+    case 6: return core::NelsonRuleName(6, r.rule6_points(), r.rule6_window());
+    case 7: return core::NelsonRuleName(7, r.rule7_run(), 0);
+    case 8: return core::NelsonRuleName(8, r.rule8_run(), 0);
+    default: return std::string(core::NelsonRuleName(rule));
+  }
+}
 
 std::string RenderControlCharts(const PartReportInput& input) {
   std::string html;
@@ -123,9 +162,10 @@ std::string RenderControlCharts(const PartReportInput& input) {
         "results.</p>\n";
   }
   for (const ControlChartPanel& panel : input.control_charts) {
-    html += "<figure class=\"control-chart\"" + Attr("data-series", panel.series) + ">\n" + Caption(panel) +
+    html += "<figure class=\"control-chart\"" + Attr("data-series", panel.series) +
+            Attr("data-rules-applied", RulesAttribute(panel.chart)) + ">\n" + Caption(panel) +
             RenderChart(panel.chart, "Individuals control chart of " + panel.title) +
-            RenderViolations(panel.chart) + "</figure>\n";
+            AppliedRulesNote(panel.chart) + RenderViolations(panel.chart) + "</figure>\n";
   }
   for (const std::string& note : input.control_chart_notes) {
     html += "<p class=\"note control-chart-note\">" + EscapeHtml(note) + "</p>\n";

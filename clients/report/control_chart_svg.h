@@ -4,6 +4,7 @@
 // Nelson test drawn large and red, and a table of the violations with the
 // result ids. The limits, rules and flags are the server's (GetControlChart): drawn, not computed.
 #include <string>
+#include <vector>
 
 #include "clients/report/part_report.h"
 
@@ -11,5 +12,11 @@ namespace rivet::report {
 
 // The "Control charts" section's content: every panel of input.control_charts, then its notes.
 std::string RenderControlCharts(const PartReportInput& input);
+
+// Rule `rule`'s name at the run lengths `chart` says it was tested with (Nelson's own when the
+// chart does not say: an older rivetd, which tested 1-4 at Nelson's lengths). rivetctl's too.
+std::string AppliedRuleName(const rivet::v1::ControlChart& chart, int rule);
+// The tests `chart` applied, in order (1-4 when it does not say).
+std::vector<int> AppliedRules(const rivet::v1::ControlChart& chart);
 
 }  // namespace rivet::report

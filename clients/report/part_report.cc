@@ -666,7 +666,7 @@ std::string RenderPartReport(const PartReportInput& input) {
   html +=
       "<section>\n<h2>Histogram of rivet mean heights</h2>\n" + RenderHistogram(statistics) + "</section>\n";
   html += "<section>\n<h2>Run chart</h2>\n" + RenderRunChart(input) + "</section>\n";
-  html += "<section id=\"control-charts\">\n<h2>Control charts (individuals, Nelson tests 1-4)</h2>\n" +
+  html += "<section id=\"control-charts\">\n<h2>Control charts (individuals, Nelson's tests)</h2>\n" +
           RenderControlCharts(input) + "</section>\n";
   if (const std::string map = RenderPartMap(statistics); !map.empty()) {
     html += "<section>\n<h2>Part map</h2>\n" + map + "</section>\n";

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "clients/report/control_chart_svg.h"
 #include "clients/report/page_probe.h"
 #include "clients/report/sample_report.h"
 #include "core/stats/nelson_rules.h"
@@ -339,7 +340,18 @@ TEST(PartReport, ViolationRowsNameTheirRule) {
     v->set_rule(rule);
     v->add_result_ids(chart.points(0).result_id());
   }
-  const std::string html = RenderPartReport(input);
+  // The chart states its run lengths (Nelson's here): each name carries them.
+  std::string html = RenderPartReport(input);
+  for (int rule = 1; rule <= core::kNelsonRuleCount; ++rule) {
+    EXPECT_NE(html.find("<td>" + std::to_string(rule) + ": " + AppliedRuleName(chart, rule) + "</td>"),
+              std::string::npos)
+        << rule;
+  }
+  EXPECT_NE(html.find("<td>7: 15 in a row within 1 sigma of the centre</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>5: 2 of 3 in a row beyond 2 sigma on one side</td>"), std::string::npos);
+  // An older rivetd's chart does not state its rules: it tested 1-4 at Nelson's lengths.
+  chart.clear_rules();
+  html = RenderPartReport(input);
   for (int rule = 1; rule <= core::kNelsonRuleCount; ++rule) {
     EXPECT_NE(
         html.find("<td>" + std::to_string(rule) + ": " + std::string(core::NelsonRuleName(rule)) + "</td>"),
@@ -347,6 +359,30 @@ TEST(PartReport, ViolationRowsNameTheirRule) {
         << rule;
   }
   EXPECT_NE(html.find("<td>7: fifteen in a row within 1 sigma of the centre</td>"), std::string::npos);
+}
+
+// Each chart states the tests it applied and their run lengths, as the server answered them.
+TEST(PartReport, ChartsStateTheRulesApplied) {
+  PartReportInput input = SamplePartReport();
+  ASSERT_FALSE(input.control_charts.empty());
+  std::string html = RenderPartReport(input);
+  EXPECT_EQ(AttrOf(Tags(html, "<figure class=\"control-chart\"").at(0), "data-rules-applied"), "1,2,3,4");
+  EXPECT_NE(html.find("Nelson tests applied: 1 (one point beyond 3 sigma), 2 (9 in a row on one side of the "
+                      "centre), 3 (6 in a row steadily rising or falling), 4 (14 in a row alternating up "
+                      "and down)."),
+            std::string::npos);
+  rivet::v1::NelsonRules& rules = *input.control_charts[0].chart.mutable_rules();
+  rules.clear_enabled();
+  for (const int rule : {1, 5, 8}) rules.add_enabled(rule);
+  rules.set_rule5_points(3);
+  rules.set_rule5_window(4);
+  rules.set_rule8_run(6);
+  html = RenderPartReport(input);
+  EXPECT_EQ(AttrOf(Tags(html, "<figure class=\"control-chart\"").at(0), "data-rules-applied"), "1,5,8");
+  EXPECT_NE(html.find("Nelson tests applied: 1 (one point beyond 3 sigma), 5 (3 of 4 in a row beyond 2 sigma "
+                      "on one side), 8 (6 in a row beyond 1 sigma, either side)."),
+            std::string::npos)
+      << html.substr(html.find("rules-applied"), 300);
 }
 
 TEST(PartReport, EscapesEveryUserText) {

@@ -281,6 +281,7 @@ ControlChartPanel Chart(const std::string& title, const std::string& series,
   core::ControlChartOptions options;
   options.baseline_count = baseline_count;
   api::ToProto(core::BuildIndividualsChart(values, options), &panel.chart);
+  api::ToProto(options, panel.chart.mutable_rules());
   return panel;
 }
 

@@ -90,11 +90,27 @@ std::string ControlChartOptions::Check() const {
     return "a frozen baseline needs a finite centre and a sigma > 0";
   if (!(sigma_multiplier > 0.0)) return "sigma_multiplier must be > 0 (default 3)";
   if (!(d2 > 0.0) || !(d4 > 0.0)) return "d2 and d4 must be > 0 (1.128 and 3.267 for a span of 2)";
-  if (rule2_run < 2 || rule3_run < 3 || rule4_run < 3)
-    return "run lengths must be >= 2 (rule 2) and >= 3 (rules 3 and 4)";
-  if (rule5_points < 1 || rule5_window < rule5_points || rule6_points < 1 || rule6_window < rule6_points)
-    return "rules 5 and 6 need 1 <= points <= window (2 of 3 and 4 of 5 by default)";
-  if (rule7_run < 2 || rule8_run < 2) return "run lengths must be >= 2 (rules 7 and 8)";
+  return CheckRules();
+}
+
+std::string ControlChartOptions::CheckRules() const {
+  // Each bound once, named by its field (the API's NelsonRules uses the same names).
+  const auto at_least = [](const char* name, int value, int minimum, const char* why) {
+    return value >= minimum ? std::string()
+                            : std::string(name) + " " + std::to_string(value) +
+                                  " must be >= " + std::to_string(minimum) + " (" + why + ")";
+  };
+  for (const std::string& problem :
+       {at_least("rule2_run", rule2_run, 2, "a run is two points or more; Nelson's 9"),
+        at_least("rule3_run", rule3_run, 3, "a trend is two steps or more; Nelson's 6"),
+        at_least("rule4_run", rule4_run, 3, "an alternation is two steps or more; Nelson's 14"),
+        at_least("rule5_points", rule5_points, 1, "Nelson's 2"),
+        at_least("rule5_window", rule5_window, rule5_points, "the window holds the points; Nelson's 3"),
+        at_least("rule6_points", rule6_points, 1, "Nelson's 4"),
+        at_least("rule6_window", rule6_window, rule6_points, "the window holds the points; Nelson's 5"),
+        at_least("rule7_run", rule7_run, 2, "a run is two points or more; Nelson's 15"),
+        at_least("rule8_run", rule8_run, 2, "a run is two points or more; Nelson's 8")})
+    if (!problem.empty()) return problem;
   for (const int rule : enabled_rules)
     if (rule < 1 || rule > kNelsonRuleCount)
       return "enabled rule " + std::to_string(rule) + " is not one of Nelson's tests 1 .. 8";

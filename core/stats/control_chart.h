@@ -72,7 +72,8 @@ struct ControlChartOptions {
   int rule7_run = 15;                          // points within 1 sigma
   int rule8_run = 8;                           // points beyond 1 sigma, either side
   std::set<int> enabled_rules = {1, 2, 3, 4};  // the rules tested, each 1 .. 8
-  std::string Check() const;
+  std::string Check() const;                   // every option: "" or what is wrong
+  std::string CheckRules() const;              // the rules' options alone, each problem naming its field
 };
 
 struct RuleViolation {

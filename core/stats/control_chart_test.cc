@@ -233,15 +233,26 @@ TEST(IndividualsChart, Refusals) {
   bad = {};
   bad.baseline_count = 1;
   EXPECT_NE(bad.Check(), "");
+  // Each rule's bound names its field, and the smallest accepted value passes.
   bad = {};
   bad.rule3_run = 2;
-  EXPECT_NE(bad.Check(), "");
+  EXPECT_EQ(bad.Check().rfind("rule3_run 2 must be >= 3", 0), 0u) << bad.Check();
+  bad.rule3_run = 3;
+  EXPECT_EQ(bad.Check(), "");
   bad = {};
   bad.rule5_points = 4;  // 4 of 3
-  EXPECT_NE(bad.Check(), "");
+  EXPECT_EQ(bad.CheckRules().rfind("rule5_window 3 must be >= 4", 0), 0u) << bad.CheckRules();
+  bad = {};
+  bad.rule6_points = 0;
+  EXPECT_EQ(bad.Check().rfind("rule6_points 0 must be >= 1", 0), 0u) << bad.Check();
   bad = {};
   bad.rule7_run = 1;
-  EXPECT_NE(bad.Check(), "");
+  EXPECT_EQ(bad.Check().rfind("rule7_run 1 must be >= 2", 0), 0u) << bad.Check();
+  bad = {};
+  bad.rule8_run = 1;
+  EXPECT_EQ(bad.Check().rfind("rule8_run 1 must be >= 2", 0), 0u) << bad.Check();
+  bad.rule8_run = 2;
+  EXPECT_EQ(bad.Check(), "");
   bad = {};
   bad.enabled_rules = {1, 9};
   EXPECT_NE(bad.Check().find("enabled rule 9"), std::string::npos);

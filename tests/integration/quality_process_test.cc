@@ -298,6 +298,44 @@ void CheckControlCharts() {
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("rule 1 (1 points): " + ids[0]), std::string::npos) << text.output;
 
+  // Nelson's tests 5-8 and their run lengths from the command line, stated back. Against that
+  // frozen baseline the four points are all beyond 3 sigma on one side: rule 5 (2 of 3 beyond 2
+  // sigma) and rule 8 at a run of 4 take all four; at Nelson's 8 a run of 4 is none.
+  const std::vector<std::string> frozen_flags = {"--chart", "--rivet",           "R9", "--frozen-centre-um",
+                                                 "0",       "--frozen-sigma-um", "1"};
+  std::vector<std::string> args = {"stats", "--rules", "5,8", "--rule8-run", "4", Q::Part(), "--json"};
+  args.insert(args.end(), frozen_flags.begin(), frozen_flags.end());
+  const json rules58 = Q::CtlJson(args);
+  EXPECT_EQ(rules58["rules"]["enabled"], json::array({5, 8})) << rules58["rules"].dump();
+  EXPECT_EQ(rules58["rules"]["rule8Run"], 4);
+  EXPECT_EQ(rules58["rules"]["rule5Window"], 3);
+  std::map<int, std::set<std::string>> by_rule;
+  for (const json& violation : rules58["violations"]) {
+    by_rule[violation["rule"]].insert(violation["resultIds"].begin(), violation["resultIds"].end());
+  }
+  EXPECT_EQ(by_rule.size(), 2u);
+  EXPECT_EQ(by_rule[5], charted);
+  EXPECT_EQ(by_rule[8], charted);
+  args = {"stats", Q::Part(), "--rules", "5,8"};
+  args.insert(args.end(), frozen_flags.begin(), frozen_flags.end());
+  const CommandResult nelson = Q::Ctl(args);
+  ASSERT_EQ(nelson.exit_code, 0) << nelson.output;
+  EXPECT_NE(nelson.output.find("Nelson tests applied:\n  rule 5: 2 of 3 in a row beyond 2 sigma on one "
+                               "side\n  rule 8: 8 in a row beyond 1 sigma, either side\n"),
+            std::string::npos)
+      << nelson.output;
+  EXPECT_NE(nelson.output.find("rule violations: 1\n  rule 5 (4 points)"), std::string::npos)
+      << nelson.output;
+  args.insert(args.end(), {"--rule5-points", "3", "--rule5-window", "2"});
+  const CommandResult bad_window = Q::Ctl(args);
+  EXPECT_EQ(bad_window.exit_code, 2) << bad_window.output;  // INVALID_ARGUMENT from rivetd
+  EXPECT_NE(bad_window.output.find("rules.rule5_window 2 must be >= 3"), std::string::npos)
+      << bad_window.output;
+  const CommandResult bad_rule = Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9", "--rules", "1,9"});
+  EXPECT_EQ(bad_rule.exit_code, 2) << bad_rule.output;
+  EXPECT_NE(bad_rule.output.find("rules.enabled rule 9 is not one of Nelson's tests"), std::string::npos)
+      << bad_rule.output;
+
   // The device over time: every counted result of the head, in measurement order.
   const json device = Q::CtlJson({"stats", "--chart", "--device", Q::Device(), "--baseline", "5", "--json"});
   ASSERT_GE(device["points"].size(), 5u);
