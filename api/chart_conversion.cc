@@ -20,10 +20,13 @@ void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* m) {
   m->set_mr_ucl_um(chart.mr_ucl);
   m->set_baseline_points(chart.baseline_points);
   m->set_baseline_complete(chart.baseline_complete);
+  m->set_baseline_excluded(static_cast<int>(chart.baseline_excluded.size()));
   for (int i = 0; i < m->points_size(); ++i) {
     rivet::v1::ChartPoint* point = m->mutable_points(i);
     if (i > 0) point->set_moving_range_um(chart.moving_ranges[static_cast<std::size_t>(i) - 1]);
-    point->set_baseline(i < chart.baseline_points);
+    point->set_baseline(i < chart.baseline_span &&
+                        std::find(chart.baseline_excluded.begin(), chart.baseline_excluded.end(), i) ==
+                            chart.baseline_excluded.end());
   }
   for (const int index : chart.moving_range_beyond) m->mutable_points(index)->set_moving_range_beyond(true);
   for (const core::RuleViolation& violation : chart.violations) {

@@ -1,5 +1,7 @@
 #include "api/quality_conversion.h"
 
+#include <map>
+
 #include "api/chart_conversion.h"
 #include "api/record_conversion.h"
 
@@ -127,6 +129,27 @@ void ToProto(const core::IndividualsChart& chart, const std::vector<storage::Mea
     point->set_value_um(p.mean_height_um);
   }
   ToProto(chart, m);
+}
+
+void ToProto(const storage::AssignableCauseRecord& record, v1::AssignableCause* m) {
+  m->set_flag_id(record.flag_id);
+  m->set_result_id(record.result_id);
+  m->set_device_id(record.device_id);
+  m->set_flagged(record.flagged);
+  m->set_reason(record.reason);
+  m->set_flagged_by(record.flagged_by);
+  *m->mutable_flagged_at() = ToTimestamp(record.flagged_at_us);
+}
+
+void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,
+             const std::vector<storage::AssignableCauseRecord>& causes, v1::ControlChart* m) {
+  ToProto(chart, points, m);
+  std::map<std::string, const storage::AssignableCauseRecord*> by_result;
+  for (const storage::AssignableCauseRecord& cause : causes) by_result[cause.result_id] = &cause;
+  for (v1::ChartPoint& point : *m->mutable_points()) {
+    if (const auto found = by_result.find(point.result_id()); found != by_result.end())
+      ToProto(*found->second, point.mutable_assignable_cause());
+  }
 }
 
 }  // namespace rivet::api

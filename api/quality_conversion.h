@@ -15,6 +15,11 @@ void ToProto(const core::ExcludedMeasurement& excluded, rivet::v1::ExcludedResul
 void ToProto(const core::GaugeStudyResult& result, rivet::v1::GaugeStudy* message);
 void ToProto(const core::Type1StudyResult& result, rivet::v1::Type1Study* message);
 // The chart of `points` (the series' measurements, in chart order).
+void ToProto(const storage::AssignableCauseRecord& record, rivet::v1::AssignableCause* message);
+// `points` in chart order; `causes` the records in force of any of them (a flagged one within the
+// baseline was left out of the limits, as chart says).
+void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,
+             const std::vector<storage::AssignableCauseRecord>& causes, rivet::v1::ControlChart* message);
 void ToProto(const core::IndividualsChart& chart, const std::vector<storage::MeasurementSummary>& points,
              rivet::v1::ControlChart* message);
 

@@ -44,6 +44,9 @@ constexpr std::array kRequiredRoles = {
     std::pair{std::string_view("ActivateCalibration"), Role::kAdmin},
     // The interval and MPE decide which heads may measure: the plant's quality rule.
     std::pair{std::string_view("SetDeviceCheckSettings"), Role::kAdmin},
+    // Leaves points out of the Phase I limits that every later point is judged against: a
+    // quality decision, not the measuring operator's (who could otherwise hide their own points).
+    std::pair{std::string_view("FlagAssignableCause"), Role::kAdmin},
 };
 
 // Identities are stored and logged: control characters as \xNN, and bounded in length.

@@ -4,13 +4,18 @@
 // readings are numbered, core/stats computes. The request's own mistakes are INVALID_ARGUMENT;
 // stored results that do not (yet) make an analysable study or chart are FAILED_PRECONDITION,
 // with the core's message naming what is missing and the count of results left out.
+#include <spdlog/spdlog.h>
+
 #include <cmath>
 #include <map>
+#include <set>
 
 #include "api/chart_conversion.h"
 #include "api/quality_conversion.h"
 #include "api/record_conversion.h"
 #include "core/util/error.h"
+#include "server/auth.h"
+#include "server/logging.h"
 #include "server/statistics_service.h"
 #include "server/status.h"
 
@@ -169,6 +174,18 @@ core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
   return options;
 }
 
+// The chart indices of the results whose record in force flags an assignable cause.
+std::set<int> FlaggedIndices(const std::vector<std::string>& ids,
+                             const std::vector<storage::AssignableCauseRecord>& causes) {
+  std::set<std::string> flagged;
+  for (const storage::AssignableCauseRecord& cause : causes)
+    if (cause.flagged) flagged.insert(cause.result_id);
+  std::set<int> indices;
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (flagged.count(ids[i]) != 0) indices.insert(static_cast<int>(i));
+  return indices;
+}
+
 }  // namespace
 
 grpc::Status StatisticsService::GetGaugeStudy(grpc::ServerContext* context,
@@ -244,7 +261,7 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
                                                 v1::ControlChart* response) {
   return GuardedCall("GetControlChart", context, access_, [&](const Caller&) {
     const auto [filter, kind] = ChartFilter(*request);
-    const core::ControlChartOptions options = ChartOptions(*request);
+    core::ControlChartOptions options = ChartOptions(*request);
     const std::vector<storage::MeasurementSummary> rows = repository_.Summaries(filter);
     const std::string series = kind == core::ChartSeriesKind::kRivetPosition
                                    ? "rivet " + filter.rivet_id + " of part " + filter.part_number
@@ -254,17 +271,40 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
     }
     const core::ChartSeries chart_series = core::AssembleChartSeries(rows, kind);
     std::vector<double> values;
-    for (const storage::MeasurementSummary& point : chart_series.points)
+    std::vector<std::string> ids;
+    for (const storage::MeasurementSummary& point : chart_series.points) {
       values.push_back(point.mean_height_um);
+      ids.push_back(point.result_id);
+    }
+    const std::vector<storage::AssignableCauseRecord> causes = repository_.AssignableCausesInForce(ids);
+    options.assignable_causes = FlaggedIndices(ids, causes);
     const core::IndividualsChart chart = Analysed("the chart of " + series, chart_series.excluded, [&] {
       return core::BuildIndividualsChart(values, options);
     });
-    api::ToProto(chart, chart_series.points, response);
+    api::ToProto(chart, chart_series.points, causes, response);
     response->set_frozen(options.frozen.has_value());
     api::ToProto(options, response->mutable_rules());
     for (const core::ExcludedMeasurement& excluded : chart_series.excluded) {
       api::ToProto(excluded, response->add_excluded());
     }
+  });
+}
+
+grpc::Status StatisticsService::FlagAssignableCause(grpc::ServerContext* context,
+                                                    const v1::FlagAssignableCauseRequest* request,
+                                                    v1::AssignableCause* response) {
+  return GuardedCall("FlagAssignableCause", context, access_, [&](const Caller& caller) {
+    RequireText(request->result_id(), "result_id");
+    RequireText(request->reason(), "reason");
+    storage::AssignableCauseRecord record;
+    record.result_id = request->result_id();
+    record.flagged = !request->withdraw();
+    record.reason = request->reason();
+    record.flagged_by = caller.identity;
+    const storage::AssignableCauseRecord stored = repository_.AddAssignableCause(record);
+    api::ToProto(stored, response);
+    spdlog::info("assignable cause result={} flagged={} by={}", LogQuoted(stored.result_id), stored.flagged,
+                 LogQuoted(caller.identity));
   });
 }
 

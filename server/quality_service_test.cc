@@ -288,5 +288,70 @@ TEST_F(QualityServiceTest, ControlChartRunsTheRulesAndRunLengthsAskedForAndSaysW
   refused([](v1::NelsonRules& r) { r.add_enabled(5); }, "rules.enabled names rule 5 twice");
 }
 
+// A flagged point leaves the Phase I limits (its moving ranges too), is still charted and marked;
+// a withdrawal is a record of its own that brings it back. Bad flags store nothing.
+TEST_F(QualityServiceTest, AssignableCausesLeaveThePhaseOneLimitsAndAreStatedPerPoint) {
+  const std::vector<double> heights = {10.0, 11.0, 10.0, 11.0, 40.0, 10.0, 11.0, 10.0, 11.0, 10.0};
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    ids.push_back(Store("R5", heights[i], "", "", "MSN-" + std::to_string(i + 1)));
+  }
+  const auto flag = [&](const std::string& id, const std::string& reason, bool withdraw,
+                        v1::AssignableCause* stored) {
+    v1::FlagAssignableCauseRequest request;
+    request.set_result_id(id);
+    request.set_reason(reason);
+    request.set_withdraw(withdraw);
+    return Ask(&v1::StatisticsService::Stub::FlagAssignableCause, request, stored);
+  };
+  v1::AssignableCause stored;
+  ExpectStatus(flag(ids[4], "", false, &stored), grpc::StatusCode::INVALID_ARGUMENT, "reason is required");
+  ExpectStatus(flag("", "x", false, &stored), grpc::StatusCode::INVALID_ARGUMENT, "result_id is required");
+  ExpectStatus(flag("res-none", "worn nosepiece", false, &stored), grpc::StatusCode::NOT_FOUND,
+               "no measurement has result id 'res-none'");
+  EXPECT_TRUE(repository_->ListAssignableCauses(ids[4]).empty());
+
+  v1::GetControlChartRequest request;
+  request.set_part_number("P-1");
+  request.set_rivet_id("R5");
+  request.set_baseline_count(10);
+  v1::ControlChart chart;
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  EXPECT_EQ(chart.baseline_points(), 10);
+  EXPECT_EQ(chart.baseline_excluded(), 0);
+  EXPECT_NEAR(chart.centre_um(), 134.0 / 10.0, 1e-9);
+
+  ASSERT_TRUE(flag(ids[4], "rivet gun pressure low", false, &stored).ok());
+  EXPECT_TRUE(stored.flagged());
+  EXPECT_EQ(stored.device_id(), "RH-1");
+  EXPECT_FALSE(stored.flagged_by().empty());
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  EXPECT_EQ(chart.baseline_points(), 9);
+  EXPECT_EQ(chart.baseline_excluded(), 1);
+  EXPECT_NEAR(chart.centre_um(), 94.0 / 9.0, 1e-9);
+  EXPECT_NEAR(chart.mr_centre_um(), 1.0, 1e-9);  // the seven ranges between 10s and 11s
+  ASSERT_EQ(chart.points_size(), 10);
+  EXPECT_EQ(chart.points(4).result_id(), ids[4]);
+  EXPECT_TRUE(chart.points(4).assignable_cause().flagged());
+  EXPECT_EQ(chart.points(4).assignable_cause().reason(), "rivet gun pressure low");
+  EXPECT_FALSE(chart.points(4).baseline());
+  EXPECT_TRUE(chart.points(3).baseline());
+  EXPECT_FALSE(chart.points(3).has_assignable_cause());
+  ASSERT_FALSE(chart.points(4).rules().empty());  // still tested: beyond the tighter limits
+  EXPECT_EQ(chart.points(4).rules(0), 1);
+
+  // Withdrawn: a second record; the chart is as before the flag, the point says why.
+  ASSERT_TRUE(flag(ids[4], "pressure log was fine", true, &stored).ok());
+  EXPECT_FALSE(stored.flagged());
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  EXPECT_EQ(chart.baseline_points(), 10);
+  EXPECT_EQ(chart.baseline_excluded(), 0);
+  EXPECT_NEAR(chart.centre_um(), 134.0 / 10.0, 1e-9);
+  EXPECT_TRUE(chart.points(4).baseline());
+  EXPECT_FALSE(chart.points(4).assignable_cause().flagged());
+  EXPECT_EQ(chart.points(4).assignable_cause().reason(), "pressure log was fine");
+  EXPECT_EQ(repository_->ListAssignableCauses(ids[4]).size(), 2u);
+}
+
 }  // namespace
 }  // namespace rivet::server

@@ -25,6 +25,9 @@ class StatisticsService final : public rivet::v1::StatisticsService::Service {
                              rivet::v1::Type1Study* response) override;
   grpc::Status GetControlChart(grpc::ServerContext* context, const rivet::v1::GetControlChartRequest* request,
                                rivet::v1::ControlChart* response) override;
+  grpc::Status FlagAssignableCause(grpc::ServerContext* context,
+                                   const rivet::v1::FlagAssignableCauseRequest* request,
+                                   rivet::v1::AssignableCause* response) override;
 
  private:
   storage::Repository& repository_;

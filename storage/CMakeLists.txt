@@ -55,6 +55,7 @@ rivet_add_library(rivet_storage_open
 # The interface's suites, on both backends.
 rivet_add_test(storage_test
   SRCS repository_test.cc repository_study_test.cc repository_device_check_test.cc
+       repository_assignable_cause_test.cc
   DEPS rivet_storage_test_records rivet_storage_test_databases rivet_core_stats
   PREFIX storage.
   PROPERTIES ${RIVET_POSTGRES_TEST_PROPERTIES})

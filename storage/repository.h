@@ -172,6 +172,20 @@ struct DeviceCheckRecord {
   std::int64_t checked_at_us = 0;  // assigned when stored
 };
 
+// A quality engineer's statement that a measurement has an assignable cause (a special cause
+// found and named), or the withdrawal of one: append-only, the latest record of a result is in
+// force. Phase I control limits leave the flagged points out (core/stats/control_chart.h); the
+// measurement itself is never changed.
+struct AssignableCauseRecord {
+  std::int64_t flag_id = 0;        // assigned when stored, increasing
+  std::string result_id;           // the measurement's
+  std::string device_id;           // the measurement's, copied when stored
+  bool flagged = true;             // false: withdraws an earlier flag
+  std::string reason;              // why (or why withdrawn), required
+  std::string flagged_by;          // the caller's identity, required
+  std::int64_t flagged_at_us = 0;  // microseconds since the Unix epoch, UTC; assigned when stored
+};
+
 struct RepositoryOptions {
   int busy_timeout_ms = 5000;  // how long a writer waits for another process's lock
   int max_connections = 4;     // pooled connections, 1..64; more callers wait for one
@@ -246,6 +260,16 @@ class Repository {
   virtual std::optional<DeviceCheckRecord> GetLatestDeviceCheck(const std::string& device_id) = 0;
   // Its checks, newest first, at most `limit` (1..1000).
   virtual std::vector<DeviceCheckRecord> ListDeviceChecks(const std::string& device_id, int limit) = 0;
+
+  // --- assignable causes of measurements (append-only) ---
+  // Stores the record (flag_id, device_id and flagged_at_us assigned). NotFoundError when the
+  // result is unknown; std::invalid_argument for an empty reason or flagged_by.
+  virtual AssignableCauseRecord AddAssignableCause(const AssignableCauseRecord& record) = 0;
+  // The record in force of each of `result_ids` that has one, in the order of `result_ids`;
+  // every record of one result, newest first, with ListAssignableCauses.
+  virtual std::vector<AssignableCauseRecord> AssignableCausesInForce(
+      const std::vector<std::string>& result_ids) = 0;
+  virtual std::vector<AssignableCauseRecord> ListAssignableCauses(const std::string& result_id) = 0;
 
   // --- health ---
   // Empty when the database can serve; otherwise why not (it cannot be read, or a newer

@@ -9,12 +9,14 @@
 //                                             f returns, rolled back when it throws
 //   void LockDevice(Session&, device_id)      inside Write: one writer per device at a time
 // and the methods that are its own (AddMeasurement, HealthProblem).
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "storage/repository.h"
 #include "storage/repository_rules.h"
+#include "storage/rows/assignable_cause_queries.h"
 #include "storage/rows/device_check_queries.h"
 #include "storage/rows/session_queries.h"
 
@@ -174,6 +176,38 @@ class SqlRepository : public Repository {
 
   std::vector<DeviceCheckRecord> ListDeviceChecks(const std::string& device_id, int limit) final {
     return Read([&](Session& session) { return ReadDeviceChecks(session, device_id, limit); });
+  }
+
+  // --- assignable causes: under the measurement's device's lock, as its checks, so that the
+  // records of one result are numbered in the order they commit ---
+
+  AssignableCauseRecord AddAssignableCause(const AssignableCauseRecord& record) final {
+    AssignableCauseRecord stored = AssignableCauseToStore(record);
+    self().Write([&](Session& session) {
+      stored.device_id = MeasurementDevice(session, stored.result_id);
+      self().LockDevice(session, stored.device_id);
+      stored = InsertAssignableCause(session, std::move(stored));
+    });
+    return stored;
+  }
+
+  std::vector<AssignableCauseRecord> AssignableCausesInForce(
+      const std::vector<std::string>& result_ids) final {
+    // One snapshot, so that every result's record is read as of the same moment.
+    return self().Snapshot([&](Session& session) {
+      std::vector<AssignableCauseRecord> in_force;
+      for (const std::string& id : result_ids) {
+        std::vector<AssignableCauseRecord> latest = ReadAssignableCauses(session, id, 1);
+        if (!latest.empty()) in_force.push_back(std::move(latest.front()));
+      }
+      return in_force;
+    });
+  }
+
+  std::vector<AssignableCauseRecord> ListAssignableCauses(const std::string& result_id) final {
+    return Read([&](Session& session) {
+      return ReadAssignableCauses(session, result_id, std::numeric_limits<std::int64_t>::max());
+    });
   }
 
  private:

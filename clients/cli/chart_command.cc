@@ -3,6 +3,7 @@
 #include <google/protobuf/util/time_util.h>
 
 #include <cstdio>
+#include <memory>
 
 #include "api/conversion.h"
 #include "clients/cli/exit_codes.h"
@@ -73,6 +74,22 @@ std::string RuleNames(const v1::ControlChart& c) {
   return text;
 }
 
+// The points flagged with an assignable cause ("AC" in the table), with who, when and why.
+std::string AssignableCausesText(const v1::ControlChart& c) {
+  const int span = c.frozen() ? 0 : c.baseline_points() + c.baseline_excluded();
+  std::string text;
+  int count = 0;
+  for (int i = 0; i < c.points_size(); ++i) {
+    const v1::ChartPoint& p = c.points(i);
+    if (!p.assignable_cause().flagged()) continue;
+    ++count;
+    text += "  " + p.result_id() + (i < span ? " (left out of the limits)" : " (not in the baseline)") +
+            ": " + p.assignable_cause().reason() + " (" + p.assignable_cause().flagged_by() + ", " +
+            google::protobuf::util::TimeUtil::ToString(p.assignable_cause().flagged_at()) + ")\n";
+  }
+  return "assignable causes: " + std::to_string(count) + "\n" + text;
+}
+
 }  // namespace
 
 std::string ControlChartText(const v1::ControlChart& c, const std::string& title) {
@@ -87,7 +104,11 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
   if (c.frozen()) {
     text += "limits from a frozen baseline\n";
   } else {
-    std::snprintf(line, sizeof(line), "limits from the first %d points%s\n", c.baseline_points(),
+    const std::string less = c.baseline_excluded() > 0 ? " less " + std::to_string(c.baseline_excluded()) +
+                                                             " with an assignable cause"
+                                                       : "";
+    std::snprintf(line, sizeof(line), "limits from the first %d points%s%s\n",
+                  c.baseline_points() + c.baseline_excluded(), less.c_str(),
                   c.baseline_complete() ? "" : " (fewer than the baseline asks for: provisional)");
     text += line;
   }
@@ -99,6 +120,7 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
     std::string rules;
     for (const int rule : p.rules()) rules += (rules.empty() ? "" : ",") + std::to_string(rule);
     if (p.moving_range_beyond()) rules += rules.empty() ? "MR" : ",MR";
+    if (p.assignable_cause().flagged()) rules += rules.empty() ? "AC" : ",AC";  // an assignable cause
     points.Add({std::to_string(++index), google::protobuf::util::TimeUtil::ToString(p.measured_at()),
                 p.aircraft_serial(), p.part_number(), p.rivet_id(), p.device_id(), Fixed(p.value_um(), 3),
                 p.has_moving_range_um() ? Fixed(p.moving_range_um(), 3) : "-", rules.empty() ? "-" : rules,
@@ -112,12 +134,46 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
     text += "  rule " + std::to_string(v.rule()) + " (" + std::to_string(v.result_ids_size()) +
             " points): " + ids + "\n";
   }
+  text += AssignableCausesText(c);
   text += "results left out: " + std::to_string(c.excluded_size()) + "\n";
   for (const v1::ExcludedResult& e : c.excluded()) {
     text += "  " + e.result_id() + " " + v1::ExclusionReason_Name(e.reason()) + " (" + e.aircraft_serial() +
             " " + e.rivet_id() + ")\n";
   }
   return text;
+}
+
+void AddFlagCommand(CLI::App& app, const ClientOptions& connection, int& exit_code) {
+  auto request = std::make_shared<v1::FlagAssignableCauseRequest>();
+  CLI::App* command = app.add_subcommand(
+      "flag", "flag a result as having an assignable cause, left out of Phase I control limits (admin)");
+  command
+      ->add_option_function<std::string>(
+          "result_id", [request](const std::string& id) { request->set_result_id(id); }, "the result")
+      ->required();
+  command
+      ->add_option_function<std::string>(
+          "--reason", [request](const std::string& reason) { request->set_reason(reason); },
+          "the cause found (or why the flag is withdrawn)")
+      ->required();
+  command->add_flag_function(
+      "--withdraw", [request](std::int64_t count) { request->set_withdraw(count > 0); },
+      "withdraw the result's flag (stored as a record of its own)");
+  command->callback([request, &connection, &exit_code] {
+    RivetClient client(connection);
+    v1::AssignableCause stored;
+    const grpc::Status status =
+        client.statistics().FlagAssignableCause(client.NewContext().get(), *request, &stored);
+    if (!status.ok()) {
+      exit_code = ReportStatus(status, "flag");
+      return;
+    }
+    std::printf(
+        "result %s (device %s): %s by %s at %s: %s\n", stored.result_id().c_str(), stored.device_id().c_str(),
+        stored.flagged() ? "assignable cause" : "flag withdrawn", stored.flagged_by().c_str(),
+        google::protobuf::util::TimeUtil::ToString(stored.flagged_at()).c_str(), stored.reason().c_str());
+    exit_code = kExitOk;
+  });
 }
 
 int RunChart(RivetClient& client, const std::string& part_number, const std::string& device_id,

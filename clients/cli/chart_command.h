@@ -34,6 +34,10 @@ void AddChartFlags(CLI::App& command, ChartFlags& flags);
 int RunChart(RivetClient& client, const std::string& part_number, const std::string& device_id,
              const ChartFlags& flags, bool json);
 
+// rivetctl flag RESULT_ID --reason TEXT [--withdraw]: a result's assignable cause (admin), which
+// Phase I control limits leave out; --withdraw stores the withdrawal (nothing is deleted).
+void AddFlagCommand(CLI::App& app, const ClientOptions& connection, int& exit_code);
+
 // The text it prints, exposed for the tests.
 std::string ControlChartText(const rivet::v1::ControlChart& chart, const std::string& title);
 

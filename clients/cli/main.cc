@@ -8,6 +8,7 @@
 
 #include "clients/cli/calibrate_command.h"
 #include "clients/cli/camera_command.h"
+#include "clients/cli/chart_command.h"
 #include "clients/cli/exit_codes.h"
 #include "clients/cli/export_command.h"
 #include "clients/cli/measure_command.h"
@@ -61,6 +62,7 @@ int Run(int argc, char** argv) {
   rivet::client::AddCameraCommand(app, connection, exit_code);
   rivet::client::AddMigrateCommand(app, exit_code);
   rivet::client::AddVerifyCommands(app, connection, exit_code);
+  rivet::client::AddFlagCommand(app, connection, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

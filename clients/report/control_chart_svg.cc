@@ -19,6 +19,7 @@ constexpr double kChartHeight = 260.0;
 constexpr double kBottomMargin = 40.0;  // less than the other charts: no date axis
 constexpr const char* kFlagged = "#c62828";
 constexpr const char* kPoint = "#37474f";
+constexpr const char* kAssignable = "#ef6c00";
 
 std::string Rules(const ChartPoint& point) {
   std::string rules;
@@ -60,12 +61,21 @@ std::string RenderChart(const ControlChart& c, const std::string& label) {
   for (int i = 0; i < c.points_size(); ++i) {
     const ChartPoint& p = c.points(i);
     const bool flagged = p.rules_size() > 0;
+    const bool assignable = p.assignable_cause().flagged();
     std::string rule_note;
     if (flagged) rule_note.append(", rule ").append(Rules(p));
+    if (assignable) rule_note.append(", assignable cause: ").append(p.assignable_cause().reason());
     trace += svg::Coord(x(i)) + "," + svg::Coord(y(p.value_um())) + " ";
+    // A ring around a point with an assignable cause: charted, but not one of the limits' points.
+    if (assignable) {
+      points += "<circle class=\"assignable-cause\"" + Attr("data-result-id", p.result_id()) +
+                Attr("cx", svg::Coord(x(i))) + Attr("cy", svg::Coord(y(p.value_um()))) + Attr("r", "9") +
+                Attr("fill", "none") + Attr("stroke", kAssignable) + Attr("stroke-width", "2") + "/>";
+    }
     points += "<circle class=\"chart-point\"" + Attr("data-result-id", p.result_id()) +
               Attr("data-value-um", Raw(p.value_um())) + Attr("data-flagged", flagged ? "true" : "false") +
-              Attr("data-rules", Rules(p)) + Attr("cx", svg::Coord(x(i))) +
+              Attr("data-rules", Rules(p)) + Attr("data-assignable-cause", assignable ? "true" : "false") +
+              Attr("data-baseline", p.baseline() ? "true" : "false") + Attr("cx", svg::Coord(x(i))) +
               Attr("cy", svg::Coord(y(p.value_um()))) + Attr("r", flagged ? "6" : "3.5") +
               Attr("fill", flagged ? kFlagged : kPoint) + "><title>" +
               EscapeHtml(std::string("#").append(std::to_string(i + 1)) + " " + p.aircraft_serial() + " " +
@@ -103,9 +113,14 @@ std::string RenderViolations(const ControlChart& c) {
 std::string Caption(const ControlChartPanel& panel) {
   const ControlChart& c = panel.chart;
   std::string baseline =
-      c.frozen() ? "limits from a frozen baseline"
-                 : "limits from the first " + std::to_string(c.baseline_points()) + " points" +
-                       (c.baseline_complete() ? "" : " (provisional: the baseline is not complete)");
+      c.frozen()
+          ? "limits from a frozen baseline"
+          : "limits from the first " + std::to_string(c.baseline_points() + c.baseline_excluded()) +
+                " points" +
+                (c.baseline_excluded() > 0
+                     ? " less " + std::to_string(c.baseline_excluded()) + " with an assignable cause (ringed)"
+                     : std::string()) +
+                (c.baseline_complete() ? "" : " (provisional: the baseline is not complete)");
   return "<figcaption><strong>" + EscapeHtml(panel.title) + "</strong>: " + std::to_string(c.points_size()) +
          " points, centre " + Number(c.centre_um(), 2) + " um, sigma " + Number(c.sigma_um(), 2) + " um, " +
          EscapeHtml(baseline) + "; moving range centre " + Number(c.mr_centre_um(), 2) + " um, UCL " +

@@ -15,12 +15,15 @@
 //   <svg id="part-map">         only when some rivet has part coordinates: one
 //                               <circle class="marker" data-status="..."> per such rivet, and a
 //                               <g class="legend-entry" data-status="..." data-count="N"> each
-//   <section id="control-charts"> one <figure class="control-chart" data-series="..."> a chart,
-//                               each with <svg class="control-chart"> holding a <line class=
-//                               "centre-line" data-um>, two <line class="control-limit"
-//                               data-limit="UCL|LCL" data-um>, one <circle class="chart-point"
-//                               data-result-id data-flagged="true|false" data-rules="1,2"> per
-//                               point, and a <tr class="violation" data-rule data-points> each
+//   <section id="control-charts"> one <figure class="control-chart" data-series="..."
+//                               data-rules-applied="1,2,3,4"> a chart, each with <svg class=
+//                               "control-chart"> holding a <line class="centre-line" data-um>,
+//                               two <line class="control-limit" data-limit="UCL|LCL" data-um>,
+//                               one <circle class="chart-point" data-result-id data-flagged=
+//                               "true|false" data-rules="1,2" data-assignable-cause="true|false"
+//                               data-baseline="true|false"> per point (a <circle class=
+//                               "assignable-cause"> ring around a flagged one), a <p class="note
+//                               rules-applied">, and a <tr class="violation" data-rule data-points> each
 //   <table id="worst-rivets">   one <tr class="rivet"> per worst rivet, with an <img class=
 //                               "thumbnail"> (data: URI) or a <div class="thumbnail missing">
 //   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each; a

@@ -361,6 +361,32 @@ TEST(PartReport, ViolationRowsNameTheirRule) {
   EXPECT_NE(html.find("<td>7: fifteen in a row within 1 sigma of the centre</td>"), std::string::npos);
 }
 
+// A point with an assignable cause is ringed, out of the baseline, and the caption counts it.
+TEST(PartReport, AssignableCausesAreRingedAndCounted) {
+  PartReportInput input = SamplePartReport();
+  ASSERT_FALSE(input.control_charts.empty());
+  rivet::v1::ControlChart& chart = input.control_charts[0].chart;
+  ASSERT_GT(chart.points_size(), 2);
+  EXPECT_EQ(Tags(RenderPartReport(input), "<circle class=\"assignable-cause\"").size(), 0u);
+  rivet::v1::ChartPoint& point = *chart.mutable_points(1);
+  point.mutable_assignable_cause()->set_flagged(true);
+  point.mutable_assignable_cause()->set_reason("worn <nosepiece>");
+  point.set_baseline(false);
+  chart.set_baseline_points(chart.baseline_points() - 1);
+  chart.set_baseline_excluded(1);
+  const std::string html = RenderPartReport(input);
+  const std::vector<std::string> rings = Tags(html, "<circle class=\"assignable-cause\"");
+  ASSERT_EQ(rings.size(), 1u);
+  EXPECT_EQ(AttrOf(rings[0], "data-result-id"), point.result_id());
+  const std::vector<std::string> points = Tags(html, "<circle class=\"chart-point\"");
+  ASSERT_GT(points.size(), 1u);
+  EXPECT_EQ(AttrOf(points[1], "data-assignable-cause"), "true");
+  EXPECT_EQ(AttrOf(points[1], "data-baseline"), "false");
+  EXPECT_EQ(AttrOf(points[0], "data-assignable-cause"), "false");
+  EXPECT_NE(html.find(" less 1 with an assignable cause (ringed)"), std::string::npos);
+  EXPECT_NE(html.find("assignable cause: worn &lt;nosepiece&gt;"), std::string::npos) << "escaped";
+}
+
 // Each chart states the tests it applied and their run lengths, as the server answered them.
 TEST(PartReport, ChartsStateTheRulesApplied) {
   PartReportInput input = SamplePartReport();

@@ -82,6 +82,45 @@ bool WithinOneSigma(double x, const ControlLimits& limits) {
 
 bool Enabled(const ControlChartOptions& options, int rule) { return options.enabled_rules.count(rule) == 1; }
 
+// Phase I: the centre from the first baseline_count points less those with an assignable
+// cause, and MRbar (returned) from the moving ranges between two such points in a row.
+double EstimateBaseline(const std::vector<double>& values, const ControlChartOptions& options,
+                        IndividualsChart& chart) {
+  const int n = std::min(options.baseline_count, static_cast<int>(values.size()));
+  const auto counted = [&](int i) { return options.assignable_causes.count(i) == 0; };
+  double sum = 0.0, mr_sum = 0.0;
+  int points = 0, ranges = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!counted(i)) {
+      chart.baseline_excluded.push_back(i);
+      continue;
+    }
+    sum += values[i];
+    ++points;
+    if (i > 0 && counted(i - 1)) {
+      mr_sum += chart.moving_ranges[i - 1];
+      ++ranges;
+    }
+  }
+  chart.baseline_span = n;
+  chart.baseline_points = points;
+  chart.baseline_moving_ranges = ranges;
+  chart.baseline_complete = n == options.baseline_count;
+  if (ranges == 0)
+    throw InvalidInputError("the baseline's " + std::to_string(n) + " points less the " +
+                            std::to_string(chart.baseline_excluded.size()) +
+                            " with an assignable cause leave no two in a row: no moving range to estimate "
+                            "sigma from");
+  const double mr_bar = mr_sum / ranges;
+  if (!(mr_bar > 0.0))
+    throw InvalidInputError("the " + std::to_string(points) +
+                            " baseline values are all equal: their moving range is 0, so sigma cannot be "
+                            "estimated (a frozen baseline, or more resolution, is needed)");
+  chart.individuals.centre = sum / points;
+  chart.individuals.sigma = mr_bar / options.d2;
+  return mr_bar;
+}
+
 }  // namespace
 
 std::string ControlChartOptions::Check() const {
@@ -179,19 +218,7 @@ IndividualsChart BuildIndividualsChart(const std::vector<double>& values,
     mr_bar = options.d2 * options.frozen->sigma;
     chart.baseline_complete = true;
   } else {
-    const int n = std::min(options.baseline_count, m);
-    double sum = 0.0, mr_sum = 0.0;
-    for (int i = 0; i < n; ++i) sum += values[i];
-    for (int i = 1; i < n; ++i) mr_sum += chart.moving_ranges[i - 1];
-    chart.baseline_points = n;
-    chart.baseline_complete = n == options.baseline_count;
-    chart.individuals.centre = sum / n;
-    mr_bar = mr_sum / (n - 1);
-    if (!(mr_bar > 0.0))
-      throw InvalidInputError("the " + std::to_string(n) +
-                              " baseline values are all equal: their moving range is 0, so sigma cannot be "
-                              "estimated (a frozen baseline, or more resolution, is needed)");
-    chart.individuals.sigma = mr_bar / options.d2;
+    mr_bar = EstimateBaseline(values, options, chart);
   }
   chart.individuals.lcl = chart.individuals.centre - options.sigma_multiplier * chart.individuals.sigma;
   chart.individuals.ucl = chart.individuals.centre + options.sigma_multiplier * chart.individuals.sigma;

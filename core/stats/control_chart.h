@@ -15,8 +15,13 @@
 //   MR chart: centre MRbar, UCL = D4 MRbar = 3.267 MRbar, LCL = 0
 // The baseline is the first N points (Phase I; all points when fewer exist, flagged), or a
 // frozen baseline given by the caller (centre and sigma of an earlier, approved period): then
-// MRbar = d2 sigma. Sigma from the moving range rather than the sample standard deviation
-// because a trend or a shift inflates s but hardly the point-to-point ranges (Nelson 1982).
+// MRbar = d2 sigma. Phase I points a quality engineer found an assignable cause for
+// (`assignable_causes`) are left out of the centre and of MRbar: every moving range with such a
+// point at either end is dropped, since a special cause inflates both ranges it takes part in
+// (Montgomery, section 6.3: limits revised once the out-of-control points with an assignable
+// cause are removed). The baseline must keep two points in a row. Sigma from the moving range rather than the
+// sample standard deviation because a trend or a shift inflates s but hardly the point-to-point ranges
+// (Nelson 1982).
 //
 // The rules (Nelson's tests 1 to 8), tested on every point (not only after the baseline), each
 // against the centre line and sigma; "beyond k sigma" is strictly beyond, "within 1 sigma" is
@@ -72,6 +77,10 @@ struct ControlChartOptions {
   int rule7_run = 15;                          // points within 1 sigma
   int rule8_run = 8;                           // points beyond 1 sigma, either side
   std::set<int> enabled_rules = {1, 2, 3, 4};  // the rules tested, each 1 .. 8
+  // Phase I: indices (0-based) of points with an assignable cause, left out of the baseline's
+  // centre and of every moving range they take part in (still charted and tested). Indices
+  // beyond the baseline change nothing; ignored with a frozen baseline.
+  std::set<int> assignable_causes;
   std::string Check() const;                   // every option: "" or what is wrong
   std::string CheckRules() const;              // the rules' options alone, each problem naming its field
 };
@@ -93,6 +102,9 @@ struct IndividualsChart {
   double mr_ucl = 0.0;                    // d4 MRbar (LCL 0)
   int baseline_points = 0;                // points the limits came from (0 with a frozen baseline)
   bool baseline_complete = false;         // the first N points existed (or the baseline was frozen)
+  int baseline_span = 0;                  // the first points the baseline was drawn from
+  std::vector<int> baseline_excluded;     // of those, the ones left out (an assignable cause)
+  int baseline_moving_ranges = 0;         // moving ranges MRbar came from
   std::vector<double> moving_ranges;      // [i - 1] = |x_i - x_{i-1}|, m - 1 of them
   std::vector<int> moving_range_beyond;   // indices i of the points whose MR_i exceeds mr_ucl
   std::vector<RuleViolation> violations;  // ordered by first index, then rule

@@ -215,6 +215,50 @@ std::string ErrorOf(const std::vector<double>& values, const ControlChartOptions
   return "";
 }
 
+// Phase I with an assignable cause: the flagged point leaves the centre and both moving ranges
+// it takes part in; it stays on the chart and is still tested. Values chosen so that each sum is
+// read off: the other baseline points 10, 11, 10, 11, 10 | 11, 10, 11 around a spike of 40.
+TEST(IndividualsChart, AssignableCausesLeaveTheBaseline) {
+  const std::vector<double> values = {10.0, 11.0, 10.0, 11.0, 40.0, 10.0, 11.0, 10.0, 11.0, 10.0, 60.0};
+  ControlChartOptions options;
+  options.baseline_count = 10;
+  const IndividualsChart all = BuildIndividualsChart(values, options);
+  EXPECT_NEAR(all.individuals.centre, 134.0 / 10.0, 1e-12);
+  EXPECT_NEAR(all.mr_centre, (3.0 + 29.0 + 30.0 + 4.0) / 9.0, 1e-12);  // spike-inflated
+
+  options.assignable_causes = {4, 10};  // 10 lies beyond the baseline: no effect on the limits
+  const IndividualsChart chart = BuildIndividualsChart(values, options);
+  EXPECT_EQ(chart.baseline_span, 10);
+  EXPECT_EQ(chart.baseline_points, 9);
+  EXPECT_EQ(chart.baseline_excluded, std::vector<int>{4});
+  EXPECT_EQ(chart.baseline_moving_ranges, 7);  // 9 less MR_4 and MR_5
+  EXPECT_NEAR(chart.individuals.centre, 94.0 / 9.0, 1e-12);
+  EXPECT_NEAR(chart.mr_centre, 7.0 / 7.0, 1e-12);
+  EXPECT_NEAR(chart.individuals.sigma, 1.0 / 1.128, 1e-12);
+  EXPECT_NEAR(chart.individuals.ucl, 94.0 / 9.0 + 3.0 / 1.128, 1e-12);
+  EXPECT_LT(chart.individuals.ucl, all.individuals.ucl - 10.0);
+  // The flagged points are still charted and tested: both break rule 1.
+  bool spike = false, last = false;
+  for (const RuleViolation& v : chart.violations) {
+    spike |= v.rule == 1 && v.indices == std::vector<int>{4};
+    last |= v.rule == 1 && v.indices == std::vector<int>{10};
+  }
+  EXPECT_TRUE(spike);
+  EXPECT_TRUE(last);
+
+  // Flags that leave no two baseline points in a row are refused with why.
+  options.baseline_count = 3;
+  options.assignable_causes = {1};
+  EXPECT_THROW(BuildIndividualsChart(values, options), InvalidInputError);
+  try {
+    BuildIndividualsChart(values, options);
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("less the 1 with an assignable cause leave no two in a row"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(IndividualsChart, Refusals) {
   EXPECT_NE(ErrorOf({1.0}).find("at least 2 values"), std::string::npos);
   EXPECT_NE(ErrorOf({1.0, std::nan(""), 2.0}).find("value 2 of the series is not a finite number"),

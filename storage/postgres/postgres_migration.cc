@@ -8,6 +8,7 @@
 
 #include "storage/postgres/postgres.h"
 #include "storage/repository.h"
+#include "storage/rows/assignable_cause_queries.h"
 #include "storage/rows/device_check_queries.h"
 #include "storage/rows/measurement_columns.h"
 #include "storage/rows/point_codec.h"
@@ -307,6 +308,18 @@ const AppendOnlyTable<DeviceCheckRecord> kChecksTable{
     &BindDeviceCheck<PgStatement>,
     [](const DeviceCheckRecord& c) -> const std::string& { return c.device_id; }};
 
+// After the measurements (a flag refers to one by its result id, the same in both databases).
+const AppendOnlyTable<AssignableCauseRecord> kAssignableCausesTable{
+    "assignable_causes",
+    SelectAssignableCausesSql(),
+    "flag_id",
+    InsertAssignableCauseSql(),
+    &ReadAssignableCause<Statement>,
+    &ReadAssignableCause<PgStatement>,
+    &BindAssignableCause<RowDigest>,
+    &BindAssignableCause<PgStatement>,
+    [](const AssignableCauseRecord& r) -> const std::string& { return r.device_id; }};
+
 // The four tables of measurements, digested from records read back through a repository.
 struct MeasurementDigests {
   RowDigest measurements, projectors, points, acquisitions;
@@ -510,6 +523,7 @@ MigrationReport MigrateSqliteToPostgres(const std::string& sqlite_path, const st
   for (TableTally& tally : CopyMeasurements(station_db, *station, central_db, *central, progress))
     report.tables.push_back(std::move(tally));
   report.tables.push_back(CopyImages(station_db, *station, central_db, *central, images_before));
+  report.tables.push_back(CopyAppendOnly(station_db, central_db, kAssignableCausesTable, devices));
   // The planner's statistics now, not when autovacuum next looks (about a minute): a central
   // database filled by this copy had none, and then planned the newest-first page of 50 of 10,000
   // results as a scan and sort of every row (47 ms instead of 1.5; storage_bench, docs/service.md).

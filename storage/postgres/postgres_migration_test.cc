@@ -54,6 +54,15 @@ class MigrationTest : public ::testing::Test {
     station->AddDeviceCheck(Check("RH-0001", 100.0 + 1.0 / 7.0, true));
     station->AddDeviceCheck(Check("RH-0002", 93.1, false));
     station->AddDeviceCheck(Check("RH-0001", 100.0 - 1.0 / 9.0, true));
+    // A flag, its withdrawal, and a flag on the other device.
+    for (const auto& [id, flagged] : {std::pair{"res-1", true}, {"res-1", false}, {"res-2", true}}) {
+      AssignableCauseRecord flag;
+      flag.result_id = id;
+      flag.flagged = flagged;
+      flag.reason = flagged ? "nozzle clogged" : "nozzle was clean";
+      flag.flagged_by = "cn:quality";
+      station->AddAssignableCause(flag);
+    }
   }
 
   static DeviceCheckSetting Setting(const std::string& device_id, double mpe_um) {
@@ -100,7 +109,7 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
   FillStation();
   const MigrationReport first = MigrateSqliteToPostgres(station_->location(), central_->location());
   EXPECT_TRUE(first.Verified());
-  ASSERT_EQ(first.tables.size(), 10u);
+  ASSERT_EQ(first.tables.size(), 11u);
   for (const TableTally& tally : first.tables) {
     EXPECT_EQ(tally.copied, tally.station_rows) << tally.table;
     EXPECT_EQ(tally.central_rows, tally.station_rows) << tally.table;
@@ -113,6 +122,7 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
   EXPECT_EQ(Table(first, "archived_images").station_rows, 4);
   EXPECT_EQ(Table(first, "device_check_settings").station_rows, 3);
   EXPECT_EQ(Table(first, "device_checks").station_rows, 3);
+  EXPECT_EQ(Table(first, "assignable_causes").station_rows, 3);
   // Analysed at the end of the copy: the planner knows the 12 rows (0 or -1 from before the copy,
   // until autovacuum would come by).
   EXPECT_EQ(central_->Row("SELECT reltuples::bigint FROM pg_class WHERE relname = 'measurements'").at(0),
@@ -183,6 +193,19 @@ TEST_F(MigrationTest, CopiesEverythingOnceAndVerifiesEachTable) {
       EXPECT_EQ(ca[c].checked_at_us, cb[c].checked_at_us) << device;
     }
   }
+  for (const std::string id : {"res-1", "res-2"}) {
+    const std::vector<AssignableCauseRecord> a = station->ListAssignableCauses(id);
+    const std::vector<AssignableCauseRecord> b = central->ListAssignableCauses(id);
+    ASSERT_EQ(a.size(), b.size()) << id;
+    for (std::size_t f = 0; f < a.size(); ++f) {
+      EXPECT_EQ(a[f].flagged, b[f].flagged) << id;
+      EXPECT_EQ(a[f].reason, b[f].reason) << id;
+      EXPECT_EQ(a[f].flagged_by, b[f].flagged_by) << id;
+      EXPECT_EQ(a[f].flagged_at_us, b[f].flagged_at_us) << id;
+      EXPECT_EQ(a[f].device_id, b[f].device_id) << id;
+    }
+  }
+  EXPECT_FALSE(central->AssignableCausesInForce({"res-1"}).at(0).flagged);  // the withdrawal is the latest
 }
 
 TEST_F(MigrationTest, ACentralCalibrationThatDiffersIsAConflictAndNothingIsCopied) {

@@ -290,6 +290,21 @@ ALTER TABLE measurements ENABLE TRIGGER measurements_immutable;
 -- As SQLite's migration 11.
 ALTER TABLE measurements ADD COLUMN head_circle_from_rim boolean NOT NULL DEFAULT false;
 )sql"},
+    Migration{12, "assignable causes of measurements, append-only", R"sql(
+-- As SQLite's migration 12: the latest row of a result is in force; never updated or deleted.
+CREATE TABLE assignable_causes (
+  flag_id        bigint GENERATED ALWAYS AS IDENTITY PRIMARY KEY,
+  result_id      text NOT NULL REFERENCES measurements (result_id),
+  device_id      text NOT NULL,
+  flagged        boolean NOT NULL,
+  reason         text NOT NULL CHECK (reason <> ''),
+  flagged_by     text NOT NULL CHECK (flagged_by <> ''),
+  flagged_at_us  bigint NOT NULL      -- microseconds since the Unix epoch, UTC
+);
+CREATE INDEX assignable_causes_by_result ON assignable_causes (result_id, flag_id);
+CREATE TRIGGER assignable_causes_append_only BEFORE UPDATE OR DELETE OR TRUNCATE ON assignable_causes
+  FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('assignable causes are append-only: store a withdrawal');
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

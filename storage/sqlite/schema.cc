@@ -335,6 +335,27 @@ BEGIN SELECT RAISE(ABORT, 'measurements are immutable: store a new measurement')
 ALTER TABLE measurements ADD COLUMN head_circle_from_rim INTEGER NOT NULL DEFAULT 0
   CHECK (head_circle_from_rim IN (0, 1));
 )sql"},
+    Migration{12, "assignable causes of measurements, append-only", R"sql(
+-- A quality engineer's statement that a measurement has an assignable cause (flagged = 1) or the
+-- withdrawal of one (0), append-only: the latest row of a result is in force, so who flagged and
+-- who withdrew, when and why, is never lost. Phase I control limits leave flagged points out;
+-- the measurement is never changed. device_id is the measurement's, copied (the lock and the
+-- migration to PostgreSQL go by device, as the device checks do).
+CREATE TABLE assignable_causes (
+  flag_id        INTEGER PRIMARY KEY,
+  result_id      TEXT NOT NULL REFERENCES measurements (result_id),
+  device_id      TEXT NOT NULL,
+  flagged        INTEGER NOT NULL CHECK (flagged IN (0, 1)),
+  reason         TEXT NOT NULL CHECK (reason <> ''),
+  flagged_by     TEXT NOT NULL CHECK (flagged_by <> ''),
+  flagged_at_us  INTEGER NOT NULL     -- microseconds since the Unix epoch, UTC
+) STRICT;
+CREATE INDEX assignable_causes_by_result ON assignable_causes (result_id, flag_id);
+CREATE TRIGGER assignable_causes_immutable_update BEFORE UPDATE ON assignable_causes
+BEGIN SELECT RAISE(ABORT, 'assignable causes are append-only: store a withdrawal'); END;
+CREATE TRIGGER assignable_causes_immutable_delete BEFORE DELETE ON assignable_causes
+BEGIN SELECT RAISE(ABORT, 'assignable causes are append-only: store a withdrawal'); END;
+)sql"},
 };
 
 }  // namespace

@@ -123,10 +123,11 @@ void InsertMeasurementAsVersion2(Connection& connection, const MeasurementRecord
 }
 
 // `tables`: an SQL condition on tbl_name, e.g. to leave out tables of later migrations.
-// Migrations 7 and 8 add tables with triggers of their own; the older tables' triggers must stay
+// Migrations 7, 8 and 12 add tables with triggers of their own; the older tables' triggers must stay
 // as they were.
 constexpr const char* kTablesBeforeVersion7 =
-    "tbl_name NOT IN ('measurement_acquisitions', 'device_check_settings', 'device_checks')";
+    "tbl_name NOT IN ('measurement_acquisitions', 'device_check_settings', 'device_checks', "
+    "'assignable_causes')";
 
 std::string TriggersSql(Connection& connection, const std::string& tables = "1") {
   Statement statement(

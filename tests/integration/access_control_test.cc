@@ -226,6 +226,30 @@ TEST_F(AccessControlTest, OperatorsPassTheCheckToMeasureAndReadersDoNot) {
       << denied.error_message();
 }
 
+// Flagging an assignable cause moves the control limits: a reader's and an operator's flag are
+// refused naming the admin role; an admin's passes the check (NOT_FOUND: no such result here).
+TEST_F(AccessControlTest, OnlyAnAdminFlagsAnAssignableCause) {
+  v1::FlagAssignableCauseRequest request;
+  request.set_result_id("res-acl-none");
+  request.set_reason("nosepiece worn");
+  v1::AssignableCause response;
+  for (const std::string who : {"reader", "operator"}) {
+    client::RivetClient client(Options(who));
+    const grpc::Status denied =
+        client.statistics().FlagAssignableCause(client.NewContext().get(), request, &response);
+    EXPECT_EQ(denied.error_code(), grpc::StatusCode::PERMISSION_DENIED)
+        << who << ": " << denied.error_message();
+    EXPECT_TRUE(Contains(denied.error_message(), "FlagAssignableCause requires the admin role"))
+        << denied.error_message();
+  }
+  client::RivetClient admin(Options("admin"));
+  const grpc::Status passed =
+      admin.statistics().FlagAssignableCause(admin.NewContext().get(), request, &response);
+  EXPECT_EQ(passed.error_code(), grpc::StatusCode::NOT_FOUND) << passed.error_message();
+  const CommandResult refused = Rivetctl("reader", {"flag", "res-acl-none", "--reason", "x"});
+  EXPECT_EQ(refused.exit_code, 5) << refused.output;  // refused by policy
+}
+
 TEST_F(AccessControlTest, AnUnlistedCertificateGetsTheDefaultRoleAndHealthStaysOpen) {
   client::RivetClient visitor(Options("visitor"));
   v1::ListPartsResponse parts;

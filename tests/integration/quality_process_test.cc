@@ -265,6 +265,42 @@ void CheckType1Study() {
   EXPECT_NE(crossed.output.find("(gRPC 9)"), std::string::npos) << "FAILED_PRECONDITION: " << crossed.output;
 }
 
+// A quality engineer flags the first point of the rivet chart (`before`, of the points `ids`)
+// with rivetctl flag: the limits leave it out, the chart marks it; the withdrawal brings it back.
+void CheckAssignableCause(const std::vector<std::string>& ids, const json& before) {
+  const CommandResult flagged = Q::Ctl({"flag", ids[0], "--reason", "nosepiece worn"});
+  ASSERT_EQ(flagged.exit_code, 0) << flagged.output;
+  EXPECT_NE(flagged.output.find("assignable cause by "), std::string::npos) << flagged.output;
+  const json chart = Q::CtlJson({"stats", Q::Part(), "--chart", "--rivet", "R9", "--json"});
+  EXPECT_EQ(chart["baselineExcluded"], 1);
+  EXPECT_EQ(chart["baselinePoints"], before["baselinePoints"].get<int>() - 1);
+  double sum = 0.0;
+  for (const json& point : chart["points"]) {
+    const bool is_flagged = point["resultId"] == ids[0];
+    EXPECT_EQ(point.contains("assignableCause") && point["assignableCause"].value("flagged", false),
+              is_flagged);
+    EXPECT_EQ(point.value("baseline", false), !is_flagged) << point.dump();
+    if (!is_flagged) sum += point["valueUm"].get<double>();
+  }
+  EXPECT_NEAR(chart["centreUm"].get<double>(), sum / 3.0, 1e-9);  // the three others
+  const CommandResult text = Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9"});
+  EXPECT_NE(text.output.find("limits from the first 4 points less 1 with an assignable cause"),
+            std::string::npos)
+      << text.output;
+  EXPECT_NE(
+      text.output.find("assignable causes: 1\n  " + ids[0] + " (left out of the limits): nosepiece worn"),
+      std::string::npos)
+      << text.output;
+  const CommandResult unknown = Q::Ctl({"flag", "no-such-result", "--reason", "x"});
+  EXPECT_EQ(unknown.exit_code, 4) << unknown.output;  // NOT_FOUND
+  const CommandResult withdrawn = Q::Ctl({"flag", ids[0], "--withdraw", "--reason", "nosepiece was fine"});
+  ASSERT_EQ(withdrawn.exit_code, 0) << withdrawn.output;
+  EXPECT_NE(withdrawn.output.find("flag withdrawn"), std::string::npos) << withdrawn.output;
+  const json after = Q::CtlJson({"stats", Q::Part(), "--chart", "--rivet", "R9", "--json"});
+  EXPECT_EQ(after.value("baselineExcluded", 0), 0);
+  EXPECT_EQ(after["centreUm"], before["centreUm"]);
+}
+
 // Control charts of a rivet position and of the device.
 void CheckControlCharts() {
   std::vector<std::string> ids;
@@ -348,6 +384,7 @@ void CheckControlCharts() {
   const CommandResult bad = Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9", "--baseline", "1"});
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("baseline_count 1 must be within 2..10000"), std::string::npos) << bad.output;
+  CheckAssignableCause(ids, chart);
 }
 
 // The QIF export validates and carries the stored numbers
