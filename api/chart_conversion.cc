@@ -34,7 +34,11 @@ void ToProto(const core::IndividualsChart& chart, rivet::v1::ControlChart* m) {
     out->set_rule(violation.rule);
     for (const int index : violation.indices) {
       rivet::v1::ChartPoint* point = m->mutable_points(index);
-      out->add_result_ids(point->result_id());
+      if (point->check_id() != 0) {
+        out->add_check_ids(point->check_id());
+      } else {
+        out->add_result_ids(point->result_id());
+      }
       if (std::find(point->rules().begin(), point->rules().end(), violation.rule) == point->rules().end()) {
         point->add_rules(violation.rule);
       }

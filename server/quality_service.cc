@@ -6,6 +6,7 @@
 // with the core's message naming what is missing and the count of results left out.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -174,6 +175,58 @@ core::ControlChartOptions ChartOptions(const v1::GetControlChartRequest& r) {
   return options;
 }
 
+// The checks an interim-check chart reads at most (Repository::ListDeviceChecks' limit).
+constexpr int kMaxChartChecks = 1000;
+
+// A check in which a frame did not measure the artefact has no bias: core/verify/device_check.h
+// leaves its measured height 0 (the certified height is > 0), and it failed.
+bool CheckHasBias(const storage::DeviceCheckRecord& check) {
+  return check.passed || check.measured_height_um != 0.0;
+}
+
+// The interim checks of a device over time, their bias as the chart's values, oldest first.
+void BuildCheckChart(storage::Repository& repository, const storage::MeasurementFilter& filter,
+                     const core::ControlChartOptions& options, v1::ControlChart* response) {
+  if (!filter.part_number.empty()) {
+    throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                      "interim_checks charts a device's checks, of no part: leave part_number empty");
+  }
+  std::vector<storage::DeviceCheckRecord> checks =
+      repository.ListDeviceChecks(filter.device_id, kMaxChartChecks);
+  std::reverse(checks.begin(), checks.end());
+  std::vector<double> values;
+  int left_out = 0;
+  for (const storage::DeviceCheckRecord& check : checks) {
+    if ((filter.created_from_us && check.checked_at_us < *filter.created_from_us) ||
+        (filter.created_to_us && check.checked_at_us > *filter.created_to_us))
+      continue;
+    if (!CheckHasBias(check)) {
+      ++left_out;
+      continue;
+    }
+    values.push_back(check.bias_um);
+    v1::ChartPoint* point = response->add_points();
+    point->set_check_id(check.check_id);
+    *point->mutable_measured_at() = api::ToTimestamp(check.checked_at_us);
+    point->set_device_id(check.device_id);
+    point->set_calibration_version(check.calibration_version);
+    point->set_value_um(check.bias_um);
+  }
+  const std::string series = "the interim checks of device " + filter.device_id;
+  if (values.empty() && left_out == 0) {
+    throw StatusError(grpc::StatusCode::NOT_FOUND,
+                      "no interim check of device " + filter.device_id + " matches");
+  }
+  const std::string note =
+      left_out > 0 ? " (" + std::to_string(left_out) + " check(s) without a bias left out)" : "";
+  const core::IndividualsChart chart =
+      Analysed(series + note, {}, [&] { return core::BuildIndividualsChart(values, options); });
+  api::ToProto(chart, response);
+  response->set_frozen(options.frozen.has_value());
+  api::ToProto(options, response->mutable_rules());
+  response->set_checks_left_out(left_out);
+}
+
 // The chart indices of the results whose record in force flags an assignable cause.
 std::set<int> FlaggedIndices(const std::vector<std::string>& ids,
                              const std::vector<storage::AssignableCauseRecord>& causes) {
@@ -262,6 +315,14 @@ grpc::Status StatisticsService::GetControlChart(grpc::ServerContext* context,
   return GuardedCall("GetControlChart", context, access_, [&](const Caller&) {
     const auto [filter, kind] = ChartFilter(*request);
     core::ControlChartOptions options = ChartOptions(*request);
+    if (request->interim_checks()) {
+      if (kind != core::ChartSeriesKind::kDevice) {
+        throw StatusError(grpc::StatusCode::INVALID_ARGUMENT,
+                          "interim_checks charts a device's checks: give device_id, not rivet_id");
+      }
+      BuildCheckChart(repository_, filter, options, response);
+      return;
+    }
     const std::vector<storage::MeasurementSummary> rows = repository_.Summaries(filter);
     const std::string series = kind == core::ChartSeriesKind::kRivetPosition
                                    ? "rivet " + filter.rivet_id + " of part " + filter.part_number

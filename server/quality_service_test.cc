@@ -353,5 +353,63 @@ TEST_F(QualityServiceTest, AssignableCausesLeaveThePhaseOneLimitsAndAreStatedPer
   EXPECT_EQ(repository_->ListAssignableCauses(ids[4]).size(), 2u);
 }
 
+// The interim checks of a head on their own chart: one point per stored check, its bias; a check
+// whose frames did not measure the artefact (no bias) left out and counted.
+TEST_F(QualityServiceTest, InterimChecksOfADeviceAreChartedByTheirBias) {
+  const std::vector<double> biases = {0.4, -0.2, 0.1, 0.3, -0.1, 0.2, 0.0, 4.5};
+  std::vector<std::int64_t> check_ids;
+  const auto add_check = [&](double bias_um, bool measured) {
+    storage::DeviceCheckRecord check;
+    check.device_id = "RH-1";
+    check.calibration_version = 1;
+    check.artefact_id = "STEP-7";
+    check.certified_height_um = 100.0;
+    check.certified_uncertainty_um = 0.5;
+    check.frame_count = 3;
+    check.measured_height_um = measured ? 100.0 + bias_um : 0.0;
+    check.bias_um = measured ? bias_um : 0.0;
+    check.mpe_um = 5.0;
+    check.max_abs_error_um = std::abs(bias_um);
+    check.passed = measured;
+    check.reason = measured ? "within" : "frame 2: not measured with both grids (red)";
+    check.checked_by = "cn:operator-1";
+    return repository_->AddDeviceCheck(check).check_id;
+  };
+  for (std::size_t i = 0; i < biases.size(); ++i) {
+    check_ids.push_back(add_check(biases[i], true));
+    if (i == 2) add_check(0.0, false);
+  }
+  v1::GetControlChartRequest request;
+  request.set_device_id("RH-1");
+  request.set_interim_checks(true);
+  request.set_baseline_count(7);
+  v1::ControlChart chart;
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  ASSERT_EQ(chart.points_size(), 8);
+  EXPECT_EQ(chart.checks_left_out(), 1);
+  core::ControlChartOptions options;
+  options.baseline_count = 7;
+  const core::IndividualsChart expected = core::BuildIndividualsChart(biases, options);
+  EXPECT_DOUBLE_EQ(chart.centre_um(), expected.individuals.centre);
+  EXPECT_DOUBLE_EQ(chart.ucl_um(), expected.individuals.ucl);
+  for (int i = 0; i < chart.points_size(); ++i) {
+    EXPECT_EQ(chart.points(i).check_id(), check_ids[static_cast<std::size_t>(i)]) << i;  // oldest first
+    EXPECT_EQ(chart.points(i).value_um(), biases[static_cast<std::size_t>(i)]) << i;
+    EXPECT_TRUE(chart.points(i).result_id().empty());
+  }
+  // The drifted last check breaks rule 1, named by its check id.
+  ASSERT_FALSE(chart.violations().empty());
+  EXPECT_EQ(chart.violations(0).rule(), 1);
+  ASSERT_EQ(chart.violations(0).check_ids_size(), 1);
+  EXPECT_EQ(chart.violations(0).check_ids(0), check_ids.back());
+  EXPECT_EQ(chart.violations(0).result_ids_size(), 0);
+
+  request.set_part_number("P-1");
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT, "leave part_number empty");
+  request.clear_part_number();
+  request.set_device_id("RH-none");
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::NOT_FOUND, "no interim check of device RH-none");
+}
+
 }  // namespace
 }  // namespace rivet::server

@@ -58,6 +58,8 @@ void AddChartFlags(CLI::App& command, ChartFlags& flags) {
       ->group(group);
   command.add_option("--frozen-sigma-um", flags.frozen_sigma_um, "a frozen baseline's sigma, um")
       ->group(group);
+  command.add_flag("--checks", flags.interim_checks, "chart the --device's interim checks (bias per check)")
+      ->group(group);
   command.add_option("--rules", flags.rules, "Nelson's tests to run, e.g. 1,2,5,6 (default 1,2,3,4)")
       ->delimiter(',')
       ->group(group);
@@ -124,17 +126,22 @@ std::string ControlChartText(const v1::ControlChart& c, const std::string& title
     points.Add({std::to_string(++index), google::protobuf::util::TimeUtil::ToString(p.measured_at()),
                 p.aircraft_serial(), p.part_number(), p.rivet_id(), p.device_id(), Fixed(p.value_um(), 3),
                 p.has_moving_range_um() ? Fixed(p.moving_range_um(), 3) : "-", rules.empty() ? "-" : rules,
-                p.result_id()});
+                report::ChartPointId(p)});
   }
   text += "\n" + points.Text();
   text += "\nrule violations: " + std::to_string(c.violations_size()) + "\n";
   for (const v1::RuleViolation& v : c.violations()) {
     std::string ids;
     for (const std::string& id : v.result_ids()) ids += (ids.empty() ? "" : " ") + id;
-    text += "  rule " + std::to_string(v.rule()) + " (" + std::to_string(v.result_ids_size()) +
-            " points): " + ids + "\n";
+    for (const std::int64_t id : v.check_ids())
+      ids += (ids.empty() ? "check " : " check ") + std::to_string(id);
+    text += "  rule " + std::to_string(v.rule()) + " (" +
+            std::to_string(v.result_ids_size() + v.check_ids_size()) + " points): " + ids + "\n";
   }
   text += AssignableCausesText(c);
+  if (c.checks_left_out() > 0)
+    text += "interim checks left out (a frame did not measure the artefact): " +
+            std::to_string(c.checks_left_out()) + "\n";
   text += "results left out: " + std::to_string(c.excluded_size()) + "\n";
   for (const v1::ExcludedResult& e : c.excluded()) {
     text += "  " + e.result_id() + " " + v1::ExclusionReason_Name(e.reason()) + " (" + e.aircraft_serial() +
@@ -183,6 +190,7 @@ int RunChart(RivetClient& client, const std::string& part_number, const std::str
   request.set_rivet_id(flags.rivet);
   request.set_device_id(device_id);
   request.set_baseline_count(flags.baseline_count);
+  request.set_interim_checks(flags.interim_checks);
   if (flags.frozen_centre_um) request.set_frozen_centre_um(*flags.frozen_centre_um);
   if (flags.frozen_sigma_um) request.set_frozen_sigma_um(*flags.frozen_sigma_um);
   if (!flags.rules.empty() || flags.run_lengths.ByteSizeLong() > 0) {
@@ -192,10 +200,11 @@ int RunChart(RivetClient& client, const std::string& part_number, const std::str
   v1::ControlChart chart;
   const grpc::Status status = client.statistics().GetControlChart(client.NewContext().get(), request, &chart);
   if (!status.ok()) return ReportStatus(status, "stats --chart");
-  const std::string title =
-      flags.rivet.empty() ? "device " + device_id + (part_number.empty() ? "" : " on part " + part_number)
+  std::string title = flags.rivet.empty()
+                          ? "device " + device_id + (part_number.empty() ? "" : " on part " + part_number)
                           : "rivet " + flags.rivet + " of part " + part_number +
                                 (device_id.empty() ? "" : " by device " + device_id);
+  if (flags.interim_checks) title = "the interim checks of device " + device_id + " (bias, um)";
   std::printf("%s",
               json ? (api::ToJson(chart, true) + "\n").c_str() : ControlChartText(chart, title).c_str());
   return kExitOk;

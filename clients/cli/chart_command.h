@@ -4,6 +4,7 @@
 //   rivetctl stats PART --chart --rivet R [--device D]      a rivet position across aircraft
 //   rivetctl stats --chart --device D [PART]                a head over time
 //   [--baseline N | --frozen-centre-um C --frozen-sigma-um S] [--json]
+//   rivetctl stats --chart --device D --checks              a head's interim checks (bias)
 //   [--rules 1,2,5,6] [--rule2-run N ... --rule8-run N]     the tests and their run lengths
 // Prints the limits, the tests applied with their run lengths, each point with its moving range
 // and the rules it is part of, and the violations with their result ids, then the results left
@@ -24,6 +25,7 @@ struct ChartFlags {
   std::string rivet;
   int baseline_count = 0;  // 0: the server's default (20)
   std::optional<double> frozen_centre_um, frozen_sigma_um;
+  bool interim_checks = false;         // the device's interim checks, not its results
   std::vector<int> rules;              // empty: the server's default (1-4)
   rivet::v1::NelsonRules run_lengths;  // the --ruleN-* flags given (unset: the server's default)
 };

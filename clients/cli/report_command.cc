@@ -126,6 +126,26 @@ grpc::Status FetchControlCharts(RivetClient& client, const ReportFlags& flags,
   return grpc::Status::OK;
 }
 
+// The device's interim checks on their own chart. None when it has fewer than two checks with a
+// bias (FAILED_PRECONDITION, NOT_FOUND), or when an older rivetd ignored interim_checks and
+// answered its results' chart (points without a check id): that one must not be shown as checks.
+grpc::Status FetchCheckChart(RivetClient& client, const std::string& device_id,
+                             report::PartReportInput* input) {
+  rivet::v1::GetControlChartRequest request;
+  request.set_device_id(device_id);
+  request.set_interim_checks(true);
+  report::ControlChartPanel panel{
+      "interim checks of device " + device_id + " (bias)", "checks " + device_id, {}};
+  grpc::Status status = client.statistics().GetControlChart(client.NewContext().get(), request, &panel.chart);
+  if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION ||
+      status.error_code() == grpc::StatusCode::NOT_FOUND)
+    return grpc::Status::OK;
+  if (!status.ok()) return status;
+  if (panel.chart.points_size() > 0 && panel.chart.points(0).check_id() != 0)
+    input->device_check_charts.push_back(std::move(panel));
+  return grpc::Status::OK;
+}
+
 // Each device's interim-check status; an older rivetd without the service answers UNIMPLEMENTED
 // and the report says "n/a".
 grpc::Status FetchDeviceChecks(RivetClient& client, report::PartReportInput* input) {
@@ -138,6 +158,7 @@ grpc::Status FetchDeviceChecks(RivetClient& client, report::PartReportInput* inp
     if (answer.error_code() == grpc::StatusCode::UNIMPLEMENTED) return grpc::Status::OK;
     if (!answer.ok()) return answer;
     input->device_checks[device.key()] = status;
+    if (answer = FetchCheckChart(client, device.key(), input); !answer.ok()) return answer;
   }
   return grpc::Status::OK;
 }

@@ -32,6 +32,7 @@ std::string Rules(const ChartPoint& point) {
 
 std::string RenderChart(const ControlChart& c, const std::string& label) {
   const double bottom = kChartHeight - kBottomMargin;
+  const bool checks = c.points_size() > 0 && c.points(0).check_id() != 0;
   double lo_um = std::min(c.lcl_um(), c.centre_um()), hi_um = std::max(c.ucl_um(), c.centre_um());
   for (const ChartPoint& p : c.points()) {
     lo_um = std::min(lo_um, p.value_um());
@@ -72,7 +73,7 @@ std::string RenderChart(const ControlChart& c, const std::string& label) {
                 Attr("cx", svg::Coord(x(i))) + Attr("cy", svg::Coord(y(p.value_um()))) + Attr("r", "9") +
                 Attr("fill", "none") + Attr("stroke", kAssignable) + Attr("stroke-width", "2") + "/>";
     }
-    points += "<circle class=\"chart-point\"" + Attr("data-result-id", p.result_id()) +
+    points += "<circle class=\"chart-point\"" + Attr("data-result-id", ChartPointId(p)) +
               Attr("data-value-um", Raw(p.value_um())) + Attr("data-flagged", flagged ? "true" : "false") +
               Attr("data-rules", Rules(p)) + Attr("data-assignable-cause", assignable ? "true" : "false") +
               Attr("data-baseline", p.baseline() ? "true" : "false") + Attr("cx", svg::Coord(x(i))) +
@@ -80,7 +81,7 @@ std::string RenderChart(const ControlChart& c, const std::string& label) {
               Attr("fill", flagged ? kFlagged : kPoint) + "><title>" +
               EscapeHtml(std::string("#").append(std::to_string(i + 1)) + " " + p.aircraft_serial() + " " +
                          p.rivet_id() + " " + p.device_id() + ": " + Number(p.value_um(), 2) + " um" +
-                         rule_note + " (" + p.result_id() + ")") +
+                         rule_note + " (" + ChartPointId(p) + ")") +
               "</title></circle>";
   }
   svg += "<polyline class=\"chart-trace\"" + Attr("points", trace) + "/>" + points;
@@ -89,7 +90,8 @@ std::string RenderChart(const ControlChart& c, const std::string& label) {
   svg += svg::Text(svg::kMarginLeft - 6, y(hi_um) + 10, Number(hi_um, 0), "end");
   svg += svg::Text(svg::kMarginLeft - 6, y(lo_um), Number(lo_um, 0), "end");
   svg += svg::Text(svg::kMarginLeft + svg::kPlotWidth / 2, kChartHeight - 8,
-                   "points in measurement order; mean height, um");
+                   checks ? "interim checks in order; bias (measured - certified), um"
+                          : "points in measurement order; mean height, um");
   return svg + "</svg>\n";
 }
 
@@ -101,11 +103,13 @@ std::string RenderViolations(const ControlChart& c) {
   for (const rivet::v1::RuleViolation& v : c.violations()) {
     std::string ids;
     for (const std::string& id : v.result_ids()) ids += (ids.empty() ? "" : " ") + id;
+    for (const std::int64_t id : v.check_ids())
+      ids += (ids.empty() ? "check " : " check ") + std::to_string(id);
+    const int count = v.result_ids_size() + v.check_ids_size();
     html += "<tr class=\"violation\"" + Attr("data-rule", std::to_string(v.rule())) +
-            Attr("data-points", std::to_string(v.result_ids_size())) + "><td>" + std::to_string(v.rule()) +
-            ": " + EscapeHtml(AppliedRuleName(c, v.rule())) + "</td><td>" +
-            std::to_string(v.result_ids_size()) + "</td><td class=\"ids\">" + EscapeHtml(ids) +
-            "</td></tr>\n";
+            Attr("data-points", std::to_string(count)) + "><td>" + std::to_string(v.rule()) + ": " +
+            EscapeHtml(AppliedRuleName(c, v.rule())) + "</td><td>" + std::to_string(count) +
+            "</td><td class=\"ids\">" + EscapeHtml(ids) + "</td></tr>\n";
   }
   return html + "</tbody>\n</table>\n";
 }
@@ -149,6 +153,17 @@ std::string RulesAttribute(const ControlChart& c) {
 
 }  // namespace
 
+std::string RenderControlChartPanel(const ControlChartPanel& panel) {
+  return "<figure class=\"control-chart\"" + Attr("data-series", panel.series) +
+         Attr("data-rules-applied", RulesAttribute(panel.chart)) + ">\n" + Caption(panel) +
+         RenderChart(panel.chart, "Individuals control chart of " + panel.title) +
+         AppliedRulesNote(panel.chart) + RenderViolations(panel.chart) + "</figure>\n";
+}
+
+std::string ChartPointId(const ChartPoint& point) {
+  return point.check_id() != 0 ? "check " + std::to_string(point.check_id()) : point.result_id();
+}
+
 std::vector<int> AppliedRules(const ControlChart& c) {
   if (!c.has_rules() || c.rules().enabled_size() == 0) return {1, 2, 3, 4};
   return {c.rules().enabled().begin(), c.rules().enabled().end()};
@@ -176,12 +191,7 @@ std::string RenderControlCharts(const PartReportInput& input) {
         "<p class=\"empty\" id=\"control-charts-empty\">No control chart: no series with two counted "
         "results.</p>\n";
   }
-  for (const ControlChartPanel& panel : input.control_charts) {
-    html += "<figure class=\"control-chart\"" + Attr("data-series", panel.series) +
-            Attr("data-rules-applied", RulesAttribute(panel.chart)) + ">\n" + Caption(panel) +
-            RenderChart(panel.chart, "Individuals control chart of " + panel.title) +
-            AppliedRulesNote(panel.chart) + RenderViolations(panel.chart) + "</figure>\n";
-  }
+  for (const ControlChartPanel& panel : input.control_charts) html += RenderControlChartPanel(panel);
   for (const std::string& note : input.control_chart_notes) {
     html += "<p class=\"note control-chart-note\">" + EscapeHtml(note) + "</p>\n";
   }

@@ -13,6 +13,11 @@ namespace rivet::report {
 // The "Control charts" section's content: every panel of input.control_charts, then its notes.
 std::string RenderControlCharts(const PartReportInput& input);
 
+// One chart panel: caption, chart, the rules applied and the violations.
+std::string RenderControlChartPanel(const ControlChartPanel& panel);
+// A point's identity: its result id, or "check N" on an interim-check chart. rivetctl's too.
+std::string ChartPointId(const rivet::v1::ChartPoint& point);
+
 // Rule `rule`'s name at the run lengths `chart` says it was tested with (Nelson's own when the
 // chart does not say: an older rivetd, which tested 1-4 at Nelson's lengths). rivetctl's too.
 std::string AppliedRuleName(const rivet::v1::ControlChart& chart, int rule);

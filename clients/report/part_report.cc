@@ -547,7 +547,10 @@ std::string RenderCalibrations(const PartReportInput& input) {
             DegradedCell(breakdown) + "<td>" + HeightCell(breakdown.mean_height()) + "</td>" +
             DeviceCheckCell(input.device_checks, breakdown.key()) + "</tr>\n";
   }
-  return html + "</tbody>\n</table>\n";
+  html += "</tbody>\n</table>\n";
+  // Each device's interim checks on their own chart (bias over time), beside its status above.
+  for (const ControlChartPanel& panel : input.device_check_charts) html += RenderControlChartPanel(panel);
+  return html;
 }
 
 // Print-friendly: no backgrounds but the charts' own, sections kept on one page, colours kept.

@@ -28,7 +28,9 @@
 //                               "thumbnail"> (data: URI) or a <div class="thumbnail missing">
 //   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each; a
 //                               device's <td class="device-check" data-check="verified|
-//                               not-verified|not-gated|unknown"> its interim-check status
+//                               not-verified|not-gated|unknown"> its interim-check status, then
+//                               a <figure class="control-chart" data-series="checks DEVICE"> of
+//                               its checks' bias per device that has two or more
 #include <map>
 #include <string>
 #include <vector>
@@ -60,6 +62,9 @@ struct PartReportInput {
   // Interim-check status of each device, by device id, as GetDeviceCheckStatus answered when the
   // report was made; a device missing here is shown as unknown (e.g. an older rivetd).
   std::map<std::string, rivet::v1::DeviceCheckStatus> device_checks;
+  // The interim checks of each device on their own control chart (GetControlChart with
+  // interim_checks), drawn beside the devices' status; a device with fewer than two checks has none.
+  std::vector<ControlChartPanel> device_check_charts;
   // Control charts (limits, centre line, flagged points), and why a series has none.
   std::vector<ControlChartPanel> control_charts;
   std::vector<std::string> control_chart_notes;

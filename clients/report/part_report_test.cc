@@ -387,6 +387,33 @@ TEST(PartReport, AssignableCausesAreRingedAndCounted) {
   EXPECT_NE(html.find("assignable cause: worn &lt;nosepiece&gt;"), std::string::npos) << "escaped";
 }
 
+// Each device's interim checks are charted (bias) beside its status, points named by check.
+TEST(PartReport, InterimCheckChartsSitBesideTheDevices) {
+  PartReportInput input = SamplePartReport();
+  ControlChartPanel panel{"interim checks of device RH-9 (bias)", "checks RH-9", {}};
+  for (const double bias : {0.2, -0.1, 0.3}) {
+    rivet::v1::ChartPoint* point = panel.chart.add_points();
+    point->set_check_id(panel.chart.points_size() + 40);
+    point->set_value_um(bias);
+  }
+  panel.chart.set_ucl_um(1.0);
+  panel.chart.set_lcl_um(-1.0);
+  rivet::v1::RuleViolation* v = panel.chart.add_violations();
+  v->set_rule(1);
+  v->add_check_ids(43);
+  input.device_check_charts.push_back(panel);
+  const std::string html = RenderPartReport(input);
+  const std::size_t devices = html.find("<table id=\"devices\">");
+  const std::size_t figure = html.find("<figure class=\"control-chart\" data-series=\"checks RH-9\"");
+  ASSERT_NE(devices, std::string::npos);
+  ASSERT_NE(figure, std::string::npos);
+  EXPECT_GT(figure, devices);
+  const std::string chart = html.substr(figure, html.find("</figure>", figure) - figure);
+  EXPECT_NE(chart.find("bias (measured - certified), um"), std::string::npos);
+  EXPECT_EQ(AttrOf(Tags(chart, "<circle class=\"chart-point\"").at(2), "data-result-id"), "check 43");
+  EXPECT_NE(chart.find("<td class=\"ids\">check 43</td>"), std::string::npos) << chart;
+}
+
 // Each chart states the tests it applied and their run lengths, as the server answered them.
 TEST(PartReport, ChartsStateTheRulesApplied) {
   PartReportInput input = SamplePartReport();

@@ -134,6 +134,29 @@ TEST_F(DeviceCheckProcessTest, GateRefusesUncheckedFailedAndOverdueDevices) {
   status = client_->measurements().Capture(client_->NewContext().get(), capture, &response);
   ASSERT_TRUE(status.ok()) << status.error_message();
 
+  // A second check: the head's checks on their own control chart, each point a check's bias.
+  ASSERT_EQ(Ctl({"verify", "--device", good, "--simulated", "--frames", "1"}).exit_code, 0);
+  rivet::v1::GetDeviceCheckStatusRequest status_request;
+  status_request.set_device_id(good);
+  rivet::v1::DeviceCheckStatus check_status;
+  ASSERT_TRUE(client_->device_checks()
+                  .GetDeviceCheckStatus(client_->NewContext().get(), status_request, &check_status)
+                  .ok());
+  const CommandResult check_chart = Ctl({"stats", "--chart", "--device", good, "--checks", "--json"});
+  ASSERT_EQ(check_chart.exit_code, 0) << check_chart.output;
+  const nlohmann::json checks =
+      nlohmann::json::parse(check_chart.output.substr(check_chart.output.find('{')));
+  ASSERT_EQ(checks["points"].size(), 2u) << checks.dump(2);
+  const nlohmann::json& last = checks["points"][1];
+  EXPECT_EQ(std::stoll(last["checkId"].get<std::string>()), check_status.latest_check().check_id());
+  EXPECT_EQ(last["valueUm"].get<double>(), check_status.latest_check().bias_um());
+  EXPECT_EQ(last.value("resultId", ""), "");  // a check, no result
+  const CommandResult check_text = Ctl({"stats", "--chart", "--device", good, "--checks"});
+  EXPECT_NE(check_text.output.find("control chart of the interim checks of device " + good +
+                                   " (bias, um): 2 points"),
+            std::string::npos)
+      << check_text.output;
+
   // The biased calibration reads the 100 um step about 10 um too high: the check fails, is
   // stored, and the gate names it.
   const CommandResult failed = Ctl({"verify", "--device", biased, "--simulated", "--frames", "1"});
@@ -192,6 +215,9 @@ TEST_F(DeviceCheckProcessTest, GateRefusesUncheckedFailedAndOverdueDevices) {
   const std::string html((std::istreambuf_iterator<char>(page)), std::istreambuf_iterator<char>());
   EXPECT_NE(html.find("data-check=\"not-verified\""), std::string::npos);
   EXPECT_NE(html.find("overdue since"), std::string::npos);
+  EXPECT_NE(html.find("<figure class=\"control-chart\" data-series=\"checks " + good + "\""),
+            std::string::npos)
+      << "the good head's two checks charted beside its status";
 
   // A recalibration activates version 2: the checks so far were of version 1, so the device is
   // not verified for the version it now measures with.
