@@ -62,6 +62,7 @@ void AddChartFlags(CLI::App& command, ChartFlags& flags) {
       ->group(group);
   command.add_option("--rules", flags.rules, "Nelson's tests to run, e.g. 1,2,5,6 (default 1,2,3,4)")
       ->delimiter(',')
+      ->allow_extra_args(false)  // one comma-separated word: PART after it is not a rule
       ->group(group);
   AddRunLengthFlags(command, flags.run_lengths, group);
 }

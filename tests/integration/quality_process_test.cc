@@ -334,12 +334,13 @@ void CheckControlCharts() {
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("rule 1 (1 points): " + ids[0]), std::string::npos) << text.output;
 
-  // Nelson's tests 5-8 and their run lengths from the command line, stated back. Against that
+  // Nelson's tests 5-8 and their run lengths from the command line, stated back (PART right
+  // after --rules is not read as a rule). Against that
   // frozen baseline the four points are all beyond 3 sigma on one side: rule 5 (2 of 3 beyond 2
   // sigma) and rule 8 at a run of 4 take all four; at Nelson's 8 a run of 4 is none.
   const std::vector<std::string> frozen_flags = {"--chart", "--rivet",           "R9", "--frozen-centre-um",
                                                  "0",       "--frozen-sigma-um", "1"};
-  std::vector<std::string> args = {"stats", "--rules", "5,8", "--rule8-run", "4", Q::Part(), "--json"};
+  std::vector<std::string> args = {"stats", "--rule8-run", "4", "--rules", "5,8", Q::Part(), "--json"};
   args.insert(args.end(), frozen_flags.begin(), frozen_flags.end());
   const json rules58 = Q::CtlJson(args);
   EXPECT_EQ(rules58["rules"]["enabled"], json::array({5, 8})) << rules58["rules"].dump();
