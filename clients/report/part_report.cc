@@ -547,7 +547,10 @@ std::string RenderCalibrations(const PartReportInput& input) {
             DegradedCell(breakdown) + "<td>" + HeightCell(breakdown.mean_height()) + "</td>" +
             DeviceCheckCell(input.device_checks, breakdown.key()) + "</tr>\n";
   }
-  return html + "</tbody>\n</table>\n";
+  html += "</tbody>\n</table>\n";
+  // Each device's interim checks on their own chart (bias over time), beside its status above.
+  for (const ControlChartPanel& panel : input.device_check_charts) html += RenderControlChartPanel(panel);
+  return html;
 }
 
 // Print-friendly: no backgrounds but the charts' own, sections kept on one page, colours kept.
@@ -666,7 +669,7 @@ std::string RenderPartReport(const PartReportInput& input) {
   html +=
       "<section>\n<h2>Histogram of rivet mean heights</h2>\n" + RenderHistogram(statistics) + "</section>\n";
   html += "<section>\n<h2>Run chart</h2>\n" + RenderRunChart(input) + "</section>\n";
-  html += "<section id=\"control-charts\">\n<h2>Control charts (individuals, Nelson tests 1-4)</h2>\n" +
+  html += "<section id=\"control-charts\">\n<h2>Control charts (individuals, Nelson's tests)</h2>\n" +
           RenderControlCharts(input) + "</section>\n";
   if (const std::string map = RenderPartMap(statistics); !map.empty()) {
     html += "<section>\n<h2>Part map</h2>\n" + map + "</section>\n";

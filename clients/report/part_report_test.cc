@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "clients/report/control_chart_svg.h"
 #include "clients/report/page_probe.h"
 #include "clients/report/sample_report.h"
 #include "core/stats/nelson_rules.h"
@@ -339,7 +340,18 @@ TEST(PartReport, ViolationRowsNameTheirRule) {
     v->set_rule(rule);
     v->add_result_ids(chart.points(0).result_id());
   }
-  const std::string html = RenderPartReport(input);
+  // The chart states its run lengths (Nelson's here): each name carries them.
+  std::string html = RenderPartReport(input);
+  for (int rule = 1; rule <= core::kNelsonRuleCount; ++rule) {
+    EXPECT_NE(html.find("<td>" + std::to_string(rule) + ": " + AppliedRuleName(chart, rule) + "</td>"),
+              std::string::npos)
+        << rule;
+  }
+  EXPECT_NE(html.find("<td>7: 15 in a row within 1 sigma of the centre</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>5: 2 of 3 in a row beyond 2 sigma on one side</td>"), std::string::npos);
+  // An older rivetd's chart does not state its rules: it tested 1-4 at Nelson's lengths.
+  chart.clear_rules();
+  html = RenderPartReport(input);
   for (int rule = 1; rule <= core::kNelsonRuleCount; ++rule) {
     EXPECT_NE(
         html.find("<td>" + std::to_string(rule) + ": " + std::string(core::NelsonRuleName(rule)) + "</td>"),
@@ -347,6 +359,83 @@ TEST(PartReport, ViolationRowsNameTheirRule) {
         << rule;
   }
   EXPECT_NE(html.find("<td>7: fifteen in a row within 1 sigma of the centre</td>"), std::string::npos);
+}
+
+// A point with an assignable cause is ringed, out of the baseline, and the caption counts it.
+TEST(PartReport, AssignableCausesAreRingedAndCounted) {
+  PartReportInput input = SamplePartReport();
+  ASSERT_FALSE(input.control_charts.empty());
+  rivet::v1::ControlChart& chart = input.control_charts[0].chart;
+  ASSERT_GT(chart.points_size(), 2);
+  EXPECT_EQ(Tags(RenderPartReport(input), "<circle class=\"assignable-cause\"").size(), 0u);
+  rivet::v1::ChartPoint& point = *chart.mutable_points(1);
+  point.mutable_assignable_cause()->set_flagged(true);
+  point.mutable_assignable_cause()->set_reason("worn <nosepiece>");
+  point.set_baseline(false);
+  chart.set_baseline_points(chart.baseline_points() - 1);
+  chart.set_baseline_excluded(1);
+  const std::string html = RenderPartReport(input);
+  const std::vector<std::string> rings = Tags(html, "<circle class=\"assignable-cause\"");
+  ASSERT_EQ(rings.size(), 1u);
+  EXPECT_EQ(AttrOf(rings[0], "data-result-id"), point.result_id());
+  const std::vector<std::string> points = Tags(html, "<circle class=\"chart-point\"");
+  ASSERT_GT(points.size(), 1u);
+  EXPECT_EQ(AttrOf(points[1], "data-assignable-cause"), "true");
+  EXPECT_EQ(AttrOf(points[1], "data-baseline"), "false");
+  EXPECT_EQ(AttrOf(points[0], "data-assignable-cause"), "false");
+  EXPECT_NE(html.find(" less 1 with an assignable cause (ringed)"), std::string::npos);
+  EXPECT_NE(html.find("assignable cause: worn &lt;nosepiece&gt;"), std::string::npos) << "escaped";
+}
+
+// Each device's interim checks are charted (bias) beside its status, points named by check.
+TEST(PartReport, InterimCheckChartsSitBesideTheDevices) {
+  PartReportInput input = SamplePartReport();
+  ControlChartPanel panel{"interim checks of device RH-9 (bias)", "checks RH-9", {}};
+  for (const double bias : {0.2, -0.1, 0.3}) {
+    rivet::v1::ChartPoint* point = panel.chart.add_points();
+    point->set_check_id(panel.chart.points_size() + 40);
+    point->set_value_um(bias);
+  }
+  panel.chart.set_ucl_um(1.0);
+  panel.chart.set_lcl_um(-1.0);
+  rivet::v1::RuleViolation* v = panel.chart.add_violations();
+  v->set_rule(1);
+  v->add_check_ids(43);
+  input.device_check_charts.push_back(panel);
+  const std::string html = RenderPartReport(input);
+  const std::size_t devices = html.find("<table id=\"devices\">");
+  const std::size_t figure = html.find("<figure class=\"control-chart\" data-series=\"checks RH-9\"");
+  ASSERT_NE(devices, std::string::npos);
+  ASSERT_NE(figure, std::string::npos);
+  EXPECT_GT(figure, devices);
+  const std::string chart = html.substr(figure, html.find("</figure>", figure) - figure);
+  EXPECT_NE(chart.find("bias (measured - certified), um"), std::string::npos);
+  EXPECT_EQ(AttrOf(Tags(chart, "<circle class=\"chart-point\"").at(2), "data-result-id"), "check 43");
+  EXPECT_NE(chart.find("<td class=\"ids\">check 43</td>"), std::string::npos) << chart;
+}
+
+// Each chart states the tests it applied and their run lengths, as the server answered them.
+TEST(PartReport, ChartsStateTheRulesApplied) {
+  PartReportInput input = SamplePartReport();
+  ASSERT_FALSE(input.control_charts.empty());
+  std::string html = RenderPartReport(input);
+  EXPECT_EQ(AttrOf(Tags(html, "<figure class=\"control-chart\"").at(0), "data-rules-applied"), "1,2,3,4");
+  EXPECT_NE(html.find("Nelson tests applied: 1 (one point beyond 3 sigma), 2 (9 in a row on one side of the "
+                      "centre), 3 (6 in a row steadily rising or falling), 4 (14 in a row alternating up "
+                      "and down)."),
+            std::string::npos);
+  rivet::v1::NelsonRules& rules = *input.control_charts[0].chart.mutable_rules();
+  rules.clear_enabled();
+  for (const int rule : {1, 5, 8}) rules.add_enabled(rule);
+  rules.set_rule5_points(3);
+  rules.set_rule5_window(4);
+  rules.set_rule8_run(6);
+  html = RenderPartReport(input);
+  EXPECT_EQ(AttrOf(Tags(html, "<figure class=\"control-chart\"").at(0), "data-rules-applied"), "1,5,8");
+  EXPECT_NE(html.find("Nelson tests applied: 1 (one point beyond 3 sigma), 5 (3 of 4 in a row beyond 2 sigma "
+                      "on one side), 8 (6 in a row beyond 1 sigma, either side)."),
+            std::string::npos)
+      << html.substr(html.find("rules-applied"), 300);
 }
 
 TEST(PartReport, EscapesEveryUserText) {

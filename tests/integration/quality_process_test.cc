@@ -288,6 +288,42 @@ void CheckType1Study() {
   EXPECT_NE(crossed.output.find("(gRPC 9)"), std::string::npos) << "FAILED_PRECONDITION: " << crossed.output;
 }
 
+// A quality engineer flags the first point of the rivet chart (`before`, of the points `ids`)
+// with rivetctl flag: the limits leave it out, the chart marks it; the withdrawal brings it back.
+void CheckAssignableCause(const std::vector<std::string>& ids, const json& before) {
+  const CommandResult flagged = Q::Ctl({"flag", ids[0], "--reason", "nosepiece worn"});
+  ASSERT_EQ(flagged.exit_code, 0) << flagged.output;
+  EXPECT_NE(flagged.output.find("assignable cause by "), std::string::npos) << flagged.output;
+  const json chart = Q::CtlJson({"stats", Q::Part(), "--chart", "--rivet", "R9", "--json"});
+  EXPECT_EQ(chart["baselineExcluded"], 1);
+  EXPECT_EQ(chart["baselinePoints"], before["baselinePoints"].get<int>() - 1);
+  double sum = 0.0;
+  for (const json& point : chart["points"]) {
+    const bool is_flagged = point["resultId"] == ids[0];
+    EXPECT_EQ(point.contains("assignableCause") && point["assignableCause"].value("flagged", false),
+              is_flagged);
+    EXPECT_EQ(point.value("baseline", false), !is_flagged) << point.dump();
+    if (!is_flagged) sum += point["valueUm"].get<double>();
+  }
+  EXPECT_NEAR(chart["centreUm"].get<double>(), sum / 3.0, 1e-9);  // the three others
+  const CommandResult text = Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9"});
+  EXPECT_NE(text.output.find("limits from the first 4 points less 1 with an assignable cause"),
+            std::string::npos)
+      << text.output;
+  EXPECT_NE(
+      text.output.find("assignable causes: 1\n  " + ids[0] + " (left out of the limits): nosepiece worn"),
+      std::string::npos)
+      << text.output;
+  const CommandResult unknown = Q::Ctl({"flag", "no-such-result", "--reason", "x"});
+  EXPECT_EQ(unknown.exit_code, 4) << unknown.output;  // NOT_FOUND
+  const CommandResult withdrawn = Q::Ctl({"flag", ids[0], "--withdraw", "--reason", "nosepiece was fine"});
+  ASSERT_EQ(withdrawn.exit_code, 0) << withdrawn.output;
+  EXPECT_NE(withdrawn.output.find("flag withdrawn"), std::string::npos) << withdrawn.output;
+  const json after = Q::CtlJson({"stats", Q::Part(), "--chart", "--rivet", "R9", "--json"});
+  EXPECT_EQ(after.value("baselineExcluded", 0), 0);
+  EXPECT_EQ(after["centreUm"], before["centreUm"]);
+}
+
 // Control charts of a rivet position and of the device.
 void CheckControlCharts() {
   std::vector<std::string> ids;
@@ -321,6 +357,45 @@ void CheckControlCharts() {
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("rule 1 (1 points): " + ids[0]), std::string::npos) << text.output;
 
+  // Nelson's tests 5-8 and their run lengths from the command line, stated back (PART right
+  // after --rules is not read as a rule). Against that
+  // frozen baseline the four points are all beyond 3 sigma on one side: rule 5 (2 of 3 beyond 2
+  // sigma) and rule 8 at a run of 4 take all four; at Nelson's 8 a run of 4 is none.
+  const std::vector<std::string> frozen_flags = {"--chart", "--rivet",           "R9", "--frozen-centre-um",
+                                                 "0",       "--frozen-sigma-um", "1"};
+  std::vector<std::string> args = {"stats", "--rule8-run", "4", "--rules", "5,8", Q::Part(), "--json"};
+  args.insert(args.end(), frozen_flags.begin(), frozen_flags.end());
+  const json rules58 = Q::CtlJson(args);
+  EXPECT_EQ(rules58["rules"]["enabled"], json::array({5, 8})) << rules58["rules"].dump();
+  EXPECT_EQ(rules58["rules"]["rule8Run"], 4);
+  EXPECT_EQ(rules58["rules"]["rule5Window"], 3);
+  std::map<int, std::set<std::string>> by_rule;
+  for (const json& violation : rules58["violations"]) {
+    by_rule[violation["rule"]].insert(violation["resultIds"].begin(), violation["resultIds"].end());
+  }
+  EXPECT_EQ(by_rule.size(), 2u);
+  EXPECT_EQ(by_rule[5], charted);
+  EXPECT_EQ(by_rule[8], charted);
+  args = {"stats", Q::Part(), "--rules", "5,8"};
+  args.insert(args.end(), frozen_flags.begin(), frozen_flags.end());
+  const CommandResult nelson = Q::Ctl(args);
+  ASSERT_EQ(nelson.exit_code, 0) << nelson.output;
+  EXPECT_NE(nelson.output.find("Nelson tests applied:\n  rule 5: 2 of 3 in a row beyond 2 sigma on one "
+                               "side\n  rule 8: 8 in a row beyond 1 sigma, either side\n"),
+            std::string::npos)
+      << nelson.output;
+  EXPECT_NE(nelson.output.find("rule violations: 1\n  rule 5 (4 points)"), std::string::npos)
+      << nelson.output;
+  args.insert(args.end(), {"--rule5-points", "3", "--rule5-window", "2"});
+  const CommandResult bad_window = Q::Ctl(args);
+  EXPECT_EQ(bad_window.exit_code, 2) << bad_window.output;  // INVALID_ARGUMENT from rivetd
+  EXPECT_NE(bad_window.output.find("rules.rule5_window 2 must be >= 3"), std::string::npos)
+      << bad_window.output;
+  const CommandResult bad_rule = Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9", "--rules", "1,9"});
+  EXPECT_EQ(bad_rule.exit_code, 2) << bad_rule.output;
+  EXPECT_NE(bad_rule.output.find("rules.enabled rule 9 is not one of Nelson's tests"), std::string::npos)
+      << bad_rule.output;
+
   // The device over time: every counted result of the head, in measurement order.
   const json device = Q::CtlJson({"stats", "--chart", "--device", Q::Device(), "--baseline", "5", "--json"});
   ASSERT_GE(device["points"].size(), 5u);
@@ -333,6 +408,7 @@ void CheckControlCharts() {
   const CommandResult bad = Q::Ctl({"stats", Q::Part(), "--chart", "--rivet", "R9", "--baseline", "1"});
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("baseline_count 1 must be within 2..10000"), std::string::npos) << bad.output;
+  CheckAssignableCause(ids, chart);
 }
 
 // The QIF export validates and carries the stored numbers
