@@ -5,6 +5,8 @@
 // core/stats computes from the stored values, degraded results left out by id.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "core/stats/control_chart.h"
 #include "core/stats/type1.h"
 #include "rivet/v1/statistics.grpc.pb.h"
@@ -251,6 +253,201 @@ TEST_F(QualityServiceTest, ControlChartRequestsAreCheckedAndViolationsNameTheirR
   request.set_baseline_count(1);
   ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT,
                "baseline_count 1 must be within 2..");
+}
+
+// The rules to run and their run lengths come from the request, are checked there (each field
+// named), and the chart states what it applied.
+TEST_F(QualityServiceTest, ControlChartRunsTheRulesAndRunLengthsAskedForAndSaysWhich) {
+  // Against a frozen centre 0 and sigma 1, so that each run below can be read off the values.
+  const std::vector<double> heights = {0.2, -0.3, 1.5, -1.6, 1.7, -1.4, 0.1, 2.5, 2.6, 0.0, 0.5, -0.5};
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    ids.push_back(Store("R7", heights[i], "", "", "MSN-" + std::to_string(i + 1)));
+  }
+  v1::GetControlChartRequest request;
+  request.set_part_number("P-1");
+  request.set_rivet_id("R7");
+  request.set_frozen_centre_um(0.0);
+  request.set_frozen_sigma_um(1.0);
+  v1::ControlChart chart;
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  // Unasked: Nelson's 1-4 at Nelson's lengths, stated; none of them fires here.
+  EXPECT_EQ(std::vector<int>(chart.rules().enabled().begin(), chart.rules().enabled().end()),
+            (std::vector<int>{1, 2, 3, 4}));
+  EXPECT_EQ(chart.rules().rule2_run(), 9);
+  EXPECT_EQ(chart.rules().rule5_window(), 3);
+  EXPECT_EQ(chart.rules().rule8_run(), 8);
+  EXPECT_EQ(chart.violations_size(), 0);
+
+  // 5-8 at Nelson's lengths: only the two points beyond 2 sigma (rule 5).
+  for (const int rule : {5, 6, 7, 8}) request.mutable_rules()->add_enabled(rule);
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  ASSERT_EQ(chart.violations_size(), 1);
+  EXPECT_EQ(chart.violations(0).rule(), 5);
+  EXPECT_EQ(std::vector<std::string>(chart.violations(0).result_ids().begin(),
+                                     chart.violations(0).result_ids().end()),
+            (std::vector<std::string>{ids[7], ids[8]}));
+
+  // Shorter runs: 2 of 3 beyond 1 sigma (6), 3 within (7), 4 beyond either side (8).
+  request.mutable_rules()->set_rule6_points(2);
+  request.mutable_rules()->set_rule6_window(3);
+  request.mutable_rules()->set_rule7_run(3);
+  request.mutable_rules()->set_rule8_run(4);
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  const std::vector<std::pair<int, std::vector<int>>> expected = {
+      {6, {2, 3, 4}}, {8, {2, 3, 4, 5}}, {6, {3, 4, 5}}, {5, {7, 8}}, {6, {7, 8}}, {7, {9, 10, 11}}};
+  ASSERT_EQ(chart.violations_size(), static_cast<int>(expected.size()));
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const v1::RuleViolation& v = chart.violations(static_cast<int>(i));
+    EXPECT_EQ(v.rule(), expected[i].first) << i;
+    std::vector<std::string> want;
+    for (const int index : expected[i].second) want.push_back(ids[static_cast<std::size_t>(index)]);
+    EXPECT_EQ(std::vector<std::string>(v.result_ids().begin(), v.result_ids().end()), want) << i;
+  }
+  EXPECT_EQ(chart.rules().rule6_points(), 2);
+  EXPECT_EQ(chart.rules().rule6_window(), 3);
+  EXPECT_EQ(chart.rules().rule7_run(), 3);
+  EXPECT_EQ(chart.rules().rule8_run(), 4);
+  EXPECT_EQ(chart.rules().rule2_run(), 9);  // not asked: Nelson's
+  EXPECT_EQ(std::vector<int>(chart.points(4).rules().begin(), chart.points(4).rules().end()),
+            (std::vector<int>{6, 8}));
+
+  // Each bad field is INVALID_ARGUMENT naming it.
+  const auto refused = [&](const std::function<void(v1::NelsonRules&)>& change, const std::string& message) {
+    v1::GetControlChartRequest bad = request;
+    change(*bad.mutable_rules());
+    ExpectStatus(Chart(bad, &chart), grpc::StatusCode::INVALID_ARGUMENT, message);
+  };
+  refused([](v1::NelsonRules& r) { r.set_rule2_run(1); }, "rules.rule2_run 1 must be >= 2");
+  refused([](v1::NelsonRules& r) { r.set_rule3_run(2); }, "rules.rule3_run 2 must be >= 3");
+  refused([](v1::NelsonRules& r) { r.set_rule6_window(1); }, "rules.rule6_window 1 must be >= 2");
+  refused([](v1::NelsonRules& r) { r.set_rule8_run(-4); }, "rules.rule8_run -4 must be >= 2");
+  refused([](v1::NelsonRules& r) { r.add_enabled(9); }, "rules.enabled rule 9 is not one of Nelson's tests");
+  refused([](v1::NelsonRules& r) { r.add_enabled(0); }, "rules.enabled rule 0 is not one of Nelson's tests");
+  refused([](v1::NelsonRules& r) { r.add_enabled(5); }, "rules.enabled names rule 5 twice");
+}
+
+// A flagged point leaves the Phase I limits (its moving ranges too), is still charted and marked;
+// a withdrawal is a record of its own that brings it back. Bad flags store nothing.
+TEST_F(QualityServiceTest, AssignableCausesLeaveThePhaseOneLimitsAndAreStatedPerPoint) {
+  const std::vector<double> heights = {10.0, 11.0, 10.0, 11.0, 40.0, 10.0, 11.0, 10.0, 11.0, 10.0};
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    ids.push_back(Store("R5", heights[i], "", "", "MSN-" + std::to_string(i + 1)));
+  }
+  const auto flag = [&](const std::string& id, const std::string& reason, bool withdraw,
+                        v1::AssignableCause* stored) {
+    v1::FlagAssignableCauseRequest request;
+    request.set_result_id(id);
+    request.set_reason(reason);
+    request.set_withdraw(withdraw);
+    return Ask(&v1::StatisticsService::Stub::FlagAssignableCause, request, stored);
+  };
+  v1::AssignableCause stored;
+  ExpectStatus(flag(ids[4], "", false, &stored), grpc::StatusCode::INVALID_ARGUMENT, "reason is required");
+  ExpectStatus(flag("", "x", false, &stored), grpc::StatusCode::INVALID_ARGUMENT, "result_id is required");
+  ExpectStatus(flag("res-none", "worn nosepiece", false, &stored), grpc::StatusCode::NOT_FOUND,
+               "no measurement has result id 'res-none'");
+  EXPECT_TRUE(repository_->ListAssignableCauses(ids[4]).empty());
+
+  v1::GetControlChartRequest request;
+  request.set_part_number("P-1");
+  request.set_rivet_id("R5");
+  request.set_baseline_count(10);
+  v1::ControlChart chart;
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  EXPECT_EQ(chart.baseline_points(), 10);
+  EXPECT_EQ(chart.baseline_excluded(), 0);
+  EXPECT_NEAR(chart.centre_um(), 134.0 / 10.0, 1e-9);
+
+  ASSERT_TRUE(flag(ids[4], "rivet gun pressure low", false, &stored).ok());
+  EXPECT_TRUE(stored.flagged());
+  EXPECT_EQ(stored.device_id(), "RH-1");
+  EXPECT_FALSE(stored.flagged_by().empty());
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  EXPECT_EQ(chart.baseline_points(), 9);
+  EXPECT_EQ(chart.baseline_excluded(), 1);
+  EXPECT_NEAR(chart.centre_um(), 94.0 / 9.0, 1e-9);
+  EXPECT_NEAR(chart.mr_centre_um(), 1.0, 1e-9);  // the seven ranges between 10s and 11s
+  ASSERT_EQ(chart.points_size(), 10);
+  EXPECT_EQ(chart.points(4).result_id(), ids[4]);
+  EXPECT_TRUE(chart.points(4).assignable_cause().flagged());
+  EXPECT_EQ(chart.points(4).assignable_cause().reason(), "rivet gun pressure low");
+  EXPECT_FALSE(chart.points(4).baseline());
+  EXPECT_TRUE(chart.points(3).baseline());
+  EXPECT_FALSE(chart.points(3).has_assignable_cause());
+  ASSERT_FALSE(chart.points(4).rules().empty());  // still tested: beyond the tighter limits
+  EXPECT_EQ(chart.points(4).rules(0), 1);
+
+  // Withdrawn: a second record; the chart is as before the flag, the point says why.
+  ASSERT_TRUE(flag(ids[4], "pressure log was fine", true, &stored).ok());
+  EXPECT_FALSE(stored.flagged());
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  EXPECT_EQ(chart.baseline_points(), 10);
+  EXPECT_EQ(chart.baseline_excluded(), 0);
+  EXPECT_NEAR(chart.centre_um(), 134.0 / 10.0, 1e-9);
+  EXPECT_TRUE(chart.points(4).baseline());
+  EXPECT_FALSE(chart.points(4).assignable_cause().flagged());
+  EXPECT_EQ(chart.points(4).assignable_cause().reason(), "pressure log was fine");
+  EXPECT_EQ(repository_->ListAssignableCauses(ids[4]).size(), 2u);
+}
+
+// The interim checks of a head on their own chart: one point per stored check, its bias; a check
+// whose frames did not measure the artefact (no bias) left out and counted.
+TEST_F(QualityServiceTest, InterimChecksOfADeviceAreChartedByTheirBias) {
+  const std::vector<double> biases = {0.4, -0.2, 0.1, 0.3, -0.1, 0.2, 0.0, 4.5};
+  std::vector<std::int64_t> check_ids;
+  const auto add_check = [&](double bias_um, bool measured) {
+    storage::DeviceCheckRecord check;
+    check.device_id = "RH-1";
+    check.calibration_version = 1;
+    check.artefact_id = "STEP-7";
+    check.certified_height_um = 100.0;
+    check.certified_uncertainty_um = 0.5;
+    check.frame_count = 3;
+    check.measured_height_um = measured ? 100.0 + bias_um : 0.0;
+    check.bias_um = measured ? bias_um : 0.0;
+    check.mpe_um = 5.0;
+    check.max_abs_error_um = std::abs(bias_um);
+    check.passed = measured;
+    check.reason = measured ? "within" : "frame 2: not measured with both grids (red)";
+    check.checked_by = "cn:operator-1";
+    return repository_->AddDeviceCheck(check).check_id;
+  };
+  for (std::size_t i = 0; i < biases.size(); ++i) {
+    check_ids.push_back(add_check(biases[i], true));
+    if (i == 2) add_check(0.0, false);
+  }
+  v1::GetControlChartRequest request;
+  request.set_device_id("RH-1");
+  request.set_interim_checks(true);
+  request.set_baseline_count(7);
+  v1::ControlChart chart;
+  ASSERT_TRUE(Chart(request, &chart).ok());
+  ASSERT_EQ(chart.points_size(), 8);
+  EXPECT_EQ(chart.checks_left_out(), 1);
+  core::ControlChartOptions options;
+  options.baseline_count = 7;
+  const core::IndividualsChart expected = core::BuildIndividualsChart(biases, options);
+  EXPECT_DOUBLE_EQ(chart.centre_um(), expected.individuals.centre);
+  EXPECT_DOUBLE_EQ(chart.ucl_um(), expected.individuals.ucl);
+  for (int i = 0; i < chart.points_size(); ++i) {
+    EXPECT_EQ(chart.points(i).check_id(), check_ids[static_cast<std::size_t>(i)]) << i;  // oldest first
+    EXPECT_EQ(chart.points(i).value_um(), biases[static_cast<std::size_t>(i)]) << i;
+    EXPECT_TRUE(chart.points(i).result_id().empty());
+  }
+  // The drifted last check breaks rule 1, named by its check id.
+  ASSERT_FALSE(chart.violations().empty());
+  EXPECT_EQ(chart.violations(0).rule(), 1);
+  ASSERT_EQ(chart.violations(0).check_ids_size(), 1);
+  EXPECT_EQ(chart.violations(0).check_ids(0), check_ids.back());
+  EXPECT_EQ(chart.violations(0).result_ids_size(), 0);
+
+  request.set_part_number("P-1");
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::INVALID_ARGUMENT, "leave part_number empty");
+  request.clear_part_number();
+  request.set_device_id("RH-none");
+  ExpectStatus(Chart(request, &chart), grpc::StatusCode::NOT_FOUND, "no interim check of device RH-none");
 }
 
 }  // namespace

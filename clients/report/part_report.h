@@ -15,17 +15,22 @@
 //   <svg id="part-map">         only when some rivet has part coordinates: one
 //                               <circle class="marker" data-status="..."> per such rivet, and a
 //                               <g class="legend-entry" data-status="..." data-count="N"> each
-//   <section id="control-charts"> one <figure class="control-chart" data-series="..."> a chart,
-//                               each with <svg class="control-chart"> holding a <line class=
-//                               "centre-line" data-um>, two <line class="control-limit"
-//                               data-limit="UCL|LCL" data-um>, one <circle class="chart-point"
-//                               data-result-id data-flagged="true|false" data-rules="1,2"> per
-//                               point, and a <tr class="violation" data-rule data-points> each
+//   <section id="control-charts"> one <figure class="control-chart" data-series="..."
+//                               data-rules-applied="1,2,3,4"> a chart, each with <svg class=
+//                               "control-chart"> holding a <line class="centre-line" data-um>,
+//                               two <line class="control-limit" data-limit="UCL|LCL" data-um>,
+//                               one <circle class="chart-point" data-result-id data-flagged=
+//                               "true|false" data-rules="1,2" data-assignable-cause="true|false"
+//                               data-baseline="true|false"> per point (a <circle class=
+//                               "assignable-cause"> ring around a flagged one), a <p class="note
+//                               rules-applied">, and a <tr class="violation" data-rule data-points> each
 //   <table id="worst-rivets">   one <tr class="rivet"> per worst rivet, with an <img class=
 //                               "thumbnail"> (data: URI) or a <div class="thumbnail missing">
 //   <table id="calibrations">, <table id="devices">  one <tr class="calibration|device"> each; a
 //                               device's <td class="device-check" data-check="verified|
-//                               not-verified|not-gated|unknown"> its interim-check status
+//                               not-verified|not-gated|unknown"> its interim-check status, then
+//                               a <figure class="control-chart" data-series="checks DEVICE"> of
+//                               its checks' bias per device that has two or more
 #include <map>
 #include <string>
 #include <vector>
@@ -57,6 +62,9 @@ struct PartReportInput {
   // Interim-check status of each device, by device id, as GetDeviceCheckStatus answered when the
   // report was made; a device missing here is shown as unknown (e.g. an older rivetd).
   std::map<std::string, rivet::v1::DeviceCheckStatus> device_checks;
+  // The interim checks of each device on their own control chart (GetControlChart with
+  // interim_checks), drawn beside the devices' status; a device with fewer than two checks has none.
+  std::vector<ControlChartPanel> device_check_charts;
   // Control charts (limits, centre line, flagged points), and why a series has none.
   std::vector<ControlChartPanel> control_charts;
   std::vector<std::string> control_chart_notes;
