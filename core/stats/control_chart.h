@@ -81,8 +81,8 @@ struct ControlChartOptions {
   // centre and of every moving range they take part in (still charted and tested). Indices
   // beyond the baseline change nothing; ignored with a frozen baseline.
   std::set<int> assignable_causes;
-  std::string Check() const;                   // every option: "" or what is wrong
-  std::string CheckRules() const;              // the rules' options alone, each problem naming its field
+  std::string Check() const;       // every option: "" or what is wrong
+  std::string CheckRules() const;  // the rules' options alone, each problem naming its field
 };
 
 struct RuleViolation {

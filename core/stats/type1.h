@@ -31,12 +31,12 @@
 namespace rivet::core {
 
 struct Type1StudyOptions {
-  double percent_of_tolerance = 20.0;  // K
-  double sigma_multiplier = 6.0;       // L
-  double capable_index = 1.33;         // Cg and Cgk at least this: capable
-  double bias_alpha = 0.05;            // bias significant when its p-value is below this
-  int minimum_readings = 25;           // fewer readings are refused (Bosch booklet 10: >= 25)
-  double resolution = 0.0;             // the gauge's resolution, unit of the readings; <= 0: not checked
+  double percent_of_tolerance = 20.0;   // K
+  double sigma_multiplier = 6.0;        // L
+  double capable_index = 1.33;          // Cg and Cgk at least this: capable
+  double bias_alpha = 0.05;             // bias significant when its p-value is below this
+  int minimum_readings = 25;            // fewer readings are refused (Bosch booklet 10: >= 25)
+  double resolution = 0.0;              // the gauge's resolution, unit of the readings; <= 0: not checked
   double max_resolution_percent = 5.0;  // resolution at most this % of T: adequate (VDA 5)
   std::string Check() const;
 };
