@@ -63,6 +63,11 @@ std::optional<FrameEncoding> MatchFrameFormat(std::int64_t width_px, std::int64_
   return std::nullopt;
 }
 
+// The full-scale count of a frame's encoding; for raw frames from their largest count: the sensor
+// is 12-bit, and a raw file whose counts exceed 4095 was scaled to 16 bits.
+double ColourFullScale(FrameEncoding encoding) { return encoding == FrameEncoding::kRgb8 ? 255.0 : 65535.0; }
+double RawFullScale(double max_count) { return max_count <= 4095.0 ? 4095.0 : 65535.0; }
+
 cv::Mat1f ToUnitFloat(const cv::Mat& plane, double full_scale) {
   cv::Mat1f out;
   plane.convertTo(out, CV_32F, 1.0 / full_scale);
@@ -74,15 +79,13 @@ ColourFrame ConvertFrame(const cv::Mat& image, FrameEncoding encoding) {
   if (encoding == FrameEncoding::kBayerRggb16) {
     double max_count = 0.0;
     cv::minMaxLoc(image, nullptr, &max_count);
-    // The sensor is 12-bit; a raw file whose counts exceed 4095 was scaled to 16 bits.
-    const double full_scale = max_count <= 4095.0 ? 4095.0 : 65535.0;
-    return BinBayerRggb(image, full_scale);
+    return BinBayerRggb(image, RawFullScale(max_count));
   }
   std::vector<cv::Mat> bgr;
   cv::split(image, bgr);
   ColourFrame frame;
   frame.encoding = encoding;
-  frame.full_scale = encoding == FrameEncoding::kRgb8 ? 255.0 : 65535.0;
+  frame.full_scale = ColourFullScale(encoding);
   frame.blue = ToUnitFloat(bgr[0], frame.full_scale);
   frame.green = ToUnitFloat(bgr[1], frame.full_scale);
   frame.red = ToUnitFloat(bgr[2], frame.full_scale);
@@ -321,7 +324,7 @@ ColourFrame ReadColourRows(std::span<const std::uint8_t> png, const PngHeader& h
                            FrameEncoding encoding) {
   ColourFrame frame;
   frame.encoding = encoding;
-  frame.full_scale = Bytes == 1 ? 255.0 : 65535.0;
+  frame.full_scale = ColourFullScale(encoding);
   const int width = static_cast<int>(header.width_px), height = static_cast<int>(header.height_px);
   frame.red.create(height, width);
   frame.green.create(height, width);
@@ -357,8 +360,7 @@ ColourFrame ReadBayerRows(std::span<const std::uint8_t> png, const PngHeader& he
       max_count = std::max(max_count, out[u]);
     }
   });
-  // The sensor is 12-bit; a raw file whose counts exceed 4095 was scaled to 16 bits (ConvertFrame).
-  return BinBayerRggb(raw, max_count <= 4095 ? 4095.0 : 65535.0);
+  return BinBayerRggb(raw, RawFullScale(max_count));
 }
 
 ColourFrame ReadFrameRows(std::span<const std::uint8_t> png, const PngHeader& header,
