@@ -19,7 +19,7 @@ add_subdirectory(sim)
 rivet_add_test(core_util_test SRCS util/error_test.cc util/sha256_test.cc util/json_reader_test.cc DEPS rivet_core_util)
 rivet_add_test(core_image_test SRCS image/frame_test.cc image/pixels_test.cc DEPS rivet_core_image)
 # PNG intake: the fast reader, libpng and OpenCV's decoder side by side.
-rivet_add_benchmark(decode_bench SRCS image/decode_bench.cc DEPS rivet_core_image rivet_sim)
+rivet_add_benchmark(decode_bench SRCS image/decode_bench.cc DEPS rivet_core_image rivet_sim rivet_benchmark_main)
 
 # The calibration record and its JSON (what a calibration file and a stored one read through),
 # apart from the procedure that makes one: the calibration parsers' fuzz targets need only this.

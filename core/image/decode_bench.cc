@@ -17,7 +17,6 @@
 #include "core/image/frame.h"
 #include "core/sim/renderer.h"
 #include "core/sim/scene.h"
-#include "core/util/memory_policy.h"
 
 namespace {
 
@@ -74,13 +73,3 @@ BENCHMARK_CAPTURE(BM_DecodeFrameWithLibpng, bayer, Encoding::kBayer)->Unit(bench
 BENCHMARK_CAPTURE(BM_OpenCvImdecode, bayer, Encoding::kBayer)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-
-// As rivetd runs (core/util/memory_policy.h): freed frame buffers are reused, not faulted in anew.
-int main(int argc, char** argv) {
-  rivet::core::KeepFreedMemoryForReuse();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

@@ -1,4 +1,9 @@
 # Benchmarks and evaluation programs (Google Benchmark); `make bench` runs them.
+
+# The frame benchmarks' main (with rivetd's allocator policy), also core/image/decode_bench's.
+add_library(rivet_benchmark_main STATIC benchmark_main.cc)
+target_link_libraries(rivet_benchmark_main PUBLIC rivet_build_options rivet_core_util benchmark::benchmark)
+
 rivet_add_benchmark(sim_bench SRCS sim_bench.cc DEPS rivet_sim)
 add_executable(eval_calibration eval_calibration.cc)
 target_link_libraries(eval_calibration PRIVATE rivet_build_options rivet_core_calibration rivet_sim)
@@ -14,7 +19,8 @@ add_executable(eval_robustness eval_robustness.cc)
 target_link_libraries(eval_robustness PRIVATE rivet_build_options rivet_core_pipeline rivet_sim_support
   rivet_sim_devices rivet_opencv)
 set_target_properties(eval_robustness PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
-rivet_add_benchmark(pipeline_bench SRCS pipeline_bench.cc DEPS rivet_core_pipeline rivet_sim_support)
+rivet_add_benchmark(pipeline_bench SRCS pipeline_bench.cc DEPS rivet_core_pipeline rivet_sim_support
+  rivet_benchmark_main)
 # Load on the built rivetd over loopback (not Google Benchmark: it measures a server process),
 # also the overload run (--clients 16) and the decompression bomb (--bomb-clients).
 add_executable(load_bench load_bench.cc)

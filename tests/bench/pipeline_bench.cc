@@ -22,7 +22,6 @@
 #include "core/pipeline.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
-#include "core/util/memory_policy.h"
 #include "tests/sim_support.h"
 
 namespace {
@@ -277,13 +276,3 @@ BENCHMARK(BM_DefaultCrossingsBothChannels)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NaiveMatchTemplateBothChannels)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-
-// As rivetd runs (core/util/memory_policy.h): freed frame buffers are reused, not faulted in anew.
-int main(int argc, char** argv) {
-  rivet::core::KeepFreedMemoryForReuse();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
