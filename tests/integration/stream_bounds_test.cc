@@ -122,6 +122,10 @@ class UnreadStreams {
     auto context = std::make_unique<grpc::ClientContext>();
     context->set_deadline(In(600s));
     readers_.push_back(stub_->ExportMeasurements(context.get(), ExportWithPoints()));
+    // Until the server's initial metadata arrives (with its first record, sent once the stream
+    // holds its slot), the call may still be on its way: a call made next on another channel
+    // could reach the server first and take the slot this one was meant to hold.
+    readers_.back()->WaitForInitialMetadata();
     contexts_.push_back(std::move(context));
   }
   // Reads what each stream still delivers and returns its status.
@@ -164,7 +168,10 @@ grpc::Status ReadExport(const std::string& address, grpc::ClientContext& context
 // server is told to allow all 50 to one caller, so that they are all held open at once; the
 // 51st is refused, which shows that the server holds the 50.
 TEST(StreamBoundsTest, FiftyUnreadExportsCannotStopAnOperatorsMeasureAndHealthStaysTrue) {
-  StoredServer stored({"--max-streams-per-caller", "50", "--max-streams", "64"});
+  // The write wait far beyond the test: on a loaded machine opening the 50 can take longer than
+  // the default 30 s, and the first ones would be cancelled (as designed) before the 51st came.
+  StoredServer stored(
+      {"--max-streams-per-caller", "50", "--max-streams", "64", "--stream-write-wait-ms", "600000"});
   const std::string& address = stored.server.address();
   UnreadStreams unread(address, 50);
 
