@@ -36,22 +36,6 @@ core::MeasureOptions CoreOptions(const RequestedOptions& requested, double defau
   return options;
 }
 
-// The earlier result under the request id when `retry` repeats it (storage::ReplayMismatch, the
-// one replay rule); ALREADY_EXISTS when the id was used for another measurement.
-std::optional<storage::MeasurementRecord> FindReplay(storage::Repository& repository,
-                                                     const storage::MeasurementRecord& retry) {
-  if (retry.context.request_id.empty()) return std::nullopt;
-  std::optional<storage::MeasurementRecord> stored = repository.FindByRequestId(retry.context.request_id);
-  if (!stored) return std::nullopt;
-  if (const std::string mismatch = storage::ReplayMismatch(*stored, retry); !mismatch.empty()) {
-    throw StatusError(grpc::StatusCode::ALREADY_EXISTS,
-                      "request_id " + core::Quoted(retry.context.request_id) +
-                          " was already used for result " + stored->result_id + " of another measurement (" +
-                          mismatch + "); use a new request_id for a new measurement");
-  }
-  return stored;
-}
-
 storage::CalibrationRecord ResolveCalibration(storage::Repository& repository, const std::string& device_id,
                                               std::optional<int> version) {
   if (version) return repository.GetCalibration(device_id, *version);
@@ -66,14 +50,35 @@ storage::CalibrationRecord ResolveCalibration(storage::Repository& repository, c
 }
 
 // What the replay rule compares of a call: its context, the frame's source and, when the call
-// sent its frame under a request id, the frame's identity (a camera's frame is not taken yet).
+// sent its frame, the frame's identity (a camera's frame is not taken yet).
 storage::MeasurementRecord Retry(const storage::MeasurementContext& context, storage::FrameSource source,
                                  const Frame* frame) {
   storage::MeasurementRecord retry;
   retry.context = context;
   retry.frame_source = source;
-  if (frame != nullptr && !context.request_id.empty()) retry.image_sha256 = frame->Sha256();
+  if (frame != nullptr) retry.image_sha256 = frame->Sha256();
   return retry;
+}
+
+// The earlier result under the call's request id when the call repeats it (storage::ReplayMismatch,
+// the one replay rule); ALREADY_EXISTS when the id was used for another measurement. The frame is
+// hashed only when a result under the id exists: an MES sends a new id with every rivet, and the
+// hash of a 9 MB frame (6 ms) would otherwise run twice, once here before the slot and once
+// beside the core.
+std::optional<storage::MeasurementRecord> FindReplay(storage::Repository& repository,
+                                                     const storage::MeasurementContext& context,
+                                                     storage::FrameSource source, const Frame* frame) {
+  if (context.request_id.empty()) return std::nullopt;
+  std::optional<storage::MeasurementRecord> stored = repository.FindByRequestId(context.request_id);
+  if (!stored) return std::nullopt;
+  if (const std::string mismatch = storage::ReplayMismatch(*stored, Retry(context, source, frame));
+      !mismatch.empty()) {
+    throw StatusError(grpc::StatusCode::ALREADY_EXISTS,
+                      "request_id " + core::Quoted(context.request_id) + " was already used for result " +
+                          stored->result_id + " of another measurement (" + mismatch +
+                          "); use a new request_id for a new measurement");
+  }
+  return stored;
 }
 
 // The frame's identity and, when archiving, its compressed pixels: made on another thread while
@@ -174,7 +179,7 @@ std::variant<storage::MeasurementRecord, Prepared> Prepare(const MeasureDeps& de
                                                            const RequestedOptions& requested,
                                                            storage::FrameSource source, const Frame* frame,
                                                            const Admit& admit) {
-  if (auto stored = FindReplay(deps.repository, Retry(context, source, frame))) return *std::move(stored);
+  if (auto stored = FindReplay(deps.repository, context, source, frame)) return *std::move(stored);
   // The caller's mistakes first (INVALID_ARGUMENT), then the device's state; all of it before a
   // camera spends time on a frame.
   if (frame != nullptr && frame->png.empty() && !frame->pixels) {
