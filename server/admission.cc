@@ -20,7 +20,7 @@ constexpr double kServiceTimeWeight = 0.2;
 
 std::string AdmissionOptions::Check() const {
   if (max_in_flight < 0 || max_in_flight > 256) {
-    return "--threads " + std::to_string(max_in_flight) + " must be between 0 (one per two cores) and 256";
+    return "--threads " + std::to_string(max_in_flight) + " must be between 0 (one per core) and 256";
   }
   if (max_queued < -1 || max_queued > 4096) {
     return "--queue " + std::to_string(max_queued) + " must be between 0 and 4096, or -1 for twice --threads";
@@ -38,7 +38,7 @@ std::string AdmissionOptions::Check() const {
 AdmissionOptions AdmissionOptions::Resolved() const {
   AdmissionOptions resolved = *this;
   if (resolved.max_in_flight == 0) {
-    resolved.max_in_flight = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 2);
+    resolved.max_in_flight = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   }
   if (resolved.max_queued < 0) resolved.max_queued = 2 * resolved.max_in_flight;
   return resolved;

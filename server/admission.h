@@ -5,9 +5,10 @@
 // every caller waiting longer and the process holding more frames in memory.
 //
 // Why a bound and not "as many threads as gRPC has": a measurement holds about 100-200 MiB of
-// planes and takes two cores (its red and blue grids on two threads, core/pipeline.h
-// parallel_grids) for 20-70 ms; beyond one per two cores, more in flight only adds
-// latency and memory to every call (16 clients on 2 cores: p50 3.0 s, RSS 1.3 GiB before this).
+// planes and takes a core or two (its red and blue grids on two threads, core/pipeline.h
+// parallel_grids, beside a decode, a hash and a store that run on one) for 20-70 ms; beyond one
+// per core, more in flight only adds latency and memory to every call (16 clients on 2 cores:
+// p50 3.0 s, RSS 1.3 GiB before this).
 // A waiting call gives up when its deadline passes or the client cancels: nothing is stored.
 //
 // How long an admitted call may wait is bounded by a target measured on the service itself:
@@ -32,9 +33,10 @@
 namespace rivet::server {
 
 struct AdmissionOptions {
-  // Calls analysed at once; 0 = one per two hardware cores (at least one): a frame's analysis runs
-  // its two grids on two threads, so one per core made two frames share each core, which kept the
-  // throughput and doubled every admitted call's service time (load_bench, docs/service.md).
+  // Calls analysed at once; 0 = one per hardware core. A frame's two grids run on two threads,
+  // but its decode, hash and store on one: one per two cores left a core idle during those, and
+  // 2 cores took 19.6 PNG rivets/s with one slot against 29.2 with two, the overloaded p99 at
+  // 1.44 x the one-client p99 (load_bench, docs/service.md, "Admission control and health").
   int max_in_flight = 0;
   // Calls waiting for a slot beyond those; -1 = twice max_in_flight.
   int max_queued = -1;

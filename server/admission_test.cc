@@ -40,9 +40,9 @@ grpc::StatusCode RefusalCode(AdmissionController& admission) {
   }
 }
 
-TEST(AdmissionOptions, DefaultsResolveToOnePerTwoCoresAndTwiceThatWaiting) {
+TEST(AdmissionOptions, DefaultsResolveToOnePerCoreAndTwiceThatWaiting) {
   const AdmissionOptions resolved = AdmissionOptions{}.Resolved();
-  EXPECT_EQ(resolved.max_in_flight, std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 2));
+  EXPECT_EQ(resolved.max_in_flight, std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
   EXPECT_EQ(resolved.max_queued, 2 * resolved.max_in_flight);
   EXPECT_EQ(AdmissionOptions{}.Check(), "");
   EXPECT_NE(Options(-1, 0).Check().find("--threads"), std::string::npos);

@@ -148,7 +148,7 @@ void AddConfigOptions(CLI::App& app, ServerConfig& config) {
           "SQLite database file, or a PostgreSQL URI (postgresql://user@host/database, libpq syntax)")
       ->capture_default_str();
   AddFlag(app, "--threads", config.admission.max_in_flight,
-          "frames analysed at once (Measure, Capture, Calibrate, GetOverlay), 0 = one per two cores")
+          "frames analysed at once (Measure, Capture, Calibrate, GetOverlay), 0 = one per core")
       ->capture_default_str();
   AddFlag(app, "--queue", config.admission.max_queued,
           "calls waiting beyond --threads before RESOURCE_EXHAUSTED, -1 = twice --threads")

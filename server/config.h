@@ -40,7 +40,7 @@ struct ServerConfig {
   // (postgresql://...; storage::OpenRepository), served by a pool of --threads + 2 connections.
   std::string database_path = "var/rivet.db";
   // Admission control (server/admission.h): frames analysed at once (Measure, Capture,
-  // Calibrate, GetOverlay; 0 = one per two hardware cores), calls waiting beyond those (-1 = twice
+  // Calibrate, GetOverlay; 0 = one per hardware core), calls waiting beyond those (-1 = twice
   // the threads), and the longest wait before RESOURCE_EXHAUSTED, ms.
   AdmissionOptions admission;
   // Server-streaming calls (ExportMeasurements): streams per caller and in all, how long a record
