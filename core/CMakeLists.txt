@@ -7,6 +7,7 @@ rivet_add_library(rivet_core_util
 
 rivet_add_library(rivet_core_image
   SRCS image/frame.cc image/png_reader.cc image/pixels.cc image/pixel_archive.cc image/block_means.cc
+       image/row_conversion.cc
   DEPS rivet_core_util rivet_opencv PNG::PNG nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::ZSTD PkgConfig::LIBDEFLATE)
 

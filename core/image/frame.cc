@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "core/image/png_reader.h"
+#include "core/image/row_conversion.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
@@ -310,51 +311,6 @@ cv::Mat ReadPngPixels(std::span<const std::uint8_t> png, const PngHeader& header
 
 // --- The frame from png_reader.h's rows, converted as each row is unfiltered ---
 
-// The row conversions are compiled twice on x86-64, for AVX2 and for the baseline, and the loader
-// picks one for the machine (as core/crossings does). Their pointers are __restrict: without it the
-// compiler must assume a float store may change the row's bytes, and converts a sample at a time
-// (12 % of the 8-bit frame's decode in perf, against 1.2 ms for the whole frame vectorised).
-#if defined(__x86_64__) && defined(__GNUC__)
-#define RIVET_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
-#else
-#define RIVET_AVX2_CLONE
-#endif
-
-// One row of `width` RGB pixels (8 bits, or 16 big-endian) into the three planes: the same floats
-// ConvertFrame makes (sample x float(1 / full scale)). Two functions, not a template: clang
-// multiversions no template.
-RIVET_AVX2_CLONE void ConvertRgb8Row(const std::uint8_t* __restrict row, int width, float scale,
-                                     float* __restrict red, float* __restrict green, float* __restrict blue) {
-  for (int u = 0; u < width; ++u) {
-    red[u] = static_cast<float>(row[3 * u]) * scale;
-    green[u] = static_cast<float>(row[3 * u + 1]) * scale;
-    blue[u] = static_cast<float>(row[3 * u + 2]) * scale;
-  }
-}
-
-RIVET_AVX2_CLONE void ConvertRgb16Row(const std::uint8_t* __restrict row, int width, float scale,
-                                      float* __restrict red, float* __restrict green,
-                                      float* __restrict blue) {
-  for (int u = 0; u < width; ++u) {
-    const std::uint8_t* pixel = row + 6 * u;
-    red[u] = static_cast<float>(pixel[0] << 8 | pixel[1]) * scale;
-    green[u] = static_cast<float>(pixel[2] << 8 | pixel[3]) * scale;
-    blue[u] = static_cast<float>(pixel[4] << 8 | pixel[5]) * scale;
-  }
-}
-
-// One raw row of `width` big-endian counts in host order; returns its largest count.
-RIVET_AVX2_CLONE std::uint16_t ConvertRawRow(const std::uint8_t* __restrict row, int width,
-                                             std::uint16_t* __restrict out) {
-  std::uint16_t max_count = 0;
-  for (int u = 0; u < width; ++u) {
-    const auto count = static_cast<std::uint16_t>(row[2 * u] << 8 | row[2 * u + 1]);
-    out[u] = count;
-    max_count = std::max(max_count, count);
-  }
-  return max_count;
-}
-
 // A colour frame of `Bytes` bytes per sample (1 or 2), RGB order as stored: each row goes into
 // the three float planes while it is in cache.
 template <int Bytes>
@@ -369,7 +325,7 @@ ColourFrame ReadColourRows(std::span<const std::uint8_t> png, const PngHeader& h
   frame.blue.create(height, width);
   const float scale = static_cast<float>(1.0 / frame.full_scale);
   ReadPngRows(png, header, [&](int v, const std::uint8_t* row) {
-    const auto convert = Bytes == 1 ? ConvertRgb8Row : ConvertRgb16Row;
+    const auto convert = Bytes == 1 ? ConvertRgb8Row : ConvertRgb16BigEndianRow;
     convert(row, width, scale, frame.red.ptr<float>(v), frame.green.ptr<float>(v), frame.blue.ptr<float>(v));
   });
   return frame;
@@ -380,7 +336,7 @@ ColourFrame ReadBayerRows(std::span<const std::uint8_t> png, const PngHeader& he
   cv::Mat raw(static_cast<int>(header.height_px), static_cast<int>(header.width_px), CV_16UC1);
   std::uint16_t max_count = 0;
   ReadPngRows(png, header, [&](int v, const std::uint8_t* row) {
-    max_count = std::max(max_count, ConvertRawRow(row, raw.cols, raw.ptr<std::uint16_t>(v)));
+    max_count = std::max(max_count, ConvertRawBigEndianRow(row, raw.cols, raw.ptr<std::uint16_t>(v)));
   });
   return BinBayerRggb(raw, RawFullScale(max_count));
 }

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "core/image/row_conversion.h"
 #include "core/util/error.h"
 
 namespace rivet::core {
@@ -100,21 +101,22 @@ cv::Mat SixteenBitImage(const PixelView& pixels, std::vector<std::uint16_t>& cop
   return cv::Mat(pixels.height_px, pixels.width_px, CV_16UC1, const_cast<std::uint8_t*>(data));
 }
 
-// RGB8, the GenICam camera's colour format: OpenCV's vectorised deinterleave and conversion,
-// about 2.5 times faster than the loop below on a 2048 x 1500 frame (1.3 ms against 3.5 ms,
-// measured alone), and this runs on every Capture's critical path.
+// RGB8, the GenICam camera's colour format: each row deinterleaved and scaled in one pass, by
+// the PNG reader's row conversion (the same floats, vectorised). cv::split and three convertTo
+// wrote and read a byte copy of each plane first: 2.8 ms of a Measure's CPU under load_bench.
 ColourFrame SplitRgb8(const PixelView& pixels, double full_scale) {
   ColourFrame frame;
   frame.encoding = FrameEncoding::kRgb8;
   frame.full_scale = full_scale;
-  const cv::Mat interleaved(pixels.height_px, pixels.width_px, CV_8UC3,
-                            const_cast<std::uint8_t*>(pixels.bytes.data()));
-  std::array<cv::Mat, 3> planes;
-  cv::split(interleaved, planes.data());
-  const double scale = 1.0 / full_scale;
-  planes[0].convertTo(frame.red, CV_32F, scale);
-  planes[1].convertTo(frame.green, CV_32F, scale);
-  planes[2].convertTo(frame.blue, CV_32F, scale);
+  frame.red.create(pixels.height_px, pixels.width_px);
+  frame.green.create(pixels.height_px, pixels.width_px);
+  frame.blue.create(pixels.height_px, pixels.width_px);
+  const float scale = static_cast<float>(1.0 / full_scale);
+  const std::size_t row_bytes = static_cast<std::size_t>(pixels.width_px) * 3;
+  for (int v = 0; v < pixels.height_px; ++v) {
+    ConvertRgb8Row(pixels.bytes.data() + static_cast<std::size_t>(v) * row_bytes, pixels.width_px, scale,
+                   frame.red.ptr<float>(v), frame.green.ptr<float>(v), frame.blue.ptr<float>(v));
+  }
   return frame;
 }
 

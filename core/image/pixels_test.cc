@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
+#include <span>
 
 #include "core/image/pixel_archive.h"
 #include "core/util/error.h"
@@ -61,6 +63,25 @@ TEST(FrameFromPixels, EqualsThePngPathForEveryPngFormat) {
   }
   EXPECT_EQ(PixelsFromImage(RandomImage(2 * h, 2 * w, CV_16UC1, 4096)).format, PixelFormat::kBayerRg12);
   EXPECT_EQ(PixelsFromImage(RandomImage(2 * h, 2 * w, CV_16UC1, 65536)).format, PixelFormat::kBayerRg16);
+}
+
+// The planes are OpenCV's own conversion of each sample (convertTo with 1 / 255), bit for bit,
+// for every 8-bit count: the raw path and libpng's decoder share the row conversion, so only an
+// outside reference can catch a change of rounding there.
+TEST(FrameFromPixels, Rgb8PlanesAreOpenCvsConversionOfEveryCount) {
+  const int w = kSmall.colour_width_px, h = kSmall.colour_height_px;
+  cv::Mat rgb(h, w, CV_8UC3);
+  for (std::size_t i = 0; i < rgb.total() * 3; ++i) rgb.data[i] = static_cast<uchar>((i * 7 + i / 3) % 256);
+  const ColourFrame frame = FrameFromPixels(
+      {PixelFormat::kRgb8, w, h, std::span<const std::uint8_t>(rgb.data, rgb.total() * 3)}, kSmall);
+  std::array<cv::Mat, 3> planes;
+  cv::split(rgb, planes.data());
+  for (int c = 0; c < 3; ++c) {
+    cv::Mat1f expected;
+    planes[static_cast<std::size_t>(c)].convertTo(expected, CV_32F, 1.0 / 255.0);
+    const cv::Mat1f& got = c == 0 ? frame.red : c == 1 ? frame.green : frame.blue;
+    EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0.0) << "plane " << c;
+  }
 }
 
 TEST(FrameFromPixels, RgbOrderIsRedGreenBlue) {

@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -20,6 +21,7 @@
 #include "core/grid/grid.h"
 #include "core/grid/skin_reference.h"
 #include "core/image/channels.h"
+#include "core/image/pixels.h"
 #include "core/pipeline.h"
 #include "core/sim/calibration_set.h"
 #include "core/sim/renderer.h"
@@ -115,6 +117,39 @@ void BM_Decode(benchmark::State& state) {
   cv::setNumThreads(1);
   const Fixture& f = Data();
   for (auto _ : state) benchmark::DoNotOptimize(core::DecodeFrame(f.png).width_px());
+}
+
+// A raw RGB8 frame (Capture's and raw_frame's intake) into the float planes, and beside it the
+// way it was done before issue 26 (cv::split, then convertTo each plane), for the ratio in one run.
+const core::PixelFrame& RawRgb8() {
+  static const core::PixelFrame pixels = [] {
+    cv::Mat rgb;
+    cv::cvtColor(cv::imdecode(Data().png, cv::IMREAD_COLOR), rgb, cv::COLOR_BGR2RGB);
+    return core::PixelsFromImage(rgb);
+  }();
+  return pixels;
+}
+
+void BM_RawRgb8Intake(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const core::PixelFrame& pixels = RawRgb8();
+  const core::FrameFormat format{.colour_width_px = pixels.width_px, .colour_height_px = pixels.height_px};
+  for (auto _ : state) benchmark::DoNotOptimize(core::FrameFromPixels(pixels.view(), format).red.data);
+}
+
+void BM_RawRgb8IntakeSplitConvertTo(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const core::PixelFrame& pixels = RawRgb8();
+  const cv::Mat interleaved(pixels.height_px, pixels.width_px, CV_8UC3,
+                            const_cast<std::uint8_t*>(pixels.bytes.data()));
+  for (auto _ : state) {
+    std::array<cv::Mat, 3> planes;
+    cv::split(interleaved, planes.data());
+    std::array<cv::Mat1f, 3> floats;
+    for (int c = 0; c < 3; ++c)
+      planes[static_cast<std::size_t>(c)].convertTo(floats[static_cast<std::size_t>(c)], CV_32F, 1.0 / 255.0);
+    benchmark::DoNotOptimize(floats[0].data);
+  }
 }
 
 void BM_Channels(benchmark::State& state) {
@@ -260,6 +295,8 @@ BENCHMARK_CAPTURE(BM_Measure, default_two_grid_threads_with_decode, core::Method
 BENCHMARK_CAPTURE(BM_Measure, paper_one_thread, core::Method::kPaper, false, false)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Decode)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RawRgb8Intake)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RawRgb8IntakeSplitConvertTo)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Channels)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Levels, red, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Levels, blue, false)->Unit(benchmark::kMillisecond);
