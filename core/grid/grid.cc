@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -107,12 +108,31 @@ bool PathBandIsBright(const cv::Mat1f& channel, float threshold, const Eigen::Ve
   const float sum_threshold = threshold * static_cast<float>(2 * half + 1);
   const float* pixels = channel.ptr<float>(0);
   const double step_u = d.x() / (steps - 1), step_v = d.y() / (steps - 1);
-  int dark = 0;
-  for (int k = 0; k < steps; ++k) {
+  const auto centre = [&](int k) {
     const int u = static_cast<int>(a.x() + k * step_u), v = static_cast<int>(a.y() + k * step_v);  // >= 0
-    const float* centre = pixels + static_cast<std::ptrdiff_t>(v) * stride + u;
+    return pixels + static_cast<std::ptrdiff_t>(v) * stride + u;
+  };
+  // Steps in blocks of kLanes, each block's sums side by side: one step's sum is a chain of
+  // dependent additions, and the blocks let the processor run several chains at once. Each sum
+  // adds its samples in the same order as one at a time, so the counts, and the rule's answer,
+  // are the same bits.
+  constexpr int kLanes = 4;
+  int dark = 0, k = 0;
+  for (; k + kLanes <= steps; k += kLanes) {
+    std::array<const float*, kLanes> centres;
+    std::array<float, kLanes> sums{};
+    for (int l = 0; l < kLanes; ++l) centres[static_cast<std::size_t>(l)] = centre(k + l);
+    for (int m = 0; m <= 2 * half; ++m) {
+      for (int l = 0; l < kLanes; ++l)
+        sums[static_cast<std::size_t>(l)] += centres[static_cast<std::size_t>(l)][offsets[m]];
+    }
+    for (const float sum : sums) dark += sum <= sum_threshold ? 1 : 0;
+    if (dark > allowed) return false;
+  }
+  for (; k < steps; ++k) {
+    const float* c = centre(k);
     float sum = 0.0f;
-    for (int m = 0; m <= 2 * half; ++m) sum += centre[offsets[m]];
+    for (int m = 0; m <= 2 * half; ++m) sum += c[offsets[m]];
     if (sum <= sum_threshold && ++dark > allowed) return false;
   }
   return true;
