@@ -21,28 +21,60 @@
 namespace rivet::core {
 namespace {
 
-// Uniform-grid acceleration structure over the crossings (the paper's), cell = one lattice step.
+// Uniform-grid acceleration structure over the crossings (the paper's), cell = one lattice step:
+// the cells of the crossings' bounding box in one array, each cell's crossings contiguous and in
+// their order (a stable counting sort), so a query reads nine short runs of coordinates. A hash
+// map of per-cell vectors cost a lookup and a scattered Crossing per candidate: a third of the
+// links' time. The answer is the same: the same cells in the same order, the same candidates in
+// each, the same distances.
 class SpatialIndex {
  public:
-  SpatialIndex(const std::vector<Crossing>& crossings, double cell) : crossings_(crossings), cell_(cell) {
-    for (int i = 0; i < static_cast<int>(crossings.size()); ++i)
-      cells_[Key(crossings[i].u_px, crossings[i].v_px)].push_back(i);
+  SpatialIndex(const std::vector<Crossing>& crossings, double cell) : cell_(cell) {
+    const int n = static_cast<int>(crossings.size());
+    if (n == 0) return;
+    std::vector<std::pair<long, long>> keys(static_cast<std::size_t>(n));
+    long min_cu = 0, max_cu = 0, min_cv = 0, max_cv = 0;
+    for (int i = 0; i < n; ++i) {
+      const Crossing& c = crossings[static_cast<std::size_t>(i)];
+      const std::pair<long, long> key = CellOf(c.u_px, c.v_px);
+      keys[static_cast<std::size_t>(i)] = key;
+      min_cu = i == 0 ? key.first : std::min(min_cu, key.first);
+      max_cu = i == 0 ? key.first : std::max(max_cu, key.first);
+      min_cv = i == 0 ? key.second : std::min(min_cv, key.second);
+      max_cv = i == 0 ? key.second : std::max(max_cv, key.second);
+    }
+    min_cu_ = min_cu;
+    min_cv_ = min_cv;
+    cols_ = max_cu - min_cu + 1;
+    rows_ = max_cv - min_cv + 1;
+    start_.assign(static_cast<std::size_t>(cols_ * rows_ + 1), 0);
+    for (const auto& key : keys) ++start_[CellIndex(key.first, key.second) + 1];
+    std::partial_sum(start_.begin(), start_.end(), start_.begin());
+    std::vector<int> next(start_.begin(), start_.end() - 1);
+    entries_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const Crossing& c = crossings[static_cast<std::size_t>(i)];
+      const auto& key = keys[static_cast<std::size_t>(i)];
+      entries_[static_cast<std::size_t>(next[CellIndex(key.first, key.second)]++)] = {c.u_px, c.v_px, i};
+    }
   }
   // Nearest crossing to (u, v) within `radius`, or -1.
   int Nearest(double u, double v, double radius) const {
     int best = -1;
     double best_d2 = radius * radius;
-    const long cu = static_cast<long>(std::floor(u / cell_)), cv = static_cast<long>(std::floor(v / cell_));
+    if (entries_.empty()) return best;
+    const auto [cu, cv] = CellOf(u, v);
     for (long du = -1; du <= 1; ++du) {
       for (long dv = -1; dv <= 1; ++dv) {
-        const auto it = cells_.find(Pack(cu + du, cv + dv));
-        if (it == cells_.end()) continue;
-        for (const int i : it->second) {
-          const double d2 = (crossings_[i].u_px - u) * (crossings_[i].u_px - u) +
-                            (crossings_[i].v_px - v) * (crossings_[i].v_px - v);
+        const long column = cu + du - min_cu_, row = cv + dv - min_cv_;
+        if (column < 0 || column >= cols_ || row < 0 || row >= rows_) continue;
+        const std::size_t cell = CellIndex(cu + du, cv + dv);
+        for (int e = start_[cell]; e < start_[cell + 1]; ++e) {
+          const Entry& entry = entries_[static_cast<std::size_t>(e)];
+          const double d2 = (entry.u_px - u) * (entry.u_px - u) + (entry.v_px - v) * (entry.v_px - v);
           if (d2 < best_d2) {
             best_d2 = d2;
-            best = i;
+            best = entry.index;
           }
         }
       }
@@ -51,13 +83,21 @@ class SpatialIndex {
   }
 
  private:
-  static long long Pack(long a, long b) { return (static_cast<long long>(a) << 32) ^ (b & 0xffffffffLL); }
-  long long Key(double u, double v) const {
-    return Pack(static_cast<long>(std::floor(u / cell_)), static_cast<long>(std::floor(v / cell_)));
+  struct Entry {
+    double u_px, v_px;
+    int index;  // into the crossings
+  };
+  std::pair<long, long> CellOf(double u, double v) const {
+    return {static_cast<long>(std::floor(u / cell_)), static_cast<long>(std::floor(v / cell_))};
   }
-  const std::vector<Crossing>& crossings_;
+  // Row-major in the bounding box; (cu, cv) must be inside it.
+  std::size_t CellIndex(long cu, long cv) const {
+    return static_cast<std::size_t>((cv - min_cv_) * cols_ + (cu - min_cu_));
+  }
   double cell_;
-  std::unordered_map<long long, std::vector<int>> cells_;
+  long min_cu_ = 0, min_cv_ = 0, cols_ = 0, rows_ = 0;
+  std::vector<int> start_;  // cell c's entries are [start_[c], start_[c + 1])
+  std::vector<Entry> entries_;
 };
 
 // The paper's rule: the straight path between two crossings is bright (above the threshold) on
