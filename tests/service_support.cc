@@ -1,11 +1,14 @@
 #include "tests/service_support.h"
 
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
 #include <array>
 #include <fstream>
+#include <iterator>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 #include "api/conversion.h"
@@ -159,6 +162,23 @@ bool ResetPeakResident(pid_t pid) {
   clear_refs << "5";
   clear_refs.flush();
   return static_cast<bool>(clear_refs);
+}
+
+double CpuSeconds(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  // Field 2 (the command) is in parentheses and may hold spaces: count from the last ')'.
+  const std::size_t close = text.rfind(')');
+  if (close == std::string::npos) return -1.0;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  long long utime = -1, stime = -1;
+  for (int n = 3; n <= 15 && fields >> field; ++n) {
+    if (n == 14) utime = std::stoll(field);
+    if (n == 15) stime = std::stoll(field);
+  }
+  if (utime < 0 || stime < 0) return -1.0;
+  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
 int StoredCount(v1::MeasurementService::Stub& measurements) {

@@ -59,6 +59,10 @@ double ResidentMib(pid_t pid);
 // next PeakResidentMib is the peak of what follows. False when the kernel refused.
 bool ResetPeakResident(pid_t pid);
 
+// The CPU time a process has used so far (user + system, /proc/PID/stat), seconds; -1 when
+// unreadable.
+double CpuSeconds(pid_t pid);
+
 // How many measurements the server lists (one page of up to 1000): what a failed request must
 // leave unchanged. Throws std::runtime_error when ListMeasurements fails.
 int StoredCount(v1::MeasurementService::Stub& measurements);

@@ -3,8 +3,10 @@
 // each with its own channel, sending Measure requests with simulated frames (decoded, measured
 // and stored by the server, as on the line). Per phase: requests admitted (answered OK) and
 // refused (by status code; a refused client waits 50 ms before its next request), rivets/s,
-// the admitted requests' latency percentiles, and the server's peak resident memory in that
-// phase (VmHWM, reset at the phase's start).
+// the admitted requests' latency percentiles, the server's peak resident memory in that
+// phase (VmHWM, reset at the phase's start), and the CPU time the servers spent per admitted
+// rivet and this process (the clients) per request sent: the clients share the machine's
+// cores with the server, so the service's own cost is the first figure.
 //
 // --bomb-clients 1,4 adds phases where that many clients send, for the same time, a 0.75 MB
 // PNG whose header declares 16000 x 16000 RGB pixels (768 MB decoded) for the calibrated
@@ -87,6 +89,8 @@ struct PhaseResult {
   std::vector<double> refused_ms;
   std::map<std::string, int> refused_by_code;
   double peak_rss_mib = 0.0;
+  double rivetd_cpu_s = 0.0;     // all servers' CPU time over the phase, user + system
+  double client_cpu_s = 0.0;     // this process's (the clients', gRPC's and the requests' copies)
   bool peak_since_phase = true;  // false: the kernel refused the reset, the peak is since start
   HostileResult hostile;
 };
@@ -206,8 +210,11 @@ PhaseResult RunPhase(const Servers& servers, int clients, double seconds,
                      const std::function<v1::MeasureRequest(int)>& request_for, bool hostile = false) {
   PhaseResult result;
   result.clients = clients;
-  for (const auto& server : servers)
+  for (const auto& server : servers) {
     result.peak_since_phase = testing::ResetPeakResident(server->pid()) && result.peak_since_phase;
+    result.rivetd_cpu_s -= testing::CpuSeconds(server->pid());
+  }
+  result.client_cpu_s -= testing::CpuSeconds(::getpid());
   std::mutex mutex;
   std::atomic<int> sequence{0};
   const Clock::time_point start = Clock::now();
@@ -244,8 +251,11 @@ PhaseResult RunPhase(const Servers& servers, int clients, double seconds,
   }
   for (auto& thread : threads) thread.join();
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  for (const auto& server : servers)
+  result.client_cpu_s += testing::CpuSeconds(::getpid());
+  for (const auto& server : servers) {
     result.peak_rss_mib = std::max(result.peak_rss_mib, testing::PeakResidentMib(server->pid()));
+    result.rivetd_cpu_s += testing::CpuSeconds(server->pid());
+  }
   return result;
 }
 
@@ -375,8 +385,8 @@ int main(int argc, char** argv) {
   if (!client_counts.empty()) {
     std::printf(
         "| clients | sent | admitted | refused (by code) | rivets/s | p50 ms | p99 ms | max ms "
-        "| rivetd peak RSS MiB |\n");
-    std::printf("|---:|---:|---:|---|---:|---:|---:|---:|---:|\n");
+        "| rivetd peak RSS MiB | rivetd CPU ms / admitted | client CPU ms / sent |\n");
+    std::printf("|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
   }
   std::vector<PhaseResult> phases;
   for (int clients : client_counts) {
@@ -392,11 +402,14 @@ int main(int argc, char** argv) {
                             frames[static_cast<std::size_t>(n) % frames.size()]);
         },
         hostile_phase);
-    std::printf("| %d | %d | %zu | %zu (%s) | %.1f | %.1f | %.1f | %.1f | %.0f%s |\n", r.clients, r.sent,
-                r.admitted_ms.size(), r.refused_ms.size(), CodeCounts(r.refused_by_code).c_str(),
-                static_cast<double>(r.admitted_ms.size()) / r.seconds, testing::Percentile(r.admitted_ms, 50),
-                testing::Percentile(r.admitted_ms, 99), testing::Percentile(r.admitted_ms, 100),
-                r.peak_rss_mib, r.peak_since_phase ? "" : " (since start)");
+    std::printf("| %d | %d | %zu | %zu (%s) | %.1f | %.1f | %.1f | %.1f | %.0f%s | %.1f | %.1f |\n",
+                r.clients, r.sent, r.admitted_ms.size(), r.refused_ms.size(),
+                CodeCounts(r.refused_by_code).c_str(), static_cast<double>(r.admitted_ms.size()) / r.seconds,
+                testing::Percentile(r.admitted_ms, 50), testing::Percentile(r.admitted_ms, 99),
+                testing::Percentile(r.admitted_ms, 100), r.peak_rss_mib,
+                r.peak_since_phase ? "" : " (since start)",
+                1000.0 * r.rivetd_cpu_s / std::max<std::size_t>(1, r.admitted_ms.size()),
+                1000.0 * r.client_cpu_s / std::max(1, r.sent));
     std::fflush(stdout);
     phases.push_back(r);
   }
