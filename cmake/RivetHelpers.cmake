@@ -57,6 +57,18 @@ endfunction()
 
 # rivet_embed_files(OUT header.h FILES path=kName ...): a header holding the files as string views
 # (cmake/embed_files.cmake), regenerated when one changes; add OUT to a target's sources.
+# rivet_embed_bytes(OUT header.h FILE data.bin NAME kName): a header with the file's bytes as
+# `inline constexpr unsigned char kName[]` (binary files, which rivet_embed_files' raw strings
+# cannot hold), regenerated when the file changes.
+function(rivet_embed_bytes)
+  cmake_parse_arguments(ARG "" "OUT;FILE;NAME" "" ${ARGN})
+  add_custom_command(OUTPUT ${ARG_OUT}
+    COMMAND ${CMAKE_COMMAND} "-DOUT=${ARG_OUT}" "-DFILE=${ARG_FILE}" "-DNAME=${ARG_NAME}"
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_bytes.cmake
+    DEPENDS ${ARG_FILE} ${PROJECT_SOURCE_DIR}/cmake/embed_bytes.cmake
+    COMMENT "Embedding ${ARG_OUT}" VERBATIM)
+endfunction()
+
 function(rivet_embed_files)
   cmake_parse_arguments(ARG "" "OUT" "FILES" ${ARGN})
   set(entries "")

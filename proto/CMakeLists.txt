@@ -32,6 +32,26 @@ foreach(proto ${RIVET_PROTO_FILES})
   list(APPEND generated_srcs ${outs})
 endforeach()
 
+# The same files as one descriptor set with their comments (protoc's --include_source_info), for
+# what describes the API from the protos themselves (rivetweb's OpenAPI document): the compiled-in
+# descriptors carry no comments.
+set(RIVET_PROTO_DESCRIPTOR_SET ${generated_dir}/rivet_api.desc CACHE INTERNAL "")
+set(proto_paths)
+foreach(proto ${RIVET_PROTO_FILES})
+  list(APPEND proto_paths ${CMAKE_CURRENT_SOURCE_DIR}/${proto})
+endforeach()
+add_custom_command(
+  OUTPUT ${RIVET_PROTO_DESCRIPTOR_SET}
+  COMMAND protobuf::protoc
+    --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+    --include_source_info --include_imports
+    --descriptor_set_out=${RIVET_PROTO_DESCRIPTOR_SET}
+    ${proto_paths}
+  DEPENDS ${proto_paths} protobuf::protoc
+  COMMENT "protoc: the API's descriptor set with comments"
+  VERBATIM)
+add_custom_target(rivet_proto_descriptor_set DEPENDS ${RIVET_PROTO_DESCRIPTOR_SET})
+
 add_library(rivet_proto STATIC ${generated_srcs})
 # Generated code is not ours to warn about; consumers see its headers as system headers.
 target_include_directories(rivet_proto SYSTEM PUBLIC ${generated_dir})

@@ -1,18 +1,74 @@
 #include "clients/web/openapi.h"
 
 #include <google/protobuf/descriptor.h>
+#include <google/protobuf/descriptor.pb.h>
 #include <nlohmann/json.hpp>
 
 #include <cctype>
 #include <set>
 #include <string_view>
 
+#include "api_descriptor_set.h"
+
 namespace rivet::web {
 namespace {
 
 using google::protobuf::Descriptor;
 using google::protobuf::FieldDescriptor;
+using google::protobuf::SourceLocation;
 using nlohmann::json;
+
+// One line of a comment's text: its lines joined by spaces, the blanks at the ends trimmed.
+std::string OneLine(const std::string& text) {
+  std::string line;
+  bool space = false;
+  for (const char c : text) {
+    if (std::isspace(static_cast<unsigned char>(c))) {
+      space = !line.empty();
+      continue;
+    }
+    if (space) line += ' ';
+    space = false;
+    line += c;
+  }
+  return line;
+}
+
+// The protos' own comments, from the descriptor set the build makes with protoc's
+// --include_source_info (proto/CMakeLists.txt): the descriptors compiled into the program carry
+// none. A field gets its own comment only: where the protos comment a group of fields once
+// ("Measured crossing position, px." above `u` and `v`), nothing in the syntax says how far the
+// group goes, so the others get none rather than a guess.
+class ProtoComments {
+ public:
+  ProtoComments() {
+    google::protobuf::FileDescriptorSet set;
+    if (!set.ParseFromArray(kApiDescriptorSet, static_cast<int>(kApiDescriptorSetBytes))) return;
+    for (const google::protobuf::FileDescriptorProto& file : set.file()) pool_.BuildFile(file);
+  }
+
+  std::string Of(const Descriptor& message) const {
+    const Descriptor* described = pool_.FindMessageTypeByName(message.full_name());
+    SourceLocation location;
+    if (described == nullptr || !described->GetSourceLocation(&location)) return {};
+    return OneLine(location.leading_comments + " " + location.trailing_comments);
+  }
+
+  std::string Of(const FieldDescriptor& field) const {
+    const FieldDescriptor* described = pool_.FindFieldByName(field.full_name());
+    SourceLocation location;
+    if (described == nullptr || !described->GetSourceLocation(&location)) return {};
+    return OneLine(location.leading_comments + " " + location.trailing_comments);
+  }
+
+ private:
+  google::protobuf::DescriptorPool pool_;
+};
+
+const ProtoComments& Comments() {
+  static const ProtoComments comments;
+  return comments;
+}
 
 std::string Ref(const Descriptor& message) { return "#/components/schemas/" + message.full_name(); }
 
@@ -37,9 +93,21 @@ class Schemas {
     json properties = json::object();
     for (int i = 0; i < message.field_count(); ++i) {
       const FieldDescriptor& field = *message.field(i);
-      properties[field.json_name()] = Field(field);
+      properties[field.json_name()] = Described(Field(field), Comments().Of(field));
     }
-    return {{"type", "object"}, {"properties", properties}};
+    json object = {{"type", "object"}, {"properties", properties}};
+    if (const std::string text = Comments().Of(message); !text.empty()) object["description"] = text;
+    return object;
+  }
+
+  // `schema` with `description`: beside a $ref (which OpenAPI 3.0 lets stand alone) through allOf.
+  static json Described(json schema, const std::string& description) {
+    if (description.empty()) return schema;
+    if (schema.contains("$ref")) return {{"allOf", json::array({schema})}, {"description", description}};
+    schema["description"] = schema.contains("description")
+                                ? description + " (" + schema["description"].get<std::string>() + ")"
+                                : description;
+    return schema;
   }
 
   json Field(const FieldDescriptor& field) {
