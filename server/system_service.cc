@@ -27,6 +27,10 @@ grpc::Status SystemService::GetServerInfo(grpc::ServerContext* context,
     // Where the data lives is for those who administer it.
     if (Includes(caller.role, Role::kAdmin)) response->set_database_path(database_path_);
     response->set_process_id(::getpid());
+    response->set_caller_identity(caller.identity);
+    response->set_caller_role(RoleName(caller.role));
+    response->set_caller_role_grounds(caller.grounds);
+    response->set_caller_gateway(caller.gateway);
   });
 }
 

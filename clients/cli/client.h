@@ -48,6 +48,7 @@ class RivetClient {
   rivet::v1::CalibrationService::Stub& calibrations() { return *calibrations_; }
   rivet::v1::StatisticsService::Stub& statistics() { return *statistics_; }
   rivet::v1::DeviceCheckService::Stub& device_checks() { return *device_checks_; }
+  rivet::v1::SystemService::Stub& system() { return *system_; }
   std::unique_ptr<grpc::ClientContext> NewContext() const;
   // A call that is known to take long (a calibration: seconds of CPU on the server, a minute on
   // a loaded one): the configured deadline, but at least `min_timeout_s`.

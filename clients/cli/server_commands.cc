@@ -81,7 +81,8 @@ void AddServerCommands(CLI::App& app, const ClientOptions& options, int& exit_co
     exit_code = serving ? kExitOk : kExitFailed;
   });
 
-  CLI::App* info = app.add_subcommand("info", "print the server's version, uptime and database");
+  CLI::App* info = app.add_subcommand(
+      "info", "print the server's version, uptime and database, and whom it takes you for with your role");
   info->callback([&options, &exit_code] {
     RivetClient client(options);
     rivet::v1::ServerInfo response;
@@ -92,11 +93,12 @@ void AddServerCommands(CLI::App& app, const ClientOptions& options, int& exit_co
     }
     std::printf(
         "software_version %s\napi_version      %s\nstarted_at       %s\nuptime_s         %.1f\n"
-        "database_path    %s\nprocess_id       %lld\n",
+        "database_path    %s\nprocess_id       %lld\ncaller           %s\ncaller_role      %s (%s)\n",
         response.software_version().c_str(), response.api_version().c_str(), response.started_at().c_str(),
         response.uptime_s(),
         response.database_path().empty() ? "(told to admins only)" : response.database_path().c_str(),
-        static_cast<long long>(response.process_id()));
+        static_cast<long long>(response.process_id()), response.caller_identity().c_str(),
+        response.caller_role().c_str(), response.caller_role_grounds().c_str());
     exit_code = kExitOk;
   });
 }

@@ -158,6 +158,11 @@ Reply JsonApi::Health(const Query& /*query*/, const std::string& /*id*/) {
   return Reply{serving ? 200 : 503, "application/json", body.dump(), {}};
 }
 
+Reply JsonApi::Server(const Query& /*query*/, const std::string& /*id*/) {
+  rivet::v1::ServerInfo response;
+  return Answer(client_.system().GetServerInfo(Context().get(), {}, &response), response);
+}
+
 Reply JsonApi::Parts(const Query& /*query*/, const std::string& /*id*/) {
   rivet::v1::ListPartsResponse response;
   return Answer(client_.statistics().ListParts(Context().get(), {}, &response), response);

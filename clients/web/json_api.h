@@ -112,6 +112,7 @@ class JsonApi {
   Reply Measure(const Query& query, const std::string& id);
   Reply Health(const Query& query, const std::string& id);
   Reply OpenApi(const Query& query, const std::string& id);
+  Reply Server(const Query& query, const std::string& id);
   Reply Parts(const Query& query, const std::string& id);
   Reply Statistics(const Query& query, const std::string& id);
   Reply Measurements(const Query& query, const std::string& id);

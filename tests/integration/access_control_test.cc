@@ -307,6 +307,11 @@ TEST_F(AccessControlTest, OnlyAnAdminIsToldTheDatabasePath) {
     ASSERT_TRUE(client.GetServerInfo(&info).ok()) << who;
     EXPECT_EQ(info.database_path(), shown ? server_->database_path() : "") << who;
     EXPECT_EQ(info.api_version(), "rivet.v1") << who;
+    // Each is told who the server takes them for, and the role it gives them.
+    EXPECT_EQ(info.caller_role(), who) << who;
+    EXPECT_FALSE(info.caller_identity().empty()) << who;
+    EXPECT_NE(info.caller_role_grounds().find(who), std::string::npos) << info.caller_role_grounds();
+    EXPECT_EQ(info.caller_gateway(), "") << who;
   }
 }
 

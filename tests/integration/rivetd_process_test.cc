@@ -17,6 +17,10 @@ TEST(RivetdProcess, HealthAndInfoOverLoopback) {
   const CommandResult info = RunCommand({Rivetctl(), "--address", server.address(), "info"});
   EXPECT_EQ(info.exit_code, 0) << info.output;
   EXPECT_NE(info.output.find("api_version      rivet.v1"), std::string::npos) << info.output;
+  EXPECT_NE(
+      info.output.find("caller           anonymous@127.0.0.1\ncaller_role      admin (a caller on this host"),
+      std::string::npos)
+      << info.output;
   if (!server.external()) {
     EXPECT_EQ(server.Stop(), 0) << "rivetd did not stop cleanly on SIGTERM";
   }

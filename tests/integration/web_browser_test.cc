@@ -88,6 +88,11 @@ TEST_F(WebInBrowser, PartToRivetToFilterShowsTheStoredRecords) {
       ExpectReady(browser, "/", "document.querySelector('" + part_row + "')?.dataset.counts === 'filled'"));
   EXPECT_EQ(TextOf(browser, part_row + " td[data-field=pass]"), "\"2\"");
   EXPECT_EQ(TextOf(browser, part_row + " td[data-field=fail]"), "\"1\"");
+  // The header says whom rivetd takes the browser for and the role it gives it (GET
+  // /api/v1/server): without certificates, rivetweb's own connection on this host.
+  ASSERT_NO_FATAL_FAILURE(ExpectReady(browser, "/", "document.getElementById('identity').dataset.role"));
+  EXPECT_EQ(nlohmann::json::parse(TextOf(browser, "#identity")).get<std::string>(),
+            "anonymous@127.0.0.1 \u00b7 admin");
 
   // Click the part: its statistics and the map, one marker a rivet with its stored verdict.
   browser.Click(part_row + " a.part-link");

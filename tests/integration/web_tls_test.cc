@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "server/auth/forwarded.h"
 #include "tests/integration/server_process.h"
@@ -151,6 +152,29 @@ TEST_F(WebTls, EachBrowserCertificateGetsItsRoleAndNoCertificateGetsNothing) {
   httplib::Client plaintext(web_->host(), web_->port());
   const httplib::Result plain = plaintext.Get("/api/v1/parts");
   EXPECT_TRUE(!plain || plain->status != 200);
+}
+
+// GET /api/v1/server tells each browser whom rivetd takes it for and the role rivetd gives it
+// (the pages show it): the lead, an admin of the policy, holds operator through the gateway.
+TEST_F(WebTls, EachBrowserIsToldWhomRivetdTakesItForAndItsRole) {
+  for (const auto& [who, name, role] : {std::tuple{"engineer", "cn:qa-engineer", "reader"},
+                                        {"operator", "cn:line-operator", "operator"},
+                                        {"lead", "cn:qa-lead", "operator"}}) {
+    const httplib::Result result = Get(who, "/api/v1/server");
+    ASSERT_TRUE(result) << httplib::to_string(result.error());
+    ASSERT_EQ(result->status, 200) << result->body;
+    const json info = json::parse(result->body);
+    EXPECT_EQ(info.at("callerIdentity"), std::string(name) + " via cn:rivetweb") << who;
+    EXPECT_EQ(info.at("callerRole"), role) << who;
+    EXPECT_EQ(info.at("callerGateway"), "cn:rivetweb") << who;
+    EXPECT_TRUE(
+        Contains(info.at("callerRoleGrounds").get<std::string>(), "forwarded by the gateway cn:rivetweb"))
+        << result->body;
+    EXPECT_EQ(info.value("databasePath", ""), "") << who;  // an admin's only
+  }
+  const json lead = json::parse(Get("lead", "/api/v1/server")->body);
+  EXPECT_TRUE(Contains(lead.at("callerRoleGrounds").get<std::string>(), "at most the operator role"))
+      << lead.dump();
 }
 
 TEST_F(WebTls, AReaderCannotMeasureAnOperatorCanAndABadRequestStoresNothing) {

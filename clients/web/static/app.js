@@ -741,10 +741,25 @@ async function render() {
   }
 }
 
+// Whom rivetd takes the browser for, and the role it gives them (GET /api/v1/server): what the
+// pages may do is rivetd's to say, not rivetweb's.
+async function showIdentity() {
+  try {
+    const server = await api('server', {}, false);
+    const identity = document.getElementById('identity');
+    identity.textContent = (server.callerIdentity || 'unknown') + ' \u00b7 ' + (server.callerRole || 'none');
+    identity.title = server.callerRoleGrounds || '';
+    identity.dataset.role = server.callerRole || 'none';
+  } catch (error) {
+    document.getElementById('identity').textContent = 'identity unknown: ' + error.message;
+  }
+}
+
 document.addEventListener('DOMContentLoaded', () => {
   const current = document.getElementById(NAV[window.location.pathname] || 'nav-parts');
   if (current) current.classList.add('current');
   fillFilters();
+  showIdentity();
   render();
   const poll = Number(document.body.dataset.pollS);
   if (poll > 0) window.setInterval(render, poll * 1000);
