@@ -305,6 +305,19 @@ CREATE INDEX assignable_causes_by_result ON assignable_causes (result_id, flag_i
 CREATE TRIGGER assignable_causes_append_only BEFORE UPDATE OR DELETE OR TRUNCATE ON assignable_causes
   FOR EACH STATEMENT EXECUTE FUNCTION rivet_refuse_change('assignable causes are append-only: store a withdrawal');
 )sql"},
+    Migration{13, "part statistics and the parts list read from covering indexes", R"sql(
+-- As SQLite's migration 13: a part's summaries and the parts list from an index alone (an
+-- index-only scan where the visibility map allows: autovacuum marks an insert-only table's pages),
+-- not from its rows, scattered among every other part's. The key keeps measurements_by_part's
+-- order; the summary columns (SelectSummarySql) are carried in the leaves.
+DROP INDEX measurements_by_part;
+CREATE INDEX measurements_by_part ON measurements (part_number, created_at_us, measurement_id)
+  INCLUDE (result_id, aircraft_serial, rivet_id, device_id, calibration_version, part_x_mm, part_y_mm,
+           verdict, reason, tolerance_um, mean_height_um, max_abs_height_um, mean_uncertainty_um,
+           out_of_tolerance_pct, rivet_point_count, grids, study_id, appraiser, trial, unverified,
+           max_uncertainty_um, decision_rule);
+CREATE INDEX measurements_by_part_rivet ON measurements (part_number, aircraft_serial, rivet_id, created_at_us);
+)sql"},
 };
 
 // Any constant: the key of the advisory lock that serialises migrations of one database.

@@ -356,6 +356,23 @@ BEGIN SELECT RAISE(ABORT, 'assignable causes are append-only: store a withdrawal
 CREATE TRIGGER assignable_causes_immutable_delete BEFORE DELETE ON assignable_causes
 BEGIN SELECT RAISE(ABORT, 'assignable causes are append-only: store a withdrawal'); END;
 )sql"},
+    Migration{13, "part statistics and the parts list read from covering indexes", R"sql(
+-- A part's rows lie scattered over the measurements table, among every other part's, so reading
+-- them through (part_number, created_at_us) read most of the table's pages: 45 MB for one part's
+-- 10,000 of 100,000 results, and all of them for the parts list. These two indexes hold what
+-- those reads need, a part's entries side by side, so that they read no row of the table.
+-- measurements_by_part keeps its order (part, time, id: a page of a part's history needs no
+-- sort) and now also holds every column a summary reads (storage/rows/measurement_columns.cc,
+-- SelectSummarySql; schema_test checks that the plan is covering).
+DROP INDEX measurements_by_part;
+CREATE INDEX measurements_by_part ON measurements (
+  part_number, created_at_us, measurement_id, result_id, aircraft_serial, rivet_id, device_id,
+  calibration_version, part_x_mm, part_y_mm, verdict, reason, tolerance_um, mean_height_um,
+  max_abs_height_um, mean_uncertainty_um, out_of_tolerance_pct, rivet_point_count, grids, study_id,
+  appraiser, trial, unverified, max_uncertainty_um, decision_rule);
+-- ListParts: a part's distinct aircraft and rivets in order, its count and its latest time.
+CREATE INDEX measurements_by_part_rivet ON measurements (part_number, aircraft_serial, rivet_id, created_at_us);
+)sql"},
 };
 
 }  // namespace

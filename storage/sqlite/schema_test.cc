@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "storage/repository.h"
+#include "storage/sqlite/session.h"
 #include "storage/sqlite/statement_columns.h"
 #include "storage/testing/test_records.h"
 #include "tests/test_util.h"
@@ -380,8 +381,20 @@ TEST(Schema, FiltersUseTheirIndexes) {
   MeasurementFilter part;
   part.part_number = "P-1";
   const std::string part_plan = QueryPlan(connection, PartMeasurementsSql(FilterShape(part, false)));
-  EXPECT_NE(part_plan.find("USING INDEX measurements_by_part"), std::string::npos) << part_plan;
+  // Covering (migration 13): a part's summaries are read from the index alone, no row of the table.
+  EXPECT_NE(part_plan.find("USING COVERING INDEX measurements_by_part (part_number=?)"), std::string::npos)
+      << part_plan;
   EXPECT_EQ(part_plan.find("TEMP B-TREE"), std::string::npos) << part_plan;  // no sort: the index's order
+  // And so for every other filter of a part's statistics (the web view's and rivetctl's).
+  MeasurementFilter part_filtered = part;
+  part_filtered.device_id = "RH-0001";
+  part_filtered.calibration_version = 2;
+  part_filtered.created_from_us = 1;
+  part_filtered.created_to_us = 2;
+  const std::string filtered_plan =
+      QueryPlan(connection, PartMeasurementsSql(FilterShape(part_filtered, false)));
+  EXPECT_NE(filtered_plan.find("USING COVERING INDEX measurements_by_part"), std::string::npos)
+      << filtered_plan;
 
   const std::string page_plan = QueryPlan(connection, ListMeasurementsSql(FilterShape(part, true)));
   EXPECT_NE(page_plan.find("USING INDEX measurements_by_part (part_number=? AND created_at_us<?)"),
@@ -405,6 +418,14 @@ TEST(Schema, FiltersUseTheirIndexes) {
   rivet.rivet_id = "R-1";
   const std::string rivet_plan = QueryPlan(connection, ListMeasurementsSql(FilterShape(rivet, false)));
   EXPECT_NE(rivet_plan.find("USING INDEX measurements_by_rivet"), std::string::npos) << rivet_plan;
+
+  // ListParts from its covering index alone, in the index's order.
+  const std::string parts_plan = QueryPlan(connection, kListPartsSql);
+  EXPECT_NE(parts_plan.find("SCAN m USING COVERING INDEX measurements_by_part_rivet"), std::string::npos)
+      << parts_plan;
+  EXPECT_NE(parts_plan.find("SEARCH r USING COVERING INDEX measurements_by_part_rivet (part_number=?)"),
+            std::string::npos)
+      << parts_plan;
 
   const std::string request_plan = QueryPlan(connection, "SELECT 1 FROM measurements WHERE request_id = 'x'");
   EXPECT_NE(request_plan.find("(request_id=?)"), std::string::npos) << request_plan;

@@ -48,13 +48,7 @@ Session::Session(const std::string& path, const ConnectionOptions& options)
                     "SELECT encoding, points FROM measurement_points WHERE measurement_id = ?1"),
       insert_acquisition(connection.handle(), InsertAcquisitionSql()),
       select_image(connection.handle(), "SELECT data FROM archived_images WHERE sha256 = ?1"),
-      // Distinct rivets counted by a sub-query: concatenating serial and rivet id could merge two.
-      list_parts(connection.handle(),
-                 "SELECT m.part_number, COUNT(DISTINCT m.aircraft_serial),"
-                 " (SELECT COUNT(*) FROM (SELECT DISTINCT r.aircraft_serial, r.rivet_id FROM measurements r"
-                 "                        WHERE r.part_number = m.part_number)),"
-                 " COUNT(*), MAX(m.created_at_us)"
-                 " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number") {
+      list_parts(connection.handle(), kListPartsSql) {
   // 16 MiB of page cache, not SQLite's 2 MiB: a part's rows are scattered over the measurements
   // table (interleaved with every other part's), and the default cache re-reads them from the
   // OS on each query. 10,000 stored results: PartMeasurements of 1,000 rows 3.3 -> 0.8 ms CPU.

@@ -14,6 +14,16 @@
 
 namespace rivet::storage {
 
+// ListParts. Distinct rivets counted by a sub-query: concatenating serial and rivet id could merge
+// two. Read from the covering index measurements_by_part_rivet alone (schema migration 13;
+// schema_test checks the plan).
+inline constexpr const char* kListPartsSql =
+    "SELECT m.part_number, COUNT(DISTINCT m.aircraft_serial),"
+    " (SELECT COUNT(*) FROM (SELECT DISTINCT r.aircraft_serial, r.rivet_id FROM measurements r"
+    "                        WHERE r.part_number = m.part_number)),"
+    " COUNT(*), MAX(m.created_at_us)"
+    " FROM measurements m GROUP BY m.part_number ORDER BY m.part_number";
+
 class Session {
  public:
   // The database must already be at the newest schema version (the statements name its tables).
