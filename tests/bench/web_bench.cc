@@ -5,10 +5,11 @@
 // over HTTP, and each first page in headless Chromium (TimePages). Not Google Benchmark: it measures
 // processes.
 //
-//   build/release/bench/web_bench [--results 100000] [--parts 10] [--database FILE] [--repeat 5]
+//   build/release/bench/web_bench [--results 100000] [--parts 10] [--database FILE|URI] [--repeat 5]
 //
 // With --database, an existing file is served as it is (filled only when missing), so that a
-// second run skips the filling.
+// second run skips the filling; a PostgreSQL URI likewise (filled only when it holds no result;
+// `rivetctl migrate` copies a filled file into one faster than filling it).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -154,12 +155,16 @@ int main(int argc, char** argv) {
   app.add_option("--results", results, "stored results")->check(CLI::Range(1, 10'000'000));
   app.add_option("--parts", parts, "parts they are spread over")->check(CLI::Range(1, 1000));
   app.add_option("--repeat", repeat, "timed runs of each step")->check(CLI::Range(1, 100));
-  app.add_option("--database", database, "SQLite file to serve (filled when missing)");
+  app.add_option("--database", database,
+                 "SQLite file or PostgreSQL URI to serve (filled when missing or without results)");
   CLI11_PARSE(app, argc, argv);
   try {
     testing::TempDir dir;
     if (database.empty()) database = (dir.path() / "web-bench.db").string();
-    if (!std::filesystem::exists(database)) {
+    const bool empty = storage::IsPostgresUri(database)
+                           ? storage::OpenRepository(database)->ListParts().empty()
+                           : !std::filesystem::exists(database);
+    if (empty) {
       std::printf("filling %s with %d results over %d parts\n", database.c_str(), results, parts);
       Fill(database, results, parts);
     }
