@@ -211,10 +211,13 @@ Measured MeasureFrame(const MeasureDeps& deps, const storage::MeasurementContext
   // From here on the result is stored whether or not the caller still waits (the store rule).
   const storage::MeasurementRecord record = Record(context, prepared, frame, measured.colour, result,
                                                    stored.sha256, archive, measured.acquisition_ms);
-  // A PNG file is archived as it came.
+  // A PNG file is archived as it came (copied only then: the frame is a view of the request).
+  const std::vector<std::uint8_t> archived_png =
+      archive && !frame.pixels ? std::vector<std::uint8_t>(frame.png.begin(), frame.png.end())
+                               : std::vector<std::uint8_t>();
   const std::vector<std::uint8_t>* archived = !archive       ? nullptr
                                               : frame.pixels ? &stored.archived_pixels
-                                                             : &frame.png;
+                                                             : &archived_png;
   measured.outcome = deps.metrics.TimedWrite(
       "add_measurement", [&] { return deps.repository.AddMeasurement(record, archived); });
   const storage::MeasurementRecord& stored_record = measured.outcome.record;

@@ -16,6 +16,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
@@ -52,7 +53,9 @@ struct RequestedOptions {
 // One frame to measure: an encoded file or pixels (a request's raw frame, a camera's frame),
 // never both. The pixels are a view: of the request, or of the camera's frame.
 struct Frame {
-  std::vector<std::uint8_t> png;
+  // The PNG file, owned by the caller for the call (the request's bytes, or the camera's file):
+  // a view, since copying a 7 MB file per Measure cost CPU and memory for nothing.
+  std::span<const std::uint8_t> png;
   std::optional<core::PixelView> pixels;
   std::optional<core::Acquisition> acquisition;
   bool simulated = false;

@@ -224,7 +224,8 @@ grpc::Status MeasurementService::Measure(grpc::ServerContext* context,
       }
       frame.pixels = api::FromProto(request->raw_frame());
     } else {
-      frame.png.assign(request->image().begin(), request->image().end());
+      frame.png =
+          std::span(reinterpret_cast<const std::uint8_t*>(request->image().data()), request->image().size());
     }
     frame.simulated = request->simulated();
     frame.source = storage::FrameSource::kRequest;
@@ -251,7 +252,7 @@ grpc::Status MeasurementService::Capture(grpc::ServerContext* context,
     CapturedFrame captured = AskCamera([&] { return camera_.Capture(request->simulated_scene()); });
     spdlog::debug("captured source={} bytes={}", captured.source,
                   captured.pixels ? captured.pixels->bytes.size() : captured.png.size());
-    frame.png = std::move(captured.png);
+    frame.png = captured.png;        // `captured` keeps the file, as its pixels, till the end
     frame.pixels = captured.pixels;  // `captured` keeps them alive (a lent camera buffer) till the end
     frame.acquisition = std::move(captured.acquisition);
     frame.simulated = captured.simulated;
