@@ -378,16 +378,33 @@ TEST_F(ServiceTest, BadRequestsGetInvalidArgumentStoreNothingAndTheServerStaysUp
 TEST_F(ServiceTest, ARetryAfterDeadlineExceededReturnsTheOneStoredResult) {
   v1::CalibrationRecord calibration;
   ASSERT_TRUE(Calibrate("RH-0001", true, &calibration).ok());
+  // How long a whole Measure takes here, warm (the faster of two): the deadlines below are
+  // fractions of it, so that each passes at another stage of the call (before the decode, in the
+  // core, near the store) whatever the machine's speed. Fixed deadlines of 10 to 55 ms stopped
+  // passing at all once a Measure took 52 ms.
+  double whole_ms = 1e9;
+  for (const char* rivet : {"R-warm-1", "R-warm-2"}) {
+    v1::MeasureResponse response;
+    const auto start = std::chrono::steady_clock::now();
+    ASSERT_TRUE(Measure(Request(SharedFrames().nominal_png, rivet), &response).ok());
+    whole_ms =
+        std::min(whole_ms,
+                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  const int warm_rows = 2;
   int replayed = 0;
   for (int attempt = 0; attempt < 4; ++attempt) {
     const std::string request_id = "deadline-" + std::to_string(attempt);
     const v1::MeasureRequest request =
         Request(SharedFrames().nominal_png, "R" + std::to_string(attempt), request_id);
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(10 + 15 * attempt));
+    const double deadline_ms = whole_ms * (0.05 + 0.2 * attempt);  // 5 % to 65 % of a whole call
+    context.set_deadline(std::chrono::system_clock::now() +
+                         std::chrono::microseconds(static_cast<long long>(1000.0 * deadline_ms)));
     v1::MeasureResponse response;
     const grpc::Status status = measurements_->Measure(&context, request, &response);
-    ASSERT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << "attempt " << attempt;
+    ASSERT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
+        << "attempt " << attempt << ", deadline " << deadline_ms << " ms of a " << whole_ms << " ms call";
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // let the server finish the call
     const int stored_before_retry = StoredCount();
 
@@ -396,8 +413,8 @@ TEST_F(ServiceTest, ARetryAfterDeadlineExceededReturnsTheOneStoredResult) {
     v1::MeasureResponse retry;
     const grpc::Status retried = Measure(request, &retry);
     ASSERT_TRUE(retried.ok()) << retried.error_message();
-    EXPECT_EQ(StoredCount(), attempt + 1) << "one row per request id";
-    if (stored_before_retry == attempt + 1) {
+    EXPECT_EQ(StoredCount(), warm_rows + attempt + 1) << "one row per request id";
+    if (stored_before_retry == warm_rows + attempt + 1) {
       EXPECT_TRUE(retry.replayed()) << "a result stored past the deadline is what the retry returns";
     }
     replayed += retry.replayed() ? 1 : 0;
