@@ -48,20 +48,21 @@ class ProtoComments {
   }
 
   std::string Of(const Descriptor& message) const {
-    const Descriptor* described = pool_.FindMessageTypeByName(message.full_name());
-    SourceLocation location;
-    if (described == nullptr || !described->GetSourceLocation(&location)) return {};
-    return OneLine(location.leading_comments + " " + location.trailing_comments);
+    return CommentOf(pool_.FindMessageTypeByName(message.full_name()));
   }
-
   std::string Of(const FieldDescriptor& field) const {
-    const FieldDescriptor* described = pool_.FindFieldByName(field.full_name());
-    SourceLocation location;
-    if (described == nullptr || !described->GetSourceLocation(&location)) return {};
-    return OneLine(location.leading_comments + " " + location.trailing_comments);
+    return CommentOf(pool_.FindFieldByName(field.full_name()));
   }
 
  private:
+  // The comment above and after `described` (a message or a field of this pool), or "".
+  template <typename Described>
+  static std::string CommentOf(const Described* described) {
+    SourceLocation location;
+    if (described == nullptr || !described->GetSourceLocation(&location)) return {};
+    return OneLine(location.leading_comments + " " + location.trailing_comments);
+  }
+
   google::protobuf::DescriptorPool pool_;
 };
 
