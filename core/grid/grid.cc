@@ -32,16 +32,15 @@ class SpatialIndex {
   SpatialIndex(const std::vector<Crossing>& crossings, double cell) : cell_(cell) {
     const int n = static_cast<int>(crossings.size());
     if (n == 0) return;
-    std::vector<std::pair<long, long>> keys(static_cast<std::size_t>(n));
-    long min_cu = 0, max_cu = 0, min_cv = 0, max_cv = 0;
-    for (int i = 0; i < n; ++i) {
-      const Crossing& c = crossings[static_cast<std::size_t>(i)];
-      const std::pair<long, long> key = CellOf(c.u_px, c.v_px);
-      keys[static_cast<std::size_t>(i)] = key;
-      min_cu = i == 0 ? key.first : std::min(min_cu, key.first);
-      max_cu = i == 0 ? key.first : std::max(max_cu, key.first);
-      min_cv = i == 0 ? key.second : std::min(min_cv, key.second);
-      max_cv = i == 0 ? key.second : std::max(max_cv, key.second);
+    std::vector<std::pair<long, long>> keys;
+    keys.reserve(static_cast<std::size_t>(n));
+    for (const Crossing& c : crossings) keys.push_back(CellOf(c.u_px, c.v_px));
+    long min_cu = keys[0].first, max_cu = keys[0].first, min_cv = keys[0].second, max_cv = keys[0].second;
+    for (const auto& [cu, cv] : keys) {
+      min_cu = std::min(min_cu, cu);
+      max_cu = std::max(max_cu, cu);
+      min_cv = std::min(min_cv, cv);
+      max_cv = std::max(max_cv, cv);
     }
     min_cu_ = min_cu;
     min_cv_ = min_cv;
