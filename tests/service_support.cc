@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -169,7 +170,7 @@ double CpuSeconds(pid_t pid) {
   std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
   // Field 2 (the command) is in parentheses and may hold spaces: count from the last ')'.
   const std::size_t close = text.rfind(')');
-  if (close == std::string::npos) return -1.0;
+  if (close == std::string::npos) return std::nan("");
   std::istringstream fields(text.substr(close + 2));
   std::string field;
   long long utime = -1, stime = -1;
@@ -177,7 +178,7 @@ double CpuSeconds(pid_t pid) {
     if (n == 14) utime = std::stoll(field);
     if (n == 15) stime = std::stoll(field);
   }
-  if (utime < 0 || stime < 0) return -1.0;
+  if (utime < 0 || stime < 0) return std::nan("");
   return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 

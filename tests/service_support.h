@@ -59,7 +59,7 @@ double ResidentMib(pid_t pid);
 // next PeakResidentMib is the peak of what follows. False when the kernel refused.
 bool ResetPeakResident(pid_t pid);
 
-// The CPU time a process has used so far (user + system, /proc/PID/stat), seconds; -1 when
+// The CPU time a process has used so far (user + system, /proc/PID/stat), seconds; NaN when
 // unreadable.
 double CpuSeconds(pid_t pid);
 
