@@ -24,12 +24,19 @@
 #else
 #define RIVET_AVX2_CLONE
 #endif
+// The refinement's stages, inlined into each clone of LineCentre so that they too are compiled
+// for the CPU's vector width (a call from the AVX2 clone otherwise runs the baseline code).
+#if defined(__GNUC__)
+#define RIVET_INLINE_INTO_CLONES [[gnu::always_inline]] inline
+#else
+#define RIVET_INLINE_INTO_CLONES inline
+#endif
 
 namespace rivet::core {
 namespace {
 
 // floor() for the pixel indices of the refinement, without a library call.
-int FloorInt(double x) {
+RIVET_INLINE_INTO_CLONES int FloorInt(double x) {
   const int truncated = static_cast<int>(x);
   return truncated - (x < truncated ? 1 : 0);
 }
@@ -43,32 +50,111 @@ struct ArmSample {
 };
 
 // Scratch space of the refinement, sized once per call and reused for every profile.
-struct ProfileBuffers {
-  std::vector<ArmSample> arms;
-  std::vector<float> patch;   // transposed pixels, for a line whose profile runs down the columns
-  std::vector<float> sum;     // the profile summed over the arm samples
-  std::vector<float> sorted;  // a copy for its low percentile
+// A run of one arm sample's profile: its samples [from, to) lie between the same two rows of the
+// cross axis, `row` pointing at the arm's first pixel (p0) in the first of them.
+struct ProfileRun {
+  const float* row = nullptr;
+  float fp = 0.0f;
+  float fq_first = 0.0f;
+  int from = 0, to = 0;
 };
 
-// Adds samples [from, to) of one arm sample's profile, bilinear between the rows `row` and
-// `row` + 1 (both hold for the whole range): the fraction along the row is the same for every
-// sample and the one across grows linearly, so there is no floor and the loop vectorises.
-void AddProfileRange(const float* row, std::ptrdiff_t row_stride, float fp, float fq_first, float slope,
-                     int from, int to, float* sum) {
-  const float* next = row + row_stride;
-  for (int i = from; i < to; ++i) {
-    const float h0 = row[i] + fp * (row[i + 1] - row[i]);
-    const float h1 = next[i] + fp * (next[i + 1] - next[i]);
-    const float fq = fq_first + static_cast<float>(i) * slope;
-    sum[i] += h0 + fq * (h1 - h0);
+struct ProfileBuffers {
+  std::vector<ArmSample> arms;
+  std::vector<ProfileRun> runs;  // every arm sample's, in the arms' order
+  std::vector<float> patch;      // transposed pixels, for a line whose profile runs down the columns
+  std::vector<float> sum;        // the profile summed over the arm samples
+  std::vector<float> sorted;     // a copy for its low percentile
+};
+
+// The runs of samples between the same two rows of the cross axis, arm sample by arm sample
+// (one run unless a profile crosses a row boundary), into `runs`. Pixel (p, q) is at
+// pixels[(q - q_origin) * q_stride + (p - p_origin)].
+RIVET_INLINE_INTO_CLONES void CollectRuns(const std::vector<ArmSample>& arms, const float* pixels,
+                                          std::ptrdiff_t q_stride, int p_origin, int q_origin, double slope,
+                                          int count, std::vector<ProfileRun>& runs) {
+  runs.clear();
+  const double per_row = slope != 0.0 ? 1.0 / slope : 0.0;
+  for (const ArmSample& arm : arms) {
+    const float* first = pixels + (arm.p0 - p_origin);
+    for (int from = 0; from < count;) {
+      const int row = FloorInt(arm.q0 + from * slope);
+      int to = count;
+      if (FloorInt(arm.q0 + (count - 1) * slope) != row) {
+        if (slope > 0.0) to = FloorInt((row + 1 - arm.q0) * per_row) + 1;
+        if (slope < 0.0) to = FloorInt((row - arm.q0) * per_row) + 1;
+        to = std::clamp(to, from + 1, count);
+      }
+      runs.push_back(
+          {first + (row - q_origin) * q_stride, arm.fp, static_cast<float>(arm.q0 - row), from, to});
+      from = to;
+    }
   }
+}
+
+// Eight profile samples, as one vector: GCC's vector extension, which the AVX2 clone keeps in
+// one register and the baseline in two.
+using ProfileLanes = float __attribute__((vector_size(8 * sizeof(float))));
+using LaneIndices = int __attribute__((vector_size(8 * sizeof(int))));
+constexpr int kProfileLanes = 8;
+
+// The mean over the arm samples of their profiles, sample i bilinear between a run's two rows
+// (the fraction along the row is the same for every sample, the one across grows by `slope` a
+// sample), into sum[0, count). Eight samples at a time, summed over every run in a register
+// and stored once: each sample gets the same operations in the same order as one at a time
+// (each arm's term added in the arms' order), so the same floats. A run covering only some of a
+// block's samples adds zero to the others.
+RIVET_INLINE_INTO_CLONES void MeanProfile(const std::vector<ProfileRun>& runs, std::ptrdiff_t row_stride,
+                                          float slope, int count, float to_mean, float* sum) {
+  const ProfileLanes lane_offsets = {0, 1, 2, 3, 4, 5, 6, 7};
+  const LaneIndices lane_indices = {0, 1, 2, 3, 4, 5, 6, 7};
+  for (int start = 0; start < count; start += kProfileLanes) {
+    // The last block ends at the profile's end, its first samples done twice (the same values):
+    // no read beyond the profile. A profile shorter than a block reads beyond it (the caller
+    // copies it into a padded patch).
+    const int block = count >= kProfileLanes ? std::min(start, count - kProfileLanes) : 0;
+    const ProfileLanes index = lane_offsets + static_cast<float>(block);  // small integers: exact
+    const LaneIndices index_int = lane_indices + block;
+    ProfileLanes total = {};
+    for (const ProfileRun& run : runs) {
+      if (run.to <= block || run.from >= block + kProfileLanes) continue;
+      const float* row = run.row + block;
+      const float* next = row + row_stride;
+      ProfileLanes r0, r1, n0, n1;  // unaligned loads (no function returns a vector: its ABI differs)
+      std::memcpy(&r0, row, sizeof r0);
+      std::memcpy(&r1, row + 1, sizeof r1);
+      std::memcpy(&n0, next, sizeof n0);
+      std::memcpy(&n1, next + 1, sizeof n1);
+      const ProfileLanes h0 = r0 + run.fp * (r1 - r0);
+      const ProfileLanes h1 = n0 + run.fp * (n1 - n0);
+      const ProfileLanes fq = run.fq_first + index * slope;
+      const ProfileLanes value = h0 + fq * (h1 - h0);
+      if (run.from <= block && run.to >= block + kProfileLanes) {
+        total += value;
+      } else {
+        total += (index_int >= run.from && index_int < run.to) ? value : ProfileLanes{};
+      }
+    }
+    total *= to_mean;
+    std::memcpy(sum + block, &total,
+                sizeof(float) * static_cast<std::size_t>(std::min(kProfileLanes, count - block)));
+  }
+}
+
+// Copies rows [v_from, v_to] x columns [u_from, u_to] of `image`: row v to
+// out[(v - v_from) * out_stride], from column u_from on.
+RIVET_INLINE_INTO_CLONES void CopyInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int u_to,
+                                       float* out, std::ptrdiff_t out_stride) {
+  for (int v = v_from; v <= v_to; ++v)
+    std::memcpy(out + (v - v_from) * out_stride, image.ptr<float>(v) + u_from,
+                sizeof(float) * static_cast<std::size_t>(u_to - u_from + 1));
 }
 
 // Copies rows [v_from, v_to] x columns [u_from, u_to] of `image` transposed: column u to
 // out[(u - u_from) * out_stride], from row v_from on. In 4 x 4 blocks where SSE is there: one
 // float a store otherwise, which was a fifth of a transposed profile's time.
-void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int u_to, float* out,
-                   std::ptrdiff_t out_stride) {
+RIVET_INLINE_INTO_CLONES void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from,
+                                            int u_to, float* out, std::ptrdiff_t out_stride) {
   int v = v_from;
 #if defined(__SSE__)
   for (; v + 3 <= v_to; v += 4) {
@@ -108,8 +194,9 @@ void TransposeInto(const cv::Mat1f& image, int v_from, int v_to, int u_from, int
 // albedo there. False when an edge is not found where the line's width puts it. `half_width`
 // is in profile samples; the options' distances are taken as samples too (a sample is
 // about 1 / cos of the line's tilt from the image axis: 1.004 px at 5 deg).
-bool EdgeMidpoint(const std::vector<float>& sum, double centre_index, double half_width,
-                  const RefineOptions& options, double low, double& midpoint) {
+RIVET_INLINE_INTO_CLONES bool EdgeMidpoint(const std::vector<float>& sum, double centre_index,
+                                           double half_width, const RefineOptions& options, double low,
+                                           double& midpoint) {
   const int count = static_cast<int>(sum.size());
   double edge[2] = {0.0, 0.0};
   for (const int side : {0, 1}) {
@@ -150,9 +237,10 @@ struct ArmBox {
 // The arm samples of a line through `centre` along `along`, |t| in [arm_from, arm_to] on both
 // sides, each a profile of 2 `samples` + 1 steps from p (axis `p_axis`) with `slope` q per step;
 // into `arms`, and the box they read.
-ArmBox CollectArms(const Eigen::Vector2d& centre, const Eigen::Vector2d& along, int p_axis, int samples,
-                   double slope, double arm_from, double arm_to, int p_size, int q_size,
-                   std::vector<ArmSample>& arms) {
+RIVET_INLINE_INTO_CLONES ArmBox CollectArms(const Eigen::Vector2d& centre, const Eigen::Vector2d& along,
+                                            int p_axis, int samples, double slope, double arm_from,
+                                            double arm_to, int p_size, int q_size,
+                                            std::vector<ArmSample>& arms) {
   const int q_axis = 1 - p_axis;
   const int count = 2 * samples + 1;
   arms.clear();
@@ -181,9 +269,9 @@ ArmBox CollectArms(const Eigen::Vector2d& centre, const Eigen::Vector2d& along, 
 // centroid above its low level (the tenth percentile, NthValue with `sorted` its scratch), then with
 // RefineOptions::line_centre kEdges the midpoint of its edges around it (EdgeMidpoint,
 // `half_width` in samples). Also the profile's low level and top. False when neither is found.
-bool ProfileCentre(const std::vector<float>& sum, int samples, double half_width,
-                   const RefineOptions& options, std::vector<float>& sorted, double& centre_index,
-                   double& low, double& high) {
+RIVET_INLINE_INTO_CLONES bool ProfileCentre(const std::vector<float>& sum, int samples, double half_width,
+                                            const RefineOptions& options, std::vector<float>& sorted,
+                                            double& centre_index, double& low, double& high) {
   const int count = 2 * samples + 1;
   low = NthValue<float>(sum, static_cast<std::size_t>(count / 10), sorted);
   high = *std::max_element(sum.begin(), sum.end());
@@ -241,42 +329,30 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
   const float* pixels = image.ptr<float>(0);
   std::ptrdiff_t q_stride = static_cast<std::ptrdiff_t>(image.step1());
   int p_origin = 0, q_origin = 0;
-  if (!vertical) {
+  if (!vertical || count < kProfileLanes) {
     const int width = p_high - p_low + 1;
-    buffers.patch.resize(static_cast<std::size_t>(width) * (q_max - q_min + 1));
+    // Padded by a block: MeanProfile reads that far beyond a profile shorter than one.
+    buffers.patch.resize(static_cast<std::size_t>(width) * (q_max - q_min + 1) + kProfileLanes);
     float* patch = buffers.patch.data();
-    for (const int side : {0, 1})
-      TransposeInto(image, p_low, p_high, q_low[side], q_high[side], patch + (q_low[side] - q_min) * width,
-                    width);
+    for (const int side : {0, 1}) {
+      float* out = patch + (q_low[side] - q_min) * width;
+      if (vertical) {
+        CopyInto(image, q_low[side], q_high[side], p_low, p_high, out, width);
+      } else {
+        TransposeInto(image, p_low, p_high, q_low[side], q_high[side], out, width);
+      }
+    }
     pixels = patch;
     q_stride = width;
     p_origin = p_low;
     q_origin = q_min;
   }
 
+  CollectRuns(arms, pixels, q_stride, p_origin, q_origin, slope, count, buffers.runs);
   std::vector<float>& sum = buffers.sum;
-  sum.assign(static_cast<std::size_t>(count), 0.0f);
-  const float slope_f = static_cast<float>(slope);
-  const double per_row = slope != 0.0 ? 1.0 / slope : 0.0;
-  for (const ArmSample& arm : arms) {
-    const float* first = pixels + (arm.p0 - p_origin);
-    // Runs of samples between the same two rows of the cross axis (one run unless the profile
-    // crosses a row boundary).
-    for (int from = 0; from < count;) {
-      const int row = FloorInt(arm.q0 + from * slope);
-      int to = count;
-      if (FloorInt(arm.q0 + (count - 1) * slope) != row) {
-        if (slope > 0.0) to = FloorInt((row + 1 - arm.q0) * per_row) + 1;
-        if (slope < 0.0) to = FloorInt((row - arm.q0) * per_row) + 1;
-        to = std::clamp(to, from + 1, count);
-      }
-      AddProfileRange(first + (row - q_origin) * q_stride, q_stride, arm.fp, static_cast<float>(arm.q0 - row),
-                      slope_f, from, to, sum.data());
-      from = to;
-    }
-  }
-  const float to_mean = 1.0f / static_cast<float>(arms.size());
-  for (float& value : sum) value *= to_mean;
+  sum.resize(static_cast<std::size_t>(count));
+  MeanProfile(buffers.runs, q_stride, static_cast<float>(slope), count,
+              1.0f / static_cast<float>(arms.size()), sum.data());
   double centre_index = 0.0, low = 0.0, high = 0.0;
   if (!ProfileCentre(sum, samples, line_half_width / std::abs(normal_step), options, buffers.sorted,
                      centre_index, low, high))
