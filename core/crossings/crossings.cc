@@ -363,30 +363,27 @@ RIVET_AVX2_CLONE bool LineCentre(const cv::Mat1f& image, const Eigen::Vector2d& 
   return true;
 }
 
-// Barycentres of the 8-connected components of a binary image given pixel by pixel in raster
-// order (row by row, left to right), for sparse images: union-find over provisional labels, with
-// the labels of the current and the previous row only. Components come out in the raster order
-// of their first pixel.
-class RowLabeller {
+// Barycentres of the 8-connected components of a binary image given run by run in raster order
+// (row by row, each row's runs of set pixels left to right), for sparse images: union-find over
+// provisional labels, a label a run, with the runs of the current and the previous row only.
+// Components come out in the raster order of their first pixel. Their sums are of integers,
+// exact in doubles, so the barycentres do not depend on how the pixels were grouped.
+class RunLabeller {
  public:
-  explicit RowLabeller(int cols)
-      : previous_(static_cast<std::size_t>(cols) + 2, 0), current_(static_cast<std::size_t>(cols) + 2, 0) {}
-
   void NextRow() {
-    // The new current row is the one before the previous: clear what it holds.
     std::swap(previous_, current_);
-    std::swap(previous_touched_, touched_);
-    for (const int u : touched_) current_[static_cast<std::size_t>(u) + 1] = 0;
-    touched_.clear();
+    current_.clear();
+    cursor_ = 0;
   }
 
-  void Add(int u, int v) {
-    // Neighbours already seen: left, and the three above (index u + 1 is pixel u).
-    const std::size_t i = static_cast<std::size_t>(u) + 1;
+  // The set pixels [from, to) of row v.
+  void AddRun(int from, int to, int v) {
+    // The previous row's runs that touch this one, diagonals included: those ending at from - 1
+    // or later and starting at to or before. Runs ending earlier touch no later run either.
+    while (cursor_ < previous_.size() && previous_[cursor_].to < from) ++cursor_;
     int label = 0;
-    for (const int neighbour : {current_[i - 1], previous_[i - 1], previous_[i], previous_[i + 1]}) {
-      if (neighbour == 0) continue;
-      const int root = Find(neighbour);
+    for (std::size_t k = cursor_; k < previous_.size() && previous_[k].from <= to; ++k) {
+      const int root = Find(previous_[k].label);
       if (label == 0) {
         label = root;
       } else if (root != label) {
@@ -400,12 +397,12 @@ class RowLabeller {
       parent_.push_back(label);
       sums_.push_back({0.0, 0.0, 0.0});
     }
-    current_[i] = label;
-    touched_.push_back(u);
+    current_.push_back({from, to, label});
+    const double count = to - from;
     Sums& sums = sums_[static_cast<std::size_t>(label)];
-    sums.u += u;
-    sums.v += v;
-    sums.n += 1.0;
+    sums.u += 0.5 * (from + to - 1) * count;  // an integer: from + to - 1 and count are not both odd
+    sums.v += v * count;
+    sums.n += count;
   }
 
   std::vector<Eigen::Vector2d> Centroids() {
@@ -426,6 +423,9 @@ class RowLabeller {
   }
 
  private:
+  struct Run {
+    int from, to, label;
+  };
   struct Sums {
     double u, v, n;
   };
@@ -437,7 +437,8 @@ class RowLabeller {
     }
     return label;
   }
-  std::vector<int> previous_, current_, touched_, previous_touched_;
+  std::vector<Run> previous_, current_;
+  std::size_t cursor_ = 0;      // the first of previous_ that may touch the next run
   std::vector<int> parent_{0};  // label 0: background
   std::vector<Sums> sums_{{0.0, 0.0, 0.0}};
 };
@@ -483,20 +484,44 @@ RIVET_AVX2_CLONE void MatchSeedCross(const std::uint8_t* __restrict bright, cons
   }
 }
 
-// Calls `add(u)` for each u in [from, to) where flags[u] is set, in order. The flags are few (a
-// small blob per crossing in a row of a thousand): eight are tested at once.
-template <typename Add>
-void ForEachSet(const std::uint8_t* flags, int from, int to, const Add& add) {
+// Calls `add(first, end)` for each run [first, end) of set flags in [from, to), in order. The
+// flags are few (a small blob per crossing in a row of a thousand): eight are tested at once.
+template <typename AddRun>
+void ForEachRun(const std::uint8_t* flags, int from, int to, const AddRun& add_run) {
   int u = from;
-  for (; u + 8 <= to; u += 8) {
+  while (u < to) {
     std::uint64_t eight = 0;
-    std::memcpy(&eight, flags + u, sizeof eight);
-    if (eight == 0) continue;
-    for (int k = 0; k < 8; ++k)
-      if (flags[u + k]) add(u + k);
+    if (u + 8 <= to) std::memcpy(&eight, flags + u, sizeof eight);
+    if (u + 8 <= to && eight == 0) {
+      u += 8;
+      continue;
+    }
+    if (!flags[u]) {
+      ++u;
+      continue;
+    }
+    const int first = u;
+    while (u < to && flags[u]) ++u;
+    add_run(first, u);
   }
-  for (; u < to; ++u)
-    if (flags[u]) add(u);
+}
+
+// The limits of one block row's half-resolution pixels: 4 x the threshold of the block each lies
+// in (column u in block u / `per_block`, the last block taking the rest). Two columns a block,
+// the default's (LevelOptions::block_px 4), by a loop the compiler vectorises: a loop per block
+// cost a third of the seeds' time, the block row changing every second row.
+void BlockRowLimits(const float* thresholds, int block_cols, int per_block, std::vector<float>& limit) {
+  const int cols = static_cast<int>(limit.size()), last = block_cols - 1;
+  int u = 0;
+  if (per_block == 2) {
+    for (const int end = std::min(cols / 2, last); u < end; ++u)
+      limit[2 * u] = limit[2 * u + 1] = 4.0f * thresholds[u];
+    u *= 2;
+  } else {
+    for (int c = 0; c < last; ++c)
+      for (const int end = std::min(cols, u + per_block); u < end; ++u) limit[u] = 4.0f * thresholds[c];
+  }
+  for (; u < cols; ++u) limit[u] = 4.0f * thresholds[std::min(u / per_block, last)];
 }
 
 cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, const LocalLevels& levels) {
@@ -512,14 +537,7 @@ cv::Mat1b HalfResolutionBinary(const cv::Mat1f& channel, const LocalLevels& leve
       if (levels.uniform()) {
         std::fill(limit.begin(), limit.end(), 4.0f * thresholds[0]);
       } else {
-        // Half-resolution column u lies in block 2 u / block_px; the last block takes the rest.
-        const int per_block = std::max(1, levels.block_px() / 2);
-        int u = 0;
-        for (int c = 0; c < levels.block_cols() && u < cols; ++c) {
-          const int end = c + 1 == levels.block_cols() ? cols : std::min(cols, u + per_block);
-          std::fill(limit.begin() + u, limit.begin() + end, 4.0f * thresholds[c]);
-          u = end;
-        }
+        BlockRowLimits(thresholds, levels.block_cols(), std::max(1, levels.block_px() / 2), limit);
       }
       limit_row = block_row;
     }
@@ -738,7 +756,7 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
   const int cols = binary.cols, rows = binary.rows;
   // The matched pixels are few (a small blob per crossing): they are labelled as the scan finds
   // them, without a mask image and a full-image component pass.
-  RowLabeller labeller(cols);
+  RunLabeller labeller;
   std::vector<std::uint8_t> matched(static_cast<std::size_t>(cols), 0);
   for (int v = margin_v; v < rows - margin_v; ++v) {
     const SeedRows seed_rows{integral.ptr<int>(v - reach_v), integral.ptr<int>(v + reach_v + 1),
@@ -746,7 +764,8 @@ std::vector<Crossing> DetectCrossingSeeds(const cv::Mat1f& channel, const Projec
     labeller.NextRow();
     MatchSeedCross(binary.ptr<std::uint8_t>(v), seed_rows, half_a, reach_u, margin_u, cols - margin_u, needed,
                    matched.data());
-    ForEachSet(matched.data(), margin_u, cols - margin_u, [&labeller, v](int u) { labeller.Add(u, v); });
+    ForEachRun(matched.data(), margin_u, cols - margin_u,
+               [&labeller, v](int first, int end) { labeller.AddRun(first, end, v); });
   }
   const double phase = BayerPhasePx(projector.channel);
   std::vector<Crossing> seeds;
