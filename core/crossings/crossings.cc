@@ -47,6 +47,7 @@ struct ArmSample {
   int p0 = 0;
   float fp = 0.0f;
   double q0 = 0.0;
+  int first_row = 0, last_row = 0;  // the cross-axis rows of its first and last samples (floors)
 };
 
 // Scratch space of the refinement, sized once per call and reused for every profile.
@@ -77,10 +78,15 @@ RIVET_INLINE_INTO_CLONES void CollectRuns(const std::vector<ArmSample>& arms, co
   const double per_row = slope != 0.0 ? 1.0 / slope : 0.0;
   for (const ArmSample& arm : arms) {
     const float* first = pixels + (arm.p0 - p_origin);
+    if (arm.first_row == arm.last_row) {  // nearly every arm: the profile stays between two rows
+      runs.push_back({first + (arm.first_row - q_origin) * q_stride, arm.fp,
+                      static_cast<float>(arm.q0 - arm.first_row), 0, count});
+      continue;
+    }
     for (int from = 0; from < count;) {
       const int row = FloorInt(arm.q0 + from * slope);
       int to = count;
-      if (FloorInt(arm.q0 + (count - 1) * slope) != row) {
+      if (arm.last_row != row) {
         if (slope > 0.0) to = FloorInt((row + 1 - arm.q0) * per_row) + 1;
         if (slope < 0.0) to = FloorInt((row - arm.q0) * per_row) + 1;
         to = std::clamp(to, from + 1, count);
@@ -253,12 +259,12 @@ RIVET_INLINE_INTO_CLONES ArmBox CollectArms(const Eigen::Vector2d& centre, const
       const double p_first = centre[p_axis] + signed_t * along[p_axis] - 0.5 - samples;
       const double q_first = centre[q_axis] + signed_t * along[q_axis] - 0.5 - samples * slope;
       const int p0 = FloorInt(p_first);
-      const ArmSample arm{p0, static_cast<float>(p_first - p0), q_first};
-      const double q_last = q_first + (count - 1) * slope;
+      const ArmSample arm{p0, static_cast<float>(p_first - p0), q_first, FloorInt(q_first),
+                          FloorInt(q_first + (count - 1) * slope)};
       box.p_low = std::min(box.p_low, arm.p0);
       box.p_high = std::max(box.p_high, arm.p0 + count);
-      box.q_low[side] = std::min(box.q_low[side], FloorInt(std::min(q_first, q_last)));
-      box.q_high[side] = std::max(box.q_high[side], FloorInt(std::max(q_first, q_last)) + 1);
+      box.q_low[side] = std::min(box.q_low[side], std::min(arm.first_row, arm.last_row));
+      box.q_high[side] = std::max(box.q_high[side], std::max(arm.first_row, arm.last_row) + 1);
       arms.push_back(arm);
     }
   }
