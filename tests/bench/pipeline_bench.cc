@@ -4,7 +4,7 @@
 //     grids on two threads, with the result's own stage times as counters;
 //   - each stage of the default method alone (channels, local levels, seeds, refinement,
 //     saturation check, grid links with the frame's lattice fit, skin reference), per grid, one
-//     thread;
+//     thread; the head circle's rim refinement on both channels;
 //   - the naive baseline of the crossing stage: float cv::matchTemplate of each binarised
 //     channel with P, threshold at 90 % of P, connected components, barycentres; both channels.
 // cv::setNumThreads(1) everywhere: "one thread" means one core for OpenCV's own loops too.
@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -19,6 +20,7 @@
 #include "core/calibration/calibrate.h"
 #include "core/crossings/crossings.h"
 #include "core/grid/grid.h"
+#include "core/grid/head_rim.h"
 #include "core/grid/skin_reference.h"
 #include "core/image/channels.h"
 #include "core/image/pixels.h"
@@ -219,6 +221,29 @@ void BM_SkinReference(benchmark::State& state, bool is_red) {
   }
 }
 
+// The head's circle from its rim (both rounds, both channels) from the two grids' crossings'
+// circle, as FuseHeadCircle refines it.
+void BM_RimEdges(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Fixture& f = Data();
+  core::ProjectorGrid red = f.red.grid, blue = f.blue.grid;
+  const core::RimOptions rim;
+  core::FuseHeadCircle({&red, &blue}, {}, rim);  // no channels: the crossings' circle alone
+  const core::HeadCircle start = red.head;
+  const double step_px = std::min(red.min_step_px, blue.min_step_px);
+  const std::vector<core::RimChannel> channels{
+      {&f.channels.red, core::BayerPhasePx(f.calibration.red.channel)},
+      {&f.channels.blue, core::BayerPhasePx(f.calibration.blue.channel)}};
+  core::HeadCircle head;
+  for (auto _ : state) {
+    head = start;
+    core::RefineHeadCircleFromRim(channels, step_px, rim, head);
+    benchmark::DoNotOptimize(head.radius_px);
+  }
+  state.counters["from_rim"] = head.from_rim ? 1.0 : 0.0;
+  state.counters["rim_edges"] = head.rim_edge_count;
+}
+
 // The naive baseline of the crossing stage, both channels: the paper's binary match with P done
 // by float cv::matchTemplate (P's count of bright pixels at every position), >= 90 % of P,
 // connected components, barycentres: core::DetectCrossingsPaper's rule, without its tricks.
@@ -310,6 +335,7 @@ BENCHMARK_CAPTURE(BM_GridLinks, red, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_GridLinks, blue, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SkinReference, red, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SkinReference, blue, false)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RimEdges)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DefaultCrossingsBothChannels)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NaiveMatchTemplateBothChannels)->Unit(benchmark::kMillisecond);
 
