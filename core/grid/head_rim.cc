@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 
 #include "core/grid/grid.h"
 #include "core/util/circle_fit.h"
@@ -27,10 +28,42 @@ double Sample(const RimChannel& channel, double x, double y) {
          ay * ((1.0 - ax) * row1[x0] + ax * row1[x0 + 1]);
 }
 
+// Sample's value where its four pixels are known to lie in the image (InsideImage): the same
+// arithmetic in the same order, without the checks. fx, fy >= 0 there, so the truncation is
+// the floor (std::floor is a library call without SSE4.1).
+double SampleInside(const RimChannel& channel, double x, double y) {
+  const cv::Mat1f& image = *channel.image;
+  const double fx = x - 0.5 + channel.phase_px, fy = y - 0.5 + channel.phase_px;
+  const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
+  const double ax = fx - x0, ay = fy - y0;
+  const float* row0 = image.ptr<float>(y0);
+  const float* row1 = image.ptr<float>(y0 + 1);
+  return (1.0 - ay) * ((1.0 - ax) * row0[x0] + ax * row0[x0 + 1]) +
+         ay * ((1.0 - ax) * row1[x0] + ax * row1[x0 + 1]);
+}
+
+// Whether Sample at (x, y) reads inside the image (its floors compared as doubles: no integer
+// overflow far outside, and false for NaN).
+bool InsideImage(const RimChannel& channel, double x, double y) {
+  const cv::Mat1f& image = *channel.image;
+  const double x0 = std::floor(x - 0.5 + channel.phase_px), y0 = std::floor(y - 0.5 + channel.phase_px);
+  return x0 >= 0.0 && y0 >= 0.0 && x0 + 1.0 < image.cols && y0 + 1.0 < image.rows;
+}
+
+// The nearest rank of the q-quantile of `count` values.
+std::size_t QuantileRank(std::size_t count, double q) {
+  return static_cast<std::size_t>(std::lround(q * static_cast<double>(count - 1)));
+}
+
 // The q-quantile of `values` (no NaN), the nearest rank; `values` are left as they are.
-double Quantile(const std::vector<double>& values, double q) {
+double Quantile(std::span<const double> values, double q) {
   if (values.empty()) return std::nan("");
-  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::vector<double> scratch;  // allocated only for a rank far from both ends
+  return NthValue<double>(values, QuantileRank(values.size(), q), scratch);
+}
+
+// Rank k of `values` (no NaN, k < size).
+double RankValue(std::span<const double> values, std::size_t k) {
   std::vector<double> scratch;  // allocated only for a rank far from both ends
   return NthValue<double>(values, k, scratch);
 }
@@ -41,44 +74,94 @@ struct RayWindow {
   int samples;
 };
 
-// The arc's sample directions about one ray, spaced `arc_sample_spacing_px` apart on the circle
-// of the window's middle radius (computed once per ray: the trigonometry would cost more than
-// the samples).
-std::vector<Eigen::Vector2d> ArcDirections(double angle_rad, double radius_px, const RimOptions& options) {
+// The arc's samples at each radius: `arc_sample_spacing_px` apart over both half lengths.
+int ArcSampleCount(const RimOptions& options) {
   const int half_count =
       std::max(2, static_cast<int>(std::ceil(options.arc_half_length_px / options.arc_sample_spacing_px)));
-  const double half_angle = options.arc_half_length_px / std::max(radius_px, 1.0);
-  std::vector<Eigen::Vector2d> directions;
-  for (int m = -half_count; m <= half_count; ++m) {
-    const double a = angle_rad + half_angle * m / half_count;
-    directions.emplace_back(std::cos(a), std::sin(a));
-  }
-  return directions;
+  return 2 * half_count + 1;
 }
 
-std::vector<double> ArcProfile(const RimChannel& channel, const RayWindow& window,
-                               const std::vector<Eigen::Vector2d>& directions, const RimOptions& options,
-                               std::vector<double>& arc) {
-  std::vector<double> profile(static_cast<std::size_t>(window.samples), std::nan(""));
-  for (int j = 0; j < window.samples; ++j) {
-    const double r = window.first_radius_px + j * options.radial_step_px;
-    arc.clear();
-    for (const Eigen::Vector2d& d : directions) {
-      const double value = Sample(channel, window.centre_u_px + r * d.x(), window.centre_v_px + r * d.y());
-      if (!std::isnan(value)) arc.push_back(value);
-    }
-    if (2 * arc.size() > directions.size())
-      profile[static_cast<std::size_t>(j)] = Quantile(arc, options.arc_percentile);
+// The arc's sample directions about one ray, spaced `arc_sample_spacing_px` apart on the circle
+// of the window's middle radius (computed once per ray: the trigonometry would cost more than
+// the samples), into `directions` (ArcSampleCount of them).
+void ArcDirections(double angle_rad, double radius_px, const RimOptions& options,
+                   std::span<Eigen::Vector2d> directions) {
+  const int half_count = static_cast<int>(directions.size()) / 2;
+  const double half_angle = options.arc_half_length_px / std::max(radius_px, 1.0);
+  for (int m = -half_count; m <= half_count; ++m) {
+    const double a = angle_rad + half_angle * m / half_count;
+    directions[static_cast<std::size_t>(m + half_count)] = Eigen::Vector2d(std::cos(a), std::sin(a));
   }
-  return profile;
+}
+
+// The radius of the window's sample j.
+double WindowRadius(const RayWindow& window, int j, const RimOptions& options) {
+  return window.first_radius_px + j * options.radial_step_px;
+}
+
+// Whether every sample of the ray's window reads inside the image. A sample's pixel index is
+// monotonic in the radius along each direction (each operation on the way is), so the first and
+// last radii bound it exactly.
+bool WindowInside(const RimChannel& channel, const RayWindow& window,
+                  std::span<const Eigen::Vector2d> directions, const RimOptions& options) {
+  for (const int j : {0, window.samples - 1}) {
+    const double r = WindowRadius(window, j, options);
+    for (const Eigen::Vector2d& d : directions)
+      if (!InsideImage(channel, window.centre_u_px + r * d.x(), window.centre_v_px + r * d.y())) return false;
+  }
+  return true;
+}
+
+// The arc percentile of the samples in `arc` that are not NaN (off the image), or NaN where
+// half of them or more are.
+double ArcValue(std::span<double> arc, const RimOptions& options) {
+  const auto kept = static_cast<std::size_t>(
+      std::remove_if(arc.begin(), arc.end(), [](double v) { return std::isnan(v); }) - arc.begin());
+  if (2 * kept <= arc.size()) return std::nan("");
+  return RankValue(arc.first(kept), QuantileRank(kept, options.arc_percentile));
+}
+
+// The profile of a window that lies in the image: no sample is off it, so the rank is the
+// same at every radius (a NaN in the image itself still goes the general way).
+void InsideArcProfile(const RimChannel& channel, const RayWindow& window,
+                      std::span<const Eigen::Vector2d> directions, const RimOptions& options,
+                      std::span<double> arc, std::span<double> profile) {
+  const std::size_t rank = QuantileRank(directions.size(), options.arc_percentile);
+  for (int j = 0; j < window.samples; ++j) {
+    const double r = WindowRadius(window, j, options);
+    bool any_nan = false;
+    for (std::size_t m = 0; m < directions.size(); ++m) {
+      const double x = window.centre_u_px + r * directions[m].x(),
+                   y = window.centre_v_px + r * directions[m].y();
+      arc[m] = SampleInside(channel, x, y);
+      any_nan |= std::isnan(arc[m]);
+    }
+    profile[static_cast<std::size_t>(j)] = any_nan ? ArcValue(arc, options) : RankValue(arc, rank);
+  }
+}
+
+// `arc`: room for a sample in each direction.
+void ArcProfile(const RimChannel& channel, const RayWindow& window,
+                std::span<const Eigen::Vector2d> directions, const RimOptions& options, std::span<double> arc,
+                std::span<double> profile) {
+  if (WindowInside(channel, window, directions, options))
+    return InsideArcProfile(channel, window, directions, options, arc, profile);
+  for (int j = 0; j < window.samples; ++j) {
+    const double r = WindowRadius(window, j, options);
+    for (std::size_t m = 0; m < directions.size(); ++m)
+      arc[m] = Sample(channel, window.centre_u_px + r * directions[m].x(),
+                      window.centre_v_px + r * directions[m].y());
+    profile[static_cast<std::size_t>(j)] = ArcValue(arc, options);
+  }
 }
 
 // The level of the head inside the ring along one profile: the median of the stretch
-// `level_reach_px` long that ends `level_gap_px` inside index `floor`.
-double InsideLevel(const std::vector<double>& profile, int floor, const RimOptions& options) {
+// `level_reach_px` long that ends `level_gap_px` inside index `floor`. `stretch`: scratch.
+double InsideLevel(std::span<const double> profile, int floor, const RimOptions& options,
+                   std::vector<double>& stretch) {
   const int gap = static_cast<int>(std::lround(options.level_gap_px / options.radial_step_px));
   const int reach = static_cast<int>(std::lround(options.level_reach_px / options.radial_step_px));
-  std::vector<double> stretch;
+  stretch.clear();
   for (int j = std::max(0, floor - gap - reach); j <= floor - gap; ++j)
     if (!std::isnan(profile[static_cast<std::size_t>(j)]))
       stretch.push_back(profile[static_cast<std::size_t>(j)]);
@@ -89,8 +172,8 @@ double InsideLevel(const std::vector<double>& profile, int floor, const RimOptio
 // NaN where no ring is seen: the deepest point of the search window must lie below the head's
 // level by min_contrast of it; the edge is where the profile, coming out from the head, falls
 // edge_level_fraction of the way down to that floor.
-double EdgeOnProfile(const std::vector<double>& profile, int search_from, const RayWindow& window,
-                     const RimOptions& options) {
+double EdgeOnProfile(std::span<const double> profile, int search_from, const RayWindow& window,
+                     const RimOptions& options, std::vector<double>& stretch) {
   int floor = -1;
   for (int j = search_from; j < window.samples; ++j)
     if (!std::isnan(profile[static_cast<std::size_t>(j)]) &&
@@ -98,7 +181,7 @@ double EdgeOnProfile(const std::vector<double>& profile, int search_from, const 
       floor = j;
   if (floor < 0) return std::nan("");
   const double low = profile[static_cast<std::size_t>(floor)];
-  const double inside = InsideLevel(profile, floor, options);
+  const double inside = InsideLevel(profile, floor, options, stretch);
   if (!(inside - low >= options.min_contrast * inside) || !(inside > 0.0)) return std::nan("");
   const double level = low + options.edge_level_fraction * (inside - low);
   const int gap = static_cast<int>(std::lround(options.level_gap_px / options.radial_step_px));
@@ -227,35 +310,46 @@ std::vector<RimEdge> FindRimEdges(const std::vector<RimChannel>& channels, doubl
       0, static_cast<int>((radius_px - half_width_px - window.first_radius_px) / options.radial_step_px));
   // Every ray's profile per channel, then each channel's level on the head: a high quantile
   // of the rays' inside levels (a hidden or shadowed part of the head is dark in its rays).
-  std::vector<std::vector<Eigen::Vector2d>> directions;
-  for (int k = 0; k < options.rays; ++k)
-    directions.push_back(ArcDirections(2.0 * std::numbers::pi * k / options.rays, radius_px, options));
-  std::vector<std::vector<std::vector<double>>> profiles(channels.size());
+  // Flat buffers: ray k's directions from k * arc_count, channel c's profile of ray k from
+  // (c * rays + k) * samples.
+  const auto rays = static_cast<std::size_t>(options.rays),
+             samples = static_cast<std::size_t>(window.samples);
+  const auto arc_count = static_cast<std::size_t>(ArcSampleCount(options));
+  std::vector<Eigen::Vector2d> directions(rays * arc_count);
+  for (std::size_t k = 0; k < rays; ++k)
+    ArcDirections(2.0 * std::numbers::pi * static_cast<int>(k) / options.rays, radius_px, options,
+                  std::span(directions).subspan(k * arc_count, arc_count));
+  const auto profile_of = [&](std::vector<double>& all, std::size_t c, std::size_t k) {
+    return std::span(all).subspan((c * rays + k) * samples, samples);
+  };
+  std::vector<double> profiles(channels.size() * rays * samples);
   std::vector<double> levels(channels.size(), std::nan(""));
-  std::vector<double> arc;
+  std::vector<double> arc(arc_count), inside, stretch;
   for (std::size_t c = 0; c < channels.size(); ++c) {
-    std::vector<double> inside;
-    for (int k = 0; k < options.rays; ++k) {
-      profiles[c].push_back(
-          ArcProfile(channels[c], window, directions[static_cast<std::size_t>(k)], options, arc));
-      const double level = InsideLevel(profiles[c].back(), search_from, options);
+    inside.clear();
+    for (std::size_t k = 0; k < rays; ++k) {
+      const std::span<double> profile = profile_of(profiles, c, k);
+      ArcProfile(channels[c], window, std::span(directions).subspan(k * arc_count, arc_count), options, arc,
+                 profile);
+      const double level = InsideLevel(profile, search_from, options, stretch);
       if (!std::isnan(level)) inside.push_back(level);
     }
     levels[c] = Quantile(inside, 0.75);
   }
   std::vector<RimEdge> edges;
-  std::vector<double> combined(static_cast<std::size_t>(window.samples));
-  for (int k = 0; k < options.rays; ++k) {
-    for (int j = 0; j < window.samples; ++j) {
+  std::vector<double> combined(samples);
+  for (std::size_t k = 0; k < rays; ++k) {
+    for (std::size_t j = 0; j < samples; ++j) {
       double value = std::nan("");
       for (std::size_t c = 0; c < channels.size(); ++c) {
-        const double v = profiles[c][static_cast<std::size_t>(k)][static_cast<std::size_t>(j)] / levels[c];
+        const double v = profile_of(profiles, c, k)[j] / levels[c];
         if (levels[c] > 0.0 && !std::isnan(v)) value = std::isnan(value) ? v : std::max(value, v);
       }
-      combined[static_cast<std::size_t>(j)] = value;
+      combined[j] = value;
     }
-    const double radius = EdgeOnProfile(combined, search_from, window, options);
-    if (!std::isnan(radius)) edges.push_back({2.0 * std::numbers::pi * k / options.rays, radius});
+    const double radius = EdgeOnProfile(combined, search_from, window, options, stretch);
+    if (!std::isnan(radius))
+      edges.push_back({2.0 * std::numbers::pi * static_cast<int>(k) / options.rays, radius});
   }
   return edges;
 }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
@@ -121,6 +122,41 @@ TEST(HeadRim, WithoutAVisibleRingTheCrossingsCircleStays) {
   EXPECT_EQ(head.centre_u_px, before.centre_u_px);
   EXPECT_EQ(head.centre_v_px, before.centre_v_px);
   EXPECT_EQ(head.radius_px, before.radius_px);
+}
+
+// A ray reads only its own window: cutting the image through the ring on two sides leaves every
+// other ray's edge as it was, bit for bit (the rays inside take the unchecked samples, those
+// across the cut the checked ones, which leave out what lies off the image).
+TEST(HeadRim, ARaysEdgeDependsOnItsWindowAlone) {
+  const cv::Mat1f red = Draw({}), blue = Draw({.pattern_offset_px = 7.0});
+  const cv::Rect cut(0, 0, 655, 640);  // the window reaches 260 px out, the ring 250 to 260
+  const cv::Mat1f red_cut = red(cut), blue_cut = blue(cut);
+  const RimOptions options;
+  const auto edges = [&](const cv::Mat1f& r, const cv::Mat1f& b) {
+    return FindRimEdges({{&r, 0.25}, {&b, -0.25}}, kCentreU, kCentreV, kRadius, 10.0, options);
+  };
+  const std::vector<RimEdge> whole = edges(red, blue), cut_edges = edges(red_cut, blue_cut);
+  ASSERT_EQ(whole.size(), static_cast<std::size_t>(options.rays));
+  // The window's farthest sample: its last radius and the arc's half length, a pixel of margin.
+  const double reach_px = kRadius + 10.0 + options.arc_half_length_px + 2.0;
+  int untouched = 0, kept_across = 0;
+  for (const RimEdge& e : whole) {
+    const bool inside = kCentreU + reach_px * std::cos(e.angle_rad) < cut.width &&
+                        kCentreV + reach_px * std::sin(e.angle_rad) < cut.height;
+    const auto same = std::find_if(cut_edges.begin(), cut_edges.end(),
+                                   [&](const RimEdge& c) { return c.angle_rad == e.angle_rad; });
+    if (inside) {
+      ++untouched;
+      ASSERT_NE(same, cut_edges.end()) << e.angle_rad;
+      EXPECT_EQ(same->radius_px, e.radius_px) << e.angle_rad;
+    } else if (same != cut_edges.end()) {
+      ++kept_across;
+      EXPECT_NEAR(same->radius_px, e.radius_px, 0.5) << e.angle_rad;
+    }
+  }
+  EXPECT_GE(untouched, 40);
+  EXPECT_LT(untouched, options.rays);
+  EXPECT_GT(kept_across, 0);
 }
 
 TEST(HeadRim, OptionsAreChecked) {
