@@ -11,6 +11,10 @@
 #include "core/util/circle_fit.h"
 #include "core/util/select.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace rivet::core {
 namespace {
 
@@ -34,6 +38,24 @@ double Sample(const RimChannel& channel, double x, double y) {
 // the floor (std::floor is a library call without SSE4.1).
 double SampleInside(const RimChannel& channel, double x, double y) {
   const cv::Mat1f& image = *channel.image;
+#if defined(__SSE2__)
+  // x and y in the two lanes of one register (SSE2: every x86-64), the two rows' pairs likewise:
+  // each lane's operations are the scalar ones below, in the same order, so the value is the
+  // same to the bit, in fewer instructions (the loop's cost).
+  const __m128d f = _mm_add_pd(_mm_sub_pd(_mm_set_pd(y, x), _mm_set1_pd(0.5)), _mm_set1_pd(channel.phase_px));
+  const __m128i i0 = _mm_cvttpd_epi32(f);
+  const int x0 = _mm_cvtsi128_si32(i0), y0 = _mm_cvtsi128_si32(_mm_shuffle_epi32(i0, 1));
+  const __m128d a = _mm_sub_pd(f, _mm_cvtepi32_pd(i0));  // (ax, ay)
+  const __m128d b = _mm_sub_pd(_mm_set1_pd(1.0), a);     // (1 - ax, 1 - ay)
+  const __m128d wx = _mm_unpacklo_pd(b, a), wy = _mm_unpackhi_pd(b, a);
+  const auto pair = [&](int row) {  // (p[x0], p[x0 + 1]) of the row, as doubles
+    const float* p = image.ptr<float>(row) + x0;
+    return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+  };
+  const __m128d top = _mm_mul_pd(wx, pair(y0)), bottom = _mm_mul_pd(wx, pair(y0 + 1));
+  const __m128d rows = _mm_mul_pd(wy, _mm_add_pd(_mm_unpacklo_pd(top, bottom), _mm_unpackhi_pd(top, bottom)));
+  return _mm_cvtsd_f64(_mm_add_sd(rows, _mm_unpackhi_pd(rows, rows)));
+#else
   const double fx = x - 0.5 + channel.phase_px, fy = y - 0.5 + channel.phase_px;
   const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
   const double ax = fx - x0, ay = fy - y0;
@@ -41,6 +63,7 @@ double SampleInside(const RimChannel& channel, double x, double y) {
   const float* row1 = image.ptr<float>(y0 + 1);
   return (1.0 - ay) * ((1.0 - ax) * row0[x0] + ax * row0[x0 + 1]) +
          ay * ((1.0 - ax) * row1[x0] + ax * row1[x0 + 1]);
+#endif
 }
 
 // Whether Sample at (x, y) reads inside the image (its floors compared as doubles: no integer
