@@ -34,8 +34,8 @@ double Sample(const RimChannel& channel, double x, double y) {
 }
 
 // Sample's value where its four pixels are known to lie in the image (InsideImage): the same
-// arithmetic in the same order, without the checks. fx, fy >= 0 there, so the truncation is
-// the floor (std::floor is a library call without SSE4.1).
+// arithmetic in the same order, without the checks. fx, fy >= 0 there, so a plain truncation
+// is the floor (std::floor without SSE4.1 takes a correction for negative values more).
 double SampleInside(const RimChannel& channel, double x, double y) {
   const cv::Mat1f& image = *channel.image;
 #if defined(__SSE2__)
