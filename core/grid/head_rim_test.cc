@@ -130,7 +130,8 @@ TEST(HeadRim, WithoutAVisibleRingTheCrossingsCircleStays) {
 TEST(HeadRim, ARaysEdgeDependsOnItsWindowAlone) {
   const cv::Mat1f red = Draw({}), blue = Draw({.pattern_offset_px = 7.0});
   const cv::Rect cut(0, 0, 655, 640);  // the window reaches 260 px out, the ring 250 to 260
-  const cv::Mat1f red_cut = red(cut), blue_cut = blue(cut);
+  // Copies, not views: a read beyond the cut is one beyond the buffer (AddressSanitizer sees it).
+  const cv::Mat1f red_cut = red(cut).clone(), blue_cut = blue(cut).clone();
   const RimOptions options;
   const auto edges = [&](const cv::Mat1f& r, const cv::Mat1f& b) {
     return FindRimEdges({{&r, 0.25}, {&b, -0.25}}, kCentreU, kCentreV, kRadius, 10.0, options);
