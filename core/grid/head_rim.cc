@@ -110,7 +110,8 @@ double RankValue(std::span<const double> values, std::size_t k) {
   return NthValue<double>(values, k, scratch);
 }
 
-// One ray's profile in one channel: at each radius, the arc percentile of its samples.
+// The radii along a ray where its profile is sampled: `samples` of them from `first_radius_px`
+// about the centre, RimOptions::radial_step_px apart.
 struct RayWindow {
   double centre_u_px, centre_v_px, first_radius_px;
   int samples;
@@ -182,7 +183,8 @@ void InsideArcProfile(const RimChannel& channel, const RayWindow& window,
   }
 }
 
-// `arc`: room for a sample in each direction.
+// One ray's profile in one channel: at each radius, the arc percentile of its samples. `arc`:
+// room for a sample in each direction.
 void ArcProfile(const RimChannel& channel, const RayWindow& window,
                 std::span<const Eigen::Vector2d> directions, const RimOptions& options, std::span<double> arc,
                 std::span<double> profile) {
