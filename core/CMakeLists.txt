@@ -17,7 +17,8 @@ target_link_libraries(rivet_core INTERFACE rivet_core_image rivet_core_util)
 
 add_subdirectory(sim)
 
-rivet_add_test(core_util_test SRCS util/error_test.cc util/sha256_test.cc util/json_reader_test.cc DEPS rivet_core_util)
+rivet_add_test(core_util_test SRCS util/error_test.cc util/sha256_test.cc util/json_reader_test.cc util/select_test.cc
+  DEPS rivet_core_util)
 rivet_add_test(core_image_test SRCS image/frame_test.cc image/pixels_test.cc image/block_means_test.cc
   DEPS rivet_core_image)
 # PNG intake: the fast reader, libpng and OpenCV's decoder side by side, and libdeflate's and

@@ -86,26 +86,9 @@ double Quantile(std::span<const double> values, double q) {
   return NthValue<double>(values, QuantileRank(values.size(), q), scratch);
 }
 
-// The third largest of `values` (at least 3, no NaN): NthValue's value for rank size - 3 (the
-// default arc's 80th percentile of 13), without a branch on the values, which are in no order
-// the predictor could learn. Each value passes down the three kept ones, the larger staying.
-double ThirdLargest(std::span<const double> values) {
-  double first = -std::numeric_limits<double>::infinity(), second = first, third = first;
-  for (double v : values) {
-    const double above_first = std::max(first, v);
-    v = std::min(first, v);
-    first = above_first;
-    const double above_second = std::max(second, v);
-    v = std::min(second, v);
-    second = above_second;
-    third = std::max(third, v);
-  }
-  return third;
-}
-
-// Rank k of `values` (no NaN, k < size).
+// Rank k of `values` (no NaN, k < size); the default arc's (the third largest of 13) inlined.
 double RankValue(std::span<const double> values, std::size_t k) {
-  if (values.size() >= 3 && k == values.size() - 3) return ThirdLargest(values);
+  if (values.size() >= 3 && k == values.size() - 3) return KthLargest<3>(values);
   std::vector<double> scratch;  // allocated only for a rank far from both ends
   return NthValue<double>(values, k, scratch);
 }
