@@ -35,11 +35,9 @@
 namespace rivet::core {
 namespace {
 
-// floor() for the pixel indices of the refinement, without a library call.
-RIVET_INLINE_INTO_CLONES int FloorInt(double x) {
-  const int truncated = static_cast<int>(x);
-  return truncated - (x < truncated ? 1 : 0);
-}
+// floor() for the pixel indices of the refinement: one rounding instruction where the CPU has
+// it (the AVX2 clone: SSE4.1's roundsd), GCC's inline sequence otherwise.
+RIVET_INLINE_INTO_CLONES int FloorInt(double x) { return static_cast<int>(std::floor(x)); }
 
 // One arm sample's profile, in index coordinates of the profile axis p and the cross axis q
 // (pixel j's centre at j + 0.5): sample i lies at (p0 + fp + i, q0 + i * slope).
