@@ -48,7 +48,6 @@ struct ArmSample {
   int first_row = 0, last_row = 0;  // the cross-axis rows of its first and last samples (floors)
 };
 
-// Scratch space of the refinement, sized once per call and reused for every profile.
 // A run of one arm sample's profile: its samples [from, to) lie between the same two rows of the
 // cross axis, `row` pointing at the arm's first pixel (p0) in the first of them.
 struct ProfileRun {
@@ -58,6 +57,7 @@ struct ProfileRun {
   int from = 0, to = 0;
 };
 
+// Scratch space of the refinement, sized once per call and reused for every profile.
 struct ProfileBuffers {
   std::vector<ArmSample> arms;
   std::vector<ProfileRun> runs;  // every arm sample's, in the arms' order

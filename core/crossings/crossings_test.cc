@@ -94,6 +94,36 @@ TEST(Crossings, PaperAndRefinedLocalisationOnAFlatPlate) {
   }
 }
 
+// A fine reticle (red period 75 um on the reticle, about 11 px in the image): one family's
+// profiles are then 7 samples long, shorter than the refinement's block of eight, the case that
+// sums from a padded copy of the pixels (MeanProfile) rather than from the channel. Those
+// crossings are located as precisely as the nominal reticle's. The half-resolution seed cross is
+// at its limit there (its bars a pixel wide): 8143 of the 17689 true crossings were matched when
+// this test was written, so a third is asked, enough to exercise the short profiles thousands of
+// times.
+TEST(Crossings, AFineReticlesShortProfilesAreRefinedToo) {
+  sim::CalibrationSetSpec spec;
+  spec.device.red.period_um = 75.0;
+  spec.device.red.line_width_um = 37.5;
+  spec.device.red.line_count = 133;
+  spec.device.red.beta_deg = 1.5;
+  const Calibration calibration = rivet::testing::CalibrateSimulatedDevice(spec);
+  sim::Scene plate = sim::FlatScene(spec);
+  plate.seed = 78;
+  const ColourFrame frame = DecodeFrame(EncodePng(sim::Render(plate).colour));
+  const ProjectorChannels channels = SeparateProjectors(frame, calibration);
+  const std::vector<sim::TrueCrossing> truth = sim::TrueSkinCrossings(plate, true);
+  const LocalLevels levels = EstimateLocalLevels(channels.red, calibration.red);
+  const Localisation error =
+      Compare(RefineCrossings(channels.red, calibration.red,
+                              DetectCrossingSeeds(channels.red, calibration.red, levels), levels),
+              truth);
+  std::printf("fine red reticle: %zu true, %d matched, rms %.4f px\n", truth.size(), error.matched,
+              error.rms_px);
+  EXPECT_GT(error.matched, truth.size() / 3);
+  EXPECT_LT(error.rms_px, 0.05);
+}
+
 // The default's crossings from the frame's own levels: a plate lit at 0.4 and 1.6 times the
 // calibration flat's power, and one whose right part reflects a third of the rest, are found and
 // located as well as the nominal one. A frame clipped far beyond full scale is flagged, not
