@@ -20,22 +20,10 @@ namespace {
 
 constexpr int kSpreadSectors = 12;  // RimOptions::min_sectors counts these
 
-// Bilinear sample at crossing coordinates (x, y); NaN outside the image.
-double Sample(const RimChannel& channel, double x, double y) {
-  const cv::Mat1f& image = *channel.image;
-  const double fx = x - 0.5 + channel.phase_px, fy = y - 0.5 + channel.phase_px;
-  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= image.cols || y0 + 1 >= image.rows) return std::nan("");
-  const double ax = fx - x0, ay = fy - y0;
-  const float* row0 = image.ptr<float>(y0);
-  const float* row1 = image.ptr<float>(y0 + 1);
-  return (1.0 - ay) * ((1.0 - ax) * row0[x0] + ax * row0[x0 + 1]) +
-         ay * ((1.0 - ax) * row1[x0] + ax * row1[x0 + 1]);
-}
-
-// Sample's value where its four pixels are known to lie in the image (InsideImage): the same
-// arithmetic in the same order, without the checks. fx, fy >= 0 there, so a plain truncation
-// is the floor (std::floor without SSE4.1 takes a correction for negative values more).
+// The bilinear sample at crossing coordinates (x, y) where its four pixels are known to lie in
+// the image (InsideImage), without checks: the rays wholly inside take it directly, Sample after
+// the check. fx, fy >= 0 there, so a plain truncation is the floor (std::floor without SSE4.1
+// takes a correction for negative values more).
 double SampleInside(const RimChannel& channel, double x, double y) {
   const cv::Mat1f& image = *channel.image;
 #if defined(__SSE2__)
@@ -74,16 +62,14 @@ bool InsideImage(const RimChannel& channel, double x, double y) {
   return x0 >= 0.0 && y0 >= 0.0 && x0 + 1.0 < image.cols && y0 + 1.0 < image.rows;
 }
 
+// Bilinear sample at crossing coordinates (x, y); NaN outside the image.
+double Sample(const RimChannel& channel, double x, double y) {
+  return InsideImage(channel, x, y) ? SampleInside(channel, x, y) : std::nan("");
+}
+
 // The nearest rank of the q-quantile of `count` values.
 std::size_t QuantileRank(std::size_t count, double q) {
   return static_cast<std::size_t>(std::lround(q * static_cast<double>(count - 1)));
-}
-
-// The q-quantile of `values` (no NaN), the nearest rank; `values` are left as they are.
-double Quantile(std::span<const double> values, double q) {
-  if (values.empty()) return std::nan("");
-  std::vector<double> scratch;  // allocated only for a rank far from both ends
-  return NthValue<double>(values, QuantileRank(values.size(), q), scratch);
 }
 
 // Rank k of `values` (no NaN, k < size); the default arc's (the third largest of 13) inlined.
@@ -91,6 +77,11 @@ double RankValue(std::span<const double> values, std::size_t k) {
   if (values.size() >= 3 && k == values.size() - 3) return KthLargest<3>(values);
   std::vector<double> scratch;  // allocated only for a rank far from both ends
   return NthValue<double>(values, k, scratch);
+}
+
+// The q-quantile of `values` (no NaN), the nearest rank; `values` are left as they are.
+double Quantile(std::span<const double> values, double q) {
+  return values.empty() ? std::nan("") : RankValue(values, QuantileRank(values.size(), q));
 }
 
 // The radii along a ray where its profile is sampled: `samples` of them from `first_radius_px`
